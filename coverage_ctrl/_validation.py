@@ -1,0 +1,58 @@
+"""Argument checks shared by every module (one idea, one place).
+
+Each check raises :class:`ValueError` (or the subclass passed in) with a message
+that names the argument, shows the bad value and states the valid range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["as_points", "check_finite", "check_positive", "describe_indices", "fmt_point"]
+
+
+def describe_indices(idx: NDArray[np.intp], limit: int = 5) -> str:
+    """Return ``"3, 7, 9"`` or ``"3, 7, 9, ... (12 in all)"`` for an index array."""
+    idx = np.asarray(idx).ravel()
+    shown = ", ".join(str(int(i)) for i in idx[:limit])
+    return shown if idx.size <= limit else f"{shown}, ... ({idx.size} in all)"
+
+
+def fmt_point(p: ArrayLike) -> str:
+    """Format a 2-D point as ``(x, y)`` with 6 significant digits."""
+    x, y = np.asarray(p, dtype=float).ravel()[:2]
+    return f"({x:.6g}, {y:.6g})"
+
+
+def check_finite(name: str, arr: NDArray[np.float64], error: type[ValueError] = ValueError) -> None:
+    """Raise ``error`` if ``arr`` holds NaN or inf, naming the first bad rows."""
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        rows = np.flatnonzero(bad.reshape(arr.shape[0], -1).any(axis=1)) if arr.ndim else [0]
+        raise error(
+            f"{name} must be finite; rows {describe_indices(np.asarray(rows))} hold NaN or inf "
+            f"(first bad value: {arr[bad].ravel()[0]!r})"
+        )
+
+
+def check_positive(name: str, value: ArrayLike, *, allow_zero: bool = False) -> NDArray[np.float64]:
+    """Return ``value`` as a float array after checking it is finite and > 0 (or >= 0)."""
+    arr = np.asarray(value, dtype=float)
+    check_finite(name, np.atleast_1d(arr))
+    bad = arr < 0 if allow_zero else arr <= 0
+    if np.any(bad):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name} must be {bound}; got {arr[bad].ravel()[0]!r}")
+    return arr
+
+
+def as_points(name: str, points: ArrayLike, error: type[ValueError] = ValueError) -> NDArray[np.float64]:
+    """Return ``points`` as a C-contiguous float array of shape (n, 2), checked finite."""
+    arr = np.ascontiguousarray(points, dtype=float)
+    if arr.ndim == 1 and arr.shape == (2,):
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise error(f"{name} must have shape (n, 2); got shape {arr.shape}")
+    check_finite(name, arr, error)
+    return arr

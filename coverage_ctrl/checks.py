@@ -1,0 +1,115 @@
+"""Finite-difference references for the analytic derivatives.
+
+These are deliberately naive (one re-tessellation per perturbed coordinate, a
+Python loop over agents) so that they share no code with what they check beyond
+:func:`~coverage_ctrl.tessellate` itself. Central differences with step ``h`` have
+truncation error ``O(h^2)`` and rounding error ``O(eps / h)``; the default step
+``h = 1e-5 * diameter`` balances the two at about ``1e-10`` relative for smooth
+configurations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import as_points
+from .blf import blf_values, coverage_cost
+from .density import Density
+from .region import Region
+from .tessellation import Tessellation, tessellate
+
+__all__ = [
+    "FDComparison",
+    "compare",
+    "fd_blf_gradient",
+    "fd_centroid_jacobian",
+    "fd_cost_gradient",
+    "fd_jacobian",
+]
+
+#: Default central-difference step, relative to the region's diameter.
+FD_RSTEP = 1e-5
+
+
+@dataclass(frozen=True)
+class FDComparison:
+    """Analytic against finite-difference values.
+
+    Attributes
+    ----------
+    error : float
+        ``max |analytic - fd| / max |fd|`` (relative to the largest FD entry).
+    worst : tuple of int
+        Index of the entry where the absolute difference is largest.
+    analytic, fd : float
+        The two values at ``worst``.
+    """
+
+    error: float
+    worst: tuple[int, ...]
+    analytic: float
+    fd: float
+
+
+def compare(analytic: ArrayLike, fd: ArrayLike) -> FDComparison:
+    """Relative error of ``analytic`` against ``fd`` and where it is worst.
+
+    >>> compare([1.0, 2.0], [1.0, 2.002]).error   # doctest: +ELLIPSIS
+    0.000999...
+    """
+    a, f = np.asarray(analytic, dtype=float), np.asarray(fd, dtype=float)
+    if a.shape != f.shape:
+        raise ValueError(f"analytic and fd must have the same shape; got {a.shape} and {f.shape}")
+    diff = np.abs(a - f)
+    worst = np.unravel_index(int(np.argmax(diff)), diff.shape) if diff.size else ()
+    scale = float(np.abs(f).max()) if f.size else 0.0
+    err = float(diff.max() / scale) if scale > 0 else float(diff.max(initial=0.0))
+    return FDComparison(err, tuple(int(i) for i in worst), float(a[worst]), float(f[worst]))
+
+
+def fd_jacobian(
+    fn: Callable[[Tessellation], NDArray[np.float64]],
+    points: ArrayLike,
+    region: Region,
+    density: Density | None = None,
+    h: float | None = None,
+) -> NDArray[np.float64]:
+    """Central differences of ``fn(tessellate(points))`` with respect to every point.
+
+    Returns an array of shape ``(*fn_shape, N, 2)`` whose ``[..., k, b]`` entry is
+    ``d fn / d z_k^(b)``.
+    """
+    z = as_points("points", points)
+    h = FD_RSTEP * region.diameter if h is None else float(h)
+    base = np.asarray(fn(tessellate(z, region, density)))
+    out = np.empty((*base.shape, len(z), 2))
+    for k in range(len(z)):
+        for b in range(2):
+            zp, zm = z.copy(), z.copy()
+            zp[k, b] += h
+            zm[k, b] -= h
+            fp = np.asarray(fn(tessellate(zp, region, density)))
+            fm = np.asarray(fn(tessellate(zm, region, density)))
+            out[..., k, b] = (fp - fm) / (2 * h)
+    return out
+
+
+def fd_centroid_jacobian(points, region, density=None, h=None) -> NDArray[np.float64]:
+    """``dC_i^(a) / dz_k^(b)`` by central differences, shape (N, N, 2, 2) like ``to_dense()``."""
+    fd = fd_jacobian(lambda t: t.centroid, points, region, density, h)  # (N, 2, N, 2)
+    return fd.transpose(0, 2, 1, 3)
+
+
+def fd_cost_gradient(points, region, density=None, h=None) -> NDArray[np.float64]:
+    """``dH / dz_k`` by central differences, shape (N, 2)."""
+    return fd_jacobian(lambda t: coverage_cost(t), points, region, density, h)
+
+
+def fd_blf_gradient(points, region, density=None, h=None, barrier: Region | None = None):
+    """``dV_i / dz_k`` by central differences, shape (N, N, 2) like ``to_dense()``."""
+    barrier = region if barrier is None else barrier
+    return fd_jacobian(lambda t: blf_values(t, barrier), points, region, density, h)

@@ -1,0 +1,121 @@
+"""Quadrature rules on triangles and segments, built from Gauss rules (no tables).
+
+Triangle rules are Stroud conical products: the reference triangle
+``{(x, y) : x, y >= 0, x + y <= 1}`` is the image of the unit square under
+``(s, t) -> (s, t (1 - s))``, whose Jacobian ``(1 - s)`` is absorbed by a
+Gauss-Jacobi rule in ``s``. With ``n`` points per direction the rule integrates
+every polynomial of total degree ``<= 2 n - 1`` exactly. Refinement splits the
+triangle into ``4 ** refine`` similar triangles and applies the rule on each, so
+the error of a smooth integrand falls like ``h ** (degree + 1)``.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.special import roots_jacobi, roots_legendre
+
+__all__ = ["segment_rule", "triangle_rule"]
+
+
+def _check_rule_args(degree: int, refine: int) -> None:
+    if not (isinstance(degree, int | np.integer) and 0 <= degree <= 60):
+        raise ValueError(f"degree must be an integer in [0, 60]; got {degree!r}")
+    if not (isinstance(refine, int | np.integer) and 0 <= refine <= 6):
+        raise ValueError(f"refine must be an integer in [0, 6]; got {refine!r}")
+
+
+@lru_cache(maxsize=64)
+def segment_rule(degree: int, refine: int = 0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Gauss-Legendre rule on ``[0, 1]`` exact for polynomials of degree ``<= degree``.
+
+    Parameters
+    ----------
+    degree : int
+        Polynomial degree integrated exactly (per sub-interval).
+    refine : int, optional
+        Split ``[0, 1]`` into ``2 ** refine`` equal pieces (composite rule).
+
+    Returns
+    -------
+    t : ndarray, shape (p,)
+        Nodes in ``[0, 1]``.
+    w : ndarray, shape (p,)
+        Weights, summing to 1.
+
+    Examples
+    --------
+    >>> t, w = segment_rule(3)
+    >>> float(np.sum(w * t**3))   # exact: 1/4
+    0.25
+    """
+    _check_rule_args(degree, refine)
+    n = degree // 2 + 1
+    x, wx = roots_legendre(n)
+    t0, w0 = (x + 1) / 2, wx / 2
+    k = 2**refine
+    t = ((np.arange(k)[:, None] + t0[None, :]) / k).ravel()
+    w = np.tile(w0 / k, k)
+    t.setflags(write=False)
+    w.setflags(write=False)
+    return t, w
+
+
+@lru_cache(maxsize=64)
+def triangle_rule(degree: int, refine: int = 0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Rule on the reference triangle, exact for total degree ``<= degree``.
+
+    Parameters
+    ----------
+    degree : int
+        Total polynomial degree integrated exactly (on each sub-triangle).
+    refine : int, optional
+        Number of midpoint subdivisions (``4 ** refine`` sub-triangles).
+
+    Returns
+    -------
+    bary : ndarray, shape (p, 3)
+        Barycentric coordinates ``(l0, l1, l2)`` of the nodes.
+    w : ndarray, shape (p,)
+        Weights, summing to 1 (multiply by the triangle's area).
+
+    Examples
+    --------
+    >>> bary, w = triangle_rule(4)
+    >>> x = bary[:, 1]
+    >>> bool(np.isclose(np.sum(w * x**4), 2 * 24 / 720))   # mean of x^4 = 2 * 4! / 6!
+    True
+    """
+    _check_rule_args(degree, refine)
+    n = degree // 2 + 1
+    xs, ws = roots_jacobi(n, 1.0, 0.0)  # weight (1 - x) on [-1, 1]
+    xt, wt = roots_legendre(n)
+    s, t = (xs + 1) / 2, (xt + 1) / 2
+    # int_T f = int_0^1 int_0^1 f(s, t (1 - s)) (1 - s) dt ds; Jacobi weight absorbs (1 - s).
+    ws, wt = ws / 4, wt / 2
+    S, Tt = np.meshgrid(s, t, indexing="ij")
+    x = S.ravel()
+    y = (Tt * (1 - S)).ravel()
+    w = np.outer(ws, wt).ravel() * 2  # normalise: the reference triangle has area 1/2
+    bary = np.column_stack([1 - x - y, x, y])
+    if refine:
+        sub = _subtriangles(refine)  # (k, 3, 3): barycentric corners of each sub-triangle
+        bary = np.einsum("pj,kjc->kpc", bary, sub).reshape(-1, 3)
+        w = np.tile(w / sub.shape[0], sub.shape[0])
+    bary.setflags(write=False)
+    w.setflags(write=False)
+    return bary, w
+
+
+def _subtriangles(refine: int) -> NDArray[np.float64]:
+    """Barycentric corners of the ``4 ** refine`` midpoint-subdivision triangles."""
+    tris = np.eye(3)[None, :, :]
+    for _ in range(refine):
+        a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+        ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+        tris = np.concatenate(
+            [np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (bc, ca, ab))]
+        )
+    return tris

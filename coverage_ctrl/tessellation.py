@@ -1,0 +1,341 @@
+"""Voronoi tessellation of a convex region, with cell masses, centroids and costs.
+
+Method (vectorised over agents; no Python loop over cells on the hot path):
+
+1. Delaunay-triangulate the agents. For fewer than three agents, or a set Qhull
+   finds degenerate (all collinear), four *guard* points are added on a square of
+   half-side ``10 D`` around the region (``D`` its diameter): a point of the region
+   is within ``D`` of every agent but more than ``D`` from every guard, so guards
+   own nothing inside the region.
+2. Each Delaunay edge between two agents whose two triangles have circumcentres
+   ``P0, P1`` is the Voronoi edge ``[P0, P1]`` (a ray for a convex-hull edge); it
+   is clipped to the region with the Liang-Barsky method. Agents whose clipped edge is longer than
+   ``EDGE_RTOL * D`` are neighbours.
+3. The region's boundary is cut at the clipped edges' end points and each piece is
+   given to the agent nearest its midpoint.
+4. Every cell is the fan of triangles ``(z_i, p, q)`` over its boundary segments
+   ``[p, q]`` (``z_i`` is strictly inside its convex cell). Mass, first and second
+   moments are sums over the fan: exact polygon formulas for :class:`Uniform`,
+   the density's quadrature rule on each fan triangle otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import Delaunay, QhullError, cKDTree
+
+from ._validation import as_points, describe_indices, fmt_point
+from .density import Density, Uniform
+from .errors import AgentError, ZeroMassError
+from .quadrature import triangle_rule
+from .region import Region
+
+__all__ = ["EDGE_RTOL", "Tessellation", "tessellate"]
+
+#: A shared Voronoi edge shorter than ``EDGE_RTOL`` times the region's diameter is
+#: treated as a point contact (e.g. four co-circular agents), not a neighbour pair.
+EDGE_RTOL = 1e-10
+
+_GUARD_SCALE = 10.0
+
+
+@dataclass(frozen=True, eq=False)
+class Tessellation:
+    """The bounded Voronoi partition of a region by a set of agents.
+
+    Attributes
+    ----------
+    points : ndarray, shape (N, 2)
+        The generators (virtual centres) ``z_i``.
+    region : Region
+        The region that is partitioned.
+    density : Density
+        The density used for the cell integrals.
+    mass : ndarray, shape (N,)
+        ``M_i = int_{cell i} phi``.
+    centroid : ndarray, shape (N, 2)
+        ``C_i = (1 / M_i) int_{cell i} q phi``.
+    cost : ndarray, shape (N,)
+        ``H_i = int_{cell i} |q - z_i|^2 phi`` (the terms of eq. 1).
+    neighbors : ndarray of int, shape (E, 2)
+        Pairs ``(i, k)``, ``i < k``, whose cells share an edge of positive length.
+    edges : ndarray, shape (E, 2, 2)
+        The end points of each shared edge.
+    segment_cell, segment : ndarray, shapes (S,) and (S, 2, 2)
+        Every boundary segment of every cell with its owner: the fan the integrals
+        are taken over (shared edges appear once per side).
+    """
+
+    points: NDArray[np.float64]
+    region: Region
+    density: Density
+    mass: NDArray[np.float64]
+    centroid: NDArray[np.float64]
+    cost: NDArray[np.float64]
+    neighbors: NDArray[np.intp]
+    edges: NDArray[np.float64]
+    segment_cell: NDArray[np.intp]
+    segment: NDArray[np.float64]
+
+    @property
+    def n(self) -> int:
+        """Number of agents."""
+        return int(self.points.shape[0])
+
+    @cached_property
+    def cells(self) -> list[NDArray[np.float64]]:
+        """Cell polygons: a list of N vertex arrays, counter-clockwise, not closed."""
+        n = self.n
+        owner = np.repeat(self.segment_cell, 2)
+        pts = self.segment.reshape(-1, 2)
+        rel = pts - self.points[owner]
+        ang = np.arctan2(rel[:, 1], rel[:, 0])
+        order = np.lexsort((ang, owner))
+        owner, pts, ang = owner[order], pts[order], ang[order]
+        # Drop repeats: a vertex is shared by two segments of the same cell.
+        tol = EDGE_RTOL * self.region.diameter
+        step = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        keep = np.concatenate([[True], (step > tol) | (np.diff(owner) != 0)])
+        owner, pts = owner[keep], pts[keep]
+        # The last vertex of a cell may repeat its first (angles wrap around).
+        starts = np.searchsorted(owner, np.arange(n))
+        ends = np.searchsorted(owner, np.arange(n), side="right")
+        wrap = np.linalg.norm(pts[ends - 1] - pts[starts], axis=1) <= tol
+        keep = np.ones(len(pts), dtype=bool)
+        keep[(ends - 1)[wrap & (ends - starts > 1)]] = False
+        owner, pts = owner[keep], pts[keep]
+        return np.split(pts, np.searchsorted(owner, np.arange(1, n)))
+
+    def __repr__(self) -> str:
+        return f"Tessellation(n={self.n}, neighbors={len(self.neighbors)}, region={self.region!r})"
+
+
+def _check_agents(z: NDArray[np.float64], region: Region) -> None:
+    """Agents must be strictly inside the region and pairwise distinct."""
+    if len(z) == 0:
+        raise AgentError("points must hold at least one agent; got shape (0, 2)")
+    slack = region.slack(z).min(axis=1)
+    outside = np.flatnonzero(slack <= 0)
+    if outside.size:
+        i = int(outside[0])
+        raise AgentError(
+            f"points must lie strictly inside the region; agent(s) {describe_indices(outside)} "
+            f"do not (agent {i} at {fmt_point(z[i])} has slack {slack[i]:.6g}, must be > 0)",
+            outside,
+        )
+    # Duplicates are caught by the triangulation (Qhull reports them as coplanar).
+
+
+def _circumcenters(p: NDArray[np.float64], simplices: NDArray[np.intp]) -> NDArray[np.float64]:
+    a = p[simplices[:, 0]]
+    b = p[simplices[:, 1]] - a
+    c = p[simplices[:, 2]] - a
+    d = 2.0 * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0])
+    b2 = (b**2).sum(1)
+    c2 = (c**2).sum(1)
+    ux = (c[:, 1] * b2 - b[:, 1] * c2) / d
+    uy = (b[:, 0] * c2 - c[:, 0] * b2) / d
+    return a + np.column_stack([ux, uy])
+
+
+def _delaunay(z: NDArray[np.float64], region: Region):
+    """Triangulate the agents, adding guard points only where Qhull needs them."""
+    n = len(z)
+    if n >= 3:
+        try:
+            return Delaunay(z), z
+        except QhullError:
+            pass  # collinear or otherwise degenerate: guards make it full-dimensional
+    half = _GUARD_SCALE * region.diameter
+    guards = region.center + half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    pts = np.vstack([z, guards])
+    return Delaunay(pts), pts
+
+
+def _voronoi_edges(z: NDArray[np.float64], region: Region):
+    """Agent pairs and their Voronoi edges clipped to the region.
+
+    Returns ``(pairs (E, 2), ends (E, 2, 2))`` with ``pairs[:, 0] < pairs[:, 1]``,
+    sorted lexicographically.
+    """
+    n = len(z)
+    tri, pts = _delaunay(z, region)
+    if len(tri.coplanar):
+        lost, twin = tri.coplanar[:, 0], tri.coplanar[:, 2]
+        a, b = sorted((int(lost[0]), int(twin[0])))
+        gap = float(np.linalg.norm(pts[a] - pts[b]))
+        where = "both at" if gap == 0 else f"{gap:.3g} apart near"
+        raise AgentError(
+            f"points must be distinct; agents {a} and {b} are {where} "
+            f"{fmt_point(pts[a])}, closer than the triangulation can resolve"
+            + (f" ({len(lost)} such agents in all)" if len(lost) > 1 else ""),
+            np.unique(np.concatenate([lost, twin])),
+        )
+    simp, nbr = tri.simplices, tri.neighbors
+    cc = _circumcenters(pts, simp)
+    t = np.repeat(np.arange(len(simp)), 3)
+    j = np.tile(np.arange(3), len(simp))
+    u = simp[t, (j + 1) % 3]
+    v = simp[t, (j + 2) % 3]
+    other = nbr[t, j]
+    keep = ((other > t) | (other < 0)) & (u < n) & (v < n)
+    u, v, t, j, other = u[keep], v[keep], t[keep], j[keep], other[keep]
+    p0 = cc[t]
+    p1 = cc[np.maximum(other, 0)]
+    hull = other < 0
+    if hull.any():
+        # A convex-hull edge's Voronoi edge is a ray from the circumcentre, away from
+        # the opposite vertex; a segment long enough to leave the region stands for it.
+        w = pts[simp[t[hull], j[hull]]]
+        edge = pts[v[hull]] - pts[u[hull]]
+        out = np.column_stack([edge[:, 1], -edge[:, 0]])
+        flip = np.einsum("ij,ij->i", out, w - pts[u[hull]]) > 0
+        out[flip] *= -1.0
+        out /= np.linalg.norm(out, axis=1, keepdims=True)
+        reach = np.linalg.norm(p0[hull] - region.center, axis=1) + 2.0 * region.diameter
+        p1[hull] = p0[hull] + reach[:, None] * out
+    # Liang-Barsky clipping of [p0, p1] against every half-plane, in (m, E) layout.
+    d = p1 - p0
+    num = region.b[:, None] - region.A @ p0.T
+    den = region.A @ d.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = num / den
+    s_lo = np.maximum(np.where(den < 0, ratio, 0.0).max(axis=0), 0.0)
+    s_hi = np.minimum(np.where(den > 0, ratio, 1.0).min(axis=0), 1.0)
+    parallel_out = ((den == 0) & (num < 0)).any(axis=0)
+    length = (s_hi - s_lo) * np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
+    keep = (length > EDGE_RTOL * region.diameter) & ~parallel_out
+    s_lo, s_hi, p0, d = s_lo[keep], s_hi[keep], p0[keep], d[keep]
+    ends = np.stack([p0 + s_lo[:, None] * d, p0 + s_hi[:, None] * d], axis=1)
+    a, b = u[keep], v[keep]
+    pairs = np.column_stack([np.minimum(a, b), np.maximum(a, b)])
+    order = np.argsort(pairs[:, 0] * n + pairs[:, 1], kind="stable")
+    return pairs[order], ends[order]
+
+
+def _boundary_pieces(z: NDArray[np.float64], region: Region, ends: NDArray[np.float64]):
+    """Cut the region's boundary at the Voronoi edge end points; give each piece an owner.
+
+    Returns ``(owner (P,), pieces (P, 2, 2))``.
+    """
+    verts = region.vertices
+    m = len(verts)
+    start, stop = verts, np.roll(verts, -1, axis=0)
+    tangent = stop - start
+    length = np.linalg.norm(tangent, axis=1)
+    tangent = tangent / length[:, None]
+    normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
+    offset = np.einsum("ij,ij->i", normal, start)
+    cand = ends.reshape(-1, 2)
+    on_edge = np.abs(cand @ normal.T - offset[None, :]) <= EDGE_RTOL * region.diameter  # (2E, m)
+    pt_idx, edge_idx = np.nonzero(on_edge)
+    tau = np.einsum("ij,ij->i", cand[pt_idx] - start[edge_idx], tangent[edge_idx])
+    tau = np.clip(tau, 0.0, length[edge_idx])
+    edge_all = np.concatenate([edge_idx, np.arange(m), np.arange(m)])
+    tau_all = np.concatenate([tau, np.zeros(m), length])
+    order = np.lexsort((tau_all, edge_all))
+    edge_all, tau_all = edge_all[order], tau_all[order]
+    same_edge = edge_all[1:] == edge_all[:-1]
+    e = edge_all[1:][same_edge]
+    a = start[e] + tau_all[:-1][same_edge, None] * tangent[e]
+    b = start[e] + tau_all[1:][same_edge, None] * tangent[e]
+    _, owner = cKDTree(z).query(0.5 * (a + b))
+    return np.asarray(owner, dtype=np.intp), np.stack([a, b], axis=1)
+
+
+def _fan_integrals(z, cell, seg, density: Density, n: int):
+    """Mass, first moment about ``z_i`` and second moment about ``z_i`` of every cell."""
+    zc = z[cell]
+    p = seg[:, 0] - zc
+    q = seg[:, 1] - zc
+    area = 0.5 * np.abs(p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0])
+    if isinstance(density, Uniform):
+        rho = float(density.value)
+        m_t = rho * area
+        s_t = m_t[:, None] * (p + q) / 3.0
+        h_t = m_t * (p[:, 0] * (p[:, 0] + q[:, 0]) + p[:, 1] * (p[:, 1] + q[:, 1])
+                     + q[:, 0] ** 2 + q[:, 1] ** 2) / 6.0
+    else:
+        bary, w = triangle_rule(int(density.degree), int(density.refine))
+        loc = bary[None, :, 1, None] * p[:, None, :] + bary[None, :, 2, None] * q[:, None, :]
+        phi = density((loc + z[cell][:, None, :]).reshape(-1, 2)).reshape(len(p), -1)
+        wphi = area[:, None] * w[None, :] * phi  # (T, P)
+        m_t = wphi.sum(1)
+        s_t = np.einsum("tp,tpc->tc", wphi, loc)
+        h_t = np.einsum("tp,tp->t", wphi, (loc**2).sum(-1))
+    mass = np.bincount(cell, m_t, minlength=n)
+    first = np.column_stack([np.bincount(cell, s_t[:, c], minlength=n) for c in range(2)])
+    second = np.bincount(cell, h_t, minlength=n)
+    return mass, first, second
+
+
+def tessellate(points: ArrayLike, region: Region, density: Density | None = None) -> Tessellation:
+    """Partition ``region`` into the Voronoi cells of ``points``.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2)
+        Agents (virtual centres), strictly inside the region and pairwise distinct.
+    region : Region
+        The convex region.
+    density : Density, optional
+        Weight ``phi``; default :class:`Uniform` (exact polygon integrals).
+
+    Returns
+    -------
+    Tessellation
+
+    Raises
+    ------
+    AgentError
+        An agent is outside the region, on its boundary, duplicated, or not finite
+        (the message names the agents).
+    ZeroMassError
+        A cell has zero mass under the density.
+
+    Examples
+    --------
+    >>> sq = Region.rectangle(0, 0, 2, 1)
+    >>> t = tessellate([(0.5, 0.5), (1.5, 0.5)], sq)
+    >>> t.mass
+    array([1., 1.])
+    >>> t.centroid
+    array([[0.5, 0.5],
+           [1.5, 0.5]])
+    >>> t.neighbors.tolist(), t.edges[0].tolist()
+    ([[0, 1]], [[1.0, 0.0], [1.0, 1.0]])
+    """
+    if not isinstance(region, Region):
+        raise TypeError(f"region must be a Region; got {type(region).__name__}")
+    density = Uniform() if density is None else density
+    if not isinstance(density, Density):
+        raise TypeError(
+            f"density must be callable with attributes degree and refine; got {type(density).__name__}"
+        )
+    z = as_points("points", points, AgentError).copy()  # frozen below; never the caller's array
+    _check_agents(z, region)
+    n = len(z)
+    pairs, ends = _voronoi_edges(z, region)
+    owner, pieces = _boundary_pieces(z, region, ends)
+    cell = np.concatenate([pairs[:, 0], pairs[:, 1], owner])
+    seg = np.concatenate([ends, ends, pieces])
+    mass, first, second = _fan_integrals(z, cell, seg, density, n)
+    bad = np.flatnonzero(~(mass > 0) | ~np.isfinite(mass))
+    if bad.size:
+        raise ZeroMassError(
+            f"the cells of agents {describe_indices(bad)} have zero (or non-finite) mass under "
+            f"the density (mass of agent {int(bad[0])}: {mass[bad[0]]!r}); use a density that is "
+            "positive on the whole region (e.g. GaussianMixture(..., base=1e-6))",
+            bad,
+        )
+    centroid = z + first / mass[:, None]
+    for arr in (z, mass, centroid, second, pairs, ends, cell, seg):
+        arr.setflags(write=False)
+    return Tessellation(
+        points=z, region=region, density=density, mass=mass, centroid=centroid, cost=second,
+        neighbors=pairs, edges=ends, segment_cell=cell, segment=seg,
+    )

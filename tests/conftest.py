@@ -1,0 +1,13 @@
+"""Shared fixtures for the unit tests."""
+
+from __future__ import annotations
+
+import pytest
+from _helpers import REGIONS, make_region
+
+from coverage_ctrl import Region
+
+
+@pytest.fixture(params=sorted(REGIONS))
+def region(request) -> Region:
+    return make_region(request.param)
