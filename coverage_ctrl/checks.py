@@ -1,11 +1,14 @@
 """Finite-difference references for the analytic derivatives.
 
-These are deliberately naive (one re-tessellation per perturbed coordinate, a
-Python loop over agents) so that they share no code with what they check beyond
-:func:`~coverage_ctrl.tessellate` itself. Central differences with step ``h`` have
-truncation error ``O(h^2)`` and rounding error ``O(eps / h)``; the default step
-``h = 1e-5 * diameter`` balances the two at about ``1e-10`` relative for smooth
-configurations.
+These are deliberately naive (re-tessellation per perturbed coordinate, a Python
+loop over agents) so that they share no code with what they check beyond
+:func:`~coverage_ctrl.tessellate` itself. A fourth-order central stencil with step
+``h`` has truncation error ``O((h / l)^4)``, ``l`` the smallest length scale (cell
+size, barrier slack), and rounding error ``O(eps * |f| / (h |f'|))``; the default
+``h = 1e-5 * diameter`` keeps both near ``1e-10`` relative unless a cell or slack is
+below ``1e-3`` of the diameter. Near a change of the Voronoi topology (a neighbour
+edge of length ``< h``) the function is only piecewise smooth and no stencil
+converges: such configurations are skipped by the tests, not hidden.
 """
 
 from __future__ import annotations
@@ -77,24 +80,51 @@ def fd_jacobian(
     region: Region,
     density: Density | None = None,
     h: float | None = None,
+    order: int = 4,
 ) -> NDArray[np.float64]:
     """Central differences of ``fn(tessellate(points))`` with respect to every point.
 
-    Returns an array of shape ``(*fn_shape, N, 2)`` whose ``[..., k, b]`` entry is
-    ``d fn / d z_k^(b)``.
+    Parameters
+    ----------
+    fn : callable
+        Maps a :class:`Tessellation` to an array.
+    points, region, density
+        As for :func:`~coverage_ctrl.tessellate`.
+    h : float, optional
+        Step (length units); default ``FD_RSTEP * region.diameter``.
+    order : {2, 4}
+        Stencil order: truncation error ``O(h^2)`` (``[f(h) - f(-h)] / 2h``) or
+        ``O(h^4)`` (``[8 (f(h) - f(-h)) - (f(2h) - f(-2h))] / 12 h``). The default,
+        4, keeps truncation negligible where cells or slacks are much smaller than
+        the region.
+
+    Returns
+    -------
+    ndarray, shape ``(*fn_shape, N, 2)``
+        ``[..., k, b]`` is ``d fn / d z_k^(b)``.
     """
+    if order not in (2, 4):
+        raise ValueError(f"order must be 2 or 4; got {order!r}")
     z = as_points("points", points)
     h = FD_RSTEP * region.diameter if h is None else float(h)
+    if not (np.isfinite(h) and h > 0):
+        raise ValueError(f"h must be finite and > 0; got {h!r}")
+
+    def at(k: int, b: int, step: float) -> NDArray[np.float64]:
+        zs = z.copy()
+        zs[k, b] += step
+        return np.asarray(fn(tessellate(zs, region, density)), dtype=float)
+
     base = np.asarray(fn(tessellate(z, region, density)))
     out = np.empty((*base.shape, len(z), 2))
     for k in range(len(z)):
         for b in range(2):
-            zp, zm = z.copy(), z.copy()
-            zp[k, b] += h
-            zm[k, b] -= h
-            fp = np.asarray(fn(tessellate(zp, region, density)))
-            fm = np.asarray(fn(tessellate(zm, region, density)))
-            out[..., k, b] = (fp - fm) / (2 * h)
+            d1 = at(k, b, h) - at(k, b, -h)
+            if order == 2:
+                out[..., k, b] = d1 / (2 * h)
+            else:
+                d2 = at(k, b, 2 * h) - at(k, b, -2 * h)
+                out[..., k, b] = (8 * d1 - d2) / (12 * h)
     return out
 
 

@@ -8,9 +8,10 @@ Method (vectorised over agents; no Python loop over cells on the hot path):
    is within ``D`` of every agent but more than ``D`` from every guard, so guards
    own nothing inside the region.
 2. Each Delaunay edge between two agents whose two triangles have circumcentres
-   ``P0, P1`` is the Voronoi edge ``[P0, P1]`` (a ray for a convex-hull edge); it
-   is clipped to the region with the Liang-Barsky method. Agents whose clipped edge is longer than
-   ``EDGE_RTOL * D`` are neighbours.
+   ``P0, P1`` is the Voronoi edge ``[P0, P1]`` (a ray for a convex-hull edge). It is
+   parametrised along the agents' bisector, ``m + s t`` with ``m`` their midpoint,
+   which is exact to rounding, and clipped to the region (Liang-Barsky). Agents
+   whose clipped edge is longer than ``EDGE_RTOL * D`` are neighbours.
 3. The region's boundary is cut at the clipped edges' end points and each piece is
    given to the agent nearest its midpoint.
 4. Every cell is the fan of triangles ``(z_i, p, q)`` over its boundary segments
@@ -131,12 +132,22 @@ def _check_agents(z: NDArray[np.float64], region: Region) -> None:
 
 
 def _circumcenters(p: NDArray[np.float64], simplices: NDArray[np.intp]) -> NDArray[np.float64]:
-    a = p[simplices[:, 0]]
-    b = p[simplices[:, 1]] - a
-    c = p[simplices[:, 2]] - a
+    """Circumcentres, each computed about the vertex opposite its triangle's longest edge.
+
+    The formula's cross product has relative error ``eps / sin(angle at the origin
+    vertex)``; by the law of sines the vertex opposite the longest edge has the
+    largest sine, so a triangle with one very short edge stays accurate.
+    """
+    tri = p[simplices]  # (T, 3, 2)
+    opp = np.stack([tri[:, 1] - tri[:, 2], tri[:, 2] - tri[:, 0], tri[:, 0] - tri[:, 1]], axis=1)
+    first = np.argmax((opp**2).sum(-1), axis=1)
+    rows = np.arange(len(tri))
+    a = tri[rows, first]
+    b = tri[rows, (first + 1) % 3] - a
+    c = tri[rows, (first + 2) % 3] - a
     d = 2.0 * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0])
-    b2 = (b**2).sum(1)
-    c2 = (c**2).sum(1)
+    b2 = b[:, 0] ** 2 + b[:, 1] ** 2
+    c2 = c[:, 0] ** 2 + c[:, 1] ** 2
     ux = (c[:, 1] * b2 - b[:, 1] * c2) / d
     uy = (b[:, 0] * c2 - c[:, 0] * b2) / d
     return a + np.column_stack([ux, uy])
@@ -184,33 +195,35 @@ def _voronoi_edges(z: NDArray[np.float64], region: Region):
     other = nbr[t, j]
     keep = ((other > t) | (other < 0)) & (u < n) & (v < n)
     u, v, t, j, other = u[keep], v[keep], t[keep], j[keep], other[keep]
-    p0 = cc[t]
-    p1 = cc[np.maximum(other, 0)]
+    # Each Voronoi edge lies on its agents' bisector m + s * tdir, which is known to
+    # full precision; the circumcentres only give its extent [s0, s1] along it.
+    zu, zv = pts[u], pts[v]
+    m = 0.5 * (zu + zv)
+    gap = zv - zu
+    tdir = np.column_stack([-gap[:, 1], gap[:, 0]])
+    tdir /= np.sqrt(tdir[:, 0] ** 2 + tdir[:, 1] ** 2)[:, None]
+    s0 = np.einsum("ij,ij->i", cc[t] - m, tdir)
+    s1 = np.einsum("ij,ij->i", cc[np.maximum(other, 0)] - m, tdir)
     hull = other < 0
     if hull.any():
         # A convex-hull edge's Voronoi edge is a ray from the circumcentre, away from
-        # the opposite vertex; a segment long enough to leave the region stands for it.
+        # the opposite vertex w; a ray long enough to leave the region stands for it.
         w = pts[simp[t[hull], j[hull]]]
-        edge = pts[v[hull]] - pts[u[hull]]
-        out = np.column_stack([edge[:, 1], -edge[:, 0]])
-        flip = np.einsum("ij,ij->i", out, w - pts[u[hull]]) > 0
-        out[flip] *= -1.0
-        out /= np.linalg.norm(out, axis=1, keepdims=True)
-        reach = np.linalg.norm(p0[hull] - region.center, axis=1) + 2.0 * region.diameter
-        p1[hull] = p0[hull] + reach[:, None] * out
-    # Liang-Barsky clipping of [p0, p1] against every half-plane, in (m, E) layout.
-    d = p1 - p0
-    num = region.b[:, None] - region.A @ p0.T
-    den = region.A @ d.T
+        away = -np.sign(np.einsum("ij,ij->i", w - m[hull], tdir[hull]))
+        reach = np.abs(s0[hull]) + np.linalg.norm(m[hull] - region.center, axis=1) + 2 * region.diameter
+        s1[hull] = s0[hull] + away * reach
+    s_lo, s_hi = np.minimum(s0, s1), np.maximum(s0, s1)
+    # Clip the parameter interval against every half-plane, in (m, E) layout.
+    num = region.b[:, None] - region.A @ m.T
+    den = region.A @ tdir.T
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = num / den
-    s_lo = np.maximum(np.where(den < 0, ratio, 0.0).max(axis=0), 0.0)
-    s_hi = np.minimum(np.where(den > 0, ratio, 1.0).min(axis=0), 1.0)
+    s_lo = np.maximum(np.where(den < 0, ratio, -np.inf).max(axis=0), s_lo)
+    s_hi = np.minimum(np.where(den > 0, ratio, np.inf).min(axis=0), s_hi)
     parallel_out = ((den == 0) & (num < 0)).any(axis=0)
-    length = (s_hi - s_lo) * np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
-    keep = (length > EDGE_RTOL * region.diameter) & ~parallel_out
-    s_lo, s_hi, p0, d = s_lo[keep], s_hi[keep], p0[keep], d[keep]
-    ends = np.stack([p0 + s_lo[:, None] * d, p0 + s_hi[:, None] * d], axis=1)
+    keep = (s_hi - s_lo > EDGE_RTOL * region.diameter) & ~parallel_out
+    m, tdir, s_lo, s_hi = m[keep], tdir[keep], s_lo[keep], s_hi[keep]
+    ends = np.stack([m + s_lo[:, None] * tdir, m + s_hi[:, None] * tdir], axis=1)
     a, b = u[keep], v[keep]
     pairs = np.column_stack([np.minimum(a, b), np.maximum(a, b)])
     order = np.argsort(pairs[:, 0] * n + pairs[:, 1], kind="stable")

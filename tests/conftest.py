@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import pytest
-from _helpers import REGIONS, make_region
 
 from coverage_ctrl import Region
+
+from _helpers import REGIONS, make_region
 
 
 @pytest.fixture(params=sorted(REGIONS))

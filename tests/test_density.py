@@ -1,3 +1,5 @@
+import itertools
+
 import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
@@ -88,7 +90,7 @@ def test_quadrature_error_falls_with_degree_and_refinement(name):
     by_degree = [err(d, 0) for d in (2, 4, 8, 14, 20)]
     by_refine = [err(4, r) for r in (0, 1, 2, 3, 4)]
     for series in (by_degree, by_refine):
-        assert all(b < a for a, b in zip(series, series[1:], strict=False)), series
+        assert all(b < a for a, b in itertools.pairwise(series)), series
         assert series[-1] < 1e-4 * series[0], series
-    assert all(b < a / 5 for a, b in zip(by_refine, by_refine[1:], strict=False)), by_refine
+    assert all(b < a / 5 for a, b in itertools.pairwise(by_refine)), by_refine
     assert by_refine[-1] < 1e-8

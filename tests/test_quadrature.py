@@ -1,3 +1,4 @@
+import itertools
 from math import factorial
 
 import numpy as np
@@ -48,7 +49,7 @@ def test_refinement_reduces_error_on_a_smooth_integrand():
         b, w = triangle_rule(4, r)
         errs.append(abs(np.sum(w * f(b[:, 1], b[:, 2])) - ref))
     # degree 4 rule: error ~ h^6, so each halving of h divides it by ~64
-    assert all(e1 < e0 / 20 for e0, e1 in zip(errs, errs[1:], strict=False) if e0 > 1e-13)
+    assert all(e1 < e0 / 20 for e0, e1 in itertools.pairwise(errs) if e0 > 1e-13)
 
 
 @pytest.mark.parametrize(("args", "needle"), [((-1,), "degree"), ((3, 9), "refine"), ((2.5,), "degree")])

@@ -1,0 +1,244 @@
+import numpy as np
+import pytest
+import shapely
+
+from coverage_ctrl import AgentError, GaussianMixture, Region, ZeroMassError, tessellate
+
+from _helpers import agents, density_for, exact_cell_moments, make_region
+
+
+def shapely_cells(points: np.ndarray, region: Region) -> list:
+    """Reference cells: shapely's Voronoi polygons clipped to the region."""
+    poly = region.to_shapely()
+    if len(points) == 1:
+        return [poly]
+    vor = shapely.voronoi_polygons(shapely.MultiPoint(points), extend_to=poly, ordered=True)
+    return [shapely.intersection(c, poly) for c in vor.geoms]
+
+
+def assert_matches_shapely(t, region, rtol=1e-9):
+    ref = shapely_cells(t.points, region)
+    scale = region.area
+    for i, (cell, r) in enumerate(zip(t.cells, ref, strict=True)):
+        mine = shapely.Polygon(cell)
+        assert mine.is_valid, i
+        assert shapely.symmetric_difference(mine, r).area <= rtol * scale, i
+        assert t.mass[i] == pytest.approx(r.area, rel=1e-9, abs=1e-12 * scale)
+        assert np.allclose(t.centroid[i], np.asarray(r.centroid.coords[0]),
+                           atol=1e-9 * region.diameter)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 30, 200])
+def test_cells_equal_shapely_and_tile_the_region(region, n):
+    t = tessellate(agents(region, n, seed=n), region)
+    assert_matches_shapely(t, region)
+    assert t.mass.sum() == pytest.approx(region.area, rel=1e-12)
+    # each agent and its centroid lie in its own cell
+    for i, cell in enumerate(t.cells):
+        poly = shapely.Polygon(cell)
+        assert poly.buffer(1e-9 * region.diameter).contains(shapely.Point(t.points[i]))
+        assert poly.buffer(1e-9 * region.diameter).contains(shapely.Point(t.centroid[i]))
+
+
+def test_cells_are_counter_clockwise_without_repeats(region):
+    t = tessellate(agents(region, 25, seed=5), region)
+    for cell in t.cells:
+        x, y = cell[:, 0], cell[:, 1]
+        assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0
+        assert np.all(np.linalg.norm(cell - np.roll(cell, 1, axis=0), axis=1) > 0)
+
+
+def test_neighbors_share_an_edge_on_the_bisector(region):
+    t = tessellate(agents(region, 40, seed=6), region)
+    i, k = t.neighbors.T
+    assert np.all(i < k)
+    assert len(np.unique(t.neighbors, axis=0)) == len(t.neighbors)
+    zi, zk = t.points[i], t.points[k]
+    for end in (t.edges[:, 0], t.edges[:, 1]):  # equidistant from both agents
+        assert np.allclose(np.linalg.norm(end - zi, axis=1), np.linalg.norm(end - zk, axis=1),
+                           rtol=1e-9, atol=1e-12 * region.diameter)
+    assert np.all(np.linalg.norm(t.edges[:, 1] - t.edges[:, 0], axis=1) > 0)
+    # the relation matches shapely's: cells that touch along a segment
+    ref = shapely_cells(t.points, region)
+    pairs = set(map(tuple, t.neighbors.tolist()))
+    for a in range(t.n):
+        for b in range(a + 1, t.n):
+            shared = shapely.intersection(ref[a], ref[b]).length
+            assert ((a, b) in pairs) == (shared > 1e-9 * region.diameter), (a, b, shared)
+
+
+def test_cost_matches_an_independent_quadrature(region):
+    z = agents(region, 9, seed=7)
+    t = tessellate(z, region)
+    # polar moment of each shapely cell about its agent, by a fine triangle-fan Gauss rule
+    from coverage_ctrl import triangle_rule
+
+    bary, w = triangle_rule(4)
+    for i, cell in enumerate(shapely_cells(z, region)):
+        tri = shapely.delaunay_triangles(cell)
+        h = 0.0
+        for g in tri.geoms:
+            a, b, c = np.asarray(g.exterior.coords)[:3]
+            pts = bary @ np.array([a, b, c])
+            h += g.area * np.sum(w * ((pts - z[i]) ** 2).sum(1))
+        assert t.cost[i] == pytest.approx(h, rel=1e-10)
+
+
+# ---- legal but awkward inputs -------------------------------------------------------------
+
+def test_single_agent_owns_the_region(region):
+    t = tessellate(region.center[None], region)
+    assert t.mass[0] == pytest.approx(region.area, rel=1e-13)
+    assert len(t.neighbors) == 0
+    assert shapely.symmetric_difference(shapely.Polygon(t.cells[0]), region.to_shapely()).area < 1e-12
+
+
+def test_two_agents_split_a_square_exactly():
+    sq = Region.rectangle(0, 0, 1, 1)
+    t = tessellate([(0.2, 0.5), (0.6, 0.5)], sq)
+    assert np.allclose(t.mass, [0.4, 0.6])
+    assert np.allclose(t.centroid, [[0.2, 0.5], [0.7, 0.5]])
+    assert t.neighbors.tolist() == [[0, 1]]
+
+
+def test_collinear_agents_give_strips():
+    sq = Region.rectangle(0, 0, 4, 1)
+    z = np.column_stack([np.array([0.5, 1.5, 2.5, 3.5]), np.full(4, 0.5)])
+    t = tessellate(z, sq)
+    assert np.allclose(t.mass, 1.0)
+    assert np.allclose(t.centroid, z)
+    assert t.neighbors.tolist() == [[0, 1], [1, 2], [2, 3]]
+
+
+def test_four_cocircular_agents_have_no_zero_length_neighbour_edge():
+    sq = Region.rectangle(-1, -1, 1, 1)
+    z = 0.5 * np.array([[1, 0], [0, 1], [-1, 0], [0, -1]], dtype=float)
+    t = tessellate(z, sq)
+    assert np.allclose(t.mass, 1.0)
+    # opposite agents meet only at the degenerate vertex (0, 0): not neighbours
+    assert t.neighbors.tolist() == [[0, 1], [0, 3], [1, 2], [2, 3]]
+    assert_matches_shapely(t, sq)
+
+
+def test_agent_a_nanometre_from_the_boundary():
+    region = make_region("pentagon")
+    z = agents(region, 10, seed=8)
+    # push agent 0 to 1e-9 from the first edge
+    z[0] = z[0] + (region.slack(z[:1])[0, 0] - 1e-9) * region.A[0]
+    assert region.slack(z[:1])[0, 0] == pytest.approx(1e-9, abs=1e-10)
+    t = tessellate(z, region)
+    assert np.all(np.isfinite(t.centroid)) and np.all(t.mass > 0)
+    assert_matches_shapely(t, region)
+
+
+def test_two_agents_1e7_apart():
+    region = make_region("rectangle")
+    z = agents(region, 10, seed=9)
+    z[1] = z[0] + [1e-7, 0.0]
+    t = tessellate(z, region)
+    assert np.all(np.isfinite(t.centroid)) and np.all(t.mass > 0)
+    assert [0, 1] in t.neighbors.tolist()
+    assert_matches_shapely(t, region, rtol=1e-8)
+
+
+def _awkward_cases():
+    rect, pent = make_region("rectangle"), make_region("pentagon")
+    near_bnd = agents(pent, 10, seed=8)
+    near_bnd[0] = near_bnd[0] + (pent.slack(near_bnd[:1])[0, 0] - 1e-9) * pent.A[0]
+    close = agents(rect, 10, seed=9)
+    close[1] = close[0] + [1e-7, 0.0]
+    close_diag = agents(rect, 10, seed=19)
+    close_diag[3] = close_diag[2] + [7e-8, -7e-8]
+    sq = Region.rectangle(-1, -1, 1, 1)
+    return {
+        "nanometre_from_boundary": (near_bnd, pent),
+        "1e-7_apart": (close, rect),
+        "1e-7_apart_diagonal": (close_diag, rect),
+        "cocircular": (0.5 * np.array([[1.0, 0], [0, 1], [-1, 0], [0, -1]]), sq),
+        "collinear": (np.column_stack([np.linspace(-0.9, 0.9, 5), np.full(5, 0.3)]), sq),
+        "two": (np.array([[0.1, 0.2], [0.3, -0.5]]), sq),
+    }
+
+
+@pytest.mark.parametrize("case", sorted(_awkward_cases()))
+def test_awkward_inputs_match_exact_rational_cells(case):
+    z, region = _awkward_cases()[case]
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert t.mass[i] == pytest.approx(area, rel=1e-12), i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-12 * region.diameter, i
+
+
+def test_region_far_from_the_origin_keeps_precision():
+    base = np.array([1e4, -2e4])
+    region = Region.from_vertices(np.array([(0, 0), (3, 0), (3, 2), (0, 2)]) + base)
+    z = agents(Region.rectangle(0, 0, 3, 2), 12, seed=10) + base
+    t = tessellate(z, region)
+    ref = tessellate(z - base, Region.rectangle(0, 0, 3, 2))
+    assert np.allclose(t.mass, ref.mass, rtol=1e-9)
+    assert np.allclose(t.centroid - base, ref.centroid, atol=1e-9)
+
+
+def test_results_are_deterministic_and_inputs_untouched(region):
+    z = agents(region, 50, seed=11)
+    z_copy = z.copy()
+    a, b = tessellate(z, region), tessellate(z, region)
+    assert np.array_equal(a.centroid, b.centroid) and np.array_equal(a.neighbors, b.neighbors)
+    assert np.array_equal(z, z_copy) and z.flags.writeable
+
+
+# ---- bad inputs --------------------------------------------------------------------------
+
+def test_agent_outside_is_named():
+    sq = Region.rectangle(0, 0, 1, 1)
+    with pytest.raises(AgentError, match=r"agent\(s\) 2 .*agent 2 at \(1\.5, 0\.5\)") as err:
+        tessellate([(0.2, 0.2), (0.5, 0.5), (1.5, 0.5)], sq)
+    assert err.value.agents == (2,)
+
+
+def test_agent_on_the_boundary_is_rejected():
+    with pytest.raises(AgentError, match="strictly inside"):
+        tessellate([(0.0, 0.5), (0.5, 0.5)], Region.rectangle(0, 0, 1, 1))
+
+
+@pytest.mark.parametrize("gap", [0.0, 1e-15])
+def test_duplicate_agents_are_named(gap):
+    sq = Region.rectangle(0, 0, 1, 1)
+    z = [(0.2, 0.2), (0.5, 0.5), (0.7, 0.2), (0.5 + gap, 0.5)]
+    with pytest.raises(AgentError, match="agents 1 and 3") as err:
+        tessellate(z, sq)
+    assert set(err.value.agents) == {1, 3}
+
+
+def test_nan_agent_is_named():
+    with pytest.raises(AgentError, match=r"rows 1 hold NaN"):
+        tessellate([(0.2, 0.2), (np.nan, 0.5)], Region.rectangle(0, 0, 1, 1))
+
+
+def test_bad_shapes_and_types():
+    sq = Region.rectangle(0, 0, 1, 1)
+    with pytest.raises(AgentError, match="shape"):
+        tessellate(np.zeros((3, 3)), sq)
+    with pytest.raises(AgentError, match="at least one"):
+        tessellate(np.zeros((0, 2)), sq)
+    with pytest.raises(TypeError, match="Region"):
+        tessellate([(0.5, 0.5)], sq.vertices)
+    with pytest.raises(TypeError, match="density"):
+        tessellate([(0.5, 0.5)], sq, density=3.0)
+
+
+def test_zero_mass_cell_is_an_error_naming_the_agent():
+    sq = Region.rectangle(0, 0, 100, 100)
+    tiny = GaussianMixture([[1.0, 1.0]], [np.eye(2) * 0.5], [1.0], base=0.0, degree=4)
+    with pytest.raises(ZeroMassError, match="agents 1 ") as err:
+        tessellate([(1.0, 1.0), (99.0, 99.0)], sq, tiny)
+    assert err.value.agents == (1,)
+
+
+def test_gaussian_mixture_cells_tile_the_density_mass(region):
+    d = density_for("gmm", region)
+    z = agents(region, 15, seed=12)
+    t = tessellate(z, region, d)
+    whole = tessellate(region.center[None], region, d)
+    assert t.mass.sum() == pytest.approx(whole.mass[0], rel=1e-9)
