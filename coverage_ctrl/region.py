@@ -174,6 +174,21 @@ class Region:
         return float(np.sqrt((d**2).sum(-1).max()))
 
     @cached_property
+    def edge_frames(self) -> tuple[NDArray[np.float64], ...]:
+        """Per edge ``j`` (from ``vertices[j]`` to ``vertices[j + 1]``): start, unit
+        tangent, length, unit outward normal and offset, shapes (p, 2), (p, 2), (p,),
+        (p, 2), (p,)."""
+        start = self.vertices
+        tangent = np.roll(start, -1, axis=0) - start
+        length = np.linalg.norm(tangent, axis=1)
+        tangent = tangent / length[:, None]
+        normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
+        frames = (start, tangent, length, normal, np.einsum("ij,ij->i", normal, start))
+        for arr in frames:
+            arr.setflags(write=False)
+        return frames
+
+    @cached_property
     def center(self) -> NDArray[np.float64]:
         """Mean of the corners: a point strictly inside, used as a reference."""
         return self.vertices.mean(axis=0)
@@ -283,11 +298,15 @@ def random_points(
     for _ in range(max_tries):
         cand = rng.uniform(lo, hi, size=(max(4 * (n - len(out)), 16), 2))
         cand = cand[np.all(region.slack(cand) > margin, axis=1)]
+        if min_separation == 0:
+            out = np.vstack([out, cand[: n - len(out)]])
+            if len(out) == n:
+                return out
+            continue
         for p in cand:  # sequential acceptance keeps the separation exact
             if len(out) == n:
                 break
-            if min_separation == 0 or len(out) == 0 or \
-                    np.min(np.linalg.norm(out - p, axis=1)) >= min_separation:
+            if len(out) == 0 or np.min(np.linalg.norm(out - p, axis=1)) >= min_separation:
                 out = np.vstack([out, p])
         if len(out) == n:
             return out

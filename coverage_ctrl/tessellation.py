@@ -235,14 +235,8 @@ def _boundary_pieces(z: NDArray[np.float64], region: Region, ends: NDArray[np.fl
 
     Returns ``(owner (P,), pieces (P, 2, 2))``.
     """
-    verts = region.vertices
-    m = len(verts)
-    start, stop = verts, np.roll(verts, -1, axis=0)
-    tangent = stop - start
-    length = np.linalg.norm(tangent, axis=1)
-    tangent = tangent / length[:, None]
-    normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
-    offset = np.einsum("ij,ij->i", normal, start)
+    start, tangent, length, normal, offset = region.edge_frames
+    m = len(start)
     cand = ends.reshape(-1, 2)
     on_edge = np.abs(cand @ normal.T - offset[None, :]) <= EDGE_RTOL * region.diameter  # (2E, m)
     pt_idx, edge_idx = np.nonzero(on_edge)
@@ -256,7 +250,11 @@ def _boundary_pieces(z: NDArray[np.float64], region: Region, ends: NDArray[np.fl
     e = edge_all[1:][same_edge]
     a = start[e] + tau_all[:-1][same_edge, None] * tangent[e]
     b = start[e] + tau_all[1:][same_edge, None] * tangent[e]
-    _, owner = cKDTree(z).query(0.5 * (a + b))
+    mid = 0.5 * (a + b)
+    if len(z) * len(mid) <= 4096:  # brute force beats building a tree for a few agents
+        owner = np.argmin(((mid[:, None, :] - z[None, :, :]) ** 2).sum(-1), axis=1)
+    else:
+        owner = cKDTree(z).query(mid)[1]
     return np.asarray(owner, dtype=np.intp), np.stack([a, b], axis=1)
 
 
@@ -325,7 +323,7 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
     if not isinstance(region, Region):
         raise TypeError(f"region must be a Region; got {type(region).__name__}")
     density = Uniform() if density is None else density
-    if not isinstance(density, Density):
+    if not (callable(density) and hasattr(density, "degree") and hasattr(density, "refine")):
         raise TypeError(
             f"density must be callable with attributes degree and refine; got {type(density).__name__}"
         )

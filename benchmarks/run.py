@@ -1,0 +1,89 @@
+"""Run the speed suites and write reports/bench/ (``python benchmarks/run.py [--quick]``).
+
+Outputs (each written atomically):
+
+* ``reports/bench/speed.json``: pytest-benchmark's raw JSON;
+* ``reports/bench/speed.csv``: one row per case, region, density and N with
+  min/median/mean seconds and ``ratio_to_delaunay`` (min over min, same run);
+* ``reports/bench/speed.png``: log-log time against N, with the Delaunay reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from coverage_ctrl._atomic import write_csv, write_figure, write_text
+
+HERE = Path(__file__).resolve().parent
+REFERENCES = ("delaunay", "shapely")
+
+
+def run_suite(quick: bool, extra: list[str]) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        raw = Path(tmp) / "raw.json"
+        cmd = [sys.executable, "-m", "pytest", str(HERE / "test_speed.py"), "-q", "-p", "no:cacheprovider",
+               f"--benchmark-json={raw}", "--benchmark-min-rounds=5", "--benchmark-max-time=0.5",
+               "-o", "addopts=", *(["--quick"] if quick else []), *extra]
+        subprocess.run(cmd, check=True, cwd=HERE.parent)
+        return json.loads(raw.read_text())
+
+
+def speed_table(raw: dict) -> pd.DataFrame:
+    rows = []
+    for b in raw["benchmarks"]:
+        info, st = b["extra_info"], b["stats"]
+        rows.append({**{k: info[k] for k in ("case", "region", "density", "n")},
+                     "min_s": st["min"], "median_s": st["median"], "mean_s": st["mean"],
+                     "rounds": st["rounds"]})
+    df = pd.DataFrame(rows)
+    ref = df[df.case == "delaunay"].set_index(["region", "n"])["min_s"]
+    df["ratio_to_delaunay"] = [r.min_s / ref.get((r.region, r.n), float("nan")) for r in df.itertuples()]
+    return df.sort_values(["region", "density", "case", "n"]).reset_index(drop=True)
+
+
+def speed_figure(df: pd.DataFrame):
+    regions = sorted(df.region.unique())
+    fig, axes = plt.subplots(1, len(regions), figsize=(5.5 * len(regions), 4.2), squeeze=False)
+    for ax, region in zip(axes[0], regions, strict=True):
+        sub = df[df.region == region]
+        for (case, density), g in sub.groupby(["case", "density"]):
+            style = "--" if case in REFERENCES else "-"
+            label = case if density == "uniform" else f"{case} ({density})"
+            ax.loglog(g.n, g.min_s, style, marker="o", label=label)
+        ax.set(title=f"{region}", xlabel="agents N", ylabel="time per call [s] (min of rounds)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("coverage-ctrl speed; dashed = references measured in the same run")
+    return fig
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="reduced grid (N <= 1000)")
+    ap.add_argument("--out", type=Path, default=HERE.parent / "reports" / "bench", help="output folder")
+    args, extra = ap.parse_known_args(argv)
+    raw = run_suite(args.quick, extra)
+    df = speed_table(raw)
+    write_text(args.out / "speed.json", json.dumps(raw, indent=1))
+    write_csv(args.out / "speed.csv", df)
+    write_figure(args.out / "speed.png", speed_figure(df))
+    pipe = df[df.case.str.startswith("tessellate+")][["region", "n", "ratio_to_delaunay"]]
+    print("\ngradient pipeline / Delaunay (min times, same run):")
+    print(pipe.to_string(index=False))
+    print(f"\nwrote {args.out}/speed.csv, speed.json, speed.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
