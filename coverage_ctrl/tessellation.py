@@ -65,7 +65,9 @@ class Tessellation:
     neighbors : ndarray of int, shape (E, 2)
         Pairs ``(i, k)``, ``i < k``, whose cells share an edge of positive length.
     edges : ndarray, shape (E, 2, 2)
-        The end points of each shared edge.
+        The end points of each shared edge, ordered so that agent
+        ``neighbors[e, 0]`` lies on its left (the edge runs counter-clockwise
+        around that agent's cell), whatever order Qhull returned.
     segment_cell, segment : ndarray, shapes (S,) and (S, 2, 2)
         Every boundary segment of every cell with its owner: the fan the integrals
         are taken over (shared edges appear once per side).
@@ -197,6 +199,7 @@ def _voronoi_edges(z: NDArray[np.float64], region: Region):
     u, v, t, j, other = u[keep], v[keep], t[keep], j[keep], other[keep]
     # Each Voronoi edge lies on its agents' bisector m + s * tdir, which is known to
     # full precision; the circumcentres only give its extent [s0, s1] along it.
+    u, v = np.minimum(u, v), np.maximum(u, v)  # canonical: agent u = i < k = v on the left
     zu, zv = pts[u], pts[v]
     m = 0.5 * (zu + zv)
     gap = zv - zu
@@ -224,8 +227,7 @@ def _voronoi_edges(z: NDArray[np.float64], region: Region):
     keep = (s_hi - s_lo > EDGE_RTOL * region.diameter) & ~parallel_out
     m, tdir, s_lo, s_hi = m[keep], tdir[keep], s_lo[keep], s_hi[keep]
     ends = np.stack([m + s_lo[:, None] * tdir, m + s_hi[:, None] * tdir], axis=1)
-    a, b = u[keep], v[keep]
-    pairs = np.column_stack([np.minimum(a, b), np.maximum(a, b)])
+    pairs = np.column_stack([u[keep], v[keep]])
     order = np.argsort(pairs[:, 0] * n + pairs[:, 1], kind="stable")
     return pairs[order], ends[order]
 

@@ -58,6 +58,9 @@ def test_neighbors_share_an_edge_on_the_bisector(region):
         assert np.allclose(np.linalg.norm(end - zi, axis=1), np.linalg.norm(end - zk, axis=1),
                            rtol=1e-9, atol=1e-12 * region.diameter)
     assert np.all(np.linalg.norm(t.edges[:, 1] - t.edges[:, 0], axis=1) > 0)
+    # canonical orientation: agent i on the left of each edge (CCW around cell i)
+    d, w = t.edges[:, 1] - t.edges[:, 0], zi - t.edges[:, 0]
+    assert np.all(d[:, 0] * w[:, 1] - d[:, 1] * w[:, 0] > 0)
     # the relation matches shapely's: cells that touch along a segment
     ref = shapely_cells(t.points, region)
     pairs = set(map(tuple, t.neighbors.tolist()))
