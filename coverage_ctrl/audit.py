@@ -1,0 +1,275 @@
+"""Audit of robot-experiment logs in the authors' format.
+
+Format: frames separated by a line starting with ``Logging``; in a frame, one line
+per robot::
+
+    AgentID, Timestamp [ms], CoordX [mm], CoordY [mm], Theta [rad], VirtualMassX [mm],
+    VirtualMassY [mm], CVTX [mm], CVTY [mm], W, Vk
+
+Robots may come in any order. :func:`read_robot_log` never fails on bad content: a
+line that does not parse, a frame that repeats a robot or lacks one, are counted and
+reported. :func:`audit_log` recomputes every complete frame's Voronoi centroids and
+BLF values from the logged virtual centres and checks the input and state
+constraints. :func:`write_robot_log` writes a simulation in the same format (for
+tests and for comparing with real logs).
+"""
+
+from __future__ import annotations
+
+import os
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._atomic import atomic_path
+from .blf import blf_values
+from .density import Density, Uniform
+from .region import Region
+from .simulation import SimulationResult
+from .tessellation import tessellate
+
+__all__ = ["OMEGA_UNITS", "AuditReport", "RobotLog", "audit_log", "read_robot_log", "write_robot_log"]
+
+COLUMNS = ("agent_id", "t_ms", "x", "y", "theta", "z_x", "z_y", "c_x", "c_y", "w", "vk")
+#: Factors from a log's turn-rate unit to rad/s.
+OMEGA_UNITS = {"rad/s": 1.0, "deg/s": np.pi / 180.0}
+
+
+@dataclass(frozen=True, eq=False)
+class RobotLog:
+    """A parsed log.
+
+    Attributes
+    ----------
+    rows : pandas.DataFrame
+        One row per parsed robot line, columns ``frame`` and :data:`COLUMNS`.
+    n_frames : int
+        Frames found (``Logging`` separators, plus a leading frame if data precedes one).
+    complete : tuple of int
+        Frames holding every robot exactly once.
+    problems : dict
+        Counts: ``malformed_lines``, ``incomplete_frames``, ``duplicate_agent_frames``,
+        ``empty_frames``.
+    agents : tuple of int
+        Robot IDs seen, sorted.
+    examples : tuple of str
+        A few of the offending lines or frames, for the report.
+    """
+
+    rows: Any
+    n_frames: int
+    complete: tuple[int, ...]
+    problems: dict[str, int]
+    agents: tuple[int, ...]
+    examples: tuple[str, ...] = field(default=())
+
+
+def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) -> RobotLog:
+    """Parse a robot log; never raises on malformed content.
+
+    Parameters
+    ----------
+    path : path-like
+    n_agents : int, optional
+        Robots per complete frame; default: the number of distinct IDs in the log.
+    """
+    import pandas as pd
+
+    problems = Counter(malformed_lines=0, incomplete_frames=0, duplicate_agent_frames=0, empty_frames=0)
+    examples: list[str] = []
+    records: list[tuple] = []
+    frame, seen_separator = 0, False
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for lineno, raw in enumerate(fh, 1):
+            line = raw.strip()
+            if not line:
+                continue
+            if line.startswith("Logging"):
+                if seen_separator or records:
+                    frame += 1
+                seen_separator = True
+                continue
+            parts = [p.strip() for p in line.split(",")]
+            try:
+                if len(parts) != len(COLUMNS):
+                    raise ValueError(f"{len(parts)} fields, expected {len(COLUMNS)}")
+                vals = [float(p) for p in parts]
+                if not all(np.isfinite(vals)):
+                    raise ValueError("non-finite value")
+            except ValueError as exc:
+                problems["malformed_lines"] += 1
+                if len(examples) < 5:
+                    examples.append(f"line {lineno}: {exc}: {line[:80]!r}")
+                continue
+            records.append((frame, int(vals[0]), *vals[1:]))
+    rows = pd.DataFrame.from_records(records, columns=("frame", *COLUMNS))
+    n_frames = frame + 1 if (records or seen_separator) else 0
+    agents = tuple(sorted(rows.agent_id.unique().tolist())) if len(rows) else ()
+    n_agents = len(agents) if n_agents is None else n_agents
+    complete = []
+    counts = rows.groupby("frame").agent_id.agg(["size", "nunique"]) if len(rows) else None
+    for f in range(n_frames):
+        if counts is None or f not in counts.index:
+            problems["empty_frames"] += 1
+            continue
+        size, uniq = counts.loc[f]
+        if size != uniq:
+            problems["duplicate_agent_frames"] += 1
+            if len(examples) < 5:
+                examples.append(f"frame {f}: a robot appears more than once")
+        elif uniq < n_agents:
+            problems["incomplete_frames"] += 1
+            if len(examples) < 5:
+                examples.append(f"frame {f}: {uniq} of {n_agents} robots")
+        else:
+            complete.append(f)
+    return RobotLog(rows=rows, n_frames=n_frames, complete=tuple(complete), problems=dict(problems),
+                    agents=agents, examples=tuple(examples))
+
+
+@dataclass(frozen=True, eq=False)
+class AuditReport:
+    """Result of :func:`audit_log`.
+
+    Attributes
+    ----------
+    summary : pandas.DataFrame
+        One row per robot: ``agent, frames, centroid_err_median, centroid_err_max,
+        V_err_median, V_err_max, u_max, u_max_rad_s, w_max_rad_s, input_ok, min_slack,
+        state_ok`` (lengths in the log's units, ``u_max`` in the log's turn-rate unit).
+    frames : pandas.DataFrame
+        Per audited frame and robot: time, recomputed and logged centroid and ``V_k``,
+        their differences, the slack and the input in rad/s.
+    log : RobotLog
+    unusable_frames : int
+        Complete frames that could not be tessellated (a centre outside, duplicates).
+    omega_unit : str
+    """
+
+    summary: Any
+    frames: Any
+    log: RobotLog
+    unusable_frames: int
+    omega_unit: str
+
+    def v_rises(self) -> dict[str, float]:
+        """How often and how much the recomputed ``V = sum_k V_k`` rose between audited frames.
+
+        The paper claims ``V' <= 0`` (eq. 14); a real, sampled system need not comply.
+        Returns ``transitions``, ``rises`` (count), ``max_rise``, ``total_rise`` and
+        ``V_first``, ``V_last`` (length units of the log).
+        """
+        V = self.frames.groupby("frame").V_k.sum().to_numpy()
+        d = np.diff(V)
+        rises = d[d > 0]
+        return {"transitions": float(d.size), "rises": float(rises.size),
+                "max_rise": float(rises.max()) if rises.size else 0.0,
+                "total_rise": float(rises.sum()), "V_first": float(V[0]) if V.size else float("nan"),
+                "V_last": float(V[-1]) if V.size else float("nan")}
+
+    @property
+    def ok(self) -> bool:
+        """Every robot kept the input bound and the state constraint."""
+        if not len(self.summary):
+            return False
+        return bool(self.summary.input_ok.all() and self.summary.state_ok.all())
+
+
+def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max: float,
+              density: Density | None = None, progress: bool = False) -> AuditReport:
+    """Recompute centroids and ``V_k`` of every complete frame; check the constraints.
+
+    Parameters
+    ----------
+    log : RobotLog
+    region : Region
+        The experiment's region, in the log's length unit.
+    omega_unit : {"rad/s", "deg/s"}
+        Unit of the log's ``W`` column.
+    w_max : float
+        Turn-rate bound in rad/s.
+    density : Density, optional
+    progress : bool
+    """
+    import pandas as pd
+
+    from ._progress import Progress
+
+    if omega_unit not in OMEGA_UNITS:
+        raise ValueError(f"omega_unit must be one of {sorted(OMEGA_UNITS)}; got {omega_unit!r}")
+    if not (np.isfinite(w_max) and w_max > 0):
+        raise ValueError(f"w_max must be finite and > 0 (rad/s); got {w_max!r}")
+    density = Uniform() if density is None else density
+    to_rad = OMEGA_UNITS[omega_unit]
+    rows = log.rows[log.rows.frame.isin(log.complete)].sort_values(["frame", "agent_id"])
+    out, unusable = [], 0
+    groups = rows.groupby("frame", sort=True)
+    with Progress(len(log.complete), label="audit", enabled=progress) as bar:
+        for done, (_, fr) in enumerate(groups, 1):
+            z = fr[["z_x", "z_y"]].to_numpy()
+            slack = region.slack(z).min(axis=1)
+            try:
+                tess = tessellate(z, region, density)
+                c = tess.centroid
+                vk = blf_values(tess, region)
+            except ValueError:
+                unusable += 1
+                c = np.full_like(z, np.nan)
+                vk = np.full(len(z), np.nan)
+            logged_c = fr[["c_x", "c_y"]].to_numpy()
+            out.append(pd.DataFrame({
+                "frame": fr.frame.to_numpy(), "agent": fr.agent_id.to_numpy(), "t_ms": fr.t_ms.to_numpy(),
+                "c_x": c[:, 0], "c_y": c[:, 1], "c_x_logged": logged_c[:, 0], "c_y_logged": logged_c[:, 1],
+                "centroid_err": np.hypot(*(c - logged_c).T),
+                "V_k": vk, "V_k_logged": fr.vk.to_numpy(), "V_err": np.abs(vk - fr.vk.to_numpy()),
+                "slack": slack, "u_rad_s": fr.w.to_numpy() * to_rad, "u_logged": fr.w.to_numpy(),
+            }))
+            bar.update(done)
+    frames = pd.concat(out, ignore_index=True) if out else pd.DataFrame(
+        columns=["frame", "agent", "t_ms", "centroid_err", "V_err", "slack", "u_rad_s", "u_logged"])
+    summary = frames.groupby("agent").agg(
+        frames=("frame", "size"),
+        centroid_err_median=("centroid_err", "median"), centroid_err_max=("centroid_err", "max"),
+        V_err_median=("V_err", "median"), V_err_max=("V_err", "max"),
+        u_max=("u_logged", lambda s: float(np.abs(s).max())),
+        u_max_rad_s=("u_rad_s", lambda s: float(np.abs(s).max())),
+        min_slack=("slack", "min"),
+    ).reset_index()
+    summary["w_max_rad_s"] = w_max
+    summary["input_ok"] = summary.u_max_rad_s <= w_max
+    summary["state_ok"] = summary.min_slack > 0
+    cols = ["agent", "frames", "centroid_err_median", "centroid_err_max", "V_err_median", "V_err_max",
+            "u_max", "u_max_rad_s", "w_max_rad_s", "input_ok", "min_slack", "state_ok"]
+    return AuditReport(summary=summary[cols], frames=frames, log=log, unusable_frames=unusable,
+                       omega_unit=omega_unit)
+
+
+def write_robot_log(res: SimulationResult, path: str | os.PathLike[str], *, omega_unit: str = "deg/s",
+                    first_id: int = 20001, t0_ms: int = 1_642_944_466_862) -> Path:
+    """Write a simulation in the robot-log format (atomically).
+
+    Each recorded sample becomes a frame; ``W`` is the input held from that sample,
+    in ``omega_unit``; ``CVTX/Y`` the centroids and ``Vk`` the BLF terms. Rows use 6
+    decimals (the real logs use 2).
+    """
+    if omega_unit not in OMEGA_UNITS:
+        raise ValueError(f"omega_unit must be one of {sorted(OMEGA_UNITS)}; got {omega_unit!r}")
+    if res.u.ndim != 2:
+        raise ValueError("write_robot_log needs a unicycle run (turn-rate inputs)")
+    T = int(np.sum(np.isfinite(res.centroid[:, 0, 0])))
+    lines = []
+    scale = 1.0 / OMEGA_UNITS[omega_unit]
+    for i in range(T):
+        lines.append("Logging ")
+        t_ms = t0_ms + round(res.t[i] * 1000)
+        for k in range(res.n):
+            x, y, th = res.pose[i, k]
+            vals = (x, y, th, *res.z[i, k], *res.centroid[i, k], res.u[i, k] * scale, res.V_k[i, k])
+            lines.append(f"{first_id + k}, {t_ms}, " + ", ".join(f"{v:.6f}" for v in vals))
+        lines.append("")
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return Path(path)

@@ -1,0 +1,172 @@
+"""The ``coverage-ctrl`` command line.
+
+Commands:
+
+* ``coverage-ctrl reproduce paper [--out DIR]``: the paper's Figures 1-4 from a real run;
+* ``coverage-ctrl audit LOG --region X0,Y0,X1,Y1 --omega-unit deg/s --w-max 1.6 --out DIR``.
+
+Every command has ``--help``; long runs draw a progress bar on stderr
+(``--no-progress`` turns it off).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["main"]
+
+
+def _region_arg(text: str):
+    """``X0,Y0,X1,Y1`` (a rectangle) or a file of ``x,y`` vertex lines (CSV, '#' comments)."""
+    from .region import Region
+
+    path = Path(text)
+    if path.is_file():
+        try:
+            pts = np.loadtxt(path, delimiter=",", comments="#", ndmin=2)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"cannot read vertices from {text!r}: {exc}") from exc
+        try:
+            return Region.from_vertices(pts)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"vertices in {text!r}: {exc}") from exc
+    try:
+        x0, y0, x1, y1 = (float(p) for p in text.split(","))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"--region must be X0,Y0,X1,Y1 (four numbers) or a vertices file; got {text!r}"
+        ) from exc
+    try:
+        return Region.rectangle(x0, y0, x1, y1)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from exc
+
+
+def _positive(text: str) -> float:
+    try:
+        val = float(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
+    if not (np.isfinite(val) and val > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return val
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .controllers import BLFController
+    from .reporting import write_paper_figures
+    from .scenarios import paper
+    from .simulation import simulate
+
+    scenario = paper()
+    res = simulate(scenario, BLFController(), dt=args.dt, duration=args.duration,
+                   record_every=args.record_every, progress=args.progress)
+    files = write_paper_figures(res, args.out)
+    err = np.linalg.norm(res.z[-1] - res.centroid[-1], axis=1)
+    print(f"{res.status}")
+    print(f"V: {res.V[0]:.6g} -> {res.V[-1]:.6g}; max |u| = {np.nanmax(np.abs(res.u)):.6g} rad/s "
+          f"(w_max = {scenario.w_max.max():g}); min slack = {np.nanmin(res.min_slack):.6g}; "
+          f"final |z - C| = {', '.join(f'{e:.3g}' for e in err)}")
+    for f in files:
+        print(f"wrote {f}")
+    return 0 if res.ok else 1
+
+
+def _cmd_audit(args: argparse.Namespace) -> int:
+    from ._atomic import write_csv, write_figure
+    from .audit import audit_log, read_robot_log
+    from .reporting import audit_blf_figure, audit_centroid_error_figure
+
+    log = read_robot_log(args.log)
+    if not log.complete:
+        print(f"no complete frame in {args.log}: {log.n_frames} frames, problems {log.problems}",
+              file=sys.stderr)
+        return 2
+    report = audit_log(log, args.region, omega_unit=args.omega_unit, w_max=args.w_max,
+                       progress=args.progress)
+    out = Path(args.out)
+    write_csv(out / "summary.csv", report.summary)
+    write_csv(out / "frames.csv", report.frames)
+    import matplotlib.pyplot as plt
+
+    for stem, make in (("V", audit_blf_figure), ("centroid_error", audit_centroid_error_figure)):
+        fig, _ = make(report)
+        write_figure(out / f"{stem}.png", fig)
+        plt.close(fig)
+    p = log.problems
+    print(f"{args.log}: {log.n_frames} frames, {len(log.complete)} complete and audited "
+          f"({report.unusable_frames} of them not tessellable); "
+          f"skipped: {p['incomplete_frames']} incomplete, "
+          f"{p['duplicate_agent_frames']} with a repeated robot, {p['empty_frames']} empty; "
+          f"{p['malformed_lines']} malformed lines")
+    for ex in log.examples:
+        print(f"  e.g. {ex}")
+    print(f"W read as {args.omega_unit}; w_max = {args.w_max:g} rad/s")
+    with np.printoptions(precision=4):
+        print(report.summary.to_string(index=False))
+    r = report.v_rises()
+    print(f"V: {r['V_first']:.6g} -> {r['V_last']:.6g}; it rose in {int(r['rises'])} of "
+          f"{int(r['transitions'])} frame transitions (largest rise {r['max_rise']:.4g}, total "
+          f"{r['total_rise']:.4g}): eq. (14) claims it never rises")
+    verdict = "PASS" if report.ok else "FAIL"
+    print(f"{verdict}: input bound {'kept' if report.summary.input_ok.all() else 'VIOLATED'}, "
+          f"state constraint {'kept' if report.summary.state_ok.all() else 'VIOLATED'}")
+    print(f"wrote {out}/summary.csv, frames.csv, V.png, centroid_error.png")
+    return 0 if report.ok else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="coverage-ctrl",
+        description="Verify and benchmark constrained coverage controllers for unicycle swarms.",
+    )
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    rp = sub.add_parser("reproduce", help="regenerate the paper's Figures 1-4 from a real run",
+                        description="Simulate the paper scenario with the BLF controller and write "
+                                    "fig1_blf, fig2_cvt, fig3_trajectories, fig4_inputs (PNG + CSV).")
+    rp.add_argument("target", choices=["paper"], help="what to reproduce")
+    rp.add_argument("--out", type=Path, default=Path("reports/paper"),
+                    help="output folder (default: %(default)s)")
+    rp.add_argument("--dt", type=_positive, default=None,
+                    help="sampling period in s (default: the scenario's, 0.05)")
+    rp.add_argument("--duration", type=_positive, default=None, help="horizon in s (default: 400)")
+    rp.add_argument("--record-every", type=int, default=1, help="record every K steps (default: 1)")
+    rp.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    rp.set_defaults(func=_cmd_reproduce)
+
+    au = sub.add_parser("audit", help="audit a robot-experiment log",
+                        description="Recompute each frame's centroids and V_k from the logged virtual "
+                                    "centres; check the input bound and the state constraint.")
+    au.add_argument("log", type=Path, help="log file in the authors' format")
+    au.add_argument("--region", type=_region_arg, required=True,
+                    help="X0,Y0,X1,Y1 for a rectangle, or a file of 'x,y' vertex lines")
+    au.add_argument("--omega-unit", choices=["rad/s", "deg/s"], default="rad/s",
+                    help="unit of the log's W column (default: %(default)s)")
+    au.add_argument("--w-max", type=_positive, required=True, help="turn-rate bound in rad/s")
+    au.add_argument("--out", type=Path, default=Path("reports/audit"),
+                    help="output folder (default: %(default)s)")
+    au.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    au.set_defaults(func=_cmd_audit)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``coverage-ctrl``; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    if args.command == "audit" and not args.log.is_file():
+        print(f"coverage-ctrl audit: LOG {str(args.log)!r} is not a file", file=sys.stderr)
+        return 2
+    if getattr(args, "record_every", 1) < 1:
+        print(f"coverage-ctrl: --record-every must be >= 1; got {args.record_every}", file=sys.stderr)
+        return 2
+    return int(args.func(args))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
