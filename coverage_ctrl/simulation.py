@@ -8,13 +8,17 @@ Besides the states it records, at every sample,
 
 * ``V_dot = sum_k <g_k, z_k'>``: the continuous-time derivative of the BLF under the
   input actually applied (eq. 14 claims it is ``<= 0``);
-* ``V_tol``: the accumulated sampling allowance. Over a held step ``V`` changes by
-  ``V_dot dt + R`` with ``|R| <= (dt^2 / 2) sup |V''|`` and
-  ``|V''| <= sum_k |z_k'| (|g_k'| + |g_k| |u_k|)`` (``|z_k''| = |z_k'| |u_k|`` for a
-  unicycle, 0 for an integrator). ``V_tol(t_n)`` sums that estimate, with ``g_k'``
-  from successive samples, over the steps before ``t_n``. It is ``O(t dt)``: the
-  tolerance by which a sampled controller whose ``V_dot <= 0`` may let ``V(t)`` exceed
-  ``V(0)``.
+* ``V_tol``: the accumulated sampling allowance. Over a step held from ``t_i``,
+  ``V(t_i + dt) - V(t_i) = V_dot(t_i) dt + R_i`` with
+  ``R_i = int_0^dt sum_k <g_k(s) - g_k(0), z_k'(s)> + <g_k(0), z_k'(s) - z_k'(0)> ds``.
+  ``|z_k'|`` is constant over the step and ``z_k'`` turns at rate ``u_k`` (a unicycle;
+  it is constant for an integrator), so the second term is at most
+  ``|g_k| |z_k'| |u_k| dt^2 / 2``; while ``g_k`` varies monotonically over the step the
+  first is at most ``|z_k'| |g_k(t_i + dt) - g_k(t_i)| dt``. ``V_tol(t_n)`` sums
+  ``dt sum_k |z_k'| (|Delta g_k| + |g_k| |u_k| dt / 2)`` over the steps before
+  ``t_n``: the tolerance by which a sampled controller with ``V_dot <= 0`` may let
+  ``V(t)`` exceed ``V(0)``. It is ``O(dt)`` over a fixed trajectory, with a constant
+  that grows with the Hessian of ``V`` (as agents approach each other or a wall).
 """
 
 from __future__ import annotations
@@ -88,7 +92,7 @@ class Scenario:
     >>> s = Scenario(Region.rectangle(0, 0, 10, 10), [[5, 3, 0], [2, 6, 1.0]], v=1.0,
     ...              omega0=[0.5, -0.5], w_max=1.0)
     >>> s.n, s.z0.round(3).tolist()
-    (2, [[5.0, 5.0], [0.317, 4.919]])
+    (2, [[5.0, 5.0], [3.683, 4.919]])
     """
 
     region: Region
@@ -299,7 +303,8 @@ def simulate(
     dt : float, optional
         Sampling period (s); default ``scenario.dt``.
     duration : float, optional
-        Horizon (s), rounded to a whole number of steps; default ``scenario.duration``.
+        Horizon (s), rounded to the nearest whole number of steps (halves up); default
+        ``scenario.duration``.
     record_every : int, optional
         Record every this many steps (the last step is always recorded).
     progress : bool, optional
@@ -339,7 +344,7 @@ def simulate(
 
     n, region, density = scenario.n, scenario.region, scenario.density
     v, omega0, w_max = scenario.v, scenario.omega0, scenario.w_max
-    n_steps = max(1, round(duration / dt))
+    n_steps = max(1, int(np.floor(duration / dt + 0.5)))  # nearest whole step, halves up
     rec_steps = sorted(set(range(0, n_steps + 1, record_every)) | {n_steps})
     T = len(rec_steps)
     u_shape = (n,) if agent == "unicycle" else (n, 2)
@@ -373,10 +378,10 @@ def simulate(
             obs = Observation(t=t, pose=pose, z=z, v=v, omega0=omega0, w_max=w_max, region=region, tess=tess)
             g = obs.g
             if g_prev is not None:  # allowance for the step just taken (see module docstring)
-                gdot = (g - g_prev) / dt
-                v_tol += 0.5 * dt**2 * float(np.sum(
+                v_tol += dt * float(np.sum(
                     np.linalg.norm(zdot_prev, axis=1)
-                    * (np.linalg.norm(gdot, axis=1) + np.linalg.norm(g_prev, axis=1) * np.abs(u_prev))))
+                    * (np.linalg.norm(g - g_prev, axis=1)
+                       + 0.5 * dt * np.linalg.norm(g_prev, axis=1) * np.abs(u_prev))))
             u, problem = _check_inputs(controller.inputs(obs), agent, n)
             if agent == "unicycle" and u is not None:
                 zdot = v[:, None] * obs.heading * (1.0 - u / omega0)[:, None]

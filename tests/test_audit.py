@@ -1,0 +1,86 @@
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coverage_ctrl import BLFController, Region, scenarios, simulate
+from coverage_ctrl.audit import audit_log, read_robot_log, write_robot_log
+
+REAL_LOG = Path(os.environ.get("COVERAGE_CTRL_SHARED", Path(__file__).resolve().parents[2] / "shared")) \
+    / "data" / "robot-log-1.log"
+LAB_REGION = Region.rectangle(20, 20, 4000, 2800)
+
+
+@pytest.fixture(scope="module")
+def lab_run():
+    return simulate(scenarios.lab(1), BLFController(switching="sigmoid", eps=2.0), duration=8.0)
+
+
+def test_audit_of_a_simulated_log_recovers_the_simulation(tmp_path, lab_run):
+    path = write_robot_log(lab_run, tmp_path / "sim.log", omega_unit="deg/s")
+    log = read_robot_log(path)
+    assert log.n_frames == len(lab_run.t) and len(log.complete) == log.n_frames
+    assert log.problems == {"malformed_lines": 0, "incomplete_frames": 0, "duplicate_agent_frames": 0,
+                            "empty_frames": 0}
+    rep = audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6)
+    s = rep.summary
+    assert s.agent.tolist() == list(range(20001, 20007)) and (s.frames == len(lab_run.t)).all()
+    # logged with 6 decimals: recomputed centroids and V_k agree to rounding
+    assert s.centroid_err_max.max() < 1e-5
+    assert s.V_err_max.max() < 1e-4
+    assert np.allclose(s.u_max_rad_s, np.abs(lab_run.u).max(axis=0), atol=1e-7)
+    slack = LAB_REGION.slack(lab_run.z.reshape(-1, 2)).min(axis=1).reshape(lab_run.z.shape[:2]).min(axis=0)
+    assert np.allclose(s.min_slack, slack, atol=1e-5)
+    assert rep.ok and s.input_ok.all() and s.state_ok.all()
+
+
+def test_malformed_and_incomplete_frames_are_counted_not_fatal(tmp_path, lab_run):
+    path = write_robot_log(lab_run, tmp_path / "sim.log")
+    lines = path.read_text().splitlines()
+    frame_starts = [i for i, line in enumerate(lines) if line.startswith("Logging")]
+    # frame 2: drop a robot; frame 4: garble a line; frame 6: repeat a robot; shuffle frame 8
+    lines[frame_starts[4] + 3] = "20003, 12, not-a-number"
+    lines[frame_starts[6] + 2] = lines[frame_starts[6] + 1]
+    f8 = frame_starts[8]
+    lines[f8 + 1:f8 + 7] = lines[f8 + 1:f8 + 7][::-1]
+    del lines[frame_starts[2] + 5]
+    lines.append("garbage at the end")
+    bad = tmp_path / "bad.log"
+    bad.write_text("\n".join(lines))
+    log = read_robot_log(bad)
+    assert log.problems["malformed_lines"] == 2
+    assert log.problems["incomplete_frames"] == 2  # frame 2 and the garbled frame 4
+    assert log.problems["duplicate_agent_frames"] == 1
+    assert 8 in log.complete and 2 not in log.complete
+    rep = audit_log(log, LAB_REGION, omega_unit="rad/s", w_max=1.6)
+    assert rep.summary.frames.iloc[0] == log.n_frames - 3
+    assert rep.summary.centroid_err_max.max() < 1e-5  # the shuffled frame is fine too
+    assert any("not-a-number" in e for e in log.examples)
+
+
+def test_wrong_unit_flags_the_input_bound(tmp_path, lab_run):
+    log = read_robot_log(write_robot_log(lab_run, tmp_path / "sim.log", omega_unit="deg/s"))
+    rep = audit_log(log, LAB_REGION, omega_unit="rad/s", w_max=1.6)  # deg/s read as rad/s
+    assert not rep.summary.input_ok.all() and not rep.ok
+
+
+def test_audit_arguments_are_checked(tmp_path, lab_run):
+    log = read_robot_log(write_robot_log(lab_run, tmp_path / "sim.log"))
+    with pytest.raises(ValueError, match="omega_unit"):
+        audit_log(log, LAB_REGION, omega_unit="rpm", w_max=1.6)
+    with pytest.raises(ValueError, match="w_max"):
+        audit_log(log, LAB_REGION, w_max=-1.0)
+
+
+@pytest.mark.skipif(not REAL_LOG.is_file(), reason=f"real robot log not present at {REAL_LOG}")
+def test_real_robot_log_centroids_match_within_2mm():
+    log = read_robot_log(REAL_LOG)
+    assert len(log.complete) > 800
+    rep = audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6)
+    # measured: per-robot medians 0.28 - 0.74 mm, overall median 0.44 mm
+    assert rep.frames.centroid_err.median() < 2.0
+    assert (rep.summary.centroid_err_median < 2.0).all()
+    assert rep.summary.input_ok.all() and rep.summary.state_ok.all()
+    # the robots' V does rise between frames, against eq. (14)
+    assert rep.v_rises()["rises"] > 0

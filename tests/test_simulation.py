@@ -1,0 +1,232 @@
+"""The simulator, scenarios and the reference controller's claims on real runs (issue 3).
+
+V tolerance. Under zero-order hold, V(t_{i+1}) - V(t_i) = V_dot(t_i) dt + R_i, and
+``SimulationResult.V_tol`` accumulates the allowance
+dt sum_k |z_k'| (|Delta g_k| + |g_k| |u_k| dt / 2) >= |R_i| derived in
+:mod:`coverage_ctrl.simulation`. So with V_dot <= 0 at every sample, W = V - V_tol must
+never increase, and V(t) <= V(0) + V_tol(t). The tests assert both, and that the
+allowance really covers every step's remainder (measured: at most 0.88 of it).
+Sign switching does let V rise at single steps (37% of the paper run's steps), so the
+tolerance is needed.
+"""
+
+import numpy as np
+import pytest
+
+from coverage_ctrl import (
+    AgentError,
+    BLFController,
+    Controller,
+    LloydIntegrator,
+    NaiveClip,
+    Region,
+    Scenario,
+    UnsaturatedUnicycle,
+    scenarios,
+    simulate,
+)
+
+
+def step_displacement(s: Scenario, dt: float) -> float:
+    """Largest virtual-centre move in one sign-switched step: dt gamma v / |w0|."""
+    return float(np.max(dt * (s.w_max - np.abs(s.omega0)) * s.v / np.abs(s.omega0)))
+
+
+def assert_blf_claims(res, final_factor: float):
+    s = res.scenario
+    assert res.status.code == "completed", res.status
+    # state constraint: strictly inside at every sample
+    assert np.all(res.min_slack > 0)
+    # input constraint
+    assert np.all(np.abs(res.u) <= s.w_max * (1 + 1e-12))
+    # eq. (14) at the samples, under the applied input
+    assert np.all(res.V_dot <= 1e-12 * res.V[0])
+    # V never exceeds V(0) beyond the derived allowance, and W = V - V_tol never rises
+    assert np.all(res.V <= res.V[0] + res.V_tol + 1e-12 * res.V[0])
+    assert np.max(np.diff(res.V - res.V_tol)) <= 1e-12 * res.V[0]
+    if res.record_every == 1:  # the allowance covers every step's second-order remainder
+        remainder = np.diff(res.V) - res.V_dot[:-1] * res.dt
+        assert np.all(remainder <= np.diff(res.V_tol) + 1e-12 * res.V[0])
+    # convergence: |z_k - C_k| ends within a few chattering steps
+    err = np.linalg.norm(res.z[-1] - res.centroid[-1], axis=1)
+    assert err.max() <= final_factor * step_displacement(s, res.dt), err
+    assert res.V[-1] < 1e-3 * res.V[0]
+
+
+def test_paper_scenario_meets_every_claim():
+    res = simulate(scenarios.paper(), BLFController())
+    # measured: final |z - C| = 0.92, 1.07, 1.08 with one step of 0.75; V 3114 -> 0.038
+    assert_blf_claims(res, final_factor=3.0)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_sim6_meets_every_claim(seed):
+    res = simulate(scenarios.sim6(seed), BLFController(), duration=150.0, record_every=5)
+    # measured: final max |z - C| = 0.60, 1.31, 0.50 with one step of 0.6
+    assert_blf_claims(res, final_factor=4.0)
+
+
+@pytest.mark.parametrize("scenario", [scenarios.sim6(0), scenarios.lab(0)], ids=["sim6", "lab"])
+def test_sigmoid_switching_keeps_both_constraints(scenario):
+    res = simulate(scenario, BLFController(switching="sigmoid", eps=2.0), duration=40.0)
+    assert res.ok
+    assert np.all(np.abs(res.u) <= scenario.w_max)
+    assert np.all(res.min_slack > 0)
+    assert np.all(res.V_dot <= 0)
+    assert res.V[-1] < res.V[0]
+
+
+@pytest.mark.parametrize("dt", [0.025, 0.0125])
+def test_sampling_allowance_covers_every_step_at_finer_dt(dt):
+    res = simulate(scenarios.paper(), BLFController(), dt=dt, duration=30.0)
+    remainder = np.diff(res.V) - res.V_dot[:-1] * dt
+    assert np.all(remainder <= np.diff(res.V_tol))
+    assert np.any(np.diff(res.V) > 0)  # sampled sign switching does raise V at some steps
+    assert np.all(res.V <= res.V[0] + res.V_tol)
+
+
+def test_naive_clip_respects_the_bound_and_unsaturated_does_not():
+    s = scenarios.paper()
+    clip = simulate(s, NaiveClip(0.003), dt=0.05, duration=60.0)
+    raw = simulate(s, UnsaturatedUnicycle(0.003), dt=0.05, duration=60.0)
+    applied = clip.u[np.isfinite(clip.u)]
+    assert applied.size and np.all(np.abs(applied) <= 0.5)
+    assert np.nanmax(np.abs(raw.u)) > 0.5
+
+
+def test_naive_clipping_can_leave_the_region_where_the_blf_controller_does_not():
+    # The comparison the harness exists for: same scenario, same input bound.
+    s = scenarios.paper()
+    clip = simulate(s, NaiveClip(0.01), dt=0.05, duration=60.0)
+    blf = simulate(s, BLFController(), dt=0.05, duration=60.0)
+    assert clip.status.code == "left_region", clip.status  # measured: agent leaves at t ~ 11.5 s
+    assert clip.min_slack[-1] < 0
+    assert blf.ok and np.all(blf.min_slack > 0)
+
+
+def test_lloyd_descends_h_and_stays_inside():
+    s = scenarios.sim6(0)
+    res = simulate(s, LloydIntegrator(1.0), dt=0.05, duration=20.0)
+    assert res.ok and res.agent == "integrator" and res.u.shape[1:] == (6, 2)
+    assert np.all(np.diff(res.H) <= 1e-9 * res.H[0])
+    assert np.all(res.min_slack > 0)
+    assert np.linalg.norm(res.z[-1] - res.centroid[-1], axis=1).max() < 1.0
+
+
+def test_same_inputs_give_identical_results():
+    a = simulate(scenarios.sim6(3), BLFController(), duration=5.0)
+    b = simulate(scenarios.sim6(3), BLFController(), duration=5.0)
+    for name in ("t", "pose", "z", "centroid", "u", "V", "H", "V_tol"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert not np.array_equal(scenarios.sim6(3).pose0, scenarios.sim6(4).pose0)
+
+
+def test_leaving_the_region_stops_the_run_with_a_status():
+    class Straight(Controller):
+        name = "straight"
+
+        def inputs(self, obs):
+            return np.zeros(len(obs.z))  # u = 0: the centre runs in a straight line
+
+    s = Scenario(Region.rectangle(0, 0, 10, 10), [[5.0, 4.0, 0.0], [2.0, 2.0, np.pi / 2]],
+                 v=1.0, omega0=1.0, w_max=2.0)
+    res = simulate(s, Straight(), dt=0.1, duration=30.0)
+    assert res.status.code == "left_region" and not res.ok
+    assert res.status.agent == 0  # heading east from z = (5, 5): leaves first through x = 10
+    assert res.status.time == pytest.approx(5.1, abs=1e-9)
+    assert "agent 0" in res.status.message
+    assert res.min_slack[-1] < 0 and np.all(res.min_slack[:-1] > 0)
+    assert np.isnan(res.V[-1]) and np.all(np.isfinite(res.V[:-1]))
+    assert len(res.t) == 52
+
+
+def test_a_controller_returning_nan_stops_the_run():
+    class Broken(Controller):
+        def inputs(self, obs):
+            u = obs.omega0.copy()
+            if obs.t > 1.0:
+                u[1] = np.nan
+            return u
+
+    res = simulate(scenarios.paper(), Broken(), dt=0.5, duration=10.0)
+    assert res.status.code == "invalid_input" and "agent(s) 1" in res.status.message
+    assert res.t[-1] == pytest.approx(1.5)
+
+
+def test_wrong_input_shape_is_reported():
+    class Wrong(Controller):
+        def inputs(self, obs):
+            return np.zeros((len(obs.z), 2))
+
+    res = simulate(scenarios.paper(), Wrong(), dt=0.5, duration=2.0)
+    assert res.status.code == "invalid_input" and "shape" in res.status.message
+
+
+def test_record_every_keeps_the_last_step_and_frame_is_tidy():
+    res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=1.05, record_every=4)  # 11 steps
+    assert res.t.tolist() == pytest.approx([0.0, 0.4, 0.8, 1.1])
+    df = res.to_frame()
+    assert len(df) == 4 * 3
+    assert {"t", "agent", "x", "y", "theta", "z_x", "z_y", "c_x", "c_y", "u", "V_k", "V", "H"} <= set(df)
+
+
+def test_progress_bar_goes_to_stderr(capsys):
+    simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0, progress=True)
+    err = capsys.readouterr().err
+    assert "paper/blf" in err and "100%" in err
+
+
+@pytest.mark.parametrize(
+    ("kw", "needle"),
+    [({"dt": 0.0}, "dt"), ({"dt": np.nan}, "dt"), ({"duration": -1.0}, "duration"),
+     ({"record_every": 0}, "record_every")],
+)
+def test_simulate_bad_arguments(kw, needle):
+    with pytest.raises(ValueError, match=needle):
+        simulate(scenarios.paper(), BLFController(), **({"dt": 0.1, "duration": 1.0} | kw))
+
+
+def test_simulate_rejects_non_controllers_and_unsafe_gamma():
+    with pytest.raises(TypeError, match="inputs"):
+        simulate(scenarios.paper(), object(), dt=0.1, duration=1.0)
+    with pytest.raises(ValueError, match=r"eq\. 16"):
+        simulate(scenarios.paper(), BLFController(gamma=0.4), dt=0.1, duration=1.0)
+
+
+def _scn(**kw):
+    base = dict(region=Region.rectangle(0, 0, 10, 10), pose0=[[5, 3, 0.0], [2, 6, 1.0]], v=1.0,
+                omega0=0.5, w_max=1.0)
+    return Scenario(**(base | kw))
+
+
+@pytest.mark.parametrize(
+    ("kw", "needle"),
+    [({"v": [1.0, 0.0]}, "v must be > 0; agent 1"), ({"omega0": [0.5, 0.0]}, "omega0 must be != 0; agent 1"),
+     ({"omega0": [0.5, -1.0]}, r"\|omega0\| must be < w_max.*agent 1"), ({"w_max": np.inf}, "finite"),
+     ({"v": [1.0, 2.0, 3.0]}, "one per agent"), ({"pose0": [[1, 2]]}, "shape"),
+     ({"pose0": [[5, 3, np.nan]]}, "finite"), ({"dt": 0.0}, "dt"),
+     ({"pose0": [[5, 3, 0.0], [9.9, 6, -np.pi / 2]]}, r"agent\(s\) 1.*slack")],
+)
+def test_scenario_validation_names_the_agent(kw, needle):
+    with pytest.raises(ValueError, match=needle):
+        _scn(**kw)
+
+
+def test_initial_centre_outside_is_an_agent_error():
+    with pytest.raises(AgentError) as err:
+        _scn(pose0=[[5, 3, 0.0], [9.9, 6, -np.pi / 2]])  # z = (11.9, 6): outside
+    assert err.value.agents == (1,)
+
+
+def test_named_scenarios_follow_the_authors_parameters():
+    lab, sim, sw = scenarios.lab(), scenarios.sim6(), scenarios.swarm()
+    assert lab.n == 6 and np.allclose(lab.v, 160) and np.allclose(lab.omega0, 0.8) and np.allclose(lab.w_max, 1.6)
+    assert lab.region.area == pytest.approx(3980 * 2780)
+    assert sim.n == 6 and np.allclose(sim.v, 40) and np.allclose(sim.w_max, 2.0) and sim.dt == 0.01
+    assert sw.n == 100 and np.allclose(sw.v, 10) and np.allclose(sw.omega0, 2.0)
+    p = scenarios.paper()
+    assert p.n == 3 and len(set(p.v.tolist())) == 3 and np.allclose(p.w_max, 0.5)
+    assert np.allclose(p.region.vertices, [(0, 0), (300, 0), (800, 300), (300, 600), (0, 300)])
+    r = scenarios.random_scenario(Region.rectangle(0, 0, 5, 5), 5, seed=2, v=(1, 2), omega0=(0.2, 0.4),
+                                  signs="random")
+    assert np.all((r.v >= 1) & (r.v <= 2)) and np.all(np.abs(r.omega0) <= 0.4)
