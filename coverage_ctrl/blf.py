@@ -18,8 +18,6 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from ._validation import describe_indices
-from .errors import AgentError
 from .jacobian import BlockJacobian, centroid_jacobian
 from .region import Region
 from .tessellation import Tessellation
@@ -49,19 +47,6 @@ def coverage_cost_gradient(tess: Tessellation) -> NDArray[np.float64]:
     return 2.0 * tess.mass[:, None] * (tess.points - tess.centroid)
 
 
-def _barrier(points: NDArray[np.float64], region: Region):
-    s = region.slack(points)
-    bad = np.flatnonzero(s.min(axis=1) <= 0)
-    if bad.size:
-        i = int(bad[0])
-        raise AgentError(
-            f"the BLF is defined only strictly inside the region; agent(s) {describe_indices(bad)} "
-            f"are not (agent {i} has slack {s[i].min():.6g}, must be > 0)",
-            bad,
-        )
-    return s
-
-
 def blf_values(tess: Tessellation, region: Region | None = None) -> NDArray[np.float64]:
     """The BLF terms ``V_k = sum_j |z_k - C_k|^2 / (2 (b_j - <z_k, a_j>))`` (eq. 10), shape (N,).
 
@@ -79,7 +64,7 @@ def blf_values(tess: Tessellation, region: Region | None = None) -> NDArray[np.f
     array([0.])
     """
     region = tess.region if region is None else region
-    s = _barrier(tess.points, region)
+    s = region.require_inside(tess.points, "for the BLF, agents")
     e = tess.points - tess.centroid
     return 0.5 * (e**2).sum(1) * (1.0 / s).sum(1)
 
@@ -127,7 +112,7 @@ def blf_gradient(
         raise ValueError(f"variant must be 'corrected' or 'printed'; got {variant!r}")
     region = tess.region if region is None else region
     jac = centroid_jacobian(tess) if jacobian is None else jacobian
-    s = _barrier(tess.points, region)
+    s = region.require_inside(tess.points, "for the BLF, agents")
     n = tess.n
     e = tess.points - tess.centroid
     beta = (1.0 / s).sum(1)

@@ -8,8 +8,8 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import as_points, check_finite, fmt_point
-from .errors import RegionError
+from ._validation import as_points, check_finite, describe_indices, fmt_point
+from .errors import AgentError, RegionError
 
 __all__ = ["Region", "random_points"]
 
@@ -200,6 +200,27 @@ class Region:
         """
         q = as_points("points", points)
         return self.b[None, :] - q @ self.A.T
+
+    def require_inside(self, points: ArrayLike, what: str = "points") -> NDArray[np.float64]:
+        """Return :meth:`slack` of ``points``, raising unless every point is strictly inside.
+
+        Raises
+        ------
+        AgentError
+            Naming the offending agents, the first one's position and its slack.
+        """
+        q = as_points(what, points, AgentError)
+        s = self.slack(q)
+        worst = s.min(axis=1)
+        bad = np.flatnonzero(worst <= 0)
+        if bad.size:
+            i = int(bad[0])
+            raise AgentError(
+                f"{what} must lie strictly inside the region; agent(s) {describe_indices(bad)} do not "
+                f"(agent {i} at {fmt_point(q[i])} has slack {worst[i]:.6g}, must be > 0)",
+                bad,
+            )
+        return s
 
     def contains(self, points: ArrayLike) -> NDArray[np.bool_]:
         """Whether each point lies strictly inside, shape (n,)."""

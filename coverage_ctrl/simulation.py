@@ -35,7 +35,6 @@ from .blf import blf_values
 from .controllers import Observation
 from .density import Density, Uniform
 from .dynamics import integrator_step, unicycle_step, virtual_centers
-from .errors import AgentError
 from .region import Region
 from .tessellation import tessellate
 
@@ -137,17 +136,7 @@ class Scenario:
         object.__setattr__(self, "v", v)
         object.__setattr__(self, "omega0", omega0)
         object.__setattr__(self, "w_max", w_max)
-        z0 = self.z0
-        slack = self.region.slack(z0).min(axis=1)
-        bad = np.flatnonzero(slack <= 0)
-        if bad.size:
-            k = int(bad[0])
-            raise AgentError(
-                f"every initial virtual centre must be strictly inside the region; agent(s) "
-                f"{describe_indices(bad)} are not (agent {k}: z0={fmt_point(z0[k])}, slack {slack[k]:.6g}, "
-                "must be > 0)",
-                bad,
-            )
+        self.region.require_inside(self.z0, "initial virtual centres")
 
     @property
     def n(self) -> int:

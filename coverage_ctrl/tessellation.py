@@ -121,15 +121,7 @@ def _check_agents(z: NDArray[np.float64], region: Region) -> None:
     """Agents must be strictly inside the region and pairwise distinct."""
     if len(z) == 0:
         raise AgentError("points must hold at least one agent; got shape (0, 2)")
-    slack = region.slack(z).min(axis=1)
-    outside = np.flatnonzero(slack <= 0)
-    if outside.size:
-        i = int(outside[0])
-        raise AgentError(
-            f"points must lie strictly inside the region; agent(s) {describe_indices(outside)} "
-            f"do not (agent {i} at {fmt_point(z[i])} has slack {slack[i]:.6g}, must be > 0)",
-            outside,
-        )
+    region.require_inside(z, "points")
     # Duplicates are caught by the triangulation (Qhull reports them as coplanar).
 
 

@@ -135,7 +135,7 @@ def test_blf_needs_agents_strictly_inside_the_barrier_region():
 
     t = tessellate([(0.5, 0.5), (1.5, 0.5)], Region.rectangle(0, 0, 2, 1))
     smaller = Region.rectangle(0, 0, 1, 1)
-    with pytest.raises(AgentError, match="agent 1 has slack"):
+    with pytest.raises(AgentError, match=r"for the BLF, agents must lie strictly inside.*agent 1 at \(1\.5, 0\.5\) has slack"):
         blf_values(t, smaller)
     with pytest.raises(ValueError, match="variant"):
         blf_gradient(t, variant="typo")

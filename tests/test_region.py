@@ -114,3 +114,15 @@ def test_random_points_are_inside_seeded_and_separated():
 def test_random_points_bad_arguments(kw, needle):
     with pytest.raises(ValueError, match=needle):
         random_points(Region.rectangle(0, 0, 1, 1), seed=0, max_tries=20, **kw)
+
+
+def test_require_inside_returns_slack_or_names_the_agent():
+    from coverage_ctrl import AgentError
+
+    r = Region.rectangle(0, 0, 2, 1)
+    s = r.require_inside([(0.5, 0.5), (1.5, 0.25)])
+    assert np.allclose(s, r.slack([(0.5, 0.5), (1.5, 0.25)]))
+    with pytest.raises(AgentError, match=r"centres must lie strictly inside the region; agent\(s\) 1 do not "
+                                         r"\(agent 1 at \(2, 0\.5\) has slack 0") as err:
+        r.require_inside([(0.5, 0.5), (2.0, 0.5)], "centres")
+    assert err.value.agents == (1,)
