@@ -16,6 +16,15 @@ def tests(session: nox.Session) -> None:
 
 
 @nox.session
+def verify(session: nox.Session) -> None:
+    """The CI gate: unit tests, properties (ci profile), mutants, scenario suite; writes reports/verify/."""
+    session.install("-e", ".[dev]")
+    env = {"HYPOTHESIS_PROFILE": "ci"}
+    session.run("pytest", "-q", "-p", "no:cacheprovider", *session.posargs, env=env)
+    session.run("coverage-ctrl", "verify", "--profile", "ci", "--out", "reports/verify", env=env)
+
+
+@nox.session
 def lint(session: nox.Session) -> None:
     """ruff over the whole tree."""
     session.install("ruff")

@@ -58,18 +58,23 @@ class FDComparison:
     fd: float
 
 
-def compare(analytic: ArrayLike, fd: ArrayLike) -> FDComparison:
+def compare(analytic: ArrayLike, fd: ArrayLike, floor: float = 0.0) -> FDComparison:
     """Relative error of ``analytic`` against ``fd`` and where it is worst.
+
+    The error is ``max |analytic - fd| / max(max |fd|, floor)``: ``floor`` is the quantity's
+    natural scale, for derivatives that are (nearly) zero everywhere.
 
     >>> compare([1.0, 2.0], [1.0, 2.002]).error   # doctest: +ELLIPSIS
     0.000999...
+    >>> compare([0.0], [1e-9], floor=1.0).error
+    1e-09
     """
     a, f = np.asarray(analytic, dtype=float), np.asarray(fd, dtype=float)
     if a.shape != f.shape:
         raise ValueError(f"analytic and fd must have the same shape; got {a.shape} and {f.shape}")
     diff = np.abs(a - f)
     worst = np.unravel_index(int(np.argmax(diff)), diff.shape) if diff.size else ()
-    scale = float(np.abs(f).max()) if f.size else 0.0
+    scale = max(float(np.abs(f).max()) if f.size else 0.0, floor)
     err = float(diff.max() / scale) if scale > 0 else float(diff.max(initial=0.0))
     return FDComparison(err, tuple(int(i) for i in worst), float(a[worst]), float(f[worst]))
 
@@ -81,6 +86,7 @@ def fd_jacobian(
     density: Density | None = None,
     h: float | None = None,
     order: int = 4,
+    tessellate_fn: Callable[..., Tessellation] = tessellate,
 ) -> NDArray[np.float64]:
     """Central differences of ``fn(tessellate(points))`` with respect to every point.
 
@@ -97,6 +103,8 @@ def fd_jacobian(
         ``O(h^4)`` (``[8 (f(h) - f(-h)) - (f(2h) - f(-2h))] / 12 h``). The default,
         4, keeps truncation negligible where cells or slacks are much smaller than
         the region.
+    tessellate_fn : callable, optional
+        Replaces :func:`~coverage_ctrl.tessellate` (to check another implementation).
 
     Returns
     -------
@@ -113,9 +121,9 @@ def fd_jacobian(
     def at(k: int, b: int, step: float) -> NDArray[np.float64]:
         zs = z.copy()
         zs[k, b] += step
-        return np.asarray(fn(tessellate(zs, region, density)), dtype=float)
+        return np.asarray(fn(tessellate_fn(zs, region, density)), dtype=float)
 
-    base = np.asarray(fn(tessellate(z, region, density)))
+    base = np.asarray(fn(tessellate_fn(z, region, density)))
     out = np.empty((*base.shape, len(z), 2))
     for k in range(len(z)):
         for b in range(2):
@@ -128,18 +136,18 @@ def fd_jacobian(
     return out
 
 
-def fd_centroid_jacobian(points, region, density=None, h=None) -> NDArray[np.float64]:
+def fd_centroid_jacobian(points, region, density=None, h=None, **kw) -> NDArray[np.float64]:
     """``dC_i^(a) / dz_k^(b)`` by central differences, shape (N, N, 2, 2) like ``to_dense()``."""
-    fd = fd_jacobian(lambda t: t.centroid, points, region, density, h)  # (N, 2, N, 2)
+    fd = fd_jacobian(lambda t: t.centroid, points, region, density, h, **kw)  # (N, 2, N, 2)
     return fd.transpose(0, 2, 1, 3)
 
 
-def fd_cost_gradient(points, region, density=None, h=None) -> NDArray[np.float64]:
+def fd_cost_gradient(points, region, density=None, h=None, **kw) -> NDArray[np.float64]:
     """``dH / dz_k`` by central differences, shape (N, 2)."""
-    return fd_jacobian(lambda t: coverage_cost(t), points, region, density, h)
+    return fd_jacobian(lambda t: coverage_cost(t), points, region, density, h, **kw)
 
 
-def fd_blf_gradient(points, region, density=None, h=None, barrier: Region | None = None):
+def fd_blf_gradient(points, region, density=None, h=None, barrier: Region | None = None, **kw):
     """``dV_i / dz_k`` by central differences, shape (N, N, 2) like ``to_dense()``."""
     barrier = region if barrier is None else barrier
-    return fd_jacobian(lambda t: blf_values(t, barrier), points, region, density, h)
+    return fd_jacobian(lambda t: blf_values(t, barrier), points, region, density, h, **kw)

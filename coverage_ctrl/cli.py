@@ -3,7 +3,8 @@
 Commands:
 
 * ``coverage-ctrl reproduce paper [--out DIR]``: the paper's Figures 1-4 from a real run;
-* ``coverage-ctrl audit LOG --region X0,Y0,X1,Y1 --omega-unit deg/s --w-max 1.6 --out DIR``.
+* ``coverage-ctrl audit LOG --region X0,Y0,X1,Y1 --omega-unit deg/s --w-max 1.6 --out DIR``;
+* ``coverage-ctrl verify [--controller package.module:factory] [--profile ci] [--out DIR]``.
 
 Every command has ``--help``; long runs draw a progress bar on stderr
 (``--no-progress`` turns it off).
@@ -120,6 +121,39 @@ def _cmd_audit(args: argparse.Namespace) -> int:
     return 0 if report.ok else 1
 
 
+def _cmd_verify(args: argparse.Namespace) -> int:
+    try:
+        from .verification import verify
+    except ImportError as exc:
+        print(f"coverage-ctrl verify: {exc}", file=sys.stderr)
+        return 2
+    try:
+        report = verify(out=args.out, profile=args.profile, controller=args.controller,
+                        mutants=args.mutants, scenarios=args.scenarios, baselines=args.baselines,
+                        quick=args.quick)
+    except ValueError as exc:
+        print(f"coverage-ctrl verify: {exc}", file=sys.stderr)
+        return 2
+    print(f"verify ({args.profile} profile, {report.seconds:.0f} s)")
+    for r in report.properties:
+        mark = "ok  " if r.ok else ("FAIL" if r.subject in report.gating else "viol")
+        print(f"  {mark} {r.subject:<24} {r.property:<20} {r.examples:4d} examples, {r.violations} violations, "
+              f"worst {r.worst:.3g}")
+    for r in report.reference_violations:
+        print(f"\nVIOLATION: {r.subject} / {r.property}\n  minimal counterexample: {r.counterexample}")
+    for m in report.mutants:
+        print(f"  mutant {m.mutant:<28} {'caught by ' + m.by if m.caught else 'NOT CAUGHT'}")
+    bad = report.scenario_violations
+    if len(report.scenarios):
+        print(f"  scenario suite: {len(report.scenarios)} runs, {len(bad)} with violations by gating controllers")
+    for _, row in bad.iterrows():
+        print(f"VIOLATION: {row.controller} on {row.scenario}: {row.violations}")
+    for m in report.uncaught:
+        print(f"UNCAUGHT MUTANT: {m.mutant}: {m.detail}")
+    print(f"{'PASS' if report.ok else 'FAIL'}; wrote {args.out}/")
+    return 0 if report.ok else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="coverage-ctrl",
@@ -153,6 +187,23 @@ def build_parser() -> argparse.ArgumentParser:
                     help="output folder (default: %(default)s)")
     au.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     au.set_defaults(func=_cmd_audit)
+
+    ve = sub.add_parser("verify", help="run the property suite, mutants and scenario suite (the CI gate)",
+                        description="Check the reference controller (or yours, with --controller) against "
+                                    "every property, prove the suite catches the mutants, run the scenario "
+                                    "suite, and write summary.csv, mutants.csv, scenarios.csv and claims.md. "
+                                    "Exits 1 on any violation by a gating controller or an uncaught mutant.")
+    ve.add_argument("--controller", metavar="MODULE:FACTORY", default=None,
+                    help="verify your controller: a factory returning an object with inputs(obs) "
+                         "(see coverage_ctrl.controllers); mutants and baselines are skipped")
+    ve.add_argument("--profile", choices=["dev", "ci", "deep"], default="ci",
+                    help="Hypothesis profile (default: %(default)s)")
+    ve.add_argument("--out", type=Path, default=Path("reports/verify"), help="output folder (default: %(default)s)")
+    ve.add_argument("--no-mutants", dest="mutants", action="store_false", help="skip the mutant check")
+    ve.add_argument("--no-scenarios", dest="scenarios", action="store_false", help="skip the scenario suite")
+    ve.add_argument("--no-baselines", dest="baselines", action="store_false", help="skip the baselines")
+    ve.add_argument("--quick", action="store_true", help="scenario suite on a quarter of each horizon")
+    ve.set_defaults(func=_cmd_verify)
     return ap
 
 

@@ -7,7 +7,9 @@ A controller is any object with
 * ``inputs(obs: Observation) -> ndarray``: the inputs to hold over the next step;
 * optionally ``validate(scenario)``: raise :class:`ValueError` before a run if the
   controller cannot be used on that scenario;
-* optionally ``name``: a label for reports.
+* optionally ``name``: a label for reports;
+* optionally ``bounded``: ``False`` if the law does not claim ``|u| <= w_max`` (default
+  ``True``; the verifier then checks the bound).
 
 Subclassing :class:`Controller` gives the defaults. A complete user controller,
 a proportional law on the heading error to the centroid::
@@ -115,6 +117,7 @@ class Controller:
 
     name: ClassVar[str] = "controller"
     agent: ClassVar[Literal["unicycle", "integrator"]] = "unicycle"
+    bounded: ClassVar[bool] = True
 
     def validate(self, scenario: Scenario) -> None:
         """Raise :class:`ValueError` if this controller cannot run on ``scenario``."""
@@ -223,6 +226,7 @@ class UnsaturatedUnicycle(Controller):
 
     gain: float
     name: ClassVar[str] = "unsaturated"
+    bounded: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.gain) and self.gain > 0):
@@ -238,6 +242,7 @@ class NaiveClip(UnsaturatedUnicycle):
     """:class:`UnsaturatedUnicycle` with its input clipped to ``[-w_max, w_max]``."""
 
     name: ClassVar[str] = "naive-clip"
+    bounded: ClassVar[bool] = True
 
     def inputs(self, obs: Observation) -> NDArray[np.float64]:
         return np.clip(super().inputs(obs), -obs.w_max, obs.w_max)

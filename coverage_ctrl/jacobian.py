@@ -103,7 +103,7 @@ def _edge_blocks(tess: Tessellation):
         wl = (length * tess.density.value)[:, None] * w[None, :]
     else:
         nodes = mid.T[:, None, :] + tau[None, :, None] * chord.T[:, None, :]
-        phi = tess.density(nodes.reshape(-1, 2)).reshape(len(length), -1)
+        phi = tess.density(nodes.reshape(-1, 2)).reshape(len(length), len(t))
         wl = length[:, None] * w[None, :] * phi
     dz = z[:, k] - z[:, i]
     dist = np.sqrt(dz[0] ** 2 + dz[1] ** 2)

@@ -189,6 +189,15 @@ class Region:
         return frames
 
     @cached_property
+    def inradius(self) -> float:
+        """Radius of the largest inscribed disc (units of length)."""
+        from scipy.optimize import linprog
+
+        res = linprog(c=[0, 0, -1], A_ub=np.column_stack([self.A, np.ones(self.m)]), b_ub=self.b,
+                      bounds=[(None, None)] * 3, method="highs")
+        return float(res.x[2])
+
+    @cached_property
     def center(self) -> NDArray[np.float64]:
         """Mean of the corners: a point strictly inside, used as a reference."""
         return self.vertices.mean(axis=0)

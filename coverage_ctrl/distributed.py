@@ -1,0 +1,109 @@
+"""The BLF controller computed by message passing, as agents would run it.
+
+Each agent ``k`` knows only the virtual centres of the agents within a communication
+radius ``R``. It tessellates that local set, keeps its own cell, and *certifies* it:
+if ``R >= 2 r_k`` with ``r_k`` the largest distance from ``z_k`` to a vertex of that
+cell, no agent outside ``R`` can cut it, so it is the true cell (Cortés et al.'s
+rule). From its own cell it computes ``dV_k/dz_j`` for itself and each neighbour ``j``
+and sends those to the neighbours; each agent sums what it receives into
+``g_k = sum_i dV_i/dz_k`` and applies eq. (11).
+
+Nothing is silent: an agent whose cell is not certified, or that receives a message
+from an agent it does not see as a neighbour, is reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .blf import blf_gradient
+from .controllers import BLFController, Observation
+from .tessellation import tessellate
+
+__all__ = ["MessagePassingResult", "message_passing_inputs"]
+
+
+@dataclass(frozen=True, eq=False)
+class MessagePassingResult:
+    """Inputs computed by message passing.
+
+    Attributes
+    ----------
+    u : ndarray, shape (N,)
+        Each agent's input from what it received.
+    g : ndarray, shape (N, 2)
+        Each agent's assembled ``g_k``.
+    certified : ndarray of bool, shape (N,)
+        Whether the agent's input is guaranteed: its own cell and each neighbour's are
+        certified (``R >= 2 r``), and the messages came from exactly its neighbours.
+    cell_radius : ndarray, shape (N,)
+        ``r_k``: what ``R`` must be at least twice of.
+    messages : int
+        Messages sent.
+    """
+
+    u: NDArray[np.float64]
+    g: NDArray[np.float64]
+    certified: NDArray[np.bool_]
+    cell_radius: NDArray[np.float64]
+    messages: int
+
+    @property
+    def uncertified(self) -> NDArray[np.intp]:
+        """Agents whose input is not guaranteed to equal the centralised one."""
+        return np.flatnonzero(~self.certified)
+
+
+def message_passing_inputs(
+    obs: Observation, controller: BLFController, radius: float
+) -> MessagePassingResult:
+    """Compute ``controller``'s inputs as agents with communication radius ``radius`` would.
+
+    Parameters
+    ----------
+    obs : Observation
+        The (centralised) state; only ``z``, ``pose`` and the agents' parameters are used,
+        each agent seeing the centres within ``radius`` of its own.
+    controller : BLFController
+    radius : float
+        Communication radius (length units), > 0.
+    """
+    if not (np.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius must be finite and > 0 (length units); got {radius!r}")
+    z, region, density = obs.z, obs.region, obs.tess.density
+    n = len(z)
+    inbox = np.zeros((n, 2))
+    senders: list[set[int]] = [set() for _ in range(n)]
+    local_nbrs: list[set[int]] = [set() for _ in range(n)]
+    cell_radius = np.zeros(n)
+    messages = 0
+    dist = np.linalg.norm(z[:, None, :] - z[None, :, :], axis=-1)
+    for k in range(n):  # each agent on its own: a loop is the point here
+        seen = np.flatnonzero(dist[k] <= radius)
+        me = int(np.flatnonzero(seen == k)[0])
+        local = tessellate(z[seen], region, density)
+        cell_radius[k] = float(np.max(np.linalg.norm(local.cells[me] - z[k], axis=1)))
+        pairs = local.neighbors
+        mine = np.concatenate([pairs[pairs[:, 0] == me, 1], pairs[pairs[:, 1] == me, 0]])
+        local_nbrs[k] = {int(seen[j]) for j in mine}
+        grad = blf_gradient(local, region)
+        rows = grad.rows == me
+        for col, block in zip(grad.cols[rows], grad.blocks[rows], strict=True):
+            j = int(seen[col])
+            inbox[j] += block  # message k -> j: dV_k / dz_j
+            senders[j].add(k)
+            messages += int(j != k)
+    cell_ok = radius >= 2.0 * cell_radius
+    certified = np.zeros(n, dtype=bool)
+    for k in range(n):
+        # k's g_k is right if its own cell and each neighbour's cell are right and the
+        # messages came from exactly those neighbours
+        expected = local_nbrs[k] | {k}
+        certified[k] = bool(cell_ok[k] and all(cell_ok[i] for i in local_nbrs[k]) and senders[k] == expected)
+    x = np.einsum("ij,ij->i", inbox, obs.heading)
+    gamma = controller.gains(obs.omega0, obs.w_max)
+    u = obs.omega0 + gamma * np.sign(obs.omega0) * controller.switch(x)
+    return MessagePassingResult(u=u, g=inbox, certified=certified, cell_radius=cell_radius, messages=messages)

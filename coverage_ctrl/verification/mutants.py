@@ -1,0 +1,85 @@
+"""Deliberately broken variants: the suite is only worth what it catches.
+
+Each mutant is a :class:`~coverage_ctrl.verification.properties.Subject` with one thing
+wrong; ``verify`` fails unless every one is caught by at least one property.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import partial
+
+import numpy as np
+
+from ..blf import blf_gradient
+from ..controllers import BLFController, Observation
+from ..region import Region
+from ..tessellation import Tessellation, tessellate
+from .properties import Subject
+
+__all__ = ["MUTANTS"]
+
+
+@dataclass(frozen=True, repr=False)
+class PrintedGradientBLF(BLFController):
+    """eq. (11) fed with the paper's appendix gradient as printed."""
+
+    name = "mutant-printed-gradient"
+
+    def gradient(self, obs: Observation) -> np.ndarray:
+        return blf_gradient(obs.tess, obs.region, variant="printed").total()
+
+
+@dataclass(frozen=True, repr=False)
+class OverGainBLF(BLFController):
+    """gamma = 1.5 (w_max - |w0|): above eq. (16), with the check switched off."""
+
+    name = "mutant-gamma-above-bound"
+
+    def validate(self, scenario) -> None:  # the mutant hides its bad gain
+        pass
+
+    def gains(self, omega0, w_max):
+        return 1.5 * (w_max - np.abs(omega0))
+
+
+@dataclass(frozen=True, repr=False)
+class GlobalStateBLF(BLFController):
+    """Sigmoid BLF whose switching argument also reads every agent's state (not distributed)."""
+
+    name = "mutant-non-neighbour-state"
+
+    def inputs(self, obs: Observation) -> np.ndarray:
+        x = np.einsum("ij,ij->i", obs.g, obs.heading)
+        far = np.argmax(np.linalg.norm(obs.z[:, None] - obs.z[None], axis=-1), axis=1)
+        x = x * (1.0 + 0.05 * np.tanh(obs.z[far, 0] / obs.region.diameter))  # the farthest agent's x
+        gamma = self.gains(obs.omega0, obs.w_max)
+        return obs.omega0 + gamma * np.sign(obs.omega0) * self.switch(x)
+
+
+def _vertex_mean_tessellate(points, region, density=None) -> Tessellation:
+    """Centroids as the mean of each cell's vertices instead of the density-weighted one."""
+    t = tessellate(points, region, density)
+    return replace(t, centroid=np.array([c.mean(axis=0) for c in t.cells]))
+
+
+def _unclipped_tessellate(points, region: Region, density=None) -> Tessellation:
+    """Voronoi cells clipped to a region three times larger, not to the region itself."""
+    big = Region.from_vertices(region.center + 3.0 * (region.vertices - region.center))
+    t = tessellate(points, big, density)
+    return replace(t, region=region)
+
+
+MUTANTS: dict[str, Subject] = {s.name: s for s in (
+    Subject("printed-appendix-gradient", blf_gradient=partial(blf_gradient, variant="printed"),
+            note="BLF gradient as printed in the appendix (math)"),
+    Subject("printed-appendix-controller", controller=PrintedGradientBLF,
+            note="eq. (11) driven by the printed gradient"),
+    Subject("gamma-above-eq16", controller=OverGainBLF, note="gamma = 1.5 (w_max - |w0|)"),
+    Subject("non-neighbour-state", controller=partial(GlobalStateBLF, switching="sigmoid", eps=1e-3),
+            note="u_k also reads the farthest agent's state"),
+    Subject("vertex-mean-centroid", tessellate=_vertex_mean_tessellate,
+            note="centroid = mean of the cell's vertices"),
+    Subject("unclipped-voronoi-cell", tessellate=_unclipped_tessellate,
+            note="cells not clipped to the region"),
+)}

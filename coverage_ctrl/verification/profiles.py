@@ -1,0 +1,26 @@
+"""Hypothesis profiles: ``dev`` (fast), ``ci`` (derandomised, no deadline; ``verify`` within
+15 minutes on 2 cores), ``deep`` (many examples, for long runs).
+
+``register_profiles()`` is idempotent; the conftest of ``properties/`` calls it and
+loads ``$HYPOTHESIS_PROFILE`` (default ``dev``).
+"""
+
+from __future__ import annotations
+
+from hypothesis import HealthCheck, settings
+
+__all__ = ["PROFILES", "register_profiles"]
+
+_SLOW_OK = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large]
+
+PROFILES = {
+    "dev": dict(max_examples=15, deadline=None, suppress_health_check=_SLOW_OK),
+    "ci": dict(max_examples=100, deadline=None, derandomize=True, database=None, print_blob=True,
+               suppress_health_check=_SLOW_OK),
+    "deep": dict(max_examples=1000, deadline=None, suppress_health_check=_SLOW_OK),
+}
+
+
+def register_profiles() -> None:
+    for name, kw in PROFILES.items():
+        settings.register_profile(name, **kw)

@@ -1,0 +1,488 @@
+"""The properties: what each claim means as a check on one drawn example.
+
+A :class:`Property` pairs a Hypothesis strategy of examples with a pure ``check(subject,
+example) -> Outcome``. A :class:`Subject` is what is checked: the math backend
+(``tessellate``, ``centroid_jacobian``, ``blf_gradient``) and, for controller properties,
+a controller factory. The same check functions back the pytest tests in ``properties/``
+and the programmatic runner used for mutants and for users' controllers.
+
+Tolerances (all relative):
+
+* partition: ``1e-8`` of the region's area / diameter (uniform density, exact formulas on
+  both sides). A mixture is integrated with a degree-16, twice-refined rule on our cells and
+  a degree-20, twice-refined one on shapely's, with tolerance ``1e-7``: the property checks
+  the partition, not the quadrature (whose convergence ``tests/test_density.py`` measures;
+  Hypothesis found a sharp bump the default degree-10 rule integrates to only 1.3e-6);
+* finite differences: ``1e-6`` (uniform) and ``1e-5`` (mixtures), against a fourth-order
+  stencil with ``h = 1e-5 D``, relative to ``max(max |fd|, natural scale)`` (1 for the
+  dimensionless ``dC/dz`` and ``dV/dz``, ``M D`` for ``dH/dz``), since at a CVT the true
+  gradients vanish. A mixture is integrated with a degree-16, twice-refined rule here:
+  the analytic formulas differentiate the exact integrals, and a coarse rule's error
+  moves with the fan apex ``z_i`` (measured: 1e-4 for one agent at degree 10).
+  Examples whose Voronoi topology changes within the stencil, or with an agent closer than
+  ``100 h`` to the boundary, are rejected: the function is only piecewise smooth there;
+* input bounds: ``|u| <= w_max (1 + 1e-12)``;
+* distributedness: ``|u_k' - u_k| <= 1e-12 (1 + |u_k|)``;
+* invariance: ``V(t) <= V(0) + V_tol(t) + 1e-9 V(0) + 1e-12 D`` and
+  ``V_dot <= 1e-12 max(V(0), D) / dt`` at every sample, with ``dt`` at most
+  :func:`safe_dt` (``V`` has units of length, so ``D`` is its natural scale when
+  ``V(0)`` is about 0).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from hypothesis import assume
+from hypothesis import strategies as st
+from numpy.typing import NDArray
+
+from .. import checks
+from ..blf import blf_gradient, blf_values, coverage_cost, coverage_cost_gradient
+from ..controllers import BLFController, Observation, UnsaturatedUnicycle
+from ..density import Density, Uniform
+from ..distributed import message_passing_inputs
+from ..dynamics import virtual_centers
+from ..jacobian import centroid_jacobian
+from ..quadrature import triangle_rule
+from ..region import Region
+from ..simulation import Scenario, simulate
+from ..tessellation import Tessellation, tessellate
+from . import strategies as S
+
+__all__ = [
+    "PROPERTIES",
+    "GeometryCase",
+    "Outcome",
+    "Property",
+    "Subject",
+    "TrajectoryCase",
+    "describe",
+    "observe",
+    "safe_dt",
+]
+
+
+# ---- what is checked ---------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Subject:
+    """What the properties run against.
+
+    Attributes
+    ----------
+    name : str
+    controller : callable or None
+        Factory returning a fresh controller; ``None`` for a math-only subject.
+    tessellate, centroid_jacobian, blf_gradient : callable
+        The math backend (mutants replace these).
+    reference : bool
+        Whether a violation fails the gate (the paper's controller and the core math).
+    note : str
+    """
+
+    name: str
+    controller: Callable[[], Any] | None = None
+    tessellate: Callable[..., Tessellation] = tessellate
+    centroid_jacobian: Callable[..., Any] = centroid_jacobian
+    blf_gradient: Callable[..., Any] = blf_gradient
+    reference: bool = False
+    note: str = ""
+
+    @property
+    def kind(self) -> str:
+        return "math" if self.controller is None else "controller"
+
+    def make_controller(self) -> Any:
+        if self.controller is None:
+            raise ValueError(f"subject {self.name!r} has no controller")
+        return self.controller()
+
+    def agent(self) -> str | None:
+        return None if self.controller is None else getattr(self.make_controller(), "agent", "unicycle")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One example's verdict: ``ok``, the measured ``value`` (larger is worse), a ``detail``
+    sentence, and values for :func:`hypothesis.target` to drive the search."""
+
+    ok: bool
+    value: float
+    detail: str = ""
+    targets: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Property:
+    """A claim as a check over a strategy of examples."""
+
+    name: str
+    claim: str
+    value: str
+    strategy: st.SearchStrategy[Any]
+    check: Callable[[Subject, Any], Outcome]
+    applies: Callable[[Subject], bool]
+    cost: float = 1.0  # relative cost per example: the runner divides max_examples by it
+
+
+# ---- examples ----------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class GeometryCase:
+    """A region, agents inside it and a density."""
+
+    region: Region
+    points: NDArray[np.float64]
+    density: Density = field(default_factory=Uniform)
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryCase:
+    """A scenario simulated for ``steps`` steps of ``dt`` (as a fraction of :func:`safe_dt`)."""
+
+    scenario: Scenario
+    dt_fraction: float
+    steps: int
+
+
+@dataclass(frozen=True, eq=False)
+class PerturbationCase:
+    """A scenario, an agent ``k`` and moves (relative to the diameter) for the others."""
+
+    scenario: Scenario
+    k: int
+    moves: NDArray[np.float64]
+    radius_factor: float
+    small_factor: float
+
+
+def _fmt(arr: NDArray[np.float64]) -> str:
+    return np.array2string(np.asarray(arr), precision=6, separator=", ", max_line_width=10_000)
+
+
+def describe(example: Any) -> str:
+    """A reproducible description of an example (for counterexample reports)."""
+    if isinstance(example, GeometryCase):
+        return (f"region vertices={_fmt(example.region.vertices)}, points={_fmt(example.points)}, "
+                f"density={example.density!r}")
+    if isinstance(example, Scenario):
+        return (f"Scenario(region vertices={_fmt(example.region.vertices)}, pose0={_fmt(example.pose0)}, "
+                f"v={_fmt(example.v)}, omega0={_fmt(example.omega0)}, w_max={_fmt(example.w_max)}, "
+                f"density={example.density!r})")
+    if isinstance(example, TrajectoryCase):
+        return (f"{describe(example.scenario)}, dt={example.dt_fraction:.6g} x safe_dt "
+                f"({example.dt_fraction * safe_dt(example.scenario):.6g} s), steps={example.steps}")
+    if isinstance(example, PerturbationCase):
+        return (f"{describe(example.scenario)}, agent k={example.k}, moves={_fmt(example.moves)}, "
+                f"radius_factor={example.radius_factor:.4g}, small_factor={example.small_factor:.4g}")
+    return repr(example)
+
+
+def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np.float64] | None = None,
+            t: float = 0.0) -> Observation:
+    """The observation of ``scenario`` at ``pose`` (default: the initial one)."""
+    tess_fn = tessellate if subject is None else subject.tessellate
+    pose = scenario.pose0 if pose is None else pose
+    z = virtual_centers(pose, scenario.v, scenario.omega0)
+    return Observation(t=t, pose=pose, z=z, v=scenario.v, omega0=scenario.omega0, w_max=scenario.w_max,
+                       region=scenario.region, tess=tess_fn(z, scenario.region, scenario.density))
+
+
+def safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
+    """The documented safety margin on the sampling period.
+
+    ``dt`` such that no virtual centre can move more than ``fraction`` of the region's
+    inradius in one step under *any* admissible input: ``|z_k'| = v_k |1 - u_k/w0_k| <=
+    v_k (1 + w_max_k / |w0_k|)``. The invariance property is asserted for ``dt`` up to it.
+    """
+    speed = float(np.max(scenario.v * (1.0 + scenario.w_max / np.abs(scenario.omega0))))
+    return fraction * scenario.region.inradius / speed
+
+
+# ---- 1. partition ------------------------------------------------------------------------
+
+def _polygon_moments(poly: Any, density: Density) -> tuple[float, NDArray[np.float64]]:
+    """Mass and centroid of a shapely polygon: exact for uniform, a degree-20, twice-refined
+    rule on a fan from the vertex mean otherwise."""
+    if isinstance(density, Uniform):
+        c = np.asarray(poly.centroid.coords[0]) if poly.area > 0 else np.full(2, np.nan)
+        return density.value * poly.area, c
+    v = np.asarray(poly.exterior.coords)[:-1]
+    c0 = v.mean(axis=0)
+    bary, w = triangle_rule(20, 2)
+    a, b = v, np.roll(v, -1, axis=0)
+    area = 0.5 * np.abs((a - c0)[:, 0] * (b - c0)[:, 1] - (a - c0)[:, 1] * (b - c0)[:, 0])
+    pts = (bary[None, :, 0, None] * c0 + bary[None, :, 1, None] * a[:, None]
+           + bary[None, :, 2, None] * b[:, None])
+    phi = density(pts.reshape(-1, 2)).reshape(len(a), -1) * w[None] * area[:, None]
+    mass = phi.sum()
+    return float(mass), np.einsum("tp,tpc->c", phi, pts) / mass
+
+
+def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
+    import shapely
+
+    region, z, density = case.region, case.points, case.density
+    if isinstance(density, Uniform):
+        tol = 1e-8
+    else:
+        density, tol = replace(density, degree=16, refine=2), 1e-7
+    t = subject.tessellate(z, region, density)
+    whole = region.to_shapely()
+    total, _ = _polygon_moments(whole, density)
+    if len(z) == 1:
+        ref = [whole]
+    else:
+        vor = shapely.voronoi_polygons(shapely.MultiPoint(z), extend_to=whole, ordered=True)
+        ref = [shapely.intersection(c, whole) for c in vor.geoms]
+    problems: list[tuple[float, str]] = []
+    tiling = abs(float(np.sum(t.mass)) - total) / total
+    problems.append((tiling, f"cell masses sum to {np.sum(t.mass):.12g}, region mass {total:.12g}"))
+    D = region.diameter
+    for i, r in enumerate(ref):
+        cell = shapely.Polygon(t.cells[i])
+        sym = shapely.symmetric_difference(cell, r).area / region.area
+        problems.append((sym, f"cell {i} differs from shapely's by area {sym:.3g} of the region"))
+        m_ref, c_ref = _polygon_moments(r, density)
+        problems.append((abs(t.mass[i] - m_ref) / total,
+                         f"mass of cell {i}: {t.mass[i]:.12g} vs {m_ref:.12g}"))
+        cerr = float(np.linalg.norm(t.centroid[i] - c_ref)) / D
+        problems.append((cerr, f"centroid of cell {i}: {t.centroid[i]} vs {c_ref} ({cerr:.3g} D)"))
+        grown = r.buffer(1e-9 * D)
+        if not grown.contains(shapely.Point(z[i])):
+            problems.append((np.inf, f"agent {i} is not in its own cell"))
+        if not grown.contains(shapely.Point(t.centroid[i])):
+            problems.append((np.inf, f"centroid {i} is not in its cell"))
+    ours = {tuple(p) for p in t.neighbors.tolist()}
+    for i in range(len(ref)):
+        for k in range(i + 1, len(ref)):
+            shared = shapely.intersection(ref[i], ref[k]).length / D
+            if shared > 1e-7 and (i, k) not in ours:
+                problems.append((np.inf, f"agents {i}, {k} share an edge of {shared:.3g} D "
+                                         "but are not neighbours"))
+            if shared < 1e-11 and (i, k) in ours:
+                problems.append((np.inf, f"agents {i}, {k} are neighbours but share no edge"))
+    value, detail = max(problems, key=lambda p: p[0])
+    return Outcome(ok=value <= tol, value=float(value), detail=detail)
+
+
+@st.composite
+def geometry_cases(draw: st.DrawFn, *, max_agents: int = 15, mixture: bool = True) -> GeometryCase:
+    region = draw(S.convex_regions())
+    z = draw(S.agent_configurations(region, max_agents=max_agents))
+    return GeometryCase(region, z, draw(S.densities(region, allow_mixture=mixture)))
+
+
+# ---- 2. finite differences ---------------------------------------------------------------
+
+def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
+    region, z, density = case.region, case.points, case.density
+    if not isinstance(density, Uniform):
+        density = replace(density, degree=16, refine=2)
+    # the stencil (+-2h, h = FD_RSTEP D) must stay well inside: slack >= 100 h
+    assume(float(region.slack(z).min()) >= 100 * checks.FD_RSTEP * region.diameter)
+    signatures: set[bytes] = set()
+
+    def values(t: Tessellation) -> NDArray[np.float64]:
+        signatures.add(t.neighbors.tobytes())
+        return np.concatenate([t.centroid.ravel(), [coverage_cost(t)], blf_values(t, region)])
+
+    fd = checks.fd_jacobian(values, z, region, density, tessellate_fn=subject.tessellate)  # (2N+1+N, N, 2)
+    assume(len(signatures) == 1)  # the Voronoi topology must not change inside the stencil
+    n = len(z)
+    t = subject.tessellate(z, region, density)
+    fd_c = fd[: 2 * n].reshape(n, 2, n, 2).transpose(0, 2, 1, 3)
+    fd_h = fd[2 * n]
+    fd_v = fd[2 * n + 1:]
+    results = {
+        "dC/dz": checks.compare(subject.centroid_jacobian(t).to_dense(), fd_c, floor=1.0),
+        "dH/dz": checks.compare(coverage_cost_gradient(t), fd_h, floor=float(t.mass.sum()) * region.diameter),
+        "dV/dz": checks.compare(subject.blf_gradient(t, region).to_dense(), fd_v, floor=1.0),
+    }
+    name, worst = max(results.items(), key=lambda kv: kv[1].error)
+    tol = 1e-6 if isinstance(density, Uniform) else 1e-5
+    return Outcome(ok=worst.error <= tol, value=worst.error,
+                   detail=f"{name}: relative error {worst.error:.3g} at index {worst.worst} "
+                          f"(analytic {worst.analytic:.6g}, finite differences {worst.fd:.6g})")
+
+
+# ---- 3. input bounds ---------------------------------------------------------------------
+
+def check_input_bounds(subject: Subject, scenario: Scenario) -> Outcome:
+    ctl = subject.make_controller()
+    validate = getattr(ctl, "validate", None)
+    if callable(validate):
+        validate(scenario)
+    obs = observe(scenario, subject)
+    u = np.asarray(ctl.inputs(obs), dtype=float)
+    ratio = np.abs(u) / scenario.w_max
+    k = int(np.argmax(ratio))
+    return Outcome(ok=bool(np.all(ratio <= 1 + 1e-12)), value=float(ratio[k]),
+                   detail=f"agent {k}: u={u[k]:.9g} rad/s, w_max={scenario.w_max[k]:.6g} ({ratio[k]:.6g} x)",
+                   targets={"max |u| / w_max": float(ratio[k])})
+
+
+# ---- 4. BLF invariance -------------------------------------------------------------------
+
+@st.composite
+def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 5) -> TrajectoryCase:
+    scenario = draw(S.scenarios(max_agents=max_agents))
+    return TrajectoryCase(scenario, draw(st.floats(0.05, 1.0)), draw(st.integers(10, 40)))
+
+
+def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
+    s = case.scenario
+    dt = case.dt_fraction * safe_dt(s)
+    res = simulate(s, subject.make_controller(), dt=dt, duration=case.steps * dt)
+    D = s.region.diameter
+    slack_rel = float(np.nanmin(res.min_slack)) / s.region.inradius
+    V0 = float(res.V[0])
+    finite = np.isfinite(res.V)
+    excess = float(np.max(res.V[finite] - V0 - res.V_tol[finite]))
+    rise = float(np.max(res.V[finite]) - V0) / D  # the value: largest rise of V, in diameters
+    v_ratio = float(np.max(res.V[finite]) / V0) if V0 > 1e-12 * D else float("nan")
+    vdot = float(np.nanmax(res.V_dot)) if np.any(np.isfinite(res.V_dot)) else 0.0
+    ok = (res.status.code == "completed" and excess <= 1e-9 * V0 + 1e-12 * D
+          and vdot <= 1e-12 * max(V0, D) / dt)
+    detail = (f"status {res.status}; smallest slack {slack_rel:.4g} x inradius; max V/V(0) {v_ratio:.6g}; "
+              f"largest rise of V {rise:.3g} D; max V - V(0) - V_tol = {excess:.3g}; max V_dot {vdot:.3g}")
+    targets = {"-(smallest slack / inradius)": -slack_rel, "max (V(t) - V(0)) / D": rise}
+    return Outcome(ok=ok, value=rise, detail=detail, targets=targets)
+
+
+# ---- 5. distributedness ------------------------------------------------------------------
+
+@st.composite
+def perturbation_cases(draw: st.DrawFn) -> PerturbationCase:
+    scenario = draw(S.scenarios(min_agents=6, max_agents=14))
+    k = draw(st.integers(0, scenario.n - 1))
+    moves = np.array(draw(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)),
+                                   min_size=scenario.n, max_size=scenario.n)))
+    return PerturbationCase(scenario, k, moves * draw(st.floats(1e-4, 2e-2)),
+                            draw(st.floats(1.0, 1.5)), draw(st.floats(0.2, 0.99)))
+
+
+def _neighbour_sets(t: Tessellation) -> list[set[int]]:
+    out: list[set[int]] = [set() for _ in range(t.n)]
+    for i, k in t.neighbors.tolist():
+        out[i].add(k)
+        out[k].add(i)
+    return out
+
+
+def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
+    s, k = case.scenario, case.k
+    ctl = subject.make_controller()
+    obs = observe(s, subject)
+    nb = _neighbour_sets(obs.tess)
+    hop1 = nb[k] | {k}
+    hop2 = set().union(*(nb[i] for i in hop1)) | hop1
+    outside = np.array(sorted(set(range(s.n)) - hop2), dtype=int)
+    assume(outside.size > 0)
+    shift = np.zeros_like(obs.z)
+    shift[outside] = case.moves[outside] * s.region.diameter
+    z2 = obs.z + shift
+    assume(bool(np.all(s.region.contains(z2))))
+    pose2 = np.array(s.pose0)
+    pose2[:, :2] += shift
+    obs2 = observe(s, subject, pose=pose2)
+    nb2 = _neighbour_sets(obs2.tess)
+    assume(all(nb2[i] == nb[i] for i in hop1))  # k's two-hop neighbourhood is unchanged
+    u1 = np.asarray(ctl.inputs(obs), dtype=float)
+    u2 = np.asarray(ctl.inputs(obs2), dtype=float)
+    diff = float(np.max(np.abs(u2[k] - u1[k])))
+    return Outcome(ok=diff <= 1e-12 * (1 + float(np.max(np.abs(u1[k])))), value=diff,
+                   detail=f"agent {k}'s input changed by {diff:.3g} when agents {outside.tolist()} "
+                          "outside its two-hop neighbourhood moved")
+
+
+def check_message_passing(subject: Subject, case: PerturbationCase) -> Outcome:
+    s = case.scenario
+    ctl = subject.make_controller()
+    obs = observe(s, subject)
+    u = np.asarray(ctl.inputs(obs), dtype=float)
+    probe = message_passing_inputs(obs, ctl, radius=2 * s.region.diameter)
+    cover = 2.0 * float(probe.cell_radius.max()) * case.radius_factor
+    full = message_passing_inputs(obs, ctl, radius=cover)
+    diff = float(np.max(np.abs(full.u - u)))
+    problems = []
+    if not full.certified.all():
+        problems.append(f"agents {full.uncertified.tolist()} uncertified although R={cover:.6g} "
+                        "covers every cell")
+    if diff > 1e-12 * (1 + float(np.max(np.abs(u)))):
+        problems.append(f"message-passing inputs differ from the centralised ones by {diff:.3g}")
+    small = message_passing_inputs(obs, ctl, radius=cover * case.small_factor)
+    silent = np.flatnonzero(small.certified & (np.abs(small.u - u) > 1e-12 * (1 + np.abs(u))))
+    if silent.size:
+        problems.append(f"with R={cover * case.small_factor:.6g} agents {silent.tolist()} erred silently")
+    return Outcome(ok=not problems, value=diff, detail="; ".join(problems) or
+                   f"R={cover:.6g}: inputs agree to {diff:.3g}; with R x {case.small_factor:.3g}, "
+                   f"{small.uncertified.size} agents reported uncertified")
+
+
+# ---- 6. baselines ------------------------------------------------------------------------
+
+def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
+    ctl = subject.make_controller()
+    gain = float(getattr(ctl, "gain", 1.0))
+    dt = case.dt_fraction / gain  # gain dt <= 1: a step is a convex combination of z and C
+    res = simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
+    rise = float(np.max(np.diff(res.H)) / res.H[0]) if len(res.H) > 1 else 0.0
+    ok = res.status.code == "completed" and rise <= 1e-9
+    return Outcome(ok=ok, value=rise, detail=f"status {res.status}; largest rise of H {rise:.3g} x H(0)")
+
+
+def check_unsaturated_descent(subject: Subject, scenario: Scenario) -> Outcome:
+    ctl = subject.make_controller()
+    obs = observe(scenario, subject)
+    u = np.asarray(ctl.inputs(obs), dtype=float)
+    zdot = scenario.v[:, None] * obs.heading * (1 - u / scenario.omega0)[:, None]
+    dH = float(np.sum(coverage_cost_gradient(obs.tess) * zdot))
+    scale = float(np.sum(np.abs(coverage_cost_gradient(obs.tess)) * np.abs(zdot))) + 1e-300
+    return Outcome(ok=dH <= 1e-12 * scale, value=dH / scale, detail=f"continuous-time dH/dt = {dH:.6g}")
+
+
+# ---- the registry ------------------------------------------------------------------------
+
+def _unicycle(subject: Subject) -> bool:
+    return subject.kind == "controller" and subject.agent() == "unicycle"
+
+
+def _is_blf(subject: Subject) -> bool:
+    return subject.kind == "controller" and isinstance(subject.make_controller(), BLFController)
+
+
+def _bounded(subject: Subject) -> bool:
+    """Unicycle controllers that claim an input bound (``bounded``, default True)."""
+    return _unicycle(subject) and bool(getattr(subject.make_controller(), "bounded", True))
+
+
+PROPERTIES: dict[str, Property] = {p.name: p for p in (
+    Property("partition", "cells tile the region, agents and centroids lie in their own cells, "
+             "neighbours share edges, cells agree with shapely", "worst relative discrepancy",
+             geometry_cases(), check_partition, lambda s: s.kind == "math", cost=1.0),
+    Property("finite_differences", "analytic dC/dz, dH/dz, dV/dz agree with central differences",
+             "worst relative error", geometry_cases(max_agents=6), check_finite_differences,
+             lambda s: s.kind == "math", cost=3.0),
+    Property("input_bounds", "|u_k| <= w_max at every reachable state", "max |u| / w_max",
+             S.scenarios(), check_input_bounds, _bounded, cost=0.3),
+    Property("blf_invariance", "centres stay inside, V <= V(0) + V_tol, V_dot <= 0 at every sample "
+             "(dt <= safe_dt)", "largest rise of V / D", trajectory_cases(), check_blf_invariance, _unicycle,
+             cost=2.0),
+    Property("distributedness", "u_k does not change when agents outside k's two-hop neighbourhood move",
+             "largest change of u_k", perturbation_cases(), check_distributedness,
+             lambda s: s.kind == "controller", cost=1.0),
+    Property("message_passing", "inputs from agents that hear only within R equal the centralised ones "
+             "when R covers the cells, and are reported otherwise", "largest difference",
+             perturbation_cases(), check_message_passing, _is_blf, cost=4.0),
+    Property("lloyd_descent", "Lloyd's H never increases (gain dt <= 1)", "largest rise of H / H(0)",
+             trajectory_cases(), check_lloyd_descent,
+             lambda s: s.kind == "controller" and s.agent() == "integrator", cost=1.0),
+    Property("unsaturated_descent", "the predecessor's law (clipped or not) has dH/dt <= 0 in "
+             "continuous time", "dH/dt / scale", S.scenarios(), check_unsaturated_descent,
+             lambda s: _unicycle(s) and isinstance(s.make_controller(), UnsaturatedUnicycle), cost=0.3),
+)}

@@ -1,0 +1,158 @@
+"""Hypothesis strategies for the verification suite (typed, composable with map/flatmap).
+
+Everything is drawn from Hypothesis' own primitives (no hidden RNG), so failures
+shrink to small, readable counterexamples: few agents, round numbers, unit scales.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from hypothesis import strategies as st
+from numpy.typing import NDArray
+
+from ..density import Density, GaussianMixture, Uniform
+from ..dynamics import poses_from_centers
+from ..errors import RegionError
+from ..region import Region
+from ..simulation import Scenario
+
+__all__ = [
+    "AgentParams",
+    "agent_configurations",
+    "agent_params",
+    "convex_regions",
+    "densities",
+    "gain_fractions",
+    "headings",
+    "scenarios",
+]
+
+
+def _log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
+    return st.floats(np.log10(lo), np.log10(hi)).map(lambda e: float(10.0**e))
+
+
+@st.composite
+def convex_regions(draw: st.DrawFn, *, min_scale: float = 1e-2, max_scale: float = 1e4,
+                   max_vertices: int = 8, max_aspect: float = 30.0) -> Region:
+    """Convex polygons: hulls of random points, stretched (thin) and sheared (skewed), scaled
+    by ``10**U(log10 min_scale, log10 max_scale)`` and translated up to ten times that."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    k = draw(st.integers(3, max_vertices))
+    pts = np.array(draw(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=k, max_size=k)))
+    aspect = draw(st.one_of(st.just(1.0), _log_uniform(1.0, max_aspect)))
+    shear = draw(st.one_of(st.just(0.0), st.floats(-2.0, 2.0)))
+    angle = draw(st.floats(-np.pi, np.pi))
+    scale = draw(st.one_of(st.just(1.0), _log_uniform(min_scale, max_scale)))
+    offset = np.array(draw(st.tuples(st.floats(-10, 10), st.floats(-10, 10)))) * scale
+    pts = pts @ np.array([[1.0, shear], [0.0, 1.0 / aspect]]).T
+    c, s = np.cos(angle), np.sin(angle)
+    pts = pts @ np.array([[c, -s], [s, c]]).T * scale + offset
+    try:
+        hull = ConvexHull(pts)
+    except QhullError:
+        draw(st.nothing())  # degenerate (collinear) draw: reject
+    v = pts[hull.vertices]
+    # a usable region: not a sliver relative to its own size
+    if hull.volume < 1e-3 * (np.ptp(v, axis=0).max() ** 2) / max_aspect:
+        draw(st.nothing())
+    try:
+        return Region.from_vertices(v)
+    except RegionError:
+        draw(st.nothing())
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+@st.composite
+def densities(draw: st.DrawFn, region: Region, *, allow_mixture: bool = True) -> Density:
+    """Uniform, or a Gaussian mixture of 1-3 bumps sized to the region with a positive floor."""
+    if not allow_mixture or draw(st.booleans()):
+        return Uniform(draw(st.sampled_from([1.0, 0.5, 3.0])))
+    k = draw(st.integers(1, 3))
+    lo, hi = region.vertices.min(0), region.vertices.max(0)
+    span = float((hi - lo).max())
+    means = [lo + (hi - lo) * np.array(draw(st.tuples(st.floats(0, 1), st.floats(0, 1)))) for _ in range(k)]
+    covs = []
+    for _ in range(k):
+        sx, sy = (draw(st.floats(0.1, 0.6)) * span for _ in range(2))
+        rho = draw(st.floats(-0.8, 0.8))
+        covs.append([[sx**2, rho * sx * sy], [rho * sx * sy, sy**2]])
+    weights = [draw(st.floats(0.2, 2.0)) for _ in range(k)]
+    return GaussianMixture(np.array(means), np.array(covs), np.array(weights), base=0.05 / region.area,
+                           degree=10, refine=1)
+
+
+@st.composite
+def agent_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1, max_agents: int = 12,
+                         margin: float = 0.02, min_separation: float = 0.02) -> NDArray[np.float64]:
+    """Agents strictly inside ``region``: each drawn in a fan triangle from the centre, then
+    pulled toward the centre by ``margin`` (relative), pairwise at least
+    ``min_separation * diameter`` apart. Shape (n, 2)."""
+    n = draw(st.integers(min_agents, max_agents))
+    v = region.vertices
+    c = region.center
+    m = len(v)
+    pts = []
+    for _ in range(n):
+        j = draw(st.integers(0, m - 1))
+        a, b = draw(st.floats(0, 1)), draw(st.floats(0, 1))
+        if a + b > 1:
+            a, b = 1 - a, 1 - b
+        p = c + a * (v[j] - c) + b * (v[(j + 1) % m] - c)
+        pts.append(c + (1 - margin) * (p - c))
+    z = np.array(pts)
+    if n > 1:
+        d = np.linalg.norm(z[:, None] - z[None], axis=-1)
+        np.fill_diagonal(d, np.inf)
+        if d.min() < min_separation * region.diameter:
+            draw(st.nothing())
+    return z
+
+
+def headings(n: int) -> st.SearchStrategy[NDArray[np.float64]]:
+    """``n`` headings in ``[-pi, pi]`` (rad)."""
+    return st.lists(st.floats(-np.pi, np.pi), min_size=n, max_size=n).map(np.array)
+
+
+@dataclass(frozen=True)
+class AgentParams:
+    """Per-agent ``v`` (length/s), ``omega0`` (rad/s, either sign) and ``w_max`` (rad/s)."""
+
+    v: NDArray[np.float64]
+    omega0: NDArray[np.float64]
+    w_max: NDArray[np.float64]
+
+
+@st.composite
+def agent_params(draw: st.DrawFn, n: int, region: Region, *, signs: str = "either") -> AgentParams:
+    """``w_max`` in [0.1, 5] rad/s, ``|omega0|`` in [5%, 95%] of it, orbit radius ``v/|omega0|``
+    from 0.1% to 20% of the region's diameter."""
+    w_max = draw(st.floats(0.1, 5.0))
+    frac = np.array(draw(st.lists(st.floats(0.05, 0.95), min_size=n, max_size=n)))
+    sign = np.ones(n) if signs == "positive" else np.array(
+        draw(st.lists(st.sampled_from([-1.0, 1.0]), min_size=n, max_size=n)))
+    omega0 = sign * frac * w_max
+    radius = np.array(draw(st.lists(_log_uniform(1e-3, 0.2), min_size=n, max_size=n))) * region.diameter
+    return AgentParams(v=radius * np.abs(omega0), omega0=omega0, w_max=np.full(n, w_max))
+
+
+def gain_fractions() -> st.SearchStrategy[float]:
+    """A gain as a fraction of its admissible bound, in (0, 1]."""
+    return st.floats(0.01, 1.0)
+
+
+@st.composite
+def scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int = 8, mixture: bool = False,
+              region: Region | None = None, signs: str = "either") -> Scenario:
+    """A whole scenario: region, agents strictly inside, headings, per-agent parameters."""
+    region = draw(convex_regions()) if region is None else region
+    z = draw(agent_configurations(region, min_agents=min_agents, max_agents=max_agents))
+    n = len(z)
+    p = draw(agent_params(n, region, signs=signs))
+    th = draw(headings(n))
+    density = draw(densities(region, allow_mixture=mixture))
+    pose = poses_from_centers(z, th, p.v, p.omega0)
+    return Scenario(region, pose, p.v, p.omega0, p.w_max, density=density, name="hypothesis")

@@ -1,0 +1,13 @@
+"""Property 2: analytic dC/dz, dH/dz and dV/dz agree with fourth-order central differences
+(tolerances and why: coverage_ctrl.verification.properties)."""
+
+from _support import CORE, ONE_AGENT_MIXTURE, check
+from hypothesis import example, given
+
+from coverage_ctrl.verification.properties import check_finite_differences, geometry_cases
+
+
+@given(geometry_cases(max_agents=6))
+@example(ONE_AGENT_MIXTURE)  # crashed centroid_jacobian; then showed the rule's moving error
+def test_analytic_jacobians_match_finite_differences(case):
+    check(check_finite_differences(CORE, case))
