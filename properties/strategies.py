@@ -3,7 +3,7 @@
 They live in :mod:`coverage_ctrl.verification.strategies` so that ``coverage-ctrl verify``
 can use them on an installed package; this module is their home in the test tree::
 
-    from strategies import convex_regions, agent_configurations, scenarios
+    from properties.strategies import convex_regions, agent_configurations, scenarios
 """
 
 from coverage_ctrl.verification.strategies import (

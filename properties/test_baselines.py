@@ -2,7 +2,6 @@
 not, has dH/dt <= 0 in continuous time."""
 
 import pytest
-from _support import LLOYD, NAIVE_CLIP, UNSATURATED, check
 from hypothesis import given
 
 from coverage_ctrl.verification.properties import (
@@ -11,6 +10,8 @@ from coverage_ctrl.verification.properties import (
     trajectory_cases,
 )
 from coverage_ctrl.verification.strategies import scenarios
+
+from ._support import LLOYD, NAIVE_CLIP, UNSATURATED, check
 
 
 @given(case=trajectory_cases())

@@ -3,10 +3,11 @@ region, V <= V(0) + V_tol, and V_dot <= 0 at every sample. ``hypothesis.target``
 the search toward the smallest slack and the largest rise of V."""
 
 import pytest
-from _support import BLF_SIGMOID, BLF_SIGN, check
 from hypothesis import given
 
 from coverage_ctrl.verification.properties import check_blf_invariance, trajectory_cases
+
+from ._support import BLF_SIGMOID, BLF_SIGN, check
 
 
 @pytest.mark.parametrize("subject", [BLF_SIGN, BLF_SIGMOID], ids=lambda s: s.name)

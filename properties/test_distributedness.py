@@ -2,7 +2,6 @@
 implementation equals the centralised one whenever R covers the cells (and reports when not)."""
 
 import pytest
-from _support import BLF_SIGMOID, BLF_SIGN, LLOYD, NAIVE_CLIP, check
 from hypothesis import given
 
 from coverage_ctrl.verification.properties import (
@@ -10,6 +9,8 @@ from coverage_ctrl.verification.properties import (
     check_message_passing,
     perturbation_cases,
 )
+
+from ._support import BLF_SIGMOID, BLF_SIGN, LLOYD, NAIVE_CLIP, check
 
 
 @pytest.mark.parametrize("subject", [BLF_SIGN, BLF_SIGMOID, NAIVE_CLIP, LLOYD], ids=lambda s: s.name)

@@ -1,10 +1,11 @@
 """Property 2: analytic dC/dz, dH/dz and dV/dz agree with fourth-order central differences
 (tolerances and why: coverage_ctrl.verification.properties)."""
 
-from _support import CORE, ONE_AGENT_MIXTURE, check
 from hypothesis import example, given
 
 from coverage_ctrl.verification.properties import check_finite_differences, geometry_cases
+
+from ._support import CORE, ONE_AGENT_MIXTURE, check
 
 
 @given(geometry_cases(max_agents=6))

@@ -1,10 +1,11 @@
 """Property 1: cells tile the region, agents and centroids lie in their own cells, the
 neighbour relation is symmetric and matches shared edges, cells agree with shapely."""
 
-from _support import CORE, ONE_AGENT_MIXTURE, SHARP_CORNER_BUMP, THIN_BUMP_NEAR_AGENT, TWO_AGENTS_UNIFORM, check
 from hypothesis import example, given
 
 from coverage_ctrl.verification.properties import check_partition, geometry_cases
+
+from ._support import CORE, ONE_AGENT_MIXTURE, SHARP_CORNER_BUMP, THIN_BUMP_NEAR_AGENT, TWO_AGENTS_UNIFORM, check
 
 
 @given(geometry_cases())

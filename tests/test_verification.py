@@ -80,7 +80,7 @@ def test_safe_dt_bounds_the_step():
 
 
 def test_load_controller_errors():
-    with pytest.raises(ValueError, match="package.module:factory"):
+    with pytest.raises(ValueError, match=r"package\.module:factory"):
         load_controller("nocolon")
     with pytest.raises(ValueError, match="cannot import"):
         load_controller("no_such_module_xyz:f")
