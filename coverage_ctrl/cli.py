@@ -4,7 +4,8 @@ Commands:
 
 * ``coverage-ctrl reproduce paper [--out DIR]``: the paper's Figures 1-4 from a real run;
 * ``coverage-ctrl audit LOG --region X0,Y0,X1,Y1 --omega-unit deg/s --w-max 1.6 --out DIR``;
-* ``coverage-ctrl verify [--controller package.module:factory] [--profile ci] [--out DIR]``.
+* ``coverage-ctrl verify [--controller package.module:factory] [--profile ci] [--out DIR]``;
+* ``coverage-ctrl sweep SPEC --out DIR [--scheduler ADDRESS|local] [--workers N]``.
 
 Every command has ``--help``; long runs draw a progress bar on stderr
 (``--no-progress`` turns it off).
@@ -154,6 +155,27 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     return 0 if report.ok else 1
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import run_sweep
+
+    if not args.spec.is_file():
+        print(f"coverage-ctrl sweep: SPEC {str(args.spec)!r} is not a file", file=sys.stderr)
+        return 2
+    if args.workers is not None and args.workers < 1:
+        print(f"coverage-ctrl sweep: --workers must be >= 1; got {args.workers}", file=sys.stderr)
+        return 2
+    try:
+        table = run_sweep(args.spec, args.out, scheduler=args.scheduler, workers=args.workers,
+                          progress=args.progress)
+    except ValueError as exc:
+        print(f"coverage-ctrl sweep: {exc}", file=sys.stderr)
+        return 2
+    failed = table[table.status != "completed"] if len(table) else table
+    print(f"{len(table)} runs in {args.out}/table.csv ({len(failed)} did not complete: "
+          f"{', '.join(sorted(set(failed.status))) or 'none'})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="coverage-ctrl",
@@ -204,6 +226,19 @@ def build_parser() -> argparse.ArgumentParser:
     ve.add_argument("--no-baselines", dest="baselines", action="store_false", help="skip the baselines")
     ve.add_argument("--quick", action="store_true", help="scenario suite on a quarter of each horizon")
     ve.set_defaults(func=_cmd_verify)
+
+    sw = sub.add_parser("sweep", help="run a parameter sweep from a TOML spec (resumes after a crash)",
+                        description="Run every combination of a TOML grid (see coverage_ctrl.sweep). Each finished "
+                                    "run is stored at once in OUT/runs/; running the same command again resumes "
+                                    "without redoing finished runs. OUT/table.csv holds every run in grid order.")
+    sw.add_argument("spec", type=Path, help="the TOML spec (e.g. benchmarks/sweeps/smoke.toml)")
+    sw.add_argument("--out", type=Path, required=True, help="output folder")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="run on Dask: a scheduler address (tcp://host:8786) or 'local' for a LocalCluster "
+                         "(needs coverage-ctrl[dask]); default: local processes")
+    sw.add_argument("--workers", type=int, default=None, help="processes / LocalCluster workers (default: cores)")
+    sw.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    sw.set_defaults(func=_cmd_sweep)
     return ap
 
 

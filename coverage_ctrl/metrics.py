@@ -1,0 +1,154 @@
+"""Metrics: pure functions of a :class:`~coverage_ctrl.SimulationResult`.
+
+Sign conventions and tolerances:
+
+* **slack** is ``b - A z`` (length units): positive inside, zero on the boundary,
+  negative outside. The *state violation* is ``max(0, -min slack)``, reported in length
+  units and relative to the inradius; a sample counts as in violation when its slack is
+  ``<= 0`` (the constraint is strict).
+* The *input violation* is ``max(0, abs(u) - w_max)`` (rad/s); a sample counts when it
+  exceeds ``w_max (1 + 1e-12)``.
+* Time in violation sums the sampling periods that start in violation (the input is held
+  over the period).
+
+Examples
+--------
+>>> from coverage_ctrl import BLFController, scenarios, simulate
+>>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=20.0)
+>>> m = summary(res)
+>>> m["max_u_over_w_max"], m["state_violation"], m["input_violation"]
+(1.0, 0.0, 0.0)
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .region import Region, random_points
+from .simulation import SimulationResult
+from .tessellation import tessellate
+
+__all__ = [
+    "INPUT_RTOL",
+    "best_known_cost",
+    "control_effort",
+    "convergence_time",
+    "input_violation",
+    "max_input_ratio",
+    "state_violation",
+    "summary",
+    "switching_rate",
+]
+
+#: Relative tolerance on the input bound.
+INPUT_RTOL = 1e-12
+
+
+def _valid(res: SimulationResult) -> NDArray[np.bool_]:
+    return np.isfinite(res.centroid[:, 0, 0])
+
+
+def convergence_time(res: SimulationResult, eps: float = 0.01) -> float:
+    """Settling time of ``max_k abs(z_k - C_k) <= eps * diameter``: the first sample from which
+    it holds until the end (NaN if it never settles). Robust to chattering."""
+    ok = _valid(res)
+    err = np.linalg.norm(res.z[ok] - res.centroid[ok], axis=2).max(axis=1) / res.scenario.region.diameter
+    below = err <= eps
+    if not below[-1]:
+        return float("nan")
+    last_above = np.flatnonzero(~below)
+    i = 0 if last_above.size == 0 else int(last_above[-1]) + 1
+    return float(res.t[ok][i])
+
+
+def max_input_ratio(res: SimulationResult) -> float:
+    """``max abs(u) / w_max`` over the run (NaN for integrator agents)."""
+    if res.u.ndim != 2:
+        return float("nan")
+    return float(np.nanmax(np.abs(res.u) / res.scenario.w_max[None, :]))
+
+
+def state_violation(res: SimulationResult) -> tuple[float, float]:
+    """``(worst violation in length units, time in violation in s)``; 0 if inside throughout."""
+    s = np.asarray(res.min_slack)
+    worst = float(max(0.0, -np.nanmin(s)))
+    return worst, float(np.sum(s <= 0) * res.dt * res.record_every)
+
+
+def input_violation(res: SimulationResult) -> tuple[float, float]:
+    """``(worst excess abs(u) - w_max in rad/s, time in violation in s)`` (0, 0 for integrators)."""
+    if res.u.ndim != 2:
+        return 0.0, 0.0
+    excess = np.abs(res.u) - res.scenario.w_max[None, :]
+    bad = np.abs(res.u) > res.scenario.w_max[None, :] * (1 + INPUT_RTOL)
+    worst = float(max(0.0, np.nanmax(excess)))
+    return worst, float(np.sum(np.any(bad, axis=1)) * res.dt * res.record_every)
+
+
+def control_effort(res: SimulationResult) -> float:
+    """``int sum_k abs(u_k - w0_k) dt`` (rad): turning beyond the orbit. For integrators,
+    ``int sum_k abs(z_k') dt`` (length)."""
+    step = res.dt * res.record_every
+    if res.u.ndim == 2:
+        dev = np.abs(res.u - res.scenario.omega0[None, :])
+    else:
+        dev = np.linalg.norm(res.u, axis=2)
+    return float(np.nansum(dev[:-1]) * step)
+
+
+def switching_rate(res: SimulationResult) -> float:
+    """Sign changes of ``u_k - w0_k`` per agent per second (NaN for integrators)."""
+    if res.u.ndim != 2 or len(res.t) < 3:
+        return float("nan")
+    dev = res.u - res.scenario.omega0[None, :]
+    fin = np.all(np.isfinite(dev), axis=1)
+    sgn = np.sign(dev[fin])
+    changes = np.sum((sgn[1:] * sgn[:-1]) < 0)
+    duration = float(res.t[fin][-1] - res.t[fin][0])
+    return float(changes / (res.n * duration)) if duration > 0 else float("nan")
+
+
+def best_known_cost(region: Region, n: int, density: Any = None, *, restarts: int = 20, iterations: int = 200,
+                    seed: int = 0) -> float:
+    """Lowest coverage cost ``H`` found by discrete Lloyd (``z <- C``) from ``restarts`` random
+    starts: the reference for a final-cost ratio."""
+    best = np.inf
+    for r in range(restarts):
+        z = random_points(region, n, seed=seed * 100_003 + r, margin=1e-3 * region.diameter)
+        for _ in range(iterations):
+            t = tessellate(z, region, density)
+            if np.max(np.linalg.norm(t.centroid - z, axis=1)) < 1e-10 * region.diameter:
+                break
+            z = np.array(t.centroid)
+        best = min(best, float(tessellate(z, region, density).cost.sum()))
+    return best
+
+
+def summary(res: SimulationResult, *, eps: float = 0.01, best_cost: float | None = None) -> dict[str, float]:
+    """Every metric of one run as a flat dict (what the quality suite and sweeps record)."""
+    sv, st = state_violation(res)
+    iv, it = input_violation(res)
+    ok = _valid(res)
+    final_H = float(res.H[ok][-1])
+    return {
+        "status": res.status.code,
+        "convergence_time": convergence_time(res, eps),
+        "final_H": final_H,
+        "final_H_ratio": final_H / best_cost if best_cost else float("nan"),
+        "final_err_over_diameter": float(
+            np.max(np.linalg.norm(res.z[ok][-1] - res.centroid[ok][-1], axis=1)) / res.scenario.region.diameter),
+        "max_u_over_w_max": max_input_ratio(res),
+        "min_slack": float(np.nanmin(res.min_slack)),
+        "min_slack_over_inradius": float(np.nanmin(res.min_slack)) / res.scenario.region.inradius,
+        "state_violation": sv,
+        "state_violation_time": st,
+        "input_violation": iv,
+        "input_violation_time": it,
+        "control_effort": control_effort(res),
+        "switching_rate": switching_rate(res),
+        "V_rise_fraction": float(np.mean(np.diff(res.V[ok]) > 0)) if ok.sum() > 1 else float("nan"),
+        "duration": float(res.t[-1]),
+    }

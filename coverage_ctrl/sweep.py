@@ -1,0 +1,274 @@
+"""Parameter sweeps that survive crashes and scale out on Dask.
+
+A sweep spec is a TOML file::
+
+    name = "smoke"
+    duration = 20.0          # s (optional: each scenario's own horizon otherwise)
+    eps = 0.01               # convergence threshold, relative to the diameter
+    [grid]
+    controllers = ["blf-sign", "naive-clip", "lloyd"]
+    scenarios = ["paper", "sim6", "random"]
+    seeds = [0, 1]
+    dt = [0.05]
+    gains = [1.0]            # dimensionless, see CONTROLLERS
+    n = [6]                  # agents, for "swarm" and "random"
+
+Every combination is one *run* with a stable id (a hash of its parameters). A run is
+stored durably the moment it finishes: ``DIR/runs/<id>.json``, written to a temporary
+file, fsynced and renamed. Starting the same command again skips every stored run, so a
+sweep killed at any point (even by SIGKILL) resumes without redoing finished work and
+ends with the same ``DIR/table.csv`` as an uninterrupted one: each run is deterministic
+and the table is built from the stored runs only, in grid order.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+import tomllib
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._atomic import write_csv, write_text
+from ._progress import Progress
+
+__all__ = ["CONTROLLERS", "SCENARIOS", "SweepSpec", "build_controller", "build_scenario", "load_spec", "run_one",
+           "run_sweep"]
+
+#: Controller names and how a dimensionless ``gain`` maps to each law's parameter.
+CONTROLLERS = {
+    "blf-sign": "BLFController, gamma = gain x (w_max - abs(w0)) (gain <= 1 keeps eq. 16)",
+    "blf-sigmoid": "BLFController(switching='sigmoid', eps=2), gamma as above",
+    "unsaturated": "UnsaturatedUnicycle(gain / (max v * diameter))",
+    "naive-clip": "NaiveClip(gain / (max v * diameter))",
+    "lloyd": "LloydIntegrator(gain / (10 dt)): gain dt <= 1 with gain <= 10",
+}
+SCENARIOS = ("paper", "lab", "sim6", "swarm", "random")
+#: Leading columns of ``table.csv`` (the run's parameters, then its outcome).
+TABLE_COLUMNS = ("id", "controller", "scenario", "seed", "dt", "gain", "n", "duration", "eps", "scenario_name",
+                 "n_agents", "status", "convergence_time", "final_H", "final_err_over_diameter", "max_u_over_w_max",
+                 "min_slack_over_inradius", "state_violation", "input_violation", "control_effort", "switching_rate")
+
+
+def build_scenario(name: str, seed: int, n: int):
+    """A named scenario (``random``: ``n`` agents in the paper's pentagon)."""
+    from . import scenarios as sc
+
+    if name == "paper":
+        return sc.paper()
+    if name == "lab":
+        return sc.lab(seed)
+    if name == "sim6":
+        return sc.sim6(seed)
+    if name == "swarm":
+        return sc.swarm(n, seed)
+    if name == "random":
+        d = sc.PAPER_REGION.diameter
+        return sc.random_scenario(sc.PAPER_REGION, n, seed, v=(0.02 * d * 0.3, 0.05 * d * 0.3), omega0=(0.3, 0.6),
+                                  w_max=1.0, signs="random", name=f"random-{n}-seed{seed}", dt=0.05, duration=200.0)
+    raise ValueError(f"scenario must be one of {SCENARIOS}; got {name!r}")
+
+
+def build_controller(name: str, gain: float, scenario, dt: float):
+    """A controller from its sweep name and dimensionless gain (see :data:`CONTROLLERS`)."""
+    from .controllers import BLFController, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
+
+    if not (np.isfinite(gain) and gain > 0):
+        raise ValueError(f"gains must be finite and > 0; got {gain!r}")
+    scale = float(np.max(scenario.v)) * scenario.region.diameter
+    if name in ("blf-sign", "blf-sigmoid"):
+        gamma = gain * (scenario.w_max - np.abs(scenario.omega0))
+        if name == "blf-sign":
+            return BLFController(gamma=gamma)
+        return BLFController(gamma=gamma, switching="sigmoid", eps=2.0)
+    if name == "unsaturated":
+        return UnsaturatedUnicycle(gain / scale)
+    if name == "naive-clip":
+        return NaiveClip(gain / scale)
+    if name == "lloyd":
+        return LloydIntegrator(gain / (10.0 * dt))
+    raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}; got {name!r}")
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    name: str
+    runs: list[dict[str, Any]]
+    duration: float | None
+    eps: float
+
+
+def _as_list(grid: dict, key: str, default: list) -> list:
+    val = grid.get(key, default)
+    return val if isinstance(val, list) else [val]
+
+
+def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
+    """Read and validate a TOML sweep spec; expand its grid in a fixed order."""
+    try:
+        with open(path, "rb") as fh:
+            raw = tomllib.load(fh)
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ValueError(f"cannot read sweep spec {str(path)!r}: {exc}") from exc
+    grid = raw.get("grid")
+    if not isinstance(grid, dict):
+        raise ValueError(f"{path}: needs a [grid] table")
+    unknown = set(grid) - {"controllers", "scenarios", "seeds", "dt", "gains", "n"}
+    if unknown:
+        raise ValueError(f"{path}: unknown grid keys {sorted(unknown)}; valid: controllers, scenarios, seeds, dt, "
+                         "gains, n")
+    controllers = _as_list(grid, "controllers", ["blf-sign"])
+    for c in controllers:
+        if c not in CONTROLLERS:
+            raise ValueError(f"{path}: controller {c!r} is not one of {sorted(CONTROLLERS)}")
+    scen = _as_list(grid, "scenarios", ["paper"])
+    for s in scen:
+        if s not in SCENARIOS:
+            raise ValueError(f"{path}: scenario {s!r} is not one of {list(SCENARIOS)}")
+    seeds = [int(s) for s in _as_list(grid, "seeds", [0])]
+    dts = [float(d) for d in _as_list(grid, "dt", [0.05])]
+    gains = [float(g) for g in _as_list(grid, "gains", [1.0])]
+    ns = [int(n) for n in _as_list(grid, "n", [6])]
+    for label, vals in (("dt", dts), ("gains", gains)):
+        if any(not (np.isfinite(v) and v > 0) for v in vals):
+            raise ValueError(f"{path}: every {label} must be finite and > 0; got {vals}")
+    if any(n < 1 for n in ns):
+        raise ValueError(f"{path}: every n must be >= 1; got {ns}")
+    duration = raw.get("duration")
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"{path}: duration must be > 0 (s); got {duration!r}")
+    eps = float(raw.get("eps", 0.01))
+    runs = []
+    for c, s, seed, dt, g, n in itertools.product(controllers, scen, seeds, dts, gains, ns):
+        if s in ("paper", "lab", "sim6") and n != ns[0]:
+            continue  # these scenarios fix their own N: one run, not one per n
+        if s == "paper" and seed != seeds[0]:
+            continue  # and the paper scenario has no seed
+        runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": g,
+                     "n": n if s in ("swarm", "random") else None,
+                     "duration": duration, "eps": eps})
+    return SweepSpec(name=str(raw.get("name", Path(path).stem)), runs=runs, duration=duration, eps=eps)
+
+
+def run_id(params: dict[str, Any]) -> str:
+    """A stable id: the first 16 hex digits of the SHA-256 of the sorted parameters."""
+    return hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def run_one(params: dict[str, Any]) -> dict[str, Any]:
+    """Simulate one run and return its parameters and metrics (deterministic)."""
+    from .metrics import summary
+    from .simulation import simulate
+
+    s = build_scenario(params["scenario"], params["seed"], params["n"] or 6)
+    ctl = build_controller(params["controller"], params["gain"], s, params["dt"])
+    duration = params["duration"] or s.duration
+    res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1)
+    metrics = summary(res, eps=params["eps"])
+    return {"id": run_id(params), **params, "scenario_name": s.name, "n_agents": s.n, **metrics,
+            "status_message": str(res.status)}
+
+
+def _stored(out: Path) -> dict[str, dict[str, Any]]:
+    done = {}
+    for f in (out / "runs").glob("*.json"):
+        try:
+            rec = json.loads(f.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue  # cannot happen with atomic writes; tolerate foreign files
+        done[f.stem] = rec
+    return done
+
+
+def _store(out: Path, rec: dict[str, Any]) -> None:
+    write_text(out / "runs" / f"{rec['id']}.json", json.dumps(rec, sort_keys=True, default=float))
+
+
+def _local(todo: list[dict[str, Any]], workers: int) -> Iterator[dict[str, Any]]:
+    if workers == 1:
+        for p in todo:
+            yield run_one(p)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(run_one, p) for p in todo]
+        for fut in as_completed(futures):
+            yield fut.result()
+
+
+def _dask(todo: list[dict[str, Any]], scheduler: str, workers: int) -> Iterator[dict[str, Any]]:
+    try:
+        from dask.distributed import Client, LocalCluster
+        from dask.distributed import as_completed as dask_completed
+    except ImportError as exc:
+        raise ValueError("--scheduler needs dask.distributed: pip install 'coverage-ctrl[dask]'") from exc
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) \
+        if scheduler == "local" else None
+    client = Client(cluster if cluster is not None else scheduler)
+    try:
+        futures = client.map(run_one, todo, pure=False)
+        for fut in dask_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *, scheduler: str | None = None,
+              workers: int | None = None, progress: bool = True,
+              on_stored: Callable[[dict[str, Any]], None] | None = None) -> Any:  # -> DataFrame
+    """Run (or resume) a sweep; return the table of every run, in grid order.
+
+    Parameters
+    ----------
+    spec_path : path-like
+        The TOML spec.
+    out : path-like
+        Output folder: ``runs/<id>.json`` per finished run, ``table.csv``, ``spec.toml``.
+    scheduler : str, optional
+        ``None``: local processes; ``"local"``: a Dask LocalCluster; otherwise a Dask
+        scheduler address (``tcp://host:8786``).
+    workers : int, optional
+        Local processes or LocalCluster workers (default: the machine's cores).
+    """
+    import pandas as pd
+
+    spec = load_spec(spec_path)
+    out = Path(out)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    for stale in (out / "runs").glob(".*.tmp"):  # left by a run killed mid-write: never renamed
+        stale.unlink(missing_ok=True)
+    write_text(out / "spec.toml", Path(spec_path).read_text())
+    ids = [run_id(p) for p in spec.runs]
+    done = _stored(out)
+    todo = [p for p, i in zip(spec.runs, ids, strict=True) if i not in done]
+    workers = workers or os.cpu_count() or 1
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1; got {workers}")
+    bar = Progress(len(spec.runs), label=f"sweep {spec.name}", enabled=progress)
+    bar.update(len(spec.runs) - len(todo))
+    finished = len(spec.runs) - len(todo)
+    stream = _local(todo, workers) if scheduler is None else _dask(todo, scheduler, workers)
+    try:
+        for rec in stream:
+            _store(out, rec)  # durable before anything else happens
+            finished += 1
+            bar.update(finished)
+            if on_stored:
+                on_stored(rec)
+    finally:
+        bar.close()
+    done = _stored(out)
+    table = pd.DataFrame([done[i] for i in ids if i in done])
+    if len(table):
+        first = [c for c in TABLE_COLUMNS if c in table.columns]
+        table = table[first + sorted(set(table.columns) - set(first))]
+    write_csv(out / "table.csv", table)
+    return table
