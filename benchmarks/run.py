@@ -4,7 +4,8 @@ Outputs (each written atomically):
 
 * ``reports/bench/speed.json``: pytest-benchmark's raw JSON;
 * ``reports/bench/speed.csv``: one row per case, region, density and N with
-  min/median/mean seconds and ``ratio_to_delaunay`` (min over min, same run);
+  min/median/mean seconds, ``ratio_to_delaunay`` and ``ratio_to_shapely`` (min over min,
+  same run);
 * ``reports/bench/speed.png``: log-log time against N, with the Delaunay reference.
 """
 
@@ -47,24 +48,29 @@ def speed_table(raw: dict) -> pd.DataFrame:
                      "min_s": st["min"], "median_s": st["median"], "mean_s": st["mean"],
                      "rounds": st["rounds"]})
     df = pd.DataFrame(rows)
-    ref = df[df.case == "delaunay"].set_index(["region", "n"])["min_s"]
-    df["ratio_to_delaunay"] = [r.min_s / ref.get((r.region, r.n), float("nan")) for r in df.itertuples()]
+    for reference in REFERENCES:
+        ref = df[df.case == reference].set_index(["region", "n"])["min_s"]
+        df[f"ratio_to_{reference}"] = [r.min_s / ref.get((r.region, r.n), float("nan")) for r in df.itertuples()]
     return df.sort_values(["region", "density", "case", "n"]).reset_index(drop=True)
 
 
 def speed_figure(df: pd.DataFrame):
     regions = sorted(df.region.unique())
-    fig, axes = plt.subplots(1, len(regions), figsize=(5.5 * len(regions), 4.2), squeeze=False)
-    for ax, region in zip(axes[0], regions, strict=True):
-        sub = df[df.region == region]
-        for (case, density), g in sub.groupby(["case", "density"]):
-            style = "--" if case in REFERENCES else "-"
-            label = case if density == "uniform" else f"{case} ({density})"
-            ax.loglog(g.n, g.min_s, style, marker="o", label=label)
-        ax.set(title=f"{region}", xlabel="agents N", ylabel="time per call [s] (min of rounds)")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle("coverage-ctrl speed; dashed = references measured in the same run")
+    densities = sorted(df.density.unique(), key=lambda d: d != "uniform")
+    fig, axes = plt.subplots(len(densities), len(regions), figsize=(6 * len(regions), 4.5 * len(densities)),
+                             squeeze=False)
+    for r, density in enumerate(densities):
+        for ax, region in zip(axes[r], regions, strict=True):
+            sub = df[(df.region == region) & ((df.density == density) | df.case.isin(REFERENCES))]
+            for case, g in sub.groupby("case"):
+                style = "--" if case in REFERENCES else "-"
+                ax.loglog(g.n, g.min_s, style, marker="o", label=case)
+            ax.set(title=f"{region}, {density} density", xlabel="agents N",
+                   ylabel="time per call [s] (min of rounds)")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=7)
+    fig.suptitle("coverage-ctrl speed; dashed = references (Delaunay, shapely) measured in the same run")
+    fig.tight_layout()
     return fig
 
 
@@ -78,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     write_text(args.out / "speed.json", json.dumps(raw, indent=1))
     write_csv(args.out / "speed.csv", df)
     write_figure(args.out / "speed.png", speed_figure(df))
-    pipe = df[df.case.str.startswith("tessellate+")][["region", "n", "ratio_to_delaunay"]]
+    pipe = df[df.case.str.startswith("tessellate+") & (df.density == "uniform")][
+        ["region", "n", "ratio_to_delaunay", "ratio_to_shapely"]]
     print("\ngradient pipeline / Delaunay (min times, same run):")
     print(pipe.to_string(index=False))
     print(f"\nwrote {args.out}/speed.csv, speed.json, speed.png")

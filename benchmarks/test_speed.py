@@ -1,38 +1,95 @@
-"""Speed of the core pipeline against ``scipy.spatial.Delaunay`` on the same points.
+"""Speed suites: every stage of a control step, for N from 3 to 10 000, uniform and
+Gaussian-mixture densities, against two references measured in the same run:
+``scipy.spatial.Delaunay`` on the same points, and a straightforward shapely
+implementation (cells and centroids from ``shapely.voronoi_polygons`` clipped to the
+region, all shapely-vectorised).
 
-Every case records ``extra_info`` (case, region, density, n) so that
-``benchmarks/run.py`` can turn the JSON into ratios against the Delaunay time of
-the same region and N, measured in the same run.
+Every case records ``extra_info`` (case, region, density, n) for ``benchmarks/run.py``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 from scipy.spatial import Delaunay
 
-from coverage_ctrl import Region, blf_gradient, centroid_jacobian, random_points, tessellate
+from coverage_ctrl import (
+    BLFController,
+    GaussianMixture,
+    Observation,
+    Region,
+    Uniform,
+    blf_gradient,
+    centroid_jacobian,
+    random_points,
+    tessellate,
+    unicycle_step,
+    virtual_centers,
+)
+from coverage_ctrl.dynamics import poses_from_centers
 
 REGIONS = {
     "square": Region.rectangle(0.0, 0.0, 1.0, 1.0),
     "pentagon": Region.from_vertices([(0, 0), (300, 0), (800, 300), (300, 600), (0, 300)]),
 }
-SIZES = [10, 100, 1000, 10000]
+SIZES = [3, 10, 100, 1000, 10000]
+
+
+def _density(kind: str, region: Region):
+    if kind == "uniform":
+        return Uniform()
+    lo, hi = region.vertices.min(0), region.vertices.max(0)
+    span = hi - lo
+    means = np.array([lo + 0.3 * span, lo + 0.7 * span])
+    covs = np.array([np.diag((0.2 * span) ** 2), np.diag((0.25 * span) ** 2)])
+    return GaussianMixture(means, covs, [1.0, 0.5], base=0.1 / region.area)
 
 
 def _points(region: str, n: int) -> np.ndarray:
-    return random_points(REGIONS[region], n, seed=n)
+    return random_points(REGIONS[region], n, seed=n, margin=1e-4 * REGIONS[region].diameter)
 
 
 def _tag(benchmark, case: str, region: str, n: int, density: str = "uniform") -> None:
-    benchmark.group = f"{region} n={n}"
+    benchmark.group = f"{region} {density} n={n}"
     benchmark.extra_info.update(case=case, region=region, n=n, density=density)
 
 
-def gradient_pipeline(z: np.ndarray, region: Region) -> np.ndarray:
+def shapely_cells_and_centroids(z: np.ndarray, region: Region):
+    """The straightforward reference: shapely Voronoi polygons, clipped, areas and centroids."""
+    poly = region.to_shapely()
+    if len(z) == 1:
+        cells = np.array([poly])
+    else:
+        cells = np.asarray(shapely.voronoi_polygons(shapely.MultiPoint(z), extend_to=poly, ordered=True).geoms)
+        cells = shapely.intersection(cells, poly)
+    return shapely.area(cells), shapely.get_coordinates(shapely.centroid(cells))
+
+
+def gradient_pipeline(z: np.ndarray, region: Region, density=None) -> np.ndarray:
     """What a controller needs each step: cells, centroid Jacobian, BLF gradient sums."""
-    t = tessellate(z, region)
+    t = tessellate(z, region, density)
     return blf_gradient(t, jacobian=centroid_jacobian(t)).total()
+
+
+def _state(region: Region, n: int):
+    z = _points(next(k for k, v in REGIONS.items() if v is region), n)
+    v = np.full(n, 0.01 * region.diameter)
+    w0 = np.full(n, 0.5)
+    pose = poses_from_centers(z, np.linspace(-3, 3, n), v, w0)
+    return pose, v, w0, np.full(n, 1.0)
+
+
+def control_step(pose, v, w0, w_max, region, density, ctl) -> np.ndarray:
+    """One controller evaluation from a pose: tessellate, gradient, eq. (11)."""
+    z = virtual_centers(pose, v, w0)
+    obs = Observation(0.0, pose, z, v, w0, w_max, region, tessellate(z, region, density))
+    return ctl.inputs(obs)
+
+
+def simulation_step(pose, v, w0, w_max, region, density, ctl) -> np.ndarray:
+    """One full simulation step: the control step and the exact arc."""
+    return unicycle_step(pose, v, control_step(pose, v, w0, w_max, region, density, ctl), 0.01)
 
 
 @pytest.mark.parametrize("n", SIZES)
@@ -46,17 +103,65 @@ def test_delaunay(benchmark, region, n):
 
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("region", sorted(REGIONS))
-def test_tessellate(benchmark, region, n):
+def test_shapely_reference(benchmark, region, n):
     z = _points(region, n)
-    _tag(benchmark, "tessellate", region, n)
-    t = benchmark(tessellate, z, REGIONS[region])
-    assert t.mass.sum() == pytest.approx(REGIONS[region].area, rel=1e-12)
+    _tag(benchmark, "shapely", region, n)
+    area, cent = benchmark(shapely_cells_and_centroids, z, REGIONS[region])
+    ours = tessellate(z, REGIONS[region])
+    assert np.allclose(area, ours.mass, rtol=1e-9) and np.allclose(cent, ours.centroid, atol=1e-9 * 800)
+
+
+@pytest.mark.parametrize("density", ["uniform", "gmm"])
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("region", sorted(REGIONS))
+def test_tessellate(benchmark, region, n, density):
+    z, reg = _points(region, n), REGIONS[region]
+    d = _density(density, reg)
+    _tag(benchmark, "tessellate", region, n, density)
+    t = benchmark(tessellate, z, reg, d)
+    assert np.all(t.mass > 0)
+
+
+@pytest.mark.parametrize("density", ["uniform", "gmm"])
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("region", sorted(REGIONS))
+def test_centroid_jacobian(benchmark, region, n, density):
+    reg = REGIONS[region]
+    t = tessellate(_points(region, n), reg, _density(density, reg))
+    _tag(benchmark, "centroid_jacobian", region, n, density)
+    j = benchmark(centroid_jacobian, t)
+    assert j.blocks.shape[1:] == (2, 2)
 
 
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("region", sorted(REGIONS))
-def test_gradient_pipeline(benchmark, region, n):
+def test_blf_gradient(benchmark, region, n):
+    reg = REGIONS[region]
+    t = tessellate(_points(region, n), reg)
+    jac = centroid_jacobian(t)
+    _tag(benchmark, "blf_gradient", region, n)
+    g = benchmark(lambda: blf_gradient(t, jacobian=jac).total())
+    assert g.shape == (n, 2)
+
+
+@pytest.mark.parametrize("density", ["uniform", "gmm"])
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("region", sorted(REGIONS))
+def test_gradient_pipeline(benchmark, region, n, density):
+    reg = REGIONS[region]
     z = _points(region, n)
-    _tag(benchmark, "tessellate+jacobian+blf_gradient", region, n)
-    g = benchmark(gradient_pipeline, z, REGIONS[region])
+    _tag(benchmark, "tessellate+jacobian+blf_gradient", region, n, density)
+    g = benchmark(gradient_pipeline, z, reg, _density(density, reg))
     assert g.shape == (n, 2) and np.all(np.isfinite(g))
+
+
+@pytest.mark.parametrize("case", ["controller_step", "simulation_step"])
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("region", sorted(REGIONS))
+def test_steps(benchmark, region, n, case):
+    reg = REGIONS[region]
+    pose, v, w0, w_max = _state(reg, n)
+    fn = control_step if case == "controller_step" else simulation_step
+    _tag(benchmark, case, region, n)
+    out = benchmark(fn, pose, v, w0, w_max, reg, Uniform(), BLFController())
+    assert out.shape[0] == n

@@ -49,9 +49,11 @@ def test_minimal_counterexample_is_small():
 
     res = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], profile="dev", max_examples=20)
     ce = res.counterexample
-    # Hypothesis shrinks it to one agent in the unit triangle with w_max = 1 (measured)
+    # Hypothesis shrinks it to one agent in a triangle with w_max = 1 (the exact triangle
+    # varies with the random seed outside the derandomised ci profile)
     assert re.search(r"v=\[[^,\]]+\]", ce), ce  # a single speed: one agent
-    assert "region vertices=[[0., 0.],\n [1., 0.],\n [0., 1.]]" in ce
+    verts = re.search(r"region vertices=(\[\[.*?\]\]), pose0", ce, re.S).group(1)
+    assert verts.count("[") - 1 == 3, verts  # three corners
     assert "w_max=[1.]" in ce
     ratio = float(re.search(r"\(([0-9.]+) x\)", ce).group(1))
     assert ratio > 1.0
