@@ -33,6 +33,8 @@ def lint(session: nox.Session) -> None:
 
 @nox.session
 def bench(session: nox.Session) -> None:
-    """Speed benchmarks; writes reports/bench/ (``-- --quick`` for a reduced run)."""
+    """Speed and quality suites; writes reports/bench/ (``nox -s bench -- --quick`` for CI)."""
     session.install("-e", ".[dev]")
-    session.run("python", "benchmarks/run.py", *session.posargs)
+    quick = ["--quick"] if "--quick" in session.posargs else []
+    session.run("python", "benchmarks/run.py", *quick)
+    session.run("python", "benchmarks/quality.py", *quick)

@@ -46,8 +46,8 @@ __all__ = ["CONTROLLERS", "SCENARIOS", "SweepSpec", "build_controller", "build_s
 CONTROLLERS = {
     "blf-sign": "BLFController, gamma = gain x (w_max - abs(w0)) (gain <= 1 keeps eq. 16)",
     "blf-sigmoid": "BLFController(switching='sigmoid', eps=2), gamma as above",
-    "unsaturated": "UnsaturatedUnicycle(gain / (max v * diameter))",
-    "naive-clip": "NaiveClip(gain / (max v * diameter))",
+    "unsaturated": "UnsaturatedUnicycle(20 gain / (max v * diameter)): abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D",
+    "naive-clip": "NaiveClip(20 gain / (max v * diameter)), clipped to +-w_max",
     "lloyd": "LloydIntegrator(gain / (10 dt)): gain dt <= 1 with gain <= 10",
 }
 SCENARIOS = ("paper", "lab", "sim6", "swarm", "random")
@@ -82,7 +82,7 @@ def build_controller(name: str, gain: float, scenario, dt: float):
 
     if not (np.isfinite(gain) and gain > 0):
         raise ValueError(f"gains must be finite and > 0; got {gain!r}")
-    scale = float(np.max(scenario.v)) * scenario.region.diameter
+    scale = float(np.max(scenario.v)) * scenario.region.diameter / 20.0
     if name in ("blf-sign", "blf-sigmoid"):
         gamma = gain * (scenario.w_max - np.abs(scenario.omega0))
         if name == "blf-sign":

@@ -1,0 +1,32 @@
+"""The benchmark scripts produce what reports/README.md promises (reduced runs)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("script", ["run.py", "quality.py"])
+def test_bench_scripts_have_help(script):
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), "--help"], capture_output=True, text=True)
+    assert out.returncode == 0 and "--quick" in out.stdout
+
+
+def test_quality_quick_writes_table_and_figures(tmp_path):
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "quality.py"), "--quick", "--out", str(tmp_path),
+                          "--workers", "2"], capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+    q = pd.read_csv(tmp_path / "quality.csv")
+    assert set(q.controller) == {"blf-sign", "blf-sigmoid", "unsaturated", "naive-clip", "lloyd"}
+    need = {"convergence_time", "final_H_ratio", "max_u_over_w_max", "min_slack", "state_violation",
+            "state_violation_time", "input_violation", "input_violation_time", "control_effort", "switching_rate"}
+    assert need <= set(q.columns)
+    assert (q.final_H_ratio >= 1 - 1e-6).all()  # best-known H is a lower reference
+    blf = q[q.controller.str.startswith("blf")]
+    assert (blf.state_violation == 0).all() and (blf.max_u_over_w_max <= 1 + 1e-12).all()
+    for fig in ("quality_convergence.png", "quality_violations.png", "quality_effort.png"):
+        assert (tmp_path / fig).read_bytes()[:4] == b"\x89PNG"
