@@ -6,24 +6,7 @@ can use them on an installed package; this module is their home in the test tree
     from properties.strategies import convex_regions, agent_configurations, scenarios
 """
 
-from coverage_ctrl.verification.strategies import (
-    AgentParams,
-    agent_configurations,
-    agent_params,
-    convex_regions,
-    densities,
-    gain_fractions,
-    headings,
-    scenarios,
-)
+from coverage_ctrl.verification import strategies as _strategies
+from coverage_ctrl.verification.strategies import *  # noqa: F403 - the public strategies
 
-__all__ = [
-    "AgentParams",
-    "agent_configurations",
-    "agent_params",
-    "convex_regions",
-    "densities",
-    "gain_fractions",
-    "headings",
-    "scenarios",
-]
+__all__ = list(_strategies.__all__)
