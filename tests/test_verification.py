@@ -118,3 +118,29 @@ def test_verify_fails_a_bad_user_controller_with_a_minimal_counterexample(tmp_pa
 def test_verify_bad_controller_spec_exits_2(tmp_path, capsys):
     assert main(["verify", "--controller", "nope", "--out", str(tmp_path)]) == 2
     assert "package.module:factory" in capsys.readouterr().err
+
+
+def test_ledger_verdicts_follow_the_evidence():
+    from coverage_ctrl.verification.ledger import write_claims
+    from coverage_ctrl.verification.runner import MutantResult, PropertyResult, VerifyReport
+
+    evidence = {
+        "lasalle": {"V": 3113.8, "V_dot": -2e-13, "max_err": 327.7, "V_after_2s": 1423.5, "V_dot_next": -15.6},
+        "sampling": {k: {"rise_fraction": 0.18, "max_rise": 4.9, "allowance_ratio": 0.83, "V0": 3113.8,
+                         "V_end": 61.0, "u_zero_fraction_agent1": 0.78} for k in ("sign", "sigmoid")},
+        "large_dt": [{"dt": 2.0, "dt_over_safe": 58.7, "status": "left_region", "min_slack": -7.6,
+                      "message": "left_region: agent 0 left"}],
+        "printed_error": 0.65,
+    }
+    props = ("blf_invariance", "input_bounds", "distributedness", "message_passing")
+    good = [PropertyResult(p, s, 10, 0, 0.0, "", None, 0.1) for p in props for s in ("blf-sign", "blf-sigmoid")]
+    bad = [PropertyResult("input_bounds", "blf-sign", 10, 1, 2.0, "", "x", 0.1), *good[1:]]
+    empty = pd.DataFrame(columns=["scenario", "controller", "violations"])
+    mutants = [MutantResult("gamma-above-eq16", True, "input_bounds", "")]
+
+    def row6(results):
+        md = write_claims(VerifyReport(results, mutants, empty, {"blf-sign", "blf-sigmoid"}, 1.0), evidence)
+        return next(line for line in md.splitlines() if line.startswith("| 6 "))
+
+    assert row6(good).endswith("| holds |")
+    assert "**fails**" in row6(bad)

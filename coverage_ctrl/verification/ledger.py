@@ -7,6 +7,7 @@ be rerun. Verdicts are one of *holds*, *holds under stated conditions*, *fails*.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -112,6 +113,29 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         return f"mutant `{name}` caught by `{m.by}`" if m and m.caught else f"mutant `{name}` not run/caught"
 
     first_break = next((r for r in big if r["status"] != "completed"), None)
+
+    def passed(prop: str, subjects: tuple[str, ...] = ref) -> bool:
+        rows = [r for r in report.properties if r.property == prop and r.subject in subjects]
+        return bool(rows) and all(r.ok for r in rows)
+
+    def scen_ok(col: str, bad: Callable[[Any], Any]) -> bool:
+        return not n_scen or not bool(bad(blf_scen[col]).any())
+
+    vdot_ok = passed("blf_invariance") and scen_ok("max_V_dot", lambda s: s > 0)
+    state_ok = passed("blf_invariance") and scen_ok("min_slack_over_inradius", lambda s: s <= 0)
+    caught = mut.get("gamma-above-eq16")
+    input_ok = passed("input_bounds") and scen_ok("max_u_over_w_max", lambda s: s > 1 + 1e-12)
+    dist_ok = passed("distributedness") and passed("message_passing")
+    printed_fails = ev["printed_error"] > 0.1 and (mut.get("printed-appendix-gradient") is None
+                                                   or mut["printed-appendix-gradient"].caught)
+    v3 = ("holds in continuous time; **fails** step by step under sampling, holds up to the derived allowance V_tol"
+          if vdot_ok else "**fails**: V_dot > 0 found (see summary.csv)")
+    v5 = ("holds under stated conditions (continuous time, or dt <= safe_dt); breaks for large dt"
+          if state_ok else "**fails**: a centre left the region under the stated conditions")
+    v6 = "holds" if input_ok and (caught is None or caught.caught) else "**fails**: see input_bounds"
+    v7 = ("holds (two-hop information via one-hop messages)" if dist_ok
+          else "**fails**: see distributedness / message_passing")
+    v8 = "**fails**" if printed_fails else "holds (the printed formulas passed finite differences)"
     dt_table = "\n".join(f"| {r['dt']:g} | {r['dt_over_safe']:.3g} | {r['status']} | {r['min_slack']:.4g} |"
                          for r in big)
     lines = [
@@ -125,15 +149,13 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         "| --- | --- | --- |",
         "| 1 | V is positive definite (III-A.1) | holds (inside the region) |",
         "| 2 | barrier: V -> inf iff some z_k -> boundary (III-A.2, Lemma 2) | holds |",
-        "| 3 | V' <= 0 along solutions (eq. 14) | holds in continuous time; **fails** step by step "
-        "under sampling, holds up to the derived allowance V_tol |",
+        f"| 3 | V' <= 0 along solutions (eq. 14) | {v3} |",
         "| 4 | convergence to a CVT by LaSalle (III-C) | holds under stated conditions "
         "(observed, to the chattering amplitude); **the proof has a gap** |",
-        "| 5 | state constraint: centres never leave the region (III-D) | holds under stated conditions "
-        "(continuous time, or dt <= safe_dt) |",
-        "| 6 | input constraint with gamma <= w_max - abs(w0) (III-E, eq. 16) | holds |",
-        "| 7 | the law is distributed (III-B) | holds (two-hop information via one-hop messages) |",
-        "| 8 | the appendix's partial derivatives (App. A) | **fails** |",
+        f"| 5 | state constraint: centres never leave the region (III-D) | {v5} |",
+        f"| 6 | input constraint with gamma <= w_max - abs(w0) (III-E, eq. 16) | {v6} |",
+        f"| 7 | the law is distributed (III-B) | {v7} |",
+        f"| 8 | the appendix's partial derivatives (App. A) | {v8} |",
         "",
         "## 1. V is positive definite",
         "V_k = abs(z_k - C_k)^2 sum_j 1/(2 s_kj) with every slack s_kj > 0 inside the region, so V_k >= 0 and",
