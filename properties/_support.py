@@ -33,6 +33,13 @@ THIN_BUMP_NEAR_AGENT = GeometryCase(
     np.array([[1.298836, 7.873609]]),
     GaussianMixture([[1.18146501, 7.42064657]], [[[4.30160321e-02, 0.0], [0.0, 8.58828721e-01]]], [1.35573548],
                     base=0.030857844974408317))
+#: A correlated thin bump: 2.5e-7 quadrature error at degree 16 twice refined, so the
+#: mixture tolerance must follow an error estimate, not a constant (found under ci).
+CORRELATED_BUMP = GeometryCase(
+    Region.from_vertices([(0.0, 2.585871), (0.889028, 2.54838), (0.008674, 3.554041)]),
+    np.array([[0.299234, 2.896097]]),
+    GaussianMixture([[0.28423479, 3.23419647]], [[[0.01011353, 0.00753241], [0.00753241, 0.01011353]]], [0.2],
+                    base=0.11613654424456021))
 #: Two agents at the same point passed the strategy's separation filter (0 * inf = NaN).
 TWO_AGENTS_UNIFORM = GeometryCase(_TRIANGLE, np.array([[0.2, 0.2], [0.5, 0.3]]), Uniform())
 

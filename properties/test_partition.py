@@ -5,11 +5,20 @@ from hypothesis import example, given
 
 from coverage_ctrl.verification.properties import check_partition, geometry_cases
 
-from ._support import CORE, ONE_AGENT_MIXTURE, SHARP_CORNER_BUMP, THIN_BUMP_NEAR_AGENT, TWO_AGENTS_UNIFORM, check
+from ._support import (
+    CORE,
+    CORRELATED_BUMP,
+    ONE_AGENT_MIXTURE,
+    SHARP_CORNER_BUMP,
+    THIN_BUMP_NEAR_AGENT,
+    TWO_AGENTS_UNIFORM,
+    check,
+)
 
 
 @given(geometry_cases())
 @example(SHARP_CORNER_BUMP)
+@example(CORRELATED_BUMP)
 @example(THIN_BUMP_NEAR_AGENT)
 @example(ONE_AGENT_MIXTURE)
 @example(TWO_AGENTS_UNIFORM)

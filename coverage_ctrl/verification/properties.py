@@ -9,10 +9,12 @@ and the programmatic runner used for mutants and for users' controllers.
 Tolerances (all relative):
 
 * partition: ``1e-8`` of the region's area / diameter (uniform density, exact formulas on
-  both sides). A mixture is integrated with a degree-16, twice-refined rule on our cells and
-  a degree-20, twice-refined one on shapely's, with tolerance ``1e-7``: the property checks
-  the partition, not the quadrature (whose convergence ``tests/test_density.py`` measures;
-  Hypothesis found a sharp bump the default degree-10 rule integrates to only 1.3e-6);
+  both sides). A mixture is integrated with a degree-16 rule refined 3 times on our cells and
+  a degree-20 rule refined 3 times on shapely's; the tolerance is ``max(1e-8, 10 q)`` with
+  ``q`` the change of our masses and centroids between refinements 2 and 3 (an estimate of
+  the quadrature error). The property checks the partition, not the quadrature (whose
+  convergence ``tests/test_density.py`` measures). Hypothesis found bumps that a fixed
+  tolerance cannot cover: 1.3e-6 at the default degree 10, 2.5e-7 at degree 16 twice refined;
 * finite differences: ``1e-6`` (uniform) and ``1e-5`` (mixtures), against a fourth-order
   stencil with ``h = 1e-5 D``, relative to ``max(max |fd|, natural scale)`` (1 for the
   dimensionless ``dC/dz`` and ``dV/dz``, ``M D`` for ``dH/dz``), since at a CVT the true
@@ -206,14 +208,14 @@ def safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
 # ---- 1. partition ------------------------------------------------------------------------
 
 def _polygon_moments(poly: Any, density: Density) -> tuple[float, NDArray[np.float64]]:
-    """Mass and centroid of a shapely polygon: exact for uniform, a degree-20, twice-refined
-    rule on a fan from the vertex mean otherwise."""
+    """Mass and centroid of a shapely polygon: exact for uniform, a degree-20 rule refined
+    3 times on a fan from the vertex mean otherwise."""
     if isinstance(density, Uniform):
         c = np.asarray(poly.centroid.coords[0]) if poly.area > 0 else np.full(2, np.nan)
         return density.value * poly.area, c
     v = np.asarray(poly.exterior.coords)[:-1]
     c0 = v.mean(axis=0)
-    bary, w = triangle_rule(20, 2)
+    bary, w = triangle_rule(20, 3)
     a, b = v, np.roll(v, -1, axis=0)
     area = 0.5 * np.abs((a - c0)[:, 0] * (b - c0)[:, 1] - (a - c0)[:, 1] * (b - c0)[:, 0])
     pts = (bary[None, :, 0, None] * c0 + bary[None, :, 1, None] * a[:, None]
@@ -229,11 +231,18 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     region, z, density = case.region, case.points, case.density
     if isinstance(density, Uniform):
         tol = 1e-8
-    else:
-        density, tol = replace(density, degree=16, refine=2), 1e-7
-    t = subject.tessellate(z, region, density)
-    whole = region.to_shapely()
-    total, _ = _polygon_moments(whole, density)
+        t = subject.tessellate(z, region, density)
+        whole = region.to_shapely()
+        total, _ = _polygon_moments(whole, density)
+    else:  # the tolerance follows the quadrature error, estimated by one more refinement
+        coarse = subject.tessellate(z, region, replace(density, degree=16, refine=2))
+        density = replace(density, degree=16, refine=3)
+        t = subject.tessellate(z, region, density)
+        whole = region.to_shapely()
+        total, _ = _polygon_moments(whole, density)
+        q = max(float(np.max(np.abs(coarse.mass - t.mass))) / total,
+                float(np.max(np.linalg.norm(coarse.centroid - t.centroid, axis=1))) / region.diameter)
+        tol = max(1e-8, 10 * q)
     if len(z) == 1:
         ref = [whole]
     else:
