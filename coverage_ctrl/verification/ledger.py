@@ -93,7 +93,10 @@ def _prop(report: Any, prop: str, subjects: tuple[str, ...]) -> str:
     rows = [r for r in report.properties if r.property == prop and r.subject in subjects]
     if not rows:
         return f"`{prop}`: not run"
-    parts = [f"{r.subject}: {r.examples} examples, {r.violations} violations (worst {r.worst:.3g})" for r in rows]
+    parts = []
+    for r in rows:
+        extremes = "".join(f", {k} reached {v:.4g}" for k, v in r.targets)
+        parts.append(f"{r.subject}: {r.examples} examples, {r.violations} violations (worst {r.worst:.3g}{extremes})")
     return f"`{prop}` ({'; '.join(parts)})"
 
 

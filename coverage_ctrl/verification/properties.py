@@ -359,7 +359,7 @@ def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
           and vdot <= 1e-12 * max(V0, D) / dt)
     detail = (f"status {res.status}; smallest slack {slack_rel:.4g} x inradius; max V/V(0) {v_ratio:.6g}; "
               f"largest rise of V {rise:.3g} D; max V - V(0) - V_tol = {excess:.3g}; max V_dot {vdot:.3g}")
-    targets = {"-(smallest slack / inradius)": -slack_rel, "max (V(t) - V(0)) / D": rise}
+    targets = {"smallest slack / inradius (negated)": -slack_rel, "max (V(t) - V(0)) / D": rise}
     return Outcome(ok=ok, value=rise, detail=detail, targets=targets)
 
 

@@ -68,6 +68,7 @@ class PropertyResult:
     worst_detail: str
     counterexample: str | None
     seconds: float
+    targets: tuple[tuple[str, float], ...] = ()  # the extreme each hypothesis.target label reached
 
     @property
     def ok(self) -> bool:
@@ -93,7 +94,8 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
     """Search ``prop``'s examples for a violation by ``subject``."""
     base = _settings(profile, None)
     n = max_examples or max(3, round(base.max_examples / prop.cost))
-    stats: dict[str, Any] = {"examples": 0, "violations": 0, "worst": -np.inf, "detail": "", "first": None}
+    stats: dict[str, Any] = {"examples": 0, "violations": 0, "worst": -np.inf, "detail": "", "first": None,
+                             "targets": {}}
     start = time.perf_counter()
 
     def body(case: Any) -> None:
@@ -102,6 +104,7 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
         for label, val in out.targets.items():
             if np.isfinite(val):
                 target(float(val), label=label)
+                stats["targets"][label] = max(stats["targets"].get(label, -np.inf), float(val))
         if (np.isfinite(out.value) and out.value > stats["worst"]) or not stats["detail"]:
             stats["worst"], stats["detail"] = out.value, out.detail
         if not out.ok:
@@ -125,7 +128,8 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
                 pass  # keep the first failure found
         counterexample = f"{out.detail} | example: {describe(case)}"
     return PropertyResult(prop.name, subject.name, stats["examples"], stats["violations"],
-                          float(stats["worst"]), stats["detail"], counterexample, time.perf_counter() - start)
+                          float(stats["worst"]), stats["detail"], counterexample, time.perf_counter() - start,
+                          tuple(sorted(stats["targets"].items())))
 
 
 def run_subject(subject: Subject, *, profile: str = "ci", properties: Iterable[str] | None = None,
@@ -308,7 +312,9 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controlle
     write_csv(out / "summary.csv", pd.DataFrame([{
         "property": r.property, "controller": r.subject, "gating": r.subject in gating,
         "examples": r.examples, "violations": r.violations, "worst_value": r.worst,
-        "worst_case": r.worst_detail, "minimal_counterexample": r.counterexample or "",
+        "worst_case": r.worst_detail,
+        "target_extremes": "; ".join(f"{k} = {v:.6g}" for k, v in r.targets),
+        "minimal_counterexample": r.counterexample or "",
         "seconds": round(r.seconds, 2)} for r in results]))
     if mutants:
         write_csv(out / "mutants.csv", pd.DataFrame([{
