@@ -28,6 +28,9 @@ from coverage_ctrl._atomic import write_csv, write_figure, write_text
 
 HERE = Path(__file__).resolve().parent
 REFERENCES = ("delaunay", "shapely")
+CASES = ("delaunay", "shapely", "tessellate", "centroid_jacobian", "blf_gradient",
+         "tessellate+jacobian+blf_gradient", "controller_step", "simulation_step")
+COLOR = {case: f"C{i}" for i, case in enumerate(CASES)}  # one colour per case in every panel
 
 
 def run_suite(quick: bool, extra: list[str]) -> dict:
@@ -64,7 +67,7 @@ def speed_figure(df: pd.DataFrame):
             sub = df[(df.region == region) & ((df.density == density) | df.case.isin(REFERENCES))]
             for case, g in sub.groupby("case"):
                 style = "--" if case in REFERENCES else "-"
-                ax.loglog(g.n, g.min_s, style, marker="o", label=case)
+                ax.loglog(g.n, g.min_s, style, marker="o", label=case, color=COLOR.get(case))
             ax.set(title=f"{region}, {density} density", xlabel="agents N",
                    ylabel="time per call [s] (min of rounds)")
             ax.grid(True, which="both", alpha=0.3)
