@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["as_points", "check_finite", "check_positive", "describe_indices", "fmt_point"]
+__all__ = ["as_points", "check_finite", "describe_indices", "fmt_point", "per_agent"]
 
 
 def describe_indices(idx: NDArray[np.intp], limit: int = 5) -> str:
@@ -36,17 +36,6 @@ def check_finite(name: str, arr: NDArray[np.float64], error: type[ValueError] = 
         )
 
 
-def check_positive(name: str, value: ArrayLike, *, allow_zero: bool = False) -> NDArray[np.float64]:
-    """Return ``value`` as a float array after checking it is finite and > 0 (or >= 0)."""
-    arr = np.asarray(value, dtype=float)
-    check_finite(name, np.atleast_1d(arr))
-    bad = arr < 0 if allow_zero else arr <= 0
-    if np.any(bad):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be {bound}; got {arr[bad].ravel()[0]!r}")
-    return arr
-
-
 def as_points(name: str, points: ArrayLike, error: type[ValueError] = ValueError) -> NDArray[np.float64]:
     """Return ``points`` as a C-contiguous float array of shape (n, 2), checked finite."""
     arr = np.ascontiguousarray(points, dtype=float)
@@ -55,4 +44,17 @@ def as_points(name: str, points: ArrayLike, error: type[ValueError] = ValueError
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise error(f"{name} must have shape (n, 2); got shape {arr.shape}")
     check_finite(name, arr, error)
+    return arr
+
+
+def per_agent(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
+    """``value`` (a scalar or ``n`` entries) as a read-only float array of shape (n,), checked finite."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim > 1 or arr.size not in (1, n):
+        raise ValueError(f"{name} must be a scalar or have {n} entries (one per agent); got shape {arr.shape}")
+    arr = np.array(np.broadcast_to(arr, (n,)))
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise ValueError(f"{name} must be finite; agent(s) {describe_indices(bad)} have {arr[bad[0]]!r}")
+    arr.setflags(write=False)
     return arr

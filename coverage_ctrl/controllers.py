@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import describe_indices
+from ._validation import describe_indices, per_agent
 from .blf import blf_gradient
 from .jacobian import BlockJacobian, centroid_jacobian
 from .region import Region
@@ -131,11 +131,6 @@ class Controller:
         return f"{type(self).__name__}({args})"
 
 
-def _per_agent(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (n,))
-    return np.array(arr)
-
-
 @dataclass(frozen=True, repr=False)
 class BLFController(Controller):
     """The paper's controller, eq. (11): ``u_k = w0_k + gamma_k sign(w0_k) s(<g_k, e^{j theta_k}>)``.
@@ -176,7 +171,7 @@ class BLFController(Controller):
     def gains(self, omega0: NDArray[np.float64], w_max: NDArray[np.float64]) -> NDArray[np.float64]:
         """Per-agent ``gamma_k``: the given gain, or the eq. (16) bound by default."""
         bound = w_max - np.abs(omega0)
-        return bound if self.gamma is None else _per_agent("gamma", self.gamma, len(omega0))
+        return bound if self.gamma is None else per_agent("gamma", self.gamma, len(omega0))
 
     def validate(self, scenario: Scenario) -> None:
         omega0, w_max = scenario.omega0, scenario.w_max

@@ -27,10 +27,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from ._progress import Progress
-from ._validation import check_finite, describe_indices, fmt_point
+from ._validation import check_finite, describe_indices, fmt_point, per_agent
 from .blf import blf_values
 from .controllers import Observation
 from .density import Density, Uniform
@@ -42,20 +42,6 @@ __all__ = ["STATUS_CODES", "Scenario", "SimulationResult", "Status", "simulate"]
 
 #: Every status :func:`simulate` can end with.
 STATUS_CODES = ("completed", "left_region", "tessellation_failed", "invalid_input")
-
-
-def _broadcast(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim > 1 or arr.size not in (1, n):
-        raise ValueError(
-            f"{name} must be a scalar or have {n} entries (one per agent); got shape {arr.shape}"
-        )
-    arr = np.array(np.broadcast_to(arr, (n,)))
-    bad = np.flatnonzero(~np.isfinite(arr))
-    if bad.size:
-        raise ValueError(f"{name} must be finite; agent(s) {describe_indices(bad)} have {arr[bad[0]]!r}")
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,9 +98,9 @@ class Scenario:
             raise ValueError(f"pose0 must have shape (N, 3) with N >= 1; got shape {pose.shape}")
         check_finite("pose0", pose)
         n = len(pose)
-        v = _broadcast("v", self.v, n)
-        omega0 = _broadcast("omega0", self.omega0, n)
-        w_max = _broadcast("w_max", self.w_max, n)
+        v = per_agent("v", self.v, n)
+        omega0 = per_agent("omega0", self.omega0, n)
+        w_max = per_agent("w_max", self.w_max, n)
         for name, arr, ok, rng in (("v", v, v > 0, "> 0"), ("omega0", omega0, omega0 != 0, "!= 0"),
                                    ("w_max", w_max, w_max > 0, "> 0")):
             bad = np.flatnonzero(~ok)

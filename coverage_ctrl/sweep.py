@@ -70,8 +70,8 @@ def build_scenario(name: str, seed: int, n: int):
     if name == "swarm":
         return sc.swarm(n, seed)
     if name == "random":
-        d = sc.PAPER_REGION.diameter
-        return sc.random_scenario(sc.PAPER_REGION, n, seed, v=(0.02 * d * 0.3, 0.05 * d * 0.3), omega0=(0.3, 0.6),
+        d = sc.PAPER_REGION.diameter  # v / |w0|: orbit radii of 1% to 5% of the diameter
+        return sc.random_scenario(sc.PAPER_REGION, n, seed, v=(0.006 * d, 0.015 * d), omega0=(0.3, 0.6),
                                   w_max=1.0, signs="random", name=f"random-{n}-seed{seed}", dt=0.05, duration=200.0)
     raise ValueError(f"scenario must be one of {SCENARIOS}; got {name!r}")
 

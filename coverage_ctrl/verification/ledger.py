@@ -18,6 +18,7 @@ __all__ = ["experiments", "write_claims"]
 def _lasalle_gap() -> dict[str, float]:
     """A state with V_dot = 0 that is not a CVT: headings perpendicular to every g_k."""
     from ..controllers import BLFController
+    from ..dynamics import poses_from_centers
     from ..scenarios import paper
     from ..simulation import Scenario, simulate
     from .properties import observe
@@ -26,9 +27,6 @@ def _lasalle_gap() -> dict[str, float]:
     obs = observe(s)
     g = obs.g
     theta = np.arctan2(g[:, 1], g[:, 0]) + np.pi / 2  # <g_k, e^{j theta_k}> = 0
-    pose = np.column_stack([s.pose0[:, :2], theta])
-    from ..dynamics import poses_from_centers
-
     pose = poses_from_centers(obs.z, theta, s.v, s.omega0)
     s2 = Scenario(s.region, pose, s.v, s.omega0, s.w_max, name="lasalle-gap")
     res = simulate(s2, BLFController(), dt=0.05, duration=2.0)

@@ -175,7 +175,7 @@ def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 20,
     from .. import scenarios as sc
 
     horizon = 0.25 if quick else 1.0
-    cases = [(sc.paper(), None), (sc.lab(0), None), (sc.sim6(0), None)]
+    cases = [sc.paper(), sc.lab(0), sc.sim6(0)]
     shapes = [Region.rectangle(0, 0, 1, 1), sc.PAPER_REGION,
               Region.from_vertices([(0, 0), (10, 0.5), (11, 1.3), (0.6, 0.9)]),
               Region.from_vertices([(0, 0), (4, 0), (1, 3)])]
@@ -185,9 +185,9 @@ def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 20,
         radius = 0.05 * region.diameter
         s = sc.random_scenario(region, n, seed, v=(0.5 * radius, radius), omega0=(0.4, 0.9), w_max=1.0,
                                signs="random", name=f"random-{seed}", dt=0.02, duration=60.0)
-        cases.append((s, None))
+        cases.append(s)
     rows = []
-    for s, _ in cases:
+    for s in cases:
         ctl = controller_factory()
         res = simulate(s, ctl, duration=s.duration * horizon, record_every=1, progress=progress)
         V0 = float(res.V[0])
