@@ -335,6 +335,7 @@ def simulate(
     if agent == "integrator":
         pose[:, :2], pose[:, 2] = z, np.nan
     status = Status("completed", f"ran {n_steps} steps of dt={dt:g} s")
+    slack = region.slack(z).min(axis=1)  # per agent; refreshed after every step, reused when recording
     g_prev = zdot_prev = u_prev = None
     v_tol = 0.0
     row = 0
@@ -369,7 +370,7 @@ def simulate(
                 rec["centroid"][row] = tess.centroid
                 rec["V_k"][row] = blf_values(tess, region)
                 rec["H"][row] = float(tess.cost.sum())
-                rec["min_slack"][row] = float(region.slack(z).min())
+                rec["min_slack"][row] = float(slack.min())
                 rec["V_tol"][row] = v_tol
                 if u is not None:
                     rec["u"][row] = u
