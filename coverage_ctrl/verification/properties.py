@@ -254,8 +254,10 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     D = region.diameter
     for i, r in enumerate(ref):
         cell = shapely.Polygon(t.cells[i])
-        sym = shapely.symmetric_difference(cell, r).area / region.area
-        problems.append((sym, f"cell {i} differs from shapely's by area {sym:.3g} of the region"))
+        with np.errstate(invalid="ignore"):  # GEOS can fail on slivers (found: coordinates ~1e-131)
+            sym = shapely.symmetric_difference(cell, r).area / region.area
+        if np.isfinite(sym):  # a failed reference is no evidence; mass and centroid are still compared
+            problems.append((sym, f"cell {i} differs from shapely's by area {sym:.3g} of the region"))
         m_ref, c_ref = _polygon_moments(r, density)
         problems.append((abs(t.mass[i] - m_ref) / total,
                          f"mass of cell {i}: {t.mass[i]:.12g} vs {m_ref:.12g}"))
