@@ -1,5 +1,8 @@
-"""Hypothesis profiles: ``dev`` (fast), ``ci`` (derandomised, no deadline; ``verify`` within
-15 minutes on 2 cores), ``deep`` (many examples, for long runs).
+"""Hypothesis profiles: ``dev`` (fast), ``ci`` (no deadline; ``verify`` within 15 minutes on 2
+cores), ``deep`` (many random examples, for long runs and exploration).
+
+``dev`` and ``ci`` are derandomised so that the README's test command and the gate give the
+same verdict on every run; new random draws come from ``deep``.
 
 ``register_profiles()`` is idempotent; the conftest of ``properties/`` calls it and
 loads ``$HYPOTHESIS_PROFILE`` (default ``dev``).
@@ -14,7 +17,7 @@ __all__ = ["PROFILES", "register_profiles"]
 _SLOW_OK = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large]
 
 PROFILES = {
-    "dev": dict(max_examples=15, deadline=None, suppress_health_check=_SLOW_OK),
+    "dev": dict(max_examples=15, deadline=None, derandomize=True, suppress_health_check=_SLOW_OK),
     "ci": dict(max_examples=100, deadline=None, derandomize=True, database=None, print_blob=True,
                suppress_health_check=_SLOW_OK),
     "deep": dict(max_examples=1000, deadline=None, suppress_health_check=_SLOW_OK),
