@@ -28,7 +28,7 @@ from coverage_ctrl._atomic import write_csv, write_figure, write_text
 
 HERE = Path(__file__).resolve().parent
 REFERENCES = ("delaunay", "shapely")
-CASES = ("delaunay", "shapely", "tessellate", "centroid_jacobian", "blf_gradient",
+CASES = ("delaunay", "shapely", "tessellate", "consistency_check", "centroid_jacobian", "blf_gradient",
          "tessellate+jacobian+blf_gradient", "controller_step", "simulation_step")
 COLOR = {case: f"C{i}" for i, case in enumerate(CASES)}  # one colour per case in every panel
 
@@ -54,6 +54,8 @@ def speed_table(raw: dict) -> pd.DataFrame:
     for reference in REFERENCES:
         ref = df[df.case == reference].set_index(["region", "n"])["min_s"]
         df[f"ratio_to_{reference}"] = [r.min_s / ref.get((r.region, r.n), float("nan")) for r in df.itertuples()]
+    tess = df[(df.case == "tessellate") & (df.density == "uniform")].set_index(["region", "n"])["min_s"]
+    df["ratio_to_tessellate"] = [r.min_s / tess.get((r.region, r.n), float("nan")) for r in df.itertuples()]
     return df.sort_values(["region", "density", "case", "n"]).reset_index(drop=True)
 
 
@@ -91,6 +93,9 @@ def main(argv: list[str] | None = None) -> int:
         ["region", "n", "ratio_to_delaunay", "ratio_to_shapely"]]
     print("\ngradient pipeline / Delaunay (min times, same run):")
     print(pipe.to_string(index=False))
+    check = df[df.case == "consistency_check"][["region", "n", "ratio_to_tessellate"]]
+    print("\nconsistency check / tessellate (min times, same run; target < 0.05):")
+    print(check.to_string(index=False))
     print(f"\nwrote {args.out}/speed.csv, speed.json, speed.png")
     return 0
 

@@ -122,6 +122,22 @@ def test_tessellate(benchmark, region, n, density):
     assert np.all(t.mass > 0)
 
 
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("region", sorted(REGIONS))
+def test_consistency_check(benchmark, region, n):
+    """The always-on invariants at the end of tessellate, alone (``ratio_to_tessellate`` in speed.csv)."""
+    from coverage_ctrl.tessellation import _fan_integrals, _inconsistent
+
+    z, reg = _points(region, n), REGIONS[region]
+    t = tessellate(z, reg)
+    origin = reg.local_frame[0]
+    zl, seg = z - origin, np.asarray(t.segment) - origin
+    mass, first, _, cross, p, q = _fan_integrals(z, zl, t.segment_cell, seg, Uniform(), n)
+    _tag(benchmark, "consistency_check", region, n)
+    bad, reason = benchmark(_inconsistent, t.segment_cell, seg, cross, p, q, first / mass[:, None], reg, n)
+    assert bad.size == 0, reason
+
+
 @pytest.mark.parametrize("density", ["uniform", "gmm"])
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("region", sorted(REGIONS))

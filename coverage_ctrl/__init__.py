@@ -18,7 +18,7 @@ from .controllers import (
 )
 from .density import Density, FunctionDensity, GaussianMixture, Uniform
 from .dynamics import integrator_step, poses_from_centers, unicycle_step, virtual_centers
-from .errors import AgentError, RegionError, ZeroMassError
+from .errors import AgentError, DensityError, RegionError, TessellationError, ZeroMassError
 from .jacobian import BlockJacobian, centroid_jacobian
 from .quadrature import segment_rule, triangle_rule
 from .region import Region, random_points
@@ -33,6 +33,7 @@ __all__ = [
     "BlockJacobian",
     "Controller",
     "Density",
+    "DensityError",
     "FunctionDensity",
     "GaussianMixture",
     "LloydIntegrator",
@@ -44,6 +45,7 @@ __all__ = [
     "SimulationResult",
     "Status",
     "Tessellation",
+    "TessellationError",
     "Uniform",
     "UnsaturatedUnicycle",
     "ZeroMassError",

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-__all__ = ["AgentError", "RegionError", "ZeroMassError"]
+__all__ = ["AgentError", "DensityError", "RegionError", "TessellationError", "ZeroMassError"]
 
 
 class RegionError(ValueError):
@@ -34,3 +34,17 @@ class AgentError(ValueError):
 
 class ZeroMassError(AgentError):
     """A Voronoi cell has zero mass under the density, so its centroid is undefined."""
+
+
+class DensityError(AgentError):
+    """The density is negative, NaN or infinite at a quadrature node of an agent's cell."""
+
+
+class TessellationError(AgentError):
+    """The tessellation failed its own consistency check (an internal error, never silent).
+
+    :func:`~coverage_ctrl.tessellate` checks every result it builds (cells tile the region,
+    each closes, each agent and centroid lies in its own cell) and raises this instead of
+    returning a wrong one. ``agents`` names the cells that failed. Please report it with
+    the inputs in the message.
+    """

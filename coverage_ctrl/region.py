@@ -7,15 +7,27 @@ from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 from ._validation import as_points, check_finite, describe_indices, fmt_point
 from .errors import AgentError, RegionError
 
-__all__ = ["Region", "random_points"]
+__all__ = ["MIN_WIDTH_RTOL_COORD", "MIN_WIDTH_RTOL_SIZE", "Region", "random_points"]
 
 #: Relative tolerance (to the region's diameter) under which a vertex counts as
 #: collinear with its neighbours or as a repeat of the previous one.
 _COLLINEAR_RTOL = 1e-12
+
+#: The one rule for regions too small to use, shared by both constructors: the width
+#: ``2 area / perimeter`` (between the inradius and twice it) must exceed
+#: ``MIN_WIDTH_RTOL_SIZE`` times the diameter (aspect ratios up to about 1e10) and
+#: ``MIN_WIDTH_RTOL_COORD`` times the largest vertex coordinate, so that the region is
+#: hundreds of floating-point spacings across wherever it lies.
+MIN_WIDTH_RTOL_SIZE = 1e-10
+MIN_WIDTH_RTOL_COORD = 1e-13
+#: Diameters outside this range would overflow or underflow squared lengths.
+_SCALE_RANGE = (1e-100, 1e100)
 
 
 def _readonly(arr: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -24,12 +36,99 @@ def _readonly(arr: NDArray[np.float64]) -> NDArray[np.float64]:
     return arr
 
 
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
 def _halfplanes_from_ccw(vertices: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
     """Unit outward normals and offsets of the edges of a CCW polygon."""
     edge = np.roll(vertices, -1, axis=0) - vertices
     normal = np.column_stack([edge[:, 1], -edge[:, 0]])
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
     return normal, np.einsum("ij,ij->i", normal, vertices)
+
+
+def _chebyshev(A: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, bool]:
+    """Chebyshev centre of ``{q : A q <= b}`` (unit rows): ``(centre, radius, solved)``.
+
+    Maximises ``r`` subject to ``A x + r <= b``. Call it in a local, scaled frame (``b``
+    of order one): HiGHS's tolerances are absolute.
+    """
+    res = linprog(c=[0, 0, -1], A_ub=np.column_stack([A, np.ones(len(A))]), b_ub=b,
+                  bounds=[(None, None)] * 3, method="highs")
+    if res.status != 0 or res.x is None:
+        return np.full(2, np.nan), float("nan"), False
+    return np.asarray(res.x[:2]), float(res.x[2]), True
+
+
+def _check_span(span: float) -> None:
+    if not (_SCALE_RANGE[0] <= span <= _SCALE_RANGE[1]):
+        raise RegionError(
+            f"the region's extent is {span:.3g}; it must lie in [{_SCALE_RANGE[0]:g}, {_SCALE_RANGE[1]:g}] "
+            "so that squared lengths stay in floating-point range (rescale the units)"
+        )
+
+
+def _check_size(vertices: NDArray[np.float64]) -> None:
+    """The one rule for tiny regions (see :data:`MIN_WIDTH_RTOL_SIZE`), for both constructors."""
+    _check_span(float(np.ptp(vertices, axis=0).max()))
+    w = vertices - vertices.mean(axis=0)
+    edge = np.roll(w, -1, axis=0) - w
+    perimeter = float(np.sum(np.sqrt((edge**2).sum(1))))
+    area = 0.5 * float(np.sum(_cross(w, np.roll(w, -1, axis=0))))
+    diameter = float(np.sqrt(((w[:, None, :] - w[None, :, :]) ** 2).sum(-1).max()))
+    width = 2.0 * area / perimeter
+    coord = float(np.abs(vertices).max())
+    need = max(MIN_WIDTH_RTOL_SIZE * diameter, MIN_WIDTH_RTOL_COORD * coord)
+    if not width > need:
+        why = (f"{MIN_WIDTH_RTOL_SIZE:g} x its diameter {diameter:.6g} (aspect ratio too large)"
+               if MIN_WIDTH_RTOL_SIZE * diameter >= MIN_WIDTH_RTOL_COORD * coord else
+               f"{MIN_WIDTH_RTOL_COORD:g} x its largest coordinate {coord:.6g} (too few floating-point "
+               "spacings across; translate it nearer the origin)")
+        raise RegionError(
+            f"the region is too thin to use: its width 2 area / perimeter = {width:.6g} must exceed {why}"
+        )
+
+
+def _crossing_edges(w: NDArray[np.float64], tol: float) -> tuple[int, int, NDArray[np.float64]] | None:
+    """First pair of non-adjacent edges of the closed polygon ``w`` that cross, touch or overlap.
+
+    Edge ``j`` runs from corner ``j`` to corner ``j + 1``. Returns ``(i, j, point)`` or ``None``.
+    """
+    p = len(w)
+    i, j = np.triu_indices(p, k=2)
+    keep = ~((i == 0) & (j == p - 1))
+    i, j = i[keep], j[keep]
+    if not i.size:
+        return None
+    a, b = w, np.roll(w, -1, axis=0)
+    ai, bi, aj, bj = a[i], b[i], a[j], b[j]
+    di, dj = bi - ai, bj - aj
+    li, lj = np.sqrt((di**2).sum(1)), np.sqrt((dj**2).sum(1))
+    o1, o2 = _cross(di, aj - ai), _cross(di, bj - ai)  # sides of edge j's ends w.r.t. edge i
+    o3, o4 = _cross(dj, ai - aj), _cross(dj, bi - aj)
+    ti, tj = tol * li, tol * lj
+    proper = (((o1 > ti) & (o2 < -ti)) | ((o1 < -ti) & (o2 > ti))) & (
+        ((o3 > tj) & (o4 < -tj)) | ((o3 < -tj) & (o4 > tj)))
+
+    def on(point: NDArray, start: NDArray, d: NDArray, length: NDArray, side: NDArray) -> NDArray:
+        along = np.einsum("ij,ij->i", point - start, d)
+        return (np.abs(side) <= tol * length) & (along >= -tol * length) & (along <= length**2 + tol * length)
+
+    touch = on(aj, ai, di, li, o1) | on(bj, ai, di, li, o2) | on(ai, aj, dj, lj, o3) | on(bi, aj, dj, lj, o4)
+    hit = np.flatnonzero(proper | touch)
+    if not hit.size:
+        return None
+    h = int(hit[0])
+    if proper[h]:
+        s = o1[h] / (o1[h] - o2[h])
+        point = aj[h] + s * dj[h]
+    else:
+        cands = [pt for pt, ok in ((aj[h], on(aj[h:h + 1], ai[h:h + 1], di[h:h + 1], li[h:h + 1], o1[h:h + 1])[0]),
+                                   (bj[h], on(bj[h:h + 1], ai[h:h + 1], di[h:h + 1], li[h:h + 1], o2[h:h + 1])[0]),
+                                   (ai[h], True)) if ok]
+        point = cands[0]
+    return int(i[h]), int(j[h]), point
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,11 +153,18 @@ class Region:
     area : float
         Area of the polygon (units of length squared).
 
+    Notes
+    -----
+    Geometry is computed in a local frame centred on :attr:`center` (the mean of the
+    corners), so a region far from the origin is as accurate as one at it: coordinates
+    ``c + x`` with ``|x| << |c|`` lose nothing when ``c`` is subtracted. Both constructors
+    apply one size rule (:data:`MIN_WIDTH_RTOL_SIZE`, :data:`MIN_WIDTH_RTOL_COORD`).
+
     Raises
     ------
     RegionError
         If the half-planes are not finite, do not bound the plane, or leave an empty
-        or zero-area set.
+        or zero-area set, or a region too thin to resolve.
 
     Examples
     --------
@@ -74,11 +180,14 @@ class Region:
     array([[0.25, 1.  , 0.75, 1.  ]])
     >>> Region([[-1, 0], [0, -1], [1, 1]], [0, 0, 1]).area   # x, y >= 0, x + y <= 1
     0.5
+    >>> Region.rectangle(1e8, 1e8, 1e8 + 1, 1e8 + 1).area   # far from the origin
+    1.0
     """
 
     A: NDArray[np.float64]
     b: NDArray[np.float64]
     vertices: NDArray[np.float64] = field(init=False, repr=False)
+    _b_local: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         A = np.asarray(self.A, dtype=float)
@@ -94,15 +203,20 @@ class Region:
             raise RegionError(f"A has zero rows {np.flatnonzero(norm == 0).tolist()}; "
                               "each row must be a non-zero normal")
         A, b = A / norm[:, None], b / norm
+        vertices = _vertices_of_halfplanes(A, b)
+        _check_size(vertices)
         object.__setattr__(self, "A", _readonly(A))
         object.__setattr__(self, "b", _readonly(b))
-        object.__setattr__(self, "vertices", _readonly(_vertices_of_halfplanes(A, b)))
+        object.__setattr__(self, "vertices", _readonly(vertices))
+        object.__setattr__(self, "_b_local", _readonly(b - A @ vertices.mean(axis=0)))
 
     @classmethod
     def from_vertices(cls, vertices: ArrayLike) -> Region:
         """Build a region from the corners of a convex polygon, in either orientation.
 
         Repeated and collinear corners are dropped, so each half-plane is one real edge.
+        Every test runs in a frame centred on the corners' mean, so a valid region far
+        from the origin is accepted and a bad one gets the right message.
 
         Parameters
         ----------
@@ -112,38 +226,67 @@ class Region:
         Raises
         ------
         RegionError
-            Fewer than three distinct corners, zero area, NaN/inf, or a non-convex
-            polygon (the message names the first reflex corner).
+            Fewer than three distinct corners, zero area, NaN/inf, a self-intersecting
+            polygon or a vertex list that goes round more than once (the message names
+            two edges that cross), a non-convex polygon (the message names the first
+            reflex corner), or a region too thin to resolve.
+
+        Examples
+        --------
+        >>> try:
+        ...     Region.from_vertices([(0, 0), (2, 0), (2, 2), (0, 2), (0, 0), (2, 0), (2, 2), (0, 2)])
+        ... except RegionError as err:
+        ...     print(str(err)[:80])
+        vertices do not form a simple polygon: edge 0 (corner 0 to 1) and edge 3 (corner
         """
         v = as_points("vertices", vertices, RegionError)
-        scale = float(np.ptp(v, axis=0).max()) if len(v) else 0.0
-        tol = _COLLINEAR_RTOL * max(scale, np.finfo(float).tiny)
-        keep = np.linalg.norm(v - np.roll(v, 1, axis=0), axis=1) > tol
-        v = v[keep] if keep.any() else v[:1]
         if len(v) < 3:
             raise RegionError(f"vertices must hold at least 3 distinct corners; got {len(v)}")
-        signed = 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+        origin = v.mean(axis=0)
+        w = v - origin  # local frame: exact for corners near a far-away origin
+        scale = float(np.ptp(w, axis=0).max())
+        if not scale > 0:
+            raise RegionError("vertices must hold at least 3 distinct corners; all of them coincide")
+        _check_span(scale)
+        tol = _COLLINEAR_RTOL * scale
+        index = np.arange(len(w))
+        keep = np.sqrt(((w - np.roll(w, 1, axis=0)) ** 2).sum(1)) > tol
+        w, index = w[keep], index[keep]
+        if len(w) < 3:
+            raise RegionError(f"vertices must hold at least 3 distinct corners; got {len(w)}")
+        crossing = _crossing_edges(w, _COLLINEAR_RTOL)
+        if crossing is not None:
+            i, j, point = crossing
+            c = [int(index[k % len(index)]) for k in (i, i + 1, j, j + 1)]
+            raise RegionError(
+                f"vertices do not form a simple polygon: edge {c[0]} (corner {c[0]} to {c[1]}) and edge "
+                f"{c[2]} (corner {c[2]} to {c[3]}) meet at {fmt_point(point + origin)}; list each corner once, "
+                "in order around a convex polygon"
+            )
+        signed = 0.5 * float(np.sum(_cross(w, np.roll(w, -1, axis=0))))
         if abs(signed) <= tol * scale:
             raise RegionError(f"vertices enclose zero area (signed area {signed!r})")
-        index = np.arange(len(v))
         if signed < 0:  # reverse to CCW, keeping the caller's first corner first
-            v, index = np.roll(v[::-1], 1, axis=0), np.roll(index[::-1], 1)
-        e_in = v - np.roll(v, 1, axis=0)
-        e_out = np.roll(v, -1, axis=0) - v
-        turn = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
-        turn_tol = tol * np.linalg.norm(e_in, axis=1) * np.linalg.norm(e_out, axis=1) / max(scale, tol)
+            w, index = np.roll(w[::-1], 1, axis=0), np.roll(index[::-1], 1)
+        e_in = w - np.roll(w, 1, axis=0)
+        e_out = np.roll(w, -1, axis=0) - w
+        turn = _cross(e_in, e_out)
+        turn_tol = _COLLINEAR_RTOL * np.linalg.norm(e_in, axis=1) * np.linalg.norm(e_out, axis=1)
         if np.any(turn < -turn_tol):
-            bad = int(index[np.flatnonzero(turn < -turn_tol)[0]])
+            k = int(np.flatnonzero(turn < -turn_tol)[0])
             raise RegionError(
-                f"vertices do not form a convex polygon: corner {bad} at {fmt_point(v[index == bad][0])} "
+                f"vertices do not form a convex polygon: corner {int(index[k])} at {fmt_point(w[k] + origin)} "
                 "is reflex (turns the wrong way); coverage-ctrl needs a convex region"
             )
-        v = v[turn > turn_tol]
-        A, b = _halfplanes_from_ccw(v)
+        w = w[turn > turn_tol]
+        corners = w + origin
+        _check_size(corners)
+        A, _ = _halfplanes_from_ccw(w)
         self = object.__new__(cls)
         object.__setattr__(self, "A", _readonly(A))
-        object.__setattr__(self, "b", _readonly(b))
-        object.__setattr__(self, "vertices", _readonly(v))
+        object.__setattr__(self, "b", _readonly(np.einsum("ij,ij->i", A, corners)))
+        object.__setattr__(self, "vertices", _readonly(corners))
+        object.__setattr__(self, "_b_local", _readonly(np.einsum("ij,ij->i", A, corners - corners.mean(axis=0))))
         return self
 
     @classmethod
@@ -165,7 +308,7 @@ class Region:
     @cached_property
     def area(self) -> float:
         v = self.vertices - self.vertices.mean(axis=0)
-        return 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+        return 0.5 * float(np.sum(_cross(v, np.roll(v, -1, axis=0))))
 
     @cached_property
     def diameter(self) -> float:
@@ -174,16 +317,28 @@ class Region:
         return float(np.sqrt((d**2).sum(-1).max()))
 
     @cached_property
+    def local_frame(self) -> tuple[NDArray[np.float64], ...]:
+        """The region in a frame centred on :attr:`center`: ``(origin, b_local, start, tangent,
+        length, normal, offset)``, shapes (2,), (m,), then per edge as :attr:`edge_frames` with
+        ``start`` and ``offset`` relative to ``origin``. Tessellation works in this frame."""
+        origin = self.center
+        start = self.vertices - origin
+        tangent = np.roll(start, -1, axis=0) - start
+        length = np.sqrt((tangent**2).sum(1))
+        tangent = tangent / length[:, None]
+        normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
+        frames = (origin, self._b_local, start, tangent, length, normal, np.einsum("ij,ij->i", normal, start))
+        for arr in frames:
+            arr.setflags(write=False)
+        return frames
+
+    @cached_property
     def edge_frames(self) -> tuple[NDArray[np.float64], ...]:
         """Per edge ``j`` (from ``vertices[j]`` to ``vertices[j + 1]``): start, unit
         tangent, length, unit outward normal and offset, shapes (p, 2), (p, 2), (p,),
         (p, 2), (p,)."""
-        start = self.vertices
-        tangent = np.roll(start, -1, axis=0) - start
-        length = np.linalg.norm(tangent, axis=1)
-        tangent = tangent / length[:, None]
-        normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
-        frames = (start, tangent, length, normal, np.einsum("ij,ij->i", normal, start))
+        origin, _, _, tangent, length, normal, offset = self.local_frame
+        frames = (self.vertices, tangent, length, normal, offset + normal @ origin)
         for arr in frames:
             arr.setflags(write=False)
         return frames
@@ -191,24 +346,25 @@ class Region:
     @cached_property
     def inradius(self) -> float:
         """Radius of the largest inscribed disc (units of length)."""
-        from scipy.optimize import linprog
-
-        res = linprog(c=[0, 0, -1], A_ub=np.column_stack([self.A, np.ones(self.m)]), b_ub=self.b,
-                      bounds=[(None, None)] * 3, method="highs")
-        return float(res.x[2])
+        scale = float(np.abs(self._b_local).max())
+        _, r, _ = _chebyshev(self.A, self._b_local / scale)
+        return r * scale
 
     @cached_property
     def center(self) -> NDArray[np.float64]:
         """Mean of the corners: a point strictly inside, used as a reference."""
-        return self.vertices.mean(axis=0)
+        c = self.vertices.mean(axis=0)
+        c.setflags(write=False)
+        return c
 
     def slack(self, points: ArrayLike) -> NDArray[np.float64]:
         """Distances ``b - A q`` of points to every edge line, shape (n, m).
 
-        Positive inside, zero on an edge line, negative outside.
+        Positive inside, zero on an edge line, negative outside. Computed in the local
+        frame, so it is accurate to rounding of the region's size, wherever it lies.
         """
         q = as_points("points", points)
-        return self.b[None, :] - q @ self.A.T
+        return self._b_local[None, :] - (q - self.center) @ self.A.T
 
     def require_inside(self, points: ArrayLike, what: str = "points") -> NDArray[np.float64]:
         """Return :meth:`slack` of ``points``, raising unless every point is strictly inside.
@@ -247,10 +403,12 @@ class Region:
 
 
 def _vertices_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Corners (CCW) of ``{q : A q <= b}``, checking it is bounded and has interior."""
-    from scipy.optimize import linprog
-    from scipy.spatial import ConvexHull, HalfspaceIntersection
+    """Corners (CCW) of ``{q : A q <= b}``, checking it is bounded and has interior.
 
+    Works in a local, scaled frame: ``origin`` is the least-squares solution of
+    ``A x = b`` (near the region, wherever it lies) and lengths are divided by the
+    largest local offset, so the LP's absolute tolerances see numbers of order one.
+    """
     if A.shape[0] < 3:
         raise RegionError(f"a bounded region needs at least 3 half-planes; got {A.shape[0]}")
     # Bounded iff the normals leave no angular gap of pi or more.
@@ -261,19 +419,24 @@ def _vertices_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]) -> N
             "the half-planes A q <= b do not bound a region: their normals leave an angular "
             f"gap of {np.degrees(gaps.max()):.1f} degrees (must be < 180)"
         )
-    # Chebyshev centre: maximise r subject to A x + r <= b (rows are unit normals).
-    res = linprog(c=[0, 0, -1], A_ub=np.column_stack([A, np.ones(len(A))]), b_ub=b,
-                  bounds=[(None, None), (None, None), (None, None)], method="highs")
-    if res.status != 0 or res.x[2] <= 1e-12 * max(1.0, np.abs(b).max()):
-        radius = res.x[2] if res.status == 0 else float("nan")
+    origin = np.linalg.lstsq(A, b, rcond=None)[0]
+    b_loc = b - A @ origin
+    scale = float(np.abs(b_loc).max())
+    if scale > 0:
+        _check_span(scale)
+    else:
+        raise RegionError("the half-planes A q <= b leave an empty or zero-area set "
+                          "(they all pass through one point)")
+    centre, radius, solved = _chebyshev(A, b_loc / scale)
+    if not solved or radius <= 1e-12:
         raise RegionError(
             "the half-planes A q <= b leave an empty or zero-area set "
-            f"(largest inscribed radius {radius!r}, must be > 0)"
+            f"(largest inscribed radius {radius * scale if solved else float('nan')!r}, must be > 0)"
         )
-    hs = HalfspaceIntersection(np.column_stack([A, -b]), res.x[:2])
+    hs = HalfspaceIntersection(np.column_stack([A, -b_loc / scale]), centre)
     pts = hs.intersections
     hull = ConvexHull(pts)
-    return pts[hull.vertices]  # ConvexHull orders 2-D hull vertices counter-clockwise
+    return origin + scale * pts[hull.vertices]  # ConvexHull orders 2-D hull vertices counter-clockwise
 
 
 def random_points(

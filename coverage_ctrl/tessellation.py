@@ -27,21 +27,28 @@ from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse import triu as sparse_triu
 from scipy.spatial import Delaunay, QhullError, cKDTree
 
 from ._validation import as_points, describe_indices, fmt_point
 from .density import Density, Uniform
-from .errors import AgentError, ZeroMassError
+from .errors import AgentError, DensityError, TessellationError, ZeroMassError
 from .quadrature import triangle_rule
 from .region import Region
 
-__all__ = ["EDGE_RTOL", "Tessellation", "tessellate"]
+__all__ = ["EDGE_RTOL", "MIN_SEPARATION_RTOL", "Tessellation", "tessellate"]
 
 #: A shared Voronoi edge shorter than ``EDGE_RTOL`` times the region's diameter is
 #: treated as a point contact (e.g. four co-circular agents), not a neighbour pair.
 EDGE_RTOL = 1e-10
 
 _GUARD_SCALE = 10.0
+
+#: Agents closer than this, relative to the region's diameter, count as duplicates.
+MIN_SEPARATION_RTOL = 1e-12
+#: Up to this many agents the repair pass takes every pair and every constraint (O(N^3)).
+_BRUTE_FORCE_MAX = 64
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,111 +132,186 @@ def _check_agents(z: NDArray[np.float64], region: Region) -> None:
     # Duplicates are caught by the triangulation (Qhull reports them as coplanar).
 
 
-def _circumcenters(p: NDArray[np.float64], simplices: NDArray[np.intp]) -> NDArray[np.float64]:
-    """Circumcentres, each computed about the vertex opposite its triangle's longest edge.
-
-    The formula's cross product has relative error ``eps / sin(angle at the origin
-    vertex)``; by the law of sines the vertex opposite the longest edge has the
-    largest sine, so a triangle with one very short edge stays accurate.
-    """
-    tri = p[simplices]  # (T, 3, 2)
-    opp = np.stack([tri[:, 1] - tri[:, 2], tri[:, 2] - tri[:, 0], tri[:, 0] - tri[:, 1]], axis=1)
-    first = np.argmax((opp**2).sum(-1), axis=1)
-    rows = np.arange(len(tri))
-    a = tri[rows, first]
-    b = tri[rows, (first + 1) % 3] - a
-    c = tri[rows, (first + 2) % 3] - a
-    d = 2.0 * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0])
-    b2 = b[:, 0] ** 2 + b[:, 1] ** 2
-    c2 = c[:, 0] ** 2 + c[:, 1] ** 2
-    ux = (c[:, 1] * b2 - b[:, 1] * c2) / d
-    uy = (b[:, 0] * c2 - c[:, 0] * b2) / d
-    return a + np.column_stack([ux, uy])
-
-
-def _delaunay(z: NDArray[np.float64], region: Region):
-    """Triangulate the agents, adding guard points only where Qhull needs them."""
-    n = len(z)
+def _delaunay(zl: NDArray[np.float64], diameter: float, joggle: bool = False):
+    """Triangulate the agents (local frame), adding guard points only where Qhull needs them."""
+    n = len(zl)
+    options = "QJ Qbb" if joggle else None
     if n >= 3:
         try:
-            return Delaunay(z), z
+            return Delaunay(zl, qhull_options=options), zl
         except QhullError:
             pass  # collinear or otherwise degenerate: guards make it full-dimensional
-    half = _GUARD_SCALE * region.diameter
-    guards = region.center + half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-    pts = np.vstack([z, guards])
-    return Delaunay(pts), pts
+    half = _GUARD_SCALE * diameter
+    guards = half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    pts = np.vstack([zl, guards])
+    return Delaunay(pts, qhull_options=options), pts
 
 
-def _voronoi_edges(z: NDArray[np.float64], region: Region):
-    """Agent pairs and their Voronoi edges clipped to the region.
+def _triangulate(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region):
+    """:func:`_delaunay`, refusing agents closer than ``MIN_SEPARATION_RTOL`` of the diameter.
 
-    Returns ``(pairs (E, 2), ends (E, 2, 2))`` with ``pairs[:, 0] < pairs[:, 1]``,
-    sorted lexicographically.
+    Qhull's lifted-paraboloid test cannot separate agents much closer than ``sqrt(eps) D``
+    and reports them as coplanar; distinct ones are triangulated again with joggled input
+    (``QJ``), whose topology the 1-D edge constraints and the repair pass make exact.
     """
-    n = len(z)
-    tri, pts = _delaunay(z, region)
-    if len(tri.coplanar):
-        lost, twin = tri.coplanar[:, 0], tri.coplanar[:, 2]
-        a, b = sorted((int(lost[0]), int(twin[0])))
-        gap = float(np.linalg.norm(pts[a] - pts[b]))
+    tri, pts = _delaunay(zl, region.diameter)
+    if not len(tri.coplanar):
+        return tri, pts
+    lost = np.unique(tri.coplanar[:, 0])
+    zz = np.vstack([z, pts[len(z):] + region.local_frame[0]])
+    dist = np.hypot(zz[lost, None, 0] - zz[None, :, 0], zz[lost, None, 1] - zz[None, :, 1])  # few rows
+    dist[np.arange(len(lost)), lost] = np.inf
+    twin = np.argmin(dist, axis=1)  # Qhull's own "nearest vertex" may be its point at infinity
+    gaps = dist[np.arange(len(lost)), twin]
+    close = np.flatnonzero(gaps <= MIN_SEPARATION_RTOL * region.diameter)
+    if close.size:
+        a, b = sorted((int(lost[close[0]]), int(twin[close[0]])))
+        gap = float(gaps[close[0]])
         where = "both at" if gap == 0 else f"{gap:.3g} apart near"
         raise AgentError(
-            f"points must be distinct; agents {a} and {b} are {where} "
-            f"{fmt_point(pts[a])}, closer than the triangulation can resolve"
-            + (f" ({len(lost)} such agents in all)" if len(lost) > 1 else ""),
-            np.unique(np.concatenate([lost, twin])),
+            f"points must be distinct; agents {a} and {b} are {where} {fmt_point(z[a])}, closer than "
+            f"{MIN_SEPARATION_RTOL:g} x the region's diameter"
+            + (f" ({close.size} such agents in all)" if close.size > 1 else ""),
+            np.unique(np.concatenate([lost[close], twin[close]])),
         )
+    return _delaunay(zl, region.diameter, joggle=True)
+
+
+def _delaunay_edges(tri, n: int) -> tuple[NDArray[np.intp], ...]:
+    """Every Delaunay edge between two agents once, with the third vertex of each of its
+    (one or two) triangles: ``(u, v, w)``, shapes (E,), (E,), (E, 2), ``w = -1`` where a
+    convex-hull edge has only one triangle."""
     simp, nbr = tri.simplices, tri.neighbors
-    cc = _circumcenters(pts, simp)
     t = np.repeat(np.arange(len(simp)), 3)
     j = np.tile(np.arange(3), len(simp))
-    u = simp[t, (j + 1) % 3]
-    v = simp[t, (j + 2) % 3]
     other = nbr[t, j]
+    u, v = simp[t, (j + 1) % 3], simp[t, (j + 2) % 3]
     keep = ((other > t) | (other < 0)) & (u < n) & (v < n)
     u, v, t, j, other = u[keep], v[keep], t[keep], j[keep], other[keep]
-    # Each Voronoi edge lies on its agents' bisector m + s * tdir, which is known to
-    # full precision; the circumcentres only give its extent [s0, s1] along it.
-    u, v = np.minimum(u, v), np.maximum(u, v)  # canonical: agent u = i < k = v on the left
-    zu, zv = pts[u], pts[v]
-    m = 0.5 * (zu + zv)
-    gap = zv - zu
-    tdir = np.column_stack([-gap[:, 1], gap[:, 0]])
-    tdir /= np.sqrt(tdir[:, 0] ** 2 + tdir[:, 1] ** 2)[:, None]
-    s0 = np.einsum("ij,ij->i", cc[t] - m, tdir)
-    s1 = np.einsum("ij,ij->i", cc[np.maximum(other, 0)] - m, tdir)
-    hull = other < 0
-    if hull.any():
-        # A convex-hull edge's Voronoi edge is a ray from the circumcentre, away from
-        # the opposite vertex w; a ray long enough to leave the region stands for it.
-        w = pts[simp[t[hull], j[hull]]]
-        away = -np.sign(np.einsum("ij,ij->i", w - m[hull], tdir[hull]))
-        reach = np.abs(s0[hull]) + np.linalg.norm(m[hull] - region.center, axis=1) + 2 * region.diameter
-        s1[hull] = s0[hull] + away * reach
-    s_lo, s_hi = np.minimum(s0, s1), np.maximum(s0, s1)
-    # Clip the parameter interval against every half-plane, in (m, E) layout.
-    num = region.b[:, None] - region.A @ m.T
-    den = region.A @ tdir.T
+    # the other triangle's third vertex: the one that is neither u nor v (-1 if Qhull's
+    # neighbour is inconsistent, as it can be across merged facets: the repair pass covers it)
+    rest = simp[np.maximum(other, 0)]
+    mask = (rest != u[:, None]) & (rest != v[:, None]) & (other >= 0)[:, None]
+    w2 = np.where(mask.sum(axis=1) == 1, rest[np.arange(len(rest)), np.argmax(mask, axis=1)], -1)
+    w = np.column_stack([simp[t, j], w2])
+    return np.minimum(u, v), np.maximum(u, v), w
+
+
+def _two_ring_pairs(tri, n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Every pair of agents ``u < v`` at most two Delaunay hops apart.
+
+    Near-co-circular agents make Qhull's choice of diagonal a decision below rounding
+    (found: four agents 1e-9 from a wall, co-circular to 1e-18), while the Voronoi edge it
+    drops can be 1e-8 of the region long. An edge missed that way joins agents two hops
+    apart, so the repair pass tries all of them; the 1-D constraints then decide.
+    """
+    indptr, indices = tri.vertex_neighbor_vertices
+    size = len(indptr) - 1
+    adj = csr_matrix((np.ones(len(indices)), indices, indptr), shape=(size, size))
+    ring = sparse_triu((adj + adj @ adj).tocoo(), k=1)
+    keep = ring.col < n
+    return ring.row[keep].astype(np.intp), ring.col[keep].astype(np.intp)
+
+
+def _neighbour_candidates(tri, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArray[np.intp]:
+    """Every Delaunay neighbour of ``u`` or ``v`` per edge, padded with -1: shape (E, K)."""
+    indptr, indices = tri.vertex_neighbor_vertices
+    deg = np.diff(indptr)
+    ends = np.concatenate([u, v])
+    width = int(deg[ends].max()) if len(ends) else 0
+    col = np.arange(width)
+    idx = indptr[ends][:, None] + col[None, :]
+    cand = np.where(col[None, :] < deg[ends][:, None], indices[np.minimum(idx, len(indices) - 1)], -1)
+    return np.concatenate([cand[: len(u)], cand[len(u):]], axis=1)
+
+
+def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
+    """Each edge's parameter interval ``[lo, hi]`` along its bisector ``m + s t`` (local frame).
+
+    Every constraint is a 1-D inequality ``alpha s <= beta`` evaluated from the agents
+    themselves, never from a circumcentre: agent ``w`` bounds the edge of ``(u, v)`` by
+    ``|q - z_u| <= |q - z_w|``, i.e. ``alpha = 2 <t, z_w - m> = 2 <t, z_w - z_u>``,
+    ``beta = <z_w - z_u, z_w - z_v>``; a region half-plane by ``<a, t> s <= b - <a, m>``. Where ``alpha`` is
+    tiny (``w`` nearly on the line through ``z_u`` and ``z_v``) its sign may be wrong,
+    but then ``|beta / alpha|`` is huge and the region's own bounds decide: whichever
+    way the bound points, it lies far outside the region or empties the edge, as the
+    exact one does (``beta < 0`` exactly when ``w`` lies between ``z_u`` and ``z_v``).
+
+    Differences between agents come from the caller's coordinates ``z`` (exact for
+    nearby agents), the midpoint and the region's bounds from the local frame ``zl``.
+    """
+    # component-major: numpy is much faster on long rows than on trailing axes of length 2
+    zx, zy, lx, ly = z[:, 0], z[:, 1], zl[:, 0], zl[:, 1]
+    ux, uy, vx, vy = zx[u], zy[u], zx[v], zy[v]
+    gx, gy = vx - ux, vy - uy
+    inv = 1.0 / np.sqrt(gx * gx + gy * gy)
+    tx, ty = -gy * inv, gx * inv
+    mx, my = lx[u] + 0.5 * gx, ly[u] + 0.5 * gy
+    valid = cand >= 0
+    if wide:
+        valid &= (cand != u[:, None]) & (cand != v[:, None])
+    w = np.where(valid, cand, 0)
+    aux, auy = zx[w] - ux[:, None], zy[w] - uy[:, None]
+    avx, avy = zx[w] - vx[:, None], zy[w] - vy[:, None]
+    # 2 <t, z_w - m> = 2 <t, z_w - z_u> = 2 <t, z_w - z_v> (t is orthogonal to z_v - z_u):
+    # from the nearer agent, so that an agent close to u or v gives alpha to full precision
+    near = aux * aux + auy * auy <= avx * avx + avy * avy
+    alpha = 2.0 * (np.where(near, aux, avx) * tx[:, None] + np.where(near, auy, avy) * ty[:, None])
+    beta = aux * avx + auy * avy
+    alpha = np.where(valid, alpha, 0.0)
+    beta = np.where(valid, beta, 0.0)
+    num = b_loc[:, None] - (A[:, :1] * mx + A[:, 1:] * my)  # (m, E): region half-planes
+    den = A[:, :1] * tx + A[:, 1:] * ty
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = num / den
-    s_lo = np.maximum(np.where(den < 0, ratio, -np.inf).max(axis=0), s_lo)
-    s_hi = np.minimum(np.where(den > 0, ratio, np.inf).min(axis=0), s_hi)
-    parallel_out = ((den == 0) & (num < 0)).any(axis=0)
-    keep = (s_hi - s_lo > EDGE_RTOL * region.diameter) & ~parallel_out
-    m, tdir, s_lo, s_hi = m[keep], tdir[keep], s_lo[keep], s_hi[keep]
-    ends = np.stack([m + s_lo[:, None] * tdir, m + s_hi[:, None] * tdir], axis=1)
+        ratio, r_ratio = beta / alpha, num / den
+    lo = np.maximum(np.where(alpha < 0, ratio, -np.inf).max(axis=1), np.where(den < 0, r_ratio, -np.inf).max(axis=0))
+    hi = np.minimum(np.where(alpha > 0, ratio, np.inf).min(axis=1), np.where(den > 0, r_ratio, np.inf).min(axis=0))
+    empty = ((alpha == 0) & (beta < 0)).any(axis=1) | ((den == 0) & (num < 0)).any(axis=0)
+    hi = np.where(empty, -np.inf, hi)
+    m, tdir = np.column_stack([mx, my]), np.column_stack([tx, ty])
+    return m, tdir, lo, hi
+
+
+def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, wide: bool = False):
+    """Agent pairs and their Voronoi edges clipped to the region, in the local frame.
+
+    Returns ``(pairs (S, 2), ends (S, 2, 2), length (S,))`` for every pair whose edge has
+    positive length, ``pairs[:, 0] < pairs[:, 1]``, sorted lexicographically; agent
+    ``pairs[s, 0]`` lies on the left of ``ends[s, 0] -> ends[s, 1]``. With ``wide`` (the
+    repair pass, run when the first result fails its consistency check), every pair of up
+    to ``_BRUTE_FORCE_MAX`` agents is bounded by every other agent, which needs no
+    triangulation at all; above that, every pair within two Delaunay hops is bounded by
+    both agents' Delaunay neighbours.
+    """
+    n = len(zl)
+    origin, b_loc = region.local_frame[:2]
+    tri, pts = _triangulate(z, zl, region)
+    if wide and n <= _BRUTE_FORCE_MAX:  # every pair, bounded by every agent: needs no topology at all
+        u, v = np.triu_indices(n, k=1)
+        cand = np.broadcast_to(np.arange(n), (len(u), n))
+    elif wide:  # every pair within two Delaunay hops, bounded by both agents' Delaunay neighbours
+        u, v = _two_ring_pairs(tri, n)
+        cand = _neighbour_candidates(tri, u, v)
+    else:
+        u, v, cand = _delaunay_edges(tri, n)
+    if len(pts) > n:  # guards: in both frames
+        z, zl = np.vstack([z, pts[n:] + origin]), pts
+    m, tdir, lo, hi = _edge_extents(z, zl, u, v, cand, b_loc, region.A, wide)
+    keep = hi > lo
+    m, tdir, lo, hi = m[keep], tdir[keep], lo[keep], hi[keep]
+    ends = np.stack([m + lo[:, None] * tdir, m + hi[:, None] * tdir], axis=1)
     pairs = np.column_stack([u[keep], v[keep]])
     order = np.argsort(pairs[:, 0] * n + pairs[:, 1], kind="stable")
-    return pairs[order], ends[order]
+    return pairs[order], ends[order], (hi - lo)[order]
 
 
-def _boundary_pieces(z: NDArray[np.float64], region: Region, ends: NDArray[np.float64]):
+def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, ends: NDArray[np.float64]):
     """Cut the region's boundary at the Voronoi edge end points; give each piece an owner.
 
-    Returns ``(owner (P,), pieces (P, 2, 2))``.
+    Local frame. Returns ``(owner (P,), pieces (P, 2, 2))``, each piece running
+    counter-clockwise around the region (its owner on the left).
     """
-    start, tangent, length, normal, offset = region.edge_frames
+    _, _, start, tangent, length, normal, offset = region.local_frame
     m = len(start)
     cand = ends.reshape(-1, 2)
     on_edge = np.abs(cand @ normal.T - offset[None, :]) <= EDGE_RTOL * region.diameter  # (2E, m)
@@ -240,24 +322,36 @@ def _boundary_pieces(z: NDArray[np.float64], region: Region, ends: NDArray[np.fl
     tau_all = np.concatenate([tau, np.zeros(m), length])
     order = np.lexsort((tau_all, edge_all))
     edge_all, tau_all = edge_all[order], tau_all[order]
-    same_edge = edge_all[1:] == edge_all[:-1]
+    same_edge = (edge_all[1:] == edge_all[:-1]) & (tau_all[1:] > tau_all[:-1])
     e = edge_all[1:][same_edge]
     a = start[e] + tau_all[:-1][same_edge, None] * tangent[e]
     b = start[e] + tau_all[1:][same_edge, None] * tangent[e]
     mid = 0.5 * (a + b)
-    if len(z) * len(mid) <= 4096:  # brute force beats building a tree for a few agents
-        owner = np.argmin(((mid[:, None, :] - z[None, :, :]) ** 2).sum(-1), axis=1)
+    n = len(zl)
+    if n == 1:
+        return np.zeros(len(mid), dtype=np.intp), np.stack([a, b], axis=1)
+    if n * len(mid) <= 4096:  # brute force beats building a tree for a few agents
+        d2 = ((mid[:, None, :] - zl[None, :, :]) ** 2).sum(-1)
+        two = np.argpartition(d2, 1, axis=1)[:, :2]
     else:
-        owner = cKDTree(z).query(mid)[1]
+        two = cKDTree(zl).query(mid, k=2)[1]
+    # Decide between the two nearest exactly enough: |m - z_a|^2 - |m - z_b|^2 = <z_a - z_b, z_a + z_b - 2m>,
+    # from the caller's differences z_a - z_b (exact for nearby agents). Found: agents 1e-9 D apart,
+    # a piece 5e-10 long between their edge and a corner, where the plain distances tie to rounding.
+    za, zb = two[:, 0], two[:, 1]
+    lean = ((z[za] - z[zb]) * (zl[za] + zl[zb] - 2.0 * mid)).sum(1)
+    owner = np.where(lean <= 0, za, zb)
     return np.asarray(owner, dtype=np.intp), np.stack([a, b], axis=1)
 
 
-def _fan_integrals(z, cell, seg, density: Density, n: int):
-    """Mass, first moment about ``z_i`` and second moment about ``z_i`` of every cell."""
-    zc = z[cell]
+def _fan_integrals(z, zl, cell, seg, density: Density, n: int):
+    """Mass, first moment about ``z_i``, second moment about ``z_i`` of every cell, and each fan
+    triangle's doubled signed area ``cross`` with its legs ``p, q`` (local frame)."""
+    zc = zl[cell]
     p = seg[:, 0] - zc
     q = seg[:, 1] - zc
-    area = 0.5 * np.abs(p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0])
+    cross = p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]
+    area = 0.5 * cross
     if isinstance(density, Uniform):
         rho = float(density.value)
         m_t = rho * area
@@ -267,15 +361,74 @@ def _fan_integrals(z, cell, seg, density: Density, n: int):
     else:
         bary, w = triangle_rule(int(density.degree), int(density.refine))
         loc = bary[None, :, 1, None] * p[:, None, :] + bary[None, :, 2, None] * q[:, None, :]
-        phi = density((loc + z[cell][:, None, :]).reshape(-1, 2)).reshape(len(p), -1)
+        nodes = (loc + z[cell][:, None, :]).reshape(-1, 2)
+        phi = np.asarray(density(nodes), dtype=float).reshape(len(p), -1)
+        ok = (phi >= 0) & (phi < np.inf)
+        if not ok.all():
+            t_bad, node_bad = np.unravel_index(int(np.argmin(ok)), ok.shape)
+            agents = np.unique(cell[np.flatnonzero(~ok.all(axis=1))])
+            raise DensityError(
+                f"the density must be finite and >= 0 on the region; it is {float(phi[t_bad, node_bad])!r} at "
+                f"{fmt_point(nodes[t_bad * phi.shape[1] + node_bad])}, a quadrature node in the cell of agent "
+                f"{int(cell[t_bad])} (cells of agents {describe_indices(agents)} affected)",
+                agents,
+            )
         wphi = area[:, None] * w[None, :] * phi  # (T, P)
         m_t = wphi.sum(1)
         s_t = np.einsum("tp,tpc->tc", wphi, loc)
         h_t = np.einsum("tp,tp->t", wphi, (loc**2).sum(-1))
     mass = np.bincount(cell, m_t, minlength=n)
-    first = np.column_stack([np.bincount(cell, s_t[:, c], minlength=n) for c in range(2)])
+    first = np.column_stack([np.bincount(cell, s_t[:, 0], minlength=n), np.bincount(cell, s_t[:, 1], minlength=n)])
     second = np.bincount(cell, h_t, minlength=n)
-    return mass, first, second
+    return mass, first, second, cross, p, q
+
+
+def _inconsistent(cell, seg, cross, p, q, offset, region: Region, n: int) -> tuple[NDArray[np.intp], str]:
+    """The cheap always-on invariants of a tessellation; ``(agents, reason)`` if any fails.
+
+    With ``p, q`` a boundary segment's ends relative to its cell's agent and ``d = q - p``:
+
+    * every agent has a cell of positive area;
+    * every agent lies on the inner side of every boundary segment of its cell
+      (``cross(p, q) >= -1e-9 |p| |q|``, the sine of the fan angle; bounded via
+      ``|p| |q| <= (|p|^2 + |q|^2) / 2``, which needs no square root);
+    * every cell's boundary closes: ``|sum d| <= EDGE_RTOL D``, the length below which an edge
+      does not count (end points are computed in the local frame, where coordinates are at most
+      ``D``; an edge meeting the boundary at a shallow angle ``a`` has its end point off by up
+      to ``eps D / sin a`` along it: found ``6e-11 D`` with agents ``1e-10 D`` apart hugging a wall
+      of a region of aspect 1e4);
+    * every centroid lies on the inner side of every segment of its cell
+      (``cross(d, C - p) >= -1e-9 |d| |C - p|``);
+    * the cells' signed areas sum to the region's area to ``1e-12`` relative.
+
+    A missing, doubled or mis-extended edge breaks one of these; a result that passes is
+    a partition of the region into star-shaped cells round their agents.
+    """
+    D = region.diameter
+    dot = np.einsum  # one call per squared length; the tolerances are computed only when a sign is negative
+    if cross.min() < 0:
+        bad = cross < -5e-10 * (dot("ij,ij->i", p, p) + dot("ij,ij->i", q, q))  # >= 1e-9 |p| |q|
+        if bad.any():
+            return np.unique(cell[bad]), "an agent lies outside its own cell"
+    empty = np.flatnonzero(np.bincount(cell, cross, minlength=n) <= 0)
+    if empty.size:  # every agent strictly inside has a cell of positive area
+        return empty, "an agent has no cell"
+    d = q - p
+    close = np.hypot(np.bincount(cell, d[:, 0], minlength=n), np.bincount(cell, d[:, 1], minlength=n))
+    bad_cells = np.flatnonzero(close > EDGE_RTOL * D)
+    if bad_cells.size:
+        return bad_cells, f"a cell's boundary does not close (gap {close[bad_cells[0]]:.3g})"
+    rel = offset[cell] - p
+    side = (d.view(np.complex128).conj() * rel.view(np.complex128)).imag  # cross(d, C - p), shape (S, 1)
+    if side.min() < 0:
+        side = side[:, 0]
+        bad = side < -5e-10 * (dot("ij,ij->i", d, d) + dot("ij,ij->i", rel, rel))  # >= 1e-9 |d| |C - p|
+        if bad.any():
+            return np.unique(cell[bad]), "a centroid lies outside its own cell"
+    total = 0.5 * float(cross.sum())
+    if not abs(total - region.area) <= 1e-12 * region.area:
+        return np.arange(n), f"the cells' areas sum to {total!r}, the region's area is {region.area!r}"
+    return np.empty(0, dtype=np.intp), ""
 
 
 def tessellate(points: ArrayLike, region: Region, density: Density | None = None) -> Tessellation:
@@ -324,23 +477,42 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
     z = as_points("points", points, AgentError).copy()  # frozen below; never the caller's array
     _check_agents(z, region)
     n = len(z)
-    pairs, ends = _voronoi_edges(z, region)
-    owner, pieces = _boundary_pieces(z, region, ends)
-    cell = np.concatenate([pairs[:, 0], pairs[:, 1], owner])
-    seg = np.concatenate([ends, ends, pieces])
-    mass, first, second = _fan_integrals(z, cell, seg, density, n)
+    origin = region.local_frame[0]
+    zl = z - origin  # every geometric step runs in the region's local frame
+    for wide in (False, True):
+        pairs, ends, length = _voronoi_edges(z, zl, region, wide=wide)
+        owner, pieces = _boundary_pieces(z, zl, region, ends)
+        cell = np.concatenate([pairs[:, 0], pairs[:, 1], owner])
+        seg = np.concatenate([ends, ends[:, ::-1], pieces])  # every segment counter-clockwise round its cell
+        mass, first, second, cross, p, q = _fan_integrals(z, zl, cell, seg, density, n)
+        with np.errstate(divide="ignore", invalid="ignore"):  # a zero mass is reported below
+            offset = first / mass[:, None]
+        culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, region, n)
+        if not culprits.size:
+            break
+    else:
+        raise TessellationError(
+            f"internal error: the tessellation failed its consistency check ({reason}; cells of agents "
+            f"{describe_indices(culprits)}); nothing was returned. Inputs: region vertices "
+            f"{np.array2string(region.vertices, precision=17, separator=', ')}, points "
+            f"{np.array2string(z, precision=17, separator=', ')}",
+            culprits,
+        )
     bad = np.flatnonzero(~(mass > 0) | ~np.isfinite(mass))
     if bad.size:
         raise ZeroMassError(
             f"the cells of agents {describe_indices(bad)} have zero (or non-finite) mass under "
-            f"the density (mass of agent {int(bad[0])}: {mass[bad[0]]!r}); use a density that is "
+            f"the density (mass of agent {int(bad[0])}: {float(mass[bad[0]])!r}); use a density that is "
             "positive on the whole region (e.g. GaussianMixture(..., base=1e-6))",
             bad,
         )
-    centroid = z + first / mass[:, None]
-    for arr in (z, mass, centroid, second, pairs, ends, cell, seg):
+    centroid = z + offset
+    neighbour = length > EDGE_RTOL * region.diameter
+    pairs, edges = pairs[neighbour], ends[neighbour] + origin
+    seg = seg + origin
+    for arr in (z, mass, centroid, second, pairs, edges, cell, seg):
         arr.setflags(write=False)
     return Tessellation(
         points=z, region=region, density=density, mass=mass, centroid=centroid, cost=second,
-        neighbors=pairs, edges=ends, segment_cell=cell, segment=seg,
+        neighbors=pairs, edges=edges, segment_cell=cell, segment=seg,
     )

@@ -126,3 +126,56 @@ def test_require_inside_returns_slack_or_names_the_agent():
                                          r"\(agent 1 at \(2, 0\.5\) has slack 0") as err:
         r.require_inside([(0.5, 0.5), (2.0, 0.5)], "centres")
     assert err.value.agents == (1,)
+
+
+# ---- issue 8: self-intersecting lists, far offsets, one rule for tiny regions ----------------
+
+def test_self_intersecting_vertex_lists_name_the_crossing_edges():
+    ang = np.pi / 2 + 2 * np.pi * np.arange(5) / 5
+    pentagram = np.column_stack([np.cos(ang), np.sin(ang)])[[0, 2, 4, 1, 3]]
+    with pytest.raises(RegionError, match=r"not form a simple polygon: edge 0 \(corner 0 to 1\) and edge 2"):
+        Region.from_vertices(pentagram)
+    twice = [(0, 0), (1, 0), (1, 1), (0, 1)] * 2
+    with pytest.raises(RegionError, match=r"simple polygon: edge 0 .* meet at"):
+        Region.from_vertices(twice)
+    bowtie = [(0, 0), (1, 1), (1, 0), (0, 1)]
+    with pytest.raises(RegionError, match="simple polygon"):
+        Region.from_vertices(bowtie)
+
+
+@pytest.mark.parametrize("offset", [1e8, 1e12])
+def test_valid_regions_far_from_the_origin_are_accepted(offset):
+    r = Region.rectangle(offset, offset, offset + 1, offset + 1)
+    assert r.area == 1.0 and r.inradius == pytest.approx(0.5)
+    assert np.allclose(r.slack([(offset + 0.5, offset + 0.25)]), [[0.25, 0.5, 0.75, 0.5]], atol=1e-12)
+    h = Region([[1, 0], [-1, 0], [0, 1], [0, -1]], [offset + 1, -offset, offset + 1, -offset])
+    assert h.area == pytest.approx(1.0, rel=1e-9) and h.inradius == pytest.approx(0.5, rel=1e-9)
+    with pytest.raises(RegionError, match=r"corner 2 .* is reflex"):  # and bad ones get the right message
+        Region.from_vertices(np.array([(0, 0), (2, 0), (1, 0.5), (2, 2), (0, 2)]) + offset)
+
+
+def test_a_region_too_small_for_its_distance_from_the_origin_says_so():
+    for make in (lambda: Region.rectangle(1e13, 1e13, 1e13 + 1, 1e13 + 1),
+                 lambda: Region([[1, 0], [-1, 0], [0, 1], [0, -1]], [1e13 + 1, -1e13, 1e13 + 1, -1e13])):
+        with pytest.raises(RegionError, match="floating-point spacings across; translate it nearer the origin"):
+            make()
+
+
+@pytest.mark.parametrize("width", [2e-12, 1e-6])
+def test_one_rule_for_tiny_regions_in_both_constructors(width):
+    v = Region.rectangle(0, 0, width, width)
+    h = Region([[1, 0], [-1, 0], [0, 1], [0, -1]], [width, 0, width, 0])
+    assert v.area == pytest.approx(width**2) and h.area == pytest.approx(width**2)
+    assert h.inradius == pytest.approx(width / 2) and v.inradius == pytest.approx(width / 2)
+
+
+def test_one_rule_for_too_thin_regions_in_both_constructors():
+    msgs = []
+    for make in (lambda: Region.rectangle(0, 0, 1, 1e-11),
+                 lambda: Region([[1, 0], [-1, 0], [0, 1], [0, -1]], [1, 0, 1e-11, 0])):
+        with pytest.raises(RegionError, match=r"too thin.*aspect ratio") as err:
+            make()
+        msgs.append(str(err.value))
+    assert msgs[0] == msgs[1]
+    with pytest.raises(RegionError, match="extent is 1e-300"):
+        Region.rectangle(0, 0, 1e-300, 1e-300)

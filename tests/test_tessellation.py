@@ -245,3 +245,123 @@ def test_gaussian_mixture_cells_tile_the_density_mass(region):
     t = tessellate(z, region, d)
     whole = tessellate(region.center[None], region, d)
     assert t.mass.sum() == pytest.approx(whole.mass[0], rel=1e-9)
+
+
+# ---- issue 8: near-degenerate agents, far offsets, densities, the consistency check -------
+
+#: From the issue: four nearly collinear agents on the hull of the agent set. Qhull returns
+#: slivers whose circumcentres lie ~1e14 away; the old edge extents summed the masses to 9.36.
+HULL_SLIVER_SQUARE = (Region.rectangle(-1, -1, 2, 2), np.array([
+    [0.4146558493556708, 0.7344835717887294], [0.5134848589003638, 0.800342276730279],
+    [0.6123138684450569, 0.8662009816718286], [0.7111428779897498, 0.9320596866133782],
+    [0.40481390053357, 0.9419999205531635], [0.5925726378155395, 0.9814905722386722]]))
+#: Its triangle twin (found by the same probe): the old code raised a spurious ZeroMassError.
+HULL_SLIVER_TRIANGLE = (Region.from_vertices([(-1, -1), (2, -1), (0.5, 2)]), np.array([
+    [-0.5413606339164143, -0.8639739945126594], [-0.39085171221172577, -0.8064737366786198],
+    [-0.24034279050703722, -0.7489734788445802], [-0.08983386880234867, -0.6914732210105405],
+    [1.1858017918072905, 0.20952801089329398], [0.6076124421540785, -0.3174090620583673]]))
+
+
+def assert_exact(t, region, z, rtol=1e-12):
+    """Every cell against the exact rational clip, and the masses tile the region."""
+    assert t.mass.sum() == pytest.approx(region.area, rel=1e-12)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert t.mass[i] == pytest.approx(area, rel=rtol, abs=1e-14 * region.area), i
+        assert np.abs(t.centroid[i] - centroid).max() <= rtol * region.diameter, i
+
+
+@pytest.mark.parametrize("case", [HULL_SLIVER_SQUARE, HULL_SLIVER_TRIANGLE], ids=["square", "triangle"])
+def test_nearly_collinear_hull_agents_give_exact_cells(case):
+    region, z = case
+    assert_exact(tessellate(z, region), region, z)
+
+
+@pytest.mark.parametrize("shape", ["square", "triangle"])
+def test_four_evenly_spaced_agents_on_a_segment_plus_two(shape):
+    # the probe of the issue: 7 of 300 such configurations gave wrong masses before
+    region = HULL_SLIVER_SQUARE[0] if shape == "square" else HULL_SLIVER_TRIANGLE[0]
+    rng = np.random.default_rng(8)
+    lo, hi = region.vertices.min(0), region.vertices.max(0)
+    done = 0
+    while done < 40:
+        a = rng.uniform(lo, hi)
+        line = a + np.linspace(0, 1, 4)[:, None] * rng.uniform(-0.5, 0.5, 2)
+        z = np.vstack([line, rng.uniform(lo, hi, (2, 2))])
+        if not region.contains(z).all():
+            continue
+        assert_exact(tessellate(z, region), region, z, rtol=1e-10)
+        done += 1
+
+
+@pytest.mark.parametrize("eps", [1e-15, 1e-12, 1e-9, 1e-6, 1e-3])
+def test_collinear_agents_with_tiny_perturbations(eps):
+    region = Region.rectangle(0, 0, 1, 1)
+    rng = np.random.default_rng(int(-np.log10(eps)))
+    x = np.linspace(0.1, 0.9, 7)
+    z = np.column_stack([x, 0.5 + 0.3 * (x - 0.5)]) + eps * rng.standard_normal((7, 2))
+    assert_exact(tessellate(z, region), region, z, rtol=1e-10)
+
+
+@pytest.mark.parametrize("jitter", [0.0, 1e-13, 1e-9])
+@pytest.mark.parametrize("lattice", ["square", "hexagonal"])
+def test_lattices_with_tiny_jitter(lattice, jitter):
+    region = Region.rectangle(0, 0, 1, 1)
+    g = (np.arange(6) + 0.5) / 6
+    X, Y = np.meshgrid(g, g)
+    if lattice == "hexagonal":
+        X = X + (np.arange(6)[:, None] % 2) * 0.5 / 6 - 0.25 / 6
+    z = np.column_stack([X.ravel(), Y.ravel()])
+    z = z + jitter * np.random.default_rng(1).standard_normal(z.shape)
+    t = tessellate(z, region)
+    assert_exact(t, region, z, rtol=1e-10)
+
+
+def test_agents_hugging_an_edge_and_a_corner():
+    region = Region.from_vertices([(0, 0), (4, 0), (1, 3)])
+    z = np.array([[1.0, 1e-9], [1.0 + 1e-9, 2e-9], [2.0, 1e-9], [1e-9 * 3, 1e-9], [1.0, 1.0], [2.0, 0.5]])
+    assert_exact(tessellate(z, region), region, z, rtol=1e-9)
+
+
+@pytest.mark.parametrize("offset", [1e4, 1e8])
+def test_far_offset_region_is_as_accurate_as_at_the_origin(offset):
+    base = np.array([offset, -0.5 * offset])
+    local = Region.from_vertices([(0, 0), (3, 0), (3.5, 2), (0, 2)])
+    region = Region.from_vertices(local.vertices + base)
+    z = agents(local, 12, seed=10) + base
+    t = tessellate(z, region)
+    ref = tessellate(z - base, local)  # z - base is exact here (Sterbenz), so this is the same problem
+    assert t.mass.sum() == pytest.approx(region.area, rel=1e-12)
+    assert np.allclose(t.mass, ref.mass, rtol=1e-12, atol=0)
+    ulp = np.spacing(offset)
+    assert np.abs(t.centroid - base - ref.centroid).max() <= 2 * ulp + 1e-12
+
+
+def test_negative_density_at_a_node_names_the_agent_and_point():
+    from coverage_ctrl import DensityError, FunctionDensity
+
+    sq = Region.rectangle(0, 0, 1, 1)
+    strip = FunctionDensity(lambda q: np.where(np.abs(q[:, 0] - 0.8) < 0.05, -1.0, 1.0), degree=6)
+    with pytest.raises(DensityError, match=r"density must be finite and >= 0.*is -1\.0 at \(0\.[78].*agent 1") as err:
+        tessellate([(0.25, 0.5), (0.75, 0.5)], sq, strip)
+    assert err.value.agents == (1,)
+    nan = FunctionDensity(lambda q: np.where(q[:, 1] > 0.9, np.nan, 1.0), degree=6)
+    with pytest.raises(DensityError, match="nan"):
+        tessellate([(0.25, 0.5), (0.75, 0.5)], sq, nan)
+
+
+def test_a_corrupted_tessellation_raises_instead_of_returning(monkeypatch):
+    from coverage_ctrl import TessellationError
+    from coverage_ctrl import tessellation as tmod
+
+    real = tmod._edge_extents
+
+    def too_long(*args, **kw):  # every Voronoi edge overshoots its far end by 5%
+        m, tdir, lo, hi = real(*args, **kw)
+        return m, tdir, lo, hi + 0.05 * np.where(np.isfinite(hi - lo), hi - lo, 0.0)
+
+    monkeypatch.setattr(tmod, "_edge_extents", too_long)
+    region, z = HULL_SLIVER_SQUARE
+    with pytest.raises(TessellationError, match=r"consistency check.*nothing was returned") as err:
+        tessellate(z, region)
+    assert len(err.value.agents) > 0

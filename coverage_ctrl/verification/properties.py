@@ -47,13 +47,15 @@ from ..blf import blf_gradient, blf_values, coverage_cost, coverage_cost_gradien
 from ..controllers import BLFController, Observation, UnsaturatedUnicycle
 from ..density import Density, Uniform
 from ..distributed import message_passing_inputs
-from ..dynamics import virtual_centers
+from ..dynamics import poses_from_centers, virtual_centers
+from ..errors import AgentError
 from ..jacobian import centroid_jacobian
 from ..quadrature import triangle_rule
 from ..region import Region
 from ..simulation import Scenario, simulate
 from ..tessellation import Tessellation, tessellate
 from . import strategies as S
+from .degenerate import degenerate_configurations, skewed_regions
 
 __all__ = [
     "PROPERTIES",
@@ -207,9 +209,12 @@ def safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
 
 # ---- 1. partition ------------------------------------------------------------------------
 
-def _polygon_moments(poly: Any, density: Density) -> tuple[float, NDArray[np.float64]]:
-    """Mass and centroid of a shapely polygon: exact for uniform, a degree-20 rule refined
-    3 times on a fan from the vertex mean otherwise."""
+def _polygon_moments(poly: Any, density: Density, origin: NDArray[np.float64] | None = None,
+                     ) -> tuple[float, NDArray[np.float64]]:
+    """Mass and centroid of a shapely polygon given relative to ``origin`` (default 0): exact for
+    uniform, a degree-20 rule refined 3 times on a fan from the vertex mean otherwise (the density
+    is evaluated at ``origin + q``). The centroid is returned relative to ``origin`` too."""
+    origin = np.zeros(2) if origin is None else origin
     if isinstance(density, Uniform):
         c = np.asarray(poly.centroid.coords[0]) if poly.area > 0 else np.full(2, np.nan)
         return density.value * poly.area, c
@@ -220,58 +225,87 @@ def _polygon_moments(poly: Any, density: Density) -> tuple[float, NDArray[np.flo
     area = 0.5 * np.abs((a - c0)[:, 0] * (b - c0)[:, 1] - (a - c0)[:, 1] * (b - c0)[:, 0])
     pts = (bary[None, :, 0, None] * c0 + bary[None, :, 1, None] * a[:, None]
            + bary[None, :, 2, None] * b[:, None])
-    phi = density(pts.reshape(-1, 2)).reshape(len(a), -1) * w[None] * area[:, None]
+    phi = density(pts.reshape(-1, 2) + origin).reshape(len(a), -1) * w[None] * area[:, None]
     mass = phi.sum()
     return float(mass), np.einsum("tp,tpc->c", phi, pts) / mass
 
 
 def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
+    """Cells against shapely, in the region's local frame (``origin = region.center``).
+
+    shapely works on the caller's coordinates; far from the origin its Voronoi cells lose
+    what rounding of the offset costs, so the reference is built from ``z - origin`` and
+    ``vertices - origin`` (exact shifts when the offset dominates) and our results are
+    shifted the same way. Positions are compared to ``1e-8 D`` plus four floating-point
+    spacings of the largest coordinate: what representing them at the offset costs.
+    """
     import shapely
 
     region, z, density = case.region, case.points, case.density
+    origin = region.center
     if isinstance(density, Uniform):
         tol = 1e-8
         t = subject.tessellate(z, region, density)
-        whole = region.to_shapely()
-        total, _ = _polygon_moments(whole, density)
     else:  # the tolerance follows the quadrature error, estimated by one more refinement
         coarse = subject.tessellate(z, region, replace(density, degree=16, refine=2))
         density = replace(density, degree=16, refine=3)
         t = subject.tessellate(z, region, density)
-        whole = region.to_shapely()
-        total, _ = _polygon_moments(whole, density)
+    whole = shapely.Polygon(region.vertices - origin)
+    total, _ = _polygon_moments(whole, density, origin)
+    if not isinstance(density, Uniform):
         q = max(float(np.max(np.abs(coarse.mass - t.mass))) / total,
                 float(np.max(np.linalg.norm(coarse.centroid - t.centroid, axis=1))) / region.diameter)
         tol = max(1e-8, 10 * q)
+    zl = z - origin
     if len(z) == 1:
         ref = [whole]
     else:
-        vor = shapely.voronoi_polygons(shapely.MultiPoint(z), extend_to=whole, ordered=True)
-        ref = [shapely.intersection(c, whole) for c in vor.geoms]
+        try:
+            vor = shapely.voronoi_polygons(shapely.MultiPoint(zl), extend_to=whole, ordered=True)
+            ref = [shapely.intersection(c, whole) for c in vor.geoms]
+        except shapely.errors.GEOSException:  # GEOS gave up (seen on near-degenerate input): no reference
+            ref = [shapely.Polygon(c - origin) for c in t.cells]  # compared with the exact clip below
     problems: list[tuple[float, str]] = []
     tiling = abs(float(np.sum(t.mass)) - total) / total
     problems.append((tiling, f"cell masses sum to {np.sum(t.mass):.12g}, region mass {total:.12g}"))
     D = region.diameter
+    floor = 4 * float(np.spacing(np.abs(region.vertices).max()))
     for i, r in enumerate(ref):
-        cell = shapely.Polygon(t.cells[i])
+        cell = shapely.Polygon(t.cells[i] - origin)
         with np.errstate(invalid="ignore"):  # GEOS can fail on slivers (found: coordinates ~1e-131)
             sym = shapely.symmetric_difference(cell, r).area / region.area
+        if np.isfinite(sym) and sym > tol:  # GEOS is not exact either: the exact rational cell decides
+            exact_area, _ = checks.exact_cell_moments(z, region, i)
+            if abs(cell.area - exact_area) / region.area <= tol:
+                sym = float("nan")
         if np.isfinite(sym):  # a failed reference is no evidence; mass and centroid are still compared
             problems.append((sym, f"cell {i} differs from shapely's by area {sym:.3g} of the region"))
-        m_ref, c_ref = _polygon_moments(r, density)
-        problems.append((abs(t.mass[i] - m_ref) / total,
-                         f"mass of cell {i}: {t.mass[i]:.12g} vs {m_ref:.12g}"))
-        cerr = float(np.linalg.norm(t.centroid[i] - c_ref)) / D
-        problems.append((cerr, f"centroid of cell {i}: {t.centroid[i]} vs {c_ref} ({cerr:.3g} D)"))
-        grown = r.buffer(1e-9 * D)
-        if not grown.contains(shapely.Point(z[i])):
+        m_ref, c_ref = _polygon_moments(r, density, origin)
+        merr = abs(t.mass[i] - m_ref) / total
+        cerr = max(0.0, float(np.linalg.norm(t.centroid[i] - origin - c_ref)) - floor) / D
+        what = "shapely"
+        if max(merr, cerr, sym if np.isfinite(sym) else 0.0) > tol and isinstance(density, Uniform):
+            # GEOS is not exact either: the exact rational clip of the same float inputs arbitrates
+            area, c_ex = checks.exact_cell_moments(z, region, i)
+            merr = abs(t.mass[i] - density.value * area) / total
+            cerr = max(0.0, float(np.linalg.norm(t.centroid[i] - c_ex)) - floor) / D
+            m_ref, c_ref, what = density.value * area, c_ex - origin, "the exact rational clip"
+            if merr <= tol and cerr <= tol:
+                problems = [p for p in problems if not p[1].startswith(f"cell {i} differs")]
+        problems.append((merr, f"mass of cell {i}: {t.mass[i]:.12g} vs {m_ref:.12g} ({what})"))
+        problems.append((cerr, f"centroid of cell {i}: {t.centroid[i]} vs {c_ref + origin} ({what}; {cerr:.3g} D)"))
+        grown = cell.buffer(1e-9 * D + floor)  # ours: whether it is the right cell is checked above
+        if not grown.contains(shapely.Point(zl[i])):
             problems.append((np.inf, f"agent {i} is not in its own cell"))
-        if not grown.contains(shapely.Point(t.centroid[i])):
+        if not grown.contains(shapely.Point(t.centroid[i] - origin)):
             problems.append((np.inf, f"centroid {i} is not in its cell"))
     ours = {tuple(p) for p in t.neighbors.tolist()}
     for i in range(len(ref)):
         for k in range(i + 1, len(ref)):
             shared = shapely.intersection(ref[i], ref[k]).length / D
+            if ((shared > 1e-7) != ((i, k) in ours) or (shared < 1e-11 and (i, k) in ours)) and isinstance(
+                    case.density, Uniform):  # GEOS and we disagree: the exact rational cells decide
+                shared = checks.exact_shared_edge(z, region, i, k) / D
             if shared > 1e-7 and (i, k) not in ours:
                 problems.append((np.inf, f"agents {i}, {k} share an edge of {shared:.3g} D "
                                          "but are not neighbours"))
@@ -286,6 +320,17 @@ def geometry_cases(draw: st.DrawFn, *, max_agents: int = 15, mixture: bool = Tru
     region = draw(S.convex_regions())
     z = draw(S.agent_configurations(region, max_agents=max_agents))
     return GeometryCase(region, z, draw(S.densities(region, allow_mixture=mixture)))
+
+
+@st.composite
+def degenerate_geometry_cases(draw: st.DrawFn, *, max_agents: int = 24, mixture: bool = True,
+                              max_offset: float = 1e8, max_aspect: float = 1e4) -> GeometryCase:
+    """A :class:`~coverage_ctrl.verification.properties.GeometryCase` with near-degenerate agents in an
+    ordinary or a skewed, far-offset region; mostly uniform densities (one in four a mixture)."""
+    region = draw(st.one_of(S.convex_regions(), skewed_regions(max_aspect=max_aspect, max_offset=max_offset)))
+    z = draw(degenerate_configurations(region, max_agents=max_agents))
+    density = draw(S.densities(region)) if mixture and draw(st.integers(0, 3)) == 0 else Uniform()
+    return GeometryCase(region, z, density)
 
 
 # ---- 2. finite differences ---------------------------------------------------------------
@@ -340,8 +385,26 @@ def check_input_bounds(subject: Subject, scenario: Scenario) -> Outcome:
 # ---- 4. BLF invariance -------------------------------------------------------------------
 
 @st.composite
+def degenerate_scenarios(draw: st.DrawFn, *, max_agents: int = 12, max_offset: float = 1e4) -> Scenario:
+    """A scenario whose virtual centres start in a near-degenerate configuration (lined up,
+    co-circular, a lattice, a cluster, hugging an edge or corner) in an ordinary or skewed region
+    offset by up to ``max_offset`` times its scale (the simulation runs in global coordinates,
+    so larger offsets cost the dynamics, not the geometry, its precision)."""
+    region = draw(st.one_of(S.convex_regions(), skewed_regions(max_offset=max_offset)))
+    z = draw(degenerate_configurations(region, max_agents=max_agents))
+    n = len(z)
+    p = draw(S.agent_params(n, region))
+    pose = poses_from_centers(z, draw(S.headings(n)), p.v, p.omega0)
+    try:
+        return Scenario(region, pose, p.v, p.omega0, p.w_max, name="hypothesis-degenerate")
+    except AgentError:  # the pose round trip moved a centre hugging an edge onto it
+        draw(st.nothing())
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+@st.composite
 def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 5) -> TrajectoryCase:
-    scenario = draw(S.scenarios(max_agents=max_agents))
+    scenario = draw(st.one_of(S.scenarios(max_agents=max_agents), degenerate_scenarios(max_agents=max_agents)))
     return TrajectoryCase(scenario, draw(st.floats(0.05, 1.0)), draw(st.integers(10, 40)))
 
 
@@ -475,9 +538,12 @@ def _bounded(subject: Subject) -> bool:
 PROPERTIES: dict[str, Property] = {p.name: p for p in (
     Property("partition", "cells tile the region, agents and centroids lie in their own cells, "
              "neighbours share edges, cells agree with shapely", "worst relative discrepancy",
-             geometry_cases(), check_partition, lambda s: s.kind == "math", cost=1.0),
+             st.one_of(geometry_cases(), degenerate_geometry_cases()), check_partition,
+             lambda s: s.kind == "math", cost=1.0),
     Property("finite_differences", "analytic dC/dz, dH/dz, dV/dz agree with central differences",
-             "worst relative error", geometry_cases(max_agents=6), check_finite_differences,
+             "worst relative error",
+             st.one_of(geometry_cases(max_agents=6), degenerate_geometry_cases(max_agents=8, max_offset=1e3)),
+             check_finite_differences,
              lambda s: s.kind == "math", cost=3.0),
     Property("input_bounds", "|u_k| <= w_max at every reachable state", "max |u| / w_max",
              S.scenarios(), check_input_bounds, _bounded, cost=0.3),
