@@ -16,6 +16,7 @@ from .controllers import (
     Observation,
     UnsaturatedUnicycle,
 )
+from .cvt import CVT_CLASSES, CVTReport, VDescentIntegrator, classify_state, cost_hessian, newton_cvt
 from .density import Density, FunctionDensity, GaussianMixture, Uniform
 from .dynamics import integrator_step, poses_from_centers, unicycle_step, virtual_centers
 from .errors import AgentError, RegionError, ZeroMassError
@@ -26,11 +27,13 @@ from .simulation import STATUS_CODES, Scenario, SimulationResult, Status, simula
 from .tessellation import EDGE_RTOL, Tessellation, tessellate
 
 __all__ = [
+    "CVT_CLASSES",
     "EDGE_RTOL",
     "STATUS_CODES",
     "AgentError",
     "BLFController",
     "BlockJacobian",
+    "CVTReport",
     "Controller",
     "Density",
     "FunctionDensity",
@@ -46,14 +49,18 @@ __all__ = [
     "Tessellation",
     "Uniform",
     "UnsaturatedUnicycle",
+    "VDescentIntegrator",
     "ZeroMassError",
     "blf_gradient",
     "blf_values",
     "centroid_jacobian",
     "checks",
+    "classify_state",
+    "cost_hessian",
     "coverage_cost",
     "coverage_cost_gradient",
     "integrator_step",
+    "newton_cvt",
     "poses_from_centers",
     "random_points",
     "scenarios",

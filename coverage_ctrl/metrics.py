@@ -36,6 +36,7 @@ __all__ = [
     "best_known_cost",
     "control_effort",
     "convergence_time",
+    "cvt_quality",
     "input_violation",
     "max_input_ratio",
     "state_violation",
@@ -127,8 +128,35 @@ def best_known_cost(region: Region, n: int, density: Any = None, *, restarts: in
     return best
 
 
+def cvt_quality(res: SimulationResult, *, near: float = 0.1) -> dict[str, Any]:
+    """Which CVT a run ended at (:func:`~coverage_ctrl.cvt.classify_state` on its last valid state).
+
+    Returns ``cvt_class`` (one of :data:`~coverage_ctrl.cvt.CVT_CLASSES`), ``residual_over_cell``
+    (final ``max_k abs(z_k - C_k) / sqrt(area / N)``), ``cvt_H`` (H at the refined CVT, NaN if
+    none), ``cvt_negative_modes`` and ``cvt_min_eig`` (smallest eigenvalue of Hess H there over
+    ``2 mean M``; NaN if none).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios, simulate
+    >>> q = cvt_quality(simulate(scenarios.paper(), LloydIntegrator(2.0), dt=0.05, duration=20.0))
+    >>> q["cvt_class"], q["residual_over_cell"] < 1e-3
+    ('local-minimum CVT', True)
+    """
+    from .cvt import classify_state
+
+    ok = _valid(res)
+    z = np.asarray(res.z[ok][-1])
+    s = res.scenario
+    rep = classify_state(z, s.region, s.density, near=near)
+    return {"cvt_class": rep.kind, "residual_over_cell": rep.residual, "cvt_H": rep.H,
+            "cvt_negative_modes": rep.negative_modes if rep.eigenvalues.size else -1,
+            "cvt_min_eig": float(rep.eigenvalues[0]) if rep.eigenvalues.size else float("nan")}
+
+
 def summary(res: SimulationResult, *, eps: float = 0.01, best_cost: float | None = None) -> dict[str, float]:
-    """Every metric of one run as a flat dict (what the quality suite and sweeps record)."""
+    """Every metric of one run as a flat dict (what the quality suite and sweeps record), with
+    :func:`cvt_quality`'s classification of the final state."""
     sv, st = state_violation(res)
     iv, it = input_violation(res)
     ok = _valid(res)
@@ -151,4 +179,5 @@ def summary(res: SimulationResult, *, eps: float = 0.01, best_cost: float | None
         "switching_rate": switching_rate(res),
         "V_rise_fraction": float(np.mean(np.diff(res.V[ok]) > 0)) if ok.sum() > 1 else float("nan"),
         "duration": float(res.t[-1]),
+        **cvt_quality(res),
     }
