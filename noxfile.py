@@ -1,4 +1,4 @@
-"""Developer sessions: ``nox -s tests``, ``nox -s lint``, ``nox -s bench``."""
+"""Developer sessions: ``nox -s tests``, ``nox -s lint``, ``nox -s bench``, ``nox -s ledger``."""
 
 from __future__ import annotations
 
@@ -38,3 +38,11 @@ def bench(session: nox.Session) -> None:
     quick = ["--quick"] if "--quick" in session.posargs else []
     session.run("python", "benchmarks/run.py", *quick)
     session.run("python", "benchmarks/quality.py", *quick)
+
+
+@nox.session
+def ledger(session: nox.Session) -> None:
+    """The claims ledger's slow experiments (small dt, long horizons); writes reports/ledger/ and the
+    README's claims table (``nox -s ledger -- --only sliding_slow`` for one experiment)."""
+    session.install("-e", ".[dev]")
+    session.run("python", "benchmarks/ledger.py", *session.posargs)

@@ -10,7 +10,11 @@ random starts) and writes, atomically, under ``reports/bench/``:
   ``coverage_ctrl.metrics``), control effort ``int sum abs(u - w0) dt``, switching rate;
 * ``quality_convergence.png``: ``max abs(z - C) / diameter`` against t per controller (paper scenario);
 * ``quality_violations.png``: share of runs with state / input violations, worst magnitudes;
-* ``quality_effort.png``: control effort against convergence time.
+* ``quality_effort.png``: control effort against convergence time;
+* ``quality_table.md``: per controller, violations and which CVT the runs ended at
+  (local-minimum / saddle CVT / not converged, :func:`coverage_ctrl.metrics.cvt_quality`), with
+  the final residual ``max abs(z - C)`` in cell sizes ``sqrt(area / N)``; the full suite also
+  writes it into README.md between the ``quality-table`` markers.
 """
 
 from __future__ import annotations
@@ -26,12 +30,38 @@ import numpy as np
 import pandas as pd
 
 from coverage_ctrl import scenarios, simulate
-from coverage_ctrl._atomic import write_csv, write_figure
+from coverage_ctrl._atomic import write_csv, write_figure, write_text
 from coverage_ctrl.metrics import best_known_cost
 from coverage_ctrl.sweep import build_controller, build_scenario, load_spec, run_sweep
+from coverage_ctrl.verification.ledger import replace_readme_block
 
 HERE = Path(__file__).resolve().parent
 COLORS = {"blf-sign": "C0", "blf-sigmoid": "C1", "unsaturated": "C3", "naive-clip": "C2", "lloyd": "C4"}
+LABELS = {"blf-sign": "BLF, sign", "blf-sigmoid": "BLF, sigmoid (eps = 2)", "naive-clip": "naive clip",
+          "unsaturated": "unsaturated", "lloyd": "Lloyd (integrators)"}
+
+
+def classification_table(table: pd.DataFrame) -> str:
+    """The README's quality table (markdown): one row per controller, counts over its runs."""
+    head = ("| controller | left the region | input bound violated | local-minimum CVT | saddle CVT | not converged "
+            "| median final residual / cell | median final H / best H |\n"
+            "| --- | --- | --- | --- | --- | --- | --- | --- |")
+    rows = []
+    for name in COLORS:
+        g = table[table.controller == name]
+        if not len(g):
+            continue
+        n = len(g)
+        left = int((g.status == "left_region").sum())
+        inp = int((g.input_violation > 0).sum())
+        cls = g.cvt_class.value_counts()
+        worst_u = f" (up to {g.max_u_over_w_max.max():.2g} w_max)" if inp else ""
+        rows.append(f"| {LABELS[name]} | {left} / {n} | {inp} / {n}{worst_u} | {int(cls.get('local-minimum CVT', 0))} "
+                    f"| {int(cls.get('saddle CVT', 0))} | {int(cls.get('not converged', 0))} "
+                    f"| {g.residual_over_cell.median():.2g} | {g.final_H_ratio.median():.3g} |")
+    other = int((~table.cvt_class.isin(["local-minimum CVT", "saddle CVT", "not converged"])).sum())
+    foot = f"\n\n({len(table)} runs; {other} at a degenerate CVT.)" if other else f"\n\n({len(table)} runs.)"
+    return head + "\n" + "\n".join(rows) + foot
 
 
 def with_best_cost(table: pd.DataFrame, restarts: int) -> pd.DataFrame:
@@ -105,6 +135,10 @@ def main(argv: list[str] | None = None) -> int:
     write_csv(args.out / "quality_convergence.csv", curves)
     write_figure(args.out / "quality_violations.png", violations_figure(table))
     write_figure(args.out / "quality_effort.png", effort_figure(table))
+    md = classification_table(table)
+    write_text(args.out / "quality_table.md", md + "\n")
+    if not args.quick:
+        replace_readme_block(HERE.parent / "README.md", "quality-table", md)
     cols = ["controller", "status", "convergence_time", "final_H_ratio", "max_u_over_w_max", "state_violation",
             "input_violation", "control_effort", "switching_rate"]
     print(table.groupby("controller")[cols[2:]].median(numeric_only=True).to_string())

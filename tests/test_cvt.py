@@ -103,15 +103,14 @@ def test_newton_refuses_bad_input_and_reports_failure():
         newton_cvt([(0.5, 0.5)], SQUARE, tol=0.0)
     with pytest.raises(ValueError, match="near"):
         classify_state([(0.5, 0.5)], SQUARE, near=-1.0)
-    z, it, ok = newton_cvt([(0.5, 1.5)], SQUARE)  # outside: no step, no exception
+    _, it, ok = newton_cvt([(0.5, 1.5)], SQUARE)  # outside: no step, no exception
     assert not ok and it == 0
-    z, it, ok = newton_cvt([(0.3, 0.4), (0.7, 0.6)], SQUARE, max_iter=0)
+    _, it, ok = newton_cvt([(0.3, 0.4), (0.7, 0.6)], SQUARE, max_iter=0)
     assert not ok
 
 
-def test_a_near_cvt_too_far_away_is_not_counted():
-    # residual below near, but Newton's CVT is further than near: "not converged"
-    z = np.array([(0.25, 0.5), (0.75, 0.5)]) + [[0.0, 0.02], [0.0, -0.02]]
+def test_a_cvt_beyond_near_is_not_counted():
+    z = np.array([(0.25, 0.52), (0.75, 0.48)])  # about 0.028 cell sizes from the minimum
     assert classify_state(z, SQUARE, near=0.5).kind == "local-minimum CVT"
     rep = classify_state(z, SQUARE, near=0.02)
     assert rep.kind == "not converged"

@@ -1,90 +1,113 @@
 """claims.md: the paper's claims, each with a verdict and its evidence.
 
-The evidence is this run's: the property results, the mutants, the scenario suite, and a
-few deterministic experiments run here (:func:`experiments`), each named so that it can
-be rerun. Verdicts are one of *holds*, *holds under stated conditions*, *fails*.
+The evidence is this run's: the property results, the mutants, the scenario suite, the fast
+experiments of :mod:`~coverage_ctrl.verification.ledger_experiments` run here (about 20 s),
+and the slow ones that ``nox -s ledger`` stores under ``reports/ledger/`` (read back, cited
+with the command that regenerates them; reported as missing when absent). Every number in
+claims.md and in the README's claims table is formatted from these rows, never typed.
+Verdicts are one of *holds*, *holds under stated conditions*, *fails*, *not shown*.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
-import numpy as np
+from .ledger_experiments import (
+    LEDGER_DIR,
+    barrier_wall,
+    cvt_saddle_example,
+    fast_experiments,
+    load_stored,
+    printed_error,
+)
 
-__all__ = ["experiments", "write_claims"]
+__all__ = [
+    "barrier_verdict",
+    "convergence_verdict",
+    "cvt_verdict",
+    "experiments",
+    "readme_claims_table",
+    "replace_readme_block",
+    "write_claims",
+]
 
-
-def _lasalle_gap() -> dict[str, float]:
-    """A state with V_dot = 0 that is not a CVT: headings perpendicular to every g_k."""
-    from ..controllers import BLFController
-    from ..dynamics import poses_from_centers
-    from ..scenarios import paper
-    from ..simulation import Scenario, simulate
-    from .properties import observe
-
-    s = paper()
-    obs = observe(s)
-    g = obs.g
-    theta = np.arctan2(g[:, 1], g[:, 0]) + np.pi / 2  # <g_k, e^{j theta_k}> = 0
-    pose = poses_from_centers(obs.z, theta, s.v, s.omega0)
-    s2 = Scenario(s.region, pose, s.v, s.omega0, s.w_max, name="lasalle-gap")
-    res = simulate(s2, BLFController(), dt=0.05, duration=2.0)
-    return {"V": float(res.V[0]), "V_dot": float(res.V_dot[0]), "max_err": float(
-        np.max(np.linalg.norm(res.z[0] - res.centroid[0], axis=1))), "V_after_2s": float(res.V[-1]),
-        "V_dot_next": float(res.V_dot[1])}
+#: The command that regenerates the stored experiments.
+LEDGER_COMMAND = "nox -s ledger (python benchmarks/ledger.py)"
 
 
-def _sampling() -> dict[str, Any]:
-    """Per-step V rises on the paper scenario, sign against the authors' sigmoid (eps = 2), 100 s."""
-    from ..controllers import BLFController
-    from ..scenarios import paper
-    from ..simulation import simulate
-
-    out = {}
-    for label, ctl in (("sign", BLFController()), ("sigmoid", BLFController(switching="sigmoid", eps=2.0))):
-        r = simulate(paper(), ctl, duration=100.0)
-        d = np.diff(r.V)
-        rem = d - r.V_dot[:-1] * r.dt
-        out[label] = {"rise_fraction": float(np.mean(d > 0)), "max_rise": float(d.max()),
-                      "allowance_ratio": float(np.max(rem / np.maximum(np.diff(r.V_tol), 1e-300))),
-                      "V0": float(r.V[0]), "V_end": float(r.V[-1]),
-                      "u_zero_fraction_agent1": float(np.mean(np.abs(r.u[:, 0]) < 1e-12))}
-    return out
+def experiments(stored_dir: str | Path = LEDGER_DIR) -> dict[str, Any]:
+    """The ledger's evidence: the fast experiments run now, and the stored slow ones (``"stored"``)."""
+    return {**fast_experiments(), "stored": load_stored(stored_dir)}
 
 
-def _large_dt() -> list[dict[str, Any]]:
-    """The paper scenario with ever larger sampling periods: when does the constraint break?"""
-    from ..controllers import BLFController
-    from ..scenarios import paper
-    from ..simulation import simulate
-    from .properties import safe_dt
-
-    s = paper()
-    rows = []
-    for dt in (0.05, 0.5, 1.0, 2.0, 4.0, 8.0):
-        r = simulate(s, BLFController(), dt=dt, duration=400.0)
-        rows.append({"dt": dt, "dt_over_safe": dt / safe_dt(s), "status": r.status.code,
-                     "min_slack": float(np.nanmin(r.min_slack)), "message": str(r.status)})
-    return rows
+def _records(rows: Any) -> list[dict[str, Any]]:
+    if rows is None:
+        return []
+    if hasattr(rows, "to_dict"):
+        return rows.to_dict("records")
+    return list(rows)
 
 
-def _printed_error() -> float:
-    from .. import checks
-    from ..blf import blf_gradient
-    from ..scenarios import PAPER_REGION
-    from ..tessellation import tessellate
+def convergence_verdict(rows: Any) -> tuple[str, str]:
+    """``(verdict, reason)`` for III-C from sliding-surface runs (rows of ``sliding_one_agent``).
 
-    z = np.array([[100.0, 100.0], [400.0, 300.0], [200.0, 450.0], [250.0, 150.0]])
-    fd = checks.fd_blf_gradient(z, PAPER_REGION)
-    t = tessellate(z, PAPER_REGION)
-    return float(checks.compare(blf_gradient(t, variant="printed").to_dense(), fd).error)
+    A case *slides* when, at its smallest ``dt``, ``abs(z - C)`` stays within 10% of its start and
+    V's decay rate is sampling-made: it fell at least ``dt_max / (2 dt_min)``-fold from the largest
+    ``dt``. The analysis is *confirmed* when every case does what ``c kappa >= threshold`` predicts.
+    """
+    recs = _records(rows)
+    cases: dict[str, list[dict[str, Any]]] = {}
+    for r in recs:  # one series per case and horizon
+        cases.setdefault(f"{r['case']} ({r['duration']:g} s)", []).append(r)
+    slid, mismatched = [], []
+    for name, rs in cases.items():
+        rs = sorted(rs, key=lambda r: r["dt"])
+        lo, hi = rs[0], rs[-1]
+        stays = lo["err_min"] >= 0.9 * lo["err_start"]
+        scales = len(rs) > 1 and lo["rate_per_s"] <= hi["rate_per_s"] * 2 * lo["dt"] / hi["dt"]
+        observed = bool(stays and scales)
+        if observed:
+            slid.append(name)
+        if observed != bool(lo["predicted_sliding"]):
+            mismatched.append(name)
+    if not recs:
+        return "not shown (no sliding-surface runs)", "no evidence"
+    if mismatched:
+        return ("**analysis contradicted**: the sliding prediction c kappa >= threshold failed for "
+                + ", ".join(mismatched), "mismatch")
+    if slid:
+        return ("**fails** in continuous time: Filippov sliding motions with V' = 0 and g != 0 attract "
+                "(gamma >= abs(w0) everywhere on convex level curves); simulated convergence is a sampling "
+                "effect, decay rate ~ dt", "sliding")
+    return ("holds under stated conditions (no attractive sliding found in these runs)", "no sliding")
 
 
-def experiments() -> dict[str, Any]:
-    """The ledger's own evidence (about 30 s)."""
-    return {"lasalle": _lasalle_gap(), "sampling": _sampling(), "large_dt": _large_dt(),
-            "printed_error": _printed_error()}
+def barrier_verdict(wall: Any) -> str:
+    """Claim III-A.2 (V -> inf as a centre reaches the boundary) from :func:`barrier_wall` rows."""
+    recs = _records(wall)
+    if not recs:
+        return "not shown (no wall experiment)"
+    close = [r for r in recs if r["slack"] <= 1e-4]
+    if close and max(r["V_1"] for r in close) < 1e-6:
+        return ("**fails** as stated: V_k stays ~0 as z_k reaches a wall (centre at its own centroid); "
+                "whether V itself blows up is not shown")
+    return "holds on these cases (V_1 grows as the slack falls)"
+
+
+def cvt_verdict(saddle: dict[str, Any] | None, finals: Any) -> str:
+    """Which CVT: does ``V = 0`` single out local minima of H, and where do the runs stop?"""
+    fin = _records(finals)
+    blf = [r for r in fin if str(r["controller"]).startswith("blf")]
+    n_saddle = sum(r["cvt_class"] == "saddle CVT" for r in blf)
+    if saddle and saddle["negative_modes"] > 0 and abs(saddle["V"]) < 1e-12:
+        text = "**fails**: V = 0 at saddle CVTs of H too, so V-decrease cannot select a local minimum"
+        if n_saddle:
+            text += f"; {n_saddle} of {len(blf)} stored BLF runs end at a saddle CVT"
+        return text
+    return "not shown (no saddle CVT with V = 0 found)"
 
 
 def _prop(report: Any, prop: str, subjects: tuple[str, ...]) -> str:
@@ -98,11 +121,43 @@ def _prop(report: Any, prop: str, subjects: tuple[str, ...]) -> str:
     return f"`{prop}` ({'; '.join(parts)})"
 
 
+def _fmt_rows(rows: list[dict[str, Any]], cols: list[tuple[str, str, str]]) -> list[str]:
+    """A markdown table: ``cols`` are ``(key, header, format)``."""
+    out = ["| " + " | ".join(h for _, h, _ in cols) + " |", "| " + " | ".join("---" for _ in cols) + " |"]
+    for r in rows:
+        out.append("| " + " | ".join(format(r[k], f) if f else str(r[k]) for k, _, f in cols) + " |")
+    return out
+
+
+_SLIDING_COLS = [("case", "case", ""), ("dt", "dt [s]", "g"), ("c_kappa", "c kappa", ".3g"),
+                 ("threshold", "threshold", ".3g"), ("predicted_sliding", "predicted sliding", ""),
+                 ("V_ratio", "V(T)/V(0)", ".4g"), ("rate_per_s", "decay rate [1/s]", ".3g"),
+                 ("err_min", "min abs(z - C)", ".4g"), ("err_max", "max abs(z - C)", ".4g"),
+                 ("duration", "T [s]", "g")]
+
+
+def _missing(name: str) -> str:
+    return f"*`reports/ledger/{name}.csv` not found: run `{LEDGER_COMMAND}` to produce it.*"
+
+
+def _sampling_rows(stored: dict[str, Any]) -> dict[str, dict[str, Any]] | None:
+    if "sampling" not in stored:
+        return None
+    return {r["switching"]: r for r in _records(stored["sampling"])}
+
+
 def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
-    """Render claims.md from a :class:`~coverage_ctrl.verification.VerifyReport`."""
+    """Render claims.md from a :class:`~coverage_ctrl.verification.VerifyReport`.
+
+    ``evidence`` is :func:`experiments`' dict (computed here when None): ``sliding``,
+    ``barrier_wall``, ``printed_error``, ``cvt_saddle`` and ``stored`` (a dict of the stored slow
+    tables, possibly empty).
+    """
     ev = experiments() if evidence is None else evidence
+    stored = ev.get("stored", {})
     ref = ("blf-sign", "blf-sigmoid")
-    las, smp, big = ev["lasalle"], ev["sampling"], ev["large_dt"]
+    smp = _sampling_rows(stored)
+    big = _records(stored.get("large_dt"))
     scen = report.scenarios
     blf_scen = scen[scen.controller.isin(ref)] if len(scen) else scen
     n_scen = len(blf_scen)
@@ -129,6 +184,11 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
     dist_ok = passed("distributedness") and passed("message_passing")
     printed_fails = ev["printed_error"] > 0.1 and (mut.get("printed-appendix-gradient") is None
                                                    or mut["printed-appendix-gradient"].caught)
+    sliding = (_records(ev.get("sliding")) + _records(stored.get("sliding_slow"))
+               + _records(stored.get("sliding_paper")))
+    v4, why4 = convergence_verdict(sliding)
+    v2 = barrier_verdict(ev.get("barrier_wall"))
+    v9 = cvt_verdict(ev.get("cvt_saddle"), stored.get("cvt_final"))
     v3 = ("holds in continuous time; **fails** step by step under sampling, holds up to the derived allowance V_tol"
           if vdot_ok else "**fails**: V_dot > 0 found (see summary.csv)")
     v5 = ("holds under stated conditions (continuous time, or dt <= safe_dt); breaks for large dt"
@@ -137,26 +197,28 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
     v7 = ("holds (two-hop information via one-hop messages)" if dist_ok
           else "**fails**: see distributedness / message_passing")
     v8 = "**fails**" if printed_fails else "holds (the printed formulas passed finite differences)"
-    dt_table = "\n".join(f"| {r['dt']:g} | {r['dt_over_safe']:.3g} | {r['status']} | {r['min_slack']:.4g} |"
-                         for r in big)
+    wall = _records(ev.get("barrier_wall"))
+    saddle = ev.get("cvt_saddle") or {}
     lines = [
         "# Claims ledger",
         "",
         "Paper: *Constrained Optimal Coverage Control of Multi-Unicycle Systems* (draft). Each claim, a",
         "verdict, and the evidence from this run of `coverage-ctrl verify` (profile "
-        "and counts in `summary.csv`; tests named are in `tests/` and `properties/`).",
+        "and counts in `summary.csv`; tests named are in `tests/` and `properties/`). Experiments marked",
+        f"*stored* come from `reports/ledger/`, regenerated by `{LEDGER_COMMAND}`; the others ran now",
+        "(`coverage_ctrl.verification.ledger_experiments`).",
         "",
         "| # | claim (section) | verdict |",
         "| --- | --- | --- |",
         "| 1 | V is positive definite (III-A.1) | holds (inside the region) |",
-        "| 2 | barrier: V -> inf iff some z_k -> boundary (III-A.2, Lemma 2) | holds |",
+        f"| 2 | barrier: V -> inf iff some z_k -> boundary (III-A.2, Lemma 2) | {v2} |",
         f"| 3 | V' <= 0 along solutions (eq. 14) | {v3} |",
-        "| 4 | convergence to a CVT by LaSalle (III-C) | holds under stated conditions "
-        "(observed, to the chattering amplitude); **the proof has a gap** |",
+        f"| 4 | convergence to a CVT by LaSalle (III-C) | {v4} |",
         f"| 5 | state constraint: centres never leave the region (III-D) | {v5} |",
         f"| 6 | input constraint with gamma <= w_max - abs(w0) (III-E, eq. 16) | {v6} |",
         f"| 7 | the law is distributed (III-B) | {v7} |",
         f"| 8 | the appendix's partial derivatives (App. A) | {v8} |",
+        f"| 9 | the limit is an optimal coverage: a local minimum of H (I, III-C) | {v9} |",
         "",
         "## 1. V is positive definite",
         "V_k = abs(z_k - C_k)^2 sum_j 1/(2 s_kj) with every slack s_kj > 0 inside the region, so V_k >= 0 and",
@@ -165,63 +227,129 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         "`blf_values` refuses such states (`AgentError`).",
         "",
         "## 2. Barrier property",
-        "As z_k approaches an edge, s_kj -> 0 while abs(z_k - C_k) stays bounded below (C_k is interior",
-        "to its cell), so V_k grows like 1/s_kj. Evidence: "
-        "`test_blf_is_zero_at_a_cvt_and_grows_near_the_boundary` (V grows by > 1e4 as the",
-        "slack falls from 1e-1 to 1e-6).",
+        "The paper argues that V_k grows like 1/s_kj as z_k nears an edge. That needs abs(z_k - C_k) bounded",
+        "below, and it is not: a centre can sit at its own centroid next to a wall. Unit square, z_1 = (0.5, s),",
+        "z_2 = (0.5, 3 s) (cell 1 is the strip 0 <= y <= 2 s), two more agents above",
+        "(`ledger_experiments.barrier_wall`, ran now):",
+        "",
+        *_fmt_rows(wall, [("slack", "slack s", "g"), ("err_1", "abs(z_1 - C_1)", ".3g"), ("V_1", "V_1", ".3g"),
+                          ("V", "V (all agents)", ".4g")]),
+        "",
+        "So V_k -> inf fails as stated. V in this construction is still large, through agent 2 (at slack 3 s,",
+        "off its centroid); the question is whether *some* configuration keeps all of V bounded. The smallest V",
+        "found with centre 1 at slack s (N = 4, unit square, L-BFGS-B from 3 seeded starts; an upper bound on",
+        "min V, *stored*):",
+        "",
+        *(_fmt_rows(_records(stored["barrier_min"]), [("slack", "slack s", "g"), ("min_V_found", "smallest V found",
+                                                                                       ".3g")])
+          if "barrier_min" in stored else [_missing("barrier_min")]),
+        "",
+        "What is shown: V_k alone is no barrier, and V at slack s can be far below 1/s. What is not shown:",
+        "whether inf {V : some slack = s} -> inf as s -> 0 (only upper bounds, down to s = 1e-8). If it does,",
+        "{V <= V(0)} stays a positive distance from the boundary and V' <= 0 keeps continuous-time solutions",
+        "inside (claim 5), with a margin that can be tiny; if it does not, Lemma 2 fails.",
         "",
         "## 3. V' <= 0 (eq. 14)",
         f"* Continuous time, at every sample of every run: {_prop(report, 'blf_invariance', ref)}; the",
         f"  scenario suite ({n_scen} runs of the reference controllers) records max V_dot <= 0 in each.",
-        f"* Sampled time (zero-order hold, dt = 0.05 s, paper scenario, 100 s): V **rose at "
-        f"{100 * smp['sign']['rise_fraction']:.0f}% of the steps** with sign switching",
-        f"  (largest single rise {smp['sign']['max_rise']:.3g}; V {smp['sign']['V0']:.4g} -> "
-        f"{smp['sign']['V_end']:.3g}) and at {100 * smp['sigmoid']['rise_fraction']:.0f}% with the authors' sigmoid "
-        f"switching (eps = 2; V -> {smp['sigmoid']['V_end']:.3g}).",
-        "* The derived tolerance: over a held step V changes by V_dot dt + R with",
-        "  abs(R) <= dt sum_k abs(z_k') (abs(Delta g_k) + abs(g_k) abs(u_k) dt/2) (`coverage_ctrl.simulation`);",
-        f"  the measured remainder is at most {smp['sign']['allowance_ratio']:.2f} (sign) and "
-        f"{smp['sigmoid']['allowance_ratio']:.2f} (sigmoid) of it, and V - V_tol",
-        "  never rises (`tests/test_simulation.py`, property `blf_invariance`).",
+    ]
+    if smp:
+        sg, sm = smp["sign"], smp["sigmoid"]
+        lines += [
+            f"* Sampled time (zero-order hold, dt = 0.05 s, paper scenario, 100 s, *stored*): V **rose at "
+            f"{100 * sg['rise_fraction']:.0f}% of the steps** with sign switching",
+            f"  (largest single rise {sg['max_rise']:.3g}; V {sg['V0']:.4g} -> {sg['V_end']:.3g}) and at "
+            f"{100 * sm['rise_fraction']:.0f}% with the authors' sigmoid switching (eps = 2; V -> {sm['V_end']:.3g}).",
+            "* The derived tolerance: over a held step V changes by V_dot dt + R with",
+            "  abs(R) <= dt sum_k abs(z_k') (abs(Delta g_k) + abs(g_k) abs(u_k) dt/2) (`coverage_ctrl.simulation`);",
+            f"  the measured remainder is at most {sg['allowance_ratio']:.2f} (sign) and "
+            f"{sm['allowance_ratio']:.2f} (sigmoid) of it, and V - V_tol",
+            "  never rises (`tests/test_simulation.py`, property `blf_invariance`).",
+        ]
+    else:
+        lines.append(f"* Sampled time: {_missing('sampling')}")
+    lines += [
         "* The sign law has a discontinuous right-hand side: solutions are Filippov solutions and Lemma 2's",
         "  Lipschitz hypothesis fails; sign(0) = 0 is used here.",
         "",
         "## 4. Convergence to a CVT (III-C)",
-        "The argument equates V_dot = 0 with g_k = 0 for every k. But V_dot = -sum_k (gamma_k v_k / abs(w0_k))",
-        "abs(<g_k, e^{j theta_k}>), which vanishes whenever every heading is perpendicular to its g_k.",
-        "Counterexample (`ledger._lasalle_gap`): the paper scenario with headings turned perpendicular to g_k has",
-        f"V_dot = {las['V_dot']:.3g} while V = {las['V']:.4g} and max abs(z_k - C_k) = {las['max_err']:.4g}: "
-        "not a CVT.",
-        f"It is not an equilibrium either (one step later V_dot = {las['V_dot_next']:.3g}; after 2 s V = "
-        f"{las['V_after_2s']:.4g}),",
-        "so LaSalle's principle still needs the largest invariant set inside {V_dot = 0}, which the paper does",
-        "not identify, and the principle itself needs the Lipschitz continuity the sign law lacks.",
-        "Observed: every reference run converges to within about one chattering step dt gamma v / abs(w0)",
-        "(paper: final abs(z - C) = 0.92, 1.07, 1.08 for a step of 0.75; sim6 seeds 0-2: 0.60, 1.31, 0.50 for 0.6;",
-        "`tests/test_simulation.py`).",
+        "**Sliding set.** With sigma_k = <g_k, e^{j theta_k}> and c_k = v_k gamma_k / abs(w0_k), eq. (11) gives",
+        "z_k' = -c_k s(sigma_k) e^{j theta_k} and theta_k' = w0_k + gamma_k sgn(w0_k) s(sigma_k). On sigma_k = 0 the",
+        "Filippov solutions are z_k' = -c_k lambda_k e^{j theta_k}, theta_k' = w0_k + gamma_k sgn(w0_k) lambda_k with",
+        "lambda_k in [-1, 1]; along them V' = -sum_k c_k lambda_k sigma_k = 0 identically, while g_k != 0.",
+        "**Attractiveness.** For one agent, let kappa = e^T (d^2V/dz_k^2) e / abs(g_k) be the curvature of V's",
+        "level curve through z_k. With the heading e = sgn(w0) J g/abs(g) (J: rotation by +90 degrees),",
+        "sigma' = 0 needs lambda = -abs(w0) / (c kappa + gamma), admissible iff **c kappa >= abs(w0) - gamma**, and",
+        "then sigma sigma' < 0 on both sides: the surface attracts and the centre circles C on a level curve of V",
+        "for ever. For the opposite heading the condition is c kappa >= abs(w0) + gamma.",
+        "**What it implies.** For gamma >= abs(w0) (the authors' gamma_rel = 1; agents 1 and 2 of the paper",
+        "scenario) the condition holds on every convex level curve: no gain of that size gives convergence in",
+        "continuous time. For gamma < abs(w0) it holds where the level curve is tight enough,",
+        "kappa >= (abs(w0) - gamma) / c: for near-circular level curves (kappa ~ 1/abs(z - C)) within about",
+        "v gamma / (abs(w0) (abs(w0) - gamma)) of the centroid, i.e. close to the CVT, for every gamma > 0.",
+        "**The proof.** LaSalle's principle needs the largest invariant set in {V' = 0}; the sliding motions",
+        "above lie in it and are not CVTs. The paper's step to eq. (15) (grad V = 0 implies a CVT) does not",
+        "follow from CVTs being V's global minima (V = 0 there): a critical point of V need not be a minimum,",
+        "and the argument assumes the solution converges to an equilibrium, which is what is to be shown.",
+        "The ledger's earlier one-instant state (headings perpendicular to g at the paper's initial state)",
+        "is no evidence: V' = 0 at one instant is allowed by LaSalle, and V keeps falling from there.",
+        "",
+        "**Experiment** (`ledger_experiments.sliding_one_agent`, ran now: one agent in [0, 100]^2, v = 5,",
+        "w0 = 0.5, w_max = 1, started on sigma = 0 at abs(z - C) = r; threshold = abs(w0) -+ gamma):",
+        "",
+        *_fmt_rows(_records(ev.get("sliding")), _SLIDING_COLS),
+        "",
+        f"Stored runs (*{LEDGER_COMMAND}*; figure `reports/ledger/sliding.png`): smaller dt, 10 s, and the paper",
+        "scenario started 10 from its CVT with every heading on its attractive sliding surface:",
+        "",
+    ]
+    slow = _records(stored.get("sliding_slow")) + _records(stored.get("sliding_paper"))
+    lines += _fmt_rows(slow, _SLIDING_COLS) if slow else [_missing("sliding_slow / sliding_paper")]
+    lines += [
+        "",
+        "Where the condition holds, abs(z - C) stays at its start and V's decay rate falls in proportion to dt:",
+        "the convergence seen in simulation is a sampling effect that vanishes in continuous time. Where it",
+        "fails (gamma = 0.4 abs(w0), r = 10), V falls at a rate independent of dt.",
+        f"Verdict basis: {why4} (`ledger.convergence_verdict`: a case slides when abs(z - C) stays within 10%",
+        "and the rate at the smallest dt is at most twice the rate at the largest scaled by their ratio).",
+    ]
+    if big:
+        fin = big[0]
+        lines += [
+            f"The final residual of the paper run (dt = {fin['dt']:g} s, 400 s, *stored*): max abs(z - C) = "
+            f"{fin['final_err_max']:.3g} for a chattering step of {fin['chatter_step']:.3g}; final state: "
+            f"{fin['cvt_class']}.",
+        ]
+    lines += [
         "",
         "## 5. State constraint (III-D)",
         "* dt <= safe_dt (no centre moves more than 1% of the inradius per step): "
         f"{_prop(report, 'blf_invariance', ref)}.",
         f"* Scenario suite: {n_scen} runs (paper, lab, sim6, 20 seeded random), {bad_scen} with a violation.",
-        "* Beyond the margin (paper scenario, 400 s):",
+        "* The argument rests on claim 2, which is shown only in the weaker form above.",
+        "* Beyond the margin (paper scenario, 400 s, *stored*):",
         "",
-        "| dt [s] | dt / safe_dt | status | min slack |",
-        "| --- | --- | --- | --- |",
-        dt_table,
-        "",
-        (f"The constraint first breaks at dt = {first_break['dt']:g} s: {first_break['message']}."
-         if first_break else "No break up to dt = 8 s on this scenario: the barrier's margin is large here, "
-         "but nothing proves it for sampled control."),
+    ]
+    if big:
+        lines += _fmt_rows(big, [("dt", "dt [s]", "g"), ("dt_over_safe", "dt / safe_dt", ".3g"),
+                                 ("status", "status", ""), ("min_slack", "min slack", ".4g")])
+        lines += ["", (f"The constraint first breaks at dt = {first_break['dt']:g} s: {first_break['message']}."
+                       if first_break else "No break up to dt = 8 s on this scenario: the barrier's margin is large "
+                       "here, but nothing proves it for sampled control.")]
+    else:
+        lines.append(_missing("large_dt"))
+    lines += [
         "* Baselines: naive clipping leaves the region (`tests/test_simulation.py::"
         "test_naive_clipping_can_leave_the_region_where_the_blf_controller_does_not`).",
         "",
         "## 6. Input constraint (eq. 16)",
         f"* {_prop(report, 'input_bounds', ref)}; {mutant('gamma-above-eq16')}.",
         "* gamma >= abs(w0): u = w0 - gamma sign(w0) reaches 0 at gamma = abs(w0) and changes sign beyond, so the",
-        f"  heading stops turning: agent 1 of the paper scenario (gamma = abs(w0) = 0.25) had u = 0 at "
-        f"{100 * smp['sign']['u_zero_fraction_agent1']:.0f}% of steps; the",
-        "  authors' gamma_rel = 1 (lab, sim6) is exactly this case. The bound itself still holds.",
+        "  heading stops turning"
+        + (f": agent 1 of the paper scenario (gamma = abs(w0) = 0.25) had u = 0 at "
+           f"{100 * smp['sign']['u_zero_fraction_agent1']:.0f}% of steps (*stored*); the" if smp else "; the"),
+        "  authors' gamma_rel = 1 (lab, sim6) is exactly this case, where claim 4's sliding set attracts everywhere.",
+        "  The bound itself still holds.",
         "",
         "## 7. Distributedness (III-B)",
         f"* {_prop(report, 'distributedness', ref)}: u_k is unchanged (to 1e-12) when agents outside k's",
@@ -231,11 +359,33 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         f"* {mutant('non-neighbour-state')}.",
         "",
         "## 8. The appendix formulas",
-        f"* The printed dV_i/dz_k fails finite differences: relative error {ev['printed_error']:.3g} on a fixed "
-        "four-agent case; 0.69-2.35 over",
-        "  the grid of `tests/test_gradients.py` (README: which of the three deviations costs what).",
+        f"* The printed dV_i/dz_k fails finite differences: relative error {ev['printed_error']:.3g} on the ledger's",
+        "  fixed four-agent case (`ledger_experiments.printed_error`, ran now); over the grid of",
+        "  `tests/test_gradients.py` see that test (the error is case-dependent: no range quoted here is a bound).",
         f"* {mutant('printed-appendix-gradient')}; {mutant('printed-appendix-controller')}.",
         f"* The corrected derivatives: {_prop(report, 'finite_differences', ('core-math',))}.",
+        "",
+        "## 9. Which CVT",
+        "At a CVT the Hessian of H is 2 M (I - dC/dZ) (`coverage_ctrl.cvt.cost_hessian`, checked against finite",
+        "differences in `tests/test_cvt.py`); Newton on Z = C(Z) with the analytic centroid Jacobian refines a",
+        "final state to the CVT near it (`coverage_ctrl.cvt.classify_state`).",
+    ]
+    if saddle:
+        lines.append(
+            f"* Two agents on the unit square's diagonal CVT (ran now): V = {saddle['V']:.2g}, H = {saddle['H']:.4g} "
+            f"against {saddle['H_min']:.4g} at the vertical split ({saddle['min_kind']}); the Hessian of H has "
+            f"{saddle['negative_modes']} negative eigenvalue(s) (smallest {saddle['min_eig']:.3g} x 2 mean M): "
+            f"a {saddle['kind']} where V = 0.")
+    fin = _records(stored.get("cvt_final"))
+    if fin:
+        lines += ["* One swarm, five controllers (*stored*, figure `reports/ledger/cvt_time.png`):", ""]
+        lines += _fmt_rows(fin, [("controller", "controller", ""), ("final_H_over_best", "final H / best", ".3g"),
+                                 ("cvt_class", "final state", ""), ("residual_over_cell", "residual / cell", ".2g"),
+                                 ("cvt_negative_modes", "negative modes", "")])
+    else:
+        lines.append(f"* {_missing('cvt_final')}")
+    lines += [
+        "* The quality suite's classification of every run: `reports/bench/quality.csv` (`nox -s bench`).",
         "",
         "## Mutants",
         "",
@@ -245,3 +395,80 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def replace_readme_block(path: str | Path, name: str, text: str) -> bool:
+    """Replace the text between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->`` in ``path``.
+
+    Returns False (and writes nothing) if the markers are absent. Written atomically.
+    """
+    from .._atomic import write_text
+
+    path = Path(path)
+    src = path.read_text(encoding="utf-8")
+    pat = re.compile(rf"(<!-- {re.escape(name)}:begin -->\n).*?(\n<!-- {re.escape(name)}:end -->)", re.S)
+    if not pat.search(src):
+        return False
+    write_text(path, pat.sub(lambda m: m.group(1) + text + m.group(2), src))
+    return True
+
+
+def readme_block(path: str | Path, name: str) -> str | None:
+    """The text between the ``name`` markers of ``path`` (None if absent)."""
+    src = Path(path).read_text(encoding="utf-8")
+    m = re.search(rf"<!-- {re.escape(name)}:begin -->\n(.*?)\n<!-- {re.escape(name)}:end -->", src, re.S)
+    return m.group(1) if m else None
+
+
+def readme_claims_table(stored: dict[str, Any]) -> str:
+    """The README's claims-at-a-glance table, from the stored slow experiments and the instant ones."""
+    smp = _sampling_rows(stored)
+    big = _records(stored.get("large_dt"))
+    slow = _records(stored.get("sliding_slow"))
+    fin = _records(stored.get("cvt_final"))
+    bmin = _records(stored.get("barrier_min"))
+    wall = barrier_wall()
+    saddle = cvt_saddle_example()
+    err = printed_error()
+    rows = ["| claim | verdict |", "| --- | --- |", "| V positive definite | holds |"]
+    b = (f"**fails** as stated: a centre at its own centroid at slack {wall[-1]['slack']:g} has "
+         f"V_k = {wall[-1]['V_1']:.1g}")
+    if bmin:
+        slacks = ", ".join(f"{r['slack']:g}" for r in bmin)
+        found = ", ".join(f"{r['min_V_found']:.2g}" for r in bmin)
+        b += f"; the smallest V found with one centre at slack {slacks} is {found} (far below 1/s)"
+    rows.append(f"| barrier property (Lemma 2) | {b} |")
+    if smp:
+        rows.append(f"| V' <= 0 (eq. 14) | holds in continuous time; **fails** step by step under sampled sign "
+                    f"switching (paper scenario, first 100 s: V rises at {100 * smp['sign']['rise_fraction']:.0f}% "
+                    "of the steps), holds up to a derived O(dt) allowance |")
+    a = [r for r in slow if r["predicted_sliding"] and r["orientation"] == 1]
+    if a:
+        case = a[0]["case"]
+        rs = sorted((r for r in a if r["case"] == case), key=lambda r: -r["dt"])
+        rates = ", ".join(f"{r['rate_per_s']:.2g}" for r in rs)
+        dts = ", ".join(f"{r['dt']:g}" for r in rs)
+        conv = (f"**fails** in continuous time: Filippov sliding on sigma_k = 0 (V' = 0, g_k != 0) attracts when "
+                f"c kappa > abs(w0) - gamma, so always for gamma >= abs(w0); one agent on it ({case}): V decays at "
+                f"{rates} per s for dt = {dts} s, i.e. in proportion to dt")
+    else:
+        conv = "see claims.md (stored sliding runs missing)"
+    rows.append(f"| convergence to a CVT (LaSalle, III-C) | {conv} |")
+    if big:
+        brk = next((r for r in big if r["status"] != "completed"), None)
+        rows.append("| state constraint (III-D) | holds in continuous time if the barrier holds (see above) and for "
+                    "dt up to a stated margin; on the paper scenario it "
+                    + (f"breaks at dt = {brk['dt']:g} s |" if brk else "does not break up to dt = 8 s |"))
+    rows.append("| input constraint (eq. 16) | holds; at gamma = abs(w0) (the authors' own setting) the heading stops "
+                "turning |")
+    rows.append("| distributedness (III-B) | holds: two-hop information through one-hop messages |")
+    rows.append(f"| appendix derivatives | **fail** finite differences (relative error {err:.2f} on the ledger's "
+                "four-agent case, see below for the grid); corrected ones agree to 1e-9 |")
+    blf = [r for r in fin if str(r["controller"]).startswith("blf")]
+    extra = ""
+    if blf:
+        extra = "; on one swarm the BLF runs end at H / best = " + ", ".join(
+            f"{r['final_H_over_best']:.2f}" for r in blf)
+    rows.append(f"| optimal coverage (a local minimum of H) | **fails**: V = 0 at every CVT, saddles included "
+                f"(2 agents in a square: a {saddle['kind']} with V = {saddle['V']:.0g}){extra} |")
+    return "\n".join(rows)

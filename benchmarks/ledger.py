@@ -1,0 +1,112 @@
+"""The claims ledger's slow experiments (``nox -s ledger``, about 10 minutes on one core).
+
+Writes, atomically, under ``reports/ledger/`` (read back by ``coverage-ctrl verify`` for
+``claims.md``):
+
+* ``sliding_slow.csv``: one agent on its sliding surface, ``dt`` down to 1e-3, 10 s;
+* ``sliding_paper.csv``: the paper scenario started 10 from its CVT on the sliding surface;
+* ``sliding.png``: decay rate of V per second and the range of ``abs(z - C)`` against ``dt``;
+* ``barrier_min.csv``: the smallest V found with one centre at slack s (N = 4, unit square);
+* ``sampling.csv``: per-step V rises on the paper scenario (100 s), sign and sigmoid;
+* ``large_dt.csv``: the paper scenario for dt up to 8 s (400 s), with the final state's CVT class;
+* ``cvt_time.csv``, ``cvt_final.csv``, ``cvt_time.png``: H / best-known H against t for Lloyd,
+  BLF-sign, BLF-sigmoid, naive clip and V-descent on one swarm, and each run's final CVT class;
+* ``readme_claims.md``: the README's claims-at-a-glance table (also written into README.md
+  between the ``claims-table`` markers).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from coverage_ctrl._atomic import write_csv, write_figure, write_text
+from coverage_ctrl.verification import ledger_experiments as E
+from coverage_ctrl.verification.ledger import readme_claims_table, replace_readme_block
+
+HERE = Path(__file__).resolve().parent
+
+
+def sliding_figure(rows: pd.DataFrame):
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for case, g in rows.groupby("case", sort=False):
+        g = g.sort_values("dt")
+        axes[0].loglog(g.dt, g.rate_per_s.clip(lower=1e-8), "o-", label=case)
+        axes[1].semilogx(g.dt, g.err_min / g.err_start, "v-", label=f"{case}: min")
+    d = rows.dt.sort_values().unique()
+    axes[0].loglog(d, d * 0.3, "k--", lw=0.8, label="slope 1 (rate ~ dt)")
+    axes[0].set(xlabel="dt [s]", ylabel="-ln(V(T)/V(0)) / T [1/s]", title="Decay rate of V, started on sigma = 0")
+    axes[1].set(xlabel="dt [s]", ylabel="min_t |z - C| / |z(0) - C|", title="How far the centre gets to C",
+                ylim=(-0.05, 1.05))
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def cvt_figure(curves: pd.DataFrame, scenario: str):
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for name, g in curves.groupby("controller", sort=False):
+        ax.plot(g.t, g.H_over_best, lw=1.2, label=name)
+    ax.set(xlabel="t [s]", ylabel="H / best-known H", title=f"Which CVT: {scenario}", yscale="log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=HERE.parent / "reports" / "ledger", help="output folder")
+    ap.add_argument("--only", nargs="*", default=None, help="run only these experiments (file stems)")
+    args = ap.parse_args(argv)
+    out: Path = args.out
+
+    def want(name: str) -> bool:
+        return args.only is None or name in args.only
+
+    def step(name: str, fn):
+        t0 = time.perf_counter()
+        res = fn()
+        print(f"ledger: {name} in {time.perf_counter() - t0:.0f} s", flush=True)
+        return res
+
+    if want("sliding_slow"):
+        rows = step("sliding_slow", lambda: E.sliding_one_agent(
+            dts=(0.05, 0.01, 0.002, 0.001), duration=10.0, cases=(E.SLIDING_CASES[0], E.SLIDING_CASES[2])))
+        write_csv(out / "sliding_slow.csv", pd.DataFrame(rows))
+    if want("sliding_paper"):
+        write_csv(out / "sliding_paper.csv", pd.DataFrame(step("sliding_paper", E.sliding_paper)))
+    if want("barrier_min"):
+        write_csv(out / "barrier_min.csv", pd.DataFrame(step("barrier_min", E.barrier_min_v)))
+    if want("sampling"):
+        smp = step("sampling", E.sampling)
+        write_csv(out / "sampling.csv", pd.DataFrame([{"switching": k, **v} for k, v in smp.items()]))
+    if want("large_dt"):
+        write_csv(out / "large_dt.csv", pd.DataFrame(step("large_dt", E.large_dt)))
+    if want("cvt_time"):
+        curves, finals = step("cvt_time", E.cvt_time)
+        curves, finals = pd.DataFrame(curves), pd.DataFrame(finals)
+        write_csv(out / "cvt_time.csv", curves)
+        write_csv(out / "cvt_final.csv", finals)
+        write_figure(out / "cvt_time.png", cvt_figure(curves, finals.scenario.iloc[0]))
+    stored = E.load_stored(out)
+    parts = [stored[k] for k in ("sliding_slow", "sliding_paper") if k in stored]
+    if parts:
+        write_figure(out / "sliding.png", sliding_figure(pd.concat(parts, ignore_index=True)))
+    md = readme_claims_table(stored)
+    write_text(out / "readme_claims.md", md + "\n")
+    replace_readme_block(HERE.parent / "README.md", "claims-table", md)
+    print(f"wrote {out}/ and the README's claims table")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,337 @@
+"""The ledger's experiments: sliding modes, the barrier at a wall, sampling, large steps, which CVT.
+
+Each function is deterministic and returns plain rows (lists of dicts) that the ledger renders
+and :mod:`benchmarks.ledger` stores under ``reports/ledger/``. The fast ones run inside
+``coverage-ctrl verify`` (:func:`fast_experiments`, about 20 s); the slow ones (small ``dt``,
+long horizons, optimisation) run in ``nox -s ledger`` and are read back by
+:func:`load_stored`.
+
+Sliding modes of eq. (11) (Filippov). With ``sigma_k = <g_k, e^{j theta_k}>``, the law gives
+``z_k' = -c_k s(sigma_k) e^{j theta_k}`` and ``theta_k' = w0_k + gamma_k sgn(w0_k) s(sigma_k)``,
+``c_k = v_k gamma_k / abs(w0_k)``. On ``sigma_k = 0`` the admissible motions replace ``s`` by any
+``lambda in [-1, 1]``; along them ``V' = -c lambda sigma = 0``. For one agent with the heading
+``e = eps J g / abs(g)`` (``J`` the rotation by +90 degrees) and ``kappa = e^T (d^2V/dz^2) e / abs(g)``
+the curvature of the level curve of ``V`` through ``z``, ``sigma' = 0`` needs
+``lambda = -abs(w0) / (c kappa + gamma)`` for ``eps = sgn(w0)`` and ``lambda = abs(w0) / (c kappa - gamma)``
+for ``eps = -sgn(w0)``; the sliding motion exists (``abs(lambda) <= 1``) and attracts iff
+``c kappa >= abs(w0) - gamma`` (first orientation) or ``c kappa >= abs(w0) + gamma`` (second).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "LEDGER_DIR",
+    "SLIDING_CASES",
+    "barrier_min_v",
+    "barrier_wall",
+    "cvt_saddle_example",
+    "cvt_time",
+    "fast_experiments",
+    "large_dt",
+    "level_curvature",
+    "load_stored",
+    "printed_error",
+    "sampling",
+    "sliding_one_agent",
+    "sliding_paper",
+]
+
+#: Where ``nox -s ledger`` stores the slow experiments (relative to the working directory).
+LEDGER_DIR = Path("reports") / "ledger"
+
+#: One agent in ``[0, 100]^2`` (``v = 5``, ``w0 = 0.5``, ``w_max = 1``) at ``abs(z - C) = r``:
+#: ``(label, gamma, r, orientation)``; orientation +1 is ``e = sgn(w0) J g / abs(g)``.
+SLIDING_CASES = (
+    ("gamma = |w0|, r = 10", 0.5, 10.0, 1),
+    ("gamma = |w0|, r = 10, opposite", 0.5, 10.0, -1),
+    ("gamma = 0.4 |w0|, r = 5", 0.2, 5.0, 1),
+    ("gamma = 0.4 |w0|, r = 10", 0.2, 10.0, 1),
+)
+
+
+def level_curvature(z: NDArray[np.float64], region: Any, k: int, e: NDArray[np.float64],
+                    density: Any = None) -> tuple[float, NDArray[np.float64]]:
+    """``(kappa, g_k)``: curvature ``e^T (d^2 V / dz_k^2) e / abs(g_k)`` of V's level curve through z_k
+    along the unit tangent ``e``, by central differences of ``g_k`` (others fixed)."""
+    from ..blf import blf_gradient
+    from ..tessellation import tessellate
+
+    def g_at(zz: NDArray[np.float64]) -> NDArray[np.float64]:
+        return blf_gradient(tessellate(zz, region, density), region).total()[k]
+
+    h = 1e-4 * np.sqrt(region.area / len(z))
+    zp, zm = z.copy(), z.copy()
+    zp[k] += h * e
+    zm[k] -= h * e
+    hess_e = (g_at(zp) - g_at(zm)) / (2 * h)
+    g = g_at(z)
+    return float(np.dot(e, hess_e) / np.linalg.norm(g)), g
+
+
+def _on_surface(z: NDArray[np.float64], region: Any, v: NDArray[np.float64], omega0: NDArray[np.float64],
+                orientation: int, density: Any = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Headings with ``sigma_k = 0`` for every agent, ``e_k = orientation sgn(w0_k) J g_k / abs(g_k)``,
+    and each agent's level-curve curvature ``kappa_k``."""
+    from ..blf import blf_gradient
+    from ..tessellation import tessellate
+
+    g = blf_gradient(tessellate(z, region, density), region).total()
+    gh = g / np.linalg.norm(g, axis=1)[:, None]
+    e = orientation * np.sign(omega0)[:, None] * np.column_stack([-gh[:, 1], gh[:, 0]])
+    kappa = np.array([level_curvature(z, region, k, e[k], density)[0] for k in range(len(z))])
+    return np.arctan2(e[:, 1], e[:, 0]), kappa
+
+
+def _sliding_row(scenario: Any, gamma: NDArray[np.float64], kappa: NDArray[np.float64], orientation: int,
+                 dt: float, duration: float) -> dict[str, Any]:
+    from ..controllers import BLFController
+    from ..simulation import simulate
+
+    res = simulate(scenario, BLFController(gamma=gamma), dt=dt, duration=duration)
+    w0 = np.abs(scenario.omega0)
+    c = scenario.v * gamma / w0
+    need = w0 - gamma if orientation > 0 else w0 + gamma
+    err = np.linalg.norm(res.z - res.centroid, axis=2).max(axis=1)
+    ratio = float(res.V[-1] / res.V[0])
+    return {"dt": dt, "duration": float(res.t[-1]), "c_kappa": float(np.min(c * kappa)),
+            "threshold": float(np.max(need)), "predicted_sliding": bool(np.all(c * kappa >= need)),
+            "V_ratio": ratio, "rate_per_s": float(-np.log(max(ratio, 1e-300)) / res.t[-1]),
+            "err_start": float(err[0]), "err_min": float(err.min()), "err_max": float(err.max()),
+            "err_end": float(err[-1]), "status": res.status.code}
+
+
+def sliding_one_agent(dts: tuple[float, ...] = (0.04, 0.02, 0.01), duration: float = 4.0,
+                      cases: tuple = SLIDING_CASES) -> list[dict[str, Any]]:
+    """One agent started on its sliding surface (each of :data:`SLIDING_CASES`) at each ``dt``.
+
+    Rows: ``case, gamma, r, orientation, dt, c_kappa, threshold, predicted_sliding, V_ratio``
+    (``V(T) / V(0)``), ``rate_per_s`` (``-ln(V(T)/V(0)) / T``), ``err_*`` (``abs(z - C)``).
+    """
+    from ..dynamics import poses_from_centers
+    from ..region import Region
+    from ..simulation import Scenario
+
+    sq = Region.rectangle(0, 0, 100, 100)
+    v, w0, w_max = np.array([5.0]), np.array([0.5]), np.array([1.0])
+    rows = []
+    for label, gamma, r, orient in cases:
+        z = np.array([[50.0 + r, 50.0]])
+        theta, kappa = _on_surface(z, sq, v, w0, orient)
+        s = Scenario(sq, poses_from_centers(z, theta, v, w0), v, w0, w_max, name=f"sliding {label}")
+        for dt in dts:
+            rows.append({"case": label, "gamma": gamma, "r": r, "orientation": orient,
+                         **_sliding_row(s, np.array([gamma]), kappa, orient, dt, duration)})
+    return rows
+
+
+def _paper_cvt() -> NDArray[np.float64]:
+    from ..cvt import newton_cvt
+    from ..scenarios import paper
+    from ..tessellation import tessellate
+
+    s = paper()
+    z = np.array(s.z0)
+    for _ in range(60):  # discrete Lloyd to get near, then Newton to the exact CVT
+        z = np.array(tessellate(z, s.region).centroid)
+    zs, _, ok = newton_cvt(z, s.region)
+    if not ok:
+        raise RuntimeError("Newton did not converge to the paper scenario's CVT")
+    return zs
+
+
+def sliding_paper(dts: tuple[float, ...] = (0.05, 0.01, 0.002), duration: float = 10.0,
+                  offset: float = 10.0) -> list[dict[str, Any]]:
+    """The paper scenario started ``offset`` from its CVT (each agent), every heading on its
+    attractive sliding surface; rows as :func:`sliding_one_agent` (``c_kappa``: the smallest over
+    agents, ``threshold``: the largest ``abs(w0) - gamma``)."""
+    from ..controllers import BLFController
+    from ..dynamics import poses_from_centers
+    from ..scenarios import paper
+    from ..simulation import Scenario
+
+    s = paper()
+    zc = _paper_cvt()
+    ang = np.array([0.3, 2.2, 4.1])
+    z = zc + offset * np.column_stack([np.cos(ang), np.sin(ang)])
+    theta, kappa = _on_surface(z, s.region, s.v, s.omega0, 1)
+    s2 = Scenario(s.region, poses_from_centers(z, theta, s.v, s.omega0), s.v, s.omega0, s.w_max,
+                  name="paper near its CVT, on the sliding surface")
+    gamma = BLFController().gains(s.omega0, s.w_max)
+    return [{"case": f"paper, {offset:g} from the CVT", "gamma": "eq. 16 bound", "r": offset, "orientation": 1,
+             **_sliding_row(s2, gamma, kappa, 1, dt, duration)} for dt in dts]
+
+
+def barrier_wall(slacks: tuple[float, ...] = (1e-2, 1e-4, 1e-6)) -> list[dict[str, Any]]:
+    """A centre at its own centroid next to a wall: unit square, ``z_1 = (0.5, s)``, ``z_2 = (0.5, 3 s)``
+    (so cell 1 is the strip ``0 <= y <= 2 s``), two more agents at ``(0.25, 0.7)``, ``(0.75, 0.7)``."""
+    from ..blf import blf_values
+    from ..region import Region
+    from ..tessellation import tessellate
+
+    sq = Region.rectangle(0, 0, 1, 1)
+    rows = []
+    for s in slacks:
+        z = np.array([[0.5, s], [0.5, 3 * s], [0.25, 0.7], [0.75, 0.7]])
+        t = tessellate(z, sq)
+        vk = blf_values(t, sq)
+        rows.append({"slack": s, "err_1": float(np.linalg.norm(z[0] - t.centroid[0])), "V_1": float(vk[0]),
+                     "V": float(vk.sum())})
+    return rows
+
+
+def barrier_min_v(slacks: tuple[float, ...] = (1e-2, 1e-4, 1e-6, 1e-8), starts: int = 3,
+                  seed: int = 0) -> list[dict[str, Any]]:
+    """The smallest V found with centre 1 at slack ``s`` from the wall ``y = 0`` (N = 4, unit square):
+    L-BFGS-B over the other coordinates from ``starts`` seeded starts. An upper bound on ``min V``."""
+    from scipy.optimize import minimize
+
+    from ..blf import blf_gradient, blf_values
+    from ..region import Region
+    from ..tessellation import tessellate
+
+    sq = Region.rectangle(0, 0, 1, 1)
+    rows = []
+    for s in slacks:
+        rng = np.random.default_rng(seed)
+
+        def f(p: NDArray[np.float64], s: float = s) -> tuple[float, NDArray[np.float64]]:
+            z = np.vstack([[p[0], s], p[1:].reshape(3, 2)])
+            try:
+                t = tessellate(z, sq)
+            except ValueError:
+                return 1e30, np.zeros_like(p)
+            g = blf_gradient(t, sq).total()
+            return float(blf_values(t, sq).sum()), np.concatenate([[g[0, 0]], g[1:].ravel()])
+
+        best = None
+        for _ in range(starts):
+            others = np.array([[0.5, 0.2], [0.25, 0.7], [0.75, 0.7]]) + rng.normal(0, 0.05, (3, 2))
+            p0 = np.concatenate([[rng.uniform(0.3, 0.7)], others.ravel()])
+            r = minimize(f, p0, jac=True, method="L-BFGS-B", bounds=[(1e-9, 1 - 1e-9)] * 7,
+                         options={"maxiter": 2000})
+            best = r if best is None or r.fun < best.fun else best
+        rows.append({"slack": s, "min_V_found": float(best.fun), "iterations": int(best.nit)})
+    return rows
+
+
+def printed_error() -> float:
+    """Relative error of the printed appendix gradient against finite differences, fixed 4-agent case."""
+    from .. import checks
+    from ..blf import blf_gradient
+    from ..scenarios import PAPER_REGION
+    from ..tessellation import tessellate
+
+    z = np.array([[100.0, 100.0], [400.0, 300.0], [200.0, 450.0], [250.0, 150.0]])
+    fd = checks.fd_blf_gradient(z, PAPER_REGION)
+    t = tessellate(z, PAPER_REGION)
+    return float(checks.compare(blf_gradient(t, variant="printed").to_dense(), fd).error)
+
+
+def cvt_saddle_example() -> dict[str, Any]:
+    """Two agents on the unit square's diagonal CVT: V = 0 there, yet it is a saddle of H."""
+    from ..blf import blf_values
+    from ..cvt import classify_state
+    from ..region import Region
+    from ..tessellation import tessellate
+
+    sq = Region.rectangle(0, 0, 1, 1)
+    rep = classify_state([(1 / 3, 2 / 3), (2 / 3, 1 / 3)], sq)
+    vert = classify_state([(0.25, 0.5), (0.75, 0.5)], sq)
+    return {"kind": rep.kind, "negative_modes": rep.negative_modes, "min_eig": float(rep.eigenvalues[0]),
+            "V": float(blf_values(tessellate(rep.z, sq), sq).sum()), "H": rep.H, "H_min": vert.H,
+            "min_kind": vert.kind}
+
+
+def sampling(duration: float = 100.0) -> dict[str, dict[str, float]]:
+    """Per-step V rises on the paper scenario, sign against the authors' sigmoid (eps = 2)."""
+    from ..controllers import BLFController
+    from ..scenarios import paper
+    from ..simulation import simulate
+
+    out = {}
+    for label, ctl in (("sign", BLFController()), ("sigmoid", BLFController(switching="sigmoid", eps=2.0))):
+        r = simulate(paper(), ctl, duration=duration)
+        d = np.diff(r.V)
+        rem = d - r.V_dot[:-1] * r.dt
+        out[label] = {"rise_fraction": float(np.mean(d > 0)), "max_rise": float(d.max()),
+                      "allowance_ratio": float(np.max(rem / np.maximum(np.diff(r.V_tol), 1e-300))),
+                      "V0": float(r.V[0]), "V_end": float(r.V[-1]),
+                      "u_zero_fraction_agent1": float(np.mean(np.abs(r.u[:, 0]) < 1e-12))}
+    return out
+
+
+def large_dt(dts: tuple[float, ...] = (0.05, 0.5, 1.0, 2.0, 4.0, 8.0), duration: float = 400.0) -> list[dict[str, Any]]:
+    """The paper scenario with ever larger sampling periods: when does the constraint break?"""
+    from ..controllers import BLFController
+    from ..metrics import cvt_quality
+    from ..scenarios import paper
+    from ..simulation import simulate
+
+    s = paper()
+    speed = float(np.max(s.v * (1.0 + s.w_max / np.abs(s.omega0))))
+    safe = 0.01 * s.region.inradius / speed  # properties.safe_dt
+    rows = []
+    for dt in dts:
+        r = simulate(s, BLFController(), dt=dt, duration=duration)
+        q = cvt_quality(r) if r.ok else {"cvt_class": "-", "residual_over_cell": float("nan")}
+        err = np.linalg.norm(r.z[-1] - r.centroid[-1], axis=1) if r.ok else np.full(s.n, np.nan)
+        rows.append({"dt": dt, "dt_over_safe": dt / safe, "status": r.status.code,
+                     "min_slack": float(np.nanmin(r.min_slack)), "message": str(r.status),
+                     "final_err_max": float(np.max(err)), "chatter_step": float(np.max(
+                         dt * (s.w_max - np.abs(s.omega0)) * s.v / np.abs(s.omega0))), **q})
+    return rows
+
+
+def cvt_time(n: int = 30, seed: int = 0, dt: float = 0.05, duration: float = 60.0,
+             record_every: int = 10) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """H / best-known H against t for Lloyd, BLF-sign, BLF-sigmoid, naive clip and V-descent on
+    ``swarm(n, seed)``; returns ``(curves, finals)``: curve samples and each run's final classification."""
+    from ..cvt import VDescentIntegrator
+    from ..metrics import best_known_cost, cvt_quality
+    from ..scenarios import swarm
+    from ..simulation import simulate
+    from ..sweep import build_controller
+
+    s = swarm(n, seed)
+    best = best_known_cost(s.region, s.n, s.density, restarts=20, seed=seed)
+    ctls = {name: build_controller(name, 1.0, s, dt) for name in ("lloyd", "blf-sign", "blf-sigmoid", "naive-clip")}
+    ctls["v-descent"] = VDescentIntegrator(gain=25.0, max_speed=float(np.max(s.v)))
+    curves, finals = [], []
+    for name, ctl in ctls.items():
+        r = simulate(s, ctl, dt=dt, duration=duration, record_every=record_every)
+        ok = np.isfinite(r.H)
+        curves.extend({"controller": name, "t": float(t), "H_over_best": float(h / best)}
+                      for t, h in zip(r.t[ok], r.H[ok], strict=True))
+        q = cvt_quality(r)
+        finals.append({"controller": name, "scenario": s.name, "status": r.status.code,
+                       "final_H_over_best": float(r.H[ok][-1] / best), "cvt_H_over_best": q["cvt_H"] / best, **q})
+    return curves, finals
+
+
+def fast_experiments() -> dict[str, Any]:
+    """The evidence computed inside ``coverage-ctrl verify`` (about 20 s on one core)."""
+    return {"sliding": sliding_one_agent(), "barrier_wall": barrier_wall(), "printed_error": printed_error(),
+            "cvt_saddle": cvt_saddle_example()}
+
+
+#: The slow experiments' files under :data:`LEDGER_DIR` (written by ``nox -s ledger``).
+STORED = ("sliding_slow", "sliding_paper", "barrier_min", "sampling", "large_dt", "cvt_time", "cvt_final")
+
+
+def load_stored(folder: str | Path = LEDGER_DIR) -> dict[str, Any]:
+    """The slow experiments' tables (pandas DataFrames) found in ``folder``; missing ones are absent."""
+    import pandas as pd
+
+    folder = Path(folder)
+    out: dict[str, Any] = {}
+    for name in STORED:
+        f = folder / f"{name}.csv"
+        if f.exists():
+            out[name] = pd.read_csv(f)
+    return out

@@ -1,0 +1,133 @@
+"""The claims ledger: each verdict follows its evidence, and the README quotes generated numbers only."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from coverage_ctrl.verification import ledger_experiments as E
+from coverage_ctrl.verification.ledger import (
+    barrier_verdict,
+    convergence_verdict,
+    cvt_verdict,
+    readme_block,
+    readme_claims_table,
+    write_claims,
+)
+from coverage_ctrl.verification.runner import MutantResult, PropertyResult, VerifyReport
+
+ROOT = Path(__file__).resolve().parents[1]
+STORED = ROOT / "reports" / "ledger"
+
+
+@pytest.fixture(scope="module")
+def sliding_rows():
+    """The in-verify sliding experiment, shortened: two cases, two steps, 2 s."""
+    return E.sliding_one_agent(dts=(0.04, 0.01), duration=2.0, cases=(E.SLIDING_CASES[0], E.SLIDING_CASES[3]))
+
+
+def test_the_sliding_analysis_predicts_the_simulation(sliding_rows):
+    by = {(r["case"], r["dt"]): r for r in sliding_rows}
+    a_hi, a_lo = by[("gamma = |w0|, r = 10", 0.04)], by[("gamma = |w0|, r = 10", 0.01)]
+    assert a_hi["predicted_sliding"] and abs(a_hi["c_kappa"] - 0.5) < 0.01  # c = 5, kappa ~ 1/r
+    assert a_lo["err_min"] > 0.99 * a_lo["err_start"]  # stays on its level curve
+    assert a_lo["rate_per_s"] < 0.4 * a_hi["rate_per_s"]  # decay ~ dt (a 4x smaller step)
+    b_hi, b_lo = by[("gamma = 0.4 |w0|, r = 10", 0.04)], by[("gamma = 0.4 |w0|, r = 10", 0.01)]
+    assert not b_lo["predicted_sliding"]  # c kappa = 0.2 < |w0| - gamma = 0.3
+    assert b_lo["rate_per_s"] > 0.7 * b_hi["rate_per_s"]  # decays whatever dt
+    assert convergence_verdict(sliding_rows)[1] == "sliding"
+
+
+def _row(case, dt, rate, predicted, err_min=10.0):
+    return {"case": case, "dt": dt, "duration": 4.0, "rate_per_s": rate, "predicted_sliding": predicted,
+            "err_start": 10.0, "err_min": err_min}
+
+
+def test_convergence_verdict_flips_with_its_evidence():
+    sliding = [_row("a", 0.04, 0.012, True), _row("a", 0.01, 0.003, True)]
+    assert convergence_verdict(sliding)[0].startswith("**fails**")
+    # the decay no longer shrinks with dt: not sliding, and the prediction is contradicted
+    flat = [_row("a", 0.04, 0.012, True), _row("a", 0.01, 0.011, True)]
+    assert convergence_verdict(flat)[1] == "mismatch"
+    # the centre reaches C: not sliding either
+    reach = [_row("a", 0.04, 0.012, True, err_min=1.0), _row("a", 0.01, 0.003, True, err_min=1.0)]
+    assert convergence_verdict(reach)[1] == "mismatch"
+    # nothing predicted to slide, nothing slides: the claim is not refuted here
+    none = [_row("b", 0.04, 0.1, False, 8.0), _row("b", 0.01, 0.1, False, 8.0)]
+    assert convergence_verdict(none)[0].startswith("holds under stated conditions")
+    assert convergence_verdict([])[0].startswith("not shown")
+
+
+def test_barrier_verdict_flips_with_its_evidence():
+    wall = E.barrier_wall()
+    assert max(r["err_1"] for r in wall) < 1e-10 and max(r["V_1"] for r in wall) < 1e-15
+    assert barrier_verdict(wall).startswith("**fails**")
+    grown = [{**r, "V_1": 1.0 / r["slack"]} for r in wall]
+    assert barrier_verdict(grown).startswith("holds")
+    assert barrier_verdict([]).startswith("not shown")
+
+
+def test_cvt_verdict_flips_with_its_evidence():
+    saddle = E.cvt_saddle_example()
+    assert saddle["kind"] == "saddle CVT" and saddle["V"] < 1e-20 and saddle["H"] > saddle["H_min"]
+    finals = pd.DataFrame([{"controller": "blf-sign", "cvt_class": "saddle CVT"},
+                           {"controller": "lloyd", "cvt_class": "local-minimum CVT"}])
+    text = cvt_verdict(saddle, finals)
+    assert text.startswith("**fails**") and "1 of 1 stored BLF runs" in text
+    assert cvt_verdict({**saddle, "negative_modes": 0}, finals).startswith("not shown")
+
+
+def _report(results=None):
+    props = ("blf_invariance", "input_bounds", "distributedness", "message_passing")
+    good = [PropertyResult(p, s, 10, 0, 0.0, "", None, 0.1) for p in props for s in ("blf-sign", "blf-sigmoid")]
+    empty = pd.DataFrame(columns=["scenario", "controller", "violations"])
+    mutants = [MutantResult("gamma-above-eq16", True, "input_bounds", "")]
+    return VerifyReport(good if results is None else results, mutants, empty, {"blf-sign", "blf-sigmoid"}, 1.0)
+
+
+def _line(md, n):
+    return next(line for line in md.splitlines() if line.startswith(f"| {n} "))
+
+
+def test_claims_rows_follow_the_evidence_and_name_missing_stored_files(sliding_rows):
+    ev = {"sliding": sliding_rows, "barrier_wall": E.barrier_wall(), "printed_error": 0.65,
+          "cvt_saddle": E.cvt_saddle_example(), "stored": {}}
+    md = write_claims(_report(), ev)
+    assert "**fails** in continuous time" in _line(md, 4)
+    assert "**fails** as stated" in _line(md, 2)
+    assert "**fails**" in _line(md, 9) and "**fails**" in _line(md, 8)
+    assert "reports/ledger/sampling.csv` not found: run `nox -s ledger" in md
+    assert "one-instant" in md and "eq. (15)" in md  # the dropped evidence is named as such
+    md2 = write_claims(_report(), {**ev, "printed_error": 1e-9, "sliding": []})
+    assert _line(md2, 8).endswith("holds (the printed formulas passed finite differences) |")
+    assert "not shown" in _line(md2, 4)
+
+
+needs_stored = pytest.mark.skipif(not (STORED / "sliding_slow.csv").exists(), reason="reports/ledger not generated")
+
+
+@needs_stored
+def test_readme_claims_table_is_the_generated_one():
+    stored = E.load_stored(STORED)
+    assert readme_block(ROOT / "README.md", "claims-table") == readme_claims_table(stored)
+    assert (STORED / "readme_claims.md").read_text().rstrip("\n") == readme_claims_table(stored)
+
+
+@needs_stored
+def test_a_stored_sliding_row_reproduces():
+    stored = pd.read_csv(STORED / "sliding_slow.csv")
+    row = stored[(stored.dt == 0.05) & (stored.case == E.SLIDING_CASES[0][0])].iloc[0]
+    fresh = E.sliding_one_agent(dts=(0.05,), duration=float(row.duration), cases=(E.SLIDING_CASES[0],))[0]
+    for key in ("V_ratio", "rate_per_s", "err_min", "err_max", "c_kappa"):
+        assert fresh[key] == pytest.approx(row[key], rel=1e-9), key
+
+
+def test_readme_quality_table_is_the_generated_one():
+    table = ROOT / "reports" / "bench" / "quality_table.md"
+    block = readme_block(ROOT / "README.md", "quality-table")
+    assert block is not None and "converged (1% of D)" not in block
+    if not table.exists():
+        pytest.skip("reports/bench/quality_table.md not generated (nox -s bench)")
+    assert block == table.read_text().rstrip("\n")
