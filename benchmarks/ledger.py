@@ -9,8 +9,11 @@ Writes, atomically, under ``reports/ledger/`` (read back by ``coverage-ctrl veri
 * ``barrier_min.csv``: the smallest V found with one centre at slack s (N = 4, unit square);
 * ``sampling.csv``: per-step V rises on the paper scenario (100 s), sign and sigmoid;
 * ``large_dt.csv``: the paper scenario for dt up to 8 s (400 s), with the final state's CVT class;
+* ``v_critical.csv``: a critical point of V that is not a CVT (g = 0, V > 0), found by minimising V
+  from the paper run's final state;
 * ``cvt_time.csv``, ``cvt_final.csv``, ``cvt_time.png``: H / best-known H against t for Lloyd,
-  BLF-sign, BLF-sigmoid, naive clip and V-descent on one swarm, and each run's final CVT class;
+  BLF-sign, BLF-sigmoid, naive clip and V-descent on one swarm, and each run's final CVT class
+  (with BLF-sign on the lab and sim6 settings added to ``cvt_final.csv``);
 * ``readme_claims.md``: the README's claims-at-a-glance table (also written into README.md
   between the ``claims-table`` markers).
 """
@@ -32,6 +35,7 @@ from coverage_ctrl.verification import ledger_experiments as E
 from coverage_ctrl.verification.ledger import readme_claims_table, replace_readme_block
 
 HERE = Path(__file__).resolve().parent
+DEFAULT_OUT = HERE.parent / "reports" / "ledger"
 
 
 def sliding_figure(rows: pd.DataFrame):
@@ -64,7 +68,8 @@ def cvt_figure(curves: pd.DataFrame, scenario: str):
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, default=HERE.parent / "reports" / "ledger", help="output folder")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (README.md is updated only for the "
+                    "default)")
     ap.add_argument("--only", nargs="*", default=None, help="run only these experiments (file stems)")
     args = ap.parse_args(argv)
     out: Path = args.out
@@ -91,8 +96,13 @@ def main(argv: list[str] | None = None) -> int:
         write_csv(out / "sampling.csv", pd.DataFrame([{"switching": k, **v} for k, v in smp.items()]))
     if want("large_dt"):
         write_csv(out / "large_dt.csv", pd.DataFrame(step("large_dt", E.large_dt)))
+    if want("v_critical"):
+        vc = step("v_critical", E.v_critical_point)
+        write_csv(out / "v_critical.csv", pd.DataFrame([{**{k: v for k, v in vc.items() if k != "z"},
+                                                          "z": " ".join(f"{c:.17g}" for c in vc["z"])}]))
     if want("cvt_time"):
         curves, finals = step("cvt_time", E.cvt_time)
+        finals += step("cvt_scenarios", E.cvt_scenarios)
         curves, finals = pd.DataFrame(curves), pd.DataFrame(finals)
         write_csv(out / "cvt_time.csv", curves)
         write_csv(out / "cvt_final.csv", finals)
@@ -103,7 +113,8 @@ def main(argv: list[str] | None = None) -> int:
         write_figure(out / "sliding.png", sliding_figure(pd.concat(parts, ignore_index=True)))
     md = readme_claims_table(stored)
     write_text(out / "readme_claims.md", md + "\n")
-    replace_readme_block(HERE.parent / "README.md", "claims-table", md)
+    if out.resolve() == DEFAULT_OUT.resolve():  # the README cites the repository's reports only
+        replace_readme_block(HERE.parent / "README.md", "claims-table", md)
     print(f"wrote {out}/ and the README's claims table")
     return 0
 

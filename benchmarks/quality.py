@@ -13,8 +13,8 @@ random starts) and writes, atomically, under ``reports/bench/``:
 * ``quality_effort.png``: control effort against convergence time;
 * ``quality_table.md``: per controller, violations and which CVT the runs ended at
   (local-minimum / saddle CVT / not converged, :func:`coverage_ctrl.metrics.cvt_quality`), with
-  the final residual ``max abs(z - C)`` in cell sizes ``sqrt(area / N)``; the full suite also
-  writes it into README.md between the ``quality-table`` markers.
+  the final residual ``max abs(z - C)`` in cell sizes ``sqrt(area / N)``; also written into
+  README.md between the ``quality-table`` markers (saying which suite produced it).
 """
 
 from __future__ import annotations
@@ -36,14 +36,19 @@ from coverage_ctrl.sweep import build_controller, build_scenario, load_spec, run
 from coverage_ctrl.verification.ledger import replace_readme_block
 
 HERE = Path(__file__).resolve().parent
+DEFAULT_OUT = HERE.parent / "reports" / "bench"
 COLORS = {"blf-sign": "C0", "blf-sigmoid": "C1", "unsaturated": "C3", "naive-clip": "C2", "lloyd": "C4"}
 LABELS = {"blf-sign": "BLF, sign", "blf-sigmoid": "BLF, sigmoid (eps = 2)", "naive-clip": "naive clip",
           "unsaturated": "unsaturated", "lloyd": "Lloyd (integrators)"}
 
 
-def classification_table(table: pd.DataFrame) -> str:
+def classification_table(table: pd.DataFrame, suite: str = "full") -> str:
     """The README's quality table (markdown): one row per controller, counts over its runs."""
-    head = ("| controller | left the region | input bound violated | local-minimum CVT | saddle CVT | not converged "
+    scen = ", ".join(sorted(table.scenario.unique()))
+    head = (f"{suite.capitalize()} suite ({len(table)} runs; scenarios {scen}; dt "
+            f"{', '.join(f'{d:g}' for d in sorted(table.dt.unique()))}; agents per scenario "
+            f"{', '.join(str(int(n)) for n in sorted(table.n_agents.unique()))}):\n\n"
+            "| controller | left the region | input bound violated | local-minimum CVT | saddle CVT | not converged "
             "| median final residual / cell | median final H / best H |\n"
             "| --- | --- | --- | --- | --- | --- | --- | --- |")
     rows = []
@@ -56,11 +61,12 @@ def classification_table(table: pd.DataFrame) -> str:
         inp = int((g.input_violation > 0).sum())
         cls = g.cvt_class.value_counts()
         worst_u = f" (up to {g.max_u_over_w_max.max():.2g} w_max)" if inp else ""
-        rows.append(f"| {LABELS[name]} | {left} / {n} | {inp} / {n}{worst_u} | {int(cls.get('local-minimum CVT', 0))} "
+        bound = "-" if g.max_u_over_w_max.isna().all() else f"{inp} / {n}{worst_u}"  # integrators: no bound
+        rows.append(f"| {LABELS[name]} | {left} / {n} | {bound} | {int(cls.get('local-minimum CVT', 0))} "
                     f"| {int(cls.get('saddle CVT', 0))} | {int(cls.get('not converged', 0))} "
                     f"| {g.residual_over_cell.median():.2g} | {g.final_H_ratio.median():.3g} |")
     other = int((~table.cvt_class.isin(["local-minimum CVT", "saddle CVT", "not converged"])).sum())
-    foot = f"\n\n({len(table)} runs; {other} at a degenerate CVT.)" if other else f"\n\n({len(table)} runs.)"
+    foot = f"\n\n({other} runs ended at a degenerate CVT.)" if other else ""
     return head + "\n" + "\n".join(rows) + foot
 
 
@@ -123,9 +129,19 @@ def effort_figure(table: pd.DataFrame):
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="the reduced suite (quality-quick.toml)")
-    ap.add_argument("--out", type=Path, default=HERE.parent / "reports" / "bench", help="output folder")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (README.md is updated only for the "
+                    "default)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
+    ap.add_argument("--table-only", action="store_true",
+                    help="only rewrite quality_table.md and the README table from an existing quality.csv")
     args = ap.parse_args(argv)
+    if args.table_only:
+        table = pd.read_csv(args.out / "quality.csv")
+        md = classification_table(table, "quick" if args.quick else "full")
+        write_text(args.out / "quality_table.md", md + "\n")
+        if args.out.resolve() == DEFAULT_OUT.resolve():
+            replace_readme_block(HERE.parent / "README.md", "quality-table", md)
+        return 0
     spec = HERE / "sweeps" / ("quality-quick.toml" if args.quick else "quality.toml")
     table = run_sweep(spec, args.out / "quality_runs", workers=args.workers)
     table = with_best_cost(table, restarts=4 if args.quick else 20)
@@ -135,9 +151,9 @@ def main(argv: list[str] | None = None) -> int:
     write_csv(args.out / "quality_convergence.csv", curves)
     write_figure(args.out / "quality_violations.png", violations_figure(table))
     write_figure(args.out / "quality_effort.png", effort_figure(table))
-    md = classification_table(table)
+    md = classification_table(table, "quick" if args.quick else "full")
     write_text(args.out / "quality_table.md", md + "\n")
-    if not args.quick:
+    if args.out.resolve() == DEFAULT_OUT.resolve():  # the README cites the repository's reports only
         replace_readme_block(HERE.parent / "README.md", "quality-table", md)
     cols = ["controller", "status", "convergence_time", "final_H_ratio", "max_u_over_w_max", "state_violation",
             "input_violation", "control_effort", "switching_rate"]

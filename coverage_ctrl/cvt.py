@@ -185,7 +185,7 @@ def newton_cvt(z: ArrayLike, region: Region, density: Density | None = None, *, 
             step = np.linalg.solve(np.eye(2 * n) - jac, r.ravel()).reshape(n, 2)
         except np.linalg.LinAlgError:
             return z, it, False
-        for _ in range(40):  # backtracking: the residual must fall and the iterate stay inside
+        for _ in range(20):  # backtracking: the residual must fall and the iterate stay inside
             z_new = z - step
             if np.all(region.contains(z_new)):
                 t_new = tessellate(z_new, region, density)

@@ -134,7 +134,7 @@ def cvt_quality(res: SimulationResult, *, near: float = 0.1) -> dict[str, Any]:
     Returns ``cvt_class`` (one of :data:`~coverage_ctrl.cvt.CVT_CLASSES`), ``residual_over_cell``
     (final ``max_k abs(z_k - C_k) / sqrt(area / N)``), ``cvt_H`` (H at the refined CVT, NaN if
     none), ``cvt_negative_modes`` and ``cvt_min_eig`` (smallest eigenvalue of Hess H there over
-    ``2 mean M``; NaN if none).
+    ``2 mean M``; NaN if none) and ``cvt_message`` (why, in words).
 
     Examples
     --------
@@ -151,7 +151,8 @@ def cvt_quality(res: SimulationResult, *, near: float = 0.1) -> dict[str, Any]:
     rep = classify_state(z, s.region, s.density, near=near)
     return {"cvt_class": rep.kind, "residual_over_cell": rep.residual, "cvt_H": rep.H,
             "cvt_negative_modes": rep.negative_modes if rep.eigenvalues.size else -1,
-            "cvt_min_eig": float(rep.eigenvalues[0]) if rep.eigenvalues.size else float("nan")}
+            "cvt_min_eig": float(rep.eigenvalues[0]) if rep.eigenvalues.size else float("nan"),
+            "cvt_message": rep.message}
 
 
 def summary(res: SimulationResult, *, eps: float = 0.01, best_cost: float | None = None) -> dict[str, float]:

@@ -28,5 +28,9 @@ def test_quality_quick_writes_table_and_figures(tmp_path):
     assert (q.final_H_ratio >= 1 - 1e-6).all()  # best-known H is a lower reference
     blf = q[q.controller.str.startswith("blf")]
     assert (blf.state_violation == 0).all() and (blf.max_u_over_w_max <= 1 + 1e-12).all()
+    assert set(q.cvt_class) <= {"local-minimum CVT", "saddle CVT", "degenerate CVT", "not converged"}
+    assert (q.residual_over_cell >= 0).all()
+    table = (tmp_path / "quality_table.md").read_text()
+    assert "saddle CVT" in table and "converged (1% of D)" not in table
     for fig in ("quality_convergence.png", "quality_violations.png", "quality_effort.png"):
         assert (tmp_path / fig).read_bytes()[:4] == b"\x89PNG"

@@ -30,11 +30,12 @@ def sliding_rows():
 
 def test_the_sliding_analysis_predicts_the_simulation(sliding_rows):
     by = {(r["case"], r["dt"]): r for r in sliding_rows}
-    a_hi, a_lo = by[("gamma = |w0|, r = 10", 0.04)], by[("gamma = |w0|, r = 10", 0.01)]
+    a, b = E.SLIDING_CASES[0][0], E.SLIDING_CASES[3][0]
+    a_hi, a_lo = by[(a, 0.04)], by[(a, 0.01)]
     assert a_hi["predicted_sliding"] and abs(a_hi["c_kappa"] - 0.5) < 0.01  # c = 5, kappa ~ 1/r
     assert a_lo["err_min"] > 0.99 * a_lo["err_start"]  # stays on its level curve
     assert a_lo["rate_per_s"] < 0.4 * a_hi["rate_per_s"]  # decay ~ dt (a 4x smaller step)
-    b_hi, b_lo = by[("gamma = 0.4 |w0|, r = 10", 0.04)], by[("gamma = 0.4 |w0|, r = 10", 0.01)]
+    b_hi, b_lo = by[(b, 0.04)], by[(b, 0.01)]
     assert not b_lo["predicted_sliding"]  # c kappa = 0.2 < |w0| - gamma = 0.3
     assert b_lo["rate_per_s"] > 0.7 * b_hi["rate_per_s"]  # decays whatever dt
     assert convergence_verdict(sliding_rows)[1] == "sliding"
@@ -131,3 +132,14 @@ def test_readme_quality_table_is_the_generated_one():
     if not table.exists():
         pytest.skip("reports/bench/quality_table.md not generated (nox -s bench)")
     assert block == table.read_text().rstrip("\n")
+
+
+def test_ledger_script_has_help_and_names_its_outputs():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "ledger.py"), "--help"], capture_output=True,
+                         text=True)
+    assert out.returncode == 0 and "--only" in out.stdout
+    for name in E.STORED:
+        assert f"{name}.csv" in out.stdout, name

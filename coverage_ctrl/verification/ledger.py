@@ -15,9 +15,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .ledger_experiments import (
     LEDGER_DIR,
     barrier_wall,
+    check_v_critical_point,
     cvt_saddle_example,
     fast_experiments,
     load_stored,
@@ -29,7 +32,9 @@ __all__ = [
     "convergence_verdict",
     "cvt_verdict",
     "experiments",
+    "is_non_cvt_critical_point",
     "readme_claims_table",
+    "recheck_v_critical",
     "replace_readme_block",
     "write_claims",
 ]
@@ -39,8 +44,27 @@ LEDGER_COMMAND = "nox -s ledger (python benchmarks/ledger.py)"
 
 
 def experiments(stored_dir: str | Path = LEDGER_DIR) -> dict[str, Any]:
-    """The ledger's evidence: the fast experiments run now, and the stored slow ones (``"stored"``)."""
-    return {**fast_experiments(), "stored": load_stored(stored_dir)}
+    """The ledger's evidence: the fast experiments run now, the stored slow ones (``"stored"``), and
+    ``"v_critical"``: the stored critical point of V re-checked now (None if not stored)."""
+    stored = load_stored(stored_dir)
+    return {**fast_experiments(), "stored": stored, "v_critical": recheck_v_critical(stored)}
+
+
+def recheck_v_critical(stored: dict[str, Any]) -> dict[str, float] | None:
+    """:func:`~coverage_ctrl.verification.ledger_experiments.check_v_critical_point` on the stored point."""
+    if "v_critical" not in stored:
+        return None
+    z = np.array([float(c) for c in str(stored["v_critical"].z.iloc[0]).split()])
+    return check_v_critical_point(z.reshape(-1, 2))
+
+
+def is_non_cvt_critical_point(c: dict[str, Any] | None, cell: float) -> bool:
+    """Whether ``c`` (a :func:`check_v_critical_point` dict) shows ``grad V = 0`` away from a CVT: the
+    gradient, analytic and by finite differences, below ``1e-4 V / cell`` and ``max abs(z - C) > 1e-3 cell``."""
+    if not c:
+        return False
+    small = 1e-4 * c["V"] / cell
+    return bool(c["V"] > 0 and c["grad_norm"] < small and c["grad_norm_fd"] < small and c["err_max"] > 1e-3 * cell)
 
 
 def _records(rows: Any) -> list[dict[str, Any]]:
@@ -125,7 +149,8 @@ def _fmt_rows(rows: list[dict[str, Any]], cols: list[tuple[str, str, str]]) -> l
     """A markdown table: ``cols`` are ``(key, header, format)``."""
     out = ["| " + " | ".join(h for _, h, _ in cols) + " |", "| " + " | ".join("---" for _ in cols) + " |"]
     for r in rows:
-        out.append("| " + " | ".join(format(r[k], f) if f else str(r[k]) for k, _, f in cols) + " |")
+        cells = [format(r[k], f) if f else str(r[k]) for k, _, f in cols]
+        out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return out
 
 
@@ -187,6 +212,13 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
     sliding = (_records(ev.get("sliding")) + _records(stored.get("sliding_slow"))
                + _records(stored.get("sliding_paper")))
     v4, why4 = convergence_verdict(sliding)
+    from ..scenarios import PAPER_REGION
+
+    paper_cell = float(np.sqrt(PAPER_REGION.area / 3))
+    crit = ev.get("v_critical")
+    crit_ok = is_non_cvt_critical_point(crit, paper_cell)
+    if crit_ok:
+        v4 += "; and grad V = 0 at a state that is not a CVT (an equilibrium; eq. 15 is false)"
     v2 = barrier_verdict(ev.get("barrier_wall"))
     v9 = cvt_verdict(ev.get("cvt_saddle"), stored.get("cvt_final"))
     v3 = ("holds in continuous time; **fails** step by step under sampling, holds up to the derived allowance V_tol"
@@ -291,6 +323,19 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         "above lie in it and are not CVTs. The paper's step to eq. (15) (grad V = 0 implies a CVT) does not",
         "follow from CVTs being V's global minima (V = 0 there): a critical point of V need not be a minimum,",
         "and the argument assumes the solution converges to an equilibrium, which is what is to be shown.",
+        *(["**A counterexample to eq. (15).** Minimising V from the paper run's final state (*stored*, "
+           "`ledger_experiments.v_critical_point`; re-checked now) ends at a point with",
+           f"V = {crit['V']:.4g} > 0, abs(grad V) = {crit['grad_norm']:.2g} (finite differences: "
+           f"{crit['grad_norm_fd']:.2g}) and max abs(z - C) = {crit['err_max']:.3g}: not a CVT.",
+           f"V's Hessian there (finite differences) has eigenvalues in [{crit['hess_min_eig']:.3g}, "
+           f"{crit['hess_max_eig']:.3g}]"
+           + (" (all positive: a strict local minimum of V with V > 0, which V-descent cannot leave)."
+              if crit["hess_min_eig"] > 0 else ".")
+           + " With g_k = 0 for every k the law gives u = w0 and z' = 0:",
+           "an equilibrium of the closed loop that is not a CVT: the barrier term abs(e)^2 grad(beta) / 2 balances",
+           "beta (I - dC/dZ)^T e."] if crit_ok else
+          ["Critical point of V away from a CVT: "
+           + ("not confirmed by the re-check." if crit else _missing("v_critical"))]),
         "The ledger's earlier one-instant state (headings perpendicular to g at the paper's initial state)",
         "is no evidence: V' = 0 at one instant is allowed by LaSalle, and V keeps falling from there.",
         "",
@@ -318,7 +363,7 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         lines += [
             f"The final residual of the paper run (dt = {fin['dt']:g} s, 400 s, *stored*): max abs(z - C) = "
             f"{fin['final_err_max']:.3g} for a chattering step of {fin['chatter_step']:.3g}; final state: "
-            f"{fin['cvt_class']}.",
+            f"{fin['cvt_class']} ({fin.get('cvt_message', '')}; the critical point of V above lies near it).",
         ]
     lines += [
         "",
@@ -378,10 +423,12 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
             f"a {saddle['kind']} where V = 0.")
     fin = _records(stored.get("cvt_final"))
     if fin:
-        lines += ["* One swarm, five controllers (*stored*, figure `reports/ledger/cvt_time.png`):", ""]
-        lines += _fmt_rows(fin, [("controller", "controller", ""), ("final_H_over_best", "final H / best", ".3g"),
+        lines += ["* One swarm, five controllers, and BLF-sign on lab and sim6 (*stored*, figure "
+                  "`reports/ledger/cvt_time.png`):", ""]
+        lines += _fmt_rows(fin, [("controller", "controller", ""), ("scenario", "scenario", ""),
+                                 ("final_H_over_best", "final H / best", ".3g"),
                                  ("cvt_class", "final state", ""), ("residual_over_cell", "residual / cell", ".2g"),
-                                 ("cvt_negative_modes", "negative modes", "")])
+                                 ("cvt_negative_modes", "negative modes (-1: no CVT near)", "")])
     else:
         lines.append(f"* {_missing('cvt_final')}")
     lines += [
@@ -406,18 +453,18 @@ def replace_readme_block(path: str | Path, name: str, text: str) -> bool:
 
     path = Path(path)
     src = path.read_text(encoding="utf-8")
-    pat = re.compile(rf"(<!-- {re.escape(name)}:begin -->\n).*?(\n<!-- {re.escape(name)}:end -->)", re.S)
+    pat = re.compile(rf"(<!-- {re.escape(name)}:begin -->\n)(?:.*?\n)?(<!-- {re.escape(name)}:end -->)", re.S)
     if not pat.search(src):
         return False
-    write_text(path, pat.sub(lambda m: m.group(1) + text + m.group(2), src))
+    write_text(path, pat.sub(lambda m: m.group(1) + text + "\n" + m.group(2), src))
     return True
 
 
 def readme_block(path: str | Path, name: str) -> str | None:
     """The text between the ``name`` markers of ``path`` (None if absent)."""
     src = Path(path).read_text(encoding="utf-8")
-    m = re.search(rf"<!-- {re.escape(name)}:begin -->\n(.*?)\n<!-- {re.escape(name)}:end -->", src, re.S)
-    return m.group(1) if m else None
+    m = re.search(rf"<!-- {re.escape(name)}:begin -->\n(?:(.*?)\n)?<!-- {re.escape(name)}:end -->", src, re.S)
+    return (m.group(1) or "") if m else None
 
 
 def readme_claims_table(stored: dict[str, Any]) -> str:
@@ -450,9 +497,15 @@ def readme_claims_table(stored: dict[str, Any]) -> str:
         dts = ", ".join(f"{r['dt']:g}" for r in rs)
         conv = (f"**fails** in continuous time: Filippov sliding on sigma_k = 0 (V' = 0, g_k != 0) attracts when "
                 f"c kappa > abs(w0) - gamma, so always for gamma >= abs(w0); one agent on it ({case}): V decays at "
-                f"{rates} per s for dt = {dts} s, i.e. in proportion to dt")
+                f"{rates} per s for dt = {dts} s, roughly in proportion to dt")
     else:
         conv = "see claims.md (stored sliding runs missing)"
+    crit = _records(stored.get("v_critical"))
+    if crit:
+        c = crit[0]
+        conv += (f"; and eq. (15) is false: near the paper run's end V has a critical point that is no CVT "
+                 f"(V = {c['V']:.2g}, abs(grad V) = {c['grad_norm']:.1g}, max abs(z - C) = {c['err_max']:.2f}), "
+                 "an equilibrium of the closed loop")
     rows.append(f"| convergence to a CVT (LaSalle, III-C) | {conv} |")
     if big:
         brk = next((r for r in big if r["status"] != "completed"), None)
@@ -467,8 +520,8 @@ def readme_claims_table(stored: dict[str, Any]) -> str:
     blf = [r for r in fin if str(r["controller"]).startswith("blf")]
     extra = ""
     if blf:
-        extra = "; on one swarm the BLF runs end at H / best = " + ", ".join(
-            f"{r['final_H_over_best']:.2f}" for r in blf)
+        extra = "; stored BLF runs end at H / best = " + ", ".join(
+            f"{r['final_H_over_best']:.2f} ({r['controller']}, {r['scenario']}: {r['cvt_class']})" for r in blf)
     rows.append(f"| optimal coverage (a local minimum of H) | **fails**: V = 0 at every CVT, saddles included "
                 f"(2 agents in a square: a {saddle['kind']} with V = {saddle['V']:.0g}){extra} |")
     return "\n".join(rows)

@@ -30,7 +30,9 @@ __all__ = [
     "SLIDING_CASES",
     "barrier_min_v",
     "barrier_wall",
+    "check_v_critical_point",
     "cvt_saddle_example",
+    "cvt_scenarios",
     "cvt_time",
     "fast_experiments",
     "large_dt",
@@ -40,6 +42,7 @@ __all__ = [
     "sampling",
     "sliding_one_agent",
     "sliding_paper",
+    "v_critical_point",
 ]
 
 #: Where ``nox -s ledger`` stores the slow experiments (relative to the working directory).
@@ -48,10 +51,10 @@ LEDGER_DIR = Path("reports") / "ledger"
 #: One agent in ``[0, 100]^2`` (``v = 5``, ``w0 = 0.5``, ``w_max = 1``) at ``abs(z - C) = r``:
 #: ``(label, gamma, r, orientation)``; orientation +1 is ``e = sgn(w0) J g / abs(g)``.
 SLIDING_CASES = (
-    ("gamma = |w0|, r = 10", 0.5, 10.0, 1),
-    ("gamma = |w0|, r = 10, opposite", 0.5, 10.0, -1),
-    ("gamma = 0.4 |w0|, r = 5", 0.2, 5.0, 1),
-    ("gamma = 0.4 |w0|, r = 10", 0.2, 10.0, 1),
+    ("gamma = abs(w0), r = 10", 0.5, 10.0, 1),
+    ("gamma = abs(w0), r = 10, opposite", 0.5, 10.0, -1),
+    ("gamma = 0.4 abs(w0), r = 5", 0.2, 5.0, 1),
+    ("gamma = 0.4 abs(w0), r = 10", 0.2, 10.0, 1),
 )
 
 
@@ -314,6 +317,84 @@ def cvt_time(n: int = 30, seed: int = 0, dt: float = 0.05, duration: float = 60.
     return curves, finals
 
 
+def v_critical_point(duration: float = 400.0, dt: float = 0.05) -> dict[str, Any]:
+    """A critical point of V that is not a CVT, near where the paper run ends.
+
+    Runs the paper scenario (BLF, sign) for ``duration``, then minimises V from the final virtual
+    centres (BFGS with the analytic gradient). Returns the point (``z``, flattened), V there,
+    ``abs(g)`` analytic and by finite differences, ``max abs(z - C)``, the distance from the run's final
+    state, and the smallest eigenvalue of V's Hessian (finite differences of g). At such a point
+    ``g_k = 0`` for every k, so ``u = w0`` and ``z' = 0``: an equilibrium of the closed loop.
+    """
+    from scipy.optimize import minimize
+
+    from ..blf import blf_gradient, blf_values
+    from ..controllers import BLFController
+    from ..scenarios import paper
+    from ..simulation import simulate
+    from ..tessellation import tessellate
+
+    s = paper()
+    r = simulate(s, BLFController(), dt=dt, duration=duration, record_every=100)
+    z0 = np.array(r.z[-1])
+    n = s.n
+
+    def f(p: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        t = tessellate(p.reshape(n, 2), s.region)
+        return float(blf_values(t, s.region).sum()), blf_gradient(t, s.region).total().ravel()
+
+    opt = minimize(f, z0.ravel(), jac=True, method="BFGS", options={"gtol": 1e-12, "maxiter": 5000})
+    return {"z": opt.x.tolist(), "V_run_end": float(r.V[-1]), **check_v_critical_point(opt.x.reshape(n, 2)),
+            "distance_from_run_end": float(np.max(np.linalg.norm(opt.x.reshape(n, 2) - z0, axis=1)))}
+
+
+def check_v_critical_point(z: NDArray[np.float64]) -> dict[str, float]:
+    """V, ``abs(g)`` (analytic and by finite differences), ``max abs(z - C)`` and the smallest eigenvalue
+    of V's Hessian at ``z`` in the paper's region (fast: a few dozen tessellations)."""
+    from .. import checks
+    from ..blf import blf_gradient, blf_values
+    from ..scenarios import PAPER_REGION
+    from ..tessellation import tessellate
+
+    z = np.asarray(z, dtype=float).reshape(-1, 2)
+    n = len(z)
+    t = tessellate(z, PAPER_REGION)
+    g = blf_gradient(t, PAPER_REGION).total()
+    g_fd = checks.fd_blf_gradient(z, PAPER_REGION).sum(axis=0)
+    h = 1e-3
+    hess = np.empty((2 * n, 2 * n))
+    for j in range(2 * n):
+        zp, zm = z.copy().ravel(), z.copy().ravel()
+        zp[j] += h
+        zm[j] -= h
+        gp = blf_gradient(tessellate(zp.reshape(n, 2), PAPER_REGION), PAPER_REGION).total().ravel()
+        gm = blf_gradient(tessellate(zm.reshape(n, 2), PAPER_REGION), PAPER_REGION).total().ravel()
+        hess[:, j] = (gp - gm) / (2 * h)
+    eig = np.linalg.eigvalsh(0.5 * (hess + hess.T))
+    return {"V": float(blf_values(t, PAPER_REGION).sum()), "grad_norm": float(np.linalg.norm(g)),
+            "grad_norm_fd": float(np.linalg.norm(g_fd)),
+            "err_max": float(np.max(np.linalg.norm(z - t.centroid, axis=1))),
+            "hess_min_eig": float(eig[0]), "hess_max_eig": float(eig[-1])}
+
+
+def cvt_scenarios(dt: float = 0.05) -> list[dict[str, Any]]:
+    """BLF (sign) on the authors' lab and sim6 settings (seed 0) over their horizons (sim6: 150 s),
+    each final state classified; rows as the ``finals`` of :func:`cvt_time`."""
+    from ..controllers import BLFController
+    from ..metrics import best_known_cost, cvt_quality
+    from ..scenarios import lab, sim6
+    from ..simulation import simulate
+
+    rows = []
+    for s, horizon in ((lab(0), 120.0), (sim6(0), 150.0)):
+        best = best_known_cost(s.region, s.n, s.density, restarts=20, seed=0)
+        r = simulate(s, BLFController(), dt=dt, duration=horizon, record_every=20)
+        q = cvt_quality(r)
+        rows.append({"controller": "blf-sign", "scenario": s.name, "status": r.status.code,
+                     "final_H_over_best": float(r.H[-1] / best), "cvt_H_over_best": q["cvt_H"] / best, **q})
+    return rows
+
+
 def fast_experiments() -> dict[str, Any]:
     """The evidence computed inside ``coverage-ctrl verify`` (about 20 s on one core)."""
     return {"sliding": sliding_one_agent(), "barrier_wall": barrier_wall(), "printed_error": printed_error(),
@@ -321,7 +402,8 @@ def fast_experiments() -> dict[str, Any]:
 
 
 #: The slow experiments' files under :data:`LEDGER_DIR` (written by ``nox -s ledger``).
-STORED = ("sliding_slow", "sliding_paper", "barrier_min", "sampling", "large_dt", "cvt_time", "cvt_final")
+STORED = ("sliding_slow", "sliding_paper", "barrier_min", "sampling", "large_dt", "cvt_time", "cvt_final",
+          "v_critical")
 
 
 def load_stored(folder: str | Path = LEDGER_DIR) -> dict[str, Any]:
