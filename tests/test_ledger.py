@@ -80,6 +80,17 @@ def test_cvt_verdict_flips_with_its_evidence():
     assert cvt_verdict({**saddle, "negative_modes": 0}, finals).startswith("not shown")
 
 
+def test_critical_point_verdict_flips_with_its_evidence():
+    from coverage_ctrl.verification.ledger import is_non_cvt_critical_point
+
+    c = {"V": 0.02, "grad_norm": 5e-10, "grad_norm_fd": 5e-10, "err_max": 0.86}
+    assert is_non_cvt_critical_point(c, 300.0)
+    assert not is_non_cvt_critical_point({**c, "grad_norm": 1e-3}, 300.0)  # not critical
+    assert not is_non_cvt_critical_point({**c, "grad_norm_fd": 1e-3}, 300.0)  # finite differences disagree
+    assert not is_non_cvt_critical_point({**c, "err_max": 1e-6}, 300.0)  # a CVT after all
+    assert not is_non_cvt_critical_point(None, 300.0)
+
+
 def _report(results=None):
     props = ("blf_invariance", "input_bounds", "distributedness", "message_passing")
     good = [PropertyResult(p, s, 10, 0, 0.0, "", None, 0.1) for p in props for s in ("blf-sign", "blf-sigmoid")]
@@ -101,6 +112,10 @@ def test_claims_rows_follow_the_evidence_and_name_missing_stored_files(sliding_r
     assert "**fails**" in _line(md, 9) and "**fails**" in _line(md, 8)
     assert "reports/ledger/sampling.csv` not found: run `nox -s ledger" in md
     assert "one-instant" in md and "eq. (15)" in md  # the dropped evidence is named as such
+    assert "eq. 15 is false" not in _line(md, 4)
+    crit = {"V": 0.02, "grad_norm": 5e-10, "grad_norm_fd": 5e-10, "err_max": 0.86, "hess_min_eig": 1e-4,
+            "hess_max_eig": 0.02}
+    assert "eq. 15 is false" in _line(write_claims(_report(), {**ev, "v_critical": crit}), 4)
     md2 = write_claims(_report(), {**ev, "printed_error": 1e-9, "sliding": []})
     assert _line(md2, 8).endswith("holds (the printed formulas passed finite differences) |")
     assert "not shown" in _line(md2, 4)

@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 
 from .ledger_experiments import (
-    LEDGER_DIR,
     barrier_wall,
     check_v_critical_point,
     cvt_saddle_example,
@@ -43,9 +42,10 @@ __all__ = [
 LEDGER_COMMAND = "nox -s ledger (python benchmarks/ledger.py)"
 
 
-def experiments(stored_dir: str | Path = LEDGER_DIR) -> dict[str, Any]:
+def experiments(stored_dir: str | Path | None = None) -> dict[str, Any]:
     """The ledger's evidence: the fast experiments run now, the stored slow ones (``"stored"``), and
-    ``"v_critical"``: the stored critical point of V re-checked now (None if not stored)."""
+    ``"v_critical"``: the stored critical point of V re-checked now (None if not stored).
+    ``stored_dir``: see :func:`~coverage_ctrl.verification.ledger_experiments.load_stored`."""
     stored = load_stored(stored_dir)
     return {**fast_experiments(), "stored": stored, "v_critical": recheck_v_critical(stored)}
 

@@ -406,10 +406,16 @@ STORED = ("sliding_slow", "sliding_paper", "barrier_min", "sampling", "large_dt"
           "v_critical")
 
 
-def load_stored(folder: str | Path = LEDGER_DIR) -> dict[str, Any]:
-    """The slow experiments' tables (pandas DataFrames) found in ``folder``; missing ones are absent."""
+def load_stored(folder: str | Path | None = None) -> dict[str, Any]:
+    """The slow experiments' tables (pandas DataFrames) found in ``folder``; missing ones are absent.
+
+    Default: :data:`LEDGER_DIR` under the working directory if it exists, else under the checkout
+    this package was installed from (editable installs).
+    """
     import pandas as pd
 
+    if folder is None:
+        folder = LEDGER_DIR if LEDGER_DIR.exists() else Path(__file__).resolve().parents[2] / LEDGER_DIR
     folder = Path(folder)
     out: dict[str, Any] = {}
     for name in STORED:
