@@ -188,7 +188,11 @@ def newton_cvt(z: ArrayLike, region: Region, density: Density | None = None, *, 
         for _ in range(20):  # backtracking: the residual must fall and the iterate stay inside
             z_new = z - step
             if np.all(region.contains(z_new)):
-                t_new = tessellate(z_new, region, density)
+                try:
+                    t_new = tessellate(z_new, region, density)
+                except ValueError:  # e.g. two iterates coincide: a shorter step
+                    step = 0.5 * step
+                    continue
                 r_new = z_new - t_new.centroid
                 if np.linalg.norm(r_new) < norm:
                     break

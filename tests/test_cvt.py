@@ -126,3 +126,11 @@ def test_v_descent_lowers_V_and_validates_its_gain():
         VDescentIntegrator(gain=0.0)
     with pytest.raises(ValueError, match="max_speed"):
         VDescentIntegrator(gain=1.0, max_speed=-1.0)
+
+
+def test_newton_from_two_nearly_coincident_agents_finds_the_split():
+    # 2e-6 apart at the centre: I - J is far from the CVT's and a full step overshoots; the
+    # backtracking must still reach the vertical split (the geometry's answer), not raise.
+    rep = classify_state([(0.5 - 1e-6, 0.5), (0.5 + 1e-6, 0.5)], SQUARE, near=10.0)
+    assert rep.kind == "local-minimum CVT"
+    assert np.allclose(rep.z, [(0.25, 0.5), (0.75, 0.5)], atol=1e-9)
