@@ -268,49 +268,53 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     problems: list[tuple[float, str]] = []
     tiling = abs(float(np.sum(t.mass)) - total) / total
     problems.append((tiling, f"cell masses sum to {np.sum(t.mass):.12g}, region mass {total:.12g}"))
-    D = region.diameter
+    D, n = region.diameter, len(z)
     floor = 4 * float(np.spacing(np.abs(region.vertices).max()))
-    for i, r in enumerate(ref):
-        cell = shapely.Polygon(t.cells[i] - origin)
-        with np.errstate(invalid="ignore"):  # GEOS can fail on slivers (found: coordinates ~1e-131)
-            sym = shapely.symmetric_difference(cell, r).area / region.area
-        if np.isfinite(sym) and sym > tol:  # GEOS is not exact either: the exact rational cell decides
-            exact_area, _ = checks.exact_cell_moments(z, region, i)
-            if abs(cell.area - exact_area) / region.area <= tol:
-                sym = float("nan")
-        if np.isfinite(sym):  # a failed reference is no evidence; mass and centroid are still compared
-            problems.append((sym, f"cell {i} differs from shapely's by area {sym:.3g} of the region"))
-        m_ref, c_ref = _polygon_moments(r, density, origin)
-        merr = abs(t.mass[i] - m_ref) / total
-        cerr = max(0.0, float(np.linalg.norm(t.centroid[i] - origin - c_ref)) - floor) / D
-        what = "shapely"
-        if max(merr, cerr, sym if np.isfinite(sym) else 0.0) > tol and isinstance(density, Uniform):
-            # GEOS is not exact either: the exact rational clip of the same float inputs arbitrates
-            area, c_ex = checks.exact_cell_moments(z, region, i)
-            merr = abs(t.mass[i] - density.value * area) / total
-            cerr = max(0.0, float(np.linalg.norm(t.centroid[i] - c_ex)) - floor) / D
-            m_ref, c_ref, what = density.value * area, c_ex - origin, "the exact rational clip"
-            if merr <= tol and cerr <= tol:
-                problems = [p for p in problems if not p[1].startswith(f"cell {i} differs")]
-        problems.append((merr, f"mass of cell {i}: {t.mass[i]:.12g} vs {m_ref:.12g} ({what})"))
-        problems.append((cerr, f"centroid of cell {i}: {t.centroid[i]} vs {c_ref + origin} ({what}; {cerr:.3g} D)"))
-        grown = cell.buffer(1e-9 * D + floor)  # ours: whether it is the right cell is checked above
-        if not grown.contains(shapely.Point(zl[i])):
-            problems.append((np.inf, f"agent {i} is not in its own cell"))
-        if not grown.contains(shapely.Point(t.centroid[i] - origin)):
-            problems.append((np.inf, f"centroid {i} is not in its cell"))
+    ref_arr = np.asarray(ref, dtype=object)
+    cells = np.asarray([shapely.Polygon(c - origin) for c in t.cells], dtype=object)
+    with np.errstate(invalid="ignore"):  # GEOS can fail on slivers (found: coordinates ~1e-131)
+        sym = shapely.area(shapely.symmetric_difference(cells, ref_arr)) / region.area
+    if isinstance(density, Uniform):  # vectorised: exact polygon moments on both sides
+        m_ref = density.value * shapely.area(ref_arr)
+        c_ref = shapely.get_coordinates(shapely.centroid(ref_arr))
+    else:
+        moments = [_polygon_moments(r, density, origin) for r in ref]
+        m_ref, c_ref = np.array([m for m, _ in moments]), np.array([c for _, c in moments])
+    merr = np.abs(t.mass - m_ref) / total
+    cerr = np.maximum(0.0, np.linalg.norm(t.centroid - origin - c_ref, axis=1) - floor) / D
+    what = np.full(n, "shapely", dtype=object)
+    for i in np.flatnonzero(np.fmax(merr, np.fmax(cerr, np.nan_to_num(sym))) > tol):
+        # GEOS is not exact either: the exact rational clip of the same float inputs arbitrates
+        area, c_ex = checks.exact_cell_moments(z, region, int(i))
+        if abs(float(shapely.area(cells[i])) - area) / region.area <= tol:
+            sym[i] = np.nan  # our cell has the exact cell's area: shapely's shape is the odd one out
+        if isinstance(density, Uniform):
+            m_ref[i], c_ref[i], what[i] = density.value * area, c_ex - origin, "the exact rational clip"
+            merr[i] = abs(t.mass[i] - m_ref[i]) / total
+            cerr[i] = max(0.0, float(np.linalg.norm(t.centroid[i] - c_ex)) - floor) / D
+    for i in range(n):
+        if np.isfinite(sym[i]):  # a failed reference is no evidence; mass and centroid are still compared
+            problems.append((float(sym[i]), f"cell {i} differs from shapely's by area {sym[i]:.3g} of the region"))
+        problems.append((float(merr[i]), f"mass of cell {i}: {t.mass[i]:.12g} vs {m_ref[i]:.12g} ({what[i]})"))
+        problems.append((float(cerr[i]), f"centroid of cell {i}: {t.centroid[i]} vs {c_ref[i] + origin} "
+                                         f"({what[i]}; {cerr[i]:.3g} D)"))
+    grown = shapely.buffer(cells, 1e-9 * D + floor)  # ours: whether they are the right cells is checked above
+    for i in np.flatnonzero(~shapely.contains(grown, shapely.points(zl))):
+        problems.append((np.inf, f"agent {i} is not in its own cell"))
+    for i in np.flatnonzero(~shapely.contains(grown, shapely.points(t.centroid - origin))):
+        problems.append((np.inf, f"centroid {i} is not in its cell"))
     ours = {tuple(p) for p in t.neighbors.tolist()}
-    for i in range(len(ref)):
-        for k in range(i + 1, len(ref)):
-            shared = shapely.intersection(ref[i], ref[k]).length / D
-            if ((shared > 1e-7) != ((i, k) in ours) or (shared < 1e-11 and (i, k) in ours)) and isinstance(
-                    case.density, Uniform):  # GEOS and we disagree: the exact rational cells decide
-                shared = checks.exact_shared_edge(z, region, i, k) / D
-            if shared > 1e-7 and (i, k) not in ours:
-                problems.append((np.inf, f"agents {i}, {k} share an edge of {shared:.3g} D "
-                                         "but are not neighbours"))
-            if shared < 1e-11 and (i, k) in ours:
-                problems.append((np.inf, f"agents {i}, {k} are neighbours but share no edge"))
+    ii, kk = np.triu_indices(n, k=1)
+    shared_all = shapely.length(shapely.intersection(ref_arr[ii], ref_arr[kk])) / D if n > 1 else np.zeros(0)
+    for i, k, shared in zip(ii.tolist(), kk.tolist(), shared_all.tolist(), strict=True):
+        if ((shared > 1e-7) != ((i, k) in ours) or (shared < 1e-11 and (i, k) in ours)) and isinstance(
+                case.density, Uniform):  # GEOS and we disagree: the exact rational cells decide
+            shared = checks.exact_shared_edge(z, region, i, k) / D
+        if shared > 1e-7 and (i, k) not in ours:
+            problems.append((np.inf, f"agents {i}, {k} share an edge of {shared:.3g} D "
+                                     "but are not neighbours"))
+        if shared < 1e-11 and (i, k) in ours:
+            problems.append((np.inf, f"agents {i}, {k} are neighbours but share no edge"))
     value, detail = max(problems, key=lambda p: p[0])
     return Outcome(ok=value <= tol, value=float(value), detail=detail)
 
@@ -344,7 +348,10 @@ def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
     signatures: set[bytes] = set()
 
     def values(t: Tessellation) -> NDArray[np.float64]:
-        signatures.add(t.neighbors.tobytes())
+        # the topology: neighbour pairs, and how many boundary segments each cell has (a bisector
+        # sweeping over a corner of the region changes the latter only; found with two agents
+        # 1e-3 D apart whose bisector passed 9e-4 from a corner)
+        signatures.add(t.neighbors.tobytes() + np.bincount(t.segment_cell, minlength=t.n).tobytes())
         return np.concatenate([t.centroid.ravel(), [coverage_cost(t)], blf_values(t, region)])
 
     fd = checks.fd_jacobian(values, z, region, density, tessellate_fn=subject.tessellate)  # (2N+1+N, N, 2)
@@ -387,11 +394,14 @@ def check_input_bounds(subject: Subject, scenario: Scenario) -> Outcome:
 @st.composite
 def degenerate_scenarios(draw: st.DrawFn, *, max_agents: int = 12, max_offset: float = 1e4) -> Scenario:
     """A scenario whose virtual centres start in a near-degenerate configuration (lined up,
-    co-circular, a lattice, a cluster, hugging an edge or corner) in an ordinary or skewed region
+    co-circular, a lattice, a cluster) in an ordinary or skewed region
     offset by up to ``max_offset`` times its scale (the simulation runs in global coordinates,
     so larger offsets cost the dynamics, not the geometry, its precision)."""
     region = draw(st.one_of(S.convex_regions(), skewed_regions(max_offset=max_offset)))
-    z = draw(degenerate_configurations(region, max_agents=max_agents))
+    # not "hugging": from a slack below one step's travel a sampled law cannot be held to the state
+    # constraint at dt = safe_dt (the near-edge strategies scale dt to the slack instead)
+    z = draw(degenerate_configurations(region, max_agents=max_agents,
+                                       patterns=("collinear", "cocircular", "lattice", "cluster")))
     n = len(z)
     p = draw(S.agent_params(n, region))
     pose = poses_from_centers(z, draw(S.headings(n)), p.v, p.omega0)
