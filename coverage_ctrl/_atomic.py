@@ -1,7 +1,10 @@
 """Write files so that a crash never leaves a half-written one behind.
 
 Each writer puts the content in a temporary file beside the target, flushes and
-fsyncs it, then renames it over the target (atomic on POSIX and Windows).
+fsyncs it, then renames it over the target (atomic on POSIX and Windows). The file gets
+the permissions a plain ``open(target, "w")`` would (``0o666`` less the umask: 0644 under
+the usual umask 022), not ``mkstemp``'s owner-only 0600, so CI artifacts and shared
+report folders stay readable.
 """
 
 from __future__ import annotations
@@ -13,7 +16,24 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_path", "write_csv", "write_figure", "write_text"]
+__all__ = ["atomic_path", "current_umask", "write_csv", "write_figure", "write_text"]
+
+
+def current_umask() -> int:
+    """The process's umask, read without changing it where the OS allows (Linux ``/proc``).
+
+    Elsewhere it is set and restored at once (``os.umask`` has no read-only form).
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 @contextmanager
@@ -22,8 +42,11 @@ def atomic_path(target: str | os.PathLike[str]) -> Iterator[Path]:
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
     tmp_path = Path(tmp)
+    try:
+        os.chmod(fd if os.chmod in os.supports_fd else tmp, 0o666 & ~current_umask())
+    finally:
+        os.close(fd)
     try:
         yield tmp_path
         with open(tmp_path, "rb+") as fh:

@@ -1,49 +1,101 @@
-"""A minimal terminal progress bar (no dependency): ``[#####     ] 52% 520/1000 3.1s<2.9s``."""
+"""Progress of long runs, drawn by tqdm.
+
+On a terminal, a tqdm bar redrawn in place. When the stream is not a terminal (CI logs, a
+file, a pipe), no carriage-return redraws: one plain line at the start, at most one per
+``line_interval`` seconds while running, and one at the end, each in tqdm's format
+(``verify:  52%|...| 520/1000 [00:03<00:02, 160.1it/s]``). ``enabled=False`` (the
+``--no-progress`` flag) draws nothing at all.
+"""
 
 from __future__ import annotations
 
 import sys
 import time
-from typing import TextIO
+from typing import Any, TextIO
+
+from tqdm import tqdm
 
 __all__ = ["Progress"]
 
 
-class Progress:
-    """Progress of ``total`` units of work, redrawn at most every ``interval`` seconds.
+def _is_terminal(stream: TextIO) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # closed or stream-like without isatty
+        return False
 
-    Disabled (a no-op) when ``enabled`` is false. Writes to ``stream`` (stderr).
+
+class Progress:
+    """Progress of ``total`` units of work.
+
+    Parameters
+    ----------
+    total : int
+        Units of work (steps, runs, properties).
+    label : str
+        Shown before the bar.
+    enabled : bool
+        False: a no-op.
+    stream : text stream, optional
+        Default ``sys.stderr``.
+    interval : float
+        Minimum seconds between redraws on a terminal.
+    line_interval : float
+        Minimum seconds between lines when ``stream`` is not a terminal.
+
+    Examples
+    --------
+    >>> import io
+    >>> out = io.StringIO()
+    >>> with Progress(4, label="demo", stream=out) as bar:
+    ...     for i in range(1, 5):
+    ...         bar.update(i)
+    >>> lines = out.getvalue().splitlines()   # not a terminal: whole lines, no redraws
+    >>> lines[0].startswith("demo:   0%"), lines[-1].startswith("demo: 100%"), "\\r" in out.getvalue()
+    (True, True, False)
     """
 
-    def __init__(self, total: int, label: str = "", enabled: bool = True,
-                 stream: TextIO | None = None, interval: float = 0.2, width: int = 30) -> None:
-        self.total, self.label, self.enabled = max(int(total), 1), label, enabled
+    def __init__(self, total: int, label: str = "", enabled: bool = True, stream: TextIO | None = None,
+                 interval: float = 0.2, line_interval: float = 30.0) -> None:
+        self.total, self.label, self.enabled = max(int(total), 1), label, bool(enabled)
         self.stream = stream if stream is not None else sys.stderr
-        self.interval, self.width = interval, width
-        self.start = self._last = time.perf_counter()
+        self.terminal = self.enabled and _is_terminal(self.stream)
+        self.line_interval = float(line_interval)
         self.done = 0
+        self.start = self._last_line = time.perf_counter()
+        self._bar: Any = None
+        self._closed = False
+        if self.terminal:
+            self._bar = tqdm(total=self.total, desc=label, file=self.stream, mininterval=interval,
+                             dynamic_ncols=True, leave=True)
+        elif self.enabled:
+            self._line()
+
+    def _line(self) -> None:
+        elapsed = time.perf_counter() - self.start
+        self.stream.write(tqdm.format_meter(min(self.done, self.total), self.total, elapsed, ncols=80,
+                                            prefix=self.label, ascii=True) + "\n")
+        self.stream.flush()
+        self._last_line = time.perf_counter()
 
     def update(self, done: int) -> None:
-        self.done = done
-        now = time.perf_counter()
-        if self.enabled and (now - self._last >= self.interval or done >= self.total):
-            self._last = now
-            self._draw(now)
-
-    def _draw(self, now: float) -> None:
-        frac = min(self.done / self.total, 1.0)
-        elapsed = now - self.start
-        eta = elapsed / frac - elapsed if frac > 0 else float("nan")
-        bar = "#" * int(frac * self.width)
-        self.stream.write(f"\r{self.label} [{bar:<{self.width}}] {frac:4.0%} {self.done}/{self.total} "
-                          f"{elapsed:.1f}s<{eta:.1f}s")
-        self.stream.flush()
+        """Record that ``done`` units are finished (absolute, not an increment)."""
+        done = int(done)
+        if self._bar is not None:
+            self._bar.update(max(done - self.done, 0))
+        self.done = max(done, self.done)
+        if self.enabled and not self.terminal and time.perf_counter() - self._last_line >= self.line_interval:
+            self._line()
 
     def close(self) -> None:
-        if self.enabled:
-            self._draw(time.perf_counter())
-            self.stream.write("\n")
-            self.stream.flush()
+        """Draw the final state (once)."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._bar is not None:
+            self._bar.close()
+        elif self.enabled:
+            self._line()
 
     def __enter__(self) -> Progress:
         return self

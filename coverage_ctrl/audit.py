@@ -7,11 +7,14 @@ per robot::
     VirtualMassY [mm], CVTX [mm], CVTY [mm], W, Vk
 
 Robots may come in any order. :func:`read_robot_log` never fails on bad content: a
-line that does not parse, a frame that repeats a robot or lacks one, are counted and
-reported. :func:`audit_log` recomputes every complete frame's Voronoi centroids and
+line that does not parse, a frame that repeats a robot or lacks one, a line from a robot
+that is not part of the experiment (an id seen in fewer than a tenth of the frames), are
+counted and reported; a stray robot's lines are set aside, never the frames of the
+known robots. :func:`audit_log` recomputes every complete frame's Voronoi centroids and
 BLF values from the logged virtual centres and checks the input and state
-constraints. :func:`write_robot_log` writes a simulation in the same format (for
-tests and for comparing with real logs).
+constraints; its verdict is INCONCLUSIVE, not PASS, when fewer than
+:data:`MIN_CHECKED` of the log's frames could be checked. :func:`write_robot_log`
+writes a simulation in the same format (for tests and for comparing with real logs).
 """
 
 from __future__ import annotations
@@ -31,11 +34,15 @@ from .region import Region
 from .simulation import SimulationResult
 from .tessellation import tessellate
 
-__all__ = ["OMEGA_UNITS", "AuditReport", "RobotLog", "audit_log", "read_robot_log", "write_robot_log"]
+__all__ = ["MIN_CHECKED", "OMEGA_UNITS", "AuditReport", "RobotLog", "audit_log", "read_robot_log", "write_robot_log"]
 
 COLUMNS = ("agent_id", "t_ms", "x", "y", "theta", "z_x", "z_y", "c_x", "c_y", "w", "vk")
 #: Factors from a log's turn-rate unit to rad/s.
 OMEGA_UNITS = {"rad/s": 1.0, "deg/s": np.pi / 180.0}
+#: Default smallest fraction of a log's frames that must be fully checked for a PASS.
+MIN_CHECKED = 0.9
+#: A robot id is one of the experiment's if it appears in at least this fraction of the non-empty frames.
+KNOWN_ROBOT_SHARE = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,9 +59,12 @@ class RobotLog:
         Frames holding every robot exactly once.
     problems : dict
         Counts: ``malformed_lines``, ``incomplete_frames``, ``duplicate_agent_frames``,
-        ``empty_frames``.
+        ``empty_frames``, ``unknown_robot_lines``.
     agents : tuple of int
-        Robot IDs seen, sorted.
+        The experiment's robot IDs, sorted (``rows`` holds only their lines).
+    unknown_agents : tuple of int
+        IDs seen in too few frames to be one of the experiment's robots; their lines are
+        counted in ``problems["unknown_robot_lines"]`` and left out of ``rows``.
     examples : tuple of str
         A few of the offending lines or frames, for the report.
     """
@@ -65,6 +75,22 @@ class RobotLog:
     problems: dict[str, int]
     agents: tuple[int, ...]
     examples: tuple[str, ...] = field(default=())
+    unknown_agents: tuple[int, ...] = field(default=())
+
+
+def _known_robots(rows: Any, n_agents: int | None) -> tuple[int, ...]:
+    """The experiment's robots: ids in at least :data:`KNOWN_ROBOT_SHARE` of the non-empty frames.
+
+    With ``n_agents``, the ``n_agents`` ids seen in the most frames (ties: smaller id first).
+    """
+    if not len(rows):
+        return ()
+    per_id = rows.groupby("agent_id").frame.nunique()
+    if n_agents is not None:
+        ranked = sorted(per_id.items(), key=lambda kv: (-kv[1], kv[0]))
+        return tuple(sorted(int(k) for k, _ in ranked[:n_agents]))
+    frames = rows.frame.nunique()
+    return tuple(sorted(int(k) for k, c in per_id.items() if c >= KNOWN_ROBOT_SHARE * frames))
 
 
 def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) -> RobotLog:
@@ -74,11 +100,16 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) ->
     ----------
     path : path-like
     n_agents : int, optional
-        Robots per complete frame; default: the number of distinct IDs in the log.
+        Robots per complete frame; default: the robots seen in at least a tenth of the
+        non-empty frames (an id seen less often is a stray: its lines are set aside and
+        counted, the frames it appears in are kept).
     """
     import pandas as pd
 
-    problems = Counter(malformed_lines=0, incomplete_frames=0, duplicate_agent_frames=0, empty_frames=0)
+    if n_agents is not None and (isinstance(n_agents, bool) or not isinstance(n_agents, int) or n_agents < 1):
+        raise ValueError(f"n_agents must be an integer >= 1; got {n_agents!r}")
+    problems = Counter(malformed_lines=0, incomplete_frames=0, duplicate_agent_frames=0, empty_frames=0,
+                       unknown_robot_lines=0)
     examples: list[str] = []
     records: list[tuple] = []
     frame, seen_separator = 0, False
@@ -99,16 +130,27 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) ->
                 vals = [float(p) for p in parts]
                 if not all(np.isfinite(vals)):
                     raise ValueError("non-finite value")
+                if vals[0] != int(vals[0]):
+                    raise ValueError(f"robot id {parts[0]!r} is not an integer")
             except ValueError as exc:
                 problems["malformed_lines"] += 1
                 if len(examples) < 5:
                     examples.append(f"line {lineno}: {exc}: {line[:80]!r}")
                 continue
-            records.append((frame, int(vals[0]), *vals[1:]))
-    rows = pd.DataFrame.from_records(records, columns=("frame", *COLUMNS))
+            records.append((frame, int(vals[0]), *vals[1:], lineno))
+    rows = pd.DataFrame.from_records(records, columns=("frame", *COLUMNS, "lineno"))
     n_frames = frame + 1 if (records or seen_separator) else 0
-    agents = tuple(sorted(rows.agent_id.unique().tolist())) if len(rows) else ()
-    n_agents = len(agents) if n_agents is None else n_agents
+    agents = _known_robots(rows, n_agents)
+    stray = rows[~rows.agent_id.isin(agents)] if len(rows) else rows
+    unknown = tuple(sorted(int(a) for a in stray.agent_id.unique())) if len(stray) else ()
+    if len(stray):
+        problems["unknown_robot_lines"] = len(stray)
+        for r in stray.head(max(0, 5 - len(examples))).itertuples():
+            examples.append(f"line {r.lineno}: robot {r.agent_id} is not one of the experiment's "
+                            f"{len(agents)} robots (seen in too few frames); line set aside")
+        rows = rows[rows.agent_id.isin(agents)]
+    rows = rows.drop(columns="lineno").reset_index(drop=True)
+    n_agents = len(agents)
     complete = []
     counts = rows.groupby("frame").agent_id.agg(["size", "nunique"]) if len(rows) else None
     for f in range(n_frames):
@@ -127,7 +169,7 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) ->
         else:
             complete.append(f)
     return RobotLog(rows=rows, n_frames=n_frames, complete=tuple(complete), problems=dict(problems),
-                    agents=agents, examples=tuple(examples))
+                    agents=agents, examples=tuple(examples), unknown_agents=unknown)
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,6 +189,8 @@ class AuditReport:
     unusable_frames : int
         Complete frames that could not be tessellated (a centre outside, duplicates).
     omega_unit : str
+    min_checked : float
+        Smallest fraction of the log's frames that must be fully checked for a PASS.
     """
 
     summary: Any
@@ -154,6 +198,39 @@ class AuditReport:
     log: RobotLog
     unusable_frames: int
     omega_unit: str
+    min_checked: float = MIN_CHECKED
+
+    @property
+    def frames_checked(self) -> int:
+        """Frames fully checked: complete (every robot once) and tessellable."""
+        return len(self.log.complete) - self.unusable_frames
+
+    @property
+    def checked_fraction(self) -> float:
+        """``frames_checked`` over every frame of the log (0 for an empty log)."""
+        return self.frames_checked / self.log.n_frames if self.log.n_frames else 0.0
+
+    def skipped(self) -> dict[str, int]:
+        """Frames not fully checked, by reason (the counts add up to ``n_frames - frames_checked``)."""
+        p = self.log.problems
+        return {"incomplete": p["incomplete_frames"], "repeated robot": p["duplicate_agent_frames"],
+                "empty": p["empty_frames"], "not tessellable": self.unusable_frames}
+
+    @property
+    def violated(self) -> bool:
+        """Some robot broke the input bound or the state constraint in a checked frame."""
+        s = self.summary
+        return bool(len(s) and not (s.input_ok.all() and s.state_ok.all()))
+
+    @property
+    def verdict(self) -> str:
+        """``FAIL`` on any violation; else ``INCONCLUSIVE`` when under ``min_checked`` of the frames were
+        checked; else ``PASS``."""
+        if self.violated:
+            return "FAIL"
+        if self.frames_checked == 0 or self.checked_fraction < self.min_checked:
+            return "INCONCLUSIVE"
+        return "PASS"
 
     def v_rises(self) -> dict[str, float]:
         """How often and how much the recomputed ``V = sum_k V_k`` rose between audited frames.
@@ -162,7 +239,7 @@ class AuditReport:
         Returns ``transitions``, ``rises`` (count), ``max_rise``, ``total_rise`` and
         ``V_first``, ``V_last`` (length units of the log).
         """
-        V = self.frames.groupby("frame").V_k.sum().to_numpy()
+        V = self.frames.groupby("frame").V_k.sum(min_count=1).dropna().to_numpy()  # untessellable: no V
         d = np.diff(V)
         rises = d[d > 0]
         return {"transitions": float(d.size), "rises": float(rises.size),
@@ -172,14 +249,13 @@ class AuditReport:
 
     @property
     def ok(self) -> bool:
-        """Every robot kept the input bound and the state constraint."""
-        if not len(self.summary):
-            return False
-        return bool(self.summary.input_ok.all() and self.summary.state_ok.all())
+        """The verdict is PASS: enough frames checked, every robot kept both constraints."""
+        return self.verdict == "PASS"
 
 
 def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max: float,
-              density: Density | None = None, progress: bool = False) -> AuditReport:
+              density: Density | None = None, progress: bool = False,
+              min_checked: float = MIN_CHECKED) -> AuditReport:
     """Recompute centroids and ``V_k`` of every complete frame; check the constraints.
 
     Parameters
@@ -193,6 +269,9 @@ def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max
         Turn-rate bound in rad/s.
     density : Density, optional
     progress : bool
+    min_checked : float
+        In [0, 1]: the verdict is INCONCLUSIVE when fewer than this fraction of the log's
+        frames could be checked (default :data:`MIN_CHECKED`).
     """
     import pandas as pd
 
@@ -202,6 +281,8 @@ def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max
         raise ValueError(f"omega_unit must be one of {sorted(OMEGA_UNITS)}; got {omega_unit!r}")
     if not (np.isfinite(w_max) and w_max > 0):
         raise ValueError(f"w_max must be finite and > 0 (rad/s); got {w_max!r}")
+    if not (isinstance(min_checked, int | float) and 0 <= min_checked <= 1):
+        raise ValueError(f"min_checked must be a fraction in [0, 1]; got {min_checked!r}")
     density = Uniform() if density is None else density
     to_rad = OMEGA_UNITS[omega_unit]
     rows = log.rows[log.rows.frame.isin(log.complete)].sort_values(["frame", "agent_id"])
@@ -244,7 +325,7 @@ def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max
     cols = ["agent", "frames", "centroid_err_median", "centroid_err_max", "V_err_median", "V_err_max",
             "u_max", "u_max_rad_s", "w_max_rad_s", "input_ok", "min_slack", "state_ok"]
     return AuditReport(summary=summary[cols], frames=frames, log=log, unusable_frames=unusable,
-                       omega_unit=omega_unit)
+                       omega_unit=omega_unit, min_checked=float(min_checked))
 
 
 def write_robot_log(res: SimulationResult, path: str | os.PathLike[str], *, omega_unit: str = "deg/s",

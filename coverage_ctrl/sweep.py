@@ -27,6 +27,8 @@ import hashlib
 import itertools
 import json
 import os
+import threading
+import time
 import tomllib
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -99,62 +101,124 @@ def build_controller(name: str, gain: float, scenario, dt: float):
 
 @dataclass(frozen=True)
 class SweepSpec:
+    """A validated spec: its name and the expanded runs, in grid order."""
+
     name: str
     runs: list[dict[str, Any]]
     duration: float | None
     eps: float
 
 
-def _as_list(grid: dict, key: str, default: list) -> list:
-    val = grid.get(key, default)
-    return val if isinstance(val, list) else [val]
+#: Top-level keys of a spec: (type, description of the valid values).
+TOP_KEYS = {"name": "a string", "duration": "a number > 0 (s)", "eps": "a number in (0, 1]",
+            "grid": "a table"}
+#: Grid keys: (element kind, default, description of the valid values).
+GRID_KEYS: dict[str, tuple[str, list[Any], str]] = {
+    "controllers": ("name", ["blf-sign"], f"names from {sorted(CONTROLLERS)}"),
+    "scenarios": ("name", ["paper"], f"names from {list(SCENARIOS)}"),
+    "seeds": ("int", [0], "integers >= 0"),
+    "dt": ("number", [0.05], "numbers > 0 (s)"),
+    "gains": ("number", [1.0], "numbers > 0"),
+    "n": ("int", [6], "integers from 1 to 100000"),
+}
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _check_value(path: Any, key: str, v: Any) -> Any:
+    """One grid element, checked against :data:`GRID_KEYS`; returns it converted."""
+    kind, _, valid = GRID_KEYS[key]
+    bad = ValueError(f"{path}: grid.{key} must hold {valid}; got {v!r}")
+    if kind == "name":
+        names = CONTROLLERS if key == "controllers" else SCENARIOS
+        if not isinstance(v, str) or v not in names:
+            what = "controller" if key == "controllers" else "scenario"
+            raise ValueError(f"{path}: grid.{key}: {what} {v!r} is not one of "
+                             f"{sorted(names) if key == 'controllers' else list(names)}")
+        return v
+    if kind == "int":
+        if not isinstance(v, int) or isinstance(v, bool):  # 1.7, true, "3" are not integers
+            raise bad
+        if v < (1 if key == "n" else 0) or (key == "n" and v > 100_000):
+            raise bad
+        return int(v)
+    if not _is_number(v) or not (np.isfinite(v) and v > 0):
+        raise bad
+    return float(v)
+
+
+def validate_spec(raw: dict[str, Any], path: Any = "<spec>") -> dict[str, Any]:
+    """Check a parsed spec against the schema; return ``{key: value}`` with the grid as lists.
+
+    Every mistake is a ``ValueError`` naming the key and the value: unknown keys, wrong
+    types (``seeds = [1.7]``, ``n = true``, ``duration = "long"``), values out of range,
+    empty or repeated lists.
+
+    Examples
+    --------
+    >>> validate_spec({"grid": {"seeds": [0, 1], "n": 4}})["grid"]["n"]
+    [4]
+    >>> validate_spec({"grid": {"seeds": [1.7]}})
+    Traceback (most recent call last):
+    ...
+    ValueError: <spec>: grid.seeds must hold integers >= 0; got 1.7
+    """
+    unknown = sorted(set(raw) - set(TOP_KEYS))
+    if unknown:
+        raise ValueError(f"{path}: unknown top-level key(s) {unknown}; valid: {', '.join(TOP_KEYS)}")
+    name = raw.get("name", Path(str(path)).stem)
+    if not isinstance(name, str) or not name.strip():
+        raise ValueError(f"{path}: name must be a non-empty string; got {name!r}")
+    duration = raw.get("duration")
+    if duration is not None and not (_is_number(duration) and np.isfinite(duration) and duration > 0):
+        raise ValueError(f"{path}: duration must be {TOP_KEYS['duration']}; got {duration!r}")
+    eps = raw.get("eps", 0.01)
+    if not (_is_number(eps) and np.isfinite(eps) and 0 < eps <= 1):
+        raise ValueError(f"{path}: eps must be {TOP_KEYS['eps']} (a fraction of the diameter); got {eps!r}")
+    grid = raw.get("grid")
+    if not isinstance(grid, dict):
+        raise ValueError(f"{path}: needs a [grid] table; got {'nothing' if grid is None else repr(grid)}")
+    unknown = sorted(set(grid) - set(GRID_KEYS))
+    if unknown:
+        raise ValueError(f"{path}: unknown grid keys {unknown}; valid: {', '.join(GRID_KEYS)}")
+    out: dict[str, list[Any]] = {}
+    for key, (_, default, _) in GRID_KEYS.items():
+        vals = grid.get(key, default)
+        vals = vals if isinstance(vals, list) else [vals]
+        if not vals:
+            raise ValueError(f"{path}: grid.{key} is an empty list; give at least one value or leave it out "
+                             f"(default {default})")
+        vals = [_check_value(path, key, v) for v in vals]
+        if len(set(vals)) != len(vals):
+            raise ValueError(f"{path}: grid.{key} repeats a value; got {vals}")
+        out[key] = vals
+    return {"name": name, "duration": None if duration is None else float(duration), "eps": float(eps),
+            "grid": out}
 
 
 def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
-    """Read and validate a TOML sweep spec; expand its grid in a fixed order."""
+    """Read and validate a TOML sweep spec (:func:`validate_spec`); expand its grid in a fixed order."""
     try:
         with open(path, "rb") as fh:
             raw = tomllib.load(fh)
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ValueError(f"cannot read sweep spec {str(path)!r}: {exc}") from exc
-    grid = raw.get("grid")
-    if not isinstance(grid, dict):
-        raise ValueError(f"{path}: needs a [grid] table")
-    unknown = set(grid) - {"controllers", "scenarios", "seeds", "dt", "gains", "n"}
-    if unknown:
-        raise ValueError(f"{path}: unknown grid keys {sorted(unknown)}; valid: controllers, scenarios, seeds, dt, "
-                         "gains, n")
-    controllers = _as_list(grid, "controllers", ["blf-sign"])
-    for c in controllers:
-        if c not in CONTROLLERS:
-            raise ValueError(f"{path}: controller {c!r} is not one of {sorted(CONTROLLERS)}")
-    scen = _as_list(grid, "scenarios", ["paper"])
-    for s in scen:
-        if s not in SCENARIOS:
-            raise ValueError(f"{path}: scenario {s!r} is not one of {list(SCENARIOS)}")
-    seeds = [int(s) for s in _as_list(grid, "seeds", [0])]
-    dts = [float(d) for d in _as_list(grid, "dt", [0.05])]
-    gains = [float(g) for g in _as_list(grid, "gains", [1.0])]
-    ns = [int(n) for n in _as_list(grid, "n", [6])]
-    for label, vals in (("dt", dts), ("gains", gains)):
-        if any(not (np.isfinite(v) and v > 0) for v in vals):
-            raise ValueError(f"{path}: every {label} must be finite and > 0; got {vals}")
-    if any(n < 1 for n in ns):
-        raise ValueError(f"{path}: every n must be >= 1; got {ns}")
-    duration = raw.get("duration")
-    if duration is not None and not (np.isfinite(duration) and duration > 0):
-        raise ValueError(f"{path}: duration must be > 0 (s); got {duration!r}")
-    eps = float(raw.get("eps", 0.01))
+    spec = validate_spec(raw, path)
+    g, duration, eps = spec["grid"], spec["duration"], spec["eps"]
+    ns, seeds = g["n"], g["seeds"]
     runs = []
-    for c, s, seed, dt, g, n in itertools.product(controllers, scen, seeds, dts, gains, ns):
+    for c, s, seed, dt, gain, n in itertools.product(g["controllers"], g["scenarios"], seeds, g["dt"],
+                                                     g["gains"], ns):
         if s in ("paper", "lab", "sim6") and n != ns[0]:
             continue  # these scenarios fix their own N: one run, not one per n
         if s == "paper" and seed != seeds[0]:
             continue  # and the paper scenario has no seed
-        runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": g,
+        runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": gain,
                      "n": n if s in ("swarm", "random") else None,
                      "duration": duration, "eps": eps})
-    return SweepSpec(name=str(raw.get("name", Path(path).stem)), runs=runs, duration=duration, eps=eps)
+    return SweepSpec(name=spec["name"], runs=runs, duration=duration, eps=eps)
 
 
 def run_id(params: dict[str, Any]) -> str:
@@ -191,15 +255,73 @@ def _store(out: Path, rec: dict[str, Any]) -> None:
     write_text(out / "runs" / f"{rec['id']}.json", json.dumps(rec, sort_keys=True, default=float))
 
 
+def _die_with_parent(parent: int, poll: float = 0.2) -> None:
+    """Pool initializer: end this worker as soon as ``parent`` is gone (even after its SIGKILL).
+
+    A daemon thread polls the parent pid every ``poll`` seconds: once the worker has been
+    re-parented (to init or a subreaper), it exits at once, without finishing its run.
+    (``prctl(PR_SET_PDEATHSIG)`` would fire when the *thread* that forked the worker ends,
+    which need not be the sweep's end, so it is not used.)
+    """
+    if os.getppid() != parent:  # the parent died before this ran
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            time.sleep(poll)
+
+    threading.Thread(target=watch, name="coverage-ctrl-parent-watch", daemon=True).start()
+
+
 def _local(todo: list[dict[str, Any]], workers: int) -> Iterator[dict[str, Any]]:
     if workers == 1:
         for p in todo:
             yield run_one(p)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_die_with_parent, initargs=(os.getpid(),))
+    finished = False
+    try:
         futures = [pool.submit(run_one, p) for p in todo]
         for fut in as_completed(futures):
             yield fut.result()
+        finished = True
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:  # interrupted (Ctrl-C, an error, the consumer stopped): do not wait for runs in flight
+            procs = list(getattr(pool, "_processes", {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                proc.terminate()
+            for proc in procs:
+                proc.join(timeout=5)
+
+
+#: Seconds to wait for a Dask scheduler before giving up.
+CONNECT_TIMEOUT = 10.0
+
+
+def _check_reachable(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Fail fast, with a ``ValueError`` naming ``address``, if a ``tcp://host:port`` scheduler is not listening."""
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError as exc:  # a port that is not a number
+        raise ValueError(f"--scheduler must be 'local' or an address like tcp://host:8786; got {address!r}") from exc
+    if parts.scheme not in ("tcp", "tls") or not host or port is None:
+        raise ValueError(f"--scheduler must be 'local' or an address like tcp://host:8786; got {address!r}")
+    if parts.scheme == "tls":
+        return  # needs the security settings Client reads itself; reachability is checked by the connection
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise ValueError(f"--scheduler {address!r}: no Dask scheduler reachable at {host}:{port} ({exc})") from exc
 
 
 def _dask(todo: list[dict[str, Any]], scheduler: str, workers: int) -> Iterator[dict[str, Any]]:
@@ -208,9 +330,16 @@ def _dask(todo: list[dict[str, Any]], scheduler: str, workers: int) -> Iterator[
         from dask.distributed import as_completed as dask_completed
     except ImportError as exc:
         raise ValueError("--scheduler needs dask.distributed: pip install 'coverage-ctrl[dask]'") from exc
+    if scheduler != "local":
+        _check_reachable(scheduler)
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) \
         if scheduler == "local" else None
-    client = Client(cluster if cluster is not None else scheduler)
+    try:
+        client = Client(cluster if cluster is not None else scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise ValueError(f"--scheduler {scheduler!r}: cannot connect to the Dask scheduler: {exc}") from exc
     try:
         futures = client.map(run_one, todo, pure=False)
         for fut in dask_completed(futures):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from coverage_ctrl import BLFController, Region, scenarios, simulate
-from coverage_ctrl.audit import audit_log, read_robot_log, write_robot_log
+from coverage_ctrl.audit import MIN_CHECKED, audit_log, read_robot_log, write_robot_log
 
 REAL_LOG = Path(os.environ.get("COVERAGE_CTRL_SHARED", Path(__file__).resolve().parents[2] / "shared")) \
     / "data" / "robot-log-1.log"
@@ -22,7 +22,7 @@ def test_audit_of_a_simulated_log_recovers_the_simulation(tmp_path, lab_run):
     log = read_robot_log(path)
     assert log.n_frames == len(lab_run.t) and len(log.complete) == log.n_frames
     assert log.problems == {"malformed_lines": 0, "incomplete_frames": 0, "duplicate_agent_frames": 0,
-                            "empty_frames": 0}
+                            "empty_frames": 0, "unknown_robot_lines": 0}
     rep = audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6)
     s = rep.summary
     assert s.agent.tolist() == list(range(20001, 20007)) and (s.frames == len(lab_run.t)).all()
@@ -84,3 +84,70 @@ def test_real_robot_log_centroids_match_within_2mm():
     assert rep.summary.input_ok.all() and rep.summary.state_ok.all()
     # the robots' V does rise between frames, against eq. (14)
     assert rep.v_rises()["rises"] > 0
+
+
+STRAY = "99999, 1642944466862, 1.0, 1.0, 0.0, 100.0, 100.0, 100.0, 100.0, 0.0, 0.0"
+
+
+def _with_stray_line(src: Path, dst: Path, at_frame: int = 3) -> Path:
+    """``src`` with one well-formed line from an unknown robot added to frame ``at_frame``."""
+    lines = src.read_text().splitlines()
+    starts = [i for i, line in enumerate(lines) if line.startswith("Logging")]
+    lines.insert(starts[at_frame] + 1, STRAY)
+    dst.write_text("\n".join(lines) + "\n")
+    return dst
+
+
+def test_an_unknown_robot_id_never_discards_the_known_robots_frames(tmp_path, lab_run):
+    clean = write_robot_log(lab_run, tmp_path / "sim.log", omega_unit="deg/s")
+    log = read_robot_log(_with_stray_line(clean, tmp_path / "stray.log"))
+    assert log.agents == tuple(range(20001, 20007)) and log.unknown_agents == (99999,)
+    assert len(log.complete) == log.n_frames == len(lab_run.t)  # frame 3 too: the stray is set aside
+    assert log.problems["unknown_robot_lines"] == 1 and log.problems["incomplete_frames"] == 0
+    assert any("robot 99999" in e for e in log.examples)
+    rep = audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6)
+    assert rep.verdict == "PASS" and rep.frames_checked == log.n_frames
+    assert 99999 not in set(rep.frames.agent) and rep.summary.centroid_err_max.max() < 1e-5
+
+
+def test_too_few_checked_frames_is_inconclusive_not_pass(tmp_path, lab_run):
+    path = write_robot_log(lab_run, tmp_path / "sim.log", omega_unit="deg/s")
+    lines = path.read_text().splitlines()
+    starts = [i for i, line in enumerate(lines) if line.startswith("Logging")]
+    keep = len(starts) // 4  # drop one robot from the last three quarters of the frames
+    for s in reversed(starts[keep:]):
+        del lines[s + 1]
+    short = tmp_path / "short.log"
+    short.write_text("\n".join(lines) + "\n")
+    log = read_robot_log(short)
+    assert len(log.complete) == keep and log.problems["incomplete_frames"] == len(starts) - keep
+    rep = audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6)
+    assert not rep.violated and rep.frames_checked == keep
+    assert rep.checked_fraction < MIN_CHECKED and rep.verdict == "INCONCLUSIVE" and not rep.ok
+    assert rep.skipped()["incomplete"] == len(starts) - keep
+    assert sum(rep.skipped().values()) + rep.frames_checked == log.n_frames
+    # the stated fraction is the user's to choose; a violation is a FAIL whatever the fraction
+    assert audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6, min_checked=0.2).verdict == "PASS"
+    assert audit_log(log, LAB_REGION, omega_unit="rad/s", w_max=1.6).verdict == "FAIL"
+    with pytest.raises(ValueError, match="min_checked"):
+        audit_log(log, LAB_REGION, w_max=1.6, min_checked=1.5)
+
+
+def test_untessellable_frames_count_as_skipped_and_carry_no_V(tmp_path, lab_run):
+    path = write_robot_log(lab_run, tmp_path / "sim.log", omega_unit="deg/s")
+    log = read_robot_log(path)
+    # a region that leaves every virtual centre outside: nothing can be tessellated
+    rep = audit_log(log, Region.rectangle(5000, 5000, 6000, 6000), omega_unit="deg/s", w_max=1.6)
+    assert rep.unusable_frames == len(log.complete) and rep.frames_checked == 0
+    assert rep.skipped()["not tessellable"] == len(log.complete)
+    assert rep.verdict == "FAIL"  # the centres are outside: the state constraint is broken
+    assert rep.v_rises()["transitions"] == 0  # no recomputed V, not a V of 0
+
+
+@pytest.mark.skipif(not REAL_LOG.is_file(), reason=f"real robot log not present at {REAL_LOG}")
+def test_real_log_with_one_stray_line_still_audits_every_frame(tmp_path):
+    rep0 = audit_log(read_robot_log(REAL_LOG), LAB_REGION, omega_unit="deg/s", w_max=1.6)
+    log = read_robot_log(_with_stray_line(REAL_LOG, tmp_path / "stray.log", at_frame=10))
+    rep = audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6)
+    assert log.unknown_agents == (99999,) and rep.frames_checked == rep0.frames_checked
+    assert rep.verdict == rep0.verdict == "PASS"

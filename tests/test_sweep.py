@@ -43,12 +43,50 @@ def test_grid_expansion_is_ordered_and_ids_are_stable(tmp_path):
 @pytest.mark.parametrize(
     ("text", "needle"),
     [("[grid]\ncontrollers = ['pid']", "controller 'pid'"), ("[grid]\nscenarios = ['moon']", "scenario 'moon'"),
-     ("[grid]\ndt = [0.0]", "dt must be"), ("[grid]\ncolour = 1", "unknown grid keys"), ("name = 'x'", r"\[grid\]"),
-     ("[grid\n", "cannot read")],
+     ("[grid]\ndt = [0.0]", "grid.dt must hold numbers > 0 (s); got 0.0"),
+     ("[grid]\ncolour = 1", "unknown grid keys ['colour']"), ("name = 'x'", "[grid]"),
+     ("[grid\n", "cannot read"),
+     # the cases a new user hit: each names the key and the value
+     ("[grid]\ncontrollers = []", "grid.controllers is an empty list"),
+     ("[grid]\nseeds = []", "grid.seeds is an empty list"),
+     ("duration = 'long'\n[grid]", "duration must be a number > 0 (s); got 'long'"),
+     ("[grid]\nseeds = [1.7]", "grid.seeds must hold integers >= 0; got 1.7"),
+     ("[grid]\nseeds = [-1]", "grid.seeds must hold integers >= 0; got -1"),
+     ("[grid]\nn = true", "grid.n must hold integers from 1 to 100000; got True"),
+     ("[grid]\nn = [0]", "grid.n must hold integers from 1 to 100000; got 0"),
+     ("[grid]\ngains = ['big']", "grid.gains must hold numbers > 0; got 'big'"),
+     ("[grid]\ndt = [0.05, 0.05]", "grid.dt repeats a value"),
+     ("[grid]\ncontrollers = [1]", "controller 1 is not one of"),
+     ("eps = -0.01\n[grid]", "eps must be a number in (0, 1]"), ("eps = true\n[grid]", "eps must be"),
+     ("duration = inf\n[grid]", "duration must be a number > 0 (s); got inf"),
+     ("name = 3\n[grid]", "name must be a non-empty string; got 3"),
+     ("grid = 3", "needs a [grid] table; got 3"),
+     ("colour = 'red'\n[grid]", "unknown top-level key(s) ['colour']")],
 )
 def test_bad_specs_are_explained(tmp_path, text, needle):
-    with pytest.raises(ValueError, match=needle):
+    import re
+
+    with pytest.raises(ValueError, match=re.escape(needle)):
         load_spec(_spec(tmp_path, text))
+
+
+def test_a_spec_that_is_not_utf8_is_explained(tmp_path):
+    p = tmp_path / "spec.toml"
+    p.write_bytes(b"name = '\xff\xfe'\n[grid]\n")
+    with pytest.raises(ValueError, match="cannot read sweep spec"):
+        load_spec(p)
+
+
+def test_scalars_stand_for_one_element_lists(tmp_path):
+    spec = load_spec(_spec(tmp_path, "duration = 2\n[grid]\nscenarios = 'random'\nseeds = 3\nn = 4\ndt = 1"))
+    assert spec.runs == [{"controller": "blf-sign", "scenario": "random", "seed": 3, "dt": 1.0, "gain": 1.0,
+                          "n": 4, "duration": 2.0, "eps": 0.01}]
+    assert isinstance(spec.runs[0]["dt"], float) and isinstance(spec.runs[0]["seed"], int)
+
+
+def test_the_shipped_specs_are_valid():
+    for p in sorted((ROOT / "benchmarks" / "sweeps").glob("*.toml")):
+        assert load_spec(p).runs, p
 
 
 def test_sigkill_then_resume_redoes_nothing_and_matches_an_uninterrupted_sweep(tmp_path):
