@@ -5,22 +5,86 @@ Commands:
 * ``coverage-ctrl reproduce paper [--out DIR]``: the paper's Figures 1-4 from a real run;
 * ``coverage-ctrl audit LOG --region X0,Y0,X1,Y1 --omega-unit deg/s --w-max 1.6 --out DIR``;
 * ``coverage-ctrl verify [--controller package.module:factory] [--profile ci] [--out DIR]``;
-* ``coverage-ctrl sweep SPEC --out DIR [--scheduler ADDRESS|local] [--workers N]``.
+* ``coverage-ctrl sweep SPEC --out DIR [--scheduler ADDRESS|local] [--workers N]``;
+* ``coverage-ctrl report [--verify DIR] [--bench DIR] [--out FILE]``: one self-contained HTML page.
 
-Every command has ``--help``; long runs draw a progress bar on stderr
-(``--no-progress`` turns it off).
+Every command has ``--help``; long runs draw a progress bar on stderr (plain lines when
+stderr is not a terminal; ``--no-progress`` turns it off). Exit codes: 0 PASS / done,
+1 FAIL, 2 a usage mistake (a one-line message on stderr, never a traceback), 3 an audit
+that is INCONCLUSIVE (too few frames could be checked).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main"]
+__all__ = ["EXIT_FAIL", "EXIT_INCONCLUSIVE", "EXIT_OK", "EXIT_USAGE", "UsageError", "main"]
+
+EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_INCONCLUSIVE = 0, 1, 2, 3
+#: Share of the available memory a run's recording may take.
+MEMORY_SHARE = 0.5
+
+
+class UsageError(ValueError):
+    """A mistake in the command line: reported as one line on stderr, exit status 2."""
+
+
+def _available_memory() -> int:
+    """Bytes of memory available to a new allocation (Linux MemAvailable; else physical memory)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 8 << 30
+
+
+def _fmt_bytes(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} PB"  # pragma: no cover
+
+
+def recording_bytes(n_agents: int, n_steps: int, record_every: int) -> int:
+    """Bytes :func:`~coverage_ctrl.simulation.simulate` needs to record a run (an estimate, from above).
+
+    Each recorded sample holds ``t, pose (n, 3), z, centroid (n, 2), u (n,), V_k (n,), H,
+    min_slack, V_dot, V_tol`` as float64, plus about 100 bytes of bookkeeping per sample
+    (the set and list of recorded steps); the figures and tables written afterwards hold
+    about one more copy.
+
+    Examples
+    --------
+    >>> round(recording_bytes(3, 8000, 1) / 1e6, 1)   # the paper run: 8000 steps of 3 agents, in MB
+    4.9
+    """
+    samples = (n_steps // record_every) + 2
+    return int(samples * (2 * 8 * (9 * n_agents + 5) + 100))
+
+
+def _check_out_dir(out: Path, flag: str = "--out") -> None:
+    """``out`` must be a folder or creatable as one: no existing file on its path."""
+    for p in (out, *out.parents):
+        if p.exists():
+            if not p.is_dir():
+                what = "is an existing file" if p == out else f"is inside {str(p)!r}, an existing file"
+                raise UsageError(f"{flag} {str(out)!r} {what}; give a folder")
+            if not os.access(p, os.W_OK | os.X_OK):
+                raise UsageError(f"{flag} {str(out)!r}: {str(p)!r} is not writable")
+            return
 
 
 def _region_arg(text: str):
@@ -66,6 +130,19 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .simulation import simulate
 
     scenario = paper()
+    dt = scenario.dt if args.dt is None else args.dt
+    duration = scenario.duration if args.duration is None else args.duration
+    steps = duration / dt
+    if steps > 1e15:
+        raise UsageError(f"--dt {dt:g} over {duration:g} s is {steps:.3g} steps; choose a larger --dt")
+    n_steps = max(1, int(steps + 0.5))
+    need, have = recording_bytes(scenario.n, n_steps, args.record_every), MEMORY_SHARE * _available_memory()
+    if need > have:
+        k = int(-(-need * args.record_every // have)) + 1
+        raise UsageError(f"--dt {dt:g} over {duration:g} s is {n_steps:.3g} steps; recording every "
+                         f"{args.record_every} needs about {_fmt_bytes(need)}, more than the {_fmt_bytes(have)} "
+                         f"this run may use (half the available memory): use --record-every {k} or more, or a "
+                         "larger --dt")
     res = simulate(scenario, BLFController(), dt=args.dt, duration=args.duration,
                    record_every=args.record_every, progress=args.progress)
     files = write_paper_figures(res, args.out)
@@ -84,13 +161,12 @@ def _cmd_audit(args: argparse.Namespace) -> int:
     from .audit import audit_log, read_robot_log
     from .reporting import audit_blf_figure, audit_centroid_error_figure
 
-    log = read_robot_log(args.log)
+    log = read_robot_log(args.log, n_agents=args.robots)
     if not log.complete:
-        print(f"no complete frame in {args.log}: {log.n_frames} frames, problems {log.problems}",
-              file=sys.stderr)
-        return 2
+        raise UsageError(f"no complete frame in {str(args.log)!r} (is it a robot log?): {log.n_frames} frames, "
+                         f"problems {log.problems}")
     report = audit_log(log, args.region, omega_unit=args.omega_unit, w_max=args.w_max,
-                       progress=args.progress)
+                       progress=args.progress, min_checked=args.min_checked)
     out = Path(args.out)
     write_csv(out / "summary.csv", report.summary)
     write_csv(out / "frames.csv", report.frames)
@@ -101,25 +177,30 @@ def _cmd_audit(args: argparse.Namespace) -> int:
         write_figure(out / f"{stem}.png", fig)
         plt.close(fig)
     p = log.problems
-    print(f"{args.log}: {log.n_frames} frames, {len(log.complete)} complete and audited "
-          f"({report.unusable_frames} of them not tessellable); "
-          f"skipped: {p['incomplete_frames']} incomplete, "
-          f"{p['duplicate_agent_frames']} with a repeated robot, {p['empty_frames']} empty; "
-          f"{p['malformed_lines']} malformed lines")
+    skipped = report.skipped()
+    stray = f" {list(log.unknown_agents)}" if log.unknown_agents else ""
+    print(f"{args.log}: {log.n_frames} frames of robots {list(log.agents)}; {report.frames_checked} checked "
+          f"({report.checked_fraction:.1%}; a PASS needs {report.min_checked:.0%}); skipped: "
+          + ", ".join(f"{v} {k}" for k, v in skipped.items())
+          + f"; {p['malformed_lines']} malformed lines and {p['unknown_robot_lines']} lines of unknown "
+          f"robots{stray} set aside")
     for ex in log.examples:
         print(f"  e.g. {ex}")
     print(f"W read as {args.omega_unit}; w_max = {args.w_max:g} rad/s")
     with np.printoptions(precision=4):
         print(report.summary.to_string(index=False))
     r = report.v_rises()
-    print(f"V: {r['V_first']:.6g} -> {r['V_last']:.6g}; it rose in {int(r['rises'])} of "
-          f"{int(r['transitions'])} frame transitions (largest rise {r['max_rise']:.4g}, total "
-          f"{r['total_rise']:.4g}): eq. (14) claims it never rises")
-    verdict = "PASS" if report.ok else "FAIL"
-    print(f"{verdict}: input bound {'kept' if report.summary.input_ok.all() else 'VIOLATED'}, "
-          f"state constraint {'kept' if report.summary.state_ok.all() else 'VIOLATED'}")
+    if r["transitions"]:
+        print(f"V: {r['V_first']:.6g} -> {r['V_last']:.6g}; it rose in {int(r['rises'])} of "
+              f"{int(r['transitions'])} frame transitions (largest rise {r['max_rise']:.4g}, total "
+              f"{r['total_rise']:.4g}): eq. (14) claims it never rises")
+    verdict = report.verdict
+    why = {"PASS": "", "FAIL": "",
+           "INCONCLUSIVE": f" (only {report.frames_checked} of {log.n_frames} frames could be checked)"}[verdict]
+    print(f"{verdict}{why}: input bound {'kept' if report.summary.input_ok.all() else 'VIOLATED'}, "
+          f"state constraint {'kept' if report.summary.state_ok.all() else 'VIOLATED'} in the checked frames")
     print(f"wrote {out}/summary.csv, frames.csv, V.png, centroid_error.png")
-    return 0 if report.ok else 1
+    return {"PASS": EXIT_OK, "FAIL": EXIT_FAIL, "INCONCLUSIVE": EXIT_INCONCLUSIVE}[verdict]
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
@@ -131,7 +212,7 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     try:
         report = verify(out=args.out, profile=args.profile, controller=args.controller,
                         mutants=args.mutants, scenarios=args.scenarios, baselines=args.baselines,
-                        quick=args.quick)
+                        quick=args.quick, progress=args.progress)
     except ValueError as exc:
         print(f"coverage-ctrl verify: {exc}", file=sys.stderr)
         return 2
@@ -152,28 +233,76 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     for m in report.uncaught:
         print(f"UNCAUGHT MUTANT: {m.mutant}: {m.detail}")
     print(f"{'PASS' if report.ok else 'FAIL'}; wrote {args.out}/")
+    _report_step(Path(args.out), verdict="PASS" if report.ok else "FAIL", command="verify", profile=args.profile,
+                 controller=args.controller or "reference, baselines and mutants", quick=args.quick)
     return 0 if report.ok else 1
+
+
+def _report_step(verify_dir: Path, *, verdict: str | None = None, **provenance: object) -> None:
+    """After ``verify``: record the run's provenance and write ``report.html`` beside the verify folder."""
+    from .report import write_provenance, write_report
+    from .verification.profiles import PROFILES
+
+    prof = PROFILES.get(str(provenance.get("profile")), {})
+    seed = "derandomised (fixed per property)" if prof.get("derandomize") else "random (Hypothesis' own)"
+    write_provenance(verify_dir, **({"verdict": verdict} if verdict else {}), hypothesis_seed=seed,
+                     max_examples=prof.get("max_examples"), **provenance)
+    out, missing = write_report(verify_dir.parent / "report.html", verify=verify_dir,
+                                bench=verify_dir.parent / "bench")
+    print(f"wrote {out}" + (f" ({len(missing)} expected files missing, listed in it)" if missing else ""))
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import run_sweep
 
-    if not args.spec.is_file():
-        print(f"coverage-ctrl sweep: SPEC {str(args.spec)!r} is not a file", file=sys.stderr)
-        return 2
-    if args.workers is not None and args.workers < 1:
-        print(f"coverage-ctrl sweep: --workers must be >= 1; got {args.workers}", file=sys.stderr)
-        return 2
     try:
         table = run_sweep(args.spec, args.out, scheduler=args.scheduler, workers=args.workers,
                           progress=args.progress)
     except ValueError as exc:
         print(f"coverage-ctrl sweep: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        raise UsageError(str(exc)) from exc
     failed = table[table.status != "completed"] if len(table) else table
     print(f"{len(table)} runs in {args.out}/table.csv ({len(failed)} did not complete: "
           f"{', '.join(sorted(set(failed.status))) or 'none'})")
     return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .report import write_report
+
+    if args.out.is_dir():
+        raise UsageError(f"--out {str(args.out)!r} is a folder; give the HTML file to write")
+    _check_out_dir(args.out.parent, "--out")
+    if not args.verify.is_dir() and not args.bench.is_dir():
+        raise UsageError(f"nothing to report: neither --verify {str(args.verify)!r} nor --bench {str(args.bench)!r} "
+                         "is a folder (run coverage-ctrl verify or nox -s bench first)")
+    out, missing = write_report(args.out, verify=args.verify, bench=args.bench)
+    for m in missing:
+        print(f"missing: {m}", file=sys.stderr)
+    print(f"wrote {out}")
+    return 0
+
+
+def _fraction(text: str) -> float:
+    try:
+        val = float(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1], got {text!r}") from exc
+    if not 0 <= val <= 1:
+        raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1], got {text!r}")
+    return val
+
+
+def _count(text: str) -> int:
+    try:
+        val = int(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from exc
+    if val < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return val
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -192,7 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--dt", type=_positive, default=None,
                     help="sampling period in s (default: the scenario's, 0.05)")
     rp.add_argument("--duration", type=_positive, default=None, help="horizon in s (default: 400)")
-    rp.add_argument("--record-every", type=int, default=1, help="record every K steps (default: 1)")
+    rp.add_argument("--record-every", type=_count, default=1, help="record every K steps (default: 1)")
     rp.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     rp.set_defaults(func=_cmd_reproduce)
 
@@ -207,6 +336,12 @@ def build_parser() -> argparse.ArgumentParser:
     au.add_argument("--w-max", type=_positive, required=True, help="turn-rate bound in rad/s")
     au.add_argument("--out", type=Path, default=Path("reports/audit"),
                     help="output folder (default: %(default)s)")
+    au.add_argument("--min-checked", type=_fraction, default=None, metavar="FRACTION",
+                    help="verdict INCONCLUSIVE (exit 3) when fewer than this fraction of the frames could be "
+                         "checked (default: 0.9)")
+    au.add_argument("--robots", type=_count, default=None, metavar="N",
+                    help="robots in the experiment (default: the ids seen in at least a tenth of the frames; "
+                         "others are strays, set aside)")
     au.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     au.set_defaults(func=_cmd_audit)
 
@@ -225,6 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
     ve.add_argument("--no-scenarios", dest="scenarios", action="store_false", help="skip the scenario suite")
     ve.add_argument("--no-baselines", dest="baselines", action="store_false", help="skip the baselines")
     ve.add_argument("--quick", action="store_true", help="scenario suite on a quarter of each horizon")
+    ve.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     ve.set_defaults(func=_cmd_verify)
 
     sw = sub.add_parser("sweep", help="run a parameter sweep from a TOML spec (resumes after a crash)",
@@ -236,22 +372,65 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="run on Dask: a scheduler address (tcp://host:8786) or 'local' for a LocalCluster "
                          "(needs coverage-ctrl[dask]); default: local processes")
-    sw.add_argument("--workers", type=int, default=None, help="processes / LocalCluster workers (default: cores)")
+    sw.add_argument("--workers", type=_count, default=None,
+                    help="processes / LocalCluster workers (default: cores)")
     sw.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
+
+    re_ = sub.add_parser("report", help="one self-contained HTML report of the verify and bench folders",
+                         description="Read whatever exists in the verify and bench folders (CSV tables, claims.md, "
+                                     "figures) and write one HTML file with everything embedded; expected files "
+                                     "that are missing are named in it.")
+    re_.add_argument("--verify", type=Path, default=Path("reports/verify"), help="verify folder (default: %(default)s)")
+    re_.add_argument("--bench", type=Path, default=Path("reports/bench"), help="bench folder (default: %(default)s)")
+    re_.add_argument("--out", type=Path, default=Path("reports/report.html"), help="HTML file (default: %(default)s)")
+    re_.set_defaults(func=_cmd_report)
     return ap
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``coverage-ctrl``; returns the exit status."""
-    args = build_parser().parse_args(argv)
+def _check_args(args: argparse.Namespace) -> None:
+    """The checks argparse cannot make; raise :class:`UsageError` before any work starts."""
     if args.command == "audit" and not args.log.is_file():
-        print(f"coverage-ctrl audit: LOG {str(args.log)!r} is not a file", file=sys.stderr)
-        return 2
-    if getattr(args, "record_every", 1) < 1:
-        print(f"coverage-ctrl: --record-every must be >= 1; got {args.record_every}", file=sys.stderr)
-        return 2
-    return int(args.func(args))
+        raise UsageError(f"LOG {str(args.log)!r} is not a file")
+    if args.command == "sweep" and not args.spec.is_file():
+        raise UsageError(f"SPEC {str(args.spec)!r} is not a file")
+    if args.command in ("reproduce", "audit", "verify", "sweep"):
+        _check_out_dir(Path(args.out))
+    if args.command == "audit" and args.min_checked is None:
+        from .audit import MIN_CHECKED
+
+        args.min_checked = MIN_CHECKED
+    if args.command == "verify" and args.controller is not None:
+        from .verification.runner import load_controller  # fails fast, before the run, on a bad --controller
+
+        try:
+            load_controller(args.controller)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from exc
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``coverage-ctrl``; returns the exit status.
+
+    A usage mistake (a bad argument, an unreadable input, an output path that cannot be
+    written) is one line on stderr and exit status 2, never a traceback.
+    """
+    args = build_parser().parse_args(argv)
+    try:
+        _check_args(args)
+        return int(args.func(args))
+    except UsageError as exc:
+        print(f"coverage-ctrl {args.command}: {exc}", file=sys.stderr)
+    except MemoryError:
+        print(f"coverage-ctrl {args.command}: out of memory; use a shorter run, a larger --dt or --record-every",
+              file=sys.stderr)
+    except OSError as exc:  # a file that cannot be read or written: the user's to fix
+        print(f"coverage-ctrl {args.command}: {exc.strerror or exc}"
+              + (f": {exc.filename!r}" if getattr(exc, "filename", None) else ""), file=sys.stderr)
+    except KeyboardInterrupt:
+        print(f"coverage-ctrl {args.command}: interrupted", file=sys.stderr)
+        return 130
+    return EXIT_USAGE
 
 
 if __name__ == "__main__":  # pragma: no cover

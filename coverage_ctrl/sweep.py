@@ -330,8 +330,6 @@ def _dask(todo: list[dict[str, Any]], scheduler: str, workers: int) -> Iterator[
         from dask.distributed import as_completed as dask_completed
     except ImportError as exc:
         raise ValueError("--scheduler needs dask.distributed: pip install 'coverage-ctrl[dask]'") from exc
-    if scheduler != "local":
-        _check_reachable(scheduler)
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) \
         if scheduler == "local" else None
     try:
@@ -370,6 +368,8 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     import pandas as pd
 
     spec = load_spec(spec_path)
+    if scheduler is not None and scheduler != "local":
+        _check_reachable(scheduler)  # before any work or output: an unreachable cluster is a usage mistake
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     for stale in (out / "runs").glob(".*.tmp"):  # left by a run killed mid-write: never renamed

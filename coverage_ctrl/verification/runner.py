@@ -120,10 +120,19 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
     if stats["first"] is not None:
         case, out = stats["first"]
         if minimise:
+            failing: dict[int, Any] = {}  # the outcome of each failing case, kept from inside find:
+
+            def fails(c: Any) -> bool:  # re-checking outside Hypothesis would call assume() out of context
+                o = prop.check(subject, c)
+                if not o.ok:
+                    failing.clear()
+                    failing[id(c)] = (c, o)
+                return not o.ok
+
             try:
-                case = find(prop.strategy, lambda c: not prop.check(subject, c).ok,
-                            settings=settings(base, max_examples=max(n, 50), database=None))
-                out = prop.check(subject, case)
+                found = find(prop.strategy, fails, settings=settings(base, max_examples=max(n, 50), database=None))
+                if id(found) in failing and failing[id(found)][0] is found:
+                    case, out = failing[id(found)]
             except (NoSuchExample, Unsatisfiable):
                 pass  # keep the first failure found
         counterexample = f"{out.detail} | example: {describe(case)}"
@@ -225,15 +234,26 @@ def load_controller(spec: str) -> Callable[[], Any]:
     if ":" not in spec:
         raise ValueError(f"--controller must look like package.module:factory; got {spec!r}")
     mod_name, attr = spec.split(":", 1)
+    if not mod_name or not attr:
+        raise ValueError(f"--controller must look like package.module:factory; got {spec!r}")
+    cwd = str(Path.cwd())
+    if cwd not in sys.path and "" not in sys.path:  # a console script does not see the current directory
+        sys.path.append(cwd)
     try:
         mod = importlib.import_module(mod_name)
-    except ImportError as exc:
-        raise ValueError(f"cannot import {mod_name!r} (from --controller {spec!r}): {exc}") from exc
+    except Exception as exc:  # ImportError, or the module itself failed (SyntaxError, ...)
+        raise ValueError(f"cannot import {mod_name!r} (from --controller {spec!r}; looked in the current "
+                         f"directory and sys.path): {type(exc).__name__}: {exc}") from exc
     try:
         factory = getattr(mod, attr)
     except AttributeError as exc:
         raise ValueError(f"{mod_name!r} has no attribute {attr!r} (from --controller {spec!r})") from exc
-    probe = factory()
+    if not callable(factory):
+        raise ValueError(f"{spec} must name a function returning a controller; got {type(factory).__name__}")
+    try:
+        probe = factory()
+    except Exception as exc:
+        raise ValueError(f"{spec}() raised {type(exc).__name__}: {exc}") from exc
     if not callable(getattr(probe, "inputs", None)):
         raise ValueError(
             f"{spec} must return a controller with an inputs(obs) method; got {type(probe).__name__}")
@@ -268,7 +288,7 @@ class VerifyReport:
 
 def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controller: str | None = None,
            mutants: bool = True, scenarios: bool = True, baselines: bool = True, quick: bool = False,
-           log: Callable[[str], None] = lambda m: print(m, file=sys.stderr)) -> VerifyReport:
+           progress: bool = True, log: Callable[[str], None] = lambda m: print(m, file=sys.stderr)) -> VerifyReport:
     """The gate: properties, mutants and scenario suite; writes ``out``; see :class:`VerifyReport`."""
     import pandas as pd
 
@@ -284,7 +304,7 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controlle
     gating = {s.name for s in subjects if s.reference}
     checked = subjects + (list(MUTANTS.values()) if mutants else [])
     plan = sum(1 for s in checked for p in PROPERTIES.values() if p.applies(s))
-    bar = Progress(plan, label="verify", enabled=True)
+    bar = Progress(plan, label="verify", enabled=progress)
     done = 0
 
     def tick(msg: str) -> None:
