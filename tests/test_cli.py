@@ -82,3 +82,150 @@ def test_missing_log_file(capsys, tmp_path):
 def test_console_script_is_installed():
     out = subprocess.run([sys.executable, "-m", "coverage_ctrl", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "reproduce" in out.stdout
+
+
+# --- usage mistakes: one line on stderr, exit 2, no traceback (issue 14) ---------------------------------------
+
+def _one_line_error(capsys, needle: str) -> str:
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err
+    assert len(err.splitlines()) == 1, err
+    assert needle in err, err
+    return err
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["reproduce", "paper", "--out", "FILE"], "is an existing file; give a folder"),
+        (["reproduce", "paper", "--out", "FILE/sub"], "inside"),
+        (["reproduce", "paper", "--dt", "1e-7"], "needs about"),
+        (["audit", "FILE", "--region", "0,0,1,1", "--w-max", "1", "--out", "FILE"], "is an existing file"),
+        (["audit", "FILE", "--region", "0,0,1,1", "--w-max", "1", "--out", "DIR"], "no complete frame"),
+        (["audit", "DIR", "--region", "0,0,1,1", "--w-max", "1"], "is not a file"),
+        (["verify", "--out", "FILE"], "is an existing file"),
+        (["verify", "--controller", "no_such_module_14:make", "--out", "DIR"], "cannot import 'no_such_module_14'"),
+        (["verify", "--controller", "coverage_ctrl:nothing", "--out", "DIR"], "has no attribute 'nothing'"),
+        (["verify", "--controller", "os:getcwd", "--out", "DIR"], "must return a controller"),
+        (["verify", "--controller", "os.path:join", "--out", "DIR"], "raised TypeError"),
+        (["verify", "--controller", "coverage_ctrl", "--out", "DIR"], "package.module:factory"),
+        (["sweep", "SPEC:[grid]\ncontrollers = []", "--out", "DIR"], "grid.controllers is an empty list"),
+        (["sweep", "SPEC:duration = 'long'\n[grid]", "--out", "DIR"], "duration must be a number > 0 (s); got 'long'"),
+        (["sweep", "SPEC:[grid]\nseeds = [1.7]", "--out", "DIR"], "grid.seeds must hold integers >= 0; got 1.7"),
+        (["sweep", "SPEC:[grid]", "--out", "FILE"], "is an existing file"),
+        (["sweep", "SPEC:[grid]", "--out", "DIR", "--scheduler", "tcp://127.0.0.1:1"], "no Dask scheduler reachable"),
+        (["sweep", "SPEC:[grid]", "--out", "DIR", "--scheduler", "nowhere"], "address like tcp://host:8786"),
+        (["sweep", "DIR", "--out", "DIR"], "is not a file"),
+        (["report", "--out", "DIR"], "is a folder"),
+        (["report", "--verify", "DIR/none", "--bench", "DIR/none2", "--out", "DIR/r.html"], "nothing to report"),
+    ],
+)
+def test_usage_mistakes_are_one_line_and_exit_2(argv, needle, tmp_path, capsys):
+    afile = tmp_path / "a.txt"
+    afile.write_text("not a robot log\n")
+    spec = tmp_path / "spec.toml"
+    args = []
+    for a in argv:
+        if a.startswith("SPEC:"):
+            spec.write_text(a[5:])
+            a = str(spec)
+        args.append(a.replace("FILE", str(afile)).replace("DIR", str(tmp_path)))
+    assert main(args) == 2
+    _one_line_error(capsys, needle)
+    assert not (tmp_path / "runs").exists()  # a refused sweep starts nothing
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [(["reproduce", "paper", "--record-every", "0"], "whole number >= 1"),
+     (["sweep", "S", "--out", "o", "--workers", "0"], "whole number >= 1"),
+     (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--min-checked", "1.5"], "fraction in [0, 1]"),
+     (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--robots", "x"], "whole number")],
+)
+def test_argument_type_mistakes_exit_2(argv, needle, capsys):
+    with pytest.raises(SystemExit) as ex:
+        main(argv)
+    assert ex.value.code == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_memory_refusal_is_immediate_and_names_the_estimate(tmp_path):
+    """`reproduce paper --dt 1e-7` used to die of MemoryError after 2.4 GB; now a one-line refusal."""
+    out = subprocess.run([sys.executable, "-m", "coverage_ctrl", "reproduce", "paper", "--dt", "1e-7",
+                          "--out", str(tmp_path / "p")], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    line = out.stderr.strip()
+    assert len(line.splitlines()) == 1 and "4e+09 steps" in line and "TB" in line and "--record-every" in line
+    assert not (tmp_path / "p").exists()
+
+
+def test_recording_estimate_bounds_the_real_recording():
+    from coverage_ctrl.cli import recording_bytes
+
+    res = simulate(scenarios.paper(), BLFController(), duration=10.0, record_every=3)
+    arrays = sum(getattr(res, k).nbytes for k in ("t", "pose", "z", "centroid", "u", "V_k", "H", "min_slack",
+                                                  "V_dot", "V_tol"))
+    est = recording_bytes(res.n, 200, 3)
+    assert arrays <= est <= 4 * arrays + 100 * len(res.t)
+
+
+def test_every_long_command_has_no_progress():
+    from coverage_ctrl.cli import build_parser
+
+    ap = build_parser()
+    for argv in (["reproduce", "paper"], ["audit", "L", "--region", "0,0,1,1", "--w-max", "1"], ["verify"],
+                 ["sweep", "S", "--out", "o"]):
+        assert ap.parse_args(argv).progress is True
+        assert ap.parse_args([*argv, "--no-progress"]).progress is False
+
+
+def _log_with_dropped_robot(tmp_path, keep_fraction: float):
+    res = simulate(scenarios.lab(2), BLFController(switching="sigmoid", eps=2.0), duration=4.0)
+    lines = write_robot_log(res, tmp_path / "run.log", omega_unit="deg/s").read_text().splitlines()
+    starts = [i for i, line in enumerate(lines) if line.startswith("Logging")]
+    for s in reversed(starts[int(len(starts) * keep_fraction):]):
+        del lines[s + 1]
+    path = tmp_path / "dropped.log"
+    path.write_text("\n".join(lines) + "\n")
+    return path, len(starts)
+
+
+def test_audit_with_too_few_complete_frames_is_inconclusive_exit_3(tmp_path, capsys):
+    log, n = _log_with_dropped_robot(tmp_path, 0.3)
+    argv = ["audit", str(log), "--region", "20,20,4000,2800", "--omega-unit", "deg/s", "--w-max", "1.6",
+            "--out", str(tmp_path / "a"), "--no-progress"]
+    assert main(argv) == 3
+    out = capsys.readouterr().out
+    assert "\nINCONCLUSIVE (only" in out and "\nPASS" not in out
+    assert f"{n} frames" in out and f"{n - int(n * 0.3)} incomplete" in out
+    assert main([*argv, "--min-checked", "0.25"]) == 0
+    assert "\nPASS:" in capsys.readouterr().out
+
+
+def test_audit_with_a_stray_robot_line_audits_every_frame(tmp_path, capsys):
+    res = simulate(scenarios.lab(2), BLFController(switching="sigmoid", eps=2.0), duration=2.0)
+    log = write_robot_log(res, tmp_path / "run.log", omega_unit="deg/s")
+    with open(log, "a") as fh:
+        fh.write("99999, 1642944466862, 1.0, 1.0, 0.0, 100.0, 100.0, 100.0, 100.0, 0.0, 0.0\n")
+    rc = main(["audit", str(log), "--region", "20,20,4000,2800", "--omega-unit", "deg/s", "--w-max", "1.6",
+               "--out", str(tmp_path / "a"), "--no-progress"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "PASS" in out
+    assert f"{len(res.t)} checked (100.0%" in out and "1 lines of unknown robots [99999]" in out
+
+
+def test_verify_controller_is_found_in_the_current_directory(tmp_path):
+    """A console script's sys.path holds its own folder, not the cwd: load_controller adds the cwd."""
+    (tmp_path / "my_ctl_14.py").write_text(
+        "from coverage_ctrl import BLFController\n\ndef make():\n    return BLFController()\n")
+    elsewhere = tmp_path / "bin"
+    elsewhere.mkdir()
+    probe = elsewhere / "probe.py"
+    probe.write_text(
+        "import importlib.util, sys\n"
+        "print('plain import finds it:', importlib.util.find_spec('my_ctl_14') is not None)\n"
+        "from coverage_ctrl.verification.runner import load_controller\n"
+        "print(type(load_controller('my_ctl_14:make')()).__name__)\n")
+    out = subprocess.run([sys.executable, str(probe)], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == ["plain import finds it: False", "BLFController"]
