@@ -143,3 +143,54 @@ def test_sweep_cli_errors(tmp_path, capsys):
     bad = _spec(tmp_path, "[grid]\ncontrollers = ['pid']")
     assert main(["sweep", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "controller 'pid'" in capsys.readouterr().err
+
+
+def _children(pid: int) -> set[int]:
+    """Pids whose parent is ``pid`` (Linux /proc)."""
+    out = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.add(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"  # a zombie has exited; only its parent's reaping is left
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs Linux /proc to find the workers")
+def test_sigkill_of_a_sweep_leaves_no_worker_alive(tmp_path):
+    spec = _spec(tmp_path, SLOW_SPEC.replace("30.0", "60.0"))
+    cmd = [sys.executable, "-m", "coverage_ctrl", "sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "2",
+           "--no-progress"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers: set[int] = set()
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and len(workers) < 2:
+            workers = _children(proc.pid)  # the pool's worker processes (no other children)
+            time.sleep(0.1)
+        assert len(workers) >= 2, "the sweep should have started its pool"
+        time.sleep(1.0)  # the workers are inside their runs now
+        assert all(_alive(w) for w in workers)
+        os.kill(proc.pid, signal.SIGKILL)  # the parent only, as kill -9 PID does
+        proc.wait()
+        deadline = time.time() + 10
+        while time.time() < deadline and any(_alive(w) for w in workers):
+            time.sleep(0.1)
+        survivors = [w for w in workers if _alive(w)]
+        assert not survivors, f"workers {survivors} outlived their parent"
+    finally:
+        for w in workers:  # never leave our own processes behind, even when the test fails
+            if _alive(w):
+                os.kill(w, signal.SIGKILL)
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
