@@ -102,6 +102,11 @@ def _read_csv(path: Path) -> tuple[Any, str | None]:
         return None, f"{type(exc).__name__}: {exc}"
 
 
+def _text(col: Any) -> Any:
+    """A column as strings, empty where the CSV cell was empty (pandas reads an all-empty column as floats)."""
+    return col.astype(object).where(col.notna(), "").astype(str)
+
+
 def _truthy(v: Any) -> bool:
     return str(v).strip().lower() in ("true", "1", "yes")
 
@@ -138,7 +143,7 @@ def derive_verdict(inputs: ReportInputs) -> tuple[str, list[str]]:
     if (inputs.verify / "scenarios.csv").is_file():
         sc, _ = _read_csv(inputs.verify / "scenarios.csv")
         if sc is not None and {"controller", "violations"} <= set(sc.columns):
-            viol = sc[sc["controller"].astype(str).isin(gating_names) & (sc["violations"].fillna("") != "")]
+            viol = sc[sc["controller"].astype(str).isin(gating_names) & (_text(sc["violations"]) != "")]
             for r in viol.itertuples():
                 reasons.append(f"{r.controller} on {getattr(r, 'scenario', '?')}: {r.violations}")
     return ("FAIL" if reasons else "PASS"), reasons or ["derived from the CSVs: no violation by a gating "
@@ -238,7 +243,7 @@ def markdown_to_html(text: str) -> str:
 
 def _cell(v: Any) -> str:
     if isinstance(v, float):
-        return f'<td class="num">{v:.6g}</td>'
+        return f'<td class="num">{v:.6g}</td>' if v == v else "<td></td>"  # an empty CSV cell, not "nan"
     if isinstance(v, int | bool) or type(v).__module__ == "numpy":
         return f'<td class="num">{html.escape(str(v))}</td>'
     return f"<td>{html.escape('' if v is None or v != v else str(v))}</td>"
@@ -264,7 +269,7 @@ def _bad_rows(section: str, df: Any) -> Any:
     if section == "mutants" and "caught" in cols:
         return ~df["caught"].map(_truthy)
     if section == "scenarios" and "violations" in cols:
-        return df["violations"].fillna("").astype(str) != ""
+        return _text(df["violations"]) != ""
     if section == "quality" and "status" in cols:
         return df["status"].astype(str) != "completed"
     return None
