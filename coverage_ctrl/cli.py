@@ -233,13 +233,22 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     for m in report.uncaught:
         print(f"UNCAUGHT MUTANT: {m.mutant}: {m.detail}")
     print(f"{'PASS' if report.ok else 'FAIL'}; wrote {args.out}/")
-    _report_step(Path(args.out), verdict="PASS" if report.ok else "FAIL", command="verify", profile=args.profile,
-                 controller=args.controller or "reference, baselines and mutants", quick=args.quick)
+    try:  # the report is a view of the verdict: failing to write it must not change the verdict
+        _report_step(Path(args.out), verdict="PASS" if report.ok else "FAIL", command="verify",
+                     profile=args.profile, controller=args.controller or "reference, baselines and mutants",
+                     quick=args.quick)
+    except (OSError, ValueError) as exc:
+        print(f"coverage-ctrl verify: could not write the HTML report: {exc}", file=sys.stderr)
     return 0 if report.ok else 1
 
 
 def _report_step(verify_dir: Path, *, verdict: str | None = None, **provenance: object) -> None:
-    """After ``verify``: record the run's provenance and write ``report.html`` beside the verify folder."""
+    """After ``verify``: record the run's provenance and write ``report.html`` in the verify folder.
+
+    The bench tables are taken from the sibling ``bench`` folder when there is one (the
+    default layout, ``reports/verify`` and ``reports/bench``); nothing is written outside
+    ``verify_dir``.
+    """
     from .report import write_provenance, write_report
     from .verification.profiles import PROFILES
 
@@ -247,7 +256,7 @@ def _report_step(verify_dir: Path, *, verdict: str | None = None, **provenance: 
     seed = "derandomised (fixed per property)" if prof.get("derandomize") else "random (Hypothesis' own)"
     write_provenance(verify_dir, **({"verdict": verdict} if verdict else {}), hypothesis_seed=seed,
                      max_examples=prof.get("max_examples"), **provenance)
-    out, missing = write_report(verify_dir.parent / "report.html", verify=verify_dir,
+    out, missing = write_report(verify_dir / "report.html", verify=verify_dir,
                                 bench=verify_dir.parent / "bench")
     print(f"wrote {out}" + (f" ({len(missing)} expected files missing, listed in it)" if missing else ""))
 

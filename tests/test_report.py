@@ -155,7 +155,8 @@ def test_report_command_and_the_verify_step(folders, tmp_path, capsys):
     _report_step(v, verdict="PASS", command="verify", profile="ci")
     prov = json.loads((v / "provenance.json").read_text())
     assert prov["verdict"] == "PASS" and prov["profile"] == "ci" and prov["hypothesis_seed"].startswith("derandomised")
-    page = (v.parent / "report.html").read_text()  # beside the verify and bench folders
+    page = (v / "report.html").read_text()  # inside the verify folder; the sibling bench folder is read
+    assert "speed.csv" in _parse(page).tables
     assert 'data-verdict="PASS"' in page and "hypothesis_seed" in page and prov["time_utc"] in page
 
 
