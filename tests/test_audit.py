@@ -146,8 +146,9 @@ def test_untessellable_frames_count_as_skipped_and_carry_no_V(tmp_path, lab_run)
 
 @pytest.mark.skipif(not REAL_LOG.is_file(), reason=f"real robot log not present at {REAL_LOG}")
 def test_real_log_with_one_stray_line_still_audits_every_frame(tmp_path):
-    rep0 = audit_log(read_robot_log(REAL_LOG), LAB_REGION, omega_unit="deg/s", w_max=1.6)
+    clean = read_robot_log(REAL_LOG)
     log = read_robot_log(_with_stray_line(REAL_LOG, tmp_path / "stray.log", at_frame=10))
+    assert log.unknown_agents == (99999,) and log.complete == clean.complete and len(log.complete) > 800
+    assert log.rows.equals(clean.rows)  # the known robots' lines, every one of them
     rep = audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6)
-    assert log.unknown_agents == (99999,) and rep.frames_checked == rep0.frames_checked
-    assert rep.verdict == rep0.verdict == "PASS"
+    assert rep.frames_checked == len(clean.complete) and rep.verdict == "PASS"  # was: 854 of 855 skipped
