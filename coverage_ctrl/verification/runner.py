@@ -120,7 +120,7 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
     if stats["first"] is not None:
         case, out = stats["first"]
         if minimise:
-            failing: dict[int, Any] = {}  # the outcome of each failing case, kept from inside find:
+            failing: dict[int, Any] = {}  # the last failing case and its outcome, kept from inside find:
 
             def fails(c: Any) -> bool:  # re-checking outside Hypothesis would call assume() out of context
                 o = prop.check(subject, c)
