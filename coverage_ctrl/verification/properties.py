@@ -257,6 +257,7 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
                 float(np.max(np.linalg.norm(coarse.centroid - t.centroid, axis=1))) / region.diameter)
         tol = max(1e-8, 10 * q)
     zl = z - origin
+    floor = 4 * float(np.spacing(np.abs(region.vertices).max()))  # what representing a point there costs
     if len(z) == 1:
         ref = [whole]
     else:
@@ -269,11 +270,15 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     tiling = abs(float(np.sum(t.mass)) - total) / total
     problems.append((tiling, f"cell masses sum to {np.sum(t.mass):.12g}, region mass {total:.12g}"))
     D, n = region.diameter, len(z)
-    floor = 4 * float(np.spacing(np.abs(region.vertices).max()))
     ref_arr = np.asarray(ref, dtype=object)
     cells = np.asarray([shapely.Polygon(c - origin) for c in t.cells], dtype=object)
     with np.errstate(invalid="ignore"):  # GEOS can fail on slivers (found: coordinates ~1e-131)
         sym = shapely.area(shapely.symmetric_difference(cells, ref_arr)) / region.area
+    # Cell vertices are returned in the caller's coordinates: far from the origin each is rounded to
+    # the spacing there, which moves a cell's area by up to its perimeter times that (masses and
+    # centroids are computed before the shift and are not affected).
+    rounding = shapely.length(cells) * floor / region.area
+    sym = np.maximum(0.0, sym - rounding)
     if isinstance(density, Uniform):  # vectorised: exact polygon moments on both sides
         m_ref = density.value * shapely.area(ref_arr)
         c_ref = shapely.get_coordinates(shapely.centroid(ref_arr))
@@ -286,7 +291,7 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     for i in np.flatnonzero(np.fmax(merr, np.fmax(cerr, np.nan_to_num(sym))) > tol):
         # GEOS is not exact either: the exact rational clip of the same float inputs arbitrates
         area, c_ex = checks.exact_cell_moments(z, region, int(i))
-        if abs(float(shapely.area(cells[i])) - area) / region.area <= tol:
+        if abs(float(shapely.area(cells[i])) - area) / region.area <= tol + rounding[i]:
             sym[i] = np.nan  # our cell has the exact cell's area: shapely's shape is the odd one out
         if isinstance(density, Uniform):
             m_ref[i], c_ref[i], what[i] = density.value * area, c_ex - origin, "the exact rational clip"
@@ -343,8 +348,16 @@ def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
     region, z, density = case.region, case.points, case.density
     if not isinstance(density, Uniform):
         density = replace(density, degree=16, refine=2)
-    # the stencil (+-2h, h = FD_RSTEP D) must stay well inside: slack >= 100 h
-    assume(float(region.slack(z).min()) >= 100 * checks.FD_RSTEP * region.diameter)
+    # The step follows the smallest length scale: FD_RSTEP times the diameter, or times 100 x the
+    # closest two agents (found: agents 1e-3 D apart rotate their bisector by h / d per step, and a
+    # step of 1e-5 D left a truncation error of 1.5e-5). The stencil (+-2h) must stay well inside:
+    # slack >= 100 h.
+    scale = region.diameter
+    if len(z) > 1:
+        gaps = np.hypot(*(z[:, None, :] - z[None, :, :]).transpose(2, 0, 1)) + np.diag(np.full(len(z), np.inf))
+        scale = min(scale, 100.0 * float(gaps.min()))
+    h = checks.FD_RSTEP * scale
+    assume(float(region.slack(z).min()) >= 100 * h)
     signatures: set[bytes] = set()
 
     def values(t: Tessellation) -> NDArray[np.float64]:
@@ -354,7 +367,7 @@ def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
         signatures.add(t.neighbors.tobytes() + np.bincount(t.segment_cell, minlength=t.n).tobytes())
         return np.concatenate([t.centroid.ravel(), [coverage_cost(t)], blf_values(t, region)])
 
-    fd = checks.fd_jacobian(values, z, region, density, tessellate_fn=subject.tessellate)  # (2N+1+N, N, 2)
+    fd = checks.fd_jacobian(values, z, region, density, h=h, tessellate_fn=subject.tessellate)  # (2N+1+N, N, 2)
     assume(len(signatures) == 1)  # the Voronoi topology must not change inside the stencil
     n = len(z)
     t = subject.tessellate(z, region, density)

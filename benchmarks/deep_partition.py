@@ -1,0 +1,92 @@
+"""A deep run of the partition property, mostly on near-degenerate geometry (issue 8).
+
+``python benchmarks/deep_partition.py --examples 100000 --workers 2`` draws examples three to one
+from :func:`~coverage_ctrl.verification.properties.degenerate_geometry_cases` (lined-up,
+co-circular, lattice, clustered, edge-hugging agents; regions of aspect up to 1e4 offset up to
+1e8 times their size) and the ordinary :func:`geometry_cases`, runs
+:func:`~coverage_ctrl.verification.properties.check_partition` on each (shapely, arbitrated by
+the exact rational clip) and writes ``reports/deep/partition.csv`` (one row per worker: examples,
+violations, exceptions, worst value, seconds) and ``reports/deep/partition_failures.txt`` (every
+violation and exception with its inputs). Each worker has its own seed, so a rerun with the same
+arguments draws the same examples. Exit status 1 if anything failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from hypothesis import HealthCheck, given, seed, settings
+from hypothesis import strategies as st
+
+from coverage_ctrl._atomic import write_csv, write_text
+from coverage_ctrl.verification.properties import (
+    check_partition,
+    degenerate_geometry_cases,
+    describe,
+    geometry_cases,
+)
+from coverage_ctrl.verification.runner import REFERENCE
+
+CASES = st.one_of(degenerate_geometry_cases(), degenerate_geometry_cases(), degenerate_geometry_cases(),
+                  geometry_cases())
+
+
+def run_worker(args: tuple[int, int]) -> dict:
+    examples, worker_seed = args
+    stats = {"worker": worker_seed, "examples": 0, "violations": 0, "exceptions": 0, "worst_value": 0.0}
+    failures: list[str] = []
+
+    @seed(worker_seed)
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(CASES)
+    def body(case):
+        stats["examples"] += 1
+        try:
+            out = check_partition(REFERENCE["core-math"], case)
+        except Exception as exc:  # an exception on a valid input is a failure too: keep it
+            stats["exceptions"] += 1
+            failures.append(f"EXCEPTION {type(exc).__name__}: {exc}\n{traceback.format_exc()}\n{describe(case)}")
+            return
+        stats["worst_value"] = max(stats["worst_value"], out.value)
+        if not out.ok:
+            stats["violations"] += 1
+            failures.append(f"VIOLATION {out.detail}\n{describe(case)}")
+
+    start = time.perf_counter()
+    body()
+    stats["seconds"] = round(time.perf_counter() - start, 1)
+    stats["failures"] = failures
+    return stats
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--examples", type=int, default=100_000, help="examples in all (default: %(default)s)")
+    ap.add_argument("--workers", type=int, default=2, help="processes (default: %(default)s)")
+    ap.add_argument("--out", type=Path, default=Path("reports/deep"), help="output folder (default: %(default)s)")
+    args = ap.parse_args(argv)
+    if args.examples < 1 or args.workers < 1:
+        ap.error(f"--examples and --workers must be >= 1; got {args.examples} and {args.workers}")
+    share = [args.examples // args.workers + (i < args.examples % args.workers) for i in range(args.workers)]
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = list(pool.map(run_worker, [(k, 8_000 + i) for i, k in enumerate(share)]))
+    failures = [f for r in rows for f in r.pop("failures")]
+    table = pd.DataFrame(rows)
+    write_csv(args.out / "partition.csv", table)
+    write_text(args.out / "partition_failures.txt", "\n\n".join(failures) + ("\n" if failures else ""))
+    print(table.to_string(index=False))
+    total = table[["examples", "violations", "exceptions"]].sum()
+    print(f"{int(total.examples)} examples, {int(total.violations)} violations, {int(total.exceptions)} exceptions; "
+          f"worst value {float(np.max(table.worst_value)):.3g}; wrote {args.out}/partition.csv")
+    return 1 if total.violations or total.exceptions else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
