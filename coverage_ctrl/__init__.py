@@ -10,6 +10,7 @@ from . import (
 from .blf import blf_gradient, blf_values, coverage_cost, coverage_cost_gradient
 from .controllers import (
     BLFController,
+    CBFFilter,
     Controller,
     LloydIntegrator,
     NaiveClip,
@@ -19,6 +20,7 @@ from .controllers import (
 from .density import Density, FunctionDensity, GaussianMixture, Uniform
 from .dynamics import integrator_step, poses_from_centers, unicycle_step, virtual_centers
 from .errors import AgentError, RegionError, ZeroMassError
+from .imperfections import Imperfections
 from .jacobian import BlockJacobian, centroid_jacobian
 from .quadrature import segment_rule, triangle_rule
 from .region import Region, random_points
@@ -31,10 +33,12 @@ __all__ = [
     "AgentError",
     "BLFController",
     "BlockJacobian",
+    "CBFFilter",
     "Controller",
     "Density",
     "FunctionDensity",
     "GaussianMixture",
+    "Imperfections",
     "LloydIntegrator",
     "NaiveClip",
     "Observation",

@@ -50,6 +50,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "BLFController",
+    "CBFFilter",
     "Controller",
     "LloydIntegrator",
     "NaiveClip",
@@ -75,6 +76,9 @@ class Observation:
     region : Region
     tess : Tessellation
         The Voronoi partition of ``z``.
+    dt : float or None
+        The sampling period (s) the returned input will be held for, when known
+        (:func:`~coverage_ctrl.simulate` sets it); ``None`` otherwise.
     """
 
     t: float
@@ -85,6 +89,7 @@ class Observation:
     w_max: NDArray[np.float64]
     region: Region
     tess: Tessellation
+    dt: float | None = None
 
     @property
     def centroid(self) -> NDArray[np.float64]:
@@ -264,3 +269,132 @@ class LloydIntegrator(Controller):
 
     def inputs(self, obs: Observation) -> NDArray[np.float64]:
         return -self.gain * (obs.z - obs.centroid)
+
+
+@dataclass(frozen=True, repr=False)
+class CBFFilter(Controller):
+    r"""A control-barrier-function safety filter around any unicycle controller's input.
+
+    For every half-plane ``h_j(z) = b_j - <a_j, z>`` (unit ``a_j``) the filter keeps
+    ``h_j' >= -alpha h_j`` and ``|u| <= w_max`` and, among the turn rates that do, returns
+    the one closest to the nominal controller's. Per agent this QP has a closed form.
+
+    **Derivation.** The virtual centre moves as ``z' = v (1 - u/w0) e^{j theta}`` (eq. 8).
+    Write ``s = 1 - u/w0`` (the centre's speed factor; ``u = w0 (1 - s)``) and
+    ``p_j = v <a_j, e^{j theta}>``. Then ``h_j' = -s p_j`` and the CBF condition is the
+    linear inequality ``s p_j <= alpha h_j`` in the scalar ``s``. Held over a sampling
+    step ``dt`` the heading turns at ``|u| <= w_max``, so ``<a_j, e>`` drifts by at most
+    ``w_max tau`` after ``tau`` seconds and
+
+        ``h_j(t + dt) - h_j(t) >= -dt (s p_j + |s| m)``,  ``m = v w_max dt / 2``.
+
+    The filter therefore imposes ``s p_j + |s| m <= alpha h_j`` (``m = 0``: the
+    continuous-time condition; ``dt`` from :attr:`Observation.dt` or the ``dt``
+    parameter), which gives ``h_j(t + dt) >= (1 - alpha dt) h_j(t)``: the sampled run
+    stays strictly inside when ``alpha dt < 1``. Split by the sign of ``s``:
+
+    * ``s >= 0``: ``s (p_j + m) <= alpha h_j``, i.e. ``s <= alpha h_j / (p_j + m)`` when
+      ``p_j + m > 0`` (no bound otherwise);
+    * ``s <= 0``: ``s (p_j - m) <= alpha h_j``, i.e. ``s >= alpha h_j / (p_j - m)`` when
+      ``p_j - m < 0``.
+
+    With ``h_j > 0`` (the centre inside) every upper bound is ``> 0`` and every lower
+    bound ``< 0``: the feasible set is an interval ``[lo, hi]`` that contains ``s = 0``
+    (``u = w0``, the centre stands still). The input bound ``|u| <= w_max`` is
+    ``s in [1 - w_max/|w0|, 1 + w_max/|w0|]``, which contains 0 as ``|w0| < w_max``.
+    ``|u - u_nom| = |w0| |s - s_nom|``, so the QP's solution is the clip of
+    ``s_nom = 1 - u_nom / w0`` into the intersection of the two intervals, never empty:
+    the filter cannot be infeasible while the centres are inside. It is as distributed
+    as the nominal law (agent ``k`` uses its own pose and the region only).
+
+    Parameters
+    ----------
+    nominal : Controller
+        A unicycle controller (its ``agent`` must be ``"unicycle"``); its input may exceed
+        ``w_max`` (the filter clips it).
+    alpha : float, optional
+        The class-K gain (1/s), ``> 0``; default 1. ``alpha dt < 1`` is required for the
+        sampled guarantee and checked when ``dt`` is known.
+    dt : float or None, optional
+        The holding period (s) used for the sampling margin ``m`` when the observation
+        does not carry one; ``0`` gives the continuous-time filter.
+
+    Raises
+    ------
+    ValueError
+        From :meth:`inputs`, if a centre is on or outside the boundary (the interval may
+        then be empty) or ``alpha dt >= 1``.
+
+    Examples
+    --------
+    An agent heading straight at a wall 1 length away, with a nominal law that drives
+    its centre forward at full speed, is slowed to ``h' = -alpha h`` (here ``dt = 0``):
+
+    >>> from coverage_ctrl import Region, tessellate
+    >>> class Forward(Controller):
+    ...     def inputs(self, obs):
+    ...         return -obs.w_max   # s = 1 + w_max / w0 = 3
+    >>> region = Region.rectangle(0, 0, 10, 10)
+    >>> z = np.array([[9.0, 5.0]])
+    >>> obs = Observation(t=0.0, pose=np.array([[9.0, 3.0, 0.0]]), z=z, v=np.array([1.0]),
+    ...                   omega0=np.array([0.5]), w_max=np.array([1.0]), region=region,
+    ...                   tess=tessellate(z, region))
+    >>> u = CBFFilter(Forward(), alpha=0.2, dt=0.0).inputs(obs)
+    >>> float(1 - u[0] / 0.5)   # s = alpha h / p = 0.2 * 1 / 1
+    0.2
+    """
+
+    nominal: Controller
+    alpha: float = 1.0
+    dt: float | None = None
+    bounded: ClassVar[bool] = True
+
+    def __post_init__(self) -> None:
+        if not callable(getattr(self.nominal, "inputs", None)):
+            raise TypeError(f"nominal must be a controller with inputs(obs); got {type(self.nominal).__name__}")
+        if getattr(self.nominal, "agent", "unicycle") != "unicycle":
+            raise ValueError(f"nominal must be a unicycle controller; got agent={self.nominal.agent!r}")
+        if not (isinstance(self.alpha, int | float | np.floating) and np.isfinite(self.alpha) and self.alpha > 0):
+            raise ValueError(f"alpha must be finite and > 0 (1/s); got {self.alpha!r}")
+        if self.dt is not None and not (np.isfinite(self.dt) and self.dt >= 0):
+            raise ValueError(f"dt must be finite and >= 0 (s) or None; got {self.dt!r}")
+
+    @property
+    def name(self) -> str:  # type: ignore[override]
+        return f"cbf({getattr(self.nominal, 'name', type(self.nominal).__name__)})"
+
+    def validate(self, scenario: Scenario) -> None:
+        check = getattr(self.nominal, "validate", None)
+        if callable(check):
+            check(scenario)
+
+    def interval(self, obs: Observation) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The feasible speed factors ``[lo, hi]`` of ``s = 1 - u / w0``, each shape (N,).
+
+        Both CBF and input constraints are included; ``lo <= 0 <= hi`` whenever every
+        centre is strictly inside.
+        """
+        dt = obs.dt if obs.dt is not None else (self.dt or 0.0)
+        if self.alpha * dt >= 1:
+            raise ValueError(f"alpha * dt must be < 1 for the sampled CBF guarantee; got alpha={self.alpha!r} 1/s, "
+                             f"dt={dt!r} s (valid: alpha < {1 / dt:.6g} 1/s)")
+        h = obs.region.slack(obs.z)  # (N, m)
+        bad = np.flatnonzero(h.min(axis=1) <= 0)
+        if bad.size:
+            k = int(bad[0])
+            raise ValueError(f"CBFFilter needs every virtual centre strictly inside; agent(s) "
+                             f"{describe_indices(bad)} are not (agent {k} has slack {h[k].min():.6g}, must be > 0)")
+        p = obs.v[:, None] * (obs.heading @ obs.region.A.T)  # (N, m): h_j' = -s p_j
+        m = (0.5 * dt * obs.v * obs.w_max)[:, None]
+        ah = self.alpha * h
+        with np.errstate(divide="ignore", invalid="ignore"):
+            up = np.where(p + m > 0, ah / (p + m), np.inf)
+            down = np.where(p - m < 0, ah / (p - m), -np.inf)
+        reach = obs.w_max / np.abs(obs.omega0)
+        return np.maximum(down.max(axis=1), 1.0 - reach), np.minimum(up.min(axis=1), 1.0 + reach)
+
+    def inputs(self, obs: Observation) -> NDArray[np.float64]:
+        u_nom = np.asarray(self.nominal.inputs(obs), dtype=float)
+        lo, hi = self.interval(obs)
+        s = np.clip(1.0 - u_nom / obs.omega0, lo, hi)
+        return np.clip(obs.omega0 * (1.0 - s), -obs.w_max, obs.w_max)

@@ -21,9 +21,10 @@ from numpy.typing import NDArray
 
 from .blf import blf_gradient
 from .controllers import BLFController, Observation
+from .jacobian import BlockJacobian
 from .tessellation import tessellate
 
-__all__ = ["MessagePassingResult", "message_passing_inputs"]
+__all__ = ["MessagePassingResult", "lossy_gradient", "message_passing_inputs"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,3 +108,50 @@ def message_passing_inputs(
     gamma = controller.gains(obs.omega0, obs.w_max)
     u = obs.omega0 + gamma * np.sign(obs.omega0) * controller.switch(x)
     return MessagePassingResult(u=u, g=inbox, certified=certified, cell_radius=cell_radius, messages=messages)
+
+
+def lossy_gradient(grad: BlockJacobian, lost: NDArray[np.bool_], inbox: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Each agent's ``g_k`` when some neighbour messages do not arrive.
+
+    Block ``b`` of ``grad`` is the message ``dV_i/dz_k`` from agent ``i = rows[b]`` to
+    ``k = cols[b]`` (the same messages :func:`message_passing_inputs` sends, here for
+    certified cells). A lost message is replaced by the last value ``k`` received from
+    ``i``, kept in ``inbox`` (zero if it never received one); the self blocks are never
+    lost. ``inbox`` is updated in place with every message that arrives.
+
+    Parameters
+    ----------
+    grad : BlockJacobian
+        ``dV_i/dz_k`` blocks, shape (B, 2).
+    lost : ndarray of bool, shape (B,)
+        Which messages are lost this step (entries on self blocks are ignored).
+    inbox : ndarray, shape (N, N, 2)
+        ``inbox[i, k]``: the last message ``k`` received from ``i``; updated in place.
+
+    Returns
+    -------
+    ndarray, shape (N, 2)
+        ``g_k`` as agent ``k`` assembles it.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, blf_gradient, tessellate
+    >>> grad = blf_gradient(tessellate([(0.3, 0.4), (1.5, 0.6)], Region.rectangle(0, 0, 2, 1)))
+    >>> inbox = np.zeros((2, 2, 2))
+    >>> none_lost = lossy_gradient(grad, np.zeros(len(grad.rows), bool), inbox)
+    >>> bool(np.array_equal(none_lost, grad.total()))
+    True
+    >>> all_lost = lossy_gradient(grad, np.ones(len(grad.rows), bool), inbox)  # stale = last received
+    >>> bool(np.array_equal(all_lost, grad.total()))
+    True
+    """
+    lost = np.asarray(lost, dtype=bool)
+    if lost.shape != grad.rows.shape:
+        raise ValueError(f"lost must have shape {grad.rows.shape} (one entry per block); got {lost.shape}")
+    if inbox.shape != (grad.n, grad.n, 2):
+        raise ValueError(f"inbox must have shape {(grad.n, grad.n, 2)}; got {inbox.shape}")
+    lost = lost & (grad.rows != grad.cols)
+    ok = ~lost
+    inbox[grad.rows[ok], grad.cols[ok]] = grad.blocks[ok]
+    used = np.where(lost[:, None], inbox[grad.rows, grad.cols], grad.blocks)
+    return BlockJacobian(rows=grad.rows, cols=grad.cols, blocks=used, n=grad.n).total()

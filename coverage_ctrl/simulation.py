@@ -35,6 +35,7 @@ from .blf import blf_values
 from .controllers import Observation
 from .density import Density, Uniform
 from .dynamics import integrator_step, unicycle_step, virtual_centers
+from .imperfections import Channel, Imperfections
 from .region import Region
 from .tessellation import tessellate
 
@@ -184,6 +185,11 @@ class SimulationResult:
         If a virtual centre left the region, the last sample is the state just after
         it did: ``pose``, ``z``, ``t`` and ``min_slack`` (negative) are filled, the
         rest is NaN.
+    imperfections : Imperfections
+        What was imperfect (:mod:`coverage_ctrl.imperfections`); ``u`` is then the input
+        the robots applied and ``u_command`` what the controller commanded.
+    u_command : same shape as ``u``, or None
+        The commanded inputs, recorded only when ``imperfections`` is not ideal.
     """
 
     scenario: Scenario
@@ -203,6 +209,8 @@ class SimulationResult:
     V_tol: NDArray[np.float64]
     status: Status
     agent: str = "unicycle"
+    imperfections: Imperfections = field(default_factory=Imperfections)
+    u_command: NDArray[np.float64] | None = None
 
     @property
     def ok(self) -> bool:
@@ -267,6 +275,7 @@ def simulate(
     duration: float | None = None,
     record_every: int = 1,
     progress: bool = False,
+    imperfections: Imperfections | None = None,
 ) -> SimulationResult:
     """Run ``controller`` on ``scenario`` with zero-order-hold sampling and exact integration.
 
@@ -284,6 +293,10 @@ def simulate(
         Record every this many steps (the last step is always recorded).
     progress : bool, optional
         Draw a progress bar on stderr.
+    imperfections : Imperfections, optional
+        Sensor noise, delay, message loss, failures and a weaker turn-rate bound,
+        applied as :mod:`coverage_ctrl.imperfections` describes; default none (the
+        ideal run, unchanged bit for bit).
 
     Returns
     -------
@@ -316,6 +329,9 @@ def simulate(
     validate = getattr(controller, "validate", None)
     if callable(validate):
         validate(scenario)
+    imp = Imperfections() if imperfections is None else imperfections
+    if not isinstance(imp, Imperfections):
+        raise TypeError(f"imperfections must be an Imperfections; got {type(imp).__name__}")
 
     n, region, density = scenario.n, scenario.region, scenario.density
     v, omega0, w_max = scenario.v, scenario.omega0, scenario.w_max
@@ -330,6 +346,11 @@ def simulate(
         "H": np.full(T + 1, np.nan), "min_slack": np.full(T + 1, np.nan),
         "V_dot": np.full(T + 1, np.nan), "V_tol": np.full(T + 1, np.nan),
     }
+    channel = None
+    if not imp.ideal:
+        hold = np.array(scenario.omega0) if agent == "unicycle" else np.zeros((n, 2))
+        channel = Channel(imp, n, hold, w_max, agent)
+        u_command = np.full((T + 1, *u_shape), np.nan)
     pose = np.array(scenario.pose0)
     z = scenario.z0 if agent == "unicycle" else np.array(scenario.z0)
     if agent == "integrator":
@@ -351,14 +372,25 @@ def simulate(
                 status = Status("tessellation_failed", f"at t={t:g} s: {exc}",
                                 agent=culprits[0] if culprits else None, time=t)
                 break
-            obs = Observation(t=t, pose=pose, z=z, v=v, omega0=omega0, w_max=w_max, region=region, tess=tess)
+            obs = Observation(t=t, pose=pose, z=z, v=v, omega0=omega0, w_max=w_max, region=region, tess=tess,
+                              dt=float(dt))
+            seen = obs
+            if channel is not None:  # what the controller sees: every imperfection is applied in Channel
+                try:
+                    seen = channel.observe(obs, lambda q: tessellate(q, region, density))
+                except ValueError as exc:
+                    status = Status("tessellation_failed", f"at t={t:g} s, of the measured centres: {exc}", time=t)
+                    break
             g = obs.g
             if g_prev is not None:  # allowance for the step just taken (see module docstring)
                 v_tol += dt * float(np.sum(
                     np.linalg.norm(zdot_prev, axis=1)
                     * (np.linalg.norm(g - g_prev, axis=1)
                        + 0.5 * dt * np.linalg.norm(g_prev, axis=1) * np.abs(u_prev))))
-            u, problem = _check_inputs(controller.inputs(obs), agent, n)
+            u, problem = _check_inputs(controller.inputs(seen), agent, n)
+            u_cmd = u
+            if channel is not None and u is not None:
+                u = channel.apply(u, t)
             if agent == "unicycle" and u is not None:
                 zdot = v[:, None] * obs.heading * (1.0 - u / omega0)[:, None]
                 u_turn = u
@@ -374,6 +406,8 @@ def simulate(
                 rec["V_tol"][row] = v_tol
                 if u is not None:
                     rec["u"][row] = u
+                    if channel is not None:
+                        u_command[row] = u_cmd
                     rec["V_dot"][row] = float(np.sum(g * zdot))
                 row += 1
             if u is None:
@@ -411,5 +445,9 @@ def simulate(
         a.setflags(write=False)
     V = arrays["V_k"].sum(axis=1)
     V.setflags(write=False)
+    commanded = None
+    if channel is not None:
+        commanded = u_command[:row]
+        commanded.setflags(write=False)
     return SimulationResult(scenario=scenario, controller=name, dt=float(dt), record_every=int(record_every),
-                            V=V, status=status, agent=agent, **arrays)
+                            V=V, status=status, agent=agent, imperfections=imp, u_command=commanded, **arrays)

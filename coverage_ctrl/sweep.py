@@ -49,6 +49,7 @@ CONTROLLERS = {
     "unsaturated": "UnsaturatedUnicycle(20 gain / (max v * diameter)): abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D",
     "naive-clip": "NaiveClip(20 gain / (max v * diameter)), clipped to +-w_max",
     "lloyd": "LloydIntegrator(gain / (10 dt)): gain dt <= 1 with gain <= 10",
+    "cbf-predecessor": "CBFFilter(NaiveClip as above, alpha = 1/s, dt): the predecessor's law behind a CBF filter",
 }
 SCENARIOS = ("paper", "lab", "sim6", "swarm", "random")
 #: Leading columns of ``table.csv`` (the run's parameters, then its outcome).
@@ -94,6 +95,10 @@ def build_controller(name: str, gain: float, scenario, dt: float):
         return NaiveClip(gain / scale)
     if name == "lloyd":
         return LloydIntegrator(gain / (10.0 * dt))
+    if name == "cbf-predecessor":
+        from .controllers import CBFFilter
+
+        return CBFFilter(NaiveClip(gain / scale), alpha=1.0, dt=dt)
     raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}; got {name!r}")
 
 
@@ -120,7 +125,7 @@ def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
     grid = raw.get("grid")
     if not isinstance(grid, dict):
         raise ValueError(f"{path}: needs a [grid] table")
-    unknown = set(grid) - {"controllers", "scenarios", "seeds", "dt", "gains", "n"}
+    unknown = set(grid) - {"controllers", "scenarios", "seeds", "dt", "gains", "n", "imperfections"}
     if unknown:
         raise ValueError(f"{path}: unknown grid keys {sorted(unknown)}; valid: controllers, scenarios, seeds, dt, "
                          "gains, n")
@@ -154,6 +159,12 @@ def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
         runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": g,
                      "n": n if s in ("swarm", "random") else None,
                      "duration": duration, "eps": eps})
+    if "imperfections" in grid:  # one imperfection at a time (coverage_ctrl.imperfections); no key: ideal runs
+        from .imperfections import imperfection_levels
+
+        levels = imperfection_levels(grid["imperfections"], where=str(path))
+        seeded = [{**r, "seed": sd} for r in runs for sd in (seeds if r["scenario"] == "paper" else [r["seed"]])]
+        runs = [{**r, "imperfection": kind, "level": level} for r in seeded for kind, level in levels]
     return SweepSpec(name=str(raw.get("name", Path(path).stem)), runs=runs, duration=duration, eps=eps)
 
 
@@ -170,7 +181,12 @@ def run_one(params: dict[str, Any]) -> dict[str, Any]:
     s = build_scenario(params["scenario"], params["seed"], params["n"] or 6)
     ctl = build_controller(params["controller"], params["gain"], s, params["dt"])
     duration = params["duration"] or s.duration
-    res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1)
+    imp = None
+    if "imperfection" in params:
+        from .imperfections import imperfection_for
+
+        imp = imperfection_for(params["imperfection"], params["level"], s, params["seed"], duration)
+    res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp)
     metrics = summary(res, eps=params["eps"])
     return {"id": run_id(params), **params, "scenario_name": s.name, "n_agents": s.n, **metrics,
             "status_message": str(res.status)}

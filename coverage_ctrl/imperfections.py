@@ -1,0 +1,290 @@
+"""What separates a simulation from a robot: noise, delay, lost messages, failures, weaker motors.
+
+One frozen :class:`Imperfections` object configures them all; :func:`~coverage_ctrl.simulate`
+applies it in one place (:class:`Channel`) and records it in the result. The default,
+``Imperfections()``, changes nothing: the run is bit for bit the ideal one.
+
+Per step, in this order:
+
+1. **Sensor noise.** The controller sees ``z + N(0, noise_z^2)`` per coordinate and headings
+   ``theta + N(0, noise_theta^2)``, not the true state; the pose it sees is the one whose
+   virtual centre and heading are those measurements. A measured centre that falls on or
+   outside the boundary is moved towards ``region.center`` until its slack is
+   ``1e-3 * inradius`` (a state estimator knows the robot is inside). Costs, the BLF and
+   every recorded quantity are of the true state.
+2. **Message loss.** Agent ``k``'s ``g_k = sum_i dV_i/dz_k`` is assembled from messages
+   ``dV_i/dz_k`` sent by its neighbours ``i`` (:mod:`coverage_ctrl.distributed`); each is
+   lost with probability ``message_loss``, independently per message and step, and agent
+   ``k`` then uses the last value it received from ``i`` (zero if none). Only controllers
+   that use ``Observation.g`` (the BLF law) are affected.
+3. **Actuation delay.** The input applied at step ``i`` is the one commanded at step
+   ``i - delay``; before the first command arrives, each robot holds ``u = omega0``
+   (integrators: zero velocity).
+4. **Agent failure.** From ``failure_time`` on, the agents in ``failed_agents`` ignore their
+   commands: ``failure_mode="orbit"`` holds ``u = omega0`` (the centre stands still; an
+   integrator stops), ``"freeze"`` holds their last applied input.
+5. **Turn-rate bound.** The robot turns at most ``turn_rate_scale * w_max``: the applied
+   input is clipped to that, while the controller still assumes ``w_max``.
+
+All randomness comes from ``numpy.random.default_rng`` streams spawned from ``seed`` (one for
+noise, one for message loss), so a run is deterministic for a given seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .controllers import Observation
+from .distributed import lossy_gradient
+from .dynamics import poses_from_centers
+from .jacobian import BlockJacobian
+from .region import Region
+
+__all__ = ["FAILURE_MODES", "KINDS", "Channel", "Imperfections", "imperfection_for", "imperfection_levels"]
+
+#: What a failed agent does.
+FAILURE_MODES = ("orbit", "freeze")
+
+#: The imperfection kinds of a sweep and what their dimensionless ``level`` means (0 is ideal,
+#: larger is worse): see :func:`imperfection_for`.
+KINDS = {
+    "none": "the ideal run (level 0)",
+    "noise_z": "noise_z = level x region diameter (std of each measured centre coordinate)",
+    "noise_theta": "noise_theta = level (rad, std of each measured heading)",
+    "delay": "delay = level steps (an integer)",
+    "message_loss": "message_loss = level (probability per message and step)",
+    "failure_orbit": "ceil(level N) seeded agents hold u = omega0 from a quarter of the horizon on",
+    "failure_freeze": "ceil(level N) seeded agents freeze their input from a quarter of the horizon on",
+    "turn_rate": "turn_rate_scale = 1 - level (the robot's bound is that fraction of w_max)",
+}
+
+
+@dataclass(frozen=True)
+class Imperfections:
+    """The imperfections of a run; the default is the ideal run.
+
+    Parameters
+    ----------
+    noise_z : float
+        Standard deviation of the Gaussian noise on each coordinate of the measured virtual
+        centres (length units), ``>= 0``.
+    noise_theta : float
+        Standard deviation of the noise on the measured headings (rad), ``>= 0``.
+    delay : int
+        Actuation delay in sampling steps, ``>= 0``.
+    message_loss : float
+        Probability that each neighbour message is lost, in ``[0, 1)``.
+    failed_agents : tuple of int
+        Agents that fail at ``failure_time``.
+    failure_time : float
+        When they fail (s), ``>= 0``.
+    failure_mode : {"orbit", "freeze"}
+        ``"orbit"``: hold ``u = omega0``; ``"freeze"``: hold the last applied input.
+    turn_rate_scale : float
+        The robot's real turn-rate bound as a fraction of the ``w_max`` the controller
+        assumes, in ``(0, 1]``.
+    seed : int
+        Seed of the noise and loss streams.
+
+    Examples
+    --------
+    >>> Imperfections().ideal
+    True
+    >>> Imperfections(noise_z=0.5, delay=2).ideal
+    False
+    >>> Imperfections(message_loss=1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: message_loss must be in [0, 1); got 1.0
+    """
+
+    noise_z: float = 0.0
+    noise_theta: float = 0.0
+    delay: int = 0
+    message_loss: float = 0.0
+    failed_agents: tuple[int, ...] = field(default=())
+    failure_time: float = 0.0
+    failure_mode: Literal["orbit", "freeze"] = "orbit"
+    turn_rate_scale: float = 1.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("noise_z", "noise_theta", "failure_time"):
+            val = getattr(self, name)
+            if not (isinstance(val, int | float | np.floating) and np.isfinite(val) and val >= 0):
+                raise ValueError(f"{name} must be finite and >= 0; got {val!r}")
+        if not (isinstance(self.delay, int | np.integer) and self.delay >= 0):
+            raise ValueError(f"delay must be an integer >= 0 (steps); got {self.delay!r}")
+        if not (isinstance(self.message_loss, int | float | np.floating) and 0 <= self.message_loss < 1):
+            raise ValueError(f"message_loss must be in [0, 1); got {self.message_loss!r}")
+        if not (isinstance(self.turn_rate_scale, int | float | np.floating) and 0 < self.turn_rate_scale <= 1):
+            raise ValueError(f"turn_rate_scale must be in (0, 1]; got {self.turn_rate_scale!r}")
+        if self.failure_mode not in FAILURE_MODES:
+            raise ValueError(f"failure_mode must be one of {FAILURE_MODES}; got {self.failure_mode!r}")
+        agents = tuple(int(k) for k in self.failed_agents)
+        if any(k < 0 for k in agents) or len(set(agents)) != len(agents):
+            raise ValueError(f"failed_agents must be distinct agent indices >= 0; got {self.failed_agents!r}")
+        object.__setattr__(self, "failed_agents", agents)
+        if not isinstance(self.seed, int | np.integer):
+            raise TypeError(f"seed must be an int; got {type(self.seed).__name__}")
+
+    @property
+    def ideal(self) -> bool:
+        """Whether nothing is imperfect (the run is then the ideal one, bit for bit)."""
+        return (self.noise_z == 0 and self.noise_theta == 0 and self.delay == 0 and self.message_loss == 0
+                and not self.failed_agents and self.turn_rate_scale == 1)
+
+    def check(self, n: int) -> None:
+        """Raise :class:`ValueError` if a failed agent index is not below ``n``."""
+        bad = [k for k in self.failed_agents if k >= n]
+        if bad:
+            raise ValueError(f"failed_agents must be < {n} (the number of agents); got {bad}")
+
+
+def _inside(z: NDArray[np.float64], region: Region) -> NDArray[np.float64]:
+    """Move points with slack below ``1e-3 inradius`` towards the centre until it is that."""
+    margin = 1e-3 * region.inradius
+    s = region.slack(z)
+    low = s.min(axis=1) < margin
+    if not low.any():
+        return z
+    c = region.center
+    d = z[low] - c  # p(l) = c + l d; slack_j(l) = (b_j - a_j.c) - l a_j.d
+    rate = d @ region.A.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.where(rate > 0, (region.b - region.A @ c - margin)[None, :] / rate, np.inf).min(axis=1)
+    out = z.copy()
+    out[low] = c + np.minimum(lam, 1.0)[:, None] * d
+    return out
+
+
+class Channel:
+    """The run's imperfections applied step by step (state: delay line, inboxes, RNG streams).
+
+    Parameters
+    ----------
+    imp : Imperfections
+    n : int
+        Agents.
+    hold : ndarray, shape (N,) or (N, 2)
+        The input a robot holds before its first command and when it fails in orbit
+        mode (``omega0``, or zero velocity for integrators).
+    w_max : ndarray, shape (N,)
+        The bound the controller assumes.
+    agent : {"unicycle", "integrator"}
+    """
+
+    def __init__(self, imp: Imperfections, n: int, hold: NDArray[np.float64], w_max: NDArray[np.float64],
+                 agent: str) -> None:
+        imp.check(n)
+        self.imp, self.n, self.hold, self.agent = imp, n, hold, agent
+        self.limit = imp.turn_rate_scale * w_max
+        noise_ss, loss_ss = np.random.SeedSequence(imp.seed).spawn(2)
+        self.noise_rng, self.loss_rng = np.random.default_rng(noise_ss), np.random.default_rng(loss_ss)
+        self.queue: list[NDArray[np.float64]] = [hold] * imp.delay
+        self.last = hold
+        self.inbox = np.zeros((n, n, 2))  # inbox[i, k]: the last dV_i/dz_k agent k received from i
+        self.failed = np.zeros(n, dtype=bool)
+        self.failed[list(imp.failed_agents)] = True
+
+    def observe(self, obs: Observation, tessellate_fn) -> Observation:
+        """What the controller sees instead of the true ``obs`` (the same object when nothing changes)."""
+        imp = self.imp
+        seen = obs
+        if self.agent == "unicycle" and (imp.noise_z > 0 or imp.noise_theta > 0):
+            z = obs.z + self.noise_rng.normal(0.0, imp.noise_z, obs.z.shape) if imp.noise_z > 0 else obs.z
+            z = _inside(z, obs.region)
+            theta = obs.pose[:, 2] + (self.noise_rng.normal(0.0, imp.noise_theta, self.n) if imp.noise_theta > 0
+                                      else 0.0)
+            pose = poses_from_centers(z, theta, obs.v, obs.omega0)
+            seen = Observation(t=obs.t, pose=pose, z=z, v=obs.v, omega0=obs.omega0, w_max=obs.w_max,
+                               region=obs.region, tess=tessellate_fn(z), dt=obs.dt)
+        elif self.agent == "integrator" and imp.noise_z > 0:
+            z = _inside(obs.z + self.noise_rng.normal(0.0, imp.noise_z, obs.z.shape), obs.region)
+            seen = Observation(t=obs.t, pose=np.column_stack([z, obs.pose[:, 2]]), z=z, v=obs.v, omega0=obs.omega0,
+                               w_max=obs.w_max, region=obs.region, tess=tessellate_fn(z), dt=obs.dt)
+        if imp.message_loss > 0:
+            if seen is obs:
+                seen = Observation(t=obs.t, pose=obs.pose, z=obs.z, v=obs.v, omega0=obs.omega0, w_max=obs.w_max,
+                                   region=obs.region, tess=obs.tess, dt=obs.dt)
+            grad: BlockJacobian = seen.blf_gradient
+            lost = self.loss_rng.random(len(grad.rows)) < imp.message_loss
+            seen.__dict__["g"] = lossy_gradient(grad, lost, self.inbox)  # what Observation.g caches
+        return seen
+
+    def apply(self, u: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        """The input the robots actually hold over the next step, given the command ``u`` at time ``t``."""
+        imp = self.imp
+        if imp.delay:
+            self.queue.append(u)
+            u = self.queue.pop(0)
+        if self.failed.any() and t >= imp.failure_time:
+            u = np.array(u, copy=True)
+            u[self.failed] = (self.hold if imp.failure_mode == "orbit" else self.last)[self.failed]
+        if self.agent == "unicycle" and imp.turn_rate_scale < 1:
+            u = np.clip(u, -self.limit, self.limit)
+        self.last = u
+        return u
+
+
+def imperfection_levels(table: object, where: str = "spec") -> list[tuple[str, float]]:
+    """The ``[grid.imperfections]`` table of a sweep spec as ``(kind, level)`` pairs.
+
+    One ideal run ``("none", 0.0)`` first, then every non-zero level of every kind, in the
+    table's order (a level 0 would repeat the ideal run).
+
+    Examples
+    --------
+    >>> imperfection_levels({"delay": [0, 1, 4], "message_loss": [0.1]})
+    [('none', 0.0), ('delay', 1.0), ('delay', 4.0), ('message_loss', 0.1)]
+    """
+    if not isinstance(table, dict):
+        raise ValueError(f"{where}: [grid.imperfections] must be a table of kind = [levels]; got {table!r}")
+    out: list[tuple[str, float]] = [("none", 0.0)]
+    for kind, levels in table.items():
+        if kind not in KINDS or kind == "none":
+            raise ValueError(f"{where}: imperfection {kind!r} is not one of {sorted(set(KINDS) - {'none'})}")
+        levels = levels if isinstance(levels, list) else [levels]
+        for lv in levels:
+            if not (isinstance(lv, int | float) and np.isfinite(lv) and 0 <= lv < 1 + (kind == "delay") * 1e9):
+                raise ValueError(f"{where}: imperfection {kind} level must be finite, >= 0 and < 1 "
+                                 f"(delay: whole steps); got {lv!r}")
+            if kind == "delay" and lv != int(lv):
+                raise ValueError(f"{where}: delay levels are whole steps; got {lv!r}")
+            if lv > 0:
+                out.append((kind, float(lv)))
+    return out
+
+
+def imperfection_for(kind: str, level: float, scenario, seed: int, duration: float) -> Imperfections:
+    """The :class:`Imperfections` of a sweep run (see :data:`KINDS` for what ``level`` means).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> imp = imperfection_for("failure_freeze", 0.5, scenarios.paper(), 0, 400.0)
+    >>> len(imp.failed_agents), imp.failure_time, imp.failure_mode   # ceil(0.5 * 3) agents
+    (2, 100.0, 'freeze')
+    """
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {sorted(KINDS)}; got {kind!r}")
+    if kind == "none" or level == 0:
+        return Imperfections(seed=seed)
+    if kind == "noise_z":
+        return Imperfections(noise_z=level * scenario.region.diameter, seed=seed)
+    if kind == "noise_theta":
+        return Imperfections(noise_theta=level, seed=seed)
+    if kind == "delay":
+        return Imperfections(delay=int(level), seed=seed)
+    if kind == "message_loss":
+        return Imperfections(message_loss=level, seed=seed)
+    if kind == "turn_rate":
+        return Imperfections(turn_rate_scale=1.0 - level, seed=seed)
+    k = min(scenario.n, int(np.ceil(level * scenario.n)))
+    agents = tuple(int(i) for i in np.random.default_rng(seed).permutation(scenario.n)[:k])
+    return Imperfections(failed_agents=agents, failure_time=0.25 * duration, failure_mode=kind.split("_")[1],
+                         seed=seed)
