@@ -31,7 +31,8 @@ from coverage_ctrl.metrics import best_known_cost
 from coverage_ctrl.sweep import build_controller, build_scenario, load_spec, run_sweep
 
 HERE = Path(__file__).resolve().parent
-COLORS = {"blf-sign": "C0", "blf-sigmoid": "C1", "unsaturated": "C3", "naive-clip": "C2", "lloyd": "C4"}
+COLORS = {"blf-sign": "C0", "blf-sigmoid": "C1", "unsaturated": "C3", "naive-clip": "C2", "lloyd": "C4",
+          "cbf-predecessor": "C5"}
 
 
 def with_best_cost(table: pd.DataFrame, restarts: int) -> pd.DataFrame:
