@@ -1,0 +1,191 @@
+"""Each imperfection on its own: ideal runs unchanged bit for bit, then noise, delay, loss, failure, turn rate."""
+
+import numpy as np
+import pytest
+
+from coverage_ctrl import (
+    BLFController,
+    CBFFilter,
+    Controller,
+    Imperfections,
+    LloydIntegrator,
+    NaiveClip,
+    blf_gradient,
+    scenarios,
+    simulate,
+    tessellate,
+)
+from coverage_ctrl.distributed import lossy_gradient
+from coverage_ctrl.imperfections import imperfection_for, imperfection_levels
+
+FIELDS = ("t", "pose", "z", "centroid", "u", "V", "V_k", "H", "min_slack", "V_dot", "V_tol")
+
+
+class OpenLoop(Controller):
+    """Decoupled from the state: u_k(t) = omega0_k + 0.1 sin(t + k), so a delay only shifts the sequence."""
+
+    name = "open-loop"
+
+    def inputs(self, obs):
+        return obs.omega0 + 0.1 * np.sin(obs.t + np.arange(len(obs.z)))
+
+
+class Recorder(Controller):
+    """Records what it is shown, and holds the orbit."""
+
+    name = "recorder"
+
+    def __init__(self):
+        self.seen = []
+
+    def inputs(self, obs):
+        self.seen.append((np.array(obs.z), np.array(obs.pose[:, 2]), np.array(obs.g)))
+        return np.array(obs.omega0)
+
+
+def _same(a, b) -> bool:
+    return all(np.array_equal(getattr(a, k), getattr(b, k), equal_nan=True) for k in FIELDS) and a.status == b.status
+
+
+@pytest.mark.parametrize("controller", [BLFController(), CBFFilter(NaiveClip(1e-4)), LloydIntegrator(1.0)],
+                         ids=lambda c: c.name)
+def test_zero_imperfection_reproduces_the_ideal_run_bit_for_bit(controller):
+    s = scenarios.paper()
+    ideal = simulate(s, controller, dt=0.05, duration=5.0)
+    for imp in (Imperfections(), Imperfections(seed=7), imperfection_for("noise_z", 0.0, s, 3, 5.0),
+                imperfection_for("none", 0.0, s, 1, 5.0)):
+        run = simulate(s, controller, dt=0.05, duration=5.0, imperfections=imp)
+        assert _same(ideal, run)
+        assert run.imperfections == imp and run.u_command is None
+
+
+@pytest.mark.parametrize("k", [1, 3])
+def test_a_delay_of_k_steps_shifts_the_input_sequence_of_a_decoupled_law_by_k(k):
+    s = scenarios.paper()
+    ideal = simulate(s, OpenLoop(), dt=0.05, duration=2.0)
+    late = simulate(s, OpenLoop(), dt=0.05, duration=2.0, imperfections=Imperfections(delay=k))
+    assert np.array_equal(late.u_command, ideal.u)  # the commands do not depend on the state
+    assert np.array_equal(late.u[k:], ideal.u[:-k])
+    assert np.array_equal(late.u[:k], np.broadcast_to(s.omega0, (k, s.n)))  # before the first command: orbit
+    assert np.allclose(late.z[: k + 1], s.z0, rtol=0, atol=1e-9)  # so the centres stand still (to rounding)
+    assert not np.allclose(late.z[k + 2], s.z0, rtol=0, atol=1e-6)  # and move once the first command arrives
+
+
+def test_sensor_noise_is_what_the_controller_sees_not_the_true_state():
+    s = scenarios.sim6(0)
+    sigma_z, sigma_th = 2.0, 0.05
+    rec = Recorder()
+    res = simulate(s, rec, dt=0.05, duration=10.0, imperfections=Imperfections(noise_z=sigma_z, noise_theta=sigma_th,
+                                                                                seed=4))
+    assert np.allclose(res.z, s.z0, atol=1e-9)  # u = omega0 is applied: the true centres stand still
+    dz = np.stack([z for z, _, _ in rec.seen]) - res.z[:, :, :]
+    dth = np.stack([th for _, th, _ in rec.seen]) - res.pose[:, :, 2]
+    assert abs(dz.std() / sigma_z - 1) < 0.05 and abs(dz.mean()) < 0.1 * sigma_z
+    assert abs(dth.std() / sigma_th - 1) < 0.05
+    # the recorded cost is the true one (all of it at the still centres), not the measured
+    true_H = float(tessellate(s.z0, s.region).cost.sum())
+    assert np.allclose(res.H, true_H, rtol=1e-12)
+    # deterministic per seed, different across seeds
+    again = Recorder()
+    simulate(s, again, dt=0.05, duration=10.0, imperfections=Imperfections(noise_z=sigma_z, noise_theta=sigma_th,
+                                                                           seed=4))
+    assert all(np.array_equal(a[0], b[0]) for a, b in zip(rec.seen, again.seen, strict=True))
+    other = Recorder()
+    simulate(s, other, dt=0.05, duration=1.0, imperfections=Imperfections(noise_z=sigma_z, seed=5))
+    assert not np.array_equal(other.seen[0][0], rec.seen[0][0])
+
+
+def test_noisy_centres_near_a_wall_are_reported_inside_and_the_run_survives():
+    s = scenarios.paper()
+    sigma = 0.5 * s.region.inradius  # huge: many measurements fall outside
+    rec = Recorder()
+    simulate(s, rec, dt=0.05, duration=1.0, imperfections=Imperfections(noise_z=sigma, seed=0))
+    seen = np.concatenate([z for z, _, _ in rec.seen])
+    assert np.all(s.region.slack(seen).min(axis=1) >= 1e-3 * s.region.inradius * (1 - 1e-9))
+
+
+def test_lossy_gradient_uses_the_last_received_message():
+    region = scenarios.PAPER_REGION
+    z1 = np.array([[100.0, 100.0], [250.0, 150.0], [150.0, 300.0]])
+    z2 = z1 + np.array([[10.0, 0.0], [0.0, 10.0], [-5.0, 5.0]])
+    g1, g2 = blf_gradient(tessellate(z1, region)), blf_gradient(tessellate(z2, region))
+    inbox = np.zeros((3, 3, 2))
+    assert np.array_equal(lossy_gradient(g1, np.zeros(len(g1.rows), bool), inbox), g1.total())
+    lost = g2.rows != g2.cols  # every neighbour message of step 2 is lost
+    got = lossy_gradient(g2, lost, inbox)
+    d1, d2 = g1.to_dense(), g2.to_dense()
+    expected = np.einsum("iik->ik", d2) + d1.sum(axis=0) - np.einsum("iik->ik", d1)  # own fresh + others stale
+    assert np.allclose(got, expected, rtol=1e-12, atol=0)
+    assert not np.allclose(got, g2.total())
+    with pytest.raises(ValueError, match="lost must have shape"):
+        lossy_gradient(g2, np.zeros(2, bool), inbox)
+
+
+def test_message_loss_changes_only_what_the_blf_assembles_and_at_the_right_rate():
+    s = scenarios.sim6(0)
+    rec = Recorder()
+    res = simulate(s, rec, dt=0.05, duration=5.0, imperfections=Imperfections(message_loss=0.4, seed=2))
+    true_g = [blf_gradient(tessellate(z, s.region)).total() for z in res.z]
+    stale = np.array([np.any(np.abs(g_seen - g) > 1e-12 * np.abs(g).max(), axis=1)
+                      for (_, _, g_seen), g in zip(rec.seen, true_g, strict=True)])
+    # the state stands still (u = omega0), so a stale message equals the fresh one once received; every
+    # difference comes from never-received messages in the first steps, which become rarer
+    assert stale[0].any() and not stale[-1].any()
+    # the loss draws are seeded: a BLF run is deterministic and differs from the lossless one
+    a = simulate(s, BLFController(), dt=0.05, duration=3.0, imperfections=Imperfections(message_loss=0.4, seed=2))
+    b = simulate(s, BLFController(), dt=0.05, duration=3.0, imperfections=Imperfections(message_loss=0.4, seed=2))
+    ideal = simulate(s, BLFController(), dt=0.05, duration=3.0)
+    assert _same(a, b) and not np.array_equal(a.u, ideal.u)
+
+
+@pytest.mark.parametrize("mode", ["orbit", "freeze"])
+def test_failed_agents_hold_the_orbit_or_freeze_from_the_failure_time(mode):
+    s = scenarios.paper()
+    imp = Imperfections(failed_agents=(1,), failure_time=1.0, failure_mode=mode)
+    res = simulate(s, OpenLoop(), dt=0.05, duration=3.0, imperfections=imp)
+    after = res.t >= 1.0 - 1e-12
+    before_last = np.flatnonzero(~after)[-1]
+    expect = s.omega0[1] if mode == "orbit" else res.u[before_last, 1]
+    assert np.all(res.u[after, 1] == expect) and not np.all(res.u_command[after, 1] == expect)
+    assert np.array_equal(res.u[:, [0, 2]], res.u_command[:, [0, 2]])  # the others are untouched
+    if mode == "orbit":
+        assert np.allclose(res.z[after, 1], res.z[np.flatnonzero(after)[0], 1], atol=1e-9)
+
+
+def test_a_weaker_robot_clips_the_applied_turn_rate_not_the_command():
+    s = scenarios.paper()
+    res = simulate(s, BLFController(), dt=0.05, duration=5.0, imperfections=Imperfections(turn_rate_scale=0.7))
+    assert np.all(np.abs(res.u) <= 0.7 * s.w_max)
+    assert np.max(np.abs(res.u_command)) == pytest.approx(0.5)
+    assert np.array_equal(res.u, np.clip(res.u_command, -0.35, 0.35))
+
+
+def test_bad_imperfections_are_rejected_with_the_argument_named():
+    for kwargs, match in (({"noise_z": -1.0}, "noise_z"), ({"delay": 1.5}, "delay"), ({"message_loss": 1.0},
+                          "message_loss"), ({"turn_rate_scale": 0.0}, "turn_rate_scale"),
+                          ({"failure_mode": "explode"}, "failure_mode"), ({"failed_agents": (1, 1)}, "failed_agents")):
+        with pytest.raises(ValueError, match=match):
+            Imperfections(**kwargs)
+    with pytest.raises(ValueError, match="failed_agents must be < 3"):
+        simulate(scenarios.paper(), BLFController(), dt=0.05, duration=1.0,
+                 imperfections=Imperfections(failed_agents=(3,)))
+    with pytest.raises(TypeError, match="imperfections"):
+        simulate(scenarios.paper(), BLFController(), dt=0.05, duration=1.0, imperfections={"delay": 1})
+
+
+def test_sweep_expands_one_imperfection_at_a_time(tmp_path):
+    from coverage_ctrl.sweep import load_spec, run_one
+
+    spec = tmp_path / "r.toml"
+    spec.write_text('name = "r"\nduration = 1.0\n[grid]\ncontrollers = ["blf-sign"]\nscenarios = ["paper"]\n'
+                    'seeds = [0, 1]\n[grid.imperfections]\ndelay = [0, 2]\nnoise_z = [0.01]\n')
+    runs = load_spec(spec).runs
+    assert [(r["seed"], r["imperfection"], r["level"]) for r in runs] == [
+        (0, "none", 0.0), (0, "delay", 2.0), (0, "noise_z", 0.01),
+        (1, "none", 0.0), (1, "delay", 2.0), (1, "noise_z", 0.01)]
+    rec = run_one(runs[1])
+    assert rec["status"] == "completed" and rec["imperfection"] == "delay"
+    assert imperfection_levels({"turn_rate": 0.5}) == [("none", 0.0), ("turn_rate", 0.5)]
+    for bad in ({"teleport": [0.1]}, {"delay": [0.5]}, {"message_loss": [1.5]}):
+        with pytest.raises(ValueError, match=r"imperfection|delay"):
+            imperfection_levels(bad)
