@@ -33,8 +33,9 @@ def lint(session: nox.Session) -> None:
 
 @nox.session
 def bench(session: nox.Session) -> None:
-    """Speed and quality suites; writes reports/bench/ (``nox -s bench -- --quick`` for CI)."""
+    """Speed, quality and robustness suites; writes reports/bench/ (``nox -s bench -- --quick`` for CI)."""
     session.install("-e", ".[dev]")
     quick = ["--quick"] if "--quick" in session.posargs else []
     session.run("python", "benchmarks/run.py", *quick)
     session.run("python", "benchmarks/quality.py", *quick)
+    session.run("python", "benchmarks/robustness.py", *quick)

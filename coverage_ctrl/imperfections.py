@@ -44,7 +44,8 @@ from .dynamics import poses_from_centers
 from .jacobian import BlockJacobian
 from .region import Region
 
-__all__ = ["FAILURE_MODES", "KINDS", "Channel", "Imperfections", "imperfection_for", "imperfection_levels"]
+__all__ = ["CLAIMS", "FAILURE_MODES", "KINDS", "Channel", "Imperfections", "claim_slacks", "imperfection_for",
+           "imperfection_levels", "violated"]
 
 #: What a failed agent does.
 FAILURE_MODES = ("orbit", "freeze")
@@ -231,6 +232,63 @@ class Channel:
         return u
 
 
+#: The claims a robustness sweep checks, each as a signed slack (``< 0``, or ``<= 0`` for the strict
+#: state constraint, is a violation): see :func:`claim_slacks`.
+CLAIMS = {
+    "state": "min over the run of min_k slack(z_k) / inradius (the true centres; <= 0 is a violation)",
+    "input": "1 - max abs(u_command) / w_max: the controller's commands against the bound it assumes",
+    "descent": "min over t > 0 of (V(0) + V_tol(t) - V(t)) / V(0): V may exceed V(0) only by the sampling allowance",
+}
+
+
+def violated(claim: str, slack: float | NDArray[np.float64]) -> bool | NDArray[np.bool_]:
+    """Whether a slack of :func:`claim_slacks` is a violation: ``<= 0`` for the (strict) state constraint,
+    ``< -1e-12`` for the input bound (:data:`~coverage_ctrl.metrics.INPUT_RTOL`), ``< -1e-9`` for descent
+    (the verifier's rounding allowance of ``1e-9 V(0)``: centres that stand still move by rounding).
+    NaN (the claim does not apply) is not a violation.
+
+    >>> violated("state", 0.0), violated("input", 0.0), violated("descent", -1e-3), violated("descent", -1e-15)
+    (True, False, True, False)
+    """
+    from .metrics import INPUT_RTOL  # metrics imports simulation, which imports this module
+
+    if claim not in CLAIMS:
+        raise ValueError(f"claim must be one of {sorted(CLAIMS)}; got {claim!r}")
+    s = np.asarray(slack, dtype=float)
+    out = s <= 0 if claim == "state" else (s < -INPUT_RTOL if claim == "input" else s < -1e-9)
+    return bool(out) if out.ndim == 0 else out
+
+
+def claim_slacks(res) -> dict[str, float]:
+    """Signed slacks of the :data:`CLAIMS` of one :class:`~coverage_ctrl.SimulationResult`.
+
+    A run that stopped early (a centre left the region) has a negative state slack; the
+    other slacks cover the samples up to then. The input claim uses the commanded inputs
+    (``u_command``, or ``u`` for an ideal run); integrators have no input claim (NaN).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=10.0)
+    >>> slacks = claim_slacks(res)
+    >>> {k: violated(k, v) for k, v in slacks.items()}
+    {'state': False, 'input': False, 'descent': False}
+    >>> float(slacks["input"])   # the BLF law uses the whole bound
+    0.0
+    """
+    sc = res.scenario
+    state = float(np.nanmin(res.min_slack)) / sc.region.inradius
+    u = res.u if res.u_command is None else res.u_command
+    if u.ndim == 2:
+        inp = float(1.0 - np.nanmax(np.abs(u) / sc.w_max[None, :]))
+    else:
+        inp = float("nan")
+    ok = np.isfinite(res.V)
+    V, tol = res.V[ok], res.V_tol[ok]
+    descent = float(np.min(V[0] + tol[1:] - V[1:]) / V[0]) if len(V) > 1 and V[0] > 0 else float("nan")
+    return {"state": state, "input": inp, "descent": descent}
+
+
 def imperfection_levels(table: object, where: str = "spec") -> list[tuple[str, float]]:
     """The ``[grid.imperfections]`` table of a sweep spec as ``(kind, level)`` pairs.
 
@@ -250,11 +308,17 @@ def imperfection_levels(table: object, where: str = "spec") -> list[tuple[str, f
             raise ValueError(f"{where}: imperfection {kind!r} is not one of {sorted(set(KINDS) - {'none'})}")
         levels = levels if isinstance(levels, list) else [levels]
         for lv in levels:
-            if not (isinstance(lv, int | float) and np.isfinite(lv) and 0 <= lv < 1 + (kind == "delay") * 1e9):
-                raise ValueError(f"{where}: imperfection {kind} level must be finite, >= 0 and < 1 "
-                                 f"(delay: whole steps); got {lv!r}")
-            if kind == "delay" and lv != int(lv):
-                raise ValueError(f"{where}: delay levels are whole steps; got {lv!r}")
+            ok = isinstance(lv, int | float) and np.isfinite(lv) and lv >= 0
+            if kind in ("message_loss", "turn_rate"):
+                ok, rng = ok and lv < 1, "in [0, 1)"
+            elif kind.startswith("failure"):
+                ok, rng = ok and lv <= 1, "in [0, 1] (a fraction of the agents)"
+            elif kind == "delay":
+                ok, rng = ok and lv == int(lv), "a whole number of steps >= 0"
+            else:
+                rng = "finite and >= 0"
+            if not ok:
+                raise ValueError(f"{where}: imperfection {kind} levels must be {rng}; got {lv!r}")
             if lv > 0:
                 out.append((kind, float(lv)))
     return out

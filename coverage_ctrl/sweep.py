@@ -188,6 +188,10 @@ def run_one(params: dict[str, Any]) -> dict[str, Any]:
         imp = imperfection_for(params["imperfection"], params["level"], s, params["seed"], duration)
     res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp)
     metrics = summary(res, eps=params["eps"])
+    if imp is not None:
+        from .imperfections import claim_slacks
+
+        metrics.update({f"{k}_slack": v for k, v in claim_slacks(res).items()})
     return {"id": run_id(params), **params, "scenario_name": s.name, "n_agents": s.n, **metrics,
             "status_message": str(res.status)}
 
