@@ -189,3 +189,49 @@ def test_sweep_expands_one_imperfection_at_a_time(tmp_path):
     for bad in ({"teleport": [0.1]}, {"delay": [0.5]}, {"message_loss": [1.5]}):
         with pytest.raises(ValueError, match=r"imperfection|delay"):
             imperfection_levels(bad)
+
+
+def _robustness_module():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import robustness
+
+    return robustness
+
+
+def test_breaking_levels_are_the_smallest_violating_level_or_ideal_or_none():
+    import pandas as pd
+
+    rb = _robustness_module()
+    rows = []
+    for ctl, ideal_state in (("a", 0.1), ("b", -0.1)):
+        rows.append({"controller": ctl, "imperfection": "none", "level": 0.0, "state_slack": ideal_state,
+                     "input_slack": 0.0, "descent_slack": 0.5})
+        for lv, st in ((0.3, 0.05), (0.6, -0.01), (0.9, -0.2)):
+            rows.append({"controller": ctl, "imperfection": "delay", "level": lv, "state_slack": st,
+                         "input_slack": 0.0, "descent_slack": 0.5})
+    df = pd.DataFrame(rows)
+    for claim in ("state", "input", "descent"):
+        df[f"{claim}_violated"] = df[f"{claim}_slack"] <= 0 if claim == "state" else df[f"{claim}_slack"] < 0
+    brk = rb.breaking_levels(df).set_index(["controller", "claim"])
+    assert brk.loc[("a", "state"), "delay"] == 0.6
+    assert brk.loc[("b", "state"), "delay"] == 0.0  # broken without imperfection
+    assert np.isnan(brk.loc[("a", "input"), "delay"]) and np.isnan(brk.loc[("a", "state"), "noise_z"])
+
+
+def test_readme_robustness_table_is_the_one_generated_from_robustness_csv():
+    from pathlib import Path
+
+    import pandas as pd
+
+    rb = _robustness_module()
+    csv = Path(__file__).resolve().parents[1] / "reports" / "bench" / "robustness.csv"
+    if not csv.exists():
+        pytest.skip("reports/bench/robustness.csv not generated (python benchmarks/robustness.py)")
+    df = pd.read_csv(csv)
+    table = rb.readme_table()
+    if not table.startswith(f"Sweep {' + '.join(sorted(set(df.spec)))},"):
+        pytest.skip(f"robustness.csv is from {sorted(set(df.spec))}, not the sweep the README quotes")
+    assert table == rb.breaking_markdown(df)
