@@ -39,7 +39,8 @@ class MessagePassingResult:
         Each agent's assembled ``g_k``.
     certified : ndarray of bool, shape (N,)
         Whether the agent's input is guaranteed: its own cell and each neighbour's are
-        certified (``R >= 2 r``), and the messages came from exactly its neighbours.
+        certified (``R >= 2 r``), the messages came from exactly its neighbours, and none
+        of them was lost (replaced by a stale value).
     cell_radius : ndarray, shape (N,)
         ``r_k``: what ``R`` must be at least twice of.
     messages : int
@@ -59,7 +60,8 @@ class MessagePassingResult:
 
 
 def message_passing_inputs(
-    obs: Observation, controller: BLFController, radius: float
+    obs: Observation, controller: BLFController, radius: float, *, loss: float = 0.0,
+    rng: np.random.Generator | None = None, memory: NDArray[np.float64] | None = None,
 ) -> MessagePassingResult:
     """Compute ``controller``'s inputs as agents with communication radius ``radius`` would.
 
@@ -71,12 +73,29 @@ def message_passing_inputs(
     controller : BLFController
     radius : float
         Communication radius (length units), > 0.
+    loss : float, optional
+        Probability in ``[0, 1)`` that each message between two different agents is lost;
+        the receiver then uses the last value it received from that sender (``memory``).
+    rng : numpy.random.Generator, optional
+        Draws the losses (required when ``loss > 0``).
+    memory : ndarray, shape (N, N, 2), optional
+        ``memory[i, k]``: the last message ``dV_i/dz_k`` agent ``k`` received from ``i``; updated
+        in place with every message that arrives (zeros if not given). Pass the same array at
+        every step.
     """
     if not (np.isfinite(radius) and radius > 0):
         raise ValueError(f"radius must be finite and > 0 (length units); got {radius!r}")
+    if not (0 <= loss < 1):
+        raise ValueError(f"loss must be in [0, 1); got {loss!r}")
+    if loss > 0 and rng is None:
+        raise ValueError("loss > 0 needs rng, a numpy Generator that draws the losses")
     z, region, density = obs.z, obs.region, obs.tess.density
     n = len(z)
+    memory = np.zeros((n, n, 2)) if memory is None else memory
+    if memory.shape != (n, n, 2):
+        raise ValueError(f"memory must have shape {(n, n, 2)}; got {memory.shape}")
     inbox = np.zeros((n, 2))
+    stale = np.zeros(n, dtype=bool)
     senders: list[set[int]] = [set() for _ in range(n)]
     local_nbrs: list[set[int]] = [set() for _ in range(n)]
     cell_radius = np.zeros(n)
@@ -94,6 +113,11 @@ def message_passing_inputs(
         rows = grad.rows == me
         for col, block in zip(grad.cols[rows], grad.blocks[rows], strict=True):
             j = int(seen[col])
+            if j != k and loss > 0 and rng.random() < loss:
+                block = memory[k, j]  # lost: j uses the last dV_k/dz_j it received
+                stale[j] = True
+            else:
+                memory[k, j] = block
             inbox[j] += block  # message k -> j: dV_k / dz_j
             senders[j].add(k)
             messages += int(j != k)
@@ -103,7 +127,8 @@ def message_passing_inputs(
         # k's g_k is right if its own cell and each neighbour's cell are right and the
         # messages came from exactly those neighbours
         expected = local_nbrs[k] | {k}
-        certified[k] = bool(cell_ok[k] and all(cell_ok[i] for i in local_nbrs[k]) and senders[k] == expected)
+        certified[k] = bool(cell_ok[k] and all(cell_ok[i] for i in local_nbrs[k]) and senders[k] == expected
+                            and not stale[k])
     x = np.einsum("ij,ij->i", inbox, obs.heading)
     gamma = controller.gains(obs.omega0, obs.w_max)
     u = obs.omega0 + gamma * np.sign(obs.omega0) * controller.switch(x)

@@ -235,3 +235,33 @@ def test_readme_robustness_table_is_the_one_generated_from_robustness_csv():
     if not table.startswith(f"Sweep {' + '.join(sorted(set(df.spec)))},"):
         pytest.skip(f"robustness.csv is from {sorted(set(df.spec))}, not the sweep the README quotes")
     assert table == rb.breaking_markdown(df)
+
+
+def test_message_passing_with_loss_reuses_the_last_message_and_loses_its_certificate():
+    from coverage_ctrl import Observation
+    from coverage_ctrl.distributed import message_passing_inputs
+
+    s = scenarios.sim6(0)
+
+    def obs_at(z):
+        from coverage_ctrl import poses_from_centers
+
+        pose = poses_from_centers(z, s.pose0[:, 2], s.v, s.omega0)
+        return Observation(t=0.0, pose=pose, z=z, v=s.v, omega0=s.omega0, w_max=s.w_max, region=s.region,
+                           tess=tessellate(z, s.region))
+
+    R = 2 * s.region.diameter
+    o1, o2 = obs_at(s.z0), obs_at(s.z0 + 15.0 * np.sin(np.arange(12.0)).reshape(6, 2))
+    memory = np.zeros((6, 6, 2))
+    first = message_passing_inputs(o1, BLFController(), R, loss=0.0, memory=memory)
+    assert np.allclose(first.g, o1.g, rtol=1e-9, atol=1e-12) and first.certified.all()
+    lossless = message_passing_inputs(o2, BLFController(), R)
+    everything_lost = message_passing_inputs(o2, BLFController(), R, loss=0.999999, rng=np.random.default_rng(0),
+                                             memory=memory)
+    # with every neighbour message lost, each g_k is its own fresh block plus the step-1 messages
+    d1, d2 = blf_gradient(o1.tess).to_dense(), blf_gradient(o2.tess).to_dense()
+    expected = np.einsum("iik->ik", d2) + d1.sum(axis=0) - np.einsum("iik->ik", d1)
+    assert np.allclose(everything_lost.g, expected, rtol=1e-9, atol=1e-12)
+    assert not np.allclose(everything_lost.g, lossless.g) and not everything_lost.certified.any()
+    with pytest.raises(ValueError, match="rng"):
+        message_passing_inputs(o2, BLFController(), R, loss=0.5)
