@@ -22,7 +22,8 @@ Per step, in this order:
    (integrators: zero velocity).
 4. **Agent failure.** From ``failure_time`` on, the agents in ``failed_agents`` ignore their
    commands: ``failure_mode="orbit"`` holds ``u = omega0`` (the centre stands still; an
-   integrator stops), ``"freeze"`` holds their last applied input.
+   integrator stops), ``"freeze"`` holds their last applied input (``omega0`` if they fail
+   before the first step).
 5. **Turn-rate bound.** The robot turns at most ``turn_rate_scale * w_max``: the applied
    input is clipped to that, while the controller still assumes ``w_max``.
 
