@@ -198,3 +198,18 @@ def test_registered_as_a_baseline_in_the_verifier_sweep_and_figures():
     assert "cbf-predecessor" in CONTROLLERS and "cbf-predecessor" in COLORS
     ctl = BASELINES["cbf-predecessor"].make_controller()
     assert isinstance(ctl, CBFFilter) and ctl.bounded
+
+
+def test_the_filter_is_only_as_safe_as_its_measurements():
+    # a find of the robustness sweep, kept: the filter lets centres approach a wall at h' = -alpha h, so
+    # a measurement error of 0.1% of the diameter is enough for a true centre to cross it (t ~ 21 s)
+    from coverage_ctrl import Imperfections
+    from coverage_ctrl.sweep import build_controller
+
+    s = scenarios.paper()
+    ctl = build_controller("cbf-predecessor", 1.0, s, 0.05)
+    noisy = simulate(s, ctl, dt=0.05, duration=25.0,
+                     imperfections=Imperfections(noise_z=1e-3 * s.region.diameter, seed=0))
+    assert noisy.status.code == "left_region" and noisy.status.time > 10.0
+    ideal = simulate(s, ctl, dt=0.05, duration=25.0)
+    assert ideal.ok and np.all(ideal.min_slack > 0)
