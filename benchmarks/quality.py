@@ -37,9 +37,10 @@ from coverage_ctrl.verification.ledger import replace_readme_block
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parent / "reports" / "bench"
-COLORS = {"blf-sign": "C0", "blf-sigmoid": "C1", "unsaturated": "C3", "naive-clip": "C2", "lloyd": "C4"}
+COLORS = {"blf-sign": "C0", "blf-sigmoid": "C1", "unsaturated": "C3", "naive-clip": "C2", "lloyd": "C4",
+          "cbf-predecessor": "C5"}
 LABELS = {"blf-sign": "BLF, sign", "blf-sigmoid": "BLF, sigmoid (eps = 2)", "naive-clip": "naive clip",
-          "unsaturated": "unsaturated", "lloyd": "Lloyd (integrators)"}
+          "unsaturated": "unsaturated", "lloyd": "Lloyd (integrators)", "cbf-predecessor": "CBF-filtered predecessor"}
 
 
 def classification_table(table: pd.DataFrame, suite: str = "full") -> str:

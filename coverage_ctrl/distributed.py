@@ -21,9 +21,10 @@ from numpy.typing import NDArray
 
 from .blf import blf_gradient
 from .controllers import BLFController, Observation
+from .jacobian import BlockJacobian
 from .tessellation import tessellate
 
-__all__ = ["MessagePassingResult", "message_passing_inputs"]
+__all__ = ["MessagePassingResult", "lossy_gradient", "message_passing_inputs"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,7 +39,8 @@ class MessagePassingResult:
         Each agent's assembled ``g_k``.
     certified : ndarray of bool, shape (N,)
         Whether the agent's input is guaranteed: its own cell and each neighbour's are
-        certified (``R >= 2 r``), and the messages came from exactly its neighbours.
+        certified (``R >= 2 r``), the messages came from exactly its neighbours, and none
+        of them was lost (replaced by a stale value).
     cell_radius : ndarray, shape (N,)
         ``r_k``: what ``R`` must be at least twice of.
     messages : int
@@ -58,7 +60,8 @@ class MessagePassingResult:
 
 
 def message_passing_inputs(
-    obs: Observation, controller: BLFController, radius: float
+    obs: Observation, controller: BLFController, radius: float, *, loss: float = 0.0,
+    rng: np.random.Generator | None = None, memory: NDArray[np.float64] | None = None,
 ) -> MessagePassingResult:
     """Compute ``controller``'s inputs as agents with communication radius ``radius`` would.
 
@@ -70,12 +73,29 @@ def message_passing_inputs(
     controller : BLFController
     radius : float
         Communication radius (length units), > 0.
+    loss : float, optional
+        Probability in ``[0, 1)`` that each message between two different agents is lost;
+        the receiver then uses the last value it received from that sender (``memory``).
+    rng : numpy.random.Generator, optional
+        Draws the losses (required when ``loss > 0``).
+    memory : ndarray, shape (N, N, 2), optional
+        ``memory[i, k]``: the last message ``dV_i/dz_k`` agent ``k`` received from ``i``; updated
+        in place with every message that arrives (zeros if not given). Pass the same array at
+        every step.
     """
     if not (np.isfinite(radius) and radius > 0):
         raise ValueError(f"radius must be finite and > 0 (length units); got {radius!r}")
+    if not (0 <= loss < 1):
+        raise ValueError(f"loss must be in [0, 1); got {loss!r}")
+    if loss > 0 and rng is None:
+        raise ValueError("loss > 0 needs rng, a numpy Generator that draws the losses")
     z, region, density = obs.z, obs.region, obs.tess.density
     n = len(z)
+    memory = np.zeros((n, n, 2)) if memory is None else memory
+    if memory.shape != (n, n, 2):
+        raise ValueError(f"memory must have shape {(n, n, 2)}; got {memory.shape}")
     inbox = np.zeros((n, 2))
+    stale = np.zeros(n, dtype=bool)
     senders: list[set[int]] = [set() for _ in range(n)]
     local_nbrs: list[set[int]] = [set() for _ in range(n)]
     cell_radius = np.zeros(n)
@@ -93,6 +113,11 @@ def message_passing_inputs(
         rows = grad.rows == me
         for col, block in zip(grad.cols[rows], grad.blocks[rows], strict=True):
             j = int(seen[col])
+            if j != k and loss > 0 and rng.random() < loss:
+                block = memory[k, j]  # lost: j uses the last dV_k/dz_j it received
+                stale[j] = True
+            else:
+                memory[k, j] = block
             inbox[j] += block  # message k -> j: dV_k / dz_j
             senders[j].add(k)
             messages += int(j != k)
@@ -102,8 +127,56 @@ def message_passing_inputs(
         # k's g_k is right if its own cell and each neighbour's cell are right and the
         # messages came from exactly those neighbours
         expected = local_nbrs[k] | {k}
-        certified[k] = bool(cell_ok[k] and all(cell_ok[i] for i in local_nbrs[k]) and senders[k] == expected)
+        certified[k] = bool(cell_ok[k] and all(cell_ok[i] for i in local_nbrs[k]) and senders[k] == expected
+                            and not stale[k])
     x = np.einsum("ij,ij->i", inbox, obs.heading)
     gamma = controller.gains(obs.omega0, obs.w_max)
     u = obs.omega0 + gamma * np.sign(obs.omega0) * controller.switch(x)
     return MessagePassingResult(u=u, g=inbox, certified=certified, cell_radius=cell_radius, messages=messages)
+
+
+def lossy_gradient(grad: BlockJacobian, lost: NDArray[np.bool_], inbox: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Each agent's ``g_k`` when some neighbour messages do not arrive.
+
+    Block ``b`` of ``grad`` is the message ``dV_i/dz_k`` from agent ``i = rows[b]`` to
+    ``k = cols[b]`` (the same messages :func:`message_passing_inputs` sends, here for
+    certified cells). A lost message is replaced by the last value ``k`` received from
+    ``i``, kept in ``inbox`` (zero if it never received one); the self blocks are never
+    lost. ``inbox`` is updated in place with every message that arrives.
+
+    Parameters
+    ----------
+    grad : BlockJacobian
+        ``dV_i/dz_k`` blocks, shape (B, 2).
+    lost : ndarray of bool, shape (B,)
+        Which messages are lost this step (entries on self blocks are ignored).
+    inbox : ndarray, shape (N, N, 2)
+        ``inbox[i, k]``: the last message ``k`` received from ``i``; updated in place.
+
+    Returns
+    -------
+    ndarray, shape (N, 2)
+        ``g_k`` as agent ``k`` assembles it.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, blf_gradient, tessellate
+    >>> grad = blf_gradient(tessellate([(0.3, 0.4), (1.5, 0.6)], Region.rectangle(0, 0, 2, 1)))
+    >>> inbox = np.zeros((2, 2, 2))
+    >>> none_lost = lossy_gradient(grad, np.zeros(len(grad.rows), bool), inbox)
+    >>> bool(np.array_equal(none_lost, grad.total()))
+    True
+    >>> all_lost = lossy_gradient(grad, np.ones(len(grad.rows), bool), inbox)  # stale = last received
+    >>> bool(np.array_equal(all_lost, grad.total()))
+    True
+    """
+    lost = np.asarray(lost, dtype=bool)
+    if lost.shape != grad.rows.shape:
+        raise ValueError(f"lost must have shape {grad.rows.shape} (one entry per block); got {lost.shape}")
+    if inbox.shape != (grad.n, grad.n, 2):
+        raise ValueError(f"inbox must have shape {(grad.n, grad.n, 2)}; got {inbox.shape}")
+    lost = lost & (grad.rows != grad.cols)
+    ok = ~lost
+    inbox[grad.rows[ok], grad.cols[ok]] = grad.blocks[ok]
+    used = np.where(lost[:, None], inbox[grad.rows, grad.cols], grad.blocks)
+    return BlockJacobian(rows=grad.rows, cols=grad.cols, blocks=used, n=grad.n).total()

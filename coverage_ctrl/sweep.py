@@ -40,6 +40,7 @@ import numpy as np
 
 from ._atomic import write_csv, write_text
 from ._progress import Progress
+from .imperfections import imperfection_levels
 
 __all__ = ["CONTROLLERS", "SCENARIOS", "SweepSpec", "build_controller", "build_scenario", "load_spec", "run_one",
            "run_sweep"]
@@ -51,6 +52,7 @@ CONTROLLERS = {
     "unsaturated": "UnsaturatedUnicycle(20 gain / (max v * diameter)): abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D",
     "naive-clip": "NaiveClip(20 gain / (max v * diameter)), clipped to +-w_max",
     "lloyd": "LloydIntegrator(gain / (10 dt)): gain dt <= 1 with gain <= 10",
+    "cbf-predecessor": "CBFFilter(NaiveClip as above, alpha = 1/s, dt): the predecessor's law behind a CBF filter",
 }
 SCENARIOS = ("paper", "lab", "sim6", "swarm", "random")
 #: Leading columns of ``table.csv`` (the run's parameters, then its outcome).
@@ -96,6 +98,10 @@ def build_controller(name: str, gain: float, scenario, dt: float):
         return NaiveClip(gain / scale)
     if name == "lloyd":
         return LloydIntegrator(gain / (10.0 * dt))
+    if name == "cbf-predecessor":
+        from .controllers import CBFFilter
+
+        return CBFFilter(NaiveClip(gain / scale), alpha=1.0, dt=dt)
     raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}; got {name!r}")
 
 
@@ -180,9 +186,12 @@ def validate_spec(raw: dict[str, Any], path: Any = "<spec>") -> dict[str, Any]:
     grid = raw.get("grid")
     if not isinstance(grid, dict):
         raise ValueError(f"{path}: needs a [grid] table; got {'nothing' if grid is None else repr(grid)}")
-    unknown = sorted(set(grid) - set(GRID_KEYS))
+    unknown = sorted(set(grid) - set(GRID_KEYS) - {"imperfections"})
     if unknown:
-        raise ValueError(f"{path}: unknown grid keys {unknown}; valid: {', '.join(GRID_KEYS)}")
+        raise ValueError(f"{path}: unknown grid keys {unknown}; valid: {', '.join(GRID_KEYS)}, imperfections")
+    imperfections = grid.get("imperfections")
+    if imperfections is not None:
+        imperfection_levels(imperfections, where=str(path))  # checked here: a bad table is a spec mistake
     out: dict[str, list[Any]] = {}
     for key, (_, default, _) in GRID_KEYS.items():
         vals = grid.get(key, default)
@@ -195,7 +204,7 @@ def validate_spec(raw: dict[str, Any], path: Any = "<spec>") -> dict[str, Any]:
             raise ValueError(f"{path}: grid.{key} repeats a value; got {vals}")
         out[key] = vals
     return {"name": name, "duration": None if duration is None else float(duration), "eps": float(eps),
-            "grid": out}
+            "grid": out, "imperfections": imperfections}
 
 
 def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
@@ -218,6 +227,10 @@ def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
         runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": gain,
                      "n": n if s in ("swarm", "random") else None,
                      "duration": duration, "eps": eps})
+    if spec["imperfections"] is not None:  # one imperfection at a time (coverage_ctrl.imperfections)
+        levels = imperfection_levels(spec["imperfections"], where=str(path))
+        seeded = [{**r, "seed": sd} for r in runs for sd in (seeds if r["scenario"] == "paper" else [r["seed"]])]
+        runs = [{**r, "imperfection": kind, "level": level} for r in seeded for kind, level in levels]
     return SweepSpec(name=spec["name"], runs=runs, duration=duration, eps=eps)
 
 
@@ -234,8 +247,17 @@ def run_one(params: dict[str, Any]) -> dict[str, Any]:
     s = build_scenario(params["scenario"], params["seed"], params["n"] or 6)
     ctl = build_controller(params["controller"], params["gain"], s, params["dt"])
     duration = params["duration"] or s.duration
-    res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1)
+    imp = None
+    if "imperfection" in params:
+        from .imperfections import imperfection_for
+
+        imp = imperfection_for(params["imperfection"], params["level"], s, params["seed"], duration)
+    res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp)
     metrics = summary(res, eps=params["eps"])
+    if imp is not None:
+        from .imperfections import claim_slacks
+
+        metrics.update({f"{k}_slack": v for k, v in claim_slacks(res).items()})
     return {"id": run_id(params), **params, "scenario_name": s.name, "n_agents": s.n, **metrics,
             "status_message": str(res.status)}
 
