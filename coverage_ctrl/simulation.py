@@ -336,8 +336,7 @@ def simulate(
     n, region, density = scenario.n, scenario.region, scenario.density
     v, omega0, w_max = scenario.v, scenario.omega0, scenario.w_max
     n_steps = max(1, int(np.floor(duration / dt + 0.5)))  # nearest whole step, halves up
-    rec_steps = sorted(set(range(0, n_steps + 1, record_every)) | {n_steps})
-    T = len(rec_steps)
+    T = n_steps // record_every + 1 + (n_steps % record_every != 0)  # every record_every-th step, and the last
     u_shape = (n,) if agent == "unicycle" else (n, 2)
     rec = {
         "t": np.full(T + 1, np.nan), "pose": np.full((T + 1, n, 3), np.nan),
@@ -396,7 +395,7 @@ def simulate(
                 u_turn = u
             elif u is not None:
                 zdot, u_turn = u, np.zeros(n)
-            recording = step == rec_steps[row] if row < T else False
+            recording = step % record_every == 0 or step == n_steps
             if recording:
                 rec["t"][row], rec["pose"][row], rec["z"][row] = t, pose, z
                 rec["centroid"][row] = tess.centroid

@@ -1,23 +1,37 @@
 """Voronoi tessellation of a convex region, with cell masses, centroids and costs.
 
-Method (vectorised over agents; no Python loop over cells on the hot path):
+Method (vectorised over agents; no Python loop over cells on the hot path). Everything
+geometric runs in the region's local frame (``Region.local_frame``, centred on its corners'
+mean), so a region far from the origin is as accurate as one at it; differences between
+agents are taken from the caller's coordinates, which are exact for nearby agents.
 
-1. Delaunay-triangulate the agents. For fewer than three agents, or a set Qhull
-   finds degenerate (all collinear), four *guard* points are added on a square of
-   half-side ``10 D`` around the region (``D`` its diameter): a point of the region
-   is within ``D`` of every agent but more than ``D`` from every guard, so guards
-   own nothing inside the region.
-2. Each Delaunay edge between two agents whose two triangles have circumcentres
-   ``P0, P1`` is the Voronoi edge ``[P0, P1]`` (a ray for a convex-hull edge). It is
-   parametrised along the agents' bisector, ``m + s t`` with ``m`` their midpoint,
-   which is exact to rounding, and clipped to the region (Liang-Barsky). Agents
-   whose clipped edge is longer than ``EDGE_RTOL * D`` are neighbours.
-3. The region's boundary is cut at the clipped edges' end points and each piece is
-   given to the agent nearest its midpoint.
-4. Every cell is the fan of triangles ``(z_i, p, q)`` over its boundary segments
-   ``[p, q]`` (``z_i`` is strictly inside its convex cell). Mass, first and second
-   moments are sums over the fan: exact polygon formulas for :class:`Uniform`,
-   the density's quadrature rule on each fan triangle otherwise.
+1. Delaunay-triangulate the agents (its topology only is used). For fewer than three agents,
+   or a set Qhull finds degenerate (all collinear), four *guard* points are added on a square
+   of half-side ``10 D`` (``D`` the diameter): guards own nothing inside the region. Agents
+   Qhull cannot separate (closer than about ``sqrt(eps) D``) are triangulated again with
+   joggled input; closer than ``MIN_SEPARATION_RTOL D`` they are duplicates.
+2. Each Delaunay edge between agents ``u < v`` is their bisector ``m + s t`` (exact to
+   rounding), and its extent ``[lo, hi]`` comes from 1-D inequalities ``alpha s <= beta``,
+   one per region half-plane and one per third vertex of its triangles, each evaluated from
+   the agents themselves. Why not circumcentres: three nearly collinear agents have a
+   circumcentre ~1e14 away whose *sign* is rounding noise, and an edge extent read from it is
+   garbage (found: masses summing to 9.36 in a region of area 9). A 1-D bound from a nearly
+   collinear agent is either far outside the region or empties the edge, whichever way its
+   tiny coefficient is rounded, which is what the exact bound does. Edges of positive length
+   are cell boundaries; those longer than ``EDGE_RTOL D`` make their agents neighbours.
+3. The region's boundary is cut at the edges' end points and each piece is given to the
+   nearer of its two nearest agents, decided from exact differences.
+4. Every cell is the fan of triangles ``(z_i, p, q)`` over its boundary segments ``[p, q]``,
+   all oriented counter-clockwise. Mass, first and second moments are sums over the fan:
+   exact polygon formulas for :class:`Uniform`, the density's quadrature rule otherwise (a
+   negative or NaN density at a node is a :class:`~coverage_ctrl.DensityError`).
+5. **Consistency check** (always on, a few percent of the cost; :func:`_inconsistent`): every
+   agent has a cell of positive area and lies inside it, every cell closes, every centroid lies
+   in its cell, the areas sum to the region's. On failure one repair pass recomputes every
+   edge from every pair (up to 64 agents: no triangulation decisions at all) or from every pair
+   two Delaunay hops apart (Qhull's diagonal choice for near-co-circular agents is a decision
+   below rounding that can drop an edge 1e-8 of the region long); if that fails too,
+   :class:`~coverage_ctrl.TessellationError`. A wrong partition is never returned.
 """
 
 from __future__ import annotations
