@@ -22,7 +22,10 @@ from .jacobian import BlockJacobian, centroid_jacobian
 from .region import Region
 from .tessellation import Tessellation
 
-__all__ = ["blf_gradient", "blf_values", "coverage_cost", "coverage_cost_gradient"]
+#: The three places where the paper's printed Appendix A differs from the derivative of eq. (10).
+PRINTED_DEVIATIONS = ("jacobian-sign", "operator", "barrier-sign")
+
+__all__ = ["PRINTED_DEVIATIONS", "blf_gradient", "blf_values", "coverage_cost", "coverage_cost_gradient"]
 
 
 def coverage_cost(tess: Tessellation) -> float:
@@ -72,7 +75,7 @@ def blf_values(tess: Tessellation, region: Region | None = None) -> NDArray[np.f
 def blf_gradient(
     tess: Tessellation,
     region: Region | None = None,
-    variant: Literal["corrected", "printed"] = "corrected",
+    variant: Literal["corrected", "printed"] | tuple[str, ...] = "corrected",
     jacobian: BlockJacobian | None = None,
 ) -> BlockJacobian:
     """Gradients ``dV_i / dz_k`` of the BLF terms as sparse blocks of shape (2,).
@@ -82,15 +85,17 @@ def blf_gradient(
     tess : Tessellation
     region : Region, optional
         The barrier's half-planes; default ``tess.region``.
-    variant : {"corrected", "printed"}
+    variant : {"corrected", "printed"} or tuple of str
         ``"corrected"`` (default) is the derivative of eq. (10), see the module docstring.
         ``"printed"`` reproduces the paper's Appendix A as printed, a negative control
-        that fails the finite-difference check. It differs in three places:
+        that fails the finite-difference check. It differs in three places, the
+        :data:`PRINTED_DEVIATIONS`, any subset of which can be asked for as a tuple:
 
-        1. the off-diagonal centroid Jacobian uses ``(q - z_k)`` for ``(z_k - q)``,
-           i.e. it is ``-J_ik`` (the self block, not printed, is taken as correct);
-        2. the Jacobian acts as ``(I - J) e`` (the operator ``⊙``), not ``(I - J)^T e``;
-        3. the barrier term enters with a minus sign: ``- |e|^2 g / 2``.
+        1. ``"jacobian-sign"``: the off-diagonal centroid Jacobian uses ``(q - z_k)`` for
+           ``(z_k - q)``, i.e. it is ``-J_ik`` (the self block, not printed, is taken as correct);
+        2. ``"operator"``: the Jacobian acts as ``(I - J) e`` (the operator ``⊙``), not
+           ``(I - J)^T e``;
+        3. ``"barrier-sign"``: the barrier term enters with a minus sign: ``- |e|^2 g / 2``.
     jacobian : BlockJacobian, optional
         A precomputed :func:`centroid_jacobian` of ``tess``, to avoid recomputing it.
 
@@ -108,8 +113,12 @@ def blf_gradient(
     >>> g.total().shape, g.to_dense().shape
     ((2, 2), (2, 2, 2))
     """
-    if variant not in ("corrected", "printed"):
-        raise ValueError(f"variant must be 'corrected' or 'printed'; got {variant!r}")
+    if isinstance(variant, tuple) and set(variant) <= set(PRINTED_DEVIATIONS):
+        deviations = set(variant)
+    elif variant in ("corrected", "printed"):
+        deviations = set(PRINTED_DEVIATIONS) if variant == "printed" else set()
+    else:
+        raise ValueError(f"variant must be 'corrected', 'printed' or a tuple of {PRINTED_DEVIATIONS}; got {variant!r}")
     region = tess.region if region is None else region
     jac = centroid_jacobian(tess) if jacobian is None else jacobian
     s = region.require_inside(tess.points, "for the BLF, agents")
@@ -121,14 +130,15 @@ def blf_gradient(
     is_self = rows == cols
     m = -blocks  # -J_ik ...
     m[:n] += np.eye(2)  # ... + I on the self blocks (they come first)
-    if variant == "corrected":
-        er = e[rows]
+    if "jacobian-sign" in deviations:
+        m[~is_self] = blocks[~is_self]  # printed: -(-J_ik) = +J_ik off the diagonal
+    er = e[rows]
+    if "operator" in deviations:
+        out = beta[rows, None] * np.einsum("bij,bj->bi", m, er)  # (I - J) e
+    else:
         out = beta[rows, None] * np.column_stack(  # (I - J)^T e
             [m[:, 0, 0] * er[:, 0] + m[:, 1, 0] * er[:, 1], m[:, 0, 1] * er[:, 0] + m[:, 1, 1] * er[:, 1]]
         )
-        out[is_self] += 0.5 * (e**2).sum(1)[:, None] * g
-    else:
-        m[~is_self] = blocks[~is_self]  # printed: -(-J_ik) = +J_ik off the diagonal
-        out = beta[rows, None] * np.einsum("bij,bj->bi", m, e[rows])  # (I - J) e
-        out[is_self] -= 0.5 * (e**2).sum(1)[:, None] * g
+    barrier = 0.5 * (e**2).sum(1)[:, None] * g
+    out[is_self] += -barrier if "barrier-sign" in deviations else barrier
     return BlockJacobian(rows=rows, cols=cols, blocks=out, n=n)

@@ -77,7 +77,7 @@ def test_blf_gradient_matches_finite_differences(name, kind, n, fd_cache):
 
 @pytest.mark.parametrize(("name", "kind", "n"), GRID)
 def test_printed_appendix_gradient_fails_the_same_check(name, kind, n, fd_cache):
-    # Negative control: measured relative error 0.69 to 2.35 over this grid.
+    # Negative control: the measured errors are in reports/ledger/appendix.csv (README appendix table).
     c = _case(name, kind, n, fd_cache)
     res = checks.compare(blf_gradient(c["t"], variant="printed").to_dense(), c["fd_V"])
     assert res.error > 0.1, res
@@ -155,3 +155,25 @@ def test_cost_is_consistent_with_its_gradient_along_a_path(region):
     dH = [np.sum(coverage_cost_gradient(t) * (z1 - z0)) for t in path]
     integral = np.trapezoid(dH, ts)
     assert integral == pytest.approx(coverage_cost(path[-1]) - coverage_cost(path[0]), rel=1e-4)
+
+
+def test_the_appendix_table_is_generated_from_this_grid(fd_cache):
+    """README's appendix table = reports/ledger/appendix.csv = what this grid measures now."""
+    from pathlib import Path
+
+    import pandas as pd
+
+    from coverage_ctrl.verification.ledger import appendix_errors, appendix_table, readme_block
+
+    root = Path(__file__).resolve().parents[1]
+    stored = pd.read_csv(root / "reports" / "ledger" / "appendix.csv")
+    assert readme_block(root / "README.md", "appendix-table") == appendix_table(stored)
+    for (name, kind, n), rows in stored.groupby(["region", "density", "n"]):
+        c = _case(name, kind, int(n), fd_cache)
+        fresh = appendix_errors(c["t"], c["fd_V"])
+        for row in rows.itertuples():
+            # the printed variants are O(1) and reproduce to rounding; the corrected one is FD noise
+            assert fresh[row.variant] == pytest.approx(row.error, rel=1e-6, abs=1e-11), (name, kind, n, row.variant)
+    printed = stored[stored.variant == "all three: the printed appendix"].error
+    corrected = stored[stored.variant == "none: the corrected derivative"].error
+    assert printed.min() > 0.1 and corrected.max() < TOL  # the negative control fails, the derivation holds
