@@ -5,6 +5,7 @@ The public API is flat: import everything from ``coverage_ctrl``.
 
 from . import (
     checks,
+    claims,
     scenarios,
 )
 from .blf import blf_gradient, blf_values, coverage_cost, coverage_cost_gradient
@@ -51,6 +52,7 @@ __all__ = [
     "blf_values",
     "centroid_jacobian",
     "checks",
+    "claims",
     "coverage_cost",
     "coverage_cost_gradient",
     "integrator_step",

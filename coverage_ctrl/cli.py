@@ -128,31 +128,45 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     except ImportError as exc:
         print(f"coverage-ctrl verify: {exc}", file=sys.stderr)
         return 2
+    if args.max_examples is not None and args.max_examples < 1:
+        print(f"coverage-ctrl verify: --max-examples must be >= 1; got {args.max_examples}", file=sys.stderr)
+        return 2
+    if args.random_scenarios < 0:
+        print(f"coverage-ctrl verify: --random-scenarios must be >= 0; got {args.random_scenarios}",
+              file=sys.stderr)
+        return 2
     try:
         report = verify(out=args.out, profile=args.profile, controller=args.controller,
                         mutants=args.mutants, scenarios=args.scenarios, baselines=args.baselines,
-                        quick=args.quick)
-    except ValueError as exc:
+                        quick=args.quick, max_examples=args.max_examples, n_random=args.random_scenarios,
+                        fail_fast=args.fail_fast, shrink_seconds=args.shrink_seconds)
+    except ValueError as exc:  # a usage error: the --controller spec cannot be loaded
         print(f"coverage-ctrl verify: {exc}", file=sys.stderr)
         return 2
     print(f"verify ({args.profile} profile, {report.seconds:.0f} s)")
     for r in report.properties:
-        mark = "ok  " if r.ok else ("FAIL" if r.subject in report.gating else "viol")
+        mark = {"PASS": "ok  ", "FAIL": "FAIL", "ERROR": "ERR "}[r.verdict]
+        if r.subject not in report.gating and r.verdict != "PASS":
+            mark = "viol"
         print(f"  {mark} {r.subject:<24} {r.property:<20} {r.examples:4d} examples, {r.violations} violations, "
-              f"worst {r.worst:.3g}")
+              f"worst {r.worst:.3g}" + (f", {r.rejected} rejected" if r.rejected else ""))
     for r in report.reference_violations:
         print(f"\nVIOLATION: {r.subject} / {r.property}\n  minimal counterexample: {r.counterexample}")
+    for e in report.errors:
+        print(f"\nERROR: {e}")
     for m in report.mutants:
         print(f"  mutant {m.mutant:<28} {'caught by ' + m.by if m.caught else 'NOT CAUGHT'}")
     bad = report.scenario_violations
     if len(report.scenarios):
         print(f"  scenario suite: {len(report.scenarios)} runs, {len(bad)} with violations by gating controllers")
+    elif not args.scenarios:
+        print("  scenario suite skipped (--no-scenarios): liveness was not checked")
     for _, row in bad.iterrows():
         print(f"VIOLATION: {row.controller} on {row.scenario}: {row.violations}")
     for m in report.uncaught:
         print(f"UNCAUGHT MUTANT: {m.mutant}: {m.detail}")
-    print(f"{'PASS' if report.ok else 'FAIL'}; wrote {args.out}/")
-    return 0 if report.ok else 1
+    print(f"{report.verdict}; wrote {args.out}/")
+    return report.exit_code
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -213,8 +227,12 @@ def build_parser() -> argparse.ArgumentParser:
     ve = sub.add_parser("verify", help="run the property suite, mutants and scenario suite (the CI gate)",
                         description="Check the reference controller (or yours, with --controller) against "
                                     "every property, prove the suite catches the mutants, run the scenario "
-                                    "suite, and write summary.csv, mutants.csv, scenarios.csv and claims.md. "
-                                    "Exits 1 on any violation by a gating controller or an uncaught mutant.")
+                                    "suite, and write summary.csv, mutants.csv, scenarios.csv and claims.md "
+                                    "(always, with whatever completed). Exit status: 0 PASS; 1 FAIL (a claim "
+                                    "violated by a gating controller: minimal counterexample printed; or an "
+                                    "uncaught mutant); 3 ERROR (the controller or its factory raised, or returned "
+                                    "the wrong shape or non-finite values: exception and smallest example "
+                                    "printed); 2 usage error (e.g. a --controller spec that cannot be loaded).")
     ve.add_argument("--controller", metavar="MODULE:FACTORY", default=None,
                     help="verify your controller: a factory returning an object with inputs(obs) "
                          "(see coverage_ctrl.controllers); mutants and baselines are skipped")
@@ -225,6 +243,14 @@ def build_parser() -> argparse.ArgumentParser:
     ve.add_argument("--no-scenarios", dest="scenarios", action="store_false", help="skip the scenario suite")
     ve.add_argument("--no-baselines", dest="baselines", action="store_false", help="skip the baselines")
     ve.add_argument("--quick", action="store_true", help="scenario suite on a quarter of each horizon")
+    ve.add_argument("--max-examples", type=int, default=None, metavar="N",
+                    help="examples per property, overriding the profile's (for quick checks)")
+    ve.add_argument("--random-scenarios", type=int, default=20, metavar="N",
+                    help="seeded random scenarios in the suite besides paper, lab, sim6 (default: %(default)s)")
+    ve.add_argument("--fail-fast", action="store_true",
+                    help="stop at the first failing property or scenario (quicker verdict, shorter report)")
+    ve.add_argument("--shrink-seconds", type=_positive, default=30.0, metavar="S",
+                    help="time spent shrinking each crash or violation to a smaller example (default: %(default)s)")
     ve.set_defaults(func=_cmd_verify)
 
     sw = sub.add_parser("sweep", help="run a parameter sweep from a TOML spec (resumes after a crash)",

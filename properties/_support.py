@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import target
+from hypothesis import settings
 
 from coverage_ctrl import GaussianMixture, Region, Uniform
-from coverage_ctrl.verification import BASELINES, REFERENCE, Outcome
-from coverage_ctrl.verification.properties import GeometryCase
+from coverage_ctrl.verification import BASELINES, PROPERTIES, REFERENCE
+from coverage_ctrl.verification.properties import GeometryCase, Subject, evaluate
 
 CORE = REFERENCE["core-math"]
 BLF_SIGN = REFERENCE["blf-sign"]
@@ -44,9 +44,13 @@ CORRELATED_BUMP = GeometryCase(
 TWO_AGENTS_UNIFORM = GeometryCase(_TRIANGLE, np.array([[0.2, 0.2], [0.5, 0.3]]), Uniform())
 
 
-def check(outcome: Outcome) -> None:
-    """Drive the search with the outcome's targets, then assert it, showing its detail."""
-    for label, value in outcome.targets.items():
-        if np.isfinite(value):
-            target(float(value), label=label)
+def check(prop: str, subject: Subject, case: object) -> None:
+    """Run one example exactly as ``coverage-ctrl verify`` does (``evaluate``: targets, rejection
+    of geometry failures), then assert it, showing its detail."""
+    outcome = evaluate(PROPERTIES[prop], subject, case)
     assert outcome.ok, outcome.detail
+
+
+def scaled(prop: str) -> settings:
+    """The loaded profile's ``max_examples`` divided by the property's cost, as the runner does."""
+    return settings(max_examples=max(3, round(settings.default.max_examples / PROPERTIES[prop].cost)))

@@ -1,25 +1,22 @@
 """Property 6: Lloyd's H never increases (gain dt <= 1); the predecessor's law, clipped or
-not, has dH/dt <= 0 in continuous time."""
+not, has dH/dt <= 0 in continuous time at every sample."""
 
 import pytest
 from hypothesis import given
 
-from coverage_ctrl.verification.properties import (
-    check_lloyd_descent,
-    check_unsaturated_descent,
-    trajectory_cases,
-)
-from coverage_ctrl.verification.strategies import scenarios
+from coverage_ctrl.verification import PROPERTIES
 
-from ._support import LLOYD, NAIVE_CLIP, UNSATURATED, check
+from ._support import LLOYD, NAIVE_CLIP, UNSATURATED, check, scaled
 
 
-@given(case=trajectory_cases())
+@scaled("lloyd_descent")
+@given(case=PROPERTIES["lloyd_descent"].strategy)
 def test_lloyd_never_increases_the_coverage_cost(case):
-    check(check_lloyd_descent(LLOYD, case))
+    check("lloyd_descent", LLOYD, case)
 
 
 @pytest.mark.parametrize("subject", [UNSATURATED, NAIVE_CLIP], ids=lambda s: s.name)
-@given(scenario=scenarios())
-def test_unsaturated_law_descends_h_in_continuous_time(subject, scenario):
-    check(check_unsaturated_descent(subject, scenario))
+@scaled("unsaturated_descent")
+@given(case=PROPERTIES["unsaturated_descent"].strategy)
+def test_unsaturated_law_descends_h_in_continuous_time(subject, case):
+    check("unsaturated_descent", subject, case)

@@ -3,7 +3,7 @@
 
 from hypothesis import example, given
 
-from coverage_ctrl.verification.properties import check_finite_differences, geometry_cases
+from coverage_ctrl.verification.properties import geometry_cases
 
 from ._support import CORE, ONE_AGENT_MIXTURE, check
 
@@ -11,4 +11,4 @@ from ._support import CORE, ONE_AGENT_MIXTURE, check
 @given(geometry_cases(max_agents=6))
 @example(ONE_AGENT_MIXTURE)  # crashed centroid_jacobian; then showed the rule's moving error
 def test_analytic_jacobians_match_finite_differences(case):
-    check(check_finite_differences(CORE, case))
+    check("finite_differences", CORE, case)

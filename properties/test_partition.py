@@ -3,7 +3,7 @@ neighbour relation is symmetric and matches shared edges, cells agree with shape
 
 from hypothesis import example, given
 
-from coverage_ctrl.verification.properties import check_partition, geometry_cases
+from coverage_ctrl.verification.properties import geometry_cases
 
 from ._support import (
     CORE,
@@ -23,4 +23,4 @@ from ._support import (
 @example(ONE_AGENT_MIXTURE)
 @example(TWO_AGENTS_UNIFORM)
 def test_cells_tile_the_region_and_agree_with_shapely(case):
-    check(check_partition(CORE, case))
+    check("partition", CORE, case)

@@ -22,6 +22,7 @@ from coverage_ctrl import (
     Region,
     Scenario,
     UnsaturatedUnicycle,
+    claims,
     scenarios,
     simulate,
 )
@@ -35,18 +36,16 @@ def step_displacement(s: Scenario, dt: float) -> float:
 def assert_blf_claims(res, final_factor: float):
     s = res.scenario
     assert res.status.code == "completed", res.status
-    # state constraint: strictly inside at every sample
-    assert np.all(res.min_slack > 0)
-    # input constraint
-    assert np.all(np.abs(res.u) <= s.w_max * (1 + 1e-12))
-    # eq. (14) at the samples, under the applied input
-    assert np.all(res.V_dot <= 1e-12 * res.V[0])
-    # V never exceeds V(0) beyond the derived allowance, and W = V - V_tol never rises
-    assert np.all(res.V <= res.V[0] + res.V_tol + 1e-12 * res.V[0])
-    assert np.max(np.diff(res.V - res.V_tol)) <= 1e-12 * res.V[0]
+    # the claims as the verifier checks them (coverage_ctrl.claims), at every sample:
+    # state constraint, input constraint, eq. (14) with V <= V(0) + V_tol
+    for check in (claims.state_constraint, claims.input_bound, claims.blf_descent):
+        result = check(res)
+        assert result.ok, result.detail
+    # stronger, step by step: W = V - V_tol never rises (to rounding)
+    assert np.max(np.diff(res.V - res.V_tol)) <= claims.ROUND_RTOL * res.V[0]
     if res.record_every == 1:  # the allowance covers every step's second-order remainder
         remainder = np.diff(res.V) - res.V_dot[:-1] * res.dt
-        assert np.all(remainder <= np.diff(res.V_tol) + 1e-12 * res.V[0])
+        assert np.all(remainder <= np.diff(res.V_tol) + claims.ROUND_RTOL * res.V[0])
     # convergence: |z_k - C_k| ends within a few chattering steps
     err = np.linalg.norm(res.z[-1] - res.centroid[-1], axis=1)
     assert err.max() <= final_factor * step_displacement(s, res.dt), err

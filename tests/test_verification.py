@@ -1,5 +1,6 @@
 """The verifier itself: it catches every mutant, checks users' controllers, reports clearly."""
 
+import re
 import sys
 from pathlib import Path
 
@@ -7,13 +8,17 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coverage_ctrl import BLFController, scenarios
+from coverage_ctrl import BLFController, LloydIntegrator, claims, scenarios, simulate
 from coverage_ctrl.cli import main
 from coverage_ctrl.distributed import message_passing_inputs
 from coverage_ctrl.verification import MUTANTS, PROPERTIES, load_controller, run_property, safe_dt
+from coverage_ctrl.verification.driver import ControllerError
 from coverage_ctrl.verification.properties import observe
+from coverage_ctrl.verification.runner import scenario_suite, suite_scenarios
 
 sys.path.insert(0, str(Path(__file__).parent))
+
+import user_controllers
 
 CATCHERS = {  # mutant -> the property aimed at it
     "printed-appendix-gradient": "finite_differences",
@@ -22,39 +27,85 @@ CATCHERS = {  # mutant -> the property aimed at it
     "non-neighbour-state": "distributedness",
     "vertex-mean-centroid": "partition",
     "unclipped-voronoi-cell": "partition",
+    "boundary-overshoot": "input_bounds",
+    "high-index-ascent": "blf_invariance",
+    "late-overshoot": "input_bounds",
+    "never-moves": "liveness",
 }
 
 
 def test_every_mutant_has_a_catcher():
     assert set(CATCHERS) == set(MUTANTS)
+    assert {m: MUTANTS[m].aimed_at for m in MUTANTS} == CATCHERS
 
 
-@pytest.mark.parametrize("mutant", sorted(CATCHERS))
+@pytest.mark.parametrize("mutant", sorted(m for m in CATCHERS if CATCHERS[m] != "liveness"))
 def test_each_mutant_is_caught_by_its_property(mutant):
     res = run_property(PROPERTIES[CATCHERS[mutant]], MUTANTS[mutant], profile="dev", max_examples=30,
-                       minimise=False)
+                       minimise=False, stop_at_violation=True)
     assert res.violations > 0, res
     assert res.counterexample and "example:" in res.counterexample
+
+
+def test_never_moving_mutant_fails_liveness_on_the_suite():
+    suite = scenario_suite(MUTANTS["never-moves"].controller, n_random=0, quick=True, stop_at_first=True)
+    assert suite.violations.iloc[0].startswith("liveness: "), suite.violations.iloc[0]
+    assert suite.liveness.iloc[0] == pytest.approx(1 / claims.LIVENESS_FACTOR)  # V(T) = V(0)
+
+
+def _quick_run(scenario, controller):
+    return simulate(scenario, controller, duration=scenario.duration / 4)
+
+
+def test_liveness_passes_reference_and_lloyd_and_is_generous():
+    """The thresholds' justification (claims.liveness): at a quarter of the suite's horizons
+    the reference ends at V/V(0) <= 0.45 on the slowest random scenario, a 500x smoother sigmoid
+    at 0.61, both under LIVENESS_FACTOR; Lloyd and the paper scenario far below."""
+    by_name = {s.name: s for s in suite_scenarios(20)}
+    for name, ctl, most in (("random-9", BLFController(), 0.5),
+                            ("random-15", BLFController(switching="sigmoid", eps=2.0), 0.7),
+                            ("random-9", LloydIntegrator(1.0), 0.05)):
+        res = _quick_run(by_name[name], ctl)
+        live = claims.liveness(res)
+        assert live.ok, (name, ctl, live.detail)
+        assert res.V[-1] / res.V[0] <= most, (name, ctl, res.V[-1] / res.V[0])
+    frozen = claims.liveness(_quick_run(by_name["random-9"], user_controllers.Frozen()))
+    assert not frozen.ok and "1 x" in frozen.detail
+
+
+def test_claims_check_every_sample_not_only_the_start():
+    s = scenarios.paper()
+
+    class LateKick(BLFController):
+        def inputs(self, obs):
+            u = super().inputs(obs)
+            return u * 1.5 if obs.t > 1.0 else u
+
+    res = simulate(s, LateKick(), dt=0.05, duration=2.0)
+    bound = claims.input_bound(res)
+    assert not bound.ok and res.t[bound.sample] > 1.0 and bound.value == pytest.approx(1.5, rel=0.35)
+    assert claims.input_bound(simulate(s, BLFController(), dt=0.05, duration=2.0)).ok
 
 
 def test_reference_passes_the_property_that_catches_a_mutant():
     from coverage_ctrl.verification import REFERENCE
 
-    res = run_property(PROPERTIES["input_bounds"], REFERENCE["blf-sign"], profile="dev", max_examples=30)
-    assert res.ok and res.examples > 0 and res.worst <= 1 + 1e-12
+    res = run_property(PROPERTIES["input_bounds"], REFERENCE["blf-sign"], profile="dev", max_examples=10)
+    assert res.ok and res.examples > 0 and res.worst <= 1 + claims.INPUT_RTOL
 
 
 def test_minimal_counterexample_is_small():
     import re
 
-    res = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], profile="dev", max_examples=20)
+    res = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], profile="dev", max_examples=10,
+                       shrink_seconds=8)
     ce = res.counterexample
-    # Hypothesis shrinks it to one agent in a triangle with w_max = 1 (the exact triangle
-    # varies with the random seed outside the derandomised ci profile)
+    # Hypothesis shrinks it to one agent in a triangle, w_max at an end of its range
+    # (the exact triangle varies with the random seed outside the derandomised profiles)
     assert re.search(r"v=\[[^,\]]+\]", ce), ce  # a single speed: one agent
     verts = re.search(r"region vertices=(\[\[.*?\]\]), pose0", ce, re.S).group(1)
     assert verts.count("[") - 1 == 3, verts  # three corners
-    assert "w_max=[1.]" in ce
+    assert re.search(r"w_max=\[(1|0\.1)\.?\]", ce), ce
     ratio = float(re.search(r"\(([0-9.]+) x\)", ce).group(1))
     assert ratio > 1.0
 
@@ -88,24 +139,64 @@ def test_load_controller_errors():
         load_controller("no_such_module_xyz:f")
     with pytest.raises(ValueError, match="no attribute"):
         load_controller("user_controllers:missing")
-    with pytest.raises(ValueError, match="inputs"):
+    with pytest.raises(ControllerError, match="inputs"):
         load_controller("user_controllers:not_a_controller")
-    assert callable(load_controller("user_controllers:polite"))
+    with pytest.raises(ControllerError, match="calibration"):
+        load_controller("user_controllers:factory_raises")
+    assert callable(load_controller("user_controllers:honest"))
 
 
 def test_verify_passes_a_good_user_controller(tmp_path, capsys):
-    rc = main(["verify", "--controller", "user_controllers:polite", "--profile", "dev", "--out", str(tmp_path),
+    rc = main(["verify", "--controller", "user_controllers:honest", "--profile", "dev", "--out", str(tmp_path),
                "--no-scenarios"])
     out = capsys.readouterr().out
     assert rc == 0, out
     summary = pd.read_csv(tmp_path / "summary.csv")
     assert set(summary.property) >= {"input_bounds", "blf_invariance", "distributedness"}
     assert (summary.violations == 0).all() and (summary.examples > 0).all()
+    assert (summary.verdict == "PASS").all()
+
+
+FAST = ["--profile", "dev", "--max-examples", "6", "--shrink-seconds", "2", "--fail-fast"]
+
+
+@pytest.mark.parametrize("name", sorted(n for n, (v, by) in user_controllers.EXPECTED.items()
+                                        if by != "liveness" and n not in ("honest", "greedy")))
+def test_verify_gives_each_broken_user_controller_its_verdict(name, tmp_path, capsys):
+    verdict, by = user_controllers.EXPECTED[name]
+    examples = "15" if name == "crowd_overshoot" else "6"  # N > 30 is a rarer draw
+    rc = main(["verify", "--controller", f"user_controllers:{name}", *FAST, "--max-examples", examples,
+               "--no-scenarios", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert rc == {"FAIL": 1, "ERROR": 3}[verdict], out
+    assert out.rstrip().splitlines()[-1].startswith(verdict)
+    assert (tmp_path / "summary.csv").is_file() and (tmp_path / "verdict.txt").read_text().startswith(verdict)
+    summary = pd.read_csv(tmp_path / "summary.csv")
+    if verdict == "FAIL":  # caught by the property aimed at it, or (fail-fast) one that checks the same claim
+        failed = summary[summary.verdict == "FAIL"]
+        assert len(failed) == 1, summary
+        claim = {"input_bounds": "input_bound: ", "distributedness": "agent "}[by]
+        assert failed.minimal_counterexample.iloc[0].startswith(claim), failed.minimal_counterexample.iloc[0]
+    else:
+        assert "ERROR: " in out and re.search(r"(raised|invalid output)", out), out
+        if name != "factory_raises" and name != "not_a_controller":
+            assert "smallest example: Scenario(" in out
+
+
+def test_verify_fails_a_controller_that_makes_no_progress(tmp_path, capsys):
+    # (the frozen one, u = w0, is the never-moves mutant's twin: test_never_moving_mutant_...)
+    rc = main(["verify", "--controller", "user_controllers:sluggish", *FAST, "--quick", "--random-scenarios", "0",
+               "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert rc == 1, out
+    scen = pd.read_csv(tmp_path / "scenarios.csv")
+    assert scen.violations.fillna("").str.startswith("liveness: ").any(), scen.violations
+    assert (pd.read_csv(tmp_path / "summary.csv").verdict == "PASS").all()  # safe and bounded: only liveness
 
 
 def test_verify_fails_a_bad_user_controller_with_a_minimal_counterexample(tmp_path, capsys):
     rc = main(["verify", "--controller", "user_controllers:greedy", "--profile", "dev", "--out", str(tmp_path),
-               "--no-scenarios"])
+               "--no-scenarios", "--shrink-seconds", "5", "--max-examples", "8"])
     out = capsys.readouterr().out
     assert rc == 1
     assert "VIOLATION: user_controllers:greedy / input_bounds" in out
@@ -118,6 +209,15 @@ def test_verify_fails_a_bad_user_controller_with_a_minimal_counterexample(tmp_pa
 def test_verify_bad_controller_spec_exits_2(tmp_path, capsys):
     assert main(["verify", "--controller", "nope", "--out", str(tmp_path)]) == 2
     assert "package.module:factory" in capsys.readouterr().err
+    assert main(["verify", "--controller", "user_controllers:missing", "--out", str(tmp_path)]) == 2
+
+
+def test_verify_help_documents_the_exit_codes(capsys):
+    with pytest.raises(SystemExit):
+        main(["verify", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for code in ("0 PASS", "1 FAIL", "3 ERROR", "2 usage error"):
+        assert code in text, code
 
 
 def test_ledger_verdicts_follow_the_evidence():

@@ -12,7 +12,7 @@ from functools import partial
 import numpy as np
 
 from ..blf import blf_gradient
-from ..controllers import BLFController, Observation
+from ..controllers import BLFController, Controller, Observation
 from ..region import Region
 from ..tessellation import Tessellation, tessellate
 from .properties import Subject
@@ -57,6 +57,57 @@ class GlobalStateBLF(BLFController):
         return obs.omega0 + gamma * np.sign(obs.omega0) * self.switch(x)
 
 
+@dataclass(frozen=True, repr=False)
+class BoundaryOvershootBLF(BLFController):
+    """eq. (11), but 1.1 w_max for every agent whose centre is within 1% of the inradius of an edge."""
+
+    name = "mutant-boundary-overshoot"
+
+    def inputs(self, obs: Observation) -> np.ndarray:
+        u = super().inputs(obs)
+        near = obs.region.slack(obs.z).min(axis=1) < 0.01 * obs.region.inradius
+        return np.where(near, 1.1 * obs.w_max * np.where(u < 0, -1.0, 1.0), u)
+
+
+@dataclass(frozen=True, repr=False)
+class HighIndexBLF(BLFController):
+    """eq. (11) with the switching sign flipped (ascent) for agents with index >= 7."""
+
+    name = "mutant-high-index"
+
+    def inputs(self, obs: Observation) -> np.ndarray:
+        x = np.einsum("ij,ij->i", self.gradient(obs), obs.heading)
+        x = np.where(np.arange(len(x)) >= 7, -x, x)
+        return obs.omega0 + self.gains(obs.omega0, obs.w_max) * np.sign(obs.omega0) * self.switch(x)
+
+
+class NeverMoves(Controller):
+    """u = omega0 for ever: the centres never move (bounded, safe, distributed, useless)."""
+
+    name = "mutant-never-moves"
+
+    def inputs(self, obs: Observation) -> np.ndarray:
+        return np.array(obs.omega0, dtype=float)
+
+
+class LateOvershoot(Controller):
+    """eq. (11), but agent 0 gets 1.1 w_max from its 251st call on (late in a run)."""
+
+    name = "mutant-late-overshoot"
+    LATE = 250
+
+    def __init__(self) -> None:
+        self.calls = 0
+        self.law = BLFController()
+
+    def inputs(self, obs: Observation) -> np.ndarray:
+        self.calls += 1
+        u = np.array(self.law.inputs(obs), dtype=float)
+        if self.calls > self.LATE:
+            u[0] = 1.1 * obs.w_max[0]
+        return u
+
+
 def _vertex_mean_tessellate(points, region, density=None) -> Tessellation:
     """Centroids as the mean of each cell's vertices instead of the density-weighted one."""
     t = tessellate(points, region, density)
@@ -72,14 +123,22 @@ def _unclipped_tessellate(points, region: Region, density=None) -> Tessellation:
 
 MUTANTS: dict[str, Subject] = {s.name: s for s in (
     Subject("printed-appendix-gradient", blf_gradient=partial(blf_gradient, variant="printed"),
-            note="BLF gradient as printed in the appendix (math)"),
+            note="BLF gradient as printed in the appendix (math)", aimed_at="finite_differences"),
     Subject("printed-appendix-controller", controller=PrintedGradientBLF,
-            note="eq. (11) driven by the printed gradient"),
-    Subject("gamma-above-eq16", controller=OverGainBLF, note="gamma = 1.5 (w_max - |w0|)"),
+            note="eq. (11) driven by the printed gradient", aimed_at="blf_invariance"),
+    Subject("gamma-above-eq16", controller=OverGainBLF, note="gamma = 1.5 (w_max - |w0|)",
+            aimed_at="input_bounds"),
     Subject("non-neighbour-state", controller=partial(GlobalStateBLF, switching="sigmoid", eps=1e-3),
-            note="u_k also reads the farthest agent's state"),
+            note="u_k also reads the farthest agent's state", aimed_at="distributedness"),
+    Subject("boundary-overshoot", controller=BoundaryOvershootBLF,
+            note="1.1 w_max when a centre is within 1% of the inradius of an edge", aimed_at="input_bounds"),
+    Subject("high-index-ascent", controller=HighIndexBLF, note="switching sign flipped for agents >= 7",
+            aimed_at="blf_invariance"),
+    Subject("never-moves", controller=NeverMoves, note="u = omega0: the centres never move", aimed_at="liveness"),
+    Subject("late-overshoot", controller=LateOvershoot, note="1.1 w_max for agent 0 after 250 steps",
+            aimed_at="input_bounds"),
     Subject("vertex-mean-centroid", tessellate=_vertex_mean_tessellate,
-            note="centroid = mean of the cell's vertices"),
+            note="centroid = mean of the cell's vertices", aimed_at="partition"),
     Subject("unclipped-voronoi-cell", tessellate=_unclipped_tessellate,
-            note="cells not clipped to the region"),
+            note="cells not clipped to the region", aimed_at="partition"),
 )}

@@ -23,12 +23,12 @@ Tolerances (all relative):
   moves with the fan apex ``z_i`` (measured: 1e-4 for one agent at degree 10).
   Examples whose Voronoi topology changes within the stencil, or with an agent closer than
   ``100 h`` to the boundary, are rejected: the function is only piecewise smooth there;
-* input bounds: ``|u| <= w_max (1 + 1e-12)``;
-* distributedness: ``|u_k' - u_k| <= 1e-12 (1 + |u_k|)``;
-* invariance: ``V(t) <= V(0) + V_tol(t) + 1e-9 V(0) + 1e-12 D`` and
-  ``V_dot <= 1e-12 max(V(0), D) / dt`` at every sample, with ``dt`` at most
-  :func:`safe_dt` (``V`` has units of length, so ``D`` is its natural scale when
-  ``V(0)`` is about 0).
+* the controller claims (input bound, state constraint, BLF descent with its sampling
+  allowance, distributedness, the baselines' descent) are the functions of
+  :mod:`coverage_ctrl.claims`, with their tolerances; each trajectory property simulates
+  and checks its claims at **every recorded sample**. Trajectories for the state and
+  descent claims use ``dt`` at most :func:`local_safe_dt` (no centre moves more than 1% of
+  the smaller of the inradius and the smallest initial slack in one step).
 """
 
 from __future__ import annotations
@@ -38,11 +38,12 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from hypothesis import assume
+from hypothesis import assume, reject, target
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from .. import checks
+from .. import claims as C
 from ..blf import blf_gradient, blf_values, coverage_cost, coverage_cost_gradient
 from ..controllers import BLFController, Observation, UnsaturatedUnicycle
 from ..density import Density, Uniform
@@ -54,6 +55,7 @@ from ..region import Region
 from ..simulation import Scenario, simulate
 from ..tessellation import Tessellation, tessellate
 from . import strategies as S
+from .driver import Guarded, ScenarioRefused, make_guarded
 
 __all__ = [
     "PROPERTIES",
@@ -63,6 +65,8 @@ __all__ = [
     "Subject",
     "TrajectoryCase",
     "describe",
+    "evaluate",
+    "local_safe_dt",
     "observe",
     "safe_dt",
 ]
@@ -84,6 +88,8 @@ class Subject:
     reference : bool
         Whether a violation fails the gate (the paper's controller and the core math).
     note : str
+    aimed_at : str
+        For a mutant: the property (or ``"liveness"``, the scenario suite's) meant to catch it.
     """
 
     name: str
@@ -93,18 +99,25 @@ class Subject:
     blf_gradient: Callable[..., Any] = blf_gradient
     reference: bool = False
     note: str = ""
+    aimed_at: str = ""
 
     @property
     def kind(self) -> str:
         return "math" if self.controller is None else "controller"
 
-    def make_controller(self) -> Any:
+    def make_controller(self) -> Guarded:
+        """A fresh controller, guarded: its crashes raise
+        :class:`~coverage_ctrl.verification.driver.ControllerError`."""
         if self.controller is None:
             raise ValueError(f"subject {self.name!r} has no controller")
-        return self.controller()
+        return make_guarded(self.controller)
+
+    def raw_controller(self) -> Any:
+        """The unguarded controller (for type checks)."""
+        return self.make_controller().inner
 
     def agent(self) -> str | None:
-        return None if self.controller is None else getattr(self.make_controller(), "agent", "unicycle")
+        return None if self.controller is None else self.make_controller().agent
 
 
 @dataclass(frozen=True)
@@ -129,6 +142,30 @@ class Property:
     check: Callable[[Subject, Any], Outcome]
     applies: Callable[[Subject], bool]
     cost: float = 1.0  # relative cost per example: the runner divides max_examples by it
+
+
+def evaluate(prop: Property, subject: Subject, case: Any, stats: dict[str, Any] | None = None) -> Outcome:
+    """Check one example the way both the runner and the pytest properties do.
+
+    A scenario the controller refuses (``validate``), or a geometry failure inside the
+    verifier (any other :class:`ValueError`), rejects the example (:func:`hypothesis.reject`;
+    counted in ``stats["rejected"]``, the first message in ``stats["rejected_detail"]``): it
+    is no evidence either way and is never blamed on the controller. A crash of the
+    controller propagates as :class:`~coverage_ctrl.verification.driver.ControllerError`.
+    The outcome's targets are passed to :func:`hypothesis.target`.
+    """
+    try:
+        out = prop.check(subject, case)
+    except ValueError as exc:
+        if stats is not None:
+            stats["rejected"] = stats.get("rejected", 0) + 1
+            if not isinstance(exc, ScenarioRefused) and not stats.get("rejected_detail"):
+                stats["rejected_detail"] = f"{type(exc).__name__}: {exc}"
+        reject()
+    for label, val in out.targets.items():
+        if np.isfinite(val):
+            target(float(val), label=label)
+    return out
 
 
 # ---- examples ----------------------------------------------------------------------------
@@ -192,6 +229,14 @@ def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np
     z = virtual_centers(pose, scenario.v, scenario.omega0)
     return Observation(t=t, pose=pose, z=z, v=scenario.v, omega0=scenario.omega0, w_max=scenario.w_max,
                        region=scenario.region, tess=tess_fn(z, scenario.region, scenario.density))
+
+
+def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
+    """:func:`safe_dt` for the state at hand: no virtual centre can move more than
+    ``fraction`` of ``min(inradius, smallest initial slack)`` in one step. Near the
+    boundary a step of 1% of the inradius can cross an edge before any law can react."""
+    slack0 = float(scenario.region.slack(scenario.z0).min())
+    return safe_dt(scenario, fraction) * min(1.0, slack0 / scenario.region.inradius)
 
 
 def safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
@@ -321,59 +366,72 @@ def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
                           f"(analytic {worst.analytic:.6g}, finite differences {worst.fd:.6g})")
 
 
-# ---- 3. input bounds ---------------------------------------------------------------------
-
-def check_input_bounds(subject: Subject, scenario: Scenario) -> Outcome:
-    ctl = subject.make_controller()
-    validate = getattr(ctl, "validate", None)
-    if callable(validate):
-        validate(scenario)
-    obs = observe(scenario, subject)
-    u = np.asarray(ctl.inputs(obs), dtype=float)
-    ratio = np.abs(u) / scenario.w_max
-    k = int(np.argmax(ratio))
-    return Outcome(ok=bool(np.all(ratio <= 1 + 1e-12)), value=float(ratio[k]),
-                   detail=f"agent {k}: u={u[k]:.9g} rad/s, w_max={scenario.w_max[k]:.6g} ({ratio[k]:.6g} x)",
-                   targets={"max |u| / w_max": float(ratio[k])})
-
-
-# ---- 4. BLF invariance -------------------------------------------------------------------
+# ---- 3. input bounds and 4. BLF invariance: claims along whole trajectories -----------
 
 @st.composite
-def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 5) -> TrajectoryCase:
-    scenario = draw(S.scenarios(max_agents=max_agents))
-    return TrajectoryCase(scenario, draw(st.floats(0.05, 1.0)), draw(st.integers(10, 40)))
+def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool = False) -> TrajectoryCase:
+    """A scenario (up to 8 agents, 9 to ``max_agents``, or starting next to the boundary
+    with headings pointing out), a ``dt`` fraction in [0.05, 1] and 10-40 steps (5-15 for
+    more than 8 agents; with ``long_runs``, 260-320 steps for half the small swarms, to
+    reach late states)."""
+    options = [S.scenarios(max_agents=min(8, max_agents)), S.boundary_scenarios(max_agents=min(16, max_agents))]
+    if max_agents > 8:
+        options.insert(1, S.scenarios(min_agents=9, max_agents=max_agents))
+    scenario = draw(st.one_of(options))
+    if scenario.n > 8:
+        steps = draw(st.integers(5, 15))
+    elif long_runs:
+        steps = draw(st.one_of(st.integers(10, 40), st.integers(260, 320)))
+    else:
+        steps = draw(st.integers(10, 40))
+    return TrajectoryCase(scenario, draw(st.floats(0.05, 1.0)), steps)
+
+
+def _outcome(results: list[C.ClaimResult]) -> Outcome:
+    """The first broken claim (or the first one), with every claim's targets."""
+    targets = {k: v for r in results for k, v in r.targets.items()}
+    bad = [r for r in results if not r.ok]
+    r = bad[0] if bad else results[0]
+    detail = "; ".join(f"{x.claim}: {x.detail}" for x in ([r] if bad else results))
+    return Outcome(ok=not bad, value=r.value, detail=detail, targets=targets)
+
+
+def _run(subject: Subject, case: TrajectoryCase, dt: float) -> Any:
+    return simulate(case.scenario, subject.make_controller(), dt=dt, duration=case.steps * dt)
+
+
+def check_input_bounds(subject: Subject, case: TrajectoryCase) -> Outcome:
+    """:func:`coverage_ctrl.claims.input_bound` along a run with ``dt`` up to :func:`safe_dt`
+    (the bound is claimed for any ``dt``); the run may end early if a centre leaves."""
+    res = _run(subject, case, case.dt_fraction * safe_dt(case.scenario))
+    return _outcome([C.input_bound(res), _slack_target(res)])
+
+
+def _slack_target(res: Any) -> C.ClaimResult:
+    st_ = C.state_constraint(res)
+    return C.ClaimResult("smallest slack", True, st_.value, st_.detail, targets=st_.targets)
 
 
 def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
-    s = case.scenario
-    dt = case.dt_fraction * safe_dt(s)
-    res = simulate(s, subject.make_controller(), dt=dt, duration=case.steps * dt)
-    D = s.region.diameter
-    slack_rel = float(np.nanmin(res.min_slack)) / s.region.inradius
-    V0 = float(res.V[0])
-    finite = np.isfinite(res.V)
-    excess = float(np.max(res.V[finite] - V0 - res.V_tol[finite]))
-    rise = float(np.max(res.V[finite]) - V0) / D  # the value: largest rise of V, in diameters
-    v_ratio = float(np.max(res.V[finite]) / V0) if V0 > 1e-12 * D else float("nan")
-    vdot = float(np.nanmax(res.V_dot)) if np.any(np.isfinite(res.V_dot)) else 0.0
-    ok = (res.status.code == "completed" and excess <= 1e-9 * V0 + 1e-12 * D
-          and vdot <= 1e-12 * max(V0, D) / dt)
-    detail = (f"status {res.status}; smallest slack {slack_rel:.4g} x inradius; max V/V(0) {v_ratio:.6g}; "
-              f"largest rise of V {rise:.3g} D; max V - V(0) - V_tol = {excess:.3g}; max V_dot {vdot:.3g}")
-    targets = {"smallest slack / inradius (negated)": -slack_rel, "max (V(t) - V(0)) / D": rise}
-    return Outcome(ok=ok, value=rise, detail=detail, targets=targets)
+    """The state constraint, BLF descent (``V_dot <= 0``, ``V <= V(0) + V_tol``) and, for a
+    bounded controller, the input bound, at every sample of a run with ``dt`` up to
+    :func:`local_safe_dt`."""
+    res = _run(subject, case, case.dt_fraction * local_safe_dt(case.scenario))
+    results = [C.state_constraint(res), C.blf_descent(res)]
+    if getattr(subject.make_controller(), "bounded", True):
+        results.append(C.input_bound(res))
+    return _outcome(results)
 
 
 # ---- 5. distributedness ------------------------------------------------------------------
 
 @st.composite
 def perturbation_cases(draw: st.DrawFn) -> PerturbationCase:
-    scenario = draw(S.scenarios(min_agents=6, max_agents=14))
+    scenario = draw(st.one_of(S.scenarios(min_agents=6, max_agents=14), S.scenarios(min_agents=15, max_agents=64)))
     k = draw(st.integers(0, scenario.n - 1))
     moves = np.array(draw(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)),
                                    min_size=scenario.n, max_size=scenario.n)))
-    return PerturbationCase(scenario, k, moves * draw(st.floats(1e-4, 2e-2)),
+    return PerturbationCase(scenario, k, moves * draw(S._log_uniform(1e-4, 0.2)),
                             draw(st.floats(1.0, 1.5)), draw(st.floats(0.2, 0.99)))
 
 
@@ -403,12 +461,8 @@ def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
     obs2 = observe(s, subject, pose=pose2)
     nb2 = _neighbour_sets(obs2.tess)
     assume(all(nb2[i] == nb[i] for i in hop1))  # k's two-hop neighbourhood is unchanged
-    u1 = np.asarray(ctl.inputs(obs), dtype=float)
-    u2 = np.asarray(ctl.inputs(obs2), dtype=float)
-    diff = float(np.max(np.abs(u2[k] - u1[k])))
-    return Outcome(ok=diff <= 1e-12 * (1 + float(np.max(np.abs(u1[k])))), value=diff,
-                   detail=f"agent {k}'s input changed by {diff:.3g} when agents {outside.tolist()} "
-                          "outside its two-hop neighbourhood moved")
+    r = C.distributedness(ctl.inputs(obs), ctl.inputs(obs2), k, outside)
+    return Outcome(ok=r.ok, value=r.value, detail=r.detail)
 
 
 def check_message_passing(subject: Subject, case: PerturbationCase) -> Outcome:
@@ -424,10 +478,10 @@ def check_message_passing(subject: Subject, case: PerturbationCase) -> Outcome:
     if not full.certified.all():
         problems.append(f"agents {full.uncertified.tolist()} uncertified although R={cover:.6g} "
                         "covers every cell")
-    if diff > 1e-12 * (1 + float(np.max(np.abs(u)))):
+    if diff > C.DIST_RTOL * (1 + float(np.max(np.abs(u)))):
         problems.append(f"message-passing inputs differ from the centralised ones by {diff:.3g}")
     small = message_passing_inputs(obs, ctl, radius=cover * case.small_factor)
-    silent = np.flatnonzero(small.certified & (np.abs(small.u - u) > 1e-12 * (1 + np.abs(u))))
+    silent = np.flatnonzero(small.certified & (np.abs(small.u - u) > C.DIST_RTOL * (1 + np.abs(u))))
     if silent.size:
         problems.append(f"with R={cover * case.small_factor:.6g} agents {silent.tolist()} erred silently")
     return Outcome(ok=not problems, value=diff, detail="; ".join(problems) or
@@ -438,23 +492,18 @@ def check_message_passing(subject: Subject, case: PerturbationCase) -> Outcome:
 # ---- 6. baselines ------------------------------------------------------------------------
 
 def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
+    """:func:`coverage_ctrl.claims.lloyd_descent` and the state constraint with ``gain dt <= 1``
+    (a step is then a convex combination of ``z`` and ``C``)."""
     ctl = subject.make_controller()
-    gain = float(getattr(ctl, "gain", 1.0))
-    dt = case.dt_fraction / gain  # gain dt <= 1: a step is a convex combination of z and C
+    dt = case.dt_fraction / float(getattr(ctl, "gain", 1.0))
     res = simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
-    rise = float(np.max(np.diff(res.H)) / res.H[0]) if len(res.H) > 1 else 0.0
-    ok = res.status.code == "completed" and rise <= 1e-9
-    return Outcome(ok=ok, value=rise, detail=f"status {res.status}; largest rise of H {rise:.3g} x H(0)")
+    return _outcome([C.lloyd_descent(res), C.state_constraint(res)])
 
 
-def check_unsaturated_descent(subject: Subject, scenario: Scenario) -> Outcome:
-    ctl = subject.make_controller()
-    obs = observe(scenario, subject)
-    u = np.asarray(ctl.inputs(obs), dtype=float)
-    zdot = scenario.v[:, None] * obs.heading * (1 - u / scenario.omega0)[:, None]
-    dH = float(np.sum(coverage_cost_gradient(obs.tess) * zdot))
-    scale = float(np.sum(np.abs(coverage_cost_gradient(obs.tess)) * np.abs(zdot))) + 1e-300
-    return Outcome(ok=dH <= 1e-12 * scale, value=dH / scale, detail=f"continuous-time dH/dt = {dH:.6g}")
+def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
+    """:func:`coverage_ctrl.claims.predecessor_descent` at every sample of a short run."""
+    res = _run(subject, replace(case, steps=min(case.steps, 10)), case.dt_fraction * safe_dt(case.scenario))
+    return _outcome([C.predecessor_descent(res)])
 
 
 # ---- the registry ------------------------------------------------------------------------
@@ -464,7 +513,7 @@ def _unicycle(subject: Subject) -> bool:
 
 
 def _is_blf(subject: Subject) -> bool:
-    return subject.kind == "controller" and isinstance(subject.make_controller(), BLFController)
+    return subject.kind == "controller" and isinstance(subject.raw_controller(), BLFController)
 
 
 def _bounded(subject: Subject) -> bool:
@@ -479,21 +528,23 @@ PROPERTIES: dict[str, Property] = {p.name: p for p in (
     Property("finite_differences", "analytic dC/dz, dH/dz, dV/dz agree with central differences",
              "worst relative error", geometry_cases(max_agents=6), check_finite_differences,
              lambda s: s.kind == "math", cost=3.0),
-    Property("input_bounds", "|u_k| <= w_max at every reachable state", "max |u| / w_max",
-             S.scenarios(), check_input_bounds, _bounded, cost=0.3),
-    Property("blf_invariance", "centres stay inside, V <= V(0) + V_tol, V_dot <= 0 at every sample "
-             "(dt <= safe_dt)", "largest rise of V / D", trajectory_cases(), check_blf_invariance, _unicycle,
-             cost=2.0),
+    Property("input_bounds", "|u_k| <= w_max at every recorded sample of runs from hard states "
+             "(next to edges and vertices, up to 64 agents, up to 320 steps)", "max |u| / w_max",
+             trajectory_cases(long_runs=True), check_input_bounds, _bounded, cost=2.5),
+    Property("blf_invariance", "centres stay inside, V <= V(0) + V_tol, V_dot <= 0 (and |u| <= w_max "
+             "if bounded) at every sample (dt <= local_safe_dt)", "worst relative excess",
+             trajectory_cases(), check_blf_invariance, _unicycle, cost=2.0),
     Property("distributedness", "u_k does not change when agents outside k's two-hop neighbourhood move",
              "largest change of u_k", perturbation_cases(), check_distributedness,
-             lambda s: s.kind == "controller", cost=1.0),
+             lambda s: s.kind == "controller", cost=2.0),
     Property("message_passing", "inputs from agents that hear only within R equal the centralised ones "
              "when R covers the cells, and are reported otherwise", "largest difference",
              perturbation_cases(), check_message_passing, _is_blf, cost=4.0),
     Property("lloyd_descent", "Lloyd's H never increases (gain dt <= 1)", "largest rise of H / H(0)",
-             trajectory_cases(), check_lloyd_descent,
+             trajectory_cases(max_agents=8), check_lloyd_descent,
              lambda s: s.kind == "controller" and s.agent() == "integrator", cost=1.0),
     Property("unsaturated_descent", "the predecessor's law (clipped or not) has dH/dt <= 0 in "
-             "continuous time", "dH/dt / scale", S.scenarios(), check_unsaturated_descent,
-             lambda s: _unicycle(s) and isinstance(s.make_controller(), UnsaturatedUnicycle), cost=0.3),
+             "continuous time at every sample", "dH/dt / scale", trajectory_cases(max_agents=16),
+             check_unsaturated_descent,
+             lambda s: _unicycle(s) and isinstance(s.raw_controller(), UnsaturatedUnicycle), cost=1.0),
 )}

@@ -3,6 +3,19 @@
 ``run_property`` drives a property's strategy with Hypothesis (``hypothesis.target`` on
 each outcome's targets), counts examples and violations, keeps the worst value and,
 when something failed, asks Hypothesis for a *minimal* counterexample with ``find``.
+
+Verdicts (:attr:`VerifyReport.verdict`, and the exit codes of ``coverage-ctrl verify``):
+
+* ``PASS`` (exit 0): every claim held on every example and scenario;
+* ``FAIL`` (exit 1): a claim was violated (the minimal counterexample is reported), or a
+  mutant was not caught;
+* ``ERROR`` (exit 3): the controller or its factory raised, or returned the wrong shape or
+  non-finite values (:class:`~coverage_ctrl.verification.driver.ControllerError`): the
+  exception's type and message and the smallest example that triggers it are reported.
+
+A geometry failure inside the verifier (e.g. a tessellation refusing a degenerate state)
+is neither: the example is rejected and counted in ``rejected``, never blamed on the
+controller or the density. Reports are written with whatever completed, whatever the verdict.
 """
 
 from __future__ import annotations
@@ -17,20 +30,23 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hypothesis import find, given, settings, target
+from hypothesis import find, given, settings
 from hypothesis.errors import NoSuchExample, Unsatisfiable
 
+from .. import claims as C
 from .._atomic import write_csv, write_text
 from .._progress import Progress
 from ..controllers import BLFController, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
 from ..region import Region
 from ..simulation import simulate
+from .driver import ControllerError, ScenarioRefused, make_guarded
 from .mutants import MUTANTS
 from .profiles import register_profiles
-from .properties import PROPERTIES, Property, Subject, describe
+from .properties import PROPERTIES, Outcome, Property, Subject, describe, evaluate
 
 __all__ = [
     "BASELINES",
+    "EXIT_CODES",
     "REFERENCE",
     "MutantResult",
     "PropertyResult",
@@ -56,9 +72,19 @@ BASELINES: dict[str, Subject] = {s.name: s for s in (
 )}
 
 
+#: Exit status of ``coverage-ctrl verify`` per verdict (2 is a usage error, e.g. a bad --controller).
+EXIT_CODES = {"PASS": 0, "FAIL": 1, "ERROR": 3}
+
+
 @dataclass(frozen=True)
 class PropertyResult:
-    """One property on one subject."""
+    """One property on one subject.
+
+    ``error`` is set when the controller raised or returned something invalid (verdict
+    ERROR): the exception's type and message and the smallest example found to trigger
+    it. ``rejected`` counts examples the verifier's own geometry could not handle
+    (``rejected_detail``: the first such error); they are no evidence either way.
+    """
 
     property: str
     subject: str
@@ -69,10 +95,17 @@ class PropertyResult:
     counterexample: str | None
     seconds: float
     targets: tuple[tuple[str, float], ...] = ()  # the extreme each hypothesis.target label reached
+    error: str | None = None
+    rejected: int = 0
+    rejected_detail: str = ""
 
     @property
     def ok(self) -> bool:
-        return self.violations == 0
+        return self.violations == 0 and self.error is None
+
+    @property
+    def verdict(self) -> str:
+        return "ERROR" if self.error is not None else ("FAIL" if self.violations else "PASS")
 
 
 @dataclass(frozen=True)
@@ -89,21 +122,43 @@ def _settings(profile: str, max_examples: int | None) -> settings:
     return settings(base, max_examples=max_examples or base.max_examples)
 
 
+class _Stop(BaseException):
+    """Raised inside a search to end it at once: Hypothesis lets BaseExceptions through
+    without shrinking or replaying (first violation of a mutant; shrinking out of time)."""
+
+
+#: Seconds spent shrinking a crash or a violation to a smaller example (then the smallest so far is kept).
+SHRINK_SECONDS = 30.0
+
+
 def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
-                 max_examples: int | None = None, minimise: bool = True) -> PropertyResult:
-    """Search ``prop``'s examples for a violation by ``subject``."""
+                 max_examples: int | None = None, minimise: bool = True,
+                 stop_at_violation: bool = False, shrink_seconds: float = SHRINK_SECONDS) -> PropertyResult:
+    """Search ``prop``'s examples for a violation (or a crash) by ``subject``.
+
+    ``max_examples`` overrides the profile's count (which is divided by ``prop.cost``);
+    ``stop_at_violation`` ends the search (unshrunk) at the first violation or crash;
+    ``shrink_seconds`` bounds the time spent shrinking each crash or violation.
+    """
     base = _settings(profile, None)
     n = max_examples or max(3, round(base.max_examples / prop.cost))
     stats: dict[str, Any] = {"examples": 0, "violations": 0, "worst": -np.inf, "detail": "", "first": None,
-                             "targets": {}}
+                             "targets": {}, "error": None, "error_at": 0.0, "rejected": 0, "rejected_detail": ""}
     start = time.perf_counter()
 
     def body(case: Any) -> None:
-        out = prop.check(subject, case)
+        if stats["error"] is not None and time.perf_counter() - stats["error_at"] > shrink_seconds:
+            raise _Stop  # out of shrinking time: the last crash recorded is the smallest found
+        try:
+            out = evaluate(prop, subject, case, stats)
+        except ControllerError as exc:
+            if stats["error"] is None:
+                stats["error_at"] = time.perf_counter()
+            stats["error"] = (case, exc)  # each crash while shrinking is smaller than the one before
+            raise
         stats["examples"] += 1
         for label, val in out.targets.items():
             if np.isfinite(val):
-                target(float(val), label=label)
                 stats["targets"][label] = max(stats["targets"].get(label, -np.inf), float(val))
         if (np.isfinite(out.value) and out.value > stats["worst"]) or not stats["detail"]:
             stats["worst"], stats["detail"] = out.value, out.detail
@@ -111,31 +166,62 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
             stats["violations"] += 1
             if stats["first"] is None:
                 stats["first"] = (case, out)
+            if stop_at_violation:
+                raise _Stop
 
     try:
-        settings(base, max_examples=n)(given(prop.strategy)(body))()
+        settings(base, max_examples=n, report_multiple_bugs=False)(given(prop.strategy)(body))()
     except Unsatisfiable:
         pass  # no valid example at all: reported as 0 examples
+    except _Stop:
+        pass
+    except Exception:
+        if stats["error"] is None:
+            raise
+    error = None
+    if stats["error"] is not None:
+        case, exc = stats["error"]
+        error = f"{exc.kind}: {exc} | smallest example: {describe(case)}"
+    elif stats["examples"] == 0:  # nothing checked is no PASS
+        error = (f"no example could be checked: {stats['rejected']} rejected"
+                 + (f" (first: {stats['rejected_detail']})" if stats["rejected_detail"] else
+                    " (the controller's validate() refused them, or no example satisfied the property's "
+                    "assumptions)"))
     counterexample = None
     if stats["first"] is not None:
         case, out = stats["first"]
         if minimise:
+            shrink_start = time.perf_counter()
+            smallest: list[tuple[Any, Outcome]] = []
+
+            def violates(c: Any) -> bool:
+                if time.perf_counter() - shrink_start > shrink_seconds:
+                    raise _Stop  # out of time: keep the smallest violation found so far
+                try:
+                    o = prop.check(subject, c)
+                except Exception:  # a crash or a geometry failure is not this violation
+                    return False
+                if not o.ok:
+                    smallest.append((c, o))  # each one found while shrinking is smaller
+                return not o.ok
             try:
-                case = find(prop.strategy, lambda c: not prop.check(subject, c).ok,
-                            settings=settings(base, max_examples=max(n, 50), database=None))
-                out = prop.check(subject, case)
-            except (NoSuchExample, Unsatisfiable):
-                pass  # keep the first failure found
+                find(prop.strategy, violates, settings=settings(base, max_examples=max(n, 50), database=None))
+            except (NoSuchExample, Unsatisfiable, _Stop):
+                pass  # keep the smallest found (or the first failure)
+            if smallest:
+                case, out = smallest[-1]
         counterexample = f"{out.detail} | example: {describe(case)}"
     return PropertyResult(prop.name, subject.name, stats["examples"], stats["violations"],
                           float(stats["worst"]), stats["detail"], counterexample, time.perf_counter() - start,
-                          tuple(sorted(stats["targets"].items())))
+                          tuple(sorted(stats["targets"].items())), error, stats["rejected"],
+                          stats["rejected_detail"])
 
 
 def run_subject(subject: Subject, *, profile: str = "ci", properties: Iterable[str] | None = None,
                 stop_at_first: bool = False, progress: Callable[[str], None] | None = None,
-                minimise: bool = True) -> list[PropertyResult]:
-    """Every applicable property on ``subject``."""
+                minimise: bool = True, max_examples: int | None = None,
+                shrink_seconds: float = SHRINK_SECONDS) -> list[PropertyResult]:
+    """Every applicable property on ``subject`` (``stop_at_first``: until one fails or errs)."""
     out = []
     for name in properties or PROPERTIES:
         prop = PROPERTIES[name]
@@ -143,7 +229,8 @@ def run_subject(subject: Subject, *, profile: str = "ci", properties: Iterable[s
             continue
         if progress:
             progress(f"{subject.name}: {prop.name}")
-        res = run_property(prop, subject, profile=profile, minimise=minimise)
+        res = run_property(prop, subject, profile=profile, minimise=minimise, max_examples=max_examples,
+                           shrink_seconds=shrink_seconds)
         out.append(res)
         if stop_at_first and not res.ok:
             break
@@ -151,30 +238,53 @@ def run_subject(subject: Subject, *, profile: str = "ci", properties: Iterable[s
 
 
 def run_mutants(*, profile: str = "ci", progress: Callable[[str], None] | None = None) -> list[MutantResult]:
-    """Run each mutant through the suite until one property catches it."""
+    """Run each mutant until something catches it: the property it is aimed at first (a
+    mutant aimed at ``liveness`` meets the quick scenario suite first), then the others,
+    then (controllers) the scenario suite, each search stopping at its first violation."""
     results = []
     for mutant in MUTANTS.values():
-        found = run_subject(mutant, profile=profile, stop_at_first=True, progress=progress, minimise=False)
-        bad = [r for r in found if not r.ok]
-        results.append(MutantResult(mutant.name, bool(bad), bad[0].property if bad else "",
-                                    bad[0].counterexample or "" if bad else
-                                    f"survived {', '.join(r.property for r in found)}"))
+        order = [mutant.aimed_at] if mutant.aimed_at in PROPERTIES else []
+        order += [p for p in PROPERTIES if p not in order]
+        suite_first = mutant.aimed_at == "liveness"
+        caught = _suite_catch(mutant) if suite_first else None
+        found: list[PropertyResult] = []
+        if caught is None:
+            for name in order:
+                prop = PROPERTIES[name]
+                if not prop.applies(mutant):
+                    continue
+                if progress:
+                    progress(f"{mutant.name}: {name}")
+                r = run_property(prop, mutant, profile=profile, minimise=False, stop_at_violation=True)
+                found.append(r)
+                if not r.ok:
+                    caught = MutantResult(mutant.name, True, r.property, r.counterexample or r.error or "")
+                    break
+        if caught is None and mutant.controller is not None and not suite_first:
+            caught = _suite_catch(mutant)
+        results.append(caught or MutantResult(
+            mutant.name, False, "", f"survived {', '.join(r.property for r in found)}"
+            + (" and the scenario suite" if mutant.controller is not None else "")))
     return results
 
 
-def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 20, quick: bool = False,
-                   label: str = "controller", progress: bool = False) -> Any:  # -> DataFrame
-    """Run a controller on paper, lab, sim6 and ``n_random`` seeded random scenarios.
+def _suite_catch(mutant: Subject) -> MutantResult | None:
+    """The quick scenario suite on a controller mutant, stopping at its first broken claim."""
+    suite = scenario_suite(mutant.controller, quick=True, label=mutant.name, stop_at_first=True)
+    hit = suite[(suite.violations != "") | (suite.error != "")]
+    if not len(hit):
+        return None
+    row = hit.iloc[0]
+    claim = (row.violations or "error").split(":", 1)[0]
+    return MutantResult(mutant.name, True, f"{claim} (scenario suite)",
+                        f"{row.scenario}: {row.violations or row.error}")
 
-    Each row: scenario, controller, status, steps, max |u| / w_max, smallest slack /
-    inradius, max (V - V(0) - V_tol) / V(0), max V_dot, final max |z - C| relative to the
-    diameter, and ``violations`` (a list of what failed).
-    """
-    import pandas as pd
 
+def suite_scenarios(n_random: int = 20) -> list[Any]:
+    """The scenario suite: paper, lab, sim6 (seed 0) and ``n_random`` seeded random scenarios
+    (2 to 8 agents on a square, the paper's pentagon, a thin quadrilateral and a triangle)."""
     from .. import scenarios as sc
 
-    horizon = 0.25 if quick else 1.0
     cases = [sc.paper(), sc.lab(0), sc.sim6(0)]
     shapes = [Region.rectangle(0, 0, 1, 1), sc.PAPER_REGION,
               Region.from_vertices([(0, 0), (10, 0.5), (11, 1.3), (0.6, 0.9)]),
@@ -183,45 +293,88 @@ def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 20,
         region = shapes[seed % len(shapes)]
         n = 2 + seed % 7
         radius = 0.05 * region.diameter
-        s = sc.random_scenario(region, n, seed, v=(0.5 * radius, radius), omega0=(0.4, 0.9), w_max=1.0,
-                               signs="random", name=f"random-{seed}", dt=0.02, duration=60.0)
-        cases.append(s)
+        cases.append(sc.random_scenario(region, n, seed, v=(0.5 * radius, radius), omega0=(0.4, 0.9), w_max=1.0,
+                                        signs="random", name=f"random-{seed}", dt=0.02, duration=60.0))
+    return cases
+
+
+def scenario_claims(res: Any, controller: Any) -> list[C.ClaimResult]:
+    """The claims the scenario suite checks on one run: the state constraint, the input
+    bound (bounded unicycle controllers), BLF descent (unicycles) or Lloyd descent
+    (integrators), and liveness."""
+    out = [C.state_constraint(res)]
+    if res.agent == "unicycle":
+        if getattr(controller, "bounded", True):
+            out.append(C.input_bound(res))
+        out.append(C.blf_descent(res))
+    else:
+        out.append(C.lloyd_descent(res))
+    out.append(C.liveness(res))
+    return out
+
+
+def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 20, quick: bool = False,
+                   label: str = "controller", progress: bool = False, stop_at_first: bool = False) -> Any:
+    """Run a controller on :func:`suite_scenarios` and check :func:`scenario_claims` on each run.
+
+    Each row: scenario, controller, status, steps, max |u| / w_max, smallest slack /
+    inradius, max (V - V(0) - V_tol) / V(0), max V_dot, final max |z - C| relative to the
+    diameter, ``V_end_over_V0`` and ``liveness`` (its value, ``> 1`` fails), ``violations``
+    (``claim: detail`` for each broken claim) and ``error`` (the controller crashed or
+    returned something invalid: verdict ERROR). ``quick`` runs a quarter of each horizon.
+    """
+    import pandas as pd
+
+    horizon = 0.25 if quick else 1.0
     rows = []
-    for s in cases:
-        ctl = controller_factory()
-        res = simulate(s, ctl, duration=s.duration * horizon, record_every=1, progress=progress)
+    for s in suite_scenarios(n_random):
+        row: dict[str, Any] = {"scenario": s.name, "controller": label}
+        try:
+            ctl = make_guarded(controller_factory)
+            res = simulate(s, ctl, duration=s.duration * horizon, record_every=1, progress=progress)
+        except ControllerError as exc:
+            rows.append({**row, "status": "error", "violations": "", "error": f"{exc.kind}: {exc} | on {s.name}"})
+            if stop_at_first:
+                break
+            continue
+        except ScenarioRefused as exc:
+            rows.append({**row, "status": "refused", "violations": "", "error": "", "note": str(exc)})
+            continue
         V0 = float(res.V[0])
         fin = np.isfinite(res.V)
         u = np.asarray(res.u)
-        urat = float(np.nanmax(np.abs(u) / s.w_max[None, :])) if u.ndim == 2 else float("nan")
-        row = {
-            "scenario": s.name, "controller": label, "status": res.status.code, "steps": len(res.t) - 1,
-            "max_u_over_w_max": urat,
+        checked = scenario_claims(res, ctl)
+        by = {c.claim: c for c in checked}
+        row.update({
+            "status": res.status.code, "steps": len(res.t) - 1,
+            "max_u_over_w_max": float(np.nanmax(np.abs(u) / s.w_max[None, :])) if u.ndim == 2 else float("nan"),
             "min_slack_over_inradius": float(np.nanmin(res.min_slack)) / s.region.inradius,
             "V_excess": float(np.max((res.V[fin] - V0 - res.V_tol[fin]) / V0)) if V0 > 0 else 0.0,
             "max_V_dot": float(np.nanmax(res.V_dot)),
             "V_rise_steps": int(np.sum(np.diff(res.V[fin]) > 0)),
             "final_err_over_diameter": float(
                 np.max(np.linalg.norm(res.z[fin][-1] - res.centroid[fin][-1], axis=1)) / s.region.diameter),
-        }
-        bad = []
-        if res.status.code != "completed":
-            bad.append(str(res.status))
-        if getattr(ctl, "bounded", True) and u.ndim == 2 and urat > 1 + 1e-12:
-            bad.append(f"|u| reached {urat:.6g} w_max")
-        if row["min_slack_over_inradius"] <= 0:
-            bad.append("a virtual centre left the region")
-        if row["V_excess"] > 1e-9:
-            bad.append(f"V exceeded V(0) + V_tol by {row['V_excess']:.3g} V(0)")
-        if row["max_V_dot"] > 1e-12 * V0 / res.dt:
-            bad.append(f"V_dot reached {row['max_V_dot']:.3g} > 0")
+            "V_end_over_V0": float(res.V[fin][-1] / V0) if V0 > 0 else 0.0,
+            "liveness": by["liveness"].value,
+        })
+        bad = [f"{c.claim}: {c.detail}" for c in checked if not c.ok]
+        if res.status.code not in ("completed", "left_region"):
+            bad.append(f"run stopped: {res.status}")
         row["violations"] = "; ".join(bad)
+        row["error"] = ""
         rows.append(row)
+        if stop_at_first and bad:
+            break
     return pd.DataFrame(rows)
 
 
 def load_controller(spec: str) -> Callable[[], Any]:
-    """``package.module:factory`` -> the factory (checked to build a controller)."""
+    """``package.module:factory`` -> the factory.
+
+    Raises :class:`ValueError` for a bad spec (a usage error); a factory that raises, or
+    returns an object without ``inputs(obs)``, is the controller's failure
+    (:class:`~coverage_ctrl.verification.driver.ControllerError`, verdict ERROR).
+    """
     if ":" not in spec:
         raise ValueError(f"--controller must look like package.module:factory; got {spec!r}")
     mod_name, attr = spec.split(":", 1)
@@ -233,24 +386,29 @@ def load_controller(spec: str) -> Callable[[], Any]:
         factory = getattr(mod, attr)
     except AttributeError as exc:
         raise ValueError(f"{mod_name!r} has no attribute {attr!r} (from --controller {spec!r})") from exc
-    probe = factory()
-    if not callable(getattr(probe, "inputs", None)):
-        raise ValueError(
-            f"{spec} must return a controller with an inputs(obs) method; got {type(probe).__name__}")
+    if not callable(factory):
+        raise ValueError(f"{spec} must name a callable factory; got {type(factory).__name__}")
+    make_guarded(factory)  # raises ControllerError if it cannot build a controller
     return factory
 
 
 @dataclass(frozen=True)
 class VerifyReport:
+    """What ``verify`` found; :attr:`verdict` is PASS, FAIL or ERROR (see the module docstring).
+
+    ``factory_error`` is set when the user's factory raised or returned a non-controller.
+    """
+
     properties: list[PropertyResult]
     mutants: list[MutantResult]
     scenarios: Any
     gating: set[str]
     seconds: float
+    factory_error: str | None = None
 
     @property
     def reference_violations(self) -> list[PropertyResult]:
-        return [r for r in self.properties if r.subject in self.gating and not r.ok]
+        return [r for r in self.properties if r.subject in self.gating and r.violations]
 
     @property
     def scenario_violations(self) -> Any:
@@ -258,69 +416,139 @@ class VerifyReport:
         return s[(s.violations != "") & s.controller.isin(self.gating)] if len(s) else s
 
     @property
+    def errors(self) -> list[str]:
+        """Every crash or invalid output of a gating controller, as ``where: what``."""
+        out = [f"factory: {self.factory_error}"] if self.factory_error else []
+        out += [f"{r.subject} / {r.property}: {r.error}" for r in self.properties
+                if r.subject in self.gating and r.error]
+        s = self.scenarios
+        if len(s) and "error" in s:
+            bad = s[(s.error.fillna("") != "") & s.controller.isin(self.gating)]
+            out += [f"{row.controller} / scenario suite: {row.error}" for row in bad.itertuples()]
+        return out
+
+    @property
     def uncaught(self) -> list[MutantResult]:
         return [m for m in self.mutants if not m.caught]
 
     @property
+    def verdict(self) -> str:
+        if self.errors:
+            return "ERROR"
+        if self.reference_violations or len(self.scenario_violations) or self.uncaught:
+            return "FAIL"
+        return "PASS"
+
+    @property
     def ok(self) -> bool:
-        return not self.reference_violations and not len(self.scenario_violations) and not self.uncaught
+        return self.verdict == "PASS"
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_CODES[self.verdict]
+
+
+#: The columns of summary.csv.
+SUMMARY_COLUMNS = ["property", "controller", "gating", "verdict", "examples", "violations", "worst_value",
+                   "worst_case", "target_extremes", "minimal_counterexample", "error", "rejected",
+                   "rejected_detail", "seconds"]
+
+
+def _summary_rows(results: list[PropertyResult], gating: set[str]) -> list[dict[str, Any]]:
+    return [{
+        "property": r.property, "controller": r.subject, "gating": r.subject in gating, "verdict": r.verdict,
+        "examples": r.examples, "violations": r.violations, "worst_value": r.worst,
+        "worst_case": r.worst_detail,
+        "target_extremes": "; ".join(f"{k} = {v:.6g}" for k, v in r.targets),
+        "minimal_counterexample": r.counterexample or "", "error": r.error or "",
+        "rejected": r.rejected, "rejected_detail": r.rejected_detail,
+        "seconds": round(r.seconds, 2)} for r in results]
 
 
 def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controller: str | None = None,
            mutants: bool = True, scenarios: bool = True, baselines: bool = True, quick: bool = False,
+           max_examples: int | None = None, n_random: int = 20, fail_fast: bool = False,
+           shrink_seconds: float = SHRINK_SECONDS,
            log: Callable[[str], None] = lambda m: print(m, file=sys.stderr)) -> VerifyReport:
-    """The gate: properties, mutants and scenario suite; writes ``out``; see :class:`VerifyReport`."""
+    """The gate: properties, mutants and scenario suite; writes ``out``; see :class:`VerifyReport`.
+
+    ``fail_fast``: stop each subject at its first failing property, skip the scenario suite
+    after one, and stop the suite at its first broken claim (a quicker verdict, a shorter report).
+
+    ``summary.csv`` (and ``mutants.csv``, ``scenarios.csv``) are written with whatever
+    completed, whatever the verdict and even if the run is interrupted; ``claims.md`` only
+    after a complete run on the reference controllers.
+    """
     import pandas as pd
 
     from .ledger import write_claims
 
     start = time.perf_counter()
+    out = Path(out)
+    results: list[PropertyResult] = []
+    mres: list[MutantResult] = []
+    frames: list[Any] = []
+    factory_error = None
+    subjects: list[Subject] = []
+    gating: set[str] = set()
     if controller is not None:
-        factory = load_controller(controller)
-        subjects = [Subject(controller, controller=factory, reference=True, note="user controller")]
         mutants = False
+        gating = {controller}
+        try:
+            factory = load_controller(controller)
+            subjects = [Subject(controller, controller=factory, reference=True, note="user controller")]
+        except ControllerError as exc:
+            factory_error = f"{exc.kind}: {exc}"
     else:
         subjects = list(REFERENCE.values()) + (list(BASELINES.values()) if baselines else [])
-    gating = {s.name for s in subjects if s.reference}
-    checked = subjects + (list(MUTANTS.values()) if mutants else [])
-    plan = sum(1 for s in checked for p in PROPERTIES.values() if p.applies(s))
-    bar = Progress(plan, label="verify", enabled=True)
-    done = 0
+        gating = {s.name for s in subjects if s.reference}
 
-    def tick(msg: str) -> None:
-        nonlocal done
-        done += 1
-        bar.update(done)
+    def report() -> VerifyReport:
+        scen = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
+            columns=["scenario", "controller", "status", "violations", "error"])
+        return VerifyReport(results, mres, scen, gating, time.perf_counter() - start, factory_error)
 
-    results = []
-    for s in subjects:  # only gating subjects pay for a minimal counterexample
-        results.extend(run_subject(s, profile=profile, progress=tick, minimise=s.reference))
-    mres = run_mutants(profile=profile, progress=tick) if mutants else []
-    bar.update(plan)  # mutants stop at their first catch
-    bar.close()
-    frames = []
-    if scenarios:
-        log("verify: scenario suite (paper, lab, sim6, 20 random) for the gating controllers")
-        for s in subjects:
-            if s.controller is None or not s.reference:
-                continue
-            frames.append(scenario_suite(s.controller, quick=quick, label=s.name))
-    scen = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
-        columns=["scenario", "controller", "status", "violations"])
-    report = VerifyReport(results, mres, scen, gating, time.perf_counter() - start)
-    out = Path(out)
-    write_csv(out / "summary.csv", pd.DataFrame([{
-        "property": r.property, "controller": r.subject, "gating": r.subject in gating,
-        "examples": r.examples, "violations": r.violations, "worst_value": r.worst,
-        "worst_case": r.worst_detail,
-        "target_extremes": "; ".join(f"{k} = {v:.6g}" for k, v in r.targets),
-        "minimal_counterexample": r.counterexample or "",
-        "seconds": round(r.seconds, 2)} for r in results]))
-    if mutants:
-        write_csv(out / "mutants.csv", pd.DataFrame([{
-            "mutant": m.mutant, "caught": m.caught, "by_property": m.by, "detail": m.detail} for m in mres]))
-    if scenarios:
-        write_csv(out / "scenarios.csv", scen)
-    if controller is None:
-        write_text(out / "claims.md", write_claims(report))
-    return report
+    complete = False
+    try:
+        checked = subjects + (list(MUTANTS.values()) if mutants else [])
+        plan = sum(1 for s in checked for p in PROPERTIES.values() if p.applies(s))
+        bar = Progress(plan, label="verify", enabled=True)
+        done = 0
+
+        def tick(msg: str) -> None:
+            nonlocal done
+            done += 1
+            bar.update(done)
+
+        for s in subjects:  # only gating subjects pay for a minimal counterexample
+            results.extend(run_subject(s, profile=profile, progress=tick, minimise=s.reference,
+                                       max_examples=max_examples, stop_at_first=fail_fast,
+                                       shrink_seconds=shrink_seconds))
+        if mutants:
+            mres.extend(run_mutants(profile=profile, progress=tick))
+        bar.update(plan)  # mutants stop at their first catch
+        bar.close()
+        if fail_fast and any(not r.ok for r in results):
+            scenarios = False
+        if scenarios:
+            log(f"verify: scenario suite (paper, lab, sim6, {n_random} random) for the gating controllers")
+            for s in subjects:
+                if s.controller is None or not s.reference:
+                    continue
+                frames.append(scenario_suite(s.controller, quick=quick, label=s.name, n_random=n_random,
+                                             stop_at_first=fail_fast))
+        complete = True
+    finally:  # the report is written with whatever completed
+        rep = report()
+        write_csv(out / "summary.csv", pd.DataFrame(_summary_rows(results, gating), columns=SUMMARY_COLUMNS))
+        if mutants:
+            write_csv(out / "mutants.csv", pd.DataFrame([{
+                "mutant": m.mutant, "caught": m.caught, "by_property": m.by, "detail": m.detail} for m in mres],
+                columns=["mutant", "caught", "by_property", "detail"]))
+        if scenarios:
+            write_csv(out / "scenarios.csv", rep.scenarios)
+        if controller is not None:
+            write_text(out / "verdict.txt", f"{rep.verdict}\n" + "".join(f"ERROR: {e}\n" for e in rep.errors))
+    if complete and controller is None:
+        write_text(out / "claims.md", write_claims(rep))
+    return rep

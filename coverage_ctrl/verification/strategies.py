@@ -20,12 +20,16 @@ from ..simulation import Scenario
 
 __all__ = [
     "AgentParams",
+    "StrategyArgumentError",
     "agent_configurations",
     "agent_params",
+    "boundary_configurations",
+    "boundary_scenarios",
     "convex_regions",
     "densities",
     "gain_fractions",
     "headings",
+    "outward_headings",
     "scenarios",
 ]
 
@@ -90,7 +94,9 @@ def agent_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1
                          margin: float = 0.02, min_separation: float = 0.02) -> NDArray[np.float64]:
     """Agents strictly inside ``region``: each drawn in a fan triangle from the centre, then
     pulled toward the centre by ``margin`` (relative), pairwise at least
-    ``min_separation * diameter`` apart. Shape (n, 2)."""
+    ``min_separation * diameter`` apart (``min_separation * 8 / n`` for ``n > 8``, so that
+    large swarms are not all rejected). Shape (n, 2)."""
+    _check_counts(min_agents, max_agents)
     n = draw(st.integers(min_agents, max_agents))
     v = region.vertices
     c = region.center
@@ -104,12 +110,27 @@ def agent_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1
         p = c + a * (v[j] - c) + b * (v[(j + 1) % m] - c)
         pts.append(c + (1 - margin) * (p - c))
     z = np.array(pts)
+    _require_separation(draw, z, region, min_separation)
+    return z
+
+
+class StrategyArgumentError(ValueError):
+    """A strategy was called with invalid arguments (like Hypothesis' InvalidArgument)."""
+
+
+def _check_counts(min_agents: int, max_agents: int) -> None:
+    if not (isinstance(min_agents, int) and isinstance(max_agents, int) and 1 <= min_agents <= max_agents):
+        raise StrategyArgumentError(
+            f"need integers 1 <= min_agents <= max_agents; got min_agents={min_agents!r}, max_agents={max_agents!r}")
+
+
+def _require_separation(draw: st.DrawFn, z: NDArray[np.float64], region: Region, min_separation: float) -> None:
+    n = len(z)
     if n > 1:
         d = np.linalg.norm(z[:, None] - z[None], axis=-1)
         np.fill_diagonal(d, np.inf)
-        if d.min() < min_separation * region.diameter:
+        if d.min() < min_separation * min(1.0, 8.0 / n) * region.diameter:
             draw(st.nothing())
-    return z
 
 
 def headings(n: int) -> st.SearchStrategy[NDArray[np.float64]]:
@@ -156,3 +177,69 @@ def scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int = 8, mixt
     density = draw(densities(region, allow_mixture=mixture))
     pose = poses_from_centers(z, th, p.v, p.omega0)
     return Scenario(region, pose, p.v, p.omega0, p.w_max, density=density, name="hypothesis")
+
+
+@st.composite
+def boundary_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1, max_agents: int = 16,
+                            min_slack: float = 1e-6, max_slack: float = 1e-2, max_near: int = 4,
+                            min_separation: float = 0.02) -> NDArray[np.float64]:
+    """Agents of which 1 to ``max_near`` sit next to an edge or a vertex, the rest as in
+    :func:`agent_configurations`. Shape (n, 2).
+
+    A near agent is put on the segment from a boundary point ``p`` (a vertex, or a point of
+    an edge) to the region's centre, at the distance that gives it a slack of
+    ``10**U(log10 min_slack, log10 max_slack)`` times the inradius (slack is affine along
+    the segment; at a vertex it is the smaller of the two edges'). Near agents come first.
+    """
+    _check_counts(min_agents, max_agents)
+    if not (0 < min_slack <= max_slack < 1):
+        raise StrategyArgumentError(f"need 0 < min_slack <= max_slack < 1; got {min_slack!r}, {max_slack!r}")
+    if not (isinstance(max_near, int) and max_near >= 1):
+        raise StrategyArgumentError(f"max_near must be an integer >= 1; got {max_near!r}")
+    n = draw(st.integers(min_agents, max_agents))
+    k = draw(st.integers(1, min(n, max_near)))
+    v, c, m = region.vertices, region.center, len(region.vertices)
+    s_c = region.slack(c[None])[0]
+    near = []
+    for _ in range(k):
+        j = draw(st.integers(0, m - 1))
+        a = draw(st.one_of(st.just(0.0), st.floats(0.0, 1.0)))  # 0: the vertex itself
+        p = v[j] + a * (v[(j + 1) % m] - v[j])
+        s_p = region.slack(p[None])[0]
+        active = s_p <= 1e-9 * region.diameter
+        rate = float(np.min((s_c - s_p)[active])) if active.any() else float(np.min(s_c - s_p))
+        target = float(draw(_log_uniform(min_slack, max_slack))) * region.inradius
+        near.append(p + (target / rate) * (c - p))
+    z = np.array(near)
+    if n > k:
+        z = np.vstack([z, draw(agent_configurations(region, min_agents=n - k, max_agents=n - k))])
+    if not np.all(region.slack(z).min(axis=1) > 0):
+        draw(st.nothing())  # rounding put a near agent on the boundary: reject
+    _require_separation(draw, z, region, min_separation)
+    return z
+
+
+def outward_headings(region: Region, z: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The heading (rad) of the outward normal of each point's nearest edge, shape (n,)."""
+    normal = region.A[np.argmin(region.slack(z), axis=1)]
+    return np.arctan2(normal[:, 1], normal[:, 0])
+
+
+@st.composite
+def boundary_scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int = 16,
+                       min_slack: float = 1e-6, max_slack: float = 1e-2) -> Scenario:
+    """Scenarios that start in the hard states: some virtual centres next to an edge or a
+    vertex (:func:`boundary_configurations`, slack down to ``min_slack`` x inradius), every
+    heading within 1 rad of its nearest edge's outward normal (pointing out of the region)."""
+    region = draw(convex_regions())
+    z = draw(boundary_configurations(region, min_agents=min_agents, max_agents=max_agents,
+                                     min_slack=min_slack, max_slack=max_slack))
+    n = len(z)
+    p = draw(agent_params(n, region))
+    th = outward_headings(region, z) + np.array(draw(st.lists(st.floats(-1.0, 1.0), min_size=n, max_size=n)))
+    pose = poses_from_centers(z, th, p.v, p.omega0)
+    try:
+        return Scenario(region, pose, p.v, p.omega0, p.w_max, name="hypothesis-boundary")
+    except ValueError:
+        draw(st.nothing())  # the pose round trip moved a centre out: reject
+    raise AssertionError("unreachable")  # pragma: no cover

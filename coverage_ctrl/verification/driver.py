@@ -1,0 +1,97 @@
+"""Running a controller under test: crashes and invalid outputs become verdicts, not tracebacks.
+
+A controller under test is wrapped in :class:`Guarded`: anything its ``inputs`` raises,
+and any output of the wrong shape or with non-finite values, becomes a
+:class:`ControllerError` (the verdict ERROR, with the exception's type and message);
+a ``ValueError`` from its ``validate(scenario)`` is the documented way to refuse a
+scenario and becomes :class:`ScenarioRefused` (the example is not evidence either way).
+A factory that raises is a :class:`ControllerError` too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..simulation import _check_inputs
+
+__all__ = ["ControllerError", "Guarded", "ScenarioRefused", "make_guarded"]
+
+
+class ControllerError(RuntimeError):
+    """The controller (or its factory) raised, or returned something invalid.
+
+    Attributes
+    ----------
+    kind : str
+        ``"raised"``, ``"invalid output"`` or ``"factory raised"``.
+    original : BaseException or None
+        The exception the controller raised, if any.
+    """
+
+    def __init__(self, message: str, kind: str, original: BaseException | None = None) -> None:
+        super().__init__(message)
+        self.kind = kind
+        self.original = original
+
+
+class ScenarioRefused(ValueError):
+    """The controller's ``validate(scenario)`` refused the scenario (ValueError)."""
+
+
+class Guarded:
+    """A controller whose failures are reported as :class:`ControllerError`.
+
+    Attributes other than ``inputs`` and ``validate`` are those of the wrapped controller.
+    """
+
+    def __init__(self, inner: Any) -> None:
+        object.__setattr__(self, "inner", inner)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    @property
+    def agent(self) -> str:
+        return str(getattr(self.inner, "agent", "unicycle"))
+
+    @property
+    def name(self) -> str:
+        return str(getattr(self.inner, "name", type(self.inner).__name__))
+
+    def validate(self, scenario: Any) -> None:
+        validate = getattr(self.inner, "validate", None)
+        if not callable(validate):
+            return
+        try:
+            validate(scenario)
+        except ValueError as exc:
+            raise ScenarioRefused(f"validate() refused the scenario: {exc}") from exc
+        except Exception as exc:
+            raise ControllerError(f"validate() raised {type(exc).__name__}: {exc}", "raised", exc) from exc
+
+    def inputs(self, obs: Any) -> np.ndarray:
+        try:
+            u = self.inner.inputs(obs)
+        except Exception as exc:
+            raise ControllerError(f"inputs() raised {type(exc).__name__}: {exc} (at t={obs.t:g} s, "
+                                  f"{len(obs.z)} agents)", "raised", exc) from exc
+        arr, problem = _check_inputs(u, self.agent, len(obs.z))
+        if arr is None:
+            raise ControllerError(f"inputs() returned an invalid value: {problem} (at t={obs.t:g} s, "
+                                  f"{len(obs.z)} agents)", "invalid output")
+        return arr
+
+
+def make_guarded(factory: Callable[[], Any]) -> Guarded:
+    """``Guarded(factory())``; a factory that raises is a :class:`ControllerError`."""
+    try:
+        ctl = factory()
+    except Exception as exc:
+        raise ControllerError(f"the factory raised {type(exc).__name__}: {exc}", "factory raised", exc) from exc
+    if not callable(getattr(ctl, "inputs", None)):
+        raise ControllerError(f"the factory returned {type(ctl).__name__}, which has no inputs(obs) method",
+                              "invalid output")
+    return Guarded(ctl)
