@@ -244,3 +244,14 @@ def test_ledger_verdicts_follow_the_evidence():
 
     assert row6(good).endswith("| holds |")
     assert "**fails**" in row6(bad)
+
+
+def test_strategies_check_their_arguments_with_one_error_type():
+    from coverage_ctrl.verification import strategies as S
+
+    for bad, match in ((lambda: S.scenarios(min_agents=0), "min_agents"),
+                       (lambda: S.convex_regions(max_vertices=2), "max_vertices"),
+                       (lambda: S.boundary_scenarios(min_slack=0.0), "min_slack"),
+                       (lambda: S.scenarios(signs="negative"), "signs")):
+        with pytest.raises(S.StrategyArgumentError, match=match):  # at once, when the strategy is built
+            bad()

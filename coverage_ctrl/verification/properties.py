@@ -530,7 +530,7 @@ PROPERTIES: dict[str, Property] = {p.name: p for p in (
              lambda s: s.kind == "math", cost=3.0),
     Property("input_bounds", "|u_k| <= w_max at every recorded sample of runs from hard states "
              "(next to edges and vertices, up to 64 agents, up to 320 steps)", "max |u| / w_max",
-             trajectory_cases(long_runs=True), check_input_bounds, _bounded, cost=2.5),
+             trajectory_cases(long_runs=True), check_input_bounds, _bounded, cost=1.5),
     Property("blf_invariance", "centres stay inside, V <= V(0) + V_tol, V_dot <= 0 (and |u| <= w_max "
              "if bounded) at every sample (dt <= local_safe_dt)", "worst relative excess",
              trajectory_cases(), check_blf_invariance, _unicycle, cost=2.0),

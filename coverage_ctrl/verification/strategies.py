@@ -1,12 +1,18 @@
 """Hypothesis strategies for the verification suite (typed, composable with map/flatmap).
 
+Invalid arguments raise :class:`StrategyArgumentError` (a :class:`ValueError`) when the
+strategy is drawn from, naming the argument, its value and the valid range.
+
 Everything is drawn from Hypothesis' own primitives (no hidden RNG), so failures
 shrink to small, readable counterexamples: few agents, round numbers, unit scales.
 """
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 from hypothesis import strategies as st
@@ -17,6 +23,8 @@ from ..dynamics import poses_from_centers
 from ..errors import RegionError
 from ..region import Region
 from ..simulation import Scenario
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 __all__ = [
     "AgentParams",
@@ -38,6 +46,66 @@ def _log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
     return st.floats(np.log10(lo), np.log10(hi)).map(lambda e: float(10.0**e))
 
 
+class StrategyArgumentError(ValueError):
+    """A strategy was called with invalid arguments (raised at once, like Hypothesis' InvalidArgument)."""
+
+
+def _check_counts(min_agents: int, max_agents: int) -> None:
+    if not (isinstance(min_agents, int) and isinstance(max_agents, int) and 1 <= min_agents <= max_agents):
+        raise StrategyArgumentError(
+            f"need integers 1 <= min_agents <= max_agents; got min_agents={min_agents!r}, max_agents={max_agents!r}")
+
+
+def _check(**conditions: tuple[bool, str]) -> None:
+    for name, (ok, rule) in conditions.items():
+        if not ok:
+            raise StrategyArgumentError(f"{name}: {rule}")
+
+
+def _validated(check: Callable[..., None]) -> Callable[[F], F]:
+    """Validate a strategy's arguments when it is built, not when it is drawn from."""
+    def deco(fn: F) -> F:
+        @functools.wraps(fn)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            check(*args, **kwargs)
+            return fn(*args, **kwargs)
+        return wrapper  # type: ignore[return-value]
+    return deco
+
+
+def _regions_args(*, min_scale: float = 1e-2, max_scale: float = 1e4, max_vertices: int = 8,
+                  max_aspect: float = 30.0) -> None:
+    _check(min_scale=(0 < min_scale <= max_scale, f"need 0 < min_scale <= max_scale; got {min_scale!r}, "
+                                                  f"{max_scale!r}"),
+           max_scale=(bool(np.isfinite(max_scale)), f"must be finite; got {max_scale!r}"),
+           max_vertices=(isinstance(max_vertices, int) and max_vertices >= 3,
+                         f"must be an integer >= 3; got {max_vertices!r}"),
+           max_aspect=(max_aspect >= 1, f"must be >= 1; got {max_aspect!r}"))
+
+
+def _config_args(region: Region | None = None, *, min_agents: int = 1, max_agents: int = 12,
+                 margin: float = 0.02, min_separation: float = 0.02, min_slack: float = 1e-6,
+                 max_slack: float = 1e-2, max_near: int = 4, **_: Any) -> None:
+    _check_counts(min_agents, max_agents)
+    _check(region=(region is None or isinstance(region, Region), f"must be a Region; got {type(region).__name__}"),
+           margin=(0 <= margin < 1, f"must be in [0, 1); got {margin!r}"),
+           min_separation=(0 <= min_separation < 1, f"must be in [0, 1); got {min_separation!r}"),
+           min_slack=(0 < min_slack <= max_slack < 1, f"need 0 < min_slack <= max_slack < 1; got {min_slack!r}, "
+                                                      f"{max_slack!r}"),
+           max_near=(isinstance(max_near, int) and max_near >= 1, f"must be an integer >= 1; got {max_near!r}"))
+
+
+def _params_args(n: int, region: Region, *, signs: str = "either") -> None:
+    _check(n=(isinstance(n, int) and n >= 1, f"must be an integer >= 1; got {n!r}"),
+           signs=(signs in ("either", "positive"), f"must be 'either' or 'positive'; got {signs!r}"))
+
+
+def _scenario_args(*, signs: str = "either", **kw: Any) -> None:
+    _config_args(**kw)
+    _params_args(1, None, signs=signs)  # type: ignore[arg-type]
+
+
+@_validated(_regions_args)
 @st.composite
 def convex_regions(draw: st.DrawFn, *, min_scale: float = 1e-2, max_scale: float = 1e4,
                    max_vertices: int = 8, max_aspect: float = 30.0) -> Region:
@@ -89,6 +157,7 @@ def densities(draw: st.DrawFn, region: Region, *, allow_mixture: bool = True) ->
                            degree=10, refine=1)
 
 
+@_validated(_config_args)
 @st.composite
 def agent_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1, max_agents: int = 12,
                          margin: float = 0.02, min_separation: float = 0.02) -> NDArray[np.float64]:
@@ -96,7 +165,6 @@ def agent_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1
     pulled toward the centre by ``margin`` (relative), pairwise at least
     ``min_separation * diameter`` apart (``min_separation * 8 / n`` for ``n > 8``, so that
     large swarms are not all rejected). Shape (n, 2)."""
-    _check_counts(min_agents, max_agents)
     n = draw(st.integers(min_agents, max_agents))
     v = region.vertices
     c = region.center
@@ -114,16 +182,6 @@ def agent_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1
     return z
 
 
-class StrategyArgumentError(ValueError):
-    """A strategy was called with invalid arguments (like Hypothesis' InvalidArgument)."""
-
-
-def _check_counts(min_agents: int, max_agents: int) -> None:
-    if not (isinstance(min_agents, int) and isinstance(max_agents, int) and 1 <= min_agents <= max_agents):
-        raise StrategyArgumentError(
-            f"need integers 1 <= min_agents <= max_agents; got min_agents={min_agents!r}, max_agents={max_agents!r}")
-
-
 def _require_separation(draw: st.DrawFn, z: NDArray[np.float64], region: Region, min_separation: float) -> None:
     n = len(z)
     if n > 1:
@@ -133,52 +191,7 @@ def _require_separation(draw: st.DrawFn, z: NDArray[np.float64], region: Region,
             draw(st.nothing())
 
 
-def headings(n: int) -> st.SearchStrategy[NDArray[np.float64]]:
-    """``n`` headings in ``[-pi, pi]`` (rad)."""
-    return st.lists(st.floats(-np.pi, np.pi), min_size=n, max_size=n).map(np.array)
-
-
-@dataclass(frozen=True)
-class AgentParams:
-    """Per-agent ``v`` (length/s), ``omega0`` (rad/s, either sign) and ``w_max`` (rad/s)."""
-
-    v: NDArray[np.float64]
-    omega0: NDArray[np.float64]
-    w_max: NDArray[np.float64]
-
-
-@st.composite
-def agent_params(draw: st.DrawFn, n: int, region: Region, *, signs: str = "either") -> AgentParams:
-    """``w_max`` in [0.1, 5] rad/s, ``|omega0|`` in [5%, 95%] of it, orbit radius ``v/|omega0|``
-    from 0.1% to 20% of the region's diameter."""
-    w_max = draw(st.floats(0.1, 5.0))
-    frac = np.array(draw(st.lists(st.floats(0.05, 0.95), min_size=n, max_size=n)))
-    sign = np.ones(n) if signs == "positive" else np.array(
-        draw(st.lists(st.sampled_from([-1.0, 1.0]), min_size=n, max_size=n)))
-    omega0 = sign * frac * w_max
-    radius = np.array(draw(st.lists(_log_uniform(1e-3, 0.2), min_size=n, max_size=n))) * region.diameter
-    return AgentParams(v=radius * np.abs(omega0), omega0=omega0, w_max=np.full(n, w_max))
-
-
-def gain_fractions() -> st.SearchStrategy[float]:
-    """A gain as a fraction of its admissible bound, in (0, 1]."""
-    return st.floats(0.01, 1.0)
-
-
-@st.composite
-def scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int = 8, mixture: bool = False,
-              region: Region | None = None, signs: str = "either") -> Scenario:
-    """A whole scenario: region, agents strictly inside, headings, per-agent parameters."""
-    region = draw(convex_regions()) if region is None else region
-    z = draw(agent_configurations(region, min_agents=min_agents, max_agents=max_agents))
-    n = len(z)
-    p = draw(agent_params(n, region, signs=signs))
-    th = draw(headings(n))
-    density = draw(densities(region, allow_mixture=mixture))
-    pose = poses_from_centers(z, th, p.v, p.omega0)
-    return Scenario(region, pose, p.v, p.omega0, p.w_max, density=density, name="hypothesis")
-
-
+@_validated(_config_args)
 @st.composite
 def boundary_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1, max_agents: int = 16,
                             min_slack: float = 1e-6, max_slack: float = 1e-2, max_near: int = 4,
@@ -191,11 +204,6 @@ def boundary_configurations(draw: st.DrawFn, region: Region, *, min_agents: int 
     ``10**U(log10 min_slack, log10 max_slack)`` times the inradius (slack is affine along
     the segment; at a vertex it is the smaller of the two edges'). Near agents come first.
     """
-    _check_counts(min_agents, max_agents)
-    if not (0 < min_slack <= max_slack < 1):
-        raise StrategyArgumentError(f"need 0 < min_slack <= max_slack < 1; got {min_slack!r}, {max_slack!r}")
-    if not (isinstance(max_near, int) and max_near >= 1):
-        raise StrategyArgumentError(f"max_near must be an integer >= 1; got {max_near!r}")
     n = draw(st.integers(min_agents, max_agents))
     k = draw(st.integers(1, min(n, max_near)))
     v, c, m = region.vertices, region.center, len(region.vertices)
@@ -225,6 +233,7 @@ def outward_headings(region: Region, z: NDArray[np.float64]) -> NDArray[np.float
     return np.arctan2(normal[:, 1], normal[:, 0])
 
 
+@_validated(_config_args)
 @st.composite
 def boundary_scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int = 16,
                        min_slack: float = 1e-6, max_slack: float = 1e-2) -> Scenario:
@@ -243,3 +252,52 @@ def boundary_scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int 
     except ValueError:
         draw(st.nothing())  # the pose round trip moved a centre out: reject
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def headings(n: int) -> st.SearchStrategy[NDArray[np.float64]]:
+    """``n`` headings in ``[-pi, pi]`` (rad)."""
+    return st.lists(st.floats(-np.pi, np.pi), min_size=n, max_size=n).map(np.array)
+
+
+@dataclass(frozen=True)
+class AgentParams:
+    """Per-agent ``v`` (length/s), ``omega0`` (rad/s, either sign) and ``w_max`` (rad/s)."""
+
+    v: NDArray[np.float64]
+    omega0: NDArray[np.float64]
+    w_max: NDArray[np.float64]
+
+
+@_validated(_params_args)
+@st.composite
+def agent_params(draw: st.DrawFn, n: int, region: Region, *, signs: str = "either") -> AgentParams:
+    """``w_max`` in [0.1, 5] rad/s, ``|omega0|`` in [5%, 95%] of it, orbit radius ``v/|omega0|``
+    from 0.1% to 20% of the region's diameter."""
+    w_max = draw(st.floats(0.1, 5.0))
+    frac = np.array(draw(st.lists(st.floats(0.05, 0.95), min_size=n, max_size=n)))
+    sign = np.ones(n) if signs == "positive" else np.array(
+        draw(st.lists(st.sampled_from([-1.0, 1.0]), min_size=n, max_size=n)))
+    omega0 = sign * frac * w_max
+    radius = np.array(draw(st.lists(_log_uniform(1e-3, 0.2), min_size=n, max_size=n))) * region.diameter
+    return AgentParams(v=radius * np.abs(omega0), omega0=omega0, w_max=np.full(n, w_max))
+
+
+def gain_fractions() -> st.SearchStrategy[float]:
+    """A gain as a fraction of its admissible bound, in (0, 1]."""
+    return st.floats(0.01, 1.0)
+
+
+@_validated(_scenario_args)
+@st.composite
+def scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int = 8, mixture: bool = False,
+              region: Region | None = None, signs: str = "either") -> Scenario:
+    """A whole scenario: region, agents strictly inside, headings, per-agent parameters."""
+    region = draw(convex_regions()) if region is None else region
+    z = draw(agent_configurations(region, min_agents=min_agents, max_agents=max_agents))
+    n = len(z)
+    p = draw(agent_params(n, region, signs=signs))
+    th = draw(headings(n))
+    density = draw(densities(region, allow_mixture=mixture))
+    pose = poses_from_centers(z, th, p.v, p.omega0)
+    return Scenario(region, pose, p.v, p.omega0, p.w_max, density=density, name="hypothesis")
+
