@@ -11,13 +11,16 @@ Tolerances (why each is what it is):
 * :data:`INPUT_RTOL` ``= 1e-12``: ``|u_k| <= w_max_k (1 + INPUT_RTOL)`` (rounding of
   ``w0 + gamma sign(w0)`` at ``gamma = w_max - |w0|``); the same constant as
   :data:`coverage_ctrl.metrics.INPUT_RTOL`.
-* :data:`V_RTOL` ``= 1e-9`` and :data:`ROUND_RTOL` ``= 1e-12``: ``V(t) <= V(0) + V_tol(t)
-  + V_RTOL V(0) + ROUND_RTOL D``, where ``V_tol`` is the derived sampling allowance recorded
+* :data:`V_RTOL` ``= 1e-9``, :data:`ROUND_RTOL` ``= 1e-12`` and :data:`Z_ROUND`:
+  ``V(t) <= V(0) + V_tol(t) + V_RTOL V(0) + ROUND_RTOL D + Z_ROUND max V (max |z| + D) / min slack``,
+  where ``V_tol`` is the derived sampling allowance recorded
   by :func:`~coverage_ctrl.simulate` (see :mod:`coverage_ctrl.simulation`) and ``D`` the
   region's diameter (``V`` has units of length, so ``D`` is its scale when ``V(0)`` is 0).
   ``V`` is a sum over agents recomputed from scratch at every sample, so its rounding does
-  not accumulate; ``1e-9`` leaves six orders of magnitude for the conditioning of ``V``
-  near the boundary (``V_k ~ 1 / slack``).
+  not accumulate; the last term is the rounding of the recomputed centres amplified by the
+  conditioning of ``V`` next to an edge (``V_k ~ 1 / slack``). Found by Hypothesis: a
+  controller that never moves (``u = w0``), one agent at slack ``1e-7`` of a vertex, saw
+  ``V`` rise by ``1.25e-9 V(0)`` in one step from rounding alone.
 * :data:`V_DOT_RTOL` ``= 1e-12``: ``V_dot <= V_DOT_RTOL max(V(0), D) / dt`` at every
   sample (``V_dot = sum_k <g_k, z_k'>`` is exactly ``<= 0`` for eq. (11) in exact
   arithmetic; the right-hand side is the rounding of one step's change of ``V``).
@@ -57,6 +60,7 @@ __all__ = [
     "ROUND_RTOL",
     "V_DOT_RTOL",
     "V_RTOL",
+    "Z_ROUND",
     "ClaimResult",
     "blf_descent",
     "centroid_error",
@@ -70,6 +74,9 @@ __all__ = [
 
 V_RTOL = 1e-9
 ROUND_RTOL = 1e-12
+#: Relative rounding of a virtual centre recomputed from the pose at every step (64 ulp):
+#: near an edge V ~ 1 / slack, so this moves V by about ``Z_ROUND (|z| + D) / slack`` of itself.
+Z_ROUND = 64 * float(np.finfo(float).eps)
 V_DOT_RTOL = 1e-12
 H_RTOL = 1e-9
 DIST_RTOL = 1e-12
@@ -168,7 +175,10 @@ def blf_descent(res: SimulationResult) -> ClaimResult:
     V0 = float(V[0])
     scale = max(V0, D)
     excess = np.where(fin, V - V0 - res.V_tol, -np.inf)
-    allowed = V_RTOL * V0 + ROUND_RTOL * D
+    slack = float(np.nanmin(res.min_slack))
+    zscale = float(np.nanmax(np.abs(res.z))) + D
+    conditioning = Z_ROUND * float(np.max(V[fin])) * zscale / slack if slack > 0 else 0.0
+    allowed = V_RTOL * V0 + ROUND_RTOL * D + conditioning
     vdot = np.where(np.isfinite(res.V_dot), res.V_dot, -np.inf)
     vdot_allowed = V_DOT_RTOL * scale / res.dt
     bad = (excess > allowed) | (vdot > vdot_allowed)
@@ -251,10 +261,12 @@ def liveness(res: SimulationResult) -> ClaimResult:
     when the floor is reached.
 
     Why these thresholds: on the scenario suite at a quarter of its horizons
-    (``verify --quick``) the reference controllers end with ``V / V(0)`` at most 0.45 and
-    Lloyd far lower (measured by ``tests/test_verification.py``); over the full horizons
-    they end lower still. Asking for a fall of only 25%, best of the last tenth of the
-    run, leaves an honest controller about twice slower than the reference room to pass.
+    (``verify --quick``) the reference sign law ends with ``V / V(0)`` at most 0.45 (its
+    slowest scenario, random-9), the authors' sigmoid with ``eps = 2`` (2000 times smoother
+    than the registered reference, and much slower) at most 0.61 (random-15), Lloyd far
+    lower (checked by ``tests/test_verification.py``); over the full horizons they end
+    lower still. Asking for a fall of only 25%, best of the last tenth of the run, leaves
+    honest controllers slower than the reference room to pass.
     A controller that never moves the centres keeps ``V(t) = V(0)`` and fails on every
     scenario that does not start converged.
 

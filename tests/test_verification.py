@@ -59,11 +59,11 @@ def _quick_run(scenario, controller):
 
 def test_liveness_passes_reference_and_lloyd_and_is_generous():
     """The thresholds' justification (claims.liveness): at a quarter of the suite's horizons
-    the reference ends at V/V(0) <= 0.45 on the slowest random scenario, a 500x smoother sigmoid
-    at 0.61, both under LIVENESS_FACTOR; Lloyd and the paper scenario far below."""
+    the reference ends at V/V(0) = 0.45 on its slowest random scenario, a 2000x smoother sigmoid
+    at 0.61 on its slowest, both under LIVENESS_FACTOR; Lloyd far below."""
     by_name = {s.name: s for s in suite_scenarios(20)}
-    for name, ctl, most in (("random-9", BLFController(), 0.5),
-                            ("random-15", BLFController(switching="sigmoid", eps=2.0), 0.7),
+    for name, ctl, most in (("random-9", BLFController(), 0.46),
+                            ("random-15", BLFController(switching="sigmoid", eps=2.0), 0.62),
                             ("random-9", LloydIntegrator(1.0), 0.05)):
         res = _quick_run(by_name[name], ctl)
         live = claims.liveness(res)
@@ -255,3 +255,18 @@ def test_strategies_check_their_arguments_with_one_error_type():
                        (lambda: S.scenarios(signs="negative"), "signs")):
         with pytest.raises(S.StrategyArgumentError, match=match):  # at once, when the strategy is built
             bad()
+
+
+def test_rounding_near_a_vertex_is_not_a_v_rise():
+    """Found by Hypothesis (ci): u = w0 (the centre never moves) with one agent at slack 1.4e-6
+    of the inradius from a vertex: V rose by ~1e-9 V(0) from the rounding of the recomputed
+    centre alone, and blf_descent called it a violation (a false FAIL)."""
+    from coverage_ctrl import Region, Scenario
+
+    region = Region.from_vertices([[0.0, 0.0], [-0.968912, -0.247404], [-0.886903, -0.568579]])
+    s = Scenario(region, [[-0.886016, -0.56801, -1.000715]], v=[5.26754e-06], omega0=[-0.005], w_max=[0.1])
+    dt = safe_dt(s) / 3
+    res = simulate(s, user_controllers.Frozen(), dt=dt, duration=10 * dt)
+    # V does rise, by rounding alone (this 6-digit copy of the case: 1.2e-10 V(0); the original: 1.25e-9)
+    assert float(np.max(res.V - res.V[0])) > 0
+    assert claims.blf_descent(res).ok, claims.blf_descent(res).detail

@@ -12,6 +12,7 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
         "coverage_ctrl.verification needs Hypothesis: pip install 'coverage-ctrl[verify]'"
     ) from exc
 
+from .driver import ControllerError, ScenarioRefused
 from .mutants import MUTANTS
 from .profiles import PROFILES, register_profiles
 from .properties import (
@@ -22,10 +23,13 @@ from .properties import (
     Subject,
     TrajectoryCase,
     describe,
+    evaluate,
+    local_safe_dt,
     safe_dt,
 )
 from .runner import (
     BASELINES,
+    EXIT_CODES,
     REFERENCE,
     MutantResult,
     PropertyResult,
@@ -40,20 +44,25 @@ from .runner import (
 
 __all__ = [
     "BASELINES",
+    "EXIT_CODES",
     "MUTANTS",
     "PROFILES",
     "PROPERTIES",
     "REFERENCE",
+    "ControllerError",
     "GeometryCase",
     "MutantResult",
     "Outcome",
     "Property",
     "PropertyResult",
+    "ScenarioRefused",
     "Subject",
     "TrajectoryCase",
     "VerifyReport",
     "describe",
+    "evaluate",
     "load_controller",
+    "local_safe_dt",
     "register_profiles",
     "run_mutants",
     "run_property",

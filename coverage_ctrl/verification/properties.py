@@ -370,13 +370,14 @@ def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
 
 @st.composite
 def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool = False) -> TrajectoryCase:
-    """A scenario (up to 8 agents, 9 to ``max_agents``, or starting next to the boundary
-    with headings pointing out), a ``dt`` fraction in [0.05, 1] and 10-40 steps (5-15 for
-    more than 8 agents; with ``long_runs``, 260-320 steps for half the small swarms, to
-    reach late states)."""
+    """A scenario (up to 8 agents, 9 to ``max_agents``, 60% of ``max_agents`` to ``max_agents``,
+    or starting next to the boundary with headings pointing out), a ``dt`` fraction in
+    [0.05, 1] and 10-40 steps (5-15 for more than 8 agents; with ``long_runs``, 260-320
+    steps for half the small swarms, to reach late states)."""
     options = [S.scenarios(max_agents=min(8, max_agents)), S.boundary_scenarios(max_agents=min(16, max_agents))]
-    if max_agents > 8:
-        options.insert(1, S.scenarios(min_agents=9, max_agents=max_agents))
+    if max_agents > 8:  # large swarms, and a branch of its own for the largest (rare states)
+        options[1:1] = [S.scenarios(min_agents=9, max_agents=max_agents),
+                        S.scenarios(min_agents=max(9, (3 * max_agents) // 5), max_agents=max_agents)]
     scenario = draw(st.one_of(options))
     if scenario.n > 8:
         steps = draw(st.integers(5, 15))
@@ -427,7 +428,8 @@ def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
 
 @st.composite
 def perturbation_cases(draw: st.DrawFn) -> PerturbationCase:
-    scenario = draw(st.one_of(S.scenarios(min_agents=6, max_agents=14), S.scenarios(min_agents=15, max_agents=64)))
+    scenario = draw(st.one_of(S.scenarios(min_agents=6, max_agents=14), S.scenarios(min_agents=15, max_agents=64),
+                              S.scenarios(min_agents=40, max_agents=64)))
     k = draw(st.integers(0, scenario.n - 1))
     moves = np.array(draw(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)),
                                    min_size=scenario.n, max_size=scenario.n)))

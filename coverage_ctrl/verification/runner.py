@@ -98,6 +98,7 @@ class PropertyResult:
     error: str | None = None
     rejected: int = 0
     rejected_detail: str = ""
+    max_agents: int = 0  # the largest swarm among the examples checked
 
     @property
     def ok(self) -> bool:
@@ -143,7 +144,8 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
     base = _settings(profile, None)
     n = max_examples or max(3, round(base.max_examples / prop.cost))
     stats: dict[str, Any] = {"examples": 0, "violations": 0, "worst": -np.inf, "detail": "", "first": None,
-                             "targets": {}, "error": None, "error_at": 0.0, "rejected": 0, "rejected_detail": ""}
+                             "targets": {}, "error": None, "error_at": 0.0, "rejected": 0, "rejected_detail": "",
+                             "max_agents": 0}
     start = time.perf_counter()
 
     def body(case: Any) -> None:
@@ -157,6 +159,7 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
             stats["error"] = (case, exc)  # each crash while shrinking is smaller than the one before
             raise
         stats["examples"] += 1
+        stats["max_agents"] = max(stats["max_agents"], _agents(case))
         for label, val in out.targets.items():
             if np.isfinite(val):
                 stats["targets"][label] = max(stats["targets"].get(label, -np.inf), float(val))
@@ -214,7 +217,16 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
     return PropertyResult(prop.name, subject.name, stats["examples"], stats["violations"],
                           float(stats["worst"]), stats["detail"], counterexample, time.perf_counter() - start,
                           tuple(sorted(stats["targets"].items())), error, stats["rejected"],
-                          stats["rejected_detail"])
+                          stats["rejected_detail"], stats["max_agents"])
+
+
+def _agents(case: Any) -> int:
+    """Number of agents in an example (0 if it has none)."""
+    scenario = getattr(case, "scenario", case)
+    if hasattr(scenario, "n"):
+        return int(scenario.n)
+    points = getattr(case, "points", None)
+    return 0 if points is None else len(points)
 
 
 def run_subject(subject: Subject, *, profile: str = "ci", properties: Iterable[str] | None = None,
@@ -449,7 +461,8 @@ class VerifyReport:
 
 
 #: The columns of summary.csv.
-SUMMARY_COLUMNS = ["property", "controller", "gating", "verdict", "examples", "violations", "worst_value",
+SUMMARY_COLUMNS = ["property", "controller", "gating", "verdict", "examples", "max_agents", "violations",
+                   "worst_value",
                    "worst_case", "target_extremes", "minimal_counterexample", "error", "rejected",
                    "rejected_detail", "seconds"]
 
@@ -457,7 +470,7 @@ SUMMARY_COLUMNS = ["property", "controller", "gating", "verdict", "examples", "v
 def _summary_rows(results: list[PropertyResult], gating: set[str]) -> list[dict[str, Any]]:
     return [{
         "property": r.property, "controller": r.subject, "gating": r.subject in gating, "verdict": r.verdict,
-        "examples": r.examples, "violations": r.violations, "worst_value": r.worst,
+        "examples": r.examples, "max_agents": r.max_agents, "violations": r.violations, "worst_value": r.worst,
         "worst_case": r.worst_detail,
         "target_extremes": "; ".join(f"{k} = {v:.6g}" for k, v in r.targets),
         "minimal_counterexample": r.counterexample or "", "error": r.error or "",

@@ -163,8 +163,8 @@ def agent_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1
                          margin: float = 0.02, min_separation: float = 0.02) -> NDArray[np.float64]:
     """Agents strictly inside ``region``: each drawn in a fan triangle from the centre, then
     pulled toward the centre by ``margin`` (relative), pairwise at least
-    ``min_separation * diameter`` apart (``min_separation * 8 / n`` for ``n > 8``, so that
-    large swarms are not all rejected). Shape (n, 2)."""
+    ``min_separation * diameter`` apart (``min_separation (8 / n)^2`` for ``n > 8``, so that
+    large swarms in thin regions are not all rejected). Shape (n, 2)."""
     n = draw(st.integers(min_agents, max_agents))
     v = region.vertices
     c = region.center
@@ -187,7 +187,7 @@ def _require_separation(draw: st.DrawFn, z: NDArray[np.float64], region: Region,
     if n > 1:
         d = np.linalg.norm(z[:, None] - z[None], axis=-1)
         np.fill_diagonal(d, np.inf)
-        if d.min() < min_separation * min(1.0, 8.0 / n) * region.diameter:
+        if d.min() < min_separation * min(1.0, 8.0 / n) ** 2 * region.diameter:
             draw(st.nothing())
 
 
