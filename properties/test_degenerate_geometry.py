@@ -12,14 +12,11 @@ from coverage_ctrl.checks import exact_cell_moments
 from coverage_ctrl.verification.properties import (
     GeometryCase,
     TrajectoryCase,
-    check_blf_invariance,
-    check_finite_differences,
-    check_partition,
     degenerate_geometry_cases,
     degenerate_scenarios,
 )
 
-from ._support import BLF_SIGN, CORE, check
+from ._support import BLF_SIGN, CORE, check, scaled
 
 #: The issue's case: four nearly collinear agents on the hull of the agent set (masses summed to 9.36).
 HULL_SLIVER = GeometryCase(Region.rectangle(-1, -1, 2, 2), np.array([
@@ -40,7 +37,7 @@ FAR_LATTICE = GeometryCase(Region.rectangle(1e8, 1e8, 1e8 + 1, 1e8 + 1), 1e8 + n
 @example(WALL_COCIRCULAR)
 @example(FAR_LATTICE)
 def test_degenerate_cells_tile_the_region_and_agree_with_references(case):
-    check(check_partition(CORE, case))
+    check("partition", CORE, case)
 
 
 @given(st.sampled_from([HULL_SLIVER, WALL_COCIRCULAR]))
@@ -54,11 +51,13 @@ def test_regression_cases_equal_the_exact_rational_cells(case):
         assert np.abs(t.centroid[i] - centroid).max() <= 1e-12 * case.region.diameter, i
 
 
+@scaled("finite_differences")
 @given(degenerate_geometry_cases(max_agents=8, max_offset=1e3))
 def test_degenerate_configurations_have_exact_derivatives(case):
-    check(check_finite_differences(CORE, case))
+    check("finite_differences", CORE, case)
 
 
+@scaled("blf_invariance")
 @given(degenerate_scenarios(max_agents=8), st.floats(0.05, 1.0), st.integers(10, 30))
 def test_blf_runs_from_degenerate_states_keep_the_claims(scenario, dt_fraction, steps):
-    check(check_blf_invariance(BLF_SIGN, TrajectoryCase(scenario, dt_fraction, steps)))
+    check("blf_invariance", BLF_SIGN, TrajectoryCase(scenario, dt_fraction, steps))
