@@ -454,6 +454,7 @@ def degenerate_scenarios(draw: st.DrawFn, *, max_agents: int = 12, max_offset: f
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+@st.composite
 def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool = False) -> TrajectoryCase:
     """A scenario (up to 8 agents, 9 to ``max_agents``, 60% of ``max_agents`` to ``max_agents``,
     starting next to the boundary with headings pointing out, or in a near-degenerate
