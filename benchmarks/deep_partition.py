@@ -14,6 +14,7 @@ arguments draws the same examples. Exit status 1 if anything failed.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 import traceback
@@ -38,29 +39,49 @@ CASES = st.one_of(degenerate_geometry_cases(), degenerate_geometry_cases(), dege
                   geometry_cases())
 
 
-def run_worker(args: tuple[int, int]) -> dict:
-    examples, worker_seed = args
+def _inputs(case) -> str:
+    """The example to full precision, so that a failure can be replayed exactly."""
+    full = {"precision": 17, "separator": ", ", "max_line_width": 10_000, "threshold": 100_000}
+    return (f"{describe(case)}\nfull precision: vertices = {np.array2string(case.region.vertices, **full)}; "
+            f"points = {np.array2string(case.points, **full)}")
+
+
+class _OutOfTime(Exception):
+    pass
+
+
+def run_worker(args: tuple[int, int, float, str]) -> dict:
+    examples, worker_seed, minutes, out = args
     stats = {"worker": worker_seed, "examples": 0, "violations": 0, "exceptions": 0, "worst_value": 0.0}
     failures: list[str] = []
+    start = time.perf_counter()
+    partial = Path(out) / f"partial-{worker_seed}.json"
 
     @seed(worker_seed)
     @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
     @given(CASES)
     def body(case):
+        elapsed = time.perf_counter() - start
+        if elapsed > 60 * minutes:
+            raise _OutOfTime
         stats["examples"] += 1
+        if stats["examples"] % 200 == 0:
+            write_text(partial, json.dumps({**stats, "seconds": round(elapsed, 1), "failures": failures}))
         try:
             out = check_partition(REFERENCE["core-math"], case)
         except Exception as exc:  # an exception on a valid input is a failure too: keep it
             stats["exceptions"] += 1
-            failures.append(f"EXCEPTION {type(exc).__name__}: {exc}\n{traceback.format_exc()}\n{describe(case)}")
+            failures.append(f"EXCEPTION {type(exc).__name__}: {exc}\n{traceback.format_exc()}\n{_inputs(case)}")
             return
         stats["worst_value"] = max(stats["worst_value"], out.value)
         if not out.ok:
             stats["violations"] += 1
-            failures.append(f"VIOLATION {out.detail}\n{describe(case)}")
+            failures.append(f"VIOLATION {out.detail}\n{_inputs(case)}")
 
-    start = time.perf_counter()
-    body()
+    try:
+        body()
+    except _OutOfTime:
+        pass
     stats["seconds"] = round(time.perf_counter() - start, 1)
     stats["failures"] = failures
     return stats
@@ -70,13 +91,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--examples", type=int, default=100_000, help="examples in all (default: %(default)s)")
     ap.add_argument("--workers", type=int, default=2, help="processes (default: %(default)s)")
+    ap.add_argument("--minutes", type=float, default=float("inf"), help="stop each worker after this long")
     ap.add_argument("--out", type=Path, default=Path("reports/deep"), help="output folder (default: %(default)s)")
     args = ap.parse_args(argv)
     if args.examples < 1 or args.workers < 1:
         ap.error(f"--examples and --workers must be >= 1; got {args.examples} and {args.workers}")
     share = [args.examples // args.workers + (i < args.examples % args.workers) for i in range(args.workers)]
     with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(pool.map(run_worker, [(k, 8_000 + i) for i, k in enumerate(share)]))
+        rows = list(pool.map(run_worker, [(k, 8_000 + i, args.minutes, str(args.out)) for i, k in enumerate(share)]))
     failures = [f for r in rows for f in r.pop("failures")]
     table = pd.DataFrame(rows)
     write_csv(args.out / "partition.csv", table)

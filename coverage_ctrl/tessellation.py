@@ -120,8 +120,9 @@ class Tessellation:
         ang = np.arctan2(rel[:, 1], rel[:, 0])
         order = np.lexsort((ang, owner))
         owner, pts, ang = owner[order], pts[order], ang[order]
-        # Drop repeats: a vertex is shared by two segments of the same cell.
-        tol = EDGE_RTOL * self.region.diameter
+        # Drop repeats: a vertex is shared by two segments of the same cell (computed twice, equal to
+        # rounding; a tolerance of EDGE_RTOL D merged every vertex of a cell of agents 1e-9 D apart).
+        tol = 1e-13 * self.region.diameter
         step = np.linalg.norm(np.diff(pts, axis=0), axis=1)
         keep = np.concatenate([[True], (step > tol) | (np.diff(owner) != 0)])
         owner, pts = owner[keep], pts[keep]

@@ -357,8 +357,8 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     ii, kk = np.triu_indices(n, k=1)
     shared_all = shapely.length(shapely.intersection(ref_arr[ii], ref_arr[kk])) / D if n > 1 else np.zeros(0)
     for i, k, shared in zip(ii.tolist(), kk.tolist(), shared_all.tolist(), strict=True):
-        if ((shared > 1e-7) != ((i, k) in ours) or (shared < 1e-11 and (i, k) in ours)) and isinstance(
-                case.density, Uniform):  # GEOS and we disagree: the exact rational cells decide
+        if (shared > 1e-7) != ((i, k) in ours) or (shared < 1e-11 and (i, k) in ours):
+            # GEOS and we disagree (found: GEOS reporting a shared edge 1.25 D long): the exact cells decide
             shared = checks.exact_shared_edge(z, region, i, k) / D
         if shared > 1e-7 and (i, k) not in ours:
             problems.append((np.inf, f"agents {i}, {k} share an edge of {shared:.3g} D "
