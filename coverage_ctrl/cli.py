@@ -246,13 +246,13 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         print(f"VIOLATION: {row.controller} on {row.scenario}: {row.violations}")
     for m in report.uncaught:
         print(f"UNCAUGHT MUTANT: {m.mutant}: {m.detail}")
-    print(f"{report.verdict}; wrote {args.out}/")
     try:  # the report is a view of the verdict: failing to write it must not change the verdict
         _report_step(Path(args.out), verdict=report.verdict, command="verify",
                      profile=args.profile, controller=args.controller or "reference, baselines and mutants",
                      quick=args.quick)
     except (OSError, ValueError) as exc:
         print(f"coverage-ctrl verify: could not write the HTML report: {exc}", file=sys.stderr)
+    print(f"{report.verdict}; wrote {args.out}/")  # the verdict is the last line
     return report.exit_code
 
 
@@ -436,12 +436,15 @@ def _check_args(args: argparse.Namespace) -> None:
 
         args.min_checked = MIN_CHECKED
     if args.command == "verify" and args.controller is not None:
+        from .verification.driver import ControllerError
         from .verification.runner import load_controller  # fails fast, before the run, on a bad --controller
 
         try:
             load_controller(args.controller)
         except ValueError as exc:
             raise UsageError(str(exc)) from exc
+        except ControllerError:
+            pass  # the factory raised or built no controller: the controller's failure, verdict ERROR (exit 3)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -197,6 +197,7 @@ def test_registered_as_a_baseline_in_the_verifier_sweep_and_figures():
 
     assert "cbf-predecessor" in CONTROLLERS and "cbf-predecessor" in COLORS
     ctl = BASELINES["cbf-predecessor"].make_controller()
+    ctl = getattr(ctl, "inner", ctl)  # the verifier guards every controller (verification.driver.Guarded)
     assert isinstance(ctl, CBFFilter) and ctl.bounded
 
 

@@ -106,8 +106,8 @@ def _one_line_error(capsys, needle: str) -> str:
         (["verify", "--out", "FILE"], "is an existing file"),
         (["verify", "--controller", "no_such_module_14:make", "--out", "DIR"], "cannot import 'no_such_module_14'"),
         (["verify", "--controller", "coverage_ctrl:nothing", "--out", "DIR"], "has no attribute 'nothing'"),
-        (["verify", "--controller", "os:getcwd", "--out", "DIR"], "must return a controller"),
-        (["verify", "--controller", "os.path:join", "--out", "DIR"], "raised TypeError"),
+        # a factory that raises or builds no controller is the controller's failure: verdict ERROR,
+        # exit 3 (issue 10; tests/test_verification.py, factory_raises and not_a_controller)
         (["verify", "--controller", "coverage_ctrl", "--out", "DIR"], "package.module:factory"),
         (["sweep", "SPEC:[grid]\ncontrollers = []", "--out", "DIR"], "grid.controllers is an empty list"),
         (["sweep", "SPEC:duration = 'long'\n[grid]", "--out", "DIR"], "duration must be a number > 0 (s); got 'long'"),
