@@ -317,8 +317,11 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     D, n = region.diameter, len(z)
     ref_arr = np.asarray(ref, dtype=object)
     cells = np.asarray([shapely.Polygon(c - origin) for c in t.cells], dtype=object)
-    with np.errstate(invalid="ignore"):  # GEOS can fail on slivers (found: coordinates ~1e-131)
-        sym = shapely.area(shapely.symmetric_difference(cells, ref_arr)) / region.area
+    try:
+        with np.errstate(invalid="ignore"):  # GEOS can fail on slivers (found: coordinates ~1e-131)
+            sym = shapely.area(shapely.symmetric_difference(cells, ref_arr)) / region.area
+    except shapely.errors.GEOSException:  # "side location conflict" on near-degenerate cells: no evidence
+        sym = np.full(n, np.nan)
     # Cell vertices are returned in the caller's coordinates: far from the origin each is rounded to
     # the spacing there, which moves a cell's area by up to its perimeter times that (masses and
     # centroids are computed before the shift and are not affected).
@@ -355,9 +358,12 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
         problems.append((np.inf, f"centroid {i} is not in its cell"))
     ours = {tuple(p) for p in t.neighbors.tolist()}
     ii, kk = np.triu_indices(n, k=1)
-    shared_all = shapely.length(shapely.intersection(ref_arr[ii], ref_arr[kk])) / D if n > 1 else np.zeros(0)
+    try:
+        shared_all = shapely.length(shapely.intersection(ref_arr[ii], ref_arr[kk])) / D if n > 1 else np.zeros(0)
+    except shapely.errors.GEOSException:  # GEOS gave up: every pair goes to the exact cells
+        shared_all = np.full(len(ii), np.nan)
     for i, k, shared in zip(ii.tolist(), kk.tolist(), shared_all.tolist(), strict=True):
-        if (shared > 1e-7) != ((i, k) in ours) or (shared < 1e-11 and (i, k) in ours):
+        if not np.isfinite(shared) or (shared > 1e-7) != ((i, k) in ours) or (shared < 1e-11 and (i, k) in ours):
             # GEOS and we disagree (found: GEOS reporting a shared edge 1.25 D long): the exact cells decide
             shared = checks.exact_shared_edge(z, region, i, k) / D
         if shared > 1e-7 and (i, k) not in ours:
