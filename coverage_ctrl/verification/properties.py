@@ -235,10 +235,18 @@ def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np
 
 def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
     """:func:`safe_dt` for the state at hand: no virtual centre can move more than
-    ``fraction`` of ``min(inradius, smallest initial slack)`` in one step. Near the
-    boundary a step of 1% of the inradius can cross an edge before any law can react."""
-    slack0 = float(scenario.region.slack(scenario.z0).min())
-    return safe_dt(scenario, fraction) * min(1.0, slack0 / scenario.region.inradius)
+    ``fraction`` of ``min(inradius, smallest initial slack, closest two centres)`` in one
+    step. Near the boundary a step of 1% of the inradius can cross an edge before any law
+    can react; next to another centre it can carry one past the other, where V (whose
+    Hessian grows like one over their distance) is far from linear over the step and the
+    derived allowance V_tol does not hold (found: two centres 1.7e-3 apart at the centre
+    of a triangle of inradius 0.5, V rising 0.03 in the first step)."""
+    z0 = scenario.z0
+    scale = min(scenario.region.inradius, float(scenario.region.slack(z0).min()))
+    if len(z0) > 1:
+        gaps = np.hypot(*(z0[:, None, :] - z0[None, :, :]).transpose(2, 0, 1)) + np.diag(np.full(len(z0), np.inf))
+        scale = min(scale, float(gaps.min()))
+    return safe_dt(scenario, fraction) * scale / scenario.region.inradius
 
 
 def safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
@@ -402,7 +410,10 @@ def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
     # The step follows the smallest length scale: FD_RSTEP times the diameter, or times 100 x the
     # closest two agents (found: agents 1e-3 D apart rotate their bisector by h / d per step, and a
     # step of 1e-5 D left a truncation error of 1.5e-5). The stencil (+-2h) must stay well inside:
-    # slack >= 100 h.
+    # slack >= 100 h. The reference must also have converged: three collinear agents d apart make
+    # the middle one's centroid vary on a scale d^2 / D (found: dC/dz = 3.7e4, off by 1.7% at
+    # h = 3.5e-7 and by 6e-7 at h = 3e-8), so the stencil is repeated at h / 4 and an example whose
+    # two results disagree by more than the tolerance is rejected: it says nothing either way.
     scale = region.diameter
     if len(z) > 1:
         gaps = np.hypot(*(z[:, None, :] - z[None, :, :]).transpose(2, 0, 1)) + np.diag(np.full(len(z), np.inf))
@@ -422,6 +433,12 @@ def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
     assume(len(signatures) == 1)  # the Voronoi topology must not change inside the stencil
     n = len(z)
     t = subject.tessellate(z, region, density)
+    tol = 1e-6 if isinstance(density, Uniform) else 1e-5
+    fine = checks.fd_jacobian(values, z, region, density, h=h / 4, tessellate_fn=subject.tessellate)
+    assume(len(signatures) == 1)
+    floors = np.concatenate([np.ones(2 * n), [float(t.mass.sum()) * region.diameter], np.ones(n)])
+    assume(all(checks.compare(fd[r], fine[r], floor=float(floors[r])).error <= tol for r in range(len(fd))))
+    fd = fine  # converged: the two stencils agree to the tolerance; the finer one is the reference
     fd_c = fd[: 2 * n].reshape(n, 2, n, 2).transpose(0, 2, 1, 3)
     fd_h = fd[2 * n]
     fd_v = fd[2 * n + 1:]
@@ -431,7 +448,6 @@ def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
         "dV/dz": checks.compare(subject.blf_gradient(t, region).to_dense(), fd_v, floor=1.0),
     }
     name, worst = max(results.items(), key=lambda kv: kv[1].error)
-    tol = 1e-6 if isinstance(density, Uniform) else 1e-5
     return Outcome(ok=worst.error <= tol, value=worst.error,
                    detail=f"{name}: relative error {worst.error:.3g} at index {worst.worst} "
                           f"(analytic {worst.analytic:.6g}, finite differences {worst.fd:.6g})")
