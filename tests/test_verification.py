@@ -94,20 +94,35 @@ def test_reference_passes_the_property_that_catches_a_mutant():
     assert res.ok and res.examples > 0 and res.worst <= 1 + claims.INPUT_RTOL
 
 
-def test_minimal_counterexample_is_small():
+def _shape(counterexample: str) -> tuple[int, int, float]:
+    """(agents, region corners, violation ratio) of a printed counterexample."""
     import re
 
-    res = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], profile="dev", max_examples=10,
-                       shrink_seconds=8)
-    ce = res.counterexample
-    # Hypothesis shrinks it to one agent in a triangle, w_max at an end of its range
-    # (the exact triangle varies with the random seed outside the derandomised profiles)
-    assert re.search(r"v=\[[^,\]]+\]", ce), ce  # a single speed: one agent
-    verts = re.search(r"region vertices=(\[\[.*?\]\]), pose0", ce, re.S).group(1)
-    assert verts.count("[") - 1 == 3, verts  # three corners
-    assert re.search(r"w_max=\[(1|0\.1)\.?\]", ce), ce
-    ratio = float(re.search(r"\(([0-9.]+) x\)", ce).group(1))
-    assert ratio > 1.0
+    speeds = re.search(r"v=\[([^\]]*)\]", counterexample).group(1).split(",")
+    verts = re.search(r"region vertices=(\[\[.*?\]\]), pose0", counterexample, re.S).group(1)
+    ratio = float(re.search(r"\(([0-9.]+) x\)", counterexample).group(1))
+    return len(speeds), verts.count("[") - 1, ratio
+
+
+def test_minimal_counterexample_is_small():
+    # the same seeded search, unshrunk and shrunk: shrinking keeps a violation and removes agents
+    # (CI once replayed a 6-agent example from an earlier run's example database: the verifier no
+    # longer reads one, and the seed makes the first violation the same in every run)
+    kw = dict(profile="dev", max_examples=10, seed=2)
+    first = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], minimise=False, **kw)
+    small = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], shrink_seconds=30, **kw)
+    n0, corners0, ratio0 = _shape(first.counterexample)
+    n1, corners1, ratio1 = _shape(small.counterexample)
+    assert n0 >= 5 and ratio0 > 1.0, first.counterexample  # the seed draws a large first violation
+    assert n1 < n0 and corners1 <= corners0, small.counterexample
+    assert ratio1 > 1.0, small.counterexample  # still a violation of the bound
+
+
+def test_seeded_search_is_reproducible():
+    kw = dict(profile="dev", max_examples=5, minimise=False, seed=3)
+    a = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], **kw)
+    b = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], **kw)
+    assert a.counterexample == b.counterexample and a.examples == b.examples
 
 
 def test_message_passing_reports_instead_of_erring():

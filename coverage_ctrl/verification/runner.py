@@ -21,6 +21,7 @@ controller or the density. Reports are written with whatever completed, whatever
 from __future__ import annotations
 
 import importlib
+import random
 import sys
 import time
 from collections.abc import Callable, Iterable
@@ -31,6 +32,7 @@ from typing import Any
 
 import numpy as np
 from hypothesis import find, given, settings
+from hypothesis import seed as hypothesis_seed
 from hypothesis.errors import NoSuchExample, Unsatisfiable
 
 from .. import claims as C
@@ -135,14 +137,19 @@ SHRINK_SECONDS = 30.0
 
 def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
                  max_examples: int | None = None, minimise: bool = True,
-                 stop_at_violation: bool = False, shrink_seconds: float = SHRINK_SECONDS) -> PropertyResult:
+                 stop_at_violation: bool = False, shrink_seconds: float = SHRINK_SECONDS,
+                 seed: int | None = None) -> PropertyResult:
     """Search ``prop``'s examples for a violation (or a crash) by ``subject``.
 
     ``max_examples`` overrides the profile's count (which is divided by ``prop.cost``);
     ``stop_at_violation`` ends the search (unshrunk) at the first violation or crash;
-    ``shrink_seconds`` bounds the time spent shrinking each crash or violation.
+    ``shrink_seconds`` bounds the time spent shrinking each crash or violation;
+    ``seed`` fixes Hypothesis' random draws (search and shrink) in a non-derandomised profile.
     """
     base = _settings(profile, None)
+    # a verdict must not depend on what earlier runs left in an example database; a seed
+    # replaces the profile's derandomisation by that seed's random draws
+    base = settings(base, database=None) if seed is None else settings(base, database=None, derandomize=False)
     n = max_examples or max(3, round(base.max_examples / prop.cost))
     stats: dict[str, Any] = {"examples": 0, "violations": 0, "worst": -np.inf, "detail": "", "first": None,
                              "targets": {}, "error": None, "error_at": 0.0, "rejected": 0, "rejected_detail": "",
@@ -174,7 +181,8 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
                 raise _Stop
 
     try:
-        settings(base, max_examples=n, report_multiple_bugs=False)(given(prop.strategy)(body))()
+        test = settings(base, max_examples=n, report_multiple_bugs=False)(given(prop.strategy)(body))
+        (test if seed is None else hypothesis_seed(seed)(test))()
     except Unsatisfiable:
         pass  # no valid example at all: reported as 0 examples
     except _Stop:
@@ -209,7 +217,8 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
                     smallest.append((c, o))  # each one found while shrinking is smaller
                 return not o.ok
             try:
-                find(prop.strategy, violates, settings=settings(base, max_examples=max(n, 50), database=None))
+                find(prop.strategy, violates, settings=settings(base, max_examples=max(n, 50), database=None),
+                     random=None if seed is None else random.Random(seed))
             except (NoSuchExample, Unsatisfiable, _Stop):
                 pass  # keep the smallest found (or the first failure)
             if smallest:
