@@ -42,8 +42,8 @@ from ._atomic import write_csv, write_text
 from ._progress import Progress
 from .imperfections import imperfection_levels
 
-__all__ = ["CONTROLLERS", "SCENARIOS", "SweepSpec", "build_controller", "build_scenario", "load_spec", "run_one",
-           "run_sweep"]
+__all__ = ["CONTROLLERS", "SCENARIOS", "ScaledController", "SweepSpec", "build_controller", "build_scenario",
+           "load_spec", "run_one", "run_sweep"]
 
 #: Controller names and how a dimensionless ``gain`` maps to each law's parameter.
 CONTROLLERS = {
@@ -52,7 +52,8 @@ CONTROLLERS = {
     "unsaturated": "UnsaturatedUnicycle(20 gain / (max v * diameter)): abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D",
     "naive-clip": "NaiveClip(20 gain / (max v * diameter)), clipped to +-w_max",
     "lloyd": "LloydIntegrator(gain / (10 dt)): gain dt <= 1 with gain <= 10",
-    "cbf-predecessor": "CBFFilter(NaiveClip as above, alpha = 1/s, dt): the predecessor's law behind a CBF filter",
+    "cbf-predecessor": "CBFFilter(NaiveClip as above, alpha = min(1, 0.5 / dt) 1/s, dt): the predecessor's law "
+                       "behind a CBF filter (alpha dt <= 0.5 keeps a sampled step's slack >= half the last one's)",
 }
 SCENARIOS = ("paper", "lab", "sim6", "swarm", "random")
 #: Leading columns of ``table.csv`` (the run's parameters, then its outcome).
@@ -101,8 +102,60 @@ def build_controller(name: str, gain: float, scenario, dt: float):
     if name == "cbf-predecessor":
         from .controllers import CBFFilter
 
-        return CBFFilter(NaiveClip(gain / scale), alpha=1.0, dt=dt)
+        return CBFFilter(NaiveClip(gain / scale), alpha=min(1.0, 0.5 / dt) if dt > 0 else 1.0, dt=dt)
     raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}; got {name!r}")
+
+
+@dataclass(frozen=True, repr=False)
+class ScaledController:
+    """A sweep controller (see :data:`CONTROLLERS`) whose dimensionless ``gain`` is mapped to
+    each observation's scenario: its speeds, region, turn rates and step ``dt``.
+
+    The verifier runs baselines this way, so one factory suits every scenario it draws
+    (a fixed predecessor gain of 1 is fast on a unit square and too slow to converge on the
+    lab's 3.5 m arena). Each call builds :func:`build_controller` ``(law, gain, obs, obs.dt)``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> ctl = ScaledController("cbf-predecessor")
+    >>> ctl.name, ctl.agent, ctl.bounded
+    ('cbf-predecessor', 'unicycle', True)
+    >>> res = simulate(scenarios.paper(), ctl, dt=0.05, duration=1.0)
+    >>> res.status.code
+    'completed'
+    """
+
+    law: str
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.law not in CONTROLLERS:
+            raise ValueError(f"law must be one of {sorted(CONTROLLERS)}; got {self.law!r}")
+        if not (np.isfinite(self.gain) and self.gain > 0):
+            raise ValueError(f"gain must be finite and > 0 (dimensionless); got {self.gain!r}")
+
+    def __repr__(self) -> str:
+        return f"ScaledController({self.law!r}, gain={self.gain!r})"
+
+    @property
+    def name(self) -> str:
+        return self.law
+
+    @property
+    def agent(self) -> str:
+        return "integrator" if self.law == "lloyd" else "unicycle"
+
+    @property
+    def bounded(self) -> bool:
+        return self.law != "unsaturated"
+
+    def inputs(self, obs):
+        """The input of ``build_controller(law, gain, obs, obs.dt)`` (needs ``obs.dt`` for
+        ``lloyd`` and ``cbf-predecessor``)."""
+        if obs.dt is None and self.law in ("lloyd", "cbf-predecessor"):
+            raise ValueError(f"{self.law} needs the sampling step: obs.dt is None (simulate sets it)")
+        return build_controller(self.law, self.gain, obs, 0.0 if obs.dt is None else obs.dt).inputs(obs)
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,7 @@
 """The CBF safety filter: its closed form against a brute-force QP, feasibility everywhere, and whole runs."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -17,6 +19,7 @@ from coverage_ctrl import (
     tessellate,
 )
 from coverage_ctrl.metrics import convergence_time, summary
+from coverage_ctrl.verification.properties import observe
 
 ALPHA = 0.5
 
@@ -196,9 +199,29 @@ def test_registered_as_a_baseline_in_the_verifier_sweep_and_figures():
     from coverage_ctrl.verification.runner import BASELINES
 
     assert "cbf-predecessor" in CONTROLLERS and "cbf-predecessor" in COLORS
+    from coverage_ctrl.sweep import build_controller
+
     ctl = BASELINES["cbf-predecessor"].make_controller()
     ctl = getattr(ctl, "inner", ctl)  # the verifier guards every controller (verification.driver.Guarded)
-    assert isinstance(ctl, CBFFilter) and ctl.bounded
+    assert ctl.bounded and ctl.name == "cbf-predecessor"
+    # the verifier's baseline is the sweep's controller, scaled to each scenario it meets
+    for s in (scenarios.paper(), scenarios.lab(0)):
+        obs = replace(observe(s), dt=0.05)
+        assert isinstance(build_controller("cbf-predecessor", 1.0, s, 0.05), CBFFilter)
+        np.testing.assert_array_equal(ctl.inputs(obs), build_controller("cbf-predecessor", 1.0, s, 0.05).inputs(obs))
+
+
+def test_alpha_follows_a_long_step():
+    # the verifier draws steps of seconds on slow scenarios: alpha = min(1, 0.5/dt) keeps alpha dt <= 0.5
+    # (a fixed alpha = 1 raised "alpha * dt must be < 1" there and the baseline's properties ended in ERROR)
+    from coverage_ctrl.sweep import build_controller
+
+    s = scenarios.paper()
+    for dt in (0.05, 0.5, 2.0, 30.0):
+        ctl = build_controller("cbf-predecessor", 1.0, s, dt)
+        assert ctl.alpha * dt <= 0.5 + 1e-15 and ctl.alpha == min(1.0, 0.5 / dt)
+        u = ctl.inputs(replace(observe(s), dt=dt))
+        assert np.all(np.abs(u) <= s.w_max)
 
 
 def test_the_filter_is_only_as_safe_as_its_measurements():

@@ -38,9 +38,10 @@ from hypothesis.errors import NoSuchExample, Unsatisfiable
 from .. import claims as C
 from .._atomic import write_csv, write_text
 from .._progress import Progress
-from ..controllers import BLFController, CBFFilter, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
+from ..controllers import BLFController, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
 from ..region import Region
 from ..simulation import simulate
+from ..sweep import ScaledController
 from .driver import ControllerError, ScenarioRefused, make_guarded
 from .mutants import MUTANTS
 from .profiles import register_profiles
@@ -71,7 +72,8 @@ BASELINES: dict[str, Subject] = {s.name: s for s in (
     Subject("naive-clip", controller=partial(NaiveClip, 1.0), note="predecessor's law clipped to +-w_max"),
     Subject("unsaturated", controller=partial(UnsaturatedUnicycle, 1.0), note="predecessor [3], no bound"),
     Subject("lloyd", controller=partial(LloydIntegrator, 1.0), note="integrator Lloyd, eq. (9)"),
-    Subject("cbf-predecessor", controller=lambda: CBFFilter(NaiveClip(1.0)), note="predecessor's law, CBF filter"),
+    Subject("cbf-predecessor", controller=partial(ScaledController, "cbf-predecessor"),
+            note="predecessor's law, CBF filter (the sweep's gain and alpha per scenario)"),
 )}
 
 
