@@ -173,6 +173,9 @@ def _triangulate(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region
     if not len(tri.coplanar):
         return tri, pts
     lost = np.unique(tri.coplanar[:, 0])
+    lost = lost[lost < len(pts)]  # Qhull's "Qz" point at infinity can be reported coplanar too
+    if not lost.size:
+        return _delaunay(zl, region.diameter, joggle=True)
     zz = np.vstack([z, pts[len(z):] + region.local_frame[0]])
     dist = np.hypot(zz[lost, None, 0] - zz[None, :, 0], zz[lost, None, 1] - zz[None, :, 1])  # few rows
     dist[np.arange(len(lost)), lost] = np.inf

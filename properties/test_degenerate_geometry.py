@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from coverage_ctrl import Region
+from coverage_ctrl import GaussianMixture, Region
 from coverage_ctrl.checks import exact_cell_moments
 from coverage_ctrl.verification.properties import (
     GeometryCase,
@@ -31,8 +31,31 @@ WALL_COCIRCULAR = GeometryCase(Region.from_vertices([(0, 0), (4, 0), (1, 3)]), n
 FAR_LATTICE = GeometryCase(Region.rectangle(1e8, 1e8, 1e8 + 1, 1e8 + 1), 1e8 + np.array(
     [[(i + 0.5) / 4, (j + 0.5) / 4] for i in range(4) for j in range(4)]) + 1e-13)
 
+#: Deep-run find: seven nearly collinear agents; Qhull reported its point at infinity (index 7)
+#: as coplanar and the twin search indexed past the agents (IndexError).
+LINED_UP_SEVEN = GeometryCase(Region.from_vertices(
+    [(2.435721164080319, -2.2900197646541143), (1.9033954806048576, -4.507947871690119),
+     (2.2560006369703243, -4.481970870473408), (2.553755724235085, -2.874925539464985)]), np.array(
+    [[2.445541510293535, -3.1444244711398874], [2.416508989151496, -3.2900690502556094],
+     [2.3874764680094587, -3.4357136293713313], [2.3584439468674177, -3.5813582084870528],
+     [2.329411425725377, -3.7270027876027743], [2.3003789045833396, -3.872647366718496],
+     [2.2713463834412995, -4.018291945834218]]))
+#: Deep-run find: eight co-circular agents and a Gaussian bump; GEOS gave agent 7 its
+#: neighbour's cell (and the bump's mass): the reference must be the exact cell, integrated.
+COCIRCULAR_BUMP = GeometryCase(Region.from_vertices(
+    [(22.843689280417898, -0.2513204395544064), (11.818734571303327, 0.0),
+     (13.725704578674112, -4.7495369921688795), (23.2767497112766, -5.650812943283308)]), np.array(
+    [[20.242825786057736, -2.1103639251426918], [19.936306753878192, -1.3703615205293656],
+     [19.196304349264867, -1.063807236663543], [18.45630194465154, -1.3703615205293653],
+     [18.149782912472, -2.1103639251426918], [18.456090466394958, -2.850577808012599],
+     [19.196304349264867, -3.157513274797636], [19.936306753878192, -2.8503663297560182]]),
+    GaussianMixture([[14.76880227, -0.93341839]], [[[1.31286111, 0.0], [0.0, 1.31286111]]], [0.27287709],
+                    base=0.0009702646925544514, degree=10, refine=1))
+
 
 @given(degenerate_geometry_cases())
+@example(LINED_UP_SEVEN)
+@example(COCIRCULAR_BUMP)
 @example(HULL_SLIVER)
 @example(WALL_COCIRCULAR)
 @example(FAR_LATTICE)
@@ -40,7 +63,7 @@ def test_degenerate_cells_tile_the_region_and_agree_with_references(case):
     check("partition", CORE, case)
 
 
-@given(st.sampled_from([HULL_SLIVER, WALL_COCIRCULAR]))
+@given(st.sampled_from([HULL_SLIVER, WALL_COCIRCULAR, LINED_UP_SEVEN]))
 def test_regression_cases_equal_the_exact_rational_cells(case):
     from coverage_ctrl import tessellate
 

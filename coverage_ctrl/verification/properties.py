@@ -351,8 +351,14 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
             sym[i] = np.nan  # our cell has the exact cell's area: shapely's shape is the odd one out
         if isinstance(density, Uniform):
             m_ref[i], c_ref[i], what[i] = density.value * area, c_ex - origin, "the exact rational clip"
-            merr[i] = abs(t.mass[i] - m_ref[i]) / total
             cerr[i] = max(0.0, float(np.linalg.norm(t.centroid[i] - c_ex)) - floor) / D
+        else:  # the density integrated over the exact cell (found: GEOS gave agent 7 of 8 co-circular
+            # agents its neighbour's cell, and with it a Gaussian bump's mass 0.25 against our 0.0077)
+            exact = np.array([(float(x), float(y)) for x, y in checks._exact_cell(z, region, int(i))])
+            m_ref[i], c_ref[i] = _polygon_moments(shapely.Polygon(exact - origin), density, origin)
+            what[i] = "the exact rational clip, integrated"
+            cerr[i] = max(0.0, float(np.linalg.norm(t.centroid[i] - origin - c_ref[i])) - floor) / D
+        merr[i] = abs(t.mass[i] - m_ref[i]) / total
     for i in range(n):
         if np.isfinite(sym[i]):  # a failed reference is no evidence; mass and centroid are still compared
             problems.append((float(sym[i]), f"cell {i} differs from shapely's by area {sym[i]:.3g} of the region"))
