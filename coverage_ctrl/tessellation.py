@@ -200,18 +200,17 @@ def _delaunay_edges(tri, n: int) -> tuple[NDArray[np.intp], ...]:
     (one or two) triangles: ``(u, v, w)``, shapes (E,), (E,), (E, 2), ``w = -1`` where a
     convex-hull edge has only one triangle."""
     simp, nbr = tri.simplices, tri.neighbors
-    t = np.repeat(np.arange(len(simp)), 3)
-    j = np.tile(np.arange(3), len(simp))
-    other = nbr[t, j]
-    u, v = simp[t, (j + 1) % 3], simp[t, (j + 2) % 3]
+    t = np.repeat(np.arange(len(simp)), 3)  # triangle t's edge opposite its vertex j, row-major
+    other = nbr.ravel()
+    u, v, third = simp[:, [1, 2, 0]].ravel(), simp[:, [2, 0, 1]].ravel(), simp.ravel()
     keep = ((other > t) | (other < 0)) & (u < n) & (v < n)
-    u, v, t, j, other = u[keep], v[keep], t[keep], j[keep], other[keep]
+    u, v, third, other = u[keep], v[keep], third[keep], other[keep]
     # the other triangle's third vertex: the one that is neither u nor v (-1 if Qhull's
     # neighbour is inconsistent, as it can be across merged facets: the repair pass covers it)
     rest = simp[np.maximum(other, 0)]
     mask = (rest != u[:, None]) & (rest != v[:, None]) & (other >= 0)[:, None]
     w2 = np.where(mask.sum(axis=1) == 1, rest[np.arange(len(rest)), np.argmax(mask, axis=1)], -1)
-    w = np.column_stack([simp[t, j], w2])
+    w = np.column_stack([third, w2])
     return np.minimum(u, v), np.maximum(u, v), w
 
 
@@ -269,23 +268,27 @@ def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
     if wide:
         valid &= (cand != u[:, None]) & (cand != v[:, None])
     w = np.where(valid, cand, 0)
-    aux, auy = zx[w] - ux[:, None], zy[w] - uy[:, None]
-    avx, avy = zx[w] - vx[:, None], zy[w] - vy[:, None]
+    wx, wy = zx[w], zy[w]
+    aux, auy = wx - ux[:, None], wy - uy[:, None]
+    avx, avy = wx - vx[:, None], wy - vy[:, None]
     # 2 <t, z_w - m> = 2 <t, z_w - z_u> = 2 <t, z_w - z_v> (t is orthogonal to z_v - z_u):
     # from the nearer agent, so that an agent close to u or v gives alpha to full precision
-    near = aux * aux + auy * auy <= avx * avx + avy * avy
-    alpha = 2.0 * (np.where(near, aux, avx) * tx[:, None] + np.where(near, auy, avy) * ty[:, None])
+    # (z_u is the nearer where <z_w - z_u, g> <= |g|^2 / 2)
+    near = 2.0 * (aux * gx[:, None] + auy * gy[:, None]) <= (gx * gx + gy * gy)[:, None]
+    tx2, ty2 = tx[:, None], ty[:, None]
+    alpha = 2.0 * np.where(near, aux * tx2 + auy * ty2, avx * tx2 + avy * ty2)
     beta = aux * avx + auy * avy
-    alpha = np.where(valid, alpha, 0.0)
-    beta = np.where(valid, beta, 0.0)
+    alpha[~valid] = 0.0
+    beta[~valid] = 0.0
     num = b_loc[:, None] - (A[:, :1] * mx + A[:, 1:] * my)  # (m, E): region half-planes
     den = A[:, :1] * tx + A[:, 1:] * ty
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio, r_ratio = beta / alpha, num / den
-    lo = np.maximum(np.where(alpha < 0, ratio, -np.inf).max(axis=1), np.where(den < 0, r_ratio, -np.inf).max(axis=0))
-    hi = np.minimum(np.where(alpha > 0, ratio, np.inf).min(axis=1), np.where(den > 0, r_ratio, np.inf).min(axis=0))
-    empty = ((alpha == 0) & (beta < 0)).any(axis=1) | ((den == 0) & (num < 0)).any(axis=0)
-    hi = np.where(empty, -np.inf, hi)
+    pos, neg = alpha > 0, alpha < 0
+    lo = np.maximum(np.where(neg, ratio, -np.inf).max(axis=1), np.where(den < 0, r_ratio, -np.inf).max(axis=0))
+    hi = np.minimum(np.where(pos, ratio, np.inf).min(axis=1), np.where(den > 0, r_ratio, np.inf).min(axis=0))
+    empty = (~(pos | neg) & (beta < 0)).any(axis=1) | ((den == 0) & (num < 0)).any(axis=0)
+    hi[empty] = -np.inf
     m, tdir = np.column_stack([mx, my]), np.column_stack([tx, ty])
     return m, tdir, lo, hi
 
@@ -319,7 +322,7 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
     m, tdir, lo, hi = m[keep], tdir[keep], lo[keep], hi[keep]
     ends = np.stack([m + lo[:, None] * tdir, m + hi[:, None] * tdir], axis=1)
     pairs = np.column_stack([u[keep], v[keep]])
-    order = np.argsort(pairs[:, 0] * n + pairs[:, 1], kind="stable")
+    order = np.argsort(pairs[:, 0] * n + pairs[:, 1])  # keys are unique: no need for a stable sort
     return pairs[order], ends[order], (hi - lo)[order]
 
 

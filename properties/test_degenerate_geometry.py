@@ -52,8 +52,37 @@ COCIRCULAR_BUMP = GeometryCase(Region.from_vertices(
     GaussianMixture([[14.76880227, -0.93341839]], [[[1.31286111, 0.0], [0.0, 1.31286111]]], [0.27287709],
                     base=0.0009702646925544514, degree=10, refine=1))
 
+#: Deep-run find: eleven co-circular agents round no centre; GEOS returned a GeometryCollection
+#: for one cell and the mixture's reference quadrature crashed on it.
+COCIRCULAR_ELEVEN = GeometryCase(Region.from_vertices(
+    [(1.5802542541654332, 0.9318937821243571), (0.08780601790838638, 1.6752550169340032),
+     (0.11242613998502693, -0.07055102522887358)]), np.array(
+    [[0.5760578285874465, 0.9525181421999727], [0.5676500414238843, 0.98115243565594],
+     [0.5450960929458342, 1.0006955432583577], [0.5155567024399015, 1.0049426664335774],
+     [0.48841041767597937, 0.9925453735741049], [0.4722759922590966, 0.9674397175749284],
+     [0.4722759922590966, 0.937596566825017], [0.4884104176759793, 0.9124909108258406],
+     [0.5155567024390186, 0.9000936179602276], [0.5450960929474101, 0.9043407411381369],
+     [0.5676500414224697, 0.9238838487449146]]),
+    GaussianMixture([[0.08780602, -0.07055103]], [[[0.03047839, 0.0], [0.0, 0.03047839]]], [0.2],
+                    base=0.03865147322624792, degree=10, refine=1))
+#: Deep-run find: a cluster 1e-8 D wide 7e10 from the origin; its cells are right (to 1e-14 of the
+#: exact ones) but rounding a thin cell's vertices there made it self-intersecting, and the
+#: reference's buffer of it lost the agent.
+FAR_THIN_CLUSTER = GeometryCase(Region.from_vertices(
+    [(7.0975878883297760e+10, -6.9129442147401892e+02), (7.0975878918996231e+10, -5.3754865371857238e+02),
+     (7.0975879036475693e+10, -3.1036159122337416e+01), (7.0975879188080414e+10, 6.2293494277020352e+02),
+     (7.0975879199354538e+10, 6.7176514350229843e+02), (7.0975879051447128e+10, 3.4155711998602683e+01),
+     (7.0975878930883194e+10, -4.8586506121763023e+02)]), np.array(
+    [[7.0975879095917816e+10, 2.2550545820640440e+02], [7.0975879095917786e+10, 2.2550547168849454e+02],
+     [7.0975879095917831e+10, 2.2550548650027645e+02], [7.0975879095917862e+10, 2.2550546836004276e+02],
+     [7.0975879095917831e+10, 2.2550545820640440e+02], [7.0975879095917831e+10, 2.2550546762355094e+02],
+     [7.0975879045313370e+10, 7.6138301358278824e+00], [7.0975879025170853e+10, -7.9628477566583683e+01],
+     [7.0975879006891785e+10, -1.5850221744787007e+02]]))
+
 
 @given(degenerate_geometry_cases())
+@example(COCIRCULAR_ELEVEN)
+@example(FAR_THIN_CLUSTER)
 @example(LINED_UP_SEVEN)
 @example(COCIRCULAR_BUMP)
 @example(HULL_SLIVER)
@@ -63,7 +92,7 @@ def test_degenerate_cells_tile_the_region_and_agree_with_references(case):
     check("partition", CORE, case)
 
 
-@given(st.sampled_from([HULL_SLIVER, WALL_COCIRCULAR, LINED_UP_SEVEN]))
+@given(st.sampled_from([HULL_SLIVER, WALL_COCIRCULAR, LINED_UP_SEVEN, FAR_THIN_CLUSTER]))
 def test_regression_cases_equal_the_exact_rational_cells(case):
     from coverage_ctrl import tessellate
 

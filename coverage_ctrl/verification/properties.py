@@ -319,6 +319,10 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
             ref = [shapely.intersection(c, whole) for c in vor.geoms]
         except shapely.errors.GEOSException:  # GEOS gave up (seen on near-degenerate input): no reference
             ref = [shapely.Polygon(c - origin) for c in t.cells]  # compared with the exact clip below
+    for i, r in enumerate(ref):  # GEOS can return a collection for a cell (found: 11 co-circular agents)
+        if r.geom_type != "Polygon":
+            exact = np.array([(float(x), float(y)) for x, y in checks._exact_cell(z, region, i)])
+            ref[i] = shapely.Polygon(exact - origin)
     problems: list[tuple[float, str]] = []
     tiling = abs(float(np.sum(t.mass)) - total) / total
     problems.append((tiling, f"cell masses sum to {np.sum(t.mass):.12g}, region mass {total:.12g}"))
@@ -365,10 +369,14 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
         problems.append((float(merr[i]), f"mass of cell {i}: {t.mass[i]:.12g} vs {m_ref[i]:.12g} ({what[i]})"))
         problems.append((float(cerr[i]), f"centroid of cell {i}: {t.centroid[i]} vs {c_ref[i] + origin} "
                                          f"({what[i]}; {cerr[i]:.3g} D)"))
-    grown = shapely.buffer(cells, 1e-9 * D + floor)  # ours: whether they are the right cells is checked above
-    for i in np.flatnonzero(~shapely.contains(grown, shapely.points(zl))):
+    # ours: whether they are the right cells is checked above. A distance, not a buffer: rounding the
+    # vertices of a thin cell to the spacing at its offset can make it self-intersecting, and GEOS
+    # buffers an invalid polygon into a fragment (found: a cell 1e-8 D wide 7e10 from the origin)
+    valid = shapely.make_valid(cells)
+    reach = 1e-9 * D + floor
+    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(zl)) <= reach)):
         problems.append((np.inf, f"agent {i} is not in its own cell"))
-    for i in np.flatnonzero(~shapely.contains(grown, shapely.points(t.centroid - origin))):
+    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(t.centroid - origin)) <= reach)):
         problems.append((np.inf, f"centroid {i} is not in its cell"))
     ours = {tuple(p) for p in t.neighbors.tolist()}
     ii, kk = np.triu_indices(n, k=1)
