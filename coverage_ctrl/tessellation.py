@@ -63,6 +63,10 @@ _GUARD_SCALE = 10.0
 MIN_SEPARATION_RTOL = 1e-12
 #: Up to this many agents the repair pass takes every pair and every constraint (O(N^3)).
 _BRUTE_FORCE_MAX = 64
+#: Boundary pieces: nearest agents compared exactly per piece, and the relative spread of their
+#: distances below which even the last of them may tie with the nearest (then all agents are).
+_OWNER_CANDIDATES = 8
+_TIE_RTOL = 1e-12
 
 
 @dataclass(frozen=True, eq=False)
@@ -341,28 +345,48 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     tau = np.clip(tau, 0.0, length[edge_idx])
     edge_all = np.concatenate([edge_idx, np.arange(m), np.arange(m)])
     tau_all = np.concatenate([tau, np.zeros(m), length])
+    # the cut points themselves, not start + tau * tangent: a cell 1e-9 D wide has its centroid
+    # set by 1e-16 D differences between its edges' ends and its boundary pieces' ends (found:
+    # three agents on a line, a strip cell whose centroid moved 5e-8 D)
+    point_all = np.concatenate([cand[pt_idx], start, np.roll(start, -1, axis=0)])
     order = np.lexsort((tau_all, edge_all))
-    edge_all, tau_all = edge_all[order], tau_all[order]
+    edge_all, tau_all, point_all = edge_all[order], tau_all[order], point_all[order]
     same_edge = (edge_all[1:] == edge_all[:-1]) & (tau_all[1:] > tau_all[:-1])
-    e = edge_all[1:][same_edge]
-    a = start[e] + tau_all[:-1][same_edge, None] * tangent[e]
-    b = start[e] + tau_all[1:][same_edge, None] * tangent[e]
+    a, b = point_all[:-1][same_edge], point_all[1:][same_edge]
     mid = 0.5 * (a + b)
     n = len(zl)
     if n == 1:
         return np.zeros(len(mid), dtype=np.intp), np.stack([a, b], axis=1)
+    # The owner is the nearest agent to the piece's midpoint, decided between candidates by
+    # |m - z_a|^2 - |m - z_b|^2 = <z_a - z_b, z_a + z_b - 2m>, from the caller's differences z_a - z_b
+    # (exact for nearby agents). Plain squared distances can tie to rounding: found, agents 1e-9 D
+    # apart with a piece 5e-10 long between their edge and a corner; and three agents 6e-10 D apart
+    # on a line, where distances ~1 D lost their 1e-19 differences and the middle one's pieces went
+    # to a neighbour. So _OWNER_CANDIDATES nearest are compared, and all agents where even they tie.
+    k = min(n, _OWNER_CANDIDATES)
     if n * len(mid) <= 4096:  # brute force beats building a tree for a few agents
         d2 = ((mid[:, None, :] - zl[None, :, :]) ** 2).sum(-1)
-        two = np.argpartition(d2, 1, axis=1)[:, :2]
+        cand = np.argpartition(d2, k - 1, axis=1)[:, :k] if k < n else np.broadcast_to(np.arange(n), d2.shape)
+        near = np.take_along_axis(d2, cand, axis=1)
     else:
-        two = cKDTree(zl).query(mid, k=2)[1]
-    # Decide between the two nearest exactly enough: |m - z_a|^2 - |m - z_b|^2 = <z_a - z_b, z_a + z_b - 2m>,
-    # from the caller's differences z_a - z_b (exact for nearby agents). Found: agents 1e-9 D apart,
-    # a piece 5e-10 long between their edge and a corner, where the plain distances tie to rounding.
-    za, zb = two[:, 0], two[:, 1]
-    lean = ((z[za] - z[zb]) * (zl[za] + zl[zb] - 2.0 * mid)).sum(1)
-    owner = np.where(lean <= 0, za, zb)
+        near, cand = cKDTree(zl).query(mid, k=k)
+    owner = _nearest_of(z, zl, mid, cand)
+    if k < n:
+        tied = np.flatnonzero(near.max(axis=1) - near.min(axis=1) <= _TIE_RTOL * near.min(axis=1))
+        if tied.size:  # rare: even the k-th candidate ties with the nearest; every agent competes
+            owner[tied] = _nearest_of(z, zl, mid[tied], np.broadcast_to(np.arange(n), (len(tied), n)))
     return np.asarray(owner, dtype=np.intp), np.stack([a, b], axis=1)
+
+
+def _nearest_of(z, zl, mid, cand) -> NDArray[np.intp]:
+    """For each row of ``mid`` the nearest of its candidate agents ``cand[row]`` (a tournament of
+    exact-difference comparisons; ties keep the earlier candidate)."""
+    best = np.array(cand[:, 0])
+    for j in range(1, cand.shape[1]):  # over a few candidates, vectorised over pieces
+        c = cand[:, j]
+        lean = ((z[best] - z[c]) * (zl[best] + zl[c] - 2.0 * mid)).sum(1)
+        best = np.where(lean <= 0, best, c)
+    return best
 
 
 def _fan_integrals(z, zl, cell, seg, density: Density, n: int):

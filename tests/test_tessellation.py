@@ -365,3 +365,39 @@ def test_a_corrupted_tessellation_raises_instead_of_returning(monkeypatch):
     with pytest.raises(TessellationError, match=r"consistency check.*nothing was returned") as err:
         tessellate(z, region)
     assert len(err.value.agents) > 0
+
+
+#: Deep-run finds (issue 8): agents 1e-9 D apart on a line (the same y), whose distances to a
+#: boundary piece ~1 D away differ by 1e-19 and tie to rounding: the middle agent's two boundary
+#: pieces went to a neighbour and the check raised TessellationError on a valid input.
+LINED_UP_CLOSE = [
+    ([(1.0, 0.0), (6.0715321659188248e-17, 1.0), (-0.93767602558554985, -0.34751067759435433),
+      (-1.8388068845354155e-16, -1.0)],
+     [(0.01558099360361251, -0.0868776693985886), (0.0155809947929566, -0.0868776693985886),
+      (0.01558099405550432, -0.0868776693985886)]),
+    ([(0.27344196898922163, 0.25582423627643247), (0.5323439988884568, 0.7905414405893108),
+      (0.0, 1.1858079247984865), (-0.7439963011150574, 0.9394127636512957),
+      (-0.7281181485562129, 0.8818390283854411), (0.0, 0.25582423627643247)],
+     [(0.0158291695882438, 0.5656215402254781), (0.01582916929949203, 0.5656215399853657),
+      (0.0158291697171067, 0.5656215403326343)]),
+    ([(43.97475432898019, 8.677654518905209), (48.3576760567302, 20.890773670273887),
+      (40.064646926878844, 6.25337143307479), (30.69639439726708, -15.576256734449387),
+      (31.369941061235494, -15.111478297324627)],
+     [(36.62298597398259, -4.138718615629518), (36.62298591415666, -4.138718615629518),
+      (36.6229859325971, -4.138718615629518), (36.53958878749479, -3.9392153349355716),
+      (36.50426146109628, -3.9096609662446244), (36.62194796565381, -4.1146170655827685),
+      (36.62298592553726, -4.138718615629518), (36.34266103288228, -4.138718615629518),
+      (42.07610488535223, 8.20507313667488)]),
+]
+
+
+@pytest.mark.parametrize("vertices, points", LINED_UP_CLOSE)
+def test_close_agents_on_a_line_own_their_boundary_pieces(vertices, points):
+    region, z = Region.from_vertices(vertices), np.array(points)
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        # a Voronoi vertex where nearly parallel bisectors meet is ill-conditioned (3e-11 D in the
+        # second case); the strip cell's centroid was 5e-8 D off before its pieces shared its edges' ends
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
