@@ -63,9 +63,8 @@ _GUARD_SCALE = 10.0
 MIN_SEPARATION_RTOL = 1e-12
 #: Up to this many agents the repair pass takes every pair and every constraint (O(N^3)).
 _BRUTE_FORCE_MAX = 64
-#: Boundary pieces: nearest agents compared exactly per piece, and the relative spread of their
-#: distances below which even the last of them may tie with the nearest (then all agents are).
-_OWNER_CANDIDATES = 8
+#: Boundary pieces: the relative difference of the two nearest agents' distances below which
+#: rounding may have ranked the true nearest third or later (then every agent is compared).
 _TIE_RTOL = 1e-12
 
 
@@ -359,22 +358,21 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
         return np.zeros(len(mid), dtype=np.intp), np.stack([a, b], axis=1)
     # The owner is the nearest agent to the piece's midpoint, decided between candidates by
     # |m - z_a|^2 - |m - z_b|^2 = <z_a - z_b, z_a + z_b - 2m>, from the caller's differences z_a - z_b
-    # (exact for nearby agents). Plain squared distances can tie to rounding: found, agents 1e-9 D
-    # apart with a piece 5e-10 long between their edge and a corner; and three agents 6e-10 D apart
-    # on a line, where distances ~1 D lost their 1e-19 differences and the middle one's pieces went
-    # to a neighbour. So _OWNER_CANDIDATES nearest are compared, and all agents where even they tie.
-    k = min(n, _OWNER_CANDIDATES)
+    # (exact for nearby agents). Plain distances can tie to rounding: found, agents 1e-9 D apart with
+    # a piece 5e-10 long between their edge and a corner; and three agents 6e-10 D apart on a line,
+    # where distances ~1 D lost their 1e-19 differences and the middle one's pieces went to a
+    # neighbour. The two nearest by distance are compared exactly; if they tie to _TIE_RTOL, a third
+    # agent may be the nearest (its distance can only rank behind theirs by rounding), so all compete.
     if n * len(mid) <= 4096:  # brute force beats building a tree for a few agents
         d2 = ((mid[:, None, :] - zl[None, :, :]) ** 2).sum(-1)
-        cand = np.argpartition(d2, k - 1, axis=1)[:, :k] if k < n else np.broadcast_to(np.arange(n), d2.shape)
-        near = np.take_along_axis(d2, cand, axis=1)
+        two = np.argpartition(d2, 1, axis=1)[:, :2]
+        near = np.sqrt(np.take_along_axis(d2, two, axis=1))
     else:
-        near, cand = cKDTree(zl).query(mid, k=k)
-    owner = _nearest_of(z, zl, mid, cand)
-    if k < n:
-        tied = np.flatnonzero(near.max(axis=1) - near.min(axis=1) <= _TIE_RTOL * near.min(axis=1))
-        if tied.size:  # rare: even the k-th candidate ties with the nearest; every agent competes
-            owner[tied] = _nearest_of(z, zl, mid[tied], np.broadcast_to(np.arange(n), (len(tied), n)))
+        near, two = cKDTree(zl).query(mid, k=2)
+    owner = _nearest_of(z, zl, mid, two)
+    tied = np.flatnonzero(np.abs(near[:, 1] - near[:, 0]) <= _TIE_RTOL * near.min(axis=1))
+    if n > 2 and tied.size:  # rare: every agent competes for these pieces
+        owner[tied] = _nearest_of(z, zl, mid[tied], np.broadcast_to(np.arange(n), (len(tied), n)))
     return np.asarray(owner, dtype=np.intp), np.stack([a, b], axis=1)
 
 
