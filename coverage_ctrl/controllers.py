@@ -32,6 +32,7 @@ tessellation, centroid Jacobian, BLF gradient) is computed at most once per step
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, ClassVar, Literal
@@ -271,6 +272,16 @@ class LloydIntegrator(Controller):
         return -self.gain * (obs.z - obs.centroid)
 
 
+#: The CBF filter's barrier keeps centres this many units in the last place (of the region's
+#: coordinates, diameter and each orbit radius) inside the boundary; see :class:`CBFFilter`.
+CBF_MARGIN_ULPS = 64
+
+
+def _real(val: object) -> bool:
+    """A real number, not a bool."""
+    return isinstance(val, numbers.Real) and not isinstance(val, bool | np.bool_)
+
+
 @dataclass(frozen=True, repr=False)
 class CBFFilter(Controller):
     r"""A control-barrier-function safety filter around any unicycle controller's input.
@@ -291,7 +302,12 @@ class CBFFilter(Controller):
     The filter therefore imposes ``s p_j + |s| m <= alpha h_j`` (``m = 0``: the
     continuous-time condition; ``dt`` from :attr:`Observation.dt` or the ``dt``
     parameter), which gives ``h_j(t + dt) >= (1 - alpha dt) h_j(t)``: the sampled run
-    stays strictly inside when ``alpha dt < 1``. Split by the sign of ``s``:
+    stays strictly inside when ``alpha dt < 1``. In floating point a slack that shrinks
+    geometrically reaches the rounding error of ``z = r + (v/w0) j e^{j theta}`` (found:
+    a nominal law that always pushes outward put a centre exactly on the wall after 66
+    steps), so ``h_j`` is taken from the region shrunk by :data:`CBF_MARGIN_ULPS` units
+    in the last place of the coordinates and orbit radii: ``h_j - delta`` clipped at 0,
+    which keeps every centre that far inside. Split by the sign of ``s``:
 
     * ``s >= 0``: ``s (p_j + m) <= alpha h_j``, i.e. ``s <= alpha h_j / (p_j + m)`` when
       ``p_j + m > 0`` (no bound otherwise);
@@ -322,8 +338,11 @@ class CBFFilter(Controller):
     Raises
     ------
     ValueError
-        From :meth:`inputs`, if a centre is on or outside the boundary (the interval may
-        then be empty) or ``alpha dt >= 1``.
+        At construction, for a bad ``alpha`` or ``dt`` or ``alpha dt >= 1``; from
+        :meth:`inputs`, if a centre is on or outside the boundary, ``|w0| >= w_max`` for an
+        agent (the interval may then be empty), the observation's ``dt``, ``v``, ``w_max``
+        or headings are not finite and positive where they must be, or the nominal
+        controller returns something other than ``N`` finite turn rates.
 
     Examples
     --------
@@ -354,10 +373,13 @@ class CBFFilter(Controller):
             raise TypeError(f"nominal must be a controller with inputs(obs); got {type(self.nominal).__name__}")
         if getattr(self.nominal, "agent", "unicycle") != "unicycle":
             raise ValueError(f"nominal must be a unicycle controller; got agent={self.nominal.agent!r}")
-        if not (isinstance(self.alpha, int | float | np.floating) and np.isfinite(self.alpha) and self.alpha > 0):
-            raise ValueError(f"alpha must be finite and > 0 (1/s); got {self.alpha!r}")
-        if self.dt is not None and not (np.isfinite(self.dt) and self.dt >= 0):
-            raise ValueError(f"dt must be finite and >= 0 (s) or None; got {self.dt!r}")
+        if not (_real(self.alpha) and np.isfinite(self.alpha) and self.alpha > 0):
+            raise ValueError(f"alpha must be a finite number > 0 (1/s); got {self.alpha!r}")
+        if self.dt is not None and not (_real(self.dt) and np.isfinite(self.dt) and self.dt >= 0):
+            raise ValueError(f"dt must be a finite number >= 0 (s) or None; got {self.dt!r}")
+        if self.dt is not None and self.alpha * self.dt >= 1:
+            raise ValueError(f"alpha * dt must be < 1 for the sampled CBF guarantee; got alpha={self.alpha!r} 1/s, "
+                             f"dt={self.dt!r} s (valid: alpha < {1 / self.dt:.6g} 1/s)")
 
     @property
     def name(self) -> str:  # type: ignore[override]
@@ -375,6 +397,20 @@ class CBFFilter(Controller):
         centre is strictly inside.
         """
         dt = obs.dt if obs.dt is not None else (self.dt or 0.0)
+        if not (_real(dt) and np.isfinite(dt) and dt >= 0):
+            raise ValueError(f"obs.dt must be a finite number >= 0 (s) or None; got {obs.dt!r}")
+        for name, val in (("v", obs.v), ("w_max", obs.w_max)):
+            if not np.all(np.isfinite(val) & (np.asarray(val) > 0)):
+                k = int(np.flatnonzero(~(np.isfinite(val) & (np.asarray(val) > 0)))[0])
+                raise ValueError(f"obs.{name} must be finite and > 0 for every agent; agent {k} has {val[k]!r}")
+        fast = np.flatnonzero(~(np.abs(obs.omega0) < obs.w_max))
+        if fast.size:
+            k = int(fast[0])
+            raise ValueError(f"CBFFilter needs 0 < |omega0| < w_max (then u = omega0 is always admissible); agent {k} "
+                             f"has omega0 = {obs.omega0[k]!r}, w_max = {obs.w_max[k]!r}")
+        if not np.all(np.isfinite(obs.pose[:, 2])):
+            k = int(np.flatnonzero(~np.isfinite(obs.pose[:, 2]))[0])
+            raise ValueError(f"obs.pose headings must be finite; agent {k} has {obs.pose[k, 2]!r}")
         if self.alpha * dt >= 1:
             raise ValueError(f"alpha * dt must be < 1 for the sampled CBF guarantee; got alpha={self.alpha!r} 1/s, "
                              f"dt={dt!r} s (valid: alpha < {1 / dt:.6g} 1/s)")
@@ -386,7 +422,9 @@ class CBFFilter(Controller):
                              f"{describe_indices(bad)} are not (agent {k} has slack {h[k].min():.6g}, must be > 0)")
         p = obs.v[:, None] * (obs.heading @ obs.region.A.T)  # (N, m): h_j' = -s p_j
         m = (0.5 * dt * obs.v * obs.w_max)[:, None]
-        ah = self.alpha * h
+        scale = np.abs(obs.region.vertices).max() + obs.region.diameter + obs.v / np.abs(obs.omega0)
+        delta = CBF_MARGIN_ULPS * np.finfo(float).eps * scale  # (N,): rounding of z, with room to spare
+        ah = self.alpha * np.maximum(h - delta[:, None], 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             up = np.where(p + m > 0, ah / (p + m), np.inf)
             down = np.where(p - m < 0, ah / (p - m), -np.inf)
@@ -394,7 +432,20 @@ class CBFFilter(Controller):
         return np.maximum(down.max(axis=1), 1.0 - reach), np.minimum(up.min(axis=1), 1.0 + reach)
 
     def inputs(self, obs: Observation) -> NDArray[np.float64]:
-        u_nom = np.asarray(self.nominal.inputs(obs), dtype=float)
+        raw = self.nominal.inputs(obs)
+        try:
+            u_nom = np.asarray(raw, dtype=float)
+        except (TypeError, ValueError):
+            u_nom = np.full(0, np.nan)
+        n = len(obs.z)
+        if u_nom.shape != (n,) or not np.all(np.isfinite(u_nom)):
+            what = (f"shape {u_nom.shape}" if u_nom.shape != (n,)
+                    else f"non-finite values {u_nom[~np.isfinite(u_nom)][:3]}")
+            raise ValueError(f"the nominal controller {getattr(self.nominal, 'name', type(self.nominal).__name__)!r} "
+                             f"returned {what}; the filter needs {n} finite turn rates (rad/s), shape ({n},)")
         lo, hi = self.interval(obs)
+        if np.any(lo > hi):  # impossible after interval()'s checks; never return a violating input silently
+            k = int(np.flatnonzero(lo > hi)[0])
+            raise ValueError(f"CBFFilter: empty feasible interval for agent {k} ([{lo[k]!r}, {hi[k]!r}])")
         s = np.clip(1.0 - u_nom / obs.omega0, lo, hi)
         return np.clip(obs.omega0 * (1.0 - s), -obs.w_max, obs.w_max)

@@ -33,6 +33,8 @@ noise, one for message loss), so a run is deterministic for a given seed.
 
 from __future__ import annotations
 
+import numbers
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -50,6 +52,8 @@ __all__ = ["CLAIMS", "FAILURE_MODES", "KINDS", "Channel", "Imperfections", "clai
 
 #: What a failed agent does.
 FAILURE_MODES = ("orbit", "freeze")
+#: The longest actuation delay accepted (steps); the queue holds one input per step of delay.
+MAX_DELAY = 1_000_000
 
 #: The imperfection kinds of a sweep and what their dimensionless ``level`` means (0 is ideal,
 #: larger is worse): see :func:`imperfection_for`.
@@ -101,7 +105,7 @@ class Imperfections:
     >>> Imperfections(message_loss=1.0)
     Traceback (most recent call last):
     ...
-    ValueError: message_loss must be in [0, 1); got 1.0
+    ValueError: message_loss must be a number in [0, 1); got 1.0
     """
 
     noise_z: float = 0.0
@@ -115,24 +119,33 @@ class Imperfections:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        def real(val: object) -> bool:  # a number, not a bool (True is not a noise level)
+            return isinstance(val, numbers.Real) and not isinstance(val, bool | np.bool_)
+
+        def integer(val: object) -> bool:
+            return isinstance(val, numbers.Integral) and not isinstance(val, bool | np.bool_)
+
         for name in ("noise_z", "noise_theta", "failure_time"):
             val = getattr(self, name)
-            if not (isinstance(val, int | float | np.floating) and np.isfinite(val) and val >= 0):
-                raise ValueError(f"{name} must be finite and >= 0; got {val!r}")
-        if not (isinstance(self.delay, int | np.integer) and self.delay >= 0):
-            raise ValueError(f"delay must be an integer >= 0 (steps); got {self.delay!r}")
-        if not (isinstance(self.message_loss, int | float | np.floating) and 0 <= self.message_loss < 1):
-            raise ValueError(f"message_loss must be in [0, 1); got {self.message_loss!r}")
-        if not (isinstance(self.turn_rate_scale, int | float | np.floating) and 0 < self.turn_rate_scale <= 1):
-            raise ValueError(f"turn_rate_scale must be in (0, 1]; got {self.turn_rate_scale!r}")
+            if not (real(val) and np.isfinite(val) and val >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0; got {val!r}")
+        if not (integer(self.delay) and 0 <= self.delay <= MAX_DELAY):
+            raise ValueError(f"delay must be an integer in [0, {MAX_DELAY}] (steps); got {self.delay!r}")
+        if not (real(self.message_loss) and 0 <= self.message_loss < 1):
+            raise ValueError(f"message_loss must be a number in [0, 1); got {self.message_loss!r}")
+        if not (real(self.turn_rate_scale) and 0 < self.turn_rate_scale <= 1):
+            raise ValueError(f"turn_rate_scale must be a number in (0, 1]; got {self.turn_rate_scale!r}")
         if self.failure_mode not in FAILURE_MODES:
             raise ValueError(f"failure_mode must be one of {FAILURE_MODES}; got {self.failure_mode!r}")
-        agents = tuple(int(k) for k in self.failed_agents)
+        agents = self.failed_agents
+        if isinstance(agents, str | bytes) or not isinstance(agents, Iterable) or not all(integer(k) for k in agents):
+            raise ValueError(f"failed_agents must be a sequence of integer agent indices; got {agents!r}")
+        agents = tuple(int(k) for k in agents)
         if any(k < 0 for k in agents) or len(set(agents)) != len(agents):
             raise ValueError(f"failed_agents must be distinct agent indices >= 0; got {self.failed_agents!r}")
         object.__setattr__(self, "failed_agents", agents)
-        if not isinstance(self.seed, int | np.integer):
-            raise TypeError(f"seed must be an int; got {type(self.seed).__name__}")
+        if not (integer(self.seed) and self.seed >= 0):
+            raise ValueError(f"seed must be an integer >= 0; got {self.seed!r}")
 
     @property
     def ideal(self) -> bool:
@@ -221,10 +234,12 @@ class Channel:
     def apply(self, u: NDArray[np.float64], t: float) -> NDArray[np.float64]:
         """The input the robots actually hold over the next step, given the command ``u`` at time ``t``."""
         imp = self.imp
+        u = np.array(u, dtype=float, copy=True)  # a controller may reuse its output array: queue a copy
         if imp.delay:
             self.queue.append(u)
             u = self.queue.pop(0)
-        if self.failed.any() and t >= imp.failure_time:
+        # a step's time is a product k * dt: 3 * 0.3 = 0.8999999999999999 must count as 0.9
+        if self.failed.any() and t >= imp.failure_time * (1 - 1e-9):
             u = np.array(u, copy=True)
             u[self.failed] = (self.hold if imp.failure_mode == "orbit" else self.last)[self.failed]
         if self.agent == "unicycle" and imp.turn_rate_scale < 1:

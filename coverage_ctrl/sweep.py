@@ -26,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import numbers
 import os
 import threading
 import time
@@ -85,8 +86,11 @@ def build_controller(name: str, gain: float, scenario, dt: float):
     """A controller from its sweep name and dimensionless gain (see :data:`CONTROLLERS`)."""
     from .controllers import BLFController, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
 
-    if not (np.isfinite(gain) and gain > 0):
-        raise ValueError(f"gains must be finite and > 0; got {gain!r}")
+    if not (isinstance(gain, numbers.Real) and not isinstance(gain, bool) and np.isfinite(gain) and gain > 0):
+        raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
+    if name in ("lloyd", "cbf-predecessor") and not (
+            isinstance(dt, numbers.Real) and not isinstance(dt, bool) and np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a finite number > 0 (s) for {name}; got {dt!r}")
     scale = float(np.max(scenario.v)) * scenario.region.diameter / 20.0
     if name in ("blf-sign", "blf-sigmoid"):
         gamma = gain * (scenario.w_max - np.abs(scenario.omega0))
@@ -102,7 +106,7 @@ def build_controller(name: str, gain: float, scenario, dt: float):
     if name == "cbf-predecessor":
         from .controllers import CBFFilter
 
-        return CBFFilter(NaiveClip(gain / scale), alpha=min(1.0, 0.5 / dt) if dt > 0 else 1.0, dt=dt)
+        return CBFFilter(NaiveClip(gain / scale), alpha=min(1.0, 0.5 / dt), dt=dt)
     raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}; got {name!r}")
 
 
@@ -132,8 +136,9 @@ class ScaledController:
     def __post_init__(self) -> None:
         if self.law not in CONTROLLERS:
             raise ValueError(f"law must be one of {sorted(CONTROLLERS)}; got {self.law!r}")
-        if not (np.isfinite(self.gain) and self.gain > 0):
-            raise ValueError(f"gain must be finite and > 0 (dimensionless); got {self.gain!r}")
+        if not (isinstance(self.gain, numbers.Real) and not isinstance(self.gain, bool) and np.isfinite(self.gain)
+                and self.gain > 0):
+            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {self.gain!r}")
 
     def __repr__(self) -> str:
         return f"ScaledController({self.law!r}, gain={self.gain!r})"

@@ -237,3 +237,80 @@ def test_the_filter_is_only_as_safe_as_its_measurements():
     assert noisy.status.code == "left_region" and noisy.status.time > 10.0
     ideal = simulate(s, ctl, dt=0.05, duration=25.0)
     assert ideal.ok and np.all(ideal.min_slack > 0)
+
+
+class Push(Controller):
+    """Always asks for the centre's full forward speed: the filter alone keeps it inside."""
+
+    name = "push"
+
+    def inputs(self, obs):
+        return -np.sign(obs.omega0) * obs.w_max
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e4, 1e8])
+def test_a_centre_pushed_at_a_wall_forever_stays_strictly_inside(offset):
+    # found by an attack on issue 13: the slack shrinks by (1 - alpha dt) per step and, without a
+    # margin, reached the rounding of z = r + (v / w0) j e^{j theta}: slack exactly 0 after 66 steps
+    region = Region.rectangle(offset, offset, offset + 1.0, offset + 1.0)
+    s = Scenario(region, poses_from_centers([[offset + 0.5, offset + 0.5]], [0.3], [0.2], [0.5]),
+                 v=[0.2], omega0=[0.5], w_max=[1.0])
+    res = simulate(s, CBFFilter(Push(), alpha=10.0), dt=0.05, duration=30.0)
+    assert res.status.code == "completed" and np.nanmin(res.min_slack) > 0
+    paper = simulate(scenarios.paper(), CBFFilter(Push(), alpha=10.0), dt=0.05, duration=30.0)
+    assert paper.status.code == "completed" and np.nanmin(paper.min_slack) > 0
+
+
+def test_a_nominal_that_returns_the_wrong_thing_is_named():
+    s = scenarios.paper()
+    obs = replace(observe(s), dt=0.05)
+    for bad, match in ((np.array([0.1, 0.2]), r"shape \(2,\)"), (np.full((3, 1), 0.1), r"shape \(3, 1\)"),
+                       (np.array([np.nan, 0.1, 0.1]), "non-finite"), (np.array([np.inf, 0.1, 0.1]), "non-finite"),
+                       (None, "shape"), ([], r"shape \(0,\)")):
+        with pytest.raises(ValueError, match=match):
+            CBFFilter(_Returns(bad)).inputs(obs)
+
+
+class _Returns(Controller):
+    """Returns ``value`` as it is, whatever the observation."""
+
+    name = "returns"
+
+    def __init__(self, value):
+        self.value = value
+
+    def inputs(self, obs):
+        return self.value
+
+
+def test_observations_the_filter_cannot_honour_are_refused():
+    s = scenarios.paper()
+    obs = replace(observe(s), dt=0.05)
+    with pytest.raises(ValueError, match="omega0"):
+        CBFFilter(Push()).inputs(replace(obs, omega0=obs.w_max * 1.5))
+    for field, val, match in (("dt", np.nan, "dt"), ("dt", -0.1, "dt"), ("v", np.full(3, np.nan), "v"),
+                              ("v", -obs.v, "v")):
+        with pytest.raises(ValueError, match=match):
+            CBFFilter(Push()).inputs(replace(obs, **{field: val}))
+    pose = obs.pose.copy()
+    pose[1, 2] = np.nan
+    with pytest.raises(ValueError, match="heading"):
+        CBFFilter(Push()).inputs(replace(obs, pose=pose))
+
+
+def test_filter_parameters_are_checked_when_built():
+    assert CBFFilter(Push(), alpha=np.int64(2)).alpha == 2
+    for kwargs, match in (({"alpha": True}, "alpha"), ({"alpha": "1"}, "alpha"), ({"dt": "0.1"}, "dt"),
+                          ({"dt": 1j}, "dt"), ({"alpha": 100.0, "dt": 0.05}, r"alpha \* dt")):
+        with pytest.raises(ValueError, match=match):
+            CBFFilter(Push(), **kwargs)
+    from coverage_ctrl.sweep import ScaledController, build_controller
+
+    s = scenarios.paper()
+    for kwargs, match in (({"dt": np.inf}, "dt"), ({"dt": "0.05"}, "dt"), ({"gain": "1"}, "gain"),
+                          ({"gain": None}, "gain")):
+        args = {"gain": 1.0, "dt": 0.05, **kwargs}
+        with pytest.raises(ValueError, match=match):
+            build_controller("cbf-predecessor", args["gain"], s, args["dt"])
+    with pytest.raises(ValueError, match="gain"):
+        ScaledController("cbf-predecessor", gain="1")

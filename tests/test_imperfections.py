@@ -265,3 +265,44 @@ def test_message_passing_with_loss_reuses_the_last_message_and_loses_its_certifi
     assert not np.allclose(everything_lost.g, lossless.g) and not everything_lost.certified.any()
     with pytest.raises(ValueError, match="rng"):
         message_passing_inputs(o2, BLFController(), R, loss=0.5)
+
+
+class ReusedBuffer(OpenLoop):
+    """OpenLoop, writing every command into the same array (as a controller with a work buffer may)."""
+
+    def inputs(self, obs):
+        if not hasattr(self, "buf"):
+            self.buf = np.zeros(len(obs.z))
+        self.buf[:] = super().inputs(obs)
+        return self.buf
+
+
+@pytest.mark.parametrize("imp", [Imperfections(delay=2), Imperfections(failed_agents=(0,), failure_time=0.5,
+                                                                        failure_mode="freeze")],
+                         ids=["delay", "freeze"])
+def test_a_controller_reusing_its_output_array_is_delayed_and_frozen_like_any_other(imp):
+    # found by an attack on issue 13: the delay queue and the frozen input held references to the
+    # controller's array, so a reused buffer undid the delay and froze the current command
+    s = scenarios.paper()
+    fresh = simulate(s, OpenLoop(), dt=0.05, duration=2.0, imperfections=imp)
+    reused = simulate(s, ReusedBuffer(), dt=0.05, duration=2.0, imperfections=imp)
+    assert _same(fresh, reused)
+
+
+def test_failure_starts_at_the_step_whose_time_is_the_failure_time():
+    # 3 * 0.3 = 0.8999999999999999 < 0.9: the failure must not wait for the next step
+    s = scenarios.paper()
+    res = simulate(s, OpenLoop(), dt=0.3, duration=2.1, record_every=1,
+                   imperfections=Imperfections(failed_agents=(0,), failure_time=0.9))
+    assert np.all(res.u[3:, 0] == s.omega0[0]) and res.u[2, 0] != s.omega0[0]
+
+
+def test_imperfection_arguments_are_numbers_of_the_right_kind():
+    for kwargs, match in (({"failed_agents": (1.5,)}, "failed_agents"), ({"failed_agents": "12"}, "failed_agents"),
+                          ({"failed_agents": (True,)}, "failed_agents"), ({"failed_agents": 3}, "failed_agents"),
+                          ({"seed": -1}, "seed"), ({"seed": 1.0}, "seed"), ({"delay": 10**12}, "delay"),
+                          ({"delay": True}, "delay"), ({"noise_z": True}, "noise_z"),
+                          ({"turn_rate_scale": True}, "turn_rate_scale")):
+        with pytest.raises(ValueError, match=match):
+            Imperfections(**kwargs)
+    assert Imperfections(failed_agents=[np.int64(2)], delay=np.int64(3)).failed_agents == (2,)

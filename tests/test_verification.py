@@ -113,9 +113,12 @@ def test_minimal_counterexample_is_small():
     small = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], shrink_seconds=30, **kw)
     n0, corners0, ratio0 = _shape(first.counterexample)
     n1, corners1, ratio1 = _shape(small.counterexample)
-    assert n0 >= 5 and ratio0 > 1.0, first.counterexample  # the seed draws a large first violation
-    assert n1 < n0 and corners1 <= corners0, small.counterexample
-    assert ratio1 > 1.0, small.counterexample  # still a violation of the bound
+    # (which example comes first also depends on the modules collected: Hypothesis mixes constants
+    # from the imported code into its draws, so the size of the first violation is not fixed)
+    assert ratio0 > 1.0 and ratio1 > 1.0, small.counterexample  # both violate the bound
+    assert n1 <= n0 and corners1 <= corners0, small.counterexample  # shrinking never grows the example
+    if n0 > 1:
+        assert n1 < n0, (first.counterexample, small.counterexample)  # and removes agents when it can
 
 
 def test_seeded_search_is_reproducible():
