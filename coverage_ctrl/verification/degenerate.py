@@ -7,7 +7,9 @@ draws its pattern in the region's local frame (centred on :attr:`Region.center`)
 shifts it back, keeps only agents strictly inside and at least ``1e-10`` of the diameter
 apart (closer ones are refused by :func:`~coverage_ctrl.tessellate` with an
 :class:`~coverage_ctrl.AgentError`, which is a legitimate answer, not a wrong one), and
-shrinks towards few agents, unit scale, no offset and the largest perturbation.
+shrinks towards few agents, unit scale, no offset and the largest perturbation. Bad
+arguments raise :class:`~coverage_ctrl.verification.strategies.StrategyArgumentError` when
+a strategy is built.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from ..region import Region
+from ._validate import StrategyArgumentError, check_integer, check_number, check_type, validated
 
 __all__ = [
     "DEGENERATE_PATTERNS",
@@ -36,11 +39,21 @@ def _exp10(lo: float, hi: float) -> st.SearchStrategy[float]:
     return st.floats(0.0, 1.0).map(lambda u: float(10.0 ** (hi - u * (hi - lo))))
 
 
-def _check_range(name: str, value: float, lo: float, hi: float) -> None:
-    if not (lo <= value <= hi):
-        raise ValueError(f"{name} must be in [{lo:g}, {hi:g}]; got {value!r}")
+def _skewed_args(*, max_aspect: float, max_offset: float, max_vertices: int) -> None:
+    check_number("max_aspect", max_aspect, min_value=1.0, max_value=1e8)
+    check_number("max_offset", max_offset, min_value=0.0, max_value=1e12)
+    check_integer("max_vertices", max_vertices, min_value=3)
 
 
+def _configuration_args(*, region: Region, max_agents: int, patterns: tuple[str, ...]) -> None:
+    check_type("region", region, Region)
+    check_integer("max_agents", max_agents, min_value=1, max_value=10_000)
+    if not isinstance(patterns, (tuple, list)) or not patterns or any(p not in DEGENERATE_PATTERNS for p in patterns):
+        raise StrategyArgumentError(f"patterns={patterns!r} is invalid: must be a non-empty sequence of "
+                                    f"{', '.join(map(repr, DEGENERATE_PATTERNS))}")
+
+
+@validated(_skewed_args)
 @st.composite
 def skewed_regions(draw: st.DrawFn, *, max_aspect: float = 1e4, max_offset: float = 1e8,
                    max_vertices: int = 8) -> Region:
@@ -51,8 +64,6 @@ def skewed_regions(draw: st.DrawFn, *, max_aspect: float = 1e4, max_offset: floa
     convex and never a sliver before stretching. Shrinks to the unit square-ish polygon at the
     origin.
     """
-    _check_range("max_aspect", max_aspect, 1.0, 1e8)
-    _check_range("max_offset", max_offset, 0.0, 1e12)
     k = draw(st.integers(3, max_vertices))
     jitter = np.array(draw(st.lists(st.floats(-0.3, 0.3), min_size=k, max_size=k)))
     ang = 2 * np.pi * (np.arange(k) + jitter) / k
@@ -91,6 +102,7 @@ def _interior_point(draw: st.DrawFn, region: Region, depth: float = 0.9) -> NDAr
     return depth * (a * v[j] + b * v[(j + 1) % len(v)])
 
 
+@validated(_configuration_args)
 @st.composite
 def degenerate_configurations(draw: st.DrawFn, region: Region, *, max_agents: int = 24,
                               patterns: tuple[str, ...] = DEGENERATE_PATTERNS) -> NDArray[np.float64]:
@@ -106,9 +118,6 @@ def degenerate_configurations(draw: st.DrawFn, region: Region, *, max_agents: in
     * ``cluster``: 2-6 agents within ``10**U(-9, -3)`` of the diameter of one point;
     * ``hugging``: agents at distance ``10**U(-9, -3)`` of the diameter from an edge or a corner.
     """
-    if not patterns or any(p not in DEGENERATE_PATTERNS for p in patterns):
-        raise ValueError(f"patterns must be a non-empty subset of {DEGENERATE_PATTERNS}; got {patterns!r}")
-    _check_range("max_agents", max_agents, 1, 10_000)
     D = region.diameter
     pattern = draw(st.sampled_from(patterns))
     pieces: list[NDArray[np.float64]] = []

@@ -1,7 +1,9 @@
 """Hypothesis strategies for the verification suite (typed, composable with map/flatmap).
 
-Invalid arguments raise :class:`StrategyArgumentError` (a :class:`ValueError`) when the
-strategy is drawn from, naming the argument, its value and the valid range.
+Like Hypothesis' own, every strategy checks its arguments when it is built, and a bad one
+raises one error type, :class:`StrategyArgumentError` (a
+:class:`hypothesis.errors.InvalidArgument` and a :class:`ValueError`), whose message names
+the argument, shows its value and states the valid range.
 
 Everything is drawn from Hypothesis' own primitives (no hidden RNG), so failures
 shrink to small, readable counterexamples: few agents, round numbers, unit scales.
@@ -9,10 +11,8 @@ shrink to small, readable counterexamples: few agents, round numbers, unit scale
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 from hypothesis import strategies as st
@@ -23,10 +23,19 @@ from ..dynamics import poses_from_centers
 from ..errors import RegionError
 from ..region import Region
 from ..simulation import Scenario
-
-F = TypeVar("F", bound=Callable[..., Any])
+from ._validate import (
+    StrategyArgumentError,
+    check_choice,
+    check_count_range,
+    check_integer,
+    check_interval,
+    check_number,
+    check_type,
+    validated,
+)
 
 __all__ = [
+    "SIGNS",
     "AgentParams",
     "StrategyArgumentError",
     "agent_configurations",
@@ -46,66 +55,58 @@ def _log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
     return st.floats(np.log10(lo), np.log10(hi)).map(lambda e: float(10.0**e))
 
 
-class StrategyArgumentError(ValueError):
-    """A strategy was called with invalid arguments (raised at once, like Hypothesis' InvalidArgument)."""
-
-
-def _check_counts(min_agents: int, max_agents: int) -> None:
-    if not (isinstance(min_agents, int) and isinstance(max_agents, int) and 1 <= min_agents <= max_agents):
-        raise StrategyArgumentError(
-            f"need integers 1 <= min_agents <= max_agents; got min_agents={min_agents!r}, max_agents={max_agents!r}")
-
-
-def _check(**conditions: tuple[bool, str]) -> None:
-    for name, (ok, rule) in conditions.items():
-        if not ok:
-            raise StrategyArgumentError(f"{name}: {rule}")
-
-
-def _validated(check: Callable[..., None]) -> Callable[[F], F]:
-    """Validate a strategy's arguments when it is built, not when it is drawn from."""
-    def deco(fn: F) -> F:
-        @functools.wraps(fn)
-        def wrapper(*args: Any, **kwargs: Any) -> Any:
-            check(*args, **kwargs)
-            return fn(*args, **kwargs)
-        return wrapper  # type: ignore[return-value]
-    return deco
-
-
 def _regions_args(*, min_scale: float = 1e-2, max_scale: float = 1e4, max_vertices: int = 8,
                   max_aspect: float = 30.0) -> None:
-    _check(min_scale=(0 < min_scale <= max_scale, f"need 0 < min_scale <= max_scale; got {min_scale!r}, "
-                                                  f"{max_scale!r}"),
-           max_scale=(bool(np.isfinite(max_scale)), f"must be finite; got {max_scale!r}"),
-           max_vertices=(isinstance(max_vertices, int) and max_vertices >= 3,
-                         f"must be an integer >= 3; got {max_vertices!r}"),
-           max_aspect=(max_aspect >= 1, f"must be >= 1; got {max_aspect!r}"))
+    check_interval("min_scale", min_scale, "max_scale", max_scale, min_value=0.0, exclude_min=True,
+                   exclude_max=True)
+    check_integer("max_vertices", max_vertices, min_value=3)
+    check_number("max_aspect", max_aspect, min_value=1.0, exclude_max=True)
 
 
-def _config_args(region: Region | None = None, *, min_agents: int = 1, max_agents: int = 12,
-                 margin: float = 0.02, min_separation: float = 0.02, min_slack: float = 1e-6,
-                 max_slack: float = 1e-2, max_near: int = 4, **_: Any) -> None:
-    _check_counts(min_agents, max_agents)
-    _check(region=(region is None or isinstance(region, Region), f"must be a Region; got {type(region).__name__}"),
-           margin=(0 <= margin < 1, f"must be in [0, 1); got {margin!r}"),
-           min_separation=(0 <= min_separation < 1, f"must be in [0, 1); got {min_separation!r}"),
-           min_slack=(0 < min_slack <= max_slack < 1, f"need 0 < min_slack <= max_slack < 1; got {min_slack!r}, "
-                                                      f"{max_slack!r}"),
-           max_near=(isinstance(max_near, int) and max_near >= 1, f"must be an integer >= 1; got {max_near!r}"))
+def _shared_config_args(*, min_agents: int = 1, max_agents: int = 12, margin: float = 0.02,
+                        min_separation: float = 0.02, min_slack: float = 1e-6, max_slack: float = 1e-2,
+                        max_near: int = 4, **_: Any) -> None:
+    check_count_range("min_agents", min_agents, "max_agents", max_agents)
+    check_number("margin", margin, min_value=0.0, max_value=1.0, exclude_max=True)
+    check_number("min_separation", min_separation, min_value=0.0, max_value=1.0, exclude_max=True)
+    check_interval("min_slack", min_slack, "max_slack", max_slack, min_value=0.0, max_value=1.0,
+                   exclude_min=True, exclude_max=True)
+    check_integer("max_near", max_near, min_value=1)
 
 
-def _params_args(n: int, region: Region, *, signs: str = "either") -> None:
-    _check(n=(isinstance(n, int) and n >= 1, f"must be an integer >= 1; got {n!r}"),
-           signs=(signs in ("either", "positive"), f"must be 'either' or 'positive'; got {signs!r}"))
+def _config_args(*, region: Region, **kw: Any) -> None:
+    check_type("region", region, Region)
+    _shared_config_args(**kw)
 
 
-def _scenario_args(*, signs: str = "either", **kw: Any) -> None:
-    _config_args(**kw)
-    _params_args(1, None, signs=signs)  # type: ignore[arg-type]
+def _boundary_scenario_args(**kw: Any) -> None:
+    _shared_config_args(**kw)
 
 
-@_validated(_regions_args)
+def _params_args(*, n: int, region: Region, signs: str = "either") -> None:
+    check_integer("n", n, min_value=1)
+    check_type("region", region, Region)
+    check_choice("signs", signs, SIGNS)
+
+
+def _scenario_args(*, min_agents: int = 1, max_agents: int = 8, mixture: bool = False,
+                   region: Region | None = None, signs: str = "either") -> None:
+    check_count_range("min_agents", min_agents, "max_agents", max_agents)
+    check_type("mixture", mixture, bool)
+    check_type("region", region, Region, allow_none=True)
+    check_choice("signs", signs, SIGNS)
+
+
+def _densities_args(*, region: Region, allow_mixture: bool = True) -> None:
+    check_type("region", region, Region)
+    check_type("allow_mixture", allow_mixture, bool)
+
+
+#: The values of ``agent_params(signs=...)`` and ``scenarios(signs=...)``.
+SIGNS = ("either", "positive")
+
+
+@validated(_regions_args)
 @st.composite
 def convex_regions(draw: st.DrawFn, *, min_scale: float = 1e-2, max_scale: float = 1e4,
                    max_vertices: int = 8, max_aspect: float = 30.0) -> Region:
@@ -138,6 +139,7 @@ def convex_regions(draw: st.DrawFn, *, min_scale: float = 1e-2, max_scale: float
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+@validated(_densities_args)
 @st.composite
 def densities(draw: st.DrawFn, region: Region, *, allow_mixture: bool = True) -> Density:
     """Uniform, or a Gaussian mixture of 1-3 bumps sized to the region with a positive floor."""
@@ -157,7 +159,7 @@ def densities(draw: st.DrawFn, region: Region, *, allow_mixture: bool = True) ->
                            degree=10, refine=1)
 
 
-@_validated(_config_args)
+@validated(_config_args)
 @st.composite
 def agent_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1, max_agents: int = 12,
                          margin: float = 0.02, min_separation: float = 0.02) -> NDArray[np.float64]:
@@ -191,7 +193,7 @@ def _require_separation(draw: st.DrawFn, z: NDArray[np.float64], region: Region,
             draw(st.nothing())
 
 
-@_validated(_config_args)
+@validated(_config_args)
 @st.composite
 def boundary_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1, max_agents: int = 16,
                             min_slack: float = 1e-6, max_slack: float = 1e-2, max_near: int = 4,
@@ -233,7 +235,7 @@ def outward_headings(region: Region, z: NDArray[np.float64]) -> NDArray[np.float
     return np.arctan2(normal[:, 1], normal[:, 0])
 
 
-@_validated(_config_args)
+@validated(_boundary_scenario_args)
 @st.composite
 def boundary_scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int = 16,
                        min_slack: float = 1e-6, max_slack: float = 1e-2) -> Scenario:
@@ -256,6 +258,7 @@ def boundary_scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int 
 
 def headings(n: int) -> st.SearchStrategy[NDArray[np.float64]]:
     """``n`` headings in ``[-pi, pi]`` (rad)."""
+    check_integer("n", n, min_value=0)
     return st.lists(st.floats(-np.pi, np.pi), min_size=n, max_size=n).map(np.array)
 
 
@@ -268,7 +271,7 @@ class AgentParams:
     w_max: NDArray[np.float64]
 
 
-@_validated(_params_args)
+@validated(_params_args)
 @st.composite
 def agent_params(draw: st.DrawFn, n: int, region: Region, *, signs: str = "either") -> AgentParams:
     """``w_max`` in [0.1, 5] rad/s, ``|omega0|`` in [5%, 95%] of it, orbit radius ``v/|omega0|``
@@ -287,7 +290,7 @@ def gain_fractions() -> st.SearchStrategy[float]:
     return st.floats(0.01, 1.0)
 
 
-@_validated(_scenario_args)
+@validated(_scenario_args)
 @st.composite
 def scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int = 8, mixture: bool = False,
               region: Region | None = None, signs: str = "either") -> Scenario:
