@@ -1,10 +1,10 @@
 """A deep run of the partition property, mostly on near-degenerate geometry (issue 8).
 
 ``python benchmarks/deep_partition.py --examples 100000 --workers 2`` draws examples three to one
-from :func:`~coverage_ctrl.verification.properties.degenerate_geometry_cases` (lined-up,
+from :func:`~coverage_ctrl.verification.geometry.degenerate_geometry_cases` (lined-up,
 co-circular, lattice, clustered, edge-hugging agents; regions of aspect up to 1e4 offset up to
 1e8 times their size) and the ordinary :func:`geometry_cases`, runs
-:func:`~coverage_ctrl.verification.properties.check_partition` on each (shapely, arbitrated by
+:func:`~coverage_ctrl.verification.geometry.check_partition` on each (shapely, arbitrated by
 the exact rational clip) and writes ``reports/deep/partition.csv`` (one row per worker: examples,
 violations, exceptions, worst value, seconds) and ``reports/deep/partition_failures.txt`` (every
 violation and exception with its inputs). Each worker has its own seed, so a rerun with the same
@@ -27,13 +27,9 @@ from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
 from coverage_ctrl._atomic import write_csv, write_text
-from coverage_ctrl.verification.properties import (
-    check_partition,
-    degenerate_geometry_cases,
-    describe,
-    geometry_cases,
-)
-from coverage_ctrl.verification.runner import REFERENCE
+from coverage_ctrl.verification.core import describe
+from coverage_ctrl.verification.geometry import check_partition, degenerate_geometry_cases, geometry_cases
+from coverage_ctrl.verification.subjects import REFERENCE
 
 CASES = st.one_of(degenerate_geometry_cases(), degenerate_geometry_cases(), degenerate_geometry_cases(),
                   geometry_cases())

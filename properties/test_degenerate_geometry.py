@@ -9,12 +9,8 @@ from hypothesis import strategies as st
 
 from coverage_ctrl import Region
 from coverage_ctrl.checks import exact_cell_moments
-from coverage_ctrl.verification.properties import (
-    GeometryCase,
-    TrajectoryCase,
-    degenerate_geometry_cases,
-    degenerate_scenarios,
-)
+from coverage_ctrl.verification.geometry import GeometryCase, degenerate_geometry_cases
+from coverage_ctrl.verification.trajectories import TrajectoryCase, degenerate_scenarios
 
 from ._support import BLF_SIGN, CORE, check, scaled
 

@@ -19,7 +19,7 @@ from coverage_ctrl import (
     tessellate,
 )
 from coverage_ctrl.metrics import convergence_time, summary
-from coverage_ctrl.verification.properties import observe
+from coverage_ctrl.verification.core import observe
 
 ALPHA = 0.5
 
@@ -196,7 +196,7 @@ def test_filter_rejects_bad_arguments_and_states():
 def test_registered_as_a_baseline_in_the_verifier_sweep_and_figures():
     from benchmarks.quality import COLORS
     from coverage_ctrl.sweep import CONTROLLERS
-    from coverage_ctrl.verification.runner import BASELINES
+    from coverage_ctrl.verification.subjects import BASELINES
 
     assert "cbf-predecessor" in CONTROLLERS and "cbf-predecessor" in COLORS
     from coverage_ctrl.sweep import build_controller

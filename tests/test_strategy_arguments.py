@@ -50,3 +50,15 @@ def test_the_checks_see_the_strategy_s_own_defaults():
     with pytest.raises(S.StrategyArgumentError, match="max_agents=8"):
         S.scenarios(min_agents=12)
 
+
+
+def test_the_family_strategies_check_their_arguments_too():
+    from coverage_ctrl.verification import properties as P
+
+    for build, match in ((lambda: P.trajectory_cases(max_agents=0), "max_agents=0"),
+                         (lambda: P.geometry_cases(max_agents=0), "max_agents=0"),
+                         (lambda: P.degenerate_geometry_cases(max_offset=-1.0), "max_offset=-1.0"),
+                         (lambda: P.degenerate_scenarios(max_agents=0), "max_agents=0"),
+                         (lambda: P.trajectory_cases(long_runs=1), "long_runs=1")):
+        with pytest.raises(S.StrategyArgumentError, match=match):
+            build()

@@ -12,8 +12,8 @@ from coverage_ctrl import BLFController, LloydIntegrator, claims, scenarios, sim
 from coverage_ctrl.cli import main
 from coverage_ctrl.distributed import message_passing_inputs
 from coverage_ctrl.verification import MUTANTS, PROPERTIES, load_controller, run_property, safe_dt
+from coverage_ctrl.verification.core import observe
 from coverage_ctrl.verification.driver import ControllerError
-from coverage_ctrl.verification.properties import observe
 from coverage_ctrl.verification.runner import scenario_suite, suite_scenarios
 
 sys.path.insert(0, str(Path(__file__).parent))

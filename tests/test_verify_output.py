@@ -10,7 +10,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 from hypothesis.errors import HypothesisDeprecationWarning
 
-from coverage_ctrl.verification.properties import Outcome, Property, Subject
+from coverage_ctrl.verification.core import Outcome, Property, Subject
 from coverage_ctrl.verification.runner import run_property
 
 

@@ -1,5 +1,12 @@
 """The verification suite: Hypothesis strategies, properties, mutants, runner and ledger.
 
+Layout: :mod:`.core` (subject, outcome, property, evaluation), one module per claim family
+(:mod:`.geometry`, :mod:`.bounds`, :mod:`.invariance`, :mod:`.distributedness`,
+:mod:`.descent`; trajectory cases shared in :mod:`.trajectories`), their registry
+:mod:`.properties`, the subjects checked (:mod:`.subjects`: reference, baselines, mutants),
+the strategies (:mod:`.strategies`, :mod:`.degenerate`), the controller guard
+(:mod:`.driver`), :mod:`.runner` and the claims ledger (:mod:`.ledger`).
+
 Needs Hypothesis (``pip install coverage-ctrl[verify]``; the ``dev`` extra has it too).
 """
 
@@ -12,25 +19,13 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
         "coverage_ctrl.verification needs Hypothesis: pip install 'coverage-ctrl[verify]'"
     ) from exc
 
+from .core import Outcome, Property, Subject, describe, evaluate, local_safe_dt, safe_dt
 from .driver import ControllerError, ScenarioRefused
-from .mutants import MUTANTS
+from .geometry import GeometryCase
 from .profiles import PROFILES, register_profiles
-from .properties import (
-    PROPERTIES,
-    GeometryCase,
-    Outcome,
-    Property,
-    Subject,
-    TrajectoryCase,
-    describe,
-    evaluate,
-    local_safe_dt,
-    safe_dt,
-)
+from .properties import PROPERTIES
 from .runner import (
-    BASELINES,
     EXIT_CODES,
-    REFERENCE,
     MutantResult,
     PropertyResult,
     VerifyReport,
@@ -41,6 +36,8 @@ from .runner import (
     scenario_suite,
     verify,
 )
+from .subjects import BASELINES, MUTANTS, REFERENCE
+from .trajectories import TrajectoryCase
 
 __all__ = [
     "BASELINES",

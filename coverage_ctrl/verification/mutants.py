@@ -1,7 +1,9 @@
 """Deliberately broken variants: the suite is only worth what it catches.
 
-Each mutant is a :class:`~coverage_ctrl.verification.properties.Subject` with one thing
+Each mutant is a :class:`~coverage_ctrl.verification.core.Subject` with one thing
 wrong; ``verify`` fails unless every one is caught by at least one property.
+:mod:`~coverage_ctrl.verification.subjects` gathers them with the reference controllers
+and the baselines (import :data:`MUTANTS` from there).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from ..blf import blf_gradient
 from ..controllers import BLFController, Controller, Observation
 from ..region import Region
 from ..tessellation import Tessellation, tessellate
-from .properties import Subject
+from .core import Subject
 
 __all__ = ["MUTANTS"]
 

@@ -26,7 +26,6 @@ import sys
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -38,14 +37,13 @@ from hypothesis.errors import NoSuchExample, Unsatisfiable
 from .. import claims as C
 from .._atomic import write_csv, write_text
 from .._progress import Progress
-from ..controllers import BLFController, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
 from ..region import Region
 from ..simulation import simulate
-from ..sweep import ScaledController
+from .core import Outcome, Property, Subject, describe, evaluate
 from .driver import ControllerError, ScenarioRefused, make_guarded
-from .mutants import MUTANTS
 from .profiles import register_profiles
-from .properties import PROPERTIES, Outcome, Property, Subject, describe, evaluate
+from .properties import PROPERTIES
+from .subjects import BASELINES, MUTANTS, REFERENCE
 
 __all__ = [
     "BASELINES",
@@ -61,21 +59,6 @@ __all__ = [
     "scenario_suite",
     "verify",
 ]
-
-REFERENCE: dict[str, Subject] = {s.name: s for s in (
-    Subject("core-math", reference=True, note="tessellation, centroid Jacobian, BLF gradient"),
-    Subject("blf-sign", controller=BLFController, reference=True, note="eq. (11), sign switching"),
-    Subject("blf-sigmoid", controller=partial(BLFController, switching="sigmoid", eps=1e-3),
-            reference=True, note="eq. (11), s(x) = x / (|x| + eps)"),
-)}
-BASELINES: dict[str, Subject] = {s.name: s for s in (
-    Subject("naive-clip", controller=partial(NaiveClip, 1.0), note="predecessor's law clipped to +-w_max"),
-    Subject("unsaturated", controller=partial(UnsaturatedUnicycle, 1.0), note="predecessor [3], no bound"),
-    Subject("lloyd", controller=partial(LloydIntegrator, 1.0), note="integrator Lloyd, eq. (9)"),
-    Subject("cbf-predecessor", controller=partial(ScaledController, "cbf-predecessor"),
-            note="predecessor's law, CBF filter (the sweep's gain and alpha per scenario)"),
-)}
-
 
 #: Exit status of ``coverage-ctrl verify`` per verdict (2 is a usage error, e.g. a bad --controller).
 EXIT_CODES = {"PASS": 0, "FAIL": 1, "ERROR": 3}

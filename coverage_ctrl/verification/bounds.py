@@ -1,0 +1,40 @@
+"""The input bound (eq. 16): ``|u_k| <= w_max_k`` at every recorded sample of runs from hard
+states (next to edges and vertices, up to 64 agents, up to 320 steps), with ``dt`` up to
+:func:`~.core.safe_dt` (the bound is claimed for any ``dt``). The claim and its tolerance
+are :func:`coverage_ctrl.claims.input_bound` and :data:`coverage_ctrl.claims.INPUT_RTOL`;
+the cases are :mod:`~.trajectories`'.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .. import claims as C
+from .core import Outcome, Property, Subject, combine, is_unicycle, safe_dt
+from .trajectories import TrajectoryCase, run, trajectory_cases
+
+__all__ = ["INPUT_BOUNDS", "check_input_bounds", "is_bounded"]
+
+
+def check_input_bounds(subject: Subject, case: TrajectoryCase) -> Outcome:
+    """:func:`coverage_ctrl.claims.input_bound` along a run with ``dt`` up to :func:`~.core.safe_dt`
+    (the bound is claimed for any ``dt``); the run may end early if a centre leaves."""
+    res = run(subject, case, case.dt_fraction * safe_dt(case.scenario))
+    return combine([C.input_bound(res), _slack_target(res)])
+
+
+def _slack_target(res: Any) -> C.ClaimResult:
+    """The smallest slack, as a search target only (the state constraint is not claimed here)."""
+    st_ = C.state_constraint(res)
+    return C.ClaimResult("smallest slack", True, st_.value, st_.detail, targets=st_.targets)
+
+
+def is_bounded(subject: Subject) -> bool:
+    """Unicycle controllers that claim an input bound (``bounded``, default True)."""
+    return is_unicycle(subject) and bool(getattr(subject.make_controller(), "bounded", True))
+
+
+INPUT_BOUNDS = Property(
+    "input_bounds", "|u_k| <= w_max at every recorded sample of runs from hard states "
+    "(next to edges and vertices, up to 64 agents, up to 320 steps)", "max |u| / w_max",
+    trajectory_cases(long_runs=True), check_input_bounds, is_bounded, cost=1.5)

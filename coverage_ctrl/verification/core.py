@@ -1,0 +1,238 @@
+"""What every property shares: the subject checked, the outcome of one example, the property
+type, how one example is evaluated and described, and the sampling periods the trajectory
+properties use.
+
+A :class:`Property` pairs a Hypothesis strategy of examples with a pure ``check(subject,
+example) -> Outcome``. A :class:`Subject` is what is checked: the math backend
+(``tessellate``, ``centroid_jacobian``, ``blf_gradient``) and, for controller properties,
+a controller factory. The same check functions back the pytest tests in ``properties/``
+and the programmatic runner used for mutants and for users' controllers.
+
+The properties themselves live one claim family per module (each with its case type,
+strategy, check and :class:`Property`): :mod:`~coverage_ctrl.verification.geometry`
+(partition, finite differences), :mod:`~coverage_ctrl.verification.bounds` (input bound),
+:mod:`~coverage_ctrl.verification.invariance` (state constraint and BLF descent),
+:mod:`~coverage_ctrl.verification.distributedness` (distributedness, message passing) and
+:mod:`~coverage_ctrl.verification.descent` (the baselines' descent claims), with the
+trajectory cases they share in :mod:`~coverage_ctrl.verification.trajectories`;
+:mod:`~coverage_ctrl.verification.properties` is their registry. This module imports none
+of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from hypothesis import reject, target
+from hypothesis import strategies as st
+from numpy.typing import NDArray
+
+from .. import claims as C
+from ..blf import blf_gradient
+from ..controllers import Observation
+from ..dynamics import virtual_centers
+from ..jacobian import centroid_jacobian
+from ..simulation import Scenario
+from ..tessellation import Tessellation, tessellate
+from .driver import Guarded, ScenarioRefused, make_guarded
+
+__all__ = [
+    "Outcome",
+    "Property",
+    "Subject",
+    "combine",
+    "describe",
+    "evaluate",
+    "format_array",
+    "is_controller",
+    "is_math",
+    "is_unicycle",
+    "local_safe_dt",
+    "observe",
+    "safe_dt",
+]
+
+
+# ---- what is checked ---------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Subject:
+    """What the properties run against.
+
+    Attributes
+    ----------
+    name : str
+    controller : callable or None
+        Factory returning a fresh controller; ``None`` for a math-only subject.
+    tessellate, centroid_jacobian, blf_gradient : callable
+        The math backend (mutants replace these).
+    reference : bool
+        Whether a violation fails the gate (the paper's controller and the core math).
+    note : str
+    aimed_at : str
+        For a mutant: the property (or ``"liveness"``, the scenario suite's) meant to catch it.
+    """
+
+    name: str
+    controller: Callable[[], Any] | None = None
+    tessellate: Callable[..., Tessellation] = tessellate
+    centroid_jacobian: Callable[..., Any] = centroid_jacobian
+    blf_gradient: Callable[..., Any] = blf_gradient
+    reference: bool = False
+    note: str = ""
+    aimed_at: str = ""
+
+    @property
+    def kind(self) -> str:
+        return "math" if self.controller is None else "controller"
+
+    def make_controller(self) -> Guarded:
+        """A fresh controller, guarded: its crashes raise
+        :class:`~coverage_ctrl.verification.driver.ControllerError`."""
+        if self.controller is None:
+            raise ValueError(f"subject {self.name!r} has no controller")
+        return make_guarded(self.controller)
+
+    def raw_controller(self) -> Any:
+        """The unguarded controller (for type checks)."""
+        return self.make_controller().inner
+
+    def agent(self) -> str | None:
+        return None if self.controller is None else self.make_controller().agent
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One example's verdict: ``ok``, the measured ``value`` (larger is worse), a ``detail``
+    sentence, and values for :func:`hypothesis.target` to drive the search."""
+
+    ok: bool
+    value: float
+    detail: str = ""
+    targets: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Property:
+    """A claim as a check over a strategy of examples."""
+
+    name: str
+    claim: str
+    value: str
+    strategy: st.SearchStrategy[Any]
+    check: Callable[[Subject, Any], Outcome]
+    applies: Callable[[Subject], bool]
+    cost: float = 1.0  # relative cost per example: the runner divides max_examples by it
+
+
+def evaluate(prop: Property, subject: Subject, case: Any, stats: dict[str, Any] | None = None) -> Outcome:
+    """Check one example the way both the runner and the pytest properties do.
+
+    A scenario the controller refuses (``validate``), or a geometry failure inside the
+    verifier (any other :class:`ValueError`), rejects the example (:func:`hypothesis.reject`;
+    counted in ``stats["rejected"]``, the first message in ``stats["rejected_detail"]``): it
+    is no evidence either way and is never blamed on the controller. A crash of the
+    controller propagates as :class:`~coverage_ctrl.verification.driver.ControllerError`.
+    The outcome's targets are passed to :func:`hypothesis.target`.
+    """
+    try:
+        out = prop.check(subject, case)
+    except ValueError as exc:
+        if stats is not None:
+            stats["rejected"] = stats.get("rejected", 0) + 1
+            if not isinstance(exc, ScenarioRefused) and not stats.get("rejected_detail"):
+                stats["rejected_detail"] = f"{type(exc).__name__}: {exc}"
+        reject()
+    for label, val in out.targets.items():
+        if np.isfinite(val):
+            target(float(val), label=label)
+    return out
+
+
+def format_array(arr: NDArray[np.float64]) -> str:
+    """An array on one line, 6 digits (for reproducible example descriptions)."""
+    return np.array2string(np.asarray(arr), precision=6, separator=", ", max_line_width=10_000)
+
+
+def describe(example: Any) -> str:
+    """A reproducible description of an example (for counterexample reports).
+
+    A scenario is described here; a case type describes itself (its ``describe()`` method);
+    anything else by its ``repr``.
+    """
+    if isinstance(example, Scenario):
+        return (f"Scenario(region vertices={format_array(example.region.vertices)}, "
+                f"pose0={format_array(example.pose0)}, v={format_array(example.v)}, "
+                f"omega0={format_array(example.omega0)}, w_max={format_array(example.w_max)}, "
+                f"density={example.density!r})")
+    own = getattr(example, "describe", None)
+    if callable(own):
+        return str(own())
+    return repr(example)
+
+
+def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np.float64] | None = None,
+            t: float = 0.0) -> Observation:
+    """The observation of ``scenario`` at ``pose`` (default: the initial one)."""
+    tess_fn = tessellate if subject is None else subject.tessellate
+    pose = scenario.pose0 if pose is None else pose
+    z = virtual_centers(pose, scenario.v, scenario.omega0)
+    return Observation(t=t, pose=pose, z=z, v=scenario.v, omega0=scenario.omega0, w_max=scenario.w_max,
+                       region=scenario.region, tess=tess_fn(z, scenario.region, scenario.density))
+
+
+def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
+    """:func:`safe_dt` for the state at hand: no virtual centre can move more than
+    ``fraction`` of ``min(inradius, smallest initial slack, closest two centres)`` in one
+    step. Near the boundary a step of 1% of the inradius can cross an edge before any law
+    can react; next to another centre it can carry one past the other, where V (whose
+    Hessian grows like one over their distance) is far from linear over the step and the
+    derived allowance V_tol does not hold (found: two centres 1.7e-3 apart at the centre
+    of a triangle of inradius 0.5, V rising 0.03 in the first step)."""
+    z0 = scenario.z0
+    scale = min(scenario.region.inradius, float(scenario.region.slack(z0).min()))
+    if len(z0) > 1:
+        gaps = np.hypot(*(z0[:, None, :] - z0[None, :, :]).transpose(2, 0, 1)) + np.diag(np.full(len(z0), np.inf))
+        scale = min(scale, float(gaps.min()))
+    return safe_dt(scenario, fraction) * scale / scenario.region.inradius
+
+
+def safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
+    """The documented safety margin on the sampling period.
+
+    ``dt`` such that no virtual centre can move more than ``fraction`` of the region's
+    inradius in one step under *any* admissible input: ``|z_k'| = v_k |1 - u_k/w0_k| <=
+    v_k (1 + w_max_k / |w0_k|)``. The invariance property is asserted for ``dt`` up to it.
+    """
+    speed = float(np.max(scenario.v * (1.0 + scenario.w_max / np.abs(scenario.omega0))))
+    return fraction * scenario.region.inradius / speed
+
+
+def combine(results: list[C.ClaimResult]) -> Outcome:
+    """One outcome from several claims checked on one run: the first broken claim (or, when
+    all hold, every claim's detail), with every claim's targets."""
+    targets = {k: v for r in results for k, v in r.targets.items()}
+    bad = [r for r in results if not r.ok]
+    r = bad[0] if bad else results[0]
+    detail = "; ".join(f"{x.claim}: {x.detail}" for x in ([r] if bad else results))
+    return Outcome(ok=not bad, value=r.value, detail=detail, targets=targets)
+
+
+# ---- which subjects a property applies to ------------------------------------------------
+
+def is_math(subject: Subject) -> bool:
+    """The core math (no controller)."""
+    return subject.kind == "math"
+
+
+def is_controller(subject: Subject) -> bool:
+    """Any controller."""
+    return subject.kind == "controller"
+
+
+def is_unicycle(subject: Subject) -> bool:
+    """A controller of unicycles."""
+    return subject.kind == "controller" and subject.agent() == "unicycle"

@@ -1,0 +1,49 @@
+"""The baselines' descent claims: Lloyd's ``H`` never increases (``gain dt <= 1``), and the
+predecessor's law [3] (clipped or not) has ``dH/dt <= 0`` in continuous time at every
+sample. The claims and their tolerances are :func:`coverage_ctrl.claims.lloyd_descent` and
+:func:`coverage_ctrl.claims.predecessor_descent`; the cases are :mod:`~.trajectories`'.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from .. import claims as C
+from ..controllers import UnsaturatedUnicycle
+from ..simulation import simulate
+from .core import Outcome, Property, Subject, combine, is_controller, is_unicycle, safe_dt
+from .trajectories import TrajectoryCase, run, trajectory_cases
+
+__all__ = ["LLOYD_DESCENT", "UNSATURATED_DESCENT", "check_lloyd_descent", "check_unsaturated_descent"]
+
+
+def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
+    """:func:`coverage_ctrl.claims.lloyd_descent` and the state constraint with ``gain dt <= 1``
+    (a step is then a convex combination of ``z`` and ``C``)."""
+    ctl = subject.make_controller()
+    dt = case.dt_fraction / float(getattr(ctl, "gain", 1.0))
+    res = simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
+    return combine([C.lloyd_descent(res), C.state_constraint(res)])
+
+
+def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
+    """:func:`coverage_ctrl.claims.predecessor_descent` at every sample of a short run."""
+    res = run(subject, replace(case, steps=min(case.steps, 10)), case.dt_fraction * safe_dt(case.scenario))
+    return combine([C.predecessor_descent(res)])
+
+
+def _integrator(subject: Subject) -> bool:
+    return is_controller(subject) and subject.agent() == "integrator"
+
+
+def _predecessor(subject: Subject) -> bool:
+    return is_unicycle(subject) and isinstance(subject.raw_controller(), UnsaturatedUnicycle)
+
+
+LLOYD_DESCENT = Property(
+    "lloyd_descent", "Lloyd's H never increases (gain dt <= 1)", "largest rise of H / H(0)",
+    trajectory_cases(max_agents=8), check_lloyd_descent, _integrator, cost=1.0)
+UNSATURATED_DESCENT = Property(
+    "unsaturated_descent", "the predecessor's law (clipped or not) has dH/dt <= 0 in "
+    "continuous time at every sample", "dH/dt / scale", trajectory_cases(max_agents=16),
+    check_unsaturated_descent, _predecessor, cost=1.0)

@@ -1,0 +1,135 @@
+"""Distributedness (III-B): ``u_k`` does not change when agents outside ``k``'s two-hop
+neighbourhood move (without changing it), and agents that hear only within a radius ``R``
+compute the centralised inputs when ``R`` covers the cells, and report it otherwise. The
+claim and its tolerance are :func:`coverage_ctrl.claims.distributedness` and
+:data:`coverage_ctrl.claims.DIST_RTOL`; the case type is :class:`PerturbationCase`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from hypothesis import assume
+from hypothesis import strategies as st
+from numpy.typing import NDArray
+
+from .. import claims as C
+from ..controllers import BLFController
+from ..distributed import message_passing_inputs
+from ..simulation import Scenario
+from ..tessellation import Tessellation
+from . import strategies as S
+from .core import Outcome, Property, Subject, describe, format_array, is_controller, observe
+
+__all__ = [
+    "DISTRIBUTEDNESS",
+    "MESSAGE_PASSING",
+    "PerturbationCase",
+    "check_distributedness",
+    "check_message_passing",
+    "perturbation_cases",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class PerturbationCase:
+    """A scenario, an agent ``k`` and moves (relative to the diameter) for the others."""
+
+    scenario: Scenario
+    k: int
+    moves: NDArray[np.float64]
+    radius_factor: float
+    small_factor: float
+
+    def describe(self) -> str:
+        """A reproducible description (for counterexample reports)."""
+        return (f"{describe(self.scenario)}, agent k={self.k}, moves={format_array(self.moves)}, "
+                f"radius_factor={self.radius_factor:.4g}, small_factor={self.small_factor:.4g}")
+
+
+@st.composite
+def perturbation_cases(draw: st.DrawFn) -> PerturbationCase:
+    """A scenario of 6-14, 15-64 or 40-64 agents, an agent ``k``, moves of the others up to
+    ``10**U(-4, log10 0.2)`` of the diameter, a radius factor in [1, 1.5] and a small factor in
+    [0.2, 0.99] (for :func:`check_message_passing`). Shrinks towards six agents and ``k = 0``."""
+    scenario = draw(st.one_of(S.scenarios(min_agents=6, max_agents=14), S.scenarios(min_agents=15, max_agents=64),
+                              S.scenarios(min_agents=40, max_agents=64)))
+    k = draw(st.integers(0, scenario.n - 1))
+    moves = np.array(draw(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)),
+                                   min_size=scenario.n, max_size=scenario.n)))
+    return PerturbationCase(scenario, k, moves * draw(S._log_uniform(1e-4, 0.2)),
+                            draw(st.floats(1.0, 1.5)), draw(st.floats(0.2, 0.99)))
+
+
+def _neighbour_sets(t: Tessellation) -> list[set[int]]:
+    out: list[set[int]] = [set() for _ in range(t.n)]
+    for i, k in t.neighbors.tolist():
+        out[i].add(k)
+        out[k].add(i)
+    return out
+
+
+def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
+    """:func:`coverage_ctrl.claims.distributedness`: move every agent outside ``k``'s two-hop
+    neighbourhood (examples that change that neighbourhood or leave the region are
+    rejected) and compare ``u_k`` before and after."""
+    s, k = case.scenario, case.k
+    ctl = subject.make_controller()
+    obs = observe(s, subject)
+    nb = _neighbour_sets(obs.tess)
+    hop1 = nb[k] | {k}
+    hop2 = set().union(*(nb[i] for i in hop1)) | hop1
+    outside = np.array(sorted(set(range(s.n)) - hop2), dtype=int)
+    assume(outside.size > 0)
+    shift = np.zeros_like(obs.z)
+    shift[outside] = case.moves[outside] * s.region.diameter
+    z2 = obs.z + shift
+    assume(bool(np.all(s.region.contains(z2))))
+    pose2 = np.array(s.pose0)
+    pose2[:, :2] += shift
+    obs2 = observe(s, subject, pose=pose2)
+    nb2 = _neighbour_sets(obs2.tess)
+    assume(all(nb2[i] == nb[i] for i in hop1))  # k's two-hop neighbourhood is unchanged
+    r = C.distributedness(ctl.inputs(obs), ctl.inputs(obs2), k, outside)
+    return Outcome(ok=r.ok, value=r.value, detail=r.detail)
+
+
+def check_message_passing(subject: Subject, case: PerturbationCase) -> Outcome:
+    """Message-passing inputs with a radius covering every cell equal the centralised ones
+    (to :data:`coverage_ctrl.claims.DIST_RTOL`) and are all certified; with a smaller radius
+    no agent errs without being reported uncertified."""
+    s = case.scenario
+    ctl = subject.make_controller()
+    obs = observe(s, subject)
+    u = np.asarray(ctl.inputs(obs), dtype=float)
+    probe = message_passing_inputs(obs, ctl, radius=2 * s.region.diameter)
+    cover = 2.0 * float(probe.cell_radius.max()) * case.radius_factor
+    full = message_passing_inputs(obs, ctl, radius=cover)
+    diff = float(np.max(np.abs(full.u - u)))
+    problems = []
+    if not full.certified.all():
+        problems.append(f"agents {full.uncertified.tolist()} uncertified although R={cover:.6g} "
+                        "covers every cell")
+    if diff > C.DIST_RTOL * (1 + float(np.max(np.abs(u)))):
+        problems.append(f"message-passing inputs differ from the centralised ones by {diff:.3g}")
+    small = message_passing_inputs(obs, ctl, radius=cover * case.small_factor)
+    silent = np.flatnonzero(small.certified & (np.abs(small.u - u) > C.DIST_RTOL * (1 + np.abs(u))))
+    if silent.size:
+        problems.append(f"with R={cover * case.small_factor:.6g} agents {silent.tolist()} erred silently")
+    return Outcome(ok=not problems, value=diff, detail="; ".join(problems) or
+                   f"R={cover:.6g}: inputs agree to {diff:.3g}; with R x {case.small_factor:.3g}, "
+                   f"{small.uncertified.size} agents reported uncertified")
+
+
+def _is_blf(subject: Subject) -> bool:
+    return is_controller(subject) and isinstance(subject.raw_controller(), BLFController)
+
+
+DISTRIBUTEDNESS = Property(
+    "distributedness", "u_k does not change when agents outside k's two-hop neighbourhood move",
+    "largest change of u_k", perturbation_cases(), check_distributedness, is_controller, cost=2.0)
+MESSAGE_PASSING = Property(
+    "message_passing", "inputs from agents that hear only within R equal the centralised ones "
+    "when R covers the cells, and are reported otherwise", "largest difference",
+    perturbation_cases(), check_message_passing, _is_blf, cost=4.0)

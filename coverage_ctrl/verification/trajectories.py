@@ -1,0 +1,97 @@
+"""The trajectory cases shared by the claims checked along whole runs (:mod:`~.bounds`,
+:mod:`~.invariance`, :mod:`~.descent`): the case type :class:`TrajectoryCase`, the
+strategies that reach the hard states, and :func:`run`, which simulates a case.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from hypothesis import strategies as st
+
+from ..dynamics import poses_from_centers
+from ..errors import AgentError
+from ..simulation import Scenario, simulate
+from . import strategies as S
+from ._validate import check_integer, check_number, check_type, validated
+from .core import Subject, describe, safe_dt
+from .degenerate import degenerate_configurations, skewed_regions
+
+__all__ = ["TrajectoryCase", "degenerate_scenarios", "run", "trajectory_cases"]
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryCase:
+    """A scenario simulated for ``steps`` steps of ``dt`` (as a fraction of :func:`~.core.safe_dt`)."""
+
+    scenario: Scenario
+    dt_fraction: float
+    steps: int
+
+    def describe(self) -> str:
+        """A reproducible description (for counterexample reports)."""
+        return (f"{describe(self.scenario)}, dt={self.dt_fraction:.6g} x safe_dt "
+                f"({self.dt_fraction * safe_dt(self.scenario):.6g} s), steps={self.steps}")
+
+
+def _degenerate_scenario_args(*, max_agents: int, max_offset: float) -> None:
+    check_integer("max_agents", max_agents, min_value=1, max_value=10_000)
+    check_number("max_offset", max_offset, min_value=0.0, max_value=1e12)
+
+
+def _trajectory_args(*, max_agents: int, long_runs: bool) -> None:
+    check_integer("max_agents", max_agents, min_value=1)
+    check_type("long_runs", long_runs, bool)
+
+
+@validated(_degenerate_scenario_args)
+@st.composite
+def degenerate_scenarios(draw: st.DrawFn, *, max_agents: int = 12, max_offset: float = 1e4) -> Scenario:
+    """A scenario whose virtual centres start in a near-degenerate configuration (lined up,
+    co-circular, a lattice, a cluster) in an ordinary or skewed region
+    offset by up to ``max_offset`` times its scale (the simulation runs in global coordinates,
+    so larger offsets cost the dynamics, not the geometry, its precision)."""
+    region = draw(st.one_of(S.convex_regions(), skewed_regions(max_offset=max_offset)))
+    # not "hugging": from a slack below one step's travel a sampled law cannot be held to the state
+    # constraint at dt = safe_dt (the near-edge strategies scale dt to the slack instead)
+    z = draw(degenerate_configurations(region, max_agents=max_agents,
+                                       patterns=("collinear", "cocircular", "lattice", "cluster")))
+    n = len(z)
+    p = draw(S.agent_params(n, region))
+    pose = poses_from_centers(z, draw(S.headings(n)), p.v, p.omega0)
+    try:
+        return Scenario(region, pose, p.v, p.omega0, p.w_max, name="hypothesis-degenerate")
+    except AgentError:  # the pose round trip moved a centre hugging an edge onto it
+        draw(st.nothing())
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+@validated(_trajectory_args)
+@st.composite
+def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool = False) -> TrajectoryCase:
+    """A scenario (up to 8 agents, 9 to ``max_agents``, 60% of ``max_agents`` to ``max_agents``,
+    starting next to the boundary with headings pointing out, or in a near-degenerate
+    configuration: :func:`degenerate_scenarios`), a ``dt`` fraction in
+    [0.05, 1] and 10-40 steps (5-15 for more than 8 agents; with ``long_runs``, 260-320
+    steps for half the small swarms, to reach late states). Shrinks towards the first branch
+    (an ordinary scenario of up to 8 agents), few agents, ``dt`` at 0.05 ``safe_dt`` and the
+    fewest steps."""
+    options = [S.scenarios(max_agents=min(8, max_agents)), S.boundary_scenarios(max_agents=min(16, max_agents)),
+               degenerate_scenarios(max_agents=min(8, max_agents))]
+    if max_agents > 8:  # large swarms, and a branch of its own for the largest (rare states)
+        options[1:1] = [S.scenarios(min_agents=9, max_agents=max_agents),
+                        S.scenarios(min_agents=max(9, (3 * max_agents) // 5), max_agents=max_agents)]
+    scenario = draw(st.one_of(options))
+    if scenario.n > 8:
+        steps = draw(st.integers(5, 15))
+    elif long_runs:
+        steps = draw(st.one_of(st.integers(10, 40), st.integers(260, 320)))
+    else:
+        steps = draw(st.integers(10, 40))
+    return TrajectoryCase(scenario, draw(st.floats(0.05, 1.0)), steps)
+
+
+def run(subject: Subject, case: TrajectoryCase, dt: float) -> Any:
+    """Simulate ``case`` with ``subject``'s (guarded) controller for ``case.steps`` steps of ``dt``."""
+    return simulate(case.scenario, subject.make_controller(), dt=dt, duration=case.steps * dt)
