@@ -267,8 +267,10 @@ def liveness(res: SimulationResult) -> ClaimResult:
     lower (checked by ``tests/test_verification.py``); over the full horizons they end
     lower still. Asking for a fall of only 25%, best of the last tenth of the run, leaves
     honest controllers slower than the reference room to pass.
-    A controller that never moves the centres keeps ``V(t) = V(0)`` and fails on every
-    scenario that does not start converged.
+
+    What it shows: progress towards a CVT within each run's horizon, on every scenario
+    checked; a controller that never moves the centres keeps ``V(t) = V(0)`` and fails on
+    every scenario that does not start converged.
 
     What it cannot show: convergence itself (only progress within the horizon), that the
     limit is a CVT rather than some other configuration, or anything for initial states

@@ -158,3 +158,52 @@ def test_ledger_script_has_help_and_names_its_outputs():
     assert out.returncode == 0 and "--only" in out.stdout
     for name in E.STORED:
         assert f"{name}.csv" in out.stdout, name
+
+
+def _suite(*rows):
+    base = {"controller": "blf-sign", "status": "completed", "violations": "", "error": "", "liveness": 0.4}
+    return pd.DataFrame([{**base, **r} for r in rows])
+
+
+def _claims_md(scen, mutants=(), sliding_rows=()):
+    ev = {"sliding": list(sliding_rows), "barrier_wall": E.barrier_wall(), "printed_error": 0.65,
+          "cvt_saddle": E.cvt_saddle_example(), "stored": {}}
+    rep = _report()
+    rep = VerifyReport(rep.properties, [*rep.mutants, *mutants], scen, rep.gating, 1.0)
+    return write_claims(rep, ev)
+
+
+def test_the_liveness_row_follows_the_suite_and_says_what_the_claim_cannot_show():
+    import inspect
+
+    from coverage_ctrl import claims
+
+    ok = _suite({"scenario": "paper"}, {"scenario": "lab", "liveness": 0.0})
+    md = _claims_md(ok, [MutantResult("never-moves", True, "liveness (scenario suite)", "")])
+    assert _line(md, 10).endswith("| holds under stated conditions: progress within the horizon on all 2 suite "
+                                  "runs (progress, not convergence) |")
+    assert "mutant `never-moves` caught by `liveness (scenario suite)`" in md
+    # what the claim can and cannot show is quoted from its one home, claims.liveness
+    doc = " ".join(inspect.cleandoc(claims.liveness.__doc__).split())
+    for prefix in ("What it shows:", "What it cannot show:"):
+        line = next(x for x in md.splitlines() if x.startswith(f"* {prefix}"))
+        assert line[len(f"* {prefix} "):].replace("`", "``") in doc, line
+    assert f"V <= {claims.LIVENESS_FACTOR:g} V(0)" in md
+    stalled = _suite({"scenario": "paper"}, {"scenario": "random-9", "liveness": 1.33,
+                                             "violations": "liveness: V went 1 -> 1"})
+    assert "**fails**: no progress on random-9" in _line(_claims_md(stalled), 10)
+    missed = _claims_md(ok, [MutantResult("never-moves", False, "", "survived")])
+    assert "never-moves mutant was not caught" in _line(missed, 10)
+    assert "not shown" in _line(_claims_md(pd.DataFrame(columns=["scenario", "controller", "violations"])), 10)
+
+
+def test_the_ledger_takes_each_claim_s_verdict_from_the_run_that_checked_it():
+    # a V_dot of rounding size is within claims.V_DOT_RTOL's allowance: no violation, the claim holds
+    rounding = _suite({"scenario": "paper", "max_V_dot": 1e-18, "max_u_over_w_max": 1.0 + 1e-13})
+    md = _claims_md(rounding)
+    assert _line(md, 3).startswith("| 3 | V' <= 0 along solutions (eq. 14) | holds")
+    assert _line(md, 6).endswith("| holds |")
+    broken = _suite({"scenario": "paper", "violations": "state_constraint: smallest slack -0.1; blf_descent: max V_dot = 1"},
+                    {"scenario": "lab", "violations": "input_bound: agent 0 at t=3 s (1.1 x); smallest slack then 0.2"})
+    md = _claims_md(broken)
+    assert "**fails**" in _line(md, 3) and "**fails**" in _line(md, 5) and "**fails**" in _line(md, 6)

@@ -6,17 +6,25 @@ and the slow ones that ``nox -s ledger`` stores under ``reports/ledger/`` (read 
 with the command that regenerates them; reported as missing when absent). Every number in
 claims.md and in the README's claims table is formatted from these rows, never typed.
 Verdicts are one of *holds*, *holds under stated conditions*, *fails*, *not shown*.
+
+A claim's verdict on the scenario suite is the suite's own check of it
+(:func:`~coverage_ctrl.verification.runner.scenario_claims`, with the tolerances of
+:mod:`coverage_ctrl.claims`), never a threshold retyped here; the ledger's own thresholds
+(on its experiments) are named constants below. Claim 10 is liveness
+(:func:`coverage_ctrl.claims.liveness`), with what it can and cannot show quoted from the
+claim's docstring.
 """
 
 from __future__ import annotations
 
+import inspect
 import re
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .. import claims as C
 from .ledger_experiments import (
     barrier_wall,
     check_v_critical_point,
@@ -34,6 +42,7 @@ __all__ = [
     "cvt_verdict",
     "experiments",
     "is_non_cvt_critical_point",
+    "liveness_verdict",
     "readme_claims_table",
     "recheck_v_critical",
     "replace_readme_block",
@@ -42,6 +51,19 @@ __all__ = [
 
 #: The command that regenerates the stored experiments.
 LEDGER_COMMAND = "nox -s ledger (python benchmarks/ledger.py)"
+
+# The ledger's own thresholds (on experiments, not claims: a claim's tolerances are those of
+# coverage_ctrl.claims, and the ledger takes each claim's verdict from the run that checked it).
+#: ``V`` counts as zero (a CVT) below this: ``V`` is exactly 0 at a CVT, what remains is rounding.
+V_ZERO_ATOL = 1e-12
+#: Barrier experiment: a centre at slack <= BARRIER_SLACK is at the wall, and V_1 < BARRIER_V_SMALL
+#: there means V_k did not blow up.
+BARRIER_SLACK = 1e-4
+BARRIER_V_SMALL = 1e-6
+#: A critical point of V: ``abs(grad V) < CRITICAL_GRAD_RTOL V / cell`` (analytic and finite
+#: differences) with ``max abs(z - C) > CRITICAL_ERR_RTOL cell`` (not a CVT).
+CRITICAL_GRAD_RTOL = 1e-4
+CRITICAL_ERR_RTOL = 1e-3
 
 
 def experiments(stored_dir: str | Path | None = None) -> dict[str, Any]:
@@ -62,11 +84,13 @@ def recheck_v_critical(stored: dict[str, Any]) -> dict[str, float] | None:
 
 def is_non_cvt_critical_point(c: dict[str, Any] | None, cell: float) -> bool:
     """Whether ``c`` (a :func:`check_v_critical_point` dict) shows ``grad V = 0`` away from a CVT: the
-    gradient, analytic and by finite differences, below ``1e-4 V / cell`` and ``max abs(z - C) > 1e-3 cell``."""
+    gradient, analytic and by finite differences, below :data:`CRITICAL_GRAD_RTOL` ``V / cell`` (1e-4) and
+    ``max abs(z - C) >`` :data:`CRITICAL_ERR_RTOL` ``cell`` (1e-3)."""
     if not c:
         return False
-    small = 1e-4 * c["V"] / cell
-    return bool(c["V"] > 0 and c["grad_norm"] < small and c["grad_norm_fd"] < small and c["err_max"] > 1e-3 * cell)
+    small = CRITICAL_GRAD_RTOL * c["V"] / cell
+    return bool(c["V"] > 0 and c["grad_norm"] < small and c["grad_norm_fd"] < small
+                and c["err_max"] > CRITICAL_ERR_RTOL * cell)
 
 
 def _records(rows: Any) -> list[dict[str, Any]]:
@@ -116,8 +140,8 @@ def barrier_verdict(wall: Any) -> str:
     recs = _records(wall)
     if not recs:
         return "not shown (no wall experiment)"
-    close = [r for r in recs if r["slack"] <= 1e-4]
-    if close and max(r["V_1"] for r in close) < 1e-6:
+    close = [r for r in recs if r["slack"] <= BARRIER_SLACK]
+    if close and max(r["V_1"] for r in close) < BARRIER_V_SMALL:
         return ("**fails** as stated: V_k stays ~0 as z_k reaches a wall (centre at its own centroid); "
                 "whether V itself blows up is not shown")
     return "holds on these cases (V_1 grows as the slack falls)"
@@ -128,12 +152,46 @@ def cvt_verdict(saddle: dict[str, Any] | None, finals: Any) -> str:
     fin = _records(finals)
     blf = [r for r in fin if str(r["controller"]).startswith("blf")]
     n_saddle = sum(r["cvt_class"] == "saddle CVT" for r in blf)
-    if saddle and saddle["negative_modes"] > 0 and abs(saddle["V"]) < 1e-12:
+    if saddle and saddle["negative_modes"] > 0 and abs(saddle["V"]) < V_ZERO_ATOL:
         text = "**fails**: V = 0 at saddle CVTs of H too, so V-decrease cannot select a local minimum"
         if n_saddle:
             text += f"; {n_saddle} of {len(blf)} stored BLF runs end at a saddle CVT"
         return text
     return "not shown (no saddle CVT with V = 0 found)"
+
+
+def _broken(scen: Any, claim: str) -> Any:
+    """Which scenario-suite rows broke ``claim`` (a boolean Series): the suite checks each claim with
+    its own tolerances (:func:`~coverage_ctrl.verification.runner.scenario_claims`) and lists
+    every broken one in ``violations`` as ``claim: detail``."""
+    return scen.violations.fillna("").astype(str).str.contains(rf"(?:^|; ){re.escape(claim)}: ", regex=True)
+
+
+def _doc_paragraph(fn: Any, prefix: str) -> str:
+    """The paragraph of ``fn``'s docstring that starts with ``prefix`` (without it), on one line, with
+    the docstring's double backticks as markdown's single ones."""
+    for para in inspect.cleandoc(fn.__doc__ or "").split("\n\n"):
+        if para.startswith(prefix):
+            text = " ".join(line.strip() for line in para.splitlines())[len(prefix):].strip()
+            return text.replace("``", "`")
+    return f"see the docstring of `coverage_ctrl.claims.{fn.__name__}`"
+
+
+def liveness_verdict(scen: Any, never_moves: Any = None) -> str:
+    """Claim 10, liveness (:func:`coverage_ctrl.claims.liveness`), from the scenario suite's rows of
+    the reference controllers and the never-moves mutant's result (a ``MutantResult`` or None)."""
+    rows = scen[scen.status != "refused"] if len(scen) and "status" in scen else scen
+    if not len(rows) or "liveness" not in rows:
+        return "not shown (scenario suite not run)"
+    bad = rows[_broken(rows, "liveness")]
+    if len(bad):
+        text = f"**fails**: no progress on {', '.join(sorted(set(map(str, bad.scenario))))}"
+    else:
+        text = (f"holds under stated conditions: progress within the horizon on all {len(rows)} suite runs "
+                "(progress, not convergence)")
+    if never_moves is not None and not never_moves.caught:
+        text += "; **the never-moves mutant was not caught**"
+    return text
 
 
 def _prop(report: Any, prop: str, subjects: tuple[str, ...]) -> str:
@@ -201,13 +259,14 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         rows = [r for r in report.properties if r.property == prop and r.subject in subjects]
         return bool(rows) and all(r.ok for r in rows)
 
-    def scen_ok(col: str, bad: Callable[[Any], Any]) -> bool:
-        return not n_scen or not bool(bad(blf_scen[col]).any())
+    def scen_ok(claim: str) -> bool:
+        """No suite run of the reference controllers broke ``claim`` (checked with its own tolerances)."""
+        return not n_scen or not bool(_broken(blf_scen, claim).any())
 
-    vdot_ok = passed("blf_invariance") and scen_ok("max_V_dot", lambda s: s > 0)
-    state_ok = passed("blf_invariance") and scen_ok("min_slack_over_inradius", lambda s: s <= 0)
+    vdot_ok = passed("blf_invariance") and scen_ok("blf_descent")
+    state_ok = passed("blf_invariance") and scen_ok("state_constraint")
     caught = mut.get("gamma-above-eq16")
-    input_ok = passed("input_bounds") and scen_ok("max_u_over_w_max", lambda s: s > 1 + 1e-12)
+    input_ok = passed("input_bounds") and scen_ok("input_bound")
     dist_ok = passed("distributedness") and passed("message_passing")
     printed_fails = ev["printed_error"] > 0.1 and (mut.get("printed-appendix-gradient") is None
                                                    or mut["printed-appendix-gradient"].caught)
@@ -231,6 +290,7 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
     v7 = ("holds (two-hop information via one-hop messages)" if dist_ok
           else "**fails**: see distributedness / message_passing")
     v8 = "**fails**" if printed_fails else "holds (the printed formulas passed finite differences)"
+    v10 = liveness_verdict(blf_scen, mut.get("never-moves"))
     wall = _records(ev.get("barrier_wall"))
     saddle = ev.get("cvt_saddle") or {}
     lines = [
@@ -253,6 +313,7 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         f"| 7 | the law is distributed (III-B) | {v7} |",
         f"| 8 | the appendix's partial derivatives (App. A) | {v8} |",
         f"| 9 | the limit is an optimal coverage: a local minimum of H (I, III-C) | {v9} |",
+        f"| 10 | liveness: progress towards a CVT within a bounded horizon (III-C, checkable form) | {v10} |",
         "",
         "## 1. V is positive definite",
         "V_k = abs(z_k - C_k)^2 sum_j 1/(2 s_kj) with every slack s_kj > 0 inside the region, so V_k >= 0 and",
@@ -285,7 +346,9 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         "",
         "## 3. V' <= 0 (eq. 14)",
         f"* Continuous time, at every sample of every run: {_prop(report, 'blf_invariance', ref)}; the",
-        f"  scenario suite ({n_scen} runs of the reference controllers) records max V_dot <= 0 in each.",
+        f"  scenario suite ({n_scen} runs of the reference controllers) checks `claims.blf_descent` at every",
+        f"  sample of each (V_dot <= {C.V_DOT_RTOL:g} max(V(0), D) / dt, V <= V(0) + V_tol), "
+        f"{int(_broken(blf_scen, 'blf_descent').sum()) if n_scen else 0} with a violation.",
     ]
     if smp:
         sg, sm = smp["sign"], smp["sigmoid"]
@@ -390,7 +453,8 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         "test_naive_clipping_can_leave_the_region_where_the_blf_controller_does_not`).",
         "",
         "## 6. Input constraint (eq. 16)",
-        f"* {_prop(report, 'input_bounds', ref)}; {mutant('gamma-above-eq16')}.",
+        f"* {_prop(report, 'input_bounds', ref)}; {mutant('gamma-above-eq16')}; abs(u_k) <= w_max_k (1 + "
+        f"{C.INPUT_RTOL:g}) at every sample (`claims.input_bound`).",
         "* gamma >= abs(w0): u = w0 - gamma sign(w0) reaches 0 at gamma = abs(w0) and changes sign beyond, so the",
         "  heading stops turning"
         + (f": agent 1 of the paper scenario (gamma = abs(w0) = 0.25) had u = 0 at "
@@ -399,7 +463,7 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         "  The bound itself still holds.",
         "",
         "## 7. Distributedness (III-B)",
-        f"* {_prop(report, 'distributedness', ref)}: u_k is unchanged (to 1e-12) when agents outside k's",
+        f"* {_prop(report, 'distributedness', ref)}: u_k is unchanged (to {C.DIST_RTOL:g}) when agents outside k's",
         "  two-hop neighbourhood move without changing it.",
         f"* {_prop(report, 'message_passing', ref)}: agents that hear only within R compute the centralised",
         "  inputs when R >= 2 max cell radius, and report every agent whose input is not guaranteed.",
@@ -433,8 +497,24 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
                                  ("cvt_negative_modes", "negative modes (-1: no CVT near)", "")])
     else:
         lines.append(f"* {_missing('cvt_final')}")
+    live = blf_scen[blf_scen.status != "refused"] if n_scen and "status" in blf_scen else blf_scen
+    live_values = live.liveness.astype(float) if len(live) and "liveness" in live else None
     lines += [
         "* The quality suite's classification of every run: `reports/bench/quality.csv` (`nox -s bench`).",
+        "",
+        "## 10. Liveness (claim 4 in a form a bounded run can check)",
+        "Convergence (claim 4) is a limit, which no bounded run shows; `coverage_ctrl.claims.liveness` checks",
+        f"progress instead: at some sample in the last {100 * C.LIVENESS_TAIL:.0f}% of a run, V <= "
+        f"{C.LIVENESS_FACTOR:g} V(0), or every centre",
+        f"within {C.LIVENESS_FLOOR:g} of a mean cell radius of its centroid (where chattering keeps V from falling "
+        "further).",
+        (f"* Scenario suite: {len(live)} runs of the reference controllers, "
+         f"{int(_broken(live, 'liveness').sum())} without progress; the largest value (best tail V / V(0) over "
+         f"{C.LIVENESS_FACTOR:g}, 0 once converged; <= 1 passes) is {float(live_values.max()):.3g}."
+         if live_values is not None and live_values.notna().any() else "* Scenario suite: not run."),
+        f"* {mutant('never-moves')}.",
+        f"* What it shows: {_doc_paragraph(C.liveness, 'What it shows:')}",
+        f"* What it cannot show: {_doc_paragraph(C.liveness, 'What it cannot show:')}",
         "",
         "## Mutants",
         "",
