@@ -156,10 +156,15 @@ class ScaledController:
         return self.law != "unsaturated"
 
     def inputs(self, obs):
-        """The input of ``build_controller(law, gain, obs, obs.dt)`` (needs ``obs.dt`` for
-        ``lloyd`` and ``cbf-predecessor``)."""
-        if obs.dt is None and self.law in ("lloyd", "cbf-predecessor"):
-            raise ValueError(f"{self.law} needs the sampling step: obs.dt is None (simulate sets it)")
+        """The input of ``build_controller(law, gain, obs, obs.dt)``; without ``obs.dt``,
+        ``cbf-predecessor`` is the continuous-time filter (``alpha = 1``, ``dt = 0``) and
+        ``lloyd`` raises."""
+        if obs.dt is None and self.law == "lloyd":
+            raise ValueError("lloyd needs the sampling step: obs.dt is None (simulate sets it)")
+        if obs.dt is None and self.law == "cbf-predecessor":  # no step: the continuous-time filter
+            from .controllers import CBFFilter
+
+            return CBFFilter(build_controller("naive-clip", self.gain, obs, 0.0), alpha=1.0, dt=0.0).inputs(obs)
         return build_controller(self.law, self.gain, obs, 0.0 if obs.dt is None else obs.dt).inputs(obs)
 
 
