@@ -41,8 +41,10 @@ def test_every_mutant_has_a_catcher():
 
 @pytest.mark.parametrize("mutant", sorted(m for m in CATCHERS if CATCHERS[m] != "liveness"))
 def test_each_mutant_is_caught_by_its_property(mutant):
-    res = run_property(PROPERTIES[CATCHERS[mutant]], MUTANTS[mutant], profile="dev", max_examples=30,
-                       minimise=False, stop_at_violation=True)
+    # the gate's own budget (ci profile): with 30 examples, whether the boundary-only mutant was met
+    # depended on which modules had been imported (Hypothesis mixes their constants into its draws)
+    res = run_property(PROPERTIES[CATCHERS[mutant]], MUTANTS[mutant], profile="ci", minimise=False,
+                       stop_at_violation=True)
     assert res.violations > 0, res
     assert res.counterexample and "example:" in res.counterexample
 
