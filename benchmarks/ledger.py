@@ -12,15 +12,21 @@ Writes, atomically, under ``reports/ledger/`` (read back by ``coverage-ctrl veri
 * ``v_critical.csv``: a critical point of V that is not a CVT (g = 0, V > 0), found by minimising V
   from the paper run's final state;
 * ``cvt_time.csv``, ``cvt_final.csv``, ``cvt_time.png``: H / best-known H against t for Lloyd,
-  BLF-sign, BLF-sigmoid, naive clip and V-descent on one swarm, and each run's final CVT class
+  BLF-sign, BLF-sigmoid, naive clip and V-descent on one 100-agent swarm, and each run's final CVT class
   (with BLF-sign on the lab and sim6 settings added to ``cvt_final.csv``);
+* ``simulation_runs.csv``: the README's headline runs (paper, sim6 seeds 0-2 with sign and sigmoid
+  switching, naive clipping), one row each (``ledger_experiments.SIMULATION_RUNS``);
+* ``robot_log.csv``: the audit of the authors' robot log, written only when
+  ``../shared/data/robot-log-1.log`` is present (``$COVERAGE_CTRL_SHARED/data/`` if set);
 * ``readme_claims.md``: the README's claims-at-a-glance table (also written into README.md
-  between the ``claims-table`` markers).
+  between the ``claims-table`` markers). The ``simulation-table`` and ``audit-summary`` blocks of
+  README.md are written from ``simulation_runs.csv`` and ``robot_log.csv``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 
@@ -32,10 +38,16 @@ import pandas as pd
 
 from coverage_ctrl._atomic import write_csv, write_figure, write_text
 from coverage_ctrl.verification import ledger_experiments as E
-from coverage_ctrl.verification.ledger import readme_claims_table, replace_readme_block
+from coverage_ctrl.verification.ledger import (
+    readme_claims_table,
+    replace_readme_block,
+    robot_log_summary,
+    simulation_table,
+)
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parent / "reports" / "ledger"
+ROBOT_LOG = Path(os.environ.get("COVERAGE_CTRL_SHARED", HERE.parents[1] / "shared")) / "data" / "robot-log-1.log"
 
 
 def sliding_figure(rows: pd.DataFrame):
@@ -107,6 +119,13 @@ def main(argv: list[str] | None = None) -> int:
         write_csv(out / "cvt_time.csv", curves)
         write_csv(out / "cvt_final.csv", finals)
         write_figure(out / "cvt_time.png", cvt_figure(curves, finals.scenario.iloc[0]))
+    if want("simulation_runs"):
+        write_csv(out / "simulation_runs.csv", pd.DataFrame(step("simulation_runs", E.simulation_runs)))
+    if want("robot_log"):
+        if ROBOT_LOG.is_file():
+            write_csv(out / "robot_log.csv", pd.DataFrame([step("robot_log", lambda: E.robot_log_audit(ROBOT_LOG))]))
+        else:
+            print(f"ledger: robot_log skipped ({ROBOT_LOG} not found; the stored file is kept)")
     stored = E.load_stored(out)
     parts = [stored[k] for k in ("sliding_slow", "sliding_paper") if k in stored]
     if parts:
@@ -114,8 +133,13 @@ def main(argv: list[str] | None = None) -> int:
     md = readme_claims_table(stored)
     write_text(out / "readme_claims.md", md + "\n")
     if out.resolve() == DEFAULT_OUT.resolve():  # the README cites the repository's reports only
-        replace_readme_block(HERE.parent / "README.md", "claims-table", md)
-    print(f"wrote {out}/ and the README's claims table")
+        readme = HERE.parent / "README.md"
+        replace_readme_block(readme, "claims-table", md)
+        if "simulation_runs" in stored:
+            replace_readme_block(readme, "simulation-table", simulation_table(stored["simulation_runs"]))
+        if "robot_log" in stored:
+            replace_readme_block(readme, "audit-summary", robot_log_summary(stored["robot_log"]))
+    print(f"wrote {out}/ and the README's claims, simulation and audit blocks")
     return 0
 
 

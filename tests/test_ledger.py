@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pandas as pd
@@ -14,12 +15,15 @@ from coverage_ctrl.verification.ledger import (
     cvt_verdict,
     readme_block,
     readme_claims_table,
+    robot_log_summary,
+    simulation_table,
     write_claims,
 )
 from coverage_ctrl.verification.runner import MutantResult, PropertyResult, VerifyReport
 
 ROOT = Path(__file__).resolve().parents[1]
 STORED = ROOT / "reports" / "ledger"
+REAL_LOG = Path(os.environ.get("COVERAGE_CTRL_SHARED", ROOT.parent / "shared")) / "data" / "robot-log-1.log"
 
 
 @pytest.fixture(scope="module")
@@ -138,6 +142,35 @@ def test_a_stored_sliding_row_reproduces():
     fresh = E.sliding_one_agent(dts=(0.05,), duration=float(row.duration), cases=(E.SLIDING_CASES[0],))[0]
     for key in ("V_ratio", "rate_per_s", "err_min", "err_max", "c_kappa"):
         assert fresh[key] == pytest.approx(row[key], rel=1e-9), key
+
+
+@needs_stored
+def test_readme_simulation_table_is_the_generated_one():
+    stored = E.load_stored(STORED)
+    assert readme_block(ROOT / "README.md", "simulation-table") == simulation_table(stored["simulation_runs"])
+    assert [(r.scenario.split("-")[0], r.controller, r.duration) for r in stored["simulation_runs"].itertuples()] \
+        == [(sc, c, d) for sc, _, c, d in E.SIMULATION_RUNS]  # the stored runs are the listed ones
+
+
+@needs_stored
+def test_a_stored_simulation_row_reproduces():
+    stored = pd.read_csv(STORED / "simulation_runs.csv")
+    row = stored[stored.controller == "naive-clip(0.01)"].iloc[0]  # the short one
+    fresh = E.simulation_runs(tuple(r for r in E.SIMULATION_RUNS if r[2] == "naive-clip(0.01)"))[0]
+    assert fresh["status"] == row.status
+    for key in ("t_end", "V0", "max_u_over_w_max", "min_slack", "rise_fraction", "chatter_step"):
+        assert fresh[key] == pytest.approx(row[key], rel=1e-9), key
+
+
+@needs_stored
+def test_readme_audit_summary_is_the_generated_one():
+    stored = E.load_stored(STORED)
+    assert readme_block(ROOT / "README.md", "audit-summary") == robot_log_summary(stored["robot_log"])
+    if not REAL_LOG.is_file():
+        pytest.skip(f"the README's block is the stored one; {REAL_LOG} not present to recompute it")
+    fresh, row = E.robot_log_audit(REAL_LOG), stored["robot_log"].iloc[0]
+    for key, value in fresh.items():
+        assert value == (pytest.approx(row[key], rel=1e-9) if isinstance(value, float) else row[key]), key
 
 
 def test_readme_quality_table_is_the_generated_one():

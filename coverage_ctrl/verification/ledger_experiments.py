@@ -27,6 +27,10 @@ from numpy.typing import NDArray
 
 __all__ = [
     "LEDGER_DIR",
+    "ROBOT_LOG_OMEGA_UNIT",
+    "ROBOT_LOG_REGION",
+    "ROBOT_LOG_W_MAX",
+    "SIMULATION_RUNS",
     "SLIDING_CASES",
     "barrier_min_v",
     "barrier_wall",
@@ -39,7 +43,9 @@ __all__ = [
     "level_curvature",
     "load_stored",
     "printed_error",
+    "robot_log_audit",
     "sampling",
+    "simulation_runs",
     "sliding_one_agent",
     "sliding_paper",
     "v_critical_point",
@@ -291,10 +297,12 @@ def large_dt(dts: tuple[float, ...] = (0.05, 0.5, 1.0, 2.0, 4.0, 8.0), duration:
     return rows
 
 
-def cvt_time(n: int = 30, seed: int = 0, dt: float = 0.05, duration: float = 60.0,
+def cvt_time(n: int = 100, seed: int = 0, dt: float = 0.05, duration: float = 60.0,
              record_every: int = 10) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """H / best-known H against t for Lloyd, BLF-sign, BLF-sigmoid, naive clip and V-descent on
-    ``swarm(n, seed)``; returns ``(curves, finals)``: curve samples and each run's final classification."""
+    ``swarm(n, seed)``; returns ``(curves, finals)``: curve samples and each run's final classification.
+
+    The default is the issue's 100-agent swarm (about 25 s on one core for the five runs, 60 s each)."""
     from ..cvt import VDescentIntegrator
     from ..metrics import best_known_cost, cvt_quality
     from ..scenarios import swarm
@@ -395,6 +403,94 @@ def cvt_scenarios(dt: float = 0.05) -> list[dict[str, Any]]:
     return rows
 
 
+#: The runs the README's "What the runs show" table quotes: ``(scenario, seed, controller, duration)``;
+#: every run uses the scenario's own ``dt``.
+SIMULATION_RUNS = (
+    ("paper", 0, "blf-sign", 400.0),
+    ("sim6", 0, "blf-sign", 150.0), ("sim6", 1, "blf-sign", 150.0), ("sim6", 2, "blf-sign", 150.0),
+    ("sim6", 0, "blf-sigmoid", 150.0), ("sim6", 1, "blf-sigmoid", 150.0), ("sim6", 2, "blf-sigmoid", 150.0),
+    ("paper", 0, "naive-clip(0.01)", 60.0),
+)
+
+
+def _simulation_controller(name: str) -> Any:
+    from ..controllers import BLFController, NaiveClip
+
+    if name == "blf-sign":
+        return BLFController()
+    if name == "blf-sigmoid":
+        return BLFController(switching="sigmoid", eps=2.0)
+    if name == "naive-clip(0.01)":
+        return NaiveClip(0.01)
+    raise ValueError(f"unknown controller {name!r}")
+
+
+def simulation_runs(runs: tuple[tuple[str, int, str, float], ...] = SIMULATION_RUNS) -> list[dict[str, Any]]:
+    """The README's headline runs (:data:`SIMULATION_RUNS`), one row each.
+
+    Columns: the run (``scenario``, ``controller``, ``dt``, ``duration``), how it ended (``status``,
+    ``t_end``), ``V0`` and ``V_end``, ``max_u_over_w_max``, ``min_slack``, the final ``abs(z_k - C_k)``
+    of every agent (``final_err``, space-separated; empty if the run did not complete) and its maximum,
+    the chattering step ``dt gamma v / abs(w0)`` (largest over agents), the share of steps at which V
+    rose, the largest rise of ``V - V_tol`` over ``V0`` (``<= 0``: the derived allowance covers every
+    step) and the largest step remainder over its allowance (``allowance_ratio``)."""
+    from .. import scenarios
+    from ..simulation import simulate
+
+    rows = []
+    for scen, seed, name, duration in runs:
+        s = scenarios.paper() if scen == "paper" else getattr(scenarios, scen)(seed)
+        r = simulate(s, _simulation_controller(name), duration=duration)
+        ok = np.isfinite(r.V)
+        V = r.V[ok]
+        d = np.diff(V)
+        rem = d - r.V_dot[ok][:-1] * r.dt
+        err = np.linalg.norm(r.z[-1] - r.centroid[-1], axis=1) if r.ok else np.full(s.n, np.nan)
+        rows.append({
+            "scenario": s.name, "controller": name, "dt": r.dt, "duration": duration, "status": r.status.code,
+            "t_end": float(r.status.time) if not r.ok else float(r.t[-1]),
+            "V0": float(V[0]), "V_end": float(V[-1]),
+            "max_u_over_w_max": float(np.nanmax(np.abs(r.u) / s.w_max)),
+            "min_slack": float(np.nanmin(r.min_slack)),
+            "final_err": " ".join(f"{e:.17g}" for e in err) if r.ok else "",
+            "final_err_max": float(np.max(err)),
+            "chatter_step": float(np.max(r.dt * (s.w_max - np.abs(s.omega0)) * s.v / np.abs(s.omega0))),
+            "rise_fraction": float(np.mean(d > 0)),
+            "W_max_rise_over_V0": float(np.max(np.diff(V - r.V_tol[ok])) / V[0]),
+            "allowance_ratio": float(np.max(rem / np.maximum(np.diff(r.V_tol[ok]), 1e-300))),
+        })
+    return rows
+
+
+#: The authors' robot log as the README's ``audit`` example reads it: the arena, the unit of
+#: ``W`` and the turn-rate bound (rad/s).
+ROBOT_LOG_REGION = (20.0, 20.0, 4000.0, 2800.0)
+ROBOT_LOG_OMEGA_UNIT = "deg/s"
+ROBOT_LOG_W_MAX = 1.6
+
+
+def robot_log_audit(path: str | Path) -> dict[str, Any]:
+    """The audit of the authors' robot log at ``path`` (``coverage-ctrl audit`` with
+    :data:`ROBOT_LOG_REGION`, :data:`ROBOT_LOG_OMEGA_UNIT`, :data:`ROBOT_LOG_W_MAX`) as one row:
+    frames (in the log, checked), centroid error (median over all, per-robot medians' range, max),
+    the largest ``abs(W)`` (log unit and rad/s), the smallest slack, and V's rises between frames
+    (:meth:`~coverage_ctrl.audit.AuditReport.v_rises`)."""
+    from ..audit import audit_log, read_robot_log
+    from ..region import Region
+
+    rep = audit_log(read_robot_log(path), Region.rectangle(*ROBOT_LOG_REGION), omega_unit=ROBOT_LOG_OMEGA_UNIT,
+                    w_max=ROBOT_LOG_W_MAX)
+    s = rep.summary
+    return {"frames": rep.log.n_frames, "frames_checked": rep.frames_checked, "robots": len(s),
+            "centroid_err_median": float(rep.frames.centroid_err.median()),
+            "centroid_err_robot_median_min": float(s.centroid_err_median.min()),
+            "centroid_err_robot_median_max": float(s.centroid_err_median.max()),
+            "centroid_err_max": float(s.centroid_err_max.max()),
+            "u_max_log_unit": float(s.u_max.max()), "omega_unit": ROBOT_LOG_OMEGA_UNIT,
+            "u_max_rad_s": float(s.u_max_rad_s.max()), "w_max_rad_s": ROBOT_LOG_W_MAX,
+            "min_slack": float(s.min_slack.min()), "verdict": rep.verdict, **rep.v_rises()}
+
+
 def fast_experiments() -> dict[str, Any]:
     """The evidence computed inside ``coverage-ctrl verify`` (about 20 s on one core)."""
     return {"sliding": sliding_one_agent(), "barrier_wall": barrier_wall(), "printed_error": printed_error(),
@@ -403,7 +499,7 @@ def fast_experiments() -> dict[str, Any]:
 
 #: The slow experiments' files under :data:`LEDGER_DIR` (written by ``nox -s ledger``).
 STORED = ("sliding_slow", "sliding_paper", "barrier_min", "sampling", "large_dt", "cvt_time", "cvt_final",
-          "v_critical")
+          "v_critical", "simulation_runs", "robot_log")
 
 
 def load_stored(folder: str | Path | None = None) -> dict[str, Any]:
