@@ -6,7 +6,10 @@ Outputs (each written atomically):
 * ``reports/bench/speed.csv``: one row per case, region, density and N with
   min/median/mean seconds, ``ratio_to_delaunay`` and ``ratio_to_shapely`` (min over min,
   same run);
-* ``reports/bench/speed.png``: log-log time against N, with the Delaunay reference.
+* ``reports/bench/speed.png``: log-log time against N, with the Delaunay reference;
+* ``reports/bench/speed_table.md`` (tracked): the README's speed table and the numbers quoted with
+  it, also written into README.md between the ``speed-table`` markers (``--table-only`` rewrites
+  both from an existing ``speed.csv``).
 """
 
 from __future__ import annotations
@@ -25,8 +28,11 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from coverage_ctrl._atomic import write_csv, write_figure, write_text
+from coverage_ctrl.verification.ledger import replace_readme_block
 
 HERE = Path(__file__).resolve().parent
+DEFAULT_OUT = HERE.parent / "reports" / "bench"
+PIPELINE = "tessellate+jacobian+blf_gradient"
 REFERENCES = ("delaunay", "shapely")
 CASES = ("delaunay", "shapely", "tessellate", "consistency_check", "centroid_jacobian", "blf_gradient",
          "tessellate+jacobian+blf_gradient", "controller_step", "simulation_step")
@@ -59,6 +65,44 @@ def speed_table(raw: dict) -> pd.DataFrame:
     return df.sort_values(["region", "density", "case", "n"]).reset_index(drop=True)
 
 
+def _n(n: int) -> str:
+    return f"{int(n):,}".replace(",", " ")
+
+
+def speed_markdown(df: pd.DataFrame) -> str:
+    """The README's speed table and the numbers quoted with it, from ``speed.csv`` (:func:`speed_table`)."""
+    uni = df[df.density == "uniform"]
+    pipe = uni[uni.case == PIPELINE].set_index(["region", "n"])
+    regions = sorted(pipe.index.unique("region"), key=lambda r: r != "square")
+    ns = sorted(n for n in pipe.index.unique("n") if n >= 100)
+    suite = f"N = {_n(df.n.min())} to {_n(df.n.max())}" + (" (`--quick`)" if df.n.max() <= 1000 else "")
+    lines = [f"Suite {suite}. Whole gradient pipeline (tessellate + centroid Jacobian + BLF gradient, uniform "
+             "density), min time over rounds, as a ratio to `scipy.spatial.Delaunay` on the same points in the same "
+             "run (target <= 4x):", "",
+             "| N | " + " | ".join(f"{r}: / Delaunay | / shapely" for r in regions) + " |",
+             "| --- |" + " --- | --- |" * len(regions)]
+    for n in ns:
+        cells = [f"{pipe.loc[(r, n), f'ratio_to_{ref}']:.2g}x" for r in regions for ref in REFERENCES]
+        lines.append(f"| {_n(n)} | " + " | ".join(cells) + " |")
+    tess = uni[uni.case == "tessellate"]
+    check = df[df.case == "consistency_check"]
+    gmm = df[(df.case == "tessellate") & (df.density != "uniform")].set_index(["region", "n"]).min_s
+    cost = (gmm / tess.set_index(["region", "n"]).min_s).dropna()
+    big = int(gmm.index.unique("n").max()) if len(gmm) else None
+    lines += ["", "(`/ shapely`: against shapely's cells and centroids alone, which has no Jacobian or gradient.) "
+              f"The smallest tessellation (N = {_n(tess.n.min())}) takes "
+              f"{1e3 * tess[tess.n == tess.n.min()].min_s.min():.2g} ms, a fixed cost (numpy call overhead). "
+              "The always-on consistency check costs at most "
+              f"{check[check.n >= 100].ratio_to_tessellate.max():.2g} of `tessellate` for N >= 100 "
+              f"({check.ratio_to_tessellate.max():.2g} at any N). "
+              + (f"A Gaussian mixture costs {cost[cost.index.get_level_values('n') >= 100].median():.2g}x a uniform "
+                 "density (tessellate, median over N >= 100) at the default quadrature (degree 10, refined once: "
+                 f"144 nodes per fan triangle): up to {gmm.xs(big, level='n').max():.2g} s per tessellation at "
+                 f"N = {_n(big)}."
+                 if big else "")]
+    return "\n".join(lines)
+
+
 def speed_figure(df: pd.DataFrame):
     regions = sorted(df.region.unique())
     densities = sorted(df.density.unique(), key=lambda d: d != "uniform")
@@ -79,16 +123,31 @@ def speed_figure(df: pd.DataFrame):
     return fig
 
 
+def write_tables(df: pd.DataFrame, out: Path) -> None:
+    """``speed_table.md`` in ``out`` and, for the default folder, the README's ``speed-table`` block."""
+    md = speed_markdown(df)
+    write_text(out / "speed_table.md", md + "\n")
+    if out.resolve() == DEFAULT_OUT.resolve():  # the README cites the repository's reports only
+        replace_readme_block(HERE.parent / "README.md", "speed-table", md)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="reduced grid (N <= 1000)")
-    ap.add_argument("--out", type=Path, default=HERE.parent / "reports" / "bench", help="output folder")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (README.md is updated only for the "
+                    "default)")
+    ap.add_argument("--table-only", action="store_true",
+                    help="only rewrite speed_table.md and the README's speed table from an existing speed.csv")
     args, extra = ap.parse_known_args(argv)
+    if args.table_only:
+        write_tables(pd.read_csv(args.out / "speed.csv"), args.out)
+        return 0
     raw = run_suite(args.quick, extra)
     df = speed_table(raw)
     write_text(args.out / "speed.json", json.dumps(raw, indent=1))
     write_csv(args.out / "speed.csv", df)
     write_figure(args.out / "speed.png", speed_figure(df))
+    write_tables(df, args.out)
     pipe = df[df.case.str.startswith("tessellate+") & (df.density == "uniform")][
         ["region", "n", "ratio_to_delaunay", "ratio_to_shapely"]]
     print("\ngradient pipeline / Delaunay (min times, same run):")

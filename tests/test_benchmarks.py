@@ -34,3 +34,22 @@ def test_quality_quick_writes_table_and_figures(tmp_path):
     assert "saddle CVT" in table and "converged (1% of D)" not in table
     for fig in ("quality_convergence.png", "quality_violations.png", "quality_effort.png"):
         assert (tmp_path / fig).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_readme_speed_table_is_the_generated_one():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import run
+
+    from coverage_ctrl.verification.ledger import readme_block
+
+    block = readme_block(ROOT / "README.md", "speed-table")
+    assert block is not None
+    table = ROOT / "reports" / "bench" / "speed_table.md"
+    assert block == table.read_text().rstrip("\n")  # tracked: the README quotes the stored run
+    csv = ROOT / "reports" / "bench" / "speed.csv"
+    if not csv.exists():
+        pytest.skip("reports/bench/speed.csv not generated (python benchmarks/run.py)")
+    df = pd.read_csv(csv)
+    if run.speed_markdown(df).splitlines()[0] != block.splitlines()[0]:
+        pytest.skip("speed.csv is from another grid (--quick?) than the run the README quotes")
+    assert block == run.speed_markdown(df)
