@@ -71,6 +71,17 @@ def classification_table(table: pd.DataFrame, suite: str = "full") -> str:
     return head + "\n" + "\n".join(rows) + foot
 
 
+def stored_suite(out: Path, default: str) -> str:
+    """``"quick"`` or ``"full"``: the suite whose sweep left ``out/quality_runs/spec.toml`` (``default`` if none),
+    so that ``--table-only`` labels the table by the runs it reads, not by the flag it was given."""
+    import tomllib
+
+    spec = out / "quality_runs" / "spec.toml"
+    if not spec.is_file():
+        return default
+    return "quick" if tomllib.loads(spec.read_text()).get("name") == "quality-quick" else "full"
+
+
 def with_best_cost(table: pd.DataFrame, restarts: int) -> pd.DataFrame:
     best = {}
     for key in table[["scenario", "seed", "n_agents"]].drop_duplicates().itertuples(index=False, name=None):
@@ -138,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.table_only:
         table = pd.read_csv(args.out / "quality.csv")
-        md = classification_table(table, "quick" if args.quick else "full")
+        md = classification_table(table, stored_suite(args.out, "quick" if args.quick else "full"))
         write_text(args.out / "quality_table.md", md + "\n")
         if args.out.resolve() == DEFAULT_OUT.resolve():
             replace_readme_block(HERE.parent / "README.md", "quality-table", md)

@@ -5,9 +5,10 @@ V tolerance. Under zero-order hold, V(t_{i+1}) - V(t_i) = V_dot(t_i) dt + R_i, a
 dt sum_k |z_k'| (|Delta g_k| + |g_k| |u_k| dt / 2) >= |R_i| derived in
 :mod:`coverage_ctrl.simulation`. So with V_dot <= 0 at every sample, W = V - V_tol must
 never increase, and V(t) <= V(0) + V_tol(t). The tests assert both, and that the
-allowance really covers every step's remainder (measured: at most 0.88 of it).
-Sign switching does let V rise at single steps (37% of the paper run's steps), so the
-tolerance is needed.
+allowance really covers every step's remainder. Sign switching does let V rise at single
+steps, so the tolerance is needed. The measured values (remainder over allowance, share of
+steps where V rose, final errors) are in ``reports/ledger/simulation_runs.csv`` (``nox -s ledger``),
+which the README quotes.
 """
 
 import numpy as np
@@ -54,14 +55,14 @@ def assert_blf_claims(res, final_factor: float):
 
 def test_paper_scenario_meets_every_claim():
     res = simulate(scenarios.paper(), BLFController())
-    # measured: final |z - C| = 0.92, 1.07, 1.08 with one step of 0.75; V 3114 -> 0.038
+    # measured values: reports/ledger/simulation_runs.csv (the README's simulation table)
     assert_blf_claims(res, final_factor=3.0)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_sim6_meets_every_claim(seed):
     res = simulate(scenarios.sim6(seed), BLFController(), duration=150.0, record_every=5)
-    # measured: final max |z - C| = 0.60, 1.31, 0.50 with one step of 0.6
+    # measured values: reports/ledger/simulation_runs.csv (the README's simulation table)
     assert_blf_claims(res, final_factor=4.0)
 
 
@@ -98,7 +99,7 @@ def test_naive_clipping_can_leave_the_region_where_the_blf_controller_does_not()
     s = scenarios.paper()
     clip = simulate(s, NaiveClip(0.01), dt=0.05, duration=60.0)
     blf = simulate(s, BLFController(), dt=0.05, duration=60.0)
-    assert clip.status.code == "left_region", clip.status  # measured: agent leaves at t ~ 11.5 s
+    assert clip.status.code == "left_region", clip.status  # when: simulation_runs.csv
     assert clip.min_slack[-1] < 0
     assert blf.ok and np.all(blf.min_slack > 0)
 
