@@ -6,10 +6,22 @@ that names the argument, shows the bad value and states the valid range.
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["as_points", "check_finite", "describe_indices", "fmt_point", "per_agent"]
+__all__ = ["as_points", "check_finite", "describe_indices", "fmt_point", "is_integer", "is_real", "per_agent"]
+
+
+def is_real(val: object) -> bool:
+    """Whether ``val`` is a real number and not a bool (``True`` is no noise level or gain)."""
+    return isinstance(val, numbers.Real) and not isinstance(val, bool | np.bool_)
+
+
+def is_integer(val: object) -> bool:
+    """Whether ``val`` is an integer and not a bool."""
+    return isinstance(val, numbers.Integral) and not isinstance(val, bool | np.bool_)
 
 
 def describe_indices(idx: NDArray[np.intp], limit: int = 5) -> str:

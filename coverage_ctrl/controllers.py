@@ -32,7 +32,6 @@ tessellation, centroid Jacobian, BLF gradient) is computed at most once per step
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, ClassVar, Literal
@@ -40,7 +39,7 @@ from typing import TYPE_CHECKING, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import describe_indices, per_agent
+from ._validation import describe_indices, is_real, per_agent
 from .blf import blf_gradient
 from .jacobian import BlockJacobian, centroid_jacobian
 from .region import Region
@@ -277,11 +276,6 @@ class LloydIntegrator(Controller):
 CBF_MARGIN_ULPS = 64
 
 
-def _real(val: object) -> bool:
-    """A real number, not a bool."""
-    return isinstance(val, numbers.Real) and not isinstance(val, bool | np.bool_)
-
-
 @dataclass(frozen=True, repr=False)
 class CBFFilter(Controller):
     r"""A control-barrier-function safety filter around any unicycle controller's input.
@@ -373,9 +367,9 @@ class CBFFilter(Controller):
             raise TypeError(f"nominal must be a controller with inputs(obs); got {type(self.nominal).__name__}")
         if getattr(self.nominal, "agent", "unicycle") != "unicycle":
             raise ValueError(f"nominal must be a unicycle controller; got agent={self.nominal.agent!r}")
-        if not (_real(self.alpha) and np.isfinite(self.alpha) and self.alpha > 0):
+        if not (is_real(self.alpha) and np.isfinite(self.alpha) and self.alpha > 0):
             raise ValueError(f"alpha must be a finite number > 0 (1/s); got {self.alpha!r}")
-        if self.dt is not None and not (_real(self.dt) and np.isfinite(self.dt) and self.dt >= 0):
+        if self.dt is not None and not (is_real(self.dt) and np.isfinite(self.dt) and self.dt >= 0):
             raise ValueError(f"dt must be a finite number >= 0 (s) or None; got {self.dt!r}")
         if self.dt is not None and self.alpha * self.dt >= 1:
             raise ValueError(f"alpha * dt must be < 1 for the sampled CBF guarantee; got alpha={self.alpha!r} 1/s, "
@@ -397,7 +391,7 @@ class CBFFilter(Controller):
         centre is strictly inside.
         """
         dt = obs.dt if obs.dt is not None else (self.dt or 0.0)
-        if not (_real(dt) and np.isfinite(dt) and dt >= 0):
+        if not (is_real(dt) and np.isfinite(dt) and dt >= 0):
             raise ValueError(f"obs.dt must be a finite number >= 0 (s) or None; got {obs.dt!r}")
         for name, val in (("v", obs.v), ("w_max", obs.w_max)):
             if not np.all(np.isfinite(val) & (np.asarray(val) > 0)):

@@ -33,7 +33,6 @@ noise, one for message loss), so a run is deterministic for a given seed.
 
 from __future__ import annotations
 
-import numbers
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Literal
@@ -41,6 +40,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from ._validation import is_integer, is_real
 from .controllers import Observation
 from .distributed import lossy_gradient
 from .dynamics import poses_from_centers
@@ -119,32 +119,27 @@ class Imperfections:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        def real(val: object) -> bool:  # a number, not a bool (True is not a noise level)
-            return isinstance(val, numbers.Real) and not isinstance(val, bool | np.bool_)
-
-        def integer(val: object) -> bool:
-            return isinstance(val, numbers.Integral) and not isinstance(val, bool | np.bool_)
-
         for name in ("noise_z", "noise_theta", "failure_time"):
             val = getattr(self, name)
-            if not (real(val) and np.isfinite(val) and val >= 0):
+            if not (is_real(val) and np.isfinite(val) and val >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0; got {val!r}")
-        if not (integer(self.delay) and 0 <= self.delay <= MAX_DELAY):
+        if not (is_integer(self.delay) and 0 <= self.delay <= MAX_DELAY):
             raise ValueError(f"delay must be an integer in [0, {MAX_DELAY}] (steps); got {self.delay!r}")
-        if not (real(self.message_loss) and 0 <= self.message_loss < 1):
+        if not (is_real(self.message_loss) and 0 <= self.message_loss < 1):
             raise ValueError(f"message_loss must be a number in [0, 1); got {self.message_loss!r}")
-        if not (real(self.turn_rate_scale) and 0 < self.turn_rate_scale <= 1):
+        if not (is_real(self.turn_rate_scale) and 0 < self.turn_rate_scale <= 1):
             raise ValueError(f"turn_rate_scale must be a number in (0, 1]; got {self.turn_rate_scale!r}")
         if self.failure_mode not in FAILURE_MODES:
             raise ValueError(f"failure_mode must be one of {FAILURE_MODES}; got {self.failure_mode!r}")
         agents = self.failed_agents
-        if isinstance(agents, str | bytes) or not isinstance(agents, Iterable) or not all(integer(k) for k in agents):
+        if (isinstance(agents, str | bytes) or not isinstance(agents, Iterable)
+                or not all(is_integer(k) for k in agents)):
             raise ValueError(f"failed_agents must be a sequence of integer agent indices; got {agents!r}")
         agents = tuple(int(k) for k in agents)
         if any(k < 0 for k in agents) or len(set(agents)) != len(agents):
             raise ValueError(f"failed_agents must be distinct agent indices >= 0; got {self.failed_agents!r}")
         object.__setattr__(self, "failed_agents", agents)
-        if not (integer(self.seed) and self.seed >= 0):
+        if not (is_integer(self.seed) and self.seed >= 0):
             raise ValueError(f"seed must be an integer >= 0; got {self.seed!r}")
 
     @property

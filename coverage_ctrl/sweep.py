@@ -26,7 +26,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import numbers
 import os
 import threading
 import time
@@ -41,6 +40,7 @@ import numpy as np
 
 from ._atomic import write_csv, write_text
 from ._progress import Progress
+from ._validation import is_real
 from .imperfections import imperfection_levels
 
 __all__ = ["CONTROLLERS", "SCENARIOS", "ScaledController", "SweepSpec", "build_controller", "build_scenario",
@@ -86,10 +86,10 @@ def build_controller(name: str, gain: float, scenario, dt: float):
     """A controller from its sweep name and dimensionless gain (see :data:`CONTROLLERS`)."""
     from .controllers import BLFController, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
 
-    if not (isinstance(gain, numbers.Real) and not isinstance(gain, bool) and np.isfinite(gain) and gain > 0):
+    if not (is_real(gain) and np.isfinite(gain) and gain > 0):
         raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
     if name in ("lloyd", "cbf-predecessor") and not (
-            isinstance(dt, numbers.Real) and not isinstance(dt, bool) and np.isfinite(dt) and dt > 0):
+            is_real(dt) and np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a finite number > 0 (s) for {name}; got {dt!r}")
     scale = float(np.max(scenario.v)) * scenario.region.diameter / 20.0
     if name in ("blf-sign", "blf-sigmoid"):
@@ -136,7 +136,7 @@ class ScaledController:
     def __post_init__(self) -> None:
         if self.law not in CONTROLLERS:
             raise ValueError(f"law must be one of {sorted(CONTROLLERS)}; got {self.law!r}")
-        if not (isinstance(self.gain, numbers.Real) and not isinstance(self.gain, bool) and np.isfinite(self.gain)
+        if not (is_real(self.gain) and np.isfinite(self.gain)
                 and self.gain > 0):
             raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {self.gain!r}")
 
