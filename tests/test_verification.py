@@ -109,7 +109,8 @@ def _shape(counterexample: str) -> tuple[int, int, float]:
 def test_minimal_counterexample_is_small():
     # the same seeded search, unshrunk and shrunk: shrinking keeps a violation and removes agents
     # (CI once replayed a 6-agent example from an earlier run's example database: the verifier no
-    # longer reads one, and the seed makes the first violation the same in every run)
+    # longer reads one; and once reported 7 agents against a first violation of 3, when the shrink
+    # was a fresh Hypothesis search: it now starts by dropping agents from the first violation)
     kw = dict(profile="dev", max_examples=10, seed=2)
     first = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], minimise=False, **kw)
     small = run_property(PROPERTIES["input_bounds"], MUTANTS["gamma-above-eq16"], shrink_seconds=30, **kw)

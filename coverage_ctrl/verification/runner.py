@@ -25,7 +25,7 @@ import random
 import sys
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -38,12 +38,13 @@ from .. import claims as C
 from .._atomic import write_csv, write_text
 from .._progress import Progress
 from ..region import Region
-from ..simulation import simulate
+from ..simulation import Scenario, simulate
 from .core import Outcome, Property, Subject, describe, evaluate
 from .driver import ControllerError, ScenarioRefused, make_guarded
 from .profiles import register_profiles
 from .properties import PROPERTIES
 from .subjects import BASELINES, MUTANTS, REFERENCE
+from .trajectories import TrajectoryCase
 
 __all__ = [
     "BASELINES",
@@ -188,31 +189,82 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
     if stats["first"] is not None:
         case, out = stats["first"]
         if minimise:
-            shrink_start = time.perf_counter()
-            smallest: list[tuple[Any, Outcome]] = []
-
-            def violates(c: Any) -> bool:
-                if time.perf_counter() - shrink_start > shrink_seconds:
-                    raise _Stop  # out of time: keep the smallest violation found so far
-                try:
-                    o = prop.check(subject, c)
-                except Exception:  # a crash or a geometry failure is not this violation
-                    return False
-                if not o.ok:
-                    smallest.append((c, o))  # each one found while shrinking is smaller
-                return not o.ok
-            try:
-                find(prop.strategy, violates, settings=settings(base, max_examples=max(n, 50), database=None),
-                     random=None if seed is None else random.Random(seed))
-            except (NoSuchExample, Unsatisfiable, _Stop):
-                pass  # keep the smallest found (or the first failure)
-            if smallest:
-                case, out = smallest[-1]
+            case, out = _minimise(prop, subject, case, out, base, n, shrink_seconds, seed)
         counterexample = f"{out.detail} | example: {describe(case)}"
     return PropertyResult(prop.name, subject.name, stats["examples"], stats["violations"],
                           float(stats["worst"]), stats["detail"], counterexample, time.perf_counter() - start,
                           tuple(sorted(stats["targets"].items())), error, stats["rejected"],
                           stats["rejected_detail"], stats["max_agents"])
+
+
+def _minimise(prop: Property, subject: Subject, case: Any, out: Outcome, base: settings, n: int,
+              shrink_seconds: float, seed: int | None) -> tuple[Any, Outcome]:
+    """The smallest violation found from the first one (``case``, ``out``) in ``shrink_seconds``.
+
+    Two stages share the time: agents are dropped one at a time from the first violation while
+    it stays a violation (deterministic, so never larger than the first), then Hypothesis'
+    ``find`` searches and shrinks on its own. The smaller result (fewest agents, then the
+    shortest description) is returned, so the report is never larger than the first violation.
+    """
+    deadline = time.perf_counter() + shrink_seconds
+
+    def outcome(c: Any) -> Outcome | None:
+        if time.perf_counter() > deadline:
+            raise _Stop  # out of time: keep the smallest violation found so far
+        try:
+            o = prop.check(subject, c)
+        except Exception:  # a crash or a geometry failure is not this violation
+            return None
+        return None if o.ok else o
+
+    try:
+        dropped = True
+        while dropped and _agents(case) > 1:
+            dropped = False
+            for i in reversed(range(_agents(case))):
+                smaller = _without_agent(case, i)
+                o = None if smaller is None else outcome(smaller)
+                if o is not None:
+                    case, out, dropped = smaller, o, True
+                    break
+    except _Stop:
+        return case, out
+    found: list[tuple[Any, Outcome]] = []
+
+    def violates(c: Any) -> bool:
+        o = outcome(c)
+        if o is not None:
+            found.append((c, o))  # each one found while shrinking is smaller
+        return o is not None
+
+    try:
+        find(prop.strategy, violates, settings=settings(base, max_examples=max(n, 50), database=None),
+             random=None if seed is None else random.Random(seed))
+    except (NoSuchExample, Unsatisfiable, _Stop):
+        pass  # keep what was found (or the first failure)
+    if found and _size(found[-1][0]) < _size(case):
+        return found[-1]
+    return case, out
+
+
+def _size(case: Any) -> tuple[int, int]:
+    """How large an example is: its agents, then the length of its description."""
+    return _agents(case), len(describe(case))
+
+
+def _without_agent(case: Any, i: int) -> Any:
+    """``case`` without agent ``i`` (None if its type has no agents to drop, or it would be invalid)."""
+    if isinstance(case, TrajectoryCase):
+        scenario = _without_agent(case.scenario, i)
+        return None if scenario is None else replace(case, scenario=scenario)
+    if not isinstance(case, Scenario) or case.n < 2:
+        return None
+    keep = np.arange(case.n) != i
+    try:
+        return replace(case, pose0=case.pose0[keep], v=case.v[keep], omega0=case.omega0[keep],
+                       w_max=case.w_max[keep])
+    except ValueError:
+        return None
 
 
 def _agents(case: Any) -> int:
