@@ -200,20 +200,20 @@ def _triangulate(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region
 
 def _delaunay_edges(tri, n: int) -> tuple[NDArray[np.intp], ...]:
     """Every Delaunay edge between two agents once, with the third vertex of each of its
-    (one or two) triangles: ``(u, v, w)``, shapes (E,), (E,), (E, 2), ``w = -1`` where a
+    (one or two) triangles: ``(u, v, w)``, shapes (E,), (E,), (2, E), ``w = -1`` where a
     convex-hull edge has only one triangle."""
     simp, nbr = tri.simplices, tri.neighbors
     t = np.repeat(np.arange(len(simp)), 3)  # triangle t's edge opposite its vertex j, row-major
     other = nbr.ravel()
     u, v, third = simp[:, [1, 2, 0]].ravel(), simp[:, [2, 0, 1]].ravel(), simp.ravel()
-    keep = ((other > t) | (other < 0)) & (u < n) & (v < n)
+    keep = np.flatnonzero(((other > t) | (other < 0)) & (u < n) & (v < n))
     u, v, third, other = u[keep], v[keep], third[keep], other[keep]
     # the other triangle's third vertex: the one that is neither u nor v (-1 if Qhull's
     # neighbour is inconsistent, as it can be across merged facets: the repair pass covers it)
-    rest = simp[np.maximum(other, 0)]
-    mask = (rest != u[:, None]) & (rest != v[:, None]) & (other >= 0)[:, None]
-    w2 = np.where(mask.sum(axis=1) == 1, rest[np.arange(len(rest)), np.argmax(mask, axis=1)], -1)
-    w = np.column_stack([third, w2])
+    r0, r1, r2 = simp[np.maximum(other, 0)].T
+    both = ((r0 == u) | (r1 == u) | (r2 == u)) & ((r0 == v) | (r1 == v) | (r2 == v)) & (other >= 0)
+    w2 = np.where(both, r0 + r1 + r2 - u - v, -1)  # a triangle's vertices are distinct
+    w = np.stack([third, w2])
     return np.minimum(u, v), np.maximum(u, v), w
 
 
@@ -234,7 +234,7 @@ def _two_ring_pairs(tri, n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
 
 
 def _neighbour_candidates(tri, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArray[np.intp]:
-    """Every Delaunay neighbour of ``u`` or ``v`` per edge, padded with -1: shape (E, K)."""
+    """Every Delaunay neighbour of ``u`` or ``v`` per edge, padded with -1: shape (K, E)."""
     indptr, indices = tri.vertex_neighbor_vertices
     deg = np.diff(indptr)
     ends = np.concatenate([u, v])
@@ -242,11 +242,12 @@ def _neighbour_candidates(tri, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDAr
     col = np.arange(width)
     idx = indptr[ends][:, None] + col[None, :]
     cand = np.where(col[None, :] < deg[ends][:, None], indices[np.minimum(idx, len(indices) - 1)], -1)
-    return np.concatenate([cand[: len(u)], cand[len(u):]], axis=1)
+    return np.ascontiguousarray(np.concatenate([cand[: len(u)], cand[len(u):]], axis=1).T)
 
 
 def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
-    """Each edge's parameter interval ``[lo, hi]`` along its bisector ``m + s t`` (local frame).
+    """Each edge's parameter interval ``[lo, hi]`` along its bisector ``m + s t`` (local frame),
+    bounded by the candidate agents ``cand`` (shape (K, E), -1 for none) and the region.
 
     Every constraint is a 1-D inequality ``alpha s <= beta`` evaluated from the agents
     themselves, never from a circumcentre: agent ``w`` bounds the edge of ``(u, v)`` by
@@ -260,26 +261,27 @@ def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
     Differences between agents come from the caller's coordinates ``z`` (exact for
     nearby agents), the midpoint and the region's bounds from the local frame ``zl``.
     """
-    # component-major: numpy is much faster on long rows than on trailing axes of length 2
+    # component-major, candidates along axis 0: numpy is much faster on long rows than on
+    # short trailing axes (a reduction over an (E, 2) array's rows costs more than the arithmetic)
     zx, zy, lx, ly = z[:, 0], z[:, 1], zl[:, 0], zl[:, 1]
     ux, uy, vx, vy = zx[u], zy[u], zx[v], zy[v]
     gx, gy = vx - ux, vy - uy
-    inv = 1.0 / np.sqrt(gx * gx + gy * gy)
+    g2 = gx * gx + gy * gy
+    inv = 1.0 / np.sqrt(g2)
     tx, ty = -gy * inv, gx * inv
     mx, my = lx[u] + 0.5 * gx, ly[u] + 0.5 * gy
     valid = cand >= 0
     if wide:
-        valid &= (cand != u[:, None]) & (cand != v[:, None])
+        valid &= (cand != u) & (cand != v)
     w = np.where(valid, cand, 0)
     wx, wy = zx[w], zy[w]
-    aux, auy = wx - ux[:, None], wy - uy[:, None]
-    avx, avy = wx - vx[:, None], wy - vy[:, None]
+    aux, auy = wx - ux, wy - uy
+    avx, avy = wx - vx, wy - vy
     # 2 <t, z_w - m> = 2 <t, z_w - z_u> = 2 <t, z_w - z_v> (t is orthogonal to z_v - z_u):
     # from the nearer agent, so that an agent close to u or v gives alpha to full precision
     # (z_u is the nearer where <z_w - z_u, g> <= |g|^2 / 2)
-    near = 2.0 * (aux * gx[:, None] + auy * gy[:, None]) <= (gx * gx + gy * gy)[:, None]
-    tx2, ty2 = tx[:, None], ty[:, None]
-    alpha = 2.0 * np.where(near, aux * tx2 + auy * ty2, avx * tx2 + avy * ty2)
+    near = 2.0 * (aux * gx + auy * gy) <= g2
+    alpha = 2.0 * np.where(near, aux * tx + auy * ty, avx * tx + avy * ty)
     beta = aux * avx + auy * avy
     alpha[~valid] = 0.0
     beta[~valid] = 0.0
@@ -288,9 +290,9 @@ def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio, r_ratio = beta / alpha, num / den
     pos, neg = alpha > 0, alpha < 0
-    lo = np.maximum(np.where(neg, ratio, -np.inf).max(axis=1), np.where(den < 0, r_ratio, -np.inf).max(axis=0))
-    hi = np.minimum(np.where(pos, ratio, np.inf).min(axis=1), np.where(den > 0, r_ratio, np.inf).min(axis=0))
-    empty = (~(pos | neg) & (beta < 0)).any(axis=1) | ((den == 0) & (num < 0)).any(axis=0)
+    lo = np.maximum(np.where(neg, ratio, -np.inf).max(axis=0), np.where(den < 0, r_ratio, -np.inf).max(axis=0))
+    hi = np.minimum(np.where(pos, ratio, np.inf).min(axis=0), np.where(den > 0, r_ratio, np.inf).min(axis=0))
+    empty = (~(pos | neg) & (beta < 0)).any(axis=0) | ((den == 0) & (num < 0)).any(axis=0)
     hi[empty] = -np.inf
     m, tdir = np.column_stack([mx, my]), np.column_stack([tx, ty])
     return m, tdir, lo, hi
@@ -312,7 +314,7 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
     tri, pts = _triangulate(z, zl, region)
     if wide and n <= _BRUTE_FORCE_MAX:  # every pair, bounded by every agent: needs no topology at all
         u, v = np.triu_indices(n, k=1)
-        cand = np.broadcast_to(np.arange(n), (len(u), n))
+        cand = np.broadcast_to(np.arange(n)[:, None], (n, len(u)))
     elif wide:  # every pair within two Delaunay hops, bounded by both agents' Delaunay neighbours
         u, v = _two_ring_pairs(tri, n)
         cand = _neighbour_candidates(tri, u, v)
