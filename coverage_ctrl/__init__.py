@@ -6,16 +6,15 @@ The public API is flat: import everything from ``coverage_ctrl``.
 from . import (
     checks,
     claims,
+    problem,
     scenarios,
 )
 from .blf import blf_gradient, blf_values, coverage_cost, coverage_cost_gradient
 from .controllers import (
     BLFController,
     CBFFilter,
-    Controller,
     LloydIntegrator,
     NaiveClip,
-    Observation,
     UnsaturatedUnicycle,
 )
 from .cvt import CVT_CLASSES, CVTReport, VDescentIntegrator, classify_state, cost_hessian, newton_cvt
@@ -24,14 +23,16 @@ from .dynamics import integrator_step, poses_from_centers, unicycle_step, virtua
 from .errors import AgentError, DensityError, RegionError, TessellationError, ZeroMassError
 from .imperfections import Imperfections
 from .jacobian import BlockJacobian, centroid_jacobian
+from .problem import INPUT_RTOL, Controller, Observation, Scenario
 from .quadrature import segment_rule, triangle_rule
 from .region import Region, random_points
-from .simulation import STATUS_CODES, Scenario, SimulationResult, Status, simulate
+from .simulation import STATUS_CODES, SimulationResult, Status, simulate
 from .tessellation import EDGE_RTOL, Tessellation, tessellate
 
 __all__ = [
     "CVT_CLASSES",
     "EDGE_RTOL",
+    "INPUT_RTOL",
     "STATUS_CODES",
     "AgentError",
     "BLFController",
@@ -70,6 +71,7 @@ __all__ = [
     "integrator_step",
     "newton_cvt",
     "poses_from_centers",
+    "problem",
     "random_points",
     "scenarios",
     "segment_rule",

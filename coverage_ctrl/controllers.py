@@ -1,30 +1,10 @@
 """Coverage controllers behind one small interface.
 
-A controller is any object with
-
-* ``agent``: ``"unicycle"`` (its inputs are turn rates, shape (N,), rad/s) or
-  ``"integrator"`` (velocities, shape (N, 2), length/s);
-* ``inputs(obs: Observation) -> ndarray``: the inputs to hold over the next step;
-* optionally ``validate(scenario)``: raise :class:`ValueError` before a run if the
-  controller cannot be used on that scenario;
-* optionally ``name``: a label for reports;
-* optionally ``bounded``: ``False`` if the law does not claim ``|u| <= w_max`` (default
-  ``True``; the verifier then checks the bound).
-
-Subclassing :class:`Controller` gives the defaults. A complete user controller,
-a proportional law on the heading error to the centroid::
-
-    class TowardCentroid(Controller):
-        name = "toward-centroid"
-
-        def __init__(self, gain):
-            self.gain = gain
-
-        def inputs(self, obs):
-            to_c = obs.centroid - obs.z
-            err = np.arctan2(to_c[:, 1], to_c[:, 0]) - obs.pose[:, 2]
-            u = obs.omega0 + self.gain * np.sin(err)
-            return np.clip(u, -obs.w_max, obs.w_max)
+A controller is any object that follows :class:`~coverage_ctrl.problem.Controller`
+(``name``, ``agent``, ``bounded``, ``validate(scenario)``, ``inputs(obs)``); subclassing it
+gives the defaults, and its docstring runs a complete user controller. Register one
+(:func:`coverage_ctrl.registry.register_controller`) to make it available to ``sweep`` and
+``verify``.
 
 Everything in an :class:`Observation` that a controller might need (the
 tessellation, centroid Jacobian, BLF gradient) is computed at most once per step.
@@ -33,20 +13,13 @@ tessellation, centroid Jacobian, BLF gradient) is computed at most once per step
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import describe_indices, is_real, per_agent
-from .blf import blf_gradient
-from .jacobian import BlockJacobian, centroid_jacobian
-from .region import Region
-from .tessellation import Tessellation
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .simulation import Scenario
+from .problem import Controller, Observation, Scenario
 
 __all__ = [
     "BLFController",
@@ -57,83 +30,6 @@ __all__ = [
     "Observation",
     "UnsaturatedUnicycle",
 ]
-
-
-@dataclass(frozen=True, eq=False)
-class Observation:
-    """What every agent may know at one sampling instant (arrays over agents).
-
-    Attributes
-    ----------
-    t : float
-        Time (s).
-    pose : ndarray, shape (N, 3)
-        ``(x, y, theta)`` of each unicycle.
-    z : ndarray, shape (N, 2)
-        Virtual centres (integrator agents: positions).
-    v, omega0, w_max : ndarray, shape (N,)
-        Forward speeds (length/s), orbit rates and turn-rate bounds (rad/s).
-    region : Region
-    tess : Tessellation
-        The Voronoi partition of ``z``.
-    dt : float or None
-        The sampling period (s) the returned input will be held for, when known
-        (:func:`~coverage_ctrl.simulate` sets it); ``None`` otherwise.
-    """
-
-    t: float
-    pose: NDArray[np.float64]
-    z: NDArray[np.float64]
-    v: NDArray[np.float64]
-    omega0: NDArray[np.float64]
-    w_max: NDArray[np.float64]
-    region: Region
-    tess: Tessellation
-    dt: float | None = None
-
-    @property
-    def centroid(self) -> NDArray[np.float64]:
-        """Cell centroids ``C_k``, shape (N, 2)."""
-        return self.tess.centroid
-
-    @cached_property
-    def heading(self) -> NDArray[np.float64]:
-        """Unit headings ``e^{j theta_k}``, shape (N, 2)."""
-        return np.column_stack([np.cos(self.pose[:, 2]), np.sin(self.pose[:, 2])])
-
-    @cached_property
-    def jacobian(self) -> BlockJacobian:
-        """The centroid Jacobian of :attr:`tess`."""
-        return centroid_jacobian(self.tess)
-
-    @cached_property
-    def blf_gradient(self) -> BlockJacobian:
-        """``dV_i/dz_k`` blocks (corrected), sharing :attr:`jacobian`."""
-        return blf_gradient(self.tess, self.region, jacobian=self.jacobian)
-
-    @cached_property
-    def g(self) -> NDArray[np.float64]:
-        """``g_k = sum_i dV_i/dz_k``, shape (N, 2): what agent k needs in eq. (11)."""
-        return self.blf_gradient.total()
-
-
-class Controller:
-    """Base class with the interface's defaults; override :meth:`inputs`."""
-
-    name: ClassVar[str] = "controller"
-    agent: ClassVar[Literal["unicycle", "integrator"]] = "unicycle"
-    bounded: ClassVar[bool] = True
-
-    def validate(self, scenario: Scenario) -> None:
-        """Raise :class:`ValueError` if this controller cannot run on ``scenario``."""
-
-    def inputs(self, obs: Observation) -> NDArray[np.float64]:
-        raise NotImplementedError
-
-    def __repr__(self) -> str:
-        fields = getattr(self, "__dataclass_fields__", {})
-        args = ", ".join(f"{k}={getattr(self, k)!r}" for k in fields)
-        return f"{type(self).__name__}({args})"
 
 
 @dataclass(frozen=True, repr=False)

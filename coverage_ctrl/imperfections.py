@@ -34,17 +34,17 @@ noise, one for message loss), so a run is deterministic for a given seed.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ._validation import is_integer, is_real
-from .controllers import Observation
 from .distributed import lossy_gradient
 from .dynamics import poses_from_centers
 from .jacobian import BlockJacobian
+from .problem import INPUT_RTOL, Observation
 from .region import Region
 
 __all__ = ["CLAIMS", "FAILURE_MODES", "KINDS", "Channel", "Imperfections", "claim_slacks", "imperfection_for",
@@ -211,16 +211,13 @@ class Channel:
             theta = obs.pose[:, 2] + (self.noise_rng.normal(0.0, imp.noise_theta, self.n) if imp.noise_theta > 0
                                       else 0.0)
             pose = poses_from_centers(z, theta, obs.v, obs.omega0)
-            seen = Observation(t=obs.t, pose=pose, z=z, v=obs.v, omega0=obs.omega0, w_max=obs.w_max,
-                               region=obs.region, tess=tessellate_fn(z), dt=obs.dt)
+            seen = replace(obs, pose=pose, z=z, tess=tessellate_fn(z))
         elif self.agent == "integrator" and imp.noise_z > 0:
             z = _inside(obs.z + self.noise_rng.normal(0.0, imp.noise_z, obs.z.shape), obs.region)
-            seen = Observation(t=obs.t, pose=np.column_stack([z, obs.pose[:, 2]]), z=z, v=obs.v, omega0=obs.omega0,
-                               w_max=obs.w_max, region=obs.region, tess=tessellate_fn(z), dt=obs.dt)
+            seen = replace(obs, pose=np.column_stack([z, obs.pose[:, 2]]), z=z, tess=tessellate_fn(z))
         if imp.message_loss > 0:
             if seen is obs:
-                seen = Observation(t=obs.t, pose=obs.pose, z=obs.z, v=obs.v, omega0=obs.omega0, w_max=obs.w_max,
-                                   region=obs.region, tess=obs.tess, dt=obs.dt)
+                seen = replace(obs)  # a fresh copy, so that the true obs keeps its own gradient
             grad: BlockJacobian = seen.blf_gradient
             lost = self.loss_rng.random(len(grad.rows)) < imp.message_loss
             seen.__dict__["g"] = lossy_gradient(grad, lost, self.inbox)  # what Observation.g caches
@@ -261,8 +258,6 @@ def violated(claim: str, slack: float | NDArray[np.float64]) -> bool | NDArray[n
     >>> violated("state", 0.0), violated("input", 0.0), violated("descent", -1e-3), violated("descent", -1e-15)
     (True, False, True, False)
     """
-    from .metrics import INPUT_RTOL  # metrics imports simulation, which imports this module
-
     if claim not in CLAIMS:
         raise ValueError(f"claim must be one of {sorted(CLAIMS)}; got {claim!r}")
     s = np.asarray(slack, dtype=float)

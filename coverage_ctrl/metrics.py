@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .problem import INPUT_RTOL
 from .region import Region, random_points
 from .simulation import SimulationResult
 from .tessellation import tessellate
@@ -44,8 +45,6 @@ __all__ = [
     "switching_rate",
 ]
 
-#: Relative tolerance on the input bound.
-INPUT_RTOL = 1e-12
 
 
 def _valid(res: SimulationResult) -> NDArray[np.bool_]:

@@ -13,8 +13,8 @@ from numpy.typing import ArrayLike
 
 from .density import Density, Uniform
 from .dynamics import poses_from_centers
+from .problem import Scenario
 from .region import Region, random_points
-from .simulation import Scenario
 
 __all__ = ["PAPER_REGION", "lab", "paper", "random_scenario", "sim6", "swarm"]
 

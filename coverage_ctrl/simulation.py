@@ -1,4 +1,4 @@
-"""Scenarios, the simulator and its result.
+"""The simulator and its result (the scenario is :class:`coverage_ctrl.problem.Scenario`).
 
 :func:`simulate` samples the controller every ``dt`` (zero-order hold) and integrates
 the agents exactly under the held input (:mod:`coverage_ctrl.dynamics`), so every
@@ -30,113 +30,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._progress import Progress
-from ._validation import check_finite, describe_indices, fmt_point, per_agent
+from ._validation import describe_indices, fmt_point
 from .blf import blf_values
-from .controllers import Observation
-from .density import Density, Uniform
 from .dynamics import integrator_step, unicycle_step, virtual_centers
 from .imperfections import Channel, Imperfections
-from .region import Region
+from .problem import Observation, Scenario
 from .tessellation import tessellate
 
 __all__ = ["STATUS_CODES", "Scenario", "SimulationResult", "Status", "simulate"]
 
 #: Every status :func:`simulate` can end with.
 STATUS_CODES = ("completed", "left_region", "tessellation_failed", "invalid_input")
-
-
-@dataclass(frozen=True, eq=False)
-class Scenario:
-    """A coverage problem: region, density, initial poses and the agents' parameters.
-
-    Parameters
-    ----------
-    region : Region
-    pose0 : array_like, shape (N, 3)
-        Initial ``(x, y, theta)`` (length, length, rad).
-    v : float or array_like, shape (N,)
-        Forward speeds, ``> 0`` (length/s).
-    omega0 : float or array_like, shape (N,)
-        Orbit rates, non-zero, either sign (rad/s), with ``|omega0| < w_max``.
-    w_max : float or array_like, shape (N,)
-        Turn-rate bounds (rad/s).
-    density : Density, optional
-    name : str, optional
-    dt, duration : float, optional
-        Recommended step and horizon (s), used by :func:`simulate` when not given.
-
-    Raises
-    ------
-    ValueError
-        A bad parameter (the message names it, the agent and the valid range), or
-        an initial virtual centre not strictly inside the region
-        (:class:`~coverage_ctrl.AgentError`, naming the agent and its slack).
-
-    Examples
-    --------
-    >>> from coverage_ctrl import Region
-    >>> s = Scenario(Region.rectangle(0, 0, 10, 10), [[5, 3, 0], [2, 6, 1.0]], v=1.0,
-    ...              omega0=[0.5, -0.5], w_max=1.0)
-    >>> s.n, s.z0.round(3).tolist()
-    (2, [[5.0, 5.0], [3.683, 4.919]])
-    """
-
-    region: Region
-    pose0: NDArray[np.float64]
-    v: NDArray[np.float64]
-    omega0: NDArray[np.float64]
-    w_max: NDArray[np.float64]
-    density: Density = field(default_factory=Uniform)
-    name: str = "custom"
-    dt: float = 0.01
-    duration: float = 100.0
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.region, Region):
-            raise TypeError(f"region must be a Region; got {type(self.region).__name__}")
-        pose = np.array(self.pose0, dtype=float)
-        if pose.ndim != 2 or pose.shape[1] != 3 or len(pose) == 0:
-            raise ValueError(f"pose0 must have shape (N, 3) with N >= 1; got shape {pose.shape}")
-        check_finite("pose0", pose)
-        n = len(pose)
-        v = per_agent("v", self.v, n)
-        omega0 = per_agent("omega0", self.omega0, n)
-        w_max = per_agent("w_max", self.w_max, n)
-        for name, arr, ok, rng in (("v", v, v > 0, "> 0"), ("omega0", omega0, omega0 != 0, "!= 0"),
-                                   ("w_max", w_max, w_max > 0, "> 0")):
-            bad = np.flatnonzero(~ok)
-            if bad.size:
-                raise ValueError(f"{name} must be {rng}; agent {int(bad[0])} has {name}={arr[bad[0]]!r}")
-        bad = np.flatnonzero(np.abs(omega0) >= w_max)
-        if bad.size:
-            k = int(bad[0])
-            raise ValueError(
-                f"|omega0| must be < w_max so that the orbit is feasible; agent {k} has "
-                f"|omega0|={abs(omega0[k]):.6g} >= w_max={w_max[k]:.6g} rad/s"
-            )
-        for name in ("dt", "duration"):
-            val = getattr(self, name)
-            if not (np.isfinite(val) and val > 0):
-                raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
-        pose.setflags(write=False)
-        object.__setattr__(self, "pose0", pose)
-        object.__setattr__(self, "v", v)
-        object.__setattr__(self, "omega0", omega0)
-        object.__setattr__(self, "w_max", w_max)
-        self.region.require_inside(self.z0, "initial virtual centres")
-
-    @property
-    def n(self) -> int:
-        """Number of agents."""
-        return int(self.pose0.shape[0])
-
-    @property
-    def z0(self) -> NDArray[np.float64]:
-        """Initial virtual centres (eq. 7), shape (N, 2)."""
-        return virtual_centers(self.pose0, self.v, self.omega0)
-
-    def __repr__(self) -> str:
-        return f"Scenario(name={self.name!r}, n={self.n}, region={self.region!r})"
 
 
 @dataclass(frozen=True)
@@ -371,8 +275,7 @@ def simulate(
                 status = Status("tessellation_failed", f"at t={t:g} s: {exc}",
                                 agent=culprits[0] if culprits else None, time=t)
                 break
-            obs = Observation(t=t, pose=pose, z=z, v=v, omega0=omega0, w_max=w_max, region=region, tess=tess,
-                              dt=float(dt))
+            obs = Observation.from_scenario(scenario, pose, z, tess, t=t, dt=float(dt))
             seen = obs
             if channel is not None:  # what the controller sees: every imperfection is applied in Channel
                 try:

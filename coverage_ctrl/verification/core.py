@@ -32,10 +32,9 @@ from numpy.typing import NDArray
 
 from .. import claims as C
 from ..blf import blf_gradient
-from ..controllers import Observation
 from ..dynamics import virtual_centers
 from ..jacobian import centroid_jacobian
-from ..simulation import Scenario
+from ..problem import Observation, Scenario
 from ..tessellation import Tessellation, tessellate
 from .driver import Guarded, ScenarioRefused, make_guarded
 
@@ -180,8 +179,7 @@ def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np
     tess_fn = tessellate if subject is None else subject.tessellate
     pose = scenario.pose0 if pose is None else pose
     z = virtual_centers(pose, scenario.v, scenario.omega0)
-    return Observation(t=t, pose=pose, z=z, v=scenario.v, omega0=scenario.omega0, w_max=scenario.w_max,
-                       region=scenario.region, tess=tess_fn(z, scenario.region, scenario.density))
+    return Observation.from_scenario(scenario, pose, z, tess_fn(z, scenario.region, scenario.density), t=t)
 
 
 def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from .. import claims as C
 from ..controllers import BLFController
 from ..distributed import message_passing_inputs
-from ..simulation import Scenario
+from ..problem import Scenario
 from ..tessellation import Tessellation
 from . import strategies as S
 from .core import Outcome, Property, Subject, describe, format_array, is_controller, observe

@@ -123,8 +123,8 @@ def sliding_one_agent(dts: tuple[float, ...] = (0.04, 0.02, 0.01), duration: flo
     (``V(T) / V(0)``), ``rate_per_s`` (``-ln(V(T)/V(0)) / T``), ``err_*`` (``abs(z - C)``).
     """
     from ..dynamics import poses_from_centers
+    from ..problem import Scenario
     from ..region import Region
-    from ..simulation import Scenario
 
     sq = Region.rectangle(0, 0, 100, 100)
     v, w0, w_max = np.array([5.0]), np.array([0.5]), np.array([1.0])
@@ -161,8 +161,8 @@ def sliding_paper(dts: tuple[float, ...] = (0.05, 0.01, 0.002), duration: float 
     agents, ``threshold``: the largest ``abs(w0) - gamma``)."""
     from ..controllers import BLFController
     from ..dynamics import poses_from_centers
+    from ..problem import Scenario
     from ..scenarios import paper
-    from ..simulation import Scenario
 
     s = paper()
     zc = _paper_cvt()

@@ -37,8 +37,9 @@ from hypothesis.errors import NoSuchExample, Unsatisfiable
 from .. import claims as C
 from .._atomic import write_csv, write_text
 from .._progress import Progress
+from ..problem import Scenario
 from ..region import Region
-from ..simulation import Scenario, simulate
+from ..simulation import simulate
 from .core import Outcome, Property, Subject, describe, evaluate
 from .driver import ControllerError, ScenarioRefused, make_guarded
 from .profiles import register_profiles

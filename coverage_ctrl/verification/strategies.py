@@ -21,8 +21,8 @@ from numpy.typing import NDArray
 from ..density import Density, GaussianMixture, Uniform
 from ..dynamics import poses_from_centers
 from ..errors import RegionError
+from ..problem import Scenario
 from ..region import Region
-from ..simulation import Scenario
 from ._validate import (
     StrategyArgumentError,
     check_choice,

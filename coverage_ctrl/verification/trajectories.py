@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 from ..dynamics import poses_from_centers
 from ..errors import AgentError
-from ..simulation import Scenario, simulate
+from ..problem import Scenario
+from ..simulation import simulate
 from . import strategies as S
 from ._validate import check_integer, check_number, check_type, validated
 from .core import Subject, describe, safe_dt

@@ -1,0 +1,294 @@
+"""The contract between the simulator, the controllers and the verifier.
+
+* :class:`Scenario`: a coverage problem (region, density, initial poses, parameters);
+* :class:`Observation`: what the agents know at one sampling instant, built by
+  :meth:`Observation.from_scenario` in the simulator and the verifier alike;
+* :class:`Controller`: the interface a controller implements, with its defaults;
+* :data:`INPUT_RTOL`: the rounding allowance of the claim ``|u_k| <= w_max_k``.
+
+This module imports only the core math (region, density, tessellation, Jacobian, BLF)
+and the agent models, never the simulator or a controller, so every layer above can
+import it without a cycle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import ClassVar, Literal, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._validation import check_finite, per_agent
+from .blf import blf_gradient
+from .density import Density, Uniform
+from .dynamics import virtual_centers
+from .jacobian import BlockJacobian, centroid_jacobian
+from .region import Region
+from .tessellation import Tessellation
+
+__all__ = ["INPUT_RTOL", "Controller", "Observation", "Scenario"]
+
+#: ``|u_k| <= w_max_k (1 + INPUT_RTOL)`` counts as within the bound (rounding of ``w0 + gamma``).
+INPUT_RTOL = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A coverage problem: region, density, initial poses and the agents' parameters.
+
+    Parameters
+    ----------
+    region : Region
+    pose0 : array_like, shape (N, 3)
+        Initial ``(x, y, theta)`` (length, length, rad).
+    v : float or array_like, shape (N,)
+        Forward speeds, ``> 0`` (length/s).
+    omega0 : float or array_like, shape (N,)
+        Orbit rates, non-zero, either sign (rad/s), with ``|omega0| < w_max``.
+    w_max : float or array_like, shape (N,)
+        Turn-rate bounds (rad/s).
+    density : Density, optional
+    name : str, optional
+    dt, duration : float, optional
+        Recommended step and horizon (s), used by :func:`simulate` when not given.
+
+    Raises
+    ------
+    ValueError
+        A bad parameter (the message names it, the agent and the valid range), or
+        an initial virtual centre not strictly inside the region
+        (:class:`~coverage_ctrl.AgentError`, naming the agent and its slack).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region
+    >>> s = Scenario(Region.rectangle(0, 0, 10, 10), [[5, 3, 0], [2, 6, 1.0]], v=1.0,
+    ...              omega0=[0.5, -0.5], w_max=1.0)
+    >>> s.n, s.z0.round(3).tolist()
+    (2, [[5.0, 5.0], [3.683, 4.919]])
+    """
+
+    region: Region
+    pose0: NDArray[np.float64]
+    v: NDArray[np.float64]
+    omega0: NDArray[np.float64]
+    w_max: NDArray[np.float64]
+    density: Density = field(default_factory=Uniform)
+    name: str = "custom"
+    dt: float = 0.01
+    duration: float = 100.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.region, Region):
+            raise TypeError(f"region must be a Region; got {type(self.region).__name__}")
+        pose = np.array(self.pose0, dtype=float)
+        if pose.ndim != 2 or pose.shape[1] != 3 or len(pose) == 0:
+            raise ValueError(f"pose0 must have shape (N, 3) with N >= 1; got shape {pose.shape}")
+        check_finite("pose0", pose)
+        n = len(pose)
+        v = per_agent("v", self.v, n)
+        omega0 = per_agent("omega0", self.omega0, n)
+        w_max = per_agent("w_max", self.w_max, n)
+        for name, arr, ok, rng in (("v", v, v > 0, "> 0"), ("omega0", omega0, omega0 != 0, "!= 0"),
+                                   ("w_max", w_max, w_max > 0, "> 0")):
+            bad = np.flatnonzero(~ok)
+            if bad.size:
+                raise ValueError(f"{name} must be {rng}; agent {int(bad[0])} has {name}={arr[bad[0]]!r}")
+        bad = np.flatnonzero(np.abs(omega0) >= w_max)
+        if bad.size:
+            k = int(bad[0])
+            raise ValueError(
+                f"|omega0| must be < w_max so that the orbit is feasible; agent {k} has "
+                f"|omega0|={abs(omega0[k]):.6g} >= w_max={w_max[k]:.6g} rad/s"
+            )
+        for name in ("dt", "duration"):
+            val = getattr(self, name)
+            if not (np.isfinite(val) and val > 0):
+                raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
+        pose.setflags(write=False)
+        object.__setattr__(self, "pose0", pose)
+        object.__setattr__(self, "v", v)
+        object.__setattr__(self, "omega0", omega0)
+        object.__setattr__(self, "w_max", w_max)
+        self.region.require_inside(self.z0, "initial virtual centres")
+
+    @property
+    def n(self) -> int:
+        """Number of agents."""
+        return int(self.pose0.shape[0])
+
+    @property
+    def z0(self) -> NDArray[np.float64]:
+        """Initial virtual centres (eq. 7), shape (N, 2)."""
+        return virtual_centers(self.pose0, self.v, self.omega0)
+
+    def __repr__(self) -> str:
+        return f"Scenario(name={self.name!r}, n={self.n}, region={self.region!r})"
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """What every agent may know at one sampling instant (arrays over agents).
+
+    Attributes
+    ----------
+    t : float
+        Time (s).
+    pose : ndarray, shape (N, 3)
+        ``(x, y, theta)`` of each unicycle.
+    z : ndarray, shape (N, 2)
+        Virtual centres (integrator agents: positions).
+    v, omega0, w_max : ndarray, shape (N,)
+        Forward speeds (length/s), orbit rates and turn-rate bounds (rad/s).
+    region : Region
+    tess : Tessellation
+        The Voronoi partition of ``z``.
+    dt : float or None
+        The sampling period (s) the returned input will be held for, when known
+        (:func:`~coverage_ctrl.simulate` sets it); ``None`` otherwise.
+
+    Examples
+    --------
+    Build one with :meth:`from_scenario` (the simulator and the verifier both do):
+
+    >>> from coverage_ctrl import Region, tessellate
+    >>> s = Scenario(Region.rectangle(0, 0, 10, 10), [[5, 3, 0], [2, 6, 1.0]], v=1.0,
+    ...              omega0=[0.5, -0.5], w_max=1.0)
+    >>> obs = Observation.from_scenario(s, s.pose0, s.z0, tessellate(s.z0, s.region), dt=0.1)
+    >>> obs.centroid.shape, obs.g.shape, obs.dt
+    ((2, 2), (2, 2), 0.1)
+    """
+
+    t: float
+    pose: NDArray[np.float64]
+    z: NDArray[np.float64]
+    v: NDArray[np.float64]
+    omega0: NDArray[np.float64]
+    w_max: NDArray[np.float64]
+    region: Region
+    tess: Tessellation
+    dt: float | None = None
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float64],
+                      tess: Tessellation, *, t: float = 0.0, dt: float | None = None) -> Observation:
+        """The observation of ``scenario``'s agents at ``pose`` (virtual centres ``z``, partition ``tess``).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            Supplies ``v``, ``omega0``, ``w_max`` and the region.
+        pose : ndarray, shape (N, 3)
+            The agents' poses.
+        z : ndarray, shape (N, 2)
+            Their virtual centres (positions, for integrators).
+        tess : Tessellation
+            The Voronoi partition of ``z``.
+        t : float, optional
+            Time (s).
+        dt : float or None, optional
+            The holding period (s) of the next input, when known.
+
+        Returns
+        -------
+        Observation
+        """
+        return cls(t=t, pose=pose, z=z, v=scenario.v, omega0=scenario.omega0, w_max=scenario.w_max,
+                   region=scenario.region, tess=tess, dt=dt)
+
+    @property
+    def centroid(self) -> NDArray[np.float64]:
+        """Cell centroids ``C_k``, shape (N, 2)."""
+        return self.tess.centroid
+
+    @cached_property
+    def heading(self) -> NDArray[np.float64]:
+        """Unit headings ``e^{j theta_k}``, shape (N, 2)."""
+        return np.column_stack([np.cos(self.pose[:, 2]), np.sin(self.pose[:, 2])])
+
+    @cached_property
+    def jacobian(self) -> BlockJacobian:
+        """The centroid Jacobian of :attr:`tess`."""
+        return centroid_jacobian(self.tess)
+
+    @cached_property
+    def blf_gradient(self) -> BlockJacobian:
+        """``dV_i/dz_k`` blocks (corrected), sharing :attr:`jacobian`."""
+        return blf_gradient(self.tess, self.region, jacobian=self.jacobian)
+
+    @cached_property
+    def g(self) -> NDArray[np.float64]:
+        """``g_k = sum_i dV_i/dz_k``, shape (N, 2): what agent k needs in eq. (11)."""
+        return self.blf_gradient.total()
+
+
+class Controller(Protocol):
+    """What :func:`~coverage_ctrl.simulate`, the sweep and the verifier need of a controller.
+
+    Any object with these members is a controller (structural typing); subclassing this
+    class gives the defaults below, so only :meth:`inputs` must be written.
+
+    Attributes
+    ----------
+    name : str
+        A label for reports; for a registered controller, its registry key
+        (:mod:`coverage_ctrl.registry`). Default ``"controller"``.
+    agent : {"unicycle", "integrator"}
+        The agent model (:data:`coverage_ctrl.dynamics.AGENT_MODELS`): turn rates, shape
+        (N,), rad/s; or velocities, shape (N, 2), length/s. Default ``"unicycle"``.
+    bounded : bool
+        Whether the law claims ``|u_k| <= w_max_k`` (the verifier then checks it, up to
+        :data:`INPUT_RTOL`). Default ``True``.
+
+    Examples
+    --------
+    A complete user controller, a proportional law on the heading error to the centroid,
+    run for a few steps on the paper's scenario:
+
+    >>> import numpy as np
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> class TowardCentroid(Controller):
+    ...     name = "toward-centroid"
+    ...
+    ...     def __init__(self, gain: float) -> None:
+    ...         self.gain = gain
+    ...
+    ...     def inputs(self, obs):
+    ...         to_c = obs.centroid - obs.z
+    ...         err = np.arctan2(to_c[:, 1], to_c[:, 0]) - obs.pose[:, 2]
+    ...         u = obs.omega0 + self.gain * np.sin(err)
+    ...         return np.clip(u, -obs.w_max, obs.w_max)
+    >>> res = simulate(scenarios.paper(), TowardCentroid(0.2), dt=0.05, duration=2.0)
+    >>> res.controller, res.status.ok, bool(np.all(np.abs(res.u) <= 0.5))
+    ('toward-centroid', True, True)
+    """
+
+    name: ClassVar[str] = "controller"
+    agent: ClassVar[Literal["unicycle", "integrator"]] = "unicycle"
+    bounded: ClassVar[bool] = True
+
+    def validate(self, scenario: Scenario) -> None:
+        """Raise :class:`ValueError` if this controller cannot run on ``scenario`` (default: accept).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The scenario about to be run.
+        """
+
+    def inputs(self, obs: Observation) -> NDArray[np.float64]:
+        """The inputs to hold over the next step, shape (N,) or (N, 2) by :attr:`agent`.
+
+        Parameters
+        ----------
+        obs : Observation
+            What the agents know at this sampling instant.
+        """
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        fields = getattr(self, "__dataclass_fields__", {})
+        args = ", ".join(f"{k}={getattr(self, k)!r}" for k in fields)
+        return f"{type(self).__name__}({args})"
