@@ -29,18 +29,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from coverage_ctrl import scenarios, simulate
+from coverage_ctrl import StatusCode, scenarios, simulate
 from coverage_ctrl._atomic import write_csv, write_figure, write_text
 from coverage_ctrl.metrics import best_known_cost
+from coverage_ctrl.registry import CONTROLLERS
 from coverage_ctrl.sweep import build_controller, build_scenario, load_spec, run_sweep
 from coverage_ctrl.verification.ledger import replace_readme_block
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parent / "reports" / "bench"
-COLORS = {"blf-sign": "C0", "blf-sigmoid": "C1", "unsaturated": "C3", "naive-clip": "C2", "lloyd": "C4",
-          "cbf-predecessor": "C5"}
-LABELS = {"blf-sign": "BLF, sign", "blf-sigmoid": "BLF, sigmoid (eps = 2)", "naive-clip": "naive clip",
-          "unsaturated": "unsaturated", "lloyd": "Lloyd (integrators)", "cbf-predecessor": "CBF-filtered predecessor"}
+#: Every registered controller's colour and legend label (coverage_ctrl.registry.CONTROLLERS).
+COLORS = {c.name: c.color or f"C{i % 10}" for i, c in enumerate(CONTROLLERS.values())}
+LABELS = {c.name: c.label or c.name for c in CONTROLLERS.values()}
 
 
 def classification_table(table: pd.DataFrame, suite: str = "full") -> str:
@@ -58,7 +58,7 @@ def classification_table(table: pd.DataFrame, suite: str = "full") -> str:
         if not len(g):
             continue
         n = len(g)
-        left = int((g.status == "left_region").sum())
+        left = int((g.status == StatusCode.LEFT_REGION).sum())
         inp = int((g.input_violation > 0).sum())
         cls = g.cvt_class.value_counts()
         worst_u = f" (up to {g.max_u_over_w_max.max():.2g} w_max)" if inp else ""

@@ -272,6 +272,23 @@ def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max
     min_checked : float
         In [0, 1]: the verdict is INCONCLUSIVE when fewer than this fraction of the log's
         frames could be checked (default :data:`MIN_CHECKED`).
+
+    Examples
+    --------
+    Audit the log of a simulated run (written in the authors' format): the recomputed
+    centroids agree with the logged ones and both constraints hold.
+
+    >>> import tempfile
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> s = scenarios.lab(1)
+    >>> res = simulate(s, BLFController(switching="sigmoid", eps=2.0), duration=1.0)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     log = read_robot_log(write_robot_log(res, f"{d}/run.log", omega_unit="deg/s"))
+    >>> rep = audit_log(log, s.region, omega_unit="deg/s", w_max=1.6)
+    >>> len(rep.summary), bool(rep.summary.input_ok.all() and rep.summary.state_ok.all())
+    (6, True)
+    >>> bool(rep.summary.centroid_err_max.max() < 1e-5)   # lengths in mm, logged to 6 decimals
+    True
     """
     import pandas as pd
 

@@ -31,6 +31,11 @@ __all__ = ["PRINTED_DEVIATIONS", "blf_gradient", "blf_values", "coverage_cost", 
 def coverage_cost(tess: Tessellation) -> float:
     """``H(Z) = sum_i int_{cell i} |q - z_i|^2 phi(q) dq`` (eq. 1).
 
+    Parameters
+    ----------
+    tess : Tessellation
+        The partition of the agents' centres ``z_i``.
+
     Examples
     --------
     >>> from coverage_ctrl import Region, tessellate
@@ -46,6 +51,18 @@ def coverage_cost_gradient(tess: Tessellation) -> NDArray[np.float64]:
 
     Exact for bounded Voronoi cells: the boundary terms of the two cells sharing an
     edge cancel because ``|q - z_i| = |q - z_k|`` on it.
+
+    Parameters
+    ----------
+    tess : Tessellation
+        The partition of the agents' centres.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, tessellate
+    >>> t = tessellate([(0.25, 0.5)], Region.rectangle(0, 0, 1, 1))
+    >>> coverage_cost_gradient(t)   # 2 * mass 1 * (z - C) with C = (0.5, 0.5)
+    array([[-0.5,  0. ]])
     """
     return 2.0 * tess.mass[:, None] * (tess.points - tess.centroid)
 

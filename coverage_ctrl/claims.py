@@ -46,8 +46,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .blf import coverage_cost_gradient
-from .metrics import INPUT_RTOL
-from .simulation import SimulationResult
+from .dynamics import agent_model
+from .problem import INPUT_RTOL
+from .simulation import SimulationResult, StatusCode
 from .tessellation import tessellate
 
 __all__ = [
@@ -150,9 +151,9 @@ def state_constraint(res: SimulationResult) -> ClaimResult:
     slack = np.asarray(res.min_slack) / res.scenario.region.inradius
     i = int(np.nanargmin(slack))
     bad = ~(slack > 0) & np.isfinite(slack)
-    ok = not bad.any() and res.status.code != "left_region"
+    ok = not bad.any() and res.status.code != StatusCode.LEFT_REGION
     detail = f"smallest slack {slack[i]:.4g} x inradius at t={res.t[i]:.6g} s"
-    if res.status.code == "left_region":
+    if res.status.code == StatusCode.LEFT_REGION:
         detail = f"{res.status}; {detail}"
     return ClaimResult("state_constraint", ok, float(-slack[i]), detail, _first(bad),
                        {"smallest slack / inradius (negated)": float(-slack[i])})
@@ -216,8 +217,7 @@ def predecessor_descent(res: SimulationResult) -> ClaimResult:
         if not (np.all(np.isfinite(res.u[i])) and np.all(np.isfinite(res.z[i]))):
             continue
         grad = coverage_cost_gradient(tessellate(res.z[i], s.region, s.density))
-        th = res.pose[i, :, 2]
-        zdot = s.v[:, None] * np.column_stack([np.cos(th), np.sin(th)]) * (1 - res.u[i] / s.omega0)[:, None]
+        zdot = agent_model(res.agent).centre_velocity(res.pose[i], s.v, s.omega0, res.u[i])
         scale = float(np.sum(np.linalg.norm(grad, axis=1) * np.linalg.norm(zdot, axis=1))) + 1e-300
         vals[i] = float(np.sum(grad * zdot)) / scale
     bad = vals > ROUND_RTOL

@@ -46,12 +46,24 @@ class BLFController(Controller):
         authors' implementation ``s(x) = x / (|x| + eps)``.
     eps : float, optional
         Smoothing of ``"sigmoid"`` (units of ``<g, e>``: V per length); required there.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> ctl = BLFController(switching="sigmoid", eps=2.0)
+    >>> res = simulate(scenarios.paper(), ctl, dt=0.05, duration=5.0)
+    >>> res.controller, bool(np.all(np.abs(res.u) <= 0.5)), bool(res.V[-1] < res.V[0])
+    ('blf-sigmoid', True, True)
     """
 
     gamma: float | ArrayLike | None = None
     switching: Literal["sign", "sigmoid"] = "sign"
     eps: float | None = None
-    name: ClassVar[str] = "blf"
+
+    @property
+    def name(self) -> str:  # type: ignore[override]
+        """The registry key of this switching: ``"blf-sign"`` or ``"blf-sigmoid"``."""
+        return f"blf-{self.switching}"
 
     def __post_init__(self) -> None:
         if self.switching not in ("sign", "sigmoid"):
@@ -101,10 +113,56 @@ class BLFController(Controller):
         """``g_k``, shape (N, 2); mutants override this to use a wrong gradient."""
         return obs.g
 
-    def inputs(self, obs: Observation) -> NDArray[np.float64]:
-        x = np.einsum("ij,ij->i", self.gradient(obs), obs.heading)
+    def switching_argument(self, obs: Observation, g: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """``x_k = <g_k, e^{j theta_k}>``, shape (N,), from ``g`` (default :meth:`gradient`).
+
+        Parameters
+        ----------
+        obs : Observation
+            Supplies the headings (and the gradient when ``g`` is not given).
+        g : ndarray, shape (N, 2), optional
+            The ``g_k`` to use (the message-passing computation passes what each agent received).
+        """
+        return np.einsum("ij,ij->i", self.gradient(obs) if g is None else g, obs.heading)
+
+    def law(self, obs: Observation, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Eq. (11) given the switching arguments ``x``: ``w0_k + gamma_k sign(w0_k) s(x_k)``, shape (N,).
+
+        The one place the BLF input is written: :meth:`inputs`, the message-passing
+        computation (:func:`~coverage_ctrl.distributed.message_passing_inputs`) and the
+        verifier's mutants all call it.
+
+        Parameters
+        ----------
+        obs : Observation
+            Supplies ``omega0`` and ``w_max``.
+        x : ndarray, shape (N,)
+            The switching arguments (:meth:`switching_argument`).
+
+        Examples
+        --------
+        >>> from coverage_ctrl import scenarios, tessellate
+        >>> s = scenarios.paper()
+        >>> obs = Observation.from_scenario(s, s.pose0, s.z0, tessellate(s.z0, s.region))
+        >>> ctl = BLFController()
+        >>> u = ctl.law(obs, np.array([1.0, -2.0, 0.0]))   # gamma = w_max - |w0|
+        >>> np.round(u, 12).tolist()
+        [0.5, 0.1, 0.3]
+        >>> bool(np.array_equal(ctl.inputs(obs), ctl.law(obs, ctl.switching_argument(obs))))
+        True
+        """
         gamma = self.gains(obs.omega0, obs.w_max)
         return obs.omega0 + gamma * np.sign(obs.omega0) * self.switch(x)
+
+    def inputs(self, obs: Observation) -> NDArray[np.float64]:
+        """Eq. (11): :meth:`law` of :meth:`switching_argument`.
+
+        Parameters
+        ----------
+        obs : Observation
+            The agents' state at this instant.
+        """
+        return self.law(obs, self.switching_argument(obs))
 
 
 @dataclass(frozen=True, repr=False)
@@ -135,7 +193,20 @@ class UnsaturatedUnicycle(Controller):
 
 @dataclass(frozen=True, repr=False)
 class NaiveClip(UnsaturatedUnicycle):
-    """:class:`UnsaturatedUnicycle` with its input clipped to ``[-w_max, w_max]``."""
+    """:class:`UnsaturatedUnicycle` with its input clipped to ``[-w_max, w_max]``.
+
+    Parameters
+    ----------
+    gain : float
+        As for :class:`UnsaturatedUnicycle`.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> res = simulate(scenarios.paper(), NaiveClip(1e-4), dt=0.05, duration=2.0)
+    >>> res.controller, bool(np.all(np.abs(res.u) <= 0.5))
+    ('naive-clip', True)
+    """
 
     name: ClassVar[str] = "naive-clip"
     bounded: ClassVar[bool] = True
@@ -224,6 +295,8 @@ class CBFFilter(Controller):
     dt : float or None, optional
         The holding period (s) used for the sampling margin ``m`` when the observation
         does not carry one; ``0`` gives the continuous-time filter.
+    label : str or None, optional
+        The filter's :attr:`name` (a registry key); default ``cbf(<nominal name>)``.
 
     Raises
     ------
@@ -256,6 +329,7 @@ class CBFFilter(Controller):
     nominal: Controller
     alpha: float = 1.0
     dt: float | None = None
+    label: str | None = None
     bounded: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
@@ -273,6 +347,9 @@ class CBFFilter(Controller):
 
     @property
     def name(self) -> str:  # type: ignore[override]
+        """:attr:`label`, or ``cbf(<the nominal controller's name>)``."""
+        if self.label is not None:
+            return self.label
         return f"cbf({getattr(self.nominal, 'name', type(self.nominal).__name__)})"
 
     def validate(self, scenario: Scenario) -> None:

@@ -25,8 +25,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_points, check_finite
+from .quadrature import MAX_DEGREE, MAX_REFINE, check_rule_args
 
-__all__ = ["Density", "FunctionDensity", "GaussianMixture", "Uniform"]
+__all__ = ["MAX_DENSITY_DEGREE", "MAX_DENSITY_REFINE", "Density", "FunctionDensity", "GaussianMixture", "Uniform"]
 
 
 @runtime_checkable
@@ -39,17 +40,27 @@ class Density(Protocol):
     def __call__(self, q: NDArray[np.float64]) -> NDArray[np.float64]: ...
 
 
+#: A density's quadrature degree and refinement: within the rules' own range
+#: (:func:`coverage_ctrl.quadrature.check_rule_args` documents why it is narrower).
+MAX_DENSITY_DEGREE = MAX_DEGREE - 20
+MAX_DENSITY_REFINE = MAX_REFINE - 1
+
+
 def _check_quadrature(degree: int, refine: int) -> None:
-    if not (isinstance(degree, int | np.integer) and 2 <= degree <= 40):
-        raise ValueError(f"degree must be an integer in [2, 40]; got {degree!r}")
-    if not (isinstance(refine, int | np.integer) and 0 <= refine <= 5):
-        raise ValueError(f"refine must be an integer in [0, 5]; got {refine!r}")
+    check_rule_args(degree, refine, min_degree=2, max_degree=MAX_DENSITY_DEGREE, max_refine=MAX_DENSITY_REFINE)
 
 
 @dataclass(frozen=True)
 class Uniform:
     """Constant density ``phi(q) = value`` (cell integrals are exact).
 
+    Parameters
+    ----------
+    value : float, optional
+        The density, finite and ``> 0``; default 1.
+
+    Examples
+    --------
     >>> Uniform(2.0)(np.zeros((3, 2)))
     array([2., 2., 2.])
     """

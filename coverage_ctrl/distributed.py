@@ -82,6 +82,18 @@ def message_passing_inputs(
         ``memory[i, k]``: the last message ``dV_i/dz_k`` agent ``k`` received from ``i``; updated
         in place with every message that arrives (zeros if not given). Pass the same array at
         every step.
+
+    Examples
+    --------
+    With a radius larger than the region every agent hears every neighbour: the inputs are
+    the centralised controller's, and every agent is certified.
+
+    >>> from coverage_ctrl import Observation, scenarios, tessellate
+    >>> s = scenarios.paper()
+    >>> obs = Observation.from_scenario(s, s.pose0, s.z0, tessellate(s.z0, s.region))
+    >>> out = message_passing_inputs(obs, BLFController(), radius=2 * s.region.diameter)
+    >>> bool(np.allclose(out.u, BLFController().inputs(obs))), out.uncertified.tolist()
+    (True, [])
     """
     if not (np.isfinite(radius) and radius > 0):
         raise ValueError(f"radius must be finite and > 0 (length units); got {radius!r}")
@@ -129,9 +141,7 @@ def message_passing_inputs(
         expected = local_nbrs[k] | {k}
         certified[k] = bool(cell_ok[k] and all(cell_ok[i] for i in local_nbrs[k]) and senders[k] == expected
                             and not stale[k])
-    x = np.einsum("ij,ij->i", inbox, obs.heading)
-    gamma = controller.gains(obs.omega0, obs.w_max)
-    u = obs.omega0 + gamma * np.sign(obs.omega0) * controller.switch(x)
+    u = controller.law(obs, controller.switching_argument(obs, inbox))
     return MessagePassingResult(u=u, g=inbox, certified=certified, cell_radius=cell_radius, messages=messages)
 
 

@@ -14,14 +14,22 @@ circular arc (a straight line for ``u = 0``):
 using ``sin(theta + phi) - sin(theta) = 2 cos(theta + phi/2) sin(phi/2)``; the
 ``sinc`` form is exact and stable at ``u -> 0``. Hence the virtual centre moves by
 ``z(dt) - z = (1 - u / omega0) (r(dt) - r)`` (integrating eq. 8).
+
+The simulator, the imperfect channel and the verifier see an agent only through its
+*model* (:class:`UnicycleModel`, :class:`IntegratorModel`, by name in
+:data:`AGENT_MODELS`): its input shape, its centres, its centre velocity under an input
+and its exact step. A new kind of agent is one more class with these methods.
 """
 
 from __future__ import annotations
 
+from typing import ClassVar, Protocol
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["integrator_step", "poses_from_centers", "unicycle_step", "virtual_centers"]
+__all__ = ["AGENT_MODELS", "AgentModel", "IntegratorModel", "UnicycleModel", "agent_model", "integrator_step",
+           "poses_from_centers", "unicycle_step", "virtual_centers"]
 
 
 def virtual_centers(pose: ArrayLike, v: ArrayLike, omega0: ArrayLike) -> NDArray[np.float64]:
@@ -54,6 +62,19 @@ def poses_from_centers(
 ) -> NDArray[np.float64]:
     """Poses whose virtual centres are ``z`` (the inverse of eq. 7 for given headings).
 
+    Parameters
+    ----------
+    z : array_like, shape (N, 2)
+        Virtual centres.
+    theta : float or array_like, shape (N,)
+        Headings (rad).
+    v : float or array_like, shape (N,)
+        Forward speeds (length/s).
+    omega0 : float or array_like, shape (N,)
+        Orbit rates (rad/s), non-zero.
+
+    Examples
+    --------
     >>> pose = poses_from_centers([[0.0, 2.0]], [0.0], 1.0, 0.5)
     >>> pose
     array([[0., 0., 0.]])
@@ -103,7 +124,227 @@ def unicycle_step(pose: ArrayLike, v: ArrayLike, u: ArrayLike, dt: float) -> NDA
 def integrator_step(z: ArrayLike, velocity: ArrayLike, dt: float) -> NDArray[np.float64]:
     """Advance single integrators ``z' = velocity`` by ``dt`` (exact under a held velocity).
 
+    Parameters
+    ----------
+    z : array_like, shape (N, 2)
+        Positions.
+    velocity : array_like, shape (N, 2)
+        Velocities held over the step (length/s).
+    dt : float
+        Step length (s).
+
+    Examples
+    --------
     >>> integrator_step([[1.0, 2.0]], [[0.5, -1.0]], 2.0)
     array([[2., 0.]])
     """
     return np.asarray(z, dtype=float) + dt * np.asarray(velocity, dtype=float)
+
+
+def _heading(pose: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit headings ``e^{j theta_k}``, shape (N, 2)."""
+    return np.column_stack([np.cos(pose[:, 2]), np.sin(pose[:, 2])])
+
+
+class AgentModel(Protocol):
+    """What the simulator needs of a kind of agent (arrays over agents).
+
+    Attributes
+    ----------
+    name : str
+        The value of a controller's ``agent`` attribute that selects this model.
+    turns : bool
+        Whether the agent has a heading and a turn-rate input bounded by ``w_max`` (then
+        the input bound and BLF descent apply to its controllers).
+    """
+
+    name: ClassVar[str]
+    turns: ClassVar[bool]
+
+    def input_shape(self, n: int) -> tuple[int, ...]:
+        """The shape of the inputs of ``n`` agents."""
+        ...
+
+    def initial(self, pose0: NDArray[np.float64], v: NDArray[np.float64],
+                omega0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The state a run starts from: ``(pose, z)`` (fresh arrays)."""
+        ...
+
+    def centres(self, pose: NDArray[np.float64], v: NDArray[np.float64],
+                omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The centres the coverage law moves, shape (N, 2)."""
+        ...
+
+    def centre_velocity(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+                        u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``z_k'`` under the input ``u`` at ``pose``, shape (N, 2)."""
+        ...
+
+    def turn_rate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The rate at which ``z_k'`` turns under ``u``, shape (N,) (rad/s)."""
+        ...
+
+    def step(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+             u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The exact state ``(pose, z)`` after ``dt`` under the held input ``u``."""
+        ...
+
+    def hold_input(self, omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The input that keeps every centre still."""
+        ...
+
+    def pose_from_centres(self, z: NDArray[np.float64], theta: NDArray[np.float64], v: NDArray[np.float64],
+                          omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A pose whose centres are ``z`` (with headings ``theta`` where the agent has one)."""
+        ...
+
+    def limit_turn_rate(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``u`` with its turn rates clipped to ``[-limit, limit]`` (unchanged if the agent does not turn)."""
+        ...
+
+
+class UnicycleModel:
+    """Unicycles of eq. (5) with virtual centres (eq. 7): inputs are turn rates, shape (N,).
+
+    Examples
+    --------
+    One agent heading east at the origin, orbiting anticlockwise at radius 2; at
+    ``u = 0`` its centre moves forward at the unicycle's speed:
+
+    >>> m = UnicycleModel()
+    >>> pose, z = m.initial(np.array([[0.0, 0.0, 0.0]]), np.array([1.0]), np.array([0.5]))
+    >>> z, m.input_shape(1)
+    (array([[0., 2.]]), (1,))
+    >>> m.centre_velocity(pose, np.array([1.0]), np.array([0.5]), np.array([0.0]))
+    array([[1., 0.]])
+    >>> m.step(pose, np.array([1.0]), np.array([0.5]), np.array([0.5]), 1.0)[1]   # u = omega0: z stays
+    array([[0., 2.]])
+    """
+
+    name: ClassVar[str] = "unicycle"
+    turns: ClassVar[bool] = True
+
+    def input_shape(self, n: int) -> tuple[int, ...]:
+        return (n,)
+
+    def initial(self, pose0: NDArray[np.float64], v: NDArray[np.float64],
+                omega0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return np.array(pose0), virtual_centers(pose0, v, omega0)
+
+    def centres(self, pose: NDArray[np.float64], v: NDArray[np.float64],
+                omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return virtual_centers(pose, v, omega0)
+
+    def centre_velocity(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+                        u: NDArray[np.float64]) -> NDArray[np.float64]:
+        return v[:, None] * _heading(pose) * (1.0 - u / omega0)[:, None]  # eq. (8)
+
+    def turn_rate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        return u
+
+    def step(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+             u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        pose = unicycle_step(pose, v, u, dt)
+        return pose, virtual_centers(pose, v, omega0)
+
+    def hold_input(self, omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array(omega0)
+
+    def pose_from_centres(self, z: NDArray[np.float64], theta: NDArray[np.float64], v: NDArray[np.float64],
+                          omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return poses_from_centers(z, theta, v, omega0)
+
+    def limit_turn_rate(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.clip(u, -limit, limit)
+
+    def __repr__(self) -> str:
+        return "UnicycleModel()"
+
+
+class IntegratorModel:
+    """Single integrators ``z' = u``: inputs are velocities, shape (N, 2); the pose is
+    ``(x, y, nan)`` (no heading).
+
+    Examples
+    --------
+    >>> m = IntegratorModel()
+    >>> pose, z = m.initial(np.array([[0.0, 0.0, 0.0]]), np.array([1.0]), np.array([0.5]))
+    >>> pose, m.input_shape(1)   # at the scenario's virtual centre, without a heading
+    (array([[ 0.,  2., nan]]), (1, 2))
+    >>> m.step(pose, np.array([1.0]), np.array([0.5]), np.array([[0.5, -1.0]]), 2.0)[1]
+    array([[1., 0.]])
+    """
+
+    name: ClassVar[str] = "integrator"
+    turns: ClassVar[bool] = False
+
+    def input_shape(self, n: int) -> tuple[int, ...]:
+        return (n, 2)
+
+    def initial(self, pose0: NDArray[np.float64], v: NDArray[np.float64],
+                omega0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        pose = np.array(pose0)
+        z = virtual_centers(pose0, v, omega0)  # the scenario's initial centres
+        pose[:, :2], pose[:, 2] = z, np.nan
+        return pose, z
+
+    def centres(self, pose: NDArray[np.float64], v: NDArray[np.float64],
+                omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array(pose[:, :2])
+
+    def centre_velocity(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+                        u: NDArray[np.float64]) -> NDArray[np.float64]:
+        return u
+
+    def turn_rate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.zeros(len(u))
+
+    def step(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+             u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        z = integrator_step(pose[:, :2], u, dt)
+        return np.column_stack([z, np.full(len(z), np.nan)]), z
+
+    def hold_input(self, omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.zeros((len(omega0), 2))
+
+    def pose_from_centres(self, z: NDArray[np.float64], theta: NDArray[np.float64], v: NDArray[np.float64],
+                          omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.column_stack([z, theta])
+
+    def limit_turn_rate(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
+        return u
+
+    def __repr__(self) -> str:
+        return "IntegratorModel()"
+
+
+#: Every agent model by the name a controller's ``agent`` attribute gives.
+AGENT_MODELS: dict[str, AgentModel] = {m.name: m for m in (UnicycleModel(), IntegratorModel())}
+
+
+def agent_model(agent: object) -> AgentModel:
+    """The model of :data:`AGENT_MODELS` named ``agent``.
+
+    Parameters
+    ----------
+    agent : str
+        A controller's ``agent`` attribute.
+
+    Raises
+    ------
+    ValueError
+        ``agent`` is not a key of :data:`AGENT_MODELS`.
+
+    Examples
+    --------
+    >>> agent_model("integrator").input_shape(3)
+    (3, 2)
+    >>> agent_model("boat")
+    Traceback (most recent call last):
+    ...
+    ValueError: controller.agent must be one of ['integrator', 'unicycle']; got 'boat'
+    """
+    try:
+        return AGENT_MODELS[agent]  # type: ignore[index]
+    except (KeyError, TypeError):
+        raise ValueError(f"controller.agent must be one of {sorted(AGENT_MODELS)}; got {agent!r}") from None

@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 
 from ._validation import is_integer, is_real
 from .distributed import lossy_gradient
-from .dynamics import poses_from_centers
+from .dynamics import AgentModel
 from .jacobian import BlockJacobian
 from .problem import INPUT_RTOL, Observation
 from .region import Region
@@ -185,13 +185,15 @@ class Channel:
         mode (``omega0``, or zero velocity for integrators).
     w_max : ndarray, shape (N,)
         The bound the controller assumes.
-    agent : {"unicycle", "integrator"}
+    model : AgentModel
+        The agents' model (:data:`~coverage_ctrl.dynamics.AGENT_MODELS`): noise on the
+        heading and the weaker turn-rate bound apply only to agents that turn.
     """
 
     def __init__(self, imp: Imperfections, n: int, hold: NDArray[np.float64], w_max: NDArray[np.float64],
-                 agent: str) -> None:
+                 model: AgentModel) -> None:
         imp.check(n)
-        self.imp, self.n, self.hold, self.agent = imp, n, hold, agent
+        self.imp, self.n, self.hold, self.model = imp, n, hold, model
         self.limit = imp.turn_rate_scale * w_max
         noise_ss, loss_ss = np.random.SeedSequence(imp.seed).spawn(2)
         self.noise_rng, self.loss_rng = np.random.default_rng(noise_ss), np.random.default_rng(loss_ss)
@@ -205,16 +207,13 @@ class Channel:
         """What the controller sees instead of the true ``obs`` (the same object when nothing changes)."""
         imp = self.imp
         seen = obs
-        if self.agent == "unicycle" and (imp.noise_z > 0 or imp.noise_theta > 0):
+        noise_theta = imp.noise_theta if self.model.turns else 0.0  # an agent without a heading has none to measure
+        if imp.noise_z > 0 or noise_theta > 0:
             z = obs.z + self.noise_rng.normal(0.0, imp.noise_z, obs.z.shape) if imp.noise_z > 0 else obs.z
             z = _inside(z, obs.region)
-            theta = obs.pose[:, 2] + (self.noise_rng.normal(0.0, imp.noise_theta, self.n) if imp.noise_theta > 0
-                                      else 0.0)
-            pose = poses_from_centers(z, theta, obs.v, obs.omega0)
+            theta = obs.pose[:, 2] + (self.noise_rng.normal(0.0, noise_theta, self.n) if noise_theta > 0 else 0.0)
+            pose = self.model.pose_from_centres(z, theta, obs.v, obs.omega0)
             seen = replace(obs, pose=pose, z=z, tess=tessellate_fn(z))
-        elif self.agent == "integrator" and imp.noise_z > 0:
-            z = _inside(obs.z + self.noise_rng.normal(0.0, imp.noise_z, obs.z.shape), obs.region)
-            seen = replace(obs, pose=np.column_stack([z, obs.pose[:, 2]]), z=z, tess=tessellate_fn(z))
         if imp.message_loss > 0:
             if seen is obs:
                 seen = replace(obs)  # a fresh copy, so that the true obs keeps its own gradient
@@ -234,8 +233,8 @@ class Channel:
         if self.failed.any() and t >= imp.failure_time * (1 - 1e-9):
             u = np.array(u, copy=True)
             u[self.failed] = (self.hold if imp.failure_mode == "orbit" else self.last)[self.failed]
-        if self.agent == "unicycle" and imp.turn_rate_scale < 1:
-            u = np.clip(u, -self.limit, self.limit)
+        if imp.turn_rate_scale < 1:
+            u = self.model.limit_turn_rate(u, self.limit)
         self.last = u
         return u
 

@@ -162,7 +162,7 @@ def summary(res: SimulationResult, *, eps: float = 0.01, best_cost: float | None
     ok = _valid(res)
     final_H = float(res.H[ok][-1])
     return {
-        "status": res.status.code,
+        "status": res.status.code.value,
         "convergence_time": convergence_time(res, eps),
         "final_H": final_H,
         "final_H_ratio": final_H / best_cost if best_cost else float("nan"),

@@ -17,14 +17,46 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.special import roots_jacobi, roots_legendre
 
-__all__ = ["segment_rule", "triangle_rule"]
+__all__ = ["MAX_DEGREE", "MAX_REFINE", "check_rule_args", "segment_rule", "triangle_rule"]
+
+#: The largest degree and refinement a rule is built for (Gauss rules of up to 31 points; 4**6 sub-triangles).
+MAX_DEGREE = 60
+MAX_REFINE = 6
 
 
-def _check_rule_args(degree: int, refine: int) -> None:
-    if not (isinstance(degree, int | np.integer) and 0 <= degree <= 60):
-        raise ValueError(f"degree must be an integer in [0, 60]; got {degree!r}")
-    if not (isinstance(refine, int | np.integer) and 0 <= refine <= 6):
-        raise ValueError(f"refine must be an integer in [0, 6]; got {refine!r}")
+def check_rule_args(degree: object, refine: object, *, min_degree: int = 0, max_degree: int = MAX_DEGREE,
+                    max_refine: int = MAX_REFINE) -> None:
+    """The one check of quadrature arguments: ``degree`` and ``refine`` integers in range.
+
+    The rules accept ``[0, MAX_DEGREE]`` and ``[0, MAX_REFINE]``; a density
+    (:mod:`coverage_ctrl.density`) narrows this to ``[2, MAX_DEGREE - 20]`` and
+    ``[0, MAX_REFINE - 1]``, leaving headroom for the ``degree + 2`` edge rule of the
+    centroid Jacobian and keeping a cell's quadrature affordable.
+
+    Parameters
+    ----------
+    degree, refine : int
+        The arguments to check.
+    min_degree, max_degree, max_refine : int, optional
+        The valid ranges (default: the rules' own).
+
+    Raises
+    ------
+    ValueError
+        Naming the argument, its value and the valid range.
+
+    Examples
+    --------
+    >>> check_rule_args(8, 0)
+    >>> check_rule_args(61, 0)
+    Traceback (most recent call last):
+    ...
+    ValueError: degree must be an integer in [0, 60]; got 61
+    """
+    if not (isinstance(degree, int | np.integer) and min_degree <= degree <= max_degree):
+        raise ValueError(f"degree must be an integer in [{min_degree}, {max_degree}]; got {degree!r}")
+    if not (isinstance(refine, int | np.integer) and 0 <= refine <= max_refine):
+        raise ValueError(f"refine must be an integer in [0, {max_refine}]; got {refine!r}")
 
 
 @lru_cache(maxsize=64)
@@ -51,7 +83,7 @@ def segment_rule(degree: int, refine: int = 0) -> tuple[NDArray[np.float64], NDA
     >>> float(np.sum(w * t**3))   # exact: 1/4
     0.25
     """
-    _check_rule_args(degree, refine)
+    check_rule_args(degree, refine)
     n = degree // 2 + 1
     x, wx = roots_legendre(n)
     t0, w0 = (x + 1) / 2, wx / 2
@@ -88,7 +120,7 @@ def triangle_rule(degree: int, refine: int = 0) -> tuple[NDArray[np.float64], ND
     >>> bool(np.isclose(np.sum(w * x**4), 2 * 24 / 720))   # mean of x^4 = 2 * 4! / 6!
     True
     """
-    _check_rule_args(degree, refine)
+    check_rule_args(degree, refine)
     n = degree // 2 + 1
     xs, ws = roots_jacobi(n, 1.0, 0.0)  # weight (1 - x) on [-1, 1]
     xt, wt = roots_legendre(n)

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from ._atomic import write_text
+from .simulation import StatusCode
 
 __all__ = ["EXPECTED", "ReportInputs", "derive_verdict", "git_revision", "markdown_to_html", "render_report",
            "write_provenance", "write_report"]
@@ -271,7 +272,7 @@ def _bad_rows(section: str, df: Any) -> Any:
     if section == "scenarios" and "violations" in cols:
         return _text(df["violations"]) != ""
     if section == "quality" and "status" in cols:
-        return df["status"].astype(str) != "completed"
+        return df["status"].astype(str) != StatusCode.COMPLETED
     return None
 
 

@@ -24,6 +24,7 @@ Besides the states it records, at every sample,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -32,15 +33,39 @@ from numpy.typing import NDArray
 from ._progress import Progress
 from ._validation import describe_indices, fmt_point
 from .blf import blf_values
-from .dynamics import integrator_step, unicycle_step, virtual_centers
+from .dynamics import AgentModel, agent_model
+from .errors import AgentError
 from .imperfections import Channel, Imperfections
 from .problem import Observation, Scenario
 from .tessellation import tessellate
 
-__all__ = ["STATUS_CODES", "Scenario", "SimulationResult", "Status", "simulate"]
+__all__ = ["STATUS_CODES", "SamplingAllowance", "Scenario", "SimulationResult", "Status", "StatusCode", "check_inputs",
+           "simulate"]
 
-#: Every status :func:`simulate` can end with.
-STATUS_CODES = ("completed", "left_region", "tessellation_failed", "invalid_input")
+class StatusCode(StrEnum):
+    """How a run can end; a ``str`` (its value), so tables and CSVs show ``completed`` etc.
+
+    Examples
+    --------
+    >>> StatusCode.LEFT_REGION == "left_region", f"{StatusCode.LEFT_REGION}"
+    (True, 'left_region')
+    >>> StatusCode.COMPLETED.is_successful, StatusCode("invalid_input").is_successful
+    (True, False)
+    """
+
+    COMPLETED = "completed"
+    LEFT_REGION = "left_region"
+    TESSELLATION_FAILED = "tessellation_failed"
+    INVALID_INPUT = "invalid_input"
+
+    @property
+    def is_successful(self) -> bool:
+        """Whether the run went the whole horizon."""
+        return self is StatusCode.COMPLETED
+
+
+#: Every status :func:`simulate` can end with (the values of :class:`StatusCode`).
+STATUS_CODES = tuple(c.value for c in StatusCode)
 
 
 @dataclass(frozen=True)
@@ -49,24 +74,37 @@ class Status:
 
     Attributes
     ----------
-    code : str
-        One of :data:`STATUS_CODES`.
+    code : StatusCode
+        One of :class:`StatusCode` (a string from :data:`STATUS_CODES` is converted).
     message : str
         A sentence for people.
     agent : int or None
         The agent concerned, if any.
     time : float or None
         When it happened (s).
+
+    Examples
+    --------
+    >>> st = Status("left_region", "agent 0 left", agent=0, time=1.5)
+    >>> st.code is StatusCode.LEFT_REGION, st.ok, str(st)
+    (True, False, 'left_region: agent 0 left')
     """
 
-    code: str
+    code: StatusCode
     message: str
     agent: int | None = None
     time: float | None = None
 
+    def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "code", StatusCode(self.code))
+        except ValueError:
+            raise ValueError(f"code must be one of {STATUS_CODES}; got {self.code!r}") from None
+
     @property
     def ok(self) -> bool:
-        return self.code == "completed"
+        """Whether the run completed (:attr:`StatusCode.is_successful`)."""
+        return self.code.is_successful
 
     def __str__(self) -> str:
         return f"{self.code}: {self.message}"
@@ -78,6 +116,16 @@ class SimulationResult:
 
     Attributes
     ----------
+    scenario : Scenario
+        The scenario run.
+    controller : str
+        The controller's ``name``.
+    dt : float
+        The sampling period (s).
+    record_every : int
+        Steps between recorded samples.
+    agent : str
+        The agent model (:data:`~coverage_ctrl.dynamics.AGENT_MODELS`).
     t : (T,)
     pose : (T, N, 3)
     z, centroid : (T, N, 2)
@@ -153,11 +201,34 @@ class SimulationResult:
 
     def __repr__(self) -> str:
         return (f"SimulationResult(scenario={self.scenario.name!r}, controller={self.controller!r}, "
-                f"samples={len(self.t)}, status={self.status.code!r})")
+                f"samples={len(self.t)}, status={self.status.code.value!r})")
 
 
-def _check_inputs(u: Any, agent: str, n: int) -> tuple[NDArray[np.float64] | None, str]:
-    shape = (n,) if agent == "unicycle" else (n, 2)
+def check_inputs(u: Any, agent: str, n: int) -> tuple[NDArray[np.float64] | None, str]:
+    """``u`` as a float array of the shape ``n`` agents of kind ``agent`` take, or ``None`` and why not.
+
+    Parameters
+    ----------
+    u : array_like
+        What a controller's ``inputs`` returned.
+    agent : str
+        A key of :data:`~coverage_ctrl.dynamics.AGENT_MODELS`.
+    n : int
+        The number of agents.
+
+    Returns
+    -------
+    (ndarray or None, str)
+        The inputs and ``""``, or ``None`` and a sentence naming the problem.
+
+    Examples
+    --------
+    >>> check_inputs([0.1, 0.2], "unicycle", 2)
+    (array([0.1, 0.2]), '')
+    >>> check_inputs([0.1, np.inf], "unicycle", 2)[1]
+    'the controller returned non-finite inputs for agent(s) 1'
+    """
+    shape = agent_model(agent).input_shape(n)
     try:
         arr = np.asarray(u, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -169,6 +240,177 @@ def _check_inputs(u: Any, agent: str, n: int) -> tuple[NDArray[np.float64] | Non
     if bad.size:
         return None, f"the controller returned non-finite inputs for agent(s) {describe_indices(bad)}"
     return arr, ""
+
+
+class SamplingAllowance:
+    """The accumulated sampling allowance ``V_tol`` of the module docstring.
+
+    Call :meth:`add` with each sample's ``g`` (before the next input), then :meth:`hold`
+    with the step's ``g``, centre velocity and turn rate once the step is taken.
+
+    Parameters
+    ----------
+    dt : float
+        The sampling period (s).
+
+    Examples
+    --------
+    One agent moving at unit speed, turning at 1 rad/s, ``|g| = 1`` unchanged over a step of 0.1 s:
+    the allowance is ``dt |z'| |g| |u| dt / 2``.
+
+    >>> a = SamplingAllowance(0.1)
+    >>> a.add(np.array([[1.0, 0.0]]))
+    >>> a.hold(np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]]), np.array([1.0]))
+    >>> a.add(np.array([[1.0, 0.0]]))
+    >>> round(a.total, 12)
+    0.005
+    """
+
+    def __init__(self, dt: float) -> None:
+        self.dt = dt
+        self.total = 0.0
+        self._held: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None
+
+    def add(self, g: NDArray[np.float64]) -> None:
+        """Account for the step just taken, now that its end's gradient ``g`` is known."""
+        if self._held is None:
+            return
+        g_prev, zdot_prev, u_prev = self._held
+        dt = self.dt
+        self.total += dt * float(np.sum(
+            np.linalg.norm(zdot_prev, axis=1)
+            * (np.linalg.norm(g - g_prev, axis=1)
+               + 0.5 * dt * np.linalg.norm(g_prev, axis=1) * np.abs(u_prev))))
+
+    def hold(self, g: NDArray[np.float64], zdot: NDArray[np.float64], turn: NDArray[np.float64]) -> None:
+        """Remember the step taken from gradient ``g`` with centre velocity ``zdot`` turning at ``turn``."""
+        self._held = (g, zdot, turn)
+
+
+class _Recorder:
+    """The rows a run records, finished into a :class:`SimulationResult`."""
+
+    def __init__(self, n_steps: int, record_every: int, n: int, u_shape: tuple[int, ...], commanded: bool) -> None:
+        T = n_steps // record_every + 1 + (n_steps % record_every != 0)  # every record_every-th step, and the last
+        self.n_steps, self.record_every, self.row = n_steps, record_every, 0
+        self.arrays = {
+            "t": np.full(T + 1, np.nan), "pose": np.full((T + 1, n, 3), np.nan),
+            "z": np.full((T + 1, n, 2), np.nan), "centroid": np.full((T + 1, n, 2), np.nan),
+            "u": np.full((T + 1, *u_shape), np.nan), "V_k": np.full((T + 1, n), np.nan),
+            "H": np.full(T + 1, np.nan), "min_slack": np.full(T + 1, np.nan),
+            "V_dot": np.full(T + 1, np.nan), "V_tol": np.full(T + 1, np.nan),
+        }
+        self.u_command = np.full((T + 1, *u_shape), np.nan) if commanded else None
+
+    def due(self, step: int) -> bool:
+        """Whether ``step`` is recorded."""
+        return step % self.record_every == 0 or step == self.n_steps
+
+    def state(self, t: float, pose: NDArray[np.float64], z: NDArray[np.float64],
+              slack: NDArray[np.float64]) -> None:
+        """Fill the row's time, state and smallest slack (all a row after leaving the region has)."""
+        rec, row = self.arrays, self.row
+        rec["t"][row], rec["pose"][row], rec["z"][row] = t, pose, z
+        rec["min_slack"][row] = float(slack.min())
+
+    def sample(self, obs: Observation, slack: NDArray[np.float64], v_tol: float, u: NDArray[np.float64] | None,
+               u_cmd: NDArray[np.float64] | None, zdot: NDArray[np.float64] | None) -> None:
+        """Record one sampling instant (``u is None``: the controller's input was invalid)."""
+        rec, row = self.arrays, self.row
+        self.state(obs.t, obs.pose, obs.z, slack)
+        rec["centroid"][row] = obs.tess.centroid
+        rec["V_k"][row] = blf_values(obs.tess, obs.region)
+        rec["H"][row] = float(obs.tess.cost.sum())
+        rec["V_tol"][row] = v_tol
+        if u is not None:
+            rec["u"][row] = u
+            if self.u_command is not None:
+                self.u_command[row] = u_cmd
+            rec["V_dot"][row] = float(np.sum(obs.g * zdot))
+        self.row += 1
+
+    def exit(self, t: float, pose: NDArray[np.float64], z: NDArray[np.float64], slack: NDArray[np.float64]) -> None:
+        """Record the state just after a centre left the region."""
+        self.state(t, pose, z, slack)
+        self.row += 1
+
+    def finish(self, scenario: Scenario, controller: str, dt: float, status: Status, agent: str,
+               imperfections: Imperfections) -> SimulationResult:
+        """The read-only :class:`SimulationResult` of the rows recorded."""
+        arrays = {k: a[:self.row] for k, a in self.arrays.items()}
+        for a in arrays.values():
+            a.setflags(write=False)
+        V = arrays["V_k"].sum(axis=1)
+        V.setflags(write=False)
+        commanded = None
+        if self.u_command is not None:
+            commanded = self.u_command[:self.row]
+            commanded.setflags(write=False)
+        return SimulationResult(scenario=scenario, controller=controller, dt=float(dt),
+                                record_every=int(self.record_every), V=V, status=status, agent=agent,
+                                imperfections=imperfections, u_command=commanded, **arrays)
+
+
+class _Stop(Exception):
+    """Ends a run with ``status`` (internal to :func:`simulate`)."""
+
+    def __init__(self, status: Status) -> None:
+        super().__init__(str(status))
+        self.status = status
+
+
+def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: float | None, record_every: int,
+              imperfections: Imperfections | None) -> tuple[float, int, AgentModel, Imperfections]:
+    """Check :func:`simulate`'s arguments; return ``dt``, the number of steps, the agent model and the imperfections."""
+    dt = scenario.dt if dt is None else dt
+    duration = scenario.duration if duration is None else duration
+    for name, val in (("dt", dt), ("duration", duration)):
+        if not (isinstance(val, int | float | np.floating) and np.isfinite(val) and val > 0):
+            raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
+    if not (isinstance(record_every, int | np.integer) and record_every >= 1):
+        raise ValueError(f"record_every must be an integer >= 1; got {record_every!r}")
+    if not callable(getattr(controller, "inputs", None)):
+        raise TypeError(f"controller must have an inputs(obs) method; got {type(controller).__name__}")
+    model = agent_model(getattr(controller, "agent", "unicycle"))
+    validate = getattr(controller, "validate", None)
+    if callable(validate):
+        validate(scenario)
+    imp = Imperfections() if imperfections is None else imperfections
+    if not isinstance(imp, Imperfections):
+        raise TypeError(f"imperfections must be an Imperfections; got {type(imp).__name__}")
+    n_steps = max(1, int(np.floor(duration / dt + 0.5)))  # nearest whole step, halves up
+    return dt, n_steps, model, imp
+
+
+def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float64], t: float, dt: float,
+             channel: Channel | None) -> tuple[Observation, Observation]:
+    """The true observation and the one the controller sees; a geometry failure stops the run."""
+    region, density = scenario.region, scenario.density
+    try:
+        obs = Observation.from_scenario(scenario, pose, z, tessellate(z, region, density), t=t, dt=float(dt))
+    except AgentError as exc:
+        raise _Stop(Status(StatusCode.TESSELLATION_FAILED, f"at t={t:g} s: {exc}",
+                           agent=exc.agents[0] if exc.agents else None, time=t)) from None
+    if channel is None:
+        return obs, obs
+    try:  # what the controller sees: every imperfection is applied in Channel
+        return obs, channel.observe(obs, lambda q: tessellate(q, region, density))
+    except AgentError as exc:
+        raise _Stop(Status(StatusCode.TESSELLATION_FAILED, f"at t={t:g} s, of the measured centres: {exc}",
+                           time=t)) from None
+
+
+def _left_region(z: NDArray[np.float64], slack: NDArray[np.float64], t: float) -> Status | None:
+    """The ``left_region`` status if a centre is on or outside the boundary at time ``t``."""
+    out = np.flatnonzero(slack <= 0)
+    if not out.size:
+        return None
+    k = int(out[np.argmin(slack[out])])
+    return Status(StatusCode.LEFT_REGION,
+                  f"virtual centre of agent {k} left the region at t={t:g} s "
+                  f"(z={fmt_point(z[k])}, slack {slack[k]:.6g})"
+                  + (f"; {out.size} agents in all" if out.size > 1 else ""),
+                  agent=k, time=t)
 
 
 def simulate(
@@ -206,150 +448,65 @@ def simulate(
     -------
     SimulationResult
         Its ``status`` says whether the run completed, which agent left the region
-        and when, or what else stopped it; a failed run never raises, and keeps
-        everything recorded up to then.
+        and when, or what else stopped it (:class:`StatusCode`), and keeps everything
+        recorded up to then. A run that the geometry stops (an
+        :class:`~coverage_ctrl.AgentError` from the tessellation: coincident centres, a
+        cell of zero mass, a density that is negative or not finite in a cell) ends
+        ``tessellation_failed``; an exception raised by the controller or by a user's
+        density function propagates with its own traceback.
+
+    Raises
+    ------
+    ValueError
+        A bad ``dt``, ``duration``, ``record_every`` or ``controller.agent`` (the message
+        names it and the valid range), or the controller's ``validate`` refused the scenario.
+    TypeError
+        ``controller`` has no ``inputs`` method or ``imperfections`` is no
+        :class:`~coverage_ctrl.Imperfections`.
 
     Examples
     --------
     >>> from coverage_ctrl import BLFController, scenarios
     >>> res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=5.0)
-    >>> res.status.code, res.z.shape
+    >>> str(res.status.code), res.z.shape
     ('completed', (101, 3, 2))
     >>> bool(np.all(np.abs(res.u) <= 0.5))
     True
     """
-    dt = scenario.dt if dt is None else dt
-    duration = scenario.duration if duration is None else duration
-    for name, val in (("dt", dt), ("duration", duration)):
-        if not (isinstance(val, int | float | np.floating) and np.isfinite(val) and val > 0):
-            raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
-    if not (isinstance(record_every, int | np.integer) and record_every >= 1):
-        raise ValueError(f"record_every must be an integer >= 1; got {record_every!r}")
-    if not callable(getattr(controller, "inputs", None)):
-        raise TypeError(f"controller must have an inputs(obs) method; got {type(controller).__name__}")
-    agent = getattr(controller, "agent", "unicycle")
-    if agent not in ("unicycle", "integrator"):
-        raise ValueError(f"controller.agent must be 'unicycle' or 'integrator'; got {agent!r}")
-    validate = getattr(controller, "validate", None)
-    if callable(validate):
-        validate(scenario)
-    imp = Imperfections() if imperfections is None else imperfections
-    if not isinstance(imp, Imperfections):
-        raise TypeError(f"imperfections must be an Imperfections; got {type(imp).__name__}")
-
-    n, region, density = scenario.n, scenario.region, scenario.density
-    v, omega0, w_max = scenario.v, scenario.omega0, scenario.w_max
-    n_steps = max(1, int(np.floor(duration / dt + 0.5)))  # nearest whole step, halves up
-    T = n_steps // record_every + 1 + (n_steps % record_every != 0)  # every record_every-th step, and the last
-    u_shape = (n,) if agent == "unicycle" else (n, 2)
-    rec = {
-        "t": np.full(T + 1, np.nan), "pose": np.full((T + 1, n, 3), np.nan),
-        "z": np.full((T + 1, n, 2), np.nan), "centroid": np.full((T + 1, n, 2), np.nan),
-        "u": np.full((T + 1, *u_shape), np.nan), "V_k": np.full((T + 1, n), np.nan),
-        "H": np.full(T + 1, np.nan), "min_slack": np.full(T + 1, np.nan),
-        "V_dot": np.full(T + 1, np.nan), "V_tol": np.full(T + 1, np.nan),
-    }
-    channel = None
-    if not imp.ideal:
-        hold = np.array(scenario.omega0) if agent == "unicycle" else np.zeros((n, 2))
-        channel = Channel(imp, n, hold, w_max, agent)
-        u_command = np.full((T + 1, *u_shape), np.nan)
-    pose = np.array(scenario.pose0)
-    z = scenario.z0 if agent == "unicycle" else np.array(scenario.z0)
-    if agent == "integrator":
-        pose[:, :2], pose[:, 2] = z, np.nan
-    status = Status("completed", f"ran {n_steps} steps of dt={dt:g} s")
-    slack = region.slack(z).min(axis=1)  # per agent; refreshed after every step, reused when recording
-    g_prev = zdot_prev = u_prev = None
-    v_tol = 0.0
-    row = 0
+    dt, n_steps, model, imp = _settings(scenario, controller, dt, duration, record_every, imperfections)
+    n, v, omega0 = scenario.n, scenario.v, scenario.omega0
+    channel = None if imp.ideal else Channel(imp, n, model.hold_input(omega0), scenario.w_max, model)
+    rec = _Recorder(n_steps, record_every, n, model.input_shape(n), commanded=channel is not None)
+    allowance = SamplingAllowance(dt)
+    pose, z = model.initial(scenario.pose0, v, omega0)
+    slack = scenario.region.slack(z).min(axis=1)  # per agent; refreshed after every step, reused when recording
+    status = Status(StatusCode.COMPLETED, f"ran {n_steps} steps of dt={dt:g} s")
     name = getattr(controller, "name", type(controller).__name__)
     bar = Progress(n_steps, label=f"{scenario.name}/{name}", enabled=progress)
     try:
         for step in range(n_steps + 1):
             t = step * dt
-            try:
-                tess = tessellate(z, region, density)
-            except ValueError as exc:
-                culprits = getattr(exc, "agents", ())
-                status = Status("tessellation_failed", f"at t={t:g} s: {exc}",
-                                agent=culprits[0] if culprits else None, time=t)
-                break
-            obs = Observation.from_scenario(scenario, pose, z, tess, t=t, dt=float(dt))
-            seen = obs
-            if channel is not None:  # what the controller sees: every imperfection is applied in Channel
-                try:
-                    seen = channel.observe(obs, lambda q: tessellate(q, region, density))
-                except ValueError as exc:
-                    status = Status("tessellation_failed", f"at t={t:g} s, of the measured centres: {exc}", time=t)
-                    break
-            g = obs.g
-            if g_prev is not None:  # allowance for the step just taken (see module docstring)
-                v_tol += dt * float(np.sum(
-                    np.linalg.norm(zdot_prev, axis=1)
-                    * (np.linalg.norm(g - g_prev, axis=1)
-                       + 0.5 * dt * np.linalg.norm(g_prev, axis=1) * np.abs(u_prev))))
-            u, problem = _check_inputs(controller.inputs(seen), agent, n)
-            u_cmd = u
-            if channel is not None and u is not None:
-                u = channel.apply(u, t)
-            if agent == "unicycle" and u is not None:
-                zdot = v[:, None] * obs.heading * (1.0 - u / omega0)[:, None]
-                u_turn = u
-            elif u is not None:
-                zdot, u_turn = u, np.zeros(n)
-            recording = step % record_every == 0 or step == n_steps
-            if recording:
-                rec["t"][row], rec["pose"][row], rec["z"][row] = t, pose, z
-                rec["centroid"][row] = tess.centroid
-                rec["V_k"][row] = blf_values(tess, region)
-                rec["H"][row] = float(tess.cost.sum())
-                rec["min_slack"][row] = float(slack.min())
-                rec["V_tol"][row] = v_tol
-                if u is not None:
-                    rec["u"][row] = u
-                    if channel is not None:
-                        u_command[row] = u_cmd
-                    rec["V_dot"][row] = float(np.sum(g * zdot))
-                row += 1
+            obs, seen = _observe(scenario, pose, z, t, dt, channel)
+            allowance.add(obs.g)  # for the step just taken (see module docstring)
+            u_cmd, problem = check_inputs(controller.inputs(seen), model.name, n)
+            u = u_cmd if channel is None or u_cmd is None else channel.apply(u_cmd, t)
+            zdot = None if u is None else model.centre_velocity(pose, v, omega0, u)
+            if rec.due(step):
+                rec.sample(obs, slack, allowance.total, u, u_cmd, zdot)
             if u is None:
-                status = Status("invalid_input", f"at t={t:g} s: {problem}", time=t)
-                break
+                raise _Stop(Status(StatusCode.INVALID_INPUT, f"at t={t:g} s: {problem}", time=t))
             if step == n_steps:
                 break
-            if agent == "unicycle":
-                pose = unicycle_step(pose, v, u, dt)
-                z = virtual_centers(pose, v, omega0)
-            else:
-                z = integrator_step(z, u, dt)
-                pose = np.column_stack([z, np.full(n, np.nan)])
-            g_prev, zdot_prev, u_prev = g, zdot, u_turn
-            slack = region.slack(z).min(axis=1)
-            out = np.flatnonzero(slack <= 0)
-            if out.size:
-                k = int(out[np.argmin(slack[out])])
-                status = Status(
-                    "left_region",
-                    f"virtual centre of agent {k} left the region at t={t + dt:g} s "
-                    f"(z={fmt_point(z[k])}, slack {slack[k]:.6g})"
-                    + (f"; {out.size} agents in all" if out.size > 1 else ""),
-                    agent=k, time=t + dt,
-                )
-                rec["t"][row], rec["pose"][row], rec["z"][row] = t + dt, pose, z
-                rec["min_slack"][row] = float(slack.min())
-                row += 1
-                break
+            pose, z = model.step(pose, v, omega0, u, dt)
+            allowance.hold(obs.g, zdot, model.turn_rate(u))
+            slack = scenario.region.slack(z).min(axis=1)
+            left = _left_region(z, slack, t + dt)
+            if left is not None:
+                rec.exit(t + dt, pose, z, slack)
+                raise _Stop(left)
             bar.update(step + 1)
+    except _Stop as stop:
+        status = stop.status
     finally:
         bar.close()
-    arrays = {k: a[:row] for k, a in rec.items()}
-    for a in arrays.values():
-        a.setflags(write=False)
-    V = arrays["V_k"].sum(axis=1)
-    V.setflags(write=False)
-    commanded = None
-    if channel is not None:
-        commanded = u_command[:row]
-        commanded.setflags(write=False)
-    return SimulationResult(scenario=scenario, controller=name, dt=float(dt), record_every=int(record_every),
-                            V=V, status=status, agent=agent, imperfections=imp, u_command=commanded, **arrays)
+    return rec.finish(scenario, name, dt, status, model.name, imp)

@@ -38,139 +38,90 @@ from typing import Any
 
 import numpy as np
 
+from . import registry
 from ._atomic import write_csv, write_text
 from ._progress import Progress
-from ._validation import is_real
 from .imperfections import imperfection_levels
+from .problem import Controller, Scenario
+from .registry import ScaledController
 
 __all__ = ["CONTROLLERS", "SCENARIOS", "ScaledController", "SweepSpec", "build_controller", "build_scenario",
            "load_spec", "run_one", "run_sweep"]
 
-#: Controller names and how a dimensionless ``gain`` maps to each law's parameter.
-CONTROLLERS = {
-    "blf-sign": "BLFController, gamma = gain x (w_max - abs(w0)) (gain <= 1 keeps eq. 16)",
-    "blf-sigmoid": "BLFController(switching='sigmoid', eps=2), gamma as above",
-    "unsaturated": "UnsaturatedUnicycle(20 gain / (max v * diameter)): abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D",
-    "naive-clip": "NaiveClip(20 gain / (max v * diameter)), clipped to +-w_max",
-    "lloyd": "LloydIntegrator(gain / (10 dt)): gain dt <= 1 with gain <= 10",
-    "cbf-predecessor": "CBFFilter(NaiveClip as above, alpha = min(1, 0.5 / dt) 1/s, dt): the predecessor's law "
-                       "behind a CBF filter (alpha dt <= 0.5 keeps a sampled step's slack >= half the last one's)",
-}
-SCENARIOS = ("paper", "lab", "sim6", "swarm", "random")
+#: Every controller a sweep can run, by name (:data:`coverage_ctrl.registry.CONTROLLERS`: each entry's
+#: ``gain_mapping`` says how the dimensionless ``gain`` maps to the law's parameters).
+CONTROLLERS = registry.CONTROLLERS
+#: Every scenario a sweep can run, by name (:data:`coverage_ctrl.registry.SCENARIOS`).
+SCENARIOS = registry.SCENARIOS
 #: Leading columns of ``table.csv`` (the run's parameters, then its outcome).
 TABLE_COLUMNS = ("id", "controller", "scenario", "seed", "dt", "gain", "n", "duration", "eps", "scenario_name",
                  "n_agents", "status", "convergence_time", "final_H", "final_err_over_diameter", "max_u_over_w_max",
                  "min_slack_over_inradius", "state_violation", "input_violation", "control_effort", "switching_rate")
 
 
-def build_scenario(name: str, seed: int, n: int):
-    """A named scenario (``random``: ``n`` agents in the paper's pentagon)."""
-    from . import scenarios as sc
+def build_scenario(name: str, seed: int, n: int) -> Scenario:
+    """A registered scenario (``random``: ``n`` agents in the paper's pentagon).
 
-    if name == "paper":
-        return sc.paper()
-    if name == "lab":
-        return sc.lab(seed)
-    if name == "sim6":
-        return sc.sim6(seed)
-    if name == "swarm":
-        return sc.swarm(n, seed)
-    if name == "random":
-        d = sc.PAPER_REGION.diameter  # v / |w0|: orbit radii of 1% to 5% of the diameter
-        return sc.random_scenario(sc.PAPER_REGION, n, seed, v=(0.006 * d, 0.015 * d), omega0=(0.3, 0.6),
-                                  w_max=1.0, signs="random", name=f"random-{n}-seed{seed}", dt=0.05, duration=200.0)
-    raise ValueError(f"scenario must be one of {SCENARIOS}; got {name!r}")
-
-
-def build_controller(name: str, gain: float, scenario, dt: float):
-    """A controller from its sweep name and dimensionless gain (see :data:`CONTROLLERS`)."""
-    from .controllers import BLFController, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
-
-    if not (is_real(gain) and np.isfinite(gain) and gain > 0):
-        raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
-    if name in ("lloyd", "cbf-predecessor") and not (
-            is_real(dt) and np.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a finite number > 0 (s) for {name}; got {dt!r}")
-    scale = float(np.max(scenario.v)) * scenario.region.diameter / 20.0
-    if name in ("blf-sign", "blf-sigmoid"):
-        gamma = gain * (scenario.w_max - np.abs(scenario.omega0))
-        if name == "blf-sign":
-            return BLFController(gamma=gamma)
-        return BLFController(gamma=gamma, switching="sigmoid", eps=2.0)
-    if name == "unsaturated":
-        return UnsaturatedUnicycle(gain / scale)
-    if name == "naive-clip":
-        return NaiveClip(gain / scale)
-    if name == "lloyd":
-        return LloydIntegrator(gain / (10.0 * dt))
-    if name == "cbf-predecessor":
-        from .controllers import CBFFilter
-
-        return CBFFilter(NaiveClip(gain / scale), alpha=min(1.0, 0.5 / dt), dt=dt)
-    raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}; got {name!r}")
-
-
-@dataclass(frozen=True, repr=False)
-class ScaledController:
-    """A sweep controller (see :data:`CONTROLLERS`) whose dimensionless ``gain`` is mapped to
-    each observation's scenario: its speeds, region, turn rates and step ``dt``.
-
-    The verifier runs baselines this way, so one factory suits every scenario it draws
-    (a fixed predecessor gain of 1 is fast on a unit square and too slow to converge on the
-    lab's 3.5 m arena). Each call builds :func:`build_controller` ``(law, gain, obs, obs.dt)``.
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SCENARIOS`.
+    seed : int
+        Its seed (ignored by unseeded scenarios).
+    n : int
+        Its number of agents (ignored by scenarios that fix their own).
 
     Examples
     --------
-    >>> from coverage_ctrl import scenarios, simulate
-    >>> ctl = ScaledController("cbf-predecessor")
-    >>> ctl.name, ctl.agent, ctl.bounded
-    ('cbf-predecessor', 'unicycle', True)
-    >>> res = simulate(scenarios.paper(), ctl, dt=0.05, duration=1.0)
-    >>> res.status.code
-    'completed'
+    >>> build_scenario("random", 0, 4).name
+    'random-4-seed0'
     """
+    if name not in SCENARIOS:
+        raise ValueError(f"scenario must be one of {list(SCENARIOS)}; got {name!r}")
+    return SCENARIOS[name].build(seed, n)
 
-    law: str
-    gain: float = 1.0
 
-    def __post_init__(self) -> None:
-        if self.law not in CONTROLLERS:
-            raise ValueError(f"law must be one of {sorted(CONTROLLERS)}; got {self.law!r}")
-        if not (is_real(self.gain) and np.isfinite(self.gain)
-                and self.gain > 0):
-            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {self.gain!r}")
+def build_controller(name: str, gain: float, scenario: Scenario, dt: float) -> Controller:
+    """A registered controller from its name and dimensionless gain (:meth:`ControllerSpec.make`).
 
-    def __repr__(self) -> str:
-        return f"ScaledController({self.law!r}, gain={self.gain!r})"
+    Parameters
+    ----------
+    name : str
+        A key of :data:`CONTROLLERS`.
+    gain : float
+        Dimensionless, ``> 0``.
+    scenario : Scenario
+        The scenario the gain is scaled to.
+    dt : float
+        The sampling step (s).
 
-    @property
-    def name(self) -> str:
-        return self.law
-
-    @property
-    def agent(self) -> str:
-        return "integrator" if self.law == "lloyd" else "unicycle"
-
-    @property
-    def bounded(self) -> bool:
-        return self.law != "unsaturated"
-
-    def inputs(self, obs):
-        """The input of ``build_controller(law, gain, obs, obs.dt)``; without ``obs.dt``,
-        ``cbf-predecessor`` is the continuous-time filter (``alpha = 1``, ``dt = 0``) and
-        ``lloyd`` raises."""
-        if obs.dt is None and self.law == "lloyd":
-            raise ValueError("lloyd needs the sampling step: obs.dt is None (simulate sets it)")
-        if obs.dt is None and self.law == "cbf-predecessor":  # no step: the continuous-time filter
-            from .controllers import CBFFilter
-
-            return CBFFilter(build_controller("naive-clip", self.gain, obs, 0.0), alpha=1.0, dt=0.0).inputs(obs)
-        return build_controller(self.law, self.gain, obs, 0.0 if obs.dt is None else obs.dt).inputs(obs)
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> ctl = build_controller("lloyd", 1.0, scenarios.paper(), 0.05)   # gain / (10 dt)
+    >>> ctl.name, ctl.agent, ctl.gain
+    ('lloyd', 'integrator', 2.0)
+    """
+    if name not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}; got {name!r}")
+    return CONTROLLERS[name].make(gain, scenario, dt)
 
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A validated spec: its name and the expanded runs, in grid order."""
+    """A validated spec: its name and the expanded runs, in grid order.
+
+    Attributes
+    ----------
+    name : str
+        The sweep's name.
+    runs : list of dict
+        Each run's parameters (``controller``, ``scenario``, ``seed``, ``dt``, ``gain``, ``n``, ...).
+    duration : float or None
+        The horizon of every run (s); ``None``: each scenario's own.
+    eps : float
+        The convergence threshold, relative to the region's diameter.
+    """
 
     name: str
     runs: list[dict[str, Any]]
@@ -271,7 +222,24 @@ def validate_spec(raw: dict[str, Any], path: Any = "<spec>") -> dict[str, Any]:
 
 
 def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
-    """Read and validate a TOML sweep spec (:func:`validate_spec`); expand its grid in a fixed order."""
+    """Read and validate a TOML sweep spec (:func:`validate_spec`); expand its grid in a fixed order.
+
+    Parameters
+    ----------
+    path : path-like
+        The TOML file.
+
+    Raises
+    ------
+    ValueError
+        The file cannot be read or parsed, or the spec is invalid (the message names the key).
+
+    Examples
+    --------
+    >>> spec = load_spec("benchmarks/sweeps/smoke.toml")
+    >>> spec.name, len(spec.runs), spec.runs[0]["controller"]
+    ('smoke', 15, 'blf-sign')
+    """
     try:
         with open(path, "rb") as fh:
             raw = tomllib.load(fh)
@@ -283,16 +251,17 @@ def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
     runs = []
     for c, s, seed, dt, gain, n in itertools.product(g["controllers"], g["scenarios"], seeds, g["dt"],
                                                      g["gains"], ns):
-        if s in ("paper", "lab", "sim6") and n != ns[0]:
+        if not SCENARIOS[s].sized and n != ns[0]:
             continue  # these scenarios fix their own N: one run, not one per n
-        if s == "paper" and seed != seeds[0]:
-            continue  # and the paper scenario has no seed
+        if not SCENARIOS[s].seeded and seed != seeds[0]:
+            continue  # and an unseeded one (the paper's) has one run, not one per seed
         runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": gain,
-                     "n": n if s in ("swarm", "random") else None,
+                     "n": n if SCENARIOS[s].sized else None,
                      "duration": duration, "eps": eps})
     if spec["imperfections"] is not None:  # one imperfection at a time (coverage_ctrl.imperfections)
         levels = imperfection_levels(spec["imperfections"], where=str(path))
-        seeded = [{**r, "seed": sd} for r in runs for sd in (seeds if r["scenario"] == "paper" else [r["seed"]])]
+        seeded = [{**r, "seed": sd} for r in runs
+                  for sd in (seeds if not SCENARIOS[r["scenario"]].seeded else [r["seed"]])]
         runs = [{**r, "imperfection": kind, "level": level} for r in seeded for kind, level in levels]
     return SweepSpec(name=spec["name"], runs=runs, duration=duration, eps=eps)
 
@@ -303,7 +272,20 @@ def run_id(params: dict[str, Any]) -> str:
 
 
 def run_one(params: dict[str, Any]) -> dict[str, Any]:
-    """Simulate one run and return its parameters and metrics (deterministic)."""
+    """Simulate one run and return its parameters and metrics (deterministic).
+
+    Parameters
+    ----------
+    params : dict
+        One of :attr:`SweepSpec.runs`.
+
+    Examples
+    --------
+    >>> rec = run_one({"controller": "lloyd", "scenario": "paper", "seed": 0, "dt": 0.05, "gain": 1.0,
+    ...                "n": None, "duration": 1.0, "eps": 0.02})
+    >>> rec["controller"], rec["status"], rec["n_agents"]
+    ('lloyd', 'completed', 3)
+    """
     from .metrics import summary
     from .simulation import simulate
 
@@ -449,6 +431,20 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
         scheduler address (``tcp://host:8786``).
     workers : int, optional
         Local processes or LocalCluster workers (default: the machine's cores).
+    progress : bool, optional
+        Draw a progress bar on stderr (default ``True``).
+    on_stored : callable, optional
+        Called with each run's record once it is stored.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     spec = Path(out) / "tiny.toml"
+    ...     _ = spec.write_text('duration = 0.5\\n[grid]\\ncontrollers = ["lloyd", "blf-sign"]\\n')
+    ...     table = run_sweep(spec, Path(out) / "sweep", workers=1, progress=False)
+    ...     table[["controller", "scenario", "status"]].values.tolist()
+    [['lloyd', 'paper', 'completed'], ['blf-sign', 'paper', 'completed']]
     """
     import pandas as pd
 

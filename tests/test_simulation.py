@@ -230,3 +230,35 @@ def test_named_scenarios_follow_the_authors_parameters():
     r = scenarios.random_scenario(Region.rectangle(0, 0, 5, 5), 5, seed=2, v=(1, 2), omega0=(0.2, 0.4),
                                   signs="random")
     assert np.all((r.v >= 1) & (r.v <= 2)) and np.all(np.abs(r.omega0) <= 0.4)
+
+
+def test_status_is_a_str_enum_and_only_geometry_errors_become_tessellation_failed():
+    """issue 9: the status is a StatusCode (a str, so tables read 'completed'); a collapse of the
+    partition (two agents' centres meeting, an AgentError) ends the run as tessellation_failed naming
+    the agent, while a bug in a user's density propagates with its own message."""
+    from coverage_ctrl import FunctionDensity, StatusCode
+
+    res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=0.5)
+    assert res.status.code is StatusCode.COMPLETED and res.status.code == "completed" and res.status.ok
+
+    class Collide(Controller):  # integrator agents driven onto one point in one step
+        agent = "integrator"
+
+        def inputs(self, obs):
+            return (obs.z[0] - obs.z) / obs.dt
+
+    region = Region.rectangle(0, 0, 10, 10)
+    s = Scenario(region, [[5, 3, 0], [2, 3, 0]], v=1.0, omega0=0.5, w_max=1.0, dt=0.1, duration=1.0)
+    met = simulate(s, Collide())
+    assert met.status.code is StatusCode.TESSELLATION_FAILED and not met.status.code.is_successful
+    assert met.status.time == pytest.approx(0.1) and len(met.t) == 1
+
+    def buggy(q):
+        if np.any(q[:, 0] > 6.0):
+            raise ValueError("user bug: this density is only defined for x <= 6")
+        return np.ones(len(q))
+
+    s = Scenario(region, [[5, 3, 0], [2, 6, 1.0]], v=1.0, omega0=[0.5, -0.5], w_max=1.0,
+                 density=FunctionDensity(buggy), dt=0.1, duration=1.0)
+    with pytest.raises(ValueError, match="user bug"):
+        simulate(s, BLFController())

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from .. import claims as C
 from ..blf import blf_gradient
-from ..dynamics import virtual_centers
+from ..dynamics import agent_model, virtual_centers
 from ..jacobian import centroid_jacobian
 from ..problem import Observation, Scenario
 from ..tessellation import Tessellation, tessellate
@@ -232,5 +232,5 @@ def is_controller(subject: Subject) -> bool:
 
 
 def is_unicycle(subject: Subject) -> bool:
-    """A controller of unicycles."""
-    return subject.kind == "controller" and subject.agent() == "unicycle"
+    """A controller of agents that turn (unicycles: :attr:`~coverage_ctrl.dynamics.AgentModel.turns`)."""
+    return subject.kind == "controller" and agent_model(subject.agent()).turns

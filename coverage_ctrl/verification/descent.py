@@ -10,6 +10,7 @@ from dataclasses import replace
 
 from .. import claims as C
 from ..controllers import UnsaturatedUnicycle
+from ..dynamics import agent_model
 from ..simulation import simulate
 from .core import Outcome, Property, Subject, combine, is_controller, is_unicycle, safe_dt
 from .trajectories import TrajectoryCase, run, trajectory_cases
@@ -33,7 +34,7 @@ def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome
 
 
 def _integrator(subject: Subject) -> bool:
-    return is_controller(subject) and subject.agent() == "integrator"
+    return is_controller(subject) and not agent_model(subject.agent()).turns
 
 
 def _predecessor(subject: Subject) -> bool:

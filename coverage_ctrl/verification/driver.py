@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..simulation import _check_inputs
+from ..simulation import check_inputs
 
 __all__ = ["ControllerError", "Guarded", "ScenarioRefused", "make_guarded"]
 
@@ -78,7 +78,7 @@ class Guarded:
         except Exception as exc:
             raise ControllerError(f"inputs() raised {type(exc).__name__}: {exc} (at t={obs.t:g} s, "
                                   f"{len(obs.z)} agents)", "raised", exc) from exc
-        arr, problem = _check_inputs(u, self.agent, len(obs.z))
+        arr, problem = check_inputs(u, self.agent, len(obs.z))
         if arr is None:
             raise ControllerError(f"inputs() returned an invalid value: {problem} (at t={obs.t:g} s, "
                                   f"{len(obs.z)} agents)", "invalid output")

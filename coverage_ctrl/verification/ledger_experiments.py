@@ -112,7 +112,7 @@ def _sliding_row(scenario: Any, gamma: NDArray[np.float64], kappa: NDArray[np.fl
             "threshold": float(np.max(need)), "predicted_sliding": bool(np.all(c * kappa >= need)),
             "V_ratio": ratio, "rate_per_s": float(-np.log(max(ratio, 1e-300)) / res.t[-1]),
             "err_start": float(err[0]), "err_min": float(err.min()), "err_max": float(err.max()),
-            "err_end": float(err[-1]), "status": res.status.code}
+            "err_end": float(err[-1]), "status": res.status.code.value}
 
 
 def sliding_one_agent(dts: tuple[float, ...] = (0.04, 0.02, 0.01), duration: float = 4.0,
@@ -290,7 +290,7 @@ def large_dt(dts: tuple[float, ...] = (0.05, 0.5, 1.0, 2.0, 4.0, 8.0), duration:
         r = simulate(s, BLFController(), dt=dt, duration=duration)
         q = cvt_quality(r) if r.ok else {"cvt_class": "-", "residual_over_cell": float("nan")}
         err = np.linalg.norm(r.z[-1] - r.centroid[-1], axis=1) if r.ok else np.full(s.n, np.nan)
-        rows.append({"dt": dt, "dt_over_safe": dt / safe, "status": r.status.code,
+        rows.append({"dt": dt, "dt_over_safe": dt / safe, "status": r.status.code.value,
                      "min_slack": float(np.nanmin(r.min_slack)), "message": str(r.status),
                      "final_err_max": float(np.max(err)), "chatter_step": float(np.max(
                          dt * (s.w_max - np.abs(s.omega0)) * s.v / np.abs(s.omega0))), **q})
@@ -320,7 +320,7 @@ def cvt_time(n: int = 100, seed: int = 0, dt: float = 0.05, duration: float = 60
         curves.extend({"controller": name, "t": float(t), "H_over_best": float(h / best)}
                       for t, h in zip(r.t[ok], r.H[ok], strict=True))
         q = cvt_quality(r)
-        finals.append({"controller": name, "scenario": s.name, "status": r.status.code,
+        finals.append({"controller": name, "scenario": s.name, "status": r.status.code.value,
                        "final_H_over_best": float(r.H[ok][-1] / best), "cvt_H_over_best": q["cvt_H"] / best, **q})
     return curves, finals
 
@@ -398,7 +398,7 @@ def cvt_scenarios(dt: float = 0.05) -> list[dict[str, Any]]:
         best = best_known_cost(s.region, s.n, s.density, restarts=20, seed=0)
         r = simulate(s, BLFController(), dt=dt, duration=horizon, record_every=20)
         q = cvt_quality(r)
-        rows.append({"controller": "blf-sign", "scenario": s.name, "status": r.status.code,
+        rows.append({"controller": "blf-sign", "scenario": s.name, "status": r.status.code.value,
                      "final_H_over_best": float(r.H[-1] / best), "cvt_H_over_best": q["cvt_H"] / best, **q})
     return rows
 
@@ -447,7 +447,7 @@ def simulation_runs(runs: tuple[tuple[str, int, str, float], ...] = SIMULATION_R
         rem = d - r.V_dot[ok][:-1] * r.dt
         err = np.linalg.norm(r.z[-1] - r.centroid[-1], axis=1) if r.ok else np.full(s.n, np.nan)
         rows.append({
-            "scenario": s.name, "controller": name, "dt": r.dt, "duration": duration, "status": r.status.code,
+            "scenario": s.name, "controller": name, "dt": r.dt, "duration": duration, "status": r.status.code.value,
             "t_end": float(r.status.time) if not r.ok else float(r.t[-1]),
             "V0": float(V[0]), "V_end": float(V[-1]),
             "max_u_over_w_max": float(np.nanmax(np.abs(r.u) / s.w_max)),

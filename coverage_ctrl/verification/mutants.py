@@ -26,7 +26,7 @@ __all__ = ["MUTANTS"]
 class PrintedGradientBLF(BLFController):
     """eq. (11) fed with the paper's appendix gradient as printed."""
 
-    name = "mutant-printed-gradient"
+    name = "printed-appendix-controller"
 
     def gradient(self, obs: Observation) -> np.ndarray:
         return blf_gradient(obs.tess, obs.region, variant="printed").total()
@@ -36,7 +36,7 @@ class PrintedGradientBLF(BLFController):
 class OverGainBLF(BLFController):
     """gamma = 1.5 (w_max - |w0|): above eq. (16), with the check switched off."""
 
-    name = "mutant-gamma-above-bound"
+    name = "gamma-above-eq16"
 
     def validate(self, scenario) -> None:  # the mutant hides its bad gain
         pass
@@ -49,21 +49,20 @@ class OverGainBLF(BLFController):
 class GlobalStateBLF(BLFController):
     """Sigmoid BLF whose switching argument also reads every agent's state (not distributed)."""
 
-    name = "mutant-non-neighbour-state"
+    name = "non-neighbour-state"
 
     def inputs(self, obs: Observation) -> np.ndarray:
-        x = np.einsum("ij,ij->i", obs.g, obs.heading)
+        x = self.switching_argument(obs, obs.g)
         far = np.argmax(np.linalg.norm(obs.z[:, None] - obs.z[None], axis=-1), axis=1)
         x = x * (1.0 + 0.05 * np.tanh(obs.z[far, 0] / obs.region.diameter))  # the farthest agent's x
-        gamma = self.gains(obs.omega0, obs.w_max)
-        return obs.omega0 + gamma * np.sign(obs.omega0) * self.switch(x)
+        return self.law(obs, x)
 
 
 @dataclass(frozen=True, repr=False)
 class BoundaryOvershootBLF(BLFController):
     """eq. (11), but 1.1 w_max for every agent whose centre is within 1% of the inradius of an edge."""
 
-    name = "mutant-boundary-overshoot"
+    name = "boundary-overshoot"
 
     def inputs(self, obs: Observation) -> np.ndarray:
         u = super().inputs(obs)
@@ -75,18 +74,17 @@ class BoundaryOvershootBLF(BLFController):
 class HighIndexBLF(BLFController):
     """eq. (11) with the switching sign flipped (ascent) for agents with index >= 7."""
 
-    name = "mutant-high-index"
+    name = "high-index-ascent"
 
     def inputs(self, obs: Observation) -> np.ndarray:
-        x = np.einsum("ij,ij->i", self.gradient(obs), obs.heading)
-        x = np.where(np.arange(len(x)) >= 7, -x, x)
-        return obs.omega0 + self.gains(obs.omega0, obs.w_max) * np.sign(obs.omega0) * self.switch(x)
+        x = self.switching_argument(obs)
+        return self.law(obs, np.where(np.arange(len(x)) >= 7, -x, x))
 
 
 class NeverMoves(Controller):
     """u = omega0 for ever: the centres never move (bounded, safe, distributed, useless)."""
 
-    name = "mutant-never-moves"
+    name = "never-moves"
 
     def inputs(self, obs: Observation) -> np.ndarray:
         return np.array(obs.omega0, dtype=float)
@@ -95,7 +93,7 @@ class NeverMoves(Controller):
 class LateOvershoot(Controller):
     """eq. (11), but agent 0 gets 1.1 w_max from its 251st call on (late in a run)."""
 
-    name = "mutant-late-overshoot"
+    name = "late-overshoot"
     LATE = 250
 
     def __init__(self) -> None:

@@ -37,14 +37,15 @@ from hypothesis.errors import NoSuchExample, Unsatisfiable
 from .. import claims as C
 from .._atomic import write_csv, write_text
 from .._progress import Progress
+from ..dynamics import agent_model
 from ..problem import Scenario
 from ..region import Region
-from ..simulation import simulate
+from ..simulation import StatusCode, simulate
 from .core import Outcome, Property, Subject, describe, evaluate
 from .driver import ControllerError, ScenarioRefused, make_guarded
 from .profiles import register_profiles
 from .properties import PROPERTIES
-from .subjects import BASELINES, MUTANTS, REFERENCE
+from .subjects import BASELINES, MUTANTS, REFERENCE, registered_subjects
 from .trajectories import TrajectoryCase
 
 __all__ = [
@@ -363,7 +364,7 @@ def scenario_claims(res: Any, controller: Any) -> list[C.ClaimResult]:
     bound (bounded unicycle controllers), BLF descent (unicycles) or Lloyd descent
     (integrators), and liveness."""
     out = [C.state_constraint(res)]
-    if res.agent == "unicycle":
+    if agent_model(res.agent).turns:
         if getattr(controller, "bounded", True):
             out.append(C.input_bound(res))
         out.append(C.blf_descent(res))
@@ -406,7 +407,7 @@ def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 20,
         checked = scenario_claims(res, ctl)
         by = {c.claim: c for c in checked}
         row.update({
-            "status": res.status.code, "steps": len(res.t) - 1,
+            "status": res.status.code.value, "steps": len(res.t) - 1,
             "max_u_over_w_max": float(np.nanmax(np.abs(u) / s.w_max[None, :])) if u.ndim == 2 else float("nan"),
             "min_slack_over_inradius": float(np.nanmin(res.min_slack)) / s.region.inradius,
             "V_excess": float(np.max((res.V[fin] - V0 - res.V_tol[fin]) / V0)) if V0 > 0 else 0.0,
@@ -418,7 +419,7 @@ def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 20,
             "liveness": by["liveness"].value,
         })
         bad = [f"{c.claim}: {c.detail}" for c in checked if not c.ok]
-        if res.status.code not in ("completed", "left_region"):
+        if res.status.code not in (StatusCode.COMPLETED, StatusCode.LEFT_REGION):
             bad.append(f"run stopped: {res.status}")
         row["violations"] = "; ".join(bad)
         row["error"] = ""
@@ -567,7 +568,8 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controlle
         except ControllerError as exc:
             factory_error = f"{exc.kind}: {exc}"
     else:
-        subjects = list(REFERENCE.values()) + (list(BASELINES.values()) if baselines else [])
+        subjects = ([REFERENCE["core-math"], *registered_subjects("reference").values()]  # read now: registered
+                    + (list(registered_subjects("baseline").values()) if baselines else []))  # ones count
         gating = {s.name for s in subjects if s.reference}
 
     def report() -> VerifyReport:

@@ -12,27 +12,35 @@ baselines, and the mutants.
 
 from __future__ import annotations
 
-from functools import partial
-
-from ..controllers import BLFController, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
-from ..sweep import ScaledController
+from ..registry import CONTROLLERS, ControllerSpec
 from .core import Subject
 from .mutants import MUTANTS
 
-__all__ = ["BASELINES", "MUTANTS", "REFERENCE"]
+__all__ = ["BASELINES", "MUTANTS", "REFERENCE", "registered_subjects"]
+
+
+def registered_subjects(role: str) -> dict[str, Subject]:
+    """The verifier's subjects of ``role`` (``"reference"`` or ``"baseline"``): every registered
+    controller (:data:`coverage_ctrl.registry.CONTROLLERS`) with that role and a ``verify`` factory.
+
+    Parameters
+    ----------
+    role : {"reference", "baseline"}
+        Which registered controllers to gather.
+
+    Examples
+    --------
+    >>> list(registered_subjects("reference"))
+    ['blf-sign', 'blf-sigmoid']
+    """
+    specs: list[ControllerSpec] = [c for c in CONTROLLERS.values() if c.role == role and c.verify is not None]
+    return {c.name: Subject(c.name, controller=c.verify, reference=role == "reference", note=c.note) for c in specs}
+
 
 #: The gating subjects: the paper's controller and the core math.
-REFERENCE: dict[str, Subject] = {s.name: s for s in (
-    Subject("core-math", reference=True, note="tessellation, centroid Jacobian, BLF gradient"),
-    Subject("blf-sign", controller=BLFController, reference=True, note="eq. (11), sign switching"),
-    Subject("blf-sigmoid", controller=partial(BLFController, switching="sigmoid", eps=1e-3),
-            reference=True, note="eq. (11), s(x) = x / (|x| + eps)"),
-)}
+REFERENCE: dict[str, Subject] = {
+    "core-math": Subject("core-math", reference=True, note="tessellation, centroid Jacobian, BLF gradient"),
+    **registered_subjects("reference"),
+}
 #: The baselines: checked against their own claims, reported, not gating.
-BASELINES: dict[str, Subject] = {s.name: s for s in (
-    Subject("naive-clip", controller=partial(NaiveClip, 1.0), note="predecessor's law clipped to +-w_max"),
-    Subject("unsaturated", controller=partial(UnsaturatedUnicycle, 1.0), note="predecessor [3], no bound"),
-    Subject("lloyd", controller=partial(LloydIntegrator, 1.0), note="integrator Lloyd, eq. (9)"),
-    Subject("cbf-predecessor", controller=partial(ScaledController, "cbf-predecessor"),
-            note="predecessor's law, CBF filter (the sweep's gain and alpha per scenario)"),
-)}
+BASELINES: dict[str, Subject] = registered_subjects("baseline")

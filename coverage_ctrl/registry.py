@@ -1,0 +1,370 @@
+"""Registries with one vocabulary: controllers and scenarios by name.
+
+A registered controller (:class:`ControllerSpec`) carries everything the layers above
+need: the factory that maps the sweep's dimensionless ``gain`` to the law's parameters
+on a scenario, the agent model, whether the law claims the input bound, the verifier's
+fixed-parameter construction and role (reference or baseline) and the figures' colour
+and label. :mod:`coverage_ctrl.sweep`, :mod:`coverage_ctrl.verification.subjects` and
+``benchmarks/quality.py`` read :data:`CONTROLLERS`; registering a controller makes it
+available to ``sweep`` and ``verify`` without editing the package. A controller's
+``name`` equals its registry key.
+
+A registered scenario (:class:`ScenarioSpec`) is a factory of ``(seed, n)`` that says
+whether it uses the seed and the number of agents (the sweep expands a grid only over
+what a scenario uses).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import scenarios as sc
+from ._validation import is_real
+from .controllers import BLFController, CBFFilter, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
+from .dynamics import AGENT_MODELS
+from .problem import Controller, Observation, Scenario
+
+__all__ = ["CONTROLLERS", "SCENARIOS", "ControllerSpec", "ScaledController", "ScenarioSpec", "register_controller",
+           "register_scenario"]
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A registered controller.
+
+    Parameters
+    ----------
+    name : str
+        The registry key, and the ``name`` of every controller :attr:`build` returns.
+    build : callable
+        ``build(gain, scenario, dt)``: the controller for a dimensionless ``gain > 0`` on
+        ``scenario`` held for ``dt`` seconds (``dt`` is ``None`` when unknown).
+    gain_mapping : str
+        How ``gain`` maps to the law's parameters (for people; ``sweep`` lists it).
+    agent : str, optional
+        A key of :data:`~coverage_ctrl.dynamics.AGENT_MODELS`; default ``"unicycle"``.
+    bounded : bool, optional
+        Whether the law claims ``|u| <= w_max``; default ``True``.
+    needs_dt : bool, optional
+        Whether :attr:`build` needs a sampling step ``dt > 0``; default ``False``.
+    verify : callable or None, optional
+        The verifier's construction (no arguments); ``None``: not verified.
+    role : {"reference", "baseline"}, optional
+        ``"reference"``: a violation fails the gate; ``"baseline"``: reported only.
+    note : str, optional
+        One line for the verifier's report.
+    color, label : str or None, optional
+        The figures' colour and legend label (default: matplotlib's cycle and the name).
+
+    Raises
+    ------
+    ValueError
+        An empty name, an unknown agent model or role.
+
+    Examples
+    --------
+    >>> spec = CONTROLLERS["naive-clip"]
+    >>> ctl = spec.make(1.0, sc.paper(), 0.05)
+    >>> ctl.name == spec.name, spec.agent, spec.bounded
+    (True, 'unicycle', True)
+    """
+
+    name: str
+    build: Callable[[float, Scenario, float | None], Controller]
+    gain_mapping: str
+    agent: str = "unicycle"
+    bounded: bool = True
+    needs_dt: bool = False
+    verify: Callable[[], Controller] | None = None
+    role: Literal["reference", "baseline"] = "baseline"
+    note: str = ""
+    color: str | None = None
+    label: str | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"name must be a non-empty string; got {self.name!r}")
+        if self.agent not in AGENT_MODELS:
+            raise ValueError(f"agent must be one of {sorted(AGENT_MODELS)}; got {self.agent!r}")
+        if self.role not in ("reference", "baseline"):
+            raise ValueError(f"role must be 'reference' or 'baseline'; got {self.role!r}")
+
+    def make(self, gain: float, scenario: Scenario, dt: float | None) -> Controller:
+        """The controller for ``gain`` on ``scenario`` held for ``dt`` (checked; see :attr:`build`).
+
+        Parameters
+        ----------
+        gain : float
+            Dimensionless, ``> 0``.
+        scenario : Scenario or Observation
+            Anything with the scenario's ``v``, ``omega0``, ``w_max`` and ``region``.
+        dt : float or None
+            The sampling step (s); must be ``> 0`` when :attr:`needs_dt`.
+
+        Raises
+        ------
+        ValueError
+            A bad ``gain`` or ``dt``, or a built controller whose ``name`` is not :attr:`name`.
+        """
+        if not (is_real(gain) and np.isfinite(gain) and gain > 0):
+            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
+        if self.needs_dt and dt is not None and not (is_real(dt) and np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a finite number > 0 (s) for {self.name}; got {dt!r}")
+        ctl = self.build(gain, scenario, dt)
+        if getattr(ctl, "name", None) != self.name:
+            raise ValueError(f"controller {self.name!r} built one named {getattr(ctl, 'name', None)!r}; "
+                             f"a controller's name must equal its registry key")
+        return ctl
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A registered scenario: ``build(seed, n)``, and whether it uses the seed and ``n``.
+
+    Parameters
+    ----------
+    name : str
+        The registry key.
+    build : callable
+        ``build(seed, n) -> Scenario``.
+    seeded : bool
+        Whether ``seed`` changes the scenario.
+    sized : bool
+        Whether ``n`` is its number of agents (otherwise it fixes its own).
+
+    Examples
+    --------
+    >>> s = SCENARIOS["lab"].build(1, 6)
+    >>> s.name, SCENARIOS["lab"].seeded, SCENARIOS["lab"].sized
+    ('lab-seed1', True, False)
+    """
+
+    name: str
+    build: Callable[[int, int], Scenario]
+    seeded: bool = True
+    sized: bool = False
+
+
+#: Every registered controller by name, in registration order.
+CONTROLLERS: dict[str, ControllerSpec] = {}
+#: Every registered scenario by name, in registration order.
+SCENARIOS: dict[str, ScenarioSpec] = {}
+
+
+def register_controller(spec: ControllerSpec, *, replace: bool = False) -> ControllerSpec:
+    """Add ``spec`` to :data:`CONTROLLERS` (``replace``: overwrite an existing name).
+
+    Parameters
+    ----------
+    spec : ControllerSpec
+        The controller to register.
+    replace : bool, optional
+        Allow overwriting a registered name.
+
+    Returns
+    -------
+    ControllerSpec
+        ``spec``.
+
+    Raises
+    ------
+    ValueError
+        ``spec.name`` is registered already and ``replace`` is false.
+
+    Examples
+    --------
+    A user controller, registered so that ``sweep`` and ``verify`` can run it:
+
+    >>> from coverage_ctrl import Controller
+    >>> class Still(Controller):
+    ...     name = "still"
+    ...
+    ...     def inputs(self, obs):
+    ...         return obs.omega0
+    >>> _ = register_controller(ControllerSpec("still", lambda gain, s, dt: Still(), "no gain"))
+    >>> CONTROLLERS["still"].make(1.0, sc.paper(), 0.05).name
+    'still'
+    >>> _ = CONTROLLERS.pop("still")
+    """
+    if not isinstance(spec, ControllerSpec):
+        raise TypeError(f"spec must be a ControllerSpec; got {type(spec).__name__}")
+    if spec.name in CONTROLLERS and not replace:
+        raise ValueError(f"controller {spec.name!r} is registered already; pass replace=True to overwrite it")
+    CONTROLLERS[spec.name] = spec
+    return spec
+
+
+def register_scenario(spec: ScenarioSpec, *, replace: bool = False) -> ScenarioSpec:
+    """Add ``spec`` to :data:`SCENARIOS` (``replace``: overwrite an existing name).
+
+    Parameters
+    ----------
+    spec : ScenarioSpec
+        The scenario to register.
+    replace : bool, optional
+        Allow overwriting a registered name.
+
+    Returns
+    -------
+    ScenarioSpec
+        ``spec``.
+
+    Raises
+    ------
+    ValueError
+        ``spec.name`` is registered already and ``replace`` is false.
+
+    Examples
+    --------
+    >>> _ = register_scenario(ScenarioSpec("paper-again", lambda seed, n: sc.paper(), seeded=False))
+    >>> SCENARIOS["paper-again"].build(0, 6).n
+    3
+    >>> _ = SCENARIOS.pop("paper-again")
+    """
+    if not isinstance(spec, ScenarioSpec):
+        raise TypeError(f"spec must be a ScenarioSpec; got {type(spec).__name__}")
+    if spec.name in SCENARIOS and not replace:
+        raise ValueError(f"scenario {spec.name!r} is registered already; pass replace=True to overwrite it")
+    SCENARIOS[spec.name] = spec
+    return spec
+
+
+@dataclass(frozen=True, repr=False)
+class ScaledController:
+    """A registered controller whose dimensionless ``gain`` is mapped to each observation's
+    scenario: its speeds, region, turn rates and step ``dt``.
+
+    The verifier runs baselines this way, so one factory suits every scenario it draws
+    (a fixed predecessor gain of 1 is fast on a unit square and too slow to converge on the
+    lab's 3.5 m arena). Each call builds ``CONTROLLERS[law].make(gain, obs, obs.dt)``;
+    without ``obs.dt``, ``cbf-predecessor`` is the continuous-time filter (``alpha = 1``,
+    ``dt = 0``) and ``lloyd`` raises.
+
+    Parameters
+    ----------
+    law : str
+        A key of :data:`CONTROLLERS`.
+    gain : float, optional
+        Dimensionless, ``> 0``; default 1.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> ctl = ScaledController("cbf-predecessor")
+    >>> ctl.name, ctl.agent, ctl.bounded
+    ('cbf-predecessor', 'unicycle', True)
+    >>> res = simulate(scenarios.paper(), ctl, dt=0.05, duration=1.0)
+    >>> str(res.status.code)
+    'completed'
+    """
+
+    law: str
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.law not in CONTROLLERS:
+            raise ValueError(f"law must be one of {sorted(CONTROLLERS)}; got {self.law!r}")
+        if not (is_real(self.gain) and np.isfinite(self.gain) and self.gain > 0):
+            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {self.gain!r}")
+
+    def __repr__(self) -> str:
+        return f"ScaledController({self.law!r}, gain={self.gain!r})"
+
+    @property
+    def name(self) -> str:
+        """The registry key :attr:`law`."""
+        return self.law
+
+    @property
+    def agent(self) -> str:
+        """The registered law's agent model."""
+        return CONTROLLERS[self.law].agent
+
+    @property
+    def bounded(self) -> bool:
+        """Whether the registered law claims the input bound."""
+        return CONTROLLERS[self.law].bounded
+
+    def inputs(self, obs: Observation) -> NDArray[np.float64]:
+        """The input of ``CONTROLLERS[law].make(gain, obs, obs.dt)``.
+
+        Parameters
+        ----------
+        obs : Observation
+            The scenario's state at this instant (its ``dt`` is the step, if known).
+        """
+        return CONTROLLERS[self.law].make(self.gain, obs, obs.dt).inputs(obs)
+
+
+def _predecessor_gain(gain: float, s: Scenario) -> float:
+    """The predecessor's gain: ``abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D``."""
+    return gain / (float(np.max(s.v)) * s.region.diameter / 20.0)
+
+
+def _blf_gamma(gain: float, s: Scenario) -> np.ndarray:
+    return gain * (s.w_max - np.abs(s.omega0))
+
+
+def _lloyd(gain: float, s: Scenario, dt: float | None) -> LloydIntegrator:
+    if dt is None:
+        raise ValueError("lloyd needs the sampling step: obs.dt is None (simulate sets it)")
+    return LloydIntegrator(gain / (10.0 * dt))
+
+
+def _cbf_predecessor(gain: float, s: Scenario, dt: float | None) -> CBFFilter:
+    nominal = NaiveClip(_predecessor_gain(gain, s))
+    if dt is None:  # no step: the continuous-time filter
+        return CBFFilter(nominal, alpha=1.0, dt=0.0, label="cbf-predecessor")
+    return CBFFilter(nominal, alpha=min(1.0, 0.5 / dt), dt=dt, label="cbf-predecessor")
+
+
+for _spec in (
+    ControllerSpec("blf-sign", lambda gain, s, dt: BLFController(gamma=_blf_gamma(gain, s)),
+                   "BLFController, gamma = gain x (w_max - abs(w0)) (gain <= 1 keeps eq. 16)",
+                   verify=BLFController, role="reference", note="eq. (11), sign switching",
+                   color="C0", label="BLF, sign"),
+    ControllerSpec("blf-sigmoid",
+                   lambda gain, s, dt: BLFController(gamma=_blf_gamma(gain, s), switching="sigmoid", eps=2.0),
+                   "BLFController(switching='sigmoid', eps=2), gamma as above",
+                   verify=lambda: BLFController(switching="sigmoid", eps=1e-3), role="reference",
+                   note="eq. (11), s(x) = x / (|x| + eps)", color="C1", label="BLF, sigmoid (eps = 2)"),
+    ControllerSpec("unsaturated", lambda gain, s, dt: UnsaturatedUnicycle(_predecessor_gain(gain, s)),
+                   "UnsaturatedUnicycle(20 gain / (max v * diameter)): abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D",
+                   bounded=False, verify=lambda: UnsaturatedUnicycle(1.0), note="predecessor [3], no bound",
+                   color="C3", label="unsaturated"),
+    ControllerSpec("naive-clip", lambda gain, s, dt: NaiveClip(_predecessor_gain(gain, s)),
+                   "NaiveClip(20 gain / (max v * diameter)), clipped to +-w_max",
+                   verify=lambda: NaiveClip(1.0), note="predecessor's law clipped to +-w_max",
+                   color="C2", label="naive clip"),
+    ControllerSpec("lloyd", _lloyd, "LloydIntegrator(gain / (10 dt)): gain dt <= 1 with gain <= 10",
+                   agent="integrator", needs_dt=True, verify=lambda: LloydIntegrator(1.0),
+                   note="integrator Lloyd, eq. (9)", color="C4", label="Lloyd (integrators)"),
+    ControllerSpec("cbf-predecessor", _cbf_predecessor,
+                   "CBFFilter(NaiveClip as above, alpha = min(1, 0.5 / dt) 1/s, dt): the predecessor's law "
+                   "behind a CBF filter (alpha dt <= 0.5 keeps a sampled step's slack >= half the last one's)",
+                   needs_dt=True, verify=lambda: ScaledController("cbf-predecessor"),
+                   note="predecessor's law, CBF filter (the sweep's gain and alpha per scenario)",
+                   color="C5", label="CBF-filtered predecessor"),
+):
+    register_controller(_spec)
+
+
+def _random(seed: int, n: int) -> Scenario:
+    d = sc.PAPER_REGION.diameter  # v / |w0|: orbit radii of 1% to 5% of the diameter
+    return sc.random_scenario(sc.PAPER_REGION, n, seed, v=(0.006 * d, 0.015 * d), omega0=(0.3, 0.6),
+                              w_max=1.0, signs="random", name=f"random-{n}-seed{seed}", dt=0.05, duration=200.0)
+
+
+for _scenario in (
+    ScenarioSpec("paper", lambda seed, n: sc.paper(), seeded=False),
+    ScenarioSpec("lab", lambda seed, n: sc.lab(seed)),
+    ScenarioSpec("sim6", lambda seed, n: sc.sim6(seed)),
+    ScenarioSpec("swarm", lambda seed, n: sc.swarm(n, seed), sized=True),
+    ScenarioSpec("random", _random, sized=True),
+):
+    register_scenario(_scenario)
