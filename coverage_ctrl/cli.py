@@ -276,6 +276,7 @@ def _report_step(verify_dir: Path, *, verdict: str | None = None, **provenance: 
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .simulation import StatusCode
     from .sweep import run_sweep
 
     try:
@@ -286,7 +287,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return 2
     except OSError as exc:
         raise UsageError(str(exc)) from exc
-    failed = table[table.status != "completed"] if len(table) else table
+    failed = table[table.status != StatusCode.COMPLETED] if len(table) else table
     print(f"{len(table)} runs in {args.out}/table.csv ({len(failed)} did not complete: "
           f"{', '.join(sorted(set(failed.status))) or 'none'})")
     return 0
@@ -328,13 +329,8 @@ def _count(text: str) -> int:
     return val
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        prog="coverage-ctrl",
-        description="Verify and benchmark constrained coverage controllers for unicycle swarms.",
-    )
-    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
+def _add_reproduce(sub: argparse._SubParsersAction) -> None:
+    """The ``reproduce`` subcommand."""
     rp = sub.add_parser("reproduce", help="regenerate the paper's Figures 1-4 from a real run",
                         description="Simulate the paper scenario with the BLF controller and write "
                                     "fig1_blf, fig2_cvt, fig3_trajectories, fig4_inputs (PNG + CSV).")
@@ -348,6 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     rp.set_defaults(func=_cmd_reproduce)
 
+
+def _add_audit(sub: argparse._SubParsersAction) -> None:
+    """The ``audit`` subcommand."""
     au = sub.add_parser("audit", help="audit a robot-experiment log",
                         description="Recompute each frame's centroids and V_k from the logged virtual "
                                     "centres; check the input bound and the state constraint.")
@@ -368,6 +367,9 @@ def build_parser() -> argparse.ArgumentParser:
     au.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     au.set_defaults(func=_cmd_audit)
 
+
+def _add_verify(sub: argparse._SubParsersAction) -> None:
+    """The ``verify`` subcommand."""
     ve = sub.add_parser("verify", help="run the property suite, mutants and scenario suite (the CI gate)",
                         description="Check the reference controller (or yours, with --controller) against "
                                     "every property, prove the suite catches the mutants, run the scenario "
@@ -398,6 +400,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="time spent shrinking each crash or violation to a smaller example (default: %(default)s)")
     ve.set_defaults(func=_cmd_verify)
 
+
+def _add_sweep(sub: argparse._SubParsersAction) -> None:
+    """The ``sweep`` subcommand."""
     sw = sub.add_parser("sweep", help="run a parameter sweep from a TOML spec (resumes after a crash)",
                         description="Run every combination of a TOML grid (see coverage_ctrl.sweep). Each finished "
                                     "run is stored at once in OUT/runs/; running the same command again resumes "
@@ -412,6 +417,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
 
+
+def _add_report(sub: argparse._SubParsersAction) -> None:
+    """The ``report`` subcommand."""
     re_ = sub.add_parser("report", help="one self-contained HTML report of the verify and bench folders",
                          description="Read whatever exists in the verify and bench folders (CSV tables, claims.md, "
                                      "figures) and write one HTML file with everything embedded; expected files "
@@ -420,6 +428,17 @@ def build_parser() -> argparse.ArgumentParser:
     re_.add_argument("--bench", type=Path, default=Path("reports/bench"), help="bench folder (default: %(default)s)")
     re_.add_argument("--out", type=Path, default=Path("reports/report.html"), help="HTML file (default: %(default)s)")
     re_.set_defaults(func=_cmd_report)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line: ``reproduce``, ``audit``, ``verify``, ``sweep``, ``report``."""
+    ap = argparse.ArgumentParser(
+        prog="coverage-ctrl",
+        description="Verify and benchmark constrained coverage controllers for unicycle swarms.",
+    )
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for add in (_add_reproduce, _add_audit, _add_verify, _add_sweep, _add_report):
+        add(sub)
     return ap
 
 

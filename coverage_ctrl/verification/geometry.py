@@ -142,6 +142,70 @@ def _polygon_moments(poly: Any, density: Density, origin: NDArray[np.float64] | 
     return float(mass), np.einsum("tp,tpc->c", phi, pts) / mass
 
 
+def _reference_cells(z: np.ndarray, region: Region, whole: Any, t: Tessellation, origin: np.ndarray) -> list[Any]:
+    """shapely's Voronoi cells of ``z`` clipped to ``whole`` (local frame); the exact rational clip where
+    GEOS returns no polygon, our own cells where it gives up altogether (compared with the exact clip)."""
+    import shapely
+
+    zl = z - origin
+    if len(z) == 1:
+        ref = [whole]
+    else:
+        try:
+            vor = shapely.voronoi_polygons(shapely.MultiPoint(zl), extend_to=whole, ordered=True)
+            ref = [shapely.intersection(c, whole) for c in vor.geoms]
+        except shapely.errors.GEOSException:  # GEOS gave up (seen on near-degenerate input): no reference
+            ref = [shapely.Polygon(c - origin) for c in t.cells]  # compared with the exact clip below
+    for i, r in enumerate(ref):  # GEOS can return a collection for a cell (found: 11 co-circular agents)
+        if r.geom_type != "Polygon":
+            exact = np.array([(float(x), float(y)) for x, y in checks._exact_cell(z, region, i)])
+            ref[i] = shapely.Polygon(exact - origin)
+    return ref
+
+
+def _membership_problems(t: Tessellation, cells: np.ndarray, zl: np.ndarray, origin: np.ndarray,
+                         reach: float) -> list[tuple[float, str]]:
+    """Each agent and each centroid within ``reach`` of its own cell (local frame).
+
+    A distance, not a buffer: rounding the vertices of a thin cell to the spacing at its offset can
+    make it self-intersecting, and GEOS buffers an invalid polygon into a fragment (found: a cell
+    1e-8 D wide 7e10 from the origin)."""
+    import shapely
+
+    valid = shapely.make_valid(cells)
+    problems: list[tuple[float, str]] = []
+    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(zl)) <= reach)):
+        problems.append((np.inf, f"agent {i} is not in its own cell"))
+    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(t.centroid - origin)) <= reach)):
+        problems.append((np.inf, f"centroid {i} is not in its cell"))
+    return problems
+
+
+def _neighbour_problems(t: Tessellation, ref_arr: np.ndarray, z: np.ndarray,
+                        region: Region) -> list[tuple[float, str]]:
+    """Our neighbour pairs against the edges the reference cells share (the exact cells arbitrate)."""
+    import shapely
+
+    D, n = region.diameter, len(z)
+    problems: list[tuple[float, str]] = []
+    ours = {tuple(p) for p in t.neighbors.tolist()}
+    ii, kk = np.triu_indices(n, k=1)
+    try:
+        shared_all = shapely.length(shapely.intersection(ref_arr[ii], ref_arr[kk])) / D if n > 1 else np.zeros(0)
+    except shapely.errors.GEOSException:  # GEOS gave up: every pair goes to the exact cells
+        shared_all = np.full(len(ii), np.nan)
+    for i, k, shared in zip(ii.tolist(), kk.tolist(), shared_all.tolist(), strict=True):
+        if not np.isfinite(shared) or (shared > 1e-7) != ((i, k) in ours) or (shared < 1e-11 and (i, k) in ours):
+            # GEOS and we disagree (found: GEOS reporting a shared edge 1.25 D long): the exact cells decide
+            shared = checks.exact_shared_edge(z, region, i, k) / D
+        if shared > 1e-7 and (i, k) not in ours:
+            problems.append((np.inf, f"agents {i}, {k} share an edge of {shared:.3g} D "
+                                     "but are not neighbours"))
+        if shared < 1e-11 and (i, k) in ours:
+            problems.append((np.inf, f"agents {i}, {k} are neighbours but share no edge"))
+    return problems
+
+
 def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     """Cells against shapely, in the region's local frame (``origin = region.center``).
 
@@ -170,18 +234,7 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
         tol = max(PARTITION_RTOL, 10 * q)
     zl = z - origin
     floor = 4 * float(np.spacing(np.abs(region.vertices).max()))  # what representing a point there costs
-    if len(z) == 1:
-        ref = [whole]
-    else:
-        try:
-            vor = shapely.voronoi_polygons(shapely.MultiPoint(zl), extend_to=whole, ordered=True)
-            ref = [shapely.intersection(c, whole) for c in vor.geoms]
-        except shapely.errors.GEOSException:  # GEOS gave up (seen on near-degenerate input): no reference
-            ref = [shapely.Polygon(c - origin) for c in t.cells]  # compared with the exact clip below
-    for i, r in enumerate(ref):  # GEOS can return a collection for a cell (found: 11 co-circular agents)
-        if r.geom_type != "Polygon":
-            exact = np.array([(float(x), float(y)) for x, y in checks._exact_cell(z, region, i)])
-            ref[i] = shapely.Polygon(exact - origin)
+    ref = _reference_cells(z, region, whole, t, origin)
     problems: list[tuple[float, str]] = []
     tiling = abs(float(np.sum(t.mass)) - total) / total
     problems.append((tiling, f"cell masses sum to {np.sum(t.mass):.12g}, region mass {total:.12g}"))
@@ -228,30 +281,9 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
         problems.append((float(merr[i]), f"mass of cell {i}: {t.mass[i]:.12g} vs {m_ref[i]:.12g} ({what[i]})"))
         problems.append((float(cerr[i]), f"centroid of cell {i}: {t.centroid[i]} vs {c_ref[i] + origin} "
                                          f"({what[i]}; {cerr[i]:.3g} D)"))
-    # ours: whether they are the right cells is checked above. A distance, not a buffer: rounding the
-    # vertices of a thin cell to the spacing at its offset can make it self-intersecting, and GEOS
-    # buffers an invalid polygon into a fragment (found: a cell 1e-8 D wide 7e10 from the origin)
-    valid = shapely.make_valid(cells)
-    reach = 1e-9 * D + floor
-    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(zl)) <= reach)):
-        problems.append((np.inf, f"agent {i} is not in its own cell"))
-    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(t.centroid - origin)) <= reach)):
-        problems.append((np.inf, f"centroid {i} is not in its cell"))
-    ours = {tuple(p) for p in t.neighbors.tolist()}
-    ii, kk = np.triu_indices(n, k=1)
-    try:
-        shared_all = shapely.length(shapely.intersection(ref_arr[ii], ref_arr[kk])) / D if n > 1 else np.zeros(0)
-    except shapely.errors.GEOSException:  # GEOS gave up: every pair goes to the exact cells
-        shared_all = np.full(len(ii), np.nan)
-    for i, k, shared in zip(ii.tolist(), kk.tolist(), shared_all.tolist(), strict=True):
-        if not np.isfinite(shared) or (shared > 1e-7) != ((i, k) in ours) or (shared < 1e-11 and (i, k) in ours):
-            # GEOS and we disagree (found: GEOS reporting a shared edge 1.25 D long): the exact cells decide
-            shared = checks.exact_shared_edge(z, region, i, k) / D
-        if shared > 1e-7 and (i, k) not in ours:
-            problems.append((np.inf, f"agents {i}, {k} share an edge of {shared:.3g} D "
-                                     "but are not neighbours"))
-        if shared < 1e-11 and (i, k) in ours:
-            problems.append((np.inf, f"agents {i}, {k} are neighbours but share no edge"))
+    # ours: whether they are the right cells is checked above
+    problems += _membership_problems(t, cells, zl, origin, 1e-9 * D + floor)
+    problems += _neighbour_problems(t, ref_arr, z, region)
     value, detail = max(problems, key=lambda p: p[0])
     return Outcome(ok=value <= tol, value=float(value), detail=detail)
 

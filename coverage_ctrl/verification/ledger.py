@@ -19,12 +19,14 @@ from __future__ import annotations
 
 import inspect
 import re
+from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .. import claims as C
+from ..simulation import StatusCode
 from .ledger_experiments import (
     barrier_wall,
     check_v_critical_point,
@@ -234,13 +236,8 @@ def _sampling_rows(stored: dict[str, Any]) -> dict[str, dict[str, Any]] | None:
     return {r["switching"]: r for r in _records(stored["sampling"])}
 
 
-def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
-    """Render claims.md from a :class:`~coverage_ctrl.verification.VerifyReport`.
-
-    ``evidence`` is :func:`experiments`' dict (computed here when None): ``sliding``,
-    ``barrier_wall``, ``printed_error``, ``cvt_saddle`` and ``stored`` (a dict of the stored slow
-    tables, possibly empty).
-    """
+def _claims_context(report: Any, evidence: dict[str, Any] | None) -> dict[str, Any]:
+    """Everything the parts of claims.md share: the evidence, the report's tables and the verdicts."""
     ev = experiments() if evidence is None else evidence
     stored = ev.get("stored", {})
     ref = ("blf-sign", "blf-sigmoid")
@@ -256,7 +253,7 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         m = mut.get(name)
         return f"mutant `{name}` caught by `{m.by}`" if m and m.caught else f"mutant `{name}` not run/caught"
 
-    first_break = next((r for r in big if r["status"] != "completed"), None)
+    first_break = next((r for r in big if not StatusCode(r["status"]).is_successful), None)
 
     def passed(prop: str, subjects: tuple[str, ...] = ref) -> bool:
         rows = [r for r in report.properties if r.property == prop and r.subject in subjects]
@@ -296,6 +293,14 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
     v10 = liveness_verdict(blf_scen, mut.get("never-moves"))
     wall = _records(ev.get("barrier_wall"))
     saddle = ev.get("cvt_saddle") or {}
+    return dict(locals())
+
+
+def _claims_head_to_3(c: dict[str, Any]) -> list[str]:
+    """claims.md: the header, the verdict table and sections 1-3 (continuous time)."""
+    (blf_scen, n_scen, ref, report, stored, v10, v2, v3, v4, v5, v6, v7, v8, v9, wall) = itemgetter(
+        "blf_scen", "n_scen", "ref", "report", "stored", "v10", "v2", "v3", "v4", "v5", "v6", "v7", "v8", "v9",
+        "wall")(c)
     lines = [
         "# Claims ledger",
         "",
@@ -355,6 +360,13 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         f"  sample of each (V_dot <= {C.V_DOT_RTOL:g} max(V(0), D) / dt, V <= V(0) + V_tol), "
         f"{int(_broken(blf_scen, 'blf_descent').sum()) if n_scen else 0} with a violation.",
     ]
+    return lines
+
+
+def _claims_sampling_to_4(c: dict[str, Any]) -> list[str]:
+    """claims.md: section 3 (sampled time) and 4 (the argument)."""
+    crit, crit_ok, ev, smp = itemgetter("crit", "crit_ok", "ev", "smp")(c)
+    lines: list[str] = []
     if smp:
         sg, sm = smp["sign"], smp["sigmoid"]
         lines += [
@@ -418,6 +430,13 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         "scenario started 10 from its CVT with every heading on its attractive sliding surface:",
         "",
     ]
+    return lines
+
+
+def _claims_sliding_stored(c: dict[str, Any]) -> list[str]:
+    """claims.md: section 4 (the stored sliding runs and the paper run's residual)."""
+    big, stored, why4 = itemgetter("big", "stored", "why4")(c)
+    lines: list[str] = []
     slow = _records(stored.get("sliding_slow")) + _records(stored.get("sliding_paper"))
     lines += _fmt_rows(slow, _SLIDING_COLS) if slow else [_missing("sliding_slow / sliding_paper")]
     lines += [
@@ -435,6 +454,14 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
             f"{fin['final_err_max']:.3g} for a chattering step of {fin['chatter_step']:.3g}; final state: "
             f"{fin['cvt_class']} ({fin.get('cvt_message', '')}; the critical point of V above lies near it).",
         ]
+    return lines
+
+
+def _claims_state_to_9(c: dict[str, Any]) -> list[str]:
+    """claims.md: sections 5-9 up to the CVT evidence."""
+    (bad_scen, big, ev, first_break, mutant, n_scen, ref, report, smp) = itemgetter(
+        "bad_scen", "big", "ev", "first_break", "mutant", "n_scen", "ref", "report", "smp")(c)
+    lines: list[str] = []
     lines += [
         "",
         "## 5. State constraint (III-D)",
@@ -486,6 +513,14 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         "differences in `tests/test_cvt.py`); Newton on Z = C(Z) with the analytic centroid Jacobian refines a",
         "final state to the CVT near it (`coverage_ctrl.cvt.classify_state`).",
     ]
+    return lines
+
+
+def _claims_cvt_to_mutants(c: dict[str, Any]) -> list[str]:
+    """claims.md: section 9's evidence, 10 and the mutants."""
+    (blf_scen, mutant, n_scen, report, saddle, stored) = itemgetter(
+        "blf_scen", "mutant", "n_scen", "report", "saddle", "stored")(c)
+    lines: list[str] = []
     if saddle:
         lines.append(
             f"* Two agents on the unit square's diagonal CVT (ran now): V = {saddle['V']:.2g}, H = {saddle['H']:.4g} "
@@ -528,7 +563,20 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
         *[f"| {m.mutant} | {'yes' if m.caught else '**no**'} | {m.by} |" for m in report.mutants],
         "",
     ]
-    return "\n".join(lines)
+    return lines
+
+
+def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
+    """Render claims.md from a :class:`~coverage_ctrl.verification.VerifyReport`.
+
+    ``evidence`` is :func:`experiments`' dict (computed here when None): ``sliding``,
+    ``barrier_wall``, ``printed_error``, ``cvt_saddle`` and ``stored`` (a dict of the stored slow
+    tables, possibly empty).
+    """
+    c = _claims_context(report, evidence)
+    parts = (_claims_head_to_3, _claims_sampling_to_4, _claims_sliding_stored, _claims_state_to_9,
+             _claims_cvt_to_mutants)
+    return "\n".join(line for part in parts for line in part(c))
 
 
 def replace_readme_block(path: str | Path, name: str, text: str) -> bool:
@@ -595,7 +643,7 @@ def readme_claims_table(stored: dict[str, Any]) -> str:
                  "an equilibrium of the closed loop")
     rows.append(f"| convergence to a CVT (LaSalle, III-C) | {conv} |")
     if big:
-        brk = next((r for r in big if r["status"] != "completed"), None)
+        brk = next((r for r in big if not StatusCode(r["status"]).is_successful), None)
         rows.append("| state constraint (III-D) | holds in continuous time if the barrier holds (see above) and for "
                     "dt up to a stated margin; on the paper scenario it "
                     + (f"breaks at dt = {brk['dt']:g} s |" if brk
@@ -668,7 +716,7 @@ def simulation_table(frame: Any) -> str:
              "| max step remainder / allowance |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in _records(frame):
-        done = r["status"] == "completed"
+        done = StatusCode(r["status"]).is_successful
         status = r["status"] if done else f"**{r['status']}** at t = {r['t_end']:.3g} s"
         err = ", ".join(f"{float(e):.2f}" for e in str(r["final_err"]).split()) if done else "-"
         blf = _blf(r["controller"])
