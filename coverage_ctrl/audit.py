@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from ._atomic import atomic_path
+from ._progress import Progress
 from .blf import blf_values
 from .density import Density, Uniform
 from .region import Region
@@ -292,7 +293,6 @@ def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max
     """
     import pandas as pd
 
-    from ._progress import Progress
 
     if omega_unit not in OMEGA_UNITS:
         raise ValueError(f"omega_unit must be one of {sorted(OMEGA_UNITS)}; got {omega_unit!r}")

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -156,6 +156,16 @@ CONTROLLERS: dict[str, ControllerSpec] = {}
 SCENARIOS: dict[str, ScenarioSpec] = {}
 
 
+def _register(table: dict[str, Any], spec: Any, kind: type, what: str, replace: bool) -> Any:
+    """Add ``spec`` (a ``kind``) to ``table`` under its name, refusing to overwrite unless ``replace``."""
+    if not isinstance(spec, kind):
+        raise TypeError(f"spec must be a {kind.__name__}; got {type(spec).__name__}")
+    if spec.name in table and not replace:
+        raise ValueError(f"{what} {spec.name!r} is registered already; pass replace=True to overwrite it")
+    table[spec.name] = spec
+    return spec
+
+
 def register_controller(spec: ControllerSpec, *, replace: bool = False) -> ControllerSpec:
     """Add ``spec`` to :data:`CONTROLLERS` (``replace``: overwrite an existing name).
 
@@ -191,12 +201,7 @@ def register_controller(spec: ControllerSpec, *, replace: bool = False) -> Contr
     'still'
     >>> _ = CONTROLLERS.pop("still")
     """
-    if not isinstance(spec, ControllerSpec):
-        raise TypeError(f"spec must be a ControllerSpec; got {type(spec).__name__}")
-    if spec.name in CONTROLLERS and not replace:
-        raise ValueError(f"controller {spec.name!r} is registered already; pass replace=True to overwrite it")
-    CONTROLLERS[spec.name] = spec
-    return spec
+    return _register(CONTROLLERS, spec, ControllerSpec, "controller", replace)
 
 
 def register_scenario(spec: ScenarioSpec, *, replace: bool = False) -> ScenarioSpec:
@@ -226,12 +231,7 @@ def register_scenario(spec: ScenarioSpec, *, replace: bool = False) -> ScenarioS
     3
     >>> _ = SCENARIOS.pop("paper-again")
     """
-    if not isinstance(spec, ScenarioSpec):
-        raise TypeError(f"spec must be a ScenarioSpec; got {type(spec).__name__}")
-    if spec.name in SCENARIOS and not replace:
-        raise ValueError(f"scenario {spec.name!r} is registered already; pass replace=True to overwrite it")
-    SCENARIOS[spec.name] = spec
-    return spec
+    return _register(SCENARIOS, spec, ScenarioSpec, "scenario", replace)
 
 
 @dataclass(frozen=True, repr=False)

@@ -41,9 +41,11 @@ import numpy as np
 from . import registry
 from ._atomic import write_csv, write_text
 from ._progress import Progress
-from .imperfections import imperfection_levels
+from .imperfections import claim_slacks, imperfection_for, imperfection_levels
+from .metrics import summary
 from .problem import Controller, Scenario
 from .registry import ScaledController
+from .simulation import simulate
 
 __all__ = ["CONTROLLERS", "SCENARIOS", "ScaledController", "SweepSpec", "build_controller", "build_scenario",
            "load_spec", "run_one", "run_sweep"]
@@ -286,22 +288,15 @@ def run_one(params: dict[str, Any]) -> dict[str, Any]:
     >>> rec["controller"], rec["status"], rec["n_agents"]
     ('lloyd', 'completed', 3)
     """
-    from .metrics import summary
-    from .simulation import simulate
-
     s = build_scenario(params["scenario"], params["seed"], params["n"] or 6)
     ctl = build_controller(params["controller"], params["gain"], s, params["dt"])
     duration = params["duration"] or s.duration
     imp = None
     if "imperfection" in params:
-        from .imperfections import imperfection_for
-
         imp = imperfection_for(params["imperfection"], params["level"], s, params["seed"], duration)
     res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp)
     metrics = summary(res, eps=params["eps"])
     if imp is not None:
-        from .imperfections import claim_slacks
-
         metrics.update({f"{k}_slack": v for k, v in claim_slacks(res).items()})
     return {"id": run_id(params), **params, "scenario_name": s.name, "n_agents": s.n, **metrics,
             "status_message": str(res.status)}

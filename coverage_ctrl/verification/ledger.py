@@ -25,7 +25,11 @@ from typing import Any
 
 import numpy as np
 
+from .. import checks
 from .. import claims as C
+from .._atomic import write_text
+from ..blf import blf_gradient
+from ..scenarios import PAPER_REGION
 from ..simulation import StatusCode
 from .ledger_experiments import (
     barrier_wall,
@@ -273,8 +277,6 @@ def _claims_context(report: Any, evidence: dict[str, Any] | None) -> dict[str, A
     sliding = (_records(ev.get("sliding")) + _records(stored.get("sliding_slow"))
                + _records(stored.get("sliding_paper")))
     v4, why4 = convergence_verdict(sliding)
-    from ..scenarios import PAPER_REGION
-
     paper_cell = float(np.sqrt(PAPER_REGION.area / 3))
     crit = ev.get("v_critical")
     crit_ok = is_non_cvt_critical_point(crit, paper_cell)
@@ -584,8 +586,6 @@ def replace_readme_block(path: str | Path, name: str, text: str) -> bool:
 
     Returns False (and writes nothing) if the markers are absent. Written atomically.
     """
-    from .._atomic import write_text
-
     path = Path(path)
     src = path.read_text(encoding="utf-8")
     pat = re.compile(rf"(<!-- {re.escape(name)}:begin -->\n)(?:.*?\n)?(<!-- {re.escape(name)}:end -->)", re.S)
@@ -676,9 +676,6 @@ APPENDIX_VARIANTS = (
 def appendix_errors(tess: Any, fd_v: Any) -> dict[str, float]:
     """Relative error against finite differences ``fd_v`` (shape (N, N, 2)) of each
     :data:`APPENDIX_VARIANTS` row's ``dV_i/dz_k`` on ``tess``."""
-    from .. import checks
-    from ..blf import blf_gradient
-
     return {label: float(checks.compare(blf_gradient(tess, variant=variant).to_dense(), fd_v).error)
             for label, variant in APPENDIX_VARIANTS}
 
