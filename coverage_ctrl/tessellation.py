@@ -343,7 +343,13 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     on_edge = np.abs(cand @ normal.T - offset[None, :]) <= EDGE_RTOL * region.diameter  # (2E, m)
     pt_idx, edge_idx = np.nonzero(on_edge)
     tau = np.einsum("ij,ij->i", cand[pt_idx] - start[edge_idx], tangent[edge_idx])
-    tau = np.clip(tau, 0.0, length[edge_idx])
+    # a point on an edge's line but beyond its ends is on a nearly parallel neighbouring edge
+    # (found: a vertex 1e-11 off the line of its neighbours; the point 0.1 D down the next edge
+    # was also cut into this one and ended its piece there, so the cell's boundary did not close)
+    tol = EDGE_RTOL * region.diameter
+    within = np.flatnonzero((tau >= -tol) & (tau <= length[edge_idx] + tol))
+    pt_idx, edge_idx = pt_idx[within], edge_idx[within]
+    tau = np.clip(tau[within], 0.0, length[edge_idx])
     edge_all = np.concatenate([edge_idx, np.arange(m), np.arange(m)])
     tau_all = np.concatenate([tau, np.zeros(m), length])
     # the cut points themselves, not start + tau * tangent: a cell 1e-9 D wide has its centroid

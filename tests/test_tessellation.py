@@ -401,3 +401,33 @@ def test_close_agents_on_a_line_own_their_boundary_pieces(vertices, points):
         # a Voronoi vertex where nearly parallel bisectors meet is ill-conditioned (3e-11 D in the
         # second case); the strip cell's centroid was 5e-8 D off before its pieces shared its edges' ends
         assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+
+
+#: Deep-run finds (issue 8): a region vertex nearly on the line of its neighbours (1e-11 off in
+#: the first, collinear to rounding in the second). A Voronoi edge's end point 0.1 D down one edge
+#: was also within tolerance of its nearly parallel neighbour's line and ended that edge's piece:
+#: a cell's boundary did not close and tessellate raised TessellationError on a valid input.
+FLAT_VERTEX = [
+    ([(0.27001561016644748, 0.0), (-0.26852365671875489, 8.8166973721826025e-12), (-0.70839195176054592, 0.0),
+      (-1.3185016685671438, -8.4992380057895001e-03), (-1.5204014944009971, -0.8558980049241639),
+      (-0.32573214655799998, -0.37594375376450756)],
+     [(-0.33663948672947874, -0.36901412186450444), (-0.7052918887286038, -0.09801633696867386),
+      (-0.13279856935841206, -0.0364228962554925)]),
+    ([(0.34793912192977794, 1.4755532283225588), (-0.01597218898671575, 1.530610463946786),
+      (0.0, 1.4755532283225588), (0.09556367398555032, 1.146138661609466)],
+     [(0.06678818678046917, 1.2468191854306283), (0.0988407798631629, 1.488820269848622)]),
+    ([(0.9389551964869525, 3.981956279426912), (-0.04310285593976754, 4.130534792837106),
+      (0.0, 3.981956279426912), (0.2578899658838222, 3.0929918034052095)],
+     [(0.18023588348917902, 3.3646901985226978), (1.0755260789186982e-03, 3.9822682911919638),
+      (0.26673362674080181, 4.0177589724779663)]),
+]
+
+
+@pytest.mark.parametrize("vertices, points", FLAT_VERTEX)
+def test_a_nearly_flat_region_vertex_does_not_cut_its_neighbour_edge(vertices, points):
+    region, z = Region.from_vertices(vertices), np.array(points)
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
