@@ -282,6 +282,16 @@ def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
     # (z_u is the nearer where <z_w - z_u, g> <= |g|^2 / 2)
     near = 2.0 * (aux * gx + auy * gy) <= g2
     alpha = 2.0 * np.where(near, aux * tx + auy * ty, avx * tx + avy * ty)
+    # Nearly collinear agents: <t, z_w - z_u> is a cross product that cancels, and its rounding
+    # moves their Voronoi vertex by up to eps |z_w - z_u| |s| / |alpha| (found: three agents 1e-9 D
+    # apart and collinear to 4e-17, whose three edges put their common vertex up to 5e-10 D apart,
+    # so the cells did not close). There it is recomputed with error-free products.
+    thin = np.abs(alpha) < 1e-6 * np.hypot(aux, auy)
+    if thin.any():
+        k, e = np.nonzero(thin)
+        ax = np.where(near[k, e], aux[k, e], avx[k, e])
+        ay = np.where(near[k, e], auy[k, e], avy[k, e])
+        alpha[k, e] = 2.0 * _cross(gx[e], gy[e], ax, ay) * inv[e]
     beta = aux * avx + auy * avy
     alpha[~valid] = 0.0
     beta[~valid] = 0.0
@@ -296,6 +306,25 @@ def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
     hi[empty] = -np.inf
     m, tdir = np.column_stack([mx, my]), np.column_stack([tx, ty])
     return m, tdir, lo, hi
+
+
+def _two_product(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """``a b`` as an unevaluated sum ``p + e`` that is exact (Dekker's product, Veltkamp's split)."""
+    p = a * b
+    c = 134217729.0 * a  # 2^27 + 1
+    ah = c - (c - a)
+    al = a - ah
+    c = 134217729.0 * b
+    bh = c - (c - b)
+    bl = b - bh
+    return p, al * bl - (((p - ah * bh) - al * bh) - ah * bl)
+
+
+def _cross(ax, ay, bx, by) -> NDArray[np.float64]:
+    """``ax by - ay bx`` to about one rounding of the result, even where the two products cancel."""
+    p, e = _two_product(ax, by)
+    q, f = _two_product(ay, bx)
+    return (p - q) + (e - f)
 
 
 def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, wide: bool = False):
@@ -340,13 +369,26 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     _, _, start, tangent, length, normal, offset = region.local_frame
     m = len(start)
     cand = ends.reshape(-1, 2)
-    on_edge = np.abs(cand @ normal.T - offset[None, :]) <= EDGE_RTOL * region.diameter  # (2E, m)
-    pt_idx, edge_idx = np.nonzero(on_edge)
+    dist = np.abs(cand @ normal.T - offset[None, :])  # (2E, m)
+    tol = EDGE_RTOL * region.diameter
+    pt_idx, edge_idx = np.nonzero(dist <= tol)
+    # near a sharp corner a point is within tol of both edges' lines: it lies on the nearest (the
+    # one its Voronoi edge was clipped to), and on the other only at the corner itself (found: a
+    # corner of 3e-4 rad, an edge 2e-11 D long across it whose ends were cut into both edges)
+    twice = np.flatnonzero(np.diff(pt_idx) == 0)
+    if twice.size:
+        j = np.flatnonzero(np.isin(pt_idx, pt_idx[twice]))
+        pj, ej = pt_idx[j], edge_idx[j]
+        nearest = ej == dist[pj].argmin(axis=1)
+        corner = np.minimum(np.hypot(*(cand[pj] - start[ej]).T),
+                            np.hypot(*(cand[pj] - np.roll(start, -1, axis=0)[ej]).T)) <= tol
+        keep = np.ones(len(pt_idx), dtype=bool)
+        keep[j] = nearest | corner
+        pt_idx, edge_idx = pt_idx[keep], edge_idx[keep]
     tau = np.einsum("ij,ij->i", cand[pt_idx] - start[edge_idx], tangent[edge_idx])
     # a point on an edge's line but beyond its ends is on a nearly parallel neighbouring edge
     # (found: a vertex 1e-11 off the line of its neighbours; the point 0.1 D down the next edge
     # was also cut into this one and ended its piece there, so the cell's boundary did not close)
-    tol = EDGE_RTOL * region.diameter
     within = np.flatnonzero((tau >= -tol) & (tau <= length[edge_idx] + tol))
     pt_idx, edge_idx = pt_idx[within], edge_idx[within]
     tau = np.clip(tau[within], 0.0, length[edge_idx])

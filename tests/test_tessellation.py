@@ -431,3 +431,49 @@ def test_a_nearly_flat_region_vertex_does_not_cut_its_neighbour_edge(vertices, p
         area, centroid = exact_cell_moments(z, region, i)
         assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
         assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+
+
+#: Deep-run finds (issue 8, second 100 000 run), each raised TessellationError on a valid input:
+#: agents 1e-9 D apart and collinear to 4e-17 D, whose three edges put their common Voronoi vertex
+#: up to 5e-10 D apart (the cross product that places it cancelled; now error-free products), and
+#: a corner of 3e-4 rad with an edge 2e-11 D long across it, whose ends were cut into both of the
+#: corner's edges (a cut point now lies on its nearest edge, and on the other only at the corner).
+CANCELLING_VERTEX = [
+    ([(0.8190754546529108, 0.5736858021470703), (0.09516674396141477, 0.9954613457306027), (-0.5000000000000004, -0.8660254037844383)],
+     [(0.1380807328714417, 0.23437391469774493), (0.13808073023946196, 0.2343739168990176), (0.1380807307197268, 0.23437391649734512)]),
+    ([(0.36233795707335115, -8.133619316291592), (2.245041285832909, -8.84233176406166), (1.3, -7.183139310138948)],
+     [(1.0824763257446737, -8.255344281952748), (1.0824763313048598, -8.255344269276176), (1.0824763140245606, -8.25534430867323), (1.08247635046874, -8.255344225584778), (1.082476326326616, -8.255344280625987), (1.0139891939629133, -8.22530453623169), (0.9517079062882455, -8.197986801364184), (0.9075360992801678, -8.178612161599403)]),
+    ([(54.348232975253325, 101.10974977949802), (56.152702745363065, 101.74657398513023), (55.76269072175809, 101.60905859261139)],
+     [(55.30054702543392, 101.44583620612676), (54.41895586336928, 101.13471521791374), (56.152702650514705, 101.7465739516721), (56.152702585358135, 101.74657392868788), (55.762691983481574, 101.60905501627927), (55.57200452558327, 101.54166887201144), (55.59248589742598, 101.54894061723026), (54.626864260004545, 101.20809902342245), (55.513643487150375, 101.52110503012955)]),
+    ([(-0.4056630519954538, -0.912799425709416), (1.1643470995354483, 0.2698686891449482), (6.686102943409544e-06, 7.436129869115016e-06), (0.0, 0.0)],
+     [(-0.07711777536096401, -0.4977586778986594), (-0.07711777340813933, -0.4977586794445108), (-0.07711777903137343, -0.4977586749931719)]),
+    ([(-0.4056630519954539, -0.912799425709416), (1.1643470995354483, 0.2698686891449482), (0.0, 0.0)],
+     [(-0.04222773238786059, -0.5273273136487029), (-0.0422277305756899, -0.5273273153572748), (-0.04222773579390549, -0.5273273104373759)]),
+]
+
+
+@pytest.mark.parametrize("vertices, points", CANCELLING_VERTEX)
+def test_nearly_collinear_close_agents_and_sharp_corners_close_their_cells(vertices, points):
+    region, z = Region.from_vertices(vertices), np.array(points)
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-9 * region.diameter, i
+
+
+def test_partition_check_compares_a_cell_too_thin_to_represent_by_its_moments():
+    # deep-run find: agents one coordinate spacing apart at 3e7; their cells round to fewer than
+    # three vertices in the caller's coordinates and the partition check raised building polygons
+    from coverage_ctrl import Uniform
+    from coverage_ctrl.verification.geometry import GeometryCase, check_partition
+    from coverage_ctrl.verification.subjects import REFERENCE
+
+    vertices, points = (
+[(-33851417.64389435, -25912678.622564886), (-33851417.83952646, -25912679.033399787), (-33851418.28814666, -25912679.976228945), (-33851418.50286069, -25912680.427789543), (-33851418.3924078, -25912680.19589571), (-33851417.788100645, -25912678.925886992)],
+     [(-33851417.92802702, -25912679.21950275), (-33851417.92802702, -25912679.219502747), (-33851417.92802702, -25912679.219502743), (-33851417.92802701, -25912679.219502747), (-33851418.083963, -25912679.547639266), (-33851418.0350433, -25912679.444541402), (-33851418.36749138, -25912680.14328715), (-33851417.77785721, -25912678.9040977)]
+    )
+    region, z = Region.from_vertices(vertices), np.array(points)
+    assert min(len(c) for c in tessellate(z, region).cells) < 3  # the case still exercises the collapse
+    out = check_partition(REFERENCE["core-math"], GeometryCase(region, z, Uniform()))
+    assert out.ok, out.detail

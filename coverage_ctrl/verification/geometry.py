@@ -177,7 +177,8 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
             vor = shapely.voronoi_polygons(shapely.MultiPoint(zl), extend_to=whole, ordered=True)
             ref = [shapely.intersection(c, whole) for c in vor.geoms]
         except shapely.errors.GEOSException:  # GEOS gave up (seen on near-degenerate input): no reference
-            ref = [shapely.Polygon(c - origin) for c in t.cells]  # compared with the exact clip below
+            ref = [shapely.Polygon(c - origin) if len(c) >= 3 else shapely.Point() for c in t.cells]
+            # (compared with the exact clip below)
     for i, r in enumerate(ref):  # GEOS can return a collection for a cell (found: 11 co-circular agents)
         if r.geom_type != "Polygon":
             exact = np.array([(float(x), float(y)) for x, y in checks._exact_cell(z, region, i)])
@@ -187,7 +188,15 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     problems.append((tiling, f"cell masses sum to {np.sum(t.mass):.12g}, region mass {total:.12g}"))
     D, n = region.diameter, len(z)
     ref_arr = np.asarray(ref, dtype=object)
-    cells = np.asarray([shapely.Polygon(c - origin) for c in t.cells], dtype=object)
+    # far from the origin a cell narrower than the coordinates' spacing can round to fewer than 3
+    # vertices (found: agents one spacing apart at 3e7): no shape to compare, only if the reference
+    # cell is that thin too; its mass and centroid (computed before the shift) are still compared
+    cells = np.asarray([shapely.Polygon(c - origin) if len(c) >= 3 else shapely.Polygon() for c in t.cells],
+                       dtype=object)
+    collapsed = shapely.is_empty(cells)
+    for i in np.flatnonzero(collapsed & ~(shapely.area(ref_arr) <= shapely.length(ref_arr) * floor)):
+        problems.append((np.inf, f"cell {i} has fewer than 3 vertices, but its reference cell has area "
+                                 f"{shapely.area(ref_arr[i]):.3g}"))
     try:
         with np.errstate(invalid="ignore"):  # GEOS can fail on slivers (found: coordinates ~1e-131)
             sym = shapely.area(shapely.symmetric_difference(cells, ref_arr)) / region.area
@@ -197,7 +206,7 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     # the spacing there, which moves a cell's area by up to its perimeter times that (masses and
     # centroids are computed before the shift and are not affected).
     rounding = shapely.length(cells) * floor / region.area
-    sym = np.maximum(0.0, sym - rounding)
+    sym = np.where(collapsed, np.nan, np.maximum(0.0, sym - rounding))
     if isinstance(density, Uniform):  # vectorised: exact polygon moments on both sides
         m_ref = density.value * shapely.area(ref_arr)
         c_ref = shapely.get_coordinates(shapely.centroid(ref_arr))
@@ -233,9 +242,9 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     # buffers an invalid polygon into a fragment (found: a cell 1e-8 D wide 7e10 from the origin)
     valid = shapely.make_valid(cells)
     reach = 1e-9 * D + floor
-    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(zl)) <= reach)):
+    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(zl)) <= reach) & ~collapsed):
         problems.append((np.inf, f"agent {i} is not in its own cell"))
-    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(t.centroid - origin)) <= reach)):
+    for i in np.flatnonzero(~(shapely.distance(valid, shapely.points(t.centroid - origin)) <= reach) & ~collapsed):
         problems.append((np.inf, f"centroid {i} is not in its cell"))
     ours = {tuple(p) for p in t.neighbors.tolist()}
     ii, kk = np.triu_indices(n, k=1)
