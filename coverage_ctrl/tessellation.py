@@ -154,15 +154,18 @@ def _delaunay(zl: NDArray[np.float64], diameter: float, joggle: bool = False):
     """Triangulate the agents (local frame), adding guard points only where Qhull needs them."""
     n = len(zl)
     options = "QJ Qbb" if joggle else None
+    # Qhull triangulates the agents about their own mean: its in-circle tests lose the precision
+    # of a cluster far from the origin (found: 6 agents 1e-8 D apart 0.23 D from the region's
+    # centre, two of which the joggled triangulation left out without reporting them)
+    shift = zl.mean(axis=0)
     if n >= 3:
         try:
-            return Delaunay(zl, qhull_options=options), zl
+            return Delaunay(zl - shift, qhull_options=options), zl
         except QhullError:
             pass  # collinear or otherwise degenerate: guards make it full-dimensional
     half = _GUARD_SCALE * diameter
     guards = half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-    pts = np.vstack([zl, guards])
-    return Delaunay(pts, qhull_options=options), pts
+    return Delaunay(np.vstack([zl - shift, guards]), qhull_options=options), np.vstack([zl, guards + shift])
 
 
 def _triangulate(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region):
@@ -476,12 +479,12 @@ def _fan_integrals(z, zl, cell, seg, density: Density, n: int):
     return mass, first, second, cross, p, q
 
 
-def _inconsistent(cell, seg, cross, p, q, offset, region: Region, n: int) -> tuple[NDArray[np.intp], str]:
+def _inconsistent(cell, seg, cross, p, q, offset, pairs, region: Region, n: int) -> tuple[NDArray[np.intp], str]:
     """The cheap always-on invariants of a tessellation; ``(agents, reason)`` if any fails.
 
     With ``p, q`` a boundary segment's ends relative to its cell's agent and ``d = q - p``:
 
-    * every agent has a cell of positive area;
+    * every agent has a cell of positive area and, if there are others, a Voronoi edge;
     * every agent lies on the inner side of every boundary segment of its cell
       (``cross(p, q) >= -1e-9 |p| |q|``, the sine of the fan angle; bounded via
       ``|p| |q| <= (|p|^2 + |q|^2) / 2``, which needs no square root);
@@ -506,6 +509,11 @@ def _inconsistent(cell, seg, cross, p, q, offset, region: Region, n: int) -> tup
     empty = np.flatnonzero(np.bincount(cell, cross, minlength=n) <= 0)
     if empty.size:  # every agent strictly inside has a cell of positive area
         return empty, "an agent has no cell"
+    if n > 1:  # and, with others, shares an edge with one of them (found: two agents left out of the
+        # triangulation whose strip cells across a sharp corner were closed by boundary pieces alone)
+        alone = np.flatnonzero(np.bincount(pairs.ravel(), minlength=n) == 0)
+        if alone.size:
+            return alone, "an agent has no Voronoi edge"
     d = q - p
     close = np.hypot(np.bincount(cell, d[:, 0], minlength=n), np.bincount(cell, d[:, 1], minlength=n))
     bad_cells = np.flatnonzero(close > EDGE_RTOL * D)
@@ -580,7 +588,7 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
         mass, first, second, cross, p, q = _fan_integrals(z, zl, cell, seg, density, n)
         with np.errstate(divide="ignore", invalid="ignore"):  # a zero mass is reported below
             offset = first / mass[:, None]
-        culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, region, n)
+        culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, pairs, region, n)
         if not culprits.size:
             break
     else:

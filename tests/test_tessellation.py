@@ -477,3 +477,51 @@ def test_partition_check_compares_a_cell_too_thin_to_represent_by_its_moments():
     assert min(len(c) for c in tessellate(z, region).cells) < 3  # the case still exercises the collapse
     out = check_partition(REFERENCE["core-math"], GeometryCase(region, z, Uniform()))
     assert out.ok, out.detail
+
+
+#: Attack find (issue 8): six agents 1e-8 D apart, 0.23 D from the region's centre, inside a
+#: corner of 2.3e-4 rad at an offset of 1e3. Qhull, fed the agents in the region's frame, lost
+#: two of them from its joggled triangulation without reporting them; their strip cells were
+#: closed by boundary pieces alone, every invariant held and centroids were 9e-8 D off.
+CLUSTER_IN_A_CORNER = (
+    [(-797.7017841660588, -1097.7581815276253), (-797.2952695202488, -1097.728311599968),
+     (-797.4172289909046, -1097.7372035984433)],
+    [(-797.701079008519, -1097.7581296878793), (-797.7010789930351, -1097.7581297042605),
+     (-797.7010789946163, -1097.7581297025877), (-797.7010790336948, -1097.7581296612445),
+     (-797.7010790102801, -1097.7581296860162), (-797.7010789903198, -1097.758129707133)],
+)
+
+
+def _assert_exact_cells(t, region, z):
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+
+
+def test_a_cluster_far_from_the_centre_is_triangulated_about_itself():
+    vertices, points = CLUSTER_IN_A_CORNER
+    region, z = Region.from_vertices(vertices), np.array(points)
+    _assert_exact_cells(tessellate(z, region), region, z)
+
+
+def test_an_agent_left_out_of_the_triangulation_is_never_returned_silently(monkeypatch):
+    # the triangulation as it was (in the region's frame): the consistency check must see the
+    # agents without a Voronoi edge and repair (or refuse), not return the strip cells
+    from scipy.spatial import Delaunay
+
+    from coverage_ctrl import TessellationError
+    from coverage_ctrl import tessellation as tmod
+
+    def uncentred(zl, diameter, joggle=False):
+        return Delaunay(zl, qhull_options="QJ Qbb" if joggle else None), zl
+
+    monkeypatch.setattr(tmod, "_delaunay", uncentred)
+    vertices, points = CLUSTER_IN_A_CORNER
+    region, z = Region.from_vertices(vertices), np.array(points)
+    assert len(np.unique(tmod._triangulate(z, z - region.local_frame[0], region)[0].simplices)) < len(z)
+    try:
+        t = tessellate(z, region)
+    except TessellationError:
+        return
+    _assert_exact_cells(t, region, z)
