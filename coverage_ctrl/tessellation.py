@@ -26,12 +26,15 @@ agents are taken from the caller's coordinates, which are exact for nearby agent
    exact polygon formulas for :class:`Uniform`, the density's quadrature rule otherwise (a
    negative or NaN density at a node is a :class:`~coverage_ctrl.DensityError`).
 5. **Consistency check** (always on, a few percent of the cost; :func:`_inconsistent`): every
-   agent has a cell of positive area and lies inside it, every cell closes, every centroid lies
-   in its cell, the areas sum to the region's. On failure one repair pass recomputes every
+   agent has a cell of positive area and lies inside it, shares a Voronoi edge with another
+   agent (if any), every cell closes, every centroid lies in its cell, the areas sum to the
+   region's. On failure one repair pass recomputes every
    edge from every pair (up to 64 agents: no triangulation decisions at all) or from every pair
    two Delaunay hops apart (Qhull's diagonal choice for near-co-circular agents is a decision
    below rounding that can drop an edge 1e-8 of the region long); if that fails too,
-   :class:`~coverage_ctrl.TessellationError`. A wrong partition is never returned.
+   :class:`~coverage_ctrl.TessellationError`. The invariants are necessary, not sufficient
+   (see the README's *Geometry that is never silently wrong* for a case they once missed and
+   what tests stand behind them).
 """
 
 from __future__ import annotations
