@@ -66,6 +66,7 @@ _GUARD_SCALE = 10.0
 MIN_SEPARATION_RTOL = 1e-12
 #: Up to this many agents the repair pass takes every pair and every constraint (O(N^3)).
 _BRUTE_FORCE_MAX = 64
+_EPS = float(np.finfo(float).eps)
 #: Boundary pieces: the relative difference of the two nearest agents' distances below which
 #: rounding may have ranked the true nearest third or later (then every agent is compared).
 _TIE_RTOL = 1e-12
@@ -122,7 +123,12 @@ class Tessellation:
         n = self.n
         owner = np.repeat(self.segment_cell, 2)
         pts = self.segment.reshape(-1, 2)
-        rel = pts - self.points[owner]
+        # angles about the mean of each cell's segment ends, which is inside the (convex) cell:
+        # an agent can sit within rounding of its cell's boundary (found: three agents one
+        # coordinate spacing apart at 1e8, whose cells sorted about the agent self-intersected)
+        count = np.bincount(owner, minlength=n)
+        inner = np.column_stack([np.bincount(owner, pts[:, k], minlength=n) for k in (0, 1)]) / count[:, None]
+        rel = pts - inner[owner]
         ang = np.arctan2(rel[:, 1], rel[:, 0])
         order = np.lexsort((ang, owner))
         owner, pts, ang = owner[order], pts[order], ang[order]
@@ -531,7 +537,12 @@ def _inconsistent(cell, seg, cross, p, q, offset, pairs, region: Region, n: int)
             return np.unique(cell[bad]), "a centroid lies outside its own cell"
     total = 0.5 * float(cross.sum())
     if not abs(total - region.area) <= 1e-12 * region.area:
-        return np.arange(n), f"the cells' areas sum to {total!r}, the region's area is {region.area!r}"
+        # the sum is the shoelace area of the cells as rounded in the local frame: each end point
+        # is off by up to eps D, which moves the area by eps D times the cells' total perimeter
+        # (found: a region 5e-6 D wide, where that is 1.5e-12 of its area)
+        perimeter = float(np.hypot(d[:, 0], d[:, 1]).sum())
+        if not abs(total - region.area) <= 1e-12 * region.area + 4 * _EPS * D * perimeter:
+            return np.arange(n), f"the cells' areas sum to {total!r}, the region's area is {region.area!r}"
     return np.empty(0, dtype=np.intp), ""
 
 

@@ -525,3 +525,30 @@ def test_an_agent_left_out_of_the_triangulation_is_never_returned_silently(monke
     except TessellationError:
         return
     _assert_exact_cells(t, region, z)
+
+
+def test_a_region_5e_6_of_its_diameter_wide_sums_its_cells_to_rounding():
+    # deep-run find: the cells' areas summed to 1.5e-12 of the region's area off, which the check
+    # took for a wrong partition; the rounding of the end points moves it by eps D x the perimeter
+    region = Region.from_vertices([(9.7361999626007389e-02, 8.7270949095870129), (-1.6943586802813104e-05, 8.6592624287342499),
+                                   (0.0, 8.6592620457573197)])
+    z = np.array([(-2.1697843946288931e-06, 8.6592621017974700), (1.3084154561911272e-02, 8.6683795163482138)])
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, _ = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-11 * region.area, i
+
+
+def test_cells_of_agents_within_rounding_of_their_boundary_are_simple_polygons():
+    # deep-run find: three agents one coordinate spacing apart at 1e8; their cells' vertices sorted
+    # by angle about the agent (within rounding of the cell's corner) made a self-intersecting cell
+    region = Region.from_vertices([(95533649.29251824, -29552021.422723826), (95533648.5522469, -29552019.858223204),
+                                   (95533648.66830835, -29552020.22850215)])
+    z = np.array([(95533648.78853321, -29552020.42344205), (95533648.7885332, -29552020.42344205),
+                  (95533648.7885332, -29552020.423442055), (95533648.83769114, -29552020.50314973)])
+    t = tessellate(z, region)
+    origin = region.center
+    for i, cell in enumerate(t.cells):
+        poly = shapely.Polygon(cell - origin)
+        assert poly.is_valid, (i, cell)
+        assert abs(poly.area - t.mass[i]) <= 1e-7 * region.area, i  # vertices rounded to the spacing at 1e8
