@@ -384,18 +384,16 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     dist = np.abs(cand @ normal.T - offset[None, :])  # (2E, m)
     tol = EDGE_RTOL * region.diameter
     pt_idx, edge_idx = np.nonzero(dist <= tol)
-    # near a sharp corner a point is within tol of both edges' lines: it lies on the nearest (the
-    # one its Voronoi edge was clipped to), and on the other only at the corner itself (found: a
-    # corner of 3e-4 rad, an edge 2e-11 D long across it whose ends were cut into both edges)
+    # a point within tol of two edges' lines (near a sharp corner, or near any corner) lies on the
+    # nearest, the one its Voronoi edge was clipped to; the corner itself is an end of both edges
+    # anyway (found: a corner of 3e-4 rad, an edge 2e-11 D long across it whose ends were cut
+    # into both edges; and a cut point 6e-11 D from a corner, cut into both edges, made a spur
+    # there and back whose reversed piece put the cell's centroid on its outer side)
     twice = np.flatnonzero(np.diff(pt_idx) == 0)
     if twice.size:
         j = np.flatnonzero(np.isin(pt_idx, pt_idx[twice]))
-        pj, ej = pt_idx[j], edge_idx[j]
-        nearest = ej == dist[pj].argmin(axis=1)
-        corner = np.minimum(np.hypot(*(cand[pj] - start[ej]).T),
-                            np.hypot(*(cand[pj] - np.roll(start, -1, axis=0)[ej]).T)) <= tol
         keep = np.ones(len(pt_idx), dtype=bool)
-        keep[j] = nearest | corner
+        keep[j] = edge_idx[j] == dist[pt_idx[j]].argmin(axis=1)
         pt_idx, edge_idx = pt_idx[keep], edge_idx[keep]
     tau = np.einsum("ij,ij->i", cand[pt_idx] - start[edge_idx], tangent[edge_idx])
     # a point on an edge's line but beyond its ends is on a nearly parallel neighbouring edge

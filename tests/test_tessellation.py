@@ -552,3 +552,21 @@ def test_cells_of_agents_within_rounding_of_their_boundary_are_simple_polygons()
         poly = shapely.Polygon(cell - origin)
         assert poly.is_valid, (i, cell)
         assert abs(poly.area - t.mass[i]) <= 1e-7 * region.area, i  # vertices rounded to the spacing at 1e8
+
+
+def test_a_cut_point_near_a_corner_makes_no_spur():
+    # deep-run find: three agents 4e-10 D apart; one Voronoi edge ends 6e-11 D from a corner, and the
+    # point was cut into both of the corner's edges: a tiny piece there and back, whose reversed
+    # half put the thin cell's (correct) centroid on its outer side, and the check refused it
+    region = Region(
+        [[0.37646989349212856, 0.9264288527966006], [-0.9150198239301363, -0.40340887671797987],
+         [0.7670971356743443, -0.6415309691980712]],
+        [0.4431097983580596, 0.305543822862223, 0.718207038523968],
+    )
+    z = np.array([[0.8827963905448731, 0.055411476792745475], [0.8827963909428164, 0.05541147420385096],
+                  [0.8827963904697805, 0.05541147728127447]])
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
