@@ -26,12 +26,15 @@ agents are taken from the caller's coordinates, which are exact for nearby agent
    exact polygon formulas for :class:`Uniform`, the density's quadrature rule otherwise (a
    negative or NaN density at a node is a :class:`~coverage_ctrl.DensityError`).
 5. **Consistency check** (always on, a few percent of the cost; :func:`_inconsistent`): every
-   agent has a cell of positive area and lies inside it, every cell closes, every centroid lies
-   in its cell, the areas sum to the region's. On failure one repair pass recomputes every
+   agent has a cell of positive area and lies inside it, shares a Voronoi edge with another
+   agent (if any), every cell closes, every centroid lies in its cell, the areas sum to the
+   region's. On failure one repair pass recomputes every
    edge from every pair (up to 64 agents: no triangulation decisions at all) or from every pair
    two Delaunay hops apart (Qhull's diagonal choice for near-co-circular agents is a decision
    below rounding that can drop an edge 1e-8 of the region long); if that fails too,
-   :class:`~coverage_ctrl.TessellationError`. A wrong partition is never returned.
+   :class:`~coverage_ctrl.TessellationError`. The invariants are necessary, not sufficient
+   (see the README's *Geometry that is never silently wrong* for a case they once missed and
+   what tests stand behind them).
 """
 
 from __future__ import annotations
@@ -63,6 +66,7 @@ _GUARD_SCALE = 10.0
 MIN_SEPARATION_RTOL = 1e-12
 #: Up to this many agents the repair pass takes every pair and every constraint (O(N^3)).
 _BRUTE_FORCE_MAX = 64
+_EPS = float(np.finfo(float).eps)
 #: Boundary pieces: the relative difference of the two nearest agents' distances below which
 #: rounding may have ranked the true nearest third or later (then every agent is compared).
 _TIE_RTOL = 1e-12
@@ -119,7 +123,12 @@ class Tessellation:
         n = self.n
         owner = np.repeat(self.segment_cell, 2)
         pts = self.segment.reshape(-1, 2)
-        rel = pts - self.points[owner]
+        # angles about the mean of each cell's segment ends, which is inside the (convex) cell:
+        # an agent can sit within rounding of its cell's boundary (found: three agents one
+        # coordinate spacing apart at 1e8, whose cells sorted about the agent self-intersected)
+        count = np.bincount(owner, minlength=n)
+        inner = np.column_stack([np.bincount(owner, pts[:, k], minlength=n) for k in (0, 1)]) / count[:, None]
+        rel = pts - inner[owner]
         ang = np.arctan2(rel[:, 1], rel[:, 0])
         order = np.lexsort((ang, owner))
         owner, pts, ang = owner[order], pts[order], ang[order]
@@ -154,15 +163,18 @@ def _delaunay(zl: NDArray[np.float64], diameter: float, joggle: bool = False):
     """Triangulate the agents (local frame), adding guard points only where Qhull needs them."""
     n = len(zl)
     options = "QJ Qbb" if joggle else None
+    # Qhull triangulates the agents about their own mean: its in-circle tests lose the precision
+    # of a cluster far from the origin (found: 6 agents 1e-8 D apart 0.23 D from the region's
+    # centre, two of which the joggled triangulation left out without reporting them)
+    shift = zl.mean(axis=0)
     if n >= 3:
         try:
-            return Delaunay(zl, qhull_options=options), zl
+            return Delaunay(zl - shift, qhull_options=options), zl
         except QhullError:
             pass  # collinear or otherwise degenerate: guards make it full-dimensional
     half = _GUARD_SCALE * diameter
     guards = half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-    pts = np.vstack([zl, guards])
-    return Delaunay(pts, qhull_options=options), pts
+    return Delaunay(np.vstack([zl - shift, guards]), qhull_options=options), np.vstack([zl, guards + shift])
 
 
 def _triangulate(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region):
@@ -282,6 +294,16 @@ def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
     # (z_u is the nearer where <z_w - z_u, g> <= |g|^2 / 2)
     near = 2.0 * (aux * gx + auy * gy) <= g2
     alpha = 2.0 * np.where(near, aux * tx + auy * ty, avx * tx + avy * ty)
+    # Nearly collinear agents: <t, z_w - z_u> is a cross product that cancels, and its rounding
+    # moves their Voronoi vertex by up to eps |z_w - z_u| |s| / |alpha| (found: three agents 1e-9 D
+    # apart and collinear to 4e-17, whose three edges put their common vertex up to 5e-10 D apart,
+    # so the cells did not close). There it is recomputed with error-free products.
+    thin = np.abs(alpha) < 1e-6 * np.hypot(aux, auy)
+    if thin.any():
+        k, e = np.nonzero(thin)
+        ax = np.where(near[k, e], aux[k, e], avx[k, e])
+        ay = np.where(near[k, e], auy[k, e], avy[k, e])
+        alpha[k, e] = 2.0 * _cross(gx[e], gy[e], ax, ay) * inv[e]
     beta = aux * avx + auy * avy
     alpha[~valid] = 0.0
     beta[~valid] = 0.0
@@ -296,6 +318,25 @@ def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
     hi[empty] = -np.inf
     m, tdir = np.column_stack([mx, my]), np.column_stack([tx, ty])
     return m, tdir, lo, hi
+
+
+def _two_product(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """``a b`` as an unevaluated sum ``p + e`` that is exact (Dekker's product, Veltkamp's split)."""
+    p = a * b
+    c = 134217729.0 * a  # 2^27 + 1
+    ah = c - (c - a)
+    al = a - ah
+    c = 134217729.0 * b
+    bh = c - (c - b)
+    bl = b - bh
+    return p, al * bl - (((p - ah * bh) - al * bh) - ah * bl)
+
+
+def _cross(ax, ay, bx, by) -> NDArray[np.float64]:
+    """``ax by - ay bx`` to about one rounding of the result, even where the two products cancel."""
+    p, e = _two_product(ax, by)
+    q, f = _two_product(ay, bx)
+    return (p - q) + (e - f)
 
 
 def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, wide: bool = False):
@@ -340,10 +381,27 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     _, _, start, tangent, length, normal, offset = region.local_frame
     m = len(start)
     cand = ends.reshape(-1, 2)
-    on_edge = np.abs(cand @ normal.T - offset[None, :]) <= EDGE_RTOL * region.diameter  # (2E, m)
-    pt_idx, edge_idx = np.nonzero(on_edge)
+    dist = np.abs(cand @ normal.T - offset[None, :])  # (2E, m)
+    tol = EDGE_RTOL * region.diameter
+    pt_idx, edge_idx = np.nonzero(dist <= tol)
+    # a point within tol of two edges' lines (near a sharp corner, or near any corner) lies on the
+    # nearest, the one its Voronoi edge was clipped to; the corner itself is an end of both edges
+    # anyway (found: a corner of 3e-4 rad, an edge 2e-11 D long across it whose ends were cut
+    # into both edges; and a cut point 6e-11 D from a corner, cut into both edges, made a spur
+    # there and back whose reversed piece put the cell's centroid on its outer side)
+    twice = np.flatnonzero(np.diff(pt_idx) == 0)
+    if twice.size:
+        j = np.flatnonzero(np.isin(pt_idx, pt_idx[twice]))
+        keep = np.ones(len(pt_idx), dtype=bool)
+        keep[j] = edge_idx[j] == dist[pt_idx[j]].argmin(axis=1)
+        pt_idx, edge_idx = pt_idx[keep], edge_idx[keep]
     tau = np.einsum("ij,ij->i", cand[pt_idx] - start[edge_idx], tangent[edge_idx])
-    tau = np.clip(tau, 0.0, length[edge_idx])
+    # a point on an edge's line but beyond its ends is on a nearly parallel neighbouring edge
+    # (found: a vertex 1e-11 off the line of its neighbours; the point 0.1 D down the next edge
+    # was also cut into this one and ended its piece there, so the cell's boundary did not close)
+    within = np.flatnonzero((tau >= -tol) & (tau <= length[edge_idx] + tol))
+    pt_idx, edge_idx = pt_idx[within], edge_idx[within]
+    tau = np.clip(tau[within], 0.0, length[edge_idx])
     edge_all = np.concatenate([edge_idx, np.arange(m), np.arange(m)])
     tau_all = np.concatenate([tau, np.zeros(m), length])
     # the cut points themselves, not start + tau * tangent: a cell 1e-9 D wide has its centroid
@@ -428,12 +486,12 @@ def _fan_integrals(z, zl, cell, seg, density: Density, n: int):
     return mass, first, second, cross, p, q
 
 
-def _inconsistent(cell, seg, cross, p, q, offset, region: Region, n: int) -> tuple[NDArray[np.intp], str]:
+def _inconsistent(cell, seg, cross, p, q, offset, pairs, region: Region, n: int) -> tuple[NDArray[np.intp], str]:
     """The cheap always-on invariants of a tessellation; ``(agents, reason)`` if any fails.
 
     With ``p, q`` a boundary segment's ends relative to its cell's agent and ``d = q - p``:
 
-    * every agent has a cell of positive area;
+    * every agent has a cell of positive area and, if there are others, a Voronoi edge;
     * every agent lies on the inner side of every boundary segment of its cell
       (``cross(p, q) >= -1e-9 |p| |q|``, the sine of the fan angle; bounded via
       ``|p| |q| <= (|p|^2 + |q|^2) / 2``, which needs no square root);
@@ -458,6 +516,11 @@ def _inconsistent(cell, seg, cross, p, q, offset, region: Region, n: int) -> tup
     empty = np.flatnonzero(np.bincount(cell, cross, minlength=n) <= 0)
     if empty.size:  # every agent strictly inside has a cell of positive area
         return empty, "an agent has no cell"
+    if n > 1:  # and, with others, shares an edge with one of them (found: two agents left out of the
+        # triangulation whose strip cells across a sharp corner were closed by boundary pieces alone)
+        alone = np.flatnonzero(np.bincount(pairs.ravel(), minlength=n) == 0)
+        if alone.size:
+            return alone, "an agent has no Voronoi edge"
     d = q - p
     close = np.hypot(np.bincount(cell, d[:, 0], minlength=n), np.bincount(cell, d[:, 1], minlength=n))
     bad_cells = np.flatnonzero(close > EDGE_RTOL * D)
@@ -472,7 +535,12 @@ def _inconsistent(cell, seg, cross, p, q, offset, region: Region, n: int) -> tup
             return np.unique(cell[bad]), "a centroid lies outside its own cell"
     total = 0.5 * float(cross.sum())
     if not abs(total - region.area) <= 1e-12 * region.area:
-        return np.arange(n), f"the cells' areas sum to {total!r}, the region's area is {region.area!r}"
+        # the sum is the shoelace area of the cells as rounded in the local frame: each end point
+        # is off by up to eps D, which moves the area by eps D times the cells' total perimeter
+        # (found: a region 5e-6 D wide, where that is 1.5e-12 of its area)
+        perimeter = float(np.hypot(d[:, 0], d[:, 1]).sum())
+        if not abs(total - region.area) <= 1e-12 * region.area + 4 * _EPS * D * perimeter:
+            return np.arange(n), f"the cells' areas sum to {total!r}, the region's area is {region.area!r}"
     return np.empty(0, dtype=np.intp), ""
 
 
@@ -532,7 +600,7 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
         mass, first, second, cross, p, q = _fan_integrals(z, zl, cell, seg, density, n)
         with np.errstate(divide="ignore", invalid="ignore"):  # a zero mass is reported below
             offset = first / mass[:, None]
-        culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, region, n)
+        culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, pairs, region, n)
         if not culprits.size:
             break
     else:

@@ -401,3 +401,172 @@ def test_close_agents_on_a_line_own_their_boundary_pieces(vertices, points):
         # a Voronoi vertex where nearly parallel bisectors meet is ill-conditioned (3e-11 D in the
         # second case); the strip cell's centroid was 5e-8 D off before its pieces shared its edges' ends
         assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+
+
+#: Deep-run finds (issue 8): a region vertex nearly on the line of its neighbours (1e-11 off in
+#: the first, collinear to rounding in the second). A Voronoi edge's end point 0.1 D down one edge
+#: was also within tolerance of its nearly parallel neighbour's line and ended that edge's piece:
+#: a cell's boundary did not close and tessellate raised TessellationError on a valid input.
+FLAT_VERTEX = [
+    ([(0.27001561016644748, 0.0), (-0.26852365671875489, 8.8166973721826025e-12), (-0.70839195176054592, 0.0),
+      (-1.3185016685671438, -8.4992380057895001e-03), (-1.5204014944009971, -0.8558980049241639),
+      (-0.32573214655799998, -0.37594375376450756)],
+     [(-0.33663948672947874, -0.36901412186450444), (-0.7052918887286038, -0.09801633696867386),
+      (-0.13279856935841206, -0.0364228962554925)]),
+    ([(0.34793912192977794, 1.4755532283225588), (-0.01597218898671575, 1.530610463946786),
+      (0.0, 1.4755532283225588), (0.09556367398555032, 1.146138661609466)],
+     [(0.06678818678046917, 1.2468191854306283), (0.0988407798631629, 1.488820269848622)]),
+    ([(0.9389551964869525, 3.981956279426912), (-0.04310285593976754, 4.130534792837106),
+      (0.0, 3.981956279426912), (0.2578899658838222, 3.0929918034052095)],
+     [(0.18023588348917902, 3.3646901985226978), (1.0755260789186982e-03, 3.9822682911919638),
+      (0.26673362674080181, 4.0177589724779663)]),
+]
+
+
+@pytest.mark.parametrize("vertices, points", FLAT_VERTEX)
+def test_a_nearly_flat_region_vertex_does_not_cut_its_neighbour_edge(vertices, points):
+    region, z = Region.from_vertices(vertices), np.array(points)
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+
+
+#: Deep-run finds (issue 8, second 100 000 run), each raised TessellationError on a valid input:
+#: agents 1e-9 D apart and collinear to 4e-17 D, whose three edges put their common Voronoi vertex
+#: up to 5e-10 D apart (the cross product that places it cancelled; now error-free products), and
+#: a corner of 3e-4 rad with an edge 2e-11 D long across it, whose ends were cut into both of the
+#: corner's edges (a cut point now lies on its nearest edge, and on the other only at the corner).
+CANCELLING_VERTEX = [
+    ([(0.8190754546529108, 0.5736858021470703), (0.09516674396141477, 0.9954613457306027), (-0.5000000000000004, -0.8660254037844383)],
+     [(0.1380807328714417, 0.23437391469774493), (0.13808073023946196, 0.2343739168990176), (0.1380807307197268, 0.23437391649734512)]),
+    ([(0.36233795707335115, -8.133619316291592), (2.245041285832909, -8.84233176406166), (1.3, -7.183139310138948)],
+     [(1.0824763257446737, -8.255344281952748), (1.0824763313048598, -8.255344269276176), (1.0824763140245606, -8.25534430867323), (1.08247635046874, -8.255344225584778), (1.082476326326616, -8.255344280625987), (1.0139891939629133, -8.22530453623169), (0.9517079062882455, -8.197986801364184), (0.9075360992801678, -8.178612161599403)]),
+    ([(54.348232975253325, 101.10974977949802), (56.152702745363065, 101.74657398513023), (55.76269072175809, 101.60905859261139)],
+     [(55.30054702543392, 101.44583620612676), (54.41895586336928, 101.13471521791374), (56.152702650514705, 101.7465739516721), (56.152702585358135, 101.74657392868788), (55.762691983481574, 101.60905501627927), (55.57200452558327, 101.54166887201144), (55.59248589742598, 101.54894061723026), (54.626864260004545, 101.20809902342245), (55.513643487150375, 101.52110503012955)]),
+    ([(-0.4056630519954538, -0.912799425709416), (1.1643470995354483, 0.2698686891449482), (6.686102943409544e-06, 7.436129869115016e-06), (0.0, 0.0)],
+     [(-0.07711777536096401, -0.4977586778986594), (-0.07711777340813933, -0.4977586794445108), (-0.07711777903137343, -0.4977586749931719)]),
+    ([(-0.4056630519954539, -0.912799425709416), (1.1643470995354483, 0.2698686891449482), (0.0, 0.0)],
+     [(-0.04222773238786059, -0.5273273136487029), (-0.0422277305756899, -0.5273273153572748), (-0.04222773579390549, -0.5273273104373759)]),
+]
+
+
+@pytest.mark.parametrize("vertices, points", CANCELLING_VERTEX)
+def test_nearly_collinear_close_agents_and_sharp_corners_close_their_cells(vertices, points):
+    region, z = Region.from_vertices(vertices), np.array(points)
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-9 * region.diameter, i
+
+
+def test_partition_check_compares_a_cell_too_thin_to_represent_by_its_moments():
+    # deep-run find: agents one coordinate spacing apart at 3e7; their cells round to fewer than
+    # three vertices in the caller's coordinates and the partition check raised building polygons
+    from coverage_ctrl import Uniform
+    from coverage_ctrl.verification.geometry import GeometryCase, check_partition
+    from coverage_ctrl.verification.subjects import REFERENCE
+
+    vertices, points = (
+[(-33851417.64389435, -25912678.622564886), (-33851417.83952646, -25912679.033399787), (-33851418.28814666, -25912679.976228945), (-33851418.50286069, -25912680.427789543), (-33851418.3924078, -25912680.19589571), (-33851417.788100645, -25912678.925886992)],
+     [(-33851417.92802702, -25912679.21950275), (-33851417.92802702, -25912679.219502747), (-33851417.92802702, -25912679.219502743), (-33851417.92802701, -25912679.219502747), (-33851418.083963, -25912679.547639266), (-33851418.0350433, -25912679.444541402), (-33851418.36749138, -25912680.14328715), (-33851417.77785721, -25912678.9040977)]
+    )
+    region, z = Region.from_vertices(vertices), np.array(points)
+    assert min(len(c) for c in tessellate(z, region).cells) < 3  # the case still exercises the collapse
+    out = check_partition(REFERENCE["core-math"], GeometryCase(region, z, Uniform()))
+    assert out.ok, out.detail
+
+
+#: Attack find (issue 8): six agents 1e-8 D apart, 0.23 D from the region's centre, inside a
+#: corner of 2.3e-4 rad at an offset of 1e3. Qhull, fed the agents in the region's frame, lost
+#: two of them from its joggled triangulation without reporting them; their strip cells were
+#: closed by boundary pieces alone, every invariant held and centroids were 9e-8 D off.
+CLUSTER_IN_A_CORNER = (
+    [(-797.7017841660588, -1097.7581815276253), (-797.2952695202488, -1097.728311599968),
+     (-797.4172289909046, -1097.7372035984433)],
+    [(-797.701079008519, -1097.7581296878793), (-797.7010789930351, -1097.7581297042605),
+     (-797.7010789946163, -1097.7581297025877), (-797.7010790336948, -1097.7581296612445),
+     (-797.7010790102801, -1097.7581296860162), (-797.7010789903198, -1097.758129707133)],
+)
+
+
+def _assert_exact_cells(t, region, z):
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+
+
+def test_a_cluster_far_from_the_centre_is_triangulated_about_itself():
+    vertices, points = CLUSTER_IN_A_CORNER
+    region, z = Region.from_vertices(vertices), np.array(points)
+    _assert_exact_cells(tessellate(z, region), region, z)
+
+
+def test_an_agent_left_out_of_the_triangulation_is_never_returned_silently(monkeypatch):
+    # the triangulation as it was (in the region's frame): the consistency check must see the
+    # agents without a Voronoi edge and repair (or refuse), not return the strip cells
+    from scipy.spatial import Delaunay
+
+    from coverage_ctrl import TessellationError
+    from coverage_ctrl import tessellation as tmod
+
+    def uncentred(zl, diameter, joggle=False):
+        return Delaunay(zl, qhull_options="QJ Qbb" if joggle else None), zl
+
+    monkeypatch.setattr(tmod, "_delaunay", uncentred)
+    vertices, points = CLUSTER_IN_A_CORNER
+    region, z = Region.from_vertices(vertices), np.array(points)
+    assert len(np.unique(tmod._triangulate(z, z - region.local_frame[0], region)[0].simplices)) < len(z)
+    try:
+        t = tessellate(z, region)
+    except TessellationError:
+        return
+    _assert_exact_cells(t, region, z)
+
+
+def test_a_region_5e_6_of_its_diameter_wide_sums_its_cells_to_rounding():
+    # deep-run find: the cells' areas summed to 1.5e-12 of the region's area off, which the check
+    # took for a wrong partition; the rounding of the end points moves it by eps D x the perimeter
+    region = Region.from_vertices([(9.7361999626007389e-02, 8.7270949095870129), (-1.6943586802813104e-05, 8.6592624287342499),
+                                   (0.0, 8.6592620457573197)])
+    z = np.array([(-2.1697843946288931e-06, 8.6592621017974700), (1.3084154561911272e-02, 8.6683795163482138)])
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, _ = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-11 * region.area, i
+
+
+def test_cells_of_agents_within_rounding_of_their_boundary_are_simple_polygons():
+    # deep-run find: three agents one coordinate spacing apart at 1e8; their cells' vertices sorted
+    # by angle about the agent (within rounding of the cell's corner) made a self-intersecting cell
+    region = Region.from_vertices([(95533649.29251824, -29552021.422723826), (95533648.5522469, -29552019.858223204),
+                                   (95533648.66830835, -29552020.22850215)])
+    z = np.array([(95533648.78853321, -29552020.42344205), (95533648.7885332, -29552020.42344205),
+                  (95533648.7885332, -29552020.423442055), (95533648.83769114, -29552020.50314973)])
+    t = tessellate(z, region)
+    origin = region.center
+    for i, cell in enumerate(t.cells):
+        poly = shapely.Polygon(cell - origin)
+        assert poly.is_valid, (i, cell)
+        assert abs(poly.area - t.mass[i]) <= 1e-7 * region.area, i  # vertices rounded to the spacing at 1e8
+
+
+def test_a_cut_point_near_a_corner_makes_no_spur():
+    # deep-run find: three agents 4e-10 D apart; one Voronoi edge ends 6e-11 D from a corner, and the
+    # point was cut into both of the corner's edges: a tiny piece there and back, whose reversed
+    # half put the thin cell's (correct) centroid on its outer side, and the check refused it
+    region = Region(
+        [[0.37646989349212856, 0.9264288527966006], [-0.9150198239301363, -0.40340887671797987],
+         [0.7670971356743443, -0.6415309691980712]],
+        [0.4431097983580596, 0.305543822862223, 0.718207038523968],
+    )
+    z = np.array([[0.8827963905448731, 0.055411476792745475], [0.8827963909428164, 0.05541147420385096],
+                  [0.8827963904697805, 0.05541147728127447]])
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
