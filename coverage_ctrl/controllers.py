@@ -176,6 +176,17 @@ class UnsaturatedUnicycle(Controller):
     ----------
     gain : float
         ``> 0``, units 1/length^2 (per unit of ``v <z - C, e>``).
+
+    Examples
+    --------
+    Nothing bounds its input: on the paper scenario a gain of 1e-3 already asks for more
+    than ``w_max``.
+
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> s = scenarios.paper()
+    >>> res = simulate(s, UnsaturatedUnicycle(1e-3), dt=0.05, duration=2.0)
+    >>> res.controller, round(float(np.abs(res.u).max() / s.w_max.max()), 2)
+    ('unsaturated', 2.78)
     """
 
     gain: float
@@ -224,6 +235,13 @@ class LloydIntegrator(Controller):
     gain : float
         ``> 0`` (1/s). Under a held velocity a step stays inside the region when
         ``gain * dt <= 1`` (it is then a convex combination of ``z_k`` and ``C_k``).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> res = simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.05, duration=2.0)
+    >>> res.controller, res.agent, res.u.shape, bool(res.H[-1] < res.H[0])
+    ('lloyd', 'integrator', (41, 3, 2), True)
     """
 
     gain: float

@@ -111,6 +111,13 @@ class CVTReport:
         (dimensionless; empty if none).
     message : str
         Why a state is "not converged", or a summary.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region
+    >>> rep = classify_state([(0.5, 0.5), (1.5, 0.5)], Region.rectangle(0, 0, 2, 1))
+    >>> rep.kind, rep.residual, round(rep.H, 6)
+    ('local-minimum CVT', 0.0, 0.333333)
     """
 
     kind: str
@@ -289,6 +296,13 @@ class VDescentIntegrator(Controller):
     max_speed : float, optional
         If given, each velocity is scaled down to at most this (length/s), which keeps a
         held step short near a wall, where ``g_k`` grows like ``1 / slack^2``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> res = simulate(scenarios.paper(), VDescentIntegrator(1e-3), dt=0.05, duration=2.0)
+    >>> res.controller, res.agent, bool(res.V[-1] < res.V[0])
+    ('v-descent', 'integrator', True)
     """
 
     gain: float

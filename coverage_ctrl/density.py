@@ -32,7 +32,23 @@ __all__ = ["MAX_DENSITY_DEGREE", "MAX_DENSITY_REFINE", "Density", "FunctionDensi
 
 @runtime_checkable
 class Density(Protocol):
-    """What :func:`~coverage_ctrl.tessellate` needs of a density."""
+    """What :func:`~coverage_ctrl.tessellate` needs of a density.
+
+    A callable on points of shape (M, 2) returning (M,) non-negative values, with the
+    quadrature ``degree`` (None for exact polygon integrals of a constant) and ``refine``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, tessellate
+    >>> class Ramp:
+    ...     degree, refine = 4, 0
+    ...     def __call__(self, q):
+    ...         return 1.0 + q[:, 0]
+    >>> isinstance(Ramp(), Density)
+    True
+    >>> tessellate([(0.5, 0.5), (1.5, 0.5)], Region.rectangle(0, 0, 2, 1), Ramp()).mass.tolist()
+    [1.5, 2.5]
+    """
 
     degree: int | None
     refine: int

@@ -13,7 +13,17 @@ __all__ = ["AgentError", "DensityError", "RegionError", "TessellationError", "Ze
 
 
 class RegionError(ValueError):
-    """A region definition is not a bounded, non-empty convex polygon."""
+    """A region definition is not a bounded, non-empty convex polygon.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, RegionError
+    >>> try:
+    ...     Region.from_vertices([(0, 0), (1, 1), (1, 0), (0, 1)])  # a bow tie
+    ... except RegionError as err:
+    ...     print(str(err).split(";")[0])
+    vertices do not form a simple polygon: edge 0 (corner 0 to 1) and edge 2 (corner 2 to 3) meet at (0.5, 0.5)
+    """
 
 
 class AgentError(ValueError):
@@ -25,6 +35,15 @@ class AgentError(ValueError):
         Human-readable explanation that names the agents.
     agents : sequence of int
         Indices (0-based) of the offending agents.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import AgentError, Region, tessellate
+    >>> try:
+    ...     tessellate([(0.5, 0.5), (2.0, 0.5)], Region.rectangle(0, 0, 1, 1))
+    ... except AgentError as err:
+    ...     print(err.agents, isinstance(err, ValueError))
+    (1,) True
     """
 
     def __init__(self, message: str, agents: Sequence[int] = ()) -> None:
@@ -33,11 +52,33 @@ class AgentError(ValueError):
 
 
 class ZeroMassError(AgentError):
-    """A Voronoi cell has zero mass under the density, so its centroid is undefined."""
+    """A Voronoi cell has zero mass under the density, so its centroid is undefined.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import GaussianMixture, Region, ZeroMassError, tessellate
+    >>> bump = GaussianMixture([[0.1, 0.5]], [[[1e-4, 0], [0, 1e-4]]], [1.0])  # no floor
+    >>> try:
+    ...     tessellate([(0.25, 0.5), (0.75, 0.5)], Region.rectangle(0, 0, 1, 1), bump)
+    ... except ZeroMassError as err:
+    ...     print(err.agents)
+    (1,)
+    """
 
 
 class DensityError(AgentError):
-    """The density is negative, NaN or infinite at a quadrature node of an agent's cell."""
+    """The density is negative, NaN or infinite at a quadrature node of an agent's cell.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import DensityError, FunctionDensity, Region, tessellate
+    >>> tilt = FunctionDensity(lambda q: q[:, 0] - 0.5)  # negative on the left half
+    >>> try:
+    ...     tessellate([(0.25, 0.5), (0.75, 0.5)], Region.rectangle(0, 0, 1, 1), tilt)
+    ... except DensityError as err:
+    ...     print(err.agents)
+    (0,)
+    """
 
 
 class TessellationError(AgentError):
@@ -47,4 +88,12 @@ class TessellationError(AgentError):
     each closes, each agent and centroid lies in its own cell) and raises this instead of
     returning a wrong one. ``agents`` names the cells that failed. Please report it with
     the inputs in the message.
+
+    Examples
+    --------
+    It is an :class:`AgentError`, so one handler catches every refusal of ``tessellate``:
+
+    >>> from coverage_ctrl import AgentError, TessellationError
+    >>> issubclass(TessellationError, AgentError), issubclass(TessellationError, ValueError)
+    (True, True)
     """

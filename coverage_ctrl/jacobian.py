@@ -45,6 +45,13 @@ class BlockJacobian:
         The blocks: ``(B, 2, 2)`` for the centroid Jacobian, ``(B, 2)`` for a gradient.
     n : int
         Number of agents.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, tessellate
+    >>> J = centroid_jacobian(tessellate([(0.5, 0.5), (1.5, 0.5)], Region.rectangle(0, 0, 2, 1)))
+    >>> J.n, J.rows.tolist(), J.cols.tolist(), J.to_dense().shape
+    (2, [0, 1, 0, 1], [0, 1, 1, 0], (2, 2, 2, 2))
     """
 
     rows: NDArray[np.intp]

@@ -142,6 +142,13 @@ class SimulationResult:
         the robots applied and ``u_command`` what the controller commanded.
     u_command : same shape as ``u``, or None
         The commanded inputs, recorded only when ``imperfections`` is not ideal.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios
+    >>> res = simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.05, duration=2.0)
+    >>> res.t.shape, res.z.shape, str(res.status.code), bool(res.V[-1] < res.V[0])
+    ((41,), (41, 3, 2), 'completed', True)
     """
 
     scenario: Scenario

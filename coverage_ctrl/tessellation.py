@@ -99,6 +99,14 @@ class Tessellation:
     segment_cell, segment : ndarray, shapes (S,) and (S, 2, 2)
         Every boundary segment of every cell with its owner: the fan the integrals
         are taken over (shared edges appear once per side).
+
+    Examples
+    --------
+    >>> t = tessellate([(0.5, 0.5), (1.5, 0.5)], Region.rectangle(0, 0, 2, 1))
+    >>> t.n, t.mass.tolist(), t.cost.round(6).tolist()
+    (2, [1.0, 1.0], [0.166667, 0.166667])
+    >>> t.cells[1].tolist()
+    [[1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0]]
     """
 
     points: NDArray[np.float64]

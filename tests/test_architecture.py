@@ -209,3 +209,15 @@ def test_the_docstring_check_fails_on_an_undocumented_argument():
         """
 
     assert [a for a in _arguments(f) if a not in documented_names(_doc_of(f))] == ["beta"]
+
+
+def test_every_class_and_function_of_the_package_namespace_has_an_example():
+    # the doctests run (pyproject's --doctest-modules); this checks that there is one to run
+    import inspect
+
+    import coverage_ctrl
+
+    public = [n for n in coverage_ctrl.__all__ if inspect.isclass(getattr(coverage_ctrl, n))
+              or inspect.isfunction(getattr(coverage_ctrl, n))]
+    missing = [n for n in public if ">>>" not in (inspect.getdoc(getattr(coverage_ctrl, n)) or "")]
+    assert len(public) > 30 and not missing, missing
