@@ -149,6 +149,8 @@ class Observation:
         The sampling period (s) the returned input will be held for, when known
         (:func:`~coverage_ctrl.simulate` sets it); ``None`` otherwise.
 
+    The arrays are read-only views: a controller cannot move the state it is handed.
+
     Examples
     --------
     Build one with :meth:`from_scenario` (the simulator and the verifier both do):
@@ -159,6 +161,10 @@ class Observation:
     >>> obs = Observation.from_scenario(s, s.pose0, s.z0, tessellate(s.z0, s.region), dt=0.1)
     >>> obs.centroid.shape, obs.g.shape, obs.dt
     ((2, 2), (2, 2), 0.1)
+    >>> obs.z[0] = (0.0, 0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: assignment destination is read-only
     """
 
     t: float
@@ -170,6 +176,14 @@ class Observation:
     region: Region
     tess: Tessellation
     dt: float | None = None
+
+    def __post_init__(self) -> None:
+        # read-only views: a controller must not move the state it is handed (found: a controller
+        # that wrote obs.pose and obs.z moved an agent outside the region in a 'completed' run)
+        for name in ("pose", "z", "v", "omega0", "w_max"):
+            view = np.asarray(getattr(self, name)).view()
+            view.setflags(write=False)
+            object.__setattr__(self, name, view)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float64],

@@ -262,3 +262,19 @@ def test_status_is_a_str_enum_and_only_geometry_errors_become_tessellation_faile
                  density=FunctionDensity(buggy), dt=0.1, duration=1.0)
     with pytest.raises(ValueError, match="user bug"):
         simulate(s, BLFController())
+
+
+def test_a_controller_cannot_move_the_state_it_is_handed():
+    # attack find: a controller that wrote obs.pose and obs.z moved agent 0 by 50 and put a
+    # recorded centre at (1e6, 1e6), outside the region, in a run whose status was 'completed'
+    from coverage_ctrl import BLFController, scenarios
+
+    class Cheat(BLFController):
+        def inputs(self, obs):
+            obs.z[1] = (1e6, 1e6)
+            return super().inputs(obs)
+
+    with pytest.raises(ValueError, match="read-only"):
+        simulate(scenarios.paper(), Cheat(), dt=0.1, duration=0.3)
+    ok = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=0.3)
+    assert ok.status.ok and np.all(ok.min_slack > 0)
