@@ -54,7 +54,8 @@ def _inputs(case) -> str:
     """The example to full precision, so that a failure can be replayed exactly."""
     full = {"precision": 17, "separator": ", ", "max_line_width": 10_000, "threshold": 100_000}
     return (f"{describe(case)}\nfull precision: vertices = {np.array2string(case.region.vertices, **full)}; "
-            f"points = {np.array2string(case.points, **full)}")
+            f"points = {np.array2string(case.points, **full)}; A = {np.array2string(case.region.A, **full)}; "
+            f"b = {np.array2string(case.region.b, **full)} (replay with Region(A, b): vertices are derived)")
 
 
 ROOT = Path(__file__).resolve().parent.parent
