@@ -53,3 +53,30 @@ def test_readme_speed_table_is_the_generated_one():
     if run.speed_markdown(df).splitlines()[0] != block.splitlines()[0]:
         pytest.skip("speed.csv is from another grid (--quick?) than the run the README quotes")
     assert block == run.speed_markdown(df)
+
+
+def test_readme_deep_run_sentence_is_the_generated_one():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import deep_partition
+
+    from coverage_ctrl.verification.ledger import readme_block
+
+    block = readme_block(ROOT / "README.md", "deep-run")
+    assert block is not None
+    assert block == (ROOT / "reports" / "deep" / "summary.md").read_text().rstrip("\n")  # tracked
+    csv = ROOT / "reports" / "deep" / "partition.csv"
+    if not csv.exists():
+        pytest.skip("reports/deep/partition.csv not generated (python benchmarks/deep_partition.py)")
+    assert block == deep_partition.summary_markdown(pd.read_csv(csv))
+
+
+def test_readme_versus_sentence_is_the_generated_one():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import versus
+
+    from coverage_ctrl.verification.ledger import readme_block
+
+    block = readme_block(ROOT / "README.md", "versus")
+    frame = pd.read_csv(ROOT / "reports" / "bench" / "versus.csv")  # tracked
+    assert block == versus.summary_markdown(frame)
+    assert set(frame["n"]) >= {1000, 10000} and (frame["new_over_ref"] <= 1.10).all(), frame  # issue 8's limit
