@@ -570,3 +570,39 @@ def test_a_cut_point_near_a_corner_makes_no_spur():
         area, centroid = exact_cell_moments(z, region, i)
         assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
         assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+
+
+#: Known open (issue 8, attack finds at the end of a session): cells thinner than the tolerance
+#: that decides whether a point lies on the boundary (EDGE_RTOL D = 1e-10 D) against a wall, and a
+#: strip cell 2e-12 D wide. Voronoi vertices within that tolerance of the wall are cut into it, so
+#: the cell's boundary pieces run up its sides and along its top: some such inputs raise
+#: TessellationError, some return a wrong cell that passes the consistency check (below: a mass of
+#: 4e-26 against 9e-13 and a centroid 1.5e7 D off). Strict xfail: each turns into a failure as soon
+#: as tessellate gets it right, so the marker is removed with the fix.
+THINNER_THAN_THE_TOLERANCE = [
+    ([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
+     [(0.5, 4.191903286859631e-13), (0.5, 6.860524677631454e-12), (0.25, 3.195078327139746e-05),
+      (0.75, 1.8589651513476643e-05)]),
+    ([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
+     [(0.5, 1.1276518116983e-12), (0.5, 2.8823744876202337e-12), (0.25, 6.983805696073958e-06)]),
+    ([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
+     [(0.5, 5.180283952853701e-12), (0.5, 7.773051590324956e-12), (0.25, 4.499324810751407e-06)]),
+    ([(0.0, 0.0), (0.5, -1.379896197306607e-12), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
+     [(0.5, 5.180283952853701e-12), (0.5, 7.773051590324956e-12), (0.25, 4.499324810751407e-06)]),
+    ([(0.0, 0.0), (0.5, -2.312697255923979e-09), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
+     [(0.25, 0.5), (0.7500000000117367, 0.5)]),
+    ([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
+     [(0.3605595827365021, 0.7281992923875643), (0.36055958273827127, 0.7281992923884972),
+      (0.3605595827400404, 0.7281992923894302)]),
+]
+
+
+@pytest.mark.xfail(strict=True, reason="issue 8, open: cells thinner than EDGE_RTOL D against a wall")
+@pytest.mark.parametrize("vertices, points", THINNER_THAN_THE_TOLERANCE)
+def test_cells_thinner_than_the_boundary_tolerance(vertices, points):
+    region, z = Region.from_vertices(vertices), np.array(points)
+    t = tessellate(z, region)
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= 1e-8 * region.diameter, i
