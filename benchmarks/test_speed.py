@@ -134,7 +134,7 @@ def test_consistency_check(benchmark, region, n):
     zl, seg = z - origin, np.asarray(t.segment) - origin
     mass, first, _, cross, p, q = _fan_integrals(z, zl, t.segment_cell, seg, Uniform(), n)
     _tag(benchmark, "consistency_check", region, n)
-    bad, reason = benchmark(_inconsistent, t.segment_cell, seg, cross, p, q, first / mass[:, None], reg, n)
+    bad, reason = benchmark(_inconsistent, t.segment_cell, seg, cross, p, q, first / mass[:, None], t.neighbors, reg, n)
     assert bad.size == 0, reason
 
 
