@@ -271,6 +271,16 @@ def assert_exact(t, region, z, rtol=1e-12):
         assert np.abs(t.centroid[i] - centroid).max() <= rtol * region.diameter, i
 
 
+def assert_exact_moments(t, region, z, centroid_rtol=1e-10):
+    """Every cell's mass to 1e-12 of the region's area (not of the cell's: the regression cells
+    below are 1e-10 of the region and smaller) and its centroid to ``centroid_rtol`` D, against
+    the exact rational clip."""
+    for i in range(len(z)):
+        area, centroid = exact_cell_moments(z, region, i)
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        assert np.abs(t.centroid[i] - centroid).max() <= centroid_rtol * region.diameter, i
+
+
 @pytest.mark.parametrize("case", [HULL_SLIVER_SQUARE, HULL_SLIVER_TRIANGLE], ids=["square", "triangle"])
 def test_nearly_collinear_hull_agents_give_exact_cells(case):
     region, z = case
@@ -394,13 +404,9 @@ LINED_UP_CLOSE = [
 @pytest.mark.parametrize("vertices, points", LINED_UP_CLOSE)
 def test_close_agents_on_a_line_own_their_boundary_pieces(vertices, points):
     region, z = Region.from_vertices(vertices), np.array(points)
-    t = tessellate(z, region)
-    for i in range(len(z)):
-        area, centroid = exact_cell_moments(z, region, i)
-        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
-        # a Voronoi vertex where nearly parallel bisectors meet is ill-conditioned (3e-11 D in the
-        # second case); the strip cell's centroid was 5e-8 D off before its pieces shared its edges' ends
-        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+    # a Voronoi vertex where nearly parallel bisectors meet is ill-conditioned (3e-11 D in the
+    # second case); the strip cell's centroid was 5e-8 D off before its pieces shared its edges' ends
+    assert_exact_moments(tessellate(z, region), region, z)
 
 
 #: Deep-run finds (issue 8): a region vertex nearly on the line of its neighbours (1e-11 off in
@@ -426,11 +432,7 @@ FLAT_VERTEX = [
 @pytest.mark.parametrize("vertices, points", FLAT_VERTEX)
 def test_a_nearly_flat_region_vertex_does_not_cut_its_neighbour_edge(vertices, points):
     region, z = Region.from_vertices(vertices), np.array(points)
-    t = tessellate(z, region)
-    for i in range(len(z)):
-        area, centroid = exact_cell_moments(z, region, i)
-        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
-        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+    assert_exact_moments(tessellate(z, region), region, z)
 
 
 #: Deep-run finds (issue 8, second 100 000 run), each raised TessellationError on a valid input:
@@ -455,11 +457,7 @@ CANCELLING_VERTEX = [
 @pytest.mark.parametrize("vertices, points", CANCELLING_VERTEX)
 def test_nearly_collinear_close_agents_and_sharp_corners_close_their_cells(vertices, points):
     region, z = Region.from_vertices(vertices), np.array(points)
-    t = tessellate(z, region)
-    for i in range(len(z)):
-        area, centroid = exact_cell_moments(z, region, i)
-        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
-        assert np.abs(t.centroid[i] - centroid).max() <= 1e-9 * region.diameter, i
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-9)
 
 
 def test_partition_check_compares_a_cell_too_thin_to_represent_by_its_moments():
@@ -492,17 +490,10 @@ CLUSTER_IN_A_CORNER = (
 )
 
 
-def _assert_exact_cells(t, region, z):
-    for i in range(len(z)):
-        area, centroid = exact_cell_moments(z, region, i)
-        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
-        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
-
-
 def test_a_cluster_far_from_the_centre_is_triangulated_about_itself():
     vertices, points = CLUSTER_IN_A_CORNER
     region, z = Region.from_vertices(vertices), np.array(points)
-    _assert_exact_cells(tessellate(z, region), region, z)
+    assert_exact_moments(tessellate(z, region), region, z)
 
 
 def test_an_agent_left_out_of_the_triangulation_is_never_returned_silently(monkeypatch):
@@ -524,7 +515,7 @@ def test_an_agent_left_out_of_the_triangulation_is_never_returned_silently(monke
         t = tessellate(z, region)
     except TessellationError:
         return
-    _assert_exact_cells(t, region, z)
+    assert_exact_moments(t, region, z)
 
 
 def test_a_region_5e_6_of_its_diameter_wide_sums_its_cells_to_rounding():
@@ -565,11 +556,7 @@ def test_a_cut_point_near_a_corner_makes_no_spur():
     )
     z = np.array([[0.8827963905448731, 0.055411476792745475], [0.8827963909428164, 0.05541147420385096],
                   [0.8827963904697805, 0.05541147728127447]])
-    t = tessellate(z, region)
-    for i in range(len(z)):
-        area, centroid = exact_cell_moments(z, region, i)
-        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
-        assert np.abs(t.centroid[i] - centroid).max() <= 1e-10 * region.diameter, i
+    assert_exact_moments(tessellate(z, region), region, z)
 
 
 #: Known open (issue 8, attack finds at the end of a session): cells thinner than the tolerance
@@ -601,8 +588,4 @@ THINNER_THAN_THE_TOLERANCE = [
 @pytest.mark.parametrize("vertices, points", THINNER_THAN_THE_TOLERANCE)
 def test_cells_thinner_than_the_boundary_tolerance(vertices, points):
     region, z = Region.from_vertices(vertices), np.array(points)
-    t = tessellate(z, region)
-    for i in range(len(z)):
-        area, centroid = exact_cell_moments(z, region, i)
-        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
-        assert np.abs(t.centroid[i] - centroid).max() <= 1e-8 * region.diameter, i
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
