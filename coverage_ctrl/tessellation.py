@@ -392,24 +392,23 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     dist = np.abs(cand @ normal.T - offset[None, :])  # (2E, m)
     tol = EDGE_RTOL * region.diameter
     pt_idx, edge_idx = np.nonzero(dist <= tol)
-    # a point within tol of two edges' lines (near a sharp corner, or near any corner) lies on the
-    # nearest, the one its Voronoi edge was clipped to; the corner itself is an end of both edges
-    # anyway (found: a corner of 3e-4 rad, an edge 2e-11 D long across it whose ends were cut
-    # into both edges; and a cut point 6e-11 D from a corner, cut into both edges, made a spur
-    # there and back whose reversed piece put the cell's centroid on its outer side)
-    twice = np.flatnonzero(np.diff(pt_idx) == 0)
-    if twice.size:
-        j = np.flatnonzero(np.isin(pt_idx, pt_idx[twice]))
-        keep = np.ones(len(pt_idx), dtype=bool)
-        keep[j] = edge_idx[j] == dist[pt_idx[j]].argmin(axis=1)
-        pt_idx, edge_idx = pt_idx[keep], edge_idx[keep]
     tau = np.einsum("ij,ij->i", cand[pt_idx] - start[edge_idx], tangent[edge_idx])
     # a point on an edge's line but beyond its ends is on a nearly parallel neighbouring edge
     # (found: a vertex 1e-11 off the line of its neighbours; the point 0.1 D down the next edge
     # was also cut into this one and ended its piece there, so the cell's boundary did not close)
     within = np.flatnonzero((tau >= -tol) & (tau <= length[edge_idx] + tol))
-    pt_idx, edge_idx = pt_idx[within], edge_idx[within]
-    tau = np.clip(tau[within], 0.0, length[edge_idx])
+    pt_idx, edge_idx, tau = pt_idx[within], edge_idx[within], tau[within]
+    # a point still on two edges (near a corner, sharp or not) lies on the nearer, the one its
+    # Voronoi edge was clipped to; the corner itself is an end of both edges anyway (found: a
+    # corner of 3e-4 rad, an edge 2e-11 D long across it whose ends were cut into both edges; and
+    # a cut point 6e-11 D from a corner, cut into both edges, made a spur there and back whose
+    # reversed piece put the cell's centroid on its outer side)
+    if np.any(np.diff(pt_idx) == 0):  # rare: rank each point's entries by distance, keep the first
+        order = np.lexsort((dist[pt_idx, edge_idx], pt_idx))
+        first = np.concatenate([[True], pt_idx[order][1:] != pt_idx[order][:-1]])
+        keep = np.sort(order[first])
+        pt_idx, edge_idx, tau = pt_idx[keep], edge_idx[keep], tau[keep]
+    tau = np.clip(tau, 0.0, length[edge_idx])
     edge_all = np.concatenate([edge_idx, np.arange(m), np.arange(m)])
     tau_all = np.concatenate([tau, np.zeros(m), length])
     # the cut points themselves, not start + tau * tangent: a cell 1e-9 D wide has its centroid
