@@ -130,9 +130,8 @@ def test_consistency_check(benchmark, region, n):
 
     z, reg = _points(region, n), REGIONS[region]
     t = tessellate(z, reg)
-    origin = reg.local_frame[0]
-    zl, seg = z - origin, np.asarray(t.segment) - origin
-    mass, first, _, cross, p, q = _fan_integrals(z, zl, t.segment_cell, seg, Uniform(), n)
+    seg = np.asarray(t.segment) - z[t.segment_cell][:, None, :]  # relative to each segment's agent
+    mass, first, _, cross, p, q = _fan_integrals(z, t.segment_cell, seg, Uniform(), n)
     _tag(benchmark, "consistency_check", region, n)
     bad, reason = benchmark(_inconsistent, t.segment_cell, seg, cross, p, q, first / mass[:, None], t.neighbors, reg, n)
     assert bad.size == 0, reason

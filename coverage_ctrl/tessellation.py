@@ -17,12 +17,21 @@ agents are taken from the caller's coordinates, which are exact for nearby agent
    circumcentre ~1e14 away whose *sign* is rounding noise, and an edge extent read from it is
    garbage (found: masses summing to 9.36 in a region of area 9). A 1-D bound from a nearly
    collinear agent is either far outside the region or empties the edge, whichever way its
-   tiny coefficient is rounded, which is what the exact bound does. Edges of positive length
-   are cell boundaries; those longer than ``EDGE_RTOL D`` make their agents neighbours.
-3. The region's boundary is cut at the edges' end points and each piece is given to the
-   nearer of its two nearest agents, decided from exact differences.
+   tiny coefficient is rounded, which is what the exact bound does. The region's own bounds
+   are the lines of its edges (``Region.local_frame``), so each is an edge index. Edges of
+   positive length are cell boundaries; those longer than ``EDGE_RTOL D`` make their agents
+   neighbours.
+3. The region's boundary is cut at the edge ends that lie on it: an end lies on edge ``j`` if
+   ``j``'s bound decided it, or if the agent that did puts it within that agent bound's own
+   rounding of ``j`` (never a fixed distance: ``EDGE_RTOL D`` once cut the Voronoi vertices of a
+   cell 1e-11 D thin into the wall). An end beyond edge ``j``'s ends (a nearly parallel
+   neighbour bound it) moves on to the edge it lies on. Each piece is given to the nearer of
+   its two nearest agents, decided from exact differences.
 4. Every cell is the fan of triangles ``(z_i, p, q)`` over its boundary segments ``[p, q]``,
-   all oriented counter-clockwise. Mass, first and second moments are sums over the fan:
+   all oriented counter-clockwise, with ``p, q`` relative to ``z_i``: an edge end as
+   ``+-g / 2 + s t`` from the agents' difference ``g``, a region corner as ``V_j - z_i`` from the
+   caller's coordinates (the local frame's rounding, eps D, is the whole width of a cell 1e-12 D
+   thin). Mass, first and second moments are sums over the fan:
    exact polygon formulas for :class:`Uniform`, the density's quadrature rule otherwise (a
    negative or NaN density at a node is a :class:`~coverage_ctrl.DensityError`).
 5. **Consistency check** (always on, a few percent of the cost; :func:`_inconsistent`): every
@@ -35,6 +44,14 @@ agents are taken from the caller's coordinates, which are exact for nearby agent
    :class:`~coverage_ctrl.TessellationError`. The invariants are necessary, not sufficient
    (see the README's *Geometry that is never silently wrong* for a case they once missed and
    what tests stand behind them).
+
+**Accuracy.** A cell's vertices are floating-point coordinates, each rounded by its spacing
+``e`` (``e = 2.2e-16`` at coordinates near 1). Masses are accurate to about ``e`` times the
+cell's perimeter ``P``; a centroid to about ``4 e max(1, P^2 / (16 A))`` for a cell of area
+``A``: ``4 e`` for a square cell, but ``1e-6 D`` for a strip ``2e-12 D`` wide and ``1 D``
+long, whose exact cell, rounded to floats, already has its centroid that far off. The
+partition property (:func:`coverage_ctrl.verification.geometry.check_partition`) allows
+exactly that on top of its tolerance.
 """
 
 from __future__ import annotations
@@ -265,21 +282,25 @@ def _neighbour_candidates(tri, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDAr
     return np.ascontiguousarray(np.concatenate([cand[: len(u)], cand[len(u):]], axis=1).T)
 
 
-def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
+def _edge_extents(z, zl, u, v, cand, corners, normal, diameter: float, wide: bool = False):
     """Each edge's parameter interval ``[lo, hi]`` along its bisector ``m + s t`` (local frame),
     bounded by the candidate agents ``cand`` (shape (K, E), -1 for none) and the region.
 
     Every constraint is a 1-D inequality ``alpha s <= beta`` evaluated from the agents
     themselves, never from a circumcentre: agent ``w`` bounds the edge of ``(u, v)`` by
     ``|q - z_u| <= |q - z_w|``, i.e. ``alpha = 2 <t, z_w - m> = 2 <t, z_w - z_u>``,
-    ``beta = <z_w - z_u, z_w - z_v>``; a region half-plane by ``<a, t> s <= b - <a, m>``. Where ``alpha`` is
+    ``beta = <z_w - z_u, z_w - z_v>``; the line of region edge ``j`` (outward normal ``n_j``
+    through corner ``V_j``) by ``<n_j, t> s <= <n_j, V_j - m>``. Where ``alpha`` is
     tiny (``w`` nearly on the line through ``z_u`` and ``z_v``) its sign may be wrong,
     but then ``|beta / alpha|`` is huge and the region's own bounds decide: whichever
     way the bound points, it lies far outside the region or empties the edge, as the
     exact one does (``beta < 0`` exactly when ``w`` lies between ``z_u`` and ``z_v``).
 
-    Differences between agents come from the caller's coordinates ``z`` (exact for
-    nearby agents), the midpoint and the region's bounds from the local frame ``zl``.
+    Differences between agents, and between an agent and a corner, come from the caller's
+    coordinates ``z`` and ``corners`` (exact for nearby points), the midpoint from the local
+    frame ``zl``. Returns ``(m, t, lo, hi, wall, g)``: midpoints and unit directions (E, 2), the
+    interval (E,) each, the region edge each end lies on (E, 2; -1 for an end inside, see
+    step 3 of the module docstring) and ``g = z_v - z_u`` (E, 2).
     """
     # component-major, candidates along axis 0: numpy is much faster on long rows than on
     # short trailing axes (a reduction over an (E, 2) array's rows costs more than the arithmetic)
@@ -315,17 +336,44 @@ def _edge_extents(z, zl, u, v, cand, b_loc, A, wide: bool = False):
     beta = aux * avx + auy * avy
     alpha[~valid] = 0.0
     beta[~valid] = 0.0
-    num = b_loc[:, None] - (A[:, :1] * mx + A[:, 1:] * my)  # (m, E): region half-planes
-    den = A[:, :1] * tx + A[:, 1:] * ty
+    # the region's edge lines: the midpoint's slack <n_j, V_j - m> = <n_j, V_j - z_u> - <n_j, g> / 2, from
+    # the caller's coordinates (exact for an agent near a corner or an axis-parallel wall, where
+    # the local frame rounds a slack of 1e-12 D to eps D)
+    nx, ny = normal[:, :1], normal[:, 1:]
+    num = (nx * (corners[:, :1] - ux) + ny * (corners[:, 1:] - uy)) - 0.5 * (nx * gx + ny * gy)  # (p, E)
+    den = nx * tx + ny * ty
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio, r_ratio = beta / alpha, num / den
     pos, neg = alpha > 0, alpha < 0
-    lo = np.maximum(np.where(neg, ratio, -np.inf).max(axis=0), np.where(den < 0, r_ratio, -np.inf).max(axis=0))
-    hi = np.minimum(np.where(pos, ratio, np.inf).min(axis=0), np.where(den > 0, r_ratio, np.inf).min(axis=0))
+    cols = np.arange(len(u))
+    ends = []
+    for agents_side, walls_side, pick in ((neg, den < 0, np.argmax), (pos, den > 0, np.argmin)):
+        fill = -np.inf if pick is np.argmax else np.inf
+        by_agent, by_wall = np.where(agents_side, ratio, fill), np.where(walls_side, r_ratio, fill)
+        k, j = pick(by_agent, axis=0), pick(by_wall, axis=0)
+        s_agent, s_wall = by_agent[k, cols], by_wall[j, cols]
+        s = np.maximum(s_agent, s_wall) if pick is np.argmax else np.minimum(s_agent, s_wall)
+        # The end lies on wall j if the wall decided it, or if the agent that did puts it within
+        # its own rounding of that wall: the point's local-frame rounding (eps D) plus the error
+        # of beta / alpha (each of its factors rounded once, alpha from differences that cancel
+        # where it is not recomputed exactly) along the edge, times the edge's slope to the wall.
+        # Not a fixed tolerance: a cell thinner than it (found: two agents stacked 1e-11 D above a
+        # wall, whose Voronoi vertices EDGE_RTOL D = 1e-10 D was cutting into the wall) is resolved
+        # to the rounding of its own agents.
+        a_k = np.abs(alpha[k, cols])
+        b_k = np.hypot(aux[k, cols], auy[k, cols]) * np.hypot(avx[k, cols], avy[k, cols])
+        rough = np.where(thin[k, cols], 0.0, np.hypot(aux[k, cols], auy[k, cols]))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ds = 4.0 * _EPS * ((b_k + np.abs(s_agent) * rough) / a_k + np.abs(s_agent))
+        gap = np.abs(den[j, cols]) * np.abs(s_agent - s_wall)
+        on_wall = (np.isfinite(s_wall) & (gap <= 64.0 * _EPS * diameter + np.abs(den[j, cols]) * ds)) | (
+            s_wall == s)
+        ends.append((s, np.where(on_wall & np.isfinite(s), j, -1)))
+    (lo, wall_lo), (hi, wall_hi) = ends
     empty = (~(pos | neg) & (beta < 0)).any(axis=0) | ((den == 0) & (num < 0)).any(axis=0)
     hi[empty] = -np.inf
-    m, tdir = np.column_stack([mx, my]), np.column_stack([tx, ty])
-    return m, tdir, lo, hi
+    m, tdir, g = np.column_stack([mx, my]), np.column_stack([tx, ty]), np.column_stack([gx, gy])
+    return m, tdir, lo, hi, np.column_stack([wall_lo, wall_hi]), g
 
 
 def _two_product(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
@@ -350,16 +398,18 @@ def _cross(ax, ay, bx, by) -> NDArray[np.float64]:
 def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, wide: bool = False):
     """Agent pairs and their Voronoi edges clipped to the region, in the local frame.
 
-    Returns ``(pairs (S, 2), ends (S, 2, 2), length (S,))`` for every pair whose edge has
-    positive length, ``pairs[:, 0] < pairs[:, 1]``, sorted lexicographically; agent
-    ``pairs[s, 0]`` lies on the left of ``ends[s, 0] -> ends[s, 1]``. With ``wide`` (the
+    Returns ``(pairs (S, 2), ends (S, 2, 2), length (S,), wall (S, 2), rel (S, 2, 2, 2))`` for
+    every pair whose edge has positive length, ``pairs[:, 0] < pairs[:, 1]``, sorted
+    lexicographically; agent ``pairs[s, 0]`` lies on the left of ``ends[s, 0] -> ends[s, 1]``;
+    ``wall[s, k]`` is the region edge that end ``k`` lies on (-1: inside); ``rel[s, a, k]`` is
+    end ``k`` relative to agent ``pairs[s, a]``. With ``wide`` (the
     repair pass, run when the first result fails its consistency check), every pair of up
     to ``_BRUTE_FORCE_MAX`` agents is bounded by every other agent, which needs no
     triangulation at all; above that, every pair within two Delaunay hops is bounded by
     both agents' Delaunay neighbours.
     """
     n = len(zl)
-    origin, b_loc = region.local_frame[:2]
+    origin, _, _, _, _, normal, _ = region.local_frame
     tri, pts = _triangulate(z, zl, region)
     if wide and n <= _BRUTE_FORCE_MAX:  # every pair, bounded by every agent: needs no topology at all
         u, v = np.triu_indices(n, k=1)
@@ -371,43 +421,46 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
         u, v, cand = _delaunay_edges(tri, n)
     if len(pts) > n:  # guards: in both frames
         z, zl = np.vstack([z, pts[n:] + origin]), pts
-    m, tdir, lo, hi = _edge_extents(z, zl, u, v, cand, b_loc, region.A, wide)
+    m, tdir, lo, hi, wall, g = _edge_extents(z, zl, u, v, cand, region.vertices, normal, region.diameter, wide)
     keep = hi > lo
-    m, tdir, lo, hi = m[keep], tdir[keep], lo[keep], hi[keep]
-    ends = np.stack([m + lo[:, None] * tdir, m + hi[:, None] * tdir], axis=1)
+    m, tdir, lo, hi, wall, g = m[keep], tdir[keep], lo[keep], hi[keep], wall[keep], g[keep]
+    along = np.stack([lo[:, None] * tdir, hi[:, None] * tdir], axis=1)  # (S, 2, 2)
+    ends = m[:, None, :] + along
+    # the ends relative to each agent, +-g/2 + s t: from the agents' differences, not from the local
+    # frame, whose rounding (eps D) is the whole width of a cell 1e-12 D thin
+    rel = np.stack([0.5 * g[:, None, :] + along, -0.5 * g[:, None, :] + along], axis=1)  # (S, 2 agents, 2 ends, 2)
     pairs = np.column_stack([u[keep], v[keep]])
     order = np.argsort(pairs[:, 0] * n + pairs[:, 1])  # keys are unique: no need for a stable sort
-    return pairs[order], ends[order], (hi - lo)[order]
+    return pairs[order], ends[order], (hi - lo)[order], wall[order], rel[order]
 
 
-def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, ends: NDArray[np.float64]):
+def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, edges: tuple):
     """Cut the region's boundary at the Voronoi edge end points; give each piece an owner.
 
-    Local frame. Returns ``(owner (P,), pieces (P, 2, 2))``, each piece running
-    counter-clockwise around the region (its owner on the left).
+    ``edges`` is :func:`_voronoi_edges`' result. Returns ``(owner (P,), pieces (P, 2, 2))``,
+    each piece running counter-clockwise around the region (its owner on the left), relative
+    to its owner.
     """
-    _, _, start, tangent, length, normal, offset = region.local_frame
+    pairs, ends, _, wall, rel = edges
+    _, _, start, tangent, length, _, _ = region.local_frame
     m = len(start)
     cand = ends.reshape(-1, 2)
-    dist = np.abs(cand @ normal.T - offset[None, :])  # (2E, m)
-    tol = EDGE_RTOL * region.diameter
-    pt_idx, edge_idx = np.nonzero(dist <= tol)
+    pt_idx = np.flatnonzero(wall.ravel() >= 0)
+    edge_idx = wall.ravel()[pt_idx]
     tau = np.einsum("ij,ij->i", cand[pt_idx] - start[edge_idx], tangent[edge_idx])
-    # a point on an edge's line but beyond its ends is on a nearly parallel neighbouring edge
-    # (found: a vertex 1e-11 off the line of its neighbours; the point 0.1 D down the next edge
-    # was also cut into this one and ended its piece there, so the cell's boundary did not close)
-    within = np.flatnonzero((tau >= -tol) & (tau <= length[edge_idx] + tol))
-    pt_idx, edge_idx, tau = pt_idx[within], edge_idx[within], tau[within]
-    # a point still on two edges (near a corner, sharp or not) lies on the nearer, the one its
-    # Voronoi edge was clipped to; the corner itself is an end of both edges anyway (found: a
-    # corner of 3e-4 rad, an edge 2e-11 D long across it whose ends were cut into both edges; and
-    # a cut point 6e-11 D from a corner, cut into both edges, made a spur there and back whose
-    # reversed piece put the cell's centroid on its outer side)
-    if np.any(np.diff(pt_idx) == 0):  # rare: rank each point's entries by distance, keep the first
-        order = np.lexsort((dist[pt_idx, edge_idx], pt_idx))
-        first = np.concatenate([[True], pt_idx[order][1:] != pt_idx[order][:-1]])
-        keep = np.sort(order[first])
-        pt_idx, edge_idx, tau = pt_idx[keep], edge_idx[keep], tau[keep]
+    # The wall that bounds an end can be a neighbour of the edge it lies on, where the two are
+    # nearly parallel and which of them binds is rounding noise (found: a bisector 6e-12 from a
+    # vertex bent by 2e-9, whose end was cut into the wrong edge, beyond its end, so the piece it
+    # should have ended went whole to the other agent): past an edge's end by more than rounding,
+    # it moves on to the next edge (over short edges too: at most m moves).
+    slop = 4.0 * _EPS * region.diameter
+    for _ in range(m):
+        ahead, behind = tau > length[edge_idx] + slop, tau < -slop
+        if not (ahead.any() or behind.any()):
+            break
+        edge_idx = (edge_idx + ahead - behind) % m
+        moved = ahead | behind
+        tau[moved] = np.einsum("ij,ij->i", cand[pt_idx[moved]] - start[edge_idx[moved]], tangent[edge_idx[moved]])
     tau = np.clip(tau, 0.0, length[edge_idx])
     edge_all = np.concatenate([edge_idx, np.arange(m), np.arange(m)])
     tau_all = np.concatenate([tau, np.zeros(m), length])
@@ -415,14 +468,17 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     # set by 1e-16 D differences between its edges' ends and its boundary pieces' ends (found:
     # three agents on a line, a strip cell whose centroid moved 5e-8 D)
     point_all = np.concatenate([cand[pt_idx], start, np.roll(start, -1, axis=0)])
+    source = np.concatenate([pt_idx, -1 - np.arange(m), -1 - (np.arange(m) + 1) % m])  # end 2s + k, or -1 - vertex
     order = np.lexsort((tau_all, edge_all))
-    edge_all, tau_all, point_all = edge_all[order], tau_all[order], point_all[order]
+    edge_all, tau_all, point_all, source = edge_all[order], tau_all[order], point_all[order], source[order]
     same_edge = (edge_all[1:] == edge_all[:-1]) & (tau_all[1:] > tau_all[:-1])
     a, b = point_all[:-1][same_edge], point_all[1:][same_edge]
+    src = np.stack([source[:-1][same_edge], source[1:][same_edge]], axis=1)
     mid = 0.5 * (a + b)
     n = len(zl)
     if n == 1:
-        return np.zeros(len(mid), dtype=np.intp), np.stack([a, b], axis=1)
+        owner = np.zeros(len(mid), dtype=np.intp)
+        return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, pairs, rel)
     # The owner is the nearest agent to the piece's midpoint, decided between candidates by
     # |m - z_a|^2 - |m - z_b|^2 = <z_a - z_b, z_a + z_b - 2m>, from the caller's differences z_a - z_b
     # (exact for nearby agents). Plain distances can tie to rounding: found, agents 1e-9 D apart with
@@ -440,7 +496,26 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     tied = np.flatnonzero(np.abs(near[:, 1] - near[:, 0]) <= _TIE_RTOL * near.min(axis=1))
     if n > 2 and tied.size:  # rare: every agent competes for these pieces
         owner[tied] = _nearest_of(z, zl, mid[tied], np.broadcast_to(np.arange(n), (len(tied), n)))
-    return np.asarray(owner, dtype=np.intp), np.stack([a, b], axis=1)
+    owner = np.asarray(owner, dtype=np.intp)
+    return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, pairs, rel)
+
+
+def _relative_to(owner, src, pieces, z, zl, region: Region, pairs, rel) -> NDArray[np.float64]:
+    """Boundary pieces' ends relative to their owners, shape (P, 2, 2): a region corner ``V_j - z_i``
+    from the caller's coordinates, a cut point as its Voronoi edge's own end relative to that
+    agent (the local frame's difference only where the owner is neither of the edge's agents)."""
+    out = pieces - zl[owner][:, None, :]
+    corner = src < 0
+    i_c, k_c = np.nonzero(corner)
+    out[i_c, k_c] = region.vertices[-1 - src[i_c, k_c]] - z[owner[i_c]]
+    i_e, k_e = np.nonzero(~corner)
+    f = src[i_e, k_e]
+    s_e, end = f // 2, f % 2
+    mine = pairs[s_e] == owner[i_e][:, None]  # (., 2): the owner is the edge's first or second agent
+    has = mine.any(axis=1)
+    side = np.argmax(mine, axis=1)
+    out[i_e[has], k_e[has]] = rel[s_e[has], side[has], end[has]]
+    return out
 
 
 def _nearest_of(z, zl, mid, cand) -> NDArray[np.intp]:
@@ -454,12 +529,11 @@ def _nearest_of(z, zl, mid, cand) -> NDArray[np.intp]:
     return best
 
 
-def _fan_integrals(z, zl, cell, seg, density: Density, n: int):
+def _fan_integrals(z, cell, seg, density: Density, n: int):
     """Mass, first moment about ``z_i``, second moment about ``z_i`` of every cell, and each fan
-    triangle's doubled signed area ``cross`` with its legs ``p, q`` (local frame)."""
-    zc = zl[cell]
-    p = seg[:, 0] - zc
-    q = seg[:, 1] - zc
+    triangle's doubled signed area ``cross`` with its legs ``p, q`` (``seg``, relative to ``z_i``)."""
+    p = seg[:, 0]
+    q = seg[:, 1]
     cross = p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]
     area = 0.5 * cross
     if isinstance(density, Uniform):
@@ -600,11 +674,13 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
     origin = region.local_frame[0]
     zl = z - origin  # every geometric step runs in the region's local frame
     for wide in (False, True):
-        pairs, ends, length = _voronoi_edges(z, zl, region, wide=wide)
-        owner, pieces = _boundary_pieces(z, zl, region, ends)
+        edges = _voronoi_edges(z, zl, region, wide=wide)
+        pairs, ends, length, _, rel = edges
+        owner, pieces = _boundary_pieces(z, zl, region, edges)
         cell = np.concatenate([pairs[:, 0], pairs[:, 1], owner])
-        seg = np.concatenate([ends, ends[:, ::-1], pieces])  # every segment counter-clockwise round its cell
-        mass, first, second, cross, p, q = _fan_integrals(z, zl, cell, seg, density, n)
+        # every segment counter-clockwise round its cell, relative to its agent
+        seg = np.concatenate([rel[:, 0], rel[:, 1, ::-1], pieces])
+        mass, first, second, cross, p, q = _fan_integrals(z, cell, seg, density, n)
         with np.errstate(divide="ignore", invalid="ignore"):  # a zero mass is reported below
             offset = first / mass[:, None]
         culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, pairs, region, n)
@@ -629,7 +705,7 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
     centroid = z + offset
     neighbour = length > EDGE_RTOL * region.diameter
     pairs, edges = pairs[neighbour], ends[neighbour] + origin
-    seg = seg + origin
+    seg = seg + z[cell][:, None, :]
     for arr in (z, mass, centroid, second, pairs, edges, cell, seg):
         arr.setflags(write=False)
     return Tessellation(

@@ -3,6 +3,7 @@ import pytest
 import shapely
 
 from coverage_ctrl import AgentError, GaussianMixture, Region, ZeroMassError, tessellate
+from coverage_ctrl.checks import _exact_cell
 
 from _helpers import agents, density_for, exact_cell_moments, make_region
 
@@ -367,8 +368,8 @@ def test_a_corrupted_tessellation_raises_instead_of_returning(monkeypatch):
     real = tmod._edge_extents
 
     def too_long(*args, **kw):  # every Voronoi edge overshoots its far end by 5%
-        m, tdir, lo, hi = real(*args, **kw)
-        return m, tdir, lo, hi + 0.05 * np.where(np.isfinite(hi - lo), hi - lo, 0.0)
+        m, tdir, lo, hi, *rest = real(*args, **kw)
+        return m, tdir, lo, hi + 0.05 * np.where(np.isfinite(hi - lo), hi - lo, 0.0), *rest
 
     monkeypatch.setattr(tmod, "_edge_extents", too_long)
     region, z = HULL_SLIVER_SQUARE
@@ -559,14 +560,13 @@ def test_a_cut_point_near_a_corner_makes_no_spur():
     assert_exact_moments(tessellate(z, region), region, z)
 
 
-#: Known open (issue 8, attack finds at the end of a session): cells thinner than the tolerance
-#: that decides whether a point lies on the boundary (EDGE_RTOL D = 1e-10 D) against a wall, and a
-#: strip cell 2e-12 D wide. Voronoi vertices within that tolerance of the wall are cut into it, so
-#: the cell's boundary pieces run up its sides and along its top: some such inputs raise
-#: TessellationError, some return a wrong cell that passes the consistency check (below: a mass of
-#: 4e-26 against 9e-13 and a centroid 1.5e7 D off). Strict xfail: each turns into a failure as soon
-#: as tessellate gets it right, so the marker is removed with the fix.
-THINNER_THAN_THE_TOLERANCE = [
+#: Attack finds (issue 8): cells thinner than the old fixed tolerance for "this end point is on
+#: the boundary" (EDGE_RTOL D = 1e-10 D) against a wall. Voronoi vertices within it of the wall
+#: were cut into the wall, so the cell's boundary pieces ran up its sides and along its top: some
+#: raised TessellationError, some returned a wrong cell that passed the consistency check (a mass
+#: of 4e-26 against 9e-13, a centroid 1.5e7 D off). The fifth: a bisector 6e-12 from a vertex bent
+#: by 2e-9, whose end was cut into the neighbouring (nearly parallel) edge beyond its end and raised.
+THIN_CELLS_AGAINST_A_WALL = [
     ([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
      [(0.5, 4.191903286859631e-13), (0.5, 6.860524677631454e-12), (0.25, 3.195078327139746e-05),
       (0.75, 1.8589651513476643e-05)]),
@@ -578,14 +578,46 @@ THINNER_THAN_THE_TOLERANCE = [
      [(0.5, 5.180283952853701e-12), (0.5, 7.773051590324956e-12), (0.25, 4.499324810751407e-06)]),
     ([(0.0, 0.0), (0.5, -2.312697255923979e-09), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
      [(0.25, 0.5), (0.7500000000117367, 0.5)]),
-    ([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
-     [(0.3605595827365021, 0.7281992923875643), (0.36055958273827127, 0.7281992923884972),
-      (0.3605595827400404, 0.7281992923894302)]),
 ]
 
 
-@pytest.mark.xfail(strict=True, reason="issue 8, open: cells thinner than EDGE_RTOL D against a wall")
-@pytest.mark.parametrize("vertices, points", THINNER_THAN_THE_TOLERANCE)
-def test_cells_thinner_than_the_boundary_tolerance(vertices, points):
+@pytest.mark.parametrize("vertices, points", THIN_CELLS_AGAINST_A_WALL)
+def test_cells_thinner_than_the_old_boundary_tolerance(vertices, points):
     region, z = Region.from_vertices(vertices), np.array(points)
-    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-10)
+
+
+def test_stacked_agents_on_a_wall_get_exact_cells():
+    # the family the first case above came from: two agents stacked within 1e-10 D of a wall and
+    # one or two more beside them (before the fix: of 12 127 such inputs 10 920 raised, 916 wrong)
+    region, rng, done = Region.rectangle(0.0, 0.0, 1.0, 1.0), np.random.default_rng(23), 0
+    while done < 40:
+        h = 10 ** rng.uniform(-12.5, -10)
+        z = [[0.5, h], [0.5, h + 10 ** rng.uniform(-12, -10)], [0.25, 10 ** rng.uniform(-12, -3)]]
+        z = np.array(z + ([[0.75, 10 ** rng.uniform(-12, -3)]] if rng.random() < 0.5 else []))
+        if np.hypot(*(z[1] - z[0])) <= 1e-12 * region.diameter:
+            continue  # not a valid input: closer than MIN_SEPARATION_RTOL
+        assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)  # the gate's PARTITION_RTOL
+        done += 1
+
+
+def test_a_strip_cell_2e_12_wide_has_its_centroid_to_the_rounding_of_its_vertices():
+    # Three exactly collinear agents 1.9e-12 D apart: the middle one's cell is a strip 2e-12 wide and
+    # 1.2 D long. Its corners are coordinates ~0.5, each rounded by ~5e-17, i.e. 2e-5 of the strip's
+    # width where it meets a wall: even the exact cell, rounded to floats, has its centroid ~1e-6 D
+    # off. The bound is the module docstring's: spacing(coordinates) x perimeter^2 / (16 area)
+    # (four spacings for a square cell), from the exact cell.
+    region = Region.from_vertices([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
+    z = np.array([(0.3605595827365021, 0.7281992923875643), (0.36055958273827127, 0.7281992923884972),
+                  (0.3605595827400404, 0.7281992923894302)])
+    t = tessellate(z, region)
+    spacing = float(np.spacing(np.abs(region.vertices).max()))
+    for i in range(3):
+        poly = np.array([(float(x), float(y)) for x, y in _exact_cell(z, region, i)])
+        area, centroid = exact_cell_moments(z, region, i)
+        perimeter = np.hypot(*(np.roll(poly, -1, axis=0) - poly).T).sum()
+        assert abs(t.mass[i] - area) <= 1e-12 * region.area, i
+        bound = 4 * spacing * max(1.0, perimeter**2 / (16 * area))
+        assert np.linalg.norm(t.centroid[i] - centroid) <= bound, (i, bound)
+        if i == 1:  # the point of the case: the strip's centroid is ill-conditioned, not just off
+            assert bound > 1e-8 * region.diameter

@@ -216,7 +216,9 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     what rounding of the offset costs, so the reference is built from ``z - origin`` and
     ``vertices - origin`` (exact shifts when the offset dominates) and our results are
     shifted the same way. Positions are compared to ``1e-8 D`` plus four floating-point
-    spacings of the largest coordinate: what representing them at the offset costs.
+    spacings of the largest coordinate: what representing them at the offset costs; a centroid
+    to that times ``max(1, P^2 / (16 A))`` of its reference cell, what rounding a thin cell's
+    vertices costs its centroid (see :mod:`coverage_ctrl.tessellation`).
     """
     import shapely
 
@@ -269,7 +271,13 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
         moments = [_polygon_moments(r, density, origin) for r in ref]
         m_ref, c_ref = np.array([m for m, _ in moments]), np.array([c for _, c in moments])
     merr = np.abs(t.mass - m_ref) / total
-    cerr = np.maximum(0.0, np.linalg.norm(t.centroid - origin - c_ref, axis=1) - floor) / D
+    # a centroid moves by up to floor * P^2 / (16 A) when each vertex of a cell of perimeter P and
+    # area A is rounded (floor for a square cell; 1e-6 D for a strip 2e-12 D wide and 1 D long,
+    # whose exact cell rounded to floats is already that far off): tessellation's accuracy contract
+    with np.errstate(divide="ignore", invalid="ignore"):
+        thin = np.where(shapely.area(ref_arr) > 0, shapely.length(ref_arr) ** 2 / (16 * shapely.area(ref_arr)), 1.0)
+    allow = floor * np.maximum(1.0, thin)
+    cerr = np.maximum(0.0, np.linalg.norm(t.centroid - origin - c_ref, axis=1) - allow) / D
     what = np.full(n, "shapely", dtype=object)
     for i in np.flatnonzero(np.fmax(merr, np.fmax(cerr, np.nan_to_num(sym))) > tol):
         # GEOS is not exact either: the exact rational clip of the same float inputs arbitrates
@@ -278,13 +286,13 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
             sym[i] = np.nan  # our cell has the exact cell's area: shapely's shape is the odd one out
         if isinstance(density, Uniform):
             m_ref[i], c_ref[i], what[i] = density.value * area, c_ex - origin, "the exact rational clip"
-            cerr[i] = max(0.0, float(np.linalg.norm(t.centroid[i] - c_ex)) - floor) / D
+            cerr[i] = max(0.0, float(np.linalg.norm(t.centroid[i] - c_ex)) - allow[i]) / D
         else:  # the density integrated over the exact cell (found: GEOS gave agent 7 of 8 co-circular
             # agents its neighbour's cell, and with it a Gaussian bump's mass 0.25 against our 0.0077)
             exact = np.array([(float(x), float(y)) for x, y in checks._exact_cell(z, region, int(i))])
             m_ref[i], c_ref[i] = _polygon_moments(shapely.Polygon(exact - origin), density, origin)
             what[i] = "the exact rational clip, integrated"
-            cerr[i] = max(0.0, float(np.linalg.norm(t.centroid[i] - origin - c_ref[i])) - floor) / D
+            cerr[i] = max(0.0, float(np.linalg.norm(t.centroid[i] - origin - c_ref[i])) - allow[i]) / D
         merr[i] = abs(t.mass[i] - m_ref[i]) / total
     for i in range(n):
         if np.isfinite(sym[i]):  # a failed reference is no evidence; mass and centroid are still compared

@@ -595,6 +595,12 @@ def replace_readme_block(path: str | Path, name: str, text: str) -> bool:
     return True
 
 
+def _v_text(v: float) -> str:
+    """``V`` at a CVT for prose: below :data:`V_ZERO_ATOL` it is rounding (its digits change with
+    any change to the geometry's arithmetic), so the bound is printed, not the digits."""
+    return f"abs(V) < {V_ZERO_ATOL:g}" if abs(v) < V_ZERO_ATOL else f"V = {v:.2g}"
+
+
 def readme_block(path: str | Path, name: str) -> str | None:
     """The text between the ``name`` markers of ``path`` (None if absent)."""
     src = Path(path).read_text(encoding="utf-8")
@@ -659,7 +665,7 @@ def readme_claims_table(stored: dict[str, Any]) -> str:
         extra = "; stored BLF runs end at H / best = " + ", ".join(
             f"{r['final_H_over_best']:.2f} ({r['controller']}, {r['scenario']}: {r['cvt_class']})" for r in blf)
     rows.append(f"| optimal coverage (a local minimum of H) | **fails**: V = 0 at every CVT, saddles included "
-                f"(2 agents in a square: a {saddle['kind']} with V = {saddle['V']:.0g}){extra} |")
+                f"(2 agents in a square: a {saddle['kind']} with {_v_text(saddle['V'])}){extra} |")
     return "\n".join(rows)
 
 
