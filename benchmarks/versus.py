@@ -20,6 +20,7 @@ against the commit before it (b1bb958).
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
 import subprocess
@@ -66,9 +67,19 @@ def _extract(ref: str, dest: Path) -> Path:
     return dest
 
 
+#: Each count is a run with the calls minus one without them, so both must do the same work besides:
+#: no bytecode written (the first run of a fresh tree compiled it and the second did not, which
+#: took the compilation off the calls: found, the same commit at 3.4e7 and 4.1e7 instructions per
+#: call in two runs), one BLAS thread (callgrind serialises threads, and idle OpenBLAS workers
+#: spin), a fixed hash seed.
+_QUIET = {"PYTHONDONTWRITEBYTECODE": "1", "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+          "MKL_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}
+
+
 def _instructions(path: Path, probe: Path, n: int, reps: int, what: str) -> int:
     out = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable,
-                          str(probe), str(path), str(n), str(reps), what], capture_output=True, text=True)
+                          str(probe), str(path), str(n), str(reps), what], capture_output=True, text=True,
+                         env={**os.environ, **_QUIET})
     found = re.search(r"Collected\s*:\s*(\d+)", out.stderr)
     if out.returncode or not found:
         raise SystemExit(f"valgrind failed (exit {out.returncode}): {out.stderr[-500:]}")

@@ -51,7 +51,11 @@ cell's perimeter ``P``; a centroid to about ``4 e max(1, P^2 / (16 A))`` for a c
 ``A``: ``4 e`` for a square cell, but ``1e-6 D`` for a strip ``2e-12 D`` wide and ``1 D``
 long, whose exact cell, rounded to floats, already has its centroid that far off. The
 partition property (:func:`coverage_ctrl.verification.geometry.check_partition`) allows
-exactly that on top of its tolerance.
+exactly that on top of its tolerance. This is the geometry's contract for a uniform density;
+a non-uniform density adds its quadrature error, which depends on ``degree`` and ``refine``
+against the density's length scales and is not bounded here. Known open (issue 8): agents
+about 1e-9 D apart and collinear to about 1e-9 can lose a Delaunay edge that the check does
+not see (``tests/test_tessellation.py``, ``COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE``).
 """
 
 from __future__ import annotations
@@ -282,7 +286,7 @@ def _neighbour_candidates(tri, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDAr
     return np.ascontiguousarray(np.concatenate([cand[: len(u)], cand[len(u):]], axis=1).T)
 
 
-def _edge_extents(z, zl, u, v, cand, corners, normal, diameter: float, wide: bool = False):
+def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
     """Each edge's parameter interval ``[lo, hi]`` along its bisector ``m + s t`` (local frame),
     bounded by the candidate agents ``cand`` (shape (K, E), -1 for none) and the region.
 
@@ -297,11 +301,13 @@ def _edge_extents(z, zl, u, v, cand, corners, normal, diameter: float, wide: boo
     exact one does (``beta < 0`` exactly when ``w`` lies between ``z_u`` and ``z_v``).
 
     Differences between agents, and between an agent and a corner, come from the caller's
-    coordinates ``z`` and ``corners`` (exact for nearby points), the midpoint from the local
-    frame ``zl``. Returns ``(m, t, lo, hi, wall, g)``: midpoints and unit directions (E, 2), the
+    coordinates ``z`` and the region's corners (exact for nearby points), the midpoint from the
+    local frame ``zl``. Returns ``(m, t, lo, hi, wall, g)``: midpoints and unit directions (E, 2), the
     interval (E,) each, the region edge each end lies on (E, 2; -1 for an end inside, see
     step 3 of the module docstring) and ``g = z_v - z_u`` (E, 2).
     """
+    _, _, _, _, _, normal, offset = region.local_frame
+    corners, diameter = region.vertices, region.diameter
     # component-major, candidates along axis 0: numpy is much faster on long rows than on
     # short trailing axes (a reduction over an (E, 2) array's rows costs more than the arithmetic)
     zx, zy, lx, ly = z[:, 0], z[:, 1], zl[:, 0], zl[:, 1]
@@ -336,39 +342,50 @@ def _edge_extents(z, zl, u, v, cand, corners, normal, diameter: float, wide: boo
     beta = aux * avx + auy * avy
     alpha[~valid] = 0.0
     beta[~valid] = 0.0
-    # the region's edge lines: the midpoint's slack <n_j, V_j - m> = <n_j, V_j - z_u> - <n_j, g> / 2, from
-    # the caller's coordinates (exact for an agent near a corner or an axis-parallel wall, where
-    # the local frame rounds a slack of 1e-12 D to eps D)
+    # the region's edge lines, in the local frame; where one bounds an edge it is recomputed below
     nx, ny = normal[:, :1], normal[:, 1:]
-    num = (nx * (corners[:, :1] - ux) + ny * (corners[:, 1:] - uy)) - 0.5 * (nx * gx + ny * gy)  # (p, E)
+    num = offset[:, None] - (nx * mx + ny * my)  # (p, E): <n_j, V_j - m>
     den = nx * tx + ny * ty
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio, r_ratio = beta / alpha, num / den
     pos, neg = alpha > 0, alpha < 0
-    cols = np.arange(len(u))
     ends = []
-    for agents_side, walls_side, pick in ((neg, den < 0, np.argmax), (pos, den > 0, np.argmin)):
-        fill = -np.inf if pick is np.argmax else np.inf
+    for agents_side, walls_side, low in ((neg, den < 0, True), (pos, den > 0, False)):
+        fill, sign = (-np.inf, 1.0) if low else (np.inf, -1.0)
         by_agent, by_wall = np.where(agents_side, ratio, fill), np.where(walls_side, r_ratio, fill)
-        k, j = pick(by_agent, axis=0), pick(by_wall, axis=0)
-        s_agent, s_wall = by_agent[k, cols], by_wall[j, cols]
-        s = np.maximum(s_agent, s_wall) if pick is np.argmax else np.minimum(s_agent, s_wall)
-        # The end lies on wall j if the wall decided it, or if the agent that did puts it within
-        # its own rounding of that wall: the point's local-frame rounding (eps D) plus the error
-        # of beta / alpha (each of its factors rounded once, alpha from differences that cancel
-        # where it is not recomputed exactly) along the edge, times the edge's slope to the wall.
-        # Not a fixed tolerance: a cell thinner than it (found: two agents stacked 1e-11 D above a
-        # wall, whose Voronoi vertices EDGE_RTOL D = 1e-10 D was cutting into the wall) is resolved
-        # to the rounding of its own agents.
-        a_k = np.abs(alpha[k, cols])
-        b_k = np.hypot(aux[k, cols], auy[k, cols]) * np.hypot(avx[k, cols], avy[k, cols])
-        rough = np.where(thin[k, cols], 0.0, np.hypot(aux[k, cols], auy[k, cols]))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ds = 4.0 * _EPS * ((b_k + np.abs(s_agent) * rough) / a_k + np.abs(s_agent))
-        gap = np.abs(den[j, cols]) * np.abs(s_agent - s_wall)
-        on_wall = (np.isfinite(s_wall) & (gap <= 64.0 * _EPS * diameter + np.abs(den[j, cols]) * ds)) | (
-            s_wall == s)
-        ends.append((s, np.where(on_wall & np.isfinite(s), j, -1)))
+        # reductions, not arg-reductions: numpy's argmax over axis 0 costs 25 times its max
+        s_agent = by_agent.max(axis=0) if low else by_agent.min(axis=0)
+        s_wall = by_wall.max(axis=0) if low else by_wall.min(axis=0)
+        s = np.maximum(s_agent, s_wall) if low else np.minimum(s_agent, s_wall)
+        wall = np.full(len(u), -1, dtype=np.intp)
+        # Only ends within 1e-9 D of a wall bound can lie on it (a few per boundary edge): there
+        # the binding wall j and agent k are found. The end lies on wall j if j decided it, or if
+        # agent k puts it within its own rounding of j: the point's local-frame rounding (eps D)
+        # plus the error of beta / alpha along the edge (each factor rounded once; alpha from
+        # differences that cancel, where it is not recomputed exactly) times the edge's slope to
+        # the wall. Not a fixed tolerance: a cell thinner than it (found: two agents stacked
+        # 1e-11 D above a wall, whose Voronoi vertices EDGE_RTOL D = 1e-10 D cut into the wall).
+        cols = np.flatnonzero(sign * (s_agent - s_wall) <= 1e-9 * diameter)
+        if cols.size:
+            j = (by_wall[:, cols].argmax(axis=0) if low else by_wall[:, cols].argmin(axis=0))
+            k = (by_agent[:, cols].argmax(axis=0) if low else by_agent[:, cols].argmin(axis=0))
+            # the wall's bound from the caller's coordinates: <n_j, V_j - m> = <n_j, V_j - z_u> - <n_j, g> / 2
+            # (exact for an agent near a corner or an axis-parallel wall, where the local frame
+            # rounds a slack of 1e-12 D to eps D)
+            e_u = u[cols]
+            exact = (normal[j, 0] * (corners[j, 0] - zx[e_u]) + normal[j, 1] * (corners[j, 1] - zy[e_u])
+                     - 0.5 * (normal[j, 0] * gx[cols] + normal[j, 1] * gy[cols]))
+            sa, sw = s_agent[cols], exact / den[j, cols]
+            s[cols] = np.maximum(sa, sw) if low else np.minimum(sa, sw)
+            a_k = np.abs(alpha[k, cols])
+            b_k = np.hypot(aux[k, cols], auy[k, cols]) * np.hypot(avx[k, cols], avy[k, cols])
+            rough = np.where(thin[k, cols], 0.0, np.hypot(aux[k, cols], auy[k, cols]))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ds = 4.0 * _EPS * ((b_k + np.abs(sa) * rough) / a_k + np.abs(sa))
+                gap = np.abs(den[j, cols]) * np.abs(sa - sw)
+            on_wall = (sw == s[cols]) | (gap <= 64.0 * _EPS * diameter + np.abs(den[j, cols]) * ds)
+            wall[cols] = np.where(on_wall & np.isfinite(s[cols]) & np.isfinite(sw), j, -1)
+        ends.append((s, wall))
     (lo, wall_lo), (hi, wall_hi) = ends
     empty = (~(pos | neg) & (beta < 0)).any(axis=0) | ((den == 0) & (num < 0)).any(axis=0)
     hi[empty] = -np.inf
@@ -398,18 +415,19 @@ def _cross(ax, ay, bx, by) -> NDArray[np.float64]:
 def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, wide: bool = False):
     """Agent pairs and their Voronoi edges clipped to the region, in the local frame.
 
-    Returns ``(pairs (S, 2), ends (S, 2, 2), length (S,), wall (S, 2), rel (S, 2, 2, 2))`` for
-    every pair whose edge has positive length, ``pairs[:, 0] < pairs[:, 1]``, sorted
-    lexicographically; agent ``pairs[s, 0]`` lies on the left of ``ends[s, 0] -> ends[s, 1]``;
-    ``wall[s, k]`` is the region edge that end ``k`` lies on (-1: inside); ``rel[s, a, k]`` is
-    end ``k`` relative to agent ``pairs[s, a]``. With ``wide`` (the
+    Returns ``(pairs (S, 2), ends (S, 2, 2), length (S,), wall (S, 2), along (S, 2, 2), half
+    (S, 1, 2))`` for every pair whose edge has positive length, ``pairs[:, 0] < pairs[:, 1]``,
+    sorted lexicographically; agent ``pairs[s, 0]`` lies on the left of ``ends[s, 0] ->
+    ends[s, 1]``; ``wall[s, k]`` is the region edge that end ``k`` lies on (-1: inside); the ends
+    relative to agent ``pairs[s, 0]`` are ``along[s] + half[s]``, to ``pairs[s, 1]``
+    ``along[s] - half[s]``. With ``wide`` (the
     repair pass, run when the first result fails its consistency check), every pair of up
     to ``_BRUTE_FORCE_MAX`` agents is bounded by every other agent, which needs no
     triangulation at all; above that, every pair within two Delaunay hops is bounded by
     both agents' Delaunay neighbours.
     """
     n = len(zl)
-    origin, _, _, _, _, normal, _ = region.local_frame
+    origin = region.local_frame[0]
     tri, pts = _triangulate(z, zl, region)
     if wide and n <= _BRUTE_FORCE_MAX:  # every pair, bounded by every agent: needs no topology at all
         u, v = np.triu_indices(n, k=1)
@@ -421,17 +439,19 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
         u, v, cand = _delaunay_edges(tri, n)
     if len(pts) > n:  # guards: in both frames
         z, zl = np.vstack([z, pts[n:] + origin]), pts
-    m, tdir, lo, hi, wall, g = _edge_extents(z, zl, u, v, cand, region.vertices, normal, region.diameter, wide)
-    keep = hi > lo
-    m, tdir, lo, hi, wall, g = m[keep], tdir[keep], lo[keep], hi[keep], wall[keep], g[keep]
-    along = np.stack([lo[:, None] * tdir, hi[:, None] * tdir], axis=1)  # (S, 2, 2)
-    ends = m[:, None, :] + along
-    # the ends relative to each agent, +-g/2 + s t: from the agents' differences, not from the local
-    # frame, whose rounding (eps D) is the whole width of a cell 1e-12 D thin
-    rel = np.stack([0.5 * g[:, None, :] + along, -0.5 * g[:, None, :] + along], axis=1)  # (S, 2 agents, 2 ends, 2)
-    pairs = np.column_stack([u[keep], v[keep]])
+    m, tdir, lo, hi, wall, g = _edge_extents(z, zl, u, v, cand, region, wide)
+    idx = np.flatnonzero(hi > lo)
+    pairs = np.column_stack([u[idx], v[idx]])
     order = np.argsort(pairs[:, 0] * n + pairs[:, 1])  # keys are unique: no need for a stable sort
-    return pairs[order], ends[order], (hi - lo)[order], wall[order], rel[order]
+    idx, pairs = idx[order], pairs[order]
+    lo, hi, tdir = lo[idx], hi[idx], tdir[idx]
+    along = np.empty((len(idx), 2, 2))  # s t at both ends
+    along[:, 0], along[:, 1] = lo[:, None] * tdir, hi[:, None] * tdir
+    # the ends relative to each agent are +-g/2 + s t (along + half and along - half): from the
+    # agents' difference, not from the local frame, whose rounding (eps D) is the whole width of a
+    # cell 1e-12 D thin
+    half = 0.5 * g[idx][:, None, :]
+    return pairs, m[idx][:, None, :] + along, hi - lo, wall[idx], along, half
 
 
 def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, edges: tuple):
@@ -441,7 +461,7 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     each piece running counter-clockwise around the region (its owner on the left), relative
     to its owner.
     """
-    pairs, ends, _, wall, rel = edges
+    ends, wall = edges[1], edges[3]
     _, _, start, tangent, length, _, _ = region.local_frame
     m = len(start)
     cand = ends.reshape(-1, 2)
@@ -478,7 +498,7 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     n = len(zl)
     if n == 1:
         owner = np.zeros(len(mid), dtype=np.intp)
-        return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, pairs, rel)
+        return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, edges)
     # The owner is the nearest agent to the piece's midpoint, decided between candidates by
     # |m - z_a|^2 - |m - z_b|^2 = <z_a - z_b, z_a + z_b - 2m>, from the caller's differences z_a - z_b
     # (exact for nearby agents). Plain distances can tie to rounding: found, agents 1e-9 D apart with
@@ -497,10 +517,10 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     if n > 2 and tied.size:  # rare: every agent competes for these pieces
         owner[tied] = _nearest_of(z, zl, mid[tied], np.broadcast_to(np.arange(n), (len(tied), n)))
     owner = np.asarray(owner, dtype=np.intp)
-    return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, pairs, rel)
+    return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, edges)
 
 
-def _relative_to(owner, src, pieces, z, zl, region: Region, pairs, rel) -> NDArray[np.float64]:
+def _relative_to(owner, src, pieces, z, zl, region: Region, edges: tuple) -> NDArray[np.float64]:
     """Boundary pieces' ends relative to their owners, shape (P, 2, 2): a region corner ``V_j - z_i``
     from the caller's coordinates, a cut point as its Voronoi edge's own end relative to that
     agent (the local frame's difference only where the owner is neither of the edge's agents)."""
@@ -511,10 +531,11 @@ def _relative_to(owner, src, pieces, z, zl, region: Region, pairs, rel) -> NDArr
     i_e, k_e = np.nonzero(~corner)
     f = src[i_e, k_e]
     s_e, end = f // 2, f % 2
-    mine = pairs[s_e] == owner[i_e][:, None]  # (., 2): the owner is the edge's first or second agent
-    has = mine.any(axis=1)
-    side = np.argmax(mine, axis=1)
-    out[i_e[has], k_e[has]] = rel[s_e[has], side[has], end[has]]
+    pairs, _, _, _, along, half = edges
+    first, second = pairs[s_e, 0] == owner[i_e], pairs[s_e, 1] == owner[i_e]
+    has = first | second
+    sign = np.where(first, 1.0, -1.0)[has, None]  # + half for the edge's first agent, - for its second
+    out[i_e[has], k_e[has]] = along[s_e[has], end[has]] + sign * half[s_e[has], 0]
     return out
 
 
@@ -648,6 +669,13 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
         (the message names the agents).
     ZeroMassError
         A cell has zero mass under the density.
+    DensityError
+        The density is negative, NaN or infinite at a quadrature node (names the agent and the point).
+    TessellationError
+        The result failed its consistency check twice (an internal error; names the agents and
+        prints the inputs to reproduce it).
+    TypeError
+        ``region`` is not a :class:`Region` or ``density`` is not a density.
 
     Examples
     --------
@@ -675,11 +703,11 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
     zl = z - origin  # every geometric step runs in the region's local frame
     for wide in (False, True):
         edges = _voronoi_edges(z, zl, region, wide=wide)
-        pairs, ends, length, _, rel = edges
+        pairs, ends, length, _, along, half = edges
         owner, pieces = _boundary_pieces(z, zl, region, edges)
         cell = np.concatenate([pairs[:, 0], pairs[:, 1], owner])
         # every segment counter-clockwise round its cell, relative to its agent
-        seg = np.concatenate([rel[:, 0], rel[:, 1, ::-1], pieces])
+        seg = np.concatenate([along + half, (along - half)[:, ::-1], pieces])
         mass, first, second, cross, p, q = _fan_integrals(z, cell, seg, density, n)
         with np.errstate(divide="ignore", invalid="ignore"):  # a zero mass is reported below
             offset = first / mass[:, None]

@@ -621,3 +621,54 @@ def test_a_strip_cell_2e_12_wide_has_its_centroid_to_the_rounding_of_its_vertice
         assert np.linalg.norm(t.centroid[i] - centroid) <= bound, (i, bound)
         if i == 1:  # the point of the case: the strip's centroid is ill-conditioned, not just off
             assert bound > 1e-8 * region.diameter
+
+
+#: Known open (issue 8; an attack on this session's code, and equally wrong before it): four or
+#: five agents ~1e-9 D apart, collinear to ~1e-9, in a rotated square. Qhull's triangulation of the
+#: sliver misses a Delaunay edge (0-2, whose exact Voronoi edge is 0.018 D long); the strip cells
+#: then run past the lost Voronoi vertex and still close, contain their agents and centroids and
+#: sum to the area, so the check passes: centroids 3e-3 to 5e-3 D off, masses 1% off. Strict xfail.
+COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE = [
+    ([(0.677784171079939, -0.20151579946366485), (0.20151579946366485, 0.677784171079939),
+      (-0.677784171079939, 0.20151579946366485), (-0.20151579946366485, -0.677784171079939)],
+     [(0.10049818895426062, 0.03256242204691659), (0.10049819014557312, 0.03256242229873764),
+      (0.10049819133688562, 0.03256242255055869), (0.10049819371951062, 0.032562423054200776)]),
+    ([(-0.3145399239690699, -0.633296641574493), (0.633296641574493, -0.3145399239690699),
+      (0.3145399239690699, 0.633296641574493), (-0.633296641574493, 0.3145399239690699)],
+     [(-0.00439207365892284, -0.14843978939846655), (-0.00439207804503782, -0.14843978854702178),
+      (-0.0043920824311527995, -0.14843978769557703), (-0.004392086817267779, -0.14843978684413228),
+      (-0.004392091203382759, -0.1484397859926875)]),
+    ([(-0.18740500673763266, -0.6994050067376326), (0.6994050067376326, -0.18740500673763266),
+      (0.18740500673763266, 0.6994050067376326), (-0.6994050067376326, 0.18740500673763266)],
+     [(0.26604300506221945, 0.15359999990560522), (0.2660430040425795, 0.15359999999999996),
+      (0.2660430030229396, 0.1536000000943947), (0.2660430020032996, 0.15360000018878944)]),
+]
+
+#: Known open (issue 8, same attack): valid inputs that raise TessellationError. Three collinear
+#: agents 7e-10 D apart at the centre of a diamond ("does not close", gap 1.6e-8), and co-circular
+#: agents 5e-10 D apart whose circle is centred on a rotated wall ("an agent lies outside its own
+#: cell"; 118 of 3634 such trials).
+RAISE_ON_VALID_INPUT = [
+    ([(-5.551115123125783e-17, -0.7071067811865475), (0.7071067811865475, -5.551115123125783e-17),
+      (5.551115123125783e-17, 0.7071067811865475), (-0.7071067811865475, 5.551115123125783e-17)],
+     [(2.762872591296556e-10, -9.610751007686988e-10), (8.552066029348741e-19, -1.3371622491481486e-19),
+      (-2.7628725977950025e-10, 9.610751017862544e-10)]),
+    ([(0.0, 0.0), (0.9354900444741437, 0.3533530482248094), (0.5821369962493343, 1.2888430926989531),
+      (-0.3533530482248094, 0.9354900444741437)],
+     [(0.2712280807783786, 0.10244819814058066), (0.27122808011336164, 0.10244819849491536),
+      (0.27122807915053804, 0.10244819801096022), (0.22039788848190928, 0.8315195552526204)]),
+]
+
+
+@pytest.mark.xfail(strict=True, reason="issue 8, open: collinear slivers lose a Delaunay edge and pass the check")
+@pytest.mark.parametrize("vertices, points", COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE)
+def test_collinear_slivers_in_a_rotated_square(vertices, points):
+    region, z = Region.from_vertices(vertices), np.array(points)
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 8, open: these valid inputs raise TessellationError")
+@pytest.mark.parametrize("vertices, points", RAISE_ON_VALID_INPUT)
+def test_valid_near_degenerate_inputs_that_raise(vertices, points):
+    region, z = Region.from_vertices(vertices), np.array(points)
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
