@@ -16,8 +16,15 @@ what a scenario uses).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+import hashlib
+import importlib
+import inspect
+import re
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+from types import ModuleType
 from typing import Any, Literal
 
 import numpy as np
@@ -29,8 +36,33 @@ from .controllers import BLFController, CBFFilter, LloydIntegrator, NaiveClip, U
 from .dynamics import AGENT_MODELS
 from .problem import Controller, Observation, Scenario
 
-__all__ = ["CONTROLLERS", "SCENARIOS", "ControllerSpec", "ScaledController", "ScenarioSpec", "register_controller",
-           "register_scenario"]
+__all__ = ["CONTROLLERS", "SCENARIOS", "ControllerSpec", "ScaledController", "ScenarioSpec", "fingerprint",
+           "import_plugins", "is_builtin", "register_controller", "register_scenario"]
+
+
+def _check_callable(owner: str, name: str, fn: Any, params: Sequence[str]) -> None:
+    """``fn`` is callable with the positional arguments ``params`` (checked on its signature, never called)."""
+    if not callable(fn):
+        raise TypeError(f"{owner}.{name} must be a callable {name}({', '.join(params)}); got {fn!r} "
+                        f"({type(fn).__name__})")
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):  # a builtin without a signature: nothing to check
+        return
+    try:
+        sig.bind(*params)
+    except TypeError:
+        raise TypeError(f"{owner}.{name} must accept {len(params)} positional argument(s) ({', '.join(params)}); "
+                        f"{getattr(fn, '__qualname__', repr(fn))} has the signature {sig}") from None
+
+
+def _check_field_types(owner: str, obj: Any, kinds: dict[str, tuple[type, ...]]) -> None:
+    """Each field ``name`` of ``obj`` is an instance of ``kinds[name]`` (bools are not numbers here)."""
+    for name, kind in kinds.items():
+        val = getattr(obj, name)
+        if not isinstance(val, kind):
+            want = " or ".join("None" if k is type(None) else k.__name__ for k in kind)
+            raise TypeError(f"{owner}.{name} must be {want}; got {val!r} ({type(val).__name__})")
 
 
 @dataclass(frozen=True)
@@ -63,6 +95,10 @@ class ControllerSpec:
 
     Raises
     ------
+    TypeError
+        A field of the wrong type (``bounded="yes"``, ``agent=["unicycle"]``), or a ``build``
+        (``verify``) that is not callable with three (no) positional arguments: the factory is
+        checked when the spec is made, not when a sweep first calls it.
     ValueError
         An empty name, an unknown agent model or role.
 
@@ -87,12 +123,18 @@ class ControllerSpec:
     label: str | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"name must be a non-empty string; got {self.name!r}")
+        _check_field_types("ControllerSpec", self, {
+            "name": (str,), "gain_mapping": (str,), "agent": (str,), "bounded": (bool,), "needs_dt": (bool,),
+            "role": (str,), "note": (str,), "color": (str, type(None)), "label": (str, type(None))})
+        if not self.name:
+            raise ValueError(f"ControllerSpec.name must be a non-empty string; got {self.name!r}")
         if self.agent not in AGENT_MODELS:
-            raise ValueError(f"agent must be one of {sorted(AGENT_MODELS)}; got {self.agent!r}")
+            raise ValueError(f"ControllerSpec.agent must be one of {sorted(AGENT_MODELS)}; got {self.agent!r}")
         if self.role not in ("reference", "baseline"):
-            raise ValueError(f"role must be 'reference' or 'baseline'; got {self.role!r}")
+            raise ValueError(f"ControllerSpec.role must be 'reference' or 'baseline'; got {self.role!r}")
+        _check_callable(f"ControllerSpec {self.name!r}", "build", self.build, ("gain", "scenario", "dt"))
+        if self.verify is not None:
+            _check_callable(f"ControllerSpec {self.name!r}", "verify", self.verify, ())
 
     def make(self, gain: float, scenario: Scenario, dt: float | None) -> Controller:
         """The controller for ``gain`` on ``scenario`` held for ``dt`` (checked; see :attr:`build`).
@@ -148,6 +190,12 @@ class ScenarioSpec:
     build: Callable[[int, int], Scenario]
     seeded: bool = True
     sized: bool = False
+
+    def __post_init__(self) -> None:
+        _check_field_types("ScenarioSpec", self, {"name": (str,), "seeded": (bool,), "sized": (bool,)})
+        if not self.name:
+            raise ValueError(f"ScenarioSpec.name must be a non-empty string; got {self.name!r}")
+        _check_callable(f"ScenarioSpec {self.name!r}", "build", self.build, ("seed", "n"))
 
 
 #: Every registered controller by name, in registration order.
@@ -368,3 +416,123 @@ for _scenario in (
     ScenarioSpec("random", _random, sized=True),
 ):
     register_scenario(_scenario)
+
+#: The package's own registrations (``is_builtin`` compares by identity, so a replaced one is not).
+_BUILTIN: dict[str, Any] = {**{f"c:{k}": v for k, v in CONTROLLERS.items()},
+                            **{f"s:{k}": v for k, v in SCENARIOS.items()}}
+
+
+def is_builtin(spec: ControllerSpec | ScenarioSpec) -> bool:
+    """Whether ``spec`` is one the package registers itself (not a user's, nor a replacement).
+
+    Parameters
+    ----------
+    spec : ControllerSpec or ScenarioSpec
+        A registered spec.
+
+    Examples
+    --------
+    >>> is_builtin(CONTROLLERS["blf-sign"]), is_builtin(ScenarioSpec("paper", lambda seed, n: sc.paper()))
+    (True, False)
+    """
+    key = ("c:" if isinstance(spec, ControllerSpec) else "s:") + spec.name
+    return _BUILTIN.get(key) is spec
+
+
+def _source_of(obj: Any) -> str:
+    """The source of the module defining ``obj`` (empty if it has none, e.g. ``__main__`` typed in)."""
+    try:
+        return inspect.getsource(inspect.getmodule(obj))  # type: ignore[arg-type]
+    except (TypeError, OSError):
+        return ""
+
+
+def _code_of(fn: Any, depth: int = 0) -> str:
+    """What ``fn`` computes, as text: qualified name, byte code, constants, defaults and closure values."""
+    parts = [getattr(fn, "__module__", "") or "", getattr(fn, "__qualname__", type(fn).__qualname__)]
+    code = getattr(fn, "__code__", None)
+    if code is not None:
+        parts += [code.co_code.hex(), repr(code.co_consts), repr(code.co_names), repr(fn.__defaults__)]
+        for cell in fn.__closure__ or ():
+            val = cell.cell_contents
+            parts.append(_code_of(val, depth + 1) if callable(val) and depth < 3 else repr(val))
+    return re.sub(r" at 0x[0-9a-fA-F]+", "", "|".join(parts))  # addresses differ between processes
+
+
+def fingerprint(spec: ControllerSpec | ScenarioSpec) -> str:
+    """16 hex digits that change when ``spec`` changes: its fields, its factories' code (byte code,
+    constants, closure values) and the source of the modules defining them.
+
+    A sweep puts it in the run id of every user-registered controller and scenario, so that
+    re-registering a name with another factory or other parameters never resumes from the
+    old runs (the package's own specs are identified by the package's version instead, so
+    their run ids are unchanged).
+
+    Parameters
+    ----------
+    spec : ControllerSpec or ScenarioSpec
+        The spec to identify.
+
+    Examples
+    --------
+    >>> a = ControllerSpec("x", lambda gain, s, dt: NaiveClip(gain), "gain")
+    >>> b = ControllerSpec("x", lambda gain, s, dt: NaiveClip(2 * gain), "gain")
+    >>> fingerprint(a) == fingerprint(a), fingerprint(a) == fingerprint(b)
+    (True, False)
+    """
+    parts = [type(spec).__name__]
+    for f in fields(spec):
+        val = getattr(spec, f.name)
+        parts.append(f"{f.name}=" + (_code_of(val) + _source_of(val) if callable(val) else repr(val)))
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
+
+
+def import_plugins(modules: Sequence[str], *, where: str = "plugins") -> list[ModuleType]:
+    """Import ``modules`` (dotted names) so that the registrations they make at import time take effect.
+
+    The current directory is searched too (a console script does not see it otherwise).
+    Importing a module twice runs it once (``sys.modules``).
+
+    Parameters
+    ----------
+    modules : sequence of str
+        Dotted module names, e.g. ``["mypkg.controllers"]``.
+    where : str, optional
+        How the caller names the option, for messages (``"--plugin"``).
+
+    Returns
+    -------
+    list of module
+        The imported modules, in order.
+
+    Raises
+    ------
+    TypeError
+        ``modules`` is a string (one name, not a list) or holds a non-string.
+    ValueError
+        A module cannot be imported or raised while importing (the message names it and the
+        exception).
+
+    Examples
+    --------
+    >>> [m.__name__ for m in import_plugins(["coverage_ctrl.controllers"])]
+    ['coverage_ctrl.controllers']
+    >>> try:
+    ...     import_plugins(["no_such_module_here"], where="--plugin")
+    ... except ValueError as exc:
+    ...     print(str(exc).split(" (")[0])
+    --plugin: cannot import 'no_such_module_here'
+    """
+    if isinstance(modules, str) or not all(isinstance(m, str) and m for m in modules):
+        raise TypeError(f"{where} must be a list of dotted module names; got {modules!r}")
+    cwd = str(Path.cwd())
+    if cwd not in sys.path and "" not in sys.path:
+        sys.path.append(cwd)
+    out = []
+    for name in modules:
+        try:
+            out.append(importlib.import_module(name))
+        except Exception as exc:  # ImportError, or the module itself failed (SyntaxError, a registration, ...)
+            raise ValueError(f"{where}: cannot import {name!r} (looked in the current directory and sys.path): "
+                             f"{type(exc).__name__}: {exc}") from exc
+    return out

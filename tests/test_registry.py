@@ -81,3 +81,52 @@ def test_agent_models_centre_velocity_is_the_derivative_of_their_exact_step(name
     np.testing.assert_allclose((z_h - z_mh) / (2 * h), zdot, rtol=1e-6, atol=1e-6)
     held = model.hold_input(s.omega0)  # the input that keeps every centre still
     np.testing.assert_allclose(model.step(pose, s.v, s.omega0, held, 0.7)[1], z, atol=1e-9)
+
+
+@pytest.mark.parametrize(("kw", "error", "needle"), [
+    ({"agent": ["unicycle"]}, TypeError, "ControllerSpec.agent must be str; got ['unicycle']"),
+    ({"agent": "boat"}, ValueError, "ControllerSpec.agent must be one of ['integrator', 'unicycle']; got 'boat'"),
+    ({"bounded": "yes"}, TypeError, "ControllerSpec.bounded must be bool; got 'yes'"),
+    ({"bounded": 1}, TypeError, "ControllerSpec.bounded must be bool; got 1 (int)"),
+    ({"needs_dt": None}, TypeError, "ControllerSpec.needs_dt must be bool; got None"),
+    ({"color": 3}, TypeError, "ControllerSpec.color must be str or None; got 3"),
+])
+def test_controller_spec_checks_agent_bounded_and_the_other_fields(kw, error, needle):
+    with pytest.raises(error) as info:
+        ControllerSpec("test-bad", lambda gain, s, dt: _Still(), "no gain", **kw)
+    assert needle in str(info.value)
+
+
+@pytest.mark.parametrize(("kw", "needle"), [
+    ({"build": _Still()}, "build must be a callable build(gain, scenario, dt)"),
+    ({"build": lambda gain: _Still()}, "build must accept 3 positional argument(s) (gain, scenario, dt)"),
+    ({"build": lambda gain, s, dt: _Still(), "verify": lambda x: _Still()},
+     "verify must accept 0 positional argument(s)"),
+    ({"build": lambda gain, s, dt: _Still(), "verify": "_Still"}, "verify must be a callable verify()"),
+])
+def test_a_bad_factory_is_refused_when_the_spec_is_made(kw, needle):
+    with pytest.raises(TypeError) as info:
+        ControllerSpec("test-bad", gain_mapping="no gain", **kw)
+    assert needle in str(info.value) and "'test-bad'" in str(info.value)
+
+
+def test_scenario_spec_checks_its_factory_and_flags():
+    from coverage_ctrl.registry import ScenarioSpec
+
+    with pytest.raises(TypeError, match=r"build must accept 2 positional argument\(s\) \(seed, n\)"):
+        ScenarioSpec("test-bad", lambda seed: scenarios.paper())
+    with pytest.raises(TypeError, match=r"ScenarioSpec\.seeded must be bool; got 'no'"):
+        ScenarioSpec("test-bad", lambda seed, n: scenarios.paper(), seeded="no")
+
+
+def test_fingerprint_tells_factories_and_parameters_apart():
+    from coverage_ctrl.controllers import NaiveClip
+    from coverage_ctrl.registry import fingerprint, is_builtin
+
+    def spec(k, **kw):
+        return ControllerSpec("test-fp", lambda gain, s, dt: NaiveClip(k * gain), "gain", **kw)
+
+    assert fingerprint(spec(1.0)) == fingerprint(spec(1.0))  # same code, same closure value
+    assert fingerprint(spec(1.0)) != fingerprint(spec(2.0))  # a closure value changed
+    assert fingerprint(spec(1.0)) != fingerprint(spec(1.0, bounded=False))  # a field changed
+    assert is_builtin(CONTROLLERS["lloyd"]) and not is_builtin(spec(1.0))
