@@ -19,18 +19,36 @@ file, fsynced and renamed. Starting the same command again skips every stored ru
 sweep killed at any point (even by SIGKILL) resumes without redoing finished work and
 ends with the same ``DIR/table.csv`` as an uninterrupted one: each run is deterministic
 and the table is built from the stored runs only, in grid order.
+
+A user-registered controller or scenario (:mod:`coverage_ctrl.registry`) carries its
+:func:`~coverage_ctrl.registry.fingerprint` into the parameters of its runs (column
+``controller_fingerprint`` / ``scenario_fingerprint``, part of the run id), so a sweep
+resumed after re-registering a name with another factory reruns those runs instead of
+reusing the old results. Worker processes get the registrations they need: the modules
+named in ``plugins`` are imported in every worker, and each user spec is sent to the workers
+(pickled; one that does not pickle, e.g. a lambda, must be registered at import time of an
+importable module, which is then imported in the workers too).
+
+Before any run starts every run's scenario and controller are built once and the
+controller's ``validate`` is called: a bad factory or a refused scenario is a
+``ValueError`` (a usage error at the command line). A run that raises once started is a
+:class:`RunError` (a ``RuntimeError`` naming the run): the runs stored so far stay, and the
+same command resumes after the cause is fixed.
 """
 
 from __future__ import annotations
 
 import hashlib
+import inspect
 import itertools
 import json
+import multiprocessing
 import os
+import pickle
 import threading
 import time
 import tomllib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,8 +65,8 @@ from .problem import Controller, Scenario
 from .registry import ScaledController
 from .simulation import simulate
 
-__all__ = ["CONTROLLERS", "SCENARIOS", "ScaledController", "SweepSpec", "build_controller", "build_scenario",
-           "load_spec", "run_one", "run_sweep"]
+__all__ = ["CONTROLLERS", "SCENARIOS", "RunError", "ScaledController", "SweepSpec", "build_controller",
+           "build_scenario", "load_spec", "run_one", "run_sweep"]
 
 #: Every controller a sweep can run, by name (:data:`coverage_ctrl.registry.CONTROLLERS`: each entry's
 #: ``gain_mapping`` says how the dimensionless ``gain`` maps to the law's parameters).
@@ -59,6 +77,16 @@ SCENARIOS = registry.SCENARIOS
 TABLE_COLUMNS = ("id", "controller", "scenario", "seed", "dt", "gain", "n", "duration", "eps", "scenario_name",
                  "n_agents", "status", "convergence_time", "final_H", "final_err_over_diameter", "max_u_over_w_max",
                  "min_slack_over_inradius", "state_violation", "input_violation", "control_effort", "switching_rate")
+
+
+class RunError(RuntimeError):
+    """A run of a sweep raised after it started (not a mistake in the spec): the message names the run.
+
+    Examples
+    --------
+    >>> isinstance(RunError("run 0123 (blf-sign on paper): ZeroDivisionError: ..."), RuntimeError)
+    True
+    """
 
 
 def build_scenario(name: str, seed: int, n: int) -> Scenario:
@@ -259,13 +287,23 @@ def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
             continue  # and an unseeded one (the paper's) has one run, not one per seed
         runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": gain,
                      "n": n if SCENARIOS[s].sized else None,
-                     "duration": duration, "eps": eps})
+                     "duration": duration, "eps": eps, **_fingerprints(c, s)})
     if spec["imperfections"] is not None:  # one imperfection at a time (coverage_ctrl.imperfections)
         levels = imperfection_levels(spec["imperfections"], where=str(path))
         seeded = [{**r, "seed": sd} for r in runs
                   for sd in (seeds if not SCENARIOS[r["scenario"]].seeded else [r["seed"]])]
         runs = [{**r, "imperfection": kind, "level": level} for r in seeded for kind, level in levels]
     return SweepSpec(name=spec["name"], runs=runs, duration=duration, eps=eps)
+
+
+def _fingerprints(controller: str, scenario: str) -> dict[str, str]:
+    """The fingerprints of the user-registered specs a run uses (none for the package's own)."""
+    out = {}
+    for key, spec in (("controller_fingerprint", CONTROLLERS[controller]),
+                      ("scenario_fingerprint", SCENARIOS[scenario])):
+        if not registry.is_builtin(spec):
+            out[key] = registry.fingerprint(spec)
+    return out
 
 
 def run_id(params: dict[str, Any]) -> str:
@@ -300,6 +338,95 @@ def run_one(params: dict[str, Any]) -> dict[str, Any]:
         metrics.update({f"{k}_slack": v for k, v in claim_slacks(res).items()})
     return {"id": run_id(params), **params, "scenario_name": s.name, "n_agents": s.n, **metrics,
             "status_message": str(res.status)}
+
+
+def _describe_run(params: dict[str, Any]) -> str:
+    """``run <id> (controller on scenario, seed, dt, gain[, n])`` for messages."""
+    n = f", n={params['n']}" if params.get("n") is not None else ""
+    return (f"run {run_id(params)} ({params['controller']} on {params['scenario']}, seed={params['seed']}, "
+            f"dt={params['dt']:g}, gain={params['gain']:g}{n})")
+
+
+def _preflight(runs: list[dict[str, Any]]) -> None:
+    """Build every run's scenario and controller once and call its ``validate``: a ``ValueError``
+    naming the run for a factory that raises or builds no controller, or a refused scenario."""
+    seen = set()
+    for p in runs:
+        key = (p["controller"], p["scenario"], p["seed"], p["n"], p["dt"], p["gain"])
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            s = build_scenario(p["scenario"], p["seed"], p["n"] or 6)
+            ctl = build_controller(p["controller"], p["gain"], s, p["dt"])
+            if not callable(getattr(ctl, "inputs", None)):
+                raise TypeError(f"the factory built {type(ctl).__name__}, which has no inputs(obs) method")
+            validate = getattr(ctl, "validate", None)
+            if callable(validate):
+                validate(s)
+        except Exception as exc:  # a user's factory can raise anything: the spec cannot run
+            raise ValueError(f"{_describe_run(p)} cannot start: {type(exc).__name__}: {exc}") from exc
+
+
+_LOADED: set[str] = set()  # what this worker process has registered already (by hash of the payload)
+
+
+@dataclass(frozen=True)
+class _Worker:
+    """``run_one`` in a worker process, after importing ``plugins`` and registering ``specs``
+    (pickled user specs: a spawned or remote worker starts with the package's own only); an
+    exception in the run becomes a :class:`RunError` naming it."""
+
+    plugins: tuple[str, ...] = ()
+    specs: tuple[bytes, ...] = ()
+
+    def _load(self) -> None:
+        key = hashlib.sha256(repr(self.plugins).encode() + b"".join(self.specs)).hexdigest()
+        if key in _LOADED:
+            return
+        registry.import_plugins(self.plugins, where="plugins")
+        for blob in self.specs:
+            spec = pickle.loads(blob)
+            register = registry.register_controller if isinstance(spec, registry.ControllerSpec) \
+                else registry.register_scenario
+            register(spec, replace=True)
+        _LOADED.add(key)
+
+    def __call__(self, params: dict[str, Any]) -> dict[str, Any]:
+        try:
+            self._load()
+            return run_one(params)
+        except Exception as exc:
+            raise RunError(f"{_describe_run(params)} failed: {type(exc).__name__}: {exc}") from exc
+
+
+def _worker_for(runs: list[dict[str, Any]], plugins: Sequence[str], forked: bool) -> _Worker:
+    """The :class:`_Worker` that gives worker processes the user specs ``runs`` use.
+
+    A spec that does not pickle reaches a worker through the module that registers it (added to
+    the plugins); one registered in ``__main__`` only cannot reach a worker that is not forked:
+    a ``ValueError`` saying so.
+    """
+    plugins, blobs = list(plugins), []
+    used = {("c", p["controller"]) for p in runs} | {("s", p["scenario"]) for p in runs}
+    for kind, name in sorted(used):
+        spec = (CONTROLLERS if kind == "c" else SCENARIOS)[name]
+        if registry.is_builtin(spec):
+            continue
+        try:
+            blobs.append(pickle.dumps(spec))
+            continue
+        except (pickle.PicklingError, AttributeError, TypeError):
+            pass
+        module = getattr(inspect.getmodule(spec.build), "__name__", "__main__")
+        if module != "__main__":
+            plugins += [] if module in plugins else [module]
+        elif not forked:
+            raise ValueError(f"{'controller' if kind == 'c' else 'scenario'} {name!r} cannot reach the sweep's "
+                             f"worker processes: it is registered in __main__ and its spec does not pickle "
+                             f"({spec.build!r}); register it at import time of a module and pass that module "
+                             "in plugins (--plugin MODULE), or run with workers=1")
+    return _Worker(tuple(plugins), tuple(blobs))
 
 
 def _stored(out: Path) -> dict[str, dict[str, Any]]:
@@ -337,15 +464,17 @@ def _die_with_parent(parent: int, poll: float = 0.2) -> None:
     threading.Thread(target=watch, name="coverage-ctrl-parent-watch", daemon=True).start()
 
 
-def _local(todo: list[dict[str, Any]], workers: int) -> Iterator[dict[str, Any]]:
+def _local(todo: list[dict[str, Any]], workers: int, worker: _Worker,
+           context: multiprocessing.context.BaseContext) -> Iterator[dict[str, Any]]:
     if workers == 1:
         for p in todo:
-            yield run_one(p)
+            yield worker(p)
         return
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_die_with_parent, initargs=(os.getpid(),))
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_die_with_parent,
+                               initargs=(os.getpid(),))
     finished = False
     try:
-        futures = [pool.submit(run_one, p) for p in todo]
+        futures = [pool.submit(worker, p) for p in todo]
         for fut in as_completed(futures):
             yield fut.result()
         finished = True
@@ -386,7 +515,7 @@ def _check_reachable(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
         raise ValueError(f"--scheduler {address!r}: no Dask scheduler reachable at {host}:{port} ({exc})") from exc
 
 
-def _dask(todo: list[dict[str, Any]], scheduler: str, workers: int) -> Iterator[dict[str, Any]]:
+def _dask(todo: list[dict[str, Any]], scheduler: str, workers: int, worker: _Worker) -> Iterator[dict[str, Any]]:
     try:
         from dask.distributed import Client, LocalCluster
         from dask.distributed import as_completed as dask_completed
@@ -401,7 +530,7 @@ def _dask(todo: list[dict[str, Any]], scheduler: str, workers: int) -> Iterator[
             cluster.close()
         raise ValueError(f"--scheduler {scheduler!r}: cannot connect to the Dask scheduler: {exc}") from exc
     try:
-        futures = client.map(run_one, todo, pure=False)
+        futures = client.map(worker, todo, pure=False)
         for fut in dask_completed(futures):
             yield fut.result()
     finally:
@@ -410,9 +539,26 @@ def _dask(todo: list[dict[str, Any]], scheduler: str, workers: int) -> Iterator[
             cluster.close()
 
 
+def _start_method(start_method: str | None) -> multiprocessing.context.BaseContext:
+    """The multiprocessing context of the local workers (``None``: the platform's default)."""
+    methods = multiprocessing.get_all_start_methods()
+    if start_method is not None and start_method not in methods:
+        raise ValueError(f"start_method must be None or one of {methods}; got {start_method!r}")
+    return multiprocessing.get_context(start_method)
+
+
+def _open_out(out: Path, spec_path: str | os.PathLike[str]) -> None:
+    """Create ``out/runs``, drop temporaries left by a killed write, keep a copy of the spec."""
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    for stale in (out / "runs").glob(".*.tmp"):  # left by a run killed mid-write: never renamed
+        stale.unlink(missing_ok=True)
+    write_text(out / "spec.toml", Path(spec_path).read_text())
+
+
 def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *, scheduler: str | None = None,
               workers: int | None = None, progress: bool = True,
-              on_stored: Callable[[dict[str, Any]], None] | None = None) -> Any:  # -> DataFrame
+              on_stored: Callable[[dict[str, Any]], None] | None = None, plugins: Sequence[str] = (),
+              start_method: str | None = None) -> Any:  # -> DataFrame
     """Run (or resume) a sweep; return the table of every run, in grid order.
 
     Parameters
@@ -430,6 +576,21 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
         Draw a progress bar on stderr (default ``True``).
     on_stored : callable, optional
         Called with each run's record once it is stored.
+    plugins : sequence of str, optional
+        Modules that register controllers or scenarios at import time
+        (:func:`~coverage_ctrl.registry.import_plugins`): imported here, before the spec is
+        read, and in every worker process.
+    start_method : {"fork", "spawn", "forkserver"} or None, optional
+        How local worker processes start (default: the platform's). Registrations reach
+        them either way (see the module docstring).
+
+    Raises
+    ------
+    ValueError
+        A mistake found before any run starts: the spec, ``workers``, ``plugins``, an
+        unreachable scheduler, a controller factory that fails or a scenario a controller refuses.
+    RunError
+        A run raised once started (the runs stored before stay; rerunning resumes).
 
     Examples
     --------
@@ -443,24 +604,26 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     """
     import pandas as pd
 
+    registry.import_plugins(plugins, where="plugins")
     spec = load_spec(spec_path)
+    workers = workers or os.cpu_count() or 1
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1; got {workers!r}")
+    context = _start_method(start_method)
     if scheduler is not None and scheduler != "local":
         _check_reachable(scheduler)  # before any work or output: an unreachable cluster is a usage mistake
     out = Path(out)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    for stale in (out / "runs").glob(".*.tmp"):  # left by a run killed mid-write: never renamed
-        stale.unlink(missing_ok=True)
-    write_text(out / "spec.toml", Path(spec_path).read_text())
     ids = [run_id(p) for p in spec.runs]
-    done = _stored(out)
+    done = _stored(out) if (out / "runs").is_dir() else {}
     todo = [p for p, i in zip(spec.runs, ids, strict=True) if i not in done]
-    workers = workers or os.cpu_count() or 1
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1; got {workers}")
+    _preflight(todo)
+    forked = scheduler is None and (workers == 1 or context.get_start_method() == "fork")
+    worker = _worker_for(todo, plugins, forked=forked)
+    _open_out(out, spec_path)
     bar = Progress(len(spec.runs), label=f"sweep {spec.name}", enabled=progress)
-    bar.update(len(spec.runs) - len(todo))
     finished = len(spec.runs) - len(todo)
-    stream = _local(todo, workers) if scheduler is None else _dask(todo, scheduler, workers)
+    bar.update(finished)
+    stream = _local(todo, workers, worker, context) if scheduler is None else _dask(todo, scheduler, workers, worker)
     try:
         for rec in stream:
             _store(out, rec)  # durable before anything else happens

@@ -194,3 +194,124 @@ def test_sigkill_of_a_sweep_leaves_no_worker_alive(tmp_path):
                 os.kill(w, signal.SIGKILL)
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
+
+
+class _Still:
+    """``u = omega0`` (module level, so its spec pickles)."""
+
+    name = "test-spawn-still"
+    agent = "unicycle"
+
+    def inputs(self, obs):
+        import numpy as np
+
+        return np.array(obs.omega0, dtype=float)
+
+
+def _build_still(gain, scenario, dt):
+    return _Still()
+
+
+def test_registrations_reach_spawned_workers(tmp_path):
+    """A spec registered here (it pickles) and one a plugin module registers at import (a lambda:
+    it does not) both run in workers started with spawn, which inherit no registration."""
+    import sys
+
+    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+
+    register_controller(ControllerSpec("test-spawn-still", _build_still, "no gain"))
+    try:
+        spec = _spec(tmp_path, 'duration = 0.2\n[grid]\ncontrollers = ["test-spawn-still", "plugin-orbit"]\n')
+        table = run_sweep(spec, tmp_path / "o", workers=2, progress=False, plugins=["_plugin_controllers"],
+                          start_method="spawn")
+        assert table.controller.tolist() == ["test-spawn-still", "plugin-orbit"]
+        assert (table.status == "completed").all()
+        assert table.controller_fingerprint.notna().all()
+    finally:
+        CONTROLLERS.pop("test-spawn-still", None)
+        CONTROLLERS.pop("plugin-orbit", None)
+        sys.modules.pop("_plugin_controllers", None)
+
+
+def test_a_spec_registered_in_main_only_is_refused_before_a_spawned_sweep(tmp_path, monkeypatch):
+    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+
+    build = eval("lambda gain, s, dt: None", {"__name__": "__main__"})  # as if typed at the prompt
+    register_controller(ControllerSpec("test-main-only", build, "no gain"))
+    monkeypatch.setattr("coverage_ctrl.sweep._preflight", lambda runs: None)  # the factory is not the point
+    try:
+        spec = _spec(tmp_path, 'duration = 0.2\n[grid]\ncontrollers = ["test-main-only"]\nseeds = [0, 1]\n'
+                     'scenarios = ["random"]\n')
+        with pytest.raises(ValueError, match="'test-main-only' cannot reach the sweep's worker processes"):
+            run_sweep(spec, tmp_path / "o", workers=2, progress=False, start_method="spawn")
+        assert not (tmp_path / "o").exists()
+    finally:
+        CONTROLLERS.pop("test-main-only", None)
+
+
+def test_a_bad_factory_is_found_before_any_run(tmp_path):
+    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+
+    def build(gain, s, dt):
+        if s.n > 3:
+            raise ZeroDivisionError("the factory's own bug")
+        return _Still()
+
+    register_controller(ControllerSpec("test-spawn-still", build, "no gain"))
+    try:
+        spec = _spec(tmp_path, 'duration = 0.2\n[grid]\ncontrollers = ["blf-sign", "test-spawn-still"]\n'
+                     'scenarios = ["paper", "lab"]\n')
+        with pytest.raises(ValueError) as info:
+            run_sweep(spec, tmp_path / "o", workers=1, progress=False)
+        msg = str(info.value)
+        assert "test-spawn-still on lab" in msg and "ZeroDivisionError: the factory's own bug" in msg
+        assert not (tmp_path / "o" / "runs").exists()  # no run started
+    finally:
+        CONTROLLERS.pop("test-spawn-still", None)
+
+
+def test_a_run_that_raises_is_a_run_error_and_the_stored_runs_stay(tmp_path):
+    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+    from coverage_ctrl.sweep import RunError
+
+    class Late(_Still):
+        def inputs(self, obs):
+            if obs.t > 0.1:
+                raise ValueError("a bug in the controller, mid-run")
+            return super().inputs(obs)
+
+    register_controller(ControllerSpec("test-spawn-still", lambda gain, s, dt: Late(), "no gain"))
+    try:
+        spec = _spec(tmp_path, 'duration = 0.5\n[grid]\ncontrollers = ["blf-sign", "test-spawn-still"]\n')
+        with pytest.raises(RunError, match=r"test-spawn-still on paper.*failed: ValueError: a bug in the controller"):
+            run_sweep(spec, tmp_path / "o", workers=1, progress=False)
+        assert len(list((tmp_path / "o" / "runs").glob("*.json"))) == 1  # blf-sign's run is kept
+    finally:
+        CONTROLLERS.pop("test-spawn-still", None)
+
+
+def test_resume_after_re_registration_reruns_that_controller_only(tmp_path):
+    from coverage_ctrl.controllers import NaiveClip
+    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+
+    class Clip(NaiveClip):
+        name = "test-spawn-still"
+
+    def register(gain_factor):
+        register_controller(ControllerSpec("test-spawn-still", lambda gain, s, dt: Clip(gain_factor * gain),
+                                           "gain"), replace=True)
+
+    spec = _spec(tmp_path, 'duration = 5.0\n[grid]\ncontrollers = ["blf-sign", "test-spawn-still"]\n')
+    try:
+        register(0.01)
+        first = run_sweep(spec, tmp_path / "o", workers=1, progress=False)
+        register(1.0)  # same name, another law: its old result must not be reused
+        seen = []
+        second = run_sweep(spec, tmp_path / "o", workers=1, progress=False, on_stored=seen.append)
+        direct = run_sweep(spec, tmp_path / "fresh", workers=1, progress=False)
+    finally:
+        CONTROLLERS.pop("test-spawn-still", None)
+    assert [r["controller"] for r in seen] == ["test-spawn-still"]  # blf-sign is resumed, the new law rerun
+    assert first.id[0] == second.id[0] and first.id[1] != second.id[1]
+    assert second.control_effort[1] != first.control_effort[1]
+    pd.testing.assert_frame_equal(second, direct)
