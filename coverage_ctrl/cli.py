@@ -4,14 +4,18 @@ Commands:
 
 * ``coverage-ctrl reproduce paper [--out DIR]``: the paper's Figures 1-4 from a real run;
 * ``coverage-ctrl audit LOG --region X0,Y0,X1,Y1 --omega-unit deg/s --w-max 1.6 --out DIR``;
-* ``coverage-ctrl verify [--controller package.module:factory] [--profile ci] [--out DIR]``;
-* ``coverage-ctrl sweep SPEC --out DIR [--scheduler ADDRESS|local] [--workers N]``;
+* ``coverage-ctrl verify [--controller package.module:factory] [--plugin MODULE] [--profile ci] [--out DIR]``;
+* ``coverage-ctrl sweep SPEC --out DIR [--plugin MODULE] [--scheduler ADDRESS|local] [--workers N]``;
 * ``coverage-ctrl report [--verify DIR] [--bench DIR] [--out FILE]``: one self-contained HTML page.
 
 Every command has ``--help``; long runs draw a progress bar on stderr (plain lines when
-stderr is not a terminal; ``--no-progress`` turns it off). Exit codes: 0 PASS / done,
-1 FAIL, 2 a usage mistake (a one-line message on stderr, never a traceback), 3 an audit
-that is INCONCLUSIVE (too few frames could be checked).
+stderr is not a terminal; ``--no-progress`` turns it off). ``--plugin MODULE`` (``verify``
+and ``sweep``, repeatable) imports a module of yours that registers controllers or
+scenarios (:mod:`coverage_ctrl.registry`) before the command starts, here and in every
+sweep worker. Exit codes: 0 PASS / done, 1 FAIL, 2 a usage mistake found before any work
+starts (a one-line message on stderr, never a traceback), 3 an audit that is INCONCLUSIVE
+(too few frames could be checked), a ``verify`` ERROR, or a sweep run that raised once
+started (:class:`~coverage_ctrl.sweep.RunError`: the runs stored so far stay).
 """
 
 from __future__ import annotations
@@ -24,9 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["EXIT_FAIL", "EXIT_INCONCLUSIVE", "EXIT_OK", "EXIT_USAGE", "UsageError", "main"]
+__all__ = ["EXIT_ERROR", "EXIT_FAIL", "EXIT_INCONCLUSIVE", "EXIT_OK", "EXIT_USAGE", "UsageError", "main"]
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_INCONCLUSIVE = 0, 1, 2, 3
+#: A run failed once started (a sweep run raised, a verified controller crashed): not a usage mistake.
+EXIT_ERROR = 3
 #: Share of the available memory a run's recording may take.
 MEMORY_SHARE = 0.5
 
@@ -221,9 +227,9 @@ def _cmd_verify(args: argparse.Namespace) -> int:
                         mutants=args.mutants, scenarios=args.scenarios, baselines=args.baselines,
                         quick=args.quick, progress=args.progress, max_examples=args.max_examples,
                         n_random=args.random_scenarios, fail_fast=args.fail_fast, shrink_seconds=args.shrink_seconds)
-    except ValueError as exc:  # a usage error: the --controller spec cannot be loaded
-        print(f"coverage-ctrl verify: {exc}", file=sys.stderr)
-        return 2
+    except ValueError as exc:  # --controller was loaded in _check_args: this one arose while verifying
+        print(f"coverage-ctrl verify: ERROR: {type(exc).__name__} while verifying: {exc}", file=sys.stderr)
+        return EXIT_ERROR
     print(f"verify ({args.profile} profile, {report.seconds:.0f} s)")
     for r in report.properties:
         mark = {"PASS": "ok  ", "FAIL": "FAIL", "ERROR": "ERR "}[r.verdict]
@@ -277,14 +283,18 @@ def _report_step(verify_dir: Path, *, verdict: str | None = None, **provenance: 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .simulation import StatusCode
-    from .sweep import run_sweep
+    from .sweep import RunError, run_sweep
 
     try:
         table = run_sweep(args.spec, args.out, scheduler=args.scheduler, workers=args.workers,
-                          progress=args.progress)
-    except ValueError as exc:
+                          progress=args.progress, plugins=args.plugin)
+    except RunError as exc:  # a run raised once started: the runs stored so far stay, the command resumes
+        print(f"coverage-ctrl sweep: ERROR: {exc}; the finished runs are stored in {args.out}/runs/ "
+              "(the same command resumes)", file=sys.stderr)
+        return EXIT_ERROR
+    except ValueError as exc:  # found before any run started: the spec, the factories, the scheduler
         print(f"coverage-ctrl sweep: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     except OSError as exc:
         raise UsageError(str(exc)) from exc
     failed = table[table.status != StatusCode.COMPLETED] if len(table) else table
@@ -368,6 +378,13 @@ def _add_audit(sub: argparse._SubParsersAction) -> None:
     au.set_defaults(func=_cmd_audit)
 
 
+def _add_plugin(parser: argparse.ArgumentParser) -> None:
+    """The ``--plugin MODULE`` option (repeatable) of ``parser``."""
+    parser.add_argument("--plugin", metavar="MODULE", action="append", default=[],
+                        help="import MODULE first (repeatable; the current directory is searched): a module of "
+                             "yours that registers controllers or scenarios with coverage_ctrl.registry at import")
+
+
 def _add_verify(sub: argparse._SubParsersAction) -> None:
     """The ``verify`` subcommand."""
     ve = sub.add_parser("verify", help="run the property suite, mutants and scenario suite (the CI gate)",
@@ -382,6 +399,7 @@ def _add_verify(sub: argparse._SubParsersAction) -> None:
     ve.add_argument("--controller", metavar="MODULE:FACTORY", default=None,
                     help="verify your controller: a factory returning an object with inputs(obs) "
                          "(see coverage_ctrl.controllers); mutants and baselines are skipped")
+    _add_plugin(ve)
     ve.add_argument("--profile", choices=["dev", "ci", "deep"], default="ci",
                     help="Hypothesis profile (default: %(default)s)")
     ve.add_argument("--out", type=Path, default=Path("reports/verify"), help="output folder (default: %(default)s)")
@@ -409,6 +427,7 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
                                     "without redoing finished runs. OUT/table.csv holds every run in grid order.")
     sw.add_argument("spec", type=Path, help="the TOML spec (e.g. benchmarks/sweeps/smoke.toml)")
     sw.add_argument("--out", type=Path, required=True, help="output folder")
+    _add_plugin(sw)
     sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="run on Dask: a scheduler address (tcp://host:8786) or 'local' for a LocalCluster "
                          "(needs coverage-ctrl[dask]); default: local processes")
@@ -450,6 +469,13 @@ def _check_args(args: argparse.Namespace) -> None:
         raise UsageError(f"SPEC {str(args.spec)!r} is not a file")
     if args.command in ("reproduce", "audit", "verify", "sweep"):
         _check_out_dir(Path(args.out))
+    if getattr(args, "plugin", None):
+        from .registry import import_plugins
+
+        try:
+            import_plugins(args.plugin, where="--plugin")
+        except ValueError as exc:
+            raise UsageError(str(exc)) from exc
     if args.command == "audit" and args.min_checked is None:
         from .audit import MIN_CHECKED
 

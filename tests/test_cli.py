@@ -229,3 +229,74 @@ def test_verify_controller_is_found_in_the_current_directory(tmp_path):
     out = subprocess.run([sys.executable, str(probe)], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.splitlines() == ["plain import finds it: False", "BLFController"]
+
+
+PLUGIN = '''
+import numpy as np
+from coverage_ctrl import Controller
+from coverage_ctrl.registry import ControllerSpec, register_controller
+
+class Still(Controller):
+    name = "myplug-still"
+    def inputs(self, obs):
+        if obs.t > {crash_after}:
+            raise ValueError("a bug inside the run")
+        return np.array(obs.omega0, dtype=float)
+
+register_controller(ControllerSpec("myplug-still", lambda gain, s, dt: Still(), "no gain", verify=Still),
+                    replace=True)
+'''
+
+
+@pytest.fixture
+def plugin_dir(tmp_path, monkeypatch):
+    """A folder holding a user module that registers ``myplug-still``; it is the current directory."""
+    from coverage_ctrl.registry import CONTROLLERS
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", list(sys.path))
+    yield tmp_path
+    CONTROLLERS.pop("myplug-still", None)
+    for mod in ("myplug", "myplug_crash"):
+        sys.modules.pop(mod, None)
+
+
+def test_sweep_plugin_option_loads_a_user_registered_controller(plugin_dir, capsys):
+    (plugin_dir / "myplug.py").write_text(PLUGIN.format(crash_after=1e9))
+    spec = plugin_dir / "spec.toml"
+    spec.write_text('duration = 0.2\n[grid]\ncontrollers = ["myplug-still"]\n')
+    argv = ["sweep", str(spec), "--out", str(plugin_dir / "o"), "--workers", "1", "--no-progress"]
+    assert main(argv) == 2  # without the plugin the name is unknown: a usage mistake
+    assert "controller 'myplug-still' is not one of" in capsys.readouterr().err
+    assert main([*argv, "--plugin", "myplug"]) == 0
+    table = pd.read_csv(plugin_dir / "o" / "table.csv")
+    assert table.controller.tolist() == ["myplug-still"] and table.status.tolist() == ["completed"]
+
+
+def test_a_plugin_that_cannot_be_imported_is_a_usage_error(plugin_dir, capsys):
+    spec = plugin_dir / "spec.toml"
+    spec.write_text('[grid]\ncontrollers = ["blf-sign"]\n')
+    assert main(["sweep", str(spec), "--out", str(plugin_dir / "o"), "--plugin", "no_such_plugin_9"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("coverage-ctrl sweep: --plugin: cannot import 'no_such_plugin_9'") and "\n" not in err
+
+
+def test_a_value_error_inside_a_sweep_run_is_an_error_not_a_usage_mistake(plugin_dir, capsys):
+    (plugin_dir / "myplug_crash.py").write_text(PLUGIN.format(crash_after=0.1))
+    spec = plugin_dir / "spec.toml"
+    spec.write_text('duration = 0.5\n[grid]\ncontrollers = ["blf-sign", "myplug-still"]\n')
+    rc = main(["sweep", str(spec), "--out", str(plugin_dir / "o"), "--workers", "1", "--no-progress",
+               "--plugin", "myplug_crash"])
+    err = capsys.readouterr().err
+    assert rc == 3, err
+    assert "ERROR: run" in err and "myplug-still on paper" in err and "ValueError: a bug inside the run" in err
+    assert len(list((plugin_dir / "o" / "runs").glob("*.json"))) == 1  # blf-sign's run is kept
+
+
+def test_verify_plugin_option_verifies_a_registered_controller(plugin_dir, capsys):
+    (plugin_dir / "myplug.py").write_text(PLUGIN.format(crash_after=1e9))
+    rc = main(["verify", "--plugin", "myplug", "--no-mutants", "--no-scenarios", "--profile", "dev",
+               "--max-examples", "2", "--out", str(plugin_dir / "v"), "--no-progress"])
+    summary = pd.read_csv(plugin_dir / "v" / "summary.csv")
+    assert rc in (0, 1), capsys.readouterr().err
+    assert "myplug-still" in set(summary.controller)
