@@ -300,3 +300,14 @@ def test_verify_plugin_option_verifies_a_registered_controller(plugin_dir, capsy
     summary = pd.read_csv(plugin_dir / "v" / "summary.csv")
     assert rc in (0, 1), capsys.readouterr().err
     assert "myplug-still" in set(summary.controller)
+
+
+def test_a_value_error_while_verifying_is_an_error_not_a_usage_mistake(tmp_path, monkeypatch, capsys):
+    import coverage_ctrl.verification as V
+
+    def broken(**kw):
+        raise ValueError("a geometry bug deep inside the scenario suite")
+
+    monkeypatch.setattr(V, "verify", broken)
+    assert main(["verify", "--out", str(tmp_path / "v"), "--no-progress"]) == 3
+    assert "ERROR: ValueError while verifying: a geometry bug" in capsys.readouterr().err
