@@ -27,7 +27,8 @@ from numpy.typing import ArrayLike, NDArray
 from ._validation import as_points, check_finite
 from .quadrature import MAX_DEGREE, MAX_REFINE, check_rule_args
 
-__all__ = ["MAX_DENSITY_DEGREE", "MAX_DENSITY_REFINE", "Density", "FunctionDensity", "GaussianMixture", "Uniform"]
+__all__ = ["MAX_DENSITY_DEGREE", "MAX_DENSITY_REFINE", "Density", "FunctionDensity", "GaussianMixture", "Uniform",
+           "check_density", "density_values"]
 
 
 @runtime_checkable
@@ -60,6 +61,76 @@ class Density(Protocol):
 #: (:func:`coverage_ctrl.quadrature.check_rule_args` documents why it is narrower).
 MAX_DENSITY_DEGREE = MAX_DEGREE - 20
 MAX_DENSITY_REFINE = MAX_REFINE - 1
+
+
+def density_values(density: Density, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``density(q)`` as a float array of shape ``(len(q),)``, or a ``ValueError`` naming the density.
+
+    Parameters
+    ----------
+    density : Density
+        The density to evaluate.
+    q : ndarray, shape (M, 2)
+        The points.
+
+    Examples
+    --------
+    >>> class Columns:                      # a user density returning (M, 1) instead of (M,)
+    ...     degree, refine = 4, 0
+    ...     def __call__(self, q):
+    ...         return np.ones((len(q), 1))
+    >>> try:
+    ...     density_values(Columns(), np.zeros((3, 2)))
+    ... except ValueError as exc:
+    ...     print(str(exc).split("; ")[1])
+    it returned shape (3, 1) for M = 3
+    """
+    out = np.asarray(density(q), dtype=float)
+    if out.shape != (len(q),):
+        raise ValueError(f"the density {type(density).__name__} must map points of shape (M, 2) to values of "
+                         f"shape (M,); it returned shape {out.shape} for M = {len(q)}")
+    return out
+
+
+def check_density(name: str, density: object, probe: NDArray[np.float64]) -> None:
+    """``density`` is a :class:`Density` whose output at the points ``probe`` has the right shape.
+
+    A cheap check made once, when a scenario is built, so that a user density of the wrong
+    shape is named there rather than found as a numpy broadcasting error inside a run.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for messages.
+    density : object
+        What was passed as a density.
+    probe : ndarray, shape (M, 2)
+        A few points of the region (its vertices and centre, say).
+
+    Raises
+    ------
+    TypeError
+        ``density`` is not callable or lacks ``degree`` and ``refine``.
+    ValueError
+        Its output at ``probe`` does not have shape ``(M,)``.
+
+    Examples
+    --------
+    >>> check_density("density", Uniform(2.0), np.zeros((4, 2)))
+    >>> check_density("density", lambda q: q[:, 0], np.zeros((4, 2)))
+    Traceback (most recent call last):
+    ...
+    TypeError: density must be a Density (callable, with degree and refine; e.g. FunctionDensity(phi)); got function
+    """
+    if not isinstance(density, Density):
+        raise TypeError(f"{name} must be a Density (callable, with degree and refine; e.g. FunctionDensity(phi)); "
+                        f"got {type(density).__name__}")
+    if isinstance(density, Uniform):
+        return
+    try:
+        density_values(density, probe)
+    except ValueError as exc:
+        raise ValueError(f"{name}: {exc}") from exc
 
 
 def _check_quadrature(degree: int, refine: int) -> None:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .density import Uniform
+from .density import Uniform, density_values
 from .quadrature import segment_rule
 from .tessellation import Tessellation
 
@@ -110,7 +110,7 @@ def _edge_blocks(tess: Tessellation):
         wl = (length * tess.density.value)[:, None] * w[None, :]
     else:
         nodes = mid.T[:, None, :] + tau[None, :, None] * chord.T[:, None, :]
-        phi = tess.density(nodes.reshape(-1, 2)).reshape(len(length), len(t))
+        phi = density_values(tess.density, nodes.reshape(-1, 2)).reshape(len(length), len(t))
         wl = length[:, None] * w[None, :] * phi
     dz = z[:, k] - z[:, i]
     dist = np.sqrt(dz[0] ** 2 + dz[1] ** 2)

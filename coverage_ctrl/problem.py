@@ -20,9 +20,9 @@ from typing import ClassVar, Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ._validation import check_finite, per_agent
+from ._validation import check_finite, is_real, per_agent
 from .blf import blf_gradient
-from .density import Density, Uniform
+from .density import Density, Uniform, check_density
 from .dynamics import virtual_centers
 from .jacobian import BlockJacobian, centroid_jacobian
 from .region import Region
@@ -56,8 +56,13 @@ class Scenario:
 
     Raises
     ------
+    TypeError
+        ``region`` is no :class:`Region`, ``dt``/``duration`` are not numbers (``True``
+        is not one), ``name`` is no ``str``, ``density`` is no
+        :class:`~coverage_ctrl.density.Density`.
     ValueError
-        A bad parameter (the message names it, the agent and the valid range), or
+        A bad parameter (the message names it, the agent and the valid range), a density
+        whose output at the initial centres does not have one value per point, or
         an initial virtual centre not strictly inside the region
         (:class:`~coverage_ctrl.AgentError`, naming the agent and its slack).
 
@@ -103,16 +108,28 @@ class Scenario:
                 f"|omega0| must be < w_max so that the orbit is feasible; agent {k} has "
                 f"|omega0|={abs(omega0[k]):.6g} >= w_max={w_max[k]:.6g} rad/s"
             )
-        for name in ("dt", "duration"):
-            val = getattr(self, name)
-            if not (np.isfinite(val) and val > 0):
-                raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
+        self._check_settings()
         pose.setflags(write=False)
         object.__setattr__(self, "pose0", pose)
         object.__setattr__(self, "v", v)
         object.__setattr__(self, "omega0", omega0)
         object.__setattr__(self, "w_max", w_max)
-        self.region.require_inside(self.z0, "initial virtual centres")
+        z0 = self.z0
+        self.region.require_inside(z0, "initial virtual centres")
+        check_density("density", self.density, z0)  # its output shape, at points it must take anyway
+
+    def _check_settings(self) -> None:
+        """``dt``, ``duration``, ``name`` and the type of ``density``."""
+        for name in ("dt", "duration"):
+            val = getattr(self, name)
+            if not is_real(val):
+                raise TypeError(f"{name} must be a number of seconds; got {val!r} ({type(val).__name__})")
+            if not (np.isfinite(val) and val > 0):
+                raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
+        if not isinstance(self.name, str):
+            raise TypeError(f"name must be a str; got {self.name!r} ({type(self.name).__name__})")
+        if not isinstance(self.density, Density):
+            check_density("density", self.density, np.zeros((0, 2)))  # the TypeError, before any evaluation
 
     @property
     def n(self) -> int:
