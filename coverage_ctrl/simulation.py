@@ -31,10 +31,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._progress import Progress
-from ._validation import describe_indices, fmt_point
+from ._validation import describe_indices, fmt_point, is_integer, is_real
 from .blf import blf_values
 from .dynamics import AgentModel, agent_model
-from .errors import AgentError
+from .errors import AgentError, TessellationError
 from .imperfections import Channel, Imperfections
 from .problem import Observation, Scenario
 from .tessellation import tessellate
@@ -366,18 +366,34 @@ class _Stop(Exception):
         self.status = status
 
 
+def _check_types(scenario: Any, controller: Any, progress: Any) -> None:
+    """:func:`simulate`'s arguments of the wrong kind: a ``TypeError`` naming the argument and what it takes."""
+    if not isinstance(scenario, Scenario):
+        hint = (f"; build one, e.g. coverage_ctrl.scenarios.{scenario}()" if isinstance(scenario, str) else "")
+        raise TypeError(f"scenario must be a Scenario; got {scenario!r} ({type(scenario).__name__}){hint}")
+    if isinstance(controller, type):
+        raise TypeError(f"controller must be a controller instance; got the class {controller.__name__}: "
+                        f"pass {controller.__name__}(...)")
+    if not callable(getattr(controller, "inputs", None)):
+        raise TypeError(f"controller must have an inputs(obs) method; got {type(controller).__name__}")
+    if not isinstance(progress, bool | np.bool_):
+        raise TypeError(f"progress must be True or False; got {progress!r} ({type(progress).__name__})")
+
+
 def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: float | None, record_every: int,
               imperfections: Imperfections | None) -> tuple[float, int, AgentModel, Imperfections]:
     """Check :func:`simulate`'s arguments; return ``dt``, the number of steps, the agent model and the imperfections."""
     dt = scenario.dt if dt is None else dt
     duration = scenario.duration if duration is None else duration
     for name, val in (("dt", dt), ("duration", duration)):
-        if not (isinstance(val, int | float | np.floating) and np.isfinite(val) and val > 0):
+        if not is_real(val):
+            raise TypeError(f"{name} must be a number of seconds; got {val!r} ({type(val).__name__})")
+        if not (np.isfinite(val) and val > 0):
             raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
-    if not (isinstance(record_every, int | np.integer) and record_every >= 1):
+    if not is_integer(record_every):
+        raise TypeError(f"record_every must be an integer >= 1; got {record_every!r} ({type(record_every).__name__})")
+    if record_every < 1:
         raise ValueError(f"record_every must be an integer >= 1; got {record_every!r}")
-    if not callable(getattr(controller, "inputs", None)):
-        raise TypeError(f"controller must have an inputs(obs) method; got {type(controller).__name__}")
     model = agent_model(getattr(controller, "agent", "unicycle"))
     validate = getattr(controller, "validate", None)
     if callable(validate):
@@ -386,7 +402,7 @@ def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: f
     if not isinstance(imp, Imperfections):
         raise TypeError(f"imperfections must be an Imperfections; got {type(imp).__name__}")
     n_steps = max(1, int(np.floor(duration / dt + 0.5)))  # nearest whole step, halves up
-    return dt, n_steps, model, imp
+    return float(dt), n_steps, model, imp
 
 
 def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float64], t: float, dt: float,
@@ -395,6 +411,8 @@ def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float6
     region, density = scenario.region, scenario.density
     try:
         obs = Observation.from_scenario(scenario, pose, z, tessellate(z, region, density), t=t, dt=float(dt))
+    except TessellationError:
+        raise  # the tessellation's own check failed: an internal error, never a run's outcome
     except AgentError as exc:
         raise _Stop(Status(StatusCode.TESSELLATION_FAILED, f"at t={t:g} s: {exc}",
                            agent=exc.agents[0] if exc.agents else None, time=t)) from None
@@ -402,6 +420,8 @@ def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float6
         return obs, obs
     try:  # what the controller sees: every imperfection is applied in Channel
         return obs, channel.observe(obs, lambda q: tessellate(q, region, density))
+    except TessellationError:
+        raise
     except AgentError as exc:
         raise _Stop(Status(StatusCode.TESSELLATION_FAILED, f"at t={t:g} s, of the measured centres: {exc}",
                            time=t)) from None
@@ -456,11 +476,15 @@ def simulate(
     SimulationResult
         Its ``status`` says whether the run completed, which agent left the region
         and when, or what else stopped it (:class:`StatusCode`), and keeps everything
-        recorded up to then. A run that the geometry stops (an
+        recorded up to then. A run that the agents' state stops (an
         :class:`~coverage_ctrl.AgentError` from the tessellation: coincident centres, a
         cell of zero mass, a density that is negative or not finite in a cell) ends
         ``tessellation_failed``; an exception raised by the controller or by a user's
-        density function propagates with its own traceback.
+        density function propagates with its own traceback, and so does a
+        :class:`~coverage_ctrl.TessellationError` (the tessellation failed its own
+        consistency check: an internal error to report, not an outcome of the run). A
+        controller's input is judged only if it is applied: the input computed at the
+        last sample (recorded, never held) cannot end the run ``invalid_input``.
 
     Raises
     ------
@@ -468,7 +492,10 @@ def simulate(
         A bad ``dt``, ``duration``, ``record_every`` or ``controller.agent`` (the message
         names it and the valid range), or the controller's ``validate`` refused the scenario.
     TypeError
-        ``controller`` has no ``inputs`` method or ``imperfections`` is no
+        An argument of the wrong kind: ``scenario`` is no :class:`Scenario` (a name such as
+        ``"paper"`` is not one), ``controller`` is a class rather than an instance or has no
+        ``inputs`` method, ``dt``/``duration`` are not numbers (``True`` is not one),
+        ``record_every`` is no integer, ``progress`` no bool, ``imperfections`` no
         :class:`~coverage_ctrl.Imperfections`.
 
     Examples
@@ -480,6 +507,7 @@ def simulate(
     >>> bool(np.all(np.abs(res.u) <= 0.5))
     True
     """
+    _check_types(scenario, controller, progress)
     dt, n_steps, model, imp = _settings(scenario, controller, dt, duration, record_every, imperfections)
     n, v, omega0 = scenario.n, scenario.v, scenario.omega0
     channel = None if imp.ideal else Channel(imp, n, model.hold_input(omega0), scenario.w_max, model)
@@ -500,10 +528,13 @@ def simulate(
             zdot = None if u is None else model.centre_velocity(pose, v, omega0, u)
             if rec.due(step):
                 rec.sample(obs, slack, allowance.total, u, u_cmd, zdot)
+            if step == n_steps:  # this input is recorded but never applied: it does not decide the status
+                if u is None:
+                    status = Status(StatusCode.COMPLETED, f"{status.message}; the input computed at t={t:g} s "
+                                    f"(the last sample, never applied) was invalid: {problem}")
+                break
             if u is None:
                 raise _Stop(Status(StatusCode.INVALID_INPUT, f"at t={t:g} s: {problem}", time=t))
-            if step == n_steps:
-                break
             pose, z = model.step(pose, v, omega0, u, dt)
             allowance.hold(obs.g, zdot, model.turn_rate(u))
             slack = scenario.region.slack(z).min(axis=1)
