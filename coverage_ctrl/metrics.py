@@ -127,10 +127,16 @@ def best_known_cost(region: Region, n: int, density: Any = None, *, restarts: in
     return best
 
 
+#: The keys of :func:`cvt_quality`, NaN-filled when a run has no valid state to classify.
+_CVT_NONE = {"cvt_class": "no valid state", "residual_over_cell": float("nan"), "cvt_H": float("nan"),
+             "cvt_negative_modes": -1, "cvt_min_eig": float("nan")}
+
+
 def cvt_quality(res: SimulationResult, *, near: float = 0.1) -> dict[str, Any]:
     """Which CVT a run ended at (:func:`~coverage_ctrl.cvt.classify_state` on its last valid state).
 
-    Returns ``cvt_class`` (one of :data:`~coverage_ctrl.cvt.CVT_CLASSES`), ``residual_over_cell``
+    Returns ``cvt_class`` (one of :data:`~coverage_ctrl.cvt.CVT_CLASSES`, or ``"no valid state"``
+    with NaN values when the run recorded none), ``residual_over_cell``
     (final ``max_k abs(z_k - C_k) / sqrt(area / N)``), ``cvt_H`` (H at the refined CVT, NaN if
     none), ``cvt_negative_modes`` and ``cvt_min_eig`` (smallest eigenvalue of Hess H there over
     ``2 mean M``; NaN if none) and ``cvt_message`` (why, in words).
@@ -145,6 +151,8 @@ def cvt_quality(res: SimulationResult, *, near: float = 0.1) -> dict[str, Any]:
     from .cvt import classify_state
 
     ok = _valid(res)
+    if not ok.any():
+        return {**_CVT_NONE, "cvt_message": f"the run recorded no valid state ({res.status})"}
     z = np.asarray(res.z[ok][-1])
     s = res.scenario
     rep = classify_state(z, s.region, s.density, near=near)
@@ -154,12 +162,47 @@ def cvt_quality(res: SimulationResult, *, near: float = 0.1) -> dict[str, Any]:
             "cvt_message": rep.message}
 
 
-def summary(res: SimulationResult, *, eps: float = 0.01, best_cost: float | None = None) -> dict[str, float]:
+def _nan_summary(res: SimulationResult, best_cost: float | None) -> dict[str, Any]:
+    """:func:`summary` of a run that recorded no valid sample (stopped at ``t = 0``): NaN metrics."""
+    nan = float("nan")
+    keys = ("convergence_time", "final_H", "final_H_ratio", "final_err_over_diameter", "max_u_over_w_max",
+            "min_slack", "min_slack_over_inradius", "state_violation", "state_violation_time", "input_violation",
+            "input_violation_time", "control_effort", "switching_rate", "V_rise_fraction", "duration")
+    return {"status": res.status.code.value, **dict.fromkeys(keys, nan), **_CVT_NONE,
+            "cvt_message": f"the run recorded no valid state ({res.status})"}
+
+
+def summary(res: SimulationResult, *, eps: float = 0.01, best_cost: float | None = None) -> dict[str, Any]:
     """Every metric of one run as a flat dict (what the quality suite and sweeps record), with
-    :func:`cvt_quality`'s classification of the final state."""
+    :func:`cvt_quality`'s classification of the final state.
+
+    A run that recorded no valid sample (e.g. a density that is invalid at ``t = 0``: status
+    ``tessellation_failed`` before the first sample) has its status and NaN metrics
+    (``cvt_class`` ``"no valid state"``, the status in ``cvt_message``).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+    eps : float, optional
+        Convergence threshold, relative to the region's diameter.
+    best_cost : float or None, optional
+        The best-known ``H``, for ``final_H_ratio`` (NaN without it).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, FunctionDensity, Region, Scenario, simulate
+    >>> s = Scenario(Region.rectangle(0, 0, 10, 10), [[5, 3, 0], [2, 6, 1.0]], v=1.0, omega0=0.5,
+    ...              w_max=1.0, density=FunctionDensity(lambda q: q[:, 0] - 5.0))   # negative for x < 5
+    >>> m = summary(simulate(s, BLFController(), dt=0.1, duration=1.0))
+    >>> m["status"], m["final_H"], m["cvt_class"]
+    ('tessellation_failed', nan, 'no valid state')
+    """
+    ok = _valid(res)
+    if not ok.any():
+        return _nan_summary(res, best_cost)
     sv, st = state_violation(res)
     iv, it = input_violation(res)
-    ok = _valid(res)
     final_H = float(res.H[ok][-1])
     return {
         "status": res.status.code.value,

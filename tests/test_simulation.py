@@ -278,3 +278,111 @@ def test_a_controller_cannot_move_the_state_it_is_handed():
         simulate(scenarios.paper(), Cheat(), dt=0.1, duration=0.3)
     ok = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=0.3)
     assert ok.status.ok and np.all(ok.min_slack > 0)
+
+
+@pytest.mark.parametrize(("call", "error", "needle"), [
+    (lambda: simulate(scenarios.paper(), BLFController(), dt=True, duration=1.0), TypeError,
+     "dt must be a number of seconds; got True (bool)"),
+    (lambda: simulate(scenarios.paper(), BLFController(), dt=0.1, duration="1"), TypeError,
+     "duration must be a number of seconds; got '1'"),
+    (lambda: simulate("paper", BLFController()), TypeError,
+     "scenario must be a Scenario; got 'paper' (str); build one, e.g. coverage_ctrl.scenarios.paper()"),
+    (lambda: simulate(scenarios.paper(), BLFController, dt=0.1, duration=1.0), TypeError,
+     "got the class BLFController: pass BLFController(...)"),
+    (lambda: simulate(scenarios.paper(), BLFController(), dt=0.1, duration=1.0, progress="no"), TypeError,
+     "progress must be True or False; got 'no' (str)"),
+    (lambda: simulate(scenarios.paper(), BLFController(), dt=0.1, duration=1.0, record_every=2.0), TypeError,
+     "record_every must be an integer >= 1; got 2.0 (float)"),
+    (lambda: _scn(dt=True), TypeError, "dt must be a number of seconds; got True (bool)"),
+    (lambda: _scn(duration=np.bool_(True)), TypeError, "duration must be a number of seconds"),
+    (lambda: _scn(name=3), TypeError, "name must be a str; got 3 (int)"),
+    (lambda: _scn(density=lambda q: np.ones(len(q))), TypeError, "density must be a Density"),
+])
+def test_arguments_of_the_wrong_kind_are_type_errors_naming_them(call, error, needle):
+    with pytest.raises(error) as info:
+        call()
+    assert needle in str(info.value)
+
+
+class _ColumnDensity:
+    """A user density that returns one column per point, shape (M, 1), instead of (M,)."""
+
+    degree, refine = 4, 0
+
+    def __call__(self, q):
+        return np.ones((len(q), 1))
+
+
+def test_a_density_of_the_wrong_output_shape_is_named_when_the_scenario_is_built():
+    with pytest.raises(ValueError) as info:
+        _scn(density=_ColumnDensity())
+    assert str(info.value) == ("density: the density _ColumnDensity must map points of shape (M, 2) to values of "
+                               "shape (M,); it returned shape (2, 1) for M = 2")
+
+
+def test_the_jacobian_names_a_density_of_the_wrong_shape():
+    from coverage_ctrl import centroid_jacobian, tessellate
+
+    class Flip(_ColumnDensity):  # right shape while tessellating, wrong for the Jacobian's edge nodes
+        wrong = False
+
+        def __call__(self, q):
+            return np.ones((len(q), 1)) if self.wrong else np.ones(len(q))
+
+    density = Flip()
+    t = tessellate([(2.0, 5.0), (7.0, 5.0)], Region.rectangle(0, 0, 10, 10), density)
+    density.wrong = True
+    with pytest.raises(ValueError, match=r"the density Flip must map points .* returned shape \(\d+, 1\)"):
+        centroid_jacobian(t)
+
+
+def test_a_density_invalid_at_t0_ends_the_run_with_a_status_and_a_summary_that_copes():
+    from coverage_ctrl import FunctionDensity
+    from coverage_ctrl.metrics import summary
+
+    s = _scn(density=FunctionDensity(lambda q: q[:, 0] - 5.0))  # negative on the left half
+    res = simulate(s, BLFController(), dt=0.1, duration=1.0)
+    assert res.status.code == "tessellation_failed" and res.status.time == 0.0 and len(res.t) == 0
+    assert "density must be finite and >= 0" in res.status.message
+    m = summary(res)
+    assert m["status"] == "tessellation_failed" and m["cvt_class"] == "no valid state"
+    assert np.isnan(m["final_H"]) and np.isnan(m["duration"]) and "density" in m["cvt_message"]
+
+
+def test_a_tessellation_error_propagates_instead_of_becoming_a_run_status(monkeypatch):
+    """A TessellationError is the tessellation failing its own check (an internal error); an
+    AgentError (coincident centres, zero mass) stays a run status."""
+    import coverage_ctrl.simulation as sim
+    from coverage_ctrl import TessellationError, ZeroMassError
+
+    real = sim.tessellate
+    calls = []
+
+    def failing(kind):
+        def tess(z, region, density):
+            calls.append(1)
+            if len(calls) == 3:
+                raise kind("cells do not tile the region (agents 0, 1)", agents=(0, 1))
+            return real(z, region, density)
+        return tess
+
+    monkeypatch.setattr(sim, "tessellate", failing(TessellationError))
+    with pytest.raises(TessellationError, match="do not tile"):
+        simulate(scenarios.paper(), BLFController(), dt=0.05, duration=1.0)
+    calls.clear()
+    monkeypatch.setattr(sim, "tessellate", failing(ZeroMassError))
+    res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=1.0)
+    assert res.status.code == "tessellation_failed" and res.status.time == pytest.approx(0.1)
+
+
+def test_the_last_input_is_never_applied_so_it_does_not_decide_the_status():
+    class NanAtTheEnd(Controller):
+        def inputs(self, obs):
+            return np.full(len(obs.z), np.nan) if obs.t > 0.95 else np.array(obs.omega0, dtype=float)
+
+    res = simulate(scenarios.paper(), NanAtTheEnd(), dt=0.1, duration=1.0)
+    assert res.status.code == "completed" and len(res.t) == 11
+    assert "never applied" in res.status.message and "non-finite" in res.status.message
+    assert np.isnan(res.u[-1]).all() and np.isfinite(res.u[:-1]).all()
+    early = simulate(scenarios.paper(), NanAtTheEnd(), dt=0.1, duration=2.0)  # applied at t = 1: invalid
+    assert early.status.code == "invalid_input" and early.status.time == pytest.approx(1.0)
