@@ -166,7 +166,11 @@ class Observation:
         The sampling period (s) the returned input will be held for, when known
         (:func:`~coverage_ctrl.simulate` sets it); ``None`` otherwise.
 
-    The arrays are read-only views: a controller cannot move the state it is handed.
+    The arrays are read-only views: a controller cannot move the state it is handed. They
+    are checked when the observation is made: shapes ``(N, 2)``, ``(N, 3)`` and ``(N,)``,
+    finite values (a heading may be NaN, for agents without one), a finite ``t``, ``dt``
+    ``None`` or ``>= 0``, and a partition of ``N`` cells; a ``ValueError`` (``TypeError`` for
+    the region) names the field.
 
     Examples
     --------
@@ -182,6 +186,10 @@ class Observation:
     Traceback (most recent call last):
     ...
     ValueError: assignment destination is read-only
+    >>> Observation.from_scenario(s, s.pose0[:1], s.z0, obs.tess)
+    Traceback (most recent call last):
+    ...
+    ValueError: Observation.pose must have shape (2, 3) (one per agent of z); got shape (1, 3)
     """
 
     t: float
@@ -198,9 +206,45 @@ class Observation:
         # read-only views: a controller must not move the state it is handed (found: a controller
         # that wrote obs.pose and obs.z moved an agent outside the region in a 'completed' run)
         for name in ("pose", "z", "v", "omega0", "w_max"):
-            view = np.asarray(getattr(self, name)).view()
+            view = np.asarray(getattr(self, name), dtype=float).view()
             view.setflags(write=False)
             object.__setattr__(self, name, view)
+        self._check()
+
+    def _check(self) -> None:
+        """Shapes, finiteness and types, vectorised (this runs at every step of every run: a few µs)."""
+        z, pose, v, omega0, w_max = self.z, self.pose, self.v, self.omega0, self.w_max
+        n = z.shape[0] if z.ndim == 2 else -1
+        if (n < 1 or z.shape[1] != 2 or pose.shape != (n, 3) or v.shape != (n,) or omega0.shape != (n,)
+                or w_max.shape != (n,)):
+            self._shape_error(n)
+        # one sum is finite iff every term is (x, y, v, omega0, w_max); a heading may be NaN (integrators), not inf
+        total = float(z.sum() + pose[:, :2].sum() + v.sum() + omega0.sum() + w_max.sum())
+        if not np.isfinite(total) or np.isinf(pose[:, 2]).any():
+            heading = np.where(np.isnan(pose[:, 2]), 0.0, pose[:, 2])  # only an infinite heading is wrong
+            for name, arr in (("z", z), ("pose", np.column_stack([pose[:, :2], heading])), ("v", v),
+                              ("omega0", omega0), ("w_max", w_max)):
+                check_finite(f"Observation.{name}", arr)
+        t, dt = self.t, self.dt
+        if not (isinstance(t, float | int | np.floating | np.integer) and not isinstance(t, bool) and np.isfinite(t)):
+            raise ValueError(f"Observation.t must be a finite number (s); got {t!r}")
+        if dt is not None and not (is_real(dt) and np.isfinite(dt) and dt >= 0):
+            raise ValueError(f"Observation.dt must be None or a finite number >= 0 (s; 0: continuous time); "
+                             f"got {dt!r}")
+        if not isinstance(self.region, Region):
+            raise TypeError(f"Observation.region must be a Region; got {type(self.region).__name__}")
+        cells = getattr(self.tess, "n", None)
+        if cells != n:
+            raise ValueError(f"Observation.tess must be the partition of the {n} agents of z; got "
+                             f"{type(self.tess).__name__} with n={cells!r}")
+
+    def _shape_error(self, n: int) -> None:
+        """Raise the ``ValueError`` naming the first field of the wrong shape."""
+        for name, shape in (("z", (n, 2)), ("pose", (n, 3)), ("v", (n,)), ("omega0", (n,)), ("w_max", (n,))):
+            arr = getattr(self, name)
+            if arr.shape != shape or n < 1:
+                want = "(N, 2) with N >= 1" if name == "z" else f"{shape} (one per agent of z)"
+                raise ValueError(f"Observation.{name} must have shape {want}; got shape {arr.shape}")
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float64],

@@ -124,3 +124,36 @@ def test_observation_caches_expensive_terms():
     assert obs.g.shape == (3, 2)
     sq = Region.rectangle(0, 0, 1, 1)
     assert isinstance(sq, Region)
+
+
+@pytest.mark.parametrize(("change", "error", "needle"), [
+    ({"z": np.zeros((3, 3))}, ValueError, "Observation.z must have shape (N, 2) with N >= 1; got shape (3, 3)"),
+    ({"pose": np.zeros((2, 3))}, ValueError, "Observation.pose must have shape (3, 3) (one per agent of z)"),
+    ({"v": np.ones(2)}, ValueError, "Observation.v must have shape (3,) (one per agent of z); got shape (2,)"),
+    ({"w_max": np.array([0.5, np.nan, 0.5])}, ValueError, "Observation.w_max must be finite; rows 1 hold NaN"),
+    ({"z": np.array([[1.0, 1.0], [np.inf, 2.0], [3.0, 3.0]])}, ValueError, "Observation.z must be finite; rows 1"),
+    ({"pose": np.array([[1.0, 1.0, np.inf]] * 3)}, ValueError, "Observation.pose must be finite; rows 0, 1, 2"),
+    ({"t": np.nan}, ValueError, "Observation.t must be a finite number (s); got nan"),
+    ({"dt": -0.1}, ValueError, "Observation.dt must be None or a finite number >= 0 (s; 0: continuous time); got -0.1"),
+    ({"dt": True}, ValueError, "Observation.dt must be None or a finite number >= 0"),
+    ({"region": "pentagon"}, TypeError, "Observation.region must be a Region; got str"),
+])
+def test_an_observation_checks_its_fields_when_made(change, error, needle):
+    from dataclasses import replace
+
+    s = scenarios.paper()
+    obs = Observation.from_scenario(s, s.pose0, s.z0, tessellate(s.z0, s.region), dt=0.05)
+    with pytest.raises(error) as info:
+        replace(obs, **change)
+    assert needle in str(info.value)
+
+
+def test_an_observation_accepts_integrators_without_a_heading_and_a_partition_must_match():
+    from dataclasses import replace
+
+    s = scenarios.paper()
+    obs = Observation.from_scenario(s, s.pose0, s.z0, tessellate(s.z0, s.region))
+    pose = np.column_stack([s.z0, np.full(s.n, np.nan)])  # what simulate gives integrator agents
+    assert np.isnan(replace(obs, pose=pose).pose[:, 2]).all()
+    with pytest.raises(ValueError, match=r"Observation\.tess must be the partition of the 3 agents of z"):
+        replace(obs, tess=tessellate(s.z0[:2], s.region))
