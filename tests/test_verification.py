@@ -291,3 +291,45 @@ def test_rounding_near_a_vertex_is_not_a_v_rise():
     # V does rise, by rounding alone (this 6-digit copy of the case: 1.2e-10 V(0); the original: 1.25e-9)
     assert float(np.max(res.V - res.V[0])) > 0
     assert claims.blf_descent(res).ok, claims.blf_descent(res).detail
+
+
+def test_the_verifiers_observation_of_integrators_is_the_one_simulate_gives():
+    """Integrator agents sit at the virtual centres without a heading, and the observation
+    announces a step, as in simulate (a scaled Lloyd needs one: it raised before)."""
+    from coverage_ctrl.registry import ScaledController
+    from coverage_ctrl.verification.core import Subject
+
+    s = scenarios.sim6(0)
+    subject = Subject("lloyd", controller=lambda: ScaledController("lloyd"))
+    seen = []
+
+    class Spy(ScaledController):
+        def inputs(self, obs):
+            seen.append(obs)
+            return super().inputs(obs)
+
+    dt = safe_dt(s)
+    simulate(s, Spy("lloyd"), dt=dt, duration=dt)
+    obs = observe(s, subject)
+    np.testing.assert_array_equal(obs.pose, seen[0].pose)  # NaN headings included
+    np.testing.assert_array_equal(obs.z, seen[0].z)
+    assert np.isnan(obs.pose[:, 2]).all() and obs.dt == seen[0].dt == dt
+    np.testing.assert_array_equal(subject.make_controller().inputs(obs), ScaledController("lloyd").inputs(seen[0]))
+    unicycle = observe(s, Subject("blf-sign", controller=BLFController))
+    np.testing.assert_array_equal(unicycle.pose, s.pose0)  # unicycles: unchanged
+
+
+def test_a_counterexample_reports_the_dt_the_run_used():
+    from coverage_ctrl.verification.core import Subject, local_safe_dt
+    from coverage_ctrl.verification.descent import check_lloyd_descent
+    from coverage_ctrl.verification.invariance import check_blf_invariance
+    from coverage_ctrl.verification.trajectories import TrajectoryCase
+
+    s = scenarios.sim6(1)
+    case = TrajectoryCase(s, 0.5, 3)
+    assert local_safe_dt(s) != safe_dt(s)  # the two bases differ here
+    out = check_blf_invariance(Subject("blf-sign", controller=BLFController), case)
+    assert f"run with dt={0.5 * local_safe_dt(s):.6g} s (0.5 x local_safe_dt)" in out.detail
+    out = check_lloyd_descent(Subject("lloyd", controller=lambda: LloydIntegrator(4.0)), case)
+    assert f"run with dt={0.5 / 4.0:.6g} s (0.5 x 1/gain (gain=4))" in out.detail
+    assert f"{0.5 * safe_dt(s):.6g} s" not in case.describe()  # no longer claims safe_dt's seconds

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from .. import claims as C
 from ..blf import blf_gradient
-from ..dynamics import agent_model, virtual_centers
+from ..dynamics import agent_model
 from ..jacobian import centroid_jacobian
 from ..problem import Observation, Scenario
 from ..tessellation import Tessellation, tessellate
@@ -174,12 +174,17 @@ def describe(example: Any) -> str:
 
 
 def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np.float64] | None = None,
-            t: float = 0.0) -> Observation:
-    """The observation of ``scenario`` at ``pose`` (default: the initial one)."""
+            t: float = 0.0, dt: float | None = None) -> Observation:
+    """The observation of ``scenario`` at ``pose`` (default: the initial one), as :func:`~coverage_ctrl.simulate`
+    makes it for ``subject``'s agent model: integrator agents sit at the virtual centres of ``pose`` with
+    no heading (NaN). ``dt`` (default :func:`safe_dt`) is the holding period the observation announces
+    (simulate always sets one)."""
     tess_fn = tessellate if subject is None else subject.tessellate
-    pose = scenario.pose0 if pose is None else pose
-    z = virtual_centers(pose, scenario.v, scenario.omega0)
-    return Observation.from_scenario(scenario, pose, z, tess_fn(z, scenario.region, scenario.density), t=t)
+    model = agent_model("unicycle" if subject is None or subject.controller is None else subject.agent())
+    pose, z = model.initial(scenario.pose0 if pose is None else np.asarray(pose, dtype=float), scenario.v,
+                            scenario.omega0)
+    dt = safe_dt(scenario) if dt is None else dt
+    return Observation.from_scenario(scenario, pose, z, tess_fn(z, scenario.region, scenario.density), t=t, dt=dt)
 
 
 def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
