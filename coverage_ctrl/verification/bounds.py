@@ -11,7 +11,7 @@ from typing import Any
 
 from .. import claims as C
 from .core import Outcome, Property, Subject, combine, is_unicycle, safe_dt
-from .trajectories import TrajectoryCase, run, trajectory_cases
+from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
 
 __all__ = ["INPUT_BOUNDS", "check_input_bounds", "is_bounded"]
 
@@ -19,8 +19,9 @@ __all__ = ["INPUT_BOUNDS", "check_input_bounds", "is_bounded"]
 def check_input_bounds(subject: Subject, case: TrajectoryCase) -> Outcome:
     """:func:`coverage_ctrl.claims.input_bound` along a run with ``dt`` up to :func:`~.core.safe_dt`
     (the bound is claimed for any ``dt``); the run may end early if a centre leaves."""
-    res = run(subject, case, case.dt_fraction * safe_dt(case.scenario))
-    return combine([C.input_bound(res), _slack_target(res)])
+    dt = case.dt_fraction * safe_dt(case.scenario)
+    res = run(subject, case, dt)
+    return with_dt(combine([C.input_bound(res), _slack_target(res)]), case, dt, "safe_dt")
 
 
 def _slack_target(res: Any) -> C.ClaimResult:

@@ -13,7 +13,7 @@ from ..controllers import UnsaturatedUnicycle
 from ..dynamics import agent_model
 from ..simulation import simulate
 from .core import Outcome, Property, Subject, combine, is_controller, is_unicycle, safe_dt
-from .trajectories import TrajectoryCase, run, trajectory_cases
+from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
 
 __all__ = ["LLOYD_DESCENT", "UNSATURATED_DESCENT", "check_lloyd_descent", "check_unsaturated_descent"]
 
@@ -22,15 +22,17 @@ def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
     """:func:`coverage_ctrl.claims.lloyd_descent` and the state constraint with ``gain dt <= 1``
     (a step is then a convex combination of ``z`` and ``C``)."""
     ctl = subject.make_controller()
-    dt = case.dt_fraction / float(getattr(ctl, "gain", 1.0))
+    gain = float(getattr(ctl, "gain", 1.0))
+    dt = case.dt_fraction / gain
     res = simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
-    return combine([C.lloyd_descent(res), C.state_constraint(res)])
+    return with_dt(combine([C.lloyd_descent(res), C.state_constraint(res)]), case, dt, f"1/gain (gain={gain:.6g})")
 
 
 def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
     """:func:`coverage_ctrl.claims.predecessor_descent` at every sample of a short run."""
-    res = run(subject, replace(case, steps=min(case.steps, 10)), case.dt_fraction * safe_dt(case.scenario))
-    return combine([C.predecessor_descent(res)])
+    dt = case.dt_fraction * safe_dt(case.scenario)
+    res = run(subject, replace(case, steps=min(case.steps, 10)), dt)
+    return with_dt(combine([C.predecessor_descent(res)]), case, dt, "safe_dt")
 
 
 def _integrator(subject: Subject) -> bool:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from .. import claims as C
 from .core import Outcome, Property, Subject, combine, is_unicycle, local_safe_dt
-from .trajectories import TrajectoryCase, run, trajectory_cases
+from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
 
 __all__ = ["BLF_INVARIANCE", "check_blf_invariance"]
 
@@ -20,11 +20,12 @@ def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
     """The state constraint, BLF descent (``V_dot <= 0``, ``V <= V(0) + V_tol``) and, for a
     bounded controller, the input bound, at every sample of a run with ``dt`` up to
     :func:`~.core.local_safe_dt`."""
-    res = run(subject, case, case.dt_fraction * local_safe_dt(case.scenario))
+    dt = case.dt_fraction * local_safe_dt(case.scenario)
+    res = run(subject, case, dt)
     results = [C.state_constraint(res), C.blf_descent(res)]
     if getattr(subject.make_controller(), "bounded", True):
         results.append(C.input_bound(res))
-    return combine(results)
+    return with_dt(combine(results), case, dt, "local_safe_dt")
 
 
 BLF_INVARIANCE = Property(

@@ -5,7 +5,7 @@ strategies that reach the hard states, and :func:`run`, which simulates a case.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from hypothesis import strategies as st
@@ -16,15 +16,17 @@ from ..problem import Scenario
 from ..simulation import simulate
 from . import strategies as S
 from ._validate import check_integer, check_number, check_type, validated
-from .core import Subject, describe, safe_dt
+from .core import Outcome, Subject, describe
 from .degenerate import degenerate_configurations, skewed_regions
 
-__all__ = ["TrajectoryCase", "degenerate_scenarios", "run", "trajectory_cases"]
+__all__ = ["TrajectoryCase", "degenerate_scenarios", "run", "trajectory_cases", "with_dt"]
 
 
 @dataclass(frozen=True, eq=False)
 class TrajectoryCase:
-    """A scenario simulated for ``steps`` steps of ``dt`` (as a fraction of :func:`~.core.safe_dt`)."""
+    """A scenario simulated for ``steps`` steps of ``dt``, a fraction of the step each property
+    derives (:func:`~.core.safe_dt`, :func:`~.core.local_safe_dt`, ``1 / gain``): the dt a run
+    actually used is in its outcome's detail (:func:`with_dt`), not here."""
 
     scenario: Scenario
     dt_fraction: float
@@ -32,8 +34,25 @@ class TrajectoryCase:
 
     def describe(self) -> str:
         """A reproducible description (for counterexample reports)."""
-        return (f"{describe(self.scenario)}, dt={self.dt_fraction:.6g} x safe_dt "
-                f"({self.dt_fraction * safe_dt(self.scenario):.6g} s), steps={self.steps}")
+        return (f"{describe(self.scenario)}, dt_fraction={self.dt_fraction:.6g} (of the property's step), "
+                f"steps={self.steps}")
+
+
+def with_dt(outcome: Outcome, case: TrajectoryCase, dt: float, basis: str) -> Outcome:
+    """``outcome`` with the step the run used in its detail: ``dt=... s (fraction x basis)``.
+
+    Parameters
+    ----------
+    outcome : Outcome
+        The outcome of the run.
+    case : TrajectoryCase
+        The case run.
+    dt : float
+        The step the run used (s).
+    basis : str
+        What ``case.dt_fraction`` multiplied, e.g. ``"local_safe_dt"``.
+    """
+    return replace(outcome, detail=f"{outcome.detail}; run with dt={dt:.6g} s ({case.dt_fraction:.6g} x {basis})")
 
 
 def _degenerate_scenario_args(*, max_agents: int, max_offset: float) -> None:
