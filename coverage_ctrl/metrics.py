@@ -53,7 +53,23 @@ def _valid(res: SimulationResult) -> NDArray[np.bool_]:
 
 def convergence_time(res: SimulationResult, eps: float = 0.01) -> float:
     """Settling time of ``max_k abs(z_k - C_k) <= eps * diameter``: the first sample from which
-    it holds until the end (NaN if it never settles). Robust to chattering."""
+    it holds until the end (NaN if it never settles). Robust to chattering.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+    eps : float, optional
+        The threshold, relative to the region's diameter.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), LloydIntegrator(2.0), dt=0.05, duration=10.0)
+    >>> t = convergence_time(res, eps=0.01)
+    >>> 0 < t < 10, bool(np.isnan(convergence_time(res, eps=1e-12)))   # settled; never that close
+    (True, True)
+    """
     ok = _valid(res)
     err = np.linalg.norm(res.z[ok] - res.centroid[ok], axis=2).max(axis=1) / res.scenario.region.diameter
     below = err <= eps
@@ -65,21 +81,70 @@ def convergence_time(res: SimulationResult, eps: float = 0.01) -> float:
 
 
 def max_input_ratio(res: SimulationResult) -> float:
-    """``max abs(u) / w_max`` over the run (NaN for integrator agents)."""
+    """``max abs(u) / w_max`` over the run (NaN for integrator agents).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, LloydIntegrator, UnsaturatedUnicycle, scenarios, simulate
+    >>> s = scenarios.paper()
+    >>> max_input_ratio(simulate(s, BLFController(), dt=0.1, duration=2.0))       # at the bound, never past it
+    1.0
+    >>> max_input_ratio(simulate(s, UnsaturatedUnicycle(1.0), dt=0.1, duration=2.0)) > 1
+    True
+    >>> max_input_ratio(simulate(s, LloydIntegrator(1.0), dt=0.1, duration=1.0))
+    nan
+    """
     if res.u.ndim != 2:
         return float("nan")
     return float(np.nanmax(np.abs(res.u) / res.scenario.w_max[None, :]))
 
 
 def state_violation(res: SimulationResult) -> tuple[float, float]:
-    """``(worst violation in length units, time in violation in s)``; 0 if inside throughout."""
+    """``(worst violation in length units, time in violation in s)``; 0 if inside throughout.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run (one that left the region ends with the state just outside).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, NaiveClip, scenarios, simulate
+    >>> state_violation(simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0))
+    (0.0, 0.0)
+    >>> left = simulate(scenarios.paper(), NaiveClip(0.01), dt=0.05, duration=20.0)   # the README's run
+    >>> worst, seconds = state_violation(left)
+    >>> str(left.status.code), worst > 0, seconds
+    ('left_region', True, 0.05)
+    """
     s = np.asarray(res.min_slack)
     worst = float(max(0.0, -np.nanmin(s)))
     return worst, float(np.sum(s <= 0) * res.dt * res.record_every)
 
 
 def input_violation(res: SimulationResult) -> tuple[float, float]:
-    """``(worst excess abs(u) - w_max in rad/s, time in violation in s)`` (0, 0 for integrators)."""
+    """``(worst excess abs(u) - w_max in rad/s, time in violation in s)`` (0, 0 for integrators).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, UnsaturatedUnicycle, scenarios, simulate
+    >>> input_violation(simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0))
+    (0.0, 0.0)
+    >>> worst, seconds = input_violation(simulate(scenarios.paper(), UnsaturatedUnicycle(1.0), dt=0.1,
+    ...                                           duration=2.0))
+    >>> worst > 0, seconds > 0
+    (True, True)
+    """
     if res.u.ndim != 2:
         return 0.0, 0.0
     excess = np.abs(res.u) - res.scenario.w_max[None, :]
@@ -90,7 +155,26 @@ def input_violation(res: SimulationResult) -> tuple[float, float]:
 
 def control_effort(res: SimulationResult) -> float:
     """``int sum_k abs(u_k - w0_k) dt`` (rad): turning beyond the orbit. For integrators,
-    ``int sum_k abs(z_k') dt`` (length)."""
+    ``int sum_k abs(z_k') dt`` (length).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Examples
+    --------
+    A controller that only orbits (``u = omega0``) spends nothing:
+
+    >>> from coverage_ctrl import BLFController, Controller, scenarios, simulate
+    >>> class Orbit(Controller):
+    ...     def inputs(self, obs):
+    ...         return obs.omega0
+    >>> control_effort(simulate(scenarios.paper(), Orbit(), dt=0.1, duration=2.0))
+    0.0
+    >>> control_effort(simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)) > 0
+    True
+    """
     step = res.dt * res.record_every
     if res.u.ndim == 2:
         dev = np.abs(res.u - res.scenario.omega0[None, :])
@@ -100,7 +184,24 @@ def control_effort(res: SimulationResult) -> float:
 
 
 def switching_rate(res: SimulationResult) -> float:
-    """Sign changes of ``u_k - w0_k`` per agent per second (NaN for integrators)."""
+    """Sign changes of ``u_k - w0_k`` per agent per second (NaN for integrators).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Examples
+    --------
+    Sign switching chatters near the CVT; the sigmoid law with a wide ``eps`` does not:
+
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> s, kw = scenarios.paper(), dict(dt=0.05, duration=60.0)
+    >>> sign = switching_rate(simulate(s, BLFController(), **kw))
+    >>> smooth = switching_rate(simulate(s, BLFController(switching="sigmoid", eps=2.0), **kw))
+    >>> sign > smooth
+    True
+    """
     if res.u.ndim != 2 or len(res.t) < 3:
         return float("nan")
     dev = res.u - res.scenario.omega0[None, :]

@@ -50,7 +50,25 @@ def _region_outline(ax: Any, res: SimulationResult) -> None:
 
 
 def blf_figure(res: SimulationResult):
-    """Figure 1: the BLF ``V`` and every ``V_k`` against time (log scale)."""
+    """Figure 1: the BLF ``V`` and every ``V_k`` against time (log scale).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> fig, table = blf_figure(res)
+    >>> list(table.columns), len(table) == len(res.t)
+    (['t', 'V', 'V_1', 'V_2', 'V_3'], True)
+    >>> bool(np.allclose(table.V, table[["V_1", "V_2", "V_3"]].sum(axis=1)))
+    True
+    >>> plt.close(fig)
+    """
     import pandas as pd
 
     plt = _plt()
@@ -66,7 +84,27 @@ def blf_figure(res: SimulationResult):
 
 
 def cvt_figure(res: SimulationResult, sample: int = -1):
-    """Figure 2: the Voronoi tessellation at ``sample`` (default: the last valid one)."""
+    """Figure 2: the Voronoi tessellation at ``sample`` (default: the last valid one).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+    sample : int, optional
+        Index among the samples with a valid tessellation (negative from the end).
+
+    Examples
+    --------
+    One row per cell vertex, with the cell's centre and centroid:
+
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> fig, table = cvt_figure(res, sample=0)
+    >>> sorted(set(table.agent)), bool(np.allclose(table.groupby("agent").c_x.first(), res.centroid[0, :, 0]))
+    ([1, 2, 3], True)
+    >>> plt.close(fig)
+    """
     import pandas as pd
 
     plt = _plt()
@@ -94,7 +132,23 @@ def cvt_figure(res: SimulationResult, sample: int = -1):
 
 
 def trajectories_figure(res: SimulationResult):
-    """Figure 3: virtual-centre trajectories with the region's boundary."""
+    """Figure 3: virtual-centre trajectories with the region's boundary.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> fig, table = trajectories_figure(res)
+    >>> table.shape, list(table.columns)
+    ((63, 4), ['t', 'agent', 'z_x', 'z_y'])
+    >>> plt.close(fig)
+    """
     import pandas as pd
 
     plt = _plt()
@@ -113,7 +167,32 @@ def trajectories_figure(res: SimulationResult):
 
 
 def inputs_figure(res: SimulationResult):
-    """Figure 4: every input ``u_k(t)`` with the ``+-w_max`` lines."""
+    """Figure 4: every input ``u_k(t)`` with the ``+-w_max`` lines.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Raises
+    ------
+    ValueError
+        The run used integrator agents (their inputs are velocities, not turn rates).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, LloydIntegrator, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> fig, table = inputs_figure(res)
+    >>> bool((table.u.abs() <= table.w_max).all())
+    True
+    >>> plt.close(fig)
+    >>> inputs_figure(simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.1, duration=1.0))
+    Traceback (most recent call last):
+    ...
+    ValueError: inputs_figure needs unicycle inputs (turn rates); this run used integrators
+    """
     import pandas as pd
 
     plt = _plt()
@@ -137,7 +216,29 @@ def inputs_figure(res: SimulationResult):
 
 
 def write_paper_figures(res: SimulationResult, out: str | Path) -> list[Path]:
-    """Write ``fig1_blf``, ``fig2_cvt``, ``fig3_trajectories``, ``fig4_inputs`` (.png and .csv)."""
+    """Write ``fig1_blf``, ``fig2_cvt``, ``fig3_trajectories``, ``fig4_inputs`` (.png and .csv).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+    out : path-like
+        The folder (created if needed).
+
+    Returns
+    -------
+    list of Path
+        The files written, each PNG before its CSV.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     [f.name for f in write_paper_figures(res, out)][:4]
+    ['fig1_blf.png', 'fig1_blf.csv', 'fig2_cvt.png', 'fig2_cvt.csv']
+    """
     plt = _plt()
     out = Path(out)
     written = []

@@ -178,7 +178,30 @@ def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np
     """The observation of ``scenario`` at ``pose`` (default: the initial one), as :func:`~coverage_ctrl.simulate`
     makes it for ``subject``'s agent model: integrator agents sit at the virtual centres of ``pose`` with
     no heading (NaN). ``dt`` (default :func:`safe_dt`) is the holding period the observation announces
-    (simulate always sets one)."""
+    (simulate always sets one).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario observed.
+    subject : Subject or None, optional
+        Supplies the tessellation (a mutant's, say) and the agent model; default the core math
+        and unicycles.
+    pose : ndarray, shape (N, 3), optional
+        The poses (default ``scenario.pose0``).
+    t : float, optional
+        The time (s).
+    dt : float or None, optional
+        The holding period (s); default :func:`safe_dt`.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios
+    >>> s = scenarios.paper()
+    >>> obs = observe(s, Subject("lloyd", controller=lambda: LloydIntegrator(1.0)))
+    >>> bool(np.isnan(obs.pose[:, 2]).all()), bool(np.allclose(obs.z, s.z0)), obs.dt == safe_dt(s)
+    (True, True, True)
+    """
     tess_fn = tessellate if subject is None else subject.tessellate
     model = agent_model("unicycle" if subject is None or subject.controller is None else subject.agent())
     pose, z = model.initial(scenario.pose0 if pose is None else np.asarray(pose, dtype=float), scenario.v,
@@ -194,7 +217,25 @@ def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
     can react; next to another centre it can carry one past the other, where V (whose
     Hessian grows like one over their distance) is far from linear over the step and the
     derived allowance V_tol does not hold (found: two centres 1.7e-3 apart at the centre
-    of a triangle of inradius 0.5, V rising 0.03 in the first step)."""
+    of a triangle of inradius 0.5, V rising 0.03 in the first step).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario at its initial state.
+    fraction : float, optional
+        The share of the length scale one step may cover.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, Scenario
+    >>> kw = dict(v=1.0, omega0=0.5, w_max=1.0)
+    >>> square = Region.rectangle(0, 0, 10, 10)
+    >>> middle = Scenario(square, [[5, 3, 0]], **kw)          # its centre at (5, 5): slack = inradius
+    >>> near_wall = Scenario(square, [[5, -1.9, 0]], **kw)    # its centre 0.1 from the wall
+    >>> local_safe_dt(middle) == safe_dt(middle), round(local_safe_dt(near_wall) / safe_dt(near_wall), 6)
+    (True, 0.02)
+    """
     z0 = scenario.z0
     scale = min(scenario.region.inradius, float(scenario.region.slack(z0).min()))
     if len(z0) > 1:
@@ -209,6 +250,22 @@ def safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
     ``dt`` such that no virtual centre can move more than ``fraction`` of the region's
     inradius in one step under *any* admissible input: ``|z_k'| = v_k |1 - u_k/w0_k| <=
     v_k (1 + w_max_k / |w0_k|)``. The invariance property is asserted for ``dt`` up to it.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    fraction : float, optional
+        The share of the inradius one step may cover.
+
+    Examples
+    --------
+    One percent of the inradius over the fastest admissible centre speed:
+
+    >>> from coverage_ctrl import scenarios
+    >>> s = scenarios.paper()
+    >>> bool(np.isclose(safe_dt(s), 0.01 * s.region.inradius / float(np.max(s.v * (1 + s.w_max / abs(s.omega0))))))
+    True
     """
     speed = float(np.max(scenario.v * (1.0 + scenario.w_max / np.abs(scenario.omega0))))
     return fraction * scenario.region.inradius / speed

@@ -585,6 +585,26 @@ def replace_readme_block(path: str | Path, name: str, text: str) -> bool:
     """Replace the text between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->`` in ``path``.
 
     Returns False (and writes nothing) if the markers are absent. Written atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        The Markdown file (the README).
+    name : str
+        The block's marker name.
+    text : str
+        The block's new text.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     f = Path(d) / "README.md"
+    ...     _ = f.write_text("intro\\n<!-- runs:begin -->\\nold\\n<!-- runs:end -->\\n", encoding="utf-8")
+    ...     replace_readme_block(f, "runs", "| new | table |"), readme_block(f, "runs")
+    ...     replace_readme_block(f, "other", "x")
+    (True, '| new | table |')
+    False
     """
     path = Path(path)
     src = path.read_text(encoding="utf-8")
@@ -596,7 +616,25 @@ def replace_readme_block(path: str | Path, name: str, text: str) -> bool:
 
 
 def readme_block(path: str | Path, name: str) -> str | None:
-    """The text between the ``name`` markers of ``path`` (None if absent)."""
+    """The text between the ``name`` markers of ``path`` (None if absent).
+
+    Parameters
+    ----------
+    path : path-like
+        The Markdown file.
+    name : str
+        The block's marker name.
+
+    Examples
+    --------
+    The README's claims table is such a block (``tests/test_ledger.py`` checks it against the
+    stored experiments):
+
+    >>> readme_block("README.md", "claims-table").splitlines()[0]
+    '| claim | verdict |'
+    >>> readme_block("README.md", "no-such-block") is None
+    True
+    """
     src = Path(path).read_text(encoding="utf-8")
     m = re.search(rf"<!-- {re.escape(name)}:begin -->\n(?:(.*?)\n)?<!-- {re.escape(name)}:end -->", src, re.S)
     return (m.group(1) or "") if m else None

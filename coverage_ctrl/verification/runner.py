@@ -435,6 +435,20 @@ def load_controller(spec: str) -> Callable[[], Any]:
     Raises :class:`ValueError` for a bad spec (a usage error); a factory that raises, or
     returns an object without ``inputs(obs)``, is the controller's failure
     (:class:`~coverage_ctrl.verification.driver.ControllerError`, verdict ERROR).
+
+    Parameters
+    ----------
+    spec : str
+        ``package.module:factory`` (the current directory is searched too).
+
+    Examples
+    --------
+    >>> load_controller("coverage_ctrl.controllers:BLFController")().name
+    'blf-sign'
+    >>> load_controller("coverage_ctrl.controllers")
+    Traceback (most recent call last):
+    ...
+    ValueError: --controller must look like package.module:factory; got 'coverage_ctrl.controllers'
     """
     if ":" not in spec:
         raise ValueError(f"--controller must look like package.module:factory; got {spec!r}")
