@@ -12,6 +12,10 @@ available to ``sweep`` and ``verify`` without editing the package. A controller'
 A registered scenario (:class:`ScenarioSpec`) is a factory of ``(seed, n)`` that says
 whether it uses the seed and the number of agents (the sweep expands a grid only over
 what a scenario uses).
+
+Registrations made at import time of a module of yours reach the command line with
+``--plugin MODULE`` (:func:`import_plugins`) and a sweep's worker processes however they
+are started (:mod:`coverage_ctrl.sweep`); :func:`fingerprint` identifies a spec's contents.
 """
 
 from __future__ import annotations
@@ -151,7 +155,8 @@ class ControllerSpec:
         Raises
         ------
         ValueError
-            A bad ``gain`` or ``dt``, or a built controller whose ``name`` is not :attr:`name`.
+            A bad ``gain`` or ``dt``, or a built controller whose ``name`` is not :attr:`name`
+            or whose ``agent`` or ``bounded`` differs from the spec's.
         """
         if not (is_real(gain) and np.isfinite(gain) and gain > 0):
             raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
@@ -161,6 +166,10 @@ class ControllerSpec:
         if getattr(ctl, "name", None) != self.name:
             raise ValueError(f"controller {self.name!r} built one named {getattr(ctl, 'name', None)!r}; "
                              f"a controller's name must equal its registry key")
+        for attr, default in (("agent", "unicycle"), ("bounded", True)):
+            if getattr(ctl, attr, default) != getattr(self, attr):
+                raise ValueError(f"controller {self.name!r} built one with {attr}={getattr(ctl, attr, default)!r}; "
+                                 f"its spec says {attr}={getattr(self, attr)!r}")
         return ctl
 
 

@@ -387,9 +387,10 @@ class _Worker:
         registry.import_plugins(self.plugins, where="plugins")
         for blob in self.specs:
             spec = pickle.loads(blob)
-            register = registry.register_controller if isinstance(spec, registry.ControllerSpec) \
-                else registry.register_scenario
-            register(spec, replace=True)
+            is_controller = isinstance(spec, registry.ControllerSpec)
+            if (CONTROLLERS if is_controller else SCENARIOS).get(spec.name) == spec:
+                continue  # this process has it already (the parent, a forked worker): keep its own object
+            (registry.register_controller if is_controller else registry.register_scenario)(spec, replace=True)
         _LOADED.add(key)
 
     def __call__(self, params: dict[str, Any]) -> dict[str, Any]:

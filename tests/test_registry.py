@@ -130,3 +130,12 @@ def test_fingerprint_tells_factories_and_parameters_apart():
     assert fingerprint(spec(1.0)) != fingerprint(spec(2.0))  # a closure value changed
     assert fingerprint(spec(1.0)) != fingerprint(spec(1.0, bounded=False))  # a field changed
     assert is_builtin(CONTROLLERS["lloyd"]) and not is_builtin(spec(1.0))
+
+
+def test_a_built_controller_must_have_the_agent_model_and_bound_claim_its_spec_says():
+    spec = ControllerSpec("test-still", lambda gain, s, dt: _Still(), "no gain", agent="integrator")
+    with pytest.raises(ValueError, match="built one with agent='unicycle'; its spec says agent='integrator'"):
+        spec.make(1.0, scenarios.paper(), 0.05)
+    spec = ControllerSpec("test-still", lambda gain, s, dt: _Still(), "no gain", bounded=False)
+    with pytest.raises(ValueError, match="built one with bounded=True; its spec says bounded=False"):
+        spec.make(1.0, scenarios.paper(), 0.05)

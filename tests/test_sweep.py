@@ -315,3 +315,15 @@ def test_resume_after_re_registration_reruns_that_controller_only(tmp_path):
     assert first.id[0] == second.id[0] and first.id[1] != second.id[1]
     assert second.control_effort[1] != first.control_effort[1]
     pd.testing.assert_frame_equal(second, direct)
+
+
+def test_a_sweep_in_this_process_keeps_the_registered_spec_objects(tmp_path):
+    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+
+    spec = register_controller(ControllerSpec("test-spawn-still", _build_still, "no gain"))
+    try:
+        run_sweep(_spec(tmp_path, 'duration = 0.2\n[grid]\ncontrollers = ["test-spawn-still"]\n'), tmp_path / "o",
+                  workers=1, progress=False)
+        assert CONTROLLERS["test-spawn-still"] is spec
+    finally:
+        CONTROLLERS.pop("test-spawn-still", None)
