@@ -41,7 +41,9 @@ agents are taken from the caller's coordinates, which are exact for nearby agent
    edge from every pair (up to 64 agents: no triangulation decisions at all) or from every pair
    two Delaunay hops apart (Qhull's diagonal choice for near-co-circular agents is a decision
    below rounding that can drop an edge 1e-8 of the region long); if that fails too,
-   :class:`~coverage_ctrl.TessellationError`. The invariants are necessary, not sufficient
+   :class:`~coverage_ctrl.TessellationError`. Where a Delaunay triangle is a sliver the repair
+   pass runs even if the first result passes, and is kept if it passes too (Qhull's topology
+   of a sliver is a decision below rounding). The invariants are necessary, not sufficient
    (see the README's *Geometry that is never silently wrong* for a case they once missed and
    what tests stand behind them).
 
@@ -53,9 +55,9 @@ long, whose exact cell, rounded to floats, already has its centroid that far off
 partition property (:func:`coverage_ctrl.verification.geometry.check_partition`) allows
 exactly that on top of its tolerance. This is the geometry's contract for a uniform density;
 a non-uniform density adds its quadrature error, which depends on ``degree`` and ``refine``
-against the density's length scales and is not bounded here. Known open (issue 8): agents
-about 1e-9 D apart and collinear to about 1e-9 can lose a Delaunay edge that the check does
-not see (``tests/test_tessellation.py``, ``COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE``).
+against the density's length scales and is not bounded here. Known open (issue 8): a few
+valid inputs of collinear agents about 1e-9 D apart raise :class:`TessellationError`
+(``tests/test_tessellation.py``, ``RAISE_ON_VALID_INPUT``).
 """
 
 from __future__ import annotations
@@ -70,7 +72,7 @@ from scipy.sparse import triu as sparse_triu
 from scipy.spatial import Delaunay, QhullError, cKDTree
 
 from ._validation import as_points, describe_indices, fmt_point
-from .density import Density, Uniform
+from .density import Density, Uniform, density_values
 from .errors import AgentError, DensityError, TessellationError, ZeroMassError
 from .quadrature import triangle_rule
 from .region import Region
@@ -307,7 +309,6 @@ def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
     step 3 of the module docstring) and ``g = z_v - z_u`` (E, 2).
     """
     _, _, _, _, _, normal, offset = region.local_frame
-    corners, diameter = region.vertices, region.diameter
     # component-major, candidates along axis 0: numpy is much faster on long rows than on
     # short trailing axes (a reduction over an (E, 2) array's rows costs more than the arithmetic)
     zx, zy, lx, ly = z[:, 0], z[:, 1], zl[:, 0], zl[:, 1]
@@ -349,48 +350,57 @@ def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio, r_ratio = beta / alpha, num / den
     pos, neg = alpha > 0, alpha < 0
-    ends = []
-    for agents_side, walls_side, low in ((neg, den < 0, True), (pos, den > 0, False)):
-        fill, sign = (-np.inf, 1.0) if low else (np.inf, -1.0)
-        by_agent, by_wall = np.where(agents_side, ratio, fill), np.where(walls_side, r_ratio, fill)
-        # reductions, not arg-reductions: numpy's argmax over axis 0 costs 25 times its max
-        s_agent = by_agent.max(axis=0) if low else by_agent.min(axis=0)
-        s_wall = by_wall.max(axis=0) if low else by_wall.min(axis=0)
-        s = np.maximum(s_agent, s_wall) if low else np.minimum(s_agent, s_wall)
-        wall = np.full(len(u), -1, dtype=np.intp)
-        # Only ends within 1e-9 D of a wall bound can lie on it (a few per boundary edge): there
-        # the binding wall j and agent k are found. The end lies on wall j if j decided it, or if
-        # agent k puts it within its own rounding of j: the point's local-frame rounding (eps D)
-        # plus the error of beta / alpha along the edge (each factor rounded once; alpha from
-        # differences that cancel, where it is not recomputed exactly) times the edge's slope to
-        # the wall. Not a fixed tolerance: a cell thinner than it (found: two agents stacked
-        # 1e-11 D above a wall, whose Voronoi vertices EDGE_RTOL D = 1e-10 D cut into the wall).
-        cols = np.flatnonzero(sign * (s_agent - s_wall) <= 1e-9 * diameter)
-        if cols.size:
-            j = (by_wall[:, cols].argmax(axis=0) if low else by_wall[:, cols].argmin(axis=0))
-            k = (by_agent[:, cols].argmax(axis=0) if low else by_agent[:, cols].argmin(axis=0))
-            # the wall's bound from the caller's coordinates: <n_j, V_j - m> = <n_j, V_j - z_u> - <n_j, g> / 2
-            # (exact for an agent near a corner or an axis-parallel wall, where the local frame
-            # rounds a slack of 1e-12 D to eps D)
-            e_u = u[cols]
-            exact = (normal[j, 0] * (corners[j, 0] - zx[e_u]) + normal[j, 1] * (corners[j, 1] - zy[e_u])
-                     - 0.5 * (normal[j, 0] * gx[cols] + normal[j, 1] * gy[cols]))
-            sa, sw = s_agent[cols], exact / den[j, cols]
-            s[cols] = np.maximum(sa, sw) if low else np.minimum(sa, sw)
-            a_k = np.abs(alpha[k, cols])
-            b_k = np.hypot(aux[k, cols], auy[k, cols]) * np.hypot(avx[k, cols], avy[k, cols])
-            rough = np.where(thin[k, cols], 0.0, np.hypot(aux[k, cols], auy[k, cols]))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ds = 4.0 * _EPS * ((b_k + np.abs(sa) * rough) / a_k + np.abs(sa))
-                gap = np.abs(den[j, cols]) * np.abs(sa - sw)
-            on_wall = (sw == s[cols]) | (gap <= 64.0 * _EPS * diameter + np.abs(den[j, cols]) * ds)
-            wall[cols] = np.where(on_wall & np.isfinite(s[cols]) & np.isfinite(sw), j, -1)
-        ends.append((s, wall))
-    (lo, wall_lo), (hi, wall_hi) = ends
+    geometry = (z, u, gx, gy, alpha, thin, aux, auy, avx, avy, den, region)
+    (lo, wall_lo), (hi, wall_hi) = (_end(geometry, ratio, r_ratio, side, den_side, low)
+                                    for side, den_side, low in ((neg, den < 0, True), (pos, den > 0, False)))
     empty = (~(pos | neg) & (beta < 0)).any(axis=0) | ((den == 0) & (num < 0)).any(axis=0)
     hi[empty] = -np.inf
     m, tdir, g = np.column_stack([mx, my]), np.column_stack([tx, ty]), np.column_stack([gx, gy])
-    return m, tdir, lo, hi, np.column_stack([wall_lo, wall_hi]), g
+    return m, tdir, lo, hi, np.column_stack([wall_lo, wall_hi]), g, bool(thin.any())
+
+
+def _end(geometry: tuple, ratio, r_ratio, agents_side, walls_side, low: bool):
+    """One end of every edge (``low``: ``lo``, else ``hi``) from the agents' and the walls' 1-D
+    bounds, and the region edge it lies on (-1: inside); see :func:`_edge_extents`."""
+    z, u, gx, gy, alpha, thin, aux, auy, avx, avy, den, region = geometry
+    zx, zy = z[:, 0], z[:, 1]
+    _, _, _, _, _, normal, _ = region.local_frame
+    corners, diameter = region.vertices, region.diameter
+    fill, sign = (-np.inf, 1.0) if low else (np.inf, -1.0)
+    by_agent, by_wall = np.where(agents_side, ratio, fill), np.where(walls_side, r_ratio, fill)
+    # reductions, not arg-reductions: numpy's argmax over axis 0 costs 25 times its max
+    s_agent = by_agent.max(axis=0) if low else by_agent.min(axis=0)
+    s_wall = by_wall.max(axis=0) if low else by_wall.min(axis=0)
+    s = np.maximum(s_agent, s_wall) if low else np.minimum(s_agent, s_wall)
+    wall = np.full(len(u), -1, dtype=np.intp)
+    # Only ends within 1e-9 D of a wall bound can lie on it (a few per boundary edge): there
+    # the binding wall j and agent k are found. The end lies on wall j if j decided it, or if
+    # agent k puts it within its own rounding of j: the point's local-frame rounding (eps D)
+    # plus the error of beta / alpha along the edge (each factor rounded once; alpha from
+    # differences that cancel, where it is not recomputed exactly) times the edge's slope to
+    # the wall. Not a fixed tolerance: a cell thinner than it (found: two agents stacked
+    # 1e-11 D above a wall, whose Voronoi vertices EDGE_RTOL D = 1e-10 D cut into the wall).
+    cols = np.flatnonzero(sign * (s_agent - s_wall) <= 1e-9 * diameter)
+    if cols.size:
+        j = (by_wall[:, cols].argmax(axis=0) if low else by_wall[:, cols].argmin(axis=0))
+        k = (by_agent[:, cols].argmax(axis=0) if low else by_agent[:, cols].argmin(axis=0))
+        # the wall's bound from the caller's coordinates: <n_j, V_j - m> = <n_j, V_j - z_u> - <n_j, g> / 2
+        # (exact for an agent near a corner or an axis-parallel wall, where the local frame
+        # rounds a slack of 1e-12 D to eps D)
+        e_u = u[cols]
+        exact = (normal[j, 0] * (corners[j, 0] - zx[e_u]) + normal[j, 1] * (corners[j, 1] - zy[e_u])
+                 - 0.5 * (normal[j, 0] * gx[cols] + normal[j, 1] * gy[cols]))
+        sa, sw = s_agent[cols], exact / den[j, cols]
+        s[cols] = np.maximum(sa, sw) if low else np.minimum(sa, sw)
+        a_k = np.abs(alpha[k, cols])
+        b_k = np.hypot(aux[k, cols], auy[k, cols]) * np.hypot(avx[k, cols], avy[k, cols])
+        rough = np.where(thin[k, cols], 0.0, np.hypot(aux[k, cols], auy[k, cols]))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ds = 4.0 * _EPS * ((b_k + np.abs(sa) * rough) / a_k + np.abs(sa))
+            gap = np.abs(den[j, cols]) * np.abs(sa - sw)
+        on_wall = (sw == s[cols]) | (gap <= 64.0 * _EPS * diameter + np.abs(den[j, cols]) * ds)
+        wall[cols] = np.where(on_wall & np.isfinite(s[cols]) & np.isfinite(sw), j, -1)
+    return s, wall
 
 
 def _two_product(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
@@ -439,7 +449,7 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
         u, v, cand = _delaunay_edges(tri, n)
     if len(pts) > n:  # guards: in both frames
         z, zl = np.vstack([z, pts[n:] + origin]), pts
-    m, tdir, lo, hi, wall, g = _edge_extents(z, zl, u, v, cand, region, wide)
+    m, tdir, lo, hi, wall, g, sliver = _edge_extents(z, zl, u, v, cand, region, wide)
     idx = np.flatnonzero(hi > lo)
     pairs = np.column_stack([u[idx], v[idx]])
     order = np.argsort(pairs[:, 0] * n + pairs[:, 1])  # keys are unique: no need for a stable sort
@@ -451,7 +461,7 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
     # agents' difference, not from the local frame, whose rounding (eps D) is the whole width of a
     # cell 1e-12 D thin
     half = 0.5 * g[idx][:, None, :]
-    return pairs, m[idx][:, None, :] + along, hi - lo, wall[idx], along, half
+    return pairs, m[idx][:, None, :] + along, hi - lo, wall[idx], along, half, sliver
 
 
 def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, edges: tuple):
@@ -531,7 +541,7 @@ def _relative_to(owner, src, pieces, z, zl, region: Region, edges: tuple) -> NDA
     i_e, k_e = np.nonzero(~corner)
     f = src[i_e, k_e]
     s_e, end = f // 2, f % 2
-    pairs, _, _, _, along, half = edges
+    pairs, _, _, _, along, half, _ = edges
     first, second = pairs[s_e, 0] == owner[i_e], pairs[s_e, 1] == owner[i_e]
     has = first | second
     sign = np.where(first, 1.0, -1.0)[has, None]  # + half for the edge's first agent, - for its second
@@ -567,7 +577,7 @@ def _fan_integrals(z, cell, seg, density: Density, n: int):
         bary, w = triangle_rule(int(density.degree), int(density.refine))
         loc = bary[None, :, 1, None] * p[:, None, :] + bary[None, :, 2, None] * q[:, None, :]
         nodes = (loc + z[cell][:, None, :]).reshape(-1, 2)
-        phi = np.asarray(density(nodes), dtype=float).reshape(len(p), -1)
+        phi = density_values(density, nodes).reshape(len(p), -1)
         ok = (phi >= 0) & (phi < np.inf)
         if not ok.all():
             t_bad, node_bad = np.unravel_index(int(np.argmin(ok)), ok.shape)
@@ -612,8 +622,13 @@ def _inconsistent(cell, seg, cross, p, q, offset, pairs, region: Region, n: int)
     D = region.diameter
     dot = np.einsum  # one call per squared length; the tolerances are computed only when a sign is negative
     if cross.min() < 0:
-        bad = cross < -5e-10 * (dot("ij,ij->i", p, p) + dot("ij,ij->i", q, q))  # >= 1e-9 |p| |q|
-        if bad.any():
+        pq = dot("ij,ij->i", p, p) + dot("ij,ij->i", q, q)
+        bad = np.flatnonzero(cross < -5e-10 * pq)  # >= 1e-9 |p| |q|
+        # plus the rounding of the ends themselves, up to 4 eps D each, which moves cross(p, q) by up
+        # to 4 eps D (|p| + |q|) <= 4 eps D sqrt(2 pq): a segment within rounding of its agent (found:
+        # two cut points 7e-17 apart at a Voronoi vertex on a rotated wall, 5e-10 D from the agent)
+        bad = bad[cross[bad] < -(5e-10 * pq[bad] + 4 * _EPS * D * np.sqrt(2 * pq[bad]))]
+        if bad.size:
             return np.unique(cell[bad]), "an agent lies outside its own cell"
     empty = np.flatnonzero(np.bincount(cell, cross, minlength=n) <= 0)
     if empty.size:  # every agent strictly inside has a cell of positive area
@@ -644,6 +659,23 @@ def _inconsistent(cell, seg, cross, p, q, offset, pairs, region: Region, n: int)
         if not abs(total - region.area) <= 1e-12 * region.area + 4 * _EPS * D * perimeter:
             return np.arange(n), f"the cells' areas sum to {total!r}, the region's area is {region.area!r}"
     return np.empty(0, dtype=np.intp), ""
+
+
+def _attempt(z, zl, region: Region, density: Density, n: int, wide: bool) -> tuple:
+    """One pass of steps 1-5: ``(pairs, ends, length, cell, seg, mass, offset, second, reason,
+    culprits, sliver)``, ``culprits`` empty if the consistency check passed and ``sliver`` whether
+    a Delaunay triangle was a sliver (see :func:`_edge_extents`)."""
+    edges = _voronoi_edges(z, zl, region, wide=wide)
+    pairs, ends, length, _, along, half, sliver = edges
+    owner, pieces = _boundary_pieces(z, zl, region, edges)
+    cell = np.concatenate([pairs[:, 0], pairs[:, 1], owner])
+    # every segment counter-clockwise round its cell, relative to its agent
+    seg = np.concatenate([along + half, (along - half)[:, ::-1], pieces])
+    mass, first, second, cross, p, q = _fan_integrals(z, cell, seg, density, n)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero mass is reported below
+        offset = first / mass[:, None]
+    culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, pairs, region, n)
+    return pairs, ends, length, cell, seg, mass, offset, second, reason, culprits, sliver
 
 
 def tessellate(points: ArrayLike, region: Region, density: Density | None = None) -> Tessellation:
@@ -701,27 +733,27 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
     n = len(z)
     origin = region.local_frame[0]
     zl = z - origin  # every geometric step runs in the region's local frame
-    for wide in (False, True):
-        edges = _voronoi_edges(z, zl, region, wide=wide)
-        pairs, ends, length, _, along, half = edges
-        owner, pieces = _boundary_pieces(z, zl, region, edges)
-        cell = np.concatenate([pairs[:, 0], pairs[:, 1], owner])
-        # every segment counter-clockwise round its cell, relative to its agent
-        seg = np.concatenate([along + half, (along - half)[:, ::-1], pieces])
-        mass, first, second, cross, p, q = _fan_integrals(z, cell, seg, density, n)
-        with np.errstate(divide="ignore", invalid="ignore"):  # a zero mass is reported below
-            offset = first / mass[:, None]
-        culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, pairs, region, n)
-        if not culprits.size:
-            break
-    else:
+    first = _attempt(z, zl, region, density, n, wide=False)
+    # A sliver among the Delaunay triangles (a third vertex within 1e-6 of its edge's line) makes
+    # Qhull's topology there a decision below rounding that the invariants need not see (found:
+    # four agents 1e-9 D apart, collinear to 1e-9, in a rotated square: a Delaunay edge 0.018 D long
+    # as a Voronoi edge was missing, and the strip cells that ran past the lost vertex passed the
+    # check, centroids 5e-3 D off). Then the repair pass, which needs no such decisions, is run
+    # too, and its result is kept if it passes.
+    if first[-2].size or first[-1]:
+        wide = _attempt(z, zl, region, density, n, wide=True)
+        if not wide[-2].size or first[-2].size:
+            first = wide
+    *result, culprits, _ = first
+    if culprits.size:
         raise TessellationError(
-            f"internal error: the tessellation failed its consistency check ({reason}; cells of agents "
+            f"internal error: the tessellation failed its consistency check ({result[-1]}; cells of agents "
             f"{describe_indices(culprits)}); nothing was returned. Inputs: region vertices "
             f"{np.array2string(region.vertices, precision=17, separator=', ')}, points "
             f"{np.array2string(z, precision=17, separator=', ')}",
             culprits,
         )
+    pairs, ends, length, cell, seg, mass, offset, second, _ = result
     bad = np.flatnonzero(~(mass > 0) | ~np.isfinite(mass))
     if bad.size:
         raise ZeroMassError(

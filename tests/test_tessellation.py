@@ -623,11 +623,11 @@ def test_a_strip_cell_2e_12_wide_has_its_centroid_to_the_rounding_of_its_vertice
             assert bound > 1e-8 * region.diameter
 
 
-#: Known open (issue 8; an attack on this session's code, and equally wrong before it): four or
-#: five agents ~1e-9 D apart, collinear to ~1e-9, in a rotated square. Qhull's triangulation of the
-#: sliver misses a Delaunay edge (0-2, whose exact Voronoi edge is 0.018 D long); the strip cells
-#: then run past the lost Voronoi vertex and still close, contain their agents and centroids and
-#: sum to the area, so the check passes: centroids 3e-3 to 5e-3 D off, masses 1% off. Strict xfail.
+#: Attack finds (issue 8; wrong before this session too): four or five agents ~1e-9 D apart,
+#: collinear to ~1e-9, in a rotated square. Qhull's triangulation of the sliver misses a Delaunay
+#: edge (0-2, whose exact Voronoi edge is 0.018 D long); the strip cells then ran past the lost
+#: Voronoi vertex and still closed, contained their agents and centroids and summed to the area, so
+#: the check passed: centroids 3e-3 to 5e-3 D off, masses 1% off. A sliver now also runs the repair.
 COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE = [
     ([(0.677784171079939, -0.20151579946366485), (0.20151579946366485, 0.677784171079939),
       (-0.677784171079939, 0.20151579946366485), (-0.20151579946366485, -0.677784171079939)],
@@ -645,26 +645,43 @@ COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE = [
 ]
 
 #: Known open (issue 8, same attack): valid inputs that raise TessellationError. Three collinear
-#: agents 7e-10 D apart at the centre of a diamond ("does not close", gap 1.6e-8), and co-circular
-#: agents 5e-10 D apart whose circle is centred on a rotated wall ("an agent lies outside its own
-#: cell"; 118 of 3634 such trials).
+#: agents 7e-10 D apart at the centre of a diamond ("does not close", gap 1.6e-8).
 RAISE_ON_VALID_INPUT = [
     ([(-5.551115123125783e-17, -0.7071067811865475), (0.7071067811865475, -5.551115123125783e-17),
       (5.551115123125783e-17, 0.7071067811865475), (-0.7071067811865475, 5.551115123125783e-17)],
      [(2.762872591296556e-10, -9.610751007686988e-10), (8.552066029348741e-19, -1.3371622491481486e-19),
       (-2.7628725977950025e-10, 9.610751017862544e-10)]),
-    ([(0.0, 0.0), (0.9354900444741437, 0.3533530482248094), (0.5821369962493343, 1.2888430926989531),
-      (-0.3533530482248094, 0.9354900444741437)],
-     [(0.2712280807783786, 0.10244819814058066), (0.27122808011336164, 0.10244819849491536),
-      (0.27122807915053804, 0.10244819801096022), (0.22039788848190928, 0.8315195552526204)]),
 ]
 
 
-@pytest.mark.xfail(strict=True, reason="issue 8, open: collinear slivers lose a Delaunay edge and pass the check")
+def test_co_circular_agents_centred_on_a_rotated_wall():
+    # Attack find (118 of 3634 such trials raised "an agent lies outside its own cell"): the Voronoi
+    # vertex lies on the wall, two cut points there came out 7e-17 apart, and the piece between
+    # them, 5e-10 D from its agent, was "behind" it by rounding, past the relative tolerance alone.
+    region = Region.from_vertices([(0.0, 0.0), (0.9354900444741437, 0.3533530482248094),
+                                   (0.5821369962493343, 1.2888430926989531), (-0.3533530482248094, 0.9354900444741437)])
+    z = np.array([(0.2712280807783786, 0.10244819814058066), (0.27122808011336164, 0.10244819849491536),
+                  (0.27122807915053804, 0.10244819801096022), (0.22039788848190928, 0.8315195552526204)])
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
+
+
 @pytest.mark.parametrize("vertices, points", COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE)
 def test_collinear_slivers_in_a_rotated_square(vertices, points):
     region, z = Region.from_vertices(vertices), np.array(points)
     assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
+
+
+def test_a_sliver_runs_the_repair_pass_even_when_the_first_result_passes(monkeypatch):
+    # the mutant: without the sliver rule the first (wrong) result is returned, as before the fix
+    from coverage_ctrl import tessellation as tmod
+
+    real = tmod._edge_extents
+    monkeypatch.setattr(tmod, "_edge_extents", lambda *a, **k: (*real(*a, **k)[:-1], False))
+    vertices, points = COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE[0]
+    region, z = Region.from_vertices(vertices), np.array(points)
+    t = tessellate(z, region)
+    _, centroid = exact_cell_moments(z, region, 1)
+    assert np.linalg.norm(t.centroid[1] - centroid) > 1e-3 * region.diameter  # the check alone misses it
 
 
 @pytest.mark.xfail(strict=True, reason="issue 8, open: these valid inputs raise TessellationError")

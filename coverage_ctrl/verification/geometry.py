@@ -51,6 +51,7 @@ __all__ = [
     "PARTITION",
     "PARTITION_RTOL",
     "GeometryCase",
+    "centroid_allowance",
     "check_finite_differences",
     "check_partition",
     "degenerate_geometry_cases",
@@ -209,6 +210,29 @@ def _neighbour_problems(t: Tessellation, ref_arr: np.ndarray, z: np.ndarray,
     return problems
 
 
+def centroid_allowance(cells: Any, floor: float) -> NDArray[np.float64]:
+    """What rounding each vertex of a cell by ``floor`` costs its centroid: ``floor max(1, P^2 /
+    (16 A))`` for a cell (shapely polygons, shape (N,)) of perimeter ``P`` and area ``A``.
+
+    ``floor`` for a square cell; ``1e-6 D`` for a strip ``2e-12 D`` wide and ``1 D`` long, whose
+    exact cell rounded to floats is already that far off (the accuracy contract of
+    :mod:`coverage_ctrl.tessellation`).
+
+    Examples
+    --------
+    >>> import shapely
+    >>> square, strip = shapely.box(0, 0, 1, 1), shapely.box(0, 0, 1, 1e-6)
+    >>> centroid_allowance(np.array([square, strip]), 1e-16)   # floor (1 + 1e-6)^2 / (4e-6) for the strip
+    array([1.000000e-16, 2.500005e-11])
+    """
+    import shapely
+
+    area = shapely.area(cells)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        thin = np.where(area > 0, shapely.length(cells) ** 2 / (16 * area), 1.0)
+    return floor * np.maximum(1.0, thin)
+
+
 def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     """Cells against shapely, in the region's local frame (``origin = region.center``).
 
@@ -270,13 +294,7 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     else:
         moments = [_polygon_moments(r, density, origin) for r in ref]
         m_ref, c_ref = np.array([m for m, _ in moments]), np.array([c for _, c in moments])
-    merr = np.abs(t.mass - m_ref) / total
-    # a centroid moves by up to floor * P^2 / (16 A) when each vertex of a cell of perimeter P and
-    # area A is rounded (floor for a square cell; 1e-6 D for a strip 2e-12 D wide and 1 D long,
-    # whose exact cell rounded to floats is already that far off): tessellation's accuracy contract
-    with np.errstate(divide="ignore", invalid="ignore"):
-        thin = np.where(shapely.area(ref_arr) > 0, shapely.length(ref_arr) ** 2 / (16 * shapely.area(ref_arr)), 1.0)
-    allow = floor * np.maximum(1.0, thin)
+    merr, allow = np.abs(t.mass - m_ref) / total, centroid_allowance(ref_arr, floor)
     cerr = np.maximum(0.0, np.linalg.norm(t.centroid - origin - c_ref, axis=1) - allow) / D
     what = np.full(n, "shapely", dtype=object)
     for i in np.flatnonzero(np.fmax(merr, np.fmax(cerr, np.nan_to_num(sym))) > tol):
