@@ -68,6 +68,22 @@ class RobotLog:
         counted in ``problems["unknown_robot_lines"]`` and left out of ``rows``.
     examples : tuple of str
         A few of the offending lines or frames, for the report.
+
+    Examples
+    --------
+    A log of two robots over two frames; the second frame lacks robot 2.
+
+    >>> import tempfile
+    >>> text = ("Logging\\n1, 0, 1, 1, 0, 1, 1, 1, 1, 0, 0\\n2, 0, 3, 3, 0, 3, 3, 3, 3, 0, 0\\n"
+    ...         "Logging\\n1, 50, 1, 1, 0, 1, 1, 1, 1, 0, 0\\n")
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     with open(f"{d}/run.log", "w") as fh:
+    ...         _ = fh.write(text)
+    ...     log = read_robot_log(f"{d}/run.log")
+    >>> isinstance(log, RobotLog), log.n_frames, log.agents, log.complete
+    (True, 2, (1, 2), (0,))
+    >>> log.problems["incomplete_frames"], len(log.rows)
+    (1, 3)
     """
 
     rows: Any
@@ -104,6 +120,20 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) ->
         Robots per complete frame; default: the robots seen in at least a tenth of the
         non-empty frames (an id seen less often is a stray: its lines are set aside and
         counted, the frames it appears in are kept).
+
+    Examples
+    --------
+    A malformed line is counted, not raised:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     with open(f"{d}/run.log", "w") as fh:
+    ...         _ = fh.write("Logging\\n7, 0, 1, 1, 0, 1, 1, 1, 1, 0, 0\\n7, 0, oops\\n")
+    ...     log = read_robot_log(f"{d}/run.log")
+    >>> log.n_frames, log.agents, log.complete, log.problems["malformed_lines"]
+    (1, (7,), (0,), 1)
+    >>> log.examples
+    ("line 3: 3 fields, expected 11: '7, 0, oops'",)
     """
     import pandas as pd
 
@@ -192,6 +222,21 @@ class AuditReport:
     omega_unit : str
     min_checked : float
         Smallest fraction of the log's frames that must be fully checked for a PASS.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from coverage_ctrl import BLFController, Region, simulate
+    >>> from coverage_ctrl.scenarios import random_scenario
+    >>> s = random_scenario(Region.rectangle(0, 0, 10, 10), 2, seed=0)
+    >>> res = simulate(s, BLFController(), duration=0.1)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     log = read_robot_log(write_robot_log(res, f"{d}/run.log", omega_unit="rad/s"))
+    >>> rep = audit_log(log, s.region, w_max=float(s.w_max[0]))
+    >>> isinstance(rep, AuditReport), rep.frames_checked, rep.checked_fraction
+    (True, 11, 1.0)
+    >>> rep.verdict, rep.ok, sum(rep.skipped().values())
+    ('PASS', True, 0)
     """
 
     summary: Any
@@ -352,6 +397,22 @@ def write_robot_log(res: SimulationResult, path: str | os.PathLike[str], *, omeg
     Each recorded sample becomes a frame; ``W`` is the input held from that sample,
     in ``omega_unit``; ``CVTX/Y`` the centroids and ``Vk`` the BLF terms. Rows use 6
     decimals (the real logs use 2).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from coverage_ctrl import BLFController, Region, simulate
+    >>> from coverage_ctrl.scenarios import random_scenario
+    >>> s = random_scenario(Region.rectangle(0, 0, 10, 10), 2, seed=0)
+    >>> res = simulate(s, BLFController(), duration=0.1)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = write_robot_log(res, f"{d}/run.log", first_id=1)
+    ...     first = path.read_text().splitlines()[:3]
+    ...     log = read_robot_log(path)
+    >>> first[0].strip(), [line.split(",")[0] for line in first[1:]]
+    ('Logging', ['1', '2'])
+    >>> log.n_frames == len(res.t), log.agents
+    (True, (1, 2))
     """
     if omega_unit not in OMEGA_UNITS:
         raise ValueError(f"omega_unit must be one of {sorted(OMEGA_UNITS)}; got {omega_unit!r}")

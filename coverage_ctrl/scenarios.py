@@ -114,6 +114,16 @@ def lab(seed: int = 0) -> Scenario:
     ``v = 160`` mm/s, ``w0 = 0.8`` rad/s (orbit radius 200 mm), ``w_max = 1.6`` rad/s,
     uniform density; ``dt = 0.05`` s (the robots logged every ~49 ms), 120 s. Initial
     virtual centres are seeded, at least 150 mm from the walls.
+
+    Examples
+    --------
+    >>> s = lab(1)
+    >>> s.n, s.name, float(s.v[0]), float(s.omega0[0]), float(s.w_max[0]), s.dt
+    (6, 'lab-seed1', 160.0, 0.8, 1.6, 0.05)
+    >>> bool(np.all(s.region.slack(s.z0) >= 150.0))
+    True
+    >>> bool(np.array_equal(s.z0, lab(1).z0))   # deterministic per seed
+    True
     """
     region = Region.rectangle(20, 20, 4000, 2800)
     return random_scenario(region, 6, seed, v=160.0, omega0=0.8, w_max=1.6, margin=150.0,
@@ -124,6 +134,14 @@ def sim6(seed: int = 0) -> Scenario:
     """The authors' simulation: 6 agents in ``800 x 600``, ``v = 40``, ``w0 = 0.8``, ``w_max = 2``.
 
     ``dt = 0.01`` s and up to 50 000 steps (500 s) as in their code.
+
+    Examples
+    --------
+    >>> s = sim6()
+    >>> s.n, s.name, float(s.v[0]), float(s.w_max[0]), s.dt, s.duration
+    (6, 'sim6-seed0', 40.0, 2.0, 0.01, 500.0)
+    >>> float(s.region.area)
+    480000.0
     """
     region = Region.rectangle(0, 0, 800, 600)
     return random_scenario(region, 6, seed, v=40.0, omega0=0.8, w_max=2.0, margin=20.0,
@@ -136,6 +154,14 @@ def swarm(n: int = 100, seed: int = 0, density: Density | None = None,
 
     The authors do not state ``w_max`` for it; we take ``w_max = 4`` rad/s, so that their
     ``gamma_rel = 1`` (``gamma = 2``) is exactly the eq. (16) bound. ``dt = 0.01`` s, 60 s.
+
+    Examples
+    --------
+    >>> s = swarm(5, seed=1)
+    >>> s.n, s.name, float(s.w_max[0]), s.omega0.tolist()
+    (5, 'swarm-5-seed1', 4.0, [2.0, 2.0, 2.0, 2.0, 2.0])
+    >>> bool(np.all(s.region.contains(s.z0)))
+    True
     """
     region = Region.rectangle(0, 0, 800, 600)
     return random_scenario(region, n, seed, v=10.0, omega0=omega0, w_max=4.0, density=density,
