@@ -53,6 +53,12 @@ class FDComparison:
         Index of the entry where the absolute difference is largest.
     analytic, fd : float
         The two values at ``worst``.
+
+    Examples
+    --------
+    >>> c = compare([1.0, 2.0], [1.0, 2.002])
+    >>> isinstance(c, FDComparison), c.worst, c.analytic, c.fd, round(c.error, 9)
+    (True, (1,), 2.0, 2.002, 0.000999001)
     """
 
     error: float
@@ -113,6 +119,16 @@ def fd_jacobian(
     -------
     ndarray, shape ``(*fn_shape, N, 2)``
         ``[..., k, b]`` is ``d fn / d z_k^(b)``.
+
+    Examples
+    --------
+    Two agents in ``[0, 2] x [0, 1]``: the shared edge is at ``x = (z_0 + z_1) / 2``, so
+    each cell's mass moves by ``+-1/2`` per unit of either agent's ``x``:
+
+    >>> from coverage_ctrl import Region
+    >>> d = fd_jacobian(lambda t: t.mass, [(0.4, 0.5), (1.5, 0.5)], Region.rectangle(0, 0, 2, 1))
+    >>> d.shape, np.round(d, 6)[:, :, 0].tolist(), np.round(d, 6)[:, :, 1].tolist()
+    ((2, 2, 2), [[0.5, 0.5], [-0.5, -0.5]], [[0.0, 0.0], [0.0, 0.0]])
     """
     if order not in (2, 4):
         raise ValueError(f"order must be 2 or 4; got {order!r}")
@@ -140,18 +156,45 @@ def fd_jacobian(
 
 
 def fd_centroid_jacobian(points, region, density=None, h=None, **kw) -> NDArray[np.float64]:
-    """``dC_i^(a) / dz_k^(b)`` by central differences, shape (N, N, 2, 2) like ``to_dense()``."""
+    """``dC_i^(a) / dz_k^(b)`` by central differences, shape (N, N, 2, 2) like ``to_dense()``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, centroid_jacobian, tessellate
+    >>> sq, z = Region.rectangle(0, 0, 2, 1), [(0.4, 0.5), (1.5, 0.5)]
+    >>> fd = fd_centroid_jacobian(z, sq)
+    >>> fd.shape, bool(compare(centroid_jacobian(tessellate(z, sq)).to_dense(), fd).error < 1e-8)
+    ((2, 2, 2, 2), True)
+    """
     fd = fd_jacobian(lambda t: t.centroid, points, region, density, h, **kw)  # (N, 2, N, 2)
     return fd.transpose(0, 2, 1, 3)
 
 
 def fd_cost_gradient(points, region, density=None, h=None, **kw) -> NDArray[np.float64]:
-    """``dH / dz_k`` by central differences, shape (N, 2)."""
+    """``dH / dz_k`` by central differences, shape (N, 2).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, coverage_cost_gradient, tessellate
+    >>> sq, z = Region.rectangle(0, 0, 2, 1), [(0.4, 0.5), (1.5, 0.5)]
+    >>> fd = fd_cost_gradient(z, sq)
+    >>> fd.shape, bool(compare(coverage_cost_gradient(tessellate(z, sq)), fd).error < 1e-8)
+    ((2, 2), True)
+    """
     return fd_jacobian(lambda t: coverage_cost(t), points, region, density, h, **kw)
 
 
 def fd_blf_gradient(points, region, density=None, h=None, barrier: Region | None = None, **kw):
-    """``dV_i / dz_k`` by central differences, shape (N, N, 2) like ``to_dense()``."""
+    """``dV_i / dz_k`` by central differences, shape (N, N, 2) like ``to_dense()``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, blf_gradient, tessellate
+    >>> sq, z = Region.rectangle(0, 0, 2, 1), [(0.4, 0.5), (1.5, 0.5)]
+    >>> fd = fd_blf_gradient(z, sq)
+    >>> fd.shape, bool(compare(blf_gradient(tessellate(z, sq)).to_dense(), fd).error < 1e-8)
+    ((2, 2, 2), True)
+    """
     barrier = region if barrier is None else barrier
     return fd_jacobian(lambda t: blf_values(t, barrier), points, region, density, h, **kw)
 
