@@ -106,6 +106,12 @@ class ClaimResult:
         The first recorded sample that breaks the claim (``None`` if it holds).
     targets : dict of str to float
         Values for :func:`hypothesis.target` (larger is more interesting).
+
+    Examples
+    --------
+    >>> r = distributedness([0.1, 0.2], [0.1, 0.25], 0, [1])
+    >>> isinstance(r, ClaimResult), r.claim, r.ok, r.value, r.sample
+    (True, 'distributedness', True, 0.0, None)
     """
 
     claim: str
@@ -126,6 +132,16 @@ def input_bound(res: SimulationResult) -> ClaimResult:
 
     ``value`` is ``max |u_k| / w_max_k`` over the run. Integrator agents make no input-bound
     claim: a :class:`ValueError` is raised for them.
+
+    Examples
+    --------
+    The unbounded predecessor asks for more than ``w_max`` from the first sample:
+
+    >>> from coverage_ctrl import UnsaturatedUnicycle, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), UnsaturatedUnicycle(1e-3), dt=0.05, duration=2.0)
+    >>> r = input_bound(res)
+    >>> r.ok, r.sample, round(r.value, 2)
+    (False, 0, 2.78)
     """
     if res.u.ndim != 2:
         raise ValueError(f"input_bound needs a unicycle run (u of shape (T, N)); got u of shape {res.u.shape}")
@@ -147,6 +163,13 @@ def state_constraint(res: SimulationResult) -> ClaimResult:
     """Every virtual centre strictly inside the region at every recorded sample (III-D).
 
     ``value`` is ``-min slack / inradius`` (negative while inside).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> r = state_constraint(simulate(scenarios.paper(), BLFController(), dt=0.05, duration=2.0))
+    >>> r.ok, bool(r.value < 0), r.sample
+    (True, True, None)
     """
     slack = np.asarray(res.min_slack) / res.scenario.region.inradius
     i = int(np.nanargmin(slack))
@@ -167,6 +190,13 @@ def blf_descent(res: SimulationResult) -> ClaimResult:
     of the two excesses, relative to ``max(V(0), D)`` (positive: the claim is broken).
     Samples after a centre left the region (``V`` undefined) are not judged here:
     :func:`state_constraint` is.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> r = blf_descent(simulate(scenarios.paper(), BLFController(), dt=0.05, duration=2.0))
+    >>> r.claim, r.ok, bool(r.value <= 0), r.sample
+    ('blf_descent', True, True, None)
     """
     D = res.scenario.region.diameter
     V = np.asarray(res.V)
@@ -195,7 +225,15 @@ def blf_descent(res: SimulationResult) -> ClaimResult:
 
 def lloyd_descent(res: SimulationResult) -> ClaimResult:
     """Lloyd (eq. 9, ``gain dt <= 1``): ``H`` never rises by more than :data:`H_RTOL` ``H(0)``
-    in one step. ``value``: the largest rise over ``H(0)``."""
+    in one step. ``value``: the largest rise over ``H(0)``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios, simulate
+    >>> r = lloyd_descent(simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.05, duration=2.0))
+    >>> r.ok, bool(r.value <= 0), r.sample
+    (True, True, None)
+    """
     H = np.asarray(res.H)
     fin = np.isfinite(H)
     if fin.sum() < 2:
@@ -210,7 +248,16 @@ def lloyd_descent(res: SimulationResult) -> ClaimResult:
 def predecessor_descent(res: SimulationResult) -> ClaimResult:
     """The predecessor's law [3] (clipped or not): ``dH/dt = sum_k <dH/dz_k, z_k'> <= 0`` in
     continuous time at every recorded sample (each is re-tessellated). ``value``: the largest
-    ``dH/dt`` relative to ``sum_k |dH/dz_k| |z_k'|``; tolerance :data:`ROUND_RTOL`."""
+    ``dH/dt`` relative to ``sum_k |dH/dz_k| |z_k'|``; tolerance :data:`ROUND_RTOL`.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import UnsaturatedUnicycle, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), UnsaturatedUnicycle(1e-3), dt=0.05, duration=1.0)
+    >>> r = predecessor_descent(res)
+    >>> r.ok, bool(r.value <= 0), r.sample
+    (True, True, None)
+    """
     s = res.scenario
     vals = np.full(len(res.t), -np.inf)
     for i in range(len(res.t)):
@@ -233,6 +280,14 @@ def distributedness(u_before: NDArray[np.float64], u_after: NDArray[np.float64],
 
     ``u_before``, ``u_after``: the inputs of all agents before and after, shape (N,) or (N, 2).
     ``value``: the change of ``u_k``.
+
+    Examples
+    --------
+    >>> distributedness([0.1, 0.2, 0.3], [0.1, 0.2, 0.5], 0, [2]).ok
+    True
+    >>> r = distributedness([0.1, 0.2, 0.3], [0.1, 0.25, 0.3], 1, [2])
+    >>> r.ok, round(r.value, 12)
+    (False, 0.05)
     """
     diff = float(np.max(np.abs(np.asarray(u_after)[k] - np.asarray(u_before)[k])))
     scale = 1 + float(np.max(np.abs(np.asarray(u_before)[k])))
@@ -243,7 +298,16 @@ def distributedness(u_before: NDArray[np.float64], u_after: NDArray[np.float64],
 
 def centroid_error(res: SimulationResult) -> NDArray[np.float64]:
     """``E(t) = max_k |z_k - C_k| / r``, shape (T,), with ``r = sqrt(area / (pi N))`` the radius
-    of a disc of the mean cell area (NaN at samples without a tessellation)."""
+    of a disc of the mean cell area (NaN at samples without a tessellation).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=2.0)
+    >>> E = centroid_error(res)
+    >>> E.shape == res.t.shape, bool(np.all(E >= 0)), bool(E[-1] < E[0])
+    (True, True, True)
+    """
     s = res.scenario
     r = np.sqrt(s.region.area / (np.pi * s.n))
     return np.linalg.norm(res.z - res.centroid, axis=2).max(axis=1) / r
@@ -276,6 +340,21 @@ def liveness(res: SimulationResult) -> ClaimResult:
     limit is a CVT rather than some other configuration, or anything for initial states
     outside the suite; a controller that makes a quarter of the progress and then stalls
     passes.
+
+    Examples
+    --------
+    A controller that holds ``u = w0`` never moves the centres, so ``V`` stays at ``V(0)``:
+
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> from coverage_ctrl.controllers import Controller
+    >>> class Idle(Controller):
+    ...     name = "idle"
+    ...
+    ...     def inputs(self, obs):
+    ...         return obs.omega0
+    >>> r = liveness(simulate(scenarios.paper(), Idle(), dt=0.05, duration=2.0))
+    >>> r.ok, round(r.value, 6), r.sample
+    (False, 1.333333, 40)
     """
     V = np.asarray(res.V)
     E = centroid_error(res)
