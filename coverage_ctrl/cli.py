@@ -38,7 +38,18 @@ MEMORY_SHARE = 0.5
 
 
 class UsageError(ValueError):
-    """A mistake in the command line: reported as one line on stderr, exit status 2."""
+    """A mistake in the command line: reported as one line on stderr, exit status 2.
+
+    Examples
+    --------
+    It is a :class:`ValueError`, so library callers may catch either:
+
+    >>> try:
+    ...     raise UsageError("--w-max must be > 0")
+    ... except ValueError as exc:
+    ...     print(type(exc).__name__, exc)
+    UsageError --w-max must be > 0
+    """
 
 
 def _available_memory() -> int:
@@ -497,6 +508,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     A usage mistake (a bad argument, an unreadable input, an output path that cannot be
     written) is one line on stderr and exit status 2, never a traceback.
+
+    Examples
+    --------
+    A log that does not exist is a usage mistake, found before any work starts:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     status = main(["audit", f"{d}/no-such.log", "--region", "0,0,10,10", "--w-max", "1",
+    ...                    "--out", f"{d}/out"])
+    >>> status == EXIT_USAGE == 2
+    True
     """
     args = build_parser().parse_args(argv)
     try:
