@@ -45,6 +45,20 @@ class MessagePassingResult:
         ``r_k``: what ``R`` must be at least twice of.
     messages : int
         Messages sent.
+
+    Examples
+    --------
+    A radius too small to reach any other agent leaves no input certified:
+
+    >>> from coverage_ctrl import Observation, scenarios, tessellate
+    >>> s = scenarios.paper()
+    >>> obs = Observation.from_scenario(s, s.pose0, s.z0, tessellate(s.z0, s.region))
+    >>> far = message_passing_inputs(obs, BLFController(), radius=2 * s.region.diameter)
+    >>> near = message_passing_inputs(obs, BLFController(), radius=1e-3)
+    >>> isinstance(far, MessagePassingResult), far.u.shape, far.g.shape, far.messages
+    (True, (3,), (3, 2), 6)
+    >>> far.uncertified.tolist(), near.uncertified.tolist(), near.messages
+    ([], [0, 1, 2], 0)
     """
 
     u: NDArray[np.float64]

@@ -156,6 +156,20 @@ class AgentModel(Protocol):
     turns : bool
         Whether the agent has a heading and a turn-rate input bounded by ``w_max`` (then
         the input bound and BLF descent apply to its controllers).
+
+    Examples
+    --------
+    The unicycle model: a centre ``(x - v/w0 sin theta, y + v/w0 cos theta)``, still while
+    the input is held at ``w0``:
+
+    >>> m = agent_model("unicycle")
+    >>> m.name, m.turns, m.input_shape(3), agent_model("integrator").input_shape(3)
+    ('unicycle', True, (3,), (3, 2))
+    >>> pose, v, w0 = np.array([[1.0, 2.0, 0.0]]), np.array([1.0]), np.array([0.5])
+    >>> m.centres(pose, v, w0).tolist(), m.centre_velocity(pose, v, w0, m.hold_input(w0)).tolist()
+    ([[1.0, 4.0]], [[0.0, 0.0]])
+    >>> np.round(m.step(pose, v, w0, m.hold_input(w0), 1.0)[1], 12).tolist()
+    [[1.0, 4.0]]
     """
 
     name: ClassVar[str]

@@ -188,6 +188,18 @@ class Channel:
     model : AgentModel
         The agents' model (:data:`~coverage_ctrl.dynamics.AGENT_MODELS`): noise on the
         heading and the weaker turn-rate bound apply only to agents that turn.
+
+    Examples
+    --------
+    A one-step delay holds ``omega0`` first; a halved turn-rate bound clips the command:
+
+    >>> from coverage_ctrl.dynamics import agent_model
+    >>> hold, w_max, uni = np.array([0.5, 0.5]), np.array([1.0, 1.0]), agent_model("unicycle")
+    >>> ch = Channel(Imperfections(delay=1), 2, hold, w_max, uni)
+    >>> ch.apply(np.array([0.9, -0.9]), 0.0).tolist(), ch.apply(np.array([0.1, 0.2]), 0.1).tolist()
+    ([0.5, 0.5], [0.9, -0.9])
+    >>> Channel(Imperfections(turn_rate_scale=0.5), 2, hold, w_max, uni).apply(np.array([0.9, -0.9]), 0.0).tolist()
+    [0.5, -0.5]
     """
 
     def __init__(self, imp: Imperfections, n: int, hold: NDArray[np.float64], w_max: NDArray[np.float64],

@@ -215,7 +215,17 @@ def switching_rate(res: SimulationResult) -> float:
 def best_known_cost(region: Region, n: int, density: Any = None, *, restarts: int = 20, iterations: int = 200,
                     seed: int = 0) -> float:
     """Lowest coverage cost ``H`` found by discrete Lloyd (``z <- C``) from ``restarts`` random
-    starts: the reference for a final-cost ratio."""
+    starts: the reference for a final-cost ratio.
+
+    Examples
+    --------
+    Two agents in ``[0, 2] x [0, 1]``: the best CVT splits it into unit squares, each of
+    polar moment ``1/6``:
+
+    >>> from coverage_ctrl import Region
+    >>> round(best_known_cost(Region.rectangle(0, 0, 2, 1), 2, restarts=3), 9)
+    0.333333333
+    """
     best = np.inf
     for r in range(restarts):
         z = random_points(region, n, seed=seed * 100_003 + r, margin=1e-3 * region.diameter)

@@ -151,6 +151,21 @@ class SweepSpec:
         The horizon of every run (s); ``None``: each scenario's own.
     eps : float
         The convergence threshold, relative to the region's diameter.
+
+    Examples
+    --------
+    The paper scenario is unseeded, so two seeds give one run per controller:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     with open(f"{d}/tiny.toml", "w") as fh:
+    ...         _ = fh.write('name = "tiny"\\nduration = 1.0\\n[grid]\\n'
+    ...                      'controllers = ["lloyd", "blf-sign"]\\nseeds = [0, 1]\\n')
+    ...     spec = load_spec(f"{d}/tiny.toml")
+    >>> isinstance(spec, SweepSpec), spec.name, spec.duration, len(spec.runs)
+    (True, 'tiny', 1.0, 2)
+    >>> [(r["controller"], r["scenario"], r["seed"]) for r in spec.runs]
+    [('lloyd', 'paper', 0), ('blf-sign', 'paper', 0)]
     """
 
     name: str
