@@ -65,7 +65,14 @@ border:1px solid #ddd}figcaption{font-size:.85em;color:#555}code{background:#f6f
 
 @dataclass(frozen=True)
 class ReportInputs:
-    """The folders the report reads (either may be missing)."""
+    """The folders the report reads (either may be missing).
+
+    Examples
+    --------
+    >>> inputs = ReportInputs(Path("reports/verify"), Path("reports/bench"))
+    >>> inputs.folder("verify").name, inputs.folder("bench").name
+    ('verify', 'bench')
+    """
 
     verify: Path
     bench: Path
@@ -75,7 +82,20 @@ class ReportInputs:
 
 
 def git_revision(cwd: str | os.PathLike[str] | None = None) -> str | None:
-    """``git describe --always --dirty`` of ``cwd`` (default: the package's folder), or None."""
+    """``git describe --always --dirty`` of ``cwd`` (default: the package's folder), or None.
+
+    Examples
+    --------
+    Outside a git repository there is no revision:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     print(git_revision(d))
+    None
+    >>> rev = git_revision()
+    >>> rev is None or isinstance(rev, str)
+    True
+    """
     where = Path(cwd) if cwd is not None else Path(__file__).resolve().parent
     try:
         out = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=12"], cwd=where,
@@ -86,7 +106,17 @@ def git_revision(cwd: str | os.PathLike[str] | None = None) -> str | None:
 
 
 def write_provenance(folder: str | os.PathLike[str], **fields: Any) -> Path:
-    """Write ``folder/provenance.json``: version, git revision, UTC time and ``fields`` (atomically)."""
+    """Write ``folder/provenance.json``: version, git revision, UTC time and ``fields`` (atomically).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = write_provenance(d, profile="ci", seed=3)
+    ...     rec = json.loads(path.read_text())
+    >>> path.name, rec["profile"], rec["seed"], sorted(rec)
+    ('provenance.json', 'ci', 3, ['coverage_ctrl_version', 'git_revision', 'profile', 'seed', 'time_utc'])
+    """
     from . import __version__
 
     rec = {"coverage_ctrl_version": __version__, "git_revision": git_revision(),
@@ -120,6 +150,20 @@ def derive_verdict(inputs: ReportInputs) -> tuple[str, list[str]]:
     caught (``mutants.csv``) or a gating controller's scenario has violations
     (``scenarios.csv``); UNKNOWN when ``summary.csv`` is missing or lacks the columns
     needed; PASS otherwise.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     inputs = ReportInputs(Path(d), Path(d))
+    ...     missing = derive_verdict(inputs)[0]
+    ...     _ = (Path(d) / "summary.csv").write_text("controller,property,violations,gating\\n"
+    ...                                              "blf-sign,input_bound,0,True\\nnaive,input_bound,4,False\\n")
+    ...     passed = derive_verdict(inputs)[0]
+    ...     _ = (Path(d) / "mutants.csv").write_text("mutant,caught\\nflip-sign,False\\n")
+    ...     failed = derive_verdict(inputs)
+    >>> missing, passed, failed
+    ('UNKNOWN', 'PASS', ('FAIL', ['mutant flip-sign not caught']))
     """
     prov = _provenance(inputs.verify)
     if isinstance(prov.get("verdict"), str):
@@ -288,7 +332,20 @@ def _png(path: Path) -> str:
 
 
 def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") -> tuple[str, list[str]]:
-    """The report's HTML and the list of expected files that are missing."""
+    """The report's HTML and the list of expected files that are missing.
+
+    Examples
+    --------
+    With empty folders every expected file is named as missing:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     page, missing = render_report(ReportInputs(Path(d) / "verify", Path(d) / "bench"))
+    >>> page.startswith("<!DOCTYPE html>"), 'data-verdict="UNKNOWN"' in page
+    (True, True)
+    >>> [Path(m).name for m in missing]
+    ['claims.md', 'summary.csv', 'mutants.csv', 'scenarios.csv', 'quality.csv', 'speed.csv', '*.png']
+    """
     from . import __version__
 
     verdict, reasons = derive_verdict(inputs)
@@ -364,6 +421,16 @@ def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") 
 
 def write_report(out: str | os.PathLike[str], *, verify: str | os.PathLike[str] = "reports/verify",
                  bench: str | os.PathLike[str] = "reports/bench") -> tuple[Path, list[str]]:
-    """Write the report to ``out`` (atomically); return its path and the missing files."""
+    """Write the report to ``out`` (atomically); return its path and the missing files.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path, missing = write_report(f"{d}/report.html", verify=f"{d}/verify", bench=f"{d}/bench")
+    ...     text = path.read_text()
+    >>> path.name, len(missing), '<section id="provenance">' in text
+    ('report.html', 7, True)
+    """
     page, missing = render_report(ReportInputs(Path(verify), Path(bench)))
     return write_text(out, page), missing

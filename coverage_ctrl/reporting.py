@@ -252,7 +252,27 @@ def write_paper_figures(res: SimulationResult, out: str | Path) -> list[Path]:
 
 
 def audit_blf_figure(report: Any):
-    """V(t) of an audited log: recomputed from the logged centres against the robots' own."""
+    """V(t) of an audited log: recomputed from the logged centres against the robots' own.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, Region, simulate
+    >>> from coverage_ctrl.audit import audit_log, read_robot_log, write_robot_log
+    >>> from coverage_ctrl.scenarios import random_scenario
+    >>> s = random_scenario(Region.rectangle(0, 0, 10, 10), 2, seed=0)
+    >>> res = simulate(s, BLFController(), duration=0.1)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     log = read_robot_log(write_robot_log(res, f"{d}/run.log", omega_unit="rad/s"))
+    >>> report = audit_log(log, s.region, w_max=float(s.w_max[0]))
+    >>> fig, table = audit_blf_figure(report)
+    >>> list(table.columns), len(table) == len(res.t), float(table.t_s.iloc[0])
+    (['frame', 't_ms', 't_s', 'V', 'V_logged'], True, 0.0)
+    >>> bool(np.allclose(table.V, table.V_logged, rtol=1e-5))   # the log has 6 decimals
+    True
+    >>> plt.close(fig)
+    """
     plt = _plt()
     fr = report.frames
     table = fr.groupby("frame").agg(t_ms=("t_ms", "first"), V=("V_k", "sum"),
@@ -270,7 +290,25 @@ def audit_blf_figure(report: Any):
 
 
 def audit_centroid_error_figure(report: Any):
-    """Per robot, |recomputed - logged| centroid against time."""
+    """Per robot, |recomputed - logged| centroid against time.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, Region, simulate
+    >>> from coverage_ctrl.audit import audit_log, read_robot_log, write_robot_log
+    >>> from coverage_ctrl.scenarios import random_scenario
+    >>> s = random_scenario(Region.rectangle(0, 0, 10, 10), 2, seed=0)
+    >>> res = simulate(s, BLFController(), duration=0.1)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     log = read_robot_log(write_robot_log(res, f"{d}/run.log", omega_unit="rad/s"))
+    >>> report = audit_log(log, s.region, w_max=float(s.w_max[0]))
+    >>> fig, table = audit_centroid_error_figure(report)
+    >>> list(table.columns), len(table) == 2 * len(res.t), len(fig.axes[0].lines)
+    (['frame', 'agent', 't_ms', 'centroid_err'], True, 2)
+    >>> plt.close(fig)
+    """
     plt = _plt()
     fr = report.frames
     t0 = fr.t_ms.min()
