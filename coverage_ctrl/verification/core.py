@@ -73,6 +73,13 @@ class Subject:
     note : str
     aimed_at : str
         For a mutant: the property (or ``"liveness"``, the scenario suite's) meant to catch it.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController
+    >>> math, blf = Subject("core math"), Subject("blf", controller=BLFController)
+    >>> math.kind, blf.kind, blf.agent(), type(blf.raw_controller()).__name__
+    ('math', 'controller', 'unicycle', 'BLFController')
     """
 
     name: str
@@ -106,7 +113,14 @@ class Subject:
 @dataclass(frozen=True)
 class Outcome:
     """One example's verdict: ``ok``, the measured ``value`` (larger is worse), a ``detail``
-    sentence, and values for :func:`hypothesis.target` to drive the search."""
+    sentence, and values for :func:`hypothesis.target` to drive the search.
+
+    Examples
+    --------
+    >>> out = Outcome(ok=False, value=1.5, detail="u exceeds w_max")
+    >>> out.ok, out.value, out.targets
+    (False, 1.5, {})
+    """
 
     ok: bool
     value: float
@@ -116,7 +130,18 @@ class Outcome:
 
 @dataclass(frozen=True)
 class Property:
-    """A claim as a check over a strategy of examples."""
+    """A claim as a check over a strategy of examples.
+
+    Examples
+    --------
+    A property that a scenario's agents all have ``v > 0``, checked on one example:
+
+    >>> from coverage_ctrl import scenarios
+    >>> prop = Property("positive_v", "every v_k > 0", "-min v", st.just(scenarios.paper()),
+    ...                 lambda subject, s: Outcome(bool(s.v.min() > 0), -float(s.v.min())), is_math)
+    >>> prop.applies(Subject("core math")), prop.check(Subject("core math"), scenarios.paper()).ok, prop.cost
+    (True, True, 1.0)
+    """
 
     name: str
     claim: str
@@ -136,6 +161,16 @@ def evaluate(prop: Property, subject: Subject, case: Any, stats: dict[str, Any] 
     is no evidence either way and is never blamed on the controller. A crash of the
     controller propagates as :class:`~coverage_ctrl.verification.driver.ControllerError`.
     The outcome's targets are passed to :func:`hypothesis.target`.
+
+    Examples
+    --------
+    Outside a Hypothesis test, only an example whose outcome has no targets can be evaluated:
+
+    >>> from coverage_ctrl import scenarios
+    >>> prop = Property("positive_v", "every v_k > 0", "-min v", st.just(scenarios.paper()),
+    ...                 lambda subject, s: Outcome(bool(s.v.min() > 0), -float(s.v.min())), is_math)
+    >>> evaluate(prop, Subject("core math"), scenarios.paper())
+    Outcome(ok=True, value=-15.0, detail='', targets={})
     """
     try:
         out = prop.check(subject, case)
@@ -152,7 +187,15 @@ def evaluate(prop: Property, subject: Subject, case: Any, stats: dict[str, Any] 
 
 
 def format_array(arr: NDArray[np.float64]) -> str:
-    """An array on one line, 6 digits (for reproducible example descriptions)."""
+    """An array on one line, 6 digits (for reproducible example descriptions).
+
+    Examples
+    --------
+    >>> format_array(np.array([1 / 3, 2.0, -1e-7]))
+    '[ 3.333333e-01,  2.000000e+00, -1.000000e-07]'
+    >>> format_array(np.array([0.5, 2.0]))
+    '[0.5, 2. ]'
+    """
     return np.array2string(np.asarray(arr), precision=6, separator=", ", max_line_width=10_000)
 
 
@@ -161,6 +204,14 @@ def describe(example: Any) -> str:
 
     A scenario is described here; a case type describes itself (its ``describe()`` method);
     anything else by its ``repr``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> describe(scenarios.paper()).startswith("Scenario(region vertices=")
+    True
+    >>> describe([1, 2])
+    '[1, 2]'
     """
     if isinstance(example, Scenario):
         return (f"Scenario(region vertices={format_array(example.region.vertices)}, "
@@ -273,7 +324,16 @@ def safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
 
 def combine(results: list[C.ClaimResult]) -> Outcome:
     """One outcome from several claims checked on one run: the first broken claim (or, when
-    all hold, every claim's detail), with every claim's targets."""
+    all hold, every claim's detail), with every claim's targets.
+
+    Examples
+    --------
+    >>> ok = C.ClaimResult("a", True, -1.0, "fine", targets={"x": 1.0})
+    >>> combine([ok, C.ClaimResult("b", False, 2.0, "broken")])
+    Outcome(ok=False, value=2.0, detail='b: broken', targets={'x': 1.0})
+    >>> combine([ok]).detail
+    'a: fine'
+    """
     targets = {k: v for r in results for k, v in r.targets.items()}
     bad = [r for r in results if not r.ok]
     r = bad[0] if bad else results[0]
@@ -284,15 +344,38 @@ def combine(results: list[C.ClaimResult]) -> Outcome:
 # ---- which subjects a property applies to ------------------------------------------------
 
 def is_math(subject: Subject) -> bool:
-    """The core math (no controller)."""
+    """The core math (no controller).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController
+    >>> is_math(Subject("core math")), is_math(Subject("blf", controller=BLFController))
+    (True, False)
+    """
     return subject.kind == "math"
 
 
 def is_controller(subject: Subject) -> bool:
-    """Any controller."""
+    """Any controller.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController
+    >>> is_controller(Subject("core math")), is_controller(Subject("blf", controller=BLFController))
+    (False, True)
+    """
     return subject.kind == "controller"
 
 
 def is_unicycle(subject: Subject) -> bool:
-    """A controller of agents that turn (unicycles: :attr:`~coverage_ctrl.dynamics.AgentModel.turns`)."""
+    """A controller of agents that turn (unicycles: :attr:`~coverage_ctrl.dynamics.AgentModel.turns`).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, LloydIntegrator
+    >>> is_unicycle(Subject("blf", controller=BLFController))
+    True
+    >>> is_unicycle(Subject("lloyd", controller=lambda: LloydIntegrator(1.0))), is_unicycle(Subject("core math"))
+    (False, False)
+    """
     return subject.kind == "controller" and agent_model(subject.agent()).turns
