@@ -18,7 +18,18 @@ __all__ = ["INPUT_BOUNDS", "check_input_bounds", "is_bounded"]
 
 def check_input_bounds(subject: Subject, case: TrajectoryCase) -> Outcome:
     """:func:`coverage_ctrl.claims.input_bound` along a run with ``dt`` up to :func:`~.core.safe_dt`
-    (the bound is claimed for any ``dt``); the run may end early if a centre leaves."""
+    (the bound is claimed for any ``dt``); the run may end early if a centre leaves.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController
+    >>> from coverage_ctrl import scenarios
+    >>> from coverage_ctrl.verification.trajectories import TrajectoryCase
+    >>> case = TrajectoryCase(scenarios.paper(), dt_fraction=0.5, steps=10)
+    >>> out = check_input_bounds(Subject("blf", controller=BLFController), case)
+    >>> out.ok, bool(out.value <= 1), out.detail.endswith("(0.5 x safe_dt)")
+    (True, True, True)
+    """
     dt = case.dt_fraction * safe_dt(case.scenario)
     res = run(subject, case, dt)
     return with_dt(combine([C.input_bound(res), _slack_target(res)]), case, dt, "safe_dt")
@@ -31,7 +42,16 @@ def _slack_target(res: Any) -> C.ClaimResult:
 
 
 def is_bounded(subject: Subject) -> bool:
-    """Unicycle controllers that claim an input bound (``bounded``, default True)."""
+    """Unicycle controllers that claim an input bound (``bounded``, default True).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, UnsaturatedUnicycle
+    >>> is_bounded(Subject("blf", controller=BLFController))
+    True
+    >>> is_bounded(Subject("unsaturated", controller=lambda: UnsaturatedUnicycle(1e-3))), is_bounded(Subject("math"))
+    (False, False)
+    """
     return is_unicycle(subject) and bool(getattr(subject.make_controller(), "bounded", True))
 
 

@@ -20,7 +20,18 @@ __all__ = ["LLOYD_DESCENT", "UNSATURATED_DESCENT", "check_lloyd_descent", "check
 
 def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
     """:func:`coverage_ctrl.claims.lloyd_descent` and the state constraint with ``gain dt <= 1``
-    (a step is then a convex combination of ``z`` and ``C``)."""
+    (a step is then a convex combination of ``z`` and ``C``).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator
+    >>> from coverage_ctrl import scenarios
+    >>> from coverage_ctrl.verification.trajectories import TrajectoryCase
+    >>> case = TrajectoryCase(scenarios.paper(), dt_fraction=0.5, steps=10)
+    >>> out = check_lloyd_descent(Subject("lloyd", controller=lambda: LloydIntegrator(1.0)), case)
+    >>> out.ok, bool(out.value <= 0), out.detail.endswith("run with dt=0.5 s (0.5 x 1/gain (gain=1))")
+    (True, True, True)
+    """
     ctl = subject.make_controller()
     gain = float(getattr(ctl, "gain", 1.0))
     dt = case.dt_fraction / gain
@@ -29,7 +40,18 @@ def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
 
 
 def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
-    """:func:`coverage_ctrl.claims.predecessor_descent` at every sample of a short run."""
+    """:func:`coverage_ctrl.claims.predecessor_descent` at every sample of a short run.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import UnsaturatedUnicycle
+    >>> from coverage_ctrl import scenarios
+    >>> from coverage_ctrl.verification.trajectories import TrajectoryCase
+    >>> case = TrajectoryCase(scenarios.paper(), dt_fraction=0.5, steps=10)
+    >>> out = check_unsaturated_descent(Subject("unsaturated", controller=lambda: UnsaturatedUnicycle(1e-3)), case)
+    >>> out.ok, bool(out.value <= 0)
+    (True, True)
+    """
     dt = case.dt_fraction * safe_dt(case.scenario)
     res = run(subject, replace(case, steps=min(case.steps, 10)), dt)
     return with_dt(combine([C.predecessor_descent(res)]), case, dt, "safe_dt")

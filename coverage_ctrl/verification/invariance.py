@@ -19,7 +19,18 @@ __all__ = ["BLF_INVARIANCE", "check_blf_invariance"]
 def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
     """The state constraint, BLF descent (``V_dot <= 0``, ``V <= V(0) + V_tol``) and, for a
     bounded controller, the input bound, at every sample of a run with ``dt`` up to
-    :func:`~.core.local_safe_dt`."""
+    :func:`~.core.local_safe_dt`.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController
+    >>> from coverage_ctrl import scenarios
+    >>> from coverage_ctrl.verification.trajectories import TrajectoryCase
+    >>> case = TrajectoryCase(scenarios.paper(), dt_fraction=0.5, steps=10)
+    >>> out = check_blf_invariance(Subject("blf", controller=BLFController), case)
+    >>> out.ok, out.detail.startswith("state_constraint: "), out.detail.endswith("(0.5 x local_safe_dt)")
+    (True, True, True)
+    """
     dt = case.dt_fraction * local_safe_dt(case.scenario)
     res = run(subject, case, dt)
     results = [C.state_constraint(res), C.blf_descent(res)]
