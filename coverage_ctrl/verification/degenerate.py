@@ -63,6 +63,15 @@ def skewed_regions(draw: st.DrawFn, *, max_aspect: float = 1e4, max_offset: floa
     The polygon is a jittered regular ``k``-gon (3 to ``max_vertices`` corners), so it is always
     convex and never a sliver before stretching. Shrinks to the unit square-ish polygon at the
     origin.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     regions = [skewed_regions(max_vertices=5).example() for _ in range(3)]
+    >>> all(isinstance(r, Region) and 3 <= len(r.vertices) <= 5 and r.area > 0 for r in regions)
+    True
     """
     k = draw(st.integers(3, max_vertices))
     jitter = np.array(draw(st.lists(st.floats(-0.3, 0.3), min_size=k, max_size=k)))
@@ -117,6 +126,16 @@ def degenerate_configurations(draw: st.DrawFn, region: Region, *, max_agents: in
       of its spacing;
     * ``cluster``: 2-6 agents within ``10**U(-9, -3)`` of the diameter of one point;
     * ``hugging``: agents at distance ``10**U(-9, -3)`` of the diameter from an edge or a corner.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> square = Region.rectangle(0, 0, 1, 1)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     z = degenerate_configurations(square, max_agents=6, patterns=("collinear",)).example()
+    >>> z.ndim, z.shape[1], 1 <= len(z) <= 6, bool(np.all(square.contains(z)))
+    (2, 2, True, True)
     """
     D = region.diameter
     pattern = draw(st.sampled_from(patterns))

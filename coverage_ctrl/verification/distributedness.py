@@ -34,7 +34,21 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class PerturbationCase:
-    """A scenario, an agent ``k`` and moves (relative to the diameter) for the others."""
+    """A scenario, an agent ``k`` and moves (relative to the diameter) for the others.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, Region, Scenario
+    >>> from coverage_ctrl.dynamics import poses_from_centers
+    >>> z = np.column_stack([np.arange(8) + 0.5, np.full(8, 0.5)])   # eight agents in a row
+    >>> v, w0 = np.full(8, 0.1), np.full(8, 1.0)
+    >>> s = Scenario(Region.rectangle(0, 0, 8, 1), poses_from_centers(z, np.zeros(8), v, w0), v, w0, 2.0)
+    >>> moves = np.zeros((8, 2))
+    >>> moves[5:, 1] = 0.01                                          # far from agent 0
+    >>> case = PerturbationCase(s, 0, moves, radius_factor=1.2, small_factor=0.5)
+    >>> case.scenario.n, case.k, case.describe().endswith("radius_factor=1.2, small_factor=0.5")
+    (8, 0, True)
+    """
 
     scenario: Scenario
     k: int
@@ -52,7 +66,17 @@ class PerturbationCase:
 def perturbation_cases(draw: st.DrawFn) -> PerturbationCase:
     """A scenario of 6-14, 15-64 or 40-64 agents, an agent ``k``, moves of the others up to
     ``10**U(-4, log10 0.2)`` of the diameter, a radius factor in [1, 1.5] and a small factor in
-    [0.2, 0.99] (for :func:`check_message_passing`). Shrinks towards six agents and ``k = 0``."""
+    [0.2, 0.99] (for :func:`check_message_passing`). Shrinks towards six agents and ``k = 0``.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     case = perturbation_cases().example()
+    >>> isinstance(case, PerturbationCase), 6 <= case.scenario.n <= 64, case.moves.shape == (case.scenario.n, 2)
+    (True, True, True)
+    """
     scenario = draw(st.one_of(S.scenarios(min_agents=6, max_agents=14), S.scenarios(min_agents=15, max_agents=64),
                               S.scenarios(min_agents=40, max_agents=64)))
     k = draw(st.integers(0, scenario.n - 1))
@@ -73,7 +97,25 @@ def _neighbour_sets(t: Tessellation) -> list[set[int]]:
 def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
     """:func:`coverage_ctrl.claims.distributedness`: move every agent outside ``k``'s two-hop
     neighbourhood (examples that change that neighbourhood or leave the region are
-    rejected) and compare ``u_k`` before and after."""
+    rejected) and compare ``u_k`` before and after.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, Region, Scenario
+    >>> from coverage_ctrl.dynamics import poses_from_centers
+    >>> z = np.column_stack([np.arange(8) + 0.5, np.full(8, 0.5)])   # eight agents in a row
+    >>> v, w0 = np.full(8, 0.1), np.full(8, 1.0)
+    >>> s = Scenario(Region.rectangle(0, 0, 8, 1), poses_from_centers(z, np.zeros(8), v, w0), v, w0, 2.0)
+    >>> moves = np.zeros((8, 2))
+    >>> moves[5:, 1] = 0.01                                          # far from agent 0
+    >>> case = PerturbationCase(s, 0, moves, radius_factor=1.2, small_factor=0.5)
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # hypothesis.assume outside a test
+    ...     out = check_distributedness(Subject("blf", controller=BLFController), case)
+    >>> out.ok, out.value, out.detail
+    (True, 0.0, "agent 0's input changed by 0 when agents [3, 4, 5, 6, 7] outside its two-hop neighbourhood moved")
+    """
     s, k = case.scenario, case.k
     ctl = subject.make_controller()
     obs = observe(s, subject)
@@ -98,7 +140,22 @@ def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
 def check_message_passing(subject: Subject, case: PerturbationCase) -> Outcome:
     """Message-passing inputs with a radius covering every cell equal the centralised ones
     (to :data:`coverage_ctrl.claims.DIST_RTOL`) and are all certified; with a smaller radius
-    no agent errs without being reported uncertified."""
+    no agent errs without being reported uncertified.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, Region, Scenario
+    >>> from coverage_ctrl.dynamics import poses_from_centers
+    >>> z = np.column_stack([np.arange(8) + 0.5, np.full(8, 0.5)])   # eight agents in a row
+    >>> v, w0 = np.full(8, 0.1), np.full(8, 1.0)
+    >>> s = Scenario(Region.rectangle(0, 0, 8, 1), poses_from_centers(z, np.zeros(8), v, w0), v, w0, 2.0)
+    >>> moves = np.zeros((8, 2))
+    >>> moves[5:, 1] = 0.01                                          # far from agent 0
+    >>> case = PerturbationCase(s, 0, moves, radius_factor=1.2, small_factor=0.5)
+    >>> out = check_message_passing(Subject("blf", controller=BLFController), case)
+    >>> out.ok, out.value, out.detail.endswith("8 agents reported uncertified")
+    (True, 0.0, True)
+    """
     s = case.scenario
     ctl = subject.make_controller()
     obs = observe(s, subject)
