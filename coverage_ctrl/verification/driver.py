@@ -29,6 +29,14 @@ class ControllerError(RuntimeError):
         ``"raised"``, ``"invalid output"`` or ``"factory raised"``.
     original : BaseException or None
         The exception the controller raised, if any.
+
+    Examples
+    --------
+    >>> try:
+    ...     make_guarded(lambda: 1 / 0)
+    ... except ControllerError as exc:
+    ...     print(exc.kind, "|", exc, "|", type(exc.original).__name__)
+    factory raised | the factory raised ZeroDivisionError: division by zero | ZeroDivisionError
     """
 
     def __init__(self, message: str, kind: str, original: BaseException | None = None) -> None:
@@ -38,13 +46,49 @@ class ControllerError(RuntimeError):
 
 
 class ScenarioRefused(ValueError):
-    """The controller's ``validate(scenario)`` refused the scenario (ValueError)."""
+    """The controller's ``validate(scenario)`` refused the scenario (ValueError).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> class Picky:
+    ...     def inputs(self, obs):
+    ...         return obs.omega0
+    ...
+    ...     def validate(self, scenario):
+    ...         raise ValueError("needs 5 agents")
+    >>> try:
+    ...     Guarded(Picky()).validate(scenarios.paper())
+    ... except ScenarioRefused as exc:
+    ...     print(isinstance(exc, ValueError), exc)
+    True validate() refused the scenario: needs 5 agents
+    """
 
 
 class Guarded:
     """A controller whose failures are reported as :class:`ControllerError`.
 
     Attributes other than ``inputs`` and ``validate`` are those of the wrapped controller.
+
+    Examples
+    --------
+    A controller that returns one input too few is caught at its first call:
+
+    >>> from coverage_ctrl import scenarios
+    >>> from coverage_ctrl.verification.core import observe
+    >>> class Short:
+    ...     name = "short"
+    ...
+    ...     def inputs(self, obs):
+    ...         return obs.omega0[:-1]
+    >>> g = Guarded(Short())
+    >>> g.name, g.agent
+    ('short', 'unicycle')
+    >>> try:
+    ...     g.inputs(observe(scenarios.paper()))
+    ... except ControllerError as exc:
+    ...     print(exc.kind)
+    invalid output
     """
 
     def __init__(self, inner: Any) -> None:
@@ -86,7 +130,16 @@ class Guarded:
 
 
 def make_guarded(factory: Callable[[], Any]) -> Guarded:
-    """``Guarded(factory())``; a factory that raises is a :class:`ControllerError`."""
+    """``Guarded(factory())``; a factory that raises is a :class:`ControllerError`.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios
+    >>> from coverage_ctrl.verification.core import observe
+    >>> g = make_guarded(BLFController)
+    >>> isinstance(g, Guarded), g.name, g.inputs(observe(scenarios.paper())).shape
+    (True, 'blf-sign', (3,))
+    """
     try:
         ctl = factory()
     except Exception as exc:
