@@ -69,7 +69,15 @@ FD_RTOL_MIXTURE = 1e-5
 
 @dataclass(frozen=True, eq=False)
 class GeometryCase:
-    """A region, agents inside it and a density."""
+    """A region, agents inside it and a density.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region
+    >>> case = GeometryCase(Region.rectangle(0, 0, 2, 1), np.array([[0.4, 0.5], [1.5, 0.5]]))
+    >>> len(case.points), case.density, case.describe().startswith("region vertices=")
+    (2, Uniform(value=1.0, degree=None, refine=0), True)
+    """
 
     region: Region
     points: NDArray[np.float64]
@@ -100,7 +108,19 @@ def _degenerate_geometry_args(*, max_agents: int, mixture: bool, max_offset: flo
 def geometry_cases(draw: st.DrawFn, *, max_agents: int = 15, mixture: bool = True) -> GeometryCase:
     """A convex region (:func:`~.strategies.convex_regions`), 1 to ``max_agents`` agents inside
     (:func:`~.strategies.agent_configurations`) and a density (uniform, or a Gaussian mixture
-    when ``mixture``). Shrinks towards one agent in a region of unit scale near the origin."""
+    when ``mixture``). Shrinks towards one agent in a region of unit scale near the origin.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     case = geometry_cases(max_agents=3, mixture=False).example()
+    >>> isinstance(case, GeometryCase), 1 <= len(case.points) <= 3, isinstance(case.density, Uniform)
+    (True, True, True)
+    >>> bool(np.all(case.region.contains(case.points)))
+    True
+    """
     region = draw(S.convex_regions())
     z = draw(S.agent_configurations(region, max_agents=max_agents))
     return GeometryCase(region, z, draw(S.densities(region, allow_mixture=mixture)))
@@ -113,7 +133,19 @@ def degenerate_geometry_cases(draw: st.DrawFn, *, max_agents: int = 24, mixture:
     """A :class:`GeometryCase` with near-degenerate agents (:func:`~.degenerate.degenerate_configurations`)
     in an ordinary or a skewed, far-offset region; mostly uniform densities (one in four a
     mixture, when ``mixture``). Shrinks towards an ordinary convex region and the first
-    pattern (agents lined up)."""
+    pattern (agents lined up).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     case = degenerate_geometry_cases(max_agents=3, mixture=False).example()
+    >>> isinstance(case, GeometryCase), 1 <= len(case.points) <= 3, isinstance(case.density, Uniform)
+    (True, True, True)
+    >>> bool(np.all(case.region.contains(case.points)))
+    True
+    """
     region = draw(st.one_of(S.convex_regions(), skewed_regions(max_aspect=max_aspect, max_offset=max_offset)))
     z = draw(degenerate_configurations(region, max_agents=max_agents))
     density = draw(S.densities(region)) if mixture and draw(st.integers(0, 3)) == 0 else Uniform()
@@ -243,6 +275,14 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     spacings of the largest coordinate: what representing them at the offset costs; a centroid
     to that times ``max(1, P^2 / (16 A))`` of its reference cell, what rounding a thin cell's
     vertices costs its centroid (see :mod:`coverage_ctrl.tessellation`).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region
+    >>> case = GeometryCase(Region.rectangle(0, 0, 2, 1), np.array([[0.4, 0.5], [1.5, 0.5]]))
+    >>> out = check_partition(Subject("core math"), case)
+    >>> out.ok, bool(out.value < 1e-12), out.detail
+    (True, True, 'mass of cell 0: 0.95 vs 0.95 (shapely)')
     """
     import shapely
 
@@ -329,7 +369,19 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
 
 def check_finite_differences(subject: Subject, case: GeometryCase) -> Outcome:
     """Analytic ``dC/dz``, ``dH/dz`` and ``dV/dz`` against converged central differences (see the
-    module docstring for the tolerances and the examples rejected)."""
+    module docstring for the tolerances and the examples rejected).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region
+    >>> case = GeometryCase(Region.rectangle(0, 0, 2, 1), np.array([[0.4, 0.5], [1.5, 0.5]]))
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # hypothesis.assume outside a test
+    ...     out = check_finite_differences(Subject("core math"), case)
+    >>> out.ok, bool(out.value < 1e-8), out.detail.startswith("dC/dz: relative error")
+    (True, True, True)
+    """
     region, z, density = case.region, case.points, case.density
     if not isinstance(density, Uniform):
         density = replace(density, degree=16, refine=2)
