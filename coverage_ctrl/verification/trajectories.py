@@ -26,7 +26,15 @@ __all__ = ["TrajectoryCase", "degenerate_scenarios", "run", "trajectory_cases", 
 class TrajectoryCase:
     """A scenario simulated for ``steps`` steps of ``dt``, a fraction of the step each property
     derives (:func:`~.core.safe_dt`, :func:`~.core.local_safe_dt`, ``1 / gain``): the dt a run
-    actually used is in its outcome's detail (:func:`with_dt`), not here."""
+    actually used is in its outcome's detail (:func:`with_dt`), not here.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> case = TrajectoryCase(scenarios.paper(), dt_fraction=0.5, steps=10)
+    >>> case.scenario.n, case.steps, case.describe().endswith("dt_fraction=0.5 (of the property's step), steps=10")
+    (3, 10, True)
+    """
 
     scenario: Scenario
     dt_fraction: float
@@ -51,6 +59,13 @@ def with_dt(outcome: Outcome, case: TrajectoryCase, dt: float, basis: str) -> Ou
         The step the run used (s).
     basis : str
         What ``case.dt_fraction`` multiplied, e.g. ``"local_safe_dt"``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> case = TrajectoryCase(scenarios.paper(), dt_fraction=0.5, steps=10)
+    >>> with_dt(Outcome(True, 0.0, "fine"), case, 0.05, "safe_dt").detail
+    'fine; run with dt=0.05 s (0.5 x safe_dt)'
     """
     return replace(outcome, detail=f"{outcome.detail}; run with dt={dt:.6g} s ({case.dt_fraction:.6g} x {basis})")
 
@@ -71,7 +86,17 @@ def degenerate_scenarios(draw: st.DrawFn, *, max_agents: int = 12, max_offset: f
     """A scenario whose virtual centres start in a near-degenerate configuration (lined up,
     co-circular, a lattice, a cluster) in an ordinary or skewed region
     offset by up to ``max_offset`` times its scale (the simulation runs in global coordinates,
-    so larger offsets cost the dynamics, not the geometry, its precision)."""
+    so larger offsets cost the dynamics, not the geometry, its precision).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     s = degenerate_scenarios(max_agents=4).example()
+    >>> isinstance(s, Scenario), 1 <= s.n <= 4, bool(s.region.contains(s.z0).all())
+    (True, True, True)
+    """
     region = draw(st.one_of(S.convex_regions(), skewed_regions(max_offset=max_offset)))
     # not "hugging": from a slack below one step's travel a sampled law cannot be held to the state
     # constraint at dt = safe_dt (the near-edge strategies scale dt to the slack instead)
@@ -96,7 +121,19 @@ def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool =
     [0.05, 1] and 10-40 steps (5-15 for more than 8 agents; with ``long_runs``, 260-320
     steps for half the small swarms, to reach late states). Shrinks towards the first branch
     (an ordinary scenario of up to 8 agents), few agents, ``dt`` at 0.05 ``safe_dt`` and the
-    fewest steps."""
+    fewest steps.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     case = trajectory_cases(max_agents=4).example()
+    >>> isinstance(case, TrajectoryCase), 1 <= case.scenario.n <= 4, 10 <= case.steps <= 40
+    (True, True, True)
+    >>> 0.05 <= case.dt_fraction <= 1
+    True
+    """
     options = [S.scenarios(max_agents=min(8, max_agents)), S.boundary_scenarios(max_agents=min(16, max_agents)),
                degenerate_scenarios(max_agents=min(8, max_agents))]
     if max_agents > 8:  # large swarms, and a branch of its own for the largest (rare states)
@@ -113,5 +150,14 @@ def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool =
 
 
 def run(subject: Subject, case: TrajectoryCase, dt: float) -> Any:
-    """Simulate ``case`` with ``subject``'s (guarded) controller for ``case.steps`` steps of ``dt``."""
+    """Simulate ``case`` with ``subject``'s (guarded) controller for ``case.steps`` steps of ``dt``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios
+    >>> case = TrajectoryCase(scenarios.paper(), dt_fraction=0.5, steps=10)
+    >>> res = run(Subject("blf", controller=BLFController), case, dt=0.05)
+    >>> res.controller, len(res.t), float(res.t[-1])
+    ('blf-sign', 11, 0.5)
+    """
     return simulate(case.scenario, subject.make_controller(), dt=dt, duration=case.steps * dt)
