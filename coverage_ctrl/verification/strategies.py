@@ -111,7 +111,17 @@ SIGNS = ("either", "positive")
 def convex_regions(draw: st.DrawFn, *, min_scale: float = 1e-2, max_scale: float = 1e4,
                    max_vertices: int = 8, max_aspect: float = 30.0) -> Region:
     """Convex polygons: hulls of random points, stretched (thin) and sheared (skewed), scaled
-    by ``10**U(log10 min_scale, log10 max_scale)`` and translated up to ten times that."""
+    by ``10**U(log10 min_scale, log10 max_scale)`` and translated up to ten times that.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     r = convex_regions(max_vertices=5).example()
+    >>> isinstance(r, Region), 3 <= len(r.vertices), r.area > 0
+    (True, True, True)
+    """
     from scipy.spatial import ConvexHull, QhullError
 
     k = draw(st.integers(3, max_vertices))
@@ -142,7 +152,22 @@ def convex_regions(draw: st.DrawFn, *, min_scale: float = 1e-2, max_scale: float
 @validated(_densities_args)
 @st.composite
 def densities(draw: st.DrawFn, region: Region, *, allow_mixture: bool = True) -> Density:
-    """Uniform, or a Gaussian mixture of 1-3 bumps sized to the region with a positive floor."""
+    """Uniform, or a Gaussian mixture of 1-3 bumps sized to the region with a positive floor.
+
+    Examples
+    --------
+    >>> square = Region.rectangle(0, 0, 1, 1)
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     d = densities(square).example()
+    >>> isinstance(d, (Uniform, GaussianMixture))
+    True
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")
+    ...     isinstance(densities(square, allow_mixture=False).example(), Uniform)
+    True
+    """
     if not allow_mixture or draw(st.booleans()):
         return Uniform(draw(st.sampled_from([1.0, 0.5, 3.0])))
     k = draw(st.integers(1, 3))
@@ -166,7 +191,18 @@ def agent_configurations(draw: st.DrawFn, region: Region, *, min_agents: int = 1
     """Agents strictly inside ``region``: each drawn in a fan triangle from the centre, then
     pulled toward the centre by ``margin`` (relative), pairwise at least
     ``min_separation * diameter`` apart (``min_separation (8 / n)^2`` for ``n > 8``, so that
-    large swarms in thin regions are not all rejected). Shape (n, 2)."""
+    large swarms in thin regions are not all rejected). Shape (n, 2).
+
+    Examples
+    --------
+    >>> square = Region.rectangle(0, 0, 1, 1)
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     z = agent_configurations(square, max_agents=4).example()
+    >>> z.shape[1], 1 <= len(z) <= 4, bool(square.contains(z).all())
+    (2, True, True)
+    """
     n = draw(st.integers(min_agents, max_agents))
     v = region.vertices
     c = region.center
@@ -205,6 +241,18 @@ def boundary_configurations(draw: st.DrawFn, region: Region, *, min_agents: int 
     an edge) to the region's centre, at the distance that gives it a slack of
     ``10**U(log10 min_slack, log10 max_slack)`` times the inradius (slack is affine along
     the segment; at a vertex it is the smaller of the two edges'). Near agents come first.
+
+    Examples
+    --------
+    >>> square = Region.rectangle(0, 0, 1, 1)
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     z = boundary_configurations(square, max_agents=4, max_slack=1e-3).example()
+    >>> z.shape[1], 1 <= len(z) <= 4, bool(np.all(square.slack(z).min(axis=1) > 0))
+    (2, True, True)
+    >>> bool(square.slack(z[:1]).min() <= 1e-3 * square.inradius * (1 + 1e-9))   # the first agent is a near one
+    True
     """
     n = draw(st.integers(min_agents, max_agents))
     k = draw(st.integers(1, min(n, max_near)))
@@ -230,7 +278,14 @@ def boundary_configurations(draw: st.DrawFn, region: Region, *, min_agents: int 
 
 
 def outward_headings(region: Region, z: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The heading (rad) of the outward normal of each point's nearest edge, shape (n,)."""
+    """The heading (rad) of the outward normal of each point's nearest edge, shape (n,).
+
+    Examples
+    --------
+    >>> square = Region.rectangle(0, 0, 1, 1)
+    >>> np.round(outward_headings(square, np.array([[0.5, 0.01], [0.99, 0.5]])) / np.pi, 12).tolist()
+    [-0.5, 0.0]
+    """
     normal = region.A[np.argmin(region.slack(z), axis=1)]
     return np.arctan2(normal[:, 1], normal[:, 0])
 
@@ -241,7 +296,17 @@ def boundary_scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int 
                        min_slack: float = 1e-6, max_slack: float = 1e-2) -> Scenario:
     """Scenarios that start in the hard states: some virtual centres next to an edge or a
     vertex (:func:`boundary_configurations`, slack down to ``min_slack`` x inradius), every
-    heading within 1 rad of its nearest edge's outward normal (pointing out of the region)."""
+    heading within 1 rad of its nearest edge's outward normal (pointing out of the region).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     s = boundary_scenarios(max_agents=3).example()
+    >>> isinstance(s, Scenario), 1 <= s.n <= 3, bool(s.region.contains(s.z0).all())
+    (True, True, True)
+    """
     region = draw(convex_regions())
     z = draw(boundary_configurations(region, min_agents=min_agents, max_agents=max_agents,
                                      min_slack=min_slack, max_slack=max_slack))
@@ -257,14 +322,31 @@ def boundary_scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int 
 
 
 def headings(n: int) -> st.SearchStrategy[NDArray[np.float64]]:
-    """``n`` headings in ``[-pi, pi]`` (rad)."""
+    """``n`` headings in ``[-pi, pi]`` (rad).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     th = headings(4).example()
+    >>> th.shape, bool(np.all(np.abs(th) <= np.pi))
+    ((4,), True)
+    """
     check_integer("n", n, min_value=0)
     return st.lists(st.floats(-np.pi, np.pi), min_size=n, max_size=n).map(np.array)
 
 
 @dataclass(frozen=True)
 class AgentParams:
-    """Per-agent ``v`` (length/s), ``omega0`` (rad/s, either sign) and ``w_max`` (rad/s)."""
+    """Per-agent ``v`` (length/s), ``omega0`` (rad/s, either sign) and ``w_max`` (rad/s).
+
+    Examples
+    --------
+    >>> p = AgentParams(v=np.array([1.0]), omega0=np.array([-0.5]), w_max=np.array([1.0]))
+    >>> float(p.v[0] / abs(p.omega0[0]))   # the orbit radius
+    2.0
+    """
 
     v: NDArray[np.float64]
     omega0: NDArray[np.float64]
@@ -275,7 +357,21 @@ class AgentParams:
 @st.composite
 def agent_params(draw: st.DrawFn, n: int, region: Region, *, signs: str = "either") -> AgentParams:
     """``w_max`` in [0.1, 5] rad/s, ``|omega0|`` in [5%, 95%] of it, orbit radius ``v/|omega0|``
-    from 0.1% to 20% of the region's diameter."""
+    from 0.1% to 20% of the region's diameter.
+
+    Examples
+    --------
+    >>> square = Region.rectangle(0, 0, 1, 1)
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     p = agent_params(3, square, signs="positive").example()
+    >>> isinstance(p, AgentParams), p.v.shape, bool(np.all(p.omega0 > 0)), bool(np.all(p.omega0 < p.w_max))
+    (True, (3,), True, True)
+    >>> radius = p.v / np.abs(p.omega0) / square.diameter
+    >>> bool(np.all((radius >= 1e-3 * (1 - 1e-9)) & (radius <= 0.2 * (1 + 1e-9))))
+    True
+    """
     w_max = draw(st.floats(0.1, 5.0))
     frac = np.array(draw(st.lists(st.floats(0.05, 0.95), min_size=n, max_size=n)))
     sign = np.ones(n) if signs == "positive" else np.array(
@@ -286,7 +382,17 @@ def agent_params(draw: st.DrawFn, n: int, region: Region, *, signs: str = "eithe
 
 
 def gain_fractions() -> st.SearchStrategy[float]:
-    """A gain as a fraction of its admissible bound, in (0, 1]."""
+    """A gain as a fraction of its admissible bound, in (0, 1].
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     f = gain_fractions().example()
+    >>> isinstance(f, float), 0 < f <= 1
+    (True, True)
+    """
     return st.floats(0.01, 1.0)
 
 
@@ -294,7 +400,17 @@ def gain_fractions() -> st.SearchStrategy[float]:
 @st.composite
 def scenarios(draw: st.DrawFn, *, min_agents: int = 1, max_agents: int = 8, mixture: bool = False,
               region: Region | None = None, signs: str = "either") -> Scenario:
-    """A whole scenario: region, agents strictly inside, headings, per-agent parameters."""
+    """A whole scenario: region, agents strictly inside, headings, per-agent parameters.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     s = scenarios(max_agents=3).example()
+    >>> isinstance(s, Scenario), 1 <= s.n <= 3, bool(s.region.contains(s.z0).all())
+    (True, True, True)
+    """
     region = draw(convex_regions()) if region is None else region
     z = draw(agent_configurations(region, min_agents=min_agents, max_agents=max_agents))
     n = len(z)
