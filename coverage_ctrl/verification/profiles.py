@@ -25,5 +25,14 @@ PROFILES = {
 
 
 def register_profiles() -> None:
+    """Register :data:`PROFILES` with Hypothesis (without loading any of them).
+
+    Examples
+    --------
+    >>> register_profiles()
+    >>> ci = settings.get_profile("ci")
+    >>> ci.max_examples, ci.derandomize, settings.get_profile("deep").max_examples
+    (100, True, 1000)
+    """
     for name, kw in PROFILES.items():
         settings.register_profile(name, **kw)

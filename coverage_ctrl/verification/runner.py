@@ -75,6 +75,15 @@ class PropertyResult:
     ERROR): the exception's type and message and the smallest example found to trigger
     it. ``rejected`` counts examples the verifier's own geometry could not handle
     (``rejected_detail``: the first such error); they are no evidence either way.
+
+    Examples
+    --------
+    >>> r = PropertyResult("input_bounds", "blf", examples=10, violations=1, worst=1.2,
+    ...                    worst_detail="u = 1.2 w_max", counterexample="...", seconds=0.5)
+    >>> r.ok, r.verdict
+    (False, 'FAIL')
+    >>> replace(r, violations=0).verdict, replace(r, error="ZeroDivisionError: ...").verdict
+    ('PASS', 'ERROR')
     """
 
     property: str
@@ -102,6 +111,15 @@ class PropertyResult:
 
 @dataclass(frozen=True)
 class MutantResult:
+    """One mutant: whether a property (``by``) or the scenario suite caught it, and how.
+
+    Examples
+    --------
+    >>> m = MutantResult("flip-sign", caught=True, by="input_bounds", detail="u = 2 w_max")
+    >>> m.caught, m.by
+    (True, 'input_bounds')
+    """
+
     mutant: str
     caught: bool
     by: str
@@ -133,6 +151,18 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
     ``stop_at_violation`` ends the search (unshrunk) at the first violation or crash;
     ``shrink_seconds`` bounds the time spent shrinking each crash or violation;
     ``seed`` fixes Hypothesis' random draws (search and shrink) in a non-derandomised profile.
+
+    Examples
+    --------
+    Two examples of the input bound on the paper's controller (the ``dev`` profile is
+    derandomised):
+
+    >>> from coverage_ctrl import BLFController
+    >>> from coverage_ctrl.verification.properties import PROPERTIES
+    >>> r = run_property(PROPERTIES["input_bounds"], Subject("blf", controller=BLFController),
+    ...                  profile="dev", max_examples=2)
+    >>> r.property, r.subject, r.verdict, r.examples
+    ('input_bounds', 'blf', 'PASS', 2)
     """
     base = _settings(profile, None)
     # a verdict must not depend on what earlier runs left in an example database; a seed
@@ -282,7 +312,17 @@ def run_subject(subject: Subject, *, profile: str = "ci", properties: Iterable[s
                 stop_at_first: bool = False, progress: Callable[[str], None] | None = None,
                 minimise: bool = True, max_examples: int | None = None,
                 shrink_seconds: float = SHRINK_SECONDS) -> list[PropertyResult]:
-    """Every applicable property on ``subject`` (``stop_at_first``: until one fails or errs)."""
+    """Every applicable property on ``subject`` (``stop_at_first``: until one fails or errs).
+
+    Examples
+    --------
+    The input bound does not apply to the core math, so only the partition is run:
+
+    >>> rs = run_subject(Subject("core math"), profile="dev", properties=["partition", "input_bounds"],
+    ...                  max_examples=2)
+    >>> [(r.property, r.verdict) for r in rs]
+    [('partition', 'PASS')]
+    """
     out = []
     for name in properties or PROPERTIES:
         prop = PROPERTIES[name]
@@ -478,6 +518,19 @@ class VerifyReport:
     """What ``verify`` found; :attr:`verdict` is PASS, FAIL or ERROR (see the module docstring).
 
     ``factory_error`` is set when the user's factory raised or returned a non-controller.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> bad = PropertyResult("input_bounds", "blf", 10, 1, 1.2, "u = 1.2 w_max", "...", 0.5)
+    >>> empty = pd.DataFrame()
+    >>> VerifyReport([replace(bad, violations=0)], [], empty, {"blf"}, 1.0).verdict
+    'PASS'
+    >>> rep = VerifyReport([bad], [MutantResult("m", False, "", "")], empty, {"blf"}, 1.0)
+    >>> rep.verdict, rep.ok, len(rep.reference_violations), [m.mutant for m in rep.uncaught]
+    ('FAIL', False, 1, ['m'])
+    >>> VerifyReport([], [], empty, {"blf"}, 1.0, factory_error="ImportError: x").errors
+    ['factory: ImportError: x']
     """
 
     properties: list[PropertyResult]
