@@ -84,7 +84,15 @@ def experiments(stored_dir: str | Path | None = None) -> dict[str, Any]:
 
 
 def recheck_v_critical(stored: dict[str, Any]) -> dict[str, float] | None:
-    """:func:`~coverage_ctrl.verification.ledger_experiments.check_v_critical_point` on the stored point."""
+    """:func:`~coverage_ctrl.verification.ledger_experiments.check_v_critical_point` on the stored point.
+
+    Examples
+    --------
+    Nothing stored, nothing re-checked:
+
+    >>> recheck_v_critical({}) is None
+    True
+    """
     if "v_critical" not in stored:
         return None
     z = np.array([float(c) for c in str(stored["v_critical"].z.iloc[0]).split()])
@@ -94,7 +102,16 @@ def recheck_v_critical(stored: dict[str, Any]) -> dict[str, float] | None:
 def is_non_cvt_critical_point(c: dict[str, Any] | None, cell: float) -> bool:
     """Whether ``c`` (a :func:`check_v_critical_point` dict) shows ``grad V = 0`` away from a CVT: the
     gradient, analytic and by finite differences, below :data:`CRITICAL_GRAD_RTOL` ``V / cell`` (1e-4) and
-    ``max abs(z - C) >`` :data:`CRITICAL_ERR_RTOL` ``cell`` (1e-3)."""
+    ``max abs(z - C) >`` :data:`CRITICAL_ERR_RTOL` ``cell`` (1e-3).
+
+    Examples
+    --------
+    >>> c = {"V": 1.0, "grad_norm": 1e-9, "grad_norm_fd": 1e-9, "err_max": 0.5}
+    >>> is_non_cvt_critical_point(c, cell=1.0), is_non_cvt_critical_point({**c, "err_max": 1e-6}, cell=1.0)
+    (True, False)
+    >>> is_non_cvt_critical_point(None, cell=1.0)
+    False
+    """
     if not c:
         return False
     small = CRITICAL_GRAD_RTOL * c["V"] / cell
@@ -116,6 +133,15 @@ def convergence_verdict(rows: Any) -> tuple[str, str]:
     A case *slides* when, at its smallest ``dt``, ``abs(z - C)`` stays within 10% of its start and
     V's decay rate is sampling-made: it fell at least ``dt_max / (2 dt_min)``-fold from the largest
     ``dt``. The analysis is *confirmed* when every case does what ``c kappa >= threshold`` predicts.
+
+    Examples
+    --------
+    >>> convergence_verdict([])
+    ('not shown (no sliding-surface runs)', 'no evidence')
+    >>> from coverage_ctrl.verification.ledger_experiments import SLIDING_CASES, sliding_one_agent
+    >>> rows = sliding_one_agent(dts=(0.04, 0.02), duration=0.2, cases=SLIDING_CASES[:1])
+    >>> convergence_verdict(rows)[1] in ("sliding", "no sliding", "mismatch")
+    True
     """
     recs = _records(rows)
     cases: dict[str, list[dict[str, Any]]] = {}
@@ -145,7 +171,16 @@ def convergence_verdict(rows: Any) -> tuple[str, str]:
 
 
 def barrier_verdict(wall: Any) -> str:
-    """Claim III-A.2 (V -> inf as a centre reaches the boundary) from :func:`barrier_wall` rows."""
+    """Claim III-A.2 (V -> inf as a centre reaches the boundary) from :func:`barrier_wall` rows.
+
+    Examples
+    --------
+    >>> from coverage_ctrl.verification.ledger_experiments import barrier_wall
+    >>> barrier_verdict(barrier_wall()).startswith("**fails** as stated")
+    True
+    >>> barrier_verdict([])
+    'not shown (no wall experiment)'
+    """
     recs = _records(wall)
     if not recs:
         return "not shown (no wall experiment)"
@@ -157,7 +192,18 @@ def barrier_verdict(wall: Any) -> str:
 
 
 def cvt_verdict(saddle: dict[str, Any] | None, finals: Any) -> str:
-    """Which CVT: does ``V = 0`` single out local minima of H, and where do the runs stop?"""
+    """Which CVT: does ``V = 0`` single out local minima of H, and where do the runs stop?
+
+    Examples
+    --------
+    >>> from coverage_ctrl.verification.ledger_experiments import cvt_saddle_example
+    >>> finals = [{"controller": "blf-sign", "cvt_class": "saddle CVT"},
+    ...           {"controller": "lloyd", "cvt_class": "saddle CVT"}]
+    >>> cvt_verdict(cvt_saddle_example(), finals).endswith("; 1 of 1 stored BLF runs end at a saddle CVT")
+    True
+    >>> cvt_verdict(None, [])
+    'not shown (no saddle CVT with V = 0 found)'
+    """
     fin = _records(finals)
     blf = [r for r in fin if str(r["controller"]).startswith("blf")]
     n_saddle = sum(r["cvt_class"] == "saddle CVT" for r in blf)
@@ -188,7 +234,18 @@ def _doc_paragraph(fn: Any, prefix: str) -> str:
 
 def liveness_verdict(scen: Any, never_moves: Any = None) -> str:
     """Claim 10, liveness (:func:`coverage_ctrl.claims.liveness`), from the scenario suite's rows of
-    the reference controllers and the never-moves mutant's result (a ``MutantResult`` or None)."""
+    the reference controllers and the never-moves mutant's result (a ``MutantResult`` or None).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> scen = pd.DataFrame({"scenario": ["paper", "lab"], "status": ["completed", "completed"],
+    ...                      "liveness": [0.5, 1.2], "violations": ["", "liveness: no progress"]})
+    >>> liveness_verdict(scen)
+    '**fails**: no progress on lab'
+    >>> liveness_verdict(scen.iloc[:1]).startswith("holds under stated conditions: progress within the horizon")
+    True
+    """
     rows = scen[scen.status != "refused"] if len(scen) and "status" in scen else scen
     if not len(rows) or "liveness" not in rows:
         return "not shown (scenario suite not run)"
@@ -574,6 +631,19 @@ def write_claims(report: Any, evidence: dict[str, Any] | None = None) -> str:
     ``evidence`` is :func:`experiments`' dict (computed here when None): ``sliding``,
     ``barrier_wall``, ``printed_error``, ``cvt_saddle`` and ``stored`` (a dict of the stored slow
     tables, possibly empty).
+
+    Examples
+    --------
+    The ledger of an empty report, with the instant experiments as evidence:
+
+    >>> import pandas as pd
+    >>> from coverage_ctrl.verification.ledger_experiments import barrier_wall, cvt_saddle_example, printed_error
+    >>> from coverage_ctrl.verification.runner import VerifyReport
+    >>> report = VerifyReport([], [], pd.DataFrame(), {"blf-sign"}, 1.0)
+    >>> evidence = {"sliding": [], "barrier_wall": barrier_wall(), "printed_error": printed_error(),
+    ...             "cvt_saddle": cvt_saddle_example(), "stored": {}, "v_critical": None}
+    >>> write_claims(report, evidence).splitlines()[0]
+    '# Claims ledger'
     """
     c = _claims_context(report, evidence)
     parts = (_claims_head_to_3, _claims_sampling_to_4, _claims_sliding_stored, _claims_state_to_9,
@@ -647,7 +717,18 @@ def readme_block(path: str | Path, name: str) -> str | None:
 
 
 def readme_claims_table(stored: dict[str, Any]) -> str:
-    """The README's claims-at-a-glance table, from the stored slow experiments and the instant ones."""
+    """The README's claims-at-a-glance table, from the stored slow experiments and the instant ones.
+
+    Examples
+    --------
+    Without stored experiments, the rows that need them say so:
+
+    >>> lines = readme_claims_table({}).splitlines()
+    >>> lines[:3]
+    ['| claim | verdict |', '| --- | --- |', '| V positive definite | holds |']
+    >>> any("stored sliding runs missing" in line for line in lines)
+    True
+    """
     smp = _sampling_rows(stored)
     big = _records(stored.get("large_dt"))
     slow = _records(stored.get("sliding_slow"))
@@ -719,14 +800,38 @@ APPENDIX_VARIANTS = (
 
 def appendix_errors(tess: Any, fd_v: Any) -> dict[str, float]:
     """Relative error against finite differences ``fd_v`` (shape (N, N, 2)) of each
-    :data:`APPENDIX_VARIANTS` row's ``dV_i/dz_k`` on ``tess``."""
+    :data:`APPENDIX_VARIANTS` row's ``dV_i/dz_k`` on ``tess``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, tessellate
+    >>> from coverage_ctrl.checks import fd_blf_gradient
+    >>> box, z = Region.rectangle(0, 0, 2, 1), [(0.4, 0.5), (1.5, 0.5)]
+    >>> err = appendix_errors(tessellate(z, box), fd_blf_gradient(z, box))
+    >>> len(err) == len(APPENDIX_VARIANTS), err["none: the corrected derivative"] < 1e-8
+    (True, True)
+    >>> err["all three: the printed appendix"] > 0.1   # the printed formulas are wrong
+    True
+    """
     return {label: float(checks.compare(blf_gradient(tess, variant=variant).to_dense(), fd_v).error)
             for label, variant in APPENDIX_VARIANTS}
 
 
 def appendix_table(frame: Any) -> str:
     """The README's appendix table from ``reports/ledger/appendix.csv`` (one row per grid case and
-    variant: ``region, density, n, variant, error``)."""
+    variant: ``region, density, n, variant, error``).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> frame = pd.DataFrame([{"region": "square", "density": "uniform", "n": 3, "variant": label, "error": 0.5}
+    ...                       for label, _ in APPENDIX_VARIANTS])
+    >>> lines = appendix_table(frame).splitlines()
+    >>> len(lines), lines[2].endswith("| 0.5 (0.5 - 0.5) | - |")   # 2 header lines, 5 variants, a note
+    (9, True)
+    >>> lines[-1].startswith("Over 1 cases: regions square; N = 3")
+    True
+    """
     lines = ["| deviation (alone) | uniform density: median (min - max) | Gaussian mixtures: median (min - max) |",
              "| --- | --- | --- |"]
     for label, _ in APPENDIX_VARIANTS:
@@ -775,7 +880,13 @@ def simulation_table(frame: Any) -> str:
 
 def robot_log_summary(frame: Any) -> str:
     """The README's audit paragraph from ``reports/ledger/robot_log.csv`` (the row of
-    :func:`~coverage_ctrl.verification.ledger_experiments.robot_log_audit`; lengths in the log's mm)."""
+    :func:`~coverage_ctrl.verification.ledger_experiments.robot_log_audit`; lengths in the log's mm).
+
+    Examples
+    --------
+    >>> robot_log_summary(None)
+    '*`reports/ledger/robot_log.csv` not found: run `nox -s ledger (python benchmarks/ledger.py)` to produce it.*'
+    """
     recs = _records(frame)
     if not recs:
         return _missing("robot_log")
