@@ -67,7 +67,15 @@ SLIDING_CASES = (
 def level_curvature(z: NDArray[np.float64], region: Any, k: int, e: NDArray[np.float64],
                     density: Any = None) -> tuple[float, NDArray[np.float64]]:
     """``(kappa, g_k)``: curvature ``e^T (d^2 V / dz_k^2) e / abs(g_k)`` of V's level curve through z_k
-    along the unit tangent ``e``, by central differences of ``g_k`` (others fixed)."""
+    along the unit tangent ``e``, by central differences of ``g_k`` (others fixed).
+
+    Examples
+    --------
+    >>> from coverage_ctrl.scenarios import PAPER_REGION
+    >>> kappa, g = level_curvature(np.array([[100.0, 100.0], [400.0, 300.0]]), PAPER_REGION, 0, np.array([1.0, 0.0]))
+    >>> isinstance(kappa, float), g.shape, bool(np.isfinite(kappa))
+    (True, (2,), True)
+    """
     from ..blf import blf_gradient
     from ..tessellation import tessellate
 
@@ -121,6 +129,12 @@ def sliding_one_agent(dts: tuple[float, ...] = (0.04, 0.02, 0.01), duration: flo
 
     Rows: ``case, gamma, r, orientation, dt, c_kappa, threshold, predicted_sliding, V_ratio``
     (``V(T) / V(0)``), ``rate_per_s`` (``-ln(V(T)/V(0)) / T``), ``err_*`` (``abs(z - C)``).
+
+    Examples
+    --------
+    >>> rows = sliding_one_agent(dts=(0.04, 0.02), duration=0.2, cases=SLIDING_CASES[:1])
+    >>> [r["dt"] for r in rows], rows[0]["case"], {r["predicted_sliding"] for r in rows} <= {True, False}
+    ([0.04, 0.02], 'gamma = abs(w0), r = 10', True)
     """
     from ..dynamics import poses_from_centers
     from ..problem import Scenario
@@ -158,7 +172,14 @@ def sliding_paper(dts: tuple[float, ...] = (0.05, 0.01, 0.002), duration: float 
                   offset: float = 10.0) -> list[dict[str, Any]]:
     """The paper scenario started ``offset`` from its CVT (each agent), every heading on its
     attractive sliding surface; rows as :func:`sliding_one_agent` (``c_kappa``: the smallest over
-    agents, ``threshold``: the largest ``abs(w0) - gamma``)."""
+    agents, ``threshold``: the largest ``abs(w0) - gamma``).
+
+    Examples
+    --------
+    >>> rows = sliding_paper(dts=(0.05,), duration=0.2)
+    >>> len(rows), rows[0]["case"], rows[0]["dt"], rows[0]["r"]
+    (1, 'paper, 10 from the CVT', 0.05, 10.0)
+    """
     from ..controllers import BLFController
     from ..dynamics import poses_from_centers
     from ..problem import Scenario
@@ -178,7 +199,14 @@ def sliding_paper(dts: tuple[float, ...] = (0.05, 0.01, 0.002), duration: float 
 
 def barrier_wall(slacks: tuple[float, ...] = (1e-2, 1e-4, 1e-6)) -> list[dict[str, Any]]:
     """A centre at its own centroid next to a wall: unit square, ``z_1 = (0.5, s)``, ``z_2 = (0.5, 3 s)``
-    (so cell 1 is the strip ``0 <= y <= 2 s``), two more agents at ``(0.25, 0.7)``, ``(0.75, 0.7)``."""
+    (so cell 1 is the strip ``0 <= y <= 2 s``), two more agents at ``(0.25, 0.7)``, ``(0.75, 0.7)``.
+
+    Examples
+    --------
+    >>> rows = barrier_wall()
+    >>> [r["slack"] for r in rows], all(r["V_1"] < 1e-6 for r in rows)   # V_1 does not blow up
+    ([0.01, 0.0001, 1e-06], True)
+    """
     from ..blf import blf_values
     from ..region import Region
     from ..tessellation import tessellate
@@ -197,7 +225,14 @@ def barrier_wall(slacks: tuple[float, ...] = (1e-2, 1e-4, 1e-6)) -> list[dict[st
 def barrier_min_v(slacks: tuple[float, ...] = (1e-2, 1e-4, 1e-6, 1e-8), starts: int = 3,
                   seed: int = 0) -> list[dict[str, Any]]:
     """The smallest V found with centre 1 at slack ``s`` from the wall ``y = 0`` (N = 4, unit square):
-    L-BFGS-B over the other coordinates from ``starts`` seeded starts. An upper bound on ``min V``."""
+    L-BFGS-B over the other coordinates from ``starts`` seeded starts. An upper bound on ``min V``.
+
+    Examples
+    --------
+    >>> rows = barrier_min_v(slacks=(1e-2,), starts=1)
+    >>> len(rows), rows[0]["slack"], bool(rows[0]["min_V_found"] > 0)
+    (1, 0.01, True)
+    """
     from scipy.optimize import minimize
 
     from ..blf import blf_gradient, blf_values
@@ -230,7 +265,13 @@ def barrier_min_v(slacks: tuple[float, ...] = (1e-2, 1e-4, 1e-6, 1e-8), starts: 
 
 
 def printed_error() -> float:
-    """Relative error of the printed appendix gradient against finite differences, fixed 4-agent case."""
+    """Relative error of the printed appendix gradient against finite differences, fixed 4-agent case.
+
+    Examples
+    --------
+    >>> round(printed_error(), 2)
+    0.65
+    """
     from .. import checks
     from ..blf import blf_gradient
     from ..scenarios import PAPER_REGION
@@ -243,7 +284,14 @@ def printed_error() -> float:
 
 
 def cvt_saddle_example() -> dict[str, Any]:
-    """Two agents on the unit square's diagonal CVT: V = 0 there, yet it is a saddle of H."""
+    """Two agents on the unit square's diagonal CVT: V = 0 there, yet it is a saddle of H.
+
+    Examples
+    --------
+    >>> ex = cvt_saddle_example()
+    >>> ex["kind"], ex["negative_modes"], bool(abs(ex["V"]) < 1e-12), round(ex["H"], 9), round(ex["H_min"], 9)
+    ('saddle CVT', 1, True, 0.111111111, 0.104166667)
+    """
     from ..blf import blf_values
     from ..cvt import classify_state
     from ..region import Region
@@ -258,7 +306,14 @@ def cvt_saddle_example() -> dict[str, Any]:
 
 
 def sampling(duration: float = 100.0) -> dict[str, dict[str, float]]:
-    """Per-step V rises on the paper scenario, sign against the authors' sigmoid (eps = 2)."""
+    """Per-step V rises on the paper scenario, sign against the authors' sigmoid (eps = 2).
+
+    Examples
+    --------
+    >>> out = sampling(duration=0.5)
+    >>> sorted(out), sorted(out["sign"])
+    (['sigmoid', 'sign'], ['V0', 'V_end', 'allowance_ratio', 'max_rise', 'rise_fraction', 'u_zero_fraction_agent1'])
+    """
     from ..controllers import BLFController
     from ..scenarios import paper
     from ..simulation import simulate
@@ -276,7 +331,14 @@ def sampling(duration: float = 100.0) -> dict[str, dict[str, float]]:
 
 
 def large_dt(dts: tuple[float, ...] = (0.05, 0.5, 1.0, 2.0, 4.0, 8.0), duration: float = 400.0) -> list[dict[str, Any]]:
-    """The paper scenario with ever larger sampling periods: when does the constraint break?"""
+    """The paper scenario with ever larger sampling periods: when does the constraint break?
+
+    Examples
+    --------
+    >>> rows = large_dt(dts=(0.5,), duration=2.0)
+    >>> rows[0]["dt"], rows[0]["status"], rows[0]["message"]
+    (0.5, 'completed', 'completed: ran 4 steps of dt=0.5 s')
+    """
     from ..controllers import BLFController
     from ..metrics import cvt_quality
     from ..scenarios import paper
@@ -302,7 +364,16 @@ def cvt_time(n: int = 100, seed: int = 0, dt: float = 0.05, duration: float = 60
     """H / best-known H against t for Lloyd, BLF-sign, BLF-sigmoid, naive clip and V-descent on
     ``swarm(n, seed)``; returns ``(curves, finals)``: curve samples and each run's final classification.
 
-    The default is the issue's 100-agent swarm (about 25 s on one core for the five runs, 60 s each)."""
+    The default is the issue's 100-agent swarm (about 25 s on one core for the five runs, 60 s each).
+
+    Examples
+    --------
+    >>> curves, finals = cvt_time(n=2, duration=0.2, record_every=1)
+    >>> [f["controller"] for f in finals]
+    ['lloyd', 'blf-sign', 'blf-sigmoid', 'naive-clip', 'v-descent']
+    >>> len(curves), all(c["H_over_best"] >= 1 - 1e-9 for c in curves)   # 5 runs of 5 samples
+    (25, True)
+    """
     from ..cvt import VDescentIntegrator
     from ..metrics import best_known_cost, cvt_quality
     from ..scenarios import swarm
@@ -333,6 +404,15 @@ def v_critical_point(duration: float = 400.0, dt: float = 0.05) -> dict[str, Any
     ``abs(g)`` analytic and by finite differences, ``max abs(z - C)``, the distance from the run's final
     state, and the smallest eigenvalue of V's Hessian (finite differences of g). At such a point
     ``g_k = 0`` for every k, so ``u = w0`` and ``z' = 0``: an equilibrium of the closed loop.
+
+    Examples
+    --------
+    A one-second run is enough to show the returned fields (the minimisation then finds the
+    CVT itself, where ``V = 0``):
+
+    >>> c = v_critical_point(duration=1.0)
+    >>> len(c["z"]), bool(c["V"] < 1e-12 * c["V_run_end"]), bool(c["grad_norm"] < 1e-9)
+    (6, True, True)
     """
     from scipy.optimize import minimize
 
@@ -358,7 +438,16 @@ def v_critical_point(duration: float = 400.0, dt: float = 0.05) -> dict[str, Any
 
 def check_v_critical_point(z: NDArray[np.float64]) -> dict[str, float]:
     """V, ``abs(g)`` (analytic and by finite differences), ``max abs(z - C)`` and the smallest eigenvalue
-    of V's Hessian at ``z`` in the paper's region (fast: a few dozen tessellations)."""
+    of V's Hessian at ``z`` in the paper's region (fast: a few dozen tessellations).
+
+    Examples
+    --------
+    >>> c = check_v_critical_point(np.array([[100.0, 100.0], [300.0, 300.0], [500.0, 300.0]]))
+    >>> sorted(c)
+    ['V', 'err_max', 'grad_norm', 'grad_norm_fd', 'hess_max_eig', 'hess_min_eig']
+    >>> bool(abs(c["grad_norm"] - c["grad_norm_fd"]) < 1e-6 * c["grad_norm"])   # analytic = finite differences
+    True
+    """
     from .. import checks
     from ..blf import blf_gradient, blf_values
     from ..scenarios import PAPER_REGION
@@ -433,7 +522,15 @@ def simulation_runs(runs: tuple[tuple[str, int, str, float], ...] = SIMULATION_R
     of every agent (``final_err``, space-separated; empty if the run did not complete) and its maximum,
     the chattering step ``dt gamma v / abs(w0)`` (largest over agents), the share of steps at which V
     rose, the largest rise of ``V - V_tol`` over ``V0`` (``<= 0``: the derived allowance covers every
-    step) and the largest step remainder over its allowance (``allowance_ratio``)."""
+    step) and the largest step remainder over its allowance (``allowance_ratio``).
+
+    Examples
+    --------
+    >>> rows = simulation_runs(runs=(("paper", 0, "blf-sign", 1.0),))
+    >>> r = rows[0]
+    >>> r["scenario"], r["controller"], r["status"], bool(r["max_u_over_w_max"] <= 1 + 1e-12)
+    ('paper', 'blf-sign', 'completed', True)
+    """
     from .. import scenarios
     from ..simulation import simulate
 
@@ -474,7 +571,21 @@ def robot_log_audit(path: str | Path) -> dict[str, Any]:
     :data:`ROBOT_LOG_REGION`, :data:`ROBOT_LOG_OMEGA_UNIT`, :data:`ROBOT_LOG_W_MAX`) as one row:
     frames (in the log, checked), centroid error (median over all, per-robot medians' range, max),
     the largest ``abs(W)`` (log unit and rad/s), the smallest slack, and V's rises between frames
-    (:meth:`~coverage_ctrl.audit.AuditReport.v_rises`)."""
+    (:meth:`~coverage_ctrl.audit.AuditReport.v_rises`).
+
+    Examples
+    --------
+    A half-second simulation of the lab, written in the robots' format (mm, deg/s):
+
+    >>> import tempfile
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> from coverage_ctrl.audit import write_robot_log
+    >>> res = simulate(scenarios.lab(1), BLFController(switching="sigmoid", eps=2.0), duration=0.5)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     row = robot_log_audit(write_robot_log(res, f"{d}/run.log"))
+    >>> row["frames"], row["frames_checked"], row["robots"], row["verdict"], row["omega_unit"]
+    (11, 11, 6, 'PASS', 'deg/s')
+    """
     from ..audit import audit_log, read_robot_log
     from ..region import Region
 
@@ -507,6 +618,16 @@ def load_stored(folder: str | Path | None = None) -> dict[str, Any]:
 
     Default: :data:`LEDGER_DIR` under the working directory if it exists, else under the checkout
     this package was installed from (editable installs).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     empty = load_stored(d)
+    ...     _ = (Path(d) / "large_dt.csv").write_text("dt,status\\n0.5,completed\\n")
+    ...     one = load_stored(d)
+    >>> empty, sorted(one), one["large_dt"].status.tolist()
+    ({}, ['large_dt'], ['completed'])
     """
     import pandas as pd
 
