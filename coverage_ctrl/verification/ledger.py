@@ -856,7 +856,20 @@ def _blf(controller: str) -> bool:
 def simulation_table(frame: Any) -> str:
     """The README's "What the runs show" table from ``reports/ledger/simulation_runs.csv`` (rows of
     :func:`~coverage_ctrl.verification.ledger_experiments.simulation_runs`). The V-descent columns are
-    the BLF law's claim (eq. 14) and are left empty (``-``) for other controllers."""
+    the BLF law's claim (eq. 14) and are left empty (``-``) for other controllers.
+
+    Examples
+    --------
+    >>> from coverage_ctrl.verification.ledger_experiments import simulation_runs
+    >>> rows = simulation_runs(runs=(("paper", 0, "blf-sign", 1.0), ("paper", 0, "naive-clip(0.01)", 1.0)))
+    >>> lines = simulation_table(rows).splitlines()
+    >>> len(lines), [line.split(" | ")[1] for line in lines[2:4]]
+    (6, ['blf-sign', 'naive-clip(0.01)'])
+    >>> lines[2].endswith(" - |"), lines[3].endswith("| - | - | - |")   # the V columns are the BLF law's only
+    (False, True)
+    >>> "| 0% |" in lines[2]   # V never rose
+    True
+    """
     lines = ["| scenario | controller | dt [s] | T [s] | status | V(0) -> V(T) | max abs(u) / w_max | min slack "
              "| final abs(z_k - C_k) | chattering step | steps where V rose | max rise of V - V_tol (/ V(0)) "
              "| max step remainder / allowance |",
