@@ -423,6 +423,22 @@ def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 20,
     diameter, ``V_end_over_V0`` and ``liveness`` (its value, ``> 1`` fails), ``violations``
     (``claim: detail`` for each broken claim) and ``error`` (the controller crashed or
     returned something invalid: verdict ERROR). ``quick`` runs a quarter of each horizon.
+
+    Examples
+    --------
+    A full suite takes tens of seconds; a controller that crashes at once stops it at its
+    first scenario:
+
+    >>> class Crash:
+    ...     name = "crash"
+    ...
+    ...     def inputs(self, obs):
+    ...         raise ZeroDivisionError("boom")
+    >>> rows = scenario_suite(Crash, n_random=0, quick=True, stop_at_first=True)
+    >>> rows.scenario.tolist(), rows.status.tolist()
+    (['paper'], ['error'])
+    >>> rows.error[0]
+    'raised: inputs() raised ZeroDivisionError: boom (at t=0 s, 3 agents) | on paper'
     """
     import pandas as pd
 
