@@ -78,7 +78,18 @@ CRITICAL_ERR_RTOL = 1e-3
 def experiments(stored_dir: str | Path | None = None) -> dict[str, Any]:
     """The ledger's evidence: the fast experiments run now, the stored slow ones (``"stored"``), and
     ``"v_critical"``: the stored critical point of V re-checked now (None if not stored).
-    ``stored_dir``: see :func:`~coverage_ctrl.verification.ledger_experiments.load_stored`."""
+    ``stored_dir``: see :func:`~coverage_ctrl.verification.ledger_experiments.load_stored`.
+
+    Examples
+    --------
+    With no stored runs (an empty folder), about 20 s:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as empty:
+    ...     found = experiments(empty)
+    >>> sorted(found), found["stored"], found["v_critical"]
+    (['barrier_wall', 'cvt_saddle', 'printed_error', 'sliding', 'stored', 'v_critical'], {}, None)
+    """
     stored = load_stored(stored_dir)
     return {**fast_experiments(), "stored": stored, "v_critical": recheck_v_critical(stored)}
 

@@ -476,7 +476,19 @@ def check_v_critical_point(z: NDArray[np.float64]) -> dict[str, float]:
 
 def cvt_scenarios(dt: float = 0.05) -> list[dict[str, Any]]:
     """BLF (sign) on the authors' lab and sim6 settings (seed 0) over their horizons (sim6: 150 s),
-    each final state classified; rows as the ``finals`` of :func:`cvt_time`."""
+    each final state classified; rows as the ``finals`` of :func:`cvt_time`.
+
+    Examples
+    --------
+    At a coarse step (about 15 s; the ledger's own runs use ``dt = 0.05``):
+
+    >>> rows = cvt_scenarios(dt=0.5)
+    >>> [(r["scenario"], r["controller"]) for r in rows]
+    [('lab-seed0', 'blf-sign'), ('sim6-seed0', 'blf-sign')]
+    >>> sorted(rows[0])
+    ['controller', 'cvt_H', 'cvt_H_over_best', 'cvt_class', 'cvt_message', 'cvt_min_eig', 'cvt_negative_modes',
+     'final_H_over_best', 'residual_over_cell', 'scenario', 'status']
+    """
     from ..controllers import BLFController
     from ..metrics import best_known_cost, cvt_quality
     from ..scenarios import lab, sim6
@@ -603,7 +615,14 @@ def robot_log_audit(path: str | Path) -> dict[str, Any]:
 
 
 def fast_experiments() -> dict[str, Any]:
-    """The evidence computed inside ``coverage-ctrl verify`` (about 20 s on one core)."""
+    """The evidence computed inside ``coverage-ctrl verify`` (about 20 s on one core).
+
+    Examples
+    --------
+    >>> found = fast_experiments()
+    >>> sorted(found)
+    ['barrier_wall', 'cvt_saddle', 'printed_error', 'sliding']
+    """
     return {"sliding": sliding_one_agent(), "barrier_wall": barrier_wall(), "printed_error": printed_error(),
             "cvt_saddle": cvt_saddle_example()}
 

@@ -338,12 +338,24 @@ def run_subject(subject: Subject, *, profile: str = "ci", properties: Iterable[s
     return out
 
 
-def run_mutants(*, profile: str = "ci", progress: Callable[[str], None] | None = None) -> list[MutantResult]:
-    """Run each mutant until something catches it: the property it is aimed at first (a
-    mutant aimed at ``liveness`` meets the quick scenario suite first), then the others,
-    then (controllers) the scenario suite, each search stopping at its first violation."""
+def run_mutants(*, profile: str = "ci", progress: Callable[[str], None] | None = None,
+                names: Iterable[str] | None = None) -> list[MutantResult]:
+    """Run each mutant (``names``: only these keys of ``MUTANTS``; default all) until something
+    catches it: the property it is aimed at first (a mutant aimed at ``liveness`` meets the quick
+    scenario suite first), then the others, then (controllers) the scenario suite, each search
+    stopping at its first violation.
+
+    Examples
+    --------
+    >>> [(r.mutant, r.caught, r.by) for r in run_mutants(profile="dev", names=["printed-appendix-gradient"])]
+    [('printed-appendix-gradient', True, 'finite_differences')]
+    """
+    chosen = list(MUTANTS) if names is None else list(names)
+    unknown = sorted(set(chosen) - set(MUTANTS))
+    if unknown:
+        raise ValueError(f"names must be keys of MUTANTS ({', '.join(MUTANTS)}); got {', '.join(unknown)}")
     results = []
-    for mutant in MUTANTS.values():
+    for mutant in (MUTANTS[k] for k in chosen):
         order = [mutant.aimed_at] if mutant.aimed_at in PROPERTIES else []
         order += [p for p in PROPERTIES if p not in order]
         suite_first = mutant.aimed_at == "liveness"
@@ -629,6 +641,21 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controlle
     ``summary.csv`` (and ``mutants.csv``, ``scenarios.csv``) are written with whatever
     completed, whatever the verdict and even if the run is interrupted; ``claims.md`` only
     after a complete run on the reference controllers.
+
+    Examples
+    --------
+    One example per property on the reference controllers, no mutants, no scenario suite
+    (about 10 s; the gate itself takes minutes):
+
+    >>> import os, tempfile
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     rep = verify(out=out, profile="dev", mutants=False, scenarios=False, baselines=False,
+    ...                  max_examples=1, progress=False, log=lambda m: None)
+    ...     files = sorted(os.listdir(out))
+    >>> rep.verdict, files
+    ('PASS', ['claims.md', 'summary.csv'])
+    >>> sorted({p.property for p in rep.properties})
+    ['blf_invariance', 'distributedness', 'finite_differences', 'input_bounds', 'message_passing', 'partition']
     """
     import pandas as pd
 
