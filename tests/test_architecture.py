@@ -221,3 +221,25 @@ def test_every_class_and_function_of_the_package_namespace_has_an_example():
               or inspect.isfunction(getattr(coverage_ctrl, n))]
     missing = [n for n in public if ">>>" not in (inspect.getdoc(getattr(coverage_ctrl, n)) or "")]
     assert len(public) > 30 and not missing, missing
+
+
+def test_every_public_class_and_function_of_every_public_module_has_an_example():
+    # issue 9: not only the package namespace; private modules (a leading underscore) are exempt
+    import importlib
+    import inspect
+    import pkgutil
+
+    import coverage_ctrl
+
+    public, missing = 0, []
+    for info in pkgutil.walk_packages(coverage_ctrl.__path__, "coverage_ctrl."):
+        if info.name.endswith("__main__") or any(part.startswith("_") for part in info.name.split(".")[1:]):
+            continue
+        module = importlib.import_module(info.name)
+        for name in getattr(module, "__all__", []):
+            obj = getattr(module, name, None)
+            if (inspect.isclass(obj) or inspect.isfunction(obj)) and obj.__module__ == info.name:
+                public += 1
+                if ">>>" not in (inspect.getdoc(obj) or ""):
+                    missing.append(f"{info.name}.{name}")
+    assert public > 200 and not missing, missing
