@@ -200,9 +200,13 @@ def _delaunay(zl: NDArray[np.float64], diameter: float, joggle: bool = False):
     shift = zl.mean(axis=0)
     if n >= 3:
         try:
-            return Delaunay(zl - shift, qhull_options=options), zl
+            tri = Delaunay(zl - shift, qhull_options=options)
         except QhullError:
-            pass  # collinear or otherwise degenerate: guards make it full-dimensional
+            tri = None  # collinear or otherwise degenerate: guards make it full-dimensional
+        # Qhull's point at infinity ("Qz") can be left in the triangles of a nearly degenerate set
+        # (found: six collinear agents in a thin region, a triangle naming point 6 of 6): guards too
+        if tri is not None and tri.simplices.max(initial=0) < n:
+            return tri, zl
     half = _GUARD_SCALE * diameter
     guards = half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
     return Delaunay(np.vstack([zl - shift, guards]), qhull_options=options), np.vstack([zl, guards + shift])
@@ -257,6 +261,7 @@ def _delaunay_edges(tri, n: int) -> tuple[NDArray[np.intp], ...]:
     both = ((r0 == u) | (r1 == u) | (r2 == u)) & ((r0 == v) | (r1 == v) | (r2 == v)) & (other >= 0)
     w2 = np.where(both, r0 + r1 + r2 - u - v, -1)  # a triangle's vertices are distinct
     w = np.stack([third, w2])
+    w[w >= tri.npoints] = -1  # Qhull's point at infinity bounds nothing
     return np.minimum(u, v), np.maximum(u, v), w
 
 

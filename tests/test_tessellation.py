@@ -689,3 +689,15 @@ def test_a_sliver_runs_the_repair_pass_even_when_the_first_result_passes(monkeyp
 def test_valid_near_degenerate_inputs_that_raise(vertices, points):
     region, z = Region.from_vertices(vertices), np.array(points)
     assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
+
+
+def test_qhulls_point_at_infinity_left_in_a_triangle_is_not_an_agent():
+    # Deep-run find (issue 8): six collinear agents in a thin rotated region; Qhull's triangulation
+    # kept its point at infinity ("Qz", index 6 of 6 points) in two triangles, and the edge
+    # extents indexed agent 6: IndexError. Such a triangulation is now redone with guards.
+    region = Region.from_vertices([(3371.7096164792583, -523.6415499483194), (2267.8719803518684, 1500.9210100145788),
+                                   (730.7012415983093, 4317.427967464687), (2064.6722611138866, 1870.70317513337)])
+    z = np.array([(1959.1626868397943, 2065.5400039633378), (1992.3711041519916, 2004.692163498668),
+                  (2025.5795214641914, 1943.8443230339994), (2058.7879387763874, 1882.996482569329),
+                  (2091.9963560885835, 1822.1486421046586), (2125.20477340078, 1761.3008016399885)])
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-10)
