@@ -309,9 +309,10 @@ def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
 
     Differences between agents, and between an agent and a corner, come from the caller's
     coordinates ``z`` and the region's corners (exact for nearby points), the midpoint from the
-    local frame ``zl``. Returns ``(m, t, lo, hi, wall, g)``: midpoints and unit directions (E, 2), the
-    interval (E,) each, the region edge each end lies on (E, 2; -1 for an end inside, see
-    step 3 of the module docstring) and ``g = z_v - z_u`` (E, 2).
+    local frame ``zl``. Returns ``(m, t, lo, hi, wall, g, sliver)``: midpoints and unit directions
+    (E, 2), the interval (E,) each, the region edge each end lies on (E, 2; -1 for an end inside,
+    see step 3 of the module docstring), ``g = z_v - z_u`` (E, 2) and whether any candidate was
+    nearly collinear with its edge's agents (a sliver triangle).
     """
     _, _, _, _, _, normal, offset = region.local_frame
     # component-major, candidates along axis 0: numpy is much faster on long rows than on
@@ -397,9 +398,9 @@ def _end(geometry: tuple, ratio, r_ratio, agents_side, walls_side, low: bool):
                  - 0.5 * (normal[j, 0] * gx[cols] + normal[j, 1] * gy[cols]))
         sa, sw = s_agent[cols], exact / den[j, cols]
         s[cols] = np.maximum(sa, sw) if low else np.minimum(sa, sw)
-        a_k = np.abs(alpha[k, cols])
-        b_k = np.hypot(aux[k, cols], auy[k, cols]) * np.hypot(avx[k, cols], avy[k, cols])
-        rough = np.where(thin[k, cols], 0.0, np.hypot(aux[k, cols], auy[k, cols]))
+        a_k, to_u = np.abs(alpha[k, cols]), np.hypot(aux[k, cols], auy[k, cols])
+        b_k = to_u * np.hypot(avx[k, cols], avy[k, cols])
+        rough = np.where(thin[k, cols], 0.0, to_u)
         with np.errstate(divide="ignore", invalid="ignore"):
             ds = 4.0 * _EPS * ((b_k + np.abs(sa) * rough) / a_k + np.abs(sa))
             gap = np.abs(den[j, cols]) * np.abs(sa - sw)
@@ -431,7 +432,7 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
     """Agent pairs and their Voronoi edges clipped to the region, in the local frame.
 
     Returns ``(pairs (S, 2), ends (S, 2, 2), length (S,), wall (S, 2), along (S, 2, 2), half
-    (S, 1, 2))`` for every pair whose edge has positive length, ``pairs[:, 0] < pairs[:, 1]``,
+    (S, 1, 2), sliver)`` for every pair whose edge has positive length, ``pairs[:, 0] < pairs[:, 1]``,
     sorted lexicographically; agent ``pairs[s, 0]`` lies on the left of ``ends[s, 0] ->
     ends[s, 1]``; ``wall[s, k]`` is the region edge that end ``k`` lies on (-1: inside); the ends
     relative to agent ``pairs[s, 0]`` are ``along[s] + half[s]``, to ``pairs[s, 1]``
