@@ -17,7 +17,9 @@ agents are taken from the caller's coordinates, which are exact for nearby agent
    circumcentre ~1e14 away whose *sign* is rounding noise, and an edge extent read from it is
    garbage (found: masses summing to 9.36 in a region of area 9). A 1-D bound from a nearly
    collinear agent is either far outside the region or empties the edge, whichever way its
-   tiny coefficient is rounded, which is what the exact bound does. The region's own bounds
+   tiny coefficient is rounded, which is what the exact bound does; where the third agent is
+   within a sine of 1e-3 of the edge's line, ``alpha`` is their orientation computed from their
+   own coordinates with error-free products and sums (one rounding). The region's own bounds
    are the lines of its edges (``Region.local_frame``), so each is an edge index. Edges of
    positive length are cell boundaries; those longer than ``EDGE_RTOL D`` make their agents
    neighbours.
@@ -55,9 +57,7 @@ long, whose exact cell, rounded to floats, already has its centroid that far off
 partition property (:func:`coverage_ctrl.verification.geometry.check_partition`) allows
 exactly that on top of its tolerance. This is the geometry's contract for a uniform density;
 a non-uniform density adds its quadrature error, which depends on ``degree`` and ``refine``
-against the density's length scales and is not bounded here. Known open (issue 8): a few
-valid inputs of collinear agents about 1e-9 D apart raise :class:`TessellationError`
-(``tests/test_tessellation.py``, ``RAISE_ON_VALID_INPUT``).
+against the density's length scales and is not bounded here.
 """
 
 from __future__ import annotations
@@ -337,15 +337,18 @@ def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
     near = 2.0 * (aux * gx + auy * gy) <= g2
     alpha = 2.0 * np.where(near, aux * tx + auy * ty, avx * tx + avy * ty)
     # Nearly collinear agents: <t, z_w - z_u> is a cross product that cancels, and its rounding
-    # moves their Voronoi vertex by up to eps |z_w - z_u| |s| / |alpha| (found: three agents 1e-9 D
-    # apart and collinear to 4e-17, whose three edges put their common vertex up to 5e-10 D apart,
-    # so the cells did not close). There it is recomputed with error-free products.
-    thin = np.abs(alpha) < 1e-6 * np.hypot(aux, auy)
+    # moves their Voronoi vertex by up to eps |s| / sin(angle at z_u), i.e. eps D / sin (found: three
+    # agents 1e-9 D apart, collinear to 4e-17, whose common vertex came out 5e-10 D apart on their
+    # three edges; nine agents 1e-6 D apart on a line at 1e4, cells open by 1.9e-10 D). Below a sine
+    # of 1e-3 (1e-12 D) alpha is the orientation of the three agents from their own coordinates,
+    # to one rounding: the differences z_w - z_u are rounded too (found: three agents 7e-10 D apart
+    # through the region's centre, the middle one 1e-18 from the origin, vertex 1.6e-8 D apart).
+    to_w = np.hypot(aux, auy)
+    thin = np.abs(alpha) < 1e-3 * to_w
+    sliver = bool((np.abs(alpha) < 1e-6 * to_w).any())  # before the exact recompute
     if thin.any():
         k, e = np.nonzero(thin)
-        ax = np.where(near[k, e], aux[k, e], avx[k, e])
-        ay = np.where(near[k, e], auy[k, e], avy[k, e])
-        alpha[k, e] = 2.0 * _cross(gx[e], gy[e], ax, ay) * inv[e]
+        alpha[k, e] = 2.0 * _orientation(ux[e], uy[e], vx[e], vy[e], wx[k, e], wy[k, e]) * inv[e]
     beta = aux * avx + auy * avy
     alpha[~valid] = 0.0
     beta[~valid] = 0.0
@@ -362,7 +365,7 @@ def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
     empty = (~(pos | neg) & (beta < 0)).any(axis=0) | ((den == 0) & (num < 0)).any(axis=0)
     hi[empty] = -np.inf
     m, tdir, g = np.column_stack([mx, my]), np.column_stack([tx, ty]), np.column_stack([gx, gy])
-    return m, tdir, lo, hi, np.column_stack([wall_lo, wall_hi]), g, bool(thin.any())
+    return m, tdir, lo, hi, np.column_stack([wall_lo, wall_hi]), g, sliver
 
 
 def _end(geometry: tuple, ratio, r_ratio, agents_side, walls_side, low: bool):
@@ -421,11 +424,31 @@ def _two_product(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArra
     return p, al * bl - (((p - ah * bh) - al * bh) - ah * bl)
 
 
-def _cross(ax, ay, bx, by) -> NDArray[np.float64]:
-    """``ax by - ay bx`` to about one rounding of the result, even where the two products cancel."""
-    p, e = _two_product(ax, by)
-    q, f = _two_product(ay, bx)
-    return (p - q) + (e - f)
+def _two_sum(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """``a + b`` as an unevaluated sum ``s + e`` that is exact (Knuth's two-sum)."""
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+def _orientation(ux, uy, vx, vy, wx, wy) -> NDArray[np.float64]:
+    """``cross(v - u, w - u)``, twice the signed area of triangle ``u, v, w``, to about one
+    rounding of the result even where it cancels completely.
+
+    The six products of ``vx wy - vx uy - ux wy - vy wx + vy ux + uy wx`` are split exactly into
+    twelve terms (:func:`_two_product`), which four passes of error-free sums (Ogita, Rump and
+    Oishi's SumK, K = 4) add with a relative error of ``eps + cond eps^4``: below rounding for
+    condition numbers up to about 1e45, e.g. agents 1e-9 apart and collinear to 1e-18 at 1e8.
+    """
+    terms = [t for a, b in ((vx, wy), (-vx, uy), (-ux, wy), (-vy, wx), (vy, ux), (uy, wx))
+             for t in _two_product(a, b)]
+    for _ in range(3):  # K - 1 passes of error-free transformations; the last pass sums plainly
+        for i in range(1, len(terms)):
+            terms[i], terms[i - 1] = _two_sum(terms[i - 1], terms[i])
+    total = terms[0]
+    for t in terms[1:]:
+        total = total + t
+    return total
 
 
 def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, wide: bool = False):

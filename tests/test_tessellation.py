@@ -644,13 +644,22 @@ COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE = [
       (0.2660430030229396, 0.1536000000943947), (0.2660430020032996, 0.15360000018878944)]),
 ]
 
-#: Known open (issue 8, same attack): valid inputs that raise TessellationError. Three collinear
-#: agents 7e-10 D apart at the centre of a diamond ("does not close", gap 1.6e-8).
-RAISE_ON_VALID_INPUT = [
+#: Attack finds (issue 8): collinear agents whose vertex the rounding of their differences moved.
+#: Three agents 7e-10 D apart through the centre of a diamond, the middle one 1e-18 from the origin
+#: (cells open by 1.6e-8 D); nine agents 1e-6 D apart on a line in a rotated square at 1e4, a sine
+#: of 1e-6 between them (open by 1.9e-10 D). Both raised TessellationError.
+COLLINEAR_ORIENTATION = [
     ([(-5.551115123125783e-17, -0.7071067811865475), (0.7071067811865475, -5.551115123125783e-17),
       (5.551115123125783e-17, 0.7071067811865475), (-0.7071067811865475, 5.551115123125783e-17)],
      [(2.762872591296556e-10, -9.610751007686988e-10), (8.552066029348741e-19, -1.3371622491481486e-19),
       (-2.7628725977950025e-10, 9.610751017862544e-10)]),
+    ([(9999.709440670878, 9999.35534871732), (10000.64465128268, 9999.709440670878),
+      (10000.290559329122, 10000.64465128268), (9999.35534871732, 10000.290559329122)],
+     [(10000.28056630651, 10000.106225086658), (10000.280565525769, 10000.10622571151),
+      (10000.280564745026, 10000.106226336362), (10000.280563964283, 10000.106226961216),
+      (10000.28056318354, 10000.106227586068), (10000.280562402797, 10000.10622821092),
+      (10000.280561622054, 10000.106228835773), (10000.280560841311, 10000.106229460625),
+      (10000.28056006057, 10000.106230085477)]),
 ]
 
 
@@ -684,9 +693,8 @@ def test_a_sliver_runs_the_repair_pass_even_when_the_first_result_passes(monkeyp
     assert np.linalg.norm(t.centroid[1] - centroid) > 1e-3 * region.diameter  # the check alone misses it
 
 
-@pytest.mark.xfail(strict=True, reason="issue 8, open: these valid inputs raise TessellationError")
-@pytest.mark.parametrize("vertices, points", RAISE_ON_VALID_INPUT)
-def test_valid_near_degenerate_inputs_that_raise(vertices, points):
+@pytest.mark.parametrize("vertices, points", COLLINEAR_ORIENTATION)
+def test_collinear_agents_take_their_orientation_from_their_own_coordinates(vertices, points):
     region, z = Region.from_vertices(vertices), np.array(points)
     assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
 
@@ -701,3 +709,35 @@ def test_qhulls_point_at_infinity_left_in_a_triangle_is_not_an_agent():
                   (2025.5795214641914, 1943.8443230339994), (2058.7879387763874, 1882.996482569329),
                   (2091.9963560885835, 1822.1486421046586), (2125.20477340078, 1761.3008016399885)])
     assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-10)
+
+
+def test_orientation_of_three_agents_is_rounded_once_even_where_it_cancels():
+    # the exact orientation behind nearly collinear agents' Voronoi vertices, against rationals:
+    # collinear to 1e-18 .. 1e-6 of their spacing, 1e-10 .. 1 apart, at offsets 0 .. 1e8
+    from fractions import Fraction
+
+    from coverage_ctrl.tessellation import _orientation
+
+    rng = np.random.default_rng(12)
+    rows = []
+    for _ in range(400):
+        off = rng.choice([0.0, 1e-3, 1.0, 1e4, 1e8]) * rng.standard_normal(2)
+        spacing = 10.0 ** rng.uniform(-10, 0)
+        d = rng.standard_normal(2)
+        d /= np.hypot(*d)
+        p = off + np.outer([-1.0, rng.uniform(-1, 1), 1.0], d) * spacing
+        p[1] += 10.0 ** rng.uniform(-18, -6) * spacing * np.array([-d[1], d[0]])
+        rows.append(p)
+    u, v, w = np.array(rows).transpose(1, 2, 0)
+    got = _orientation(u[0], u[1], v[0], v[1], w[0], w[1])
+    plain = (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+    exact = np.array([float((Fraction(b0) - Fraction(a0)) * (Fraction(c1) - Fraction(a1))
+                            - (Fraction(b1) - Fraction(a1)) * (Fraction(c0) - Fraction(a0)))
+                      for a0, a1, b0, b1, c0, c1 in zip(u[0], u[1], v[0], v[1], w[0], w[1], strict=True)])
+    nonzero = exact != 0
+    assert nonzero.sum() > 300
+    rel = np.abs(got - exact)[nonzero] / np.abs(exact[nonzero])
+    assert rel.max() <= 4 * np.finfo(float).eps
+    assert np.all((got == 0) == ~nonzero)
+    # and the plain formula is far off on these: the test draws cases that need the exact sum
+    assert (np.abs(plain - exact)[nonzero] / np.abs(exact[nonzero])).max() > 1e-3
