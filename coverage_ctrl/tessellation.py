@@ -39,7 +39,8 @@ agents are taken from the caller's coordinates, which are exact for nearby agent
 5. **Consistency check** (always on, a few percent of the cost; :func:`_inconsistent`): every
    agent has a cell of positive area and lies inside it, shares a Voronoi edge with another
    agent (if any), every cell closes, every centroid lies in its cell, the areas sum to the
-   region's. On failure one repair pass recomputes every
+   region's, and every boundary piece that ends at a Voronoi edge belongs to one of that
+   edge's agents (:func:`_misowned`). On failure one repair pass recomputes every
    edge from every pair (up to 64 agents: no triangulation decisions at all) or from every pair
    two Delaunay hops apart (Qhull's diagonal choice for near-co-circular agents is a decision
    below rounding that can drop an edge 1e-8 of the region long); if that fails too,
@@ -89,10 +90,15 @@ _GUARD_SCALE = 10.0
 MIN_SEPARATION_RTOL = 1e-12
 #: Up to this many agents the repair pass takes every pair and every constraint (O(N^3)).
 _BRUTE_FORCE_MAX = 64
+#: Above that, the repair pass takes every pair near the failed cells, bounded by every agent
+#: near them, while this many (pair, candidate) entries or fewer; beyond, the two-hop pairs only.
+_LOCAL_BRUTE_MAX = 2_000_000
 _EPS = float(np.finfo(float).eps)
-#: Boundary pieces: the relative difference of the two nearest agents' distances below which
-#: rounding may have ranked the true nearest third or later (then every agent is compared).
+#: Boundary pieces: the difference of the two nearest agents' distances below which rounding
+#: may have ranked the true nearest third or later (then every agent is compared): this times
+#: the distance, plus ``_TIE_DTOL`` times the diameter (the local frame's rounding of the agents).
 _TIE_RTOL = 1e-12
+_TIE_DTOL = 8.0 * _EPS
 
 
 @dataclass(frozen=True, eq=False)
@@ -281,6 +287,43 @@ def _two_ring_pairs(tri, n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     return ring.row[keep].astype(np.intp), ring.col[keep].astype(np.intp)
 
 
+def _near_suspects(tri, n: int, suspects: NDArray[np.intp], u, v, cand) -> tuple[NDArray[np.intp], ...]:
+    """The repair pass's pairs near the cells that failed: every pair of an agent within two
+    Delaunay hops of a failed cell (``S``) and one within three (``T``), bounded by all of ``T``,
+    instead of the two-hop pairs there; elsewhere the two-hop pairs ``u, v`` with their
+    candidates ``cand`` (shape (K, E)) stay. Unchanged if the block would exceed
+    ``_LOCAL_BRUTE_MAX`` entries.
+
+    Found: six agents 1e-8 D apart among 59 others; Qhull's triangulation of the cluster
+    (joggled) joined agents that are not Voronoi neighbours and missed some that are, and the
+    two-hop pairs, bounded by the wrong neighbours, left cells open by 1e-8 D. Up to
+    ``_BRUTE_FORCE_MAX`` agents the same input passed: every pair, bounded by every agent.
+    """
+    indptr, indices = tri.vertex_neighbor_vertices
+    size = len(indptr) - 1
+    adj = csr_matrix((np.ones(len(indices), dtype=bool), indices, indptr), shape=(size, size))
+    inside = np.zeros(size, dtype=bool)
+    inside[suspects] = True
+    rings = []
+    for _ in range(3):
+        inside = inside | (adj.T @ inside)
+        rings.append(inside[:n].copy())
+    in_s, in_t = rings[1], rings[2]
+    s_idx, t_idx = np.flatnonzero(in_s), np.flatnonzero(in_t)
+    if len(s_idx) * len(t_idx) ** 2 > _LOCAL_BRUTE_MAX:
+        return u, v, cand
+    keep = ~((in_s[u] & in_t[v]) | (in_s[v] & in_t[u]))
+    a, b = np.repeat(s_idx, len(t_idx)), np.tile(t_idx, len(s_idx))
+    key = np.unique(np.minimum(a, b)[a != b] * n + np.maximum(a, b)[a != b])
+    u2, v2 = key // n, key % n
+    width = max(cand.shape[0], len(t_idx))
+    block = np.full((width, len(key)), -1, dtype=np.intp)
+    block[: len(t_idx)] = t_idx[:, None]
+    rest = np.full((width, int(keep.sum())), -1, dtype=np.intp)
+    rest[: cand.shape[0]] = cand[:, keep]
+    return np.concatenate([u[keep], u2]), np.concatenate([v[keep], v2]), np.concatenate([rest, block], axis=1)
+
+
 def _neighbour_candidates(tri, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArray[np.intp]:
     """Every Delaunay neighbour of ``u`` or ``v`` per edge, padded with -1: shape (K, E)."""
     indptr, indices = tri.vertex_neighbor_vertices
@@ -407,7 +450,9 @@ def _end(geometry: tuple, ratio, r_ratio, agents_side, walls_side, low: bool):
         with np.errstate(divide="ignore", invalid="ignore"):
             ds = 4.0 * _EPS * ((b_k + np.abs(sa) * rough) / a_k + np.abs(sa))
             gap = np.abs(den[j, cols]) * np.abs(sa - sw)
-        on_wall = (sw == s[cols]) | (gap <= 64.0 * _EPS * diameter + np.abs(den[j, cols]) * ds)
+        # 8 eps D for the point's own rounding: 64 eps D took a Voronoi vertex 15 eps D above a wall
+        # onto it (found: three agents 1e-8 D above the wall of a long rectangle, which then raised)
+        on_wall = (sw == s[cols]) | (gap <= 8.0 * _EPS * diameter + np.abs(den[j, cols]) * ds)
         wall[cols] = np.where(on_wall & np.isfinite(s[cols]) & np.isfinite(sw), j, -1)
     return s, wall
 
@@ -451,7 +496,8 @@ def _orientation(ux, uy, vx, vy, wx, wy) -> NDArray[np.float64]:
     return total
 
 
-def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, wide: bool = False):
+def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, wide: bool = False,
+                   suspects: NDArray[np.intp] | None = None):
     """Agent pairs and their Voronoi edges clipped to the region, in the local frame.
 
     Returns ``(pairs (S, 2), ends (S, 2, 2), length (S,), wall (S, 2), along (S, 2, 2), half
@@ -474,6 +520,8 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
     elif wide:  # every pair within two Delaunay hops, bounded by both agents' Delaunay neighbours
         u, v = _two_ring_pairs(tri, n)
         cand = _neighbour_candidates(tri, u, v)
+        if suspects is not None and suspects.size:
+            u, v, cand = _near_suspects(tri, n, suspects, u, v, cand)
     else:
         u, v, cand = _delaunay_edges(tri, n)
     if len(pts) > n:  # guards: in both frames
@@ -496,9 +544,12 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
 def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Region, edges: tuple):
     """Cut the region's boundary at the Voronoi edge end points; give each piece an owner.
 
-    ``edges`` is :func:`_voronoi_edges`' result. Returns ``(owner (P,), pieces (P, 2, 2))``,
-    each piece running counter-clockwise around the region (its owner on the left), relative
-    to its owner.
+    ``edges`` is :func:`_voronoi_edges`' result. Returns ``(owner (P,), pieces (P, 2, 2),
+    groups)``, each piece running counter-clockwise around the region (its owner on the left),
+    relative to its owner; ``groups = (end_group (P, 2), group (Q,), source (Q,))`` for the
+    boundary's cut points and corners in order (``source``: ``2 s + k`` for end ``k`` of Voronoi
+    edge ``s``, ``-1 - j`` for corner ``j``), points within each other's rounding sharing a group
+    (:func:`_coincident`), and the group of each piece's ends.
     """
     ends, wall = edges[1], edges[3]
     _, _, start, tangent, length, _, _ = region.local_frame
@@ -533,11 +584,14 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     same_edge = (edge_all[1:] == edge_all[:-1]) & (tau_all[1:] > tau_all[:-1])
     a, b = point_all[:-1][same_edge], point_all[1:][same_edge]
     src = np.stack([source[:-1][same_edge], source[1:][same_edge]], axis=1)
+    first_end = np.flatnonzero(same_edge)
+    group = _coincident(point_all, source, edges, region)
+    groups = (group[np.column_stack([first_end, first_end + 1])], group, source)
     mid = 0.5 * (a + b)
     n = len(zl)
     if n == 1:
         owner = np.zeros(len(mid), dtype=np.intp)
-        return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, edges)
+        return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, edges), groups
     # The owner is the nearest agent to the piece's midpoint, decided between candidates by
     # |m - z_a|^2 - |m - z_b|^2 = <z_a - z_b, z_a + z_b - 2m>, from the caller's differences z_a - z_b
     # (exact for nearby agents). Plain distances can tie to rounding: found, agents 1e-9 D apart with
@@ -552,11 +606,16 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     else:
         near, two = cKDTree(zl).query(mid, k=2)
     owner = _nearest_of(z, zl, mid, two)
-    tied = np.flatnonzero(np.abs(near[:, 1] - near[:, 0]) <= _TIE_RTOL * near.min(axis=1))
+    # The computed distances are off by up to d = eps D + 3 eps |m - z| (each agent's local-frame
+    # coordinates are rounded by up to eps D / 2), so a true nearest ranked third means the two
+    # ranked first are within 2 d of each other (found: four agents 1e-11 D apart, 1.4e-5 D from a
+    # piece 8e-11 D long, whose owner ranked third: its cell lost the piece, centroid 2e-6 D off).
+    gap = np.abs(near[:, 1] - near[:, 0])
+    tied = np.flatnonzero(gap <= _TIE_RTOL * near.min(axis=1) + _TIE_DTOL * region.diameter)
     if n > 2 and tied.size:  # rare: every agent competes for these pieces
         owner[tied] = _nearest_of(z, zl, mid[tied], np.broadcast_to(np.arange(n), (len(tied), n)))
     owner = np.asarray(owner, dtype=np.intp)
-    return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, edges)
+    return owner, _relative_to(owner, src, np.stack([a, b], axis=1), z, zl, region, edges), groups
 
 
 def _relative_to(owner, src, pieces, z, zl, region: Region, edges: tuple) -> NDArray[np.float64]:
@@ -690,13 +749,64 @@ def _inconsistent(cell, seg, cross, p, q, offset, pairs, region: Region, n: int)
     return np.empty(0, dtype=np.intp), ""
 
 
-def _attempt(z, zl, region: Region, density: Density, n: int, wide: bool) -> tuple:
+def _coincident(points, source, edges: tuple, region: Region) -> NDArray[np.intp]:
+    """Group the boundary's points (in order round it, shape (Q, 2)) that lie within each other's
+    rounding: a cut point's position along its wall is off by up to ``4 eps D / sin`` of its
+    edge's angle to the wall, plus ``8 eps D`` for every point. Returns a group index per point."""
+    _, _, length, wall, along, _, _ = edges
+    _, _, _, _, _, normal, _ = region.local_frame
+    D = region.diameter
+    tol = np.full(len(points), 8.0 * _EPS * D)
+    cut = np.flatnonzero(source >= 0)
+    if cut.size:
+        e, k = source[cut] // 2, source[cut] % 2
+        tdir = (along[e, 1] - along[e, 0]) / length[e][:, None]
+        sine = np.abs((normal[wall[e, k]] * tdir).sum(-1))
+        with np.errstate(divide="ignore"):
+            tol[cut] += 4.0 * _EPS * D / sine
+    step = np.hypot(*(np.roll(points, -1, axis=0) - points).T)  # point i to point i + 1, cyclically
+    apart = step > tol + np.roll(tol, -1)
+    group = np.concatenate([[0], np.cumsum(apart[:-1])])
+    if not apart[-1] and apart.any():  # the last group runs on into the first
+        group[group == group[-1]] = 0
+    return group
+
+
+def _misowned(owner, pieces, groups: tuple, edges: tuple, n: int) -> tuple[NDArray[np.intp], str]:
+    """A boundary piece ending at a Voronoi edge's cut point belongs to one of that edge's two
+    agents; ``(agents, reason)`` for a piece whose owner is not (cheap: boundary pieces only).
+
+    Found: four agents 1e-11 D apart, 1.4e-5 D from the wall, where the piece between the cut
+    points of edges (0, 1) and (1, 2), 8e-11 D long, went to agent 2. Every invariant of
+    :func:`_inconsistent` passed (agent 1's cell was open by less than ``EDGE_RTOL D``), with
+    its centroid 2e-6 D off. Cut points within each other's rounding are in no reliable order
+    (three edges meeting at a Voronoi vertex on a wall), so an end may belong to an agent of any
+    edge cut in its group (:func:`_coincident`); a piece within one group is not judged.
+    """
+    end_group, group, source = groups
+    pairs = edges[0]
+    cut = np.flatnonzero(source >= 0)
+    if not cut.size or not len(owner):
+        return np.empty(0, dtype=np.intp), ""
+    e = source[cut] // 2
+    reach = np.concatenate([group[cut] * n + pairs[e, 0], group[cut] * n + pairs[e, 1]])
+    has_cut = np.zeros(int(group.max()) + 1, dtype=bool)
+    has_cut[group[cut]] = True
+    ok = ~has_cut[end_group] | np.isin(end_group * n + owner[:, None], reach)
+    bad = np.flatnonzero(~ok.all(axis=1) & (end_group[:, 0] != end_group[:, 1]))
+    if not bad.size:
+        return np.empty(0, dtype=np.intp), ""
+    return np.unique(owner[bad]), "a boundary piece went to an agent whose cell does not reach it"
+
+
+def _attempt(z, zl, region: Region, density: Density, n: int, wide: bool,
+             suspects: NDArray[np.intp] | None = None) -> tuple:
     """One pass of steps 1-5: ``(pairs, ends, length, cell, seg, mass, offset, second, reason,
     culprits, sliver)``, ``culprits`` empty if the consistency check passed and ``sliver`` whether
     a Delaunay triangle was a sliver (see :func:`_edge_extents`)."""
-    edges = _voronoi_edges(z, zl, region, wide=wide)
+    edges = _voronoi_edges(z, zl, region, wide=wide, suspects=suspects)
     pairs, ends, length, _, along, half, sliver = edges
-    owner, pieces = _boundary_pieces(z, zl, region, edges)
+    owner, pieces, groups = _boundary_pieces(z, zl, region, edges)
     cell = np.concatenate([pairs[:, 0], pairs[:, 1], owner])
     # every segment counter-clockwise round its cell, relative to its agent
     seg = np.concatenate([along + half, (along - half)[:, ::-1], pieces])
@@ -704,6 +814,8 @@ def _attempt(z, zl, region: Region, density: Density, n: int, wide: bool) -> tup
     with np.errstate(divide="ignore", invalid="ignore"):  # a zero mass is reported below
         offset = first / mass[:, None]
     culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, pairs, region, n)
+    if not culprits.size:
+        culprits, reason = _misowned(owner, pieces, groups, edges, n)
     return pairs, ends, length, cell, seg, mass, offset, second, reason, culprits, sliver
 
 
@@ -770,7 +882,7 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
     # check, centroids 5e-3 D off). Then the repair pass, which needs no such decisions, is run
     # too, and its result is kept if it passes.
     if first[-2].size or first[-1]:
-        wide = _attempt(z, zl, region, density, n, wide=True)
+        wide = _attempt(z, zl, region, density, n, wide=True, suspects=first[-2])
         if not wide[-2].size or first[-2].size:
             first = wide
     *result, culprits, _ = first

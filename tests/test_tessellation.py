@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import shapely
 
-from coverage_ctrl import AgentError, GaussianMixture, Region, ZeroMassError, tessellate
+from coverage_ctrl import AgentError, GaussianMixture, Region, TessellationError, ZeroMassError, tessellate
 from coverage_ctrl.checks import _exact_cell
 
 from _helpers import agents, density_for, exact_cell_moments, make_region
@@ -681,16 +681,20 @@ def test_collinear_slivers_in_a_rotated_square(vertices, points):
 
 
 def test_a_sliver_runs_the_repair_pass_even_when_the_first_result_passes(monkeypatch):
-    # the mutant: without the sliver rule the first (wrong) result is returned, as before the fix
+    # two defences against this find: the sliver rule, and the boundary-piece owner check (added
+    # later), which also refuses the first result. The mutant removes both and requires the old
+    # wrong answer back; removing the sliver rule alone still gives the exact cells.
     from coverage_ctrl import tessellation as tmod
 
     real = tmod._edge_extents
     monkeypatch.setattr(tmod, "_edge_extents", lambda *a, **k: (*real(*a, **k)[:-1], False))
     vertices, points = COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE[0]
     region, z = Region.from_vertices(vertices), np.array(points)
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
+    monkeypatch.setattr(tmod, "_misowned", lambda *a: (np.empty(0, dtype=np.intp), ""))
     t = tessellate(z, region)
     _, centroid = exact_cell_moments(z, region, 1)
-    assert np.linalg.norm(t.centroid[1] - centroid) > 1e-3 * region.diameter  # the check alone misses it
+    assert np.linalg.norm(t.centroid[1] - centroid) > 1e-3 * region.diameter  # the other checks miss it
 
 
 @pytest.mark.parametrize("vertices, points", COLLINEAR_ORIENTATION)
@@ -741,3 +745,93 @@ def test_orientation_of_three_agents_is_rounded_once_even_where_it_cancels():
     assert np.all((got == 0) == ~nonzero)
     # and the plain formula is far off on these: the test draws cases that need the exact sum
     assert (np.abs(plain - exact)[nonzero] / np.abs(exact[nonzero])).max() > 1e-3
+
+
+#: Attack find (issue 8): four agents 1e-11 D apart on a line, 1.4e-5 D above a wall. The piece of
+#: the wall between the cut points of edges (0, 1) and (1, 2), 8e-11 D long, went to agent 2: its
+#: distances to the agents differ by 4e-12 relative, below the local frame's rounding, so agent 1
+#: ranked third. Agent 1's cell was open by less than EDGE_RTOL D and passed, centroid 2e-6 D off.
+PIECE_OWNER_RANKED_THIRD = (
+    [(0.0, 0.0), (2.0, 0.0), (0.3, 1.2)],
+    [(0.23936396854420622, 6.552982215711945e-06), (0.23936396855338196, 6.552999963212796e-06),
+     (0.23936396856255768, 6.5530177107136454e-06), (0.23936396857173342, 6.553035458214496e-06)],
+)
+
+
+def test_a_boundary_piece_goes_to_its_nearest_agent_even_when_rounding_ranks_it_third():
+    vertices, points = PIECE_OWNER_RANKED_THIRD
+    region, z = Region.from_vertices(vertices), np.array(points)
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-10)
+
+
+def test_a_boundary_piece_given_to_the_wrong_agent_fails_the_consistency_check(monkeypatch):
+    # the mutant: the old tie rule (relative only) gives the piece to agent 2; the check must refuse
+    # the result, and without the check the wrong answer comes back
+    from coverage_ctrl import tessellation as tmod
+
+    vertices, points = PIECE_OWNER_RANKED_THIRD
+    region, z = Region.from_vertices(vertices), np.array(points)
+    monkeypatch.setattr(tmod, "_TIE_DTOL", 0.0)
+    with pytest.raises(TessellationError, match="boundary piece"):
+        tessellate(z, region)
+    monkeypatch.setattr(tmod, "_misowned", lambda *a: (np.empty(0, dtype=np.intp), ""))
+    t = tessellate(z, region)
+    _, centroid = exact_cell_moments(z, region, 1)
+    assert np.linalg.norm(t.centroid[1] - centroid) > 1e-6 * region.diameter
+
+
+def test_a_tight_cluster_among_more_agents_than_the_brute_force_repair_takes():
+    # Attack find (issue 8): six agents 1e-8 D apart among 59 others raised TessellationError (cells
+    # open by 1e-8 D) at N >= 65 and passed at N <= 64: Qhull's joggled triangulation of the cluster
+    # was wrong, and the two-hop repair bounded its pairs by the wrong neighbours. The repair now
+    # takes every pair near the failed cells, bounded by every agent near them.
+    from coverage_ctrl import tessellation as tmod
+
+    region = Region.rectangle(-1.0, -1.0, 2.0, 2.0)
+    g = (np.arange(8) + 0.5) / 4 - 1
+    grid = np.array([(x, y) for x in g for y in g])
+    cluster = np.array([0.1, 0.2]) + 1e-8 * np.array([(0.0, 0.0), (1.0, 0.3), (0.2, 1.1), (-0.9, 0.4),
+                                                      (-0.3, -1.2), (0.8, -0.7)])
+    for m in (58, 59, 64):
+        z = np.vstack([grid[:m], cluster])
+        assert len(z) > tmod._BRUTE_FORCE_MAX or m == 58
+        t = tessellate(z, region)
+        assert abs(t.mass.sum() - region.area) <= 1e-12 * region.area
+        for i in range(m, len(z)):  # the cluster's cells, against the exact clip
+            area, centroid = exact_cell_moments(z, region, i)
+            assert abs(t.mass[i] - area) <= 1e-12 * region.area, (m, i)
+            assert np.abs(t.centroid[i] - centroid).max() <= 1e-8 * region.diameter, (m, i)
+
+
+#: Attack finds (issue 8): three agents ~1e-6 apart, 1e-8 D above the wall of a long rectangle. Their
+#: Voronoi vertex, 15 eps D above the wall, was taken to lie on it (a margin of 64 eps D), and a
+#: sliver of a cell came out behind its agent: TessellationError on a valid input.
+THREE_AGENTS_HUGGING_A_LONG_WALL = [
+    ([(-23.5401106679398, -1.0), (23.5401106679398, -1.0), (23.5401106679398, 1.0), (-23.5401106679398, 1.0)],
+     [(5.251234685403335e-07, -0.9999991222232835), (5.7050553284957096e-08, -0.9999989787302377),
+      (-8.080801163783098e-07, -0.9999993729010097)]),
+    ([(-5040.637472289963, -1000.0), (5040.637472289963, -1000.0), (5040.637472289963, 1000.0),
+      (-5040.637472289963, 1000.0)],
+     [(5040.637470033763, 0.0005370787067440289), (5040.636960801246, 0.00016382180391436339),
+      (5040.63715842903, -0.00043583126105901205)]),
+]
+
+
+@pytest.mark.parametrize("vertices, points", THREE_AGENTS_HUGGING_A_LONG_WALL)
+def test_three_agents_hugging_a_long_wall(vertices, points):
+    region, z = Region.from_vertices(vertices), np.array(points)
+    assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
+
+
+def test_without_the_local_repair_the_cluster_raises(monkeypatch):
+    # the mutant of the test above: the two-hop repair alone raises on that valid input
+    from coverage_ctrl import tessellation as tmod
+
+    monkeypatch.setattr(tmod, "_LOCAL_BRUTE_MAX", 0)
+    region = Region.rectangle(-1.0, -1.0, 2.0, 2.0)
+    g = (np.arange(8) + 0.5) / 4 - 1
+    grid = np.array([(x, y) for x in g for y in g])
+    cluster = np.array([0.1, 0.2]) + 1e-8 * np.array([(0.0, 0.0), (1.0, 0.3), (0.2, 1.1), (-0.9, 0.4),
+                                                      (-0.3, -1.2), (0.8, -0.7)])
+    with pytest.raises(TessellationError):
+        tessellate(np.vstack([grid[:59], cluster]), region)

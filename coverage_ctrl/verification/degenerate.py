@@ -4,7 +4,7 @@ Agents lining up along a wall, lattices near a CVT, tight clusters, agents huggi
 or a corner, thin regions far from the origin: the configurations where a Voronoi code
 meets ill-conditioned circumcentres and sub-rounding in-circle decisions. Every strategy
 draws its pattern in the region's local frame (centred on :attr:`Region.center`) and
-shifts it back, keeps only agents strictly inside and at least ``1e-10`` of the diameter
+shifts it back, keeps only agents strictly inside and at least ``1e-11`` of the diameter
 apart (closer ones are refused by :func:`~coverage_ctrl.tessellate` with an
 :class:`~coverage_ctrl.AgentError`, which is a legitimate answer, not a wrong one), and
 shrinks towards few agents, unit scale, no offset and the largest perturbation. Bad
@@ -28,10 +28,11 @@ __all__ = [
 ]
 
 #: The patterns :func:`degenerate_configurations` draws from.
-DEGENERATE_PATTERNS = ("collinear", "cocircular", "lattice", "cluster", "hugging")
+DEGENERATE_PATTERNS = ("collinear", "cocircular", "lattice", "cluster", "hugging", "lined_cluster")
 
-#: Closest two agents of a drawn configuration may be, relative to the diameter.
-MIN_SEPARATION_RTOL = 1e-10
+#: Closest two agents of a drawn configuration may be, relative to the diameter (ten times the
+#: closest :func:`~coverage_ctrl.tessellate` takes).
+MIN_SEPARATION_RTOL = 1e-11
 
 
 def _exp10(lo: float, hi: float) -> st.SearchStrategy[float]:
@@ -125,7 +126,11 @@ def degenerate_configurations(draw: st.DrawFn, region: Region, *, max_agents: in
     * ``lattice``: a square or hexagonal lattice over the region, jittered by ``10**U(-15, -3)``
       of its spacing;
     * ``cluster``: 2-6 agents within ``10**U(-9, -3)`` of the diameter of one point;
-    * ``hugging``: agents at distance ``10**U(-9, -3)`` of the diameter from an edge or a corner.
+    * ``hugging``: agents at distance ``10**U(-9, -3)`` of the diameter from an edge or a corner;
+    * ``lined_cluster``: 3-8 agents evenly spaced ``10**U(-11, -4)`` of the diameter apart on a
+      line, collinear to ``10**U(-18, -6)`` of their spacing, centred inside or at
+      ``10**U(-9, -3)`` of the diameter from an edge (found: a piece of wall given to the wrong
+      one of four such agents 1e-11 D apart).
 
     Examples
     --------
@@ -180,6 +185,20 @@ def degenerate_configurations(draw: st.DrawFn, region: Region, *, max_agents: in
         r = draw(_exp10(-9, -3)) * D
         pieces.append(c + r * np.array(draw(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)),
                                                      min_size=k, max_size=k))))
+    elif pattern == "lined_cluster":
+        k = draw(st.integers(3, 8))
+        _, _, start, tangent, length, normal, _ = region.local_frame
+        if draw(st.booleans()):
+            c = _interior_point(draw, region, 0.9)
+        else:
+            j = draw(st.integers(0, len(start) - 1))
+            c = start[j] + draw(st.floats(0.05, 0.95)) * length[j] * tangent[j] - draw(_exp10(-9, -3)) * D * normal[j]
+        angle = draw(st.floats(0, np.pi))
+        d = np.array([np.cos(angle), np.sin(angle)])
+        spacing = draw(_exp10(-11, -4)) * D
+        off = draw(_exp10(-18, -6)) * spacing * np.array(draw(st.lists(st.floats(-1, 1), min_size=k, max_size=k)))
+        x = (np.arange(k) - (k - 1) / 2) * spacing
+        pieces.append(c + x[:, None] * d + off[:, None] * np.array([-d[1], d[0]]))
     else:  # hugging an edge or a corner
         _, _, start, tangent, length, normal, _ = region.local_frame
         k = draw(st.integers(1, 6))
