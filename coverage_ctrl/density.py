@@ -25,9 +25,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_points, check_finite
-from .quadrature import MAX_DEGREE, MAX_REFINE, check_rule_args
+from .quadrature import MAX_DEGREE, MAX_REFINE, check_rule_args, gaussian_rule_points
 
-__all__ = ["MAX_DENSITY_DEGREE", "MAX_DENSITY_REFINE", "Density", "FunctionDensity", "GaussianMixture", "Uniform",
+__all__ = ["MAX_DENSITY_DEGREE", "MAX_DENSITY_REFINE", "MAX_RTOL", "MIN_RTOL", "Density",
+           "FunctionDensity", "GaussianMixture", "Uniform",
            "check_density", "density_values"]
 
 
@@ -61,6 +62,8 @@ class Density(Protocol):
 #: (:func:`coverage_ctrl.quadrature.check_rule_args` documents why it is narrower).
 MAX_DENSITY_DEGREE = MAX_DEGREE - 20
 MAX_DENSITY_REFINE = MAX_REFINE - 1
+#: The range of :class:`GaussianMixture`'s ``rtol`` (below 1e-15 only rounding is left to bound).
+MIN_RTOL, MAX_RTOL = 1e-15, 1e-2
 
 
 def density_values(density: Density, q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -168,6 +171,44 @@ class Uniform:
 class GaussianMixture:
     """``phi(q) = base + sum_k w_k N(q; mean_k, cov_k)`` (normalised Gaussians).
 
+    **Quadrature.** By default (``degree`` and ``refine`` both None) each fan triangle of a
+    cell gets its own Stroud rule, chosen from an a-priori error bound for Gaussians
+    (:func:`coverage_ctrl.quadrature.gaussian_rule_points`) against ``rtol``: with ``h`` the
+    triangle's longest edge, for every component ``k`` the bound is a function of
+    ``h / sigma_k`` (``sigma_k`` the square root of the smallest eigenvalue of ``cov_k``) and
+    the Mahalanobis distance of the triangle's centroid from ``mean_k``, relative to the
+    component's value there; the tolerance of component ``k`` is ``rtol / K`` times
+    ``phi / (w_k N_k)`` at the centroid, so a component negligible on a triangle asks for
+    nothing there. A triangle whose bound needs more than 12 points per direction is split
+    into its 4 midpoint sub-triangles, and each is judged again (up to 12 times: 4**12 pieces
+    for a Gaussian 1e3 times narrower than a cell, only near the Gaussian); the rest are
+    grouped by rule and integrated with a few numpy calls per group. Small triangles in a
+    broad Gaussian thus get 4 to 9 nodes, triangles much larger than a narrow one are refined.
+    The shared edges of the centroid Jacobian (:func:`coverage_ctrl.centroid_jacobian`) are
+    treated alike, with Gauss-Legendre rules and halving.
+
+    **Accuracy contract** (adaptive mode). For every fan triangle ``T`` of a cell, with
+    ``phi_T`` the density at its centroid, the bound keeps the quadrature error of
+    ``int_T phi``, ``int_T phi (q - z)`` and ``int_T phi |q - z|^2`` (``z`` the cell's agent)
+    below ``rtol |T| phi_T`` times ``1``, ``h`` and ``h^2``. Summed over a cell: its mass ``M``
+    is within about ``rtol M`` (``sum_T |T| phi_T``, the one-point estimate of ``M``, is ``M``
+    up to the density's variation over a triangle), its centroid within about ``rtol D_i`` and
+    its second moment about the agent within about ``rtol M D_i^2`` (``D_i`` the cell's
+    diameter). The bound is the rigorous 1-D Bernstein-ellipse bound carried over to the
+    triangle's conical product rule, a model (checked on random triangles and cells in
+    ``tests/test_quadrature.py`` and ``tests/test_density.py``, measured errors 10 to 1e4 times
+    below it) rather than a theorem. Not bounded: rounding (about ``1e-15`` relative per cell,
+    which is the floor for ``rtol < 1e-13``), a split limit reached (a Gaussian more than about
+    ``1e4`` times narrower than a cell: then that piece uses the degree-59 rule), and anything
+    derived by differences, e.g. the cost ``H`` of a cell whose agent is far from its centroid
+    is accurate to ``rtol M D_i^2`` absolute, not relative.
+
+    **Fixed mode.** Passing ``degree`` or ``refine`` (the other defaults to the former default,
+    10 or 1) uses that one rule on every fan triangle, exactly as before ``rtol`` existed
+    (``rtol`` is then unused); ``degree=10, refine=1`` was the default (144 nodes per triangle,
+    about 40x a uniform density's cost at N = 1000, and a Gaussian of width 1e-2 in a unit square
+    badly off, see the example).
+
     Parameters
     ----------
     means : array_like, shape (K, 2)
@@ -178,21 +219,39 @@ class GaussianMixture:
     base : float, optional
         Non-negative constant floor, which keeps every cell's mass positive.
     degree, refine : int, optional
-        Quadrature on each fan triangle of a cell (see module docstring).
+        A fixed quadrature on each fan triangle of a cell (see module docstring); default None
+        (both): the adaptive rule above.
+    rtol : float, optional
+        The adaptive rule's tolerance, in ``[1e-15, 1e-2]``; default 1e-10.
 
     Examples
     --------
     >>> g = GaussianMixture([[0, 0]], [np.eye(2)], [1.0])
     >>> round(float(g(np.zeros((1, 2)))[0]), 6)   # 1 / (2 pi)
     0.159155
+    >>> g.adaptive, GaussianMixture([[0, 0]], [np.eye(2)], [1.0], degree=8).refine
+    (True, 1)
+
+    A Gaussian of width 0.01 in the unit square, all its mass inside, one agent: the adaptive rule
+    gets the mass to 1e-10, the former default (``degree=10, refine=1``) finds 2e-4 of it.
+
+    >>> from coverage_ctrl import Region, tessellate
+    >>> sq = Region.rectangle(0, 0, 1, 1)
+    >>> narrow = GaussianMixture([[0.5, 0.5]], [1e-4 * np.eye(2)], [1.0])
+    >>> bool(abs(tessellate([(0.2, 0.3)], sq, narrow).mass[0] - 1) < 1e-10)
+    True
+    >>> old = GaussianMixture([[0.5, 0.5]], [1e-4 * np.eye(2)], [1.0], degree=10, refine=1)
+    >>> float(tessellate([(0.2, 0.3)], sq, old).mass[0].round(5))
+    0.00019
     """
 
     means: NDArray[np.float64]
     covs: NDArray[np.float64]
     weights: NDArray[np.float64]
     base: float = 0.0
-    degree: int = 10
-    refine: int = 1
+    degree: int | None = None
+    refine: int | None = None
+    rtol: float = 1e-10
 
     def __post_init__(self) -> None:
         means = as_points("means", self.means)
@@ -215,18 +274,78 @@ class GaussianMixture:
             raise ValueError(f"covs[{bad}] must be positive definite; eigenvalues {eig[bad].tolist()}")
         if not (np.isfinite(self.base) and self.base >= 0):
             raise ValueError(f"base must be finite and >= 0; got {self.base!r}")
-        _check_quadrature(self.degree, self.refine)
+        if not (isinstance(self.rtol, float | int | np.floating) and MIN_RTOL <= self.rtol <= MAX_RTOL):
+            raise ValueError(f"rtol must be a number in [{MIN_RTOL:g}, {MAX_RTOL:g}]; got {self.rtol!r}")
+        if self.degree is not None or self.refine is not None:  # fixed mode, the former defaults filled in
+            object.__setattr__(self, "degree", 10 if self.degree is None else self.degree)
+            object.__setattr__(self, "refine", 1 if self.refine is None else self.refine)
+            _check_quadrature(self.degree, self.refine)
         inv = np.linalg.inv(covs)
         norm = weights / (2 * np.pi * np.sqrt(np.linalg.det(covs)))
+        sigma = np.sqrt(eig[:, 0])
+        with np.errstate(divide="ignore"):
+            log_norm = np.log(norm)
         for name, val in (("means", means), ("covs", covs), ("weights", weights),
-                          ("_inv", inv), ("_norm", norm)):
+                          ("_inv", inv), ("_norm", norm), ("_sigma", sigma), ("_log_norm", log_norm)):
             val.setflags(write=False)
             object.__setattr__(self, name, val)
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether the rule is chosen per fan triangle against ``rtol`` (``degree`` and ``refine`` None).
+
+        Examples
+        --------
+        >>> GaussianMixture([[0, 0]], [np.eye(2)], [1.0], degree=10, refine=1).adaptive
+        False
+        """
+        return self.degree is None and self.refine is None
 
     def __call__(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         d = np.asarray(q, dtype=float)[:, None, :] - self.means[None, :, :]  # (n, K, 2)
         quad = np.einsum("nki,kij,nkj->nk", d, self._inv, d)
         return self.base + np.exp(-0.5 * quad) @ self._norm
+
+    def _values(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``self`` at the points ``(x, y)`` (arrays of one shape), to rounding, a few times faster."""
+        out = np.full(x.shape, float(self.base))
+        for (mx, my), ((a, b), (_, c)), nk in zip(self.means, self._inv, self._norm, strict=True):
+            dx, dy = x - mx, y - my
+            out += nk * np.exp(-0.5 * (a * dx * dx + (2 * b) * dx * dy + c * dy * dy))
+        return out
+
+    def _log_terms(self, centre: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """Squared Mahalanobis distances (T, K), ``log w_k N_k`` (T, K) and ``log phi`` (T,) at ``centre``."""
+        dx = centre[:, None, 0] - self.means[None, :, 0]  # (T, K)
+        dy = centre[:, None, 1] - self.means[None, :, 1]
+        inv = self._inv
+        delta2 = inv[:, 0, 0] * dx * dx + 2 * inv[:, 0, 1] * dx * dy + inv[:, 1, 1] * dy * dy
+        log_k = self._log_norm - 0.5 * delta2
+        with np.errstate(divide="ignore"):
+            log_phi = np.logaddexp(np.log(self.base), np.logaddexp.reduce(log_k, axis=1))
+        return delta2, log_k, log_phi
+
+    def _lower_bound(self, terms: tuple[NDArray[np.float64], ...], radius: NDArray[np.float64]
+                     ) -> NDArray[np.float64]:
+        """A certified lower bound of ``phi`` within ``radius`` of centres with these ``_log_terms``
+        (``|x - mean|_S <= delta + radius / sigma`` by the triangle inequality in the Mahalanobis norm)."""
+        delta2 = terms[0]
+        far = np.sqrt(delta2) + radius[:, None] / self._sigma
+        return self.base + np.exp(-0.5 * far**2) @ self._norm
+
+    def _rule_points(self, terms: tuple[NDArray[np.float64], ...], h: NDArray[np.float64],
+                     log_floor: NDArray[np.float64] | float = -np.inf) -> NDArray[np.intp]:
+        """Gauss points per direction (>= 2) that elements of size ``h`` need, at centres with these
+        ``_log_terms``: the error of each component's part kept below ``rtol / K`` times
+        ``max(phi(centre), exp(log_floor))`` (see the class docstring and
+        :func:`~coverage_ctrl.quadrature.gaussian_rule_points`)."""
+        delta2, log_k, log_phi = terms
+        log_ref = np.maximum(log_phi, log_floor)
+        with np.errstate(invalid="ignore"):  # -inf - -inf: a component and the reference both underflow
+            share = np.where(np.isfinite(log_k), log_k - log_ref[:, None], -np.inf)  # log of w_k N_k / ref
+        log_tol = np.log(self.rtol / len(self.means)) - share
+        need = gaussian_rule_points(h[:, None] / self._sigma, np.sqrt(delta2), log_tol)
+        return np.maximum(need.max(axis=1), 2)  # >= 2: a constant times a quadratic is then exact
 
 
 @dataclass(frozen=True, eq=False)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .density import Uniform, density_values
+from .density import GaussianMixture, Uniform, density_values
 from .quadrature import segment_rule
 from .tessellation import Tessellation
 
@@ -85,6 +85,65 @@ def _edge_rule(tess: Tessellation) -> tuple[NDArray[np.float64], NDArray[np.floa
     return segment_rule(int(d.degree) + 2, int(d.refine))
 
 
+#: Adaptive edge rules of a Gaussian mixture: a piece asking for more Gauss-Legendre points than this is
+#: halved, at most _MAX_SPLITS times and while the pieces to split number fewer than _MAX_PIECES per edge
+#: (plus 4096); past that, _MAX_POINTS points. A piece's error is bounded relative to at least _FLOOR times
+#: the smaller mean density of the edge's two cells.
+_SPLIT_POINTS = 16
+_MAX_SPLITS = 16
+_MAX_POINTS = 30
+_MAX_PIECES = 64
+_FLOOR = 0.1
+
+
+def _edge_floor(tess: Tessellation) -> NDArray[np.float64]:
+    """Per shared edge, ``log(_FLOOR)`` plus the log of the smaller mean density ``M / A`` of its two cells."""
+    seg = np.asarray(tess.segment) - tess.points[tess.segment_cell][:, None, :]
+    cross = seg[:, 0, 0] * seg[:, 1, 1] - seg[:, 0, 1] * seg[:, 1, 0]
+    mean = tess.mass / (0.5 * np.bincount(tess.segment_cell, cross, minlength=tess.n))
+    return np.log(_FLOOR) + np.log(np.minimum(mean[tess.neighbors[:, 0]], mean[tess.neighbors[:, 1]]))
+
+
+def _adaptive_edge_moments(mid, chord, length, density: GaussianMixture, floor):
+    """``int phi``, ``int phi tau``, ``int phi tau^2`` over every edge ``mid + tau chord``, ``tau`` in
+    ``[-1/2, 1/2]`` (component-major ``mid, chord``, shape (2, E)), with the rule ``density._rule_points``
+    asks for on each piece (the triangle model with ``h`` half the piece's length: the 1-D bound is on an
+    ellipse about the whole piece), halving pieces that ask for too many points. Each piece's error is
+    bounded relative to its length times ``max(phi(centre), floor)`` (``floor`` per edge, a log): the
+    Jacobian's blocks divide by the cells' masses, so a piece in a tail needs no accuracy relative to its
+    own density."""
+    n_edge = len(length)
+    m0, c1, c2 = np.zeros(n_edge), np.zeros(n_edge), np.zeros(n_edge)
+    lo, hi = np.full(n_edge, -0.5), np.full(n_edge, 0.5)  # pieces [lo, hi] of the parameter tau
+    owner = np.arange(n_edge)
+    for level in range(_MAX_SPLITS + 1):
+        centre = 0.5 * (lo + hi)
+        span = hi - lo
+        terms = density._log_terms((mid[:, owner] + centre * chord[:, owner]).T)
+        need = density._rule_points(terms, 0.5 * span * length[owner], floor[owner])
+        take = need <= _SPLIT_POINTS
+        if level == _MAX_SPLITS or 2 * np.count_nonzero(~take) > _MAX_PIECES * n_edge + 4096:
+            take[:] = True  # a limit reached: the largest rule on every piece left
+        need = np.minimum(need, _MAX_POINTS)
+        for n in np.unique(need[take]):
+            g = np.flatnonzero(take & (need == n))
+            t, w = segment_rule(2 * int(n) - 1)
+            o = owner[g]
+            tau = lo[g, None] + span[g, None] * t[None, :]  # (G, n)
+            x = mid[0, o, None] + tau * chord[0, o, None]
+            y = mid[1, o, None] + tau * chord[1, o, None]
+            wl = (span[g] * length[o])[:, None] * w[None, :] * density._values(x, y)
+            m0 += np.bincount(o, wl.sum(1), minlength=n_edge)
+            c1 += np.bincount(o, (wl * tau).sum(1), minlength=n_edge)
+            c2 += np.bincount(o, (wl * tau * tau).sum(1), minlength=n_edge)
+        split = np.flatnonzero(~take)
+        if not split.size:
+            break
+        lo, hi, owner = (np.concatenate([lo[split], centre[split]]), np.concatenate([centre[split], hi[split]]),
+                         np.tile(owner[split], 2))
+    return m0, c1, c2
+
+
 def _edge_blocks(tess: Tessellation):
     """Centroid-Jacobian contributions of every shared edge, for both of its cells.
 
@@ -101,20 +160,23 @@ def _edge_blocks(tess: Tessellation):
     z, c, mass = tess.points.T, tess.centroid.T, tess.mass
     i, k = tess.neighbors[:, 0], tess.neighbors[:, 1]
     p, q = tess.edges[:, 0].T, tess.edges[:, 1].T
-    t, w = _edge_rule(tess)
     mid = 0.5 * (p + q)
     chord = q - p
     length = np.sqrt(chord[0] ** 2 + chord[1] ** 2)
-    tau = t - 0.5  # node = mid + tau * chord
-    if isinstance(tess.density, Uniform):
-        wl = (length * tess.density.value)[:, None] * w[None, :]
+    if isinstance(tess.density, GaussianMixture) and tess.density.adaptive:
+        m0, c1, c2 = _adaptive_edge_moments(mid, chord, length, tess.density, _edge_floor(tess))
     else:
-        nodes = mid.T[:, None, :] + tau[None, :, None] * chord.T[:, None, :]
-        phi = density_values(tess.density, nodes.reshape(-1, 2)).reshape(len(length), len(t))
-        wl = length[:, None] * w[None, :] * phi
+        t, w = _edge_rule(tess)
+        tau = t - 0.5  # node = mid + tau * chord
+        if isinstance(tess.density, Uniform):
+            wl = (length * tess.density.value)[:, None] * w[None, :]
+        else:
+            nodes = mid.T[:, None, :] + tau[None, :, None] * chord.T[:, None, :]
+            phi = density_values(tess.density, nodes.reshape(-1, 2)).reshape(len(length), len(t))
+            wl = length[:, None] * w[None, :] * phi
+        m0, c1, c2 = wl.sum(1), wl @ tau, wl @ tau**2  # int phi, int phi tau, int phi tau^2
     dz = z[:, k] - z[:, i]
     dist = np.sqrt(dz[0] ** 2 + dz[1] ** 2)
-    m0, c1, c2 = wl.sum(1), wl @ tau, wl @ tau**2  # int phi, int phi tau, int phi tau^2
     cell = np.concatenate([i, k])
     other = np.concatenate([k, i])
     # Both sides at once (length 2E). With q = mid + tau chord and r = mid - C_c:

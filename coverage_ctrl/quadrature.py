@@ -14,10 +14,10 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.special import roots_jacobi, roots_legendre
 
-__all__ = ["MAX_DEGREE", "MAX_REFINE", "check_rule_args", "segment_rule", "triangle_rule"]
+__all__ = ["MAX_DEGREE", "MAX_REFINE", "check_rule_args", "gaussian_rule_points", "segment_rule", "triangle_rule"]
 
 #: The largest degree and refinement a rule is built for (Gauss rules of up to 31 points; 4**6 sub-triangles).
 MAX_DEGREE = 60
@@ -151,3 +151,61 @@ def _subtriangles(refine: int) -> NDArray[np.float64]:
             [np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (bc, ca, ab))]
         )
     return tris
+
+
+#: The Bernstein-ellipse parameters over which :func:`gaussian_rule_points` minimises its bound.
+_RHO = np.geomspace(1.02, 400.0, 24)
+_RHO_EXPONENT = (0.5 * ((_RHO - 1 / _RHO) / 2) ** 2, (_RHO + 1 / _RHO) / 2)
+_RHO_CONST = -np.log(_RHO**2 - 1) + 2 * np.log(1 + (_RHO + 1 / _RHO) / 2) + np.log(2 * 64 / 15)
+_RHO_LOG2 = 2 * np.log(_RHO)
+
+
+def gaussian_rule_points(tau: ArrayLike, delta: ArrayLike, log_tol: ArrayLike) -> NDArray[np.intp]:
+    """Gauss points per direction that an a-priori bound asks for a Gaussian times a quadratic.
+
+    The integrand is ``exp(-|x - mu|_S^2 / 2) r(x)`` (``|.|_S`` the Mahalanobis norm of a
+    covariance ``S`` of smallest standard deviation ``sigma``, ``r`` a polynomial of degree
+    <= 2) on a triangle or segment of size ``h``, with ``tau = h / sigma`` and ``delta`` the
+    Mahalanobis distance from ``mu`` of the element's centre ``c``. The bound is the
+    Bernstein-ellipse bound of an ``n``-point Gauss rule (Trefethen, *Approximation Theory
+    and Approximation Practice*, thm. 19.3): ``(64 / 15) M rho^(-2 n) / (rho^2 - 1)`` for an
+    integrand bounded by ``M`` on the ellipse ``E_rho`` about an interval of half-length ``h``.
+    On it ``|exp(-|x - mu|_S^2 / 2)|`` is at most its value at ``c`` times
+    ``exp(tau^2 s^2 / 2 + delta tau k)`` (``s, k = (rho -+ 1 / rho) / 2``; from
+    ``Re (a + i b)^T P (a + i b) = a^T P a - b^T P b`` and Cauchy-Schwarz in ``P = S^-1``), and
+    ``|r|`` grows by at most ``(1 + k)^2``; a factor 2 covers the two directions of a triangle's
+    conical product rule. The bound is relative to ``exp(-delta^2 / 2)`` (the Gaussian at ``c``)
+    times the element's measure (and ``h``, ``h^2`` for first and second moments); it is
+    minimised over 24 values of ``rho`` in ``[1.02, 400]`` (a subset: the answer errs high).
+
+    The half-length ``h`` (not ``h / 2``) is deliberate: the conical map of a triangle is not
+    affine, and ``h / 2`` under-asked on random triangles (measured, ``tests/test_quadrature.py``).
+
+    Parameters
+    ----------
+    tau : array_like
+        Element size over the Gaussian's smallest standard deviation, ``>= 0``.
+    delta : array_like
+        Mahalanobis distance of the element's centre from the mean, ``>= 0``.
+    log_tol : array_like
+        Natural log of the tolerated error, relative as above (broadcast with ``tau``).
+
+    Returns
+    -------
+    ndarray of int
+        The smallest ``n >= 1`` the bound accepts (the rule of degree ``2 n - 1``; may exceed
+        the rules' own range, which the caller then handles).
+
+    Examples
+    --------
+    A triangle a fifth of the Gaussian's width at its mean, to 1e-10, needs 5 points per
+    direction (``triangle_rule(9)``); ten times larger, 12:
+
+    >>> gaussian_rule_points([0.2, 2.0], 0.0, np.log(1e-10)).tolist()
+    [5, 12]
+    """
+    tau, delta, log_tol = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (tau, delta, log_tol)))
+    quad, lin = _RHO_EXPONENT
+    num = (tau[..., None] ** 2 * quad + (delta * tau)[..., None] * lin + _RHO_CONST) - log_tol[..., None]
+    need = np.ceil(np.min(num / _RHO_LOG2, axis=-1))
+    return np.clip(np.nan_to_num(need, nan=1.0, posinf=1e6), 1, 1e6).astype(np.intp)

@@ -72,7 +72,7 @@ from scipy.sparse import triu as sparse_triu
 from scipy.spatial import Delaunay, QhullError, cKDTree
 
 from ._validation import as_points, describe_indices, fmt_point
-from .density import Density, Uniform, density_values
+from .density import Density, GaussianMixture, Uniform, density_values
 from .errors import AgentError, DensityError, TessellationError, ZeroMassError
 from .quadrature import triangle_rule
 from .region import Region
@@ -579,6 +579,8 @@ def _fan_integrals(z, cell, seg, density: Density, n: int):
         s_t = m_t[:, None] * (p + q) / 3.0
         h_t = m_t * (p[:, 0] * (p[:, 0] + q[:, 0]) + p[:, 1] * (p[:, 1] + q[:, 1])
                      + q[:, 0] ** 2 + q[:, 1] ** 2) / 6.0
+    elif isinstance(density, GaussianMixture) and density.adaptive:
+        m_t, s_t, h_t = _adaptive_fan(z, cell, p, q, density, n)
     else:
         bary, w = triangle_rule(int(density.degree), int(density.refine))
         loc = bary[None, :, 1, None] * p[:, None, :] + bary[None, :, 2, None] * q[:, None, :]
@@ -602,6 +604,74 @@ def _fan_integrals(z, cell, seg, density: Density, n: int):
     first = np.column_stack([np.bincount(cell, s_t[:, 0], minlength=n), np.bincount(cell, s_t[:, 1], minlength=n)])
     second = np.bincount(cell, h_t, minlength=n)
     return mass, first, second, cross, p, q
+
+
+#: Adaptive quadrature of a Gaussian mixture: a fan triangle whose bound asks for more Gauss points per
+#: direction than this is split in 4 (n^2 nodes: 144 at most before a split), at most _MAX_SPLITS times
+#: and while the pieces to split number fewer than _MAX_PIECES per fan triangle (plus 4096); past that,
+#: the rule of _MAX_POINTS per direction.
+_SPLIT_POINTS = 12
+_MAX_SPLITS = 12
+_MAX_POINTS = 30
+_MAX_PIECES = 64
+#: ... and a piece's error is bounded relative to at least this fraction of its cell's mean density.
+_FLOOR = 0.1
+
+
+def _adaptive_fan(z, cell, p, q, density: GaussianMixture, n: int):
+    """Mass, first and second moments about the agent of every fan triangle ``(0, p, q)`` (relative to
+    its agent ``z[cell]``) under an adaptive mixture: each piece gets the rule ``density._rule_points``
+    asks for, or is split in 4; pieces are grouped by rule (a few numpy calls per group and level).
+
+    Each piece's error is bounded relative to its area times ``max(phi(centroid), floor)``, the floor
+    ``_FLOOR`` times a certified lower bound of its cell's mean density: the mass its pieces integrated so
+    far (Gauss weights are positive) plus, over the pieces left, their area times a lower bound of
+    ``phi`` on them (``GaussianMixture._lower_bound``), over the cell's area. The far side of a cell in a
+    Gaussian's tail is then not refined to an accuracy relative to its own, negligible, density once the
+    near side is resolved (found: the split limit reached, 4096 pieces of 900 nodes, for one cell with a
+    Gaussian of width 0.01 at its agent, base 0)."""
+    zc = z[cell]
+    n_tri = len(p)
+    m_t, s_t, h_t = np.zeros(n_tri), np.zeros((n_tri, 2)), np.zeros(n_tri)
+    tri = np.stack([np.zeros_like(p), p, q], axis=1)  # (T, 3, 2) pieces, relative to their agent
+    area = 0.5 * (p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0])
+    cell_area = np.bincount(cell, area, minlength=n)
+    owner = np.arange(n_tri)
+    for level in range(_MAX_SPLITS + 1):
+        e = tri - tri[:, [1, 2, 0]]
+        h = np.sqrt((e**2).sum(-1).max(1))
+        centre = tri.mean(1)
+        terms = density._log_terms(centre + zc[owner])
+        radius = np.sqrt(((tri - centre[:, None, :]) ** 2).sum(-1).max(1))
+        known = np.bincount(cell, m_t, minlength=n) + np.bincount(
+            cell[owner], np.abs(area) * density._lower_bound(terms, radius), minlength=n)
+        with np.errstate(divide="ignore"):
+            floor = np.log(_FLOOR * known / cell_area)
+        need = density._rule_points(terms, h, floor[cell[owner]])
+        take = need <= _SPLIT_POINTS
+        if level == _MAX_SPLITS or 4 * np.count_nonzero(~take) > _MAX_PIECES * n_tri + 4096:
+            take[:] = True  # a limit reached: the largest rule on every piece left
+        need = np.minimum(need, _MAX_POINTS)
+        for pts in np.unique(need[take]):
+            g = np.flatnonzero(take & (need == pts))
+            bary, w = triangle_rule(2 * int(pts) - 1)
+            x, y = tri[g, :, 0] @ bary.T, tri[g, :, 1] @ bary.T  # (G, P) nodes relative to the agent
+            o = owner[g]
+            phi = density._values(x + zc[o, 0, None], y + zc[o, 1, None])
+            wphi = (area[g, None] * w[None, :]) * phi
+            m_t += np.bincount(o, wphi.sum(1), minlength=n_tri)
+            s_t[:, 0] += np.bincount(o, (wphi * x).sum(1), minlength=n_tri)
+            s_t[:, 1] += np.bincount(o, (wphi * y).sum(1), minlength=n_tri)
+            h_t += np.bincount(o, (wphi * (x * x + y * y)).sum(1), minlength=n_tri)
+        split = np.flatnonzero(~take)
+        if not split.size:
+            break
+        a, b, c = tri[split, 0], tri[split, 1], tri[split, 2]
+        ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+        tri = np.concatenate([np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (bc, ca, ab))])
+        area = np.tile(area[split] / 4, 4)
+        owner = np.tile(owner[split], 4)
+    return m_t, s_t, h_t
 
 
 def _inconsistent(cell, seg, cross, p, q, offset, pairs, region: Region, n: int) -> tuple[NDArray[np.intp], str]:
