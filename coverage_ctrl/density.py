@@ -344,7 +344,7 @@ class GaussianMixture:
         with np.errstate(invalid="ignore"):  # -inf - -inf: a component and the reference both underflow
             share = np.where(np.isfinite(log_k), log_k - log_ref[:, None], -np.inf)  # log of w_k N_k / ref
         log_tol = np.log(self.rtol / len(self.means)) - share
-        need = gaussian_rule_points(h[:, None] / self._sigma, np.sqrt(delta2), log_tol)
+        need = gaussian_rule_points(h[:, None] / self._sigma, np.sqrt(delta2), log_tol)  # h: a half-length
         return np.maximum(need.max(axis=1), 2)  # >= 2: a constant times a quadratic is then exact
 
 

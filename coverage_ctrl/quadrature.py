@@ -165,26 +165,27 @@ def gaussian_rule_points(tau: ArrayLike, delta: ArrayLike, log_tol: ArrayLike) -
 
     The integrand is ``exp(-|x - mu|_S^2 / 2) r(x)`` (``|.|_S`` the Mahalanobis norm of a
     covariance ``S`` of smallest standard deviation ``sigma``, ``r`` a polynomial of degree
-    <= 2) on a triangle or segment of size ``h``, with ``tau = h / sigma`` and ``delta`` the
-    Mahalanobis distance from ``mu`` of the element's centre ``c``. The bound is the
-    Bernstein-ellipse bound of an ``n``-point Gauss rule (Trefethen, *Approximation Theory
-    and Approximation Practice*, thm. 19.3): ``(64 / 15) M rho^(-2 n) / (rho^2 - 1)`` for an
-    integrand bounded by ``M`` on the ellipse ``E_rho`` about an interval of half-length ``h``.
-    On it ``|exp(-|x - mu|_S^2 / 2)|`` is at most its value at ``c`` times
-    ``exp(tau^2 s^2 / 2 + delta tau k)`` (``s, k = (rho -+ 1 / rho) / 2``; from
-    ``Re (a + i b)^T P (a + i b) = a^T P a - b^T P b`` and Cauchy-Schwarz in ``P = S^-1``), and
-    ``|r|`` grows by at most ``(1 + k)^2``; a factor 2 covers the two directions of a triangle's
-    conical product rule. The bound is relative to ``exp(-delta^2 / 2)`` (the Gaussian at ``c``)
-    times the element's measure (and ``h``, ``h^2`` for first and second moments); it is
-    minimised over 24 values of ``rho`` in ``[1.02, 400]`` (a subset: the answer errs high).
-
-    The half-length ``h`` (not ``h / 2``) is deliberate: the conical map of a triangle is not
-    affine, and ``h / 2`` under-asked on random triangles (measured, ``tests/test_quadrature.py``).
+    <= 2) on a segment of half-length ``a`` (or a triangle of longest edge ``2 a``), with
+    ``tau = a / sigma`` and ``delta`` the Mahalanobis distance from ``mu`` of the element's
+    centre ``c``. The bound is the Bernstein-ellipse bound of an ``n``-point Gauss rule
+    (Trefethen, *Is Gauss quadrature better than Clenshaw-Curtis?*, SIAM Review 2008, thm. 4.5):
+    ``(64 / 15) M rho^(-2 (n - 1)) / (rho^2 - 1)`` times ``a`` for an integrand bounded by ``M``
+    on the ellipse ``E_rho`` about the segment. On it ``|exp(-|x - mu|_S^2 / 2)|`` is at most its
+    value at ``c`` times ``exp(tau^2 s^2 / 2 + delta tau k)`` (``s, k = (rho -+ 1 / rho) / 2``;
+    from ``Re (u + i v)^T P (u + i v) = u^T P u - v^T P v`` and Cauchy-Schwarz in ``P = S^-1``),
+    and ``|r|`` grows by at most ``(1 + k)^2``; a factor 2 covers the two directions of a
+    triangle's conical product rule. The bound is relative to ``exp(-delta^2 / 2)`` (the Gaussian
+    at ``c``) times the element's measure (and ``a``, ``a^2`` for first and second moments); it
+    is minimised over 24 values of ``rho`` in ``[1.02, 400]`` (a subset: the answer errs high).
+    For a segment this is a theorem; for a triangle's conical product rule (whose map from the
+    square is not affine) a model, which asked for enough points on every one of 649 random
+    triangles, Gaussians and tolerances in ``tests/test_quadrature.py`` (and for 1.4 times the
+    points needed, median).
 
     Parameters
     ----------
     tau : array_like
-        Element size over the Gaussian's smallest standard deviation, ``>= 0``.
+        Element half-size ``a`` over the Gaussian's smallest standard deviation, ``>= 0``.
     delta : array_like
         Mahalanobis distance of the element's centre from the mean, ``>= 0``.
     log_tol : array_like
@@ -198,14 +199,14 @@ def gaussian_rule_points(tau: ArrayLike, delta: ArrayLike, log_tol: ArrayLike) -
 
     Examples
     --------
-    A triangle a fifth of the Gaussian's width at its mean, to 1e-10, needs 5 points per
-    direction (``triangle_rule(9)``); ten times larger, 12:
+    A triangle of longest edge a fifth of the Gaussian's width, at its mean, to 1e-10 needs
+    5 points per direction (``triangle_rule(9)``); ten times larger, 9:
 
-    >>> gaussian_rule_points([0.2, 2.0], 0.0, np.log(1e-10)).tolist()
-    [5, 12]
+    >>> gaussian_rule_points([0.1, 1.0], 0.0, np.log(1e-10)).tolist()
+    [5, 9]
     """
     tau, delta, log_tol = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (tau, delta, log_tol)))
     quad, lin = _RHO_EXPONENT
     num = (tau[..., None] ** 2 * quad + (delta * tau)[..., None] * lin + _RHO_CONST) - log_tol[..., None]
-    need = np.ceil(np.min(num / _RHO_LOG2, axis=-1))
+    need = 1 + np.ceil(np.min(num / _RHO_LOG2, axis=-1))  # rho^(-2 (n - 1)) <= tol / (the rest)
     return np.clip(np.nan_to_num(need, nan=1.0, posinf=1e6), 1, 1e6).astype(np.intp)

@@ -647,7 +647,7 @@ def _adaptive_fan(z, cell, p, q, density: GaussianMixture, n: int):
             cell[owner], np.abs(area) * density._lower_bound(terms, radius), minlength=n)
         with np.errstate(divide="ignore"):
             floor = np.log(_FLOOR * known / cell_area)
-        need = density._rule_points(terms, h, floor[cell[owner]])
+        need = density._rule_points(terms, 0.5 * h, floor[cell[owner]])
         take = need <= _SPLIT_POINTS
         if level == _MAX_SPLITS or 4 * np.count_nonzero(~take) > _MAX_PIECES * n_tri + 4096:
             take[:] = True  # a limit reached: the largest rule on every piece left
