@@ -178,30 +178,40 @@ class GaussianMixture:
     ``h / sigma_k`` (``sigma_k`` the square root of the smallest eigenvalue of ``cov_k``) and
     the Mahalanobis distance of the triangle's centroid from ``mean_k``, relative to the
     component's value there; the tolerance of component ``k`` is ``rtol / K`` times
-    ``phi / (w_k N_k)`` at the centroid, so a component negligible on a triangle asks for
-    nothing there. A triangle whose bound needs more than 12 points per direction is split
-    into its 4 midpoint sub-triangles, and each is judged again (up to 12 times: 4**12 pieces
-    for a Gaussian 1e3 times narrower than a cell, only near the Gaussian); the rest are
-    grouped by rule and integrated with a few numpy calls per group. Small triangles in a
-    broad Gaussian thus get 4 to 9 nodes, triangles much larger than a narrow one are refined.
-    The shared edges of the centroid Jacobian (:func:`coverage_ctrl.centroid_jacobian`) are
-    treated alike, with Gauss-Legendre rules and halving.
+    ``max(phi, floor) / (w_k N_k)`` at the centroid, so a component negligible on a triangle
+    asks for nothing there. ``floor`` is a tenth of a certified lower bound of the cell's mean
+    density (the mass integrated so far plus, on the pieces left, their area times a lower
+    bound of ``phi`` on them), so that the far side of a cell in a Gaussian's tail is not
+    integrated to an accuracy relative to its own negligible density. A triangle whose bound
+    needs more than 12 points per direction is split into its 4 midpoint sub-triangles, and each
+    is judged again (up to 12 levels, and up to 64 pieces per fan triangle on average); the rest
+    are grouped by rule and integrated with a few numpy calls per group and level. Why this
+    design: the cost of a triangle is the number of its nodes, and a Gaussian's bound depends on
+    only these two ratios, so small triangles in a broad Gaussian get 4 to 16 nodes where the
+    former default spent 144 on every one, and triangles much larger than a narrow Gaussian are
+    refined near it only. The shared edges of the centroid Jacobian
+    (:func:`coverage_ctrl.centroid_jacobian`) are treated alike with Gauss-Legendre rules,
+    halving pieces that need more than 16 points, the floor a tenth of the smaller mean density
+    ``M / A`` of the edge's two cells.
 
-    **Accuracy contract** (adaptive mode). For every fan triangle ``T`` of a cell, with
-    ``phi_T`` the density at its centroid, the bound keeps the quadrature error of
-    ``int_T phi``, ``int_T phi (q - z)`` and ``int_T phi |q - z|^2`` (``z`` the cell's agent)
-    below ``rtol |T| phi_T`` times ``1``, ``h`` and ``h^2``. Summed over a cell: its mass ``M``
-    is within about ``rtol M`` (``sum_T |T| phi_T``, the one-point estimate of ``M``, is ``M``
-    up to the density's variation over a triangle), its centroid within about ``rtol D_i`` and
-    its second moment about the agent within about ``rtol M D_i^2`` (``D_i`` the cell's
-    diameter). The bound is the rigorous 1-D Bernstein-ellipse bound carried over to the
-    triangle's conical product rule, a model (checked on random triangles and cells in
-    ``tests/test_quadrature.py`` and ``tests/test_density.py``, measured errors 10 to 1e4 times
-    below it) rather than a theorem. Not bounded: rounding (about ``1e-15`` relative per cell,
-    which is the floor for ``rtol < 1e-13``), a split limit reached (a Gaussian more than about
-    ``1e4`` times narrower than a cell: then that piece uses the degree-59 rule), and anything
-    derived by differences, e.g. the cost ``H`` of a cell whose agent is far from its centroid
-    is accurate to ``rtol M D_i^2`` absolute, not relative.
+    **Accuracy contract** (adaptive mode). For every piece ``T`` of a cell, with ``phi_T`` the
+    density at its centroid, the bound keeps the quadrature error of ``int_T phi``,
+    ``int_T phi (q - z)`` and ``int_T phi |q - z|^2`` (``z`` the cell's agent) below
+    ``rtol |T| max(phi_T, floor)`` times ``1``, ``h`` and ``h^2``. Summed over a cell of mass
+    ``M`` and diameter ``D_i``: its mass is within about ``rtol M`` (``sum_T |T| phi_T`` is the
+    midpoint estimate of ``M`` on pieces small against the Gaussians; the floor adds at most
+    ``0.1 rtol M``), its centroid within about ``rtol D_i`` and its second moment about the agent
+    within about ``rtol M D_i^2``; a Jacobian edge integral likewise, relative to the edge's
+    length times the density there. The bound is the Bernstein-ellipse bound of Gauss rules
+    (a theorem on a segment), carried over to the triangle's conical product rule as a model:
+    it asked for enough points on all 649 random triangles of
+    ``tests/test_gaussian_quadrature.py``, whose cells (widths 1e-3 to 10 of the region, narrow
+    Gaussians on a wall, an edge and a vertex, mixtures) meet ``rtol`` with errors of 1e-13 or
+    less at the default. Not bounded: rounding (about ``1e-15`` of a cell's mass, the floor for
+    ``rtol`` below about 1e-13); a split limit reached (a Gaussian more than about 1e3 times
+    narrower than a fan triangle, or a cell deep in a Gaussian's tail with ``base`` 0: then
+    every piece left gets 30 points per direction, without a bound); and what is derived by
+    differences, e.g. the cost ``H`` of a cell is accurate to ``rtol M D_i^2``, not relative.
 
     **Fixed mode.** Passing ``degree`` or ``refine`` (the other defaults to the former default,
     10 or 1) uses that one rule on every fan triangle, exactly as before ``rtol`` existed

@@ -179,7 +179,7 @@ def gaussian_rule_points(tau: ArrayLike, delta: ArrayLike, log_tol: ArrayLike) -
     is minimised over 24 values of ``rho`` in ``[1.02, 400]`` (a subset: the answer errs high).
     For a segment this is a theorem; for a triangle's conical product rule (whose map from the
     square is not affine) a model, which asked for enough points on every one of 649 random
-    triangles, Gaussians and tolerances in ``tests/test_quadrature.py`` (and for 1.4 times the
+    triangles, Gaussians and tolerances in ``tests/test_gaussian_quadrature.py`` (and for 1.4 times the
     points needed, median).
 
     Parameters
