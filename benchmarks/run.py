@@ -86,8 +86,10 @@ def speed_markdown(df: pd.DataFrame) -> str:
         lines.append(f"| {_n(n)} | " + " | ".join(cells) + " |")
     tess = uni[uni.case == "tessellate"]
     check = df[df.case == "consistency_check"]
-    gmm = df[(df.case == "tessellate") & (df.density != "uniform")].set_index(["region", "n"]).min_s
+    gmm = df[(df.case == "tessellate") & (df.density == "gmm")].set_index(["region", "n"]).min_s
+    fixed = df[(df.case == "tessellate") & (df.density == "gmm-fixed")].set_index(["region", "n"]).min_s
     cost = (gmm / tess.set_index(["region", "n"]).min_s).dropna()
+    fixed_cost = (fixed / tess.set_index(["region", "n"]).min_s).dropna()
     big = int(gmm.index.unique("n").max()) if len(gmm) else None
     lines += ["", "(`/ shapely`: against shapely's cells and centroids alone, which has no Jacobian or gradient.) "
               f"The smallest tessellation (N = {_n(tess.n.min())}) takes "
@@ -96,9 +98,11 @@ def speed_markdown(df: pd.DataFrame) -> str:
               f"{check[check.n >= 100].ratio_to_tessellate.max():.2g} of `tessellate` for N >= 100 "
               f"({check.ratio_to_tessellate.max():.2g} at any N). "
               + (f"A Gaussian mixture costs {cost[cost.index.get_level_values('n') >= 100].median():.2g}x a uniform "
-                 "density (tessellate, median over N >= 100) at the default quadrature (degree 10, refined once: "
-                 f"144 nodes per fan triangle): up to {gmm.xs(big, level='n').max():.2g} s per tessellation at "
-                 f"N = {_n(big)}."
+                 "density (tessellate, median over N >= 100) at the default adaptive quadrature (rtol 1e-10): up to "
+                 f"{gmm.xs(big, level='n').max():.2g} s per tessellation at N = {_n(big)}"
+                 + (f"; the former fixed rule (degree 10 refined once, 144 nodes per fan triangle) costs "
+                    f"{fixed_cost[fixed_cost.index.get_level_values('n') >= 100].median():.2g}x."
+                    if len(fixed_cost) else ".")
                  if big else "")]
     return "\n".join(lines)
 
@@ -155,6 +159,9 @@ def main(argv: list[str] | None = None) -> int:
     check = df[df.case == "consistency_check"][["region", "n", "ratio_to_tessellate"]]
     print("\nconsistency check / tessellate (min times, same run; target < 0.05):")
     print(check.to_string(index=False))
+    mix = df[(df.case == "tessellate") & (df.density != "uniform")][["region", "density", "n", "ratio_to_tessellate"]]
+    print("\nGaussian mixture tessellate / uniform tessellate (min times, same run; target <= 5 at N = 1000):")
+    print(mix.to_string(index=False))
     print(f"\nwrote {args.out}/speed.csv, speed.json, speed.png")
     return 0
 

@@ -37,13 +37,17 @@ SIZES = [3, 10, 100, 1000, 10000]
 
 
 def _density(kind: str, region: Region):
+    """``uniform``; ``gmm``: two bumps of a fifth and a quarter of the region's span, at the default
+    (adaptive, ``rtol=1e-10``) quadrature; ``gmm-fixed``: the same at the former default rule
+    (degree 10 refined once, 144 nodes per fan triangle)."""
     if kind == "uniform":
         return Uniform()
     lo, hi = region.vertices.min(0), region.vertices.max(0)
     span = hi - lo
     means = np.array([lo + 0.3 * span, lo + 0.7 * span])
     covs = np.array([np.diag((0.2 * span) ** 2), np.diag((0.25 * span) ** 2)])
-    return GaussianMixture(means, covs, [1.0, 0.5], base=0.1 / region.area)
+    fixed = {"degree": 10, "refine": 1} if kind == "gmm-fixed" else {}
+    return GaussianMixture(means, covs, [1.0, 0.5], base=0.1 / region.area, **fixed)
 
 
 def _points(region: str, n: int) -> np.ndarray:
@@ -111,10 +115,14 @@ def test_shapely_reference(benchmark, region, n):
     assert np.allclose(area, ours.mass, rtol=1e-9) and np.allclose(cent, ours.centroid, atol=1e-9 * 800)
 
 
-@pytest.mark.parametrize("density", ["uniform", "gmm"])
+@pytest.mark.parametrize("density", ["uniform", "gmm", "gmm-fixed"])
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("region", sorted(REGIONS))
 def test_tessellate(benchmark, region, n, density):
+    """``ratio_to_tessellate`` of the ``gmm`` rows is the mixture / uniform cost (issue 12: <= 5 at N = 1000);
+    the former default rule (``gmm-fixed``, ~40x) is measured up to N = 1000 only (8 s a call at 10 000)."""
+    if density == "gmm-fixed" and n > 1000:
+        pytest.skip("the former default rule at N > 1000 takes seconds per call")
     z, reg = _points(region, n), REGIONS[region]
     d = _density(density, reg)
     _tag(benchmark, "tessellate", region, n, density)
