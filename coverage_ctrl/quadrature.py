@@ -154,7 +154,7 @@ def _subtriangles(refine: int) -> NDArray[np.float64]:
 
 
 #: The Bernstein-ellipse parameters over which :func:`gaussian_rule_points` minimises its bound.
-_RHO = np.geomspace(1.02, 400.0, 24)
+_RHO = np.geomspace(1.02, 400.0, 16)
 _RHO_EXPONENT = (0.5 * ((_RHO - 1 / _RHO) / 2) ** 2, (_RHO + 1 / _RHO) / 2)
 _RHO_CONST = -np.log(_RHO**2 - 1) + 2 * np.log(1 + (_RHO + 1 / _RHO) / 2) + np.log(2 * 64 / 15)
 _RHO_LOG2 = 2 * np.log(_RHO)
@@ -176,11 +176,11 @@ def gaussian_rule_points(tau: ArrayLike, delta: ArrayLike, log_tol: ArrayLike) -
     and ``|r|`` grows by at most ``(1 + k)^2``; a factor 2 covers the two directions of a
     triangle's conical product rule. The bound is relative to ``exp(-delta^2 / 2)`` (the Gaussian
     at ``c``) times the element's measure (and ``a``, ``a^2`` for first and second moments); it
-    is minimised over 24 values of ``rho`` in ``[1.02, 400]`` (a subset: the answer errs high).
+    is minimised over 16 values of ``rho`` in ``[1.02, 400]`` (a subset: the answer errs high).
     For a segment this is a theorem; for a triangle's conical product rule (whose map from the
     square is not affine) a model, which asked for enough points on every one of 649 random
-    triangles, Gaussians and tolerances in ``tests/test_gaussian_quadrature.py`` (and for 1.4 times the
-    points needed, median).
+    triangles, Gaussians and tolerances in ``tests/test_gaussian_quadrature.py`` (and on average for
+    less than twice the points needed).
 
     Parameters
     ----------

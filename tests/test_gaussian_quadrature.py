@@ -139,7 +139,7 @@ def test_a_broken_rule_choice_fails_the_accuracy_check(monkeypatch):
 def test_the_bound_asks_for_enough_points_on_random_triangles():
     """gaussian_rule_points on random triangles (sizes 0.03 to 16 widths, centres up to 6 widths from the
     mean), tolerances 1e-8, 1e-10, 1e-12: never fewer points than the measured need (the docstring's
-    649 cases); the median over-ask is 1.4 times."""
+    649 cases), and on average fewer than twice as many."""
     bref, wref = triangle_rule(40, 4)
     rng = np.random.default_rng(0)
 
