@@ -3,7 +3,9 @@
 A density is any object with ``__call__(q: (n, 2)) -> (n,)`` (vectorised, finite,
 non-negative) and the attributes ``degree`` and ``refine`` that set the quadrature
 used on Voronoi cells (see :mod:`coverage_ctrl.quadrature`). :class:`Uniform` is
-special: cell integrals then use exact polygon formulas and ``degree`` is ``None``.
+special: cell integrals then use exact polygon formulas and ``degree`` is ``None``. So is a
+:class:`GaussianMixture` with ``degree`` and ``refine`` None (its default): the rule is then
+chosen per fan triangle against its ``rtol`` (see the class).
 
 Use your own function with :class:`FunctionDensity`::
 

@@ -54,8 +54,10 @@ cell's perimeter ``P``; a centroid to about ``4 e max(1, P^2 / (16 A))`` for a c
 long, whose exact cell, rounded to floats, already has its centroid that far off. The
 partition property (:func:`coverage_ctrl.verification.geometry.check_partition`) allows
 exactly that on top of its tolerance. This is the geometry's contract for a uniform density;
-a non-uniform density adds its quadrature error, which depends on ``degree`` and ``refine``
-against the density's length scales and is not bounded here. Known open (issue 8): a few
+a non-uniform density adds its quadrature error: about ``rtol`` relative for a
+:class:`~coverage_ctrl.GaussianMixture` at its default adaptive quadrature (its docstring states the
+contract), otherwise depending on ``degree`` and ``refine`` against the density's length scales,
+not bounded here. Known open (issue 8): a few
 valid inputs of collinear agents about 1e-9 D apart raise :class:`TessellationError`
 (``tests/test_tessellation.py``, ``RAISE_ON_VALID_INPUT``).
 """
