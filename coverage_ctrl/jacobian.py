@@ -94,6 +94,7 @@ _MAX_SPLITS = 16
 _MAX_POINTS = 30
 _MAX_PIECES = 64
 _FLOOR = 0.1
+_CHUNK = 1 << 20  # nodes evaluated at once at most
 
 
 def _edge_floor(tess: Tessellation) -> NDArray[np.float64]:
@@ -125,9 +126,9 @@ def _adaptive_edge_moments(mid, chord, length, density: GaussianMixture, floor):
         if level == _MAX_SPLITS or 2 * np.count_nonzero(~take) > _MAX_PIECES * n_edge + 4096:
             take[:] = True  # a limit reached: the largest rule on every piece left
         need = np.minimum(need, _MAX_POINTS)
-        for n in np.unique(need[take]):
-            g = np.flatnonzero(take & (need == n))
-            t, w = segment_rule(2 * int(n) - 1)
+        groups = [np.flatnonzero(take & (need == n)) for n in np.unique(need[take])]
+        for g in (part for grp in groups for part in np.array_split(grp, -(-len(grp) * need[grp[0]] // _CHUNK))):
+            t, w = segment_rule(2 * int(need[g[0]]) - 1)
             o = owner[g]
             tau = lo[g, None] + span[g, None] * t[None, :]  # (G, n)
             x = mid[0, o, None] + tau * chord[0, o, None]

@@ -616,6 +616,8 @@ _SPLIT_POINTS = 12
 _MAX_SPLITS = 12
 _MAX_POINTS = 30
 _MAX_PIECES = 64
+#: Nodes evaluated at once at most (a group of pieces with one rule is cut into chunks; bounds the memory).
+_CHUNK = 1 << 20
 #: ... and a piece's error is bounded relative to at least this fraction of its cell's mean density.
 _FLOOR = 0.1
 
@@ -654,9 +656,9 @@ def _adaptive_fan(z, cell, p, q, density: GaussianMixture, n: int):
         if level == _MAX_SPLITS or 4 * np.count_nonzero(~take) > _MAX_PIECES * n_tri + 4096:
             take[:] = True  # a limit reached: the largest rule on every piece left
         need = np.minimum(need, _MAX_POINTS)
-        for pts in np.unique(need[take]):
-            g = np.flatnonzero(take & (need == pts))
-            bary, w = triangle_rule(2 * int(pts) - 1)
+        groups = [np.flatnonzero(take & (need == pts)) for pts in np.unique(need[take])]
+        for g in (part for grp in groups for part in np.array_split(grp, -(-len(grp) * need[grp[0]] ** 2 // _CHUNK))):
+            bary, w = triangle_rule(2 * int(need[g[0]]) - 1)
             x, y = tri[g, :, 0] @ bary.T, tri[g, :, 1] @ bary.T  # (G, P) nodes relative to the agent
             o = owner[g]
             phi = density._values(x + zc[o, 0, None], y + zc[o, 1, None])
