@@ -293,7 +293,12 @@ class GaussianMixture:
             object.__setattr__(self, "refine", 1 if self.refine is None else self.refine)
             _check_quadrature(self.degree, self.refine)
         inv = np.linalg.inv(covs)
-        norm = weights / (2 * np.pi * np.sqrt(np.linalg.det(covs)))
+        with np.errstate(divide="ignore", over="ignore"):
+            norm = weights / (2 * np.pi * np.sqrt(np.linalg.det(covs)))
+        if not np.all(np.isfinite(norm)):  # the quadrature's DensityError check is skipped in adaptive mode
+            bad = int(np.flatnonzero(~np.isfinite(norm))[0])
+            raise ValueError(f"covs[{bad}] is too small: its Gaussian's peak overflows (determinant "
+                             f"{float(np.linalg.det(covs[bad]))!r}); scale the problem's lengths")
         sigma = np.sqrt(eig[:, 0])
         with np.errstate(divide="ignore"):
             log_norm = np.log(norm)

@@ -213,3 +213,9 @@ def test_a_looser_tolerance_is_met_too():
     ref = tessellate(z, SQ, _reference(spec, z))
     loose = _errors(tessellate(z, SQ, _mixture(spec, rtol=1e-5)), ref)
     assert np.all(loose <= 1e-5), loose
+
+
+def test_a_covariance_whose_peak_overflows_is_refused():
+    # adaptive mode skips the per-node DensityError check, so the peak must be finite from the start
+    with pytest.raises(ValueError, match=r"covs\[0\] is too small"):
+        GaussianMixture([[0.0, 0.0]], [1e-170 * np.eye(2)], [1.0])
