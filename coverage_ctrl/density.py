@@ -209,11 +209,21 @@ class GaussianMixture:
     it asked for enough points on all 649 random triangles of
     ``tests/test_gaussian_quadrature.py``, whose cells (widths 1e-3 to 10 of the region, narrow
     Gaussians on a wall, an edge and a vertex, mixtures) meet ``rtol`` with errors of 1e-13 or
-    less at the default. Not bounded: rounding (about ``1e-15`` of a cell's mass, the floor for
-    ``rtol`` below about 1e-13); a split limit reached (a Gaussian more than about 1e3 times
-    narrower than a fan triangle, or a cell deep in a Gaussian's tail with ``base`` 0: then
-    every piece left gets 30 points per direction, without a bound); and what is derived by
-    differences, e.g. the cost ``H`` of a cell is accurate to ``rtol M D_i^2``, not relative.
+    less at the default. Where the split limit is reached (30 levels, or 64 pieces per fan
+    triangle plus 65 536; on Jacobian edges 40 levels) and the largest rule (30 points per
+    direction) does not meet its bound either, :class:`~coverage_ctrl.DensityError` is raised:
+    never a result off by more than ``rtol`` silently (found, before: a Gaussian of width 1e-3
+    between two agents of the unit square, masses 1.7e-6 off). With ``base`` 0 this happens for
+    a Gaussian narrower than about 1e-3 of its cells, whose cells' masses the quadrature cannot
+    bound from below until it has resolved the peak; a small ``base`` (1e-6) avoids it (tested
+    down to a width of 1e-7). Not bounded: rounding, about ``1e-15`` of a cell's mass times
+    ``max(1, c / sigma)`` for coordinates ``c`` relative to the cell's agent (node positions are
+    rounded by ``eps c``; 2e-9 for a width of 1e-9 at ``c = 0.25``), the floor for ``rtol``;
+    and what is derived by differences, e.g. the cost ``H`` of a cell is accurate to
+    ``rtol M D_i^2``, not relative. The Gaussians are evaluated relative to the agents
+    (``(z - mean) + x``), so a region far from the origin loses nothing, and each term as
+    ``exp(log(w_k N_k) - q / 2)``, so a large weight does not lose a tail that ``exp`` alone
+    underflows.
 
     **Fixed mode.** Passing ``degree`` or ``refine`` (the other defaults to the former default,
     10 or 1) uses that one rule on every fan triangle, exactly as before ``rtol`` existed
@@ -323,12 +333,20 @@ class GaussianMixture:
         quad = np.einsum("nki,kij,nkj->nk", d, self._inv, d)
         return self.base + np.exp(-0.5 * quad) @ self._norm
 
-    def _values(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``self`` at the points ``(x, y)`` (arrays of one shape), to rounding, a few times faster."""
-        out = np.full(x.shape, float(self.base))
-        for (mx, my), ((a, b), (_, c)), nk in zip(self.means, self._inv, self._norm, strict=True):
-            dx, dy = x - mx, y - my
-            out += nk * np.exp(-0.5 * (a * dx * dx + (2 * b) * dx * dy + c * dy * dy))
+    def _values(self, x: NDArray[np.float64], y: NDArray[np.float64], ox: NDArray[np.float64] | float = 0.0,
+                oy: NDArray[np.float64] | float = 0.0) -> NDArray[np.float64]:
+        """``self`` at the points ``(ox + x, oy + y)`` (broadcast), to rounding, a few times faster.
+
+        The offset from each mean is ``(ox - mean) + x``: relative to the origins ``ox, oy`` (the
+        agents), so that a region far from the origin loses nothing (found: a Gaussian of width 0.01
+        at 1e8 evaluated at absolute nodes, each rounded by 1.5e-8, had its mass 2.3e-8 off). Each
+        term is ``exp(log(w_k N_k) - q / 2)``: a weight of 1e100 no longer multiplies a tail value
+        that already underflowed (found: a cell of mass 3.7e-250 came out 0).
+        """
+        out = np.full(np.broadcast_shapes(np.shape(x), np.shape(ox)), float(self.base))
+        for (mx, my), ((a, b), (_, c)), lk in zip(self.means, self._inv, self._log_norm, strict=True):
+            dx, dy = (ox - mx) + x, (oy - my) + y
+            out += np.exp(lk - 0.5 * (a * dx * dx + (2 * b) * dx * dy + c * dy * dy))
         return out
 
     def _log_terms(self, centre: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .density import GaussianMixture, Uniform, density_values
+from .errors import DensityError
 from .quadrature import segment_rule
 from .tessellation import Tessellation
 
@@ -90,7 +91,7 @@ def _edge_rule(tess: Tessellation) -> tuple[NDArray[np.float64], NDArray[np.floa
 #: (plus 4096); past that, _MAX_POINTS points. A piece's error is bounded relative to at least _FLOOR times
 #: the smaller mean density of the edge's two cells.
 _SPLIT_POINTS = 16
-_MAX_SPLITS = 16
+_MAX_SPLITS = 40
 _MAX_POINTS = 30
 _MAX_PIECES = 64
 _FLOOR = 0.1
@@ -123,17 +124,26 @@ def _adaptive_edge_moments(mid, chord, length, density: GaussianMixture, floor):
         terms = density._log_terms((mid[:, owner] + centre * chord[:, owner]).T)
         need = density._rule_points(terms, 0.5 * span * length[owner], floor[owner])
         take = need <= _SPLIT_POINTS
-        if level == _MAX_SPLITS or 2 * np.count_nonzero(~take) > _MAX_PIECES * n_edge + 4096:
-            take[:] = True  # a limit reached: the largest rule on every piece left
+        if level == _MAX_SPLITS or 2 * np.count_nonzero(~take) > _MAX_PIECES * n_edge + (1 << 16):
+            # a limit reached: the largest rule on every piece left, if its bound accepts it
+            short = np.flatnonzero(need > _MAX_POINTS)
+            if short.size:
+                raise DensityError(
+                    f"the adaptive quadrature of the GaussianMixture cannot meet rtol={density.rtol:g} on "
+                    f"{np.unique(owner[short]).size} shared edges of the centroid Jacobian: a Gaussian (smallest "
+                    f"standard deviation {float(density._sigma.min()):.3g}) far narrower than the cells; use a larger "
+                    "rtol, a base > 0 (e.g. 1e-6), more agents, or a fixed degree= and refine= "
+                    "(whose error is not bounded)",
+                )
+            take[:] = True
         need = np.minimum(need, _MAX_POINTS)
         groups = [np.flatnonzero(take & (need == n)) for n in np.unique(need[take])]
         for g in (part for grp in groups for part in np.array_split(grp, -(-len(grp) * need[grp[0]] // _CHUNK))):
             t, w = segment_rule(2 * int(need[g[0]]) - 1)
             o = owner[g]
             tau = lo[g, None] + span[g, None] * t[None, :]  # (G, n)
-            x = mid[0, o, None] + tau * chord[0, o, None]
-            y = mid[1, o, None] + tau * chord[1, o, None]
-            wl = (span[g] * length[o])[:, None] * w[None, :] * density._values(x, y)
+            phi = density._values(tau * chord[0, o, None], tau * chord[1, o, None], mid[0, o, None], mid[1, o, None])
+            wl = (span[g] * length[o])[:, None] * w[None, :] * phi
             m0 += np.bincount(o, wl.sum(1), minlength=n_edge)
             c1 += np.bincount(o, (wl * tau).sum(1), minlength=n_edge)
             c2 += np.bincount(o, (wl * tau * tau).sum(1), minlength=n_edge)

@@ -692,12 +692,13 @@ def _fan_integrals(z, cell, seg, density: Density, n: int):
 
 #: Adaptive quadrature of a Gaussian mixture: a fan triangle whose bound asks for more Gauss points per
 #: direction than this is split in 4 (n^2 nodes: 144 at most before a split), at most _MAX_SPLITS times
-#: and while the pieces to split number fewer than _MAX_PIECES per fan triangle (plus 4096); past that,
-#: the rule of _MAX_POINTS per direction.
+#: and while the pieces to split number fewer than _MAX_PIECES per fan triangle (plus _EXTRA_PIECES); past
+#: that, the rule of _MAX_POINTS per direction where its bound accepts it, and a DensityError elsewhere.
 _SPLIT_POINTS = 12
-_MAX_SPLITS = 12
+_MAX_SPLITS = 30
 _MAX_POINTS = 30
 _MAX_PIECES = 64
+_EXTRA_PIECES = 1 << 16
 #: Nodes evaluated at once at most (a group of pieces with one rule is cut into chunks; bounds the memory).
 _CHUNK = 1 << 20
 #: ... and a piece's error is bounded relative to at least this fraction of its cell's mean density.
@@ -735,15 +736,30 @@ def _adaptive_fan(z, cell, p, q, density: GaussianMixture, n: int):
             floor = np.log(_FLOOR * known / cell_area)
         need = density._rule_points(terms, 0.5 * h, floor[cell[owner]])
         take = need <= _SPLIT_POINTS
-        if level == _MAX_SPLITS or 4 * np.count_nonzero(~take) > _MAX_PIECES * n_tri + 4096:
-            take[:] = True  # a limit reached: the largest rule on every piece left
+        if level == _MAX_SPLITS or 4 * np.count_nonzero(~take) > _MAX_PIECES * n_tri + _EXTRA_PIECES:
+            # a limit reached: the largest rule on every piece left, if its bound accepts it; else an
+            # error, never a result off by more than rtol (found: a Gaussian of width 1e-3 between two
+            # agents of the unit square, masses 1.7e-6 off)
+            short = np.flatnonzero(need > _MAX_POINTS)
+            if short.size:
+                agents = np.unique(cell[owner[short]])
+                raise DensityError(
+                    f"the adaptive quadrature of the GaussianMixture cannot meet rtol={density.rtol:g} in the cells "
+                    f"of agents {describe_indices(agents)}: a Gaussian (smallest standard deviation "
+                    f"{float(density._sigma.min()):.3g}) far narrower than its cells, past the split limit "
+                    f"({_MAX_SPLITS} levels, {_MAX_PIECES} pieces per fan triangle plus {_EXTRA_PIECES}); use a larger "
+                    "rtol, a base > 0 (e.g. 1e-6), more agents, or a fixed degree= and refine= "
+                    "(whose error is not bounded)",
+                    agents,
+                )
+            take[:] = True
         need = np.minimum(need, _MAX_POINTS)
         groups = [np.flatnonzero(take & (need == pts)) for pts in np.unique(need[take])]
         for g in (part for grp in groups for part in np.array_split(grp, -(-len(grp) * need[grp[0]] ** 2 // _CHUNK))):
             bary, w = triangle_rule(2 * int(need[g[0]]) - 1)
             x, y = tri[g, :, 0] @ bary.T, tri[g, :, 1] @ bary.T  # (G, P) nodes relative to the agent
             o = owner[g]
-            phi = density._values(x + zc[o, 0, None], y + zc[o, 1, None])
+            phi = density._values(x, y, zc[o, 0, None], zc[o, 1, None])
             wphi = (area[g, None] * w[None, :]) * phi
             m_t += np.bincount(o, wphi.sum(1), minlength=n_tri)
             s_t[:, 0] += np.bincount(o, (wphi * x).sum(1), minlength=n_tri)

@@ -219,3 +219,46 @@ def test_a_covariance_whose_peak_overflows_is_refused():
     # adaptive mode skips the per-node DensityError check, so the peak must be finite from the start
     with pytest.raises(ValueError, match=r"covs\[0\] is too small"):
         GaussianMixture([[0.0, 0.0]], [1e-170 * np.eye(2)], [1.0])
+
+
+def test_a_region_far_from_the_origin_loses_nothing():
+    # attack find: nodes in absolute coordinates, each rounded by 1.5e-8 at 1e8, put a Gaussian of
+    # width 0.01 2.3e-8 off in mass; evaluated relative to the agent, the mass is exact to rounding
+    for off in (0.0, 1e4, 1e8):
+        region = Region.rectangle(off, off, off + 1.0, off + 1.0)
+        g = GaussianMixture([[off + 0.5, off + 0.5]], [1e-4 * np.eye(2)], [1.0])  # all of its mass inside
+        assert abs(tessellate([(off + 0.2, off + 0.3)], region, g).mass[0] - 1.0) <= 1e-14, off
+
+
+def test_a_large_weight_keeps_a_tail_that_exp_alone_underflows():
+    # attack find: w N exp(-q/2) with exp(-q/2) = 0 gave a ZeroMassError for a cell of mass 3.7e-250;
+    # now each term is exp(log(w N) - q/2). (Through tessellate that cell now raises DensityError with
+    # base 0: its mass cannot be bounded below; so the node values are checked here.)
+    from math import exp, log, pi
+
+    g = GaussianMixture([[0.1, 0.5]], [1e-4 * np.eye(2)], [1e100])
+    x = np.array([0.5, 0.52, 0.54])
+    got = g._values(x, np.full(3, 0.5))
+    exact = [exp(log(1e100 / (2 * pi * 1e-4)) - 0.5 * (xi - 0.1) ** 2 / 1e-4) for xi in x]
+    assert min(exact) > 0
+    assert np.allclose(got, exact, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("sigma", [1e-3, 1e-4, 1e-5, 1e-7])
+def test_narrow_gaussians_are_exact_or_refused_never_silently_off(sigma):
+    # attack find: past the split limit the largest rule was used without a bound (1.7e-6 off at 1e-3);
+    # now it is exact to rtol, or a DensityError names the cells
+    from math import erf, sqrt
+
+    from coverage_ctrl import DensityError
+
+    square = Region.rectangle(0, 0, 1, 1)
+    for base in (0.0, 1e-6):
+        g = GaussianMixture([[0.5 - 1.5 * sigma, 0.5]], [sigma**2 * np.eye(2)], [1.0], base=base)
+        exact = 0.5 * (1 + erf(1.5 / sqrt(2))) + 0.5 * base
+        try:
+            t = tessellate([(0.25, 0.5), (0.75, 0.5)], square, g)
+        except DensityError as err:
+            assert base == 0.0 and "split limit" in str(err)
+            continue
+        assert abs(t.mass[0] / exact - 1) <= 1e-10, (sigma, base)

@@ -787,7 +787,7 @@ def test_a_tight_cluster_among_more_agents_than_the_brute_force_repair_takes():
     # takes every pair near the failed cells, bounded by every agent near them.
     from coverage_ctrl import tessellation as tmod
 
-    region = Region.rectangle(-1.0, -1.0, 2.0, 2.0)
+    region = Region.rectangle(-1.0, -1.0, 1.0, 1.0)
     g = (np.arange(8) + 0.5) / 4 - 1
     grid = np.array([(x, y) for x in g for y in g])
     cluster = np.array([0.1, 0.2]) + 1e-8 * np.array([(0.0, 0.0), (1.0, 0.3), (0.2, 1.1), (-0.9, 0.4),
@@ -828,7 +828,7 @@ def test_without_the_local_repair_the_cluster_raises(monkeypatch):
     from coverage_ctrl import tessellation as tmod
 
     monkeypatch.setattr(tmod, "_LOCAL_BRUTE_MAX", 0)
-    region = Region.rectangle(-1.0, -1.0, 2.0, 2.0)
+    region = Region.rectangle(-1.0, -1.0, 1.0, 1.0)
     g = (np.arange(8) + 0.5) / 4 - 1
     grid = np.array([(x, y) for x in g for y in g])
     cluster = np.array([0.1, 0.2]) + 1e-8 * np.array([(0.0, 0.0), (1.0, 0.3), (0.2, 1.1), (-0.9, 0.4),
