@@ -368,6 +368,13 @@ class GaussianMixture:
         far = np.sqrt(delta2) + radius[:, None] / self._sigma
         return self.base + np.exp(-0.5 * far**2) @ self._norm
 
+    def _upper_bound(self, terms: tuple[NDArray[np.float64], ...], radius: NDArray[np.float64]
+                     ) -> NDArray[np.float64]:
+        """A certified upper bound of ``phi`` within ``radius`` of centres with these ``_log_terms``
+        (``|x - mean|_S >= delta - radius / sigma``, as in :meth:`_lower_bound`)."""
+        near = np.maximum(np.sqrt(terms[0]) - radius[:, None] / self._sigma, 0.0)
+        return self.base + np.exp(self._log_norm - 0.5 * near**2).sum(axis=1)
+
     def _rule_points(self, terms: tuple[NDArray[np.float64], ...], h: NDArray[np.float64],
                      log_floor: NDArray[np.float64] | float = -np.inf) -> NDArray[np.intp]:
         """Gauss points per direction (>= 2) that elements of size ``h`` need, at centres with these

@@ -741,6 +741,10 @@ def _adaptive_fan(z, cell, p, q, density: GaussianMixture, n: int):
             # error, never a result off by more than rtol (found: a Gaussian of width 1e-3 between two
             # agents of the unit square, masses 1.7e-6 off)
             short = np.flatnonzero(need > _MAX_POINTS)
+            if short.size:  # unless those cells' masses are below the smallest normal float: zero, then
+                bound = np.bincount(cell, m_t, minlength=n) + np.bincount(
+                    cell[owner], np.abs(area) * density._upper_bound(terms, radius), minlength=n)
+                short = short[bound[cell[owner[short]]] >= np.finfo(float).tiny]
             if short.size:
                 agents = np.unique(cell[owner[short]])
                 raise DensityError(
