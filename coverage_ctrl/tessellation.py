@@ -548,10 +548,10 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
 
     ``edges`` is :func:`_voronoi_edges`' result. Returns ``(owner (P,), pieces (P, 2, 2),
     groups)``, each piece running counter-clockwise around the region (its owner on the left),
-    relative to its owner; ``groups = (end_group (P, 2), group (Q,), source (Q,))`` for the
-    boundary's cut points and corners in order (``source``: ``2 s + k`` for end ``k`` of Voronoi
-    edge ``s``, ``-1 - j`` for corner ``j``), points within each other's rounding sharing a group
-    (:func:`_coincident`), and the group of each piece's ends.
+    relative to its owner; ``groups = (src (P, 2), first (P,), points (Q, 2), source (Q,))``: the
+    boundary's cut points and corners in order round it, where each comes from (``source``:
+    ``2 s + k`` for end ``k`` of Voronoi edge ``s``, ``-1 - j`` for corner ``j``), and for each
+    piece its ends' sources and the index of its first end among the points.
     """
     ends, wall = edges[1], edges[3]
     _, _, start, tangent, length, _, _ = region.local_frame
@@ -586,9 +586,7 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     same_edge = (edge_all[1:] == edge_all[:-1]) & (tau_all[1:] > tau_all[:-1])
     a, b = point_all[:-1][same_edge], point_all[1:][same_edge]
     src = np.stack([source[:-1][same_edge], source[1:][same_edge]], axis=1)
-    first_end = np.flatnonzero(same_edge)
-    group = _coincident(point_all, source, edges, region)
-    groups = (group[np.column_stack([first_end, first_end + 1])], group, source)
+    groups = (src, np.flatnonzero(same_edge), point_all, source)
     mid = 0.5 * (a + b)
     n = len(zl)
     if n == 1:
@@ -866,7 +864,7 @@ def _coincident(points, source, edges: tuple, region: Region) -> NDArray[np.intp
     return group
 
 
-def _misowned(owner, pieces, groups: tuple, edges: tuple, n: int) -> tuple[NDArray[np.intp], str]:
+def _misowned(owner, pieces, groups: tuple, edges: tuple, region: Region, n: int) -> tuple[NDArray[np.intp], str]:
     """A boundary piece ending at a Voronoi edge's cut point belongs to one of that edge's two
     agents; ``(agents, reason)`` for a piece whose owner is not (cheap: boundary pieces only).
 
@@ -874,19 +872,27 @@ def _misowned(owner, pieces, groups: tuple, edges: tuple, n: int) -> tuple[NDArr
     points of edges (0, 1) and (1, 2), 8e-11 D long, went to agent 2. Every invariant of
     :func:`_inconsistent` passed (agent 1's cell was open by less than ``EDGE_RTOL D``), with
     its centroid 2e-6 D off. Cut points within each other's rounding are in no reliable order
-    (three edges meeting at a Voronoi vertex on a wall), so an end may belong to an agent of any
-    edge cut in its group (:func:`_coincident`); a piece within one group is not judged.
+    (three edges meeting at a Voronoi vertex on a wall), so where an end's own edge does not
+    have the owner, it may belong to an agent of any edge cut in its group
+    (:func:`_coincident`, computed only then); a piece within one group is not judged.
     """
-    end_group, group, source = groups
+    src, first, points, source = groups
     pairs = edges[0]
-    cut = np.flatnonzero(source >= 0)
-    if not cut.size or not len(owner):
+    on_edge = src >= 0
+    if not on_edge.any():  # one agent, or no edge reaches the boundary
         return np.empty(0, dtype=np.intp), ""
+    s_e = np.where(on_edge, src >> 1, 0)
+    own = owner[:, None]
+    if (~on_edge | (pairs[s_e, 0] == own) | (pairs[s_e, 1] == own)).all():
+        return np.empty(0, dtype=np.intp), ""
+    group = _coincident(points, source, edges, region)  # rare: group the cut points
+    end_group = group[np.column_stack([first, first + 1])]
+    cut = np.flatnonzero(source >= 0)
     e = source[cut] // 2
     reach = np.concatenate([group[cut] * n + pairs[e, 0], group[cut] * n + pairs[e, 1]])
     has_cut = np.zeros(int(group.max()) + 1, dtype=bool)
     has_cut[group[cut]] = True
-    ok = ~has_cut[end_group] | np.isin(end_group * n + owner[:, None], reach)
+    ok = ~has_cut[end_group] | np.isin(end_group * n + own, reach)
     bad = np.flatnonzero(~ok.all(axis=1) & (end_group[:, 0] != end_group[:, 1]))
     if not bad.size:
         return np.empty(0, dtype=np.intp), ""
@@ -909,7 +915,7 @@ def _attempt(z, zl, region: Region, density: Density, n: int, wide: bool,
         offset = first / mass[:, None]
     culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, pairs, region, n)
     if not culprits.size:
-        culprits, reason = _misowned(owner, pieces, groups, edges, n)
+        culprits, reason = _misowned(owner, pieces, groups, edges, region, n)
     return pairs, ends, length, cell, seg, mass, offset, second, reason, culprits, sliver
 
 

@@ -185,7 +185,10 @@ FAST = ["--profile", "dev", "--max-examples", "6", "--shrink-seconds", "2", "--f
                                         if by != "liveness" and n not in ("honest", "greedy")))
 def test_verify_gives_each_broken_user_controller_its_verdict(name, tmp_path, capsys):
     verdict, by = user_controllers.EXPECTED[name]
-    examples = "15" if name == "crowd_overshoot" else "6"  # N > 30 is a rarer draw
+    # N > 30 is a rarer draw; a state next to a wall is one of five branches of the trajectory cases,
+    # so 6 examples miss it 26% of the time (0.8^6): this flaked in full-suite runs, where the draws
+    # differ; 30 examples miss it 0.1% of the time
+    examples = {"crowd_overshoot": "15", "crashes_near_wall": "30"}.get(name, "6")
     rc = main(["verify", "--controller", f"user_controllers:{name}", *FAST, "--max-examples", examples,
                "--no-scenarios", "--out", str(tmp_path)])
     out = capsys.readouterr().out
