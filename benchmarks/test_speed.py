@@ -133,15 +133,24 @@ def test_tessellate(benchmark, region, n, density):
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("region", sorted(REGIONS))
 def test_consistency_check(benchmark, region, n):
-    """The always-on invariants at the end of tessellate, alone (``ratio_to_tessellate`` in speed.csv)."""
-    from coverage_ctrl.tessellation import _fan_integrals, _inconsistent
+    """The always-on invariants at the end of tessellate, alone (``ratio_to_tessellate`` in speed.csv):
+    ``_inconsistent`` and the boundary-piece owners' ``_misowned``."""
+    from coverage_ctrl.tessellation import _boundary_pieces, _fan_integrals, _inconsistent, _misowned, _voronoi_edges
 
     z, reg = _points(region, n), REGIONS[region]
     t = tessellate(z, reg)
     seg = np.asarray(t.segment) - z[t.segment_cell][:, None, :]  # relative to each segment's agent
     mass, first, _, cross, p, q = _fan_integrals(z, t.segment_cell, seg, Uniform(), n)
+    zl = z - reg.local_frame[0]
+    edges = _voronoi_edges(z, zl, reg)
+    owner, pieces, groups = _boundary_pieces(z, zl, reg, edges)
+
+    def check():
+        bad, reason = _inconsistent(t.segment_cell, seg, cross, p, q, first / mass[:, None], t.neighbors, reg, n)
+        return (bad, reason) if bad.size else _misowned(owner, pieces, groups, edges, reg, n)
+
     _tag(benchmark, "consistency_check", region, n)
-    bad, reason = benchmark(_inconsistent, t.segment_cell, seg, cross, p, q, first / mass[:, None], t.neighbors, reg, n)
+    bad, reason = benchmark(check)
     assert bad.size == 0, reason
 
 
