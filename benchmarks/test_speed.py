@@ -143,11 +143,11 @@ def test_consistency_check(benchmark, region, n):
     mass, first, _, cross, p, q = _fan_integrals(z, t.segment_cell, seg, Uniform(), n)
     zl = z - reg.local_frame[0]
     edges = _voronoi_edges(z, zl, reg)
-    owner, pieces, groups = _boundary_pieces(z, zl, reg, edges)
+    owner, _, groups = _boundary_pieces(z, zl, reg, edges)
 
     def check():
         bad, reason = _inconsistent(t.segment_cell, seg, cross, p, q, first / mass[:, None], t.neighbors, reg, n)
-        return (bad, reason) if bad.size else _misowned(owner, pieces, groups, edges, reg, n)
+        return (bad, reason) if bad.size else _misowned(owner, groups, edges, reg, n)
 
     _tag(benchmark, "consistency_check", region, n)
     bad, reason = benchmark(check)

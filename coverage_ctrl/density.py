@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_points, check_finite
+from .errors import DensityError
 from .quadrature import MAX_DEGREE, MAX_REFINE, check_rule_args, gaussian_rule_points
 
 __all__ = ["MAX_DENSITY_DEGREE", "MAX_DENSITY_REFINE", "MAX_RTOL", "MIN_RTOL", "Density",
@@ -66,6 +67,38 @@ MAX_DENSITY_DEGREE = MAX_DEGREE - 20
 MAX_DENSITY_REFINE = MAX_REFINE - 1
 #: The range of :class:`GaussianMixture`'s ``rtol`` (below 1e-15 only rounding is left to bound).
 MIN_RTOL, MAX_RTOL = 1e-15, 1e-2
+
+
+# The adaptive quadrature of a GaussianMixture (fan triangles in ``tessellation``, Jacobian edges in
+# ``jacobian``): past its split limit a piece gets _MAX_POINTS Gauss points per direction, if its bound
+# accepts that; the pieces to split may number _MAX_PIECES per starting element plus _EXTRA_PIECES; a
+# piece's error is bounded relative to at least _FLOOR times its cell's mean density; at most _CHUNK
+# nodes are evaluated at once.
+_MAX_POINTS = 30
+_MAX_PIECES = 64
+_EXTRA_PIECES = 1 << 16
+_FLOOR = 0.1
+_CHUNK = 1 << 20
+
+
+def _rule_groups(need: NDArray[np.intp], take: NDArray[np.bool_], nodes: NDArray[np.intp]):
+    """The pieces ``take`` selects, grouped by their points per direction ``need`` and cut into chunks of at
+    most ``_CHUNK`` nodes (``nodes``: a piece's node count, per piece): index arrays, one rule each."""
+    for pts in np.unique(need[take]):
+        group = np.flatnonzero(take & (need == pts))
+        yield from np.array_split(group, -(-len(group) * int(nodes[group[0]]) // _CHUNK))
+
+
+def _split_limit_error(density: GaussianMixture, where: str, levels: int, agents=()) -> DensityError:
+    """The :class:`~coverage_ctrl.DensityError` of an adaptive quadrature whose largest rule misses its
+    bound past the split limit (``where``: which cells or edges)."""
+    return DensityError(
+        f"the adaptive quadrature of the GaussianMixture cannot meet rtol={density.rtol:g} {where}: a Gaussian "
+        f"(smallest standard deviation {float(density._sigma.min()):.3g}) far narrower than its cells, past the "
+        f"split limit ({levels} levels, {_MAX_PIECES} pieces per element plus {_EXTRA_PIECES}); use a larger "
+        "rtol, a base > 0 (e.g. 1e-6), more agents, or a fixed degree= and refine= (whose error is not bounded)",
+        agents,
+    )
 
 
 def density_values(density: Density, q: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -24,8 +24,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .density import GaussianMixture, Uniform, density_values
-from .errors import DensityError
+from .density import (
+    _EXTRA_PIECES,
+    _FLOOR,
+    _MAX_PIECES,
+    _MAX_POINTS,
+    GaussianMixture,
+    Uniform,
+    _rule_groups,
+    _split_limit_error,
+    density_values,
+)
 from .quadrature import segment_rule
 from .tessellation import Tessellation
 
@@ -87,15 +96,11 @@ def _edge_rule(tess: Tessellation) -> tuple[NDArray[np.float64], NDArray[np.floa
 
 
 #: Adaptive edge rules of a Gaussian mixture: a piece asking for more Gauss-Legendre points than this is
-#: halved, at most _MAX_SPLITS times and while the pieces to split number fewer than _MAX_PIECES per edge
-#: (plus 4096); past that, _MAX_POINTS points. A piece's error is bounded relative to at least _FLOOR times
-#: the smaller mean density of the edge's two cells.
+#: halved, at most _MAX_SPLITS times (and within the piece limits of :mod:`.density`); past that,
+#: ``_MAX_POINTS`` points where their bound accepts it, and a DensityError elsewhere. A piece's error is
+#: bounded relative to at least ``_FLOOR`` times the smaller mean density of the edge's two cells.
 _SPLIT_POINTS = 16
 _MAX_SPLITS = 40
-_MAX_POINTS = 30
-_MAX_PIECES = 64
-_FLOOR = 0.1
-_CHUNK = 1 << 20  # nodes evaluated at once at most
 
 
 def _edge_floor(tess: Tessellation) -> NDArray[np.float64]:
@@ -124,21 +129,15 @@ def _adaptive_edge_moments(mid, chord, length, density: GaussianMixture, floor):
         terms = density._log_terms((mid[:, owner] + centre * chord[:, owner]).T)
         need = density._rule_points(terms, 0.5 * span * length[owner], floor[owner])
         take = need <= _SPLIT_POINTS
-        if level == _MAX_SPLITS or 2 * np.count_nonzero(~take) > _MAX_PIECES * n_edge + (1 << 16):
+        if level == _MAX_SPLITS or 2 * np.count_nonzero(~take) > _MAX_PIECES * n_edge + _EXTRA_PIECES:
             # a limit reached: the largest rule on every piece left, if its bound accepts it
             short = np.flatnonzero(need > _MAX_POINTS)
             if short.size:
-                raise DensityError(
-                    f"the adaptive quadrature of the GaussianMixture cannot meet rtol={density.rtol:g} on "
-                    f"{np.unique(owner[short]).size} shared edges of the centroid Jacobian: a Gaussian (smallest "
-                    f"standard deviation {float(density._sigma.min()):.3g}) far narrower than the cells; use a larger "
-                    "rtol, a base > 0 (e.g. 1e-6), more agents, or a fixed degree= and refine= "
-                    "(whose error is not bounded)",
-                )
+                raise _split_limit_error(
+                    density, f"on {np.unique(owner[short]).size} shared edges of the centroid Jacobian", _MAX_SPLITS)
             take[:] = True
         need = np.minimum(need, _MAX_POINTS)
-        groups = [np.flatnonzero(take & (need == n)) for n in np.unique(need[take])]
-        for g in (part for grp in groups for part in np.array_split(grp, -(-len(grp) * need[grp[0]] // _CHUNK))):
+        for g in _rule_groups(need, take, need):
             t, w = segment_rule(2 * int(need[g[0]]) - 1)
             o = owner[g]
             tau = lo[g, None] + span[g, None] * t[None, :]  # (G, n)

@@ -75,7 +75,18 @@ from scipy.sparse import triu as sparse_triu
 from scipy.spatial import Delaunay, QhullError, cKDTree
 
 from ._validation import as_points, describe_indices, fmt_point
-from .density import Density, GaussianMixture, Uniform, density_values
+from .density import (
+    _EXTRA_PIECES,
+    _FLOOR,
+    _MAX_PIECES,
+    _MAX_POINTS,
+    Density,
+    GaussianMixture,
+    Uniform,
+    _rule_groups,
+    _split_limit_error,
+    density_values,
+)
 from .errors import AgentError, DensityError, TessellationError, ZeroMassError
 from .quadrature import triangle_rule
 from .region import Region
@@ -548,10 +559,10 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
 
     ``edges`` is :func:`_voronoi_edges`' result. Returns ``(owner (P,), pieces (P, 2, 2),
     groups)``, each piece running counter-clockwise around the region (its owner on the left),
-    relative to its owner; ``groups = (src (P, 2), first (P,), points (Q, 2), source (Q,))``: the
-    boundary's cut points and corners in order round it, where each comes from (``source``:
-    ``2 s + k`` for end ``k`` of Voronoi edge ``s``, ``-1 - j`` for corner ``j``), and for each
-    piece its ends' sources and the index of its first end among the points.
+    relative to its owner; ``groups = (first (P,), points (Q, 2), source (Q,))``: the boundary's
+    cut points and corners in order round it, where each comes from (``source``: ``2 s + k`` for
+    end ``k`` of Voronoi edge ``s``, ``-1 - j`` for corner ``j``), and for each piece the index of
+    its first end among the points (its second is the next).
     """
     ends, wall = edges[1], edges[3]
     _, _, start, tangent, length, _, _ = region.local_frame
@@ -586,7 +597,7 @@ def _boundary_pieces(z: NDArray[np.float64], zl: NDArray[np.float64], region: Re
     same_edge = (edge_all[1:] == edge_all[:-1]) & (tau_all[1:] > tau_all[:-1])
     a, b = point_all[:-1][same_edge], point_all[1:][same_edge]
     src = np.stack([source[:-1][same_edge], source[1:][same_edge]], axis=1)
-    groups = (src, np.flatnonzero(same_edge), point_all, source)
+    groups = (np.flatnonzero(same_edge), point_all, source)
     mid = 0.5 * (a + b)
     n = len(zl)
     if n == 1:
@@ -690,17 +701,10 @@ def _fan_integrals(z, cell, seg, density: Density, n: int):
 
 #: Adaptive quadrature of a Gaussian mixture: a fan triangle whose bound asks for more Gauss points per
 #: direction than this is split in 4 (n^2 nodes: 144 at most before a split), at most _MAX_SPLITS times
-#: and while the pieces to split number fewer than _MAX_PIECES per fan triangle (plus _EXTRA_PIECES); past
-#: that, the rule of _MAX_POINTS per direction where its bound accepts it, and a DensityError elsewhere.
+#: (and within the piece limits of :mod:`.density`); past that, the rule of ``_MAX_POINTS`` per direction
+#: where its bound accepts it, and a DensityError elsewhere.
 _SPLIT_POINTS = 12
 _MAX_SPLITS = 30
-_MAX_POINTS = 30
-_MAX_PIECES = 64
-_EXTRA_PIECES = 1 << 16
-#: Nodes evaluated at once at most (a group of pieces with one rule is cut into chunks; bounds the memory).
-_CHUNK = 1 << 20
-#: ... and a piece's error is bounded relative to at least this fraction of its cell's mean density.
-_FLOOR = 0.1
 
 
 def _adaptive_fan(z, cell, p, q, density: GaussianMixture, n: int):
@@ -745,19 +749,11 @@ def _adaptive_fan(z, cell, p, q, density: GaussianMixture, n: int):
                 short = short[bound[cell[owner[short]]] >= np.finfo(float).tiny]
             if short.size:
                 agents = np.unique(cell[owner[short]])
-                raise DensityError(
-                    f"the adaptive quadrature of the GaussianMixture cannot meet rtol={density.rtol:g} in the cells "
-                    f"of agents {describe_indices(agents)}: a Gaussian (smallest standard deviation "
-                    f"{float(density._sigma.min()):.3g}) far narrower than its cells, past the split limit "
-                    f"({_MAX_SPLITS} levels, {_MAX_PIECES} pieces per fan triangle plus {_EXTRA_PIECES}); use a larger "
-                    "rtol, a base > 0 (e.g. 1e-6), more agents, or a fixed degree= and refine= "
-                    "(whose error is not bounded)",
-                    agents,
-                )
+                raise _split_limit_error(density, f"in the cells of agents {describe_indices(agents)}", _MAX_SPLITS,
+                                         agents)
             take[:] = True
         need = np.minimum(need, _MAX_POINTS)
-        groups = [np.flatnonzero(take & (need == pts)) for pts in np.unique(need[take])]
-        for g in (part for grp in groups for part in np.array_split(grp, -(-len(grp) * need[grp[0]] ** 2 // _CHUNK))):
+        for g in _rule_groups(need, take, need**2):
             bary, w = triangle_rule(2 * int(need[g[0]]) - 1)
             x, y = tri[g, :, 0] @ bary.T, tri[g, :, 1] @ bary.T  # (G, P) nodes relative to the agent
             o = owner[g]
@@ -864,7 +860,7 @@ def _coincident(points, source, edges: tuple, region: Region) -> NDArray[np.intp
     return group
 
 
-def _misowned(owner, pieces, groups: tuple, edges: tuple, region: Region, n: int) -> tuple[NDArray[np.intp], str]:
+def _misowned(owner, groups: tuple, edges: tuple, region: Region, n: int) -> tuple[NDArray[np.intp], str]:
     """A boundary piece ending at a Voronoi edge's cut point belongs to one of that edge's two
     agents; ``(agents, reason)`` for a piece whose owner is not (cheap: boundary pieces only).
 
@@ -876,7 +872,9 @@ def _misowned(owner, pieces, groups: tuple, edges: tuple, region: Region, n: int
     have the owner, it may belong to an agent of any edge cut in its group
     (:func:`_coincident`, computed only then); a piece within one group is not judged.
     """
-    src, first, points, source = groups
+    first, points, source = groups
+    ends = np.column_stack([first, first + 1])
+    src = source[ends]
     pairs = edges[0]
     on_edge = src >= 0
     if not on_edge.any():  # one agent, or no edge reaches the boundary
@@ -886,7 +884,7 @@ def _misowned(owner, pieces, groups: tuple, edges: tuple, region: Region, n: int
     if (~on_edge | (pairs[s_e, 0] == own) | (pairs[s_e, 1] == own)).all():
         return np.empty(0, dtype=np.intp), ""
     group = _coincident(points, source, edges, region)  # rare: group the cut points
-    end_group = group[np.column_stack([first, first + 1])]
+    end_group = group[ends]
     cut = np.flatnonzero(source >= 0)
     e = source[cut] // 2
     reach = np.concatenate([group[cut] * n + pairs[e, 0], group[cut] * n + pairs[e, 1]])
@@ -915,7 +913,7 @@ def _attempt(z, zl, region: Region, density: Density, n: int, wide: bool,
         offset = first / mass[:, None]
     culprits, reason = _inconsistent(cell, seg, cross, p, q, offset, pairs, region, n)
     if not culprits.size:
-        culprits, reason = _misowned(owner, pieces, groups, edges, region, n)
+        culprits, reason = _misowned(owner, groups, edges, region, n)
     return pairs, ends, length, cell, seg, mass, offset, second, reason, culprits, sliver
 
 
