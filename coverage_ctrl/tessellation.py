@@ -415,7 +415,7 @@ def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio, r_ratio = beta / alpha, num / den
     pos, neg = alpha > 0, alpha < 0
-    geometry = (z, u, gx, gy, alpha, thin, aux, auy, avx, avy, den, region)
+    geometry = (z, u, gx, gy, alpha, thin, to_w, avx, avy, den, region)
     (lo, wall_lo), (hi, wall_hi) = (_end(geometry, ratio, r_ratio, side, den_side, low)
                                     for side, den_side, low in ((neg, den < 0, True), (pos, den > 0, False)))
     empty = (~(pos | neg) & (beta < 0)).any(axis=0) | ((den == 0) & (num < 0)).any(axis=0)
@@ -427,7 +427,7 @@ def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
 def _end(geometry: tuple, ratio, r_ratio, agents_side, walls_side, low: bool):
     """One end of every edge (``low``: ``lo``, else ``hi``) from the agents' and the walls' 1-D
     bounds, and the region edge it lies on (-1: inside); see :func:`_edge_extents`."""
-    z, u, gx, gy, alpha, thin, aux, auy, avx, avy, den, region = geometry
+    z, u, gx, gy, alpha, thin, to_w, avx, avy, den, region = geometry
     zx, zy = z[:, 0], z[:, 1]
     _, _, _, _, _, normal, _ = region.local_frame
     corners, diameter = region.vertices, region.diameter
@@ -457,7 +457,7 @@ def _end(geometry: tuple, ratio, r_ratio, agents_side, walls_side, low: bool):
                  - 0.5 * (normal[j, 0] * gx[cols] + normal[j, 1] * gy[cols]))
         sa, sw = s_agent[cols], exact / den[j, cols]
         s[cols] = np.maximum(sa, sw) if low else np.minimum(sa, sw)
-        a_k, to_u = np.abs(alpha[k, cols]), np.hypot(aux[k, cols], auy[k, cols])
+        a_k, to_u = np.abs(alpha[k, cols]), to_w[k, cols]
         b_k = to_u * np.hypot(avx[k, cols], avy[k, cols])
         rough = np.where(thin[k, cols], 0.0, to_u)
         with np.errstate(divide="ignore", invalid="ignore"):
