@@ -732,8 +732,8 @@ def _adaptive_fan(z, cell, p, q, density: GaussianMixture, n: int):
         centre = tri.mean(1)
         terms = density._log_terms(centre + zc[owner])
         radius = np.sqrt(((tri - centre[:, None, :]) ** 2).sum(-1).max(1))
-        known = np.bincount(cell, m_t, minlength=n) + np.bincount(
-            cell[owner], np.abs(area) * density._lower_bound(terms, radius), minlength=n)
+        done = np.bincount(cell, m_t, minlength=n)  # each cell's mass integrated so far
+        known = done + np.bincount(cell[owner], np.abs(area) * density._lower_bound(terms, radius), minlength=n)
         with np.errstate(divide="ignore"):
             floor = np.log(_FLOOR * known / cell_area)
         need = density._rule_points(terms, 0.5 * h, floor[cell[owner]])
@@ -744,8 +744,7 @@ def _adaptive_fan(z, cell, p, q, density: GaussianMixture, n: int):
             # agents of the unit square, masses 1.7e-6 off)
             short = np.flatnonzero(need > _MAX_POINTS)
             if short.size:  # unless those cells' masses are below the smallest normal float: zero, then
-                bound = np.bincount(cell, m_t, minlength=n) + np.bincount(
-                    cell[owner], np.abs(area) * density._upper_bound(terms, radius), minlength=n)
+                bound = done + np.bincount(cell[owner], np.abs(area) * density._upper_bound(terms, radius), minlength=n)
                 short = short[bound[cell[owner[short]]] >= np.finfo(float).tiny]
             if short.size:
                 agents = np.unique(cell[owner[short]])
