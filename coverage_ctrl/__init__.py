@@ -26,7 +26,7 @@ from .jacobian import BlockJacobian, centroid_jacobian
 from .problem import INPUT_RTOL, Controller, Observation, Scenario
 from .quadrature import segment_rule, triangle_rule
 from .region import Region, random_points
-from .simulation import STATUS_CODES, SimulationResult, Status, StatusCode, simulate
+from .simulation import STATUS_CODES, SimulationResult, Status, StatusCode, simulate, simulate_batch
 from .tessellation import EDGE_RTOL, Tessellation, tessellate
 
 __all__ = [
@@ -77,6 +77,7 @@ __all__ = [
     "scenarios",
     "segment_rule",
     "simulate",
+    "simulate_batch",
     "tessellate",
     "triangle_rule",
     "unicycle_step",

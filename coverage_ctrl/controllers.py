@@ -65,6 +65,8 @@ class BLFController(Controller):
         """The registry key of this switching: ``"blf-sign"`` or ``"blf-sigmoid"``."""
         return f"blf-{self.switching}"
 
+    pointwise: ClassVar[bool] = True  # eq. (11) is per agent (per-agent gains: see gains)
+
     def __post_init__(self) -> None:
         if self.switching not in ("sign", "sigmoid"):
             raise ValueError(f"switching must be 'sign' or 'sigmoid'; got {self.switching!r}")
@@ -81,10 +83,24 @@ class BLFController(Controller):
             if not np.all(np.isfinite(g)) or np.any(g <= 0):
                 raise ValueError(f"gamma must be finite and > 0 (rad/s); got {self.gamma!r}")
 
-    def gains(self, omega0: NDArray[np.float64], w_max: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Per-agent ``gamma_k``: the given gain, or the eq. (16) bound by default."""
+    def gains(self, omega0: NDArray[np.float64], w_max: NDArray[np.float64],
+              agents_per_run: int | None = None) -> NDArray[np.float64]:
+        """Per-agent ``gamma_k``: the given gain, or the eq. (16) bound by default.
+
+        Parameters
+        ----------
+        omega0, w_max : ndarray, shape (M,)
+        agents_per_run : int, optional
+            In the batch engine, ``M`` stacks runs of this many agents each, and a gain per agent applies to
+            every run's agents in turn (:class:`~coverage_ctrl.ensemble.PointwiseObservation`).
+        """
         bound = w_max - np.abs(omega0)
-        return bound if self.gamma is None else per_agent("gamma", self.gamma, len(omega0))
+        if self.gamma is None:
+            return bound
+        n = len(omega0)
+        if agents_per_run and np.size(self.gamma) == agents_per_run and n % agents_per_run == 0:
+            return np.tile(per_agent("gamma", self.gamma, agents_per_run), n // agents_per_run)
+        return per_agent("gamma", self.gamma, n)
 
     def validate(self, scenario: Scenario) -> None:
         omega0, w_max = scenario.omega0, scenario.w_max
@@ -151,7 +167,8 @@ class BLFController(Controller):
         >>> bool(np.array_equal(ctl.inputs(obs), ctl.law(obs, ctl.switching_argument(obs))))
         True
         """
-        gamma = self.gains(obs.omega0, obs.w_max)
+        per_run = getattr(obs, "agents_per_run", None)  # the batch engine's stacked runs
+        gamma = self.gains(obs.omega0, obs.w_max) if per_run is None else self.gains(obs.omega0, obs.w_max, per_run)
         return obs.omega0 + gamma * np.sign(obs.omega0) * self.switch(x)
 
     def inputs(self, obs: Observation) -> NDArray[np.float64]:
@@ -192,6 +209,7 @@ class UnsaturatedUnicycle(Controller):
     gain: float
     name: ClassVar[str] = "unsaturated"
     bounded: ClassVar[bool] = False
+    pointwise: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.gain) and self.gain > 0):
@@ -221,6 +239,7 @@ class NaiveClip(UnsaturatedUnicycle):
 
     name: ClassVar[str] = "naive-clip"
     bounded: ClassVar[bool] = True
+    pointwise: ClassVar[bool] = True
 
     def inputs(self, obs: Observation) -> NDArray[np.float64]:
         return np.clip(super().inputs(obs), -obs.w_max, obs.w_max)
@@ -247,6 +266,7 @@ class LloydIntegrator(Controller):
     gain: float
     name: ClassVar[str] = "lloyd"
     agent: ClassVar[Literal["unicycle", "integrator"]] = "integrator"
+    pointwise: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.gain) and self.gain > 0):

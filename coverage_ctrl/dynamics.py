@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from typing import ClassVar, Protocol
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -51,10 +52,11 @@ def virtual_centers(pose: ArrayLike, v: ArrayLike, omega0: ArrayLike) -> NDArray
     >>> virtual_centers([[0.0, 0.0, 0.0]], 1.0, 0.5)
     array([[0., 2.]])
     """
-    pose = np.asarray(pose, dtype=float)
-    radius = np.asarray(v, dtype=float) / np.asarray(omega0, dtype=float)
-    x, y, th = pose[:, 0], pose[:, 1], pose[:, 2]
-    return np.column_stack([x - radius * np.sin(th), y + radius * np.cos(th)])
+    pose = np.ascontiguousarray(pose, dtype=float)
+    n = len(pose)
+    out = np.empty((n, 2))
+    _centres(pose, _per_agent(v, n), _per_agent(omega0, n), out, np.empty((n, 2)))
+    return out
 
 
 def poses_from_centers(
@@ -87,6 +89,38 @@ def poses_from_centers(
     return np.column_stack([z[:, 0] + radius * np.sin(th), z[:, 1] - radius * np.cos(th), th])
 
 
+def _per_agent(x: ArrayLike, n: int) -> NDArray[np.float64]:
+    """``x`` (a scalar or ``n`` values) as a contiguous float array of shape (n,)."""
+    arr = np.asarray(x, dtype=float)
+    if arr.shape != (n,):
+        arr = np.ascontiguousarray(np.broadcast_to(arr, (n,)))
+    return arr
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _centres(pose, v, omega0, out, heading):  # pragma: no cover - compiled
+    """Eq. (7) per agent into ``out`` (N, 2), and ``e^{j theta}`` into ``heading`` (N, 2)."""
+    for k in range(pose.shape[0]):
+        radius = v[k] / omega0[k]
+        c, s = np.cos(pose[k, 2]), np.sin(pose[k, 2])
+        heading[k, 0], heading[k, 1] = c, s
+        out[k, 0] = pose[k, 0] - radius * s
+        out[k, 1] = pose[k, 1] + radius * c
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _arc(pose, v, u, dt, out):  # pragma: no cover - compiled
+    """The exact arc per agent into ``out`` (N, 3): chord ``v dt sin(phi/2) / (phi/2)`` at the mean heading."""
+    for k in range(pose.shape[0]):
+        phi = u[k] * dt
+        half = pose[k, 2] + 0.5 * phi
+        y = 0.5 * phi
+        chord = v[k] * dt * (np.sin(y) / y if y != 0.0 else 1.0)
+        out[k, 0] = pose[k, 0] + chord * np.cos(half)
+        out[k, 1] = pose[k, 1] + chord * np.sin(half)
+        out[k, 2] = pose[k, 2] + phi
+
+
 def unicycle_step(pose: ArrayLike, v: ArrayLike, u: ArrayLike, dt: float) -> NDArray[np.float64]:
     """Advance unicycles by ``dt`` under constant turn rates ``u``: an exact arc.
 
@@ -112,13 +146,11 @@ def unicycle_step(pose: ArrayLike, v: ArrayLike, u: ArrayLike, dt: float) -> NDA
     >>> np.round(unicycle_step([[0.0, 0.0, 0.0]], 1.0, 1.0, np.pi / 2), 12)
     array([[1.        , 1.        , 1.57079633]])
     """
-    pose = np.asarray(pose, dtype=float)
-    phi = np.asarray(u, dtype=float) * dt
-    half = pose[:, 2] + 0.5 * phi
-    chord = np.asarray(v, dtype=float) * dt * np.sinc(phi / (2 * np.pi))  # sinc(x) = sin(pi x)/(pi x)
-    return np.column_stack([pose[:, 0] + chord * np.cos(half),
-                            pose[:, 1] + chord * np.sin(half),
-                            pose[:, 2] + phi])
+    pose = np.ascontiguousarray(pose, dtype=float)
+    n = len(pose)
+    out = np.empty((n, 3))
+    _arc(pose, _per_agent(v, n), _per_agent(u, n), float(dt), out)
+    return out
 
 
 def integrator_step(z: ArrayLike, velocity: ArrayLike, dt: float) -> NDArray[np.float64]:
@@ -143,7 +175,10 @@ def integrator_step(z: ArrayLike, velocity: ArrayLike, dt: float) -> NDArray[np.
 
 def _heading(pose: NDArray[np.float64]) -> NDArray[np.float64]:
     """Unit headings ``e^{j theta_k}``, shape (N, 2)."""
-    return np.column_stack([np.cos(pose[:, 2]), np.sin(pose[:, 2])])
+    out = np.empty((len(pose), 2))
+    np.cos(pose[:, 2], out=out[:, 0])
+    np.sin(pose[:, 2], out=out[:, 1])
+    return out
 
 
 class AgentModel(Protocol):
@@ -190,8 +225,14 @@ class AgentModel(Protocol):
         ...
 
     def centre_velocity(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
-                        u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``z_k'`` under the input ``u`` at ``pose``, shape (N, 2)."""
+                        u: NDArray[np.float64], heading: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """``z_k'`` under the input ``u`` at ``pose``, shape (N, 2) (``heading``: :meth:`headings` of ``pose``,
+        when already known)."""
+        ...
+
+    def headings(self, pose: NDArray[np.float64], v: NDArray[np.float64],
+                 omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Unit headings ``e^{j theta_k}``, shape (N, 2) (NaN for agents without one)."""
         ...
 
     def turn_rate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -201,6 +242,11 @@ class AgentModel(Protocol):
     def step(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The exact state ``(pose, z)`` after ``dt`` under the held input ``u``."""
+        ...
+
+    def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+                u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:
+        """:meth:`step` and the :meth:`headings` of the new poses: ``(pose, z, heading)`` (the batch engine's step)."""
         ...
 
     def hold_input(self, omega0: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -250,8 +296,10 @@ class UnicycleModel:
         return virtual_centers(pose, v, omega0)
 
     def centre_velocity(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
-                        u: NDArray[np.float64]) -> NDArray[np.float64]:
-        return v[:, None] * _heading(pose) * (1.0 - u / omega0)[:, None]  # eq. (8)
+                        u: NDArray[np.float64], heading: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        out = _heading(pose) if heading is None else heading * 1.0
+        out *= (v * (1.0 - u / omega0))[:, None]  # eq. (8)
+        return out
 
     def turn_rate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         return u
@@ -260,6 +308,17 @@ class UnicycleModel:
              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         pose = unicycle_step(pose, v, u, dt)
         return pose, virtual_centers(pose, v, omega0)
+
+    def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+                u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:
+        new = unicycle_step(pose, v, u, dt)
+        z, heading = np.empty((len(new), 2)), np.empty((len(new), 2))
+        _centres(new, v, omega0, z, heading)
+        return new, z, heading
+
+    def headings(self, pose: NDArray[np.float64], v: NDArray[np.float64],
+                 omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return _heading(pose)
 
     def hold_input(self, omega0: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.array(omega0)
@@ -307,8 +366,12 @@ class IntegratorModel:
         return np.array(pose[:, :2])
 
     def centre_velocity(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
-                        u: NDArray[np.float64]) -> NDArray[np.float64]:
+                        u: NDArray[np.float64], heading: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         return u
+
+    def headings(self, pose: NDArray[np.float64], v: NDArray[np.float64],
+                 omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.full((len(pose), 2), np.nan)
 
     def turn_rate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.zeros(len(u))
@@ -317,6 +380,11 @@ class IntegratorModel:
              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         z = integrator_step(pose[:, :2], u, dt)
         return np.column_stack([z, np.full(len(z), np.nan)]), z
+
+    def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+                u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:
+        pose, z = self.step(pose, v, omega0, u, dt)
+        return pose, z, np.full((len(z), 2), np.nan)
 
     def hold_input(self, omega0: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.zeros((len(omega0), 2))

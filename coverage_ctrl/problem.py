@@ -316,6 +316,14 @@ class Controller(Protocol):
     bounded : bool
         Whether the law claims ``|u_k| <= w_max_k`` (the verifier then checks it, up to
         :data:`INPUT_RTOL`). Default ``True``.
+    pointwise : bool
+        Whether :meth:`inputs` computes agent ``k``'s input from row ``k`` of the
+        observation's per-agent arrays only (``pose, z, v, omega0, w_max, centroid,
+        heading, g``) and ``t``, ``dt``. Such a controller runs in the compiled batch
+        engine (:mod:`coverage_ctrl.ensemble`), which stacks many runs' agents into one
+        :class:`~coverage_ctrl.ensemble.PointwiseObservation`. Only a class that itself
+        declares it counts: a subclass that changes the law must declare it again.
+        Default ``False``.
 
     Examples
     --------
@@ -343,6 +351,7 @@ class Controller(Protocol):
     name: ClassVar[str] = "controller"
     agent: ClassVar[Literal["unicycle", "integrator"]] = "unicycle"
     bounded: ClassVar[bool] = True
+    pointwise: ClassVar[bool] = False
 
     def validate(self, scenario: Scenario) -> None:
         """Raise :class:`ValueError` if this controller cannot run on ``scenario`` (default: accept).

@@ -23,231 +23,25 @@ Besides the states it records, at every sample,
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from enum import StrEnum
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ._progress import Progress
-from ._validation import describe_indices, fmt_point, is_integer, is_real
+from ._validation import is_integer, is_real
 from .blf import blf_values
 from .dynamics import AgentModel, agent_model
+from .ensemble import ENGINES, Run, run_group, supported
 from .errors import AgentError, TessellationError
 from .imperfections import Channel, Imperfections
+from .outcome import STATUS_CODES, SimulationResult, Status, StatusCode, _left_region, check_inputs
 from .problem import Observation, Scenario
 from .tessellation import tessellate
 
-__all__ = ["STATUS_CODES", "SamplingAllowance", "Scenario", "SimulationResult", "Status", "StatusCode", "check_inputs",
-           "simulate"]
-
-class StatusCode(StrEnum):
-    """How a run can end; a ``str`` (its value), so tables and CSVs show ``completed`` etc.
-
-    Examples
-    --------
-    >>> StatusCode.LEFT_REGION == "left_region", f"{StatusCode.LEFT_REGION}"
-    (True, 'left_region')
-    >>> StatusCode.COMPLETED.is_successful, StatusCode("invalid_input").is_successful
-    (True, False)
-    """
-
-    COMPLETED = "completed"
-    LEFT_REGION = "left_region"
-    TESSELLATION_FAILED = "tessellation_failed"
-    INVALID_INPUT = "invalid_input"
-
-    @property
-    def is_successful(self) -> bool:
-        """Whether the run went the whole horizon."""
-        return self is StatusCode.COMPLETED
-
-
-#: Every status :func:`simulate` can end with (the values of :class:`StatusCode`).
-STATUS_CODES = tuple(c.value for c in StatusCode)
-
-
-@dataclass(frozen=True)
-class Status:
-    """How a run ended.
-
-    Attributes
-    ----------
-    code : StatusCode
-        One of :class:`StatusCode` (a string from :data:`STATUS_CODES` is converted).
-    message : str
-        A sentence for people.
-    agent : int or None
-        The agent concerned, if any.
-    time : float or None
-        When it happened (s).
-
-    Examples
-    --------
-    >>> st = Status("left_region", "agent 0 left", agent=0, time=1.5)
-    >>> st.code is StatusCode.LEFT_REGION, st.ok, str(st)
-    (True, False, 'left_region: agent 0 left')
-    """
-
-    code: StatusCode
-    message: str
-    agent: int | None = None
-    time: float | None = None
-
-    def __post_init__(self) -> None:
-        try:
-            object.__setattr__(self, "code", StatusCode(self.code))
-        except ValueError:
-            raise ValueError(f"code must be one of {STATUS_CODES}; got {self.code!r}") from None
-
-    @property
-    def ok(self) -> bool:
-        """Whether the run completed (:attr:`StatusCode.is_successful`)."""
-        return self.code.is_successful
-
-    def __str__(self) -> str:
-        return f"{self.code}: {self.message}"
-
-
-@dataclass(frozen=True, eq=False)
-class SimulationResult:
-    """Everything a run recorded, sample ``i`` at time ``t[i]``.
-
-    Attributes
-    ----------
-    scenario : Scenario
-        The scenario run.
-    controller : str
-        The controller's ``name``.
-    dt : float
-        The sampling period (s).
-    record_every : int
-        Steps between recorded samples.
-    agent : str
-        The agent model (:data:`~coverage_ctrl.dynamics.AGENT_MODELS`).
-    t : (T,)
-    pose : (T, N, 3)
-    z, centroid : (T, N, 2)
-    u : (T, N) turn rates (rad/s) for unicycles, (T, N, 2) velocities for integrators;
-        the input held from ``t[i]`` to ``t[i + 1]``
-    V, H, min_slack, V_dot, V_tol : (T,)
-    V_k : (T, N)
-    status : Status
-        If a virtual centre left the region, the last sample is the state just after
-        it did: ``pose``, ``z``, ``t`` and ``min_slack`` (negative) are filled, the
-        rest is NaN.
-    imperfections : Imperfections
-        What was imperfect (:mod:`coverage_ctrl.imperfections`); ``u`` is then the input
-        the robots applied and ``u_command`` what the controller commanded.
-    u_command : same shape as ``u``, or None
-        The commanded inputs, recorded only when ``imperfections`` is not ideal.
-
-    Examples
-    --------
-    >>> from coverage_ctrl import LloydIntegrator, scenarios
-    >>> res = simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.05, duration=2.0)
-    >>> res.t.shape, res.z.shape, str(res.status.code), bool(res.V[-1] < res.V[0])
-    ((41,), (41, 3, 2), 'completed', True)
-    """
-
-    scenario: Scenario
-    controller: str
-    dt: float
-    record_every: int
-    t: NDArray[np.float64]
-    pose: NDArray[np.float64]
-    z: NDArray[np.float64]
-    centroid: NDArray[np.float64]
-    u: NDArray[np.float64]
-    V: NDArray[np.float64]
-    V_k: NDArray[np.float64]
-    H: NDArray[np.float64]
-    min_slack: NDArray[np.float64]
-    V_dot: NDArray[np.float64]
-    V_tol: NDArray[np.float64]
-    status: Status
-    agent: str = "unicycle"
-    imperfections: Imperfections = field(default_factory=Imperfections)
-    u_command: NDArray[np.float64] | None = None
-
-    @property
-    def ok(self) -> bool:
-        """Whether the run completed."""
-        return self.status.ok
-
-    @property
-    def n(self) -> int:
-        return int(self.z.shape[1])
-
-    def to_frame(self) -> Any:  # -> pandas.DataFrame
-        """Tidy table: one row per (sample, agent).
-
-        Columns: ``t, agent, x, y, theta, z_x, z_y, c_x, c_y, u`` (``u_x, u_y`` for
-        integrators), ``V_k`` and the per-sample ``V, H, min_slack, V_dot, V_tol``.
-        """
-        import pandas as pd
-
-        T, N = self.z.shape[:2]
-        cols: dict[str, NDArray] = {
-            "t": np.repeat(self.t, N),
-            "agent": np.tile(np.arange(N), T),
-            "x": self.pose[:, :, 0].ravel(), "y": self.pose[:, :, 1].ravel(),
-            "theta": self.pose[:, :, 2].ravel(),
-            "z_x": self.z[:, :, 0].ravel(), "z_y": self.z[:, :, 1].ravel(),
-            "c_x": self.centroid[:, :, 0].ravel(), "c_y": self.centroid[:, :, 1].ravel(),
-        }
-        if self.u.ndim == 3:
-            cols["u_x"], cols["u_y"] = self.u[:, :, 0].ravel(), self.u[:, :, 1].ravel()
-        else:
-            cols["u"] = self.u.ravel()
-        cols["V_k"] = self.V_k.ravel()
-        for name in ("V", "H", "min_slack", "V_dot", "V_tol"):
-            cols[name] = np.repeat(getattr(self, name), N)
-        return pd.DataFrame(cols)
-
-    def __repr__(self) -> str:
-        return (f"SimulationResult(scenario={self.scenario.name!r}, controller={self.controller!r}, "
-                f"samples={len(self.t)}, status={self.status.code.value!r})")
-
-
-def check_inputs(u: Any, agent: str, n: int) -> tuple[NDArray[np.float64] | None, str]:
-    """``u`` as a float array of the shape ``n`` agents of kind ``agent`` take, or ``None`` and why not.
-
-    Parameters
-    ----------
-    u : array_like
-        What a controller's ``inputs`` returned.
-    agent : str
-        A key of :data:`~coverage_ctrl.dynamics.AGENT_MODELS`.
-    n : int
-        The number of agents.
-
-    Returns
-    -------
-    (ndarray or None, str)
-        The inputs and ``""``, or ``None`` and a sentence naming the problem.
-
-    Examples
-    --------
-    >>> check_inputs([0.1, 0.2], "unicycle", 2)
-    (array([0.1, 0.2]), '')
-    >>> check_inputs([0.1, np.inf], "unicycle", 2)[1]
-    'the controller returned non-finite inputs for agent(s) 1'
-    """
-    shape = agent_model(agent).input_shape(n)
-    try:
-        arr = np.asarray(u, dtype=float)
-    except (TypeError, ValueError) as exc:
-        return None, f"the controller returned something that is not numeric: {exc}"
-    if arr.shape != shape:
-        return None, (f"the controller returned inputs of shape {arr.shape}; "
-                      f"expected {shape} for {agent} agents")
-    bad = np.flatnonzero(~np.isfinite(arr.reshape(n, -1)).all(axis=1))
-    if bad.size:
-        return None, f"the controller returned non-finite inputs for agent(s) {describe_indices(bad)}"
-    return arr, ""
-
+__all__ = ["ENGINES", "STATUS_CODES", "SamplingAllowance", "Scenario", "SimulationResult", "Status", "StatusCode",
+           "check_inputs", "simulate", "simulate_batch"]
 
 class SamplingAllowance:
     """The accumulated sampling allowance ``V_tol`` of the module docstring.
@@ -427,19 +221,6 @@ def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float6
                            time=t)) from None
 
 
-def _left_region(z: NDArray[np.float64], slack: NDArray[np.float64], t: float) -> Status | None:
-    """The ``left_region`` status if a centre is on or outside the boundary at time ``t``."""
-    out = np.flatnonzero(slack <= 0)
-    if not out.size:
-        return None
-    k = int(out[np.argmin(slack[out])])
-    return Status(StatusCode.LEFT_REGION,
-                  f"virtual centre of agent {k} left the region at t={t:g} s "
-                  f"(z={fmt_point(z[k])}, slack {slack[k]:.6g})"
-                  + (f"; {out.size} agents in all" if out.size > 1 else ""),
-                  agent=k, time=t)
-
-
 def simulate(
     scenario: Scenario,
     controller: Any,
@@ -449,6 +230,7 @@ def simulate(
     record_every: int = 1,
     progress: bool = False,
     imperfections: Imperfections | None = None,
+    engine: str = "auto",
 ) -> SimulationResult:
     """Run ``controller`` on ``scenario`` with zero-order-hold sampling and exact integration.
 
@@ -470,6 +252,16 @@ def simulate(
         Sensor noise, delay, message loss, failures and a weaker turn-rate bound,
         applied as :mod:`coverage_ctrl.imperfections` describes; default none (the
         ideal run, unchanged bit for bit).
+    engine : {"auto", "reference", "batch"}, optional
+        ``"auto"`` (default) runs a pointwise controller on a uniform density with at
+        most :data:`~coverage_ctrl.cellclip.CLIP_MAX_AGENTS` agents and no imperfections
+        in the compiled batch engine, as a batch of one (:mod:`coverage_ctrl.ensemble`:
+        the same semantics, and the same result whatever batch a run is in), and
+        everything else in the reference loop; ``"reference"`` always takes the
+        reference loop; ``"batch"`` raises a ``ValueError`` for a run the engine does not
+        support (checked before it starts); a run the engine flags while running is still
+        finished by the reference loop, from the start. ``result.engine`` says which
+        produced the result.
 
     Returns
     -------
@@ -509,6 +301,31 @@ def simulate(
     """
     _check_types(scenario, controller, progress)
     dt, n_steps, model, imp = _settings(scenario, controller, dt, duration, record_every, imperfections)
+    _check_engine(engine)
+    if engine != "reference":
+        if supported(scenario, controller, imp):
+            res = run_group([Run(scenario, controller, dt, n_steps, model, imp, record_every)], progress)[0]
+            if res is not None:
+                return res
+        elif engine == "batch":
+            raise ValueError(_unsupported("the run"))
+    return _reference(scenario, controller, dt, n_steps, model, imp, record_every, progress)
+
+
+def _check_engine(engine: Any) -> None:
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}; got {engine!r}")
+
+
+def _unsupported(what: str) -> str:
+    return (f"{what} is not supported by the batch engine: it needs a controller whose class declares "
+            f"pointwise = True, a uniform density, at most coverage_ctrl.cellclip.CLIP_MAX_AGENTS agents and no "
+            f"imperfections; use engine='auto' to send it through the reference loop")
+
+
+def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, model: AgentModel, imp: Imperfections,
+               record_every: int, progress: bool) -> SimulationResult:
+    """The reference loop of :func:`simulate` (checked arguments)."""
     n, v, omega0 = scenario.n, scenario.v, scenario.omega0
     channel = None if imp.ideal else Channel(imp, n, model.hold_input(omega0), scenario.w_max, model)
     rec = _Recorder(n_steps, record_every, n, model.input_shape(n), commanded=channel is not None)
@@ -548,3 +365,126 @@ def simulate(
     finally:
         bar.close()
     return rec.finish(scenario, name, dt, status, model.name, imp)
+
+
+def _per_run(name: str, value: Any, n: int) -> list[Any]:
+    """``value`` for each of ``n`` runs: one value for all, or a sequence (or 1-d array) of ``n``."""
+    if isinstance(value, np.ndarray) and value.ndim == 1:
+        value = value.tolist()
+    if isinstance(value, Sequence) and not isinstance(value, str):
+        if len(value) != n:
+            raise ValueError(f"{name} must be one value or one per run ({n}); got {len(value)} values")
+        return list(value)
+    return [value] * n
+
+
+def simulate_batch(
+    scenarios: Sequence[Scenario],
+    controllers: Any,
+    *,
+    dt: float | Sequence[float | None] | None = None,
+    duration: float | Sequence[float | None] | None = None,
+    record_every: int = 1,
+    imperfections: Imperfections | Sequence[Imperfections | None] | None = None,
+    progress: bool = False,
+    engine: str = "auto",
+) -> list[SimulationResult]:
+    """Run every ``(scenarios[i], controllers[i])`` pair; each result is the one :func:`simulate` gives.
+
+    Runs the batch engine supports (:mod:`coverage_ctrl.ensemble`) and that share a
+    controller, ``dt``, horizon and number of agents advance together, vectorised across
+    runs; the others take the reference loop. A run's result does not depend on the runs
+    it is batched with.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        One per run.
+    controllers : Controller or sequence of Controller
+        One for all runs, or one per run.
+    dt, duration : float or sequence, optional
+        As for :func:`simulate`: one value for all runs or one per run (``None``: the scenario's).
+    record_every : int, optional
+        As for :func:`simulate`.
+    imperfections : Imperfections or sequence, optional
+        One for all runs or one per run; a run with imperfections takes the reference loop.
+    progress : bool, optional
+        A progress bar per group of runs advanced together (and per reference run).
+    engine : {"auto", "reference", "batch"}
+        As for :func:`simulate`.
+
+    Returns
+    -------
+    list of SimulationResult
+        In the order of ``scenarios``; ``result.engine`` says which loop produced each.
+
+    Notes
+    -----
+    Runs advance together when they share a controller *object* (not merely an equal one),
+    ``dt``, number of steps, ``record_every`` and number of agents.
+
+    Raises
+    ------
+    ValueError, TypeError
+        As :func:`simulate` does for any run's arguments (the message names the run), or
+        a per-run sequence of the wrong length.
+
+    Examples
+    --------
+    Three seeds of the authors' six-agent scenario and the paper's, one controller; each
+    run is the one :func:`simulate` gives:
+
+    >>> from coverage_ctrl import BLFController, scenarios
+    >>> runs = [scenarios.sim6(seed=s) for s in range(3)] + [scenarios.paper()]
+    >>> out = simulate_batch(runs, BLFController(), dt=0.05, duration=2.0)
+    >>> [r.engine for r in out], [str(r.status.code) for r in out]
+    (['batch', 'batch', 'batch', 'batch'], ['completed', 'completed', 'completed', 'completed'])
+    >>> one = simulate(runs[1], BLFController(), dt=0.05, duration=2.0)
+    >>> bool(np.array_equal(one.z, out[1].z) and np.array_equal(one.V_tol, out[1].V_tol))
+    True
+    """
+    _check_engine(engine)
+    if isinstance(scenarios, Scenario):
+        raise TypeError("scenarios must be a sequence of Scenario, one per run; got a single Scenario (pass "
+                        "[scenario], or use simulate)")
+    try:
+        scenarios = list(scenarios)
+    except TypeError:
+        raise TypeError(f"scenarios must be a sequence of Scenario, one per run; got {type(scenarios).__name__}") \
+            from None
+    if not isinstance(progress, bool | np.bool_):
+        raise TypeError(f"progress must be True or False; got {progress!r} ({type(progress).__name__})")
+    n = len(scenarios)
+    if callable(getattr(controllers, "inputs", None)) or isinstance(controllers, type):
+        ctrls = [controllers] * n  # one controller (or a class, which _check_types names) for every run
+    else:
+        try:
+            ctrls = list(controllers)
+        except TypeError:
+            raise TypeError(f"controllers must be a controller or a sequence of them, one per run; got "
+                            f"{type(controllers).__name__}") from None
+    if len(ctrls) != n:
+        raise ValueError(f"controllers must be one controller or one per run ({n}); got {len(ctrls)}")
+    dts, durs, imps = (_per_run(k, v, n) for k, v in (("dt", dt), ("duration", duration),
+                                                      ("imperfections", imperfections)))
+    runs: list[Run] = []
+    for i in range(n):
+        try:
+            _check_types(scenarios[i], ctrls[i], progress)
+            d, steps, model, imp = _settings(scenarios[i], ctrls[i], dts[i], durs[i], record_every, imps[i])
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"run {i}: {exc}") from exc
+        runs.append(Run(scenarios[i], ctrls[i], d, steps, model, imp, record_every))
+    results: list[SimulationResult | None] = [None] * n
+    groups: dict[tuple, list[int]] = {}
+    for i, run in enumerate(runs):
+        if engine != "reference" and supported(run.scenario, run.controller, run.imperfections):
+            groups.setdefault(run.group_key(), []).append(i)
+        elif engine == "batch":
+            raise ValueError(_unsupported(f"run {i}"))
+    for idx in groups.values():
+        for i, res in zip(idx, run_group([runs[i] for i in idx], progress), strict=True):
+            results[i] = res
+    return [res if res is not None else _reference(r.scenario, r.controller, r.dt, r.n_steps, r.model,
+                                                   r.imperfections, r.record_every, progress)
+            for res, r in zip(results, runs, strict=True)]

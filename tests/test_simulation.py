@@ -351,7 +351,8 @@ def test_a_density_invalid_at_t0_ends_the_run_with_a_status_and_a_summary_that_c
 
 def test_a_tessellation_error_propagates_instead_of_becoming_a_run_status(monkeypatch):
     """A TessellationError is the tessellation failing its own check (an internal error); an
-    AgentError (coincident centres, zero mass) stays a run status."""
+    AgentError (coincident centres, zero mass) stays a run status. (The reference loop's tessellation;
+    the batch engine's kernel hands any state it does not certify to that loop.)"""
     import coverage_ctrl.simulation as sim
     from coverage_ctrl import TessellationError, ZeroMassError
 
@@ -368,10 +369,10 @@ def test_a_tessellation_error_propagates_instead_of_becoming_a_run_status(monkey
 
     monkeypatch.setattr(sim, "tessellate", failing(TessellationError))
     with pytest.raises(TessellationError, match="do not tile"):
-        simulate(scenarios.paper(), BLFController(), dt=0.05, duration=1.0)
+        simulate(scenarios.paper(), BLFController(), dt=0.05, duration=1.0, engine="reference")
     calls.clear()
     monkeypatch.setattr(sim, "tessellate", failing(ZeroMassError))
-    res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=1.0)
+    res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=1.0, engine="reference")
     assert res.status.code == "tessellation_failed" and res.status.time == pytest.approx(0.1)
 
 

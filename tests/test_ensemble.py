@@ -1,0 +1,246 @@
+"""The batch engine (coverage_ctrl.ensemble) behind simulate and simulate_batch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coverage_ctrl import (
+    BLFController,
+    CBFFilter,
+    GaussianMixture,
+    Imperfections,
+    LloydIntegrator,
+    NaiveClip,
+    Region,
+    Scenario,
+    UnsaturatedUnicycle,
+    scenarios,
+    simulate,
+    simulate_batch,
+)
+from coverage_ctrl.cellclip import clip_cells
+from coverage_ctrl.ensemble import PointwiseObservation, is_pointwise
+
+FIELDS = ("t", "pose", "z", "centroid", "u", "V_k", "V", "H", "min_slack", "V_dot", "V_tol")
+
+
+def same(a, b):
+    """Bit for bit, NaN where NaN, and the same status."""
+    for f in FIELDS:
+        x, y = getattr(a, f), getattr(b, f)
+        assert x.shape == y.shape and np.array_equal(x, y, equal_nan=True), f
+    assert a.status == b.status and a.engine == b.engine
+
+
+def close(a, b, rtol):
+    """Trajectories that agree to ``rtol`` of the region's diameter (positions) or of the values' scale."""
+    D = a.scenario.region.diameter
+    assert a.status.code == b.status.code and len(a.t) == len(b.t)
+    assert np.nanmax(np.abs(a.z - b.z)) <= rtol * D
+    assert np.nanmax(np.abs(a.centroid - b.centroid)) <= rtol * D
+    for f in ("V", "H"):
+        x, y = getattr(a, f), getattr(b, f)
+        assert np.nanmax(np.abs(x - y)) <= rtol * np.nanmax(np.abs(x)), f
+
+
+MIXED = [
+    (scenarios.sim6(seed=0), BLFController(), 0.05, 3.0),
+    (scenarios.sim6(seed=1), BLFController(), 0.05, 3.0),
+    (scenarios.paper(), BLFController(), 0.05, 3.0),  # three agents: another group
+    (scenarios.sim6(seed=2), BLFController(), 0.1, 3.0),  # another dt
+    (scenarios.sim6(seed=3), BLFController(switching="sigmoid", eps=2.0), 0.05, 2.0),
+    (scenarios.sim6(seed=4), LloydIntegrator(1.0), 0.05, 3.0),
+    (scenarios.paper(), NaiveClip(1e-3), 0.05, 40.0),  # leaves the region part way
+    (scenarios.sim6(seed=5), CBFFilter(BLFController()), 0.05, 1.0),  # not pointwise: reference loop
+]
+
+
+def test_each_run_of_a_mixed_batch_is_its_single_run_bit_for_bit():
+    out = simulate_batch([m[0] for m in MIXED], [m[1] for m in MIXED], dt=[m[2] for m in MIXED],
+                         duration=[m[3] for m in MIXED])
+    assert [r.engine for r in out] == ["batch"] * 7 + ["reference"]
+    assert str(out[6].status.code) == "left_region" and np.isnan(out[6].u[-1]).all()
+    for (s, c, dt, dur), res in zip(MIXED, out, strict=True):
+        same(simulate(s, c, dt=dt, duration=dur), res)
+
+
+def test_a_run_does_not_depend_on_its_company():
+    # the same run alone, with 40 others before it, and with record_every: every sample it shares is equal
+    s = scenarios.sim6(seed=7)
+    alone = simulate(s, BLFController(), dt=0.05, duration=4.0)
+    crowd = simulate_batch([scenarios.sim6(seed=k) for k in range(40)] + [s], BLFController(), dt=0.05,
+                           duration=4.0)[-1]
+    same(alone, crowd)
+    sparse = simulate(s, BLFController(), dt=0.05, duration=4.0, record_every=7)
+    assert np.array_equal(sparse.z, alone.z[np.r_[0:len(alone.t):7, len(alone.t) - 1]])
+
+
+@pytest.mark.parametrize("controller", [BLFController(), BLFController(switching="sigmoid", eps=2.0),
+                                        LloydIntegrator(0.5)], ids=["sign", "sigmoid", "lloyd"])
+def test_the_engine_follows_the_reference_loop(controller):
+    # the two loops round differently; over 2 s of the authors' scenario they agree to 1e-9 D
+    s = scenarios.sim6(seed=3)
+    close(simulate(s, controller, dt=0.05, duration=2.0, engine="reference"),
+          simulate(s, controller, dt=0.05, duration=2.0, engine="batch"), 1e-9)
+
+
+def test_the_engine_records_what_the_reference_records_when_a_centre_leaves():
+    s = scenarios.paper()
+    ref = simulate(s, UnsaturatedUnicycle(1e-3), dt=0.05, duration=40.0, engine="reference")
+    eng = simulate(s, UnsaturatedUnicycle(1e-3), dt=0.05, duration=40.0)
+    assert eng.engine == "batch" and str(eng.status.code) == "left_region"
+    assert eng.status.agent == ref.status.agent and eng.status.time == ref.status.time
+    assert np.isnan(eng.centroid[-1]).all() and eng.min_slack[-1] < 0
+    close(ref, eng, 1e-9)
+
+
+def test_runs_the_engine_does_not_take_go_through_the_reference_loop():
+    s = scenarios.sim6(seed=0)
+    mixture = Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max,
+                       density=GaussianMixture([[400.0, 300.0]], [[[1e4, 0], [0, 1e4]]], [1.0], base=1e-3))
+    noisy = Imperfections(noise_z=0.5)
+    out = simulate_batch([mixture, s, s], [BLFController(), BLFController(), CBFFilter(BLFController())],
+                         dt=0.05, duration=0.5, imperfections=[None, noisy, None])
+    assert [r.engine for r in out] == ["reference"] * 3
+    with pytest.raises(ValueError, match="run 0 is not supported by the batch engine"):
+        simulate_batch([mixture], BLFController(), dt=0.05, duration=0.5, engine="batch")
+
+
+def test_a_state_the_kernel_refuses_is_the_reference_loops_to_judge():
+    # two agents 1e-10 D apart: the kernel does not certify them (the reference, exact predicates and all, does)
+    region = Region.rectangle(0, 0, 1, 1)
+    s = Scenario(region, [[0.5, 0.3, 0.0], [0.5 + 1e-10, 0.3, 0.0], [0.2, 0.7, 0.0]], v=0.1, omega0=0.5,
+                 w_max=1.0)
+    with pytest.raises(ValueError, match="SEPARATION_RTOL"):
+        clip_cells(s.z0, region)
+    res = simulate(s, BLFController(), dt=0.05, duration=0.5)
+    assert res.engine == "reference"
+    same(res, simulate(s, BLFController(), dt=0.05, duration=0.5, engine="reference"))
+
+
+class _Broken(LloydIntegrator):
+    pointwise = True
+
+    def inputs(self, obs):
+        u = super().inputs(obs)
+        return np.where(obs.t > 0.2, np.nan, u)
+
+
+def test_a_non_finite_input_sends_the_run_to_the_reference_loop_with_its_message():
+    res = simulate(scenarios.sim6(seed=0), _Broken(1.0), dt=0.05, duration=1.0)
+    assert res.engine == "reference" and str(res.status.code) == "invalid_input"
+    assert "non-finite inputs" in res.status.message
+
+
+def test_an_invalid_last_input_is_recorded_as_none_and_the_run_completes():
+    res = simulate(scenarios.sim6(seed=0), _Broken(1.0), dt=0.05, duration=0.25)
+    ref = simulate(scenarios.sim6(seed=0), _Broken(1.0), dt=0.05, duration=0.25, engine="reference")
+    assert res.engine == "batch" and str(res.status.code) == "completed"
+    assert res.status.message == ref.status.message and "never applied" in res.status.message
+    assert np.isnan(res.u[-1]).all() and np.isnan(res.V_dot[-1]) and np.isfinite(res.u[:-1]).all()
+
+
+def test_pointwise_must_be_declared_by_the_class_itself():
+    class Mutant(BLFController):
+        def gradient(self, obs):
+            return -obs.g
+
+    assert is_pointwise(BLFController()) and not is_pointwise(Mutant())
+    assert simulate(scenarios.paper(), Mutant(), dt=0.05, duration=0.2).engine == "reference"
+
+
+def test_a_gain_per_agent_applies_to_each_runs_agents():
+    gamma = [0.3, 0.5, 0.7, 0.9, 1.1, 1.2]  # sim6: w_max - |omega0| = 1.2
+    ctl = BLFController(gamma=gamma)
+    runs = [scenarios.sim6(seed=s) for s in range(3)]
+    out = simulate_batch(runs, ctl, dt=0.05, duration=2.0)
+    assert [r.engine for r in out] == ["batch"] * 3
+    for s, res in zip(runs, out, strict=True):
+        same(simulate(s, ctl, dt=0.05, duration=2.0), res)
+        close(simulate(s, ctl, dt=0.05, duration=0.5, engine="reference"),
+              simulate(s, ctl, dt=0.05, duration=0.5), 1e-9)
+    # the gain of agent k is gamma[k] in every run: |u - omega0| never exceeds it
+    u = np.stack([r.u for r in out])
+    assert np.all(np.abs(u - runs[0].omega0) <= np.array(gamma) * (1 + 1e-12))
+
+
+def test_a_pointwise_observation_is_read_only_and_names_what_it_lacks():
+    res = {}
+
+    class Peek(LloydIntegrator):
+        pointwise = True
+
+        def inputs(self, obs):
+            res["obs"] = obs
+            return super().inputs(obs)
+
+    simulate(scenarios.paper(), Peek(1.0), dt=0.05, duration=0.1)
+    obs = res["obs"]
+    assert isinstance(obs, PointwiseObservation)
+    with pytest.raises(ValueError, match="read-only"):
+        obs.z[0, 0] = 1.0
+    with pytest.raises(AttributeError, match="not available to a pointwise controller"):
+        _ = obs.tess
+
+
+def test_bad_batch_arguments_name_the_run_and_the_argument():
+    s = scenarios.paper()
+    with pytest.raises(ValueError, match="run 1: dt must be finite and > 0"):
+        simulate_batch([s, s], BLFController(), dt=[0.05, -1.0])
+    with pytest.raises(ValueError, match="dt must be one value or one per run \\(2\\); got 3"):
+        simulate_batch([s, s], BLFController(), dt=[0.05, 0.05, 0.05])
+    with pytest.raises(ValueError, match="controllers must be one controller or one per run"):
+        simulate_batch([s, s], [BLFController()])
+    with pytest.raises(ValueError, match="engine must be one of"):
+        simulate(s, BLFController(), engine="fast")
+    assert simulate_batch([], BLFController()) == []
+
+
+def test_the_batch_arguments_are_named_when_they_are_of_the_wrong_kind():
+    s = scenarios.paper()
+    with pytest.raises(TypeError, match="got a single Scenario"):
+        simulate_batch(s, BLFController())
+    with pytest.raises(TypeError, match="progress must be True or False"):
+        simulate_batch([], BLFController(), progress="yes")
+    with pytest.raises(TypeError, match="controllers must be a controller or a sequence"):
+        simulate_batch([s], 3.0)
+    out = simulate_batch((x for x in [s, s]), (c for c in [BLFController(), LloydIntegrator(1.0)]),
+                         dt=np.array([0.05, 0.1]), duration=0.5)
+    assert [r.controller for r in out] == ["blf-sign", "lloyd"] and [r.dt for r in out] == [0.05, 0.1]
+
+
+def test_controllers_that_compare_equal_but_differ_are_not_merged():
+    from dataclasses import dataclass, field
+
+    from coverage_ctrl import Controller
+
+    @dataclass(frozen=True)
+    class Gain(Controller):
+        gain: float
+        note: float = field(default=1.0, compare=False)  # used by the law, ignored by ==
+        agent = "integrator"
+        pointwise = True
+
+        def inputs(self, obs):
+            return -self.gain * self.note * (obs.z - obs.centroid)
+
+    s = scenarios.sim6(seed=0)
+    a, b = Gain(1.0, 1.0), Gain(1.0, 3.0)
+    assert a == b
+    out = simulate_batch([s, s], [a, b], dt=0.05, duration=1.0)
+    same(simulate(s, a, dt=0.05, duration=1.0), out[0])
+    same(simulate(s, b, dt=0.05, duration=1.0), out[1])
+    assert not np.array_equal(out[0].z, out[1].z)
+
+
+def test_two_close_agents_keep_their_bisector():
+    # found: offsets taken from coordinates relative to the region's centre (each rounded) tilted the bisector of
+    # two agents 1.6e-9 apart and moved a centroid by 1e-8; the kernel now agrees with the reference to rounding
+    z = np.array([[0.08377243407719219, 0.04893115864905964], [0.08377243252752685, 0.048931158949392296],
+                  [0.8, 0.7]])
+    sq = Region.rectangle(0, 0, 1, 1)
+    from coverage_ctrl import tessellate
+
+    c, t = clip_cells(z, sq), tessellate(z, sq)
+    assert np.abs(c.mass[0] - t.mass).max() <= 1e-15 and np.abs(c.centroid[0] - t.centroid).max() <= 1e-15
