@@ -63,10 +63,10 @@ from .imperfections import claim_slacks, imperfection_for, imperfection_levels
 from .metrics import summary
 from .problem import Controller, Scenario
 from .registry import ScaledController
-from .simulation import simulate
+from .simulation import simulate, simulate_batch
 
 __all__ = ["CONTROLLERS", "SCENARIOS", "RunError", "ScaledController", "SweepSpec", "build_controller",
-           "build_scenario", "load_spec", "run_one", "run_sweep"]
+           "build_scenario", "load_spec", "run_many", "run_one", "run_sweep"]
 
 #: Every controller a sweep can run, by name (:data:`coverage_ctrl.registry.CONTROLLERS`: each entry's
 #: ``gain_mapping`` says how the dimensionless ``gain`` maps to the law's parameters).
@@ -326,6 +326,26 @@ def run_id(params: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()[:16]
 
 
+def _prepare(params: dict[str, Any]) -> tuple[Scenario, Controller, float, Any]:
+    """A run's scenario, controller, horizon and imperfections."""
+    s = build_scenario(params["scenario"], params["seed"], params["n"] or 6)
+    ctl = build_controller(params["controller"], params["gain"], s, params["dt"])
+    duration = params["duration"] or s.duration
+    imp = None
+    if "imperfection" in params:
+        imp = imperfection_for(params["imperfection"], params["level"], s, params["seed"], duration)
+    return s, ctl, duration, imp
+
+
+def _record(params: dict[str, Any], res: Any) -> dict[str, Any]:
+    """A run's stored record: its parameters and the metrics of its result."""
+    metrics = summary(res, eps=params["eps"])
+    if "imperfection" in params:
+        metrics.update({f"{k}_slack": v for k, v in claim_slacks(res).items()})
+    return {"id": run_id(params), **params, "scenario_name": res.scenario.name, "n_agents": res.scenario.n,
+            **metrics, "status_message": str(res.status)}
+
+
 def run_one(params: dict[str, Any]) -> dict[str, Any]:
     """Simulate one run and return its parameters and metrics (deterministic).
 
@@ -341,18 +361,56 @@ def run_one(params: dict[str, Any]) -> dict[str, Any]:
     >>> rec["controller"], rec["status"], rec["n_agents"]
     ('lloyd', 'completed', 3)
     """
-    s = build_scenario(params["scenario"], params["seed"], params["n"] or 6)
-    ctl = build_controller(params["controller"], params["gain"], s, params["dt"])
-    duration = params["duration"] or s.duration
-    imp = None
-    if "imperfection" in params:
-        imp = imperfection_for(params["imperfection"], params["level"], s, params["seed"], duration)
-    res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp)
-    metrics = summary(res, eps=params["eps"])
-    if imp is not None:
-        metrics.update({f"{k}_slack": v for k, v in claim_slacks(res).items()})
-    return {"id": run_id(params), **params, "scenario_name": s.name, "n_agents": s.n, **metrics,
-            "status_message": str(res.status)}
+    s, ctl, duration, imp = _prepare(params)
+    return _record(params, simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp))
+
+
+def run_many(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Simulate runs together (:func:`~coverage_ctrl.simulate_batch`); each record is :func:`run_one`'s.
+
+    Parameters
+    ----------
+    batch : sequence of dict
+        Runs of :attr:`SweepSpec.runs`.
+
+    Examples
+    --------
+    >>> base = {"controller": "blf-sign", "scenario": "sim6", "dt": 0.05, "gain": 1.0, "n": None,
+    ...         "duration": 1.0, "eps": 0.02}
+    >>> recs = run_many([{**base, "seed": 0}, {**base, "seed": 1}])
+    >>> one = run_one({**base, "seed": 1})
+    >>> [recs[1][k] == one[k] for k in ("status", "final_H", "control_effort")]
+    [True, True, True]
+    """
+    built = [_prepare(p) for p in batch]
+    # one object per distinct built-in controller, so that their runs advance together (the engine groups by
+    # object: a user's class may compare equal and differ; the package's dataclasses show every field in repr)
+    shared: dict[Any, Controller] = {}
+    built = [(s, shared.setdefault((type(c), repr(c)), c) if _is_builtin(c) else c, d, imp) for s, c, d, imp in built]
+    results = simulate_batch([b[0] for b in built], [b[1] for b in built], dt=[p["dt"] for p in batch],
+                             duration=[b[2] for b in built], record_every=1, imperfections=[b[3] for b in built])
+    return [_record(p, res) for p, res in zip(batch, results, strict=True)]
+
+
+def _is_builtin(controller: Any) -> bool:
+    """A controller of the package's own classes (dataclasses whose repr shows every field)."""
+    from . import controllers
+
+    return type(controller).__module__ == controllers.__name__
+
+
+#: At most this many runs share a batch (:func:`run_many`); fewer when that leaves a worker idle.
+BATCH_MAX = 64
+
+
+def _batches(todo: list[dict[str, Any]], workers: int) -> list[list[dict[str, Any]]]:
+    """``todo`` in batches of runs the batch engine can advance together (same controller, dt, horizon, n)."""
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for p in todo:
+        key = (p["controller"], p["gain"], p["dt"], p["duration"], p["n"], p.get("imperfection"))
+        groups.setdefault(key, []).append(p)
+    size = max(1, min(BATCH_MAX, -(-len(todo) // (4 * workers))))
+    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]
 
 
 def _describe_run(params: dict[str, Any]) -> str:
@@ -408,12 +466,18 @@ class _Worker:
             (registry.register_controller if is_controller else registry.register_scenario)(spec, replace=True)
         _LOADED.add(key)
 
-    def __call__(self, params: dict[str, Any]) -> dict[str, Any]:
+    def __call__(self, batch: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        self._load()
         try:
-            self._load()
-            return run_one(params)
-        except Exception as exc:
-            raise RunError(f"{_describe_run(params)} failed: {type(exc).__name__}: {exc}") from exc
+            return run_many(batch)
+        except Exception:  # which run raised? run them one by one to name it
+            out = []
+            for params in batch:
+                try:
+                    out.append(run_one(params))
+                except Exception as exc:
+                    raise RunError(f"{_describe_run(params)} failed: {type(exc).__name__}: {exc}") from exc
+            return out
 
 
 def _worker_for(runs: list[dict[str, Any]], plugins: Sequence[str], forked: bool) -> _Worker:
@@ -480,8 +544,8 @@ def _die_with_parent(parent: int, poll: float = 0.2) -> None:
     threading.Thread(target=watch, name="coverage-ctrl-parent-watch", daemon=True).start()
 
 
-def _local(todo: list[dict[str, Any]], workers: int, worker: _Worker,
-           context: multiprocessing.context.BaseContext) -> Iterator[dict[str, Any]]:
+def _local(todo: list[list[dict[str, Any]]], workers: int, worker: _Worker,
+           context: multiprocessing.context.BaseContext) -> Iterator[list[dict[str, Any]]]:
     if workers == 1:
         for p in todo:
             yield worker(p)
@@ -531,7 +595,8 @@ def _check_reachable(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
         raise ValueError(f"--scheduler {address!r}: no Dask scheduler reachable at {host}:{port} ({exc})") from exc
 
 
-def _dask(todo: list[dict[str, Any]], scheduler: str, workers: int, worker: _Worker) -> Iterator[dict[str, Any]]:
+def _dask(todo: list[list[dict[str, Any]]], scheduler: str, workers: int,
+          worker: _Worker) -> Iterator[list[dict[str, Any]]]:
     try:
         from dask.distributed import Client, LocalCluster
         from dask.distributed import as_completed as dask_completed
@@ -639,14 +704,17 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     bar = Progress(len(spec.runs), label=f"sweep {spec.name}", enabled=progress)
     finished = len(spec.runs) - len(todo)
     bar.update(finished)
-    stream = _local(todo, workers, worker, context) if scheduler is None else _dask(todo, scheduler, workers, worker)
+    batches = _batches(todo, workers)
+    stream = (_local(batches, workers, worker, context) if scheduler is None
+              else _dask(batches, scheduler, workers, worker))
     try:
-        for rec in stream:
-            _store(out, rec)  # durable before anything else happens
-            finished += 1
-            bar.update(finished)
-            if on_stored:
-                on_stored(rec)
+        for recs in stream:
+            for rec in recs:
+                _store(out, rec)  # durable before anything else happens
+                finished += 1
+                bar.update(finished)
+                if on_stored:
+                    on_stored(rec)
     finally:
         bar.close()
     done = _stored(out)

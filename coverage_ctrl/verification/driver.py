@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..ensemble import is_pointwise
 from ..simulation import check_inputs
 
 __all__ = ["ControllerError", "Guarded", "ScenarioRefused", "make_guarded"]
@@ -104,6 +105,12 @@ class Guarded:
     @property
     def name(self) -> str:
         return str(getattr(self.inner, "name", type(self.inner).__name__))
+
+    @property
+    def pointwise(self) -> bool:
+        """As pointwise as the wrapped controller (:func:`~coverage_ctrl.ensemble.is_pointwise`): the guard
+        adds no coupling between agents."""
+        return is_pointwise(self.inner)
 
     def validate(self, scenario: Any) -> None:
         validate = getattr(self.inner, "validate", None)
