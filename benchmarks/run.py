@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -35,7 +36,14 @@ DEFAULT_OUT = HERE.parent / "reports" / "bench"
 PIPELINE = "tessellate+jacobian+blf_gradient"
 REFERENCES = ("delaunay", "shapely")
 CASES = ("delaunay", "shapely", "tessellate", "consistency_check", "centroid_jacobian", "blf_gradient",
-         "tessellate+jacobian+blf_gradient", "controller_step", "simulation_step")
+         "tessellate+jacobian+blf_gradient", "controller_step", "simulation_step", "closed_loop_batch",
+         "closed_loop_reference")
+#: Cases that are not a function of N in one region (left out of the figure, quoted in the text).
+SINGLE = ("ensemble_batch", "ensemble_reference", "first_call_cold", "first_call_warm")
+#: What the first-call cases time, in a fresh interpreter: import, then one short run (compiles the kernels).
+FIRST_CALL = ("import time; t = time.perf_counter(); import coverage_ctrl as cc; "
+              "cc.simulate(cc.scenarios.paper(), cc.BLFController(), dt=0.05, duration=0.5); "
+              "print(time.perf_counter() - t)")
 COLOR = {case: f"C{i}" for i, case in enumerate(CASES)}  # one colour per case in every panel
 
 
@@ -53,9 +61,10 @@ def speed_table(raw: dict) -> pd.DataFrame:
     rows = []
     for b in raw["benchmarks"]:
         info, st = b["extra_info"], b["stats"]
+        per = info.get("per", 1)  # closed-loop cases time many steps (or agent-steps) per call
         rows.append({**{k: info[k] for k in ("case", "region", "density", "n")},
-                     "min_s": st["min"], "median_s": st["median"], "mean_s": st["mean"],
-                     "rounds": st["rounds"]})
+                     "min_s": st["min"] / per, "median_s": st["median"] / per, "mean_s": st["mean"] / per,
+                     "rounds": st["rounds"], "per": per})
     df = pd.DataFrame(rows)
     for reference in REFERENCES:
         ref = df[df.case == reference].set_index(["region", "n"])["min_s"]
@@ -104,10 +113,53 @@ def speed_markdown(df: pd.DataFrame) -> str:
                     f"{fixed_cost[fixed_cost.index.get_level_values('n') >= 100].median():.2g}x."
                     if len(fixed_cost) else ".")
                  if big else "")]
-    return "\n".join(lines)
+    return "\n".join(lines + _loop_markdown(df))
+
+
+def _loop_markdown(df: pd.DataFrame) -> list[str]:
+    """The closed-loop and ensemble numbers (issue 12's targets), from the same ``speed.csv``."""
+    loop = df[df.case.str.startswith("closed_loop_")]
+    if not len(loop):
+        return []
+    tab = loop.pivot_table(index="n", columns=["region", "case"], values="ratio_to_delaunay")
+    regions = sorted(loop.region.unique(), key=lambda r: r != "square")
+    lines = ["", "A whole closed-loop step of `simulate` (cells, Jacobian, gradient, the paper's controller, exact "
+             "step, recording; 200 steps per call), per step, as a ratio to `scipy.spatial.Delaunay` on the same "
+             "points (target <= 2x at N = 3):", "",
+             "| N | " + " | ".join(f"{r}: batch engine | reference loop" for r in regions) + " |",
+             "| --- |" + " --- | --- |" * len(regions)]
+    for n in tab.index:
+        cells = [f"{tab[(r, f'closed_loop_{e}')].loc[n]:.2g}x" for r in regions for e in ("batch", "reference")]
+        lines.append(f"| {_n(n)} | " + " | ".join(cells) + " |")
+    ens = df[df.case.str.startswith("ensemble_")].set_index("case").min_s
+    first = df[df.case.str.startswith("first_call_")].set_index("case").min_s
+    if "ensemble_batch" in ens:
+        lines += ["", f"An ensemble of 1 000 runs of the six-agent `sim6` scenario advances at "
+                  f"{1 / ens['ensemble_batch']:.3g} agent-steps per second on one core (target 1e6), "
+                  + (f"against {1 / ens['ensemble_reference']:.3g} for the reference loop "
+                     f"({ens['ensemble_reference'] / ens['ensemble_batch']:.0f}x)" if "ensemble_reference" in ens
+                     else "")
+                  + (f". The compiled kernels (numba) make a fresh interpreter's first run take "
+                     f"{first['first_call_cold']:.2g} s with an empty cache and {first['first_call_warm']:.2g} s "
+                     "once it is cached." if len(first) == 2 else ".")]
+    return lines
+
+
+def first_call_times() -> pd.DataFrame:
+    """Seconds from a fresh interpreter to the end of a short run: cold (empty numba cache), then warm."""
+    rows = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for case in ("first_call_cold", "first_call_warm"):
+            out = subprocess.run([sys.executable, "-c", FIRST_CALL], check=True, capture_output=True, text=True,
+                                 env=env)
+            rows.append({"case": case, "region": "none", "density": "uniform", "n": 3,
+                         "min_s": float(out.stdout.split()[-1]), "rounds": 1, "per": 1})
+    return pd.DataFrame(rows)
 
 
 def speed_figure(df: pd.DataFrame):
+    df = df[~df.case.isin(SINGLE)]
     regions = sorted(df.region.unique())
     densities = sorted(df.density.unique(), key=lambda d: d != "uniform")
     fig, axes = plt.subplots(len(densities), len(regions), figsize=(6 * len(regions), 4.5 * len(densities)),
@@ -147,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
         write_tables(pd.read_csv(args.out / "speed.csv"), args.out)
         return 0
     raw = run_suite(args.quick, extra)
-    df = speed_table(raw)
+    df = pd.concat([speed_table(raw), first_call_times()], ignore_index=True)
     write_text(args.out / "speed.json", json.dumps(raw, indent=1))
     write_csv(args.out / "speed.csv", df)
     write_figure(args.out / "speed.png", speed_figure(df))

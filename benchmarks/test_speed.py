@@ -19,10 +19,14 @@ from coverage_ctrl import (
     GaussianMixture,
     Observation,
     Region,
+    Scenario,
     Uniform,
     blf_gradient,
     centroid_jacobian,
     random_points,
+    scenarios,
+    simulate,
+    simulate_batch,
     tessellate,
     unicycle_step,
     virtual_centers,
@@ -197,3 +201,46 @@ def test_steps(benchmark, region, n, case):
     _tag(benchmark, case, region, n)
     out = benchmark(fn, pose, v, w0, w_max, reg, Uniform(), BLFController())
     assert out.shape[0] == n
+
+
+#: Steps per timed call of the closed-loop cases (the table reports seconds per step).
+LOOP_STEPS = 200
+
+
+def _loop_scenario(region: str, n: int) -> Scenario:
+    reg = REGIONS[region]
+    pose, v, w0, w_max = _state(reg, n)
+    return Scenario(reg, pose, v=v, omega0=w0, w_max=w_max, name=f"{region}-{n}")
+
+
+@pytest.mark.parametrize("engine", ["batch", "reference"])
+@pytest.mark.parametrize("n", [3, 10, 64])
+@pytest.mark.parametrize("region", sorted(REGIONS))
+def test_closed_loop(benchmark, region, n, engine):
+    """A whole closed-loop step of ``simulate`` (cells, Jacobian, gradient, inputs, exact step, recording),
+    per step of a 200-step run of the paper's controller: the batch engine (a batch of one) and the
+    reference loop."""
+    s = _loop_scenario(region, n)
+    dt = 0.01
+    _tag(benchmark, f"closed_loop_{engine}", region, n)
+    benchmark.extra_info["per"] = LOOP_STEPS
+    res = benchmark(simulate, s, BLFController(), dt=dt, duration=LOOP_STEPS * dt, engine=engine)
+    assert res.engine == engine and res.ok and len(res.t) == LOOP_STEPS + 1
+
+
+#: The ensemble case: this many runs of the authors' six-agent scenario, this many steps each.
+ENSEMBLE_RUNS, ENSEMBLE_STEPS = 1000, 20
+
+
+@pytest.mark.parametrize("engine", ["batch", "reference"])
+def test_ensemble(benchmark, engine):
+    """Agent-steps of ``simulate_batch`` over 1 000 seeds of ``sim6`` (6 agents; the reference loop on 20 of
+    them, which is enough for its rate), in seconds per agent-step."""
+    runs = [scenarios.sim6(seed=s) for s in range(ENSEMBLE_RUNS if engine == "batch" else 20)]
+    dt = 0.05
+    _tag(benchmark, f"ensemble_{engine}", "sim6", 6)
+    benchmark.extra_info["per"] = len(runs) * 6 * ENSEMBLE_STEPS
+    out = benchmark.pedantic(simulate_batch, args=(runs, BLFController()),
+                             kwargs=dict(dt=dt, duration=ENSEMBLE_STEPS * dt, engine=engine),
+                             rounds=3 if engine == "batch" else 2, warmup_rounds=1)
+    assert all(r.engine == engine and r.ok for r in out)
