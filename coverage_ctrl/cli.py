@@ -421,7 +421,7 @@ def _add_verify(sub: argparse._SubParsersAction) -> None:
     ve.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     ve.add_argument("--max-examples", type=int, default=None, metavar="N",
                     help="examples per property, overriding the profile's (for quick checks)")
-    ve.add_argument("--random-scenarios", type=int, default=20, metavar="N",
+    ve.add_argument("--random-scenarios", type=int, default=40, metavar="N",
                     help="seeded random scenarios in the suite besides paper, lab, sim6 (default: %(default)s)")
     ve.add_argument("--fail-fast", action="store_true",
                     help="stop at the first failing property or scenario (quicker verdict, shorter report)")

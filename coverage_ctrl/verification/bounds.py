@@ -1,5 +1,5 @@
 """The input bound (eq. 16): ``|u_k| <= w_max_k`` at every recorded sample of runs from hard
-states (next to edges and vertices, up to 64 agents, up to 320 steps), with ``dt`` up to
+states (next to edges and vertices, up to 64 agents, up to 640 steps), with ``dt`` up to
 :func:`~.core.safe_dt` (the bound is claimed for any ``dt``). The claim and its tolerance
 are :func:`coverage_ctrl.claims.input_bound` and :data:`coverage_ctrl.claims.INPUT_RTOL`;
 the cases are :mod:`~.trajectories`'.
@@ -57,5 +57,5 @@ def is_bounded(subject: Subject) -> bool:
 
 INPUT_BOUNDS = Property(
     "input_bounds", "|u_k| <= w_max at every recorded sample of runs from hard states "
-    "(next to edges and vertices, up to 64 agents, up to 320 steps)", "max |u| / w_max",
-    trajectory_cases(long_runs=True), check_input_bounds, is_bounded, cost=1.5)
+    "(next to edges and vertices, up to 64 agents, up to 640 steps)", "max |u| / w_max",
+    trajectory_cases(long_runs=True), check_input_bounds, is_bounded, cost=0.75)

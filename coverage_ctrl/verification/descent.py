@@ -67,8 +67,8 @@ def _predecessor(subject: Subject) -> bool:
 
 LLOYD_DESCENT = Property(
     "lloyd_descent", "Lloyd's H never increases (gain dt <= 1)", "largest rise of H / H(0)",
-    trajectory_cases(max_agents=8), check_lloyd_descent, _integrator, cost=1.0)
+    trajectory_cases(max_agents=8), check_lloyd_descent, _integrator, cost=0.5)
 UNSATURATED_DESCENT = Property(
     "unsaturated_descent", "the predecessor's law (clipped or not) has dH/dt <= 0 in "
     "continuous time at every sample", "dH/dt / scale", trajectory_cases(max_agents=16),
-    check_unsaturated_descent, _predecessor, cost=1.0)
+    check_unsaturated_descent, _predecessor, cost=0.5)

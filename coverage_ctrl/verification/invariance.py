@@ -42,4 +42,4 @@ def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
 BLF_INVARIANCE = Property(
     "blf_invariance", "centres stay inside, V <= V(0) + V_tol, V_dot <= 0 (and |u| <= w_max "
     "if bounded) at every sample (dt <= local_safe_dt)", "worst relative excess",
-    trajectory_cases(), check_blf_invariance, is_unicycle, cost=2.0)
+    trajectory_cases(), check_blf_invariance, is_unicycle, cost=1.0)

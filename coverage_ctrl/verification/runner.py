@@ -393,7 +393,7 @@ def _suite_catch(mutant: Subject) -> MutantResult | None:
                         f"{row.scenario}: {row.violations or row.error}")
 
 
-def suite_scenarios(n_random: int = 20) -> list[Any]:
+def suite_scenarios(n_random: int = 40) -> list[Any]:
     """The scenario suite: paper, lab, sim6 (seed 0) and ``n_random`` seeded random scenarios
     (2 to 8 agents on a square, the paper's pentagon, a thin quadrilateral and a triangle)."""
     from .. import scenarios as sc
@@ -426,7 +426,7 @@ def scenario_claims(res: Any, controller: Any) -> list[C.ClaimResult]:
     return out
 
 
-def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 20, quick: bool = False,
+def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 40, quick: bool = False,
                    label: str = "controller", progress: bool = False, stop_at_first: bool = False) -> Any:
     """Run a controller on :func:`suite_scenarios` and check :func:`scenario_claims` on each run.
 
@@ -630,7 +630,7 @@ def _summary_rows(results: list[PropertyResult], gating: set[str]) -> list[dict[
 
 def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controller: str | None = None,
            mutants: bool = True, scenarios: bool = True, baselines: bool = True, quick: bool = False,
-           progress: bool = True, max_examples: int | None = None, n_random: int = 20, fail_fast: bool = False,
+           progress: bool = True, max_examples: int | None = None, n_random: int = 40, fail_fast: bool = False,
            shrink_seconds: float = SHRINK_SECONDS,
            log: Callable[[str], None] = lambda m: print(m, file=sys.stderr)) -> VerifyReport:
     """The gate: properties, mutants and scenario suite; writes ``out``; see :class:`VerifyReport`.

@@ -118,8 +118,9 @@ def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool =
     """A scenario (up to 8 agents, 9 to ``max_agents``, 60% of ``max_agents`` to ``max_agents``,
     starting next to the boundary with headings pointing out, or in a near-degenerate
     configuration: :func:`degenerate_scenarios`), a ``dt`` fraction in
-    [0.05, 1] and 10-40 steps (5-15 for more than 8 agents; with ``long_runs``, 260-320
-    steps for half the small swarms, to reach late states). Shrinks towards the first branch
+    [0.05, 1] and 20-80 steps (10-30 for more than 8 agents; with ``long_runs``, 520-640
+    steps for half the small swarms, to reach late states). (Twice the steps the reference loop
+    could afford: the paper's controllers run in the batch engine.) Shrinks towards the first branch
     (an ordinary scenario of up to 8 agents), few agents, ``dt`` at 0.05 ``safe_dt`` and the
     fewest steps.
 
@@ -129,7 +130,7 @@ def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool =
     >>> with warnings.catch_warnings():
     ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
     ...     case = trajectory_cases(max_agents=4).example()
-    >>> isinstance(case, TrajectoryCase), 1 <= case.scenario.n <= 4, 10 <= case.steps <= 40
+    >>> isinstance(case, TrajectoryCase), 1 <= case.scenario.n <= 4, 20 <= case.steps <= 80
     (True, True, True)
     >>> 0.05 <= case.dt_fraction <= 1
     True
@@ -141,11 +142,11 @@ def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool =
                         S.scenarios(min_agents=max(9, (3 * max_agents) // 5), max_agents=max_agents)]
     scenario = draw(st.one_of(options))
     if scenario.n > 8:
-        steps = draw(st.integers(5, 15))
+        steps = draw(st.integers(10, 30))
     elif long_runs:
-        steps = draw(st.one_of(st.integers(10, 40), st.integers(260, 320)))
+        steps = draw(st.one_of(st.integers(20, 80), st.integers(520, 640)))
     else:
-        steps = draw(st.integers(10, 40))
+        steps = draw(st.integers(20, 80))
     return TrajectoryCase(scenario, draw(st.floats(0.05, 1.0)), steps)
 
 
