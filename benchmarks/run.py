@@ -121,15 +121,20 @@ def _loop_markdown(df: pd.DataFrame) -> list[str]:
     loop = df[df.case.str.startswith("closed_loop_")]
     if not len(loop):
         return []
-    tab = loop.pivot_table(index="n", columns=["region", "case"], values="ratio_to_delaunay")
     regions = sorted(loop.region.unique(), key=lambda r: r != "square")
     lines = ["", "A whole closed-loop step of `simulate` (cells, Jacobian, gradient, the paper's controller, exact "
-             "step, recording; 200 steps per call), per step, as a ratio to `scipy.spatial.Delaunay` on the same "
-             "points (target <= 2x at N = 3):", "",
+             "step, recording; 200 steps per call), time per step and its ratio to `scipy.spatial.Delaunay` on the "
+             "same points where the suite times Delaunay (target <= 2x at N = 3):", "",
              "| N | " + " | ".join(f"{r}: batch engine | reference loop" for r in regions) + " |",
              "| --- |" + " --- | --- |" * len(regions)]
-    for n in tab.index:
-        cells = [f"{tab[(r, f'closed_loop_{e}')].loc[n]:.2g}x" for r in regions for e in ("batch", "reference")]
+    by = loop.set_index(["region", "case", "n"])
+    for n in sorted(loop.n.unique()):
+        cells = []
+        for r in regions:
+            for e in ("batch", "reference"):
+                row = by.loc[(r, f"closed_loop_{e}", n)]
+                ratio = "" if pd.isna(row.ratio_to_delaunay) else f" ({row.ratio_to_delaunay:.2g}x)"
+                cells.append(f"{1e3 * row.min_s:.2g} ms{ratio}")
         lines.append(f"| {_n(n)} | " + " | ".join(cells) + " |")
     ens = df[df.case.str.startswith("ensemble_")].set_index("case").min_s
     first = df[df.case.str.startswith("first_call_")].set_index("case").min_s
