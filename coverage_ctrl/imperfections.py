@@ -324,6 +324,9 @@ def imperfection_levels(table: object, where: str = "spec") -> list[tuple[str, f
         if kind not in KINDS or kind == "none":
             raise ValueError(f"{where}: imperfection {kind!r} is not one of {sorted(set(KINDS) - {'none'})}")
         levels = levels if isinstance(levels, list) else [levels]
+        seen = [float(lv) for lv in levels if isinstance(lv, int | float)]
+        if len(set(seen)) != len(seen):  # two runs with one id (found: noise_z = [0.01, 0.01], delay = [2, 2.0])
+            raise ValueError(f"{where}: imperfection {kind} repeats a level; got {levels}")
         for lv in levels:
             ok = isinstance(lv, int | float) and np.isfinite(lv) and lv >= 0
             if kind in ("message_loss", "turn_rate"):

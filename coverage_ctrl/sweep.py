@@ -38,6 +38,7 @@ same command resumes after the cause is fixed.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import inspect
 import itertools
@@ -82,11 +83,28 @@ TABLE_COLUMNS = ("id", "controller", "scenario", "seed", "dt", "gain", "n", "dur
 class RunError(RuntimeError):
     """A run of a sweep raised after it started (not a mistake in the spec): the message names the run.
 
+    Parameters
+    ----------
+    message : str
+    records : sequence of dict, optional
+        Runs of the same batch that finished before it: the sweep stores them before it stops.
+
     Examples
     --------
-    >>> isinstance(RunError("run 0123 (blf-sign on paper): ZeroDivisionError: ..."), RuntimeError)
-    True
+    >>> err = RunError("run 0123 (blf-sign on paper): ZeroDivisionError: ...")
+    >>> isinstance(err, RuntimeError), err.records
+    (True, ())
+    >>> import pickle
+    >>> pickle.loads(pickle.dumps(RunError("boom", [{"id": "ab"}]))).records   # survives a worker process
+    ({'id': 'ab'},)
     """
+
+    def __init__(self, message: str, records: Sequence[dict[str, Any]] = ()) -> None:
+        super().__init__(message)
+        self.records = tuple(records)
+
+    def __reduce__(self) -> tuple:
+        return (type(self), (str(self), self.records))
 
 
 def build_scenario(name: str, seed: int, n: int) -> Scenario:
@@ -384,19 +402,34 @@ def run_many(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """
     built = [_prepare(p) for p in batch]
     # one object per distinct built-in controller, so that their runs advance together (the engine groups by
-    # object: a user's class may compare equal and differ; the package's dataclasses show every field in repr)
+    # object: a user's class may compare equal and differ)
     shared: dict[Any, Controller] = {}
-    built = [(s, shared.setdefault((type(c), repr(c)), c) if _is_builtin(c) else c, d, imp) for s, c, d, imp in built]
+    built = [(s, shared.setdefault(_exact_key(c), c) if _is_builtin(c) else c, d, imp) for s, c, d, imp in built]
     results = simulate_batch([b[0] for b in built], [b[1] for b in built], dt=[p["dt"] for p in batch],
                              duration=[b[2] for b in built], record_every=1, imperfections=[b[3] for b in built])
     return [_record(p, res) for p, res in zip(batch, results, strict=True)]
 
 
 def _is_builtin(controller: Any) -> bool:
-    """A controller of the package's own classes (dataclasses whose repr shows every field)."""
+    """A controller of the package's own classes (dataclasses: :func:`_exact_key` sees all it is)."""
     from . import controllers
 
-    return type(controller).__module__ == controllers.__name__
+    return type(controller).__module__ == controllers.__name__ and dataclasses.is_dataclass(controller)
+
+
+def _exact_key(controller: Any) -> tuple:
+    """The class and every field's exact value (arrays by dtype, shape and bytes; found: keyed by ``repr``, two
+    gains printed alike under ``np.set_printoptions(precision=2)`` and one run took the other's)."""
+    def exact(v: Any) -> Any:
+        if isinstance(v, np.ndarray | np.generic):
+            a = np.asarray(v)
+            return ("array", a.dtype.str, a.shape, a.tobytes())
+        if isinstance(v, list | tuple):
+            return (type(v).__name__, *map(exact, v))
+        if dataclasses.is_dataclass(v):
+            return _exact_key(v)
+        return (type(v).__name__, repr(v) if isinstance(v, float) else v)
+    return (type(controller), *((f.name, exact(getattr(controller, f.name))) for f in dataclasses.fields(controller)))
 
 
 #: At most this many runs share a batch (:func:`run_many`); fewer when that leaves a worker idle.
@@ -475,8 +508,8 @@ class _Worker:
             for params in batch:
                 try:
                     out.append(run_one(params))
-                except Exception as exc:
-                    raise RunError(f"{_describe_run(params)} failed: {type(exc).__name__}: {exc}") from exc
+                except Exception as exc:  # the runs finished before it travel with the error, to be stored
+                    raise RunError(f"{_describe_run(params)} failed: {type(exc).__name__}: {exc}", out) from exc
             return out
 
 
@@ -707,14 +740,21 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     batches = _batches(todo, workers)
     stream = (_local(batches, workers, worker, context) if scheduler is None
               else _dask(batches, scheduler, workers, worker))
+    def store(recs: Sequence[dict[str, Any]]) -> None:
+        nonlocal finished
+        for rec in recs:
+            _store(out, rec)  # durable before anything else happens
+            finished += 1
+            bar.update(finished)
+            if on_stored:
+                on_stored(rec)
+
     try:
         for recs in stream:
-            for rec in recs:
-                _store(out, rec)  # durable before anything else happens
-                finished += 1
-                bar.update(finished)
-                if on_stored:
-                    on_stored(rec)
+            store(recs)
+    except RunError as exc:  # keep what the failing run's batch finished (found: it was redone on resume)
+        store(exc.records)
+        raise
     finally:
         bar.close()
     done = _stored(out)

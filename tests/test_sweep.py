@@ -13,11 +13,13 @@ from coverage_ctrl.sweep import load_spec, run_id, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
+# cbf-predecessor runs in the reference loop (the batch engine takes the others in well under a second),
+# so the sweep is still running when the tests kill it
 SLOW_SPEC = """
 name = "resume-test"
 duration = 30.0
 [grid]
-controllers = ["blf-sign", "naive-clip", "lloyd"]
+controllers = ["blf-sign", "naive-clip", "cbf-predecessor"]
 scenarios = ["random"]
 seeds = [0, 1, 2]
 dt = [0.02]
@@ -327,3 +329,58 @@ def test_a_sweep_in_this_process_keeps_the_registered_spec_objects(tmp_path):
         assert CONTROLLERS["test-spawn-still"] is spec
     finally:
         CONTROLLERS.pop("test-spawn-still", None)
+
+
+def test_a_failing_run_keeps_the_runs_its_batch_finished(tmp_path):
+    # found: a run that raised discarded the runs of its batch that had finished; they were redone on resume
+    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+    from coverage_ctrl.sweep import RunError
+
+    class OneSeedFails(_Still):
+        pointwise = True
+
+        def __init__(self, name):
+            self.fails = name.endswith("seed1")
+
+        def inputs(self, obs):
+            if self.fails and obs.t > 0.1:
+                raise ZeroDivisionError("seed 1 only")
+            return super().inputs(obs)
+
+    register_controller(ControllerSpec("test-spawn-still", lambda gain, s, dt: OneSeedFails(s.name), "no gain"))
+    try:  # 12 runs on one worker: batches of 3, seeds 0-2 first
+        spec = _spec(tmp_path, 'duration = 0.5\n[grid]\ncontrollers = ["test-spawn-still"]\nscenarios = ["sim6"]\n'
+                               f'seeds = {list(range(12))}\n')
+        with pytest.raises(RunError, match=r"seed=1.*ZeroDivisionError: seed 1 only") as err:
+            run_sweep(spec, tmp_path / "o", workers=1, progress=False)
+        assert len(err.value.records) == 1  # seed 0 finished in the same batch ...
+        stored = [json.loads(f.read_text())["seed"] for f in (tmp_path / "o" / "runs").glob("*.json")]
+        assert stored == [0]  # ... and is stored
+    finally:
+        CONTROLLERS.pop("test-spawn-still", None)
+
+
+def test_runs_share_a_controller_only_when_its_fields_are_exactly_equal(tmp_path):
+    # found: controllers were shared by repr, which np.set_printoptions(precision=2) made equal for two gains
+    import numpy as np
+
+    from coverage_ctrl.sweep import run_many, run_one
+
+    base = {"controller": "blf-sign", "scenario": "random", "dt": 0.05, "gain": 1.0, "n": 1, "duration": 2.0,
+            "eps": 0.02}
+    runs = [{**base, "seed": s} for s in (27, 2, 9)]
+    old = np.get_printoptions()
+    try:
+        np.set_printoptions(precision=2)
+        got = run_many(runs)
+    finally:
+        np.set_printoptions(**old)
+    for params, rec in zip(runs, got, strict=True):
+        assert rec["final_H"] == run_one(params)["final_H"], params["seed"]
+
+
+def test_a_repeated_imperfection_level_is_refused(tmp_path):
+    from coverage_ctrl.imperfections import imperfection_levels
+
+    with pytest.raises(ValueError, match="delay repeats a level"):
+        imperfection_levels({"delay": [2, 2.0]})
