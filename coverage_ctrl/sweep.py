@@ -379,8 +379,10 @@ def run_one(params: dict[str, Any]) -> dict[str, Any]:
     >>> rec["controller"], rec["status"], rec["n_agents"]
     ('lloyd', 'completed', 3)
     """
-    s, ctl, duration, imp = _prepare(params)
-    return _record(params, simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp))
+    with _one_blas_thread():
+        s, ctl, duration, imp = _prepare(params)
+        res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp)
+        return _record(params, res)
 
 
 def run_many(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -400,6 +402,21 @@ def run_many(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     >>> [recs[1][k] == one[k] for k in ("status", "final_H", "control_effort")]
     [True, True, True]
     """
+    with _one_blas_thread():
+        return _run_many(batch)
+
+
+def _one_blas_thread() -> Any:
+    """BLAS on one thread while a run is simulated and measured. A run's numbers then do not depend on the
+    machine's thread count or on how the sweep was scheduled (found: the Newton CVT classification took 34
+    iterations on one thread and 39 on two, so a local and a Dask sweep differed in ``cvt_message``), and
+    local worker processes do not oversubscribe the cores (found: 95 s against 14 s on 2 cores)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _run_many(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     built = [_prepare(p) for p in batch]
     # one object per distinct built-in controller, so that their runs advance together (the engine groups by
     # object: a user's class may compare equal and differ)
