@@ -379,11 +379,6 @@ class RegionStack:
                    nverts=np.array([len(reg.vertices) for reg in regions], dtype=np.int64), wall=wall, A=A, b=b,
                    area=np.array([reg.area for reg in regions]), diam=np.array([reg.diameter for reg in regions]))
 
-    def take(self, idx: NDArray[np.intp]) -> RegionStack:
-        """The runs ``idx`` of this stack."""
-        return RegionStack(*(getattr(self, f)[idx] for f in ("center", "verts", "nverts", "wall", "A", "b",
-                                                              "area", "diam")))
-
 
 def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi: NDArray[np.float64]) -> int:
     """Fill ``out`` with the cell quantities of ``R`` runs.

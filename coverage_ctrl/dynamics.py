@@ -306,8 +306,8 @@ class UnicycleModel:
 
     def step(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        pose = unicycle_step(pose, v, u, dt)
-        return pose, virtual_centers(pose, v, omega0)
+        pose, z, _ = self.advance(pose, v, omega0, u, dt)
+        return pose, z
 
     def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
                 u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:

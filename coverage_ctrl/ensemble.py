@@ -208,9 +208,6 @@ def _step_sums(g, g_prev, zdot_prev, u_prev, zdot, u, dt, n, v_tol, v_dot, finit
     return bad
 
 
-_FIELDS = ("t", "pose", "z", "centroid", "u", "V_k", "H", "min_slack", "V_dot", "V_tol")
-
-
 class _Group:
     """The state of runs advancing in lockstep (see :func:`run_group`)."""
 
@@ -234,7 +231,7 @@ class _Group:
         # time-major (sample, run, ...): each sample is one contiguous write per field
         shapes = {"t": (), "pose": (N, 3), "z": (N, 2), "centroid": (N, 2), "u": (N, *extra), "V_k": (N,),
                   "H": (), "min_slack": (), "V_dot": (), "V_tol": ()}
-        self.rec = {k: np.full((T + 1, R, *shapes[k]), np.nan) for k in _FIELDS}
+        self.rec = {k: np.full((T + 1, R, *shape), np.nan) for k, shape in shapes.items()}
         self.row = 0
         self.rows = np.zeros(R, dtype=np.intp)  # samples recorded per run
         self.exits: dict[int, tuple] = {}  # run -> the sample just after it left the region
