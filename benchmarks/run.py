@@ -34,9 +34,11 @@ from coverage_ctrl.verification.ledger import replace_readme_block
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parent / "reports" / "bench"
 PIPELINE = "tessellate+jacobian+blf_gradient"
+#: The same pipeline from the clip kernel (uniform densities; what the batch engine runs).
+CLIP = "clip_cells"
 REFERENCES = ("delaunay", "shapely")
 CASES = ("delaunay", "shapely", "tessellate", "consistency_check", "centroid_jacobian", "blf_gradient",
-         "tessellate+jacobian+blf_gradient", "controller_step", "simulation_step", "closed_loop_batch",
+         "tessellate+jacobian+blf_gradient", "clip_cells", "controller_step", "simulation_step", "closed_loop_batch",
          "closed_loop_reference")
 #: Cases that are not a function of N in one region (left out of the figure, quoted in the text).
 SINGLE = ("ensemble_batch", "ensemble_reference", "first_call_cold", "first_call_warm")
@@ -82,16 +84,25 @@ def speed_markdown(df: pd.DataFrame) -> str:
     """The README's speed table and the numbers quoted with it, from ``speed.csv`` (:func:`speed_table`)."""
     uni = df[df.density == "uniform"]
     pipe = uni[uni.case == PIPELINE].set_index(["region", "n"])
+    clip = uni[uni.case == CLIP].set_index(["region", "n"])
     regions = sorted(pipe.index.unique("region"), key=lambda r: r != "square")
-    ns = sorted(n for n in pipe.index.unique("n") if n >= 100)
+    ns = sorted(n for n in pipe.index.unique("n") if n >= 100 or n in clip.index.unique("n"))
     suite = f"N = {_n(df.n.min())} to {_n(df.n.max())}" + (" (`--quick`)" if df.n.max() <= 1000 else "")
-    lines = [f"Suite {suite}. Whole gradient pipeline (tessellate + centroid Jacobian + BLF gradient, uniform "
-             "density), min time over rounds, as a ratio to `scipy.spatial.Delaunay` on the same points in the same "
-             "run (target <= 4x):", "",
-             "| N | " + " | ".join(f"{r}: / Delaunay | / shapely" for r in regions) + " |",
-             "| --- |" + " --- | --- |" * len(regions)]
+    lines = [f"Suite {suite}. Whole gradient pipeline (cells, centroid Jacobian, BLF gradient, uniform density), "
+             "min time over rounds, as a ratio to `scipy.spatial.Delaunay` on the same points in the same run "
+             "(target <= 2x): from the clip kernel (`clip_cells`, what the batch engine runs; validation and checks "
+             "included) and from the reference path (`tessellate` + `centroid_jacobian` + `blf_gradient`, which "
+             "also takes mixtures):", "",
+             "| N | " + " | ".join(f"{r}: clip / Delaunay | reference / Delaunay | reference / shapely"
+                                   for r in regions) + " |",
+             "| --- |" + " --- | --- | --- |" * len(regions)]
+
+    def ratio(table, key, ref):
+        return f"{table.loc[key, f'ratio_to_{ref}']:.2g}x" if key in table.index else "-"
+
     for n in ns:
-        cells = [f"{pipe.loc[(r, n), f'ratio_to_{ref}']:.2g}x" for r in regions for ref in REFERENCES]
+        cells = [c for r in regions for c in (ratio(clip, (r, n), "delaunay"), ratio(pipe, (r, n), "delaunay"),
+                                               ratio(pipe, (r, n), "shapely"))]
         lines.append(f"| {_n(n)} | " + " | ".join(cells) + " |")
     tess = uni[uni.case == "tessellate"]
     check = df[df.case == "consistency_check"]
@@ -123,8 +134,8 @@ def _loop_markdown(df: pd.DataFrame) -> list[str]:
         return []
     regions = sorted(loop.region.unique(), key=lambda r: r != "square")
     lines = ["", "A whole closed-loop step of `simulate` (cells, Jacobian, gradient, the paper's controller, exact "
-             "step, recording; 200 steps per call), time per step and its ratio to `scipy.spatial.Delaunay` on the "
-             "same points where the suite times Delaunay (target <= 2x at N = 3):", "",
+             "step, recording; 200 steps per call, 20 at N = 1 000), time per step and its ratio to "
+             "`scipy.spatial.Delaunay` on the same points where the suite times Delaunay (target <= 2x at N = 3):", "",
              "| N | " + " | ".join(f"{r}: batch engine | reference loop" for r in regions) + " |",
              "| --- |" + " --- | --- |" * len(regions)]
     by = loop.set_index(["region", "case", "n"])
@@ -209,9 +220,9 @@ def main(argv: list[str] | None = None) -> int:
     write_csv(args.out / "speed.csv", df)
     write_figure(args.out / "speed.png", speed_figure(df))
     write_tables(df, args.out)
-    pipe = df[df.case.str.startswith("tessellate+") & (df.density == "uniform")][
-        ["region", "n", "ratio_to_delaunay", "ratio_to_shapely"]]
-    print("\ngradient pipeline / Delaunay (min times, same run):")
+    pipe = df[df.case.isin([PIPELINE, CLIP]) & (df.density == "uniform")][
+        ["case", "region", "n", "ratio_to_delaunay", "ratio_to_shapely"]]
+    print("\ngradient pipeline / Delaunay (min times, same run; target <= 2x):")
     print(pipe.to_string(index=False))
     check = df[df.case == "consistency_check"][["region", "n", "ratio_to_tessellate"]]
     print("\nconsistency check / tessellate (min times, same run; target < 0.05):")

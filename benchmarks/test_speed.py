@@ -31,6 +31,7 @@ from coverage_ctrl import (
     unicycle_step,
     virtual_centers,
 )
+from coverage_ctrl.cellclip import clip_cells
 from coverage_ctrl.dynamics import poses_from_centers
 
 REGIONS = {
@@ -75,9 +76,16 @@ def shapely_cells_and_centroids(z: np.ndarray, region: Region):
 
 
 def gradient_pipeline(z: np.ndarray, region: Region, density=None) -> np.ndarray:
-    """What a controller needs each step: cells, centroid Jacobian, BLF gradient sums."""
+    """What a controller needs each step: cells, centroid Jacobian, BLF gradient sums (the reference path)."""
     t = tessellate(z, region, density)
     return blf_gradient(t, jacobian=centroid_jacobian(t)).total()
+
+
+def clip_pipeline(z: np.ndarray, region: Region) -> np.ndarray:
+    """The same from the clip kernel (the batch engine's path, uniform densities): cells, centroid Jacobian
+    (dense up to ``CLIP_MAX_AGENTS`` agents, blocks from a grid above) and ``g``, checked, from the caller's
+    points (validation included)."""
+    return clip_cells(z, region).g[0]
 
 
 def _state(region: Region, n: int):
@@ -191,6 +199,16 @@ def test_gradient_pipeline(benchmark, region, n, density):
     assert g.shape == (n, 2) and np.all(np.isfinite(g))
 
 
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("region", sorted(REGIONS))
+def test_clip_pipeline(benchmark, region, n):
+    reg = REGIONS[region]
+    z = _points(region, n)
+    _tag(benchmark, "clip_cells", region, n)
+    g = benchmark(clip_pipeline, z, reg)
+    assert g.shape == (n, 2) and np.all(np.isfinite(g))
+
+
 @pytest.mark.parametrize("case", ["controller_step", "simulation_step"])
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("region", sorted(REGIONS))
@@ -214,18 +232,19 @@ def _loop_scenario(region: str, n: int) -> Scenario:
 
 
 @pytest.mark.parametrize("engine", ["batch", "reference"])
-@pytest.mark.parametrize("n", [3, 10, 64])
+@pytest.mark.parametrize("n", [3, 10, 64, 1000])
 @pytest.mark.parametrize("region", sorted(REGIONS))
 def test_closed_loop(benchmark, region, n, engine):
     """A whole closed-loop step of ``simulate`` (cells, Jacobian, gradient, inputs, exact step, recording),
-    per step of a 200-step run of the paper's controller: the batch engine (a batch of one) and the
-    reference loop."""
+    per step of a 200-step run of the paper's controller (20 steps at 1 000 agents): the batch engine (a
+    batch of one) and the reference loop."""
     s = _loop_scenario(region, n)
     dt = 0.01
+    steps = LOOP_STEPS if n <= 100 else LOOP_STEPS // 10
     _tag(benchmark, f"closed_loop_{engine}", region, n)
-    benchmark.extra_info["per"] = LOOP_STEPS
-    res = benchmark(simulate, s, BLFController(), dt=dt, duration=LOOP_STEPS * dt, engine=engine)
-    assert res.engine == engine and res.ok and len(res.t) == LOOP_STEPS + 1
+    benchmark.extra_info["per"] = steps
+    res = benchmark(simulate, s, BLFController(), dt=dt, duration=steps * dt, engine=engine)
+    assert res.engine == engine and res.ok and len(res.t) == steps + 1
 
 
 #: The ensemble case: this many runs of the authors' six-agent scenario, this many steps each.

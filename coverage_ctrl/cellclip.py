@@ -1,15 +1,19 @@
-"""Voronoi cells of small swarms by half-plane clipping, compiled and batched over runs.
+"""Voronoi cells by half-plane clipping, compiled and batched over runs.
 
 The reference partition (:func:`~coverage_ctrl.tessellate`) pays a fixed cost of numpy
 calls per tessellation, which dominates at the swarm sizes where verification spends its
-time (N of a few to a few dozen). This module computes the same cell quantities a
-closed-loop step needs (masses, centroids, costs, the dense centroid Jacobian, the BLF
-terms and their gradient ``g``) in one compiled kernel (numba), for many independent
-runs at once:
+time (N of a few to a few dozen), and builds its cells from a Delaunay triangulation at
+scale. This module computes the same cell quantities a closed-loop step needs (masses,
+centroids, costs, the centroid Jacobian, the BLF terms and their gradient ``g``) in
+compiled kernels (numba), for many independent runs at once:
 
 * each cell starts as the region's polygon, in a frame centred on its agent (so far
   offsets lose nothing), and is clipped by the bisectors with the other agents in order
   of distance, stopping once the next bisector is beyond the cell's farthest vertex;
+* the candidates are every other agent, sorted, up to :data:`CLIP_MAX_AGENTS` (the
+  Jacobian is then dense, ``(R, N, N, 2, 2)``); above it they come ring by ring from a
+  grid of about one agent per bucket, and the Jacobian is sparse
+  (:meth:`ClipCells.block_jacobian`);
 * every edge remembers the half-plane that made it (an agent or a wall), which gives the
   centroid Jacobian's edge integrals exactly (uniform density: closed forms);
 * each run is checked where it is cheap: every cell has positive mass, the masses sum to
@@ -18,7 +22,7 @@ runs at once:
 
 Only uniform densities are supported; :func:`clip_supported` says when a problem is.
 The reference path stays the oracle: a differential property test runs both on the same
-states (near-degenerate ones included).
+states (near-degenerate ones and swarms of thousands included).
 """
 
 from __future__ import annotations
@@ -32,15 +36,20 @@ from numpy.typing import ArrayLike, NDArray
 from ._validation import as_points
 from .density import Density, Uniform
 from .errors import AgentError
+from .jacobian import BlockJacobian
 from .region import Region
 
 __all__ = ["CLIP_MAX_AGENTS", "MASS_RTOL", "OUTSIDE", "SEPARATION_RTOL", "ClipCells", "RegionStack", "clip_cells",
            "clip_into", "clip_supported"]
 
-#: Above this many agents the reference :func:`~coverage_ctrl.tessellate` is faster
-#: (measured by ``benchmarks/run.py``: clipping is O(N) per cell with pruning, but its
-#: constant grows with the number of neighbours examined).
-CLIP_MAX_AGENTS = 64
+#: Up to this many agents a cell's candidates are all the other agents, sorted, and the
+#: Jacobian is dense; above it they come from a grid and the Jacobian is sparse. (Measured:
+#: about 2.7 us per agent either way at 48 agents; 3.3 against 7.1 at 128, 0.7 against 1.5 at 6.)
+CLIP_MAX_AGENTS = 48
+
+# neighbour blocks allocated per agent above CLIP_MAX_AGENTS (a Voronoi diagram has fewer than 6 on average;
+# a run needing more is flagged as an overflow)
+_BLOCKS_PER_AGENT = 8
 
 #: A run whose cell masses do not sum to the region's mass to this relative tolerance is flagged.
 MASS_RTOL = 1e-10
@@ -60,6 +69,9 @@ _REASONS = {_CLOSE: "two agents closer than SEPARATION_RTOL of the diameter",
 
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
+# the per-clip and per-edge helpers are inlined into both kernels: a compiled call that passes arrays
+# costs reference counting, measured at about 15% of a small-swarm step
+_INLINE = dict(_JIT, inline="always")
 
 
 @numba.njit(**_JIT)
@@ -95,24 +107,108 @@ def _too_close(z, r, tol2):  # pragma: no cover - compiled
     return False
 
 
+@numba.njit(**_INLINE)
+def _start_cell(z, center, verts, nverts, wall, r, i, px, py, pl):  # pragma: no cover - compiled
+    """Run ``r``'s region as agent ``i``'s initial cell, in its frame (walls labelled ``N + w``): its vertex
+    count and largest squared radius."""
+    N, nv = z.shape[1], nverts[r]
+    xl, yl = z[r, i, 0] - center[r, 0], z[r, i, 1] - center[r, 1]
+    rmax2 = 0.0
+    for k in range(nv):
+        px[k] = verts[r, k, 0] - xl
+        py[k] = verts[r, k, 1] - yl
+        pl[k] = N + wall[r, k]
+        rmax2 = max(rmax2, px[k] * px[k] + py[k] * py[k])
+    return nv, rmax2
+
+
+@numba.njit(**_INLINE)
+def _clip_by(px, py, pl, nv, ax, ay, j, qx, qy, qlab):  # pragma: no cover - compiled
+    """Clip the cell ``px, py, pl`` (``nv`` vertices, its agent at the origin) by the bisector
+    ``<x - a/2, a> <= 0`` with agent ``j`` at offset ``a``; the new edge is labelled ``j``. The new vertex
+    count (-1 on overflow) and largest squared radius."""
+    cap = qx.shape[0]
+    hx, hy = 0.5 * ax, 0.5 * ay
+    m = 0
+    new_r2 = 0.0
+    s1 = (px[0] - hx) * ax + (py[0] - hy) * ay  # > 0: beyond the bisector
+    for k in range(nv):
+        k1 = k + 1 if k + 1 < nv else 0
+        s0 = s1
+        s1 = (px[k1] - hx) * ax + (py[k1] - hy) * ay
+        if m + 2 > cap:
+            return -1, 0.0
+        if s0 <= 0:
+            qx[m], qy[m], qlab[m] = px[k], py[k], pl[k]
+            new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
+            m += 1
+        if (s0 <= 0) != (s1 <= 0):
+            t = s0 / (s0 - s1)
+            qx[m] = px[k] + t * (px[k1] - px[k])
+            qy[m] = py[k] + t * (py[k1] - py[k])
+            qlab[m] = j if s0 <= 0 else pl[k]  # leaving: the new edge runs along the bisector
+            new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
+            m += 1
+    for k in range(m):  # the clipped polygon becomes the current one
+        px[k], py[k], pl[k] = qx[k], qy[k], qlab[k]
+    return m, new_r2
+
+
+@numba.njit(**_INLINE)
+def _shoelace(px, py, nv):  # pragma: no cover - compiled
+    """Twice the area, and the sums giving the first and second moments about the agent (the origin)."""
+    a2 = sx = sy = s2 = 0.0
+    for k in range(nv):
+        k1 = k + 1 if k + 1 < nv else 0
+        x0, y0, x1, y1 = px[k], py[k], px[k1], py[k1]
+        cr = x0 * y1 - x1 * y0
+        a2 += cr
+        sx += (x0 + x1) * cr
+        sy += (y0 + y1) * cr
+        s2 += (x0 * x0 + x0 * x1 + x1 * x1 + y0 * y0 + y0 * y1 + y1 * y1) * cr
+    return a2, sx, sy, s2
+
+
+@numba.njit(**_INLINE)
+def _edge_block(px, py, k, nv, dx, dy, cx, cy, mi, phi):  # pragma: no cover - compiled
+    """Edge ``k`` of a cell (centroid offset ``c``, mass ``mi``), shared with the agent at offset ``d``:
+    ``dC_i/dz_o`` and its contribution to ``dC_i/dz_i``, from ``K_i(x) = int phi (q - C_i)(x - q)^T ds``
+    (uniform ``phi``: ``int (q - mid) = 0``, ``int (q - mid)(q - mid)^T = L chord chord^T / 12``). All
+    zero for an edge of no length."""
+    k1 = k + 1 if k + 1 < nv else 0
+    chx, chy = px[k1] - px[k], py[k1] - py[k]
+    length = np.sqrt(chx * chx + chy * chy)
+    if length == 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    mx, my = 0.5 * (px[k] + px[k1]), 0.5 * (py[k] + py[k1])
+    m0 = phi * length / (mi * np.sqrt(dx * dx + dy * dy))
+    arx, ary = m0 * (mx - cx), m0 * (my - cy)
+    bx, by = m0 / 12.0 * chx, m0 / 12.0 * chy
+    o00, o01 = arx * (dx - mx) - bx * chx, arx * (dy - my) - bx * chy
+    o10, o11 = ary * (dx - mx) - by * chx, ary * (dy - my) - by * chy
+    return True, o00, o01, o10, o11, arx * dx - o00, arx * dy - o01, ary * dx - o10, ary * dy - o11
+
+
+@numba.njit(**_INLINE)
+def _self_term(ex, ey, beta, gx, gy, j00, j01, j10, j11):  # pragma: no cover - compiled
+    """``dV_k/dz_k = beta_k (I - J_kk)^T e_k + |e_k|^2 gbar_k / 2`` (module blf, corrected variant)."""
+    e2 = ex * ex + ey * ey
+    m00, m01, m10, m11 = 1.0 - j00, -j01, -j10, 1.0 - j11
+    return beta * (m00 * ex + m10 * ey) + 0.5 * e2 * gx, beta * (m01 * ex + m11 * ey) + 0.5 * e2 * gy
+
+
 @numba.njit(**_JIT)
 def _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, order, dist2):  # pragma: no cover
     """Every cell of run ``r`` in its agent's frame, into rows ``X[i], Y[i]`` (edge labels ``L[i]``, ``count[i]``
-    vertices): the region clipped by the nearer bisectors ``<x - a/2, a> <= 0`` (``a`` the other agent); an
-    edge's label is the line it lies on (agent ``j``, or ``N +`` a wall). False on overflow. (Whole runs per
-    call: a call per cell or per clip costs more than the clipping.) Agents' offsets from each other are
-    taken from their own coordinates (found: taken from coordinates relative to the region's centre, each
-    rounded, two agents 1.6e-9 apart had a bisector tilted enough to move a centroid by 1e-8)."""
-    N, cap = z.shape[1], qx.shape[0]
+    vertices): the region clipped by the nearer bisectors (:func:`_clip_by`); an edge's label is the line it
+    lies on (agent ``j``, or ``N +`` a wall). False on overflow. (Whole runs per call: a call per cell or per
+    clip costs more than the clipping.) Agents' offsets from each other are taken from their own
+    coordinates (found: taken from coordinates relative to the region's centre, each rounded, two agents
+    1.6e-9 apart had a bisector tilted enough to move a centroid by 1e-8)."""
+    N = z.shape[1]
     for i in range(N):
-        nv = nverts[r]
-        rmax2 = 0.0
-        xl, yl = z[r, i, 0] - center[r, 0], z[r, i, 1] - center[r, 1]
-        for k in range(nv):
-            X[i, k] = verts[r, k, 0] - xl
-            Y[i, k] = verts[r, k, 1] - yl
-            L[i, k] = N + wall[r, k]
-            rmax2 = max(rmax2, X[i, k] * X[i, k] + Y[i, k] * Y[i, k])
+        px, py, pl = X[i], Y[i], L[i]
+        nv, rmax2 = _start_cell(z, center, verts, nverts, wall, r, i, px, py, pl)
         cnt = 0  # the other agents by distance (insertion sort: N is small)
         for j in range(N):
             if j != i:
@@ -127,54 +223,22 @@ def _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, o
             if 0.25 * dist2[o] >= rmax2:
                 break  # this bisector and every later one leave the cell whole
             j = order[o]
-            ax, ay = z[r, j, 0] - z[r, i, 0], z[r, j, 1] - z[r, i, 1]
-            hx, hy = 0.5 * ax, 0.5 * ay
-            m = 0
-            new_r2 = 0.0
-            s1 = (X[i, 0] - hx) * ax + (Y[i, 0] - hy) * ay  # > 0: beyond the bisector
-            for k in range(nv):
-                k1 = k + 1 if k + 1 < nv else 0
-                s0 = s1
-                s1 = (X[i, k1] - hx) * ax + (Y[i, k1] - hy) * ay
-                if m + 2 > cap:
-                    return False
-                if s0 <= 0:
-                    qx[m], qy[m], qlab[m] = X[i, k], Y[i, k], L[i, k]
-                    new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
-                    m += 1
-                if (s0 <= 0) != (s1 <= 0):
-                    t = s0 / (s0 - s1)
-                    qx[m] = X[i, k] + t * (X[i, k1] - X[i, k])
-                    qy[m] = Y[i, k] + t * (Y[i, k1] - Y[i, k])
-                    qlab[m] = j if s0 <= 0 else L[i, k]  # leaving: the new edge runs along the bisector
-                    new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
-                    m += 1
-            nv, rmax2 = m, new_r2
-            for k in range(nv):  # the clipped polygon becomes the current one
-                X[i, k], Y[i, k], L[i, k] = qx[k], qy[k], qlab[k]
+            nv, rmax2 = _clip_by(px, py, pl, nv, z[r, j, 0] - z[r, i, 0], z[r, j, 1] - z[r, i, 1], j, qx, qy, qlab)
+            if nv < 0:
+                return False
         count[i] = nv
     return True
 
 
 @numba.njit(**_JIT)
 def _moments_run(z, r, X, Y, L, count, phi, mass, cent, cost, jac, H):  # pragma: no cover - compiled
-    """Masses, centroids, costs (shoelace, about each agent) and the centroid Jacobian of run ``r``'s cells:
-    ``dC_i/dz_o`` from each shared edge, ``K_i(x) = int phi (q - C_i)(x - q)^T ds`` (uniform ``phi``:
-    ``int (q - mid) = 0``, ``int (q - mid)(q - mid)^T = L chord chord^T / 12``). The total mass, or -1
-    for a cell of no area."""
+    """Masses, centroids, costs (about each agent) and the dense centroid Jacobian of run ``r``'s cells
+    (:func:`_edge_block` per shared edge). The total mass, or -1 for a cell of no area."""
     N = z.shape[1]
     total = H[r] = 0.0
     for i in range(N):
         nv = count[i]
-        a2 = sx = sy = s2 = 0.0
-        for k in range(nv):
-            k1 = k + 1 if k + 1 < nv else 0
-            x0, y0, x1, y1 = X[i, k], Y[i, k], X[i, k1], Y[i, k1]
-            cr = x0 * y1 - x1 * y0
-            a2 += cr
-            sx += (x0 + x1) * cr
-            sy += (y0 + y1) * cr
-            s2 += (x0 * x0 + x0 * x1 + x1 * x1 + y0 * y0 + y0 * y1 + y1 * y1) * cr
+        a2, sx, sy, s2 = _shoelace(X[i], Y[i], nv)
         if nv < 3 or not a2 > 0:
             return -1.0
         cx, cy = sx / (3.0 * a2), sy / (3.0 * a2)
@@ -187,42 +251,29 @@ def _moments_run(z, r, X, Y, L, count, phi, mass, cent, cost, jac, H):  # pragma
             jac[r, i, o, 0, 0] = jac[r, i, o, 0, 1] = jac[r, i, o, 1, 0] = jac[r, i, o, 1, 1] = 0.0
         for k in range(nv):
             o = L[i, k]
-            k1 = k + 1 if k + 1 < nv else 0
-            chx, chy = X[i, k1] - X[i, k], Y[i, k1] - Y[i, k]
-            length = np.sqrt(chx * chx + chy * chy)
-            if o >= N or length == 0.0:
+            if o >= N:
                 continue
-            mx, my = 0.5 * (X[i, k] + X[i, k1]), 0.5 * (Y[i, k] + Y[i, k1])
-            dx, dy = z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1]
-            m0 = phi * length / (mi * np.sqrt(dx * dx + dy * dy))
-            arx, ary = m0 * (mx - cx), m0 * (my - cy)
-            bx, by = m0 / 12.0 * chx, m0 / 12.0 * chy
-            o00, o01 = arx * (dx - mx) - bx * chx, arx * (dy - my) - bx * chy
-            o10, o11 = ary * (dx - mx) - by * chx, ary * (dy - my) - by * chy
-            jac[r, i, o, 0, 0], jac[r, i, o, 0, 1], jac[r, i, o, 1, 0], jac[r, i, o, 1, 1] = o00, o01, o10, o11
-            jac[r, i, i, 0, 0] += arx * dx - o00
-            jac[r, i, i, 0, 1] += arx * dy - o01
-            jac[r, i, i, 1, 0] += ary * dx - o10
-            jac[r, i, i, 1, 1] += ary * dy - o11
+            used, o00, o01, o10, o11, s00, s01, s10, s11 = _edge_block(
+                X[i], Y[i], k, nv, z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi, phi)
+            if used:
+                jac[r, i, o, 0, 0], jac[r, i, o, 0, 1], jac[r, i, o, 1, 0], jac[r, i, o, 1, 1] = o00, o01, o10, o11
+                jac[r, i, i, 0, 0] += s00
+                jac[r, i, i, 0, 1] += s01
+                jac[r, i, i, 1, 0] += s10
+                jac[r, i, i, 1, 1] += s11
     return total
 
 
 @numba.njit(**_JIT)
 def _gradient(cent, jac, beta, gbx, gby, r, vk, g):  # pragma: no cover - compiled
-    """The BLF terms and ``g_k = sum_i dV_i/dz_k`` of run ``r`` (module blf, corrected variant), with
+    """The BLF terms and ``g_k = sum_i dV_i/dz_k`` of run ``r`` from the dense Jacobian, with
     ``e_k = z_k - C_k = -cent[r, k]`` (the centroid's offset from its agent, as the cell gave it)."""
     N = cent.shape[1]
     for k in range(N):
         ex, ey = -cent[r, k, 0], -cent[r, k, 1]
-        e2 = ex * ex + ey * ey
-        vk[r, k] = 0.5 * e2 * beta[k]
-        # self: beta_k (I - J_kk)^T e_k + |e_k|^2 gbar_k / 2
-        m00 = 1.0 - jac[r, k, k, 0, 0]
-        m01 = -jac[r, k, k, 0, 1]
-        m10 = -jac[r, k, k, 1, 0]
-        m11 = 1.0 - jac[r, k, k, 1, 1]
-        tx = beta[k] * (m00 * ex + m10 * ey) + 0.5 * e2 * gbx[k]
-        ty = beta[k] * (m01 * ex + m11 * ey) + 0.5 * e2 * gby[k]
+        vk[r, k] = 0.5 * (ex * ex + ey * ey) * beta[k]
+        tx, ty = _self_term(ex, ey, beta[k], gbx[k], gby[k], jac[r, k, k, 0, 0], jac[r, k, k, 0, 1],
+                            jac[r, k, k, 1, 0], jac[r, k, k, 1, 1])
         for i in range(N):
             if i == k:
                 continue
@@ -231,6 +282,18 @@ def _gradient(cent, jac, beta, gbx, gby, r, vk, g):  # pragma: no cover - compil
             ty -= beta[i] * (jac[r, i, k, 0, 1] * fx + jac[r, i, k, 1, 1] * fy)
         g[r, k, 0] = tx
         g[r, k, 1] = ty
+
+
+@numba.njit(**_JIT)
+def _checked(r, total, phi, area, status):  # pragma: no cover - compiled
+    """Set run ``r``'s status from its cells' total mass (-1: a cell of no area); whether it passed."""
+    if total < 0:
+        status[r] = _EMPTY
+    elif not abs(total - phi[r] * area[r]) <= MASS_RTOL * phi[r] * area[r]:
+        status[r] = _MASS
+    else:
+        status[r] = _OK
+    return status[r] == _OK
 
 
 @numba.njit(**_JIT)
@@ -251,17 +314,195 @@ def _clip_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam,
             status[r] = _CLOSE
         elif not _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, order, dist2):
             status[r] = _OVERFLOW
-        else:
-            total = _moments_run(z, r, X, Y, L, count, phi[r], mass, cent, cost, jac, H)
-            if total < 0:
-                status[r] = _EMPTY
-            elif not abs(total - phi[r] * area[r]) <= MASS_RTOL * phi[r] * area[r]:
-                status[r] = _MASS
-            else:
-                status[r] = _OK
-                _gradient(cent, jac, beta, gbx, gby, r, vk, g)
+        elif _checked(r, _moments_run(z, r, X, Y, L, count, phi[r], mass, cent, cost, jac, H), phi, area, status):
+            _gradient(cent, jac, beta, gbx, gby, r, vk, g)
         flagged += status[r] != _OK
     return flagged
+
+
+# ---- large swarms: candidates from a grid, a sparse Jacobian ----------------------------------------------
+
+@numba.njit(**_JIT)
+def _bucket(z, r, tol):  # pragma: no cover - compiled
+    """Run ``r``'s agents in a square grid over their bounding box, about one agent per bucket and buckets
+    wider than ``2 tol``: ``(h, nx, ny, start, members, bx, by)``, bucket ``(gx, gy)`` holding agents
+    ``members[start[b]:start[b + 1]]`` for ``b = gy nx + gx`` and agent ``i`` in bucket ``(bx[i], by[i])``."""
+    N = z.shape[1]
+    x0, x1, y0, y1 = z[r, 0, 0], z[r, 0, 0], z[r, 0, 1], z[r, 0, 1]
+    for i in range(N):
+        x0, x1 = min(x0, z[r, i, 0]), max(x1, z[r, i, 0])
+        y0, y1 = min(y0, z[r, i, 1]), max(y1, z[r, i, 1])
+    h = max(np.sqrt((x1 - x0) * (y1 - y0) / N), max(x1 - x0, y1 - y0) / N, 2.0 * tol)
+    if not h > 0:
+        h = 1.0  # one agent
+    nx, ny = int((x1 - x0) / h) + 1, int((y1 - y0) / h) + 1
+    bx, by = np.empty(N, np.int64), np.empty(N, np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
+    for i in range(N):
+        bx[i] = min(int((z[r, i, 0] - x0) / h), nx - 1)
+        by[i] = min(int((z[r, i, 1] - y0) / h), ny - 1)
+        start[by[i] * nx + bx[i] + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    members = np.empty(N, np.int64)
+    for i in range(N):
+        c = by[i] * nx + bx[i]
+        members[fill[c]] = i
+        fill[c] += 1
+    return h, nx, ny, start, members, bx, by
+
+
+@numba.njit(**_JIT)
+def _ring(z, r, i, q, nx, ny, start, members, bx, by, cand, cd2, tol2):  # pragma: no cover - compiled
+    """The agents of the buckets at Chebyshev distance ``q`` from agent ``i``'s (``q = 1``: 1 and 0) into
+    ``cand`` by distance (squared in ``cd2``); their count, or -1 if one is within ``sqrt(tol2)``."""
+    cnt = 0
+    for gy in range(max(by[i] - q, 0), min(by[i] + q, ny - 1) + 1):
+        step = 1 if q == 1 or abs(gy - by[i]) == q else 2 * q  # a side of the ring, or its two ends
+        for gx in range(bx[i] - q, bx[i] + q + 1, step):
+            if gx < 0 or gx >= nx:
+                continue
+            c = gy * nx + gx
+            for m in range(start[c], start[c + 1]):
+                j = members[m]
+                if j == i:
+                    continue
+                d2 = (z[r, j, 0] - z[r, i, 0]) ** 2 + (z[r, j, 1] - z[r, i, 1]) ** 2
+                if d2 <= tol2:
+                    return -1
+                pos = cnt
+                while pos > 0 and cd2[pos - 1] > d2:
+                    cd2[pos], cand[pos] = cd2[pos - 1], cand[pos - 1]
+                    pos -= 1
+                cd2[pos], cand[pos] = d2, j
+                cnt += 1
+    return cnt
+
+
+@numba.njit(**_JIT)
+def _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, qlab, cand, cd2,
+               tol2):  # pragma: no cover - compiled
+    """Agent ``i``'s cell (:func:`_clip_by`), its candidates ring by ring from the grid until the nearest
+    agent not yet seen (more than ``q h`` away after ring ``q``) has its bisector beyond the cell's
+    farthest vertex. The vertex count; -1 on overflow, -2 for two agents within ``sqrt(tol2)``."""
+    h, nx, ny, start, members, bx, by = grid
+    nv, rmax2 = _start_cell(z, center, verts, nverts, wall, r, i, px, py, pl)
+    q = 1
+    while True:
+        cnt = _ring(z, r, i, q, nx, ny, start, members, bx, by, cand, cd2, tol2)
+        if cnt < 0:
+            return -2
+        for o in range(cnt):
+            if 0.25 * cd2[o] >= rmax2:
+                break
+            j = cand[o]
+            nv, rmax2 = _clip_by(px, py, pl, nv, z[r, j, 0] - z[r, i, 0], z[r, j, 1] - z[r, i, 1], j, qx, qy, qlab)
+            if nv < 0:
+                return -1
+        unseen = (q - 1e-3) * h  # the margin covers rounding in the bucket of a point on a bucket's side
+        if q >= max(nx, ny) or 0.25 * unseen * unseen >= rmax2:
+            return nv
+        q += 1
+
+
+@numba.njit(**_JIT)
+def _grid_moments(z, r, i, px, py, pl, nv, phi, mass, cent, cost, rows, cols, blocks, ptr):  # pragma: no cover
+    """Cell ``i``'s mass, centroid offset and cost, its self block ``blocks[i]`` and its neighbour blocks
+    from ``blocks[ptr]`` on (:func:`_edge_block`). The next free block, -1 for a cell of no area, -2 on
+    overflow."""
+    N = z.shape[1]
+    a2, sx, sy, s2 = _shoelace(px, py, nv)
+    if nv < 3 or not a2 > 0:
+        return -1
+    cx, cy = sx / (3.0 * a2), sy / (3.0 * a2)
+    mi = 0.5 * a2 * phi
+    mass[r, i], cost[r, i] = mi, phi * s2 / 12.0
+    cent[r, i, 0], cent[r, i, 1] = cx, cy
+    rows[i] = cols[i] = i
+    blocks[i] = 0.0
+    for k in range(nv):
+        o = pl[k]
+        if o >= N:
+            continue
+        used, o00, o01, o10, o11, s00, s01, s10, s11 = _edge_block(
+            px, py, k, nv, z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi, phi)
+        if not used:
+            continue
+        if ptr >= rows.shape[0]:
+            return -2
+        rows[ptr], cols[ptr] = i, o
+        blocks[ptr, 0, 0], blocks[ptr, 0, 1], blocks[ptr, 1, 0], blocks[ptr, 1, 1] = o00, o01, o10, o11
+        blocks[i, 0, 0] += s00
+        blocks[i, 0, 1] += s01
+        blocks[i, 1, 0] += s10
+        blocks[i, 1, 1] += s11
+        ptr += 1
+    return ptr
+
+
+@numba.njit(**_JIT)
+def _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g):  # pragma: no cover - compiled
+    """:func:`_gradient` from the first ``nb`` blocks of a sparse Jacobian (self blocks first)."""
+    N = cent.shape[1]
+    for k in range(N):
+        ex, ey = -cent[r, k, 0], -cent[r, k, 1]
+        vk[r, k] = 0.5 * (ex * ex + ey * ey) * beta[k]
+        g[r, k, 0], g[r, k, 1] = _self_term(ex, ey, beta[k], gbx[k], gby[k], blocks[k, 0, 0], blocks[k, 0, 1],
+                                            blocks[k, 1, 0], blocks[k, 1, 1])
+    for p in range(N, nb):
+        i, k = rows[p], cols[p]
+        fx, fy = -cent[r, i, 0], -cent[r, i, 1]
+        g[r, k, 0] -= beta[i] * (blocks[p, 0, 0] * fx + blocks[p, 1, 0] * fy)
+        g[r, k, 1] -= beta[i] * (blocks[p, 0, 1] * fx + blocks[p, 1, 1] * fy)
+
+
+@numba.njit(**_JIT)
+def _grid_run(z, center, verts, nverts, wall, r, phi, tol, mass, cent, cost, rows, cols, blocks, H,
+              scratch):  # pragma: no cover - compiled
+    """Every cell of run ``r`` through the grid; ``(total mass or -1 for a cell of no area, blocks used)``,
+    or a status code as ``(-2 - code, 0)``."""
+    N = z.shape[1]
+    px, py, qx, qy, cd2, pl, qlab, cand = scratch
+    grid = _bucket(z, r, tol)
+    total = H[r] = 0.0
+    ptr = N
+    for i in range(N):
+        nv = _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, qlab, cand, cd2, tol * tol)
+        if nv < 0:
+            return (-2.0 - (_CLOSE if nv == -2 else _OVERFLOW)), 0
+        ptr = _grid_moments(z, r, i, px, py, pl, nv, phi, mass, cent, cost, rows, cols, blocks, ptr)
+        if ptr < 0:
+            return (-1.0 if ptr == -1 else -2.0 - _OVERFLOW), 0
+        total += mass[r, i]
+        H[r] += cost[r, i]
+    return total, ptr
+
+
+@numba.njit(**_JIT)
+def _grid_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam,
+                 mass, cent, cost, vk, g, minslack, H, status, rows, cols, blocks):  # pragma: no cover - compiled
+    """:func:`_clip_kernel` for large swarms: candidates from a grid, the Jacobian as blocks (``rows``,
+    ``cols``, ``blocks``: the last run's). How many runs were flagged, and the last run's block count."""
+    R, N = z.shape[0], z.shape[1]
+    cap = verts.shape[1] + N + 4
+    scratch = (np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(N),
+               np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(N, np.int64))
+    beta, gbx, gby = np.empty(N), np.empty(N), np.empty(N)
+    flagged = nb = 0
+    for r in range(R):
+        minslack[r] = _walls(z, center, A, b, r, beta, gbx, gby)
+        if not minslack[r] > 0:
+            status[r] = _OUTSIDE
+        else:
+            total, nb = _grid_run(z, center, verts, nverts, wall, r, phi[r], SEPARATION_RTOL * diam[r], mass, cent,
+                                  cost, rows, cols, blocks, H, scratch)
+            if total <= -2.0:
+                status[r] = int(-2.0 - total)
+            elif _checked(r, total, phi, area, status):
+                _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g)
+        flagged += status[r] != _OK
+    return flagged, nb
 
 
 @dataclass(frozen=True, eq=False)
@@ -277,9 +518,13 @@ class ClipCells:
     centroid, g : ndarray, shape (R, N, 2)
         ``C_i`` (region coordinates) and ``g_k = sum_i dV_i/dz_k``.
     jacobian : ndarray, shape (R, N, N, 2, 2)
-        ``jacobian[r, i, k] = dC_i/dz_k``.
+        ``jacobian[r, i, k] = dC_i/dz_k``, for ``N <= CLIP_MAX_AGENTS``; shape ``(R, 0, 0, 2, 2)`` above,
+        where the cells come from a grid and the Jacobian is sparse (:meth:`block_jacobian`).
     status : ndarray of int, shape (R,)
         0 for a run whose checks passed; otherwise its quantities are not filled.
+    sparse : tuple of ndarray
+        Above ``CLIP_MAX_AGENTS``: the last run's Jacobian blocks ``(rows, cols, blocks, count)`` (read them
+        with :meth:`block_jacobian`); empty otherwise.
 
     Examples
     --------
@@ -298,13 +543,20 @@ class ClipCells:
     min_slack: NDArray[np.float64]
     H: NDArray[np.float64]
     status: NDArray[np.int64]
+    sparse: tuple = ()
 
     @classmethod
-    def empty(cls, R: int, N: int) -> ClipCells:
-        """Unfilled outputs for ``R`` runs of ``N`` agents (:func:`clip_into` fills them)."""
+    def empty(cls, R: int, N: int, sparse: bool | None = None) -> ClipCells:
+        """Unfilled outputs for ``R`` runs of ``N`` agents (:func:`clip_into` fills them); ``sparse``: by the
+        grid kernel (default: above :data:`CLIP_MAX_AGENTS` agents)."""
+        dense = N <= CLIP_MAX_AGENTS if sparse is None else not sparse
+        n_blocks = N + _BLOCKS_PER_AGENT * N + 64  # a planar graph: under 6 neighbours per cell on average
+        sparse = () if dense else (np.empty(n_blocks, np.int64), np.empty(n_blocks, np.int64),
+                                   np.empty((n_blocks, 2, 2)), np.zeros(1, np.int64))
         return cls(mass=np.empty((R, N)), centroid=np.empty((R, N, 2)), cost=np.empty((R, N)),
-                   jacobian=np.empty((R, N, N, 2, 2)), V_k=np.empty((R, N)), g=np.empty((R, N, 2)),
-                   min_slack=np.empty(R), H=np.empty(R), status=np.empty(R, dtype=np.int64))
+                   jacobian=np.empty((R, N, N, 2, 2) if dense else (R, 0, 0, 2, 2)), V_k=np.empty((R, N)),
+                   g=np.empty((R, N, 2)), min_slack=np.empty(R), H=np.empty(R), status=np.empty(R, dtype=np.int64),
+                   sparse=sparse)
 
     @property
     def ok(self) -> NDArray[np.bool_]:
@@ -314,6 +566,27 @@ class ClipCells:
     def reason(self, r: int) -> str:
         """Why run ``r`` was flagged (``""`` if it was not)."""
         return _REASONS.get(int(self.status[r]), "")
+
+    def block_jacobian(self) -> BlockJacobian:
+        """The centroid Jacobian of a single run as blocks (the format of :func:`~coverage_ctrl.centroid_jacobian`).
+
+        Raises
+        ------
+        ValueError
+            For a batch of several runs above ``CLIP_MAX_AGENTS`` agents (only the last run's blocks are
+            kept) or a run that failed its checks.
+        """
+        R, N = self.mass.shape
+        if R != 1 or not self.ok[0]:
+            raise ValueError(f"block_jacobian needs a single run that passed its checks; got R = {R} runs, "
+                             f"status {self.status.tolist()}")
+        if not self.sparse:
+            i, k = np.nonzero(np.any(self.jacobian[0] != 0, axis=(2, 3)) | np.eye(N, dtype=bool))
+            first = np.argsort(i != k, kind="stable")  # self blocks first, as centroid_jacobian has them
+            return BlockJacobian(rows=i[first], cols=k[first], blocks=self.jacobian[0][i[first], k[first]], n=N)
+        rows, cols, blocks, count = self.sparse
+        c = int(count[0])
+        return BlockJacobian(rows=rows[:c].copy(), cols=cols[:c].copy(), blocks=blocks[:c].copy(), n=N)
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,15 +635,16 @@ class RegionStack:
         wall = np.zeros((R, V), dtype=np.int64)
         A = np.zeros((R, m, 2))
         b = np.full((R, m), np.inf)
-        cache: dict[int, tuple] = {}
+        cache: dict[tuple, tuple] = {}
         for r, reg in enumerate(regions):
-            if id(reg) not in cache:
+            key = (reg.vertices.tobytes(), reg.A.tobytes(), reg._b_local.tobytes())  # equal regions, one wall table
+            if key not in cache:
                 local = reg.vertices - reg.center
                 nxt = np.roll(local, -1, axis=0)
                 mid = 0.5 * (local + nxt)
                 on = np.abs(reg._b_local[None, :] - mid @ reg.A.T)  # (V, m): the wall each edge lies on
-                cache[id(reg)] = (local, np.argmin(on, axis=1))
-            local, w = cache[id(reg)]
+                cache[key] = (local, np.argmin(on, axis=1))
+            local, w = cache[key]
             verts[r, :len(local)] = local
             wall[r, :len(local)] = w
             A[r, :reg.A.shape[0]] = reg.A
@@ -413,15 +687,22 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
     """
     R, N = out.mass.shape
     z = np.ascontiguousarray(z, dtype=float).reshape(R, N, 2)
-    flagged = _clip_kernel(z, regions.center, regions.verts, regions.nverts, regions.wall, regions.A, regions.b, phi,
-                           regions.area, regions.diam, out.mass, out.centroid, out.cost, out.jacobian, out.V_k, out.g,
-                           out.min_slack, out.H, out.status)
+    st = regions
+    if out.sparse:
+        rows, cols, blocks, count = out.sparse
+        flagged, count[0] = _grid_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area,
+                                         st.diam, out.mass, out.centroid, out.cost, out.V_k, out.g, out.min_slack,
+                                         out.H, out.status, rows, cols, blocks)
+    else:
+        flagged = _clip_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area, st.diam,
+                               out.mass, out.centroid, out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H,
+                               out.status)
     np.add(out.centroid, z, out=out.centroid)  # the kernel gives each centroid's offset from its agent
     return flagged
 
 
 def clip_supported(region: Region, density: Density | None, n: int) -> bool:
-    """Whether :func:`clip_cells` handles this problem: a uniform density and ``n <= CLIP_MAX_AGENTS``.
+    """Whether :func:`clip_cells` handles this problem: a uniform density and at least one agent.
 
     Parameters
     ----------
@@ -434,15 +715,16 @@ def clip_supported(region: Region, density: Density | None, n: int) -> bool:
     --------
     >>> from coverage_ctrl import GaussianMixture, Region, Uniform
     >>> sq = Region.rectangle(0, 0, 1, 1)
-    >>> clip_supported(sq, Uniform(2.0), 10), clip_supported(sq, None, CLIP_MAX_AGENTS + 1)
-    (True, False)
+    >>> clip_supported(sq, Uniform(2.0), 10), clip_supported(sq, None, 10_000), clip_supported(sq, None, 0)
+    (True, True, False)
     >>> clip_supported(sq, GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0]), 10)
     False
     """
-    return (density is None or type(density) is Uniform) and 1 <= n <= CLIP_MAX_AGENTS and isinstance(region, Region)
+    return (density is None or type(density) is Uniform) and 1 <= n and isinstance(region, Region)
 
 
-def clip_cells(points: ArrayLike, region: Region, density: Density | None = None) -> ClipCells:
+def clip_cells(points: ArrayLike, region: Region, density: Density | None = None, *,
+               sparse: bool | None = None) -> ClipCells:
     """The cell quantities of one state, by clipping (``R = 1`` of :func:`clip_into`).
 
     Parameters
@@ -452,6 +734,9 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
     region : Region
     density : Uniform, optional
         Default ``Uniform()``.
+    sparse : bool, optional
+        Candidates from a grid and a sparse Jacobian (:meth:`ClipCells.block_jacobian`); default: above
+        :data:`CLIP_MAX_AGENTS` agents. Both give the same cells; the choice is speed.
 
     Returns
     -------
@@ -461,7 +746,7 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
     Raises
     ------
     ValueError
-        For a non-uniform density or more than :data:`CLIP_MAX_AGENTS` agents.
+        For a non-uniform density or no agents.
     AgentError
         If an agent is not strictly inside the region, or the run's checks fail
         (:attr:`ClipCells.status`); the reference :func:`~coverage_ctrl.tessellate` then decides.
@@ -477,14 +762,23 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
     >>> c.jacobian[0, 0, 1].round(8)
     array([[ 0.25      ,  0.        ],
            [ 0.        , -0.33333333]])
+
+    The same cells from the grid, with the Jacobian as blocks:
+
+    >>> s = clip_cells([(0.25, 0.5), (0.75, 0.5)], Region.rectangle(0, 0, 1, 1), sparse=True)
+    >>> J = s.block_jacobian()
+    >>> J.rows.tolist(), J.cols.tolist(), bool(np.allclose(J.to_dense(), c.jacobian[0], atol=1e-15))
+    ([0, 1, 0, 1], [0, 1, 1, 0], True)
     """
     z = as_points("points", points)
     density = Uniform() if density is None else density
     if not clip_supported(region, density, len(z)):
-        raise ValueError(f"clip_cells needs a Uniform density and 1 <= N <= {CLIP_MAX_AGENTS} agents; got "
-                         f"{type(density).__name__} and N = {len(z)}")
+        raise ValueError(f"clip_cells needs a Uniform density and N >= 1 agents; got {type(density).__name__} and "
+                         f"N = {len(z)}")
+    if sparse not in (None, True, False):
+        raise ValueError(f"sparse must be None, True or False; got {sparse!r}")
     region.require_inside(z, "agents")
-    out = ClipCells.empty(1, len(z))
+    out = ClipCells.empty(1, len(z), sparse=sparse)
     clip_into(out, z, RegionStack.of([region]), np.array([float(density.value)]))
     if not out.ok[0]:
         raise AgentError(f"clip_cells refused the state: {out.reason(0)}")

@@ -11,8 +11,8 @@ agents (:func:`run_group`); every other run goes through the reference loop of
   ``k`` of the observation's per-agent arrays (``pose, z, v, omega0, w_max, centroid,
   heading, g``) and on ``t`` and ``dt``. A subclass that changes the law (the verifier's
   mutants) inherits ``False`` unless it declares the flag again;
-* its density is uniform and it has at most :data:`~coverage_ctrl.cellclip.CLIP_MAX_AGENTS`
-  agents;
+* its density is uniform (any number of agents: above
+  :data:`~coverage_ctrl.cellclip.CLIP_MAX_AGENTS` the kernel takes candidates from a grid);
 * it has no imperfections.
 
 :func:`~coverage_ctrl.simulate` itself sends a supported run here as a batch of one, so

@@ -174,6 +174,10 @@ def _check_types(scenario: Any, controller: Any, progress: Any) -> None:
         raise TypeError(f"progress must be True or False; got {progress!r} ({type(progress).__name__})")
 
 
+#: The ideal run's imperfections (none), built once: a sweep of 1 000 runs spent 80 ms building it per run.
+_IDEAL = Imperfections()
+
+
 def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: float | None, record_every: int,
               imperfections: Imperfections | None) -> tuple[float, int, AgentModel, Imperfections]:
     """Check :func:`simulate`'s arguments; return ``dt``, the number of steps, the agent model and the imperfections."""
@@ -192,7 +196,7 @@ def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: f
     validate = getattr(controller, "validate", None)
     if callable(validate):
         validate(scenario)
-    imp = Imperfections() if imperfections is None else imperfections
+    imp = _IDEAL if imperfections is None else imperfections
     if not isinstance(imp, Imperfections):
         raise TypeError(f"imperfections must be an Imperfections; got {type(imp).__name__}")
     n_steps = max(1, int(np.floor(duration / dt + 0.5)))  # nearest whole step, halves up
@@ -253,9 +257,8 @@ def simulate(
         applied as :mod:`coverage_ctrl.imperfections` describes; default none (the
         ideal run, unchanged bit for bit).
     engine : {"auto", "reference", "batch"}, optional
-        ``"auto"`` (default) runs a pointwise controller on a uniform density with at
-        most :data:`~coverage_ctrl.cellclip.CLIP_MAX_AGENTS` agents and no imperfections
-        in the compiled batch engine, as a batch of one (:mod:`coverage_ctrl.ensemble`:
+        ``"auto"`` (default) runs a pointwise controller on a uniform density with no
+        imperfections in the compiled batch engine, as a batch of one (:mod:`coverage_ctrl.ensemble`:
         the same semantics, and the same result whatever batch a run is in), and
         everything else in the reference loop; ``"reference"`` always takes the
         reference loop; ``"batch"`` raises a ``ValueError`` for a run the engine does not
@@ -319,8 +322,8 @@ def _check_engine(engine: Any) -> None:
 
 def _unsupported(what: str) -> str:
     return (f"{what} is not supported by the batch engine: it needs a controller whose class declares "
-            f"pointwise = True, a uniform density, at most coverage_ctrl.cellclip.CLIP_MAX_AGENTS agents and no "
-            f"imperfections; use engine='auto' to send it through the reference loop")
+            f"pointwise = True, a uniform density and no imperfections; use engine='auto' to send it through the "
+            f"reference loop")
 
 
 def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, model: AgentModel, imp: Imperfections,

@@ -242,5 +242,23 @@ def test_two_close_agents_keep_their_bisector():
     sq = Region.rectangle(0, 0, 1, 1)
     from coverage_ctrl import tessellate
 
-    c, t = clip_cells(z, sq), tessellate(z, sq)
-    assert np.abs(c.mass[0] - t.mass).max() <= 1e-15 and np.abs(c.centroid[0] - t.centroid).max() <= 1e-15
+    t = tessellate(z, sq)
+    for sparse in (False, True):
+        c = clip_cells(z, sq, sparse=sparse)
+        assert np.abs(c.mass[0] - t.mass).max() <= 1e-15 and np.abs(c.centroid[0] - t.centroid).max() <= 1e-15
+
+
+def test_a_large_swarm_takes_the_grid_kernel_and_follows_the_reference_loop():
+    # above CLIP_MAX_AGENTS the cells come from a grid; 150 agents over 1 s agree with the reference loop
+    from coverage_ctrl.cellclip import CLIP_MAX_AGENTS
+
+    s = scenarios.swarm(150, seed=2)
+    assert s.n > CLIP_MAX_AGENTS
+    for ctl in (LloydIntegrator(0.5), BLFController(switching="sigmoid", eps=2.0)):
+        eng = simulate(s, ctl, dt=0.05, duration=1.0)
+        assert eng.engine == "batch"
+        close(simulate(s, ctl, dt=0.05, duration=1.0, engine="reference"), eng, 1e-12)
+    # and a run of a batch of large swarms is its single run
+    runs = [scenarios.swarm(150, seed=k) for k in (2, 3)]
+    for s, res in zip(runs, simulate_batch(runs, BLFController(), dt=0.05, duration=0.5), strict=True):
+        same(simulate(s, BLFController(), dt=0.05, duration=0.5), res)

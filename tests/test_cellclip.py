@@ -1,0 +1,101 @@
+"""The clip kernels (coverage_ctrl.cellclip): the grid path, its sparse Jacobian and its arguments.
+
+The differential property (properties/test_clip_differential.py) compares both kernels with the
+reference on drawn states; these are the cases worth naming.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coverage_ctrl import Region, random_points
+from coverage_ctrl.cellclip import CLIP_MAX_AGENTS, ClipCells, RegionStack, clip_cells, clip_into
+from coverage_ctrl.verification.geometry import GeometryCase
+
+
+def _against_reference(z, region):
+    """The differential property's rule (reference, or the 50-digit oracle where they disagree) on one state."""
+    from properties.test_clip_differential import _agree
+
+    _agree(GeometryCase(region, np.asarray(z, dtype=float)), sparse=True)
+    c = clip_cells(z, region, sparse=True)
+    got = c.block_jacobian()
+    assert got.n == len(z) and np.array_equal(got.rows[:len(z)], np.arange(len(z)))  # self blocks first
+    return c
+
+
+def test_the_default_kernel_is_chosen_by_the_number_of_agents():
+    sq = Region.rectangle(0, 0, 1, 1)
+    rng = np.random.default_rng(0)
+    small, large = random_points(sq, CLIP_MAX_AGENTS, rng), random_points(sq, CLIP_MAX_AGENTS + 1, rng)
+    assert clip_cells(small, sq).jacobian.shape == (1, CLIP_MAX_AGENTS, CLIP_MAX_AGENTS, 2, 2)
+    big = clip_cells(large, sq)
+    assert big.jacobian.shape == (1, 0, 0, 2, 2) and big.sparse
+    # the dense Jacobian read as blocks is the grid's
+    a, b = clip_cells(small, sq).block_jacobian(), clip_cells(small, sq, sparse=True).block_jacobian()
+    assert np.abs(a.to_dense() - b.to_dense()).max() <= 1e-13 * np.abs(a.blocks).max()
+
+
+def test_a_row_of_agents_spans_the_grid():
+    # collinear: the bounding box has no area, so the bucket size comes from the row's length
+    reg = Region.rectangle(0, 0, 10, 1)
+    z = np.column_stack([np.linspace(0.05, 9.95, 200), np.full(200, 0.5)])
+    c = _against_reference(z, reg)
+    assert np.allclose(c.mass[0, 1:-1], 9.9 / 199, rtol=1e-12)  # the inner strips, 9.9 / 199 wide
+
+
+def test_a_far_offset_skewed_region_with_a_lattice_and_a_cluster():
+    reg = Region.from_vertices(np.array([(0, 0), (3, 0), (4, 2), (1, 3), (-0.5, 1.5)]) * 100 + 1e6)
+    rng = np.random.default_rng(1)
+    g = np.arange(1e6 - 50, 1e6 + 450, 20.0)
+    lattice = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2) + 1e-9 * rng.uniform(-1, 1, (len(g) ** 2, 2))
+    cluster = 1e6 + 150 + 1e-4 * rng.normal(size=(40, 2))
+    z = np.vstack([lattice, cluster])
+    z = z[reg.contains(z)]
+    _against_reference(z, reg)
+
+
+def test_one_agent_and_agents_hugging_the_walls():
+    sq = Region.rectangle(0, 0, 1, 1)
+    one = clip_cells([(0.3, 0.4)], sq, sparse=True)
+    assert one.mass[0, 0] == pytest.approx(1.0, rel=1e-14) and one.block_jacobian().blocks.shape == (1, 2, 2)
+    rng = np.random.default_rng(2)
+    z = np.vstack([random_points(sq, 100, rng), np.column_stack([rng.uniform(0.01, 0.99, 30), np.full(30, 1e-9)])])
+    _against_reference(z, sq)
+
+
+def test_bad_arguments_are_named():
+    sq = Region.rectangle(0, 0, 1, 1)
+    with pytest.raises(ValueError, match="sparse must be None, True or False; got 'yes'"):
+        clip_cells([(0.5, 0.5)], sq, sparse="yes")
+    with pytest.raises(ValueError, match="N >= 1 agents; got Uniform and N = 0"):
+        clip_cells(np.zeros((0, 2)), sq)
+    out = ClipCells.empty(2, 60)
+    rng = np.random.default_rng(3)
+    clip_into(out, np.stack([random_points(sq, 60, rng) for _ in range(2)]), RegionStack.of([sq, sq]), np.ones(2))
+    assert out.ok.all()
+    with pytest.raises(ValueError, match="needs a single run that passed its checks; got R = 2 runs"):
+        out.block_jacobian()
+
+
+@pytest.mark.parametrize("field", ["centroid", "g", "jacobian"])
+def test_the_differential_property_fails_a_kernel_off_by_a_little(monkeypatch, field):
+    # the 50-digit oracle arbitrates a disagreement; it must not excuse a kernel that is itself off
+    from dataclasses import replace
+
+    import properties.test_clip_differential as diff
+
+    def off(points, region, density=None, *, sparse=None):
+        c = clip_cells(points, region, density, sparse=sparse)
+        if field == "jacobian":
+            J = c.jacobian.copy()
+            J[0, 0, 0, 0, 0] *= 1 + 1e-9
+            return replace(c, jacobian=J)
+        a = getattr(c, field).copy()
+        a[0, 0, 0] += 1e-10 * region.diameter * max(1.0, float(np.abs(a).max()))
+        return replace(c, **{field: a})
+
+    monkeypatch.setattr(diff, "clip_cells", off)
+    with pytest.raises(AssertionError, match="off the 50-digit oracle"):
+        diff._agree(diff.COCIRCULAR, sparse=False)
