@@ -101,6 +101,8 @@ _GUARD_SCALE = 10.0
 
 #: Agents closer than this, relative to the region's diameter, count as duplicates.
 MIN_SEPARATION_RTOL = 1e-12
+#: Candidate entries (agents bounding an edge, times edges) computed at once; beyond, chunks of edges.
+_EXTENT_CHUNK = 2_000_000
 #: Up to this many agents the repair pass takes every pair and every constraint (O(N^3)).
 _BRUTE_FORCE_MAX = 64
 #: Above that, the repair pass takes every pair near the failed cells, bounded by every agent
@@ -338,18 +340,36 @@ def _near_suspects(tri, n: int, suspects: NDArray[np.intp], u, v, cand) -> tuple
 
 
 def _neighbour_candidates(tri, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArray[np.intp]:
-    """Every Delaunay neighbour of ``u`` or ``v`` per edge, padded with -1: shape (K, E)."""
+    """Every Delaunay neighbour of ``u`` or ``v`` per edge, padded with -1: shape (K, E).
+
+    Built in chunks of edges (:data:`_EXTENT_CHUNK` entries): found, 3 000 agents on six rows have
+    Delaunay vertices of degree 166, and the two-hop pairs' padded index arrays took gigabytes."""
     indptr, indices = tri.vertex_neighbor_vertices
     deg = np.diff(indptr)
-    ends = np.concatenate([u, v])
-    width = int(deg[ends].max()) if len(ends) else 0
+    width = int(max(deg[u].max(), deg[v].max())) if len(u) else 0
+    out = np.empty((2 * width, len(u)), dtype=np.intp)
     col = np.arange(width)
-    idx = indptr[ends][:, None] + col[None, :]
-    cand = np.where(col[None, :] < deg[ends][:, None], indices[np.minimum(idx, len(indices) - 1)], -1)
-    return np.ascontiguousarray(np.concatenate([cand[: len(u)], cand[len(u):]], axis=1).T)
+    step = max(1, _EXTENT_CHUNK // max(1, 2 * width))
+    for lo in range(0, len(u), step):
+        for k, ends in enumerate((u[lo:lo + step], v[lo:lo + step])):
+            idx = indptr[ends][:, None] + col[None, :]
+            out[k * width:(k + 1) * width, lo:lo + step] = np.where(
+                col[None, :] < deg[ends][:, None], indices[np.minimum(idx, len(indices) - 1)], -1).T
+    return out
 
 
 def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
+    """:func:`_edge_extents_of` in chunks of edges of at most :data:`_EXTENT_CHUNK` candidate entries (it holds
+    about ten float arrays of the candidates' shape)."""
+    step = max(1, _EXTENT_CHUNK // max(1, cand.shape[0]))
+    if len(u) <= step:
+        return _edge_extents_of(z, zl, u, v, cand, region, wide)
+    parts = [_edge_extents_of(z, zl, u[lo:lo + step], v[lo:lo + step], cand[:, lo:lo + step], region, wide)
+             for lo in range(0, len(u), step)]
+    return (*(np.concatenate([p[i] for p in parts]) for i in range(6)), any(p[6] for p in parts))
+
+
+def _edge_extents_of(z, zl, u, v, cand, region: Region, wide: bool = False):
     """Each edge's parameter interval ``[lo, hi]`` along its bisector ``m + s t`` (local frame),
     bounded by the candidate agents ``cand`` (shape (K, E), -1 for none) and the region.
 

@@ -2,7 +2,15 @@ import numpy as np
 import pytest
 import shapely
 
-from coverage_ctrl import AgentError, GaussianMixture, Region, TessellationError, ZeroMassError, tessellate
+from coverage_ctrl import (
+    AgentError,
+    GaussianMixture,
+    Region,
+    TessellationError,
+    ZeroMassError,
+    random_points,
+    tessellate,
+)
 from coverage_ctrl.checks import _exact_cell
 
 from _helpers import agents, density_for, exact_cell_moments, make_region
@@ -835,3 +843,25 @@ def test_without_the_local_repair_the_cluster_raises(monkeypatch):
                                                       (-0.3, -1.2), (0.8, -0.7)])
     with pytest.raises(TessellationError):
         tessellate(np.vstack([grid[:59], cluster]), region)
+
+
+def test_edges_are_bounded_in_chunks_with_the_same_result(monkeypatch):
+    # found: 1 903 agents on six nearly straight rows (Delaunay vertices of degree 166) made the repair pass's
+    # padded (candidates x two-hop pairs) arrays take more than 24 GB; they are now built and used in chunks
+    # of _EXTENT_CHUNK entries, which must not change a bit of the result
+    from coverage_ctrl import tessellation as T
+
+    rng = np.random.default_rng(1)
+    region = Region.from_vertices(np.array([(0, 0), (3, 0), (4, 2), (1, 3), (-0.5, 1.5)]) + np.array([-4665.0, -3645.0]))
+    ends = random_points(region, 12, rng)
+    z = np.vstack([a + rng.uniform(0, 1, (40, 1)) * (b - a) for a, b in zip(ends[0::2], ends[1::2], strict=True)])
+    z = z + 1e-9 * rng.uniform(-1, 1, z.shape)  # six rows of 40, each straight to 1e-9
+    calls = []
+    real = T._neighbour_candidates
+    monkeypatch.setattr(T, "_neighbour_candidates", lambda *a: calls.append(1) or real(*a))
+    whole = tessellate(z, region)
+    monkeypatch.setattr(T, "_EXTENT_CHUNK", 64)
+    chunked = tessellate(z, region)
+    assert calls, "the repair pass (two-hop pairs, Delaunay candidates) did not run: the case lost its point"
+    assert np.array_equal(whole.mass, chunked.mass) and np.array_equal(whole.centroid, chunked.centroid)
+    assert np.array_equal(whole.neighbors, chunked.neighbors)
