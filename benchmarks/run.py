@@ -41,7 +41,7 @@ CASES = ("delaunay", "shapely", "tessellate", "consistency_check", "centroid_jac
          "tessellate+jacobian+blf_gradient", "clip_cells", "controller_step", "simulation_step", "closed_loop_batch",
          "closed_loop_reference")
 #: Cases that are not a function of N in one region (left out of the figure, quoted in the text).
-SINGLE = ("ensemble_batch", "ensemble_reference", "first_call_cold", "first_call_warm")
+SINGLE = ("ensemble_batch", "ensemble_batch_long", "ensemble_reference", "first_call_cold", "first_call_warm")
 #: What the first-call cases time, in a fresh interpreter: import, then one short run (compiles the kernels).
 FIRST_CALL = ("import time; t = time.perf_counter(); import coverage_ctrl as cc; "
               "cc.simulate(cc.scenarios.paper(), cc.BLFController(), dt=0.05, duration=0.5); "
@@ -150,8 +150,10 @@ def _loop_markdown(df: pd.DataFrame) -> list[str]:
     ens = df[df.case.str.startswith("ensemble_")].set_index("case").min_s
     first = df[df.case.str.startswith("first_call_")].set_index("case").min_s
     if "ensemble_batch" in ens:
+        long = (f" in runs of 20 steps, and {1 / ens['ensemble_batch_long']:.3g} in runs of 200 (each run's set-up "
+                "and result are spread over more steps)" if "ensemble_batch_long" in ens else "")
         lines += ["", f"An ensemble of 1 000 runs of the six-agent `sim6` scenario advances at "
-                  f"{1 / ens['ensemble_batch']:.3g} agent-steps per second on one core (target 1e6), "
+                  f"{1 / ens['ensemble_batch']:.3g} agent-steps per second on one core{long} (target 1e6), "
                   + (f"against {1 / ens['ensemble_reference']:.3g} for the reference loop "
                      f"({ens['ensemble_reference'] / ens['ensemble_batch']:.0f}x)" if "ensemble_reference" in ens
                      else "")

@@ -247,19 +247,22 @@ def test_closed_loop(benchmark, region, n, engine):
     assert res.engine == engine and res.ok and len(res.t) == steps + 1
 
 
-#: The ensemble case: this many runs of the authors' six-agent scenario, this many steps each.
-ENSEMBLE_RUNS, ENSEMBLE_STEPS = 1000, 20
+#: The ensemble case: this many runs of the authors' six-agent scenario, this many steps each (short runs, where
+#: each run's set-up and result cost most), and the long runs' steps.
+ENSEMBLE_RUNS, ENSEMBLE_STEPS, ENSEMBLE_LONG = 1000, 20, 200
 
 
-@pytest.mark.parametrize("engine", ["batch", "reference"])
-def test_ensemble(benchmark, engine):
-    """Agent-steps of ``simulate_batch`` over 1 000 seeds of ``sim6`` (6 agents; the reference loop on 20 of
-    them, which is enough for its rate), in seconds per agent-step."""
+@pytest.mark.parametrize("case", ["batch", "batch_long", "reference"])
+def test_ensemble(benchmark, case):
+    """Agent-steps of ``simulate_batch`` over 1 000 seeds of ``sim6`` (6 agents), runs of 20 steps and of 200
+    (the reference loop on 20 runs of 20 steps, which is enough for its rate), in seconds per agent-step."""
+    engine = "reference" if case == "reference" else "batch"
     runs = [scenarios.sim6(seed=s) for s in range(ENSEMBLE_RUNS if engine == "batch" else 20)]
+    steps = ENSEMBLE_LONG if case == "batch_long" else ENSEMBLE_STEPS
     dt = 0.05
-    _tag(benchmark, f"ensemble_{engine}", "sim6", 6)
-    benchmark.extra_info["per"] = len(runs) * 6 * ENSEMBLE_STEPS
+    _tag(benchmark, f"ensemble_{case}", "sim6", 6)
+    benchmark.extra_info["per"] = len(runs) * 6 * steps
     out = benchmark.pedantic(simulate_batch, args=(runs, BLFController()),
-                             kwargs=dict(dt=dt, duration=ENSEMBLE_STEPS * dt, engine=engine),
+                             kwargs=dict(dt=dt, duration=steps * dt, engine=engine),
                              rounds=3 if engine == "batch" else 2, warmup_rounds=1)
-    assert all(r.engine == engine and r.ok for r in out)
+    assert all(r.engine == engine and r.ok and len(r.t) == steps + 1 for r in out)

@@ -69,9 +69,9 @@ _REASONS = {_CLOSE: "two agents closer than SEPARATION_RTOL of the diameter",
 
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
-# the per-clip and per-edge helpers are inlined into both kernels: a compiled call that passes arrays
-# costs reference counting, measured at about 15% of a small-swarm step
-_INLINE = dict(_JIT, inline="always")
+# Compiled helpers the kernels share take scalars (LLVM inlines them); one that passes arrays costs about
+# 100 ns a call, so the small-swarm kernel writes its per-cell loops out (see _clip_run). numba's
+# inline="always" was slower still.
 
 
 @numba.njit(**_JIT)
@@ -107,7 +107,7 @@ def _too_close(z, r, tol2):  # pragma: no cover - compiled
     return False
 
 
-@numba.njit(**_INLINE)
+@numba.njit(**_JIT)
 def _start_cell(z, center, verts, nverts, wall, r, i, px, py, pl):  # pragma: no cover - compiled
     """Run ``r``'s region as agent ``i``'s initial cell, in its frame (walls labelled ``N + w``): its vertex
     count and largest squared radius."""
@@ -122,39 +122,46 @@ def _start_cell(z, center, verts, nverts, wall, r, i, px, py, pl):  # pragma: no
     return nv, rmax2
 
 
-@numba.njit(**_INLINE)
-def _clip_by(px, py, pl, nv, ax, ay, j, qx, qy, qlab):  # pragma: no cover - compiled
-    """Clip the cell ``px, py, pl`` (``nv`` vertices, its agent at the origin) by the bisector
-    ``<x - a/2, a> <= 0`` with agent ``j`` at offset ``a``; the new edge is labelled ``j``. The new vertex
-    count (-1 on overflow) and largest squared radius."""
+@numba.njit(**_JIT)
+def _clip_sorted(z, r, i, px, py, pl, nv, rmax2, order, dist2, cnt, qx, qy, qlab):  # pragma: no cover - compiled
+    """Clip agent ``i``'s cell ``px, py, pl`` (``nv`` vertices, largest squared radius ``rmax2``, in its frame) by
+    the bisectors ``<x - a/2, a> <= 0`` of agents ``order[:cnt]`` (offsets ``a``, squared distances ``dist2``,
+    nearest first), stopping at the first one beyond the cell's farthest vertex; each new edge is labelled with
+    its agent. The new vertex count (-1 on overflow) and largest squared radius."""
     cap = qx.shape[0]
-    hx, hy = 0.5 * ax, 0.5 * ay
-    m = 0
-    new_r2 = 0.0
-    s1 = (px[0] - hx) * ax + (py[0] - hy) * ay  # > 0: beyond the bisector
-    for k in range(nv):
-        k1 = k + 1 if k + 1 < nv else 0
-        s0 = s1
-        s1 = (px[k1] - hx) * ax + (py[k1] - hy) * ay
-        if m + 2 > cap:
-            return -1, 0.0
-        if s0 <= 0:
-            qx[m], qy[m], qlab[m] = px[k], py[k], pl[k]
-            new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
-            m += 1
-        if (s0 <= 0) != (s1 <= 0):
-            t = s0 / (s0 - s1)
-            qx[m] = px[k] + t * (px[k1] - px[k])
-            qy[m] = py[k] + t * (py[k1] - py[k])
-            qlab[m] = j if s0 <= 0 else pl[k]  # leaving: the new edge runs along the bisector
-            new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
-            m += 1
-    for k in range(m):  # the clipped polygon becomes the current one
-        px[k], py[k], pl[k] = qx[k], qy[k], qlab[k]
-    return m, new_r2
+    for o in range(cnt):
+        if 0.25 * dist2[o] >= rmax2:
+            break  # this bisector and every later one leave the cell whole
+        j = order[o]
+        ax, ay = z[r, j, 0] - z[r, i, 0], z[r, j, 1] - z[r, i, 1]
+        hx, hy = 0.5 * ax, 0.5 * ay
+        m = 0
+        new_r2 = 0.0
+        s1 = (px[0] - hx) * ax + (py[0] - hy) * ay  # > 0: beyond the bisector
+        for k in range(nv):
+            k1 = k + 1 if k + 1 < nv else 0
+            s0 = s1
+            s1 = (px[k1] - hx) * ax + (py[k1] - hy) * ay
+            if m + 2 > cap:
+                return -1, 0.0
+            if s0 <= 0:
+                qx[m], qy[m], qlab[m] = px[k], py[k], pl[k]
+                new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
+                m += 1
+            if (s0 <= 0) != (s1 <= 0):
+                t = s0 / (s0 - s1)
+                qx[m] = px[k] + t * (px[k1] - px[k])
+                qy[m] = py[k] + t * (py[k1] - py[k])
+                qlab[m] = j if s0 <= 0 else pl[k]  # leaving: the new edge runs along the bisector
+                new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
+                m += 1
+        nv, rmax2 = m, new_r2
+        for k in range(m):  # the clipped polygon becomes the current one
+            px[k], py[k], pl[k] = qx[k], qy[k], qlab[k]
+    return nv, rmax2
 
 
-@numba.njit(**_INLINE)
+@numba.njit(**_JIT)
 def _shoelace(px, py, nv):  # pragma: no cover - compiled
     """Twice the area, and the sums giving the first and second moments about the agent (the origin)."""
     a2 = sx = sy = s2 = 0.0
@@ -169,18 +176,17 @@ def _shoelace(px, py, nv):  # pragma: no cover - compiled
     return a2, sx, sy, s2
 
 
-@numba.njit(**_INLINE)
-def _edge_block(px, py, k, nv, dx, dy, cx, cy, mi, phi):  # pragma: no cover - compiled
-    """Edge ``k`` of a cell (centroid offset ``c``, mass ``mi``), shared with the agent at offset ``d``:
-    ``dC_i/dz_o`` and its contribution to ``dC_i/dz_i``, from ``K_i(x) = int phi (q - C_i)(x - q)^T ds``
-    (uniform ``phi``: ``int (q - mid) = 0``, ``int (q - mid)(q - mid)^T = L chord chord^T / 12``). All
-    zero for an edge of no length."""
-    k1 = k + 1 if k + 1 < nv else 0
-    chx, chy = px[k1] - px[k], py[k1] - py[k]
+@numba.njit(**_JIT)
+def _edge_block(x0, y0, x1, y1, dx, dy, cx, cy, mi, phi):  # pragma: no cover - compiled
+    """The edge ``(x0, y0) -> (x1, y1)`` of a cell (centroid offset ``c``, mass ``mi``), shared with the agent at
+    offset ``d``: ``dC_i/dz_o`` and its contribution to ``dC_i/dz_i``, from ``K_i(x) = int phi (q - C_i)(x - q)^T
+    ds`` (uniform ``phi``: ``int (q - mid) = 0``, ``int (q - mid)(q - mid)^T = L chord chord^T / 12``). All zero
+    for an edge of no length. (Scalars only: LLVM inlines it.)"""
+    chx, chy = x1 - x0, y1 - y0
     length = np.sqrt(chx * chx + chy * chy)
     if length == 0.0:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    mx, my = 0.5 * (px[k] + px[k1]), 0.5 * (py[k] + py[k1])
+    mx, my = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
     m0 = phi * length / (mi * np.sqrt(dx * dx + dy * dy))
     arx, ary = m0 * (mx - cx), m0 * (my - cy)
     bx, by = m0 / 12.0 * chx, m0 / 12.0 * chy
@@ -189,7 +195,7 @@ def _edge_block(px, py, k, nv, dx, dy, cx, cy, mi, phi):  # pragma: no cover - c
     return True, o00, o01, o10, o11, arx * dx - o00, arx * dy - o01, ary * dx - o10, ary * dy - o11
 
 
-@numba.njit(**_INLINE)
+@numba.njit(**_JIT)
 def _self_term(ex, ey, beta, gx, gy, j00, j01, j10, j11):  # pragma: no cover - compiled
     """``dV_k/dz_k = beta_k (I - J_kk)^T e_k + |e_k|^2 gbar_k / 2`` (module blf, corrected variant)."""
     e2 = ex * ex + ey * ey
@@ -200,15 +206,26 @@ def _self_term(ex, ey, beta, gx, gy, j00, j01, j10, j11):  # pragma: no cover - 
 @numba.njit(**_JIT)
 def _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, order, dist2):  # pragma: no cover
     """Every cell of run ``r`` in its agent's frame, into rows ``X[i], Y[i]`` (edge labels ``L[i]``, ``count[i]``
-    vertices): the region clipped by the nearer bisectors (:func:`_clip_by`); an edge's label is the line it
-    lies on (agent ``j``, or ``N +`` a wall). False on overflow. (Whole runs per call: a call per cell or per
-    clip costs more than the clipping.) Agents' offsets from each other are taken from their own
-    coordinates (found: taken from coordinates relative to the region's centre, each rounded, two agents
-    1.6e-9 apart had a bisector tilted enough to move a centroid by 1e-8)."""
-    N = z.shape[1]
+    vertices): the region clipped by the nearer bisectors; an edge's label is the line it lies on (agent ``j``,
+    or ``N +`` a wall). False on overflow.
+
+    The arithmetic of :func:`_start_cell` and :func:`_clip_sorted`, written out: a compiled call per cell
+    that passes arrays made this kernel 40% slower (3.0 against 2.1 ms for 1 000 runs of 6 agents), and
+    ensembles of small swarms are what it is for. (Whole runs per call for the same reason.) Agents' offsets
+    from each other are taken from their own coordinates (found: taken from coordinates relative to the
+    region's centre, each rounded, two agents 1.6e-9 apart had a bisector tilted enough to move a centroid
+    by 1e-8)."""
+    N, cap = z.shape[1], qx.shape[0]
     for i in range(N):
         px, py, pl = X[i], Y[i], L[i]
-        nv, rmax2 = _start_cell(z, center, verts, nverts, wall, r, i, px, py, pl)
+        nv = nverts[r]
+        xl, yl = z[r, i, 0] - center[r, 0], z[r, i, 1] - center[r, 1]
+        rmax2 = 0.0
+        for k in range(nv):
+            px[k] = verts[r, k, 0] - xl
+            py[k] = verts[r, k, 1] - yl
+            pl[k] = N + wall[r, k]
+            rmax2 = max(rmax2, px[k] * px[k] + py[k] * py[k])
         cnt = 0  # the other agents by distance (insertion sort: N is small)
         for j in range(N):
             if j != i:
@@ -221,11 +238,33 @@ def _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, o
                 cnt += 1
         for o in range(cnt):
             if 0.25 * dist2[o] >= rmax2:
-                break  # this bisector and every later one leave the cell whole
+                break
             j = order[o]
-            nv, rmax2 = _clip_by(px, py, pl, nv, z[r, j, 0] - z[r, i, 0], z[r, j, 1] - z[r, i, 1], j, qx, qy, qlab)
-            if nv < 0:
-                return False
+            ax, ay = z[r, j, 0] - z[r, i, 0], z[r, j, 1] - z[r, i, 1]
+            hx, hy = 0.5 * ax, 0.5 * ay
+            m = 0
+            new_r2 = 0.0
+            s1 = (px[0] - hx) * ax + (py[0] - hy) * ay
+            for k in range(nv):
+                k1 = k + 1 if k + 1 < nv else 0
+                s0 = s1
+                s1 = (px[k1] - hx) * ax + (py[k1] - hy) * ay
+                if m + 2 > cap:
+                    return False
+                if s0 <= 0:
+                    qx[m], qy[m], qlab[m] = px[k], py[k], pl[k]
+                    new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
+                    m += 1
+                if (s0 <= 0) != (s1 <= 0):
+                    t = s0 / (s0 - s1)
+                    qx[m] = px[k] + t * (px[k1] - px[k])
+                    qy[m] = py[k] + t * (py[k1] - py[k])
+                    qlab[m] = j if s0 <= 0 else pl[k]
+                    new_r2 = max(new_r2, qx[m] * qx[m] + qy[m] * qy[m])
+                    m += 1
+            nv, rmax2 = m, new_r2
+            for k in range(m):
+                px[k], py[k], pl[k] = qx[k], qy[k], qlab[k]
         count[i] = nv
     return True
 
@@ -233,12 +272,21 @@ def _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, o
 @numba.njit(**_JIT)
 def _moments_run(z, r, X, Y, L, count, phi, mass, cent, cost, jac, H):  # pragma: no cover - compiled
     """Masses, centroids, costs (about each agent) and the dense centroid Jacobian of run ``r``'s cells
-    (:func:`_edge_block` per shared edge). The total mass, or -1 for a cell of no area."""
+    (:func:`_edge_block` per shared edge; :func:`_shoelace` written out, as in :func:`_clip_run`). The total
+    mass, or -1 for a cell of no area."""
     N = z.shape[1]
     total = H[r] = 0.0
     for i in range(N):
         nv = count[i]
-        a2, sx, sy, s2 = _shoelace(X[i], Y[i], nv)
+        a2 = sx = sy = s2 = 0.0
+        for k in range(nv):
+            k1 = k + 1 if k + 1 < nv else 0
+            x0, y0, x1, y1 = X[i, k], Y[i, k], X[i, k1], Y[i, k1]
+            cr = x0 * y1 - x1 * y0
+            a2 += cr
+            sx += (x0 + x1) * cr
+            sy += (y0 + y1) * cr
+            s2 += (x0 * x0 + x0 * x1 + x1 * x1 + y0 * y0 + y0 * y1 + y1 * y1) * cr
         if nv < 3 or not a2 > 0:
             return -1.0
         cx, cy = sx / (3.0 * a2), sy / (3.0 * a2)
@@ -253,8 +301,10 @@ def _moments_run(z, r, X, Y, L, count, phi, mass, cent, cost, jac, H):  # pragma
             o = L[i, k]
             if o >= N:
                 continue
+            k1 = k + 1 if k + 1 < nv else 0
             used, o00, o01, o10, o11, s00, s01, s10, s11 = _edge_block(
-                X[i], Y[i], k, nv, z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi, phi)
+                X[i, k], Y[i, k], X[i, k1], Y[i, k1], z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi,
+                phi)
             if used:
                 jac[r, i, o, 0, 0], jac[r, i, o, 0, 1], jac[r, i, o, 1, 0], jac[r, i, o, 1, 1] = o00, o01, o10, o11
                 jac[r, i, i, 0, 0] += s00
@@ -383,7 +433,7 @@ def _ring(z, r, i, q, nx, ny, start, members, bx, by, cand, cd2, tol2):  # pragm
 @numba.njit(**_JIT)
 def _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, qlab, cand, cd2,
                tol2):  # pragma: no cover - compiled
-    """Agent ``i``'s cell (:func:`_clip_by`), its candidates ring by ring from the grid until the nearest
+    """Agent ``i``'s cell (:func:`_clip_sorted`), its candidates ring by ring from the grid until the nearest
     agent not yet seen (more than ``q h`` away after ring ``q``) has its bisector beyond the cell's
     farthest vertex. The vertex count; -1 on overflow, -2 for two agents within ``sqrt(tol2)``."""
     h, nx, ny, start, members, bx, by = grid
@@ -393,13 +443,9 @@ def _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, q
         cnt = _ring(z, r, i, q, nx, ny, start, members, bx, by, cand, cd2, tol2)
         if cnt < 0:
             return -2
-        for o in range(cnt):
-            if 0.25 * cd2[o] >= rmax2:
-                break
-            j = cand[o]
-            nv, rmax2 = _clip_by(px, py, pl, nv, z[r, j, 0] - z[r, i, 0], z[r, j, 1] - z[r, i, 1], j, qx, qy, qlab)
-            if nv < 0:
-                return -1
+        nv, rmax2 = _clip_sorted(z, r, i, px, py, pl, nv, rmax2, cand, cd2, cnt, qx, qy, qlab)
+        if nv < 0:
+            return -1
         unseen = (q - 1e-3) * h  # the margin covers rounding in the bucket of a point on a bucket's side
         if q >= max(nx, ny) or 0.25 * unseen * unseen >= rmax2:
             return nv
@@ -425,8 +471,9 @@ def _grid_moments(z, r, i, px, py, pl, nv, phi, mass, cent, cost, rows, cols, bl
         o = pl[k]
         if o >= N:
             continue
+        k1 = k + 1 if k + 1 < nv else 0
         used, o00, o01, o10, o11, s00, s01, s10, s11 = _edge_block(
-            px, py, k, nv, z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi, phi)
+            px[k], py[k], px[k1], py[k1], z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi, phi)
         if not used:
             continue
         if ptr >= rows.shape[0]:
