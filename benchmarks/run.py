@@ -150,8 +150,8 @@ def _loop_markdown(df: pd.DataFrame) -> list[str]:
     ens = df[df.case.str.startswith("ensemble_")].set_index("case").min_s
     first = df[df.case.str.startswith("first_call_")].set_index("case").min_s
     if "ensemble_batch" in ens:
-        long = (f" in runs of 20 steps, and {1 / ens['ensemble_batch_long']:.3g} in runs of 200 (each run's set-up "
-                "and result are spread over more steps)" if "ensemble_batch_long" in ens else "")
+        long = (f" in runs of 20 steps and {1 / ens['ensemble_batch_long']:.3g} in runs of 200, where each run's "
+                "set-up and result weigh less" if "ensemble_batch_long" in ens else "")
         lines += ["", f"An ensemble of 1 000 runs of the six-agent `sim6` scenario advances at "
                   f"{1 / ens['ensemble_batch']:.3g} agent-steps per second on one core{long} (target 1e6), "
                   + (f"against {1 / ens['ensemble_reference']:.3g} for the reference loop "

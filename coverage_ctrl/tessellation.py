@@ -56,7 +56,13 @@ cell's perimeter ``P``; a centroid to about ``4 e max(1, P^2 / (16 A))`` for a c
 ``A``: ``4 e`` for a square cell, but ``1e-6 D`` for a strip ``2e-12 D`` wide and ``1 D``
 long, whose exact cell, rounded to floats, already has its centroid that far off. The
 partition property (:func:`coverage_ctrl.verification.geometry.check_partition`) allows
-exactly that on top of its tolerance. This is the geometry's contract for a uniform density;
+exactly that on top of its tolerance. **Except near co-circular agents**: where four or more
+agents lie within about ``1e-10 D`` of a common circle, which of them share the tiny edges
+there is Qhull's decision below rounding (and edges under ``EDGE_RTOL D`` are point contacts),
+so a cell can be off by up to about that gap. Found by the clip kernel's differential property
+against a 50-digit oracle: five agents ``1e-11`` off co-circular in a sliver, a centroid
+``2.5e-12 D`` off and a Jacobian row ``1e-7`` (the clip kernel, :func:`~coverage_ctrl.cellclip.clip_cells`,
+has no topology to decide and was ``1e-16`` and ``3e-13`` off). This is the geometry's contract for a uniform density;
 a non-uniform density adds its quadrature error: about ``rtol`` relative for a
 :class:`~coverage_ctrl.GaussianMixture` at its default adaptive quadrature (its docstring states the
 contract), otherwise depending on ``degree`` and ``refine`` against the density's length scales,
