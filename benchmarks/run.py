@@ -46,7 +46,8 @@ SINGLE = ("ensemble_batch", "ensemble_batch_long", "ensemble_reference", "first_
 FIRST_CALL = ("import time; t = time.perf_counter(); import coverage_ctrl as cc; "
               "cc.simulate(cc.scenarios.paper(), cc.BLFController(), dt=0.05, duration=0.5); "
               "print(time.perf_counter() - t)")
-COLOR = {case: f"C{i}" for i, case in enumerate(CASES)}  # one colour per case in every panel
+#: One colour per case in every panel, all distinct (matplotlib's default cycle has ten and repeats).
+COLOR = dict(zip(CASES, plt.cm.tab20.colors[::2] + plt.cm.tab20.colors[1::2], strict=False))
 
 
 def run_suite(quick: bool, extra: list[str]) -> dict:
