@@ -49,7 +49,9 @@ def check_finite(name: str, arr: NDArray[np.float64], error: type[ValueError] = 
 
 
 def as_points(name: str, points: ArrayLike, error: type[ValueError] = ValueError) -> NDArray[np.float64]:
-    """Return ``points`` as a C-contiguous float array of shape (n, 2), checked finite."""
+    """Return ``points`` as a C-contiguous float array of shape (n, 2), checked real and finite."""
+    if np.iscomplexobj(points):  # float() of a complex array drops the imaginary part with only a warning
+        raise error(f"{name} must be real coordinates; got complex values (dtype {np.asarray(points).dtype})")
     arr = np.ascontiguousarray(points, dtype=float)
     if arr.ndim == 1 and arr.shape == (2,):
         arr = arr[None, :]

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 
 from ._validation import as_points
 from .density import Density, Uniform
@@ -39,13 +40,20 @@ from .errors import AgentError
 from .jacobian import BlockJacobian
 from .region import Region
 
-__all__ = ["CLIP_MAX_AGENTS", "MASS_RTOL", "OUTSIDE", "SEPARATION_RTOL", "ClipCells", "RegionStack", "clip_cells",
-           "clip_into", "clip_supported"]
+__all__ = ["CLIP_MAX_AGENTS", "GRID_BUDGET", "GRID_RING_MAX", "MASS_RTOL", "OUTSIDE", "SEPARATION_RTOL", "ClipCells",
+           "RegionStack", "clip_cells", "clip_into", "clip_supported"]
 
 #: Up to this many agents a cell's candidates are all the other agents, sorted, and the
 #: Jacobian is dense; above it they come from a grid and the Jacobian is sparse. (Measured:
 #: about 2.7 us per agent either way at 48 agents; 3.3 against 7.1 at 128, 0.7 against 1.5 at 6.)
 CLIP_MAX_AGENTS = 48
+
+#: Above ``CLIP_MAX_AGENTS``, a run whose cells examine more than this many candidate agents per agent in all
+#: (ordinary swarms: about 30), or a cell with more than ``GRID_RING_MAX`` in one ring of buckets, is flagged
+#: and left to the reference partition (found: 3 999 agents in a box of 1e-3 and one far away took 18 s, a
+#: row of 20 000 agents 137 s, where ``tessellate`` takes 0.02 and 0.35 s).
+GRID_BUDGET = 128
+GRID_RING_MAX = 512
 
 # neighbour blocks allocated per agent above CLIP_MAX_AGENTS (a Voronoi diagram has fewer than 6 on average;
 # a run needing more is flagged as an overflow)
@@ -59,13 +67,15 @@ MASS_RTOL = 1e-10
 SEPARATION_RTOL = 1e-9
 
 # kernel status codes per run
-_OK, _CLOSE, _OVERFLOW, _EMPTY, _MASS, _OUTSIDE = 0, 1, 2, 3, 4, 5
+_OK, _CLOSE, _OVERFLOW, _EMPTY, _MASS, _OUTSIDE, _CROWDED = 0, 1, 2, 3, 4, 5, 6
 #: The status of a run with an agent on or outside the boundary.
 OUTSIDE = _OUTSIDE
 _REASONS = {_CLOSE: "two agents closer than SEPARATION_RTOL of the diameter",
             _OVERFLOW: "a clipped cell exceeded its vertex capacity", _EMPTY: "a cell of zero area",
             _MASS: "cell masses do not sum to the region's mass",
-            _OUTSIDE: "an agent is not strictly inside the region"}
+            _OUTSIDE: "an agent is not strictly inside the region",
+            _CROWDED: "the grid met a clustered or collinear swarm (more candidate agents than GRID_BUDGET per agent, "
+                      "or more than GRID_RING_MAX in one ring); the reference partition is faster there"}
 
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
@@ -404,9 +414,19 @@ def _bucket(z, r, tol):  # pragma: no cover - compiled
 
 
 @numba.njit(**_JIT)
-def _ring(z, r, i, q, nx, ny, start, members, bx, by, cand, cd2, tol2):  # pragma: no cover - compiled
+def _ring(z, r, i, q, nx, ny, start, members, bx, by, cand, cd2, tol2, budget):  # pragma: no cover - compiled
     """The agents of the buckets at Chebyshev distance ``q`` from agent ``i``'s (``q = 1``: 1 and 0) into
-    ``cand`` by distance (squared in ``cd2``); their count, or -1 if one is within ``sqrt(tol2)``."""
+    ``cand`` by distance (squared in ``cd2``); their count, -1 if one is within ``sqrt(tol2)``, -3 if they are
+    more than ``budget[1]`` or than what is left of ``budget[0]`` (counted before they are sorted)."""
+    total = 0
+    for gy in range(max(by[i] - q, 0), min(by[i] + q, ny - 1) + 1):
+        step = 1 if q == 1 or abs(gy - by[i]) == q else 2 * q
+        for gx in range(bx[i] - q, bx[i] + q + 1, step):
+            if 0 <= gx < nx:
+                total += start[gy * nx + gx + 1] - start[gy * nx + gx]
+    if total > budget[1] or total > budget[0]:
+        return -3
+    budget[0] -= total
     cnt = 0
     for gy in range(max(by[i] - q, 0), min(by[i] + q, ny - 1) + 1):
         step = 1 if q == 1 or abs(gy - by[i]) == q else 2 * q  # a side of the ring, or its two ends
@@ -431,18 +451,19 @@ def _ring(z, r, i, q, nx, ny, start, members, bx, by, cand, cd2, tol2):  # pragm
 
 
 @numba.njit(**_JIT)
-def _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, qlab, cand, cd2,
-               tol2):  # pragma: no cover - compiled
+def _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, qlab, cand, cd2, tol2,
+               budget):  # pragma: no cover - compiled
     """Agent ``i``'s cell (:func:`_clip_sorted`), its candidates ring by ring from the grid until the nearest
     agent not yet seen (more than ``q h`` away after ring ``q``) has its bisector beyond the cell's
-    farthest vertex. The vertex count; -1 on overflow, -2 for two agents within ``sqrt(tol2)``."""
+    farthest vertex. The vertex count; -1 on overflow, -2 for two agents within ``sqrt(tol2)``, -3 when the
+    candidates exceed their budget (:func:`_ring`)."""
     h, nx, ny, start, members, bx, by = grid
     nv, rmax2 = _start_cell(z, center, verts, nverts, wall, r, i, px, py, pl)
     q = 1
     while True:
-        cnt = _ring(z, r, i, q, nx, ny, start, members, bx, by, cand, cd2, tol2)
+        cnt = _ring(z, r, i, q, nx, ny, start, members, bx, by, cand, cd2, tol2, budget)
         if cnt < 0:
-            return -2
+            return -2 if cnt == -1 else -3
         nv, rmax2 = _clip_sorted(z, r, i, px, py, pl, nv, rmax2, cand, cd2, cnt, qx, qy, qlab)
         if nv < 0:
             return -1
@@ -505,19 +526,21 @@ def _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g):  #
 
 
 @numba.njit(**_JIT)
-def _grid_run(z, center, verts, nverts, wall, r, phi, tol, mass, cent, cost, rows, cols, blocks, H,
-              scratch):  # pragma: no cover - compiled
+def _grid_run(z, center, verts, nverts, wall, r, phi, tol, mass, cent, cost, rows, cols, blocks, H, scratch,
+              limits):  # pragma: no cover - compiled
     """Every cell of run ``r`` through the grid; ``(total mass or -1 for a cell of no area, blocks used)``,
     or a status code as ``(-2 - code, 0)``."""
     N = z.shape[1]
     px, py, qx, qy, cd2, pl, qlab, cand = scratch
     grid = _bucket(z, r, tol)
+    budget = np.array([limits[0] * N, limits[1]])
     total = H[r] = 0.0
     ptr = N
     for i in range(N):
-        nv = _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, qlab, cand, cd2, tol * tol)
+        nv = _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, qlab, cand, cd2, tol * tol,
+                        budget)
         if nv < 0:
-            return (-2.0 - (_CLOSE if nv == -2 else _OVERFLOW)), 0
+            return (-2.0 - (_CLOSE if nv == -2 else _CROWDED if nv == -3 else _OVERFLOW)), 0
         ptr = _grid_moments(z, r, i, px, py, pl, nv, phi, mass, cent, cost, rows, cols, blocks, ptr)
         if ptr < 0:
             return (-1.0 if ptr == -1 else -2.0 - _OVERFLOW), 0
@@ -527,8 +550,8 @@ def _grid_run(z, center, verts, nverts, wall, r, phi, tol, mass, cent, cost, row
 
 
 @numba.njit(**_JIT)
-def _grid_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam,
-                 mass, cent, cost, vk, g, minslack, H, status, rows, cols, blocks):  # pragma: no cover - compiled
+def _grid_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, mass, cent, cost, vk, g, minslack, H, status,
+                 rows, cols, blocks, limits):  # pragma: no cover - compiled
     """:func:`_clip_kernel` for large swarms: candidates from a grid, the Jacobian as blocks (``rows``,
     ``cols``, ``blocks``: the last run's). How many runs were flagged, and the last run's block count."""
     R, N = z.shape[0], z.shape[1]
@@ -543,7 +566,7 @@ def _grid_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam,
             status[r] = _OUTSIDE
         else:
             total, nb = _grid_run(z, center, verts, nverts, wall, r, phi[r], SEPARATION_RTOL * diam[r], mass, cent,
-                                  cost, rows, cols, blocks, H, scratch)
+                                  cost, rows, cols, blocks, H, scratch, limits)
             if total <= -2.0:
                 status[r] = int(-2.0 - total)
             elif _checked(r, total, phi, area, status):
@@ -701,7 +724,8 @@ class RegionStack:
                    area=np.array([reg.area for reg in regions]), diam=np.array([reg.diameter for reg in regions]))
 
 
-def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi: NDArray[np.float64]) -> int:
+def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi: NDArray[np.float64],
+              budget: bool = True) -> int:
     """Fill ``out`` with the cell quantities of ``R`` runs.
 
     Parameters
@@ -713,6 +737,10 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
     regions : RegionStack
     phi : ndarray, shape (R,)
         Each run's uniform density value.
+    budget : bool, optional
+        Whether the grid kernel (``out.sparse``) flags a run whose candidates exceed :data:`GRID_BUDGET` per
+        agent or :data:`GRID_RING_MAX` in a ring (default; the batch engine then hands it to the reference
+        loop); ``False`` clips it however long it takes.
 
     Returns
     -------
@@ -739,7 +767,8 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
         rows, cols, blocks, count = out.sparse
         flagged, count[0] = _grid_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area,
                                          st.diam, out.mass, out.centroid, out.cost, out.V_k, out.g, out.min_slack,
-                                         out.H, out.status, rows, cols, blocks)
+                                         out.H, out.status, rows, cols, blocks,
+                                         np.array([GRID_BUDGET, GRID_RING_MAX] if budget else [2**40, 2**40]))
     else:
         flagged = _clip_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area, st.diam,
                                out.mass, out.centroid, out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H,
@@ -783,7 +812,9 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
         Default ``Uniform()``.
     sparse : bool, optional
         Candidates from a grid and a sparse Jacobian (:meth:`ClipCells.block_jacobian`); default: above
-        :data:`CLIP_MAX_AGENTS` agents. Both give the same cells; the choice is speed.
+        :data:`CLIP_MAX_AGENTS` agents. Both give the same cells; the choice is speed. By default the grid
+        refuses a clustered or collinear swarm that would make it slow (:data:`GRID_BUDGET`); given
+        explicitly, either kernel clips every state however long it takes.
 
     Returns
     -------
@@ -818,15 +849,24 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
     ([0, 1, 0, 1], [0, 1, 1, 0], True)
     """
     z = as_points("points", points)
+    if not isinstance(region, Region):
+        raise TypeError(f"region must be a Region; got {type(region).__name__} (build one with Region.from_vertices "
+                        "or Region.rectangle)")
     density = Uniform() if density is None else density
     if not clip_supported(region, density, len(z)):
         raise ValueError(f"clip_cells needs a Uniform density and N >= 1 agents; got {type(density).__name__} and "
                          f"N = {len(z)}")
-    if sparse not in (None, True, False):
+    if sparse is not None and not isinstance(sparse, bool | np.bool_):
         raise ValueError(f"sparse must be None, True or False; got {sparse!r}")
     region.require_inside(z, "agents")
     out = ClipCells.empty(1, len(z), sparse=sparse)
-    clip_into(out, z, RegionStack.of([region]), np.array([float(density.value)]))
+    clip_into(out, z, RegionStack.of([region]), np.array([float(density.value)]), budget=sparse is None)
     if not out.ok[0]:
-        raise AgentError(f"clip_cells refused the state: {out.reason(0)}")
+        where = ""
+        if out.status[0] == _CLOSE:
+            d, k = cKDTree(z).query(z, k=2)
+            i = int(np.argmin(d[:, 1]))
+            a, b = sorted((i, int(k[i, 1])))
+            where = f": agents {a} and {b} are {d[i, 1]:.3g} apart ({d[i, 1] / region.diameter:.3g} D)"
+        raise AgentError(f"clip_cells refused the state: {out.reason(0)}{where}")
     return out

@@ -308,12 +308,12 @@ def _two_ring_pairs(tri, n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     return ring.row[keep].astype(np.intp), ring.col[keep].astype(np.intp)
 
 
-def _near_suspects(tri, n: int, suspects: NDArray[np.intp], u, v, cand) -> tuple[NDArray[np.intp], ...]:
+def _near_suspects(tri, n: int, suspects: NDArray[np.intp], u, v) -> tuple:
     """The repair pass's pairs near the cells that failed: every pair of an agent within two
     Delaunay hops of a failed cell (``S``) and one within three (``T``), bounded by all of ``T``,
-    instead of the two-hop pairs there; elsewhere the two-hop pairs ``u, v`` with their
-    candidates ``cand`` (shape (K, E)) stay. Unchanged if the block would exceed
-    ``_LOCAL_BRUTE_MAX`` entries.
+    instead of the two-hop pairs there; elsewhere the two-hop pairs ``u, v`` (bounded by their
+    Delaunay neighbours) stay. Returns the pairs kept and the block ``(u2, v2, T)``, or ``u, v`` and
+    ``None`` if the block would exceed ``_LOCAL_BRUTE_MAX`` entries.
 
     Found: six agents 1e-8 D apart among 59 others; Qhull's triangulation of the cluster
     (joggled) joined agents that are not Voronoi neighbours and missed some that are, and the
@@ -332,17 +332,49 @@ def _near_suspects(tri, n: int, suspects: NDArray[np.intp], u, v, cand) -> tuple
     in_s, in_t = rings[1], rings[2]
     s_idx, t_idx = np.flatnonzero(in_s), np.flatnonzero(in_t)
     if len(s_idx) * len(t_idx) ** 2 > _LOCAL_BRUTE_MAX:
-        return u, v, cand
+        return u, v, None
     keep = ~((in_s[u] & in_t[v]) | (in_s[v] & in_t[u]))
     a, b = np.repeat(s_idx, len(t_idx)), np.tile(t_idx, len(s_idx))
     key = np.unique(np.minimum(a, b)[a != b] * n + np.maximum(a, b)[a != b])
-    u2, v2 = key // n, key % n
-    width = max(cand.shape[0], len(t_idx))
-    block = np.full((width, len(key)), -1, dtype=np.intp)
-    block[: len(t_idx)] = t_idx[:, None]
-    rest = np.full((width, int(keep.sum())), -1, dtype=np.intp)
-    rest[: cand.shape[0]] = cand[:, keep]
-    return np.concatenate([u[keep], u2]), np.concatenate([v[keep], v2]), np.concatenate([rest, block], axis=1)
+    return u[keep], v[keep], (key // n, key % n, t_idx)
+
+
+def _wide_extents(z, zl, tri, u, v, block, region: Region):
+    """:func:`_edge_extents_of` for the two-hop pairs ``u, v`` bounded by their Delaunay neighbours, and the
+    ``block`` of :func:`_near_suspects` bounded by its agents; returns the pairs (reordered) and their
+    extents.
+
+    The pairs go in chunks of similar candidate counts (powers of two), each padded to its own widest and
+    holding at most :data:`_EXTENT_CHUNK` entries: padding every pair to the largest Delaunay degree took
+    48 GiB for 2 000 co-circular agents (one vertex of degree 1 861, 1.7 million two-hop pairs)."""
+    deg = np.diff(tri.vertex_neighbor_vertices[0])
+    need = 2 * np.maximum(deg[u], deg[v])  # the candidates _neighbour_candidates pads a pair to
+    order = np.argsort(need, kind="stable")
+    u, v, need = u[order], v[order], need[order]
+    bins = np.ceil(np.log2(np.maximum(need, 1))).astype(int)
+    parts, us, vs = [], [], []
+    for b in np.unique(bins):
+        sel = np.flatnonzero(bins == b)
+        step = max(1, _EXTENT_CHUNK // (2 ** int(b)))
+        for lo in range(0, len(sel), step):
+            uc, vc = u[sel[lo:lo + step]], v[sel[lo:lo + step]]
+            parts.append(_edge_extents_of(z, zl, uc, vc, _neighbour_candidates(tri, uc, vc), region, True))
+            us.append(uc)
+            vs.append(vc)
+    if block is not None:
+        u2, v2, t_idx = block
+        parts.append(_edge_extents(z, zl, u2, v2, np.broadcast_to(t_idx[:, None], (len(t_idx), len(u2))), region,
+                                   True))
+        us.append(u2)
+        vs.append(v2)
+    if not parts:
+        return u, v, _edge_extents_of(z, zl, u, v, np.zeros((0, 0), dtype=np.intp), region, True)
+    return np.concatenate(us), np.concatenate(vs), _joined(parts)
+
+
+def _joined(parts: list[tuple]) -> tuple:
+    """:func:`_edge_extents_of` results of consecutive chunks of edges, as one."""
+    return (*(np.concatenate([p[i] for p in parts]) for i in range(6)), any(p[6] for p in parts))
 
 
 def _neighbour_candidates(tri, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArray[np.intp]:
@@ -370,9 +402,8 @@ def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
     step = max(1, _EXTENT_CHUNK // max(1, cand.shape[0]))
     if len(u) <= step:
         return _edge_extents_of(z, zl, u, v, cand, region, wide)
-    parts = [_edge_extents_of(z, zl, u[lo:lo + step], v[lo:lo + step], cand[:, lo:lo + step], region, wide)
-             for lo in range(0, len(u), step)]
-    return (*(np.concatenate([p[i] for p in parts]) for i in range(6)), any(p[6] for p in parts))
+    return _joined([_edge_extents_of(z, zl, u[lo:lo + step], v[lo:lo + step], cand[:, lo:lo + step], region, wide)
+                    for lo in range(0, len(u), step)])
 
 
 def _edge_extents_of(z, zl, u, v, cand, region: Region, wide: bool = False):
@@ -553,19 +584,24 @@ def _voronoi_edges(z: NDArray[np.float64], zl: NDArray[np.float64], region: Regi
     n = len(zl)
     origin = region.local_frame[0]
     tri, pts = _triangulate(z, zl, region)
+    block = None
     if wide and n <= _BRUTE_FORCE_MAX:  # every pair, bounded by every agent: needs no topology at all
         u, v = np.triu_indices(n, k=1)
         cand = np.broadcast_to(np.arange(n)[:, None], (n, len(u)))
     elif wide:  # every pair within two Delaunay hops, bounded by both agents' Delaunay neighbours
         u, v = _two_ring_pairs(tri, n)
-        cand = _neighbour_candidates(tri, u, v)
+        cand = None  # built chunk by chunk (_wide_extents)
         if suspects is not None and suspects.size:
-            u, v, cand = _near_suspects(tri, n, suspects, u, v, cand)
+            u, v, block = _near_suspects(tri, n, suspects, u, v)
     else:
         u, v, cand = _delaunay_edges(tri, n)
     if len(pts) > n:  # guards: in both frames
         z, zl = np.vstack([z, pts[n:] + origin]), pts
-    m, tdir, lo, hi, wall, g, sliver = _edge_extents(z, zl, u, v, cand, region, wide)
+    if cand is None:
+        u, v, ext = _wide_extents(z, zl, tri, u, v, block, region)
+    else:
+        ext = _edge_extents(z, zl, u, v, cand, region, wide)
+    m, tdir, lo, hi, wall, g, sliver = ext
     idx = np.flatnonzero(hi > lo)
     pairs = np.column_stack([u[idx], v[idx]])
     order = np.argsort(pairs[:, 0] * n + pairs[:, 1])  # keys are unique: no need for a stable sort

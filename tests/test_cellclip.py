@@ -67,8 +67,6 @@ def test_one_agent_and_agents_hugging_the_walls():
 
 def test_bad_arguments_are_named():
     sq = Region.rectangle(0, 0, 1, 1)
-    with pytest.raises(ValueError, match="sparse must be None, True or False; got 'yes'"):
-        clip_cells([(0.5, 0.5)], sq, sparse="yes")
     with pytest.raises(ValueError, match="N >= 1 agents; got Uniform and N = 0"):
         clip_cells(np.zeros((0, 2)), sq)
     out = ClipCells.empty(2, 60)
@@ -99,3 +97,33 @@ def test_the_differential_property_fails_a_kernel_off_by_a_little(monkeypatch, f
     monkeypatch.setattr(diff, "clip_cells", off)
     with pytest.raises(AssertionError, match="off the 50-digit oracle"):
         diff._agree(diff.COCIRCULAR, sparse=False)
+
+
+def test_a_crowded_swarm_is_refused_by_default_and_clipped_when_asked():
+    # found: 3 999 agents in a box of 1e-3 and one far away took the grid 18 s (tessellate: 0.02 s), a row of
+    # 20 000 agents 137 s (0.35 s): by default the grid refuses such swarms, so the engine hands them to the
+    # reference loop; sparse=True (or False) clips them anyway, and correctly
+    from coverage_ctrl import AgentError
+
+    sq = Region.rectangle(0, 0, 1, 1)
+    rng = np.random.default_rng(0)
+    cluster = np.vstack([0.1 + 1e-3 * rng.random((299, 2)), [[0.9, 0.9]]])
+    row = np.column_stack([np.linspace(0.01, 0.99, 300), np.full(300, 0.5)])
+    for z in (cluster, row):
+        with pytest.raises(AgentError, match="clustered or collinear"):
+            clip_cells(z, sq)
+        _against_reference(z, sq)  # sparse=True: no budget
+    assert clip_cells(random_points(sq, 2000, rng), sq).ok[0]  # an ordinary swarm stays well inside the budget
+
+
+def test_inputs_of_the_wrong_kind_are_named():
+    sq = Region.rectangle(0, 0, 1, 1)
+    with pytest.raises(TypeError, match="region must be a Region; got NoneType"):
+        clip_cells([(0.5, 0.5)], None)
+    with pytest.raises(ValueError, match="points must be real coordinates; got complex"):
+        clip_cells(np.array([[0.5 + 1j, 0.5]]), sq)
+    for bad in (1, 0.0, "yes"):
+        with pytest.raises(ValueError, match="sparse must be None, True or False"):
+            clip_cells([(0.5, 0.5)], sq, sparse=bad)
+    with pytest.raises(Exception, match=r"agents 0 and 2 are 1e-10 apart"):
+        clip_cells([(0.3, 0.3), (0.6, 0.6), (0.3 + 1e-10, 0.3)], sq)

@@ -262,3 +262,13 @@ def test_a_large_swarm_takes_the_grid_kernel_and_follows_the_reference_loop():
     runs = [scenarios.swarm(150, seed=k) for k in (2, 3)]
     for s, res in zip(runs, simulate_batch(runs, BLFController(), dt=0.05, duration=0.5), strict=True):
         same(simulate(s, BLFController(), dt=0.05, duration=0.5), res)
+
+
+def test_a_crowded_large_swarm_goes_to_the_reference_loop():
+    # the grid refuses a tight cluster (it would be slower than the reference partition there)
+    rng = np.random.default_rng(1)
+    z = np.vstack([np.array([400.0, 300.0]) + rng.random((299, 2)), [[700.0, 500.0]]])
+    s = Scenario(Region.rectangle(0, 0, 800, 600), np.column_stack([z, np.zeros(300)]), v=1.0, omega0=0.5, w_max=1.0)
+    res = simulate(s, LloydIntegrator(0.5), dt=0.05, duration=0.5)
+    assert res.engine == "reference"
+    same(res, simulate(s, LloydIntegrator(0.5), dt=0.05, duration=0.5, engine="reference"))
