@@ -20,6 +20,16 @@ compiled kernels (numba), for many independent runs at once:
   the region's mass to ``MASS_RTOL``, and no two agents are closer than
   ``SEPARATION_RTOL`` of the diameter. A run that fails is flagged, never returned.
 
+**Accuracy.** The geometry's contract of :func:`~coverage_ctrl.tessellate`: a centroid to about
+``4 e max(1, P^2 / (16 A))`` for a cell of perimeter ``P`` and area ``A`` (``e`` the spacing of
+coordinates near the region). A vertex where a bisector crosses a wall is interpolated along the
+wall, so its error is ``e`` times the wall's length; for a strip ``d`` wide across the region that is
+a centroid off by about ``e D / d`` (found: three agents ``1e-7`` apart in a row across the unit
+square, the middle centroid ``3e-11`` off). The reference builds edge ends from the agents' midpoint
+along their bisector, which is exact for a strip parallel to an axis, and there it is the better of
+the two; elsewhere both are within the contract, and the differential property checks them to
+``1e-12`` plus each quantity's sensitivity to rounding.
+
 Only uniform densities are supported; :func:`clip_supported` says when a problem is.
 The reference path stays the oracle: a differential property test runs both on the same
 states (near-degenerate ones and swarms of thousands included).
