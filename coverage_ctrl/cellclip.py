@@ -394,14 +394,29 @@ def _clip_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam,
 
 @numba.njit(**_JIT)
 def _bucket(z, r, tol):  # pragma: no cover - compiled
-    """Run ``r``'s agents in a square grid over their bounding box, about one agent per bucket and buckets
-    wider than ``2 tol``: ``(h, nx, ny, start, members, bx, by)``, bucket ``(gx, gy)`` holding agents
-    ``members[start[b]:start[b + 1]]`` for ``b = gy nx + gx`` and agent ``i`` in bucket ``(bx[i], by[i])``."""
+    """Run ``r``'s agents in a square grid over their bounding box in the frame of their principal axes, about
+    one agent per bucket and buckets wider than ``2 tol``: ``(h, nx, ny, start, members, bx, by)``, bucket
+    ``(gx, gy)`` holding agents ``members[start[b]:start[b + 1]]`` for ``b = gy nx + gx`` and agent ``i`` in
+    bucket ``(bx[i], by[i])``. (A rotation keeps distances, so the rings' bound holds; found: a thin strip
+    at 45 degrees crowded its agents into the diagonal buckets of an axis-aligned grid.)"""
     N = z.shape[1]
-    x0, x1, y0, y1 = z[r, 0, 0], z[r, 0, 0], z[r, 0, 1], z[r, 0, 1]
+    mx = my = 0.0
     for i in range(N):
-        x0, x1 = min(x0, z[r, i, 0]), max(x1, z[r, i, 0])
-        y0, y1 = min(y0, z[r, i, 1]), max(y1, z[r, i, 1])
+        mx += z[r, i, 0] / N
+        my += z[r, i, 1] / N
+    sxx = sxy = syy = 0.0
+    for i in range(N):
+        dx, dy = z[r, i, 0] - mx, z[r, i, 1] - my
+        sxx += dx * dx
+        sxy += dx * dy
+        syy += dy * dy
+    th = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    c, s = np.cos(th), np.sin(th)
+    u, w = np.empty(N), np.empty(N)
+    for i in range(N):
+        dx, dy = z[r, i, 0] - mx, z[r, i, 1] - my
+        u[i], w[i] = c * dx + s * dy, c * dy - s * dx
+    x0, x1, y0, y1 = u.min(), u.max(), w.min(), w.max()
     h = max(np.sqrt((x1 - x0) * (y1 - y0) / N), max(x1 - x0, y1 - y0) / N, 2.0 * tol)
     if not h > 0:
         h = 1.0  # one agent
@@ -409,8 +424,8 @@ def _bucket(z, r, tol):  # pragma: no cover - compiled
     bx, by = np.empty(N, np.int64), np.empty(N, np.int64)
     start = np.zeros(nx * ny + 1, np.int64)
     for i in range(N):
-        bx[i] = min(int((z[r, i, 0] - x0) / h), nx - 1)
-        by[i] = min(int((z[r, i, 1] - y0) / h), ny - 1)
+        bx[i] = min(int((u[i] - x0) / h), nx - 1)
+        by[i] = min(int((w[i] - y0) / h), ny - 1)
         start[by[i] * nx + bx[i] + 1] += 1
     for c in range(nx * ny):
         start[c + 1] += start[c]

@@ -62,7 +62,11 @@ there is Qhull's decision below rounding (and edges under ``EDGE_RTOL D`` are po
 so a cell can be off by up to about that gap. Found by the clip kernel's differential property
 against a 50-digit oracle: five agents ``1e-11`` off co-circular in a sliver, a centroid
 ``2.5e-12 D`` off and a Jacobian row ``1e-7`` (the clip kernel, :func:`~coverage_ctrl.cellclip.clip_cells`,
-has no topology to decide and was ``1e-16`` and ``3e-13`` off). This is the geometry's contract for a uniform density;
+has no topology to decide and was ``1e-16`` and ``3e-13`` off). Worse, and not fixed: a ring of ``N``
+co-circular agents without a centre agent meets in one Voronoi vertex of degree ``N``, about which
+the cells zig-zag (1 000 agents: centroids ``2.7e-11 D`` off; 5 000: ``3.3e-9 D``, the masses ``3e-11``
+over the area, within what the consistency check allows for so many cells; a strict ``xfail`` test
+keeps it). This is the geometry's contract for a uniform density;
 a non-uniform density adds its quadrature error: about ``rtol`` relative for a
 :class:`~coverage_ctrl.GaussianMixture` at its default adaptive quadrature (its docstring states the
 contract), otherwise depending on ``degree`` and ``refine`` against the density's length scales,

@@ -127,3 +127,14 @@ def test_inputs_of_the_wrong_kind_are_named():
             clip_cells([(0.5, 0.5)], sq, sparse=bad)
     with pytest.raises(Exception, match=r"agents 0 and 2 are 1e-10 apart"):
         clip_cells([(0.3, 0.3), (0.6, 0.6), (0.3 + 1e-10, 0.3)], sq)
+
+
+def test_a_thin_strip_at_45_degrees_is_not_crowded():
+    # found: the grid was axis-aligned, so a 1000 x 1 strip at 45 degrees put its agents in the diagonal buckets and
+    # an ordinary swarm of 2 000 was refused as crowded; buckets now follow the agents' principal axes
+    c, s = np.cos(np.pi / 4), np.sin(np.pi / 4)
+    strip = np.array([(0, 0), (1000, 0), (1000, 1), (0, 1)]) @ np.array([[c, s], [-s, c]])
+    region = Region.from_vertices(strip)
+    z = random_points(region, 2000, np.random.default_rng(4))
+    assert clip_cells(z, region).ok[0]
+    _against_reference(z, region)

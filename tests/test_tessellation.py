@@ -865,3 +865,19 @@ def test_edges_are_bounded_in_chunks_with_the_same_result(monkeypatch):
     assert calls, "the repair pass (two-hop pairs, Delaunay candidates) did not run: the case lost its point"
     assert np.array_equal(whole.mass, chunked.mass) and np.array_equal(whole.centroid, chunked.centroid)
     assert np.array_equal(whole.neighbors, chunked.neighbors)
+
+
+@pytest.mark.xfail(strict=True, reason="known, not fixed: a ring of co-circular agents without a centre agent meets "
+                   "in one Voronoi vertex of degree N, and tessellate's cells zig-zag about it (found by an attack: "
+                   "1 000 agents, centroids 2.7e-11 D off; 5 000, 3.3e-9 D, masses 3e-11 over the area, which the "
+                   "consistency check passes)")
+def test_a_ring_of_co_circular_agents_without_a_centre():
+    # the clip kernel (no topology to decide) agreed with exact Fraction clipping to 4e-15 D on such rings; tessellate
+    # must agree with it to the geometry's contract (these cells are compact: 4 e max(1, P^2 / 16 A) ~ 1e-15)
+    from coverage_ctrl.cellclip import clip_cells
+
+    region = Region.rectangle(-1, -1, 1, 1)
+    t = 2 * np.pi * np.arange(1000) / 1000
+    z = 0.5 * np.column_stack([np.cos(t), np.sin(t)])
+    exact = clip_cells(z, region, sparse=True).centroid[0]
+    assert np.abs(tessellate(z, region).centroid - exact).max() <= 1e-12 * region.diameter
