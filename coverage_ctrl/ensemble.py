@@ -20,8 +20,9 @@ a run's result does not depend on the company it is run in: every operation of t
 engine is elementwise over agents or reduced per run, and a test checks each run of a
 mixed batch against its single run. Where the engine meets something it does not
 certify (a flagged cell check, two agents closer than
-:data:`~coverage_ctrl.cellclip.SEPARATION_RTOL` of the diameter, an input that is not
-finite or of the wrong shape), the whole run is done again by the reference loop, and
+:data:`~coverage_ctrl.cellclip.SEPARATION_RTOL` of the diameter, a clustered or collinear
+swarm the grid would be slow on (:data:`~coverage_ctrl.cellclip.GRID_BUDGET`), an input that
+is not finite or of the wrong shape), the whole run is done again by the reference loop, and
 its result says so (``engine == "reference"``): that decision, too, depends on the run
 alone.
 """
