@@ -553,8 +553,8 @@ def _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g):  #
 @numba.njit(**_JIT)
 def _grid_run(z, center, verts, nverts, wall, r, phi, tol, mass, cent, cost, rows, cols, blocks, H, scratch,
               limits):  # pragma: no cover - compiled
-    """Every cell of run ``r`` through the grid; ``(total mass or -1 for a cell of no area, blocks used)``,
-    or a status code as ``(-2 - code, 0)``."""
+    """Every cell of run ``r`` through the grid: ``(total mass, blocks used, status)``, the status ``_OK``
+    unless a cell failed (``_CLOSE``, ``_CROWDED``, ``_OVERFLOW``, ``_EMPTY``)."""
     N = z.shape[1]
     px, py, qx, qy, cd2, pl, qlab, cand = scratch
     grid = _bucket(z, r, tol)
@@ -565,13 +565,13 @@ def _grid_run(z, center, verts, nverts, wall, r, phi, tol, mass, cent, cost, row
         nv = _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, qlab, cand, cd2, tol * tol,
                         budget)
         if nv < 0:
-            return (-2.0 - (_CLOSE if nv == -2 else _CROWDED if nv == -3 else _OVERFLOW)), 0
+            return 0.0, 0, _CLOSE if nv == -2 else _CROWDED if nv == -3 else _OVERFLOW
         ptr = _grid_moments(z, r, i, px, py, pl, nv, phi, mass, cent, cost, rows, cols, blocks, ptr)
         if ptr < 0:
-            return (-1.0 if ptr == -1 else -2.0 - _OVERFLOW), 0
+            return 0.0, 0, _EMPTY if ptr == -1 else _OVERFLOW
         total += mass[r, i]
         H[r] += cost[r, i]
-    return total, ptr
+    return total, ptr, _OK
 
 
 @numba.njit(**_JIT)
@@ -590,10 +590,10 @@ def _grid_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, mass, ce
         if not minslack[r] > 0:
             status[r] = _OUTSIDE
         else:
-            total, nb = _grid_run(z, center, verts, nverts, wall, r, phi[r], SEPARATION_RTOL * diam[r], mass, cent,
-                                  cost, rows, cols, blocks, H, scratch, limits)
-            if total <= -2.0:
-                status[r] = int(-2.0 - total)
+            total, nb, code = _grid_run(z, center, verts, nverts, wall, r, phi[r], SEPARATION_RTOL * diam[r], mass,
+                                        cent, cost, rows, cols, blocks, H, scratch, limits)
+            if code != _OK:
+                status[r] = code
             elif _checked(r, total, phi, area, status):
                 _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g)
         flagged += status[r] != _OK

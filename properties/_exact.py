@@ -50,10 +50,11 @@ def _clip(poly: list[Point], a: Point, c) -> list[Point]:
 class Exact:
     """The cells of ``z`` in ``region`` (uniform density 1) at :data:`DPS` digits."""
 
-    def __init__(self, region: Region, z: np.ndarray, reach: np.ndarray | None = None):
-        """``reach`` (optional, shape (N,)): an upper bound on each cell's farthest corner from its agent,
-        which spares :meth:`g` computing every cell to find those ``z_k`` moves."""
-        self.reach = reach
+    def __init__(self, region: Region, z: np.ndarray, reach: np.ndarray):
+        """``reach`` (shape (N,)): an upper bound on each cell's farthest corner from its agent, so that
+        :meth:`g` finds the cells ``z_k`` moves without computing every cell."""
+        self.reach = np.asarray(reach, dtype=float)
+        self.points = np.asarray(z, dtype=float)
         self.region = region
         self.V = [(Decimal(float(x)), Decimal(float(y))) for x, y in region.vertices]  # exact conversions
         self.A = [(Decimal(float(x)), Decimal(float(y))) for x, y in region.A]
@@ -73,11 +74,6 @@ class Exact:
             a = (Z[j][0] - zi[0], Z[j][1] - zi[1])
             poly = _clip(poly, a, (Z[j][0] ** 2 + Z[j][1] ** 2 - zi[0] ** 2 - zi[1] ** 2) / 2)
         return poly
-
-    def _reach(self, i: int):
-        """The squared distance within which an agent's bisector cuts cell ``i``: four times its farthest corner's."""
-        zi = self.z[i]
-        return 4 * max((p[0] - zi[0]) ** 2 + (p[1] - zi[1]) ** 2 for p in self.cell(self.z, i))
 
     @_precise
     def moments(self, Z: list[Point], i: int) -> tuple:
@@ -131,12 +127,7 @@ class Exact:
     def g(self, k: int) -> np.ndarray:
         """``g_k = dV/dz_k``, by central differences over the cells ``z_k`` can move (its own, and those whose
         reach it is within, with a margin for the step)."""
-        zk = self.z[k]
-        if self.reach is None:
-            near = [i for i in range(len(self.z))
-                    if i == k or (self.z[i][0] - zk[0]) ** 2 + (self.z[i][1] - zk[1]) ** 2 < self._reach(i) * 2]
-        else:
-            d = np.hypot(*(np.array([[float(p[0]), float(p[1])] for p in self.z]) - np.array([float(zk[0]), float(zk[1])])).T)
-            near = [int(i) for i in np.flatnonzero((d < 2.0 * self.reach) | (np.arange(len(d)) == k))]
+        d = np.hypot(*(self.points - self.points[k]).T)
+        near = [int(i) for i in np.flatnonzero((d < 2.0 * self.reach) | (np.arange(len(d)) == k))]
         return np.array([float((self.blf(self._moved(k, b, self.h), near) - self.blf(self._moved(k, b, -self.h), near))
                                / (2 * self.h)) for b in range(2)])
