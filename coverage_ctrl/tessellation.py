@@ -382,22 +382,16 @@ def _joined(parts: list[tuple]) -> tuple:
 
 
 def _neighbour_candidates(tri, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArray[np.intp]:
-    """Every Delaunay neighbour of ``u`` or ``v`` per edge, padded with -1: shape (K, E).
-
-    Built in chunks of edges (:data:`_EXTENT_CHUNK` entries): found, 3 000 agents on six rows have
-    Delaunay vertices of degree 166, and the two-hop pairs' padded index arrays took gigabytes."""
+    """Every Delaunay neighbour of ``u`` or ``v`` per edge, padded with -1: shape (K, E), ``K`` twice the
+    largest degree among them (:func:`_wide_extents` calls it on chunks of pairs that bound ``K E``)."""
     indptr, indices = tri.vertex_neighbor_vertices
     deg = np.diff(indptr)
-    width = int(max(deg[u].max(), deg[v].max())) if len(u) else 0
-    out = np.empty((2 * width, len(u)), dtype=np.intp)
+    ends = np.concatenate([u, v])
+    width = int(deg[ends].max()) if len(ends) else 0
     col = np.arange(width)
-    step = max(1, _EXTENT_CHUNK // max(1, 2 * width))
-    for lo in range(0, len(u), step):
-        for k, ends in enumerate((u[lo:lo + step], v[lo:lo + step])):
-            idx = indptr[ends][:, None] + col[None, :]
-            out[k * width:(k + 1) * width, lo:lo + step] = np.where(
-                col[None, :] < deg[ends][:, None], indices[np.minimum(idx, len(indices) - 1)], -1).T
-    return out
+    idx = indptr[ends][:, None] + col[None, :]
+    cand = np.where(col[None, :] < deg[ends][:, None], indices[np.minimum(idx, len(indices) - 1)], -1)
+    return np.ascontiguousarray(np.concatenate([cand[: len(u)], cand[len(u):]], axis=1).T)
 
 
 def _edge_extents(z, zl, u, v, cand, region: Region, wide: bool = False):
