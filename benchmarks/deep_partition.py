@@ -1,18 +1,18 @@
 """A deep run of the partition property, mostly on near-degenerate geometry (issue 8).
 
 ``python benchmarks/deep_partition.py --examples 100000 --workers 2`` draws examples four to one
-from :func:`~coverage_ctrl.verification.geometry.degenerate_geometry_cases` (lined-up,
+from :func:`~coverage_ctrl.verification.partition.degenerate_geometry_cases` (lined-up,
 co-circular, lattice, clustered, edge-hugging agents; regions of aspect up to 1e4 offset up to
 1e8 times their size) and the ordinary :func:`geometry_cases` (one example in twenty with a
 Gaussian-mixture density, the rest uniform), runs
-:func:`~coverage_ctrl.verification.geometry.check_partition` on each (shapely, arbitrated by
+:func:`~coverage_ctrl.verification.partition.check_partition` on each (shapely, arbitrated by
 the exact rational clip) and writes ``reports/deep/partition.csv`` (one row per worker: examples,
 violations, exceptions, worst value, seconds) and ``reports/deep/partition_failures.txt`` (every
 violation and exception with its inputs; ``failures-SEED.pkl`` holds the failing cases
 themselves). Each worker has its own seed, so a rerun with the same arguments draws the same
 examples. Exit status 1 if anything failed.
 
-It also writes ``reports/deep/summary.md`` (tracked) and the README's ``deep-run`` block from
+It also writes ``reports/deep/summary.md`` (tracked) and the ``deep-run`` block of ``docs/geometry.md`` from
 ``partition.csv``; ``--summary-only`` rewrites both from an existing ``partition.csv``.
 """
 
@@ -32,16 +32,17 @@ import pandas as pd
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
-from coverage_ctrl._atomic import atomic_path, write_csv, write_text
+from coverage_ctrl._common.atomic import atomic_path, write_csv, write_text
 from coverage_ctrl.verification.core import describe
-from coverage_ctrl.verification.geometry import (
+from coverage_ctrl.verification.partition import (
     PARTITION_RTOL,
     check_partition,
     degenerate_geometry_cases,
     geometry_cases,
 )
-from coverage_ctrl.verification.ledger import replace_readme_block
 from coverage_ctrl.verification.subjects import REFERENCE
+
+from doc_blocks import write_block
 
 # Mostly uniform densities: the run is about geometry, and a mixture example costs about ten
 # uniform ones (two refined tessellations and a quadrature reference); one in twenty is a mixture.
@@ -62,7 +63,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def summary_markdown(table: pd.DataFrame) -> str:
-    """The README's sentence on the deep run, from ``partition.csv``."""
+    """The docs' sentence on the deep run (``docs/geometry.md``), from ``partition.csv``."""
     total = table[["examples", "violations", "exceptions"]].sum()
     return (f"Last deep run (`reports/deep/partition.csv`): {int(total.examples):,} examples on "
             f"{len(table)} workers, {int(total.violations)} violations, {int(total.exceptions)} exceptions, "
@@ -72,10 +73,10 @@ def summary_markdown(table: pd.DataFrame) -> str:
 
 
 def write_summary(out: Path) -> str:
-    """``summary.md`` in ``out`` and the README block, from ``out/partition.csv``."""
+    """``summary.md`` in ``out`` and the docs' ``deep-run`` block, from ``out/partition.csv``."""
     text = summary_markdown(pd.read_csv(out / "partition.csv"))
     write_text(out / "summary.md", text + "\n")
-    replace_readme_block(ROOT / "README.md", "deep-run", text)
+    write_block("deep-run", text)
     return text
 
 

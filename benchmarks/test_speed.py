@@ -24,15 +24,15 @@ from coverage_ctrl import (
     blf_gradient,
     centroid_jacobian,
     random_points,
-    scenarios,
     simulate,
     simulate_batch,
     tessellate,
     unicycle_step,
     virtual_centers,
 )
-from coverage_ctrl.cellclip import clip_cells
-from coverage_ctrl.dynamics import poses_from_centers
+from coverage_ctrl.control.dynamics import poses_from_centers
+from coverage_ctrl.geometry.cellclip import clip_cells
+from coverage_ctrl.simulation import scenarios
 
 REGIONS = {
     "square": Region.rectangle(0.0, 0.0, 1.0, 1.0),
@@ -146,20 +146,21 @@ def test_tessellate(benchmark, region, n, density):
 @pytest.mark.parametrize("region", sorted(REGIONS))
 def test_consistency_check(benchmark, region, n):
     """The always-on invariants at the end of tessellate, alone (``ratio_to_tessellate`` in speed.csv):
-    ``_inconsistent`` and the boundary-piece owners' ``_misowned``."""
-    from coverage_ctrl.tessellation import _boundary_pieces, _fan_integrals, _inconsistent, _misowned, _voronoi_edges
+    ``inconsistent`` and the boundary-piece owners' ``misowned``."""
+    from coverage_ctrl.geometry._consistency import inconsistent, misowned
+    from coverage_ctrl.geometry.tessellation import _boundary_pieces, _fan_integrals, _voronoi_edges
 
     z, reg = _points(region, n), REGIONS[region]
     t = tessellate(z, reg)
     seg = np.asarray(t.segment) - z[t.segment_cell][:, None, :]  # relative to each segment's agent
     mass, first, _, cross, p, q = _fan_integrals(z, t.segment_cell, seg, Uniform(), n)
-    zl = z - reg.local_frame[0]
+    zl = z - reg.local_frame.origin
     edges = _voronoi_edges(z, zl, reg)
     owner, _, groups = _boundary_pieces(z, zl, reg, edges)
 
     def check():
-        bad, reason = _inconsistent(t.segment_cell, seg, cross, p, q, first / mass[:, None], t.neighbors, reg, n)
-        return (bad, reason) if bad.size else _misowned(owner, groups, edges, reg, n)
+        bad, reason = inconsistent(t.segment_cell, seg, cross, p, q, first / mass[:, None], t.neighbors, reg, n)
+        return (bad, reason) if bad.size else misowned(owner, groups, edges, reg, n)
 
     _tag(benchmark, "consistency_check", region, n)
     bad, reason = benchmark(check)

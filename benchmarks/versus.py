@@ -12,7 +12,7 @@ and of one ``Delaunay`` call, in the same run:
   interpreter, the two versions alternating.
 
 Writes ``reports/bench/versus.csv`` (tracked: N, mode, delaunay, ref, new, ref/delaunay,
-new/delaunay, new/ref) and the README's ``versus`` block from it (``--summary-only`` rewrites the
+new/delaunay, new/ref) and the ``versus`` block of ``docs/benchmarks.md`` from it (``--summary-only`` rewrites the
 block from an existing CSV). Issue 8's target: ``new/ref <= 1.10`` at N = 1 000 and 10 000
 against the commit before it (b1bb958).
 """
@@ -32,8 +32,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from coverage_ctrl._atomic import write_csv
-from coverage_ctrl.verification.ledger import replace_readme_block
+from coverage_ctrl._common.atomic import write_csv
+
+from doc_blocks import write_block
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -110,7 +111,7 @@ def measure(ref_path: Path, probe: Path, n: int, mode: str, repeats: int) -> dic
 
 
 def summary_markdown(frame: pd.DataFrame) -> str:
-    """The README's sentence on the comparison, from ``versus.csv``."""
+    """The docs' sentence on the comparison (``docs/benchmarks.md``), from ``versus.csv``."""
     unit = {"callgrind": "instructions counted by callgrind", "time": "minimum wall-clock time"}
     parts = [f"N = {int(r.n):,}: {r.ref_over_delaunay:.3f}x Delaunay at {r.ref_commit}, {r.new_over_delaunay:.3f}x now "
              f"(now / then {r.new_over_ref:.3f})" for r in frame.itertuples()]
@@ -126,13 +127,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mode", choices=("callgrind", "time"), default="callgrind")
     ap.add_argument("--repeats", type=int, default=20, help="timings per interpreter in --mode time")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "bench" / "versus.csv")
-    ap.add_argument("--summary-only", action="store_true", help="rewrite the README block from --out")
+    ap.add_argument("--summary-only", action="store_true", help="rewrite the docs block from --out")
     args = ap.parse_args(argv)
     if args.summary_only:
         if not args.out.exists():
             ap.error(f"--summary-only: {args.out} does not exist (run without it first)")
         text = summary_markdown(pd.read_csv(args.out))
-        replace_readme_block(ROOT / "README.md", "versus", text)
+        write_block("versus", text)
         print(text)
         return 0
     bad = [n for n in args.n if n < 2]
@@ -156,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     frame = pd.DataFrame(rows).assign(ref_commit=args.ref)
     write_csv(args.out, frame)
     if args.out == ROOT / "reports" / "bench" / "versus.csv":
-        replace_readme_block(ROOT / "README.md", "versus", summary_markdown(frame))
+        write_block("versus", summary_markdown(frame))
     print(f"wrote {args.out}")
     return 0
 

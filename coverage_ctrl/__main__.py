@@ -1,5 +1,5 @@
 """``python -m coverage_ctrl`` is ``coverage-ctrl``."""
 
-from .cli import main
+from .apps.cli import main
 
 raise SystemExit(main())

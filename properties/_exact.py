@@ -3,7 +3,7 @@
 A Voronoi cell is, by definition, the region intersected with the half-planes nearer its agent
 than each other agent. This module computes exactly that in :mod:`decimal` at 50 digits (the region's
 corners and the agents taken as exact), and differentiates by central differences (``h = 1e-25 D``,
-an error of about ``h^2``): no edge labels, no formula from :mod:`coverage_ctrl.jacobian`, no
+an error of about ``h^2``): no edge labels, no formula from :mod:`coverage_ctrl.geometry.jacobian`, no
 topology decision that rounding can flip. It is slow (pure Python), so the differential property
 calls it only for the quantities and agents where the two fast paths disagree.
 """

@@ -8,7 +8,7 @@ from hypothesis import settings
 from coverage_ctrl import GaussianMixture, Region, Uniform
 from coverage_ctrl.verification import BASELINES, PROPERTIES, REFERENCE
 from coverage_ctrl.verification.core import Subject, evaluate
-from coverage_ctrl.verification.geometry import GeometryCase
+from coverage_ctrl.verification.partition import GeometryCase
 
 CORE = REFERENCE["core-math"]
 BLF_SIGN = REFERENCE["blf-sign"]

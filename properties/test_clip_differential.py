@@ -1,4 +1,4 @@
-"""Differential property: the compiled clip kernels (:mod:`coverage_ctrl.cellclip`, both the dense
+"""Differential property: the compiled clip kernels (:mod:`coverage_ctrl.geometry.cellclip`, both the dense
 all-pairs one and the grid one with a sparse Jacobian) against the numpy reference (``tessellate`` +
 ``centroid_jacobian`` + ``blf_gradient``) on the same states, ordinary, near-degenerate and swarms of
 up to a few thousand agents (uniform, jittered lattices, tight clusters, rows, agents hugging the
@@ -32,9 +32,9 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
 from coverage_ctrl import AgentError, BlockJacobian, Region, blf_gradient, centroid_jacobian, tessellate
-from coverage_ctrl.cellclip import CLIP_MAX_AGENTS, SEPARATION_RTOL, clip_cells
+from coverage_ctrl.geometry.cellclip import CLIP_MAX_AGENTS, SEPARATION_RTOL, clip_cells
 from coverage_ctrl.verification.degenerate import skewed_regions
-from coverage_ctrl.verification.geometry import GeometryCase, degenerate_geometry_cases, geometry_cases
+from coverage_ctrl.verification.partition import GeometryCase, degenerate_geometry_cases, geometry_cases
 
 from ._exact import Exact
 

@@ -8,8 +8,8 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from coverage_ctrl import GaussianMixture, Region
-from coverage_ctrl.checks import exact_cell_moments
-from coverage_ctrl.verification.geometry import GeometryCase, degenerate_geometry_cases
+from coverage_ctrl.analysis.checks import exact_cell_moments
+from coverage_ctrl.verification.partition import GeometryCase, degenerate_geometry_cases
 from coverage_ctrl.verification.trajectories import TrajectoryCase, degenerate_scenarios
 
 from ._support import BLF_SIGN, CORE, check, scaled

@@ -1,9 +1,9 @@
 """Property 2: analytic dC/dz, dH/dz and dV/dz agree with fourth-order central differences
-(tolerances and why: coverage_ctrl.verification.geometry)."""
+(tolerances and why: coverage_ctrl.verification.partition)."""
 
 from hypothesis import example, given
 
-from coverage_ctrl.verification.geometry import geometry_cases
+from coverage_ctrl.verification.partition import geometry_cases
 
 from ._support import CORE, ONE_AGENT_MIXTURE, check
 

@@ -3,7 +3,7 @@ neighbour relation is symmetric and matches shared edges, cells agree with shape
 
 from hypothesis import example, given
 
-from coverage_ctrl.verification.geometry import geometry_cases
+from coverage_ctrl.verification.partition import geometry_cases
 
 from ._support import (
     CORE,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from coverage_ctrl import GaussianMixture, Region, Uniform, random_points
-from coverage_ctrl.checks import exact_cell_moments  # noqa: F401 - re-exported for the tests
+from coverage_ctrl.analysis.checks import exact_cell_moments  # noqa: F401 - re-exported for the tests
 
 REGIONS = {
     "triangle": [(0.0, 0.0), (4.0, 0.0), (1.0, 3.0)],

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from coverage_ctrl import Controller
-from coverage_ctrl.registry import ControllerSpec, register_controller
+from coverage_ctrl.simulation.registry import ControllerSpec, register_controller
 
 NAME = "plugin-orbit"
 

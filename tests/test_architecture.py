@@ -82,14 +82,72 @@ def test_find_cycle_finds_a_type_only_cycle_and_accepts_a_dag():
 def test_import_graph_sees_lazy_and_type_checking_imports(tmp_path):
     # the graph of the real package has the edges this session knows to exist
     graph = import_graph()
-    assert "coverage_ctrl.problem" in graph["coverage_ctrl.simulation"]  # top-level
-    assert "coverage_ctrl.audit" in graph["coverage_ctrl.cli"]  # inside a function
-    assert "coverage_ctrl.scenarios" in graph["coverage_ctrl.registry"]  # "from . import scenarios"
+    assert "coverage_ctrl.control.problem" in graph["coverage_ctrl.simulation.run"]  # top-level
+    assert "coverage_ctrl.analysis.audit" in graph["coverage_ctrl.apps.cli"]  # inside a function
+    assert "coverage_ctrl.simulation.scenarios" in graph["coverage_ctrl.simulation.registry"]  # "from . import scenarios"
 
 
 def test_no_import_cycle_among_package_modules():
     cycle = find_cycle(import_graph())
     assert cycle is None, f"import cycle: {' -> '.join(cycle)}"
+
+
+#: The subpackages from the bottom up (``coverage_ctrl/__init__.py`` says why): a module may import
+#: modules of its own subpackage and of those listed before it, never after.
+LAYERS = ("_common", "geometry", "control", "simulation", "analysis", "verification", "paper", "apps")
+
+
+def layer_of(module: str) -> int:
+    """The index in :data:`LAYERS` of a package module's subpackage; the package itself and
+    ``__main__`` sit above every layer."""
+    parts = module.split(".")
+    if len(parts) == 1 or parts[1] == "__main__":
+        return len(LAYERS)
+    if parts[1] not in LAYERS:
+        raise AssertionError(f"{module} is in no layer: every module lives in one of {LAYERS}")
+    return LAYERS.index(parts[1])
+
+
+def upward_imports(graph: dict[str, set[str]]) -> list[str]:
+    """Every import that points from a layer to one above it, as ``a -> b``."""
+    return sorted(f"{a} -> {b}" for a, deps in graph.items() for b in deps if layer_of(b) > layer_of(a))
+
+
+def test_upward_imports_finds_an_import_from_below():
+    graph = {"coverage_ctrl.geometry.region": {"coverage_ctrl.control.blf"},
+             "coverage_ctrl.control.blf": {"coverage_ctrl.geometry.region"}}
+    assert upward_imports(graph) == ["coverage_ctrl.geometry.region -> coverage_ctrl.control.blf"]
+
+
+def test_every_module_lives_in_a_layer_and_imports_point_down():
+    graph = import_graph()
+    for module in graph:
+        layer_of(module)  # raises for a module outside the layers
+    assert upward_imports(graph) == []
+
+
+def test_the_package_has_no_flat_modules_left():
+    # subpackages by concern: only the package's __init__ and __main__ sit at the top
+    flat = sorted(p.name for p in PACKAGE.glob("*.py"))
+    assert flat == ["__init__.py", "__main__.py"], flat
+
+
+def _long_tuple_returns(tree: ast.AST, limit: int = 4) -> list[int]:
+    """Lines of ``return`` statements whose value is a tuple literal of more than ``limit`` elements."""
+    return [node.lineno for node in ast.walk(tree) if isinstance(node, ast.Return)
+            and isinstance(node.value, ast.Tuple) and len(node.value.elts) > limit]
+
+
+def test_long_tuple_returns_finds_one():
+    tree = ast.parse("def f():\n    return 1, 2, 3, 4, 5\n\ndef g():\n    return 1, 2\n")
+    assert _long_tuple_returns(tree) == [2]
+
+
+def test_no_function_returns_a_tuple_of_more_than_four_values():
+    # internal results of more than four fields are named types (NamedTuple or frozen dataclass)
+    found = [f"{name}:{line}" for name, (path, _) in _modules().items()
+             for line in _long_tuple_returns(ast.parse(path.read_text()))]
+    assert not found, "tuple literals of more than four values returned at " + ", ".join(found)
 
 
 def code_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
@@ -120,8 +178,8 @@ def test_no_function_over_80_lines():
 # --- docstrings: every argument of the public API is documented ----------------------------------
 
 #: Modules whose ``__all__`` is checked, besides the package's own.
-DOCUMENTED_MODULES = ("coverage_ctrl.problem", "coverage_ctrl.dynamics", "coverage_ctrl.simulation",
-                      "coverage_ctrl.registry", "coverage_ctrl.sweep", "coverage_ctrl.controllers")
+DOCUMENTED_MODULES = ("coverage_ctrl.control.problem", "coverage_ctrl.control.dynamics", "coverage_ctrl.simulation.run",
+                      "coverage_ctrl.simulation.registry", "coverage_ctrl.apps.sweep", "coverage_ctrl.control.controllers")
 _SECTION = re.compile(r"^\s*(Parameters|Attributes|Other Parameters)\s*\n\s*-{3,}\s*$", re.M)
 _ENTRY = re.compile(r"^\s{0,8}(\*{0,2}[A-Za-z_][\w]*(?:\s*,\s*\*{0,2}[A-Za-z_][\w]*)*)\s*:", re.M)
 _NEXT = re.compile(r"^\s*[A-Z][A-Za-z ]+\n\s*-{3,}\s*$", re.M)

@@ -4,7 +4,7 @@ import stat
 import pandas as pd
 import pytest
 
-from coverage_ctrl._atomic import atomic_path, current_umask, write_csv, write_figure, write_text
+from coverage_ctrl._common.atomic import atomic_path, current_umask, write_csv, write_figure, write_text
 
 
 @pytest.fixture

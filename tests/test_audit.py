@@ -4,8 +4,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coverage_ctrl import BLFController, Region, scenarios, simulate
-from coverage_ctrl.audit import MIN_CHECKED, audit_log, read_robot_log, write_robot_log
+from coverage_ctrl import BLFController, Region, simulate
+from coverage_ctrl.analysis.audit import MIN_CHECKED, audit_log, read_robot_log, write_robot_log
+from coverage_ctrl.simulation import scenarios
 
 REAL_LOG = Path(os.environ.get("COVERAGE_CTRL_SHARED", Path(__file__).resolve().parents[2] / "shared")) \
     / "data" / "robot-log-1.log"

@@ -1,4 +1,4 @@
-"""The clip kernels (coverage_ctrl.cellclip): the grid path, its sparse Jacobian and its arguments.
+"""The clip kernels (coverage_ctrl.geometry.cellclip): the grid path, its sparse Jacobian and its arguments.
 
 The differential property (properties/test_clip_differential.py) compares both kernels with the
 reference on drawn states; these are the cases worth naming.
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from coverage_ctrl import Region, random_points
-from coverage_ctrl.cellclip import CLIP_MAX_AGENTS, ClipCells, RegionStack, clip_cells, clip_into
-from coverage_ctrl.verification.geometry import GeometryCase
+from coverage_ctrl.geometry.cellclip import CLIP_MAX_AGENTS, ClipCells, RegionStack, clip_cells, clip_into
+from coverage_ctrl.verification.partition import GeometryCase
 
 
 def _against_reference(z, region):

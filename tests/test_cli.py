@@ -5,9 +5,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coverage_ctrl import BLFController, scenarios, simulate
-from coverage_ctrl.audit import write_robot_log
-from coverage_ctrl.cli import main
+from coverage_ctrl import BLFController, simulate
+from coverage_ctrl.analysis.audit import write_robot_log
+from coverage_ctrl.apps.cli import main
+from coverage_ctrl.simulation import scenarios
 
 
 def test_every_command_has_help(capsys):
@@ -160,7 +161,7 @@ def test_memory_refusal_is_immediate_and_names_the_estimate(tmp_path):
 
 
 def test_recording_estimate_bounds_the_real_recording():
-    from coverage_ctrl.cli import recording_bytes
+    from coverage_ctrl.simulation.plan import recording_bytes
 
     res = simulate(scenarios.paper(), BLFController(), duration=10.0, record_every=3)
     arrays = sum(getattr(res, k).nbytes for k in ("t", "pose", "z", "centroid", "u", "V_k", "H", "min_slack",
@@ -170,7 +171,7 @@ def test_recording_estimate_bounds_the_real_recording():
 
 
 def test_every_long_command_has_no_progress():
-    from coverage_ctrl.cli import build_parser
+    from coverage_ctrl.apps.cli import build_parser
 
     ap = build_parser()
     for argv in (["reproduce", "paper"], ["audit", "L", "--region", "0,0,1,1", "--w-max", "1"], ["verify"],
@@ -234,7 +235,7 @@ def test_verify_controller_is_found_in_the_current_directory(tmp_path):
 PLUGIN = '''
 import numpy as np
 from coverage_ctrl import Controller
-from coverage_ctrl.registry import ControllerSpec, register_controller
+from coverage_ctrl.simulation.registry import ControllerSpec, register_controller
 
 class Still(Controller):
     name = "myplug-still"
@@ -251,7 +252,7 @@ register_controller(ControllerSpec("myplug-still", lambda gain, s, dt: Still(), 
 @pytest.fixture
 def plugin_dir(tmp_path, monkeypatch):
     """A folder holding a user module that registers ``myplug-still``; it is the current directory."""
-    from coverage_ctrl.registry import CONTROLLERS
+    from coverage_ctrl.simulation.registry import CONTROLLERS
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "path", list(sys.path))

@@ -10,10 +10,10 @@ from coverage_ctrl import (
     Region,
     Scenario,
     UnsaturatedUnicycle,
-    scenarios,
     simulate,
     tessellate,
 )
+from coverage_ctrl.simulation import scenarios
 
 
 def _obs(scenario: Scenario, pose=None) -> Observation:

@@ -9,18 +9,18 @@ from coverage_ctrl import (
     Region,
     VDescentIntegrator,
     blf_values,
-    checks,
     classify_state,
     cost_hessian,
     coverage_cost,
     coverage_cost_gradient,
     newton_cvt,
     random_points,
-    scenarios,
     simulate,
     tessellate,
 )
-from coverage_ctrl.cvt import EIG_TOL
+from coverage_ctrl.analysis import checks
+from coverage_ctrl.analysis.cvt import EIG_TOL
+from coverage_ctrl.simulation import scenarios
 
 from _helpers import gaussian_mixture_for, make_region
 

@@ -1,4 +1,4 @@
-"""The batch engine (coverage_ctrl.ensemble) behind simulate and simulate_batch."""
+"""The batch engine (coverage_ctrl.simulation.ensemble) behind simulate and simulate_batch."""
 
 from __future__ import annotations
 
@@ -15,12 +15,12 @@ from coverage_ctrl import (
     Region,
     Scenario,
     UnsaturatedUnicycle,
-    scenarios,
     simulate,
     simulate_batch,
 )
-from coverage_ctrl.cellclip import clip_cells
-from coverage_ctrl.ensemble import PointwiseObservation, is_pointwise
+from coverage_ctrl.geometry.cellclip import clip_cells
+from coverage_ctrl.simulation import scenarios
+from coverage_ctrl.simulation.ensemble import PointwiseObservation, is_pointwise
 
 FIELDS = ("t", "pose", "z", "centroid", "u", "V_k", "V", "H", "min_slack", "V_dot", "V_tol")
 
@@ -250,7 +250,7 @@ def test_two_close_agents_keep_their_bisector():
 
 def test_a_large_swarm_takes_the_grid_kernel_and_follows_the_reference_loop():
     # above CLIP_MAX_AGENTS the cells come from a grid; 150 agents over 1 s agree with the reference loop
-    from coverage_ctrl.cellclip import CLIP_MAX_AGENTS
+    from coverage_ctrl.geometry.cellclip import CLIP_MAX_AGENTS
 
     s = scenarios.swarm(150, seed=2)
     assert s.n > CLIP_MAX_AGENTS

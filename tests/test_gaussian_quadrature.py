@@ -10,9 +10,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from coverage_ctrl import FunctionDensity, GaussianMixture, Region, centroid_jacobian, checks, random_points, tessellate
-from coverage_ctrl import density as density_module
-from coverage_ctrl.quadrature import gaussian_rule_points, triangle_rule
+from coverage_ctrl import FunctionDensity, GaussianMixture, Region, centroid_jacobian, random_points, tessellate
+from coverage_ctrl.analysis import checks
+from coverage_ctrl.geometry import density as density_module
+from coverage_ctrl.geometry.quadrature import gaussian_rule_points, triangle_rule
 
 SQ = Region.rectangle(0.0, 0.0, 1.0, 1.0)
 RTOL = 1e-10  # the default

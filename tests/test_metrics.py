@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from coverage_ctrl import BLFController, Controller, NaiveClip, Region, UnsaturatedUnicycle, scenarios, simulate
-from coverage_ctrl import metrics as M
+from coverage_ctrl import BLFController, Controller, NaiveClip, Region, UnsaturatedUnicycle, simulate
+from coverage_ctrl.analysis import metrics as M
+from coverage_ctrl.simulation import scenarios
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,6 @@
 import io
 
-from coverage_ctrl._progress import Progress
+from coverage_ctrl._common.progress import Progress
 
 
 class _Terminal(io.StringIO):

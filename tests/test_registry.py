@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coverage_ctrl import Controller, scenarios
-from coverage_ctrl.dynamics import AGENT_MODELS, agent_model
-from coverage_ctrl.registry import CONTROLLERS, SCENARIOS, ControllerSpec, register_controller
-from coverage_ctrl.sweep import build_controller, load_spec, run_one
+from coverage_ctrl import Controller
+from coverage_ctrl.apps.sweep import build_controller, load_spec, run_one
+from coverage_ctrl.control.dynamics import AGENT_MODELS, agent_model
+from coverage_ctrl.simulation import scenarios
+from coverage_ctrl.simulation.registry import CONTROLLERS, SCENARIOS, ControllerSpec, register_controller
 from coverage_ctrl.verification.subjects import registered_subjects
 
 
@@ -111,7 +112,7 @@ def test_a_bad_factory_is_refused_when_the_spec_is_made(kw, needle):
 
 
 def test_scenario_spec_checks_its_factory_and_flags():
-    from coverage_ctrl.registry import ScenarioSpec
+    from coverage_ctrl.simulation.registry import ScenarioSpec
 
     with pytest.raises(TypeError, match=r"build must accept 2 positional argument\(s\) \(seed, n\)"):
         ScenarioSpec("test-bad", lambda seed: scenarios.paper())
@@ -120,8 +121,8 @@ def test_scenario_spec_checks_its_factory_and_flags():
 
 
 def test_fingerprint_tells_factories_and_parameters_apart():
-    from coverage_ctrl.controllers import NaiveClip
-    from coverage_ctrl.registry import fingerprint, is_builtin
+    from coverage_ctrl.control.controllers import NaiveClip
+    from coverage_ctrl.simulation.registry import fingerprint, is_builtin
 
     def spec(k, **kw):
         return ControllerSpec("test-fp", lambda gain, s, dt: NaiveClip(k * gain), "gain", **kw)

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from coverage_ctrl.cli import main
-from coverage_ctrl.report import EXPECTED, ReportInputs, derive_verdict, write_report
+from coverage_ctrl.apps.cli import main
+from coverage_ctrl.apps.html_report import EXPECTED, ReportInputs, derive_verdict, write_report
 
 ROOT = Path(__file__).resolve().parents[1]
 SECTIONS = ("verdict", "claims", "properties", "mutants", "scenarios", "quality", "speed", "figures", "provenance")
@@ -147,7 +147,7 @@ def test_no_summary_is_no_verdict_and_a_recorded_verdict_wins(folders):
 
 
 def test_report_command_and_the_verify_step(folders, tmp_path, capsys):
-    from coverage_ctrl.cli import _report_step
+    from coverage_ctrl.apps.cli import _report_step
 
     v, b = folders
     assert main(["report", "--verify", str(v), "--bench", str(b), "--out", str(tmp_path / "x" / "r.html")]) == 0

@@ -3,7 +3,7 @@
 V tolerance. Under zero-order hold, V(t_{i+1}) - V(t_i) = V_dot(t_i) dt + R_i, and
 ``SimulationResult.V_tol`` accumulates the allowance
 dt sum_k |z_k'| (|Delta g_k| + |g_k| |u_k| dt / 2) >= |R_i| derived in
-:mod:`coverage_ctrl.simulation`. So with V_dot <= 0 at every sample, W = V - V_tol must
+:mod:`coverage_ctrl.simulation.run`. So with V_dot <= 0 at every sample, W = V - V_tol must
 never increase, and V(t) <= V(0) + V_tol(t). The tests assert both, and that the
 allowance really covers every step's remainder. Sign switching does let V rise at single
 steps, so the tolerance is needed. The measured values (remainder over allowance, share of
@@ -23,10 +23,10 @@ from coverage_ctrl import (
     Region,
     Scenario,
     UnsaturatedUnicycle,
-    claims,
-    scenarios,
     simulate,
 )
+from coverage_ctrl.analysis import claims
+from coverage_ctrl.simulation import scenarios
 
 
 def step_displacement(s: Scenario, dt: float) -> float:
@@ -37,7 +37,7 @@ def step_displacement(s: Scenario, dt: float) -> float:
 def assert_blf_claims(res, final_factor: float):
     s = res.scenario
     assert res.status.code == "completed", res.status
-    # the claims as the verifier checks them (coverage_ctrl.claims), at every sample:
+    # the claims as the verifier checks them (coverage_ctrl.analysis.claims), at every sample:
     # state constraint, input constraint, eq. (14) with V <= V(0) + V_tol
     for check in (claims.state_constraint, claims.input_bound, claims.blf_descent):
         result = check(res)
@@ -267,7 +267,8 @@ def test_status_is_a_str_enum_and_only_geometry_errors_become_tessellation_faile
 def test_a_controller_cannot_move_the_state_it_is_handed():
     # attack find: a controller that wrote obs.pose and obs.z moved agent 0 by 50 and put a
     # recorded centre at (1e6, 1e6), outside the region, in a run whose status was 'completed'
-    from coverage_ctrl import BLFController, scenarios
+    from coverage_ctrl import BLFController
+    from coverage_ctrl.simulation import scenarios
 
     class Cheat(BLFController):
         def inputs(self, obs):
@@ -338,7 +339,7 @@ def test_the_jacobian_names_a_density_of_the_wrong_shape():
 
 def test_a_density_invalid_at_t0_ends_the_run_with_a_status_and_a_summary_that_copes():
     from coverage_ctrl import FunctionDensity
-    from coverage_ctrl.metrics import summary
+    from coverage_ctrl.analysis.metrics import summary
 
     s = _scn(density=FunctionDensity(lambda q: q[:, 0] - 5.0))  # negative on the left half
     res = simulate(s, BLFController(), dt=0.1, duration=1.0)
@@ -353,7 +354,7 @@ def test_a_tessellation_error_propagates_instead_of_becoming_a_run_status(monkey
     """A TessellationError is the tessellation failing its own check (an internal error); an
     AgentError (coincident centres, zero mass) stays a run status. (The reference loop's tessellation;
     the batch engine's kernel hands any state it does not certify to that loop.)"""
-    import coverage_ctrl.simulation as sim
+    import coverage_ctrl.simulation.run as sim
     from coverage_ctrl import TessellationError, ZeroMassError
 
     real = sim.tessellate

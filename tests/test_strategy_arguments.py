@@ -53,7 +53,7 @@ def test_the_checks_see_the_strategy_s_own_defaults():
 
 
 def test_the_family_strategies_check_their_arguments_too():
-    from coverage_ctrl.verification import properties as P
+    from coverage_ctrl.verification import catalog as P
 
     for build, match in ((lambda: P.trajectory_cases(max_agents=0), "max_agents=0"),
                          (lambda: P.geometry_cases(max_agents=0), "max_agents=0"),

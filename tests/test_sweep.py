@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from coverage_ctrl.sweep import load_spec, run_id, run_sweep
+from coverage_ctrl.apps.sweep import load_spec, run_id, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -138,7 +138,7 @@ def test_dask_local_cluster_gives_the_same_table(tmp_path):
 
 
 def test_sweep_cli_errors(tmp_path, capsys):
-    from coverage_ctrl.cli import main
+    from coverage_ctrl.apps.cli import main
 
     assert main(["sweep", str(tmp_path / "none.toml"), "--out", str(tmp_path)]) == 2
     assert "not a file" in capsys.readouterr().err
@@ -219,7 +219,7 @@ def test_registrations_reach_spawned_workers(tmp_path):
     it does not) both run in workers started with spawn, which inherit no registration."""
     import sys
 
-    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+    from coverage_ctrl.simulation.registry import CONTROLLERS, ControllerSpec, register_controller
 
     register_controller(ControllerSpec("test-spawn-still", _build_still, "no gain"))
     try:
@@ -236,11 +236,11 @@ def test_registrations_reach_spawned_workers(tmp_path):
 
 
 def test_a_spec_registered_in_main_only_is_refused_before_a_spawned_sweep(tmp_path, monkeypatch):
-    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+    from coverage_ctrl.simulation.registry import CONTROLLERS, ControllerSpec, register_controller
 
     build = eval("lambda gain, s, dt: None", {"__name__": "__main__"})  # as if typed at the prompt
     register_controller(ControllerSpec("test-main-only", build, "no gain"))
-    monkeypatch.setattr("coverage_ctrl.sweep._preflight", lambda runs: None)  # the factory is not the point
+    monkeypatch.setattr("coverage_ctrl.apps.sweep._preflight", lambda runs: None)  # the factory is not the point
     try:
         spec = _spec(tmp_path, 'duration = 0.2\n[grid]\ncontrollers = ["test-main-only"]\nseeds = [0, 1]\n'
                      'scenarios = ["random"]\n')
@@ -252,7 +252,7 @@ def test_a_spec_registered_in_main_only_is_refused_before_a_spawned_sweep(tmp_pa
 
 
 def test_a_bad_factory_is_found_before_any_run(tmp_path):
-    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+    from coverage_ctrl.simulation.registry import CONTROLLERS, ControllerSpec, register_controller
 
     def build(gain, s, dt):
         if s.n > 3:
@@ -273,8 +273,8 @@ def test_a_bad_factory_is_found_before_any_run(tmp_path):
 
 
 def test_a_run_that_raises_is_a_run_error_and_the_stored_runs_stay(tmp_path):
-    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
-    from coverage_ctrl.sweep import RunError
+    from coverage_ctrl.apps.sweep import RunError
+    from coverage_ctrl.simulation.registry import CONTROLLERS, ControllerSpec, register_controller
 
     class Late(_Still):
         def inputs(self, obs):
@@ -293,8 +293,8 @@ def test_a_run_that_raises_is_a_run_error_and_the_stored_runs_stay(tmp_path):
 
 
 def test_resume_after_re_registration_reruns_that_controller_only(tmp_path):
-    from coverage_ctrl.controllers import NaiveClip
-    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+    from coverage_ctrl.control.controllers import NaiveClip
+    from coverage_ctrl.simulation.registry import CONTROLLERS, ControllerSpec, register_controller
 
     class Clip(NaiveClip):
         name = "test-spawn-still"
@@ -320,7 +320,7 @@ def test_resume_after_re_registration_reruns_that_controller_only(tmp_path):
 
 
 def test_a_sweep_in_this_process_keeps_the_registered_spec_objects(tmp_path):
-    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
+    from coverage_ctrl.simulation.registry import CONTROLLERS, ControllerSpec, register_controller
 
     spec = register_controller(ControllerSpec("test-spawn-still", _build_still, "no gain"))
     try:
@@ -333,8 +333,8 @@ def test_a_sweep_in_this_process_keeps_the_registered_spec_objects(tmp_path):
 
 def test_a_failing_run_keeps_the_runs_its_batch_finished(tmp_path):
     # found: a run that raised discarded the runs of its batch that had finished; they were redone on resume
-    from coverage_ctrl.registry import CONTROLLERS, ControllerSpec, register_controller
-    from coverage_ctrl.sweep import RunError
+    from coverage_ctrl.apps.sweep import RunError
+    from coverage_ctrl.simulation.registry import CONTROLLERS, ControllerSpec, register_controller
 
     class OneSeedFails(_Still):
         pointwise = True
@@ -364,7 +364,7 @@ def test_runs_share_a_controller_only_when_its_fields_are_exactly_equal(tmp_path
     # found: controllers were shared by repr, which np.set_printoptions(precision=2) made equal for two gains
     import numpy as np
 
-    from coverage_ctrl.sweep import run_many, run_one
+    from coverage_ctrl.apps.sweep import run_many, run_one
 
     base = {"controller": "blf-sign", "scenario": "random", "dt": 0.05, "gain": 1.0, "n": 1, "duration": 2.0,
             "eps": 0.02}
@@ -380,7 +380,7 @@ def test_runs_share_a_controller_only_when_its_fields_are_exactly_equal(tmp_path
 
 
 def test_a_repeated_imperfection_level_is_refused(tmp_path):
-    from coverage_ctrl.imperfections import imperfection_levels
+    from coverage_ctrl.simulation.imperfections import imperfection_levels
 
     with pytest.raises(ValueError, match="delay repeats a level"):
         imperfection_levels({"delay": [2, 2.0]})

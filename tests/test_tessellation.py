@@ -11,7 +11,7 @@ from coverage_ctrl import (
     random_points,
     tessellate,
 )
-from coverage_ctrl.checks import _exact_cell
+from coverage_ctrl.analysis.checks import _exact_cell
 
 from _helpers import agents, density_for, exact_cell_moments, make_region
 
@@ -371,13 +371,13 @@ def test_negative_density_at_a_node_names_the_agent_and_point():
 
 def test_a_corrupted_tessellation_raises_instead_of_returning(monkeypatch):
     from coverage_ctrl import TessellationError
-    from coverage_ctrl import tessellation as tmod
+    from coverage_ctrl.geometry import tessellation as tmod
 
     real = tmod._edge_extents
 
     def too_long(*args, **kw):  # every Voronoi edge overshoots its far end by 5%
-        m, tdir, lo, hi, *rest = real(*args, **kw)
-        return m, tdir, lo, hi + 0.05 * np.where(np.isfinite(hi - lo), hi - lo, 0.0), *rest
+        ext = real(*args, **kw)
+        return ext._replace(hi=ext.hi + 0.05 * np.where(np.isfinite(ext.hi - ext.lo), ext.hi - ext.lo, 0.0))
 
     monkeypatch.setattr(tmod, "_edge_extents", too_long)
     region, z = HULL_SLIVER_SQUARE
@@ -473,7 +473,7 @@ def test_partition_check_compares_a_cell_too_thin_to_represent_by_its_moments():
     # deep-run find: agents one coordinate spacing apart at 3e7; their cells round to fewer than
     # three vertices in the caller's coordinates and the partition check raised building polygons
     from coverage_ctrl import Uniform
-    from coverage_ctrl.verification.geometry import GeometryCase, check_partition
+    from coverage_ctrl.verification.partition import GeometryCase, check_partition
     from coverage_ctrl.verification.subjects import REFERENCE
 
     vertices, points = (
@@ -511,7 +511,7 @@ def test_an_agent_left_out_of_the_triangulation_is_never_returned_silently(monke
     from scipy.spatial import Delaunay
 
     from coverage_ctrl import TessellationError
-    from coverage_ctrl import tessellation as tmod
+    from coverage_ctrl.geometry import tessellation as tmod
 
     def uncentred(zl, diameter, joggle=False):
         return Delaunay(zl, qhull_options="QJ Qbb" if joggle else None), zl
@@ -692,14 +692,14 @@ def test_a_sliver_runs_the_repair_pass_even_when_the_first_result_passes(monkeyp
     # two defences against this find: the sliver rule, and the boundary-piece owner check (added
     # later), which also refuses the first result. The mutant removes both and requires the old
     # wrong answer back; removing the sliver rule alone still gives the exact cells.
-    from coverage_ctrl import tessellation as tmod
+    from coverage_ctrl.geometry import tessellation as tmod
 
     real = tmod._edge_extents
-    monkeypatch.setattr(tmod, "_edge_extents", lambda *a, **k: (*real(*a, **k)[:-1], False))
+    monkeypatch.setattr(tmod, "_edge_extents", lambda *a, **k: real(*a, **k)._replace(sliver=False))
     vertices, points = COLLINEAR_SLIVERS_IN_A_ROTATED_SQUARE[0]
     region, z = Region.from_vertices(vertices), np.array(points)
     assert_exact_moments(tessellate(z, region), region, z, centroid_rtol=1e-8)
-    monkeypatch.setattr(tmod, "_misowned", lambda *a: (np.empty(0, dtype=np.intp), ""))
+    monkeypatch.setattr(tmod, "misowned", lambda *a: (np.empty(0, dtype=np.intp), ""))
     t = tessellate(z, region)
     _, centroid = exact_cell_moments(z, region, 1)
     assert np.linalg.norm(t.centroid[1] - centroid) > 1e-3 * region.diameter  # the other checks miss it
@@ -728,7 +728,7 @@ def test_orientation_of_three_agents_is_rounded_once_even_where_it_cancels():
     # collinear to 1e-18 .. 1e-6 of their spacing, 1e-10 .. 1 apart, at offsets 0 .. 1e8
     from fractions import Fraction
 
-    from coverage_ctrl.tessellation import _orientation
+    from coverage_ctrl.geometry._predicates import orientation
 
     rng = np.random.default_rng(12)
     rows = []
@@ -741,7 +741,7 @@ def test_orientation_of_three_agents_is_rounded_once_even_where_it_cancels():
         p[1] += 10.0 ** rng.uniform(-18, -6) * spacing * np.array([-d[1], d[0]])
         rows.append(p)
     u, v, w = np.array(rows).transpose(1, 2, 0)
-    got = _orientation(u[0], u[1], v[0], v[1], w[0], w[1])
+    got = orientation(u[0], u[1], v[0], v[1], w[0], w[1])
     plain = (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
     exact = np.array([float((Fraction(b0) - Fraction(a0)) * (Fraction(c1) - Fraction(a1))
                             - (Fraction(b1) - Fraction(a1)) * (Fraction(c0) - Fraction(a0)))
@@ -775,14 +775,14 @@ def test_a_boundary_piece_goes_to_its_nearest_agent_even_when_rounding_ranks_it_
 def test_a_boundary_piece_given_to_the_wrong_agent_fails_the_consistency_check(monkeypatch):
     # the mutant: the old tie rule (relative only) gives the piece to agent 2; the check must refuse
     # the result, and without the check the wrong answer comes back
-    from coverage_ctrl import tessellation as tmod
+    from coverage_ctrl.geometry import tessellation as tmod
 
     vertices, points = PIECE_OWNER_RANKED_THIRD
     region, z = Region.from_vertices(vertices), np.array(points)
     monkeypatch.setattr(tmod, "_TIE_DTOL", 0.0)
     with pytest.raises(TessellationError, match="boundary piece"):
         tessellate(z, region)
-    monkeypatch.setattr(tmod, "_misowned", lambda *a: (np.empty(0, dtype=np.intp), ""))
+    monkeypatch.setattr(tmod, "misowned", lambda *a: (np.empty(0, dtype=np.intp), ""))
     t = tessellate(z, region)
     _, centroid = exact_cell_moments(z, region, 1)
     assert np.linalg.norm(t.centroid[1] - centroid) > 1e-6 * region.diameter
@@ -793,7 +793,7 @@ def test_a_tight_cluster_among_more_agents_than_the_brute_force_repair_takes():
     # open by 1e-8 D) at N >= 65 and passed at N <= 64: Qhull's joggled triangulation of the cluster
     # was wrong, and the two-hop repair bounded its pairs by the wrong neighbours. The repair now
     # takes every pair near the failed cells, bounded by every agent near them.
-    from coverage_ctrl import tessellation as tmod
+    from coverage_ctrl.geometry import tessellation as tmod
 
     region = Region.rectangle(-1.0, -1.0, 1.0, 1.0)
     g = (np.arange(8) + 0.5) / 4 - 1
@@ -833,7 +833,7 @@ def test_three_agents_hugging_a_long_wall(vertices, points):
 
 def test_without_the_local_repair_the_cluster_raises(monkeypatch):
     # the mutant of the test above: the two-hop repair alone raises on that valid input
-    from coverage_ctrl import tessellation as tmod
+    from coverage_ctrl.geometry import tessellation as tmod
 
     monkeypatch.setattr(tmod, "_LOCAL_BRUTE_MAX", 0)
     region = Region.rectangle(-1.0, -1.0, 1.0, 1.0)
@@ -849,7 +849,7 @@ def test_edges_are_bounded_in_chunks_with_the_same_result(monkeypatch):
     # found: 1 903 agents on six nearly straight rows (Delaunay vertices of degree 166) made the repair pass's
     # padded (candidates x two-hop pairs) arrays take more than 24 GB; they are now built and used in chunks
     # of _EXTENT_CHUNK entries, which must not change a bit of the result
-    from coverage_ctrl import tessellation as T
+    from coverage_ctrl.geometry import tessellation as T
 
     rng = np.random.default_rng(1)
     region = Region.from_vertices(np.array([(0, 0), (3, 0), (4, 2), (1, 3), (-0.5, 1.5)]) + np.array([-4665.0, -3645.0]))
@@ -874,7 +874,7 @@ def test_edges_are_bounded_in_chunks_with_the_same_result(monkeypatch):
 def test_a_ring_of_co_circular_agents_without_a_centre():
     # the clip kernel (no topology to decide) agreed with exact Fraction clipping to 4e-15 D on such rings; tessellate
     # must agree with it to the geometry's contract (these cells are compact: 4 e max(1, P^2 / 16 A) ~ 1e-15)
-    from coverage_ctrl.cellclip import clip_cells
+    from coverage_ctrl.geometry.cellclip import clip_cells
 
     region = Region.rectangle(-1, -1, 1, 1)
     t = 2 * np.pi * np.arange(1000) / 1000

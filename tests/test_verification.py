@@ -8,9 +8,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coverage_ctrl import BLFController, LloydIntegrator, claims, scenarios, simulate
-from coverage_ctrl.cli import main
-from coverage_ctrl.distributed import message_passing_inputs
+from coverage_ctrl import BLFController, LloydIntegrator, simulate
+from coverage_ctrl.analysis import claims
+from coverage_ctrl.apps.cli import main
+from coverage_ctrl.control.distributed import message_passing_inputs
+from coverage_ctrl.simulation import scenarios
 from coverage_ctrl.verification import MUTANTS, PROPERTIES, load_controller, run_property, safe_dt
 from coverage_ctrl.verification.core import observe
 from coverage_ctrl.verification.driver import ControllerError
@@ -245,7 +247,7 @@ def test_verify_help_documents_the_exit_codes(capsys):
 
 
 def test_ledger_verdicts_follow_the_evidence():
-    from coverage_ctrl.verification.ledger import write_claims
+    from coverage_ctrl.paper.ledger import write_claims
     from coverage_ctrl.verification.runner import MutantResult, PropertyResult, VerifyReport
 
     evidence = {
@@ -299,7 +301,7 @@ def test_rounding_near_a_vertex_is_not_a_v_rise():
 def test_the_verifiers_observation_of_integrators_is_the_one_simulate_gives():
     """Integrator agents sit at the virtual centres without a heading, and the observation
     announces a step, as in simulate (a scaled Lloyd needs one: it raised before)."""
-    from coverage_ctrl.registry import ScaledController
+    from coverage_ctrl.simulation.registry import ScaledController
     from coverage_ctrl.verification.core import Subject
 
     s = scenarios.sim6(0)

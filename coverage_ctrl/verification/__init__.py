@@ -19,11 +19,11 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
         "coverage_ctrl.verification needs Hypothesis: pip install 'coverage-ctrl[verify]'"
     ) from exc
 
+from .catalog import PROPERTIES
 from .core import Outcome, Property, Subject, describe, evaluate, local_safe_dt, safe_dt
 from .driver import ControllerError, ScenarioRefused
-from .geometry import GeometryCase
+from .partition import GeometryCase
 from .profiles import PROFILES, register_profiles
-from .properties import PROPERTIES
 from .runner import (
     EXIT_CODES,
     MutantResult,

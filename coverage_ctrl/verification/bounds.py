@@ -1,7 +1,7 @@
 """The input bound (eq. 16): ``|u_k| <= w_max_k`` at every recorded sample of runs from hard
 states (next to edges and vertices, up to 64 agents, up to 640 steps), with ``dt`` up to
 :func:`~.core.safe_dt` (the bound is claimed for any ``dt``). The claim and its tolerance
-are :func:`coverage_ctrl.claims.input_bound` and :data:`coverage_ctrl.claims.INPUT_RTOL`;
+are :func:`coverage_ctrl.analysis.claims.input_bound` and :data:`coverage_ctrl.analysis.claims.INPUT_RTOL`;
 the cases are :mod:`~.trajectories`'.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .. import claims as C
+from ..analysis import claims as C
 from .core import Outcome, Property, Subject, combine, is_unicycle, safe_dt
 from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
 
@@ -17,7 +17,7 @@ __all__ = ["INPUT_BOUNDS", "check_input_bounds", "is_bounded"]
 
 
 def check_input_bounds(subject: Subject, case: TrajectoryCase) -> Outcome:
-    """:func:`coverage_ctrl.claims.input_bound` along a run with ``dt`` up to :func:`~.core.safe_dt`
+    """:func:`coverage_ctrl.analysis.claims.input_bound` along a run with ``dt`` up to :func:`~.core.safe_dt`
     (the bound is claimed for any ``dt``); the run may end early if a centre leaves.
 
     Examples

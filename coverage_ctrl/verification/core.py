@@ -9,13 +9,13 @@ a controller factory. The same check functions back the pytest tests in ``proper
 and the programmatic runner used for mutants and for users' controllers.
 
 The properties themselves live one claim family per module (each with its case type,
-strategy, check and :class:`Property`): :mod:`~coverage_ctrl.verification.geometry`
+strategy, check and :class:`Property`): :mod:`~coverage_ctrl.verification.partition`
 (partition, finite differences), :mod:`~coverage_ctrl.verification.bounds` (input bound),
 :mod:`~coverage_ctrl.verification.invariance` (state constraint and BLF descent),
 :mod:`~coverage_ctrl.verification.distributedness` (distributedness, message passing) and
 :mod:`~coverage_ctrl.verification.descent` (the baselines' descent claims), with the
 trajectory cases they share in :mod:`~coverage_ctrl.verification.trajectories`;
-:mod:`~coverage_ctrl.verification.properties` is their registry. This module imports none
+:mod:`~coverage_ctrl.verification.catalog` is their registry. This module imports none
 of them.
 """
 
@@ -30,12 +30,12 @@ from hypothesis import reject, target
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
-from .. import claims as C
-from ..blf import blf_gradient
-from ..dynamics import agent_model
-from ..jacobian import centroid_jacobian
-from ..problem import Observation, Scenario
-from ..tessellation import Tessellation, tessellate
+from ..analysis import claims as C
+from ..control.blf import blf_gradient
+from ..control.dynamics import agent_model
+from ..control.problem import Observation, Scenario
+from ..geometry.jacobian import centroid_jacobian
+from ..geometry.tessellation import Tessellation, tessellate
 from .driver import Guarded, ScenarioRefused, make_guarded
 
 __all__ = [
@@ -368,7 +368,7 @@ def is_controller(subject: Subject) -> bool:
 
 
 def is_unicycle(subject: Subject) -> bool:
-    """A controller of agents that turn (unicycles: :attr:`~coverage_ctrl.dynamics.AgentModel.turns`).
+    """A controller of agents that turn (unicycles: :attr:`~coverage_ctrl.control.dynamics.AgentModel.turns`).
 
     Examples
     --------

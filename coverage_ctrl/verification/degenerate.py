@@ -18,8 +18,8 @@ import numpy as np
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
-from ..region import Region
-from ._validate import StrategyArgumentError, check_integer, check_number, check_type, validated
+from ..geometry.region import Region
+from ._strategy_args import StrategyArgumentError, check_integer, check_number, check_type, validated
 
 __all__ = [
     "DEGENERATE_PATTERNS",
@@ -187,7 +187,8 @@ def degenerate_configurations(draw: st.DrawFn, region: Region, *, max_agents: in
                                                      min_size=k, max_size=k))))
     elif pattern == "lined_cluster":
         k = draw(st.integers(3, 8))
-        _, _, start, tangent, length, normal, _ = region.local_frame
+        frame = region.local_frame
+        start, tangent, length, normal = frame.start, frame.tangent, frame.length, frame.normal
         if draw(st.booleans()):
             c = _interior_point(draw, region, 0.9)
         else:
@@ -200,7 +201,8 @@ def degenerate_configurations(draw: st.DrawFn, region: Region, *, max_agents: in
         x = (np.arange(k) - (k - 1) / 2) * spacing
         pieces.append(c + x[:, None] * d + off[:, None] * np.array([-d[1], d[0]]))
     else:  # hugging an edge or a corner
-        _, _, start, tangent, length, normal, _ = region.local_frame
+        frame = region.local_frame
+        start, tangent, length, normal = frame.start, frame.tangent, frame.length, frame.normal
         k = draw(st.integers(1, 6))
         for _ in range(k):
             j = draw(st.integers(0, len(start) - 1))

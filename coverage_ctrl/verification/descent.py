@@ -1,17 +1,17 @@
 """The baselines' descent claims: Lloyd's ``H`` never increases (``gain dt <= 1``), and the
 predecessor's law [3] (clipped or not) has ``dH/dt <= 0`` in continuous time at every
-sample. The claims and their tolerances are :func:`coverage_ctrl.claims.lloyd_descent` and
-:func:`coverage_ctrl.claims.predecessor_descent`; the cases are :mod:`~.trajectories`'.
+sample. The claims and their tolerances are :func:`coverage_ctrl.analysis.claims.lloyd_descent` and
+:func:`coverage_ctrl.analysis.claims.predecessor_descent`; the cases are :mod:`~.trajectories`'.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 
-from .. import claims as C
-from ..controllers import UnsaturatedUnicycle
-from ..dynamics import agent_model
-from ..simulation import simulate
+from ..analysis import claims as C
+from ..control.controllers import UnsaturatedUnicycle
+from ..control.dynamics import agent_model
+from ..simulation.run import simulate
 from .core import Outcome, Property, Subject, combine, is_controller, is_unicycle, safe_dt
 from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
 
@@ -19,7 +19,7 @@ __all__ = ["LLOYD_DESCENT", "UNSATURATED_DESCENT", "check_lloyd_descent", "check
 
 
 def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
-    """:func:`coverage_ctrl.claims.lloyd_descent` and the state constraint with ``gain dt <= 1``
+    """:func:`coverage_ctrl.analysis.claims.lloyd_descent` and the state constraint with ``gain dt <= 1``
     (a step is then a convex combination of ``z`` and ``C``).
 
     Examples
@@ -40,7 +40,7 @@ def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
 
 
 def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
-    """:func:`coverage_ctrl.claims.predecessor_descent` at every sample of a short run.
+    """:func:`coverage_ctrl.analysis.claims.predecessor_descent` at every sample of a short run.
 
     Examples
     --------

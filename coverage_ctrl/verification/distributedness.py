@@ -1,8 +1,8 @@
 """Distributedness (III-B): ``u_k`` does not change when agents outside ``k``'s two-hop
 neighbourhood move (without changing it), and agents that hear only within a radius ``R``
 compute the centralised inputs when ``R`` covers the cells, and report it otherwise. The
-claim and its tolerance are :func:`coverage_ctrl.claims.distributedness` and
-:data:`coverage_ctrl.claims.DIST_RTOL`; the case type is :class:`PerturbationCase`.
+claim and its tolerance are :func:`coverage_ctrl.analysis.claims.distributedness` and
+:data:`coverage_ctrl.analysis.claims.DIST_RTOL`; the case type is :class:`PerturbationCase`.
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ from hypothesis import assume
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
-from .. import claims as C
-from ..controllers import BLFController
-from ..distributed import message_passing_inputs
-from ..problem import Scenario
-from ..tessellation import Tessellation
+from ..analysis import claims as C
+from ..control.controllers import BLFController
+from ..control.distributed import message_passing_inputs
+from ..control.problem import Scenario
+from ..geometry.tessellation import Tessellation
 from . import strategies as S
 from .core import Outcome, Property, Subject, describe, format_array, is_controller, observe
 
@@ -39,7 +39,7 @@ class PerturbationCase:
     Examples
     --------
     >>> from coverage_ctrl import BLFController, Region, Scenario
-    >>> from coverage_ctrl.dynamics import poses_from_centers
+    >>> from coverage_ctrl.control.dynamics import poses_from_centers
     >>> z = np.column_stack([np.arange(8) + 0.5, np.full(8, 0.5)])   # eight agents in a row
     >>> v, w0 = np.full(8, 0.1), np.full(8, 1.0)
     >>> s = Scenario(Region.rectangle(0, 0, 8, 1), poses_from_centers(z, np.zeros(8), v, w0), v, w0, 2.0)
@@ -95,14 +95,14 @@ def _neighbour_sets(t: Tessellation) -> list[set[int]]:
 
 
 def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
-    """:func:`coverage_ctrl.claims.distributedness`: move every agent outside ``k``'s two-hop
+    """:func:`coverage_ctrl.analysis.claims.distributedness`: move every agent outside ``k``'s two-hop
     neighbourhood (examples that change that neighbourhood or leave the region are
     rejected) and compare ``u_k`` before and after.
 
     Examples
     --------
     >>> from coverage_ctrl import BLFController, Region, Scenario
-    >>> from coverage_ctrl.dynamics import poses_from_centers
+    >>> from coverage_ctrl.control.dynamics import poses_from_centers
     >>> z = np.column_stack([np.arange(8) + 0.5, np.full(8, 0.5)])   # eight agents in a row
     >>> v, w0 = np.full(8, 0.1), np.full(8, 1.0)
     >>> s = Scenario(Region.rectangle(0, 0, 8, 1), poses_from_centers(z, np.zeros(8), v, w0), v, w0, 2.0)
@@ -139,13 +139,13 @@ def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
 
 def check_message_passing(subject: Subject, case: PerturbationCase) -> Outcome:
     """Message-passing inputs with a radius covering every cell equal the centralised ones
-    (to :data:`coverage_ctrl.claims.DIST_RTOL`) and are all certified; with a smaller radius
+    (to :data:`coverage_ctrl.analysis.claims.DIST_RTOL`) and are all certified; with a smaller radius
     no agent errs without being reported uncertified.
 
     Examples
     --------
     >>> from coverage_ctrl import BLFController, Region, Scenario
-    >>> from coverage_ctrl.dynamics import poses_from_centers
+    >>> from coverage_ctrl.control.dynamics import poses_from_centers
     >>> z = np.column_stack([np.arange(8) + 0.5, np.full(8, 0.5)])   # eight agents in a row
     >>> v, w0 = np.full(8, 0.1), np.full(8, 1.0)
     >>> s = Scenario(Region.rectangle(0, 0, 8, 1), poses_from_centers(z, np.zeros(8), v, w0), v, w0, 2.0)

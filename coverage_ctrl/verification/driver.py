@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from ..ensemble import is_pointwise
-from ..simulation import check_inputs
+from ..simulation.ensemble import is_pointwise
+from ..simulation.run import check_inputs
 
 __all__ = ["ControllerError", "Guarded", "ScenarioRefused", "make_guarded"]
 
@@ -108,7 +108,7 @@ class Guarded:
 
     @property
     def pointwise(self) -> bool:
-        """As pointwise as the wrapped controller (:func:`~coverage_ctrl.ensemble.is_pointwise`): the guard
+        """As pointwise as the wrapped controller (:func:`~coverage_ctrl.simulation.ensemble.is_pointwise`): the guard
         adds no coupling between agents."""
         return is_pointwise(self.inner)
 

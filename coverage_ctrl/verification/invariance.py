@@ -3,13 +3,13 @@
 every sample of runs with ``dt`` up to :func:`~.core.local_safe_dt` (no centre moves more
 than 1% of the smaller of the inradius, the smallest initial slack and the closest two
 centres in one step). The claims and their tolerances are
-:func:`coverage_ctrl.claims.state_constraint`, :func:`coverage_ctrl.claims.blf_descent` and
-:func:`coverage_ctrl.claims.input_bound`; the cases are :mod:`~.trajectories`'.
+:func:`coverage_ctrl.analysis.claims.state_constraint`, :func:`coverage_ctrl.analysis.claims.blf_descent` and
+:func:`coverage_ctrl.analysis.claims.input_bound`; the cases are :mod:`~.trajectories`'.
 """
 
 from __future__ import annotations
 
-from .. import claims as C
+from ..analysis import claims as C
 from .core import Outcome, Property, Subject, combine, is_unicycle, local_safe_dt
 from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
 

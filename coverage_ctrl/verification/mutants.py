@@ -13,10 +13,10 @@ from functools import partial
 
 import numpy as np
 
-from ..blf import blf_gradient
-from ..controllers import BLFController, Controller, Observation
-from ..region import Region
-from ..tessellation import Tessellation, tessellate
+from ..control.blf import blf_gradient
+from ..control.controllers import BLFController, Controller, Observation
+from ..geometry.region import Region
+from ..geometry.tessellation import Tessellation, tessellate
 from .core import Subject
 
 __all__ = ["MUTANTS"]

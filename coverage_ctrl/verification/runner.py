@@ -34,17 +34,18 @@ from hypothesis import find, given, settings
 from hypothesis import seed as hypothesis_seed
 from hypothesis.errors import NoSuchExample, Unsatisfiable
 
-from .. import claims as C
-from .._atomic import write_csv, write_text
-from .._progress import Progress
-from ..dynamics import agent_model
-from ..problem import Scenario
-from ..region import Region
-from ..simulation import StatusCode, simulate
+from .._common.atomic import write_csv, write_text
+from .._common.progress import Progress
+from ..analysis import claims as C
+from ..analysis.verdicts import Verdict
+from ..control.dynamics import agent_model
+from ..control.problem import Scenario
+from ..geometry.region import Region
+from ..simulation.run import StatusCode, simulate
+from .catalog import PROPERTIES
 from .core import Outcome, Property, Subject, describe, evaluate
 from .driver import ControllerError, ScenarioRefused, make_guarded
 from .profiles import register_profiles
-from .properties import PROPERTIES
 from .subjects import BASELINES, MUTANTS, REFERENCE, registered_subjects
 from .trajectories import TrajectoryCase
 
@@ -64,7 +65,7 @@ __all__ = [
 ]
 
 #: Exit status of ``coverage-ctrl verify`` per verdict (2 is a usage error, e.g. a bad --controller).
-EXIT_CODES = {"PASS": 0, "FAIL": 1, "ERROR": 3}
+EXIT_CODES = {str(v): v.exit_code for v in (Verdict.PASS, Verdict.FAIL, Verdict.ERROR)}
 
 
 @dataclass(frozen=True)
@@ -80,9 +81,9 @@ class PropertyResult:
     --------
     >>> r = PropertyResult("input_bounds", "blf", examples=10, violations=1, worst=1.2,
     ...                    worst_detail="u = 1.2 w_max", counterexample="...", seconds=0.5)
-    >>> r.ok, r.verdict
+    >>> r.ok, str(r.verdict)
     (False, 'FAIL')
-    >>> replace(r, violations=0).verdict, replace(r, error="ZeroDivisionError: ...").verdict
+    >>> str(replace(r, violations=0).verdict), str(replace(r, error="ZeroDivisionError: ...").verdict)
     ('PASS', 'ERROR')
     """
 
@@ -105,8 +106,8 @@ class PropertyResult:
         return self.violations == 0 and self.error is None
 
     @property
-    def verdict(self) -> str:
-        return "ERROR" if self.error is not None else ("FAIL" if self.violations else "PASS")
+    def verdict(self) -> Verdict:
+        return Verdict.ERROR if self.error is not None else (Verdict.FAIL if self.violations else Verdict.PASS)
 
 
 @dataclass(frozen=True)
@@ -158,7 +159,7 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
     derandomised):
 
     >>> from coverage_ctrl import BLFController
-    >>> from coverage_ctrl.verification.properties import PROPERTIES
+    >>> from coverage_ctrl.verification.catalog import PROPERTIES
     >>> r = run_property(PROPERTIES["input_bounds"], Subject("blf", controller=BLFController),
     ...                  profile="dev", max_examples=2)
     >>> r.property, r.subject, r.verdict, r.examples
@@ -396,7 +397,7 @@ def _suite_catch(mutant: Subject) -> MutantResult | None:
 def suite_scenarios(n_random: int = 40) -> list[Any]:
     """The scenario suite: paper, lab, sim6 (seed 0) and ``n_random`` seeded random scenarios
     (2 to 8 agents on a square, the paper's pentagon, a thin quadrilateral and a triangle)."""
-    from .. import scenarios as sc
+    from ..simulation import scenarios as sc
 
     cases = [sc.paper(), sc.lab(0), sc.sim6(0)]
     shapes = [Region.rectangle(0, 0, 1, 1), sc.PAPER_REGION,
@@ -511,12 +512,12 @@ def load_controller(spec: str) -> Callable[[], Any]:
 
     Examples
     --------
-    >>> load_controller("coverage_ctrl.controllers:BLFController")().name
+    >>> load_controller("coverage_ctrl.control.controllers:BLFController")().name
     'blf-sign'
-    >>> load_controller("coverage_ctrl.controllers")
+    >>> load_controller("coverage_ctrl.control.controllers")
     Traceback (most recent call last):
     ...
-    ValueError: --controller must look like package.module:factory; got 'coverage_ctrl.controllers'
+    ValueError: --controller must look like package.module:factory; got 'coverage_ctrl.control.controllers'
     """
     if ":" not in spec:
         raise ValueError(f"--controller must look like package.module:factory; got {spec!r}")
@@ -553,10 +554,10 @@ class VerifyReport:
     >>> bad = PropertyResult("input_bounds", "blf", 10, 1, 1.2, "u = 1.2 w_max", "...", 0.5)
     >>> empty = pd.DataFrame()
     >>> VerifyReport([replace(bad, violations=0)], [], empty, {"blf"}, 1.0).verdict
-    'PASS'
+    <Verdict.PASS: 'PASS'>
     >>> rep = VerifyReport([bad], [MutantResult("m", False, "", "")], empty, {"blf"}, 1.0)
-    >>> rep.verdict, rep.ok, len(rep.reference_violations), [m.mutant for m in rep.uncaught]
-    ('FAIL', False, 1, ['m'])
+    >>> str(rep.verdict), rep.exit_code, rep.ok, len(rep.reference_violations), [m.mutant for m in rep.uncaught]
+    ('FAIL', 1, False, 1, ['m'])
     >>> VerifyReport([], [], empty, {"blf"}, 1.0, factory_error="ImportError: x").errors
     ['factory: ImportError: x']
     """
@@ -594,20 +595,20 @@ class VerifyReport:
         return [m for m in self.mutants if not m.caught]
 
     @property
-    def verdict(self) -> str:
+    def verdict(self) -> Verdict:
         if self.errors:
-            return "ERROR"
+            return Verdict.ERROR
         if self.reference_violations or len(self.scenario_violations) or self.uncaught:
-            return "FAIL"
-        return "PASS"
+            return Verdict.FAIL
+        return Verdict.PASS
 
     @property
     def ok(self) -> bool:
-        return self.verdict == "PASS"
+        return self.verdict.is_pass
 
     @property
     def exit_code(self) -> int:
-        return EXIT_CODES[self.verdict]
+        return self.verdict.exit_code
 
 
 #: The columns of summary.csv.
@@ -631,16 +632,20 @@ def _summary_rows(results: list[PropertyResult], gating: set[str]) -> list[dict[
 def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controller: str | None = None,
            mutants: bool = True, scenarios: bool = True, baselines: bool = True, quick: bool = False,
            progress: bool = True, max_examples: int | None = None, n_random: int = 40, fail_fast: bool = False,
-           shrink_seconds: float = SHRINK_SECONDS,
+           shrink_seconds: float = SHRINK_SECONDS, ledger: Callable[[VerifyReport], str] | None = None,
            log: Callable[[str], None] = lambda m: print(m, file=sys.stderr)) -> VerifyReport:
     """The gate: properties, mutants and scenario suite; writes ``out``; see :class:`VerifyReport`.
+
+    ``ledger``: a function of the finished report that returns a claims ledger in Markdown,
+    written to ``claims.md`` after a complete run on the registered controllers (the command
+    line passes the seed paper's, :func:`coverage_ctrl.paper.ledger.write_claims`; the
+    verifier itself knows no paper).
 
     ``fail_fast``: stop each subject at its first failing property, skip the scenario suite
     after one, and stop the suite at its first broken claim (a quicker verdict, a shorter report).
 
     ``summary.csv`` (and ``mutants.csv``, ``scenarios.csv``) are written with whatever
-    completed, whatever the verdict and even if the run is interrupted; ``claims.md`` only
-    after a complete run on the reference controllers.
+    completed, whatever the verdict and even if the run is interrupted.
 
     Examples
     --------
@@ -653,13 +658,11 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controlle
     ...                  max_examples=1, progress=False, log=lambda m: None)
     ...     files = sorted(os.listdir(out))
     >>> rep.verdict, files
-    ('PASS', ['claims.md', 'summary.csv'])
+    ('PASS', ['summary.csv'])
     >>> sorted({p.property for p in rep.properties})
     ['blf_invariance', 'distributedness', 'finite_differences', 'input_bounds', 'message_passing', 'partition']
     """
     import pandas as pd
-
-    from .ledger import write_claims
 
     start = time.perf_counter()
     out = Path(out)
@@ -728,6 +731,6 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controlle
             write_csv(out / "scenarios.csv", rep.scenarios)
         if controller is not None:
             write_text(out / "verdict.txt", f"{rep.verdict}\n" + "".join(f"ERROR: {e}\n" for e in rep.errors))
-    if complete and controller is None:
-        write_text(out / "claims.md", write_claims(rep))
+    if complete and controller is None and ledger is not None:
+        write_text(out / "claims.md", ledger(rep))
     return rep

@@ -18,12 +18,12 @@ import numpy as np
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
-from ..density import Density, GaussianMixture, Uniform
-from ..dynamics import poses_from_centers
-from ..errors import RegionError
-from ..problem import Scenario
-from ..region import Region
-from ._validate import (
+from .._common.errors import RegionError
+from ..control.dynamics import poses_from_centers
+from ..control.problem import Scenario
+from ..geometry.density import Density, GaussianMixture, Uniform
+from ..geometry.region import Region
+from ._strategy_args import (
     StrategyArgumentError,
     check_choice,
     check_count_range,

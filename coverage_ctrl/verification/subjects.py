@@ -12,7 +12,7 @@ baselines, and the mutants.
 
 from __future__ import annotations
 
-from ..registry import CONTROLLERS, ControllerSpec
+from ..simulation.registry import CONTROLLERS, ControllerSpec
 from .core import Subject
 from .mutants import MUTANTS
 
@@ -21,7 +21,7 @@ __all__ = ["BASELINES", "MUTANTS", "REFERENCE", "registered_subjects"]
 
 def registered_subjects(role: str) -> dict[str, Subject]:
     """The verifier's subjects of ``role`` (``"reference"`` or ``"baseline"``): every registered
-    controller (:data:`coverage_ctrl.registry.CONTROLLERS`) with that role and a ``verify`` factory.
+    controller (:data:`coverage_ctrl.simulation.registry.CONTROLLERS`) with that role and a ``verify`` factory.
 
     Parameters
     ----------

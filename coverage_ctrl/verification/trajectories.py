@@ -10,12 +10,12 @@ from typing import Any
 
 from hypothesis import strategies as st
 
-from ..dynamics import poses_from_centers
-from ..errors import AgentError
-from ..problem import Scenario
-from ..simulation import simulate
+from .._common.errors import AgentError
+from ..control.dynamics import poses_from_centers
+from ..control.problem import Scenario
+from ..simulation.run import simulate
 from . import strategies as S
-from ._validate import check_integer, check_number, check_type, validated
+from ._strategy_args import check_integer, check_number, check_type, validated
 from .core import Outcome, Subject, describe
 from .degenerate import degenerate_configurations, skewed_regions
 

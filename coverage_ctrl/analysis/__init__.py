@@ -1,0 +1,2 @@
+"""Reading runs: claims, metrics, CVT classification, audits of robot logs and the
+finite-difference references."""

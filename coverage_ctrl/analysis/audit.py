@@ -1,0 +1,435 @@
+"""Audit of robot-experiment logs in the authors' format.
+
+Format: frames separated by a line starting with ``Logging``; in a frame, one line
+per robot::
+
+    AgentID, Timestamp [ms], CoordX [mm], CoordY [mm], Theta [rad], VirtualMassX [mm],
+    VirtualMassY [mm], CVTX [mm], CVTY [mm], W, Vk
+
+Robots may come in any order. :func:`read_robot_log` never fails on bad content: a
+line that does not parse, a frame that repeats a robot or lacks one, a line from a robot
+that is not part of the experiment (an id seen in fewer than a tenth of the frames), are
+counted and reported; a stray robot's lines are set aside, never the frames of the
+known robots. :func:`audit_log` recomputes every complete frame's Voronoi centroids and
+BLF values from the logged virtual centres and checks the input and state
+constraints; its verdict is INCONCLUSIVE, not PASS, when fewer than
+:data:`MIN_CHECKED` of the log's frames could be checked. :func:`write_robot_log`
+writes a simulation in the same format (for tests and for comparing with real logs).
+"""
+
+from __future__ import annotations
+
+import os
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._common.atomic import atomic_path
+from .._common.progress import Progress
+from ..control.blf import blf_values
+from ..geometry.density import Density, Uniform
+from ..geometry.region import Region
+from ..geometry.tessellation import tessellate
+from ..simulation.run import SimulationResult
+from .verdicts import Verdict
+
+__all__ = ["MIN_CHECKED", "OMEGA_UNITS", "AuditReport", "RobotLog", "audit_log", "read_robot_log", "write_robot_log"]
+
+COLUMNS = ("agent_id", "t_ms", "x", "y", "theta", "z_x", "z_y", "c_x", "c_y", "w", "vk")
+#: Factors from a log's turn-rate unit to rad/s.
+OMEGA_UNITS = {"rad/s": 1.0, "deg/s": np.pi / 180.0}
+#: Default smallest fraction of a log's frames that must be fully checked for a PASS.
+MIN_CHECKED = 0.9
+#: A robot id is one of the experiment's if it appears in at least this fraction of the non-empty frames.
+KNOWN_ROBOT_SHARE = 0.1
+
+
+@dataclass(frozen=True, eq=False)
+class RobotLog:
+    """A parsed log.
+
+    Attributes
+    ----------
+    rows : pandas.DataFrame
+        One row per parsed robot line, columns ``frame`` and :data:`COLUMNS`.
+    n_frames : int
+        Frames found (``Logging`` separators, plus a leading frame if data precedes one).
+    complete : tuple of int
+        Frames holding every robot exactly once.
+    problems : dict
+        Counts: ``malformed_lines``, ``incomplete_frames``, ``duplicate_agent_frames``,
+        ``empty_frames``, ``unknown_robot_lines``.
+    agents : tuple of int
+        The experiment's robot IDs, sorted (``rows`` holds only their lines).
+    unknown_agents : tuple of int
+        IDs seen in too few frames to be one of the experiment's robots; their lines are
+        counted in ``problems["unknown_robot_lines"]`` and left out of ``rows``.
+    examples : tuple of str
+        A few of the offending lines or frames, for the report.
+
+    Examples
+    --------
+    A log of two robots over two frames; the second frame lacks robot 2.
+
+    >>> import tempfile
+    >>> text = ("Logging\\n1, 0, 1, 1, 0, 1, 1, 1, 1, 0, 0\\n2, 0, 3, 3, 0, 3, 3, 3, 3, 0, 0\\n"
+    ...         "Logging\\n1, 50, 1, 1, 0, 1, 1, 1, 1, 0, 0\\n")
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     with open(f"{d}/run.log", "w") as fh:
+    ...         _ = fh.write(text)
+    ...     log = read_robot_log(f"{d}/run.log")
+    >>> isinstance(log, RobotLog), log.n_frames, log.agents, log.complete
+    (True, 2, (1, 2), (0,))
+    >>> log.problems["incomplete_frames"], len(log.rows)
+    (1, 3)
+    """
+
+    rows: Any
+    n_frames: int
+    complete: tuple[int, ...]
+    problems: dict[str, int]
+    agents: tuple[int, ...]
+    examples: tuple[str, ...] = field(default=())
+    unknown_agents: tuple[int, ...] = field(default=())
+
+
+def _known_robots(rows: Any, n_agents: int | None) -> tuple[int, ...]:
+    """The experiment's robots: ids in at least :data:`KNOWN_ROBOT_SHARE` of the non-empty frames.
+
+    With ``n_agents``, the ``n_agents`` ids seen in the most frames (ties: smaller id first).
+    """
+    if not len(rows):
+        return ()
+    per_id = rows.groupby("agent_id").frame.nunique()
+    if n_agents is not None:
+        ranked = sorted(per_id.items(), key=lambda kv: (-kv[1], kv[0]))
+        return tuple(sorted(int(k) for k, _ in ranked[:n_agents]))
+    frames = rows.frame.nunique()
+    return tuple(sorted(int(k) for k, c in per_id.items() if c >= KNOWN_ROBOT_SHARE * frames))
+
+
+def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) -> RobotLog:
+    """Parse a robot log; never raises on malformed content.
+
+    Parameters
+    ----------
+    path : path-like
+    n_agents : int, optional
+        Robots per complete frame; default: the robots seen in at least a tenth of the
+        non-empty frames (an id seen less often is a stray: its lines are set aside and
+        counted, the frames it appears in are kept).
+
+    Examples
+    --------
+    A malformed line is counted, not raised:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     with open(f"{d}/run.log", "w") as fh:
+    ...         _ = fh.write("Logging\\n7, 0, 1, 1, 0, 1, 1, 1, 1, 0, 0\\n7, 0, oops\\n")
+    ...     log = read_robot_log(f"{d}/run.log")
+    >>> log.n_frames, log.agents, log.complete, log.problems["malformed_lines"]
+    (1, (7,), (0,), 1)
+    >>> log.examples
+    ("line 3: 3 fields, expected 11: '7, 0, oops'",)
+    """
+    import pandas as pd
+
+    if n_agents is not None and (isinstance(n_agents, bool) or not isinstance(n_agents, int) or n_agents < 1):
+        raise ValueError(f"n_agents must be an integer >= 1; got {n_agents!r}")
+    problems = Counter(malformed_lines=0, incomplete_frames=0, duplicate_agent_frames=0, empty_frames=0,
+                       unknown_robot_lines=0)
+    examples: list[str] = []
+    records: list[tuple] = []
+    frame, seen_separator = 0, False
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for lineno, raw in enumerate(fh, 1):
+            line = raw.strip()
+            if not line:
+                continue
+            if line.startswith("Logging"):
+                if seen_separator or records:
+                    frame += 1
+                seen_separator = True
+                continue
+            parts = [p.strip() for p in line.split(",")]
+            try:
+                if len(parts) != len(COLUMNS):
+                    raise ValueError(f"{len(parts)} fields, expected {len(COLUMNS)}")
+                vals = [float(p) for p in parts]
+                if not all(np.isfinite(vals)):
+                    raise ValueError("non-finite value")
+                if vals[0] != int(vals[0]):
+                    raise ValueError(f"robot id {parts[0]!r} is not an integer")
+            except ValueError as exc:
+                problems["malformed_lines"] += 1
+                if len(examples) < 5:
+                    examples.append(f"line {lineno}: {exc}: {line[:80]!r}")
+                continue
+            records.append((frame, int(vals[0]), *vals[1:], lineno))
+    rows = pd.DataFrame.from_records(records, columns=("frame", *COLUMNS, "lineno"))
+    n_frames = frame + 1 if (records or seen_separator) else 0
+    agents = _known_robots(rows, n_agents)
+    stray = rows[~rows.agent_id.isin(agents)] if len(rows) else rows
+    unknown = tuple(sorted(int(a) for a in stray.agent_id.unique())) if len(stray) else ()
+    if len(stray):
+        problems["unknown_robot_lines"] = len(stray)
+        for r in stray.head(max(0, 5 - len(examples))).itertuples():
+            examples.append(f"line {r.lineno}: robot {r.agent_id} is not one of the experiment's "
+                            f"{len(agents)} robots (seen in too few frames); line set aside")
+        rows = rows[rows.agent_id.isin(agents)]
+    rows = rows.drop(columns="lineno").reset_index(drop=True)
+    n_agents = len(agents)
+    complete = []
+    counts = rows.groupby("frame").agent_id.agg(["size", "nunique"]) if len(rows) else None
+    for f in range(n_frames):
+        if counts is None or f not in counts.index:
+            problems["empty_frames"] += 1
+            continue
+        size, uniq = counts.loc[f]
+        if size != uniq:
+            problems["duplicate_agent_frames"] += 1
+            if len(examples) < 5:
+                examples.append(f"frame {f}: a robot appears more than once")
+        elif uniq < n_agents:
+            problems["incomplete_frames"] += 1
+            if len(examples) < 5:
+                examples.append(f"frame {f}: {uniq} of {n_agents} robots")
+        else:
+            complete.append(f)
+    return RobotLog(rows=rows, n_frames=n_frames, complete=tuple(complete), problems=dict(problems),
+                    agents=agents, examples=tuple(examples), unknown_agents=unknown)
+
+
+@dataclass(frozen=True, eq=False)
+class AuditReport:
+    """Result of :func:`audit_log`.
+
+    Attributes
+    ----------
+    summary : pandas.DataFrame
+        One row per robot: ``agent, frames, centroid_err_median, centroid_err_max,
+        V_err_median, V_err_max, u_max, u_max_rad_s, w_max_rad_s, input_ok, min_slack,
+        state_ok`` (lengths in the log's units, ``u_max`` in the log's turn-rate unit).
+    frames : pandas.DataFrame
+        Per audited frame and robot: time, recomputed and logged centroid and ``V_k``,
+        their differences, the slack and the input in rad/s.
+    log : RobotLog
+    unusable_frames : int
+        Complete frames that could not be tessellated (a centre outside, duplicates).
+    omega_unit : str
+    min_checked : float
+        Smallest fraction of the log's frames that must be fully checked for a PASS.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from coverage_ctrl import BLFController, Region, simulate
+    >>> from coverage_ctrl.simulation.scenarios import random_scenario
+    >>> s = random_scenario(Region.rectangle(0, 0, 10, 10), 2, seed=0)
+    >>> res = simulate(s, BLFController(), duration=0.1)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     log = read_robot_log(write_robot_log(res, f"{d}/run.log", omega_unit="rad/s"))
+    >>> rep = audit_log(log, s.region, w_max=float(s.w_max[0]))
+    >>> isinstance(rep, AuditReport), rep.frames_checked, rep.checked_fraction
+    (True, 11, 1.0)
+    >>> str(rep.verdict), rep.ok, sum(rep.skipped().values())
+    ('PASS', True, 0)
+    """
+
+    summary: Any
+    frames: Any
+    log: RobotLog
+    unusable_frames: int
+    omega_unit: str
+    min_checked: float = MIN_CHECKED
+
+    @property
+    def frames_checked(self) -> int:
+        """Frames fully checked: complete (every robot once) and tessellable."""
+        return len(self.log.complete) - self.unusable_frames
+
+    @property
+    def checked_fraction(self) -> float:
+        """``frames_checked`` over every frame of the log (0 for an empty log)."""
+        return self.frames_checked / self.log.n_frames if self.log.n_frames else 0.0
+
+    def skipped(self) -> dict[str, int]:
+        """Frames not fully checked, by reason (the counts add up to ``n_frames - frames_checked``)."""
+        p = self.log.problems
+        return {"incomplete": p["incomplete_frames"], "repeated robot": p["duplicate_agent_frames"],
+                "empty": p["empty_frames"], "not tessellable": self.unusable_frames}
+
+    @property
+    def violated(self) -> bool:
+        """Some robot broke the input bound or the state constraint in a checked frame."""
+        s = self.summary
+        return bool(len(s) and not (s.input_ok.all() and s.state_ok.all()))
+
+    @property
+    def verdict(self) -> Verdict:
+        """``FAIL`` on any violation; else ``INCONCLUSIVE`` when under ``min_checked`` of the frames were
+        checked; else ``PASS``."""
+        if self.violated:
+            return Verdict.FAIL
+        if self.frames_checked == 0 or self.checked_fraction < self.min_checked:
+            return Verdict.INCONCLUSIVE
+        return Verdict.PASS
+
+    def v_rises(self) -> dict[str, float]:
+        """How often and how much the recomputed ``V = sum_k V_k`` rose between audited frames.
+
+        The paper claims ``V' <= 0`` (eq. 14); a real, sampled system need not comply.
+        Returns ``transitions``, ``rises`` (count), ``max_rise``, ``total_rise`` and
+        ``V_first``, ``V_last`` (length units of the log).
+        """
+        V = self.frames.groupby("frame").V_k.sum(min_count=1).dropna().to_numpy()  # untessellable: no V
+        d = np.diff(V)
+        rises = d[d > 0]
+        return {"transitions": float(d.size), "rises": float(rises.size),
+                "max_rise": float(rises.max()) if rises.size else 0.0,
+                "total_rise": float(rises.sum()), "V_first": float(V[0]) if V.size else float("nan"),
+                "V_last": float(V[-1]) if V.size else float("nan")}
+
+    @property
+    def ok(self) -> bool:
+        """The verdict is PASS: enough frames checked, every robot kept both constraints."""
+        return self.verdict.is_pass
+
+
+def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max: float,
+              density: Density | None = None, progress: bool = False,
+              min_checked: float = MIN_CHECKED) -> AuditReport:
+    """Recompute centroids and ``V_k`` of every complete frame; check the constraints.
+
+    Parameters
+    ----------
+    log : RobotLog
+    region : Region
+        The experiment's region, in the log's length unit.
+    omega_unit : {"rad/s", "deg/s"}
+        Unit of the log's ``W`` column.
+    w_max : float
+        Turn-rate bound in rad/s.
+    density : Density, optional
+    progress : bool
+    min_checked : float
+        In [0, 1]: the verdict is INCONCLUSIVE when fewer than this fraction of the log's
+        frames could be checked (default :data:`MIN_CHECKED`).
+
+    Examples
+    --------
+    Audit the log of a simulated run (written in the authors' format): the recomputed
+    centroids agree with the logged ones and both constraints hold.
+
+    >>> import tempfile
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> s = scenarios.lab(1)
+    >>> res = simulate(s, BLFController(switching="sigmoid", eps=2.0), duration=1.0)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     log = read_robot_log(write_robot_log(res, f"{d}/run.log", omega_unit="deg/s"))
+    >>> rep = audit_log(log, s.region, omega_unit="deg/s", w_max=1.6)
+    >>> len(rep.summary), bool(rep.summary.input_ok.all() and rep.summary.state_ok.all())
+    (6, True)
+    >>> bool(rep.summary.centroid_err_max.max() < 1e-5)   # lengths in mm, logged to 6 decimals
+    True
+    """
+    import pandas as pd
+
+
+    if omega_unit not in OMEGA_UNITS:
+        raise ValueError(f"omega_unit must be one of {sorted(OMEGA_UNITS)}; got {omega_unit!r}")
+    if not (np.isfinite(w_max) and w_max > 0):
+        raise ValueError(f"w_max must be finite and > 0 (rad/s); got {w_max!r}")
+    if not (isinstance(min_checked, int | float) and 0 <= min_checked <= 1):
+        raise ValueError(f"min_checked must be a fraction in [0, 1]; got {min_checked!r}")
+    density = Uniform() if density is None else density
+    to_rad = OMEGA_UNITS[omega_unit]
+    rows = log.rows[log.rows.frame.isin(log.complete)].sort_values(["frame", "agent_id"])
+    out, unusable = [], 0
+    groups = rows.groupby("frame", sort=True)
+    with Progress(len(log.complete), label="audit", enabled=progress) as bar:
+        for done, (_, fr) in enumerate(groups, 1):
+            z = fr[["z_x", "z_y"]].to_numpy()
+            slack = region.slack(z).min(axis=1)
+            try:
+                tess = tessellate(z, region, density)
+                c = tess.centroid
+                vk = blf_values(tess, region)
+            except ValueError:
+                unusable += 1
+                c = np.full_like(z, np.nan)
+                vk = np.full(len(z), np.nan)
+            logged_c = fr[["c_x", "c_y"]].to_numpy()
+            out.append(pd.DataFrame({
+                "frame": fr.frame.to_numpy(), "agent": fr.agent_id.to_numpy(), "t_ms": fr.t_ms.to_numpy(),
+                "c_x": c[:, 0], "c_y": c[:, 1], "c_x_logged": logged_c[:, 0], "c_y_logged": logged_c[:, 1],
+                "centroid_err": np.hypot(*(c - logged_c).T),
+                "V_k": vk, "V_k_logged": fr.vk.to_numpy(), "V_err": np.abs(vk - fr.vk.to_numpy()),
+                "slack": slack, "u_rad_s": fr.w.to_numpy() * to_rad, "u_logged": fr.w.to_numpy(),
+            }))
+            bar.update(done)
+    frames = pd.concat(out, ignore_index=True) if out else pd.DataFrame(
+        columns=["frame", "agent", "t_ms", "centroid_err", "V_err", "slack", "u_rad_s", "u_logged"])
+    summary = frames.groupby("agent").agg(
+        frames=("frame", "size"),
+        centroid_err_median=("centroid_err", "median"), centroid_err_max=("centroid_err", "max"),
+        V_err_median=("V_err", "median"), V_err_max=("V_err", "max"),
+        u_max=("u_logged", lambda s: float(np.abs(s).max())),
+        u_max_rad_s=("u_rad_s", lambda s: float(np.abs(s).max())),
+        min_slack=("slack", "min"),
+    ).reset_index()
+    summary["w_max_rad_s"] = w_max
+    summary["input_ok"] = summary.u_max_rad_s <= w_max
+    summary["state_ok"] = summary.min_slack > 0
+    cols = ["agent", "frames", "centroid_err_median", "centroid_err_max", "V_err_median", "V_err_max",
+            "u_max", "u_max_rad_s", "w_max_rad_s", "input_ok", "min_slack", "state_ok"]
+    return AuditReport(summary=summary[cols], frames=frames, log=log, unusable_frames=unusable,
+                       omega_unit=omega_unit, min_checked=float(min_checked))
+
+
+def write_robot_log(res: SimulationResult, path: str | os.PathLike[str], *, omega_unit: str = "deg/s",
+                    first_id: int = 20001, t0_ms: int = 1_642_944_466_862) -> Path:
+    """Write a simulation in the robot-log format (atomically).
+
+    Each recorded sample becomes a frame; ``W`` is the input held from that sample,
+    in ``omega_unit``; ``CVTX/Y`` the centroids and ``Vk`` the BLF terms. Rows use 6
+    decimals (the real logs use 2).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from coverage_ctrl import BLFController, Region, simulate
+    >>> from coverage_ctrl.simulation.scenarios import random_scenario
+    >>> s = random_scenario(Region.rectangle(0, 0, 10, 10), 2, seed=0)
+    >>> res = simulate(s, BLFController(), duration=0.1)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = write_robot_log(res, f"{d}/run.log", first_id=1)
+    ...     first = path.read_text().splitlines()[:3]
+    ...     log = read_robot_log(path)
+    >>> first[0].strip(), [line.split(",")[0] for line in first[1:]]
+    ('Logging', ['1', '2'])
+    >>> log.n_frames == len(res.t), log.agents
+    (True, (1, 2))
+    """
+    if omega_unit not in OMEGA_UNITS:
+        raise ValueError(f"omega_unit must be one of {sorted(OMEGA_UNITS)}; got {omega_unit!r}")
+    if res.u.ndim != 2:
+        raise ValueError("write_robot_log needs a unicycle run (turn-rate inputs)")
+    T = int(np.sum(np.isfinite(res.centroid[:, 0, 0])))
+    lines = []
+    scale = 1.0 / OMEGA_UNITS[omega_unit]
+    for i in range(T):
+        lines.append("Logging ")
+        t_ms = t0_ms + round(res.t[i] * 1000)
+        for k in range(res.n):
+            x, y, th = res.pose[i, k]
+            vals = (x, y, th, *res.z[i, k], *res.centroid[i, k], res.u[i, k] * scale, res.V_k[i, k])
+            lines.append(f"{first_id + k}, {t_ms}, " + ", ".join(f"{v:.6f}" for v in vals))
+        lines.append("")
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return Path(path)

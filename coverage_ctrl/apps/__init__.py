@@ -1,0 +1,1 @@
+"""What a user runs: the command line, sweeps, figures and the HTML report."""

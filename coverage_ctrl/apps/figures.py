@@ -1,0 +1,323 @@
+"""Figures and tables drawn from simulation results (reporting only reads results).
+
+Every ``*_figure`` function returns ``(figure, table)``: the matplotlib figure and the
+tidy :class:`pandas.DataFrame` it was drawn from, so that each PNG can ship with its
+CSV. :func:`write_paper_figures` writes the paper's Figures 1-4.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._common.atomic import write_csv, write_figure
+from ..geometry.tessellation import tessellate
+from ..simulation.run import SimulationResult
+
+__all__ = [
+    "audit_blf_figure",
+    "audit_centroid_error_figure",
+    "blf_figure",
+    "cvt_figure",
+    "inputs_figure",
+    "trajectories_figure",
+    "write_paper_figures",
+]
+
+
+def _plt():
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "cairo"):
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _agent_label(k: int, res: SimulationResult) -> str:
+    s = res.scenario
+    return f"agent {k + 1} (v={s.v[k]:g}, w0={s.omega0[k]:+g})"
+
+
+def _region_outline(ax: Any, res: SimulationResult) -> None:
+    v = res.scenario.region.vertices
+    closed = np.vstack([v, v[:1]])
+    ax.plot(closed[:, 0], closed[:, 1], "k-", lw=1.5, label="region")
+    ax.set_aspect("equal")
+
+
+def blf_figure(res: SimulationResult):
+    """Figure 1: the BLF ``V`` and every ``V_k`` against time (log scale).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> fig, table = blf_figure(res)
+    >>> list(table.columns), len(table) == len(res.t)
+    (['t', 'V', 'V_1', 'V_2', 'V_3'], True)
+    >>> bool(np.allclose(table.V, table[["V_1", "V_2", "V_3"]].sum(axis=1)))
+    True
+    >>> plt.close(fig)
+    """
+    import pandas as pd
+
+    plt = _plt()
+    table = pd.DataFrame({"t": res.t, "V": res.V, **{f"V_{k + 1}": res.V_k[:, k] for k in range(res.n)}})
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.semilogy(res.t, res.V, "k-", lw=2, label="V (sum)")
+    for k in range(res.n):
+        ax.semilogy(res.t, res.V_k[:, k], lw=1, label=f"V_{k + 1}: {_agent_label(k, res)}")
+    ax.set(xlabel="t [s]", ylabel="BLF value", title=f"Fig. 1: BLF V and V_k ({res.controller})")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig, table
+
+
+def cvt_figure(res: SimulationResult, sample: int = -1):
+    """Figure 2: the Voronoi tessellation at ``sample`` (default: the last valid one).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+    sample : int, optional
+        Index among the samples with a valid tessellation (negative from the end).
+
+    Examples
+    --------
+    One row per cell vertex, with the cell's centre and centroid:
+
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> fig, table = cvt_figure(res, sample=0)
+    >>> sorted(set(table.agent)), bool(np.allclose(table.groupby("agent").c_x.first(), res.centroid[0, :, 0]))
+    ([1, 2, 3], True)
+    >>> plt.close(fig)
+    """
+    import pandas as pd
+
+    plt = _plt()
+    valid = np.flatnonzero(np.isfinite(res.centroid[:, 0, 0]))
+    i = int(valid[sample])
+    tess = tessellate(res.z[i], res.scenario.region, res.scenario.density)
+    rows = []
+    for k, cell in enumerate(tess.cells):
+        for j, (x, y) in enumerate(cell):
+            rows.append({"agent": k + 1, "vertex": j, "x": x, "y": y,
+                         "z_x": res.z[i, k, 0], "z_y": res.z[i, k, 1],
+                         "c_x": tess.centroid[k, 0], "c_y": tess.centroid[k, 1]})
+    table = pd.DataFrame(rows)
+    fig, ax = plt.subplots(figsize=(6, 5))
+    _region_outline(ax, res)
+    for k, cell in enumerate(tess.cells):
+        closed = np.vstack([cell, cell[:1]])
+        ax.fill(closed[:, 0], closed[:, 1], alpha=0.15, color=f"C{k % 10}")
+        ax.plot(closed[:, 0], closed[:, 1], "-", color="0.4", lw=0.8)
+    ax.plot(res.z[i, :, 0], res.z[i, :, 1], "o", color="C3", label="virtual centres z_k")
+    ax.plot(tess.centroid[:, 0], tess.centroid[:, 1], "x", color="k", ms=8, label="centroids C_k")
+    ax.set(title=f"Fig. 2: Voronoi tessellation at t = {res.t[i]:.1f} s", xlabel="x", ylabel="y")
+    ax.legend(fontsize=8, loc="best")
+    return fig, table
+
+
+def trajectories_figure(res: SimulationResult):
+    """Figure 3: virtual-centre trajectories with the region's boundary.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> fig, table = trajectories_figure(res)
+    >>> table.shape, list(table.columns)
+    ((63, 4), ['t', 'agent', 'z_x', 'z_y'])
+    >>> plt.close(fig)
+    """
+    import pandas as pd
+
+    plt = _plt()
+    T, N = res.z.shape[:2]
+    table = pd.DataFrame({"t": np.repeat(res.t, N), "agent": np.tile(np.arange(1, N + 1), T),
+                          "z_x": res.z[:, :, 0].ravel(), "z_y": res.z[:, :, 1].ravel()})
+    fig, ax = plt.subplots(figsize=(6, 5))
+    _region_outline(ax, res)
+    for k in range(N):
+        ax.plot(res.z[:, k, 0], res.z[:, k, 1], "-", lw=1, color=f"C{k % 10}", label=_agent_label(k, res))
+        ax.plot(*res.z[0, k], "o", color=f"C{k % 10}", mfc="none")
+        ax.plot(*res.z[-1, k], "o", color=f"C{k % 10}")
+    ax.set(title="Fig. 3: virtual-centre trajectories (open: start, filled: end)", xlabel="x", ylabel="y")
+    ax.legend(fontsize=8, loc="best")
+    return fig, table
+
+
+def inputs_figure(res: SimulationResult):
+    """Figure 4: every input ``u_k(t)`` with the ``+-w_max`` lines.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+
+    Raises
+    ------
+    ValueError
+        The run used integrator agents (their inputs are velocities, not turn rates).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, LloydIntegrator, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> fig, table = inputs_figure(res)
+    >>> bool((table.u.abs() <= table.w_max).all())
+    True
+    >>> plt.close(fig)
+    >>> inputs_figure(simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.1, duration=1.0))
+    Traceback (most recent call last):
+    ...
+    ValueError: inputs_figure needs unicycle inputs (turn rates); this run used integrators
+    """
+    import pandas as pd
+
+    plt = _plt()
+    if res.u.ndim != 2:
+        raise ValueError("inputs_figure needs unicycle inputs (turn rates); this run used integrators")
+    T, N = res.u.shape
+    table = pd.DataFrame({"t": np.repeat(res.t, N), "agent": np.tile(np.arange(1, N + 1), T),
+                          "u": res.u.ravel(), "w_max": np.tile(res.scenario.w_max, T)})
+    fig, axes = plt.subplots(N, 1, figsize=(7, 1.6 * N + 1), sharex=True, squeeze=False)
+    for k, ax in enumerate(axes[:, 0]):
+        wm = res.scenario.w_max[k]
+        ax.step(res.t, res.u[:, k], where="post", lw=0.6, color=f"C{k % 10}", label=_agent_label(k, res))
+        for s in (-1, 1):
+            ax.axhline(s * wm, color="r", ls="--", lw=1)
+        ax.set_ylim(-1.15 * wm, 1.15 * wm)
+        ax.set_ylabel("u [rad/s]")
+        ax.legend(fontsize=7, loc="upper right")
+    axes[-1, 0].set_xlabel("t [s]")
+    axes[0, 0].set_title("Fig. 4: inputs u_k (held over each step) and the bounds +-w_max")
+    return fig, table
+
+
+def write_paper_figures(res: SimulationResult, out: str | Path) -> list[Path]:
+    """Write ``fig1_blf``, ``fig2_cvt``, ``fig3_trajectories``, ``fig4_inputs`` (.png and .csv).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run.
+    out : path-like
+        The folder (created if needed).
+
+    Returns
+    -------
+    list of Path
+        The files written, each PNG before its CSV.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0)
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     [f.name for f in write_paper_figures(res, out)][:4]
+    ['fig1_blf.png', 'fig1_blf.csv', 'fig2_cvt.png', 'fig2_cvt.csv']
+    """
+    plt = _plt()
+    out = Path(out)
+    written = []
+    for stem, make in (("fig1_blf", blf_figure), ("fig2_cvt", cvt_figure),
+                       ("fig3_trajectories", trajectories_figure), ("fig4_inputs", inputs_figure)):
+        fig, table = make(res)
+        written.append(write_figure(out / f"{stem}.png", fig))
+        written.append(write_csv(out / f"{stem}.csv", table))
+        plt.close(fig)
+    return written
+
+
+def audit_blf_figure(report: Any):
+    """V(t) of an audited log: recomputed from the logged centres against the robots' own.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, Region, simulate
+    >>> from coverage_ctrl.analysis.audit import audit_log, read_robot_log, write_robot_log
+    >>> from coverage_ctrl.simulation.scenarios import random_scenario
+    >>> s = random_scenario(Region.rectangle(0, 0, 10, 10), 2, seed=0)
+    >>> res = simulate(s, BLFController(), duration=0.1)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     log = read_robot_log(write_robot_log(res, f"{d}/run.log", omega_unit="rad/s"))
+    >>> report = audit_log(log, s.region, w_max=float(s.w_max[0]))
+    >>> fig, table = audit_blf_figure(report)
+    >>> list(table.columns), len(table) == len(res.t), float(table.t_s.iloc[0])
+    (['frame', 't_ms', 't_s', 'V', 'V_logged'], True, 0.0)
+    >>> bool(np.allclose(table.V, table.V_logged, rtol=1e-5))   # the log has 6 decimals
+    True
+    >>> plt.close(fig)
+    """
+    plt = _plt()
+    fr = report.frames
+    table = fr.groupby("frame").agg(t_ms=("t_ms", "first"), V=("V_k", "sum"),
+                                    V_logged=("V_k_logged", "sum")).reset_index()
+    t = (table.t_ms - table.t_ms.min()) / 1000.0
+    table.insert(2, "t_s", t)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.semilogy(t, table.V, "k-", lw=1.5, label="V recomputed from logged virtual centres")
+    ax.semilogy(t, table.V_logged, "C1--", lw=1, label="V logged (sum of robots' Vk)")
+    ax.set(xlabel="t [s] (from first audited frame)", ylabel="V [length unit of the log]",
+           title="Audit: BLF V(t)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig, table
+
+
+def audit_centroid_error_figure(report: Any):
+    """Per robot, |recomputed - logged| centroid against time.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import BLFController, Region, simulate
+    >>> from coverage_ctrl.analysis.audit import audit_log, read_robot_log, write_robot_log
+    >>> from coverage_ctrl.simulation.scenarios import random_scenario
+    >>> s = random_scenario(Region.rectangle(0, 0, 10, 10), 2, seed=0)
+    >>> res = simulate(s, BLFController(), duration=0.1)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     log = read_robot_log(write_robot_log(res, f"{d}/run.log", omega_unit="rad/s"))
+    >>> report = audit_log(log, s.region, w_max=float(s.w_max[0]))
+    >>> fig, table = audit_centroid_error_figure(report)
+    >>> list(table.columns), len(table) == 2 * len(res.t), len(fig.axes[0].lines)
+    (['frame', 'agent', 't_ms', 'centroid_err'], True, 2)
+    >>> plt.close(fig)
+    """
+    plt = _plt()
+    fr = report.frames
+    t0 = fr.t_ms.min()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for k, (agent, g) in enumerate(fr.groupby("agent")):
+        ax.semilogy((g.t_ms - t0) / 1000.0, np.maximum(g.centroid_err, 1e-6), lw=0.8,
+                    color=f"C{k % 10}", label=f"robot {agent}")
+    ax.set(xlabel="t [s]", ylabel="|C recomputed - C logged| [length unit]",
+           title="Audit: recomputed vs logged centroids")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    return fig, fr[["frame", "agent", "t_ms", "centroid_err"]]

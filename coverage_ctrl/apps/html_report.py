@@ -1,0 +1,439 @@
+"""One self-contained HTML report of where a controller stands.
+
+:func:`write_report` reads whatever files exist in the report folders (``verify``:
+``summary.csv``, ``mutants.csv``, ``scenarios.csv``, ``claims.md``, ``provenance.json``;
+``bench``: ``quality.csv``, ``speed.csv``, every ``*.png``; any other ``*.csv`` or ``*.png``
+there too) and writes one HTML file: the verdict, the claims ledger with its evidence,
+the property table with counterexamples, the mutants, the scenario suite, the quality and
+speed tables, the figures (embedded as base64 PNG, so the file needs no network and no
+other file to be viewed) and the provenance (version, git revision when available,
+profile, seed policy, time). Each expected file that is missing is named, with the
+command that produces it; a table gaining columns is shown with all of them.
+
+Every section has a stable ``id`` (``verdict``, ``claims``, ``properties``, ``mutants``,
+``scenarios``, ``quality``, ``speed``, ``figures``, ``provenance``) and every table a
+``data-table`` attribute naming its file, for tests and for readers who link to it.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import json
+import os
+import re
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .._common.atomic import write_text
+from .._common.version import __version__
+from ..analysis.verdicts import Verdict
+from ..simulation.run import StatusCode
+
+__all__ = ["EXPECTED", "ReportInputs", "derive_verdict", "git_revision", "markdown_to_html", "render_report",
+           "write_provenance", "write_report"]
+
+#: The files the report looks for: (folder, file, section id, title, produced by).
+EXPECTED: tuple[tuple[str, str, str, str, str], ...] = (
+    ("verify", "claims.md", "claims", "Claims ledger", "coverage-ctrl verify"),
+    ("verify", "summary.csv", "properties", "Properties (with minimal counterexamples)", "coverage-ctrl verify"),
+    ("verify", "mutants.csv", "mutants", "Mutants", "coverage-ctrl verify"),
+    ("verify", "scenarios.csv", "scenarios", "Scenario suite", "coverage-ctrl verify"),
+    ("bench", "quality.csv", "quality", "Quality", "nox -s bench (benchmarks/quality.py)"),
+    ("bench", "speed.csv", "speed", "Speed", "nox -s bench (benchmarks/run.py)"),
+)
+#: Rows shown per table (the rest are counted, and are in the CSV).
+MAX_ROWS = 400
+
+_CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",sans-serif;margin:2em auto;max-width:1400px;padding:0 1em;
+color:#1b1b1b;line-height:1.4}
+h1{margin-bottom:.2em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
+.verdict{display:inline-block;font-size:1.6em;font-weight:bold;padding:.3em .8em;border-radius:.3em;color:#fff}
+.PASS{background:#1a7f37}.FAIL{background:#cf222e}.ERROR{background:#9a6700}.UNKNOWN{background:#57606a}
+.INCONCLUSIVE{background:#57606a}
+.missing{background:#fff8c5;border-left:4px solid #d4a72c;padding:.4em .8em}
+.tablewrap{overflow-x:auto;max-height:36em;overflow-y:auto;border:1px solid #ddd}
+table{border-collapse:collapse;font-size:.85em}th,td{border:1px solid #ddd;padding:.25em .5em;vertical-align:top;
+text-align:left}th{background:#f6f8fa;position:sticky;top:0}td.num{text-align:right;font-variant-numeric:tabular-nums}
+tr.bad td{background:#ffebe9}figure{display:inline-block;margin:1em;max-width:100%}figure img{max-width:100%;
+border:1px solid #ddd}figcaption{font-size:.85em;color:#555}code{background:#f6f8fa;padding:0 .2em}
+.note{color:#555;font-size:.9em}
+"""
+
+
+@dataclass(frozen=True)
+class ReportInputs:
+    """The folders the report reads (either may be missing).
+
+    Examples
+    --------
+    >>> inputs = ReportInputs(Path("reports/verify"), Path("reports/bench"))
+    >>> inputs.folder("verify").name, inputs.folder("bench").name
+    ('verify', 'bench')
+    """
+
+    verify: Path
+    bench: Path
+
+    def folder(self, key: str) -> Path:
+        return self.verify if key == "verify" else self.bench
+
+
+def git_revision(cwd: str | os.PathLike[str] | None = None) -> str | None:
+    """``git describe --always --dirty`` of ``cwd`` (default: the package's folder), or None.
+
+    Examples
+    --------
+    Outside a git repository there is no revision:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     print(git_revision(d))
+    None
+    >>> rev = git_revision()
+    >>> rev is None or isinstance(rev, str)
+    True
+    """
+    where = Path(cwd) if cwd is not None else Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=12"], cwd=where,
+                             capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def write_provenance(folder: str | os.PathLike[str], **fields: Any) -> Path:
+    """Write ``folder/provenance.json``: version, git revision, UTC time and ``fields`` (atomically).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = write_provenance(d, profile="ci", seed=3)
+    ...     rec = json.loads(path.read_text())
+    >>> path.name, rec["profile"], rec["seed"], sorted(rec)
+    ('provenance.json', 'ci', 3, ['coverage_ctrl_version', 'git_revision', 'profile', 'seed', 'time_utc'])
+    """
+
+    rec = {"coverage_ctrl_version": __version__, "git_revision": git_revision(),
+           "time_utc": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"), **fields}
+    return write_text(Path(folder) / "provenance.json", json.dumps(rec, indent=2, sort_keys=True, default=str))
+
+
+def _read_csv(path: Path) -> tuple[Any, str | None]:
+    import pandas as pd
+
+    try:
+        return pd.read_csv(path, keep_default_na=False, na_values=[""]), None
+    except Exception as exc:  # an unreadable or empty file is reported in the page, not fatal
+        return None, f"{type(exc).__name__}: {exc}"
+
+
+def _text(col: Any) -> Any:
+    """A column as strings, empty where the CSV cell was empty (pandas reads an all-empty column as floats)."""
+    return col.astype(object).where(col.notna(), "").astype(str)
+
+
+def _truthy(v: Any) -> bool:
+    return str(v).strip().lower() in ("true", "1", "yes")
+
+
+def derive_verdict(inputs: ReportInputs) -> tuple[Verdict, list[str]]:
+    """The gate's verdict read back from ``verify/*.csv``; returns ``(verdict, reasons)``.
+
+    ``verify/provenance.json`` wins when it records a ``verdict`` (the run's own). Otherwise:
+    FAIL when a gating controller has a violation (``summary.csv``), a mutant was not
+    caught (``mutants.csv``) or a gating controller's scenario has violations
+    (``scenarios.csv``); UNKNOWN when ``summary.csv`` is missing or lacks the columns
+    needed; PASS otherwise.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     inputs = ReportInputs(Path(d), Path(d))
+    ...     missing = derive_verdict(inputs)[0]
+    ...     _ = (Path(d) / "summary.csv").write_text("controller,property,violations,gating\\n"
+    ...                                              "blf-sign,input_bound,0,True\\nnaive,input_bound,4,False\\n")
+    ...     passed = derive_verdict(inputs)[0]
+    ...     _ = (Path(d) / "mutants.csv").write_text("mutant,caught\\nflip-sign,False\\n")
+    ...     failed = derive_verdict(inputs)
+    >>> str(missing), str(passed), (str(failed[0]), failed[1])
+    ('UNKNOWN', 'PASS', ('FAIL', ['mutant flip-sign not caught']))
+    """
+    prov = _provenance(inputs.verify)
+    if isinstance(prov.get("verdict"), str):
+        if prov["verdict"] in {v.value for v in Verdict}:
+            return Verdict(prov["verdict"]), [f"recorded by the run in {inputs.verify / 'provenance.json'}"]
+        return Verdict.UNKNOWN, [f"{inputs.verify / 'provenance.json'} records an unknown verdict "
+                                 f"{prov['verdict']!r} (one of {[str(v) for v in Verdict]})"]
+    reasons: list[str] = []
+    summary, err = _read_csv(inputs.verify / "summary.csv") if (inputs.verify / "summary.csv").is_file() \
+        else (None, "missing")
+    if summary is None:
+        return Verdict.UNKNOWN, [f"{inputs.verify / 'summary.csv'}: {err}"]
+    if not {"controller", "violations"} <= set(summary.columns):
+        return Verdict.UNKNOWN, [f"{inputs.verify / 'summary.csv'} lacks the columns 'controller' and 'violations'"]
+    gating = summary[summary["gating"].map(_truthy)] if "gating" in summary.columns else summary
+    bad = gating[gating["violations"].fillna(0).astype(float) > 0]
+    for r in bad.itertuples():
+        reasons.append(f"{r.controller} violates {getattr(r, 'property', '?')} ({r.violations} examples)")
+    gating_names = set(gating["controller"].astype(str))
+    if (inputs.verify / "mutants.csv").is_file():
+        mut, _ = _read_csv(inputs.verify / "mutants.csv")
+        if mut is not None and {"mutant", "caught"} <= set(mut.columns):
+            for r in mut[~mut["caught"].map(_truthy)].itertuples():
+                reasons.append(f"mutant {r.mutant} not caught")
+    if (inputs.verify / "scenarios.csv").is_file():
+        sc, _ = _read_csv(inputs.verify / "scenarios.csv")
+        if sc is not None and {"controller", "violations"} <= set(sc.columns):
+            viol = sc[sc["controller"].astype(str).isin(gating_names) & (_text(sc["violations"]) != "")]
+            for r in viol.itertuples():
+                reasons.append(f"{r.controller} on {getattr(r, 'scenario', '?')}: {r.violations}")
+    return (Verdict.FAIL if reasons else Verdict.PASS), reasons or ["derived from the CSVs: no violation by a gating "
+                                                        "controller, every mutant caught"]
+
+
+def _provenance(folder: Path) -> dict[str, Any]:
+    try:
+        rec = json.loads((folder / "provenance.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return rec if isinstance(rec, dict) else {}
+
+
+_INLINE = [(re.compile(r"`([^`]+)`"), r"<code>\1</code>"), (re.compile(r"\*\*([^*]+)\*\*"), r"<strong>\1</strong>"),
+           (re.compile(r"(?<![*\w])\*([^*\s][^*]*)\*(?!\w)"), r"<em>\1</em>")]
+
+
+def _inline(text: str) -> str:
+    out = html.escape(text, quote=False)
+    for pat, rep in _INLINE:
+        out = pat.sub(rep, out)
+    return out
+
+
+def markdown_to_html(text: str) -> str:
+    r"""The Markdown the ledger uses (headings, paragraphs, lists, pipe tables, code spans, bold) as HTML.
+
+    Everything is escaped first: no markup in the source reaches the page.
+
+    Examples
+    --------
+    >>> markdown_to_html("## T\n\n| a |\n| --- |\n| `<x>` |")
+    '<h4>T</h4>\n<table data-table="markdown"><tr><th>a</th></tr>\n<tr><td><code>&lt;x&gt;</code></td></tr></table>'
+    """
+    blocks, para, lines = [], [], text.splitlines()
+    i = 0
+
+    def flush() -> None:
+        if para:
+            blocks.append("<p>" + _inline(" ".join(para)) + "</p>")
+            para.clear()
+
+    while i < len(lines):
+        line = lines[i].rstrip()
+        if not line.strip():
+            flush()
+            i += 1
+            continue
+        m = re.match(r"^(#{1,6})\s+(.*)$", line)
+        if m:
+            flush()
+            level = min(len(m.group(1)) + 2, 6)  # the page has h1/h2 of its own
+            blocks.append(f"<h{level}>{_inline(m.group(2))}</h{level}>")
+            i += 1
+            continue
+        if line.lstrip().startswith("|"):
+            flush()
+            rows = []
+            while i < len(lines) and lines[i].lstrip().startswith("|"):
+                cells = [c.strip() for c in lines[i].strip().strip("|").split("|")]
+                if not all(re.fullmatch(r":?-{3,}:?", c) for c in cells if c):
+                    rows.append(cells)
+                i += 1
+            body = ["<tr>" + "".join(f"<th>{_inline(c)}</th>" for c in rows[0]) + "</tr>"] if rows else []
+            body += ["<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows[1:]]
+            blocks.append('<table data-table="markdown">' + "\n".join(body) + "</table>")
+            continue
+        if re.match(r"^\s*([-*]|\d+\.)\s+", line):
+            flush()
+            items = []
+            while i < len(lines) and re.match(r"^\s*([-*]|\d+\.)\s+", lines[i]):
+                item = [re.sub(r"^\s*([-*]|\d+\.)\s+", "", lines[i])]
+                i += 1
+                while i < len(lines) and lines[i].startswith("  ") and lines[i].strip() and \
+                        not re.match(r"^\s*([-*]|\d+\.)\s+", lines[i]):
+                    item.append(lines[i].strip())
+                    i += 1
+                items.append("<li>" + _inline(" ".join(item)) + "</li>")
+            blocks.append("<ul>" + "".join(items) + "</ul>")
+            continue
+        if line.startswith("```"):
+            flush()
+            code = []
+            i += 1
+            while i < len(lines) and not lines[i].startswith("```"):
+                code.append(lines[i])
+                i += 1
+            i += 1
+            blocks.append("<pre>" + html.escape("\n".join(code)) + "</pre>")
+            continue
+        para.append(line.strip())
+        i += 1
+    flush()
+    return "\n".join(blocks)
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, float):
+        return f'<td class="num">{v:.6g}</td>' if v == v else "<td></td>"  # an empty CSV cell, not "nan"
+    if isinstance(v, int | bool) or type(v).__module__ == "numpy":
+        return f'<td class="num">{html.escape(str(v))}</td>'
+    return f"<td>{html.escape('' if v is None or v != v else str(v))}</td>"
+
+
+def _table(df: Any, name: str, bad: Any = None) -> str:
+    """``df`` as an HTML table, every column, at most :data:`MAX_ROWS` rows; ``bad``: rows to highlight."""
+    head = "<tr>" + "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns) + "</tr>"
+    rows = []
+    for k, (_, r) in enumerate(df.head(MAX_ROWS).iterrows()):
+        cls = ' class="bad"' if bad is not None and bool(bad.iloc[k]) else ""
+        rows.append(f"<tr{cls}>" + "".join(_cell(v) for v in r.tolist()) + "</tr>")
+    more = f'<p class="note">{len(df) - MAX_ROWS} more rows in the file.</p>' if len(df) > MAX_ROWS else ""
+    return (f'<div class="tablewrap"><table data-table="{html.escape(name)}" data-rows="{len(df)}">'
+            f"<thead>{head}</thead><tbody>{''.join(rows)}</tbody></table></div>{more}")
+
+
+def _bad_rows(section: str, df: Any) -> Any:
+    cols = set(df.columns)
+    if section == "properties" and "violations" in cols:
+        v = df["violations"].fillna(0).astype(float) > 0
+        return v & df["gating"].map(_truthy) if "gating" in cols else v
+    if section == "mutants" and "caught" in cols:
+        return ~df["caught"].map(_truthy)
+    if section == "scenarios" and "violations" in cols:
+        return _text(df["violations"]) != ""
+    if section == "quality" and "status" in cols:
+        return df["status"].astype(str) != StatusCode.COMPLETED
+    return None
+
+
+def _missing(path: Path, producer: str) -> str:
+    return (f'<p class="missing" data-missing="{html.escape(str(path))}">Missing: <code>{html.escape(str(path))}'
+            f"</code> (written by <code>{html.escape(producer)}</code>).</p>")
+
+
+def _png(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return (f'<figure data-figure="{html.escape(path.name)}"><img alt="{html.escape(path.stem)}" '
+            f'src="data:image/png;base64,{data}"><figcaption>{html.escape(str(path))}</figcaption></figure>')
+
+
+def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") -> tuple[str, list[str]]:
+    """The report's HTML and the list of expected files that are missing.
+
+    Examples
+    --------
+    With empty folders every expected file is named as missing:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     page, missing = render_report(ReportInputs(Path(d) / "verify", Path(d) / "bench"))
+    >>> page.startswith("<!DOCTYPE html>"), 'data-verdict="UNKNOWN"' in page
+    (True, True)
+    >>> [Path(m).name for m in missing]
+    ['claims.md', 'summary.csv', 'mutants.csv', 'scenarios.csv', 'quality.csv', 'speed.csv', '*.png']
+    """
+
+    verdict, reasons = derive_verdict(inputs)
+    missing: list[str] = []
+    parts = [f"<h1>{html.escape(title)}</h1>",
+             '<section id="verdict"><h2>Verdict</h2>'
+             f'<div class="verdict {html.escape(verdict)}" data-verdict="{html.escape(verdict)}">'
+             f"{html.escape(verdict)}</div><ul>" + "".join(f"<li>{html.escape(r)}</li>" for r in reasons[:50])
+             + (f"<li>... {len(reasons) - 50} more</li>" if len(reasons) > 50 else "") + "</ul></section>"]
+    shown: set[Path] = set()
+    for folder, name, section, heading, producer in EXPECTED:
+        path = inputs.folder(folder) / name
+        parts.append(f'<section id="{section}"><h2>{html.escape(heading)}</h2>')
+        if not path.is_file():
+            missing.append(str(path))
+            parts.append(_missing(path, producer))
+        elif name.endswith(".md"):
+            shown.add(path)
+            parts.append(f'<div data-file="{html.escape(str(path))}">'
+                         f"{markdown_to_html(path.read_text(encoding='utf-8', errors='replace'))}</div>")
+        else:
+            shown.add(path)
+            df, err = _read_csv(path)
+            if df is None:
+                parts.append(f'<p class="missing">Unreadable: <code>{html.escape(str(path))}</code>: '
+                             f"{html.escape(str(err))}</p>")
+            else:
+                parts.append(f'<p class="note">{html.escape(str(path))}: {len(df)} rows, {len(df.columns)} '
+                             "columns.</p>" + _table(df, name, _bad_rows(section, df)))
+        parts.append("</section>")
+    others = []
+    for folder in ("verify", "bench"):
+        d = inputs.folder(folder)
+        for path in sorted(d.glob("*.csv")) if d.is_dir() else []:
+            if path not in shown:
+                df, err = _read_csv(path)
+                others.append(f"<h3>{html.escape(str(path))}</h3>" + (
+                    _table(df, path.name) if df is not None else f'<p class="missing">{html.escape(str(err))}</p>'))
+    parts.append('<section id="other-tables"><h2>Other tables</h2>'
+                 + ("".join(others) or '<p class="note">None.</p>') + "</section>")
+    figures = []
+    for folder in ("verify", "bench"):
+        d = inputs.folder(folder)
+        figures += [_png(p) for p in (sorted(d.glob("*.png")) if d.is_dir() else [])]
+    if not figures:
+        missing.append(f"{inputs.bench}/*.png")
+    parts.append('<section id="figures"><h2>Figures</h2>'
+                 + ("".join(figures) or _missing(inputs.bench / "*.png", "nox -s bench")) + "</section>")
+    now = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+    prov_rows = [("coverage-ctrl version", __version__), ("git revision", git_revision() or "not available"),
+                 ("report written", now)]
+    for folder in ("verify", "bench"):
+        rec = _provenance(inputs.folder(folder))
+        if not rec:
+            prov_rows.append((f"{folder} run", f"no {inputs.folder(folder) / 'provenance.json'}"))
+        for k, v in sorted(rec.items()):
+            prov_rows.append((f"{folder}: {k}", json.dumps(v) if not isinstance(v, str) else v))
+        d = inputs.folder(folder)
+        for p in sorted(d.iterdir()) if d.is_dir() else []:
+            if p.is_file() and not p.name.startswith("."):
+                mtime = _dt.datetime.fromtimestamp(p.stat().st_mtime, _dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+                prov_rows.append((f"{folder} file", f"{p} ({p.stat().st_size} bytes, written {mtime})"))
+    parts.append('<section id="provenance"><h2>Provenance</h2><table data-table="provenance">'
+                 + "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in prov_rows)
+                 + "</table>"
+                 + (f'<p id="missing-files">Missing files: {", ".join(html.escape(m) for m in missing)}</p>'
+                    if missing else '<p id="missing-files">No expected file is missing.</p>') + "</section>")
+    page = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}: '
+            f"{html.escape(verdict)}</title><style>{_CSS}</style></head><body>\n" + "\n".join(parts)
+            + "\n</body></html>\n")
+    return page, missing
+
+
+def write_report(out: str | os.PathLike[str], *, verify: str | os.PathLike[str] = "reports/verify",
+                 bench: str | os.PathLike[str] = "reports/bench") -> tuple[Path, list[str]]:
+    """Write the report to ``out`` (atomically); return its path and the missing files.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path, missing = write_report(f"{d}/report.html", verify=f"{d}/verify", bench=f"{d}/bench")
+    ...     text = path.read_text()
+    >>> path.name, len(missing), '<section id="provenance">' in text
+    ('report.html', 7, True)
+    """
+    page, missing = render_report(ReportInputs(Path(verify), Path(bench)))
+    return write_text(out, page), missing

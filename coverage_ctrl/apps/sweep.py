@@ -1,0 +1,758 @@
+"""Parameter sweeps that survive crashes and scale out on Dask.
+
+A sweep spec is a TOML file::
+
+    name = "smoke"
+    duration = 20.0          # s (optional: each scenario's own horizon otherwise)
+    eps = 0.01               # convergence threshold, relative to the diameter
+    [grid]
+    controllers = ["blf-sign", "naive-clip", "lloyd"]
+    scenarios = ["paper", "sim6", "random"]
+    seeds = [0, 1]
+    dt = [0.05]
+    gains = [1.0]            # dimensionless, see CONTROLLERS
+    n = [6]                  # agents, for "swarm" and "random"
+
+Every combination is one *run* with a stable id (a hash of its parameters). A run is
+stored durably the moment it finishes: ``DIR/runs/<id>.json``, written to a temporary
+file, fsynced and renamed. Starting the same command again skips every stored run, so a
+sweep killed at any point (even by SIGKILL) resumes without redoing finished work and
+ends with the same ``DIR/table.csv`` as an uninterrupted one: each run is deterministic
+and the table is built from the stored runs only, in grid order.
+
+A user-registered controller or scenario (:mod:`coverage_ctrl.simulation.registry`) carries its
+:func:`~coverage_ctrl.simulation.registry.fingerprint` into the parameters of its runs (column
+``controller_fingerprint`` / ``scenario_fingerprint``, part of the run id), so a sweep
+resumed after re-registering a name with another factory reruns those runs instead of
+reusing the old results. Worker processes get the registrations they need: the modules
+named in ``plugins`` are imported in every worker, and each user spec is sent to the workers
+(pickled; one that does not pickle, e.g. a lambda, must be registered at import time of an
+importable module, which is then imported in the workers too).
+
+Before any run starts every run's scenario and controller are built once and the
+controller's ``validate`` is called: a bad factory or a refused scenario is a
+``ValueError`` (a usage error at the command line). A run that raises once started is a
+:class:`RunError` (a ``RuntimeError`` naming the run): the runs stored so far stay, and the
+same command resumes after the cause is fixed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import inspect
+import itertools
+import json
+import multiprocessing
+import os
+import pickle
+import threading
+import time
+import tomllib
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._common.atomic import write_csv, write_text
+from .._common.progress import Progress
+from ..analysis.metrics import summary
+from ..control.problem import Controller, Scenario
+from ..simulation import registry
+from ..simulation.imperfections import claim_slacks, imperfection_for, imperfection_levels
+from ..simulation.plan import MEMORY_SHARE, available_memory, format_bytes, run_plan
+from ..simulation.registry import ScaledController, build_controller, build_scenario
+from ..simulation.run import simulate, simulate_batch
+
+__all__ = ["CONTROLLERS", "SCENARIOS", "RunError", "ScaledController", "SweepSpec", "build_controller",
+           "build_scenario", "load_spec", "run_many", "run_one", "run_sweep"]
+
+#: Every controller a sweep can run, by name (:data:`coverage_ctrl.simulation.registry.CONTROLLERS`: each entry's
+#: ``gain_mapping`` says how the dimensionless ``gain`` maps to the law's parameters).
+CONTROLLERS = registry.CONTROLLERS
+#: Every scenario a sweep can run, by name (:data:`coverage_ctrl.simulation.registry.SCENARIOS`).
+SCENARIOS = registry.SCENARIOS
+#: Leading columns of ``table.csv`` (the run's parameters, then its outcome).
+TABLE_COLUMNS = ("id", "controller", "scenario", "seed", "dt", "gain", "n", "duration", "eps", "scenario_name",
+                 "n_agents", "status", "convergence_time", "final_H", "final_err_over_diameter", "max_u_over_w_max",
+                 "min_slack_over_inradius", "state_violation", "input_violation", "control_effort", "switching_rate")
+
+
+class RunError(RuntimeError):
+    """A run of a sweep raised after it started (not a mistake in the spec): the message names the run.
+
+    Parameters
+    ----------
+    message : str
+    records : sequence of dict, optional
+        Runs of the same batch that finished before it: the sweep stores them before it stops.
+
+    Examples
+    --------
+    >>> err = RunError("run 0123 (blf-sign on paper): ZeroDivisionError: ...")
+    >>> isinstance(err, RuntimeError), err.records
+    (True, ())
+    >>> import pickle
+    >>> pickle.loads(pickle.dumps(RunError("boom", [{"id": "ab"}]))).records   # survives a worker process
+    ({'id': 'ab'},)
+    """
+
+    def __init__(self, message: str, records: Sequence[dict[str, Any]] = ()) -> None:
+        super().__init__(message)
+        self.records = tuple(records)
+
+    def __reduce__(self) -> tuple:
+        return (type(self), (str(self), self.records))
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated spec: its name and the expanded runs, in grid order.
+
+    Attributes
+    ----------
+    name : str
+        The sweep's name.
+    runs : list of dict
+        Each run's parameters (``controller``, ``scenario``, ``seed``, ``dt``, ``gain``, ``n``, ...).
+    duration : float or None
+        The horizon of every run (s); ``None``: each scenario's own.
+    eps : float
+        The convergence threshold, relative to the region's diameter.
+
+    Examples
+    --------
+    The paper scenario is unseeded, so two seeds give one run per controller:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     with open(f"{d}/tiny.toml", "w") as fh:
+    ...         _ = fh.write('name = "tiny"\\nduration = 1.0\\n[grid]\\n'
+    ...                      'controllers = ["lloyd", "blf-sign"]\\nseeds = [0, 1]\\n')
+    ...     spec = load_spec(f"{d}/tiny.toml")
+    >>> isinstance(spec, SweepSpec), spec.name, spec.duration, len(spec.runs)
+    (True, 'tiny', 1.0, 2)
+    >>> [(r["controller"], r["scenario"], r["seed"]) for r in spec.runs]
+    [('lloyd', 'paper', 0), ('blf-sign', 'paper', 0)]
+    """
+
+    name: str
+    runs: list[dict[str, Any]]
+    duration: float | None
+    eps: float
+
+
+#: Top-level keys of a spec: (type, description of the valid values).
+TOP_KEYS = {"name": "a string", "duration": "a number > 0 (s)", "eps": "a number in (0, 1]",
+            "grid": "a table"}
+#: Grid keys: (element kind, default, description of the valid values).
+GRID_KEYS: dict[str, tuple[str, list[Any], str]] = {
+    "controllers": ("name", ["blf-sign"], f"names from {sorted(CONTROLLERS)}"),
+    "scenarios": ("name", ["paper"], f"names from {list(SCENARIOS)}"),
+    "seeds": ("int", [0], "integers >= 0"),
+    "dt": ("number", [0.05], "numbers > 0 (s)"),
+    "gains": ("number", [1.0], "numbers > 0"),
+    "n": ("int", [6], "integers from 1 to 100000"),
+}
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _check_value(path: Any, key: str, v: Any) -> Any:
+    """One grid element, checked against :data:`GRID_KEYS`; returns it converted."""
+    kind, _, valid = GRID_KEYS[key]
+    bad = ValueError(f"{path}: grid.{key} must hold {valid}; got {v!r}")
+    if kind == "name":
+        names = CONTROLLERS if key == "controllers" else SCENARIOS
+        if not isinstance(v, str) or v not in names:
+            what = "controller" if key == "controllers" else "scenario"
+            raise ValueError(f"{path}: grid.{key}: {what} {v!r} is not one of "
+                             f"{sorted(names) if key == 'controllers' else list(names)}")
+        return v
+    if kind == "int":
+        if not isinstance(v, int) or isinstance(v, bool):  # 1.7, true, "3" are not integers
+            raise bad
+        if v < (1 if key == "n" else 0) or (key == "n" and v > 100_000):
+            raise bad
+        return int(v)
+    if not _is_number(v) or not (np.isfinite(v) and v > 0):
+        raise bad
+    return float(v)
+
+
+def validate_spec(raw: dict[str, Any], path: Any = "<spec>") -> dict[str, Any]:
+    """Check a parsed spec against the schema; return ``{key: value}`` with the grid as lists.
+
+    Every mistake is a ``ValueError`` naming the key and the value: unknown keys, wrong
+    types (``seeds = [1.7]``, ``n = true``, ``duration = "long"``), values out of range,
+    empty or repeated lists.
+
+    Examples
+    --------
+    >>> validate_spec({"grid": {"seeds": [0, 1], "n": 4}})["grid"]["n"]
+    [4]
+    >>> validate_spec({"grid": {"seeds": [1.7]}})
+    Traceback (most recent call last):
+    ...
+    ValueError: <spec>: grid.seeds must hold integers >= 0; got 1.7
+    """
+    unknown = sorted(set(raw) - set(TOP_KEYS))
+    if unknown:
+        raise ValueError(f"{path}: unknown top-level key(s) {unknown}; valid: {', '.join(TOP_KEYS)}")
+    name = raw.get("name", Path(str(path)).stem)
+    if not isinstance(name, str) or not name.strip():
+        raise ValueError(f"{path}: name must be a non-empty string; got {name!r}")
+    duration = raw.get("duration")
+    if duration is not None and not (_is_number(duration) and np.isfinite(duration) and duration > 0):
+        raise ValueError(f"{path}: duration must be {TOP_KEYS['duration']}; got {duration!r}")
+    eps = raw.get("eps", 0.01)
+    if not (_is_number(eps) and np.isfinite(eps) and 0 < eps <= 1):
+        raise ValueError(f"{path}: eps must be {TOP_KEYS['eps']} (a fraction of the diameter); got {eps!r}")
+    grid = raw.get("grid")
+    if not isinstance(grid, dict):
+        raise ValueError(f"{path}: needs a [grid] table; got {'nothing' if grid is None else repr(grid)}")
+    unknown = sorted(set(grid) - set(GRID_KEYS) - {"imperfections"})
+    if unknown:
+        raise ValueError(f"{path}: unknown grid keys {unknown}; valid: {', '.join(GRID_KEYS)}, imperfections")
+    imperfections = grid.get("imperfections")
+    if imperfections is not None:
+        imperfection_levels(imperfections, where=str(path))  # checked here: a bad table is a spec mistake
+    out: dict[str, list[Any]] = {}
+    for key, (_, default, _) in GRID_KEYS.items():
+        vals = grid.get(key, default)
+        vals = vals if isinstance(vals, list) else [vals]
+        if not vals:
+            raise ValueError(f"{path}: grid.{key} is an empty list; give at least one value or leave it out "
+                             f"(default {default})")
+        vals = [_check_value(path, key, v) for v in vals]
+        if len(set(vals)) != len(vals):
+            raise ValueError(f"{path}: grid.{key} repeats a value; got {vals}")
+        out[key] = vals
+    return {"name": name, "duration": None if duration is None else float(duration), "eps": float(eps),
+            "grid": out, "imperfections": imperfections}
+
+
+def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
+    """Read and validate a TOML sweep spec (:func:`validate_spec`); expand its grid in a fixed order.
+
+    Parameters
+    ----------
+    path : path-like
+        The TOML file.
+
+    Raises
+    ------
+    ValueError
+        The file cannot be read or parsed, or the spec is invalid (the message names the key).
+
+    Examples
+    --------
+    >>> spec = load_spec("benchmarks/sweeps/smoke.toml")
+    >>> spec.name, len(spec.runs), spec.runs[0]["controller"]
+    ('smoke', 15, 'blf-sign')
+    """
+    try:
+        with open(path, "rb") as fh:
+            raw = tomllib.load(fh)
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ValueError(f"cannot read sweep spec {str(path)!r}: {exc}") from exc
+    spec = validate_spec(raw, path)
+    g, duration, eps = spec["grid"], spec["duration"], spec["eps"]
+    ns, seeds = g["n"], g["seeds"]
+    runs = []
+    for c, s, seed, dt, gain, n in itertools.product(g["controllers"], g["scenarios"], seeds, g["dt"],
+                                                     g["gains"], ns):
+        if not SCENARIOS[s].sized and n != ns[0]:
+            continue  # these scenarios fix their own N: one run, not one per n
+        if not SCENARIOS[s].seeded and seed != seeds[0]:
+            continue  # and an unseeded one (the paper's) has one run, not one per seed
+        runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": gain,
+                     "n": n if SCENARIOS[s].sized else None,
+                     "duration": duration, "eps": eps, **_fingerprints(c, s)})
+    if spec["imperfections"] is not None:  # one imperfection at a time (coverage_ctrl.simulation.imperfections)
+        levels = imperfection_levels(spec["imperfections"], where=str(path))
+        seeded = [{**r, "seed": sd} for r in runs
+                  for sd in (seeds if not SCENARIOS[r["scenario"]].seeded else [r["seed"]])]
+        runs = [{**r, "imperfection": kind, "level": level} for r in seeded for kind, level in levels]
+    return SweepSpec(name=spec["name"], runs=runs, duration=duration, eps=eps)
+
+
+def _fingerprints(controller: str, scenario: str) -> dict[str, str]:
+    """The fingerprints of the user-registered specs a run uses (none for the package's own)."""
+    out = {}
+    for key, spec in (("controller_fingerprint", CONTROLLERS[controller]),
+                      ("scenario_fingerprint", SCENARIOS[scenario])):
+        if not registry.is_builtin(spec):
+            out[key] = registry.fingerprint(spec)
+    return out
+
+
+def run_id(params: dict[str, Any]) -> str:
+    """A stable id: the first 16 hex digits of the SHA-256 of the sorted parameters."""
+    return hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _prepare(params: dict[str, Any]) -> tuple[Scenario, Controller, float, Any]:
+    """A run's scenario, controller, horizon and imperfections."""
+    s = build_scenario(params["scenario"], params["seed"], params["n"] or 6)
+    ctl = build_controller(params["controller"], params["gain"], s, params["dt"])
+    duration = params["duration"] or s.duration
+    imp = None
+    if "imperfection" in params:
+        imp = imperfection_for(params["imperfection"], params["level"], s, params["seed"], duration)
+    return s, ctl, duration, imp
+
+
+def _record(params: dict[str, Any], res: Any) -> dict[str, Any]:
+    """A run's stored record: its parameters and the metrics of its result."""
+    metrics = summary(res, eps=params["eps"])
+    if "imperfection" in params:
+        metrics.update({f"{k}_slack": v for k, v in claim_slacks(res).items()})
+    return {"id": run_id(params), **params, "scenario_name": res.scenario.name, "n_agents": res.scenario.n,
+            **metrics, "status_message": str(res.status)}
+
+
+def run_one(params: dict[str, Any]) -> dict[str, Any]:
+    """Simulate one run and return its parameters and metrics (deterministic).
+
+    Parameters
+    ----------
+    params : dict
+        One of :attr:`SweepSpec.runs`.
+
+    Examples
+    --------
+    >>> rec = run_one({"controller": "lloyd", "scenario": "paper", "seed": 0, "dt": 0.05, "gain": 1.0,
+    ...                "n": None, "duration": 1.0, "eps": 0.02})
+    >>> rec["controller"], rec["status"], rec["n_agents"]
+    ('lloyd', 'completed', 3)
+    """
+    with _one_blas_thread():
+        s, ctl, duration, imp = _prepare(params)
+        res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp)
+        return _record(params, res)
+
+
+def run_many(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Simulate runs together (:func:`~coverage_ctrl.simulate_batch`); each record is :func:`run_one`'s.
+
+    Parameters
+    ----------
+    batch : sequence of dict
+        Runs of :attr:`SweepSpec.runs`.
+
+    Examples
+    --------
+    >>> base = {"controller": "blf-sign", "scenario": "sim6", "dt": 0.05, "gain": 1.0, "n": None,
+    ...         "duration": 1.0, "eps": 0.02}
+    >>> recs = run_many([{**base, "seed": 0}, {**base, "seed": 1}])
+    >>> one = run_one({**base, "seed": 1})
+    >>> [recs[1][k] == one[k] for k in ("status", "final_H", "control_effort")]
+    [True, True, True]
+    """
+    with _one_blas_thread():
+        return _run_many(batch)
+
+
+def _one_blas_thread() -> Any:
+    """BLAS on one thread while a run is simulated and measured. A run's numbers then do not depend on the
+    machine's thread count or on how the sweep was scheduled (found: the Newton CVT classification took 34
+    iterations on one thread and 39 on two, so a local and a Dask sweep differed in ``cvt_message``), and
+    local worker processes do not oversubscribe the cores (found: 95 s against 14 s on 2 cores)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _run_many(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    built = [_prepare(p) for p in batch]
+    # one object per distinct built-in controller, so that their runs advance together (the engine groups by
+    # object: a user's class may compare equal and differ)
+    shared: dict[Any, Controller] = {}
+    built = [(s, shared.setdefault(_exact_key(c), c) if _is_builtin(c) else c, d, imp) for s, c, d, imp in built]
+    results = simulate_batch([b[0] for b in built], [b[1] for b in built], dt=[p["dt"] for p in batch],
+                             duration=[b[2] for b in built], record_every=1, imperfections=[b[3] for b in built])
+    return [_record(p, res) for p, res in zip(batch, results, strict=True)]
+
+
+def _is_builtin(controller: Any) -> bool:
+    """A controller of the package's own classes (dataclasses: :func:`_exact_key` sees all it is)."""
+    from ..control import controllers
+
+    return type(controller).__module__ == controllers.__name__ and dataclasses.is_dataclass(controller)
+
+
+def _exact_key(controller: Any) -> tuple:
+    """The class and every field's exact value (arrays by dtype, shape and bytes; found: keyed by ``repr``, two
+    gains printed alike under ``np.set_printoptions(precision=2)`` and one run took the other's)."""
+    def exact(v: Any) -> Any:
+        if isinstance(v, np.ndarray | np.generic):
+            a = np.asarray(v)
+            return ("array", a.dtype.str, a.shape, a.tobytes())
+        if isinstance(v, list | tuple):
+            return (type(v).__name__, *map(exact, v))
+        if dataclasses.is_dataclass(v):
+            return _exact_key(v)
+        return (type(v).__name__, repr(v) if isinstance(v, float) else v)
+    return (type(controller), *((f.name, exact(getattr(controller, f.name))) for f in dataclasses.fields(controller)))
+
+
+#: At most this many runs share a batch (:func:`run_many`); fewer when that leaves a worker idle.
+BATCH_MAX = 64
+
+
+def _batches(todo: list[dict[str, Any]], workers: int) -> list[list[dict[str, Any]]]:
+    """``todo`` in batches of runs the batch engine can advance together (same controller, dt, horizon, n)."""
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for p in todo:
+        key = (p["controller"], p["gain"], p["dt"], p["duration"], p["n"], p.get("imperfection"))
+        groups.setdefault(key, []).append(p)
+    size = max(1, min(BATCH_MAX, -(-len(todo) // (4 * workers))))
+    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]
+
+
+def _describe_run(params: dict[str, Any]) -> str:
+    """``run <id> (controller on scenario, seed, dt, gain[, n])`` for messages."""
+    n = f", n={params['n']}" if params.get("n") is not None else ""
+    return (f"run {run_id(params)} ({params['controller']} on {params['scenario']}, seed={params['seed']}, "
+            f"dt={params['dt']:g}, gain={params['gain']:g}{n})")
+
+
+def _preflight(runs: list[dict[str, Any]]) -> None:
+    """Build every run's scenario and controller once and call its ``validate``: a ``ValueError``
+    naming the run for a factory that raises or builds no controller, or a refused scenario."""
+    seen = set()
+    for p in runs:
+        key = (p["controller"], p["scenario"], p["seed"], p["n"], p["dt"], p["gain"])
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            s = build_scenario(p["scenario"], p["seed"], p["n"] or 6)
+            ctl = build_controller(p["controller"], p["gain"], s, p["dt"])
+            if not callable(getattr(ctl, "inputs", None)):
+                raise TypeError(f"the factory built {type(ctl).__name__}, which has no inputs(obs) method")
+            validate = getattr(ctl, "validate", None)
+            if callable(validate):
+                validate(s)
+        except Exception as exc:  # a user's factory can raise anything: the spec cannot run
+            raise ValueError(f"{_describe_run(p)} cannot start: {type(exc).__name__}: {exc}") from exc
+
+
+def _check_memory(batches: list[list[dict[str, Any]]], workers: int, available: float | None = None) -> None:
+    """Refuse, before any run starts, a sweep whose batches cannot fit in memory: ``workers`` batches run at
+    once, each recording all of its runs (:class:`~coverage_ctrl.simulation.plan.RunPlan`), and together
+    they may take :data:`~coverage_ctrl.simulation.plan.MEMORY_SHARE` of the available memory."""
+    have = MEMORY_SHARE * (available_memory() if available is None else available) / workers
+    sizes: dict[tuple, int] = {}
+    for batch in batches:
+        need = 0
+        for p in batch:
+            key = (p["scenario"], p["seed"], p["n"], p["dt"], p["duration"])
+            if key not in sizes:
+                s = build_scenario(p["scenario"], p["seed"], p["n"] or 6)
+                sizes[key] = run_plan(s, p["dt"], p["duration"] or s.duration).bytes
+            need += sizes[key]
+        if need > have:
+            raise ValueError(f"the batch of {len(batch)} runs starting with {_describe_run(batch[0])} needs about "
+                             f"{format_bytes(need)} to record, more than the {format_bytes(have)} each of "
+                             f"{workers} workers may use ({MEMORY_SHARE:.0%} of the available memory in all): use "
+                             "a larger dt, a shorter duration or fewer workers")
+
+
+_LOADED: set[str] = set()  # what this worker process has registered already (by hash of the payload)
+
+
+@dataclass(frozen=True)
+class _Worker:
+    """``run_one`` in a worker process, after importing ``plugins`` and registering ``specs``
+    (pickled user specs: a spawned or remote worker starts with the package's own only); an
+    exception in the run becomes a :class:`RunError` naming it."""
+
+    plugins: tuple[str, ...] = ()
+    specs: tuple[bytes, ...] = ()
+
+    def _load(self) -> None:
+        key = hashlib.sha256(repr(self.plugins).encode() + b"".join(self.specs)).hexdigest()
+        if key in _LOADED:
+            return
+        registry.import_plugins(self.plugins, where="plugins")
+        for blob in self.specs:
+            spec = pickle.loads(blob)
+            is_controller = isinstance(spec, registry.ControllerSpec)
+            if (CONTROLLERS if is_controller else SCENARIOS).get(spec.name) == spec:
+                continue  # this process has it already (the parent, a forked worker): keep its own object
+            (registry.register_controller if is_controller else registry.register_scenario)(spec, replace=True)
+        _LOADED.add(key)
+
+    def __call__(self, batch: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        self._load()
+        try:
+            return run_many(batch)
+        except Exception:  # which run raised? run them one by one to name it
+            out = []
+            for params in batch:
+                try:
+                    out.append(run_one(params))
+                except Exception as exc:  # the runs finished before it travel with the error, to be stored
+                    raise RunError(f"{_describe_run(params)} failed: {type(exc).__name__}: {exc}", out) from exc
+            return out
+
+
+def _worker_for(runs: list[dict[str, Any]], plugins: Sequence[str], forked: bool) -> _Worker:
+    """The :class:`_Worker` that gives worker processes the user specs ``runs`` use.
+
+    A spec that does not pickle reaches a worker through the module that registers it (added to
+    the plugins); one registered in ``__main__`` only cannot reach a worker that is not forked:
+    a ``ValueError`` saying so.
+    """
+    plugins, blobs = list(plugins), []
+    used = {("c", p["controller"]) for p in runs} | {("s", p["scenario"]) for p in runs}
+    for kind, name in sorted(used):
+        spec = (CONTROLLERS if kind == "c" else SCENARIOS)[name]
+        if registry.is_builtin(spec):
+            continue
+        try:
+            blobs.append(pickle.dumps(spec))
+            continue
+        except (pickle.PicklingError, AttributeError, TypeError):
+            pass
+        module = getattr(inspect.getmodule(spec.build), "__name__", "__main__")
+        if module != "__main__":
+            plugins += [] if module in plugins else [module]
+        elif not forked:
+            raise ValueError(f"{'controller' if kind == 'c' else 'scenario'} {name!r} cannot reach the sweep's "
+                             f"worker processes: it is registered in __main__ and its spec does not pickle "
+                             f"({spec.build!r}); register it at import time of a module and pass that module "
+                             "in plugins (--plugin MODULE), or run with workers=1")
+    return _Worker(tuple(plugins), tuple(blobs))
+
+
+def _stored(out: Path) -> dict[str, dict[str, Any]]:
+    done = {}
+    for f in (out / "runs").glob("*.json"):
+        try:
+            rec = json.loads(f.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue  # cannot happen with atomic writes; tolerate foreign files
+        done[f.stem] = rec
+    return done
+
+
+def _store(out: Path, rec: dict[str, Any]) -> None:
+    write_text(out / "runs" / f"{rec['id']}.json", json.dumps(rec, sort_keys=True, default=float))
+
+
+def _die_with_parent(parent: int, poll: float = 0.2) -> None:
+    """Pool initializer: end this worker as soon as ``parent`` is gone (even after its SIGKILL).
+
+    A daemon thread polls the parent pid every ``poll`` seconds: once the worker has been
+    re-parented (to init or a subreaper), it exits at once, without finishing its run.
+    (``prctl(PR_SET_PDEATHSIG)`` would fire when the *thread* that forked the worker ends,
+    which need not be the sweep's end, so it is not used.)
+    """
+    if os.getppid() != parent:  # the parent died before this ran
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            time.sleep(poll)
+
+    threading.Thread(target=watch, name="coverage-ctrl-parent-watch", daemon=True).start()
+
+
+def _local(todo: list[list[dict[str, Any]]], workers: int, worker: _Worker,
+           context: multiprocessing.context.BaseContext) -> Iterator[list[dict[str, Any]]]:
+    if workers == 1:
+        for p in todo:
+            yield worker(p)
+        return
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_die_with_parent,
+                               initargs=(os.getpid(),))
+    finished = False
+    try:
+        futures = [pool.submit(worker, p) for p in todo]
+        for fut in as_completed(futures):
+            yield fut.result()
+        finished = True
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:  # interrupted (Ctrl-C, an error, the consumer stopped): do not wait for runs in flight
+            procs = list(getattr(pool, "_processes", {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                proc.terminate()
+            for proc in procs:
+                proc.join(timeout=5)
+
+
+#: Seconds to wait for a Dask scheduler before giving up.
+CONNECT_TIMEOUT = 10.0
+
+
+def _check_reachable(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Fail fast, with a ``ValueError`` naming ``address``, if a ``tcp://host:port`` scheduler is not listening."""
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError as exc:  # a port that is not a number
+        raise ValueError(f"--scheduler must be 'local' or an address like tcp://host:8786; got {address!r}") from exc
+    if parts.scheme not in ("tcp", "tls") or not host or port is None:
+        raise ValueError(f"--scheduler must be 'local' or an address like tcp://host:8786; got {address!r}")
+    if parts.scheme == "tls":
+        return  # needs the security settings Client reads itself; reachability is checked by the connection
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise ValueError(f"--scheduler {address!r}: no Dask scheduler reachable at {host}:{port} ({exc})") from exc
+
+
+def _dask(todo: list[list[dict[str, Any]]], scheduler: str, workers: int,
+          worker: _Worker) -> Iterator[list[dict[str, Any]]]:
+    try:
+        from dask.distributed import Client, LocalCluster
+        from dask.distributed import as_completed as dask_completed
+    except ImportError as exc:
+        raise ValueError("--scheduler needs dask.distributed: pip install 'coverage-ctrl[dask]'") from exc
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) \
+        if scheduler == "local" else None
+    try:
+        client = Client(cluster if cluster is not None else scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise ValueError(f"--scheduler {scheduler!r}: cannot connect to the Dask scheduler: {exc}") from exc
+    try:
+        futures = client.map(worker, todo, pure=False)
+        for fut in dask_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _start_method(start_method: str | None) -> multiprocessing.context.BaseContext:
+    """The multiprocessing context of the local workers (``None``: the platform's default)."""
+    methods = multiprocessing.get_all_start_methods()
+    if start_method is not None and start_method not in methods:
+        raise ValueError(f"start_method must be None or one of {methods}; got {start_method!r}")
+    return multiprocessing.get_context(start_method)
+
+
+def _open_out(out: Path, spec_path: str | os.PathLike[str]) -> None:
+    """Create ``out/runs``, drop temporaries left by a killed write, keep a copy of the spec."""
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    for stale in (out / "runs").glob(".*.tmp"):  # left by a run killed mid-write: never renamed
+        stale.unlink(missing_ok=True)
+    write_text(out / "spec.toml", Path(spec_path).read_text())
+
+
+def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *, scheduler: str | None = None,
+              workers: int | None = None, progress: bool = True,
+              on_stored: Callable[[dict[str, Any]], None] | None = None, plugins: Sequence[str] = (),
+              start_method: str | None = None) -> Any:  # -> DataFrame
+    """Run (or resume) a sweep; return the table of every run, in grid order.
+
+    Parameters
+    ----------
+    spec_path : path-like
+        The TOML spec.
+    out : path-like
+        Output folder: ``runs/<id>.json`` per finished run, ``table.csv``, ``spec.toml``.
+    scheduler : str, optional
+        ``None``: local processes; ``"local"``: a Dask LocalCluster; otherwise a Dask
+        scheduler address (``tcp://host:8786``).
+    workers : int, optional
+        Local processes or LocalCluster workers (default: the machine's cores).
+    progress : bool, optional
+        Draw a progress bar on stderr (default ``True``).
+    on_stored : callable, optional
+        Called with each run's record once it is stored.
+    plugins : sequence of str, optional
+        Modules that register controllers or scenarios at import time
+        (:func:`~coverage_ctrl.simulation.registry.import_plugins`): imported here, before the spec is
+        read, and in every worker process.
+    start_method : {"fork", "spawn", "forkserver"} or None, optional
+        How local worker processes start (default: the platform's). Registrations reach
+        them either way (see the module docstring).
+
+    Raises
+    ------
+    ValueError
+        A mistake found before any run starts: the spec, ``workers``, ``plugins``, an
+        unreachable scheduler, a controller factory that fails or a scenario a controller refuses.
+    RunError
+        A run raised once started (the runs stored before stay; rerunning resumes).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     spec = Path(out) / "tiny.toml"
+    ...     _ = spec.write_text('duration = 0.5\\n[grid]\\ncontrollers = ["lloyd", "blf-sign"]\\n')
+    ...     table = run_sweep(spec, Path(out) / "sweep", workers=1, progress=False)
+    ...     table[["controller", "scenario", "status"]].values.tolist()
+    [['lloyd', 'paper', 'completed'], ['blf-sign', 'paper', 'completed']]
+    """
+    import pandas as pd
+
+    registry.import_plugins(plugins, where="plugins")
+    spec = load_spec(spec_path)
+    workers = workers or os.cpu_count() or 1
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1; got {workers!r}")
+    context = _start_method(start_method)
+    if scheduler is not None and scheduler != "local":
+        _check_reachable(scheduler)  # before any work or output: an unreachable cluster is a usage mistake
+    out = Path(out)
+    ids = [run_id(p) for p in spec.runs]
+    done = _stored(out) if (out / "runs").is_dir() else {}
+    todo = [p for p, i in zip(spec.runs, ids, strict=True) if i not in done]
+    _preflight(todo)
+    forked = scheduler is None and (workers == 1 or context.get_start_method() == "fork")
+    worker = _worker_for(todo, plugins, forked=forked)
+    _open_out(out, spec_path)
+    bar = Progress(len(spec.runs), label=f"sweep {spec.name}", enabled=progress)
+    finished = len(spec.runs) - len(todo)
+    bar.update(finished)
+    batches = _batches(todo, workers)
+    _check_memory(batches, workers)
+    stream = (_local(batches, workers, worker, context) if scheduler is None
+              else _dask(batches, scheduler, workers, worker))
+    def store(recs: Sequence[dict[str, Any]]) -> None:
+        nonlocal finished
+        for rec in recs:
+            _store(out, rec)  # durable before anything else happens
+            finished += 1
+            bar.update(finished)
+            if on_stored:
+                on_stored(rec)
+
+    try:
+        for recs in stream:
+            store(recs)
+    except RunError as exc:  # keep what the failing run's batch finished (found: it was redone on resume)
+        store(exc.records)
+        raise
+    finally:
+        bar.close()
+    done = _stored(out)
+    table = pd.DataFrame([done[i] for i in ids if i in done])
+    if len(table):
+        first = [c for c in TABLE_COLUMNS if c in table.columns]
+        table = table[first + sorted(set(table.columns) - set(first))]
+    write_csv(out / "table.csv", table)
+    return table

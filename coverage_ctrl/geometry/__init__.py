@@ -1,0 +1,3 @@
+"""Regions, densities, quadrature, the bounded Voronoi partition and its derivatives.
+
+Nothing here knows about time, agents' dynamics or controllers."""

@@ -1,0 +1,1 @@
+"""The seed paper's claims ledger and the experiments behind it."""

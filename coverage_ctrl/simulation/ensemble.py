@@ -1,0 +1,397 @@
+"""The batch engine: many independent runs advanced together, with :func:`~coverage_ctrl.simulate`'s semantics.
+
+:func:`~coverage_ctrl.simulate_batch` (module :mod:`coverage_ctrl.simulation.run`) runs a list
+of (scenario, controller) pairs. Runs that this engine supports share a compiled kernel per
+step (:mod:`coverage_ctrl.geometry.cellclip`) and one call of their controller for all of their
+agents (:func:`run_group`); every other run goes through the reference loop of
+:func:`~coverage_ctrl.simulate` unchanged. A run is supported when
+
+* its controller is **pointwise**: its class itself declares ``pointwise = True``
+  (:class:`~coverage_ctrl.Controller`), i.e. agent ``k``'s input depends only on row
+  ``k`` of the observation's per-agent arrays (``pose, z, v, omega0, w_max, centroid,
+  heading, g``) and on ``t`` and ``dt``. A subclass that changes the law (the verifier's
+  mutants) inherits ``False`` unless it declares the flag again;
+* its density is uniform (any number of agents: above
+  :data:`~coverage_ctrl.geometry.cellclip.CLIP_MAX_AGENTS` the kernel takes candidates from a grid);
+* it has no imperfections.
+
+:func:`~coverage_ctrl.simulate` itself sends a supported run here as a batch of one, so
+a run's result does not depend on the company it is run in: every operation of the
+engine is elementwise over agents or reduced per run, and a test checks each run of a
+mixed batch against its single run. Where the engine meets something it does not
+certify (a flagged cell check, two agents closer than
+:data:`~coverage_ctrl.geometry.cellclip.SEPARATION_RTOL` of the diameter, a clustered or collinear
+swarm the grid would be slow on (:data:`~coverage_ctrl.geometry.cellclip.GRID_BUDGET`), an input that
+is not finite or of the wrong shape), the whole run is done again by the reference loop, and
+its result says so (``engine == "reference"``): that decision, too, depends on the run
+alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from .._common.progress import Progress
+from ..control.dynamics import AgentModel
+from ..control.problem import Scenario
+from ..geometry.cellclip import OUTSIDE, ClipCells, RegionStack, clip_into, clip_supported
+from .imperfections import Imperfections
+from .outcome import SimulationResult, Status, StatusCode, _left_region, check_inputs
+
+__all__ = ["ENGINES", "PointwiseObservation", "Run", "is_pointwise", "run_group", "supported"]
+
+#: The values of ``engine``: ``"auto"`` (the batch engine where supported), ``"reference"``, ``"batch"``
+#: (as ``"auto"``, but an unsupported run is an error).
+ENGINES = ("auto", "reference", "batch")
+
+_RESERVED = ("region", "tess", "jacobian", "blf_gradient")
+
+
+class PointwiseObservation:
+    """What a pointwise controller sees in the batch engine: the per-agent rows of many runs.
+
+    The rows of all runs of a batch are stacked (``M`` = runs x agents); the fields mean
+    what they mean in :class:`~coverage_ctrl.Observation` and are read-only. What is not
+    per agent (the region, the partition, the Jacobian) is not available: a controller
+    that needs it is not pointwise.
+
+    Attributes
+    ----------
+    t, dt : float
+        Time and holding period (s), shared by the runs of one call.
+    agents_per_run : int
+        ``N``: rows ``r N`` to ``(r + 1) N - 1`` are run ``r``'s agents, in order (a law with a parameter
+        per agent, e.g. :meth:`BLFController.gains <coverage_ctrl.BLFController.gains>`, applies it per run).
+    pose : (M, 3)
+    z, centroid, g, heading : (M, 2)
+    v, omega0, w_max : (M,)
+
+    Examples
+    --------
+    >>> one = np.ones(2)
+    >>> obs = PointwiseObservation(0.0, 0.1, np.zeros((2, 3)), np.zeros((2, 2)), one, one, one, np.zeros((2, 2)),
+    ...                            np.zeros((2, 2)), np.tile([1.0, 0.0], (2, 1)))
+    >>> obs.z.flags.writeable, obs.heading.tolist()
+    (False, [[1.0, 0.0], [1.0, 0.0]])
+    >>> obs.tess  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    AttributeError: obs.tess is not available to a pointwise controller ...
+    """
+
+    __slots__ = ("agents_per_run", "centroid", "dt", "g", "heading", "omega0", "pose", "t", "v", "w_max", "z")
+
+    def __init__(self, t: float, dt: float, pose: NDArray[np.float64], z: NDArray[np.float64],
+                 v: NDArray[np.float64], omega0: NDArray[np.float64], w_max: NDArray[np.float64],
+                 centroid: NDArray[np.float64], g: NDArray[np.float64], heading: NDArray[np.float64],
+                 agents_per_run: int | None = None) -> None:
+        self.t, self.dt, self.pose, self.z, self.v, self.omega0, self.w_max = t, dt, pose, z, v, omega0, w_max
+        self.centroid, self.g, self.heading = centroid, g, heading
+        self.agents_per_run = len(z) if agents_per_run is None else int(agents_per_run)
+        for arr in (pose, z, v, omega0, w_max, centroid, g, heading):  # a controller must not move the state
+            arr.flags.writeable = False
+
+    def __getattr__(self, name: str) -> Any:
+        if name in _RESERVED:
+            raise AttributeError(f"obs.{name} is not available to a pointwise controller (the batch engine gives "
+                                 f"only per-agent rows); a controller that reads it must not declare pointwise = True")
+        raise AttributeError(f"{type(self).__name__} has no attribute {name!r}")
+
+
+def is_pointwise(controller: Any) -> bool:
+    """Whether ``controller``'s own class declares ``pointwise`` and it is true for this instance.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, CBFFilter
+    >>> is_pointwise(BLFController()), is_pointwise(CBFFilter(BLFController()))
+    (True, False)
+    >>> class Tweaked(BLFController):   # inherits the flag's default: back to the reference loop
+    ...     pass
+    >>> is_pointwise(Tweaked())
+    False
+    """
+    return "pointwise" in vars(type(controller)) and bool(getattr(controller, "pointwise", False))
+
+
+def supported(scenario: Scenario, controller: Any, imperfections: Imperfections | None) -> bool:
+    """Whether the batch engine runs this (see the module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    controller : Controller
+    imperfections : Imperfections or None
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, CBFFilter, Imperfections, scenarios
+    >>> s = scenarios.paper()
+    >>> supported(s, BLFController(), None), supported(s, CBFFilter(BLFController()), None)
+    (True, False)
+    >>> supported(s, BLFController(), Imperfections(noise_z=0.01))
+    False
+    """
+    return ((imperfections is None or imperfections.ideal) and is_pointwise(controller)
+            and clip_supported(scenario.region, scenario.density, scenario.n))
+
+
+class GroupKey(NamedTuple):
+    """What runs must share to advance together in one batch (:meth:`Run.group_key`)."""
+
+    controller: int  #: ``id()`` of the controller object
+    dt: float  #: the step (s)
+    n_steps: int
+    record_every: int
+    n_agents: int
+    model: str  #: the agent model's name
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a batch, its arguments already checked (what :func:`run_group` takes).
+
+    Attributes
+    ----------
+    scenario : Scenario
+    controller : Controller
+    dt : float
+        Sampling period (s).
+    n_steps : int
+        Steps to take.
+    model : AgentModel
+    imperfections : Imperfections
+    record_every : int
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios
+    >>> from coverage_ctrl.control.dynamics import agent_model
+    >>> run = Run(scenarios.paper(), LloydIntegrator(1.0), 0.05, 20, agent_model("integrator"), Imperfections(), 1)
+    >>> [str(r.status.code) for r in run_group([run, run])]
+    ['completed', 'completed']
+    """
+
+    scenario: Scenario
+    controller: Any
+    dt: float
+    n_steps: int
+    model: AgentModel
+    imperfections: Imperfections
+    record_every: int
+
+    def group_key(self) -> GroupKey:
+        """Runs with equal keys advance together: the same controller *object* (two that compare equal may
+        still differ: found, a dataclass field with ``compare=False`` that the law used), ``dt``, steps,
+        agents and model."""
+        return GroupKey(id(self.controller), self.dt, self.n_steps, self.record_every, self.scenario.n,
+                        self.model.name)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _step_sums(g, g_prev, zdot_prev, u_prev, zdot, u, dt, n, v_tol, v_dot, finite):  # pragma: no cover - compiled
+    """Per run: add the step's sampling allowance to ``v_tol``, put ``sum_k <g_k, z_k'>`` in ``v_dot`` and
+    whether every input ``u`` (shape (M, c)) is finite in ``finite``; return how many runs' are not."""
+    R = v_tol.shape[0]
+    bad = 0
+    for r in range(R):
+        ok = True
+        for k in range(r * n, (r + 1) * n):
+            for c in range(u.shape[1]):
+                if not np.isfinite(u[k, c]):
+                    ok = False
+        finite[r] = ok
+        bad += not ok
+        acc = 0.0
+        vd = 0.0
+        for k in range(r * n, (r + 1) * n):
+            if u_prev.shape[0]:
+                speed = np.sqrt(zdot_prev[k, 0] ** 2 + zdot_prev[k, 1] ** 2)
+                dg = np.sqrt((g[k, 0] - g_prev[k, 0]) ** 2 + (g[k, 1] - g_prev[k, 1]) ** 2)
+                acc += speed * (dg + 0.5 * dt * np.sqrt(g_prev[k, 0] ** 2 + g_prev[k, 1] ** 2) * abs(u_prev[k]))
+            vd += g[k, 0] * zdot[k, 0] + g[k, 1] * zdot[k, 1]
+        if u_prev.shape[0]:
+            v_tol[r] += dt * acc
+        v_dot[r] = vd
+    return bad
+
+
+class _Group:
+    """The state of runs advancing in lockstep (see :func:`run_group`)."""
+
+    def __init__(self, runs: list[Run]) -> None:
+        first = runs[0]
+        self.runs, self.R, self.N = runs, len(runs), first.scenario.n
+        self.M = self.R * self.N
+        self.model, self.dt, self.n_steps, self.every = first.model, first.dt, first.n_steps, first.record_every
+        self.controller = first.controller
+        self.name = getattr(first.controller, "name", type(first.controller).__name__)
+        scen = [r.scenario for r in runs]
+        self.stack = RegionStack.of([s.region for s in scen])
+        self.phi = np.array([float(s.density.value) for s in scen])
+        self.v, self.omega0, self.w_max = (np.concatenate([getattr(s, f) for s in scen])
+                                           for f in ("v", "omega0", "w_max"))
+        self.pose, self.z = self.model.initial(np.concatenate([s.pose0 for s in scen]), self.v, self.omega0)
+        self.heading = self.model.headings(self.pose, self.v, self.omega0)
+        self.u_shape = self.model.input_shape(self.M)
+        T = self.n_steps // self.every + 1 + (self.n_steps % self.every != 0)
+        R, N, extra = self.R, self.N, self.u_shape[1:]
+        # time-major (sample, run, ...): each sample is one contiguous write per field
+        shapes = {"t": (), "pose": (N, 3), "z": (N, 2), "centroid": (N, 2), "u": (N, *extra), "V_k": (N,),
+                  "H": (), "min_slack": (), "V_dot": (), "V_tol": ()}
+        self.rec = {k: np.full((T + 1, R, *shape), np.nan) for k, shape in shapes.items()}
+        self.row = 0
+        self.rows = np.zeros(R, dtype=np.intp)  # samples recorded per run
+        self.exits: dict[int, tuple] = {}  # run -> the sample just after it left the region
+        self.live = np.ones(R, dtype=bool)
+        self.fallback = np.zeros(R, dtype=bool)
+        self.status = [Status(StatusCode.COMPLETED, f"ran {self.n_steps} steps of dt={self.dt:g} s")] * R
+        self.cells = ClipCells.empty(R, N)
+        self.v_tol, self.v_dot, self.finite = np.zeros(R), np.zeros(R), np.ones(R, dtype=bool)
+        self.g_prev = self.zdot_prev = np.zeros((self.M, 2))
+        self.u_prev = np.zeros(0)
+
+    def flagged(self, step: int, t: float) -> None:
+        """Runs whose cells failed a check: a centre left the region (after a step), or the reference decides."""
+        N = self.N
+        for r in np.flatnonzero(self.live & ~self.cells.ok):
+            self.live[r] = False
+            zr = self.z[r * N:(r + 1) * N]
+            sl = self.runs[r].scenario.region.slack(zr).min(axis=1)
+            left = _left_region(zr, sl, t) if step > 0 and self.cells.status[r] == OUTSIDE else None
+            if left is None:  # anything else (or the two slacks disagree): the reference loop decides
+                self.fallback[r] = True
+            else:
+                self.exits[r] = (t, self.pose[r * N:(r + 1) * N], zr, float(sl.min()))
+                self.status[r] = left
+
+    def record(self, step: int, centroid: NDArray[np.float64], u: NDArray[np.float64]) -> None:
+        """Fill the next sample of every live run."""
+        rec, row, R, N, c = self.rec, self.row, self.R, self.N, self.cells
+        rec["t"][row] = step * self.dt
+        rec["pose"][row] = self.pose.reshape(R, N, 3)
+        rec["z"][row] = self.z.reshape(R, N, 2)
+        rec["min_slack"][row] = c.min_slack
+        rec["centroid"][row] = centroid.reshape(R, N, 2)
+        rec["V_k"][row] = c.V_k
+        rec["H"][row] = c.H
+        rec["V_tol"][row] = self.v_tol
+        rec["u"][row] = u.reshape(R, N, *self.u_shape[1:])
+        rec["V_dot"][row] = self.v_dot
+        if step == self.n_steps and not self.finite.all():  # an invalid last input is recorded as no input
+            rec["u"][row, ~self.finite] = rec["V_dot"][row, ~self.finite] = np.nan
+        self.row += 1
+        self.rows[self.live] = self.row
+
+    def sample(self, step: int) -> NDArray[np.float64] | None:
+        """Observe, ask the controller and record at ``step``; the inputs, or ``None`` to stop every run."""
+        t = step * self.dt
+        if clip_into(self.cells, self.z, self.stack, self.phi):
+            self.flagged(step, (step - 1) * self.dt + self.dt)  # the end of the step just taken, as simulate has it
+            if not self.live.any():
+                return None
+        g = self.cells.g.reshape(self.M, 2)
+        centroid = self.cells.centroid.reshape(self.M, 2)
+        obs = PointwiseObservation(t=t, dt=self.dt, pose=self.pose, z=self.z, v=self.v, omega0=self.omega0,
+                                   w_max=self.w_max, centroid=centroid, g=g.copy(), heading=self.heading,
+                                   agents_per_run=self.N)
+        try:
+            u = np.asarray(self.controller.inputs(obs), dtype=float)
+        except (TypeError, ValueError):
+            u = np.full(0, np.nan)
+        if u.shape != self.u_shape:  # the reference loop gives this its own message
+            self.fallback |= self.live
+            return None
+        zdot = self.model.centre_velocity(self.pose, self.v, self.omega0, u, self.heading)
+        if _step_sums(g, self.g_prev, self.zdot_prev, self.u_prev, zdot, u.reshape(self.M, -1), self.dt, self.N,
+                      self.v_tol, self.v_dot, self.finite) and step < self.n_steps:
+            self.fallback |= self.live & ~self.finite  # an input the reference loop reports
+            self.live &= self.finite
+        if step % self.every == 0 or step == self.n_steps:
+            self.record(step, centroid, u)
+        self.g_prev, self.zdot_prev, self.u_prev = g.copy(), zdot, self.model.turn_rate(u)
+        return u
+
+    def last_inputs(self, u: NDArray[np.float64]) -> None:
+        """The statuses of runs whose last input (recorded, never applied) was invalid."""
+        t = self.n_steps * self.dt
+        for r in np.flatnonzero(self.live & ~self.finite):
+            problem = check_inputs(u.reshape(self.R, self.N, *self.u_shape[1:])[r], self.model.name, self.N)[1]
+            self.status[r] = Status(StatusCode.COMPLETED, f"{self.status[r].message}; the input computed at "
+                                    f"t={t:g} s (the last sample, never applied) was invalid: {problem}")
+
+    def result(self, r: int) -> SimulationResult | None:
+        """Run ``r``'s result (``None``: the reference loop must run it)."""
+        if self.fallback[r]:
+            return None
+        run, exited = self.runs[r], r in self.exits
+        n_rows = self.rows[r] + exited
+        arrays = {k: a[:n_rows, r].copy() for k, a in self.rec.items()}
+        if exited:
+            for k in ("u", "V_dot", "centroid", "V_k", "H", "V_tol"):
+                arrays[k][-1] = np.nan
+            arrays["t"][-1], arrays["pose"][-1], arrays["z"][-1], arrays["min_slack"][-1] = self.exits[r]
+        for a in arrays.values():
+            a.setflags(write=False)
+        V = arrays["V_k"].sum(axis=1)
+        V.setflags(write=False)
+        return SimulationResult(scenario=run.scenario, controller=self.name, dt=float(self.dt),
+                                record_every=int(self.every), V=V, status=self.status[r], agent=self.model.name,
+                                imperfections=run.imperfections, engine="batch", **arrays)
+
+
+def run_group(runs: list[Run], progress: bool = False) -> list[SimulationResult | None]:
+    """Advance runs that share a :meth:`Run.group_key` together; a result per run, ``None`` for one the
+    reference loop must run (see the module docstring).
+
+    The runs advance in lockstep, so every live run records into the same sample; a run
+    that stops keeps its samples and its exit sample, and is no longer recorded.
+
+    Parameters
+    ----------
+    runs : list of Run
+        Supported (:func:`supported`) and with equal :meth:`Run.group_key`.
+    progress : bool, optional
+        A progress bar on stderr.
+
+    Returns
+    -------
+    list of SimulationResult or None
+
+    Examples
+    --------
+    Two seeds of the authors' scenario, advanced together:
+
+    >>> from coverage_ctrl import BLFController, scenarios
+    >>> from coverage_ctrl.control.dynamics import agent_model
+    >>> ctl = BLFController()   # one object: runs advance together when they share their controller object
+    >>> runs = [Run(scenarios.sim6(seed=s), ctl, 0.05, 10, agent_model("unicycle"), Imperfections(), 5)
+    ...         for s in (0, 1)]
+    >>> [(r.engine, len(r.t)) for r in run_group(runs)]
+    [('batch', 3), ('batch', 3)]
+    """
+    keys = {run.group_key() for run in runs}
+    if len(keys) != 1:
+        raise ValueError(f"run_group needs runs with one group key (one controller object, dt, steps, agents, "
+                         f"model); "
+                         f"got {len(keys)}")
+    grp = _Group(runs)
+    bar = Progress(grp.n_steps, label=f"batch of {grp.R} x {runs[0].scenario.name}/{grp.name}", enabled=progress)
+    try:
+        for step in range(grp.n_steps + 1):
+            u = grp.sample(step)
+            if u is None:
+                break
+            if step == grp.n_steps:
+                grp.last_inputs(u)
+                break
+            grp.pose, grp.z, grp.heading = grp.model.advance(grp.pose, grp.v, grp.omega0, u, grp.dt)
+            bar.update(step + 1)
+    finally:
+        bar.close()
+    return [grp.result(r) for r in range(grp.R)]

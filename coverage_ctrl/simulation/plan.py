@@ -1,0 +1,205 @@
+"""One run plan: ``(scenario, dt, duration, record_every)`` turned into steps, recorded rows and
+bytes, in one place for :func:`~coverage_ctrl.simulate`, ``coverage-ctrl reproduce`` and
+``coverage-ctrl sweep`` (which refuses, before any run starts, a plan that cannot fit in memory).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._common.validation import is_integer, is_real
+from ..control.problem import Scenario
+
+__all__ = ["MAX_STEPS", "MEMORY_SHARE", "RunPlan", "available_memory", "format_bytes", "recording_bytes",
+           "run_plan"]
+
+#: A run of more steps than this is refused outright (the step count itself would lose precision).
+MAX_STEPS = 1e15
+#: Share of the available memory a run's recording may take.
+MEMORY_SHARE = 0.5
+
+
+def recording_bytes(n_agents: int, n_steps: int, record_every: int) -> int:
+    """Bytes :func:`~coverage_ctrl.simulate` needs to record a run (an estimate, from above).
+
+    Each recorded sample holds ``t, pose (n, 3), z, centroid (n, 2), u (n,), V_k (n,), H,
+    min_slack, V_dot, V_tol`` as float64, plus about 100 bytes of bookkeeping per sample
+    (the set and list of recorded steps); the figures and tables written afterwards hold
+    about one more copy.
+
+    Parameters
+    ----------
+    n_agents, n_steps, record_every : int
+        Agents, steps and the recording stride.
+
+    Examples
+    --------
+    >>> round(recording_bytes(3, 8000, 1) / 1e6, 1)   # the paper run: 8000 steps of 3 agents, in MB
+    4.9
+    """
+    samples = (n_steps // record_every) + 2
+    return int(samples * (2 * 8 * (9 * n_agents + 5) + 100))
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation (Linux ``MemAvailable``; else physical memory).
+
+    Examples
+    --------
+    >>> available_memory() > 0
+    True
+    """
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 8 << 30
+
+
+def format_bytes(n: float) -> str:
+    """``n`` bytes in decimal units, three significant digits.
+
+    Examples
+    --------
+    >>> format_bytes(4.9e6), format_bytes(512)
+    ('4.9 MB', '512 B')
+    """
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} PB"  # pragma: no cover
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """What a run will take: its step, horizon, steps, recorded rows and memory.
+
+    Attributes
+    ----------
+    dt : float
+        The step (s).
+    duration : float
+        The horizon (s).
+    n_steps : int
+        Steps: ``duration / dt`` to the nearest whole step, halves up, at least one.
+    record_every : int
+        Record every this many steps (and the last).
+    n_agents : int
+        The scenario's agents.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> plan = run_plan(scenarios.paper(), dt=0.05, duration=400.0)
+    >>> plan.n_steps, plan.rows, format_bytes(plan.bytes)
+    (8000, 8001, '4.9 MB')
+    """
+
+    dt: float
+    duration: float
+    n_steps: int
+    record_every: int
+    n_agents: int
+
+    @property
+    def rows(self) -> int:
+        """Recorded samples: the start, every ``record_every``-th step and the last."""
+        return 1 + self.n_steps // self.record_every + (1 if self.n_steps % self.record_every else 0)
+
+    @property
+    def bytes(self) -> int:
+        """The recording's memory, estimated from above (:func:`recording_bytes`)."""
+        return recording_bytes(self.n_agents, self.n_steps, self.record_every)
+
+    def memory_problem(self, *, available: float | None = None, share: float = MEMORY_SHARE,
+                       flags: tuple[str, str] = ("dt", "record_every")) -> str | None:
+        """Why the recording would not fit in ``share`` of the ``available`` memory, or ``None`` if it does.
+
+        Parameters
+        ----------
+        available : float, optional
+            Bytes available (default: :func:`available_memory`).
+        share : float, optional
+            The share of it one run may take.
+        flags : (str, str), optional
+            How the caller names the step and the stride (``("--dt", "--record-every")`` on the command
+            line), for the message.
+
+        Examples
+        --------
+        >>> from coverage_ctrl import scenarios
+        >>> plan = run_plan(scenarios.paper(), dt=1e-7, duration=400.0)
+        >>> plan.memory_problem(available=8e9).split(";")[0]
+        'dt 1e-07 over 400 s is 4e+09 steps'
+        >>> run_plan(scenarios.paper()).memory_problem() is None
+        True
+        """
+        have = share * (available_memory() if available is None else available)
+        need = self.bytes
+        if need <= have:
+            return None
+        k = int(-(-need * self.record_every // have)) + 1
+        dt_flag, every_flag = flags
+        return (f"{dt_flag} {self.dt:g} over {self.duration:g} s is {self.n_steps:.3g} steps; recording every "
+                f"{self.record_every} needs about {format_bytes(need)}, more than the {format_bytes(have)} "
+                f"one run may use ({share:.0%} of the available memory): use {every_flag} {k} or more, or a "
+                f"larger {dt_flag}")
+
+
+def run_plan(scenario: Scenario, dt: float | None = None, duration: float | None = None,
+             record_every: int = 1) -> RunPlan:
+    """The :class:`RunPlan` of ``scenario`` at ``dt`` over ``duration`` (each defaulting to the scenario's).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario to run.
+    dt, duration : float, optional
+        Step and horizon (s), finite and ``> 0``; default the scenario's.
+    record_every : int, optional
+        Record every this many steps, ``>= 1``.
+
+    Raises
+    ------
+    TypeError
+        ``dt`` or ``duration`` is not a number, ``record_every`` not an integer.
+    ValueError
+        A value out of range, or more than :data:`MAX_STEPS` steps.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> run_plan(scenarios.paper(), dt=0.1, duration=1.05, record_every=4).rows   # 11 steps: 0, 4, 8, 11
+    4
+    >>> run_plan(scenarios.paper(), dt=0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: dt must be finite and > 0 (s); got 0.0
+    """
+    dt = scenario.dt if dt is None else dt
+    duration = scenario.duration if duration is None else duration
+    for name, val in (("dt", dt), ("duration", duration)):
+        if not is_real(val):
+            raise TypeError(f"{name} must be a number of seconds; got {val!r} ({type(val).__name__})")
+        if not (np.isfinite(val) and val > 0):
+            raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
+    if not is_integer(record_every):
+        raise TypeError(f"record_every must be an integer >= 1; got {record_every!r} ({type(record_every).__name__})")
+    if record_every < 1:
+        raise ValueError(f"record_every must be an integer >= 1; got {record_every!r}")
+    steps = duration / dt
+    if steps > MAX_STEPS:
+        raise ValueError(f"dt {dt:g} over {duration:g} s is {steps:.3g} steps (more than {MAX_STEPS:g}); "
+                         "choose a larger dt")
+    n_steps = max(1, int(np.floor(steps + 0.5)))  # nearest whole step, halves up
+    return RunPlan(float(dt), float(duration), n_steps, int(record_every), scenario.n)

@@ -1,0 +1,607 @@
+"""Registries with one vocabulary: controllers and scenarios by name.
+
+A registered controller (:class:`ControllerSpec`) carries everything the layers above
+need: the factory that maps the sweep's dimensionless ``gain`` to the law's parameters
+on a scenario, the agent model, whether the law claims the input bound, the verifier's
+fixed-parameter construction and role (reference or baseline) and the figures' colour
+and label. :mod:`coverage_ctrl.apps.sweep`, :mod:`coverage_ctrl.verification.subjects` and
+``benchmarks/quality.py`` read :data:`CONTROLLERS`; registering a controller makes it
+available to ``sweep`` and ``verify`` without editing the package. A controller's
+``name`` equals its registry key.
+
+A registered scenario (:class:`ScenarioSpec`) is a factory of ``(seed, n)`` that says
+whether it uses the seed and the number of agents (the sweep expands a grid only over
+what a scenario uses).
+
+Registrations made at import time of a module of yours reach the command line with
+``--plugin MODULE`` (:func:`import_plugins`) and a sweep's worker processes however they
+are started (:mod:`coverage_ctrl.apps.sweep`); :func:`fingerprint` identifies a spec's contents.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import inspect
+import re
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._common.validation import is_real
+from ..control.controllers import BLFController, CBFFilter, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
+from ..control.dynamics import AGENT_MODELS
+from ..control.problem import Controller, Observation, Scenario
+from . import scenarios as sc
+
+__all__ = [
+    "CONTROLLERS",
+    "SCENARIOS",
+    "ControllerSpec",
+    "ScaledController",
+    "ScenarioSpec",
+    "build_controller",
+    "build_scenario",
+    "fingerprint",
+    "import_plugins",
+    "is_builtin",
+    "register_controller",
+    "register_scenario",
+]
+
+
+def _check_callable(owner: str, name: str, fn: Any, params: Sequence[str]) -> None:
+    """``fn`` is callable with the positional arguments ``params`` (checked on its signature, never called)."""
+    if not callable(fn):
+        raise TypeError(f"{owner}.{name} must be a callable {name}({', '.join(params)}); got {fn!r} "
+                        f"({type(fn).__name__})")
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):  # a builtin without a signature: nothing to check
+        return
+    try:
+        sig.bind(*params)
+    except TypeError:
+        raise TypeError(f"{owner}.{name} must accept {len(params)} positional argument(s) ({', '.join(params)}); "
+                        f"{getattr(fn, '__qualname__', repr(fn))} has the signature {sig}") from None
+
+
+def _check_field_types(owner: str, obj: Any, kinds: dict[str, tuple[type, ...]]) -> None:
+    """Each field ``name`` of ``obj`` is an instance of ``kinds[name]`` (bools are not numbers here)."""
+    for name, kind in kinds.items():
+        val = getattr(obj, name)
+        if not isinstance(val, kind):
+            want = " or ".join("None" if k is type(None) else k.__name__ for k in kind)
+            raise TypeError(f"{owner}.{name} must be {want}; got {val!r} ({type(val).__name__})")
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A registered controller.
+
+    Parameters
+    ----------
+    name : str
+        The registry key, and the ``name`` of every controller :attr:`build` returns.
+    build : callable
+        ``build(gain, scenario, dt)``: the controller for a dimensionless ``gain > 0`` on
+        ``scenario`` held for ``dt`` seconds (``dt`` is ``None`` when unknown).
+    gain_mapping : str
+        How ``gain`` maps to the law's parameters (for people; ``sweep`` lists it).
+    agent : str, optional
+        A key of :data:`~coverage_ctrl.control.dynamics.AGENT_MODELS`; default ``"unicycle"``.
+    bounded : bool, optional
+        Whether the law claims ``|u| <= w_max``; default ``True``.
+    needs_dt : bool, optional
+        Whether :attr:`build` needs a sampling step ``dt > 0``; default ``False``.
+    verify : callable or None, optional
+        The verifier's construction (no arguments); ``None``: not verified.
+    role : {"reference", "baseline"}, optional
+        ``"reference"``: a violation fails the gate; ``"baseline"``: reported only.
+    note : str, optional
+        One line for the verifier's report.
+    color, label : str or None, optional
+        The figures' colour and legend label (default: matplotlib's cycle and the name).
+
+    Raises
+    ------
+    TypeError
+        A field of the wrong type (``bounded="yes"``, ``agent=["unicycle"]``), or a ``build``
+        (``verify``) that is not callable with three (no) positional arguments: the factory is
+        checked when the spec is made, not when a sweep first calls it.
+    ValueError
+        An empty name, an unknown agent model or role.
+
+    Examples
+    --------
+    >>> spec = CONTROLLERS["naive-clip"]
+    >>> ctl = spec.make(1.0, sc.paper(), 0.05)
+    >>> ctl.name == spec.name, spec.agent, spec.bounded
+    (True, 'unicycle', True)
+    """
+
+    name: str
+    build: Callable[[float, Scenario, float | None], Controller]
+    gain_mapping: str
+    agent: str = "unicycle"
+    bounded: bool = True
+    needs_dt: bool = False
+    verify: Callable[[], Controller] | None = None
+    role: Literal["reference", "baseline"] = "baseline"
+    note: str = ""
+    color: str | None = None
+    label: str | None = None
+
+    def __post_init__(self) -> None:
+        _check_field_types("ControllerSpec", self, {
+            "name": (str,), "gain_mapping": (str,), "agent": (str,), "bounded": (bool,), "needs_dt": (bool,),
+            "role": (str,), "note": (str,), "color": (str, type(None)), "label": (str, type(None))})
+        if not self.name:
+            raise ValueError(f"ControllerSpec.name must be a non-empty string; got {self.name!r}")
+        if self.agent not in AGENT_MODELS:
+            raise ValueError(f"ControllerSpec.agent must be one of {sorted(AGENT_MODELS)}; got {self.agent!r}")
+        if self.role not in ("reference", "baseline"):
+            raise ValueError(f"ControllerSpec.role must be 'reference' or 'baseline'; got {self.role!r}")
+        _check_callable(f"ControllerSpec {self.name!r}", "build", self.build, ("gain", "scenario", "dt"))
+        if self.verify is not None:
+            _check_callable(f"ControllerSpec {self.name!r}", "verify", self.verify, ())
+
+    def make(self, gain: float, scenario: Scenario, dt: float | None) -> Controller:
+        """The controller for ``gain`` on ``scenario`` held for ``dt`` (checked; see :attr:`build`).
+
+        Parameters
+        ----------
+        gain : float
+            Dimensionless, ``> 0``.
+        scenario : Scenario or Observation
+            Anything with the scenario's ``v``, ``omega0``, ``w_max`` and ``region``.
+        dt : float or None
+            The sampling step (s); must be ``> 0`` when :attr:`needs_dt`.
+
+        Raises
+        ------
+        ValueError
+            A bad ``gain`` or ``dt``, or a built controller whose ``name`` is not :attr:`name`
+            or whose ``agent`` or ``bounded`` differs from the spec's.
+        """
+        if not (is_real(gain) and np.isfinite(gain) and gain > 0):
+            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
+        if self.needs_dt and dt is not None and not (is_real(dt) and np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a finite number > 0 (s) for {self.name}; got {dt!r}")
+        ctl = self.build(gain, scenario, dt)
+        if getattr(ctl, "name", None) != self.name:
+            raise ValueError(f"controller {self.name!r} built one named {getattr(ctl, 'name', None)!r}; "
+                             f"a controller's name must equal its registry key")
+        for attr, default in (("agent", "unicycle"), ("bounded", True)):
+            if getattr(ctl, attr, default) != getattr(self, attr):
+                raise ValueError(f"controller {self.name!r} built one with {attr}={getattr(ctl, attr, default)!r}; "
+                                 f"its spec says {attr}={getattr(self, attr)!r}")
+        return ctl
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A registered scenario: ``build(seed, n)``, and whether it uses the seed and ``n``.
+
+    Parameters
+    ----------
+    name : str
+        The registry key.
+    build : callable
+        ``build(seed, n) -> Scenario``.
+    seeded : bool
+        Whether ``seed`` changes the scenario.
+    sized : bool
+        Whether ``n`` is its number of agents (otherwise it fixes its own).
+
+    Examples
+    --------
+    >>> s = SCENARIOS["lab"].build(1, 6)
+    >>> s.name, SCENARIOS["lab"].seeded, SCENARIOS["lab"].sized
+    ('lab-seed1', True, False)
+    """
+
+    name: str
+    build: Callable[[int, int], Scenario]
+    seeded: bool = True
+    sized: bool = False
+
+    def __post_init__(self) -> None:
+        _check_field_types("ScenarioSpec", self, {"name": (str,), "seeded": (bool,), "sized": (bool,)})
+        if not self.name:
+            raise ValueError(f"ScenarioSpec.name must be a non-empty string; got {self.name!r}")
+        _check_callable(f"ScenarioSpec {self.name!r}", "build", self.build, ("seed", "n"))
+
+
+#: Every registered controller by name, in registration order.
+CONTROLLERS: dict[str, ControllerSpec] = {}
+#: Every registered scenario by name, in registration order.
+SCENARIOS: dict[str, ScenarioSpec] = {}
+
+
+def _register(table: dict[str, Any], spec: Any, kind: type, what: str, replace: bool) -> Any:
+    """Add ``spec`` (a ``kind``) to ``table`` under its name, refusing to overwrite unless ``replace``."""
+    if not isinstance(spec, kind):
+        raise TypeError(f"spec must be a {kind.__name__}; got {type(spec).__name__}")
+    if spec.name in table and not replace:
+        raise ValueError(f"{what} {spec.name!r} is registered already; pass replace=True to overwrite it")
+    table[spec.name] = spec
+    return spec
+
+
+def register_controller(spec: ControllerSpec, *, replace: bool = False) -> ControllerSpec:
+    """Add ``spec`` to :data:`CONTROLLERS` (``replace``: overwrite an existing name).
+
+    Parameters
+    ----------
+    spec : ControllerSpec
+        The controller to register.
+    replace : bool, optional
+        Allow overwriting a registered name.
+
+    Returns
+    -------
+    ControllerSpec
+        ``spec``.
+
+    Raises
+    ------
+    ValueError
+        ``spec.name`` is registered already and ``replace`` is false.
+
+    Examples
+    --------
+    A user controller, registered so that ``sweep`` and ``verify`` can run it:
+
+    >>> from coverage_ctrl import Controller
+    >>> class Still(Controller):
+    ...     name = "still"
+    ...
+    ...     def inputs(self, obs):
+    ...         return obs.omega0
+    >>> _ = register_controller(ControllerSpec("still", lambda gain, s, dt: Still(), "no gain"))
+    >>> CONTROLLERS["still"].make(1.0, sc.paper(), 0.05).name
+    'still'
+    >>> _ = CONTROLLERS.pop("still")
+    """
+    return _register(CONTROLLERS, spec, ControllerSpec, "controller", replace)
+
+
+def register_scenario(spec: ScenarioSpec, *, replace: bool = False) -> ScenarioSpec:
+    """Add ``spec`` to :data:`SCENARIOS` (``replace``: overwrite an existing name).
+
+    Parameters
+    ----------
+    spec : ScenarioSpec
+        The scenario to register.
+    replace : bool, optional
+        Allow overwriting a registered name.
+
+    Returns
+    -------
+    ScenarioSpec
+        ``spec``.
+
+    Raises
+    ------
+    ValueError
+        ``spec.name`` is registered already and ``replace`` is false.
+
+    Examples
+    --------
+    >>> _ = register_scenario(ScenarioSpec("paper-again", lambda seed, n: sc.paper(), seeded=False))
+    >>> SCENARIOS["paper-again"].build(0, 6).n
+    3
+    >>> _ = SCENARIOS.pop("paper-again")
+    """
+    return _register(SCENARIOS, spec, ScenarioSpec, "scenario", replace)
+
+
+@dataclass(frozen=True, repr=False)
+class ScaledController:
+    """A registered controller whose dimensionless ``gain`` is mapped to each observation's
+    scenario: its speeds, region, turn rates and step ``dt``.
+
+    The verifier runs baselines this way, so one factory suits every scenario it draws
+    (a fixed predecessor gain of 1 is fast on a unit square and too slow to converge on the
+    lab's 3.5 m arena). Each call builds ``CONTROLLERS[law].make(gain, obs, obs.dt)``;
+    without ``obs.dt``, ``cbf-predecessor`` is the continuous-time filter (``alpha = 1``,
+    ``dt = 0``) and ``lloyd`` raises.
+
+    Parameters
+    ----------
+    law : str
+        A key of :data:`CONTROLLERS`.
+    gain : float, optional
+        Dimensionless, ``> 0``; default 1.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> ctl = ScaledController("cbf-predecessor")
+    >>> ctl.name, ctl.agent, ctl.bounded
+    ('cbf-predecessor', 'unicycle', True)
+    >>> res = simulate(scenarios.paper(), ctl, dt=0.05, duration=1.0)
+    >>> str(res.status.code)
+    'completed'
+    """
+
+    law: str
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.law not in CONTROLLERS:
+            raise ValueError(f"law must be one of {sorted(CONTROLLERS)}; got {self.law!r}")
+        if not (is_real(self.gain) and np.isfinite(self.gain) and self.gain > 0):
+            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {self.gain!r}")
+
+    def __repr__(self) -> str:
+        return f"ScaledController({self.law!r}, gain={self.gain!r})"
+
+    @property
+    def name(self) -> str:
+        """The registry key :attr:`law`."""
+        return self.law
+
+    @property
+    def agent(self) -> str:
+        """The registered law's agent model."""
+        return CONTROLLERS[self.law].agent
+
+    @property
+    def bounded(self) -> bool:
+        """Whether the registered law claims the input bound."""
+        return CONTROLLERS[self.law].bounded
+
+    def inputs(self, obs: Observation) -> NDArray[np.float64]:
+        """The input of ``CONTROLLERS[law].make(gain, obs, obs.dt)``.
+
+        Parameters
+        ----------
+        obs : Observation
+            The scenario's state at this instant (its ``dt`` is the step, if known).
+        """
+        return CONTROLLERS[self.law].make(self.gain, obs, obs.dt).inputs(obs)
+
+
+def build_scenario(name: str, seed: int, n: int) -> Scenario:
+    """A registered scenario (``random``: ``n`` agents in the paper's pentagon).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SCENARIOS`.
+    seed : int
+        Its seed (ignored by unseeded scenarios).
+    n : int
+        Its number of agents (ignored by scenarios that fix their own).
+
+    Examples
+    --------
+    >>> build_scenario("random", 0, 4).name
+    'random-4-seed0'
+    """
+    if name not in SCENARIOS:
+        raise ValueError(f"scenario must be one of {list(SCENARIOS)}; got {name!r}")
+    return SCENARIOS[name].build(seed, n)
+
+
+def build_controller(name: str, gain: float, scenario: Scenario, dt: float) -> Controller:
+    """A registered controller from its name and dimensionless gain (:meth:`ControllerSpec.make`).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`CONTROLLERS`.
+    gain : float
+        Dimensionless, ``> 0``.
+    scenario : Scenario
+        The scenario the gain is scaled to.
+    dt : float
+        The sampling step (s).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> ctl = build_controller("lloyd", 1.0, scenarios.paper(), 0.05)   # gain / (10 dt)
+    >>> ctl.name, ctl.agent, ctl.gain
+    ('lloyd', 'integrator', 2.0)
+    """
+    if name not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}; got {name!r}")
+    return CONTROLLERS[name].make(gain, scenario, dt)
+
+
+def _predecessor_gain(gain: float, s: Scenario) -> float:
+    """The predecessor's gain: ``abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D``."""
+    return gain / (float(np.max(s.v)) * s.region.diameter / 20.0)
+
+
+def _blf_gamma(gain: float, s: Scenario) -> np.ndarray:
+    return gain * (s.w_max - np.abs(s.omega0))
+
+
+def _lloyd(gain: float, s: Scenario, dt: float | None) -> LloydIntegrator:
+    if dt is None:
+        raise ValueError("lloyd needs the sampling step: obs.dt is None (simulate sets it)")
+    return LloydIntegrator(gain / (10.0 * dt))
+
+
+def _cbf_predecessor(gain: float, s: Scenario, dt: float | None) -> CBFFilter:
+    nominal = NaiveClip(_predecessor_gain(gain, s))
+    if dt is None:  # no step: the continuous-time filter
+        return CBFFilter(nominal, alpha=1.0, dt=0.0, label="cbf-predecessor")
+    return CBFFilter(nominal, alpha=min(1.0, 0.5 / dt), dt=dt, label="cbf-predecessor")
+
+
+for _spec in (
+    ControllerSpec("blf-sign", lambda gain, s, dt: BLFController(gamma=_blf_gamma(gain, s)),
+                   "BLFController, gamma = gain x (w_max - abs(w0)) (gain <= 1 keeps eq. 16)",
+                   verify=BLFController, role="reference", note="eq. (11), sign switching",
+                   color="C0", label="BLF, sign"),
+    ControllerSpec("blf-sigmoid",
+                   lambda gain, s, dt: BLFController(gamma=_blf_gamma(gain, s), switching="sigmoid", eps=2.0),
+                   "BLFController(switching='sigmoid', eps=2), gamma as above",
+                   verify=lambda: BLFController(switching="sigmoid", eps=1e-3), role="reference",
+                   note="eq. (11), s(x) = x / (|x| + eps)", color="C1", label="BLF, sigmoid (eps = 2)"),
+    ControllerSpec("unsaturated", lambda gain, s, dt: UnsaturatedUnicycle(_predecessor_gain(gain, s)),
+                   "UnsaturatedUnicycle(20 gain / (max v * diameter)): abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D",
+                   bounded=False, verify=lambda: UnsaturatedUnicycle(1.0), note="predecessor [3], no bound",
+                   color="C3", label="unsaturated"),
+    ControllerSpec("naive-clip", lambda gain, s, dt: NaiveClip(_predecessor_gain(gain, s)),
+                   "NaiveClip(20 gain / (max v * diameter)), clipped to +-w_max",
+                   verify=lambda: NaiveClip(1.0), note="predecessor's law clipped to +-w_max",
+                   color="C2", label="naive clip"),
+    ControllerSpec("lloyd", _lloyd, "LloydIntegrator(gain / (10 dt)): gain dt <= 1 with gain <= 10",
+                   agent="integrator", needs_dt=True, verify=lambda: LloydIntegrator(1.0),
+                   note="integrator Lloyd, eq. (9)", color="C4", label="Lloyd (integrators)"),
+    ControllerSpec("cbf-predecessor", _cbf_predecessor,
+                   "CBFFilter(NaiveClip as above, alpha = min(1, 0.5 / dt) 1/s, dt): the predecessor's law "
+                   "behind a CBF filter (alpha dt <= 0.5 keeps a sampled step's slack >= half the last one's)",
+                   needs_dt=True, verify=lambda: ScaledController("cbf-predecessor"),
+                   note="predecessor's law, CBF filter (the sweep's gain and alpha per scenario)",
+                   color="C5", label="CBF-filtered predecessor"),
+):
+    register_controller(_spec)
+
+
+def _random(seed: int, n: int) -> Scenario:
+    d = sc.PAPER_REGION.diameter  # v / |w0|: orbit radii of 1% to 5% of the diameter
+    return sc.random_scenario(sc.PAPER_REGION, n, seed, v=(0.006 * d, 0.015 * d), omega0=(0.3, 0.6),
+                              w_max=1.0, signs="random", name=f"random-{n}-seed{seed}", dt=0.05, duration=200.0)
+
+
+for _scenario in (
+    ScenarioSpec("paper", lambda seed, n: sc.paper(), seeded=False),
+    ScenarioSpec("lab", lambda seed, n: sc.lab(seed)),
+    ScenarioSpec("sim6", lambda seed, n: sc.sim6(seed)),
+    ScenarioSpec("swarm", lambda seed, n: sc.swarm(n, seed), sized=True),
+    ScenarioSpec("random", _random, sized=True),
+):
+    register_scenario(_scenario)
+
+#: The package's own registrations (``is_builtin`` compares by identity, so a replaced one is not).
+_BUILTIN: dict[str, Any] = {**{f"c:{k}": v for k, v in CONTROLLERS.items()},
+                            **{f"s:{k}": v for k, v in SCENARIOS.items()}}
+
+
+def is_builtin(spec: ControllerSpec | ScenarioSpec) -> bool:
+    """Whether ``spec`` is one the package registers itself (not a user's, nor a replacement).
+
+    Parameters
+    ----------
+    spec : ControllerSpec or ScenarioSpec
+        A registered spec.
+
+    Examples
+    --------
+    >>> is_builtin(CONTROLLERS["blf-sign"]), is_builtin(ScenarioSpec("paper", lambda seed, n: sc.paper()))
+    (True, False)
+    """
+    key = ("c:" if isinstance(spec, ControllerSpec) else "s:") + spec.name
+    return _BUILTIN.get(key) is spec
+
+
+def _source_of(obj: Any) -> str:
+    """The source of the module defining ``obj`` (empty if it has none, e.g. ``__main__`` typed in)."""
+    try:
+        return inspect.getsource(inspect.getmodule(obj))  # type: ignore[arg-type]
+    except (TypeError, OSError):
+        return ""
+
+
+def _code_of(fn: Any, depth: int = 0) -> str:
+    """What ``fn`` computes, as text: qualified name, byte code, constants, defaults and closure values."""
+    parts = [getattr(fn, "__module__", "") or "", getattr(fn, "__qualname__", type(fn).__qualname__)]
+    code = getattr(fn, "__code__", None)
+    if code is not None:
+        parts += [code.co_code.hex(), repr(code.co_consts), repr(code.co_names), repr(fn.__defaults__)]
+        for cell in fn.__closure__ or ():
+            val = cell.cell_contents
+            parts.append(_code_of(val, depth + 1) if callable(val) and depth < 3 else repr(val))
+    return re.sub(r" at 0x[0-9a-fA-F]+", "", "|".join(parts))  # addresses differ between processes
+
+
+def fingerprint(spec: ControllerSpec | ScenarioSpec) -> str:
+    """16 hex digits that change when ``spec`` changes: its fields, its factories' code (byte code,
+    constants, closure values) and the source of the modules defining them.
+
+    A sweep puts it in the run id of every user-registered controller and scenario, so that
+    re-registering a name with another factory or other parameters never resumes from the
+    old runs (the package's own specs are identified by the package's version instead, so
+    their run ids are unchanged).
+
+    Parameters
+    ----------
+    spec : ControllerSpec or ScenarioSpec
+        The spec to identify.
+
+    Examples
+    --------
+    >>> a = ControllerSpec("x", lambda gain, s, dt: NaiveClip(gain), "gain")
+    >>> b = ControllerSpec("x", lambda gain, s, dt: NaiveClip(2 * gain), "gain")
+    >>> fingerprint(a) == fingerprint(a), fingerprint(a) == fingerprint(b)
+    (True, False)
+    """
+    parts = [type(spec).__name__]
+    for f in fields(spec):
+        val = getattr(spec, f.name)
+        parts.append(f"{f.name}=" + (_code_of(val) + _source_of(val) if callable(val) else repr(val)))
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
+
+
+def import_plugins(modules: Sequence[str], *, where: str = "plugins") -> list[ModuleType]:
+    """Import ``modules`` (dotted names) so that the registrations they make at import time take effect.
+
+    The current directory is searched too (a console script does not see it otherwise).
+    Importing a module twice runs it once (``sys.modules``).
+
+    Parameters
+    ----------
+    modules : sequence of str
+        Dotted module names, e.g. ``["mypkg.controllers"]``.
+    where : str, optional
+        How the caller names the option, for messages (``"--plugin"``).
+
+    Returns
+    -------
+    list of module
+        The imported modules, in order.
+
+    Raises
+    ------
+    TypeError
+        ``modules`` is a string (one name, not a list) or holds a non-string.
+    ValueError
+        A module cannot be imported or raised while importing (the message names it and the
+        exception).
+
+    Examples
+    --------
+    >>> [m.__name__ for m in import_plugins(["coverage_ctrl.control.controllers"])]
+    ['coverage_ctrl.control.controllers']
+    >>> try:
+    ...     import_plugins(["no_such_module_here"], where="--plugin")
+    ... except ValueError as exc:
+    ...     print(str(exc).split(" (")[0])
+    --plugin: cannot import 'no_such_module_here'
+    """
+    if isinstance(modules, str) or not all(isinstance(m, str) and m for m in modules):
+        raise TypeError(f"{where} must be a list of dotted module names; got {modules!r}")
+    cwd = str(Path.cwd())
+    if cwd not in sys.path and "" not in sys.path:
+        sys.path.append(cwd)
+    out = []
+    for name in modules:
+        try:
+            out.append(importlib.import_module(name))
+        except Exception as exc:  # ImportError, or the module itself failed (SyntaxError, a registration, ...)
+            raise ValueError(f"{where}: cannot import {name!r} (looked in the current directory and sys.path): "
+                             f"{type(exc).__name__}: {exc}") from exc
+    return out

@@ -1,0 +1,168 @@
+"""Named scenarios: the paper's, the authors' lab and simulation settings, swarms, random ones.
+
+Every function is deterministic for a given seed. The controller the authors used
+on ``lab`` and ``sim6`` is ``BLFController(switching="sigmoid", eps=2.0)``: their
+``gamma_rel = 1`` means ``gamma = |w0|``, which on these scenarios equals (lab) or
+is below (sim6) the eq. (16) bound ``w_max - |w0|``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..control.dynamics import poses_from_centers
+from ..control.problem import Scenario
+from ..geometry.density import Density, Uniform
+from ..geometry.region import Region, random_points
+
+__all__ = ["PAPER_REGION", "lab", "paper", "random_scenario", "sim6", "swarm"]
+
+#: The convex pentagon of the paper's simulations.
+PAPER_REGION = Region.from_vertices([(0, 0), (300, 0), (800, 300), (300, 600), (0, 300)])
+
+
+def paper() -> Scenario:
+    """The paper's Section IV setting: 3 agents in the pentagon, ``w_max = 0.5`` rad/s.
+
+    The paper gives only the region, N = 3, non-identical ``v_k`` and the input bound;
+    the rest is ours: ``v = (15, 20, 25)`` length/s, ``omega0 = (0.25, -0.2, 0.3)`` rad/s
+    (one agent orbits clockwise), initial virtual centres clustered near the corner
+    ``(0, 0)`` so that they must spread out, ``dt = 0.05`` s, 400 s.
+
+    Examples
+    --------
+    >>> s = paper()
+    >>> s.n, float(s.w_max[0]), s.v.tolist()
+    (3, 0.5, [15.0, 20.0, 25.0])
+    """
+    v = np.array([15.0, 20.0, 25.0])
+    omega0 = np.array([0.25, -0.2, 0.3])
+    z0 = np.array([[60.0, 40.0], [130.0, 70.0], [50.0, 140.0]])
+    pose0 = poses_from_centers(z0, [0.3, 2.0, -1.2], v, omega0)
+    return Scenario(PAPER_REGION, pose0, v, omega0, 0.5, name="paper", dt=0.05, duration=400.0)
+
+
+def random_scenario(
+    region: Region,
+    n: int,
+    seed: int | None = None,
+    *,
+    v: float | tuple[float, float] = 1.0,
+    omega0: float | tuple[float, float] = 0.5,
+    w_max: float = 1.0,
+    signs: str = "positive",
+    density: Density | None = None,
+    margin: float | None = None,
+    min_separation: float | None = None,
+    name: str | None = None,
+    dt: float = 0.01,
+    duration: float = 100.0,
+) -> Scenario:
+    """Seeded random initial conditions in any region.
+
+    Parameters
+    ----------
+    region : Region
+    n : int
+    seed : int, optional
+    v, omega0 : float or (low, high)
+        A value for every agent, or a uniform range to draw each agent's from.
+    w_max : float
+    signs : {"positive", "random"}
+        Orbit directions: all anticlockwise, or a random sign per agent.
+    density : Density, optional
+    margin, min_separation : float, optional
+        Of the initial virtual centres; default 2% of the region's diameter and
+        ``0.2 sqrt(area / n)``.
+    name : str, optional
+    dt, duration : float
+        Recommendations stored in the scenario.
+
+    Examples
+    --------
+    >>> s = random_scenario(Region.rectangle(0, 0, 10, 10), 4, seed=1, signs="random")
+    >>> s.n, bool(np.all(s.region.contains(s.z0)))
+    (4, True)
+    """
+    if signs not in ("positive", "random"):
+        raise ValueError(f"signs must be 'positive' or 'random'; got {signs!r}")
+    rng = np.random.default_rng(seed)
+
+    def draw(value: float | tuple[float, float], label: str) -> np.ndarray:
+        if np.ndim(value) == 0:
+            return np.full(n, float(value))
+        lo, hi = value
+        if not lo <= hi:
+            raise ValueError(f"{label} range must have low <= high; got {value!r}")
+        return rng.uniform(lo, hi, n)
+
+    vv, om = draw(v, "v"), draw(omega0, "omega0")
+    if signs == "random":
+        om = om * rng.choice([-1.0, 1.0], n)
+    margin = 0.02 * region.diameter if margin is None else margin
+    min_sep = 0.2 * np.sqrt(region.area / n) if min_separation is None else min_separation
+    z0 = random_points(region, n, rng, margin=margin, min_separation=min_sep)
+    pose0 = poses_from_centers(z0, rng.uniform(-np.pi, np.pi, n), vv, om)
+    return Scenario(region, pose0, vv, om, w_max, density=Uniform() if density is None else density,
+                    name=name or f"random-{n}-seed{seed}", dt=dt, duration=duration)
+
+
+def lab(seed: int = 0) -> Scenario:
+    """The authors' robot lab: 6 unicycles in ``[20, 4000] x [20, 2800]`` mm.
+
+    ``v = 160`` mm/s, ``w0 = 0.8`` rad/s (orbit radius 200 mm), ``w_max = 1.6`` rad/s,
+    uniform density; ``dt = 0.05`` s (the robots logged every ~49 ms), 120 s. Initial
+    virtual centres are seeded, at least 150 mm from the walls.
+
+    Examples
+    --------
+    >>> s = lab(1)
+    >>> s.n, s.name, float(s.v[0]), float(s.omega0[0]), float(s.w_max[0]), s.dt
+    (6, 'lab-seed1', 160.0, 0.8, 1.6, 0.05)
+    >>> bool(np.all(s.region.slack(s.z0) >= 150.0))
+    True
+    >>> bool(np.array_equal(s.z0, lab(1).z0))   # deterministic per seed
+    True
+    """
+    region = Region.rectangle(20, 20, 4000, 2800)
+    return random_scenario(region, 6, seed, v=160.0, omega0=0.8, w_max=1.6, margin=150.0,
+                           name=f"lab-seed{seed}", dt=0.05, duration=120.0)
+
+
+def sim6(seed: int = 0) -> Scenario:
+    """The authors' simulation: 6 agents in ``800 x 600``, ``v = 40``, ``w0 = 0.8``, ``w_max = 2``.
+
+    ``dt = 0.01`` s and up to 50 000 steps (500 s) as in their code.
+
+    Examples
+    --------
+    >>> s = sim6()
+    >>> s.n, s.name, float(s.v[0]), float(s.w_max[0]), s.dt, s.duration
+    (6, 'sim6-seed0', 40.0, 2.0, 0.01, 500.0)
+    >>> float(s.region.area)
+    480000.0
+    """
+    region = Region.rectangle(0, 0, 800, 600)
+    return random_scenario(region, 6, seed, v=40.0, omega0=0.8, w_max=2.0, margin=20.0,
+                           name=f"sim6-seed{seed}", dt=0.01, duration=500.0)
+
+
+def swarm(n: int = 100, seed: int = 0, density: Density | None = None,
+          omega0: float | ArrayLike = 2.0) -> Scenario:
+    """A larger run: ``n`` agents (100 by default) in ``800 x 600``, ``v = 10``, ``w0 = 2``.
+
+    The authors do not state ``w_max`` for it; we take ``w_max = 4`` rad/s, so that their
+    ``gamma_rel = 1`` (``gamma = 2``) is exactly the eq. (16) bound. ``dt = 0.01`` s, 60 s.
+
+    Examples
+    --------
+    >>> s = swarm(5, seed=1)
+    >>> s.n, s.name, float(s.w_max[0]), s.omega0.tolist()
+    (5, 'swarm-5-seed1', 4.0, [2.0, 2.0, 2.0, 2.0, 2.0])
+    >>> bool(np.all(s.region.contains(s.z0)))
+    True
+    """
+    region = Region.rectangle(0, 0, 800, 600)
+    return random_scenario(region, n, seed, v=10.0, omega0=omega0, w_max=4.0, density=density,
+                           name=f"swarm-{n}-seed{seed}", dt=0.01, duration=60.0)
