@@ -388,3 +388,13 @@ def test_the_last_input_is_never_applied_so_it_does_not_decide_the_status():
     assert np.isnan(res.u[-1]).all() and np.isfinite(res.u[:-1]).all()
     early = simulate(scenarios.paper(), NanAtTheEnd(), dt=0.1, duration=2.0)  # applied at t = 1: invalid
     assert early.status.code == "invalid_input" and early.status.time == pytest.approx(1.0)
+
+
+def test_the_run_plan_is_the_one_simulate_runs():
+    from coverage_ctrl.simulation.plan import run_plan
+
+    plan = run_plan(scenarios.paper(), dt=0.1, duration=1.05, record_every=4)
+    res = simulate(scenarios.paper(), BLFController(), dt=0.1, duration=1.05, record_every=4)
+    assert (plan.n_steps, plan.rows) == (11, len(res.t)) and res.t[-1] == pytest.approx(1.1)
+    with pytest.raises(ValueError, match="more than 1e"):
+        simulate(scenarios.paper(), BLFController(), dt=1e-20, duration=400.0)

@@ -384,3 +384,19 @@ def test_a_repeated_imperfection_level_is_refused(tmp_path):
 
     with pytest.raises(ValueError, match="delay repeats a level"):
         imperfection_levels({"delay": [2, 2.0]})
+
+
+def test_a_sweep_that_cannot_fit_in_memory_is_refused_before_any_run():
+    # one run plan for simulate, reproduce and sweep (issue 21): the sweep checks its batches' recordings
+    from coverage_ctrl import scenarios
+    from coverage_ctrl.apps.sweep import _check_memory
+    from coverage_ctrl.simulation.plan import run_plan
+
+    run = {"controller": "blf-sign", "scenario": "paper", "seed": 0, "n": None, "dt": 0.05, "duration": 400.0,
+           "gain": 1.0}
+    need = run_plan(scenarios.paper(), 0.05, 400.0).bytes
+    _check_memory([[run, run]], workers=1, available=8 * need)  # two runs in a quarter of the share: fine
+    with pytest.raises(ValueError, match=r"the batch of 2 runs starting with .* needs about .* fewer workers"):
+        _check_memory([[run, run]], workers=1, available=3 * need)  # share 1.5 runs: refused
+    with pytest.raises(ValueError, match="each of 4 workers"):
+        _check_memory([[run]], workers=4, available=4 * need)
