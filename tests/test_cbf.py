@@ -304,7 +304,8 @@ def test_filter_parameters_are_checked_when_built():
                           ({"dt": 1j}, "dt"), ({"alpha": 100.0, "dt": 0.05}, r"alpha \* dt")):
         with pytest.raises(ValueError, match=match):
             CBFFilter(Push(), **kwargs)
-    from coverage_ctrl.apps.sweep import ScaledController, build_controller
+    from coverage_ctrl.apps.sweep import build_controller
+    from coverage_ctrl.simulation.registry import CONTROLLERS
 
     s = scenarios.paper()
     for kwargs, match in (({"dt": np.inf}, "dt"), ({"dt": "0.05"}, "dt"), ({"gain": "1"}, "gain"),
@@ -313,4 +314,4 @@ def test_filter_parameters_are_checked_when_built():
         with pytest.raises(ValueError, match=match):
             build_controller("cbf-predecessor", args["gain"], s, args["dt"])
     with pytest.raises(ValueError, match="gain"):
-        ScaledController("cbf-predecessor", gain="1")
+        CONTROLLERS["cbf-predecessor"].recipe(gain="1")

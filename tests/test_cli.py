@@ -226,7 +226,8 @@ def test_verify_controller_is_found_in_the_current_directory(tmp_path):
         "import importlib.util, sys\n"
         "print('plain import finds it:', importlib.util.find_spec('my_ctl_14') is not None)\n"
         "from coverage_ctrl.verification.runner import load_controller\n"
-        "print(type(load_controller('my_ctl_14:make')()).__name__)\n")
+        "from coverage_ctrl import scenarios\n"
+        "print(type(load_controller('my_ctl_14:make').make(scenarios.paper(), 0.05)).__name__)\n")
     out = subprocess.run([sys.executable, str(probe)], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.splitlines() == ["plain import finds it: False", "BLFController"]

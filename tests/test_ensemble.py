@@ -272,3 +272,24 @@ def test_a_crowded_large_swarm_goes_to_the_reference_loop():
     res = simulate(s, LloydIntegrator(0.5), dt=0.05, duration=0.5)
     assert res.engine == "reference"
     same(res, simulate(s, LloydIntegrator(0.5), dt=0.05, duration=0.5, engine="reference"))
+
+
+def test_runs_with_equal_builtin_controllers_advance_together_and_others_apart(monkeypatch):
+    # the engine groups runs by the controller's parameters (issue 21: no sharing of objects by the caller),
+    # exactly: a gain 1e-16 apart is another controller, and a user's object only ever groups with itself
+    from coverage_ctrl.simulation import ensemble, run
+
+    groups = []
+    real = ensemble.run_group
+    monkeypatch.setattr(run, "run_group", lambda runs, progress=False: groups.append(len(runs)) or real(runs, progress))
+    s = [scenarios.sim6(seed) for seed in range(3)]
+    simulate_batch(s, [BLFController(gamma=0.5), BLFController(gamma=0.5), BLFController(gamma=0.5 + 1e-16)],
+                   dt=0.05, duration=0.5)
+    assert sorted(groups) == [1, 2]
+
+    class Mine(BLFController):  # not the package's own class: grouped by object
+        pointwise = True
+
+    groups.clear()
+    simulate_batch(s[:2], [Mine(gamma=0.5), Mine(gamma=0.5)], dt=0.05, duration=0.5)
+    assert sorted(groups) == [1, 1]

@@ -20,7 +20,7 @@ def test_every_registered_controller_is_named_by_its_key_and_has_its_agent_model
         ctl = build_controller(name, 0.5, s, 0.05)
         assert ctl.name == name and ctl.agent == spec.agent and getattr(ctl, "bounded", True) == spec.bounded
     if spec.verify is not None:
-        assert spec.verify().name == name
+        assert spec.verifier().make(scenarios.paper(), 0.05).name == name
 
 
 def test_verifier_subjects_are_the_registered_controllers_with_their_role():
@@ -102,8 +102,9 @@ def test_controller_spec_checks_agent_bounded_and_the_other_fields(kw, error, ne
     ({"build": _Still()}, "build must be a callable build(gain, scenario, dt)"),
     ({"build": lambda gain: _Still()}, "build must accept 3 positional argument(s) (gain, scenario, dt)"),
     ({"build": lambda gain, s, dt: _Still(), "verify": lambda x: _Still()},
-     "verify must accept 0 positional argument(s)"),
-    ({"build": lambda gain, s, dt: _Still(), "verify": "_Still"}, "verify must be a callable verify()"),
+     "verify must be callable with no arguments or with (scenario, dt)"),
+    ({"build": lambda gain, s, dt: _Still(), "verify": "_Still"},
+     "verify must be callable with no arguments or with (scenario, dt)"),
 ])
 def test_a_bad_factory_is_refused_when_the_spec_is_made(kw, needle):
     with pytest.raises(TypeError) as info:

@@ -14,7 +14,7 @@ from coverage_ctrl.apps.cli import main
 from coverage_ctrl.control.distributed import message_passing_inputs
 from coverage_ctrl.simulation import scenarios
 from coverage_ctrl.verification import MUTANTS, PROPERTIES, load_controller, run_property, safe_dt
-from coverage_ctrl.verification.core import observe
+from coverage_ctrl.verification.core import Subject, observe
 from coverage_ctrl.verification.driver import ControllerError
 from coverage_ctrl.verification.runner import scenario_suite, suite_scenarios
 
@@ -162,11 +162,15 @@ def test_load_controller_errors():
         load_controller("no_such_module_xyz:f")
     with pytest.raises(ValueError, match="no attribute"):
         load_controller("user_controllers:missing")
+    # the factory is loaded here, called by the verifier: what it builds is the controller's failure
     with pytest.raises(ControllerError, match="inputs"):
-        load_controller("user_controllers:not_a_controller")
+        Subject("x", controller=load_controller("user_controllers:not_a_controller")).make_controller()
     with pytest.raises(ControllerError, match="calibration"):
-        load_controller("user_controllers:factory_raises")
-    assert callable(load_controller("user_controllers:honest"))
+        Subject("x", controller=load_controller("user_controllers:factory_raises")).make_controller()
+    with pytest.raises(ValueError, match="takes neither"):
+        load_controller("coverage_ctrl.simulation.registry:fingerprint")  # one argument: no factory
+    recipe = load_controller("user_controllers:honest")
+    assert recipe.name == "user_controllers:honest" and callable(recipe.make(scenarios.paper(), 0.05).inputs)
 
 
 def test_verify_passes_a_good_user_controller(tmp_path, capsys):
@@ -301,25 +305,29 @@ def test_rounding_near_a_vertex_is_not_a_v_rise():
 def test_the_verifiers_observation_of_integrators_is_the_one_simulate_gives():
     """Integrator agents sit at the virtual centres without a heading, and the observation
     announces a step, as in simulate (a scaled Lloyd needs one: it raised before)."""
-    from coverage_ctrl.simulation.registry import ScaledController
+    from coverage_ctrl.simulation.registry import CONTROLLERS
     from coverage_ctrl.verification.core import Subject
 
     s = scenarios.sim6(0)
-    subject = Subject("lloyd", controller=lambda: ScaledController("lloyd"))
+    recipe = CONTROLLERS["lloyd"].recipe()  # its gain is scaled to the step, which the recipe is given
+    subject = Subject("lloyd", controller=recipe)
     seen = []
+    dt = safe_dt(s)
+    lloyd = recipe.make(s, dt)
 
-    class Spy(ScaledController):
+    class Spy:
+        name, agent = "lloyd", "integrator"
+
         def inputs(self, obs):
             seen.append(obs)
-            return super().inputs(obs)
+            return lloyd.inputs(obs)
 
-    dt = safe_dt(s)
-    simulate(s, Spy("lloyd"), dt=dt, duration=dt)
+    simulate(s, Spy(), dt=dt, duration=dt)
     obs = observe(s, subject)
     np.testing.assert_array_equal(obs.pose, seen[0].pose)  # NaN headings included
     np.testing.assert_array_equal(obs.z, seen[0].z)
     assert np.isnan(obs.pose[:, 2]).all() and obs.dt == seen[0].dt == dt
-    np.testing.assert_array_equal(subject.make_controller().inputs(obs), ScaledController("lloyd").inputs(seen[0]))
+    np.testing.assert_array_equal(subject.make_controller(s, obs.dt).inputs(obs), lloyd.inputs(seen[0]))
     unicycle = observe(s, Subject("blf-sign", controller=BLFController))
     np.testing.assert_array_equal(unicycle.pose, s.pose0)  # unicycles: unchanged
 

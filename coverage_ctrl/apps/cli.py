@@ -224,7 +224,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         print(f"UNCAUGHT MUTANT: {m.mutant}: {m.detail}")
     try:  # the report is a view of the verdict: failing to write it must not change the verdict
         _report_step(Path(args.out), verdict=report.verdict, command="verify",
-                     profile=args.profile, controller=args.controller or "reference, baselines and mutants",
+                     profile=args.profile,
+                     controller=args.controller.name if args.controller else "reference, baselines and mutants",
                      quick=args.quick)
     except (OSError, ValueError) as exc:
         print(f"coverage-ctrl verify: could not write the HTML report: {exc}", file=sys.stderr)
@@ -244,7 +245,7 @@ def _report_step(verify_dir: Path, *, verdict: str | None = None, **provenance: 
 
     prof = PROFILES.get(str(provenance.get("profile")), {})
     seed = "derandomised (fixed per property)" if prof.get("derandomize") else "random (Hypothesis' own)"
-    write_provenance(verify_dir, **({"verdict": verdict} if verdict else {}), hypothesis_seed=seed,
+    write_provenance(verify_dir, **({"verdict": str(verdict)} if verdict else {}), hypothesis_seed=seed,
                      max_examples=prof.get("max_examples"), **provenance)
     out, missing = write_report(verify_dir / "report.html", verify=verify_dir,
                                 bench=verify_dir.parent / "bench")
@@ -453,15 +454,12 @@ def _check_args(args: argparse.Namespace) -> None:
 
         args.min_checked = MIN_CHECKED
     if args.command == "verify" and args.controller is not None:
-        from ..verification.driver import ControllerError
-        from ..verification.runner import load_controller  # fails fast, before the run, on a bad --controller
+        from ..verification.runner import load_controller
 
-        try:
-            load_controller(args.controller)
+        try:  # loaded once, here: verify takes the recipe (a factory that raises is found there, verdict ERROR)
+            args.controller = load_controller(args.controller)
         except ValueError as exc:
             raise UsageError(str(exc)) from exc
-        except ControllerError:
-            pass  # the factory raised or built no controller: the controller's failure, verdict ERROR (exit 3)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

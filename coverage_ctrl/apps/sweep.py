@@ -38,7 +38,6 @@ same command resumes after the cause is fixed.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import inspect
 import itertools
@@ -64,10 +63,10 @@ from ..control.problem import Controller, Scenario
 from ..simulation import registry
 from ..simulation.imperfections import claim_slacks, imperfection_for, imperfection_levels
 from ..simulation.plan import MEMORY_SHARE, available_memory, format_bytes, run_plan
-from ..simulation.registry import ScaledController, build_controller, build_scenario
+from ..simulation.registry import build_controller, build_scenario
 from ..simulation.run import simulate, simulate_batch
 
-__all__ = ["CONTROLLERS", "SCENARIOS", "RunError", "ScaledController", "SweepSpec", "build_controller",
+__all__ = ["CONTROLLERS", "SCENARIOS", "RunError", "SweepSpec", "build_controller",
            "build_scenario", "load_spec", "run_many", "run_one", "run_sweep"]
 
 #: Every controller a sweep can run, by name (:data:`coverage_ctrl.simulation.registry.CONTROLLERS`: each entry's
@@ -370,36 +369,10 @@ def _one_blas_thread() -> Any:
 
 
 def _run_many(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    built = [_prepare(p) for p in batch]
-    # one object per distinct built-in controller, so that their runs advance together (the engine groups by
-    # object: a user's class may compare equal and differ)
-    shared: dict[Any, Controller] = {}
-    built = [(s, shared.setdefault(_exact_key(c), c) if _is_builtin(c) else c, d, imp) for s, c, d, imp in built]
+    built = [_prepare(p) for p in batch]  # the engine batches runs whose controllers' parameters are equal
     results = simulate_batch([b[0] for b in built], [b[1] for b in built], dt=[p["dt"] for p in batch],
                              duration=[b[2] for b in built], record_every=1, imperfections=[b[3] for b in built])
     return [_record(p, res) for p, res in zip(batch, results, strict=True)]
-
-
-def _is_builtin(controller: Any) -> bool:
-    """A controller of the package's own classes (dataclasses: :func:`_exact_key` sees all it is)."""
-    from ..control import controllers
-
-    return type(controller).__module__ == controllers.__name__ and dataclasses.is_dataclass(controller)
-
-
-def _exact_key(controller: Any) -> tuple:
-    """The class and every field's exact value (arrays by dtype, shape and bytes; found: keyed by ``repr``, two
-    gains printed alike under ``np.set_printoptions(precision=2)`` and one run took the other's)."""
-    def exact(v: Any) -> Any:
-        if isinstance(v, np.ndarray | np.generic):
-            a = np.asarray(v)
-            return ("array", a.dtype.str, a.shape, a.tobytes())
-        if isinstance(v, list | tuple):
-            return (type(v).__name__, *map(exact, v))
-        if dataclasses.is_dataclass(v):
-            return _exact_key(v)
-        return (type(v).__name__, repr(v) if isinstance(v, float) else v)
-    return (type(controller), *((f.name, exact(getattr(controller, f.name))) for f in dataclasses.fields(controller)))
 
 
 #: At most this many runs share a batch (:func:`run_many`); fewer when that leaves a worker idle.

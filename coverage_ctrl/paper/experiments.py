@@ -611,7 +611,7 @@ def robot_log_audit(path: str | Path) -> dict[str, Any]:
             "centroid_err_max": float(s.centroid_err_max.max()),
             "u_max_log_unit": float(s.u_max.max()), "omega_unit": ROBOT_LOG_OMEGA_UNIT,
             "u_max_rad_s": float(s.u_max_rad_s.max()), "w_max_rad_s": ROBOT_LOG_W_MAX,
-            "min_slack": float(s.min_slack.min()), "verdict": rep.verdict, **rep.v_rises()}
+            "min_slack": float(s.min_slack.min()), "verdict": str(rep.verdict), **rep.v_rises()}
 
 
 def fast_experiments() -> dict[str, Any]:

@@ -29,6 +29,7 @@ alone.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -43,7 +44,8 @@ from ..geometry.cellclip import OUTSIDE, ClipCells, RegionStack, clip_into, clip
 from .imperfections import Imperfections
 from .outcome import SimulationResult, Status, StatusCode, _left_region, check_inputs
 
-__all__ = ["ENGINES", "PointwiseObservation", "Run", "is_pointwise", "run_group", "supported"]
+__all__ = ["ENGINES", "GroupKey", "PointwiseObservation", "Run", "controller_key", "is_pointwise", "run_group",
+           "supported"]
 
 #: The values of ``engine``: ``"auto"`` (the batch engine where supported), ``"reference"``, ``"batch"``
 #: (as ``"auto"``, but an unsupported run is an error).
@@ -141,10 +143,53 @@ def supported(scenario: Scenario, controller: Any, imperfections: Imperfections 
             and clip_supported(scenario.region, scenario.density, scenario.n))
 
 
+def controller_key(controller: Any) -> tuple:
+    """What identifies a controller for batching: for the package's own controllers (dataclasses of
+    :mod:`coverage_ctrl.control.controllers`, whose fields are all they are) the class and every field's exact
+    value, so that equal controllers built for different runs advance together; for any other, the object
+    itself (a user's class may compare equal and still differ: found, a dataclass field with
+    ``compare=False`` that the law used).
+
+    Arrays are keyed by dtype, shape and bytes (found: keyed by ``repr``, two gains printed alike under
+    ``np.set_printoptions(precision=2)`` and one run took the other's).
+
+    Parameters
+    ----------
+    controller : Controller
+        Any controller.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController
+    >>> controller_key(BLFController(gamma=0.5)) == controller_key(BLFController(gamma=0.5))
+    True
+    >>> controller_key(BLFController(gamma=0.5)) == controller_key(BLFController(gamma=0.5 + 1e-16))
+    False
+    """
+    from ..control import controllers
+
+    if type(controller).__module__ != controllers.__name__ or not dataclasses.is_dataclass(controller):
+        return ("object", id(controller))
+    return ("fields", *_exact_fields(controller))
+
+
+def _exact_fields(controller: Any) -> tuple:
+    def exact(v: Any) -> Any:
+        if isinstance(v, np.ndarray | np.generic):
+            a = np.asarray(v)
+            return ("array", a.dtype.str, a.shape, a.tobytes())
+        if isinstance(v, list | tuple):
+            return (type(v).__name__, *map(exact, v))
+        if dataclasses.is_dataclass(v):
+            return _exact_fields(v)
+        return (type(v).__name__, repr(v) if isinstance(v, float) else v)
+    return (type(controller), *((f.name, exact(getattr(controller, f.name))) for f in dataclasses.fields(controller)))
+
+
 class GroupKey(NamedTuple):
     """What runs must share to advance together in one batch (:meth:`Run.group_key`)."""
 
-    controller: int  #: ``id()`` of the controller object
+    controller: tuple  #: :func:`controller_key` of the controller
     dt: float  #: the step (s)
     n_steps: int
     record_every: int
@@ -186,11 +231,11 @@ class Run:
     record_every: int
 
     def group_key(self) -> GroupKey:
-        """Runs with equal keys advance together: the same controller *object* (two that compare equal may
-        still differ: found, a dataclass field with ``compare=False`` that the law used), ``dt``, steps,
-        agents and model."""
-        return GroupKey(id(self.controller), self.dt, self.n_steps, self.record_every, self.scenario.n,
-                        self.model.name)
+        """Runs with equal keys advance together: controllers with equal :func:`controller_key` (the same
+        parameters, for the package's own controllers; otherwise the same object), ``dt``, steps, agents and
+        model."""
+        return GroupKey(controller_key(self.controller), self.dt, self.n_steps, self.record_every,
+                        self.scenario.n, self.model.name)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -369,7 +414,7 @@ def run_group(runs: list[Run], progress: bool = False) -> list[SimulationResult 
 
     >>> from coverage_ctrl import BLFController, scenarios
     >>> from coverage_ctrl.control.dynamics import agent_model
-    >>> ctl = BLFController()   # one object: runs advance together when they share their controller object
+    >>> ctl = BLFController()   # runs advance together when their controllers' parameters are equal
     >>> runs = [Run(scenarios.sim6(seed=s), ctl, 0.05, 10, agent_model("unicycle"), Imperfections(), 5)
     ...         for s in (0, 1)]
     >>> [(r.engine, len(r.t)) for r in run_group(runs)]
@@ -377,9 +422,8 @@ def run_group(runs: list[Run], progress: bool = False) -> list[SimulationResult 
     """
     keys = {run.group_key() for run in runs}
     if len(keys) != 1:
-        raise ValueError(f"run_group needs runs with one group key (one controller object, dt, steps, agents, "
-                         f"model); "
-                         f"got {len(keys)}")
+        raise ValueError(f"run_group needs runs with one group key (equal controllers, dt, steps, agents, "
+                         f"model); got {len(keys)}")
     grp = _Group(runs)
     bar = Progress(grp.n_steps, label=f"batch of {grp.R} x {runs[0].scenario.name}/{grp.name}", enabled=progress)
     try:

@@ -32,19 +32,18 @@ from types import ModuleType
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
 from .._common.validation import is_real
 from ..control.controllers import BLFController, CBFFilter, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
 from ..control.dynamics import AGENT_MODELS
-from ..control.problem import Controller, Observation, Scenario
+from ..control.problem import Controller, Scenario
 from . import scenarios as sc
 
 __all__ = [
     "CONTROLLERS",
     "SCENARIOS",
+    "ControllerRecipe",
     "ControllerSpec",
-    "ScaledController",
     "ScenarioSpec",
     "build_controller",
     "build_scenario",
@@ -101,7 +100,9 @@ class ControllerSpec:
     needs_dt : bool, optional
         Whether :attr:`build` needs a sampling step ``dt > 0``; default ``False``.
     verify : callable or None, optional
-        The verifier's construction (no arguments); ``None``: not verified.
+        The verifier's construction: ``verify()`` (fixed parameters) or ``verify(scenario, dt)``;
+        ``None``: not verified. The verifier makes one controller per example with it
+        (:meth:`verifier`).
     role : {"reference", "baseline"}, optional
         ``"reference"``: a violation fails the gate; ``"baseline"``: reported only.
     note : str, optional
@@ -149,8 +150,29 @@ class ControllerSpec:
         if self.role not in ("reference", "baseline"):
             raise ValueError(f"ControllerSpec.role must be 'reference' or 'baseline'; got {self.role!r}")
         _check_callable(f"ControllerSpec {self.name!r}", "build", self.build, ("gain", "scenario", "dt"))
-        if self.verify is not None:
-            _check_callable(f"ControllerSpec {self.name!r}", "verify", self.verify, ())
+        if self.verify is not None and _arity(self.verify) is None:
+            raise TypeError(f"ControllerSpec {self.name!r}.verify must be callable with no arguments or with "
+                            f"(scenario, dt); got {self.verify!r}")
+
+    def recipe(self, gain: float = 1.0) -> ControllerRecipe:
+        """The :class:`ControllerRecipe` of this controller at ``gain`` (what the sweep runs).
+
+        Parameters
+        ----------
+        gain : float, optional
+            Dimensionless, ``> 0``.
+        """
+        if not (is_real(gain) and np.isfinite(gain) and gain > 0):
+            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
+        return ControllerRecipe(self.name, lambda scenario, dt: self.make(gain, scenario, dt),
+                                ("registered", self.name, float(gain)), self.agent)
+
+    def verifier(self) -> ControllerRecipe | None:
+        """The :class:`ControllerRecipe` the verifier checks (:attr:`verify`), or ``None``."""
+        if self.verify is None:
+            return None
+        inner = ControllerRecipe.from_factory(self.verify, self.name)
+        return ControllerRecipe(self.name, inner.build, ("verify", self.name), self.agent)
 
     def make(self, gain: float, scenario: Scenario, dt: float | None) -> Controller:
         """The controller for ``gain`` on ``scenario`` held for ``dt`` (checked; see :attr:`build`).
@@ -303,71 +325,104 @@ def register_scenario(spec: ScenarioSpec, *, replace: bool = False) -> ScenarioS
     return _register(SCENARIOS, spec, ScenarioSpec, "scenario", replace)
 
 
-@dataclass(frozen=True, repr=False)
-class ScaledController:
-    """A registered controller whose dimensionless ``gain`` is mapped to each observation's
-    scenario: its speeds, region, turn rates and step ``dt``.
+def _arity(fn: Any) -> int | None:
+    """0 if ``fn`` can be called with no arguments, else 2 if with two positional ones, else None (a class
+    whose fields all have defaults is a factory of no arguments, not of ``(scenario, dt)``)."""
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):
+        return None
+    for n in (0, 2):
+        try:
+            sig.bind(*range(n))
+        except TypeError:
+            continue
+        return n
+    return None
 
-    The verifier runs baselines this way, so one factory suits every scenario it draws
-    (a fixed predecessor gain of 1 is fast on a unit square and too slow to converge on the
-    lab's 3.5 m arena). Each call builds ``CONTROLLERS[law].make(gain, obs, obs.dt)``;
-    without ``obs.dt``, ``cbf-predecessor`` is the continuous-time filter (``alpha = 1``,
-    ``dt = 0``) and ``lloyd`` raises.
+
+@dataclass(frozen=True, eq=False, repr=False)
+class ControllerRecipe:
+    """The one shape a controller travels in: it makes a controller for a scenario and a step.
+
+    Everything that runs controllers takes a recipe: the verifier makes one controller per example
+    from its scenario and ``dt``, the sweep one per run, ``simulate``'s callers one per call. A
+    recipe comes from a registered controller and a gain (:meth:`ControllerSpec.recipe`), from its
+    verifier's construction (:meth:`ControllerSpec.verifier`), or from a user's factory
+    (:meth:`from_factory`, and ``"package.module:factory"`` on the command line).
 
     Parameters
     ----------
-    law : str
-        A key of :data:`CONTROLLERS`.
-    gain : float, optional
-        Dimensionless, ``> 0``; default 1.
+    name : str
+        The controller's label (for a registered controller, its key).
+    build : callable
+        ``build(scenario, dt) -> Controller``; ``dt`` is ``None`` where no step is known.
+    key : tuple
+        What identifies the recipe (its spec's name and gain, or its factory), for reports.
+    agent : str or None
+        The agent model of the controllers it makes, where known without making one (a registered
+        controller's); ``None``: read off a controller.
 
     Examples
     --------
-    >>> from coverage_ctrl import scenarios, simulate
-    >>> ctl = ScaledController("cbf-predecessor")
-    >>> ctl.name, ctl.agent, ctl.bounded
-    ('cbf-predecessor', 'unicycle', True)
-    >>> res = simulate(scenarios.paper(), ctl, dt=0.05, duration=1.0)
-    >>> str(res.status.code)
-    'completed'
+    >>> from coverage_ctrl import scenarios
+    >>> r = CONTROLLERS["lloyd"].recipe(2.0)
+    >>> r.name, r.key, r.make(scenarios.paper(), 0.05).gain     # gain / (10 dt)
+    ('lloyd', ('registered', 'lloyd', 2.0), 4.0)
+    >>> from coverage_ctrl import BLFController
+    >>> ControllerRecipe.from_factory(BLFController).make(scenarios.paper(), None).name
+    'blf-sign'
     """
 
-    law: str
-    gain: float = 1.0
+    name: str
+    build: Callable[[Scenario, float | None], Controller]
+    key: tuple = ()
+    agent: str | None = None
 
     def __post_init__(self) -> None:
-        if self.law not in CONTROLLERS:
-            raise ValueError(f"law must be one of {sorted(CONTROLLERS)}; got {self.law!r}")
-        if not (is_real(self.gain) and np.isfinite(self.gain) and self.gain > 0):
-            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {self.gain!r}")
+        _check_field_types("ControllerRecipe", self, {"name": (str,), "key": (tuple,), "agent": (str, type(None))})
+        _check_callable(f"ControllerRecipe {self.name!r}", "build", self.build, ("scenario", "dt"))
 
     def __repr__(self) -> str:
-        return f"ScaledController({self.law!r}, gain={self.gain!r})"
+        return f"ControllerRecipe({self.name!r}, key={self.key!r})"
 
-    @property
-    def name(self) -> str:
-        """The registry key :attr:`law`."""
-        return self.law
-
-    @property
-    def agent(self) -> str:
-        """The registered law's agent model."""
-        return CONTROLLERS[self.law].agent
-
-    @property
-    def bounded(self) -> bool:
-        """Whether the registered law claims the input bound."""
-        return CONTROLLERS[self.law].bounded
-
-    def inputs(self, obs: Observation) -> NDArray[np.float64]:
-        """The input of ``CONTROLLERS[law].make(gain, obs, obs.dt)``.
+    @classmethod
+    def from_factory(cls, factory: Callable[..., Controller], name: str | None = None) -> ControllerRecipe:
+        """A recipe from a factory of no arguments (fixed parameters) or of ``(scenario, dt)``.
 
         Parameters
         ----------
-        obs : Observation
-            The scenario's state at this instant (its ``dt`` is the step, if known).
+        factory : callable
+            ``factory()`` or ``factory(scenario, dt)``, returning a controller.
+        name : str, optional
+            The label; default the factory's ``__name__``.
+
+        Raises
+        ------
+        TypeError
+            ``factory`` is not callable with none or two positional arguments.
         """
-        return CONTROLLERS[self.law].make(self.gain, obs, obs.dt).inputs(obs)
+        if not callable(factory):
+            raise TypeError(f"factory must be callable; got {factory!r} ({type(factory).__name__})")
+        label = name or getattr(factory, "__name__", type(factory).__name__)
+        arity = _arity(factory)
+        if arity == 2:
+            return cls(label, factory, ("factory", factory))
+        if arity == 0:
+            return cls(label, lambda scenario, dt: factory(), ("factory", factory))
+        raise TypeError(f"factory must take no arguments or (scenario, dt); {label!r} takes neither")
+
+    def make(self, scenario: Scenario, dt: float | None) -> Controller:
+        """The controller for ``scenario`` held for ``dt`` seconds (``None``: unknown).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The scenario it will run on.
+        dt : float or None
+            The sampling step (s).
+        """
+        return self.build(scenario, dt)
 
 
 def build_scenario(name: str, seed: int, n: int) -> Scenario:
@@ -464,7 +519,7 @@ for _spec in (
     ControllerSpec("cbf-predecessor", _cbf_predecessor,
                    "CBFFilter(NaiveClip as above, alpha = min(1, 0.5 / dt) 1/s, dt): the predecessor's law "
                    "behind a CBF filter (alpha dt <= 0.5 keeps a sampled step's slack >= half the last one's)",
-                   needs_dt=True, verify=lambda: ScaledController("cbf-predecessor"),
+                   needs_dt=True, verify=lambda s, dt: _cbf_predecessor(1.0, s, dt),
                    note="predecessor's law, CBF filter (the sweep's gain and alpha per scenario)",
                    color="C5", label="CBF-filtered predecessor"),
 ):

@@ -21,6 +21,7 @@ of them.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,6 +37,7 @@ from ..control.dynamics import agent_model
 from ..control.problem import Observation, Scenario
 from ..geometry.jacobian import centroid_jacobian
 from ..geometry.tessellation import Tessellation, tessellate
+from ..simulation.registry import ControllerRecipe
 from .driver import Guarded, ScenarioRefused, make_guarded
 
 __all__ = [
@@ -64,8 +66,10 @@ class Subject:
     Attributes
     ----------
     name : str
-    controller : callable or None
-        Factory returning a fresh controller; ``None`` for a math-only subject.
+    controller : ControllerRecipe, callable or None
+        The recipe that makes the controller for each example's scenario and ``dt``
+        (:class:`~coverage_ctrl.simulation.registry.ControllerRecipe`; a factory of no arguments, or
+        of ``(scenario, dt)``, is made into one); ``None`` for a math-only subject.
     tessellate, centroid_jacobian, blf_gradient : callable
         The math backend (mutants replace these).
     reference : bool
@@ -80,10 +84,12 @@ class Subject:
     >>> math, blf = Subject("core math"), Subject("blf", controller=BLFController)
     >>> math.kind, blf.kind, blf.agent(), type(blf.raw_controller()).__name__
     ('math', 'controller', 'unicycle', 'BLFController')
+    >>> blf.controller
+    ControllerRecipe('blf', key=('factory', <class 'coverage_ctrl.control.controllers.BLFController'>))
     """
 
     name: str
-    controller: Callable[[], Any] | None = None
+    controller: ControllerRecipe | None = None
     tessellate: Callable[..., Tessellation] = tessellate
     centroid_jacobian: Callable[..., Any] = centroid_jacobian
     blf_gradient: Callable[..., Any] = blf_gradient
@@ -91,23 +97,42 @@ class Subject:
     note: str = ""
     aimed_at: str = ""
 
+    def __post_init__(self) -> None:
+        if self.controller is not None and not isinstance(self.controller, ControllerRecipe):
+            object.__setattr__(self, "controller", ControllerRecipe.from_factory(self.controller, self.name))
+
     @property
     def kind(self) -> str:
         return "math" if self.controller is None else "controller"
 
-    def make_controller(self) -> Guarded:
-        """A fresh controller, guarded: its crashes raise
-        :class:`~coverage_ctrl.verification.driver.ControllerError`."""
+    def make_controller(self, scenario: Scenario | None = None, dt: float | None = None) -> Guarded:
+        """A fresh controller for ``scenario`` held for ``dt`` (default: the paper's scenario and its step),
+        guarded: its crashes raise :class:`~coverage_ctrl.verification.driver.ControllerError`."""
         if self.controller is None:
             raise ValueError(f"subject {self.name!r} has no controller")
-        return make_guarded(self.controller)
+        if scenario is None:
+            scenario = _probe_scenario()
+            dt = scenario.dt if dt is None else dt
+        recipe = self.controller
+        return make_guarded(lambda: recipe.make(scenario, dt))
 
     def raw_controller(self) -> Any:
         """The unguarded controller (for type checks)."""
         return self.make_controller().inner
 
     def agent(self) -> str | None:
-        return None if self.controller is None else self.make_controller().agent
+        if self.controller is None:
+            return None
+        return self.controller.agent or self.make_controller().agent
+
+
+@functools.cache
+def _probe_scenario() -> Scenario:
+    """The scenario a subject's controller is made for where no example's is at hand (its agent model and
+    claims are read off it)."""
+    from ..simulation import scenarios
+
+    return scenarios.paper()
 
 
 @dataclass(frozen=True)

@@ -32,9 +32,9 @@ def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
     >>> out.ok, bool(out.value <= 0), out.detail.endswith("run with dt=0.5 s (0.5 x 1/gain (gain=1))")
     (True, True, True)
     """
-    ctl = subject.make_controller()
-    gain = float(getattr(ctl, "gain", 1.0))
+    gain = float(getattr(subject.make_controller(case.scenario, case.scenario.dt), "gain", 1.0))
     dt = case.dt_fraction / gain
+    ctl = subject.make_controller(case.scenario, dt)
     res = simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
     return with_dt(combine([C.lloyd_descent(res), C.state_constraint(res)]), case, dt, f"1/gain (gain={gain:.6g})")
 

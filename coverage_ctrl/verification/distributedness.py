@@ -117,8 +117,8 @@ def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
     (True, 0.0, "agent 0's input changed by 0 when agents [3, 4, 5, 6, 7] outside its two-hop neighbourhood moved")
     """
     s, k = case.scenario, case.k
-    ctl = subject.make_controller()
     obs = observe(s, subject)
+    ctl = subject.make_controller(s, obs.dt)
     nb = _neighbour_sets(obs.tess)
     hop1 = nb[k] | {k}
     hop2 = set().union(*(nb[i] for i in hop1)) | hop1
@@ -157,8 +157,8 @@ def check_message_passing(subject: Subject, case: PerturbationCase) -> Outcome:
     (True, 0.0, True)
     """
     s = case.scenario
-    ctl = subject.make_controller()
     obs = observe(s, subject)
+    ctl = subject.make_controller(s, obs.dt)
     u = np.asarray(ctl.inputs(obs), dtype=float)
     probe = message_passing_inputs(obs, ctl, radius=2 * s.region.diameter)
     cover = 2.0 * float(probe.cell_radius.max()) * case.radius_factor

@@ -34,7 +34,7 @@ def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
     dt = case.dt_fraction * local_safe_dt(case.scenario)
     res = run(subject, case, dt)
     results = [C.state_constraint(res), C.blf_descent(res)]
-    if getattr(subject.make_controller(), "bounded", True):
+    if getattr(subject.make_controller(case.scenario, dt), "bounded", True):
         results.append(C.input_bound(res))
     return with_dt(combine(results), case, dt, "local_safe_dt")
 

@@ -41,6 +41,7 @@ from ..analysis.verdicts import Verdict
 from ..control.dynamics import agent_model
 from ..control.problem import Scenario
 from ..geometry.region import Region
+from ..simulation.registry import ControllerRecipe
 from ..simulation.run import StatusCode, simulate
 from .catalog import PROPERTIES
 from .core import Outcome, Property, Subject, describe, evaluate
@@ -162,7 +163,7 @@ def run_property(prop: Property, subject: Subject, *, profile: str = "ci",
     >>> from coverage_ctrl.verification.catalog import PROPERTIES
     >>> r = run_property(PROPERTIES["input_bounds"], Subject("blf", controller=BLFController),
     ...                  profile="dev", max_examples=2)
-    >>> r.property, r.subject, r.verdict, r.examples
+    >>> r.property, r.subject, str(r.verdict), r.examples
     ('input_bounds', 'blf', 'PASS', 2)
     """
     base = _settings(profile, None)
@@ -321,7 +322,7 @@ def run_subject(subject: Subject, *, profile: str = "ci", properties: Iterable[s
 
     >>> rs = run_subject(Subject("core math"), profile="dev", properties=["partition", "input_bounds"],
     ...                  max_examples=2)
-    >>> [(r.property, r.verdict) for r in rs]
+    >>> [(r.property, str(r.verdict)) for r in rs]
     [('partition', 'PASS')]
     """
     out = []
@@ -427,9 +428,13 @@ def scenario_claims(res: Any, controller: Any) -> list[C.ClaimResult]:
     return out
 
 
-def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 40, quick: bool = False,
+def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_random: int = 40, quick: bool = False,
                    label: str = "controller", progress: bool = False, stop_at_first: bool = False) -> Any:
     """Run a controller on :func:`suite_scenarios` and check :func:`scenario_claims` on each run.
+
+    ``controller`` is a :class:`~coverage_ctrl.simulation.registry.ControllerRecipe` (a factory of no
+    arguments or of ``(scenario, dt)`` is made into one): it makes each run's controller for that
+    run's scenario and step.
 
     Each row: scenario, controller, status, steps, max |u| / w_max, smallest slack /
     inradius, max (V - V(0) - V_tol) / V(0), max V_dot, final max |z - C| relative to the
@@ -455,13 +460,14 @@ def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 40,
     """
     import pandas as pd
 
+    recipe = controller if isinstance(controller, ControllerRecipe) else ControllerRecipe.from_factory(controller)
     horizon = 0.25 if quick else 1.0
     rows = []
     for s in suite_scenarios(n_random):
         row: dict[str, Any] = {"scenario": s.name, "controller": label}
         try:
-            ctl = make_guarded(controller_factory)
-            res = simulate(s, ctl, duration=s.duration * horizon, record_every=1, progress=progress)
+            ctl = make_guarded(lambda s=s: recipe.make(s, s.dt))
+            res = simulate(s, ctl, dt=s.dt, duration=s.duration * horizon, record_every=1, progress=progress)
         except ControllerError as exc:
             rows.append({**row, "status": "error", "violations": "", "error": f"{exc.kind}: {exc} | on {s.name}"})
             if stop_at_first:
@@ -498,11 +504,13 @@ def scenario_suite(controller_factory: Callable[[], Any], *, n_random: int = 40,
     return pd.DataFrame(rows)
 
 
-def load_controller(spec: str) -> Callable[[], Any]:
-    """``package.module:factory`` -> the factory.
+def load_controller(spec: str) -> ControllerRecipe:
+    """``package.module:factory`` -> its :class:`~coverage_ctrl.simulation.registry.ControllerRecipe`, loaded once.
 
-    Raises :class:`ValueError` for a bad spec (a usage error); a factory that raises, or
-    returns an object without ``inputs(obs)``, is the controller's failure
+    The factory takes no arguments (fixed parameters) or ``(scenario, dt)`` (the verifier then makes
+    a controller for each example's scenario and step). Raises :class:`ValueError` for a bad spec
+    (a usage error). The factory is not called here: one that raises, or returns an object without
+    ``inputs(obs)``, is the controller's failure, found by :func:`verify`
     (:class:`~coverage_ctrl.verification.driver.ControllerError`, verdict ERROR).
 
     Parameters
@@ -512,7 +520,8 @@ def load_controller(spec: str) -> Callable[[], Any]:
 
     Examples
     --------
-    >>> load_controller("coverage_ctrl.control.controllers:BLFController")().name
+    >>> from coverage_ctrl import scenarios
+    >>> load_controller("coverage_ctrl.control.controllers:BLFController").make(scenarios.paper(), 0.05).name
     'blf-sign'
     >>> load_controller("coverage_ctrl.control.controllers")
     Traceback (most recent call last):
@@ -538,8 +547,11 @@ def load_controller(spec: str) -> Callable[[], Any]:
         raise ValueError(f"{mod_name!r} has no attribute {attr!r} (from --controller {spec!r})") from exc
     if not callable(factory):
         raise ValueError(f"{spec} must name a callable factory; got {type(factory).__name__}")
-    make_guarded(factory)  # raises ControllerError if it cannot build a controller
-    return factory
+    try:
+        recipe = ControllerRecipe.from_factory(factory, spec)
+    except TypeError as exc:
+        raise ValueError(f"--controller {spec!r}: {exc}") from None
+    return recipe
 
 
 @dataclass(frozen=True)
@@ -620,7 +632,7 @@ SUMMARY_COLUMNS = ["property", "controller", "gating", "verdict", "examples", "m
 
 def _summary_rows(results: list[PropertyResult], gating: set[str]) -> list[dict[str, Any]]:
     return [{
-        "property": r.property, "controller": r.subject, "gating": r.subject in gating, "verdict": r.verdict,
+        "property": r.property, "controller": r.subject, "gating": r.subject in gating, "verdict": str(r.verdict),
         "examples": r.examples, "max_agents": r.max_agents, "violations": r.violations, "worst_value": r.worst,
         "worst_case": r.worst_detail,
         "target_extremes": "; ".join(f"{k} = {v:.6g}" for k, v in r.targets),
@@ -629,7 +641,8 @@ def _summary_rows(results: list[PropertyResult], gating: set[str]) -> list[dict[
         "seconds": round(r.seconds, 2)} for r in results]
 
 
-def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controller: str | None = None,
+def verify(*, out: str | Path = "reports/verify", profile: str = "ci",
+           controller: str | ControllerRecipe | None = None,
            mutants: bool = True, scenarios: bool = True, baselines: bool = True, quick: bool = False,
            progress: bool = True, max_examples: int | None = None, n_random: int = 40, fail_fast: bool = False,
            shrink_seconds: float = SHRINK_SECONDS, ledger: Callable[[VerifyReport], str] | None = None,
@@ -657,7 +670,7 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controlle
     ...     rep = verify(out=out, profile="dev", mutants=False, scenarios=False, baselines=False,
     ...                  max_examples=1, progress=False, log=lambda m: None)
     ...     files = sorted(os.listdir(out))
-    >>> rep.verdict, files
+    >>> str(rep.verdict), files
     ('PASS', ['summary.csv'])
     >>> sorted({p.property for p in rep.properties})
     ['blf_invariance', 'distributedness', 'finite_differences', 'input_bounds', 'message_passing', 'partition']
@@ -672,12 +685,14 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci", controlle
     factory_error = None
     subjects: list[Subject] = []
     gating: set[str] = set()
-    if controller is not None:
+    if controller is not None:  # a user's controller: "package.module:factory", or its recipe loaded already
         mutants = False
-        gating = {controller}
+        recipe = load_controller(controller) if isinstance(controller, str) else controller
+        gating = {recipe.name}
+        subject = Subject(recipe.name, controller=recipe, reference=True, note="user controller")
         try:
-            factory = load_controller(controller)
-            subjects = [Subject(controller, controller=factory, reference=True, note="user controller")]
+            subject.make_controller()  # a factory that raises or builds no controller: verdict ERROR
+            subjects = [subject]
         except ControllerError as exc:
             factory_error = f"{exc.kind}: {exc}"
     else:

@@ -34,7 +34,7 @@ def registered_subjects(role: str) -> dict[str, Subject]:
     ['blf-sign', 'blf-sigmoid']
     """
     specs: list[ControllerSpec] = [c for c in CONTROLLERS.values() if c.role == role and c.verify is not None]
-    return {c.name: Subject(c.name, controller=c.verify, reference=role == "reference", note=c.note) for c in specs}
+    return {c.name: Subject(c.name, controller=c.verifier(), reference=role == "reference", note=c.note) for c in specs}
 
 
 #: The gating subjects: the paper's controller and the core math.

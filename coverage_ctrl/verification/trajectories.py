@@ -161,4 +161,4 @@ def run(subject: Subject, case: TrajectoryCase, dt: float) -> Any:
     >>> res.controller, len(res.t), float(res.t[-1])
     ('blf-sign', 11, 0.5)
     """
-    return simulate(case.scenario, subject.make_controller(), dt=dt, duration=case.steps * dt)
+    return simulate(case.scenario, subject.make_controller(case.scenario, dt), dt=dt, duration=case.steps * dt)
