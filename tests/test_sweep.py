@@ -58,7 +58,7 @@ def test_grid_expansion_is_ordered_and_ids_are_stable(tmp_path):
      ("[grid]\nn = [0]", "grid.n must hold integers from 1 to 100000; got 0"),
      ("[grid]\ngains = ['big']", "grid.gains must hold numbers > 0; got 'big'"),
      ("[grid]\ndt = [0.05, 0.05]", "grid.dt repeats a value"),
-     ("[grid]\ncontrollers = [1]", "controller 1 is not one of"),
+     ("[grid]\ncontrollers = [1]", "grid.controllers must hold names of registered controllers; got 1"),
      ("eps = -0.01\n[grid]", "eps must be a number in (0, 1]"), ("eps = true\n[grid]", "eps must be"),
      ("duration = inf\n[grid]", "duration must be a number > 0 (s); got inf"),
      ("name = 3\n[grid]", "name must be a non-empty string; got 3"),
@@ -400,3 +400,26 @@ def test_a_sweep_that_cannot_fit_in_memory_is_refused_before_any_run():
         _check_memory([[run, run]], workers=1, available=3 * need)  # share 1.5 runs: refused
     with pytest.raises(ValueError, match="each of 4 workers"):
         _check_memory([[run]], workers=4, available=4 * need)
+
+
+@pytest.mark.parametrize("content", [b"{}", b"null", b"[1, 2]", b"NaN", b"\xff\xfe garbage", "ID", "OTHER-ID",
+                                     "EDITED-TYPE"])
+def test_a_stored_run_that_is_not_valid_is_named_and_run_again_never_reused(tmp_path, content):
+    # issue 21/23: stored records are checked against their schema before reuse; a bad one never reaches the table
+    spec = _spec(tmp_path, SLOW_SPEC.replace("seeds = [0, 1, 2]", "seeds = [0]").replace("30.0", "2.0"))
+    good = run_sweep(spec, tmp_path / "o", workers=1, progress=False)
+    path = sorted((tmp_path / "o" / "runs").glob("*.json"))[0]
+    rec = json.loads(path.read_text())
+    if content == "ID":
+        content = json.dumps({"id": path.stem}).encode()
+    elif content == "OTHER-ID":
+        content = json.dumps({**rec, "id": "0" * 16}).encode()
+    elif content == "EDITED-TYPE":
+        content = json.dumps({**rec, "seed": "zero"}).encode()
+    path.write_bytes(content)
+    notes, seen = [], []
+    again = run_sweep(spec, tmp_path / "o", workers=1, progress=False, log=notes.append, on_stored=seen.append)
+    assert [r["id"] for r in seen] == [path.stem]  # that run, and only that run, was redone
+    assert len(notes) == 1 and str(path) in notes[0] and "running it again" in notes[0]
+    pd.testing.assert_frame_equal(again, good)
+    assert json.loads(path.read_text()) == rec

@@ -40,44 +40,38 @@ from __future__ import annotations
 
 import hashlib
 import inspect
-import itertools
-import json
 import multiprocessing
 import os
 import pickle
+import sys
 import threading
 import time
-import tomllib
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from .._common.atomic import write_csv, write_text
 from .._common.progress import Progress
 from ..analysis.metrics import summary
 from ..control.problem import Controller, Scenario
 from ..simulation import registry
-from ..simulation.imperfections import claim_slacks, imperfection_for, imperfection_levels
+from ..simulation.imperfections import claim_slacks, imperfection_for
 from ..simulation.plan import MEMORY_SHARE, available_memory, format_bytes, run_plan
 from ..simulation.registry import build_controller, build_scenario
 from ..simulation.run import simulate, simulate_batch
+from .sweep_spec import GRID_KEYS, TOP_KEYS, SweepSpec, describe_run, load_spec, run_id, validate_spec
+from .sweep_store import TABLE_COLUMNS, open_out, read_stored, store, write_table
 
-__all__ = ["CONTROLLERS", "SCENARIOS", "RunError", "SweepSpec", "build_controller",
-           "build_scenario", "load_spec", "run_many", "run_one", "run_sweep"]
+__all__ = ["CONTROLLERS", "GRID_KEYS", "SCENARIOS", "TABLE_COLUMNS", "TOP_KEYS", "RunError", "SweepSpec",
+           "build_controller", "build_scenario", "describe_run", "load_spec", "run_id", "run_many", "run_one",
+           "run_sweep", "validate_spec"]
 
 #: Every controller a sweep can run, by name (:data:`coverage_ctrl.simulation.registry.CONTROLLERS`: each entry's
 #: ``gain_mapping`` says how the dimensionless ``gain`` maps to the law's parameters).
 CONTROLLERS = registry.CONTROLLERS
 #: Every scenario a sweep can run, by name (:data:`coverage_ctrl.simulation.registry.SCENARIOS`).
 SCENARIOS = registry.SCENARIOS
-#: Leading columns of ``table.csv`` (the run's parameters, then its outcome).
-TABLE_COLUMNS = ("id", "controller", "scenario", "seed", "dt", "gain", "n", "duration", "eps", "scenario_name",
-                 "n_agents", "status", "convergence_time", "final_H", "final_err_over_diameter", "max_u_over_w_max",
-                 "min_slack_over_inradius", "state_violation", "input_violation", "control_effort", "switching_rate")
 
 
 class RunError(RuntimeError):
@@ -105,195 +99,6 @@ class RunError(RuntimeError):
 
     def __reduce__(self) -> tuple:
         return (type(self), (str(self), self.records))
-
-
-@dataclass(frozen=True)
-class SweepSpec:
-    """A validated spec: its name and the expanded runs, in grid order.
-
-    Attributes
-    ----------
-    name : str
-        The sweep's name.
-    runs : list of dict
-        Each run's parameters (``controller``, ``scenario``, ``seed``, ``dt``, ``gain``, ``n``, ...).
-    duration : float or None
-        The horizon of every run (s); ``None``: each scenario's own.
-    eps : float
-        The convergence threshold, relative to the region's diameter.
-
-    Examples
-    --------
-    The paper scenario is unseeded, so two seeds give one run per controller:
-
-    >>> import tempfile
-    >>> with tempfile.TemporaryDirectory() as d:
-    ...     with open(f"{d}/tiny.toml", "w") as fh:
-    ...         _ = fh.write('name = "tiny"\\nduration = 1.0\\n[grid]\\n'
-    ...                      'controllers = ["lloyd", "blf-sign"]\\nseeds = [0, 1]\\n')
-    ...     spec = load_spec(f"{d}/tiny.toml")
-    >>> isinstance(spec, SweepSpec), spec.name, spec.duration, len(spec.runs)
-    (True, 'tiny', 1.0, 2)
-    >>> [(r["controller"], r["scenario"], r["seed"]) for r in spec.runs]
-    [('lloyd', 'paper', 0), ('blf-sign', 'paper', 0)]
-    """
-
-    name: str
-    runs: list[dict[str, Any]]
-    duration: float | None
-    eps: float
-
-
-#: Top-level keys of a spec: (type, description of the valid values).
-TOP_KEYS = {"name": "a string", "duration": "a number > 0 (s)", "eps": "a number in (0, 1]",
-            "grid": "a table"}
-#: Grid keys: (element kind, default, description of the valid values).
-GRID_KEYS: dict[str, tuple[str, list[Any], str]] = {
-    "controllers": ("name", ["blf-sign"], f"names from {sorted(CONTROLLERS)}"),
-    "scenarios": ("name", ["paper"], f"names from {list(SCENARIOS)}"),
-    "seeds": ("int", [0], "integers >= 0"),
-    "dt": ("number", [0.05], "numbers > 0 (s)"),
-    "gains": ("number", [1.0], "numbers > 0"),
-    "n": ("int", [6], "integers from 1 to 100000"),
-}
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
-
-
-def _check_value(path: Any, key: str, v: Any) -> Any:
-    """One grid element, checked against :data:`GRID_KEYS`; returns it converted."""
-    kind, _, valid = GRID_KEYS[key]
-    bad = ValueError(f"{path}: grid.{key} must hold {valid}; got {v!r}")
-    if kind == "name":
-        names = CONTROLLERS if key == "controllers" else SCENARIOS
-        if not isinstance(v, str) or v not in names:
-            what = "controller" if key == "controllers" else "scenario"
-            raise ValueError(f"{path}: grid.{key}: {what} {v!r} is not one of "
-                             f"{sorted(names) if key == 'controllers' else list(names)}")
-        return v
-    if kind == "int":
-        if not isinstance(v, int) or isinstance(v, bool):  # 1.7, true, "3" are not integers
-            raise bad
-        if v < (1 if key == "n" else 0) or (key == "n" and v > 100_000):
-            raise bad
-        return int(v)
-    if not _is_number(v) or not (np.isfinite(v) and v > 0):
-        raise bad
-    return float(v)
-
-
-def validate_spec(raw: dict[str, Any], path: Any = "<spec>") -> dict[str, Any]:
-    """Check a parsed spec against the schema; return ``{key: value}`` with the grid as lists.
-
-    Every mistake is a ``ValueError`` naming the key and the value: unknown keys, wrong
-    types (``seeds = [1.7]``, ``n = true``, ``duration = "long"``), values out of range,
-    empty or repeated lists.
-
-    Examples
-    --------
-    >>> validate_spec({"grid": {"seeds": [0, 1], "n": 4}})["grid"]["n"]
-    [4]
-    >>> validate_spec({"grid": {"seeds": [1.7]}})
-    Traceback (most recent call last):
-    ...
-    ValueError: <spec>: grid.seeds must hold integers >= 0; got 1.7
-    """
-    unknown = sorted(set(raw) - set(TOP_KEYS))
-    if unknown:
-        raise ValueError(f"{path}: unknown top-level key(s) {unknown}; valid: {', '.join(TOP_KEYS)}")
-    name = raw.get("name", Path(str(path)).stem)
-    if not isinstance(name, str) or not name.strip():
-        raise ValueError(f"{path}: name must be a non-empty string; got {name!r}")
-    duration = raw.get("duration")
-    if duration is not None and not (_is_number(duration) and np.isfinite(duration) and duration > 0):
-        raise ValueError(f"{path}: duration must be {TOP_KEYS['duration']}; got {duration!r}")
-    eps = raw.get("eps", 0.01)
-    if not (_is_number(eps) and np.isfinite(eps) and 0 < eps <= 1):
-        raise ValueError(f"{path}: eps must be {TOP_KEYS['eps']} (a fraction of the diameter); got {eps!r}")
-    grid = raw.get("grid")
-    if not isinstance(grid, dict):
-        raise ValueError(f"{path}: needs a [grid] table; got {'nothing' if grid is None else repr(grid)}")
-    unknown = sorted(set(grid) - set(GRID_KEYS) - {"imperfections"})
-    if unknown:
-        raise ValueError(f"{path}: unknown grid keys {unknown}; valid: {', '.join(GRID_KEYS)}, imperfections")
-    imperfections = grid.get("imperfections")
-    if imperfections is not None:
-        imperfection_levels(imperfections, where=str(path))  # checked here: a bad table is a spec mistake
-    out: dict[str, list[Any]] = {}
-    for key, (_, default, _) in GRID_KEYS.items():
-        vals = grid.get(key, default)
-        vals = vals if isinstance(vals, list) else [vals]
-        if not vals:
-            raise ValueError(f"{path}: grid.{key} is an empty list; give at least one value or leave it out "
-                             f"(default {default})")
-        vals = [_check_value(path, key, v) for v in vals]
-        if len(set(vals)) != len(vals):
-            raise ValueError(f"{path}: grid.{key} repeats a value; got {vals}")
-        out[key] = vals
-    return {"name": name, "duration": None if duration is None else float(duration), "eps": float(eps),
-            "grid": out, "imperfections": imperfections}
-
-
-def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
-    """Read and validate a TOML sweep spec (:func:`validate_spec`); expand its grid in a fixed order.
-
-    Parameters
-    ----------
-    path : path-like
-        The TOML file.
-
-    Raises
-    ------
-    ValueError
-        The file cannot be read or parsed, or the spec is invalid (the message names the key).
-
-    Examples
-    --------
-    >>> spec = load_spec("benchmarks/sweeps/smoke.toml")
-    >>> spec.name, len(spec.runs), spec.runs[0]["controller"]
-    ('smoke', 15, 'blf-sign')
-    """
-    try:
-        with open(path, "rb") as fh:
-            raw = tomllib.load(fh)
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ValueError(f"cannot read sweep spec {str(path)!r}: {exc}") from exc
-    spec = validate_spec(raw, path)
-    g, duration, eps = spec["grid"], spec["duration"], spec["eps"]
-    ns, seeds = g["n"], g["seeds"]
-    runs = []
-    for c, s, seed, dt, gain, n in itertools.product(g["controllers"], g["scenarios"], seeds, g["dt"],
-                                                     g["gains"], ns):
-        if not SCENARIOS[s].sized and n != ns[0]:
-            continue  # these scenarios fix their own N: one run, not one per n
-        if not SCENARIOS[s].seeded and seed != seeds[0]:
-            continue  # and an unseeded one (the paper's) has one run, not one per seed
-        runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": gain,
-                     "n": n if SCENARIOS[s].sized else None,
-                     "duration": duration, "eps": eps, **_fingerprints(c, s)})
-    if spec["imperfections"] is not None:  # one imperfection at a time (coverage_ctrl.simulation.imperfections)
-        levels = imperfection_levels(spec["imperfections"], where=str(path))
-        seeded = [{**r, "seed": sd} for r in runs
-                  for sd in (seeds if not SCENARIOS[r["scenario"]].seeded else [r["seed"]])]
-        runs = [{**r, "imperfection": kind, "level": level} for r in seeded for kind, level in levels]
-    return SweepSpec(name=spec["name"], runs=runs, duration=duration, eps=eps)
-
-
-def _fingerprints(controller: str, scenario: str) -> dict[str, str]:
-    """The fingerprints of the user-registered specs a run uses (none for the package's own)."""
-    out = {}
-    for key, spec in (("controller_fingerprint", CONTROLLERS[controller]),
-                      ("scenario_fingerprint", SCENARIOS[scenario])):
-        if not registry.is_builtin(spec):
-            out[key] = registry.fingerprint(spec)
-    return out
-
-
-def run_id(params: dict[str, Any]) -> str:
-    """A stable id: the first 16 hex digits of the SHA-256 of the sorted parameters."""
-    return hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def _prepare(params: dict[str, Any]) -> tuple[Scenario, Controller, float, Any]:
@@ -389,13 +194,6 @@ def _batches(todo: list[dict[str, Any]], workers: int) -> list[list[dict[str, An
     return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]
 
 
-def _describe_run(params: dict[str, Any]) -> str:
-    """``run <id> (controller on scenario, seed, dt, gain[, n])`` for messages."""
-    n = f", n={params['n']}" if params.get("n") is not None else ""
-    return (f"run {run_id(params)} ({params['controller']} on {params['scenario']}, seed={params['seed']}, "
-            f"dt={params['dt']:g}, gain={params['gain']:g}{n})")
-
-
 def _preflight(runs: list[dict[str, Any]]) -> None:
     """Build every run's scenario and controller once and call its ``validate``: a ``ValueError``
     naming the run for a factory that raises or builds no controller, or a refused scenario."""
@@ -414,7 +212,7 @@ def _preflight(runs: list[dict[str, Any]]) -> None:
             if callable(validate):
                 validate(s)
         except Exception as exc:  # a user's factory can raise anything: the spec cannot run
-            raise ValueError(f"{_describe_run(p)} cannot start: {type(exc).__name__}: {exc}") from exc
+            raise ValueError(f"{describe_run(p)} cannot start: {type(exc).__name__}: {exc}") from exc
 
 
 def _check_memory(batches: list[list[dict[str, Any]]], workers: int, available: float | None = None) -> None:
@@ -432,7 +230,7 @@ def _check_memory(batches: list[list[dict[str, Any]]], workers: int, available: 
                 sizes[key] = run_plan(s, p["dt"], p["duration"] or s.duration).bytes
             need += sizes[key]
         if need > have:
-            raise ValueError(f"the batch of {len(batch)} runs starting with {_describe_run(batch[0])} needs about "
+            raise ValueError(f"the batch of {len(batch)} runs starting with {describe_run(batch[0])} needs about "
                              f"{format_bytes(need)} to record, more than the {format_bytes(have)} each of "
                              f"{workers} workers may use ({MEMORY_SHARE:.0%} of the available memory in all): use "
                              "a larger dt, a shorter duration or fewer workers")
@@ -473,7 +271,7 @@ class _Worker:
                 try:
                     out.append(run_one(params))
                 except Exception as exc:  # the runs finished before it travel with the error, to be stored
-                    raise RunError(f"{_describe_run(params)} failed: {type(exc).__name__}: {exc}", out) from exc
+                    raise RunError(f"{describe_run(params)} failed: {type(exc).__name__}: {exc}", out) from exc
             return out
 
 
@@ -504,21 +302,6 @@ def _worker_for(runs: list[dict[str, Any]], plugins: Sequence[str], forked: bool
                              f"({spec.build!r}); register it at import time of a module and pass that module "
                              "in plugins (--plugin MODULE), or run with workers=1")
     return _Worker(tuple(plugins), tuple(blobs))
-
-
-def _stored(out: Path) -> dict[str, dict[str, Any]]:
-    done = {}
-    for f in (out / "runs").glob("*.json"):
-        try:
-            rec = json.loads(f.read_text())
-        except (OSError, json.JSONDecodeError):
-            continue  # cannot happen with atomic writes; tolerate foreign files
-        done[f.stem] = rec
-    return done
-
-
-def _store(out: Path, rec: dict[str, Any]) -> None:
-    write_text(out / "runs" / f"{rec['id']}.json", json.dumps(rec, sort_keys=True, default=float))
 
 
 def _die_with_parent(parent: int, poll: float = 0.2) -> None:
@@ -625,18 +408,11 @@ def _start_method(start_method: str | None) -> multiprocessing.context.BaseConte
     return multiprocessing.get_context(start_method)
 
 
-def _open_out(out: Path, spec_path: str | os.PathLike[str]) -> None:
-    """Create ``out/runs``, drop temporaries left by a killed write, keep a copy of the spec."""
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    for stale in (out / "runs").glob(".*.tmp"):  # left by a run killed mid-write: never renamed
-        stale.unlink(missing_ok=True)
-    write_text(out / "spec.toml", Path(spec_path).read_text())
-
-
 def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *, scheduler: str | None = None,
               workers: int | None = None, progress: bool = True,
               on_stored: Callable[[dict[str, Any]], None] | None = None, plugins: Sequence[str] = (),
-              start_method: str | None = None) -> Any:  # -> DataFrame
+              start_method: str | None = None,
+              log: Callable[[str], None] = lambda m: print(m, file=sys.stderr)) -> Any:  # -> DataFrame
     """Run (or resume) a sweep; return the table of every run, in grid order.
 
     Parameters
@@ -661,6 +437,8 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     start_method : {"fork", "spawn", "forkserver"} or None, optional
         How local worker processes start (default: the platform's). Registrations reach
         them either way (see the module docstring).
+    log : callable, optional
+        Where one-line notices go (a stored run that is not valid and is run again); default stderr.
 
     Raises
     ------
@@ -680,7 +458,6 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     ...     table[["controller", "scenario", "status"]].values.tolist()
     [['lloyd', 'paper', 'completed'], ['blf-sign', 'paper', 'completed']]
     """
-    import pandas as pd
 
     registry.import_plugins(plugins, where="plugins")
     spec = load_spec(spec_path)
@@ -692,12 +469,15 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
         _check_reachable(scheduler)  # before any work or output: an unreachable cluster is a usage mistake
     out = Path(out)
     ids = [run_id(p) for p in spec.runs]
-    done = _stored(out) if (out / "runs").is_dir() else {}
+    found = read_stored(out, set(ids))
+    for bad in found.bad:  # never reused, never in the table: run again
+        log(f"sweep: {bad.path} is not a valid stored run ({bad.reason}); running it again")
+    done = found.records
     todo = [p for p, i in zip(spec.runs, ids, strict=True) if i not in done]
     _preflight(todo)
     forked = scheduler is None and (workers == 1 or context.get_start_method() == "fork")
     worker = _worker_for(todo, plugins, forked=forked)
-    _open_out(out, spec_path)
+    open_out(out, spec_path)
     bar = Progress(len(spec.runs), label=f"sweep {spec.name}", enabled=progress)
     finished = len(spec.runs) - len(todo)
     bar.update(finished)
@@ -705,10 +485,10 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     _check_memory(batches, workers)
     stream = (_local(batches, workers, worker, context) if scheduler is None
               else _dask(batches, scheduler, workers, worker))
-    def store(recs: Sequence[dict[str, Any]]) -> None:
+    def keep(recs: Sequence[dict[str, Any]]) -> None:
         nonlocal finished
         for rec in recs:
-            _store(out, rec)  # durable before anything else happens
+            store(out, rec)  # durable before anything else happens
             finished += 1
             bar.update(finished)
             if on_stored:
@@ -716,16 +496,11 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
 
     try:
         for recs in stream:
-            store(recs)
+            keep(recs)
     except RunError as exc:  # keep what the failing run's batch finished (found: it was redone on resume)
-        store(exc.records)
+        keep(exc.records)
         raise
     finally:
         bar.close()
-    done = _stored(out)
-    table = pd.DataFrame([done[i] for i in ids if i in done])
-    if len(table):
-        first = [c for c in TABLE_COLUMNS if c in table.columns]
-        table = table[first + sorted(set(table.columns) - set(first))]
-    write_csv(out / "table.csv", table)
-    return table
+    done = read_stored(out, set(ids)).records
+    return write_table(out, [done[i] for i in ids if i in done])

@@ -1,0 +1,214 @@
+"""A sweep's stored runs: one JSON record per finished run (``DIR/runs/<id>.json``), checked against
+the record schema (:class:`RunRecord`, pydantic) before it is reused, and the table built from them.
+
+A record that does not validate (not a JSON object, a field missing or of the wrong type, an ``id``
+that is not its file's name, bytes that are not UTF-8 JSON) is never reused and never reaches the
+table: :func:`read_stored` names it, and the sweep runs it again.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Annotated, Any, NamedTuple
+
+import pydantic
+from pydantic import BaseModel, ConfigDict, Field
+
+from .._common.atomic import write_csv, write_text
+from ..simulation.outcome import StatusCode
+
+__all__ = ["METRICS", "TABLE_COLUMNS", "BadRecord", "RunRecord", "Stored", "open_out", "read_stored", "store",
+           "write_table"]
+
+#: Leading columns of ``table.csv`` (the run's parameters, then its outcome).
+TABLE_COLUMNS = ("id", "controller", "scenario", "seed", "dt", "gain", "n", "duration", "eps", "scenario_name",
+                 "n_agents", "status", "convergence_time", "final_H", "final_err_over_diameter", "max_u_over_w_max",
+                 "min_slack_over_inradius", "state_violation", "input_violation", "control_effort", "switching_rate")
+
+_Finite = Annotated[float, Field(allow_inf_nan=False)]
+_Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+_Metric = float  # NaN where a run has no value (not converged, no valid state); never a string
+
+
+class RunRecord(BaseModel):
+    """The schema of one stored run: its parameters (finite, in range), its outcome and metrics
+    (:func:`~coverage_ctrl.analysis.metrics.summary`; NaN where a run has none), and the signed slacks
+    of the imperfection sweeps' claims. Strict types: ``"3"`` is no integer, ``true`` no number.
+
+    Examples
+    --------
+    >>> ok = {"id": "0123456789abcdef", "controller": "lloyd", "scenario": "paper", "seed": 0, "dt": 0.05,
+    ...       "gain": 1.0, "n": None, "duration": 1.0, "eps": 0.02, "scenario_name": "paper", "n_agents": 3,
+    ...       "status": "completed", "status_message": "completed", **dict.fromkeys(METRICS, 0.5),
+    ...       "cvt_class": "saddle", "cvt_message": "", "cvt_negative_modes": 1}
+    >>> RunRecord.model_validate(ok).controller
+    'lloyd'
+    """
+
+    model_config = ConfigDict(strict=True, extra="forbid")
+
+    id: Annotated[str, Field(pattern=r"^[0-9a-f]{16}$")]
+    controller: str
+    scenario: str
+    seed: Annotated[int, Field(ge=0)]
+    dt: _Positive
+    gain: _Positive
+    n: Annotated[int, Field(ge=1)] | None
+    duration: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None
+    eps: Annotated[float, Field(gt=0, le=1)]
+    controller_fingerprint: str | None = None
+    scenario_fingerprint: str | None = None
+    imperfection: str | None = None
+    level: _Finite | None = None
+    scenario_name: str
+    n_agents: Annotated[int, Field(ge=1)]
+    status: str
+    status_message: str
+    convergence_time: _Metric
+    final_H: _Metric
+    final_H_ratio: _Metric
+    final_err_over_diameter: _Metric
+    max_u_over_w_max: _Metric
+    min_slack: _Metric
+    min_slack_over_inradius: _Metric
+    state_violation: _Metric
+    state_violation_time: _Metric
+    input_violation: _Metric
+    input_violation_time: _Metric
+    control_effort: _Metric
+    switching_rate: _Metric
+    V_rise_fraction: _Metric
+    residual_over_cell: _Metric
+    cvt_H: _Metric
+    cvt_min_eig: _Metric
+    cvt_class: str
+    cvt_message: str
+    cvt_negative_modes: int
+    state_slack: _Metric | None = None
+    input_slack: _Metric | None = None
+    descent_slack: _Metric | None = None
+
+    @pydantic.field_validator("status")
+    @classmethod
+    def _known_status(cls, v: str) -> str:
+        if v not in {c.value for c in StatusCode}:
+            raise ValueError(f"status must be one of {[c.value for c in StatusCode]}; got {v!r}")
+        return v
+
+
+#: The metric fields of a record (every float field that may be NaN).
+METRICS = tuple(name for name, f in RunRecord.model_fields.items() if f.annotation is float and not f.metadata)
+
+
+class BadRecord(NamedTuple):
+    """A stored file that was not reused: where it is and why."""
+
+    path: Path
+    reason: str
+
+
+class Stored(NamedTuple):
+    """What :func:`read_stored` found: the valid records by id, and the files refused."""
+
+    records: dict[str, dict[str, Any]]
+    bad: list[BadRecord]
+
+
+def _first_error(exc: pydantic.ValidationError) -> str:
+    err = exc.errors(include_url=False)[0]
+    where = ".".join(str(p) for p in err["loc"]) or "the record"
+    return f"{where}: {err['msg']} (got {err.get('input')!r})" if err["loc"] else f"{err['msg']}"
+
+
+def read_stored(out: str | os.PathLike[str], ids: set[str] | None = None) -> Stored:
+    """Every stored run of ``out/runs`` that validates; the others named with their reason.
+
+    Parameters
+    ----------
+    out : path-like
+        The sweep's output folder.
+    ids : set of str, optional
+        Only these runs (the spec's); other files are left alone and not reported.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     (Path(d) / "runs").mkdir()
+    ...     _ = (Path(d) / "runs" / "0123456789abcdef.json").write_text("{}")
+    ...     found = read_stored(d)
+    >>> found.records, [b.reason.split(":")[0] for b in found.bad]
+    ({}, ['id'])
+    """
+    records: dict[str, dict[str, Any]] = {}
+    bad: list[BadRecord] = []
+    folder = Path(out) / "runs"
+    for f in sorted(folder.glob("*.json")) if folder.is_dir() else ():
+        if ids is not None and f.stem not in ids:
+            continue
+        try:
+            data = f.read_bytes()
+            rec = RunRecord.model_validate_json(data)
+        except OSError as exc:
+            bad.append(BadRecord(f, f"cannot be read: {exc}"))
+            continue
+        except pydantic.ValidationError as exc:
+            bad.append(BadRecord(f, _first_error(exc)))
+            continue
+        if rec.id != f.stem:
+            bad.append(BadRecord(f, f"its id {rec.id!r} is not its file's name"))
+            continue
+        records[f.stem] = json.loads(data)  # as stored (the table keeps the fields a record has)
+    return Stored(records, bad)
+
+
+def store(out: str | os.PathLike[str], rec: dict[str, Any]) -> None:
+    """Write one run's record durably (atomically: a temporary file, fsynced and renamed).
+
+    Parameters
+    ----------
+    out : path-like
+        The sweep's output folder.
+    rec : dict
+        The record (:class:`RunRecord`'s fields).
+    """
+    write_text(Path(out) / "runs" / f"{rec['id']}.json", json.dumps(rec, sort_keys=True, default=float))
+
+
+def open_out(out: str | os.PathLike[str], spec_path: str | os.PathLike[str]) -> None:
+    """Create ``out/runs``, drop temporaries left by a killed write, keep a copy of the spec.
+
+    Parameters
+    ----------
+    out : path-like
+        The sweep's output folder.
+    spec_path : path-like
+        The TOML spec, copied to ``out/spec.toml``.
+    """
+    out = Path(out)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    for stale in (out / "runs").glob(".*.tmp"):  # left by a run killed mid-write: never renamed
+        stale.unlink(missing_ok=True)
+    write_text(out / "spec.toml", Path(spec_path).read_text())
+
+
+def write_table(out: str | os.PathLike[str], records: list[dict[str, Any]]) -> Any:
+    """``out/table.csv``: the records in the order given, :data:`TABLE_COLUMNS` first; returns the table.
+
+    Parameters
+    ----------
+    out : path-like
+        The sweep's output folder.
+    records : list of dict
+        The runs, in grid order.
+    """
+    import pandas as pd
+
+    table = pd.DataFrame(records)
+    if len(table):
+        first = [c for c in TABLE_COLUMNS if c in table.columns]
+        table = table[first + sorted(set(table.columns) - set(first))]
+    write_csv(Path(out) / "table.csv", table)
+    return table
