@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import inspect
 import re
-from operator import itemgetter
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -308,7 +309,38 @@ def _sampling_rows(stored: dict[str, Any]) -> dict[str, dict[str, Any]] | None:
     return {r["switching"]: r for r in _records(stored["sampling"])}
 
 
-def _claims_context(report: Any, evidence: dict[str, Any] | None) -> dict[str, Any]:
+@dataclass(frozen=True)
+class ClaimsContext:
+    """What the parts of claims.md share: the evidence, the report's tables and the verdicts."""
+
+    report: Any  #: the verify report
+    ev: dict[str, Any]  #: the experiments run now, with the stored ones under "stored"
+    stored: dict[str, Any]  #: the stored slow experiments (reports/ledger)
+    ref: tuple[str, ...]  #: the reference controllers
+    smp: list[dict[str, Any]]  #: the sampling rows
+    big: list[dict[str, Any]]  #: the large-dt runs
+    blf_scen: Any  #: the scenario suite's rows of the reference controllers
+    n_scen: int  #: how many
+    bad_scen: int  #: how many broke a claim
+    first_break: dict[str, Any] | None  #: the first large-dt run that did not complete
+    mutant: Callable[[str], str]  #: a mutant's catch, as text
+    crit: dict[str, Any] | None  #: the stored critical point of V
+    crit_ok: bool  #: whether it is a critical point that is no CVT
+    wall: list[dict[str, Any]]  #: the barrier-wall experiment
+    saddle: dict[str, Any]  #: the saddle-CVT example
+    why4: str  #: why the convergence verdict is what it is
+    v2: str  #: verdicts of the claims, numbered as in the table
+    v3: str
+    v4: str
+    v5: str
+    v6: str
+    v7: str
+    v8: str
+    v9: str
+    v10: str
+
+
+def _claims_context(report: Any, evidence: dict[str, Any] | None) -> ClaimsContext:
     """Everything the parts of claims.md share: the evidence, the report's tables and the verdicts."""
     ev = experiments() if evidence is None else evidence
     stored = ev.get("stored", {})
@@ -363,14 +395,17 @@ def _claims_context(report: Any, evidence: dict[str, Any] | None) -> dict[str, A
     v10 = liveness_verdict(blf_scen, mut.get("never-moves"))
     wall = _records(ev.get("barrier_wall"))
     saddle = ev.get("cvt_saddle") or {}
-    return dict(locals())
+    return ClaimsContext(report=report, ev=ev, stored=stored, ref=ref, smp=smp, big=big, blf_scen=blf_scen,
+                         n_scen=n_scen, bad_scen=bad_scen, first_break=first_break, mutant=mutant, crit=crit,
+                         crit_ok=bool(crit_ok), wall=wall, saddle=saddle, why4=why4, v2=v2, v3=v3, v4=v4, v5=v5,
+                         v6=v6, v7=v7, v8=v8, v9=v9, v10=v10)
 
 
-def _claims_head_to_3(c: dict[str, Any]) -> list[str]:
+def _claims_head_to_3(c: ClaimsContext) -> list[str]:
     """claims.md: the header, the verdict table and sections 1-3 (continuous time)."""
-    (blf_scen, n_scen, ref, report, stored, v10, v2, v3, v4, v5, v6, v7, v8, v9, wall) = itemgetter(
-        "blf_scen", "n_scen", "ref", "report", "stored", "v10", "v2", "v3", "v4", "v5", "v6", "v7", "v8", "v9",
-        "wall")(c)
+    blf_scen, n_scen, ref, report, stored = c.blf_scen, c.n_scen, c.ref, c.report, c.stored
+    v10, v2, v3, v4, v5 = c.v10, c.v2, c.v3, c.v4, c.v5
+    v6, v7, v8, v9, wall = c.v6, c.v7, c.v8, c.v9, c.wall
     lines = [
         "# Claims ledger",
         "",
@@ -433,9 +468,9 @@ def _claims_head_to_3(c: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _claims_sampling_to_4(c: dict[str, Any]) -> list[str]:
+def _claims_sampling_to_4(c: ClaimsContext) -> list[str]:
     """claims.md: section 3 (sampled time) and 4 (the argument)."""
-    crit, crit_ok, ev, smp = itemgetter("crit", "crit_ok", "ev", "smp")(c)
+    crit, crit_ok, ev, smp = c.crit, c.crit_ok, c.ev, c.smp
     lines: list[str] = []
     if smp:
         sg, sm = smp["sign"], smp["sigmoid"]
@@ -503,9 +538,9 @@ def _claims_sampling_to_4(c: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _claims_sliding_stored(c: dict[str, Any]) -> list[str]:
+def _claims_sliding_stored(c: ClaimsContext) -> list[str]:
     """claims.md: section 4 (the stored sliding runs and the paper run's residual)."""
-    big, stored, why4 = itemgetter("big", "stored", "why4")(c)
+    big, stored, why4 = c.big, c.stored, c.why4
     lines: list[str] = []
     slow = _records(stored.get("sliding_slow")) + _records(stored.get("sliding_paper"))
     lines += _fmt_rows(slow, _SLIDING_COLS) if slow else [_missing("sliding_slow / sliding_paper")]
@@ -527,10 +562,10 @@ def _claims_sliding_stored(c: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _claims_state_to_9(c: dict[str, Any]) -> list[str]:
+def _claims_state_to_9(c: ClaimsContext) -> list[str]:
     """claims.md: sections 5-9 up to the CVT evidence."""
-    (bad_scen, big, ev, first_break, mutant, n_scen, ref, report, smp) = itemgetter(
-        "bad_scen", "big", "ev", "first_break", "mutant", "n_scen", "ref", "report", "smp")(c)
+    bad_scen, big, ev, first_break, mutant = c.bad_scen, c.big, c.ev, c.first_break, c.mutant
+    n_scen, ref, report, smp = c.n_scen, c.ref, c.report, c.smp
     lines: list[str] = []
     lines += [
         "",
@@ -586,10 +621,10 @@ def _claims_state_to_9(c: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _claims_cvt_to_mutants(c: dict[str, Any]) -> list[str]:
+def _claims_cvt_to_mutants(c: ClaimsContext) -> list[str]:
     """claims.md: section 9's evidence, 10 and the mutants."""
-    (blf_scen, mutant, n_scen, report, saddle, stored) = itemgetter(
-        "blf_scen", "mutant", "n_scen", "report", "saddle", "stored")(c)
+    blf_scen, mutant, n_scen, report, saddle = c.blf_scen, c.mutant, c.n_scen, c.report, c.saddle
+    stored = c.stored
     lines: list[str] = []
     if saddle:
         lines.append(
