@@ -14,7 +14,7 @@ state it is below 1e-15 and the bound is the 1e-12; for agents 4e-8 apart on a l
 two correct computations differ (found: a centroid 1.8e-11 D apart, the centroid Jacobian there
 being 1e7).
 
-Where the two still disagree, a 50-digit oracle (``properties/_exact.py``: the cell as the region
+Where the two still disagree, a 50-digit oracle (:class:`coverage_ctrl.geometry.exact.Oracle50`: the cell as the region
 clipped by every bisector, derivatives by central differences) decides at the agents concerned,
 and the kernel must be within the same bound of it. The reference has been the one off, twice, at
 near-co-circular agents (see :data:`NEAR_COCIRCULAR` and :data:`SLIVER_COCIRCULAR`). A state the
@@ -33,10 +33,9 @@ from scipy.spatial import cKDTree
 
 from coverage_ctrl import AgentError, BlockJacobian, Region, blf_gradient, centroid_jacobian, tessellate
 from coverage_ctrl.geometry.cellclip import CLIP_MAX_AGENTS, SEPARATION_RTOL, clip_cells
+from coverage_ctrl.geometry.exact import Oracle50
 from coverage_ctrl.verification.degenerate import skewed_regions
 from coverage_ctrl.verification.partition import GeometryCase, degenerate_geometry_cases, geometry_cases
-
-from ._exact import Exact
 
 RTOL = 1e-12
 
@@ -101,7 +100,7 @@ def _agree(case: GeometryCase, sparse: bool) -> None:
     # 8e-11 from the oracle's and the kernel's 2.5e-16; five agents 1e-11 off co-circular in a sliver of
     # a triangle, its centroid 2.5e-12 off, its J 1e-7, the kernel's 1e-16 and 3e-13)
     reach = np.array([np.hypot(*(c - p).T).max() for c, p in zip(ref.cells, z, strict=True)]) * 1.1 + 1e-9 * D
-    exact = Exact(region, z, reach)
+    exact = Oracle50(region, z, reach)
     wrong = {}
     for k, agents in bad.items():
         worst = agents[np.argsort(-checks[k][0][agents])][:MAX_ARBITRATED]
@@ -118,7 +117,7 @@ def _agree(case: GeometryCase, sparse: bool) -> None:
 MAX_ARBITRATED = 4
 
 
-def _oracle_error(check: str, exact: Exact, got, either, i: int) -> float:
+def _oracle_error(check: str, exact: Oracle50, got, either, i: int) -> float:
     """How far the kernel's ``check`` at agent ``i`` is from the 50-digit oracle's (``either``: a matrix with the
     blocks of both Jacobians, whose row ``i`` names the neighbours to differentiate by)."""
     if check == "g":

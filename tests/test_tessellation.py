@@ -11,7 +11,7 @@ from coverage_ctrl import (
     random_points,
     tessellate,
 )
-from coverage_ctrl.analysis.checks import _exact_cell
+from coverage_ctrl.geometry.exact import exact_cell
 
 from _helpers import agents, density_for, exact_cell_moments, make_region
 
@@ -621,7 +621,7 @@ def test_a_strip_cell_2e_12_wide_has_its_centroid_to_the_rounding_of_its_vertice
     t = tessellate(z, region)
     spacing = float(np.spacing(np.abs(region.vertices).max()))
     for i in range(3):
-        poly = np.array([(float(x), float(y)) for x, y in _exact_cell(z, region, i)])
+        poly = np.array([(float(x), float(y)) for x, y in exact_cell(z, region, i)])
         area, centroid = exact_cell_moments(z, region, i)
         perimeter = np.hypot(*(np.roll(poly, -1, axis=0) - poly).T).sum()
         assert abs(t.mass[i] - area) <= 1e-12 * region.area, i

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from fractions import Fraction as F
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._common.validation import as_points
 from ..control.blf import blf_values, coverage_cost
 from ..geometry.density import Density
+from ..geometry.exact import exact_cell_moments, exact_shared_edge
 from ..geometry.region import Region
 from ..geometry.tessellation import Tessellation, tessellate
 
@@ -197,71 +197,3 @@ def fd_blf_gradient(points, region, density=None, h=None, barrier: Region | None
     """
     barrier = region if barrier is None else barrier
     return fd_jacobian(lambda t: blf_values(t, barrier), points, region, density, h, **kw)
-
-
-def _exact_cell(points: NDArray[np.float64], region: Region, i: int) -> list[tuple[F, F]]:
-    """Agent ``i``'s cell as exact rational vertices (Sutherland-Hodgman on Fractions)."""
-    poly = [(F(x), F(y)) for x, y in region.vertices]
-    zi = tuple(map(F, points[i]))
-    for k, pk in enumerate(points):
-        if k == i:
-            continue
-        zk = tuple(map(F, pk))
-        nx, ny = zk[0] - zi[0], zk[1] - zi[1]
-        c = (zk[0] ** 2 + zk[1] ** 2 - zi[0] ** 2 - zi[1] ** 2) / 2
-        side = [nx * x + ny * y - c for x, y in poly]
-        out = []
-        for j in range(len(poly)):
-            p, q, sp, sq = poly[j], poly[(j + 1) % len(poly)], side[j], side[(j + 1) % len(poly)]
-            if sp <= 0:
-                out.append(p)
-            if (sp < 0 < sq) or (sq < 0 < sp):
-                t = sp / (sp - sq)
-                out.append((p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])))
-        poly = out
-    return poly
-
-
-def exact_cell_moments(points: ArrayLike, region: Region, i: int) -> tuple[float, NDArray[np.float64]]:
-    """Area and centroid of agent i's cell in exact rational arithmetic.
-
-    The float inputs define the cell exactly: it is the region clipped by the
-    half-planes ``<z_k - z_i, q> <= (|z_k|^2 - |z_i|^2) / 2``. Clipping a convex
-    polygon by each of them with Fractions (Sutherland-Hodgman) is an independent
-    reference with no rounding at all (slow: for tests and for arbitrating disagreements).
-
-    Examples
-    --------
-    >>> area, c = exact_cell_moments([(0.25, 0.5), (0.75, 0.5)], Region.rectangle(0, 0, 1, 1), 0)
-    >>> area, c.tolist()
-    (0.5, [0.25, 0.5])
-    """
-    poly = _exact_cell(as_points("points", points), region, i)
-    area = cx = cy = F(0)
-    for j in range(len(poly)):
-        (x0, y0), (x1, y1) = poly[j], poly[(j + 1) % len(poly)]
-        cr = x0 * y1 - x1 * y0
-        area += cr / 2
-        cx += (x0 + x1) * cr / 6
-        cy += (y0 + y1) * cr / 6
-    return float(area), np.array([float(cx / area), float(cy / area)])
-
-
-def exact_shared_edge(points: ArrayLike, region: Region, i: int, k: int) -> float:
-    """Length of the edge cells ``i`` and ``k`` share, from ``i``'s exact rational cell.
-
-    >>> exact_shared_edge([(0.25, 0.5), (0.75, 0.5)], Region.rectangle(0, 0, 1, 1), 0, 1)
-    1.0
-    """
-    z = as_points("points", points)
-    poly = _exact_cell(z, region, i)
-    zi, zk = tuple(map(F, z[i])), tuple(map(F, z[k]))
-    nx, ny = zk[0] - zi[0], zk[1] - zi[1]
-    c = (zk[0] ** 2 + zk[1] ** 2 - zi[0] ** 2 - zi[1] ** 2) / 2
-    on = [nx * x + ny * y == c for x, y in poly]
-    total = 0.0
-    for j in range(len(poly)):
-        if on[j] and on[(j + 1) % len(poly)]:
-            (x0, y0), (x1, y1) = poly[j], poly[(j + 1) % len(poly)]
-            total += float(np.hypot(float(x1 - x0), float(y1 - y0)))
-    return total

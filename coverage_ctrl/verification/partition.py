@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from ..analysis import checks
 from ..control.blf import blf_values, coverage_cost, coverage_cost_gradient
 from ..geometry.density import Density, Uniform
+from ..geometry.exact import exact_cell
 from ..geometry.quadrature import triangle_rule
 from ..geometry.region import Region
 from ..geometry.tessellation import Tessellation
@@ -192,7 +193,7 @@ def _reference_cells(z: np.ndarray, region: Region, whole: Any, t: Tessellation,
             # (compared with the exact clip below)
     for i, r in enumerate(ref):  # GEOS can return a collection for a cell (found: 11 co-circular agents)
         if r.geom_type != "Polygon":
-            exact = np.array([(float(x), float(y)) for x, y in checks._exact_cell(z, region, i)])
+            exact = np.array([(float(x), float(y)) for x, y in exact_cell(z, region, i)])
             ref[i] = shapely.Polygon(exact - origin)
     return ref
 
@@ -347,7 +348,7 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
             cerr[i] = max(0.0, float(np.linalg.norm(t.centroid[i] - c_ex)) - allow[i]) / D
         else:  # the density integrated over the exact cell (found: GEOS gave agent 7 of 8 co-circular
             # agents its neighbour's cell, and with it a Gaussian bump's mass 0.25 against our 0.0077)
-            exact = np.array([(float(x), float(y)) for x, y in checks._exact_cell(z, region, int(i))])
+            exact = np.array([(float(x), float(y)) for x, y in exact_cell(z, region, int(i))])
             m_ref[i], c_ref[i] = _polygon_moments(shapely.Polygon(exact - origin), density, origin)
             what[i] = "the exact rational clip, integrated"
             cerr[i] = max(0.0, float(np.linalg.norm(t.centroid[i] - origin - c_ref[i])) - allow[i]) / D
