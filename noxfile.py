@@ -1,4 +1,5 @@
-"""Developer sessions: ``nox -s tests``, ``nox -s lint``, ``nox -s bench``, ``nox -s ledger``."""
+"""Developer sessions: ``nox -s tests``, ``nox -s verify``, ``nox -s lint``, ``nox -s docs``, ``nox -s bench``,
+``nox -s ledger``."""
 
 from __future__ import annotations
 
@@ -17,13 +18,15 @@ def tests(session: nox.Session) -> None:
 
 @nox.session
 def verify(session: nox.Session) -> None:
-    """The CI gate: the property tests (ci profile), then mutants, properties and the scenario suite
-    through ``coverage-ctrl verify``; writes reports/verify/. The unit tests are ``nox -s tests``
-    (rerunning them all under the ci profile took 15 of this session's 26 minutes)."""
+    """The CI gate: the properties, the mutants and the scenario suite through ``coverage-ctrl verify``
+    (ci profile); writes reports/verify/. The properties run once, here: ``properties/`` mirrors the same
+    catalogue as pytest tests, and what it holds beyond the catalogue (the clip kernels' differential
+    property, the near-degenerate geometry's explicit examples and exact-rational regressions) runs in
+    the test command (``python -m pytest``, whose testpaths include ``properties/``; ``nox -s tests``),
+    as do the unit tests. ``nox -s verify -- --quick`` passes options on to ``coverage-ctrl verify``."""
     session.install("-e", ".[dev]")
     env = {"HYPOTHESIS_PROFILE": "ci"}
-    session.run("pytest", "-q", "-p", "no:cacheprovider", "properties", *session.posargs, env=env)
-    session.run("coverage-ctrl", "verify", "--profile", "ci", "--out", "reports/verify", env=env)
+    session.run("coverage-ctrl", "verify", "--profile", "ci", "--out", "reports/verify", *session.posargs, env=env)
 
 
 @nox.session
@@ -34,20 +37,33 @@ def lint(session: nox.Session) -> None:
 
 
 @nox.session
+def docs(session: nox.Session) -> None:
+    """The documentation site from docs/ and the docstrings (mkdocs.yml), warnings as errors; writes site/."""
+    session.install("-e", ".[docs]")
+    session.run("mkdocs", "build", "--strict", *session.posargs)
+
+
+@nox.session
 def bench(session: nox.Session) -> None:
-    """Speed, quality and robustness suites; writes reports/bench/ and reports/report.html
-    (``nox -s bench -- --quick`` for CI)."""
+    """Speed, quality and robustness suites; writes reports/bench/ (its CSVs are tracked, and the docs'
+    tables are written from them) and reports/report.html. ``nox -s bench -- --quick`` (CI) runs the
+    reduced suites into reports/bench-quick/ and reports/report-quick.html instead, leaving the tracked
+    files and the docs' tables, which quote the full suites, as they are."""
     session.install("-e", ".[dev]")
-    quick = ["--quick"] if "--quick" in session.posargs else []
-    session.run("python", "benchmarks/run.py", *quick)
-    session.run("python", "benchmarks/quality.py", *quick)
-    session.run("python", "benchmarks/robustness.py", *quick)
-    session.run("coverage-ctrl", "report")  # reports/report.html: verify and bench in one page
+    if "--quick" in session.posargs:
+        out = ["--quick", "--out", "reports/bench-quick"]
+        report = ["--bench", "reports/bench-quick", "--out", "reports/report-quick.html"]
+    else:
+        out, report = [], []
+    session.run("python", "benchmarks/run.py", *out)
+    session.run("python", "benchmarks/quality.py", *out)
+    session.run("python", "benchmarks/robustness.py", *out)
+    session.run("coverage-ctrl", "report", *report)  # verify and bench in one page
 
 
 @nox.session
 def ledger(session: nox.Session) -> None:
     """The claims ledger's slow experiments (small dt, long horizons); writes reports/ledger/ and the
-    README's claims table (``nox -s ledger -- --only sliding_slow`` for one experiment)."""
+    docs' claims, simulation and audit blocks (``nox -s ledger -- --only sliding_slow`` for one experiment)."""
     session.install("-e", ".[dev]")
     session.run("python", "benchmarks/ledger.py", *session.posargs)

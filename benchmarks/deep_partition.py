@@ -134,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--minutes", type=float, default=float("inf"), help="stop each worker after this long")
     ap.add_argument("--out", type=Path, default=Path("reports/deep"), help="output folder (default: %(default)s)")
     ap.add_argument("--summary-only", action="store_true",
-                    help="rewrite summary.md and the README block from an existing partition.csv")
+                    help="rewrite summary.md and the docs block from an existing partition.csv")
     args = ap.parse_args(argv)
     if args.summary_only:
         if not (args.out / "partition.csv").exists():

@@ -14,13 +14,14 @@ Writes, atomically, under ``reports/ledger/`` (read back by ``coverage-ctrl veri
 * ``cvt_time.csv``, ``cvt_final.csv``, ``cvt_time.png``: H / best-known H against t for Lloyd,
   BLF-sign, BLF-sigmoid, naive clip and V-descent on one 100-agent swarm, and each run's final CVT class
   (with BLF-sign on the lab and sim6 settings added to ``cvt_final.csv``);
-* ``simulation_runs.csv``: the README's headline runs (paper, sim6 seeds 0-2 with sign and sigmoid
-  switching, naive clipping), one row each (``ledger_experiments.SIMULATION_RUNS``);
+* ``simulation_runs.csv``: the headline runs of ``docs/controllers.md`` (paper, sim6 seeds 0-2 with sign and sigmoid
+  switching, naive clipping), one row each (``coverage_ctrl.paper.experiments.SIMULATION_RUNS``);
 * ``robot_log.csv``: the audit of the authors' robot log, written only when
   ``../shared/data/robot-log-1.log`` is present (``$COVERAGE_CTRL_SHARED/data/`` if set);
-* ``readme_claims.md``: the README's claims-at-a-glance table (also written into README.md
-  between the ``claims-table`` markers). The ``simulation-table`` and ``audit-summary`` blocks of
-  README.md are written from ``simulation_runs.csv`` and ``robot_log.csv``.
+* ``readme_claims.md``: the claims-at-a-glance table (also written into ``docs/ledger.md``
+  between the ``claims-table`` markers). The ``simulation-table`` block of ``docs/controllers.md``
+  and the ``audit-summary`` block of ``docs/cli.md`` are written from ``simulation_runs.csv`` and
+  ``robot_log.csv`` (pages: ``benchmarks/doc_blocks.py``).
 """
 
 from __future__ import annotations
@@ -36,14 +37,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from coverage_ctrl._atomic import write_csv, write_figure, write_text
-from coverage_ctrl.verification import ledger_experiments as E
-from coverage_ctrl.verification.ledger import (
-    readme_claims_table,
-    replace_readme_block,
-    robot_log_summary,
-    simulation_table,
-)
+from coverage_ctrl._common.atomic import write_csv, write_figure, write_text
+from coverage_ctrl.paper import experiments as E
+from coverage_ctrl.paper.ledger import readme_claims_table, robot_log_summary, simulation_table
+
+from doc_blocks import write_block
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parent / "reports" / "ledger"
@@ -80,8 +78,8 @@ def cvt_figure(curves: pd.DataFrame, scenario: str):
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (README.md is updated only for the "
-                    "default)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (the docs pages are updated only "
+                    "for the default)")
     ap.add_argument("--only", nargs="*", default=None, help="run only these experiments (file stems)")
     args = ap.parse_args(argv)
     out: Path = args.out
@@ -132,14 +130,13 @@ def main(argv: list[str] | None = None) -> int:
         write_figure(out / "sliding.png", sliding_figure(pd.concat(parts, ignore_index=True)))
     md = readme_claims_table(stored)
     write_text(out / "readme_claims.md", md + "\n")
-    if out.resolve() == DEFAULT_OUT.resolve():  # the README cites the repository's reports only
-        readme = HERE.parent / "README.md"
-        replace_readme_block(readme, "claims-table", md)
+    if out.resolve() == DEFAULT_OUT.resolve():  # the docs cite the repository's reports only
+        write_block("claims-table", md)
         if "simulation_runs" in stored:
-            replace_readme_block(readme, "simulation-table", simulation_table(stored["simulation_runs"]))
+            write_block("simulation-table", simulation_table(stored["simulation_runs"]))
         if "robot_log" in stored:
-            replace_readme_block(readme, "audit-summary", robot_log_summary(stored["robot_log"]))
-    print(f"wrote {out}/ and the README's claims, simulation and audit blocks")
+            write_block("audit-summary", robot_log_summary(stored["robot_log"]))
+    print(f"wrote {out}/ and the docs' claims, simulation and audit blocks")
     return 0
 
 

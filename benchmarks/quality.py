@@ -4,17 +4,18 @@ Runs ``benchmarks/sweeps/quality.toml`` (or ``quality-quick.toml``) through the 
 sweep engine, adds the best-known coverage cost of each scenario (discrete Lloyd from many
 random starts) and writes, atomically, under ``reports/bench/``:
 
-* ``quality.csv``: one row per run: parameters, status, convergence time (settling of
+* ``quality.csv`` (tracked): one row per run: parameters, status, convergence time (settling of
   ``max abs(z_k - C_k) <= eps * diameter``), final H / best-known H, ``max abs(u) / w_max``,
   min slack, state and input violation (worst magnitude and time; sign conventions in
-  ``coverage_ctrl.metrics``), control effort ``int sum abs(u - w0) dt``, switching rate;
+  ``coverage_ctrl.analysis.metrics``), control effort ``int sum abs(u - w0) dt``, switching rate;
 * ``quality_convergence.png``: ``max abs(z - C) / diameter`` against t per controller (paper scenario);
 * ``quality_violations.png``: share of runs with state / input violations, worst magnitudes;
 * ``quality_effort.png``: control effort against convergence time;
 * ``quality_table.md``: per controller, violations and which CVT the runs ended at
-  (local-minimum / saddle CVT / not converged, :func:`coverage_ctrl.metrics.cvt_quality`), with
+  (local-minimum / saddle CVT / not converged, :func:`coverage_ctrl.analysis.metrics.cvt_quality`), with
   the final residual ``max abs(z - C)`` in cell sizes ``sqrt(area / N)``; also written into
-  README.md between the ``quality-table`` markers (saying which suite produced it).
+  ``docs/benchmarks.md`` between the ``quality-table`` markers (saying which suite produced it).
+  ``--table-only`` rewrites both from an existing ``quality.csv``.
 """
 
 from __future__ import annotations
@@ -29,22 +30,24 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from coverage_ctrl import StatusCode, scenarios, simulate
-from coverage_ctrl._atomic import write_csv, write_figure, write_text
-from coverage_ctrl.metrics import best_known_cost
-from coverage_ctrl.registry import CONTROLLERS
-from coverage_ctrl.sweep import build_controller, build_scenario, load_spec, run_sweep
-from coverage_ctrl.verification.ledger import replace_readme_block
+from coverage_ctrl import StatusCode, simulate
+from coverage_ctrl._common.atomic import write_csv, write_figure, write_text
+from coverage_ctrl.analysis.metrics import best_known_cost
+from coverage_ctrl.apps.sweep import build_controller, build_scenario, load_spec, run_sweep
+from coverage_ctrl.simulation import scenarios
+from coverage_ctrl.simulation.registry import CONTROLLERS
+
+from doc_blocks import write_block
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parent / "reports" / "bench"
-#: Every registered controller's colour and legend label (coverage_ctrl.registry.CONTROLLERS).
+#: Every registered controller's colour and legend label (coverage_ctrl.simulation.registry.CONTROLLERS).
 COLORS = {c.name: c.color or f"C{i % 10}" for i, c in enumerate(CONTROLLERS.values())}
 LABELS = {c.name: c.label or c.name for c in CONTROLLERS.values()}
 
 
 def classification_table(table: pd.DataFrame, suite: str = "full") -> str:
-    """The README's quality table (markdown): one row per controller, counts over its runs."""
+    """The docs' quality table (markdown): one row per controller, counts over its runs."""
     scen = ", ".join(sorted(table.scenario.unique()))
     head = (f"{suite.capitalize()} suite ({len(table)} runs; scenarios {scen}; dt "
             f"{', '.join(f'{d:g}' for d in sorted(table.dt.unique()))}; agents per scenario "
@@ -141,18 +144,18 @@ def effort_figure(table: pd.DataFrame):
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="the reduced suite (quality-quick.toml)")
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (README.md is updated only for the "
-                    "default)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (docs/benchmarks.md is updated only "
+                    "for the default)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     ap.add_argument("--table-only", action="store_true",
-                    help="only rewrite quality_table.md and the README table from an existing quality.csv")
+                    help="only rewrite quality_table.md and the docs' table from an existing quality.csv")
     args = ap.parse_args(argv)
     if args.table_only:
         table = pd.read_csv(args.out / "quality.csv")
         md = classification_table(table, stored_suite(args.out, "quick" if args.quick else "full"))
         write_text(args.out / "quality_table.md", md + "\n")
         if args.out.resolve() == DEFAULT_OUT.resolve():
-            replace_readme_block(HERE.parent / "README.md", "quality-table", md)
+            write_block("quality-table", md)
         return 0
     spec = HERE / "sweeps" / ("quality-quick.toml" if args.quick else "quality.toml")
     table = run_sweep(spec, args.out / "quality_runs", workers=args.workers)
@@ -165,8 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     write_figure(args.out / "quality_effort.png", effort_figure(table))
     md = classification_table(table, "quick" if args.quick else "full")
     write_text(args.out / "quality_table.md", md + "\n")
-    if args.out.resolve() == DEFAULT_OUT.resolve():  # the README cites the repository's reports only
-        replace_readme_block(HERE.parent / "README.md", "quality-table", md)
+    if args.out.resolve() == DEFAULT_OUT.resolve():  # the docs cite the repository's reports only
+        write_block("quality-table", md)
     cols = ["controller", "status", "convergence_time", "final_H_ratio", "max_u_over_w_max", "state_violation",
             "input_violation", "control_effort", "switching_rate"]
     print(table.groupby("controller")[cols[2:]].median(numeric_only=True).to_string())

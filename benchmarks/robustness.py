@@ -3,14 +3,15 @@
 Runs ``benchmarks/sweeps/robustness.toml`` and ``robustness-swarm.toml`` (or ``robustness-quick.toml``)
 through the resumable sweep engine and writes, atomically, under ``reports/bench/``:
 
-* ``robustness.csv``: one row per run: controller, scenario, seed, imperfection kind and level
-  (``coverage_ctrl.imperfections.KINDS``), status, the signed slack of each claim
-  (``coverage_ctrl.imperfections.CLAIMS``) and whether it is violated, convergence and effort;
+* ``robustness.csv`` (tracked): one row per run: controller, scenario, seed, imperfection kind and level
+  (``coverage_ctrl.simulation.imperfections.KINDS``), status, the signed slack of each claim
+  (``coverage_ctrl.simulation.imperfections.CLAIMS``) and whether it is violated, convergence and effort;
 * ``robustness_violations.png``: per claim (rows) and imperfection (columns), the share of runs
   that violate the claim against the level, one line per controller;
 * ``robustness_slack.png``: the same panels with the smallest slack over the runs;
 * ``robustness_breaking.md``: for each controller and claim, the smallest level of each
-  imperfection at which some run violates the claim; ``--readme`` also writes it into README.md;
+  imperfection at which some run violates the claim; ``--docs`` also writes it into
+  ``docs/benchmarks.md`` (``--table-only``: only these two, from an existing ``robustness.csv``);
 * ``robustness_log_noise.csv`` (when the shared robot log ``../shared/data/robot-log-1.log`` is
   there; it is read, never copied): per robot, the jitter of the logged virtual centres and
   headings, marked on the noise panels of the figures.
@@ -29,15 +30,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from coverage_ctrl._atomic import write_csv, write_figure, write_text
-from coverage_ctrl.audit import read_robot_log
-from coverage_ctrl.imperfections import CLAIMS, KINDS, violated
-from coverage_ctrl.sweep import run_sweep
-from coverage_ctrl.verification.ledger import readme_block, replace_readme_block
+from coverage_ctrl._common.atomic import write_csv, write_figure, write_text
+from coverage_ctrl.analysis.audit import read_robot_log
+from coverage_ctrl.apps.sweep import run_sweep
+from coverage_ctrl.simulation.imperfections import CLAIMS, KINDS, violated
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
+from doc_blocks import block, page, write_block  # noqa: E402
 from quality import COLORS  # noqa: E402  (one colour per controller in every figure)
 
 KIND_ORDER = [k for k in KINDS if k != "none"]
@@ -45,7 +46,8 @@ UNITS = {"noise_z": "x D", "noise_theta": "rad", "delay": "steps", "message_loss
          "failure_freeze": "of N", "turn_rate": "of w_max"}
 ROBOT_LOG = ROOT.parent / "shared" / "data" / "robot-log-1.log"
 LAB_DIAMETER = float(np.hypot(4000 - 20, 2800 - 20))  # the lab rectangle [20, 4000] x [20, 2800] mm
-MARK = "robustness-table"  # README.md block: <!-- robustness-table:begin --> ... <!-- robustness-table:end -->
+DEFAULT_OUT = ROOT / "reports" / "bench"
+MARK = "robustness-table"  # docs block: <!-- robustness-table:begin --> ... <!-- robustness-table:end -->
 COLUMNS = ["spec", "controller", "scenario", "scenario_name", "seed", "dt", "duration", "imperfection", "level",
            "status", *[f"{c}_slack" for c in CLAIMS], *[f"{c}_violated" for c in CLAIMS], "convergence_time",
            "final_err_over_diameter", "control_effort", "id"]
@@ -153,7 +155,7 @@ def breaking_levels(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def breaking_markdown(df: pd.DataFrame) -> str:
-    """The README table: :func:`breaking_levels` with the tried range in the header."""
+    """The docs' table: :func:`breaking_levels` with the tried range in the header."""
     brk = breaking_levels(df)
     levels = {k: sorted(df[df.imperfection == k].level.unique()) for k in KIND_ORDER}
     head = [f"{k} ({', '.join(f'{v:g}' for v in levels[k])}{' ' + UNITS[k] if UNITS[k] else ''})"
@@ -171,25 +173,33 @@ def breaking_markdown(df: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def update_readme(table_md: str, readme: Path = ROOT / "README.md") -> None:
-    """Write ``table_md`` between the README's ``robustness-table`` markers (the one block helper)."""
-    if not replace_readme_block(readme, MARK, table_md.rstrip("\n")):
-        raise ValueError(f"{readme} has no {MARK} markers")
+def update_docs(table_md: str) -> Path:
+    """Write ``table_md`` between the ``robustness-table`` markers of its docs page (``doc_blocks.PAGES``)."""
+    return write_block(MARK, table_md)
 
 
-def readme_table(readme: Path = ROOT / "README.md") -> str | None:
-    """The table between the markers in README.md (None if absent), as :func:`breaking_markdown` writes it."""
-    block = readme_block(readme, MARK)
-    return None if block is None else block + "\n"
+def docs_table() -> str | None:
+    """The table between the markers on its docs page (None if absent), as :func:`breaking_markdown` writes it."""
+    text = block(MARK)
+    return None if text is None else text + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="the reduced suite (robustness-quick.toml)")
-    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "bench", help="output folder")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
-    ap.add_argument("--readme", action="store_true", help="write the breaking-level table into README.md")
+    ap.add_argument("--docs", action="store_true", help=f"write the breaking-level table into {page(MARK).name}")
+    ap.add_argument("--table-only", action="store_true", help="only rewrite robustness_breaking.md and (for the "
+                    "default --out) the docs' table from an existing robustness.csv")
     args = ap.parse_args(argv)
+    if args.table_only:
+        md = breaking_markdown(pd.read_csv(args.out / "robustness.csv"))
+        write_text(args.out / "robustness_breaking.md", md)
+        if args.out.resolve() == DEFAULT_OUT.resolve():  # the docs cite the repository's reports only
+            update_docs(md)
+        print(md)
+        return 0
     names = ["robustness-quick"] if args.quick else ["robustness", "robustness-swarm"]
     tables = {n: run_sweep(HERE / "sweeps" / f"{n}.toml", args.out / "robustness_runs" / n, workers=args.workers)
               for n in names}
@@ -204,8 +214,8 @@ def main(argv: list[str] | None = None) -> int:
         write_figure(args.out / fname, fig)
     md = breaking_markdown(df)
     write_text(args.out / "robustness_breaking.md", md)
-    if args.readme:
-        update_readme(md)
+    if args.docs:
+        update_docs(md)
     print(md)
     print(f"{len(df)} runs; wrote {args.out}/robustness.csv, robustness_*.png, robustness_breaking.md")
     return 0

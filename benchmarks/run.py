@@ -3,13 +3,13 @@
 Outputs (each written atomically):
 
 * ``reports/bench/speed.json``: pytest-benchmark's raw JSON;
-* ``reports/bench/speed.csv``: one row per case, region, density and N with
+* ``reports/bench/speed.csv`` (tracked): one row per case, region, density and N with
   min/median/mean seconds, ``ratio_to_delaunay`` and ``ratio_to_shapely`` (min over min,
   same run);
 * ``reports/bench/speed.png``: log-log time against N, with the Delaunay reference;
-* ``reports/bench/speed_table.md`` (tracked): the README's speed table and the numbers quoted with
-  it, also written into README.md between the ``speed-table`` markers (``--table-only`` rewrites
-  both from an existing ``speed.csv``).
+* ``reports/bench/speed_table.md`` (tracked): the speed table of ``docs/benchmarks.md`` and the
+  numbers quoted with it, also written into that page between the ``speed-table`` markers
+  (``--table-only`` rewrites both from an existing ``speed.csv``).
 """
 
 from __future__ import annotations
@@ -28,8 +28,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from coverage_ctrl._atomic import write_csv, write_figure, write_text
-from coverage_ctrl.verification.ledger import replace_readme_block
+from coverage_ctrl._common.atomic import write_csv, write_figure, write_text
+
+from doc_blocks import write_block
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parent / "reports" / "bench"
@@ -82,7 +83,7 @@ def _n(n: int) -> str:
 
 
 def speed_markdown(df: pd.DataFrame) -> str:
-    """The README's speed table and the numbers quoted with it, from ``speed.csv`` (:func:`speed_table`)."""
+    """The docs' speed table and the numbers quoted with it, from ``speed.csv`` (:func:`speed_table`)."""
     uni = df[df.density == "uniform"]
     pipe = uni[uni.case == PIPELINE].set_index(["region", "n"])
     clip = uni[uni.case == CLIP].set_index(["region", "n"])
@@ -199,20 +200,20 @@ def speed_figure(df: pd.DataFrame):
 
 
 def write_tables(df: pd.DataFrame, out: Path) -> None:
-    """``speed_table.md`` in ``out`` and, for the default folder, the README's ``speed-table`` block."""
+    """``speed_table.md`` in ``out`` and, for the default folder, the docs' ``speed-table`` block."""
     md = speed_markdown(df)
     write_text(out / "speed_table.md", md + "\n")
-    if out.resolve() == DEFAULT_OUT.resolve():  # the README cites the repository's reports only
-        replace_readme_block(HERE.parent / "README.md", "speed-table", md)
+    if out.resolve() == DEFAULT_OUT.resolve():  # the docs cite the repository's reports only
+        write_block("speed-table", md)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="reduced grid (N <= 1000)")
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (README.md is updated only for the "
-                    "default)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (docs/benchmarks.md is updated only "
+                    "for the default)")
     ap.add_argument("--table-only", action="store_true",
-                    help="only rewrite speed_table.md and the README's speed table from an existing speed.csv")
+                    help="only rewrite speed_table.md and the docs' speed table from an existing speed.csv")
     args, extra = ap.parse_known_args(argv)
     if args.table_only:
         write_tables(pd.read_csv(args.out / "speed.csv"), args.out)

@@ -79,7 +79,7 @@ def test_real_robot_log_centroids_match_within_2mm():
     log = read_robot_log(REAL_LOG)
     assert len(log.complete) > 800
     rep = audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6)
-    # measured values: reports/ledger/robot_log.csv (the README's audit paragraph)
+    # measured values: reports/ledger/robot_log.csv (the audit paragraph of docs/cli.md)
     assert rep.frames.centroid_err.median() < 2.0
     assert (rep.summary.centroid_err_median < 2.0).all()
     assert rep.summary.input_ok.all() and rep.summary.state_ok.all()

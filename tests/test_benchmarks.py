@@ -36,32 +36,28 @@ def test_quality_quick_writes_table_and_figures(tmp_path):
         assert (tmp_path / fig).read_bytes()[:4] == b"\x89PNG"
 
 
-def test_readme_speed_table_is_the_generated_one():
+def test_docs_speed_table_is_the_generated_one():
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import run
 
-    from coverage_ctrl.verification.ledger import readme_block
+    from doc_blocks import block as doc_block
 
-    block = readme_block(ROOT / "README.md", "speed-table")
+    block = doc_block("speed-table")
     assert block is not None
     table = ROOT / "reports" / "bench" / "speed_table.md"
-    assert block == table.read_text().rstrip("\n")  # tracked: the README quotes the stored run
-    csv = ROOT / "reports" / "bench" / "speed.csv"
-    if not csv.exists():
-        pytest.skip("reports/bench/speed.csv not generated (python benchmarks/run.py)")
-    df = pd.read_csv(csv)
-    if run.speed_markdown(df).splitlines()[0] != block.splitlines()[0]:
-        pytest.skip("speed.csv is from another grid (--quick?) than the run the README quotes")
+    assert block == table.read_text().rstrip("\n")  # tracked: the docs quote the stored run
+    df = pd.read_csv(ROOT / "reports" / "bench" / "speed.csv")  # tracked too (python benchmarks/run.py)
+    assert "(`--quick`)" not in block  # the docs quote the full grid
     assert block == run.speed_markdown(df)
 
 
-def test_readme_deep_run_sentence_is_the_generated_one():
+def test_docs_deep_run_sentence_is_the_generated_one():
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import deep_partition
 
-    from coverage_ctrl.verification.ledger import readme_block
+    from doc_blocks import block as doc_block
 
-    block = readme_block(ROOT / "README.md", "deep-run")
+    block = doc_block("deep-run")
     assert block is not None
     assert block == (ROOT / "reports" / "deep" / "summary.md").read_text().rstrip("\n")  # tracked
     csv = ROOT / "reports" / "deep" / "partition.csv"
@@ -70,13 +66,13 @@ def test_readme_deep_run_sentence_is_the_generated_one():
     assert block == deep_partition.summary_markdown(pd.read_csv(csv))
 
 
-def test_readme_versus_sentence_is_the_generated_one():
+def test_docs_versus_sentence_is_the_generated_one():
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import versus
 
-    from coverage_ctrl.verification.ledger import readme_block
+    from doc_blocks import block as doc_block
 
-    block = readme_block(ROOT / "README.md", "versus")
+    block = doc_block("versus")
     frame = pd.read_csv(ROOT / "reports" / "bench" / "versus.csv")  # tracked
     assert block == versus.summary_markdown(frame)
     assert set(frame["n"]) >= {1000, 10000} and (frame["new_over_ref"] <= 1.10).all(), frame  # issue 8's limit

@@ -201,11 +201,11 @@ def test_registered_as_a_baseline_in_the_verifier_sweep_and_figures():
     assert "cbf-predecessor" in CONTROLLERS and "cbf-predecessor" in COLORS
     from coverage_ctrl.apps.sweep import build_controller
 
-    ctl = BASELINES["cbf-predecessor"].make_controller()
-    ctl = getattr(ctl, "inner", ctl)  # the verifier guards every controller (verification.driver.Guarded)
-    assert ctl.bounded and ctl.name == "cbf-predecessor"
-    # the verifier's baseline is the sweep's controller, scaled to each scenario it meets
+    # the verifier's baseline is the sweep's controller, made for each scenario and step it meets
     for s in (scenarios.paper(), scenarios.lab(0)):
+        ctl = BASELINES["cbf-predecessor"].make_controller(s, 0.05)
+        ctl = getattr(ctl, "inner", ctl)  # the verifier guards every controller (verification.driver.Guarded)
+        assert ctl.bounded and ctl.name == "cbf-predecessor"
         obs = replace(observe(s), dt=0.05)
         assert isinstance(build_controller("cbf-predecessor", 1.0, s, 0.05), CBFFilter)
         np.testing.assert_array_equal(ctl.inputs(obs), build_controller("cbf-predecessor", 1.0, s, 0.05).inputs(obs))

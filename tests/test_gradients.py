@@ -22,11 +22,11 @@ from coverage_ctrl import (
     blf_gradient,
     blf_values,
     centroid_jacobian,
-    checks,
     coverage_cost,
     coverage_cost_gradient,
     tessellate,
 )
+from coverage_ctrl.analysis import checks
 
 from _helpers import REGIONS, agents, density_for, make_region
 
@@ -77,7 +77,7 @@ def test_blf_gradient_matches_finite_differences(name, kind, n, fd_cache):
 
 @pytest.mark.parametrize(("name", "kind", "n"), GRID)
 def test_printed_appendix_gradient_fails_the_same_check(name, kind, n, fd_cache):
-    # Negative control: the measured errors are in reports/ledger/appendix.csv (README appendix table).
+    # Negative control: the measured errors are in reports/ledger/appendix.csv (the docs' appendix table).
     c = _case(name, kind, n, fd_cache)
     res = checks.compare(blf_gradient(c["t"], variant="printed").to_dense(), c["fd_V"])
     assert res.error > 0.1, res
@@ -142,32 +142,45 @@ def test_blf_needs_agents_strictly_inside_the_barrier_region():
 
 
 def test_cost_is_consistent_with_its_gradient_along_a_path(region):
-    # integrate dH along a straight path and compare with H(end) - H(start)
+    # integrate dH along a straight path and compare with H(end) - H(start). The path is built so
+    # that the tessellation applies all along it (never skipped, never caught): the end state is the
+    # start shrunk by LAM towards the agents' mean plus a jitter eta with
+    # abs(eta_k) <= 0.45 LAM min(sep, slack), sep the smallest distance between two agents and slack
+    # the smallest slack of an agent. Along z(s) = z0 + s (z1 - z0) two agents stay at least
+    # (1 - s (1 - LAM)) sep - 2 s max abs(eta) >= 0.1 LAM sep apart (linear in s: its ends bound it),
+    # and every point is a convex combination of z0 and z1, whose slack is at least
+    # LAM slack - max abs(eta) > 0 (slack is affine with unit normals): inside the convex region.
+    lam = 0.25  # far enough that the partition's neighbour pairs change on the way, in every region
     z0 = agents(region, 7, seed=6)
-    z1 = agents(region, 7, seed=7)
+    sep = min(np.linalg.norm(z0[i] - z0[j]) for i in range(7) for j in range(i))
+    slack = float(region.slack(z0).min())
+    eta = np.random.default_rng(7).uniform(-1.0, 1.0, z0.shape)
+    eta *= 0.45 * lam * min(sep, slack) / np.linalg.norm(eta, axis=1).max()
+    z1 = z0.mean(axis=0) + lam * (z0 - z0.mean(axis=0)) + eta
+    assert sep > 0 and slack > 0 and region.contains(z1).all()
     ts = np.linspace(0, 1, 1601)  # trapezoid error: 6e-4 at 401 points, 5e-6 at 1601 (thin_skewed)
-    from coverage_ctrl import AgentError
-
-    try:
-        path = [tessellate(z0 + s * (z1 - z0), region) for s in ts]
-    except AgentError:
-        pytest.skip("straight path leaves the region or collides")
+    path = [tessellate(z0 + s * (z1 - z0), region) for s in ts]
+    assert len({frozenset(map(tuple, t.neighbors.tolist())) for t in path}) > 1  # edges appear or vanish on the way
     dH = [np.sum(coverage_cost_gradient(t) * (z1 - z0)) for t in path]
     integral = np.trapezoid(dH, ts)
     assert integral == pytest.approx(coverage_cost(path[-1]) - coverage_cost(path[0]), rel=1e-4)
 
 
 def test_the_appendix_table_is_generated_from_this_grid(fd_cache):
-    """README's appendix table = reports/ledger/appendix.csv = what this grid measures now."""
+    """The docs' appendix table = reports/ledger/appendix.csv = what this grid measures now."""
+    import sys
     from pathlib import Path
 
     import pandas as pd
 
-    from coverage_ctrl.verification.ledger import appendix_errors, appendix_table, readme_block
+    from coverage_ctrl.paper.ledger import appendix_errors, appendix_table
 
     root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "benchmarks"))
+    from doc_blocks import block
+
     stored = pd.read_csv(root / "reports" / "ledger" / "appendix.csv")
-    assert readme_block(root / "README.md", "appendix-table") == appendix_table(stored)
+    assert block("appendix-table") == appendix_table(stored)
     for (name, kind, n), rows in stored.groupby(["region", "density", "n"]):
         c = _case(name, kind, int(n), fd_cache)
         fresh = appendix_errors(c["t"], c["fd_V"])

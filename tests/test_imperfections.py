@@ -11,12 +11,12 @@ from coverage_ctrl import (
     LloydIntegrator,
     NaiveClip,
     blf_gradient,
-    scenarios,
     simulate,
     tessellate,
 )
-from coverage_ctrl.distributed import lossy_gradient
-from coverage_ctrl.imperfections import imperfection_for, imperfection_levels
+from coverage_ctrl.control.distributed import lossy_gradient
+from coverage_ctrl.simulation import scenarios
+from coverage_ctrl.simulation.imperfections import imperfection_for, imperfection_levels
 
 FIELDS = ("t", "pose", "z", "centroid", "u", "V", "V_k", "H", "min_slack", "V_dot", "V_tol")
 
@@ -174,7 +174,7 @@ def test_bad_imperfections_are_rejected_with_the_argument_named():
 
 
 def test_sweep_expands_one_imperfection_at_a_time(tmp_path):
-    from coverage_ctrl.sweep import load_spec, run_one
+    from coverage_ctrl.apps.sweep import load_spec, run_one
 
     spec = tmp_path / "r.toml"
     spec.write_text('name = "r"\nduration = 1.0\n[grid]\ncontrollers = ["blf-sign"]\nscenarios = ["paper"]\n'
@@ -221,25 +221,21 @@ def test_breaking_levels_are_the_smallest_violating_level_or_ideal_or_none():
     assert np.isnan(brk.loc[("a", "input"), "delay"]) and np.isnan(brk.loc[("a", "state"), "noise_z"])
 
 
-def test_readme_robustness_table_is_the_one_generated_from_robustness_csv():
+def test_docs_robustness_table_is_the_one_generated_from_robustness_csv():
     from pathlib import Path
 
     import pandas as pd
 
     rb = _robustness_module()
-    csv = Path(__file__).resolve().parents[1] / "reports" / "bench" / "robustness.csv"
-    if not csv.exists():
-        pytest.skip("reports/bench/robustness.csv not generated (python benchmarks/robustness.py)")
-    df = pd.read_csv(csv)
-    table = rb.readme_table()
-    if not table.startswith(f"Sweep {' + '.join(sorted(set(df.spec)))},"):
-        pytest.skip(f"robustness.csv is from {sorted(set(df.spec))}, not the sweep the README quotes")
-    assert table == rb.breaking_markdown(df)
+    df = pd.read_csv(Path(__file__).resolve().parents[1] / "reports" / "bench" / "robustness.csv")  # tracked
+    assert sorted(set(df.spec)) == ["robustness", "robustness-swarm"]  # the docs quote the full sweeps
+    table = rb.docs_table()
+    assert table is not None and table == rb.breaking_markdown(df)
 
 
 def test_message_passing_with_loss_reuses_the_last_message_and_loses_its_certificate():
     from coverage_ctrl import Observation
-    from coverage_ctrl.distributed import message_passing_inputs
+    from coverage_ctrl.control.distributed import message_passing_inputs
 
     s = scenarios.sim6(0)
 

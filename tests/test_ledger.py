@@ -1,19 +1,19 @@
-"""The claims ledger: each verdict follows its evidence, and the README quotes generated numbers only."""
+"""The claims ledger: each verdict follows its evidence, and the docs quote generated numbers only."""
 
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from coverage_ctrl.verification import ledger_experiments as E
-from coverage_ctrl.verification.ledger import (
+from coverage_ctrl.paper import experiments as E
+from coverage_ctrl.paper.ledger import (
     barrier_verdict,
     convergence_verdict,
     cvt_verdict,
-    readme_block,
     readme_claims_table,
     robot_log_summary,
     simulation_table,
@@ -24,6 +24,21 @@ from coverage_ctrl.verification.runner import MutantResult, PropertyResult, Veri
 ROOT = Path(__file__).resolve().parents[1]
 STORED = ROOT / "reports" / "ledger"
 REAL_LOG = Path(os.environ.get("COVERAGE_CTRL_SHARED", ROOT.parent / "shared")) / "data" / "robot-log-1.log"
+BENCH = ROOT / "reports" / "bench"
+
+
+def _benchmarks(name: str):
+    """A module of benchmarks/ (doc_blocks: which docs page holds each generated block)."""
+    import importlib
+
+    if str(ROOT / "benchmarks") not in sys.path:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+    return importlib.import_module(name)
+
+
+def _block(name: str) -> str | None:
+    """The generated block ``name`` on its docs page."""
+    return _benchmarks("doc_blocks").block(name)
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +100,7 @@ def test_cvt_verdict_flips_with_its_evidence():
 
 
 def test_critical_point_verdict_flips_with_its_evidence():
-    from coverage_ctrl.verification.ledger import is_non_cvt_critical_point
+    from coverage_ctrl.paper.ledger import is_non_cvt_critical_point
 
     c = {"V": 0.02, "grad_norm": 5e-10, "grad_norm_fd": 5e-10, "err_max": 0.86}
     assert is_non_cvt_critical_point(c, 300.0)
@@ -129,9 +144,9 @@ needs_stored = pytest.mark.skipif(not (STORED / "sliding_slow.csv").exists(), re
 
 
 @needs_stored
-def test_readme_claims_table_is_the_generated_one():
+def test_docs_claims_table_is_the_generated_one():
     stored = E.load_stored(STORED)
-    assert readme_block(ROOT / "README.md", "claims-table") == readme_claims_table(stored)
+    assert _block("claims-table") == readme_claims_table(stored)
     assert (STORED / "readme_claims.md").read_text().rstrip("\n") == readme_claims_table(stored)
 
 
@@ -145,9 +160,9 @@ def test_a_stored_sliding_row_reproduces():
 
 
 @needs_stored
-def test_readme_simulation_table_is_the_generated_one():
+def test_docs_simulation_table_is_the_generated_one():
     stored = E.load_stored(STORED)
-    assert readme_block(ROOT / "README.md", "simulation-table") == simulation_table(stored["simulation_runs"])
+    assert _block("simulation-table") == simulation_table(stored["simulation_runs"])
     assert [(r.scenario.split("-")[0], r.controller, r.duration) for r in stored["simulation_runs"].itertuples()] \
         == [(sc, c, d) for sc, _, c, d in E.SIMULATION_RUNS]  # the stored runs are the listed ones
 
@@ -163,23 +178,23 @@ def test_a_stored_simulation_row_reproduces():
 
 
 @needs_stored
-def test_readme_audit_summary_is_the_generated_one():
+def test_docs_audit_summary_is_the_generated_one():
     stored = E.load_stored(STORED)
-    assert readme_block(ROOT / "README.md", "audit-summary") == robot_log_summary(stored["robot_log"])
+    assert _block("audit-summary") == robot_log_summary(stored["robot_log"])
     if not REAL_LOG.is_file():
-        pytest.skip(f"the README's block is the stored one; {REAL_LOG} not present to recompute it")
+        pytest.skip(f"the docs' block is the stored one; {REAL_LOG} not present to recompute it")
     fresh, row = E.robot_log_audit(REAL_LOG), stored["robot_log"].iloc[0]
     for key, value in fresh.items():
         assert value == (pytest.approx(row[key], rel=1e-9) if isinstance(value, float) else row[key]), key
 
 
-def test_readme_quality_table_is_the_generated_one():
-    table = ROOT / "reports" / "bench" / "quality_table.md"
-    block = readme_block(ROOT / "README.md", "quality-table")
+def test_docs_quality_table_is_the_one_generated_from_quality_csv():
+    # both files are tracked: the docs quote the full suite's stored runs (python benchmarks/quality.py)
+    quality = _benchmarks("quality")
+    block = _block("quality-table")
     assert block is not None and "converged (1% of D)" not in block
-    if not table.exists():
-        pytest.skip("reports/bench/quality_table.md not generated (nox -s bench)")
-    assert block == table.read_text().rstrip("\n")
+    assert block == (BENCH / "quality_table.md").read_text().rstrip("\n")
+    assert block == quality.classification_table(pd.read_csv(BENCH / "quality.csv"), "full")
 
 
 def test_ledger_script_has_help_and_names_its_outputs():
@@ -209,7 +224,7 @@ def _claims_md(scen, mutants=(), sliding_rows=()):
 def test_the_liveness_row_follows_the_suite_and_says_what_the_claim_cannot_show():
     import inspect
 
-    from coverage_ctrl import claims
+    from coverage_ctrl.analysis import claims
 
     ok = _suite({"scenario": "paper"}, {"scenario": "lab", "liveness": 0.0})
     md = _claims_md(ok, [MutantResult("never-moves", True, "liveness (scenario suite)", "")])

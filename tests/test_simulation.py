@@ -8,7 +8,7 @@ never increase, and V(t) <= V(0) + V_tol(t). The tests assert both, and that the
 allowance really covers every step's remainder. Sign switching does let V rise at single
 steps, so the tolerance is needed. The measured values (remainder over allowance, share of
 steps where V rose, final errors) are in ``reports/ledger/simulation_runs.csv`` (``nox -s ledger``),
-which the README quotes.
+which docs/controllers.md quotes.
 """
 
 import numpy as np
@@ -55,14 +55,14 @@ def assert_blf_claims(res, final_factor: float):
 
 def test_paper_scenario_meets_every_claim():
     res = simulate(scenarios.paper(), BLFController())
-    # measured values: reports/ledger/simulation_runs.csv (the README's simulation table)
+    # measured values: reports/ledger/simulation_runs.csv (the simulation table of docs/controllers.md)
     assert_blf_claims(res, final_factor=3.0)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_sim6_meets_every_claim(seed):
     res = simulate(scenarios.sim6(seed), BLFController(), duration=150.0, record_every=5)
-    # measured values: reports/ledger/simulation_runs.csv (the README's simulation table)
+    # measured values: reports/ledger/simulation_runs.csv (the simulation table of docs/controllers.md)
     assert_blf_claims(res, final_factor=4.0)
 
 

@@ -117,7 +117,7 @@ def state_violation(res: SimulationResult) -> tuple[float, float]:
     >>> from coverage_ctrl import BLFController, NaiveClip, scenarios, simulate
     >>> state_violation(simulate(scenarios.paper(), BLFController(), dt=0.1, duration=2.0))
     (0.0, 0.0)
-    >>> left = simulate(scenarios.paper(), NaiveClip(0.01), dt=0.05, duration=20.0)   # the README's run
+    >>> left = simulate(scenarios.paper(), NaiveClip(0.01), dt=0.05, duration=20.0)   # the docs' run
     >>> worst, seconds = state_violation(left)
     >>> str(left.status.code), worst > 0, seconds
     ('left_region', True, 0.05)

@@ -50,7 +50,18 @@ def _listed(kind: Any) -> Any:
 
 
 class GridModel(BaseModel):
-    """The ``[grid]`` table: the values each run parameter takes (defaults: :data:`GRID_KEYS`)."""
+    """The ``[grid]`` table: the values each run parameter takes (defaults: :data:`GRID_KEYS`).
+
+    Examples
+    --------
+    >>> GridModel.model_validate({"seeds": [0, 1], "dt": 0.05}).seeds
+    [0, 1]
+    >>> try:
+    ...     GridModel.model_validate({"seeds": [1.7]})
+    ... except pydantic.ValidationError as exc:
+    ...     print(exc.errors()[-1]["loc"], exc.errors()[-1]["msg"])
+    ('seeds', 'list[constrained-int]', 0) Input should be a valid integer
+    """
 
     model_config = ConfigDict(strict=True, extra="forbid")
 
@@ -64,7 +75,13 @@ class GridModel(BaseModel):
 
 
 class SpecModel(BaseModel):
-    """A whole spec: its name, horizon, convergence threshold and grid."""
+    """A whole spec: its name, horizon, convergence threshold and grid.
+
+    Examples
+    --------
+    >>> SpecModel.model_validate({"name": "tiny", "grid": {}}).eps
+    0.01
+    """
 
     model_config = ConfigDict(strict=True, extra="forbid")
 

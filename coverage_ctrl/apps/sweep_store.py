@@ -103,14 +103,26 @@ METRICS = tuple(name for name, f in RunRecord.model_fields.items() if f.annotati
 
 
 class BadRecord(NamedTuple):
-    """A stored file that was not reused: where it is and why."""
+    """A stored file that was not reused: where it is and why.
+
+    Examples
+    --------
+    >>> BadRecord(Path("runs/0123456789abcdef.json"), "id: Field required").reason
+    'id: Field required'
+    """
 
     path: Path
     reason: str
 
 
 class Stored(NamedTuple):
-    """What :func:`read_stored` found: the valid records by id, and the files refused."""
+    """What :func:`read_stored` found: the valid records by id, and the files refused.
+
+    Examples
+    --------
+    >>> Stored({}, []).records
+    {}
+    """
 
     records: dict[str, dict[str, Any]]
     bad: list[BadRecord]
@@ -173,6 +185,15 @@ def store(out: str | os.PathLike[str], rec: dict[str, Any]) -> None:
         The sweep's output folder.
     rec : dict
         The record (:class:`RunRecord`'s fields).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     (Path(d) / "runs").mkdir()
+    ...     store(d, {"id": "0123456789abcdef", "x": float("nan")})
+    ...     (Path(d) / "runs" / "0123456789abcdef.json").read_text()
+    '{"id": "0123456789abcdef", "x": NaN}'
     """
     write_text(Path(out) / "runs" / f"{rec['id']}.json", json.dumps(rec, sort_keys=True, default=float))
 
@@ -186,6 +207,14 @@ def open_out(out: str | os.PathLike[str], spec_path: str | os.PathLike[str]) -> 
         The sweep's output folder.
     spec_path : path-like
         The TOML spec, copied to ``out/spec.toml``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     open_out(Path(d) / "o", "benchmarks/sweeps/smoke.toml")
+    ...     sorted(p.name for p in (Path(d) / "o").iterdir())
+    ['runs', 'spec.toml']
     """
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
@@ -203,6 +232,13 @@ def write_table(out: str | os.PathLike[str], records: list[dict[str, Any]]) -> A
         The sweep's output folder.
     records : list of dict
         The runs, in grid order.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     list(write_table(d, [{"final_H": 2.0, "id": "a", "controller": "lloyd"}]).columns)
+    ['id', 'controller', 'final_H']
     """
     import pandas as pd
 

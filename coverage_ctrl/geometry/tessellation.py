@@ -47,7 +47,7 @@ agents are taken from the caller's coordinates, which are exact for nearby agent
    :class:`~coverage_ctrl.TessellationError`. Where a Delaunay triangle is a sliver the repair
    pass runs even if the first result passes, and is kept if it passes too (Qhull's topology
    of a sliver is a decision below rounding). The invariants are necessary, not sufficient
-   (see the README's *Geometry that is never silently wrong* for a case they once missed and
+   (see *Geometry that is never silently wrong* in docs/geometry.md for a case they once missed and
    what tests stand behind them).
 
 **Accuracy.** A cell's vertices are floating-point coordinates, each rounded by its spacing

@@ -504,7 +504,7 @@ def cvt_scenarios(dt: float = 0.05) -> list[dict[str, Any]]:
     return rows
 
 
-#: The runs the README's "What the runs show" table quotes: ``(scenario, seed, controller, duration)``;
+#: The runs the docs' "What the runs show" table quotes: ``(scenario, seed, controller, duration)``;
 #: every run uses the scenario's own ``dt``.
 SIMULATION_RUNS = (
     ("paper", 0, "blf-sign", 400.0),
@@ -527,7 +527,7 @@ def _simulation_controller(name: str) -> Any:
 
 
 def simulation_runs(runs: tuple[tuple[str, int, str, float], ...] = SIMULATION_RUNS) -> list[dict[str, Any]]:
-    """The README's headline runs (:data:`SIMULATION_RUNS`), one row each.
+    """The docs' headline runs (:data:`SIMULATION_RUNS`), one row each.
 
     Columns: the run (``scenario``, ``controller``, ``dt``, ``duration``), how it ended (``status``,
     ``t_end``), ``V0`` and ``V_end``, ``max_u_over_w_max``, ``min_slack``, the final ``abs(z_k - C_k)``
@@ -571,7 +571,7 @@ def simulation_runs(runs: tuple[tuple[str, int, str, float], ...] = SIMULATION_R
     return rows
 
 
-#: The authors' robot log as the README's ``audit`` example reads it: the arena, the unit of
+#: The authors' robot log as the docs' ``audit`` example reads it: the arena, the unit of
 #: ``W`` and the turn-rate bound (rad/s).
 ROBOT_LOG_REGION = (20.0, 20.0, 4000.0, 2800.0)
 ROBOT_LOG_OMEGA_UNIT = "deg/s"

@@ -4,7 +4,7 @@ The evidence is this run's: the property results, the mutants, the scenario suit
 experiments of :mod:`~coverage_ctrl.paper.experiments` run here (about 20 s),
 and the slow ones that ``nox -s ledger`` stores under ``reports/ledger/`` (read back, cited
 with the command that regenerates them; reported as missing when absent). Every number in
-claims.md and in the README's claims table is formatted from these rows, never typed.
+claims.md and in the docs' claims table (docs/ledger.md) is formatted from these rows, never typed.
 Verdicts are one of *holds*, *holds under stated conditions*, *fails*, *not shown*.
 
 A claim's verdict on the scenario suite is the suite's own check of it
@@ -764,7 +764,7 @@ def readme_block(path: str | Path, name: str) -> str | None:
 
 
 def readme_claims_table(stored: dict[str, Any]) -> str:
-    """The README's claims-at-a-glance table, from the stored slow experiments and the instant ones.
+    """The claims-at-a-glance table of docs/ledger.md, from the stored slow experiments and the instant ones.
 
     Examples
     --------
@@ -865,7 +865,7 @@ def appendix_errors(tess: Any, fd_v: Any) -> dict[str, float]:
 
 
 def appendix_table(frame: Any) -> str:
-    """The README's appendix table from ``reports/ledger/appendix.csv`` (one row per grid case and
+    """The appendix table of docs/ledger.md from ``reports/ledger/appendix.csv`` (one row per grid case and
     variant: ``region, density, n, variant, error``).
 
     Examples
@@ -901,7 +901,7 @@ def _blf(controller: str) -> bool:
 
 
 def simulation_table(frame: Any) -> str:
-    """The README's "What the runs show" table from ``reports/ledger/simulation_runs.csv`` (rows of
+    """The "What the runs show" table of docs/controllers.md from ``reports/ledger/simulation_runs.csv`` (rows of
     :func:`~coverage_ctrl.paper.experiments.simulation_runs`). The V-descent columns are
     the BLF law's claim (eq. 14) and are left empty (``-``) for other controllers.
 
@@ -939,7 +939,7 @@ def simulation_table(frame: Any) -> str:
 
 
 def robot_log_summary(frame: Any) -> str:
-    """The README's audit paragraph from ``reports/ledger/robot_log.csv`` (the row of
+    """The audit paragraph of docs/cli.md from ``reports/ledger/robot_log.csv`` (the row of
     :func:`~coverage_ctrl.paper.experiments.robot_log_audit`; lengths in the log's mm).
 
     Examples

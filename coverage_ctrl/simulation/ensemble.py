@@ -187,7 +187,13 @@ def _exact_fields(controller: Any) -> tuple:
 
 
 class GroupKey(NamedTuple):
-    """What runs must share to advance together in one batch (:meth:`Run.group_key`)."""
+    """What runs must share to advance together in one batch (:meth:`Run.group_key`).
+
+    Examples
+    --------
+    >>> GroupKey(("object", 1), 0.05, 10, 1, 3, "unicycle").n_agents
+    3
+    """
 
     controller: tuple  #: :func:`controller_key` of the controller
     dt: float  #: the step (s)

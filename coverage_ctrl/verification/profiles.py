@@ -1,7 +1,7 @@
 """Hypothesis profiles: ``dev`` (fast), ``ci`` (no deadline; ``verify`` within 15 minutes on 2
 cores), ``deep`` (many random examples, for long runs and exploration).
 
-``dev`` and ``ci`` are derandomised so that the README's test command and the gate give the
+``dev`` and ``ci`` are derandomised so that the test command and the gate give the
 same verdict on every run; new random draws come from ``deep``.
 
 ``register_profiles()`` is idempotent; the conftest of ``properties/`` calls it and
