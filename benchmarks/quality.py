@@ -33,9 +33,9 @@ import pandas as pd
 from coverage_ctrl import StatusCode, simulate
 from coverage_ctrl._common.atomic import write_csv, write_figure, write_text
 from coverage_ctrl.analysis.metrics import best_known_cost
-from coverage_ctrl.apps.sweep import build_controller, build_scenario, load_spec, run_sweep
+from coverage_ctrl.apps.sweep import load_spec, run_sweep
 from coverage_ctrl.simulation import scenarios
-from coverage_ctrl.simulation.registry import CONTROLLERS
+from coverage_ctrl.simulation.registry import CONTROLLERS, build_controller, build_scenario
 
 from doc_blocks import write_block
 

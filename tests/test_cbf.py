@@ -159,7 +159,7 @@ def test_worst_nominal_law_from_the_boundary_keeps_every_constraint_along_the_wh
 
 
 def test_filtered_predecessor_converges_inside_with_bounded_input_on_the_paper_scenario():
-    from coverage_ctrl.apps.sweep import build_controller
+    from coverage_ctrl.simulation.registry import build_controller
 
     s = scenarios.paper()
     ctl = build_controller("cbf-predecessor", 1.0, s, 0.05)
@@ -195,11 +195,11 @@ def test_filter_rejects_bad_arguments_and_states():
 
 def test_registered_as_a_baseline_in_the_verifier_sweep_and_figures():
     from benchmarks.quality import COLORS
-    from coverage_ctrl.apps.sweep import CONTROLLERS
+    from coverage_ctrl.simulation.registry import CONTROLLERS
     from coverage_ctrl.verification.subjects import BASELINES
 
     assert "cbf-predecessor" in CONTROLLERS and "cbf-predecessor" in COLORS
-    from coverage_ctrl.apps.sweep import build_controller
+    from coverage_ctrl.simulation.registry import build_controller
 
     # the verifier's baseline is the sweep's controller, made for each scenario and step it meets
     for s in (scenarios.paper(), scenarios.lab(0)):
@@ -214,7 +214,7 @@ def test_registered_as_a_baseline_in_the_verifier_sweep_and_figures():
 def test_alpha_follows_a_long_step():
     # the verifier draws steps of seconds on slow scenarios: alpha = min(1, 0.5/dt) keeps alpha dt <= 0.5
     # (a fixed alpha = 1 raised "alpha * dt must be < 1" there and the baseline's properties ended in ERROR)
-    from coverage_ctrl.apps.sweep import build_controller
+    from coverage_ctrl.simulation.registry import build_controller
 
     s = scenarios.paper()
     for dt in (0.05, 0.5, 2.0, 30.0):
@@ -228,7 +228,7 @@ def test_the_filter_is_only_as_safe_as_its_measurements():
     # a find of the robustness sweep, kept: the filter lets centres approach a wall at h' = -alpha h, so
     # a measurement error of 0.1% of the diameter is enough for a true centre to cross it (t ~ 21 s)
     from coverage_ctrl import Imperfections
-    from coverage_ctrl.apps.sweep import build_controller
+    from coverage_ctrl.simulation.registry import build_controller
 
     s = scenarios.paper()
     ctl = build_controller("cbf-predecessor", 1.0, s, 0.05)
@@ -304,8 +304,7 @@ def test_filter_parameters_are_checked_when_built():
                           ({"dt": 1j}, "dt"), ({"alpha": 100.0, "dt": 0.05}, r"alpha \* dt")):
         with pytest.raises(ValueError, match=match):
             CBFFilter(Push(), **kwargs)
-    from coverage_ctrl.apps.sweep import build_controller
-    from coverage_ctrl.simulation.registry import CONTROLLERS
+    from coverage_ctrl.simulation.registry import CONTROLLERS, build_controller
 
     s = scenarios.paper()
     for kwargs, match in (({"dt": np.inf}, "dt"), ({"dt": "0.05"}, "dt"), ({"gain": "1"}, "gain"),

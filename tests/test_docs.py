@@ -83,3 +83,26 @@ def test_the_worked_user_controller_passes_the_verifier(tmp_path, monkeypatch, c
     assert rc == 0, out
     assert out.rstrip().splitlines()[-1].startswith("PASS")
     assert "--controller soft_blf:make --profile dev --no-scenarios" in (DOCS / "controllers.md").read_text()
+
+
+def test_the_worked_controller_reaches_a_sweep_through_its_plugin(tmp_path, monkeypatch, capsys):
+    # docs/controllers.md: "coverage-ctrl sweep my_sweep.toml --out runs/mine --plugin soft_blf_plugin"
+    import shutil
+
+    from coverage_ctrl.apps.cli import main
+    from coverage_ctrl.simulation.registry import CONTROLLERS
+
+    work = tmp_path / "user"
+    work.mkdir()
+    for name in ("soft_blf.py", "soft_blf_plugin.py"):
+        shutil.copy(DOCS / "examples" / name, work)
+    (work / "my_sweep.toml").write_text('duration = 1.0\n[grid]\ncontrollers = ["soft-blf"]\n')
+    monkeypatch.chdir(work)
+    monkeypatch.syspath_prepend(str(work))
+    try:
+        rc = main(["sweep", "my_sweep.toml", "--out", str(work / "runs"), "--plugin", "soft_blf_plugin",
+                   "--workers", "1", "--no-progress"])
+    finally:
+        CONTROLLERS.pop("soft-blf", None)
+    assert rc == 0, capsys.readouterr().err
+    assert "--plugin soft_blf_plugin" in (DOCS / "controllers.md").read_text()

@@ -6,10 +6,16 @@ import numpy as np
 import pytest
 
 from coverage_ctrl import Controller
-from coverage_ctrl.apps.sweep import build_controller, load_spec, run_one
+from coverage_ctrl.apps.sweep import load_spec, run_one
 from coverage_ctrl.control.dynamics import AGENT_MODELS, agent_model
 from coverage_ctrl.simulation import scenarios
-from coverage_ctrl.simulation.registry import CONTROLLERS, SCENARIOS, ControllerSpec, register_controller
+from coverage_ctrl.simulation.registry import (
+    CONTROLLERS,
+    SCENARIOS,
+    ControllerSpec,
+    build_controller,
+    register_controller,
+)
 from coverage_ctrl.verification.subjects import registered_subjects
 
 

@@ -396,14 +396,14 @@ def test_a_sweep_that_cannot_fit_in_memory_is_refused_before_any_run():
            "gain": 1.0}
     need = run_plan(scenarios.paper(), 0.05, 400.0).bytes
     _check_memory([[run, run]], workers=1, available=8 * need)  # two runs in a quarter of the share: fine
-    with pytest.raises(ValueError, match=r"the batch of 2 runs starting with .* needs about .* fewer workers"):
+    with pytest.raises(ValueError, match=r"the batch of 2 runs starting with .* needs about .* shorter duration$"):
         _check_memory([[run, run]], workers=1, available=3 * need)  # share 1.5 runs: refused
-    with pytest.raises(ValueError, match="each of 4 workers"):
+    with pytest.raises(ValueError, match=r"each of 4 worker.*or fewer workers"):
         _check_memory([[run]], workers=4, available=4 * need)
 
 
 @pytest.mark.parametrize("content", [b"{}", b"null", b"[1, 2]", b"NaN", b"\xff\xfe garbage", "ID", "OTHER-ID",
-                                     "EDITED-TYPE"])
+                                     "EDITED-TYPE", "EDITED-PARAM", "INT-DT", "ANOTHER-RUN"])
 def test_a_stored_run_that_is_not_valid_is_named_and_run_again_never_reused(tmp_path, content):
     # issue 21/23: stored records are checked against their schema before reuse; a bad one never reaches the table
     spec = _spec(tmp_path, SLOW_SPEC.replace("seeds = [0, 1, 2]", "seeds = [0]").replace("30.0", "2.0"))
@@ -416,6 +416,13 @@ def test_a_stored_run_that_is_not_valid_is_named_and_run_again_never_reused(tmp_
         content = json.dumps({**rec, "id": "0" * 16}).encode()
     elif content == "EDITED-TYPE":
         content = json.dumps({**rec, "seed": "zero"}).encode()
+    elif content == "EDITED-PARAM":  # valid types, but not this run's parameters
+        content = json.dumps({**rec, "controller": "lloyd" if rec["controller"] != "lloyd" else "blf-sign"}).encode()
+    elif content == "INT-DT":
+        content = json.dumps({**rec, "dt": int(rec["dt"]) or 1}).encode()
+    elif content == "ANOTHER-RUN":  # another run's record under this id
+        other = json.loads(sorted((tmp_path / "o" / "runs").glob("*.json"))[1].read_text())
+        content = json.dumps({**other, "id": path.stem}).encode()
     path.write_bytes(content)
     notes, seen = [], []
     again = run_sweep(spec, tmp_path / "o", workers=1, progress=False, log=notes.append, on_stored=seen.append)
@@ -423,3 +430,9 @@ def test_a_stored_run_that_is_not_valid_is_named_and_run_again_never_reused(tmp_
     assert len(notes) == 1 and str(path) in notes[0] and "running it again" in notes[0]
     pd.testing.assert_frame_equal(again, good)
     assert json.loads(path.read_text()) == rec
+
+
+def test_a_grid_too_large_to_expand_is_refused_before_it_is(tmp_path):
+    spec = _spec(tmp_path, "[grid]\nseeds = " + str(list(range(2000))) + "\nn = " + str(list(range(1, 1001))))
+    with pytest.raises(ValueError, match=r"up to 2,000,000 runs \(1 controllers x 1 scenarios x 2000 seeds"):
+        load_spec(spec)

@@ -226,7 +226,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         _report_step(Path(args.out), verdict=report.verdict, command="verify",
                      profile=args.profile,
                      controller=args.controller.name if args.controller else "reference, baselines and mutants",
-                     quick=args.quick)
+                     quick=args.quick, random_scenarios=args.random_scenarios,
+                     **({"max_examples": args.max_examples} if args.max_examples is not None else {}))
     except (OSError, ValueError) as exc:
         print(f"coverage-ctrl verify: could not write the HTML report: {exc}", file=sys.stderr)
     print(f"{report.verdict}; wrote {args.out}/")  # the verdict is the last line
@@ -245,8 +246,9 @@ def _report_step(verify_dir: Path, *, verdict: str | None = None, **provenance: 
 
     prof = PROFILES.get(str(provenance.get("profile")), {})
     seed = "derandomised (fixed per property)" if prof.get("derandomize") else "random (Hypothesis' own)"
+    provenance.setdefault("max_examples", prof.get("max_examples"))  # --max-examples, else the profile's
     write_provenance(verify_dir, **({"verdict": str(verdict)} if verdict else {}), hypothesis_seed=seed,
-                     max_examples=prof.get("max_examples"), **provenance)
+                     **provenance)
     out, missing = write_report(verify_dir / "report.html", verify=verify_dir,
                                 bench=verify_dir.parent / "bench")
     print(f"wrote {out}" + (f" ({len(missing)} expected files missing, listed in it)" if missing else ""))

@@ -10,7 +10,7 @@ A sweep spec is a TOML file::
     scenarios = ["paper", "sim6", "random"]
     seeds = [0, 1]
     dt = [0.05]
-    gains = [1.0]            # dimensionless, see CONTROLLERS
+    gains = [1.0]            # dimensionless, see coverage_ctrl.simulation.registry.CONTROLLERS
     n = [6]                  # agents, for "swarm" and "random"
 
 Every combination is one *run* with a stable id (a hash of its parameters). A run is
@@ -63,15 +63,9 @@ from ..simulation.run import simulate, simulate_batch
 from .sweep_spec import GRID_KEYS, TOP_KEYS, SweepSpec, describe_run, load_spec, run_id, validate_spec
 from .sweep_store import TABLE_COLUMNS, open_out, read_stored, store, write_table
 
-__all__ = ["CONTROLLERS", "GRID_KEYS", "SCENARIOS", "TABLE_COLUMNS", "TOP_KEYS", "RunError", "SweepSpec",
-           "build_controller", "build_scenario", "describe_run", "load_spec", "run_id", "run_many", "run_one",
-           "run_sweep", "validate_spec"]
+__all__ = ["GRID_KEYS", "TABLE_COLUMNS", "TOP_KEYS", "RunError", "SweepSpec", "describe_run", "load_spec", "run_id",
+           "run_many", "run_one", "run_sweep", "validate_spec"]
 
-#: Every controller a sweep can run, by name (:data:`coverage_ctrl.simulation.registry.CONTROLLERS`: each entry's
-#: ``gain_mapping`` says how the dimensionless ``gain`` maps to the law's parameters).
-CONTROLLERS = registry.CONTROLLERS
-#: Every scenario a sweep can run, by name (:data:`coverage_ctrl.simulation.registry.SCENARIOS`).
-SCENARIOS = registry.SCENARIOS
 
 
 class RunError(RuntimeError):
@@ -232,8 +226,8 @@ def _check_memory(batches: list[list[dict[str, Any]]], workers: int, available: 
         if need > have:
             raise ValueError(f"the batch of {len(batch)} runs starting with {describe_run(batch[0])} needs about "
                              f"{format_bytes(need)} to record, more than the {format_bytes(have)} each of "
-                             f"{workers} workers may use ({MEMORY_SHARE:.0%} of the available memory in all): use "
-                             "a larger dt, a shorter duration or fewer workers")
+                             f"{workers} worker(s) may use ({MEMORY_SHARE:.0%} of the available memory in all): use "
+                             "a larger dt or a shorter duration" + (" or fewer workers" if workers > 1 else ""))
 
 
 _LOADED: set[str] = set()  # what this worker process has registered already (by hash of the payload)
@@ -256,7 +250,7 @@ class _Worker:
         for blob in self.specs:
             spec = pickle.loads(blob)
             is_controller = isinstance(spec, registry.ControllerSpec)
-            if (CONTROLLERS if is_controller else SCENARIOS).get(spec.name) == spec:
+            if (registry.CONTROLLERS if is_controller else registry.SCENARIOS).get(spec.name) == spec:
                 continue  # this process has it already (the parent, a forked worker): keep its own object
             (registry.register_controller if is_controller else registry.register_scenario)(spec, replace=True)
         _LOADED.add(key)
@@ -285,7 +279,7 @@ def _worker_for(runs: list[dict[str, Any]], plugins: Sequence[str], forked: bool
     plugins, blobs = list(plugins), []
     used = {("c", p["controller"]) for p in runs} | {("s", p["scenario"]) for p in runs}
     for kind, name in sorted(used):
-        spec = (CONTROLLERS if kind == "c" else SCENARIOS)[name]
+        spec = (registry.CONTROLLERS if kind == "c" else registry.SCENARIOS)[name]
         if registry.is_builtin(spec):
             continue
         try:
@@ -469,20 +463,20 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
         _check_reachable(scheduler)  # before any work or output: an unreachable cluster is a usage mistake
     out = Path(out)
     ids = [run_id(p) for p in spec.runs]
-    found = read_stored(out, set(ids))
+    found = read_stored(out, set(ids), dict(zip(ids, spec.runs, strict=True)))
     for bad in found.bad:  # never reused, never in the table: run again
         log(f"sweep: {bad.path} is not a valid stored run ({bad.reason}); running it again")
     done = found.records
     todo = [p for p, i in zip(spec.runs, ids, strict=True) if i not in done]
     _preflight(todo)
+    batches = _batches(todo, workers)
+    _check_memory(batches, workers)  # every refusal before anything is written
     forked = scheduler is None and (workers == 1 or context.get_start_method() == "fork")
     worker = _worker_for(todo, plugins, forked=forked)
     open_out(out, spec_path)
     bar = Progress(len(spec.runs), label=f"sweep {spec.name}", enabled=progress)
     finished = len(spec.runs) - len(todo)
     bar.update(finished)
-    batches = _batches(todo, workers)
-    _check_memory(batches, workers)
     stream = (_local(batches, workers, worker, context) if scheduler is None
               else _dask(batches, scheduler, workers, worker))
     def keep(recs: Sequence[dict[str, Any]]) -> None:
@@ -502,5 +496,5 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
         raise
     finally:
         bar.close()
-    done = read_stored(out, set(ids)).records
+    done = read_stored(out, set(ids), dict(zip(ids, spec.runs, strict=True))).records
     return write_table(out, [done[i] for i in ids if i in done])

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import os
 import tomllib
 from dataclasses import dataclass
@@ -23,9 +24,11 @@ from pydantic import BaseModel, ConfigDict, Field
 from ..simulation import registry
 from ..simulation.imperfections import imperfection_levels
 
-__all__ = ["GRID_KEYS", "TOP_KEYS", "GridModel", "SpecModel", "SweepSpec", "describe_run", "load_spec", "run_id",
-           "validate_spec"]
+__all__ = ["GRID_KEYS", "MAX_RUNS", "TOP_KEYS", "GridModel", "SpecModel", "SweepSpec", "describe_run", "load_spec",
+           "run_id", "validate_spec"]
 
+#: A grid of more runs than this is refused before it is expanded (found: 2e7 runs took 2.6 GB to expand).
+MAX_RUNS = 1_000_000
 #: Top-level keys of a spec and their valid values (for messages).
 TOP_KEYS = {"name": "a non-empty string", "duration": "a number > 0 (s)", "eps": "a number in (0, 1]",
             "grid": "a table"}
@@ -240,6 +243,11 @@ def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
         raise ValueError(f"cannot read sweep spec {str(path)!r}: {exc}") from exc
     spec = validate_spec(raw, path)
     g, duration, eps = spec["grid"], spec["duration"], spec["eps"]
+    bound = math.prod(len(v) for v in g.values())  # an upper bound on the runs, before expanding anything
+    if bound > MAX_RUNS:
+        sizes = " x ".join(f"{len(v)} {k}" for k, v in g.items())
+        raise ValueError(f"{path}: the grid has up to {bound:,} runs ({sizes}), more than {MAX_RUNS:,}: split it "
+                         "into several sweeps")
     ns, seeds = g["n"], g["seeds"]
     scenarios = registry.SCENARIOS
     runs = []

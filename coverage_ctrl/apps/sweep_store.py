@@ -98,6 +98,9 @@ class RunRecord(BaseModel):
         return v
 
 
+#: The run parameters a record carries (what its id is the hash of).
+_PARAMS = ("controller", "scenario", "seed", "dt", "gain", "n", "duration", "eps", "controller_fingerprint",
+           "scenario_fingerprint", "imperfection", "level")
 #: The metric fields of a record (every float field that may be NaN).
 METRICS = tuple(name for name, f in RunRecord.model_fields.items() if f.annotation is float and not f.metadata)
 
@@ -134,7 +137,17 @@ def _first_error(exc: pydantic.ValidationError) -> str:
     return f"{where}: {err['msg']} (got {err.get('input')!r})" if err["loc"] else f"{err['msg']}"
 
 
-def read_stored(out: str | os.PathLike[str], ids: set[str] | None = None) -> Stored:
+def _param_mismatch(stored: dict[str, Any], expected: dict[str, Any]) -> str | None:
+    """The first run parameter (but ``duration``) whose stored value or type is not the run's, as text."""
+    for key in _PARAMS:
+        got, want = stored.get(key), expected.get(key)
+        if key != "duration" and (got != want or type(got) is not type(want)):
+            return f"its parameter {key} = {got!r} is not its run's ({want!r})"
+    return None
+
+
+def read_stored(out: str | os.PathLike[str], ids: set[str] | None = None,
+                runs: dict[str, dict[str, Any]] | None = None) -> Stored:
     """Every stored run of ``out/runs`` that validates; the others named with their reason.
 
     Parameters
@@ -143,6 +156,10 @@ def read_stored(out: str | os.PathLike[str], ids: set[str] | None = None) -> Sto
         The sweep's output folder.
     ids : set of str, optional
         Only these runs (the spec's); other files are left alone and not reported.
+    runs : dict, optional
+        The spec's run parameters by id: a record whose parameters differ from its run's (edited, or
+        another run's record under this id) is refused. ``duration`` is not compared: a record holds the
+        time its run ended there (:func:`~coverage_ctrl.analysis.metrics.summary`).
 
     Examples
     --------
@@ -172,7 +189,12 @@ def read_stored(out: str | os.PathLike[str], ids: set[str] | None = None) -> Sto
         if rec.id != f.stem:
             bad.append(BadRecord(f, f"its id {rec.id!r} is not its file's name"))
             continue
-        records[f.stem] = json.loads(data)  # as stored (the table keeps the fields a record has)
+        stored = json.loads(data)  # as stored (the table keeps the fields a record has)
+        mismatch = None if runs is None or f.stem not in runs else _param_mismatch(stored, runs[f.stem])
+        if mismatch:
+            bad.append(BadRecord(f, mismatch))
+            continue
+        records[f.stem] = stored
     return Stored(records, bad)
 
 

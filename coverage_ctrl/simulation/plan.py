@@ -91,7 +91,8 @@ class RunPlan:
     duration : float
         The horizon (s).
     n_steps : int
-        Steps: ``duration / dt`` to the nearest whole step, halves up, at least one.
+        Steps: ``duration / dt`` to the nearest whole step, halves up (to ``1e-9`` of a step, so that a
+        quotient rounded just below a half counts as the half), at least one.
     record_every : int
         Record every this many steps (and the last).
     n_agents : int
@@ -174,7 +175,7 @@ def run_plan(scenario: Scenario, dt: float | None = None, duration: float | None
     TypeError
         ``dt`` or ``duration`` is not a number, ``record_every`` not an integer.
     ValueError
-        A value out of range, or more than :data:`MAX_STEPS` steps.
+        A value out of range, ``dt`` longer than ``duration``, or more than :data:`MAX_STEPS` steps.
 
     Examples
     --------
@@ -200,6 +201,9 @@ def run_plan(scenario: Scenario, dt: float | None = None, duration: float | None
     steps = duration / dt
     if steps > MAX_STEPS:
         raise ValueError(f"dt {dt:g} over {duration:g} s is {steps:.3g} steps (more than {MAX_STEPS:g}); "
-                         "choose a larger dt")
-    n_steps = max(1, int(np.floor(steps + 0.5)))  # nearest whole step, halves up
+                         "choose a larger dt or a shorter duration")
+    if dt > duration * (1 + 1e-12):
+        raise ValueError(f"dt must be at most the duration; got dt {dt:g} s over {duration:g} s (one step would "
+                         f"overshoot the horizon)")
+    n_steps = max(1, int(np.floor(steps + 0.5 + 1e-9)))  # nearest whole step, halves up (0.075 / 0.05 is 2)
     return RunPlan(float(dt), float(duration), n_steps, int(record_every), scenario.n)

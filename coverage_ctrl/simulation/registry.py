@@ -656,7 +656,7 @@ def import_plugins(modules: Sequence[str], *, where: str = "plugins") -> list[Mo
     for name in modules:
         try:
             out.append(importlib.import_module(name))
-        except Exception as exc:  # ImportError, or the module itself failed (SyntaxError, a registration, ...)
+        except (Exception, SystemExit) as exc:  # ImportError, or the module failed (SyntaxError, sys.exit, ...)
             raise ValueError(f"{where}: cannot import {name!r} (looked in the current directory and sys.path): "
                              f"{type(exc).__name__}: {exc}") from exc
     return out

@@ -182,6 +182,9 @@ def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: f
               imperfections: Imperfections | None) -> tuple[float, int, AgentModel, Imperfections]:
     """Check :func:`simulate`'s arguments; return ``dt``, the number of steps, the agent model and the imperfections."""
     plan = run_plan(scenario, dt, duration, record_every)  # checks dt, duration and record_every
+    problem = plan.memory_problem()
+    if problem:
+        raise MemoryError(problem)
     model = agent_model(getattr(controller, "agent", "unicycle"))
     validate = getattr(controller, "validate", None)
     if callable(validate):
@@ -274,7 +277,12 @@ def simulate(
     ------
     ValueError
         A bad ``dt``, ``duration``, ``record_every`` or ``controller.agent`` (the message
-        names it and the valid range), or the controller's ``validate`` refused the scenario.
+        names it and the valid range; ``dt`` longer than ``duration`` too), or the controller's
+        ``validate`` refused the scenario. The run takes ``duration / dt`` steps to the nearest
+        whole step, halves up, at least one (:func:`~coverage_ctrl.simulation.plan.run_plan`).
+    MemoryError
+        The recording would not fit in half the available memory (the message says which
+        ``record_every`` would), before anything is allocated.
     TypeError
         An argument of the wrong kind: ``scenario`` is no :class:`Scenario` (a name such as
         ``"paper"`` is not one), ``controller`` is a class rather than an instance or has no

@@ -1,11 +1,12 @@
-"""The verification suite: Hypothesis strategies, properties, mutants, runner and ledger.
+"""The generic verifier: Hypothesis strategies, properties, mutants and the runner of the gate.
 
 Layout: :mod:`.core` (subject, outcome, property, evaluation), one module per claim family
-(:mod:`.geometry`, :mod:`.bounds`, :mod:`.invariance`, :mod:`.distributedness`,
-:mod:`.descent`; trajectory cases shared in :mod:`.trajectories`), their registry
-:mod:`.properties`, the subjects checked (:mod:`.subjects`: reference, baselines, mutants),
-the strategies (:mod:`.strategies`, :mod:`.degenerate`), the controller guard
-(:mod:`.driver`), :mod:`.runner` and the claims ledger (:mod:`.ledger`).
+(:mod:`.partition`, :mod:`.bounds`, :mod:`.invariance`, :mod:`.distributedness`,
+:mod:`.descent`; trajectory cases shared in :mod:`.trajectories`), their catalogue
+:mod:`.catalog`, the subjects checked (:mod:`.subjects`: reference, baselines, mutants),
+the strategies (:mod:`.strategies`, :mod:`.degenerate`, their argument checks in
+``_strategy_args``), the controller guard (:mod:`.driver`) and :mod:`.runner`. The seed
+paper's claims ledger, written from a verify report, is :mod:`coverage_ctrl.paper.ledger`.
 
 Needs Hypothesis (``pip install coverage-ctrl[verify]``; the ``dev`` extra has it too).
 """

@@ -120,13 +120,13 @@ class Guarded:
             validate(scenario)
         except ValueError as exc:
             raise ScenarioRefused(f"validate() refused the scenario: {exc}") from exc
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:  # user code: sys.exit() in it is its failure too
             raise ControllerError(f"validate() raised {type(exc).__name__}: {exc}", "raised", exc) from exc
 
     def inputs(self, obs: Any) -> np.ndarray:
         try:
             u = self.inner.inputs(obs)
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:
             raise ControllerError(f"inputs() raised {type(exc).__name__}: {exc} (at t={obs.t:g} s, "
                                   f"{len(obs.z)} agents)", "raised", exc) from exc
         arr, problem = check_inputs(u, self.agent, len(obs.z))
@@ -149,7 +149,7 @@ def make_guarded(factory: Callable[[], Any]) -> Guarded:
     """
     try:
         ctl = factory()
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:
         raise ControllerError(f"the factory raised {type(exc).__name__}: {exc}", "factory raised", exc) from exc
     if not callable(getattr(ctl, "inputs", None)):
         raise ControllerError(f"the factory returned {type(ctl).__name__}, which has no inputs(obs) method",

@@ -538,7 +538,7 @@ def load_controller(spec: str) -> ControllerRecipe:
         sys.path.append(cwd)
     try:
         mod = importlib.import_module(mod_name)
-    except Exception as exc:  # ImportError, or the module itself failed (SyntaxError, ...)
+    except (Exception, SystemExit) as exc:  # ImportError, or the module failed (SyntaxError, sys.exit, ...)
         raise ValueError(f"cannot import {mod_name!r} (from --controller {spec!r}; looked in the current "
                          f"directory and sys.path): {type(exc).__name__}: {exc}") from exc
     try:
