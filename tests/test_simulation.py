@@ -398,3 +398,12 @@ def test_the_run_plan_is_the_one_simulate_runs():
     assert (plan.n_steps, plan.rows) == (11, len(res.t)) and res.t[-1] == pytest.approx(1.1)
     with pytest.raises(ValueError, match="more than 1e"):
         simulate(scenarios.paper(), BLFController(), dt=1e-20, duration=400.0)
+
+
+def test_a_step_longer_than_the_horizon_is_refused_and_halves_round_up():
+    with pytest.raises(ValueError, match="dt must be at most the duration; got dt 3 s over 1 s"):
+        simulate(scenarios.paper(), BLFController(), dt=3.0, duration=1.0)
+    res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=0.075)  # 1.4999999999999998 steps
+    assert len(res.t) == 3  # two steps, halves up
+    with pytest.raises(MemoryError, match="use record_every"):
+        simulate(scenarios.paper(), BLFController(), dt=1e-12, duration=400.0)

@@ -436,3 +436,10 @@ def test_a_grid_too_large_to_expand_is_refused_before_it_is(tmp_path):
     spec = _spec(tmp_path, "[grid]\nseeds = " + str(list(range(2000))) + "\nn = " + str(list(range(1, 1001))))
     with pytest.raises(ValueError, match=r"up to 2,000,000 runs \(1 controllers x 1 scenarios x 2000 seeds"):
         load_spec(spec)
+
+
+def test_a_sweep_refused_for_memory_writes_nothing(tmp_path):
+    spec = _spec(tmp_path, "duration = 400.0\n[grid]\ndt = [1e-7]\n")
+    with pytest.raises(ValueError, match=r"needs about .* to record"):
+        run_sweep(spec, tmp_path / "o", workers=1, progress=False)
+    assert not (tmp_path / "o").exists()

@@ -346,3 +346,9 @@ def test_a_counterexample_reports_the_dt_the_run_used():
     out = check_lloyd_descent(Subject("lloyd", controller=lambda: LloydIntegrator(4.0)), case)
     assert f"run with dt={0.5 / 4.0:.6g} s (0.5 x 1/gain (gain=4))" in out.detail
     assert f"{0.5 * safe_dt(s):.6g} s" not in case.describe()  # no longer claims safe_dt's seconds
+
+
+def test_a_factory_that_exits_is_an_error_verdict_not_the_exit_code(tmp_path, capsys):
+    rc = main(["verify", "--controller", "user_controllers:factory_exits", "--profile", "dev", "--quick",
+               "--max-examples", "1", "--random-scenarios", "0", "--no-progress", "--out", str(tmp_path / "v")])
+    assert rc == 3 and "SystemExit" in (tmp_path / "v" / "verdict.txt").read_text()

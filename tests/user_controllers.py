@@ -192,3 +192,8 @@ EXPECTED = {
     "not_a_controller": ("ERROR", ""),
     "greedy": ("FAIL", "input_bounds"),
 }
+
+
+def factory_exits():
+    """A factory that calls sys.exit: the controller's failure, not the process's exit code."""
+    raise SystemExit(7)
