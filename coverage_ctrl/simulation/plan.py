@@ -20,6 +20,8 @@ __all__ = ["MAX_STEPS", "MEMORY_SHARE", "RunPlan", "available_memory", "format_b
 MAX_STEPS = 1e15
 #: Share of the available memory a run's recording may take.
 MEMORY_SHARE = 0.5
+#: A recording this small always fits: its plan does not read the system's available memory.
+_SMALL = 64 << 20
 
 
 def recording_bytes(n_agents: int, n_steps: int, record_every: int) -> int:
@@ -145,8 +147,10 @@ class RunPlan:
         >>> run_plan(scenarios.paper()).memory_problem() is None
         True
         """
-        have = share * (available_memory() if available is None else available)
         need = self.bytes
+        if available is None and need <= _SMALL:  # no need to ask the system (a run of the batch engine's many)
+            return None
+        have = share * (available_memory() if available is None else available)
         if need <= have:
             return None
         k = int(-(-need * self.record_every // have)) + 1
