@@ -236,12 +236,16 @@ class Run:
     imperfections: Imperfections
     record_every: int
 
-    def group_key(self) -> GroupKey:
+    def group_key(self, keys: dict[int, tuple] | None = None) -> GroupKey:
         """Runs with equal keys advance together: controllers with equal :func:`controller_key` (the same
         parameters, for the package's own controllers; otherwise the same object), ``dt``, steps, agents and
-        model."""
-        return GroupKey(controller_key(self.controller), self.dt, self.n_steps, self.record_every,
-                        self.scenario.n, self.model.name)
+        model. ``keys``: controller keys by object id, computed once per object for many runs."""
+        ctl = self.controller
+        if keys is None:
+            key = controller_key(ctl)
+        elif (key := keys.get(id(ctl))) is None:
+            key = keys[id(ctl)] = controller_key(ctl)
+        return GroupKey(key, self.dt, self.n_steps, self.record_every, self.scenario.n, self.model.name)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -426,7 +430,8 @@ def run_group(runs: list[Run], progress: bool = False) -> list[SimulationResult 
     >>> [(r.engine, len(r.t)) for r in run_group(runs)]
     [('batch', 3), ('batch', 3)]
     """
-    keys = {run.group_key() for run in runs}
+    cache: dict[int, tuple] = {}
+    keys = {run.group_key(cache) for run in runs}
     if len(keys) != 1:
         raise ValueError(f"run_group needs runs with one group key (equal controllers, dt, steps, agents, "
                          f"model); got {len(keys)}")

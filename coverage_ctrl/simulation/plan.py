@@ -5,10 +5,9 @@ bytes, in one place for :func:`~coverage_ctrl.simulate`, ``coverage-ctrl reprodu
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
-
-import numpy as np
 
 from .._common.validation import is_integer, is_real
 from ..control.problem import Scenario
@@ -196,7 +195,7 @@ def run_plan(scenario: Scenario, dt: float | None = None, duration: float | None
     for name, val in (("dt", dt), ("duration", duration)):
         if not is_real(val):
             raise TypeError(f"{name} must be a number of seconds; got {val!r} ({type(val).__name__})")
-        if not (np.isfinite(val) and val > 0):
+        if not (math.isfinite(val) and val > 0):  # math, not numpy: a run's fixed cost in the batch engine
             raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
     if not is_integer(record_every):
         raise TypeError(f"record_every must be an integer >= 1; got {record_every!r} ({type(record_every).__name__})")
@@ -209,5 +208,5 @@ def run_plan(scenario: Scenario, dt: float | None = None, duration: float | None
     if dt > duration * (1 + 1e-12):
         raise ValueError(f"dt must be at most the duration; got dt {dt:g} s over {duration:g} s (one step would "
                          f"overshoot the horizon)")
-    n_steps = max(1, int(np.floor(steps + 0.5 + 1e-9)))  # nearest whole step, halves up (0.075 / 0.05 is 2)
+    n_steps = max(1, math.floor(steps + 0.5 + 1e-9))  # nearest whole step, halves up (0.075 / 0.05 is 2)
     return RunPlan(float(dt), float(duration), n_steps, int(record_every), scenario.n)

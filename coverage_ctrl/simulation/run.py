@@ -477,9 +477,10 @@ def simulate_batch(
         runs.append(Run(scenarios[i], ctrls[i], d, steps, model, imp, record_every))
     results: list[SimulationResult | None] = [None] * n
     groups: dict[tuple, list[int]] = {}
+    keys: dict[int, tuple] = {}  # the controllers' keys, once per object (runs hold them alive meanwhile)
     for i, run in enumerate(runs):
         if engine != "reference" and supported(run.scenario, run.controller, run.imperfections):
-            groups.setdefault(run.group_key(), []).append(i)
+            groups.setdefault(run.group_key(keys), []).append(i)
         elif engine == "batch":
             raise ValueError(_unsupported(f"run {i}"))
     for idx in groups.values():
