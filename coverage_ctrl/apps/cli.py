@@ -364,8 +364,10 @@ def _add_verify(sub: argparse._SubParsersAction) -> None:
     ve = sub.add_parser("verify", help="run the property suite, mutants and scenario suite (the CI gate)",
                         description="Check the reference controller (or yours, with --controller) against "
                                     "every property, prove the suite catches the mutants, run the scenario "
-                                    "suite, and write summary.csv, mutants.csv, scenarios.csv and claims.md "
-                                    "(always, with whatever completed). Exit status: 0 PASS; 1 FAIL (a claim "
+                                    "suite, and write summary.csv, scenarios.csv and mutants.csv (with whatever "
+                                    "completed, whatever the verdict), claims.md after a complete run of the "
+                                    "package's controllers, and verdict.txt with --controller (which runs no "
+                                    "mutants and writes no ledger). Exit status: 0 PASS; 1 FAIL (a claim "
                                     "violated by a gating controller: minimal counterexample printed; or an "
                                     "uncaught mutant); 3 ERROR (the controller or its factory raised, or returned "
                                     "the wrong shape or non-finite values: exception and smallest example "
