@@ -5,27 +5,24 @@ Region, tessellate, simulate``). Behind it the package is cut by concern into su
 that each import only the ones listed above them (``tests/test_architecture.py`` holds the
 order):
 
-==================  =====================================================================
-``_common``         errors, argument checks, atomic writes, progress bars: what every
-                    layer needs and nothing of coverage control (private).
-``geometry``        the problem's mathematics without time or agents' dynamics: convex
-                    regions, densities and their quadrature, the bounded Voronoi partition
-                    (the reference ``tessellate`` and the compiled clip kernel), the
-                    centroid Jacobian, the robust predicates, consistency checks and the
-                    exact oracle.
-``control``         agents and controllers: the agent models, the contract
-                    (``Scenario``, ``Observation``, ``Controller``), the barrier-Lyapunov
-                    function, the controllers and the CBF filter, message passing.
-``simulation``      running controllers: the reference loop and the compiled batch engine,
-                    their outcome and statuses, imperfections, scenarios and the
-                    registries of controllers and scenarios.
-``analysis``        reading runs: the claims, metrics, CVT classification, robot-log
-                    audits and the finite-difference references.
-``verification``    the generic verifier: Hypothesis strategies, properties, mutants and
-                    the runner of the gate (any controller, any claim; nothing of one paper).
-``paper``           the seed paper's claims ledger and its experiments.
-``apps``            what a user runs: the command line, sweeps, figures and the HTML report.
-==================  =====================================================================
+* ``_common``: errors, argument checks, atomic writes, progress bars: what every layer needs and
+  nothing of coverage control (private).
+* ``geometry``: the problem's mathematics without time or agents' dynamics: convex regions,
+  densities and their quadrature, the bounded Voronoi partition (the reference ``tessellate``
+  and the compiled clip kernel), the centroid Jacobian, the robust predicates, consistency
+  checks and the exact oracle.
+* ``control``: agents and controllers: the agent models, the contract (``Scenario``,
+  ``Observation``, ``Controller``), the barrier-Lyapunov function, the controllers and the CBF
+  filter, message passing.
+* ``simulation``: running controllers: the reference loop and the compiled batch engine, their
+  outcome and statuses, imperfections, scenarios and the registries of controllers and
+  scenarios.
+* ``analysis``: reading runs: the claims, metrics, CVT classification, robot-log audits and the
+  finite-difference references.
+* ``verification``: the generic verifier: Hypothesis strategies, properties, mutants and the
+  runner of the gate (any controller, any claim; nothing of one paper).
+* ``paper``: the seed paper's claims ledger and its experiments.
+* ``apps``: what a user runs: the command line, sweeps, figures and the HTML report.
 
 Why this order: a layer may use everything below it and nothing above, so the geometry can
 be trusted (and tested) without any controller, a controller without the simulator, and the
