@@ -60,15 +60,29 @@ def _check_callable(owner: str, name: str, fn: Any, params: Sequence[str]) -> No
     if not callable(fn):
         raise TypeError(f"{owner}.{name} must be a callable {name}({', '.join(params)}); got {fn!r} "
                         f"({type(fn).__name__})")
+    if _binds(fn, len(params)) is False:  # None: a builtin without a signature, nothing to check
+        raise TypeError(f"{owner}.{name} must accept {len(params)} positional argument(s) ({', '.join(params)}); "
+                        f"{getattr(fn, '__qualname__', repr(fn))} has the signature {inspect.signature(fn)}")
+
+
+def _binds(fn: Any, n: int) -> bool | None:
+    """Whether ``fn`` can be called with ``n`` positional arguments, read off its signature (never called);
+    ``None`` when it has none to read."""
     try:
         sig = inspect.signature(fn)
-    except (TypeError, ValueError):  # a builtin without a signature: nothing to check
-        return
+    except (TypeError, ValueError):
+        return None
     try:
-        sig.bind(*params)
+        sig.bind(*range(n))
     except TypeError:
-        raise TypeError(f"{owner}.{name} must accept {len(params)} positional argument(s) ({', '.join(params)}); "
-                        f"{getattr(fn, '__qualname__', repr(fn))} has the signature {sig}") from None
+        return False
+    return True
+
+
+def _check_gain(gain: Any) -> None:
+    """A sweep's dimensionless ``gain``: a finite number > 0 (``ValueError`` otherwise)."""
+    if not (is_real(gain) and np.isfinite(gain) and gain > 0):
+        raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
 
 
 def _check_field_types(owner: str, obj: Any, kinds: dict[str, tuple[type, ...]]) -> None:
@@ -133,7 +147,7 @@ class ControllerSpec:
     agent: str = "unicycle"
     bounded: bool = True
     needs_dt: bool = False
-    verify: Callable[[], Controller] | None = None
+    verify: Callable[[], Controller] | Callable[[Scenario, float | None], Controller] | None = None
     role: Literal["reference", "baseline"] = "baseline"
     note: str = ""
     color: str | None = None
@@ -162,8 +176,7 @@ class ControllerSpec:
         gain : float, optional
             Dimensionless, ``> 0``.
         """
-        if not (is_real(gain) and np.isfinite(gain) and gain > 0):
-            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
+        _check_gain(gain)
         return ControllerRecipe(self.name, lambda scenario, dt: self.make(gain, scenario, dt),
                                 ("registered", self.name, float(gain)), self.agent)
 
@@ -192,8 +205,7 @@ class ControllerSpec:
             A bad ``gain`` or ``dt``, or a built controller whose ``name`` is not :attr:`name`
             or whose ``agent`` or ``bounded`` differs from the spec's.
         """
-        if not (is_real(gain) and np.isfinite(gain) and gain > 0):
-            raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
+        _check_gain(gain)
         if self.needs_dt and dt is not None and not (is_real(dt) and np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a finite number > 0 (s) for {self.name}; got {dt!r}")
         ctl = self.build(gain, scenario, dt)
@@ -328,17 +340,7 @@ def register_scenario(spec: ScenarioSpec, *, replace: bool = False) -> ScenarioS
 def _arity(fn: Any) -> int | None:
     """0 if ``fn`` can be called with no arguments, else 2 if with two positional ones, else None (a class
     whose fields all have defaults is a factory of no arguments, not of ``(scenario, dt)``)."""
-    try:
-        sig = inspect.signature(fn)
-    except (TypeError, ValueError):
-        return None
-    for n in (0, 2):
-        try:
-            sig.bind(*range(n))
-        except TypeError:
-            continue
-        return n
-    return None
+    return next((n for n in (0, 2) if _binds(fn, n)), None)
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -411,6 +413,19 @@ class ControllerRecipe:
         if arity == 0:
             return cls(label, lambda scenario, dt: factory(), ("factory", factory))
         raise TypeError(f"factory must take no arguments or (scenario, dt); {label!r} takes neither")
+
+    @classmethod
+    def of(cls, controller: ControllerRecipe | Callable[..., Controller], name: str | None = None) -> ControllerRecipe:
+        """``controller`` if it is a recipe, else :meth:`from_factory` of it (what every taker of a recipe accepts).
+
+        Parameters
+        ----------
+        controller : ControllerRecipe or callable
+            A recipe, or a factory of no arguments or of ``(scenario, dt)``.
+        name : str, optional
+            The label of a factory's recipe.
+        """
+        return controller if isinstance(controller, cls) else cls.from_factory(controller, name)
 
     def make(self, scenario: Scenario, dt: float | None) -> Controller:
         """The controller for ``scenario`` held for ``dt`` seconds (``None``: unknown).

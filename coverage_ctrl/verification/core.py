@@ -98,8 +98,8 @@ class Subject:
     aimed_at: str = ""
 
     def __post_init__(self) -> None:
-        if self.controller is not None and not isinstance(self.controller, ControllerRecipe):
-            object.__setattr__(self, "controller", ControllerRecipe.from_factory(self.controller, self.name))
+        if self.controller is not None:
+            object.__setattr__(self, "controller", ControllerRecipe.of(self.controller, self.name))
 
     @property
     def kind(self) -> str:

@@ -460,7 +460,7 @@ def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_rando
     """
     import pandas as pd
 
-    recipe = controller if isinstance(controller, ControllerRecipe) else ControllerRecipe.from_factory(controller)
+    recipe = ControllerRecipe.of(controller)
     horizon = 0.25 if quick else 1.0
     rows = []
     for s in suite_scenarios(n_random):
