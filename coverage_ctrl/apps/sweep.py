@@ -463,7 +463,8 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
         _check_reachable(scheduler)  # before any work or output: an unreachable cluster is a usage mistake
     out = Path(out)
     ids = [run_id(p) for p in spec.runs]
-    found = read_stored(out, set(ids), dict(zip(ids, spec.runs, strict=True)))
+    runs = dict(zip(ids, spec.runs, strict=True))
+    found = read_stored(out, runs)
     for bad in found.bad:  # never reused, never in the table: run again
         log(f"sweep: {bad.path} is not a valid stored run ({bad.reason}); running it again")
     done = found.records
@@ -496,5 +497,5 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
         raise
     finally:
         bar.close()
-    done = read_stored(out, set(ids), dict(zip(ids, spec.runs, strict=True))).records
+    done = read_stored(out, runs).records
     return write_table(out, [done[i] for i in ids if i in done])

@@ -146,19 +146,17 @@ def _param_mismatch(stored: dict[str, Any], expected: dict[str, Any]) -> str | N
     return None
 
 
-def read_stored(out: str | os.PathLike[str], ids: set[str] | None = None,
-                runs: dict[str, dict[str, Any]] | None = None) -> Stored:
+def read_stored(out: str | os.PathLike[str], runs: dict[str, dict[str, Any]] | None = None) -> Stored:
     """Every stored run of ``out/runs`` that validates; the others named with their reason.
 
     Parameters
     ----------
     out : path-like
         The sweep's output folder.
-    ids : set of str, optional
-        Only these runs (the spec's); other files are left alone and not reported.
     runs : dict, optional
-        The spec's run parameters by id: a record whose parameters differ from its run's (edited, or
-        another run's record under this id) is refused. ``duration`` is not compared: a record holds the
+        The spec's run parameters by id: only these runs are read (other files are left alone and not
+        reported), and a record whose parameters differ from its run's (edited, or another run's record
+        under this id) is refused. ``duration`` is not compared: a record holds the
         time its run ended there (:func:`~coverage_ctrl.analysis.metrics.summary`).
 
     Examples
@@ -175,7 +173,7 @@ def read_stored(out: str | os.PathLike[str], ids: set[str] | None = None,
     bad: list[BadRecord] = []
     folder = Path(out) / "runs"
     for f in sorted(folder.glob("*.json")) if folder.is_dir() else ():
-        if ids is not None and f.stem not in ids:
+        if runs is not None and f.stem not in runs:
             continue
         try:
             data = f.read_bytes()
@@ -190,7 +188,7 @@ def read_stored(out: str | os.PathLike[str], ids: set[str] | None = None,
             bad.append(BadRecord(f, f"its id {rec.id!r} is not its file's name"))
             continue
         stored = json.loads(data)  # as stored (the table keeps the fields a record has)
-        mismatch = None if runs is None or f.stem not in runs else _param_mismatch(stored, runs[f.stem])
+        mismatch = None if runs is None else _param_mismatch(stored, runs[f.stem])
         if mismatch:
             bad.append(BadRecord(f, mismatch))
             continue
