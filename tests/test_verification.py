@@ -13,6 +13,7 @@ from coverage_ctrl.analysis import claims
 from coverage_ctrl.apps.cli import main
 from coverage_ctrl.control.distributed import message_passing_inputs
 from coverage_ctrl.simulation import scenarios
+from coverage_ctrl.simulation.registry import ControllerRecipe
 from coverage_ctrl.verification import MUTANTS, PROPERTIES, load_controller, run_property, safe_dt
 from coverage_ctrl.verification.core import Subject, observe
 from coverage_ctrl.verification.driver import ControllerError
@@ -33,6 +34,9 @@ CATCHERS = {  # mutant -> the property aimed at it
     "high-index-ascent": "blf_invariance",
     "late-overshoot": "input_bounds",
     "never-moves": "liveness",
+    "stall-3s": "liveness",
+    "stall-half": "liveness",
+    "stall-late": "liveness",
 }
 
 
@@ -62,7 +66,7 @@ def _quick_run(scenario, controller):
 
 
 def test_liveness_passes_reference_and_lloyd_and_is_generous():
-    """The thresholds' justification (claims.liveness): at a quarter of the suite's horizons
+    """The overall threshold's justification (claims.liveness): at a quarter of the suite's horizons
     the reference ends at V/V(0) = 0.45 on its slowest random scenario, a 2000x smoother sigmoid
     at 0.61 on its slowest, both under LIVENESS_FACTOR; Lloyd far below."""
     by_name = {s.name: s for s in suite_scenarios(20)}
@@ -75,6 +79,50 @@ def test_liveness_passes_reference_and_lloyd_and_is_generous():
         assert res.V[-1] / res.V[0] <= most, (name, ctl, res.V[-1] / res.V[0])
     frozen = claims.liveness(_quick_run(by_name["random-9"], user_controllers.Frozen()))
     assert not frozen.ok and "1 x" in frozen.detail
+
+
+def _least_window_progress(res):
+    """1 - (the least fall of the running minimum of V over a judged window): recomputed here, not read."""
+    t, V = res.t, np.minimum.accumulate(res.V)
+    near = claims.near_cvt(res)
+    w = claims.LIVENESS_WINDOW * res.scenario.duration
+    worst = 0.0
+    for t0 in claims.liveness_windows(res.scenario.duration, t[-1]):
+        i, j = np.searchsorted(t, t0 - 1e-9), min(np.searchsorted(t, t0 + w - 1e-9), len(t) - 1)
+        if not near[j]:
+            worst = max(worst, V[j] / V[i])
+    return 1.0 - worst
+
+
+@pytest.mark.parametrize("name", ["random-7", "random-15"])
+def test_liveness_passes_the_blf_laws_where_they_creep_and_says_they_never_came_near(name):
+    """The window threshold's justification: where the BLF laws slide (random-7, random-15, full horizons)
+    V's running minimum still falls by more than LIVENESS_PROGRESS in every window, but by less than 2e-3,
+    and the run never comes near a CVT (the ledger reports it)."""
+    s = {s.name: s for s in suite_scenarios(16)}[name]
+    for ctl in (BLFController(), BLFController(switching="sigmoid", eps=1e-3)):
+        res = simulate(s, ctl)
+        live = claims.liveness(res)
+        fall = _least_window_progress(res)
+        assert live.ok, live.detail
+        assert claims.LIVENESS_PROGRESS < fall < 2e-3, fall
+        assert not claims.near_cvt(res)[-1] and "never near a CVT" in live.detail
+
+
+@pytest.mark.parametrize(("mutant", "name"), [("stall-3s", "paper"), ("stall-half", "random-1"),
+                                               ("stall-late", "random-7")])
+def test_liveness_fails_a_stall_at_any_point_where_the_reference_passes(mutant, name):
+    s = {s.name: s for s in suite_scenarios(8)}[name]
+    recipe = ControllerRecipe.of(MUTANTS[mutant].controller)
+    run = simulate(s, recipe.make(s, s.dt))
+    stalled = claims.liveness(run)
+    t_stop = recipe.make(s, s.dt).t_stop
+    assert not stalled.ok and stalled.value > 1.0, stalled.detail
+    assert run.t[stalled.sample] > t_stop  # the first window that ends after the stall
+    assert _least_window_progress(run) == pytest.approx(0.0, abs=1e-12)
+    reference = simulate(s, BLFController())
+    assert claims.liveness(reference).ok
+    assert not claims.near_cvt(reference)[int(np.searchsorted(reference.t, t_stop))]  # it stalled before it was near
 
 
 def test_claims_check_every_sample_not_only_the_start():

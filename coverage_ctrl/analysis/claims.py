@@ -27,8 +27,9 @@ Tolerances (why each is what it is):
 * :data:`H_RTOL` ``= 1e-9``: Lloyd's ``H`` never rises by more than ``H_RTOL H(0)`` in a step.
 * :data:`DIST_RTOL` ``= 1e-12``: ``|u_k' - u_k| <= DIST_RTOL (1 + |u_k|)`` when only agents
   beyond k's two-hop neighbourhood move.
-* Liveness: :data:`LIVENESS_FACTOR`, :data:`LIVENESS_FLOOR`, :data:`LIVENESS_TAIL`
-  (see :func:`liveness`).
+* Liveness: :data:`LIVENESS_FACTOR`, :data:`LIVENESS_TAIL` (overall), :data:`LIVENESS_WINDOW`,
+  :data:`LIVENESS_PROGRESS` (every window), :data:`LIVENESS_FLOOR`, :data:`LIVENESS_V_DONE` (near a CVT;
+  see :func:`liveness`).
 
 Examples
 --------
@@ -57,7 +58,10 @@ __all__ = [
     "INPUT_RTOL",
     "LIVENESS_FACTOR",
     "LIVENESS_FLOOR",
+    "LIVENESS_PROGRESS",
     "LIVENESS_TAIL",
+    "LIVENESS_V_DONE",
+    "LIVENESS_WINDOW",
     "ROUND_RTOL",
     "V_DOT_RTOL",
     "V_RTOL",
@@ -68,7 +72,9 @@ __all__ = [
     "distributedness",
     "input_bound",
     "liveness",
+    "liveness_windows",
     "lloyd_descent",
+    "near_cvt",
     "predecessor_descent",
     "state_constraint",
 ]
@@ -81,12 +87,18 @@ Z_ROUND = 64 * float(np.finfo(float).eps)
 V_DOT_RTOL = 1e-12
 H_RTOL = 1e-9
 DIST_RTOL = 1e-12
-#: Liveness: V must fall to ``LIVENESS_FACTOR`` of its start ...
+#: Liveness, overall: V must fall to ``LIVENESS_FACTOR`` of its start ...
 LIVENESS_FACTOR = 0.75
-#: ... or the centroid error below ``LIVENESS_FLOOR`` (converged: within 10% of a mean cell radius) ...
-LIVENESS_FLOOR = 0.1
 #: ... somewhere in the last ``LIVENESS_TAIL`` of the run (robust to chattering).
 LIVENESS_TAIL = 0.1
+#: Liveness in every window: windows of ``LIVENESS_WINDOW`` of the scenario's horizon (``scenario.duration``) ...
+LIVENESS_WINDOW = 0.1
+#: ... in each of which the running minimum of V falls by at least this fraction of itself ...
+LIVENESS_PROGRESS = 1e-4
+#: ... until the run is near a CVT: every centre within this fraction of a mean cell radius of its centroid ...
+LIVENESS_FLOOR = 0.1
+#: ... or V at most this fraction of V(0).
+LIVENESS_V_DONE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -313,39 +325,93 @@ def centroid_error(res: SimulationResult) -> NDArray[np.float64]:
     return np.linalg.norm(res.z - res.centroid, axis=2).max(axis=1) / r
 
 
+def near_cvt(res: SimulationResult) -> NDArray[np.bool_]:
+    """Whether the run has come near a CVT by each sample, shape (T,): :func:`centroid_error` at most
+    :data:`LIVENESS_FLOOR` at some sample so far, or ``V`` at most :data:`LIVENESS_V_DONE` ``V(0)``
+    (samples without a finite V or tessellation count as not near).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.05, duration=10.0)
+    >>> near = near_cvt(res)
+    >>> bool(near[0]), bool(near[-1])
+    (False, True)
+    """
+    V = np.asarray(res.V, dtype=float)
+    E = centroid_error(res)
+    with np.errstate(invalid="ignore"):
+        hit = ((np.nan_to_num(E, nan=np.inf) <= LIVENESS_FLOOR)
+               | (np.nan_to_num(V, nan=np.inf) <= LIVENESS_V_DONE * V[0]))
+    return np.logical_or.accumulate(hit)
+
+
+def liveness_windows(duration: float, t_end: float) -> NDArray[np.float64]:
+    """The start times of the liveness windows, shape (K,): every ``W / 2`` from 0, and one that ends at
+    ``t_end``; ``W = LIVENESS_WINDOW duration`` (at most ``t_end``).
+
+    Examples
+    --------
+    >>> liveness_windows(60.0, 15.0).tolist()     # W = 6 s: starts 0, 3, ..., 9 and one ending at 15 s
+    [0.0, 3.0, 6.0, 9.0]
+    >>> liveness_windows(60.0, 4.0).tolist()      # a run shorter than one window is one window
+    [0.0]
+    """
+    w = min(LIVENESS_WINDOW * float(duration), float(t_end))
+    if not (w > 0):
+        return np.zeros(1)
+    starts = np.arange(0.0, t_end - w + 1e-9 * w, w / 2)
+    if starts[-1] + w < t_end * (1 - 1e-12):
+        starts = np.append(starts, t_end - w)
+    return starts
+
+
 def liveness(res: SimulationResult) -> ClaimResult:
-    """Progress towards a CVT within the run's horizon (the paper's III-C, made checkable).
+    """Progress towards a CVT over the run and in every window of it, until it is near one (the paper's
+    III-C, made checkable with teeth).
 
-    The paper claims ``z_k -> C_k`` as ``t -> inf`` (via ``V -> 0``); a bounded run cannot
-    show a limit, so the claim checked is: at some sample in the last ``LIVENESS_TAIL`` of
-    the run, ``V <= LIVENESS_FACTOR V(0)``, or the configuration is already near a CVT
-    (:func:`centroid_error` ``E <= LIVENESS_FLOOR``, i.e. every centre within 10% of a mean
-    cell radius of its centroid, where chattering keeps ``V`` from falling further).
-    ``value`` is the best tail ``V / (LIVENESS_FACTOR V(0))`` (``> 1``: no progress), or 0
-    when the floor is reached.
+    The paper claims ``z_k -> C_k`` as ``t -> inf``; a bounded run cannot show a limit. Two conditions are
+    checked, and both must hold unless the run comes near a CVT (:func:`near_cvt`: every centre within
+    :data:`LIVENESS_FLOOR` of a mean cell radius of its centroid at some sample, or ``V <=
+    LIVENESS_V_DONE V(0)``):
 
-    Why these thresholds: on the scenario suite at a quarter of its horizons
-    (``verify --quick``) the reference sign law ends with ``V / V(0)`` at most 0.45 (its
-    slowest scenario, random-9), the authors' sigmoid with ``eps = 2`` (2000 times smoother
-    than the registered reference, and much slower) at most 0.61 (random-15), Lloyd far
-    lower (checked by ``tests/test_verification.py``); over the full horizons they end
-    lower still. Asking for a fall of only 25%, best of the last tenth of the run, leaves
-    honest controllers slower than the reference room to pass.
+    * **overall**: ``V <= LIVENESS_FACTOR V(0)`` at some sample in the last :data:`LIVENESS_TAIL` of the
+      run (a law that creeps fails this);
+    * **every window**: in every window of ``W = LIVENESS_WINDOW T_s`` seconds (``T_s`` the scenario's
+      declared horizon, ``scenario.duration``: its own time scale, the same in a ``--quick`` run; windows
+      start every ``W / 2``), the running minimum of ``V`` falls by at least :data:`LIVENESS_PROGRESS` of
+      itself, unless the run is near a CVT by the window's end (a law that stalls fails this, at any
+      point of the run).
 
-    What it shows: progress towards a CVT within each run's horizon, on every scenario
-    checked; a controller that never moves the centres keeps ``V(t) = V(0)`` and fails on
-    every scenario that does not start converged.
+    ``value`` is the larger of the best tail ``V / (LIVENESS_FACTOR V(0))`` and the largest ratio of the
+    running minimum at a window's end to its value at the window's start over ``1 -
+    LIVENESS_PROGRESS``, each 0 where the run is near a CVT; ``> 1`` fails.
 
-    What it cannot show: convergence itself (only progress within the horizon), that the
-    limit is a CVT rather than some other configuration, or anything for initial states
-    outside the suite; a controller that makes a quarter of the progress and then stalls
-    passes.
+    Why the running minimum of V: it is the paper's Lyapunov function, zero exactly at a CVT, defined for
+    every agent model, and its running minimum ignores the chattering of sampled sign switching; a
+    frozen, oscillating or diverging controller leaves it exactly where it was. Why these thresholds:
+    a frozen controller's fall is 0 (rounding, about 1e-15 of V); the slowest honest progress in a
+    window on the suite is the BLF laws' sliding on random-7 and random-15 at full horizons, about 1e-3
+    of V per window (``tests/test_verification.py`` holds it), so 1e-4 separates them with room on both
+    sides. On the suite at a quarter of its horizons (``verify --quick``) the reference sign law ends
+    with ``V / V(0)`` at most 0.45, a 2000 times smoother sigmoid at most 0.61, Lloyd far lower, all
+    under :data:`LIVENESS_FACTOR`.
+
+    What it shows: on every scenario checked, progress over the run and no window of a tenth of the
+    horizon without progress until the run is near a CVT: a controller that freezes the centres,
+    oscillates in place or drifts away before it is near a CVT fails at the first window after the
+    stall, at any point of the run.
+
+    What it cannot show: convergence itself, or that the limit is a CVT (a law that makes a quarter of
+    the progress and then creeps at more than 0.01% of V per window passes; the BLF laws creep so where
+    they slide); anything after the run first comes near a CVT (staying there is the descent claims'
+    job); anything for initial states outside the suite.
 
     Examples
     --------
     A controller that holds ``u = w0`` never moves the centres, so ``V`` stays at ``V(0)``:
 
-    >>> from coverage_ctrl import scenarios, simulate
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
     >>> from coverage_ctrl.control.controllers import Controller
     >>> class Idle(Controller):
     ...     name = "idle"
@@ -355,20 +421,47 @@ def liveness(res: SimulationResult) -> ClaimResult:
     >>> r = liveness(simulate(scenarios.paper(), Idle(), dt=0.05, duration=2.0))
     >>> r.ok, round(r.value, 6), r.sample
     (False, 1.333333, 40)
+    >>> liveness(simulate(scenarios.paper(), BLFController(), dt=0.05, duration=40.0)).ok
+    True
     """
-    V = np.asarray(res.V)
+    V = np.asarray(res.V, dtype=float)
     E = centroid_error(res)
     fin = np.isfinite(V) & np.isfinite(E)
     if fin.sum() < 2 or not np.isfinite(V[0]):
         return ClaimResult("liveness", False, float("inf"), f"no progress measurable: {res.status}")
+    near = near_cvt(res)[fin]
     t, V, E = res.t[fin], V[fin], E[fin]
-    start = int(np.floor((1 - LIVENESS_TAIL) * (len(V) - 1)))
-    j = start + int(np.argmin(V[start:]))
-    e_best = float(np.min(E[start:]))
-    ratio = float(V[j] / V[0]) if V[0] > 0 else 0.0
-    value = 0.0 if e_best <= LIVENESS_FLOOR else ratio / LIVENESS_FACTOR
-    detail = (f"V went {V[0]:.6g} -> {V[j]:.6g} ({ratio:.3g} x, best in the last {100 * LIVENESS_TAIL:.0f}% of "
-              f"{t[-1]:.6g} s; needs <= {LIVENESS_FACTOR:g} x); max |z_k - C_k| / cell radius "
-              f"{E[0]:.3g} -> {e_best:.3g} (converged below {LIVENESS_FLOOR:g})")
+    run_min = np.minimum.accumulate(V)
+    # overall: the best V in the last tail of the run
+    tail = int(np.floor((1 - LIVENESS_TAIL) * (len(V) - 1)))
+    j = tail + int(np.argmin(V[tail:]))
+    overall = 0.0 if near[-1] else (float(V[j] / V[0]) if V[0] > 0 else 0.0) / LIVENESS_FACTOR
+    # every window: the running minimum's fall
+    w = min(LIVENESS_WINDOW * float(res.scenario.duration), float(t[-1] - t[0]))
+    starts = t[0] + liveness_windows(res.scenario.duration, float(t[-1] - t[0]))
+    i0 = np.searchsorted(t, starts - 1e-9 * w)
+    i1 = np.minimum(np.searchsorted(t, starts + w - 1e-9 * w), len(t) - 1)
+    judged = ~near[i1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(judged & (run_min[i0] > 0), run_min[i1] / run_min[i0], 0.0) / (1 - LIVENESS_PROGRESS)
+    k = int(np.argmax(ratio))
+    stalled = ratio > 1.0
+    value = max(overall, float(ratio[k]))
+    first_near = int(np.argmax(near)) if near.any() else None
+    reached = (f"near a CVT from t={t[first_near]:.6g} s" if first_near is not None
+               else f"never near a CVT (max |z_k - C_k| / cell radius {E[0]:.3g} -> {E[-1]:.3g}, needs <= "
+                    f"{LIVENESS_FLOOR:g})")
+    detail = (f"V went {V[0]:.6g} -> {V[j]:.6g} ({V[j] / V[0] if V[0] > 0 else 0.0:.3g} x, best in the last "
+              f"{100 * LIVENESS_TAIL:.0f}% of {t[-1]:.6g} s; needs <= {LIVENESS_FACTOR:g} x); "
+              f"{int(judged.sum())} of {len(starts)} windows of {w:.6g} s judged, least progress in "
+              f"[{t[i0[k]]:.6g}, {t[i1[k]]:.6g}] s (running min of V {run_min[i0[k]]:.6g} -> {run_min[i1[k]]:.6g}, "
+              f"{run_min[i1[k]] / run_min[i0[k]] if run_min[i0[k]] > 0 else 0.0:.6g} x; needs <= "
+              f"{1 - LIVENESS_PROGRESS:g} x); {reached}")
     ok = value <= 1.0
-    return ClaimResult("liveness", ok, value, detail, None if ok else int(len(res.t) - 1))
+    if ok:
+        sample = None
+    elif stalled.any():
+        sample = int(np.flatnonzero(fin)[i1[int(np.argmax(stalled))]])
+    else:
+        sample = int(len(res.t) - 1)
+    return ClaimResult("liveness", ok, value, detail, sample, {"liveness value": value})

@@ -108,6 +108,30 @@ class LateOvershoot(Controller):
         return u
 
 
+@dataclass(frozen=True, repr=False)
+class StallBLF(BLFController):
+    """eq. (11) until ``t_stop``, then ``u = omega0`` for ever: every centre frozen where it is (bounded,
+    safe and distributed: only liveness can catch it)."""
+
+    name = "stall"
+    t_stop: float = float("inf")
+
+    def inputs(self, obs: Observation) -> np.ndarray:
+        u = super().inputs(obs)
+        return np.where(obs.t < self.t_stop, u, np.asarray(obs.omega0, dtype=float))
+
+
+def _stall_at(fraction: float | None, seconds: float | None = None):
+    """A factory of ``(scenario, dt)``: a :class:`StallBLF` that stops at ``seconds`` or at ``fraction`` of
+    the scenario's horizon."""
+
+    def make(scenario, dt) -> StallBLF:
+        t = seconds if seconds is not None else fraction * scenario.duration
+        return StallBLF(t_stop=float(t))
+
+    return make
+
+
 def _vertex_mean_tessellate(points, region, density=None) -> Tessellation:
     """Centroids as the mean of each cell's vertices instead of the density-weighted one."""
     t = tessellate(points, region, density)
@@ -135,6 +159,12 @@ MUTANTS: dict[str, Subject] = {s.name: s for s in (
     Subject("high-index-ascent", controller=HighIndexBLF, note="switching sign flipped for agents >= 7",
             aimed_at="blf_invariance"),
     Subject("never-moves", controller=NeverMoves, note="u = omega0: the centres never move", aimed_at="liveness"),
+    Subject("stall-3s", controller=_stall_at(None, 3.0), note="eq. (11) for 3 s, then every centre frozen",
+            aimed_at="liveness"),
+    Subject("stall-half", controller=_stall_at(0.5), note="eq. (11) for half the horizon, then frozen",
+            aimed_at="liveness"),
+    Subject("stall-late", controller=_stall_at(0.9), note="eq. (11) for 90% of the horizon, then frozen",
+            aimed_at="liveness"),
     Subject("late-overshoot", controller=LateOvershoot, note="1.1 w_max for agent 0 after 250 steps",
             aimed_at="input_bounds"),
     Subject("vertex-mean-centroid", tessellate=_vertex_mean_tessellate,

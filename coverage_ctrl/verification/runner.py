@@ -343,9 +343,9 @@ def run_subject(subject: Subject, *, profile: str = "ci", properties: Iterable[s
 def run_mutants(*, profile: str = "ci", progress: Callable[[str], None] | None = None,
                 names: Iterable[str] | None = None) -> list[MutantResult]:
     """Run each mutant (``names``: only these keys of ``MUTANTS``; default all) until something
-    catches it: the property it is aimed at first (a mutant aimed at ``liveness`` meets the quick
-    scenario suite first), then the others, then (controllers) the scenario suite, each search
-    stopping at its first violation.
+    catches it: the property it is aimed at first (a mutant aimed at ``liveness`` meets the scenario
+    suite first, at full horizons: a stall late in the horizon is beyond a quick run), then the others,
+    then (controllers) the scenario suite, each search stopping at its first violation.
 
     Examples
     --------
@@ -361,7 +361,7 @@ def run_mutants(*, profile: str = "ci", progress: Callable[[str], None] | None =
         order = [mutant.aimed_at] if mutant.aimed_at in PROPERTIES else []
         order += [p for p in PROPERTIES if p not in order]
         suite_first = mutant.aimed_at == "liveness"
-        caught = _suite_catch(mutant) if suite_first else None
+        caught = _suite_catch(mutant, quick=False) if suite_first else None
         found: list[PropertyResult] = []
         if caught is None:
             for name in order:
@@ -383,9 +383,10 @@ def run_mutants(*, profile: str = "ci", progress: Callable[[str], None] | None =
     return results
 
 
-def _suite_catch(mutant: Subject) -> MutantResult | None:
-    """The quick scenario suite on a controller mutant, stopping at its first broken claim."""
-    suite = scenario_suite(mutant.controller, quick=True, label=mutant.name, stop_at_first=True)
+def _suite_catch(mutant: Subject, *, quick: bool = True) -> MutantResult | None:
+    """The scenario suite (``quick``: a quarter of each horizon) on a controller mutant, stopping at its
+    first broken claim."""
+    suite = scenario_suite(mutant.controller, quick=quick, label=mutant.name, stop_at_first=True)
     hit = suite[(suite.violations != "") | (suite.error != "")]
     if not len(hit):
         return None
@@ -438,7 +439,9 @@ def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_rando
 
     Each row: scenario, controller, status, steps, max |u| / w_max, smallest slack /
     inradius, max (V - V(0) - V_tol) / V(0), max V_dot, final max |z - C| relative to the
-    diameter, ``V_end_over_V0`` and ``liveness`` (its value, ``> 1`` fails), ``violations``
+    diameter, ``V_end_over_V0``, ``liveness`` (its value: the least progress over a window, ``> 1 -
+    LIVENESS_PROGRESS`` fails), ``near_cvt`` (the run came near a CVT:
+    :func:`~coverage_ctrl.analysis.claims.near_cvt`), ``violations``
     (``claim: detail`` for each broken claim) and ``error`` (the controller crashed or
     returned something invalid: verdict ERROR). ``quick`` runs a quarter of each horizon.
 
@@ -492,6 +495,7 @@ def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_rando
                 np.max(np.linalg.norm(res.z[fin][-1] - res.centroid[fin][-1], axis=1)) / s.region.diameter),
             "V_end_over_V0": float(res.V[fin][-1] / V0) if V0 > 0 else 0.0,
             "liveness": by["liveness"].value,
+            "near_cvt": bool(C.near_cvt(res)[-1]),
         })
         bad = [f"{c.claim}: {c.detail}" for c in checked if not c.ok]
         if res.status.code not in (StatusCode.COMPLETED, StatusCode.LEFT_REGION):
