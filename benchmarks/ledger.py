@@ -6,7 +6,10 @@ Writes, atomically, under ``reports/ledger/`` (read back by ``coverage-ctrl veri
 * ``sliding_slow.csv``: one agent on its sliding surface, ``dt`` down to 1e-3, 10 s;
 * ``sliding_paper.csv``: the paper scenario started 10 from its CVT on the sliding surface;
 * ``sliding.png``: decay rate of V per second and the range of ``abs(z - C)`` against ``dt``;
-* ``barrier_min.csv``: the smallest V found with one centre at slack s (N = 4, unit square);
+* ``barrier_min.csv``, ``barrier_growth.csv``, ``barrier_min.png``: the smallest V found with one centre at
+  slack s (unit square, N = 2 to 16, s = 1e-2 to 1e-16; the line family, exact, and a local optimiser
+  from it and from random starts), the growth law fitted to it, and the figure
+  (``coverage_ctrl.paper.barrier``);
 * ``sampling.csv``: per-step V rises on the paper scenario (100 s), sign and sigmoid;
 * ``large_dt.csv``: the paper scenario for dt up to 8 s (400 s), with the final state's CVT class;
 * ``v_critical.csv``: a critical point of V that is not a CVT (g = 0, V > 0), found by minimising V
@@ -38,6 +41,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from coverage_ctrl._common.atomic import write_csv, write_figure, write_text
+from coverage_ctrl.paper import barrier as B
 from coverage_ctrl.paper import experiments as E
 from coverage_ctrl.paper.ledger import readme_claims_table, robot_log_summary, simulation_table
 
@@ -62,6 +66,23 @@ def sliding_figure(rows: pd.DataFrame):
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def barrier_figure(rows: pd.DataFrame, growth: pd.DataFrame):
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    fits = growth.set_index("n")
+    for n, g in rows.groupby("n", sort=True):
+        g = g.sort_values("slack")
+        line = ax.loglog(g.slack, g.min_V_found, "o", ms=4, label=f"N = {n}")[0]
+        if n in fits.index:
+            b, c = fits.loc[n, "b_fit"], fits.loc[n, "c_fit"]
+            ax.loglog(g.slack, c * g.slack ** (-b), "-", lw=0.8, color=line.get_color())
+    ax.set(xlabel="slack s of centre 1 (unit square)", ylabel="smallest V found",
+           title="How small V can be next to a wall (lines: c_N s^-b_N fitted to the three smallest s)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     return fig
 
@@ -100,7 +121,11 @@ def main(argv: list[str] | None = None) -> int:
     if want("sliding_paper"):
         write_csv(out / "sliding_paper.csv", pd.DataFrame(step("sliding_paper", E.sliding_paper)))
     if want("barrier_min"):
-        write_csv(out / "barrier_min.csv", pd.DataFrame(step("barrier_min", E.barrier_min_v)))
+        bmin = pd.DataFrame(step("barrier_min", B.barrier_search))
+        growth = pd.DataFrame(B.fit_growth(bmin))
+        write_csv(out / "barrier_min.csv", bmin)
+        write_csv(out / "barrier_growth.csv", growth)
+        write_figure(out / "barrier_min.png", barrier_figure(bmin, growth))
     if want("sampling"):
         smp = step("sampling", E.sampling)
         write_csv(out / "sampling.csv", pd.DataFrame([{"switching": k, **v} for k, v in smp.items()]))

@@ -228,8 +228,8 @@ def test_the_liveness_row_follows_the_suite_and_says_what_the_claim_cannot_show(
 
     ok = _suite({"scenario": "paper"}, {"scenario": "lab", "liveness": 0.0})
     md = _claims_md(ok, [MutantResult("never-moves", True, "liveness (scenario suite)", "")])
-    assert _line(md, 10).endswith("| holds under stated conditions: progress within the horizon on all 2 suite "
-                                  "runs (progress, not convergence) |")
+    assert _line(md, 10).endswith("| holds under stated conditions: progress overall and in every window on all 2 "
+                                  "suite runs (progress, not convergence) |")
     assert "mutant `never-moves` caught by `liveness (scenario suite)`" in md
     # what the claim can and cannot show is quoted from its one home, claims.liveness
     doc = " ".join(inspect.cleandoc(claims.liveness.__doc__).split())
@@ -241,7 +241,9 @@ def test_the_liveness_row_follows_the_suite_and_says_what_the_claim_cannot_show(
                                              "violations": "liveness: V went 1 -> 1"})
     assert "**fails**: no progress on random-9" in _line(_claims_md(stalled), 10)
     missed = _claims_md(ok, [MutantResult("never-moves", False, "", "survived")])
-    assert "never-moves mutant was not caught" in _line(missed, 10)
+    assert "**not caught: never-moves**" in _line(missed, 10)
+    creeping = _suite({"scenario": "paper", "near_cvt": True}, {"scenario": "random-7", "near_cvt": False})
+    assert "1 run(s) never came near a CVT within the horizon (creeping: random-7)" in _line(_claims_md(creeping), 10)
     assert "not shown" in _line(_claims_md(pd.DataFrame(columns=["scenario", "controller", "violations"])), 10)
 
 

@@ -32,7 +32,6 @@ __all__ = [
     "ROBOT_LOG_W_MAX",
     "SIMULATION_RUNS",
     "SLIDING_CASES",
-    "barrier_min_v",
     "barrier_wall",
     "check_v_critical_point",
     "cvt_saddle_example",
@@ -219,48 +218,6 @@ def barrier_wall(slacks: tuple[float, ...] = (1e-2, 1e-4, 1e-6)) -> list[dict[st
         vk = blf_values(t, sq)
         rows.append({"slack": s, "err_1": float(np.linalg.norm(z[0] - t.centroid[0])), "V_1": float(vk[0]),
                      "V": float(vk.sum())})
-    return rows
-
-
-def barrier_min_v(slacks: tuple[float, ...] = (1e-2, 1e-4, 1e-6, 1e-8), starts: int = 3,
-                  seed: int = 0) -> list[dict[str, Any]]:
-    """The smallest V found with centre 1 at slack ``s`` from the wall ``y = 0`` (N = 4, unit square):
-    L-BFGS-B over the other coordinates from ``starts`` seeded starts. An upper bound on ``min V``.
-
-    Examples
-    --------
-    >>> rows = barrier_min_v(slacks=(1e-2,), starts=1)
-    >>> len(rows), rows[0]["slack"], bool(rows[0]["min_V_found"] > 0)
-    (1, 0.01, True)
-    """
-    from scipy.optimize import minimize
-
-    from ..control.blf import blf_gradient, blf_values
-    from ..geometry.region import Region
-    from ..geometry.tessellation import tessellate
-
-    sq = Region.rectangle(0, 0, 1, 1)
-    rows = []
-    for s in slacks:
-        rng = np.random.default_rng(seed)
-
-        def f(p: NDArray[np.float64], s: float = s) -> tuple[float, NDArray[np.float64]]:
-            z = np.vstack([[p[0], s], p[1:].reshape(3, 2)])
-            try:
-                t = tessellate(z, sq)
-            except ValueError:
-                return 1e30, np.zeros_like(p)
-            g = blf_gradient(t, sq).total()
-            return float(blf_values(t, sq).sum()), np.concatenate([[g[0, 0]], g[1:].ravel()])
-
-        best = None
-        for _ in range(starts):
-            others = np.array([[0.5, 0.2], [0.25, 0.7], [0.75, 0.7]]) + rng.normal(0, 0.05, (3, 2))
-            p0 = np.concatenate([[rng.uniform(0.3, 0.7)], others.ravel()])
-            r = minimize(f, p0, jac=True, method="L-BFGS-B", bounds=[(1e-9, 1 - 1e-9)] * 7,
-                         options={"maxiter": 2000})
-            best = r if best is None or r.fun < best.fun else best
-        rows.append({"slack": s, "min_V_found": float(best.fun), "iterations": int(best.nit)})
     return rows
 
 
@@ -628,7 +585,8 @@ def fast_experiments() -> dict[str, Any]:
 
 
 #: The slow experiments' files under :data:`LEDGER_DIR` (written by ``nox -s ledger``).
-STORED = ("sliding_slow", "sliding_paper", "barrier_min", "sampling", "large_dt", "cvt_time", "cvt_final",
+STORED = ("sliding_slow", "sliding_paper", "barrier_min", "barrier_growth", "sampling", "large_dt", "cvt_time",
+          "cvt_final",
           "v_critical", "simulation_runs", "robot_log")
 
 

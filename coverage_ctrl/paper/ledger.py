@@ -42,6 +42,7 @@ from .experiments import (
 )
 
 __all__ = [
+    "LIVENESS_MUTANTS",
     "appendix_errors",
     "appendix_table",
     "barrier_verdict",
@@ -244,18 +245,36 @@ def _doc_paragraph(fn: Any, prefix: str) -> str:
     return f"see the docstring of `coverage_ctrl.analysis.claims.{fn.__name__}`"
 
 
-def liveness_verdict(scen: Any, never_moves: Any = None) -> str:
+#: The mutants that only liveness can catch: a controller that never moves, and three that stall.
+LIVENESS_MUTANTS = ("never-moves", "stall-3s", "stall-half", "stall-late")
+
+
+def _barrier_rows(rows: Any) -> list[str]:
+    """The barrier search as a table: the smallest V found, one row per N, one column per slack."""
+    recs = _records(rows)
+    slacks = sorted({float(r["slack"]) for r in recs}, reverse=True)
+    ns = sorted({int(r["n"]) for r in recs})
+    by = {(int(r["n"]), float(r["slack"])): r for r in recs}
+    lines = ["| N | " + " | ".join(f"s = {s:g}" for s in slacks) + " |", "| --- |" + " --- |" * len(slacks)]
+    for n in ns:
+        cells = [f"{by[(n, s)]['min_V_found']:.3g}" if (n, s) in by else "" for s in slacks]
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def liveness_verdict(scen: Any, mutants: Any = ()) -> str:
     """Claim 10, liveness (:func:`coverage_ctrl.analysis.claims.liveness`), from the scenario suite's rows of
-    the reference controllers and the never-moves mutant's result (a ``MutantResult`` or None).
+    the reference controllers and the results (``MutantResult``) of the :data:`LIVENESS_MUTANTS` run.
 
     Examples
     --------
     >>> import pandas as pd
     >>> scen = pd.DataFrame({"scenario": ["paper", "lab"], "status": ["completed", "completed"],
-    ...                      "liveness": [0.5, 1.2], "violations": ["", "liveness: no progress"]})
+    ...                      "liveness": [0.5, 1.0], "near_cvt": [True, False],
+    ...                      "violations": ["", "liveness: no progress"]})
     >>> liveness_verdict(scen)
     '**fails**: no progress on lab'
-    >>> liveness_verdict(scen.iloc[:1]).startswith("holds under stated conditions: progress within the horizon")
+    >>> liveness_verdict(scen.iloc[:1]).startswith("holds under stated conditions: progress overall and in every")
     True
     """
     rows = scen[scen.status != "refused"] if len(scen) and "status" in scen else scen
@@ -265,10 +284,16 @@ def liveness_verdict(scen: Any, never_moves: Any = None) -> str:
     if len(bad):
         text = f"**fails**: no progress on {', '.join(sorted(set(map(str, bad.scenario))))}"
     else:
-        text = (f"holds under stated conditions: progress within the horizon on all {len(rows)} suite runs "
+        text = (f"holds under stated conditions: progress overall and in every window on all {len(rows)} suite runs "
                 "(progress, not convergence)")
-    if never_moves is not None and not never_moves.caught:
-        text += "; **the never-moves mutant was not caught**"
+        if "near_cvt" in rows:
+            far = rows[~rows.near_cvt.astype(bool)]
+            if len(far):
+                text += (f"; {len(far)} run(s) never came near a CVT within the horizon (creeping: "
+                         f"{', '.join(sorted(set(map(str, far.scenario))))})")
+    missed = [m.mutant for m in mutants if not m.caught]
+    if missed:
+        text += f"; **not caught: {', '.join(missed)}**"
     return text
 
 
@@ -392,7 +417,7 @@ def _claims_context(report: Any, evidence: dict[str, Any] | None) -> ClaimsConte
     v7 = ("holds (two-hop information via one-hop messages)" if dist_ok
           else "**fails**: see distributedness / message_passing")
     v8 = "**fails**" if printed_fails else "holds (the printed formulas passed finite differences)"
-    v10 = liveness_verdict(blf_scen, mut.get("never-moves"))
+    v10 = liveness_verdict(blf_scen, [mut[k] for k in LIVENESS_MUTANTS if k in mut])
     wall = _records(ev.get("barrier_wall"))
     saddle = ev.get("cvt_saddle") or {}
     return ClaimsContext(report=report, ev=ev, stored=stored, ref=ref, smp=smp, big=big, blf_scen=blf_scen,
@@ -444,20 +469,34 @@ def _claims_head_to_3(c: ClaimsContext) -> list[str]:
                           ("V", "V (all agents)", ".4g")]),
         "",
         "So V_k -> inf fails as stated. V in this construction is still large, through agent 2 (at slack 3 s,",
-        "off its centroid); the question is whether *some* configuration keeps all of V bounded. The smallest V",
-        "found with centre 1 at slack s (N = 4, unit square, L-BFGS-B from 3 seeded starts; an upper bound on",
-        "min V, *stored*):",
+        "off its centroid); the question is whether *some* configuration keeps all of V bounded. Searched for",
+        "(`paper.barrier.barrier_search`, *stored*): centre 1 at slack s in the unit square, the other N - 1",
+        "centres free; the line family (all centres on x = 1/2, the cells horizontal strips: V exact in one",
+        "dimension, rechecked by the package's tessellation) and L-BFGS-B over all coordinates from the line",
+        "minimiser and from random starts. Every value is an upper bound on inf V, not the infimum.",
         "",
-        *(_fmt_rows(_records(stored["barrier_min"]), [("slack", "slack s", "g"), ("min_V_found", "smallest V found",
-                                                                                       ".3g")])
-          if "barrier_min" in stored else [_missing("barrier_min")]),
+        *(_barrier_rows(stored["barrier_min"]) if "barrier_min" in stored else [_missing("barrier_min")]),
         "",
-        "What is shown: V_k alone is no barrier, and V at slack s can be far below 1/s. What is not shown:",
-        "whether inf {V : some slack = s} -> inf as s -> 0 (only upper bounds"
-        + (f", down to s = {stored['barrier_min'].slack.min():g}). If it does," if "barrier_min" in stored
-           else "). If it does,"),
-        "{V <= V(0)} stays a positive distance from the boundary and V' <= 0 keeps continuous-time solutions",
-        "inside (claim 5), with a margin that can be tiny; if it does not, Lemma 2 fails.",
+        "The growth law: in the line family the terms balance at d_{k+1}^2 / d_k (gaps d_k) for the smallest V,",
+        "which gives min V ~ c_N s^(-1 / (2^N - 1)) (derived in `paper.barrier`; exponent 1/3, 1/7, 1/15 for",
+        "N = 2, 3, 4). Fitted to the three smallest slacks (*stored*):",
+        "",
+        *(_fmt_rows(_records(stored["barrier_growth"]), [("n", "N", ""), ("b_fit", "fitted b_N", ".3g"),
+                                                         ("b_derived", "derived 1/(2^N - 1)", ".3g"),
+                                                         ("c_fit", "c_N", ".3g"),
+                                                         ("slack_at_V_1", "slack V = 1 guarantees", ".2g")])
+          if "barrier_growth" in stored else [_missing("barrier_growth")]),
+        "",
+        "For N <= 4 the fit meets the derived exponent; for larger N the asymptote is not reached by s = 1e-16",
+        "and the fitted b_N is a local slope. Either way inf V grows far slower than 1/s, and more slowly the",
+        "more agents there are. What is shown: V_k alone is no barrier, and with N agents V stays below a few",
+        "times c_N down to slacks where a centre is a rounding error from the wall. What is not shown: whether",
+        "inf V -> inf at all (only upper bounds). If it does, {V <= V(0)} stays a positive distance from the",
+        "boundary and V' <= 0 keeps continuous-time solutions inside (claim 5), with a margin that is not",
+        "usable: bounded V gives s >= (c_N / V)^(1 / b_N) at best, which the table shows vanishing with N. So",
+        "V gives no sampled-time step bound dt <= f(V0, N, v, w_max) that keeps the region; the gate checks the",
+        "slack at every recorded sample of every run (`claims.state_constraint`), an observation about those",
+        "runs, not an invariant.",
         "",
         "## 3. V' <= 0 (eq. 14)",
         f"* Continuous time, at every sample of every run: {_prop(report, 'blf_invariance', ref)}; the",
@@ -492,7 +531,23 @@ def _claims_sampling_to_4(c: ClaimsContext) -> list[str]:
         "  Lipschitz hypothesis fails; sign(0) = 0 is used here.",
         "",
         "## 4. Convergence to a CVT (III-C)",
-        "**Sliding set.** With sigma_k = <g_k, e^{j theta_k}> and c_k = v_k gamma_k / abs(w0_k), eq. (11) gives",
+        *(["**First, independent of the switching function: eq. (15) is false.** Minimising V from the paper "
+           "run's final state (*stored*, "
+           "`paper.experiments.v_critical_point`; re-checked now) ends at a point with",
+           f"V = {crit['V']:.4g} > 0, abs(grad V) = {crit['grad_norm']:.2g} (finite differences: "
+           f"{crit['grad_norm_fd']:.2g}) and max abs(z - C) = {crit['err_max']:.3g}: not a CVT.",
+           f"V's Hessian there (finite differences) has eigenvalues in [{crit['hess_min_eig']:.3g}, "
+           f"{crit['hess_max_eig']:.3g}]"
+           + (" (all positive: a strict local minimum of V with V > 0, which V-descent cannot leave)."
+              if crit["hess_min_eig"] > 0 else ".")
+           + " With g_k = 0 for every k the law gives u = w0 and z' = 0:",
+           "an equilibrium of the closed loop that is not a CVT: the barrier term abs(e)^2 grad(beta) / 2 balances",
+           "beta (I - dC/dZ)^T e. It is the same point for every switching function s (g = 0 makes s(sigma) = 0),",
+           "and states near it stay near it: convergence fails from an open set around it."] if crit_ok else
+          ["Critical point of V away from a CVT: "
+           + ("not confirmed by the re-check." if crit else _missing("v_critical"))]),
+        "**Second, the sliding set.**",
+        "With sigma_k = <g_k, e^{j theta_k}> and c_k = v_k gamma_k / abs(w0_k), eq. (11) gives",
         "z_k' = -c_k s(sigma_k) e^{j theta_k} and theta_k' = w0_k + gamma_k sgn(w0_k) s(sigma_k). On sigma_k = 0 the",
         "Filippov solutions are z_k' = -c_k lambda_k e^{j theta_k}, theta_k' = w0_k + gamma_k sgn(w0_k) lambda_k with",
         "lambda_k in [-1, 1]; along them V' = -sum_k c_k lambda_k sigma_k = 0 identically, while g_k != 0.",
@@ -510,19 +565,12 @@ def _claims_sampling_to_4(c: ClaimsContext) -> list[str]:
         "above lie in it and are not CVTs. The paper's step to eq. (15) (grad V = 0 implies a CVT) does not",
         "follow from CVTs being V's global minima (V = 0 there): a critical point of V need not be a minimum,",
         "and the argument assumes the solution converges to an equilibrium, which is what is to be shown.",
-        *(["**A counterexample to eq. (15).** Minimising V from the paper run's final state (*stored*, "
-           "`paper.experiments.v_critical_point`; re-checked now) ends at a point with",
-           f"V = {crit['V']:.4g} > 0, abs(grad V) = {crit['grad_norm']:.2g} (finite differences: "
-           f"{crit['grad_norm_fd']:.2g}) and max abs(z - C) = {crit['err_max']:.3g}: not a CVT.",
-           f"V's Hessian there (finite differences) has eigenvalues in [{crit['hess_min_eig']:.3g}, "
-           f"{crit['hess_max_eig']:.3g}]"
-           + (" (all positive: a strict local minimum of V with V > 0, which V-descent cannot leave)."
-              if crit["hess_min_eig"] > 0 else ".")
-           + " With g_k = 0 for every k the law gives u = w0 and z' = 0:",
-           "an equilibrium of the closed loop that is not a CVT: the barrier term abs(e)^2 grad(beta) / 2 balances",
-           "beta (I - dC/dZ)^T e."] if crit_ok else
-          ["Critical point of V away from a CVT: "
-           + ("not confirmed by the re-check." if crit else _missing("v_critical"))]),
+        "**From which initial states.** Both failures hold on open sets of initial states, not from all: near the",
+        "critical point above, and where the sliding condition holds with the heading on its attractive side; from",
+        "the opposite heading the same agent converges (the `opposite` row below). The fraction of starts from",
+        "which convergence fails is not measured yet (the basin study is open), so no fraction is claimed here.",
+        "**The capture radius.** For gamma < abs(w0) the condition says where sliding is admissible and attracts,",
+        "not at which distance from C an agent coming from outside is caught; this analysis does not predict it.",
         "The ledger's earlier one-instant state (headings perpendicular to g at the paper's initial state)",
         "is no evidence: V' = 0 at one instant is allowed by LaSalle, and V keeps falling from there.",
         "",
@@ -649,15 +697,20 @@ def _claims_cvt_to_mutants(c: ClaimsContext) -> list[str]:
         "",
         "## 10. Liveness (claim 4 in a form a bounded run can check)",
         "Convergence (claim 4) is a limit, which no bounded run shows; `coverage_ctrl.analysis.claims.liveness` checks",
-        f"progress instead: at some sample in the last {100 * C.LIVENESS_TAIL:.0f}% of a run, V <= "
-        f"{C.LIVENESS_FACTOR:g} V(0), or every centre",
-        f"within {C.LIVENESS_FLOOR:g} of a mean cell radius of its centroid (where chattering keeps V from falling "
-        "further).",
+        f"progress instead, until the run is near a CVT (every centre within {C.LIVENESS_FLOOR:g} of a mean cell "
+        f"radius of its centroid, or V <= {C.LIVENESS_V_DONE:g} V(0)): overall, V <= {C.LIVENESS_FACTOR:g} V(0) at "
+        f"some sample in the last {100 * C.LIVENESS_TAIL:.0f}% of the run; and in every window of "
+        f"{C.LIVENESS_WINDOW:g} of the scenario's horizon (starting every half window), a fall of the running "
+        f"minimum of V by at least {C.LIVENESS_PROGRESS:g} of itself.",
         (f"* Scenario suite: {len(live)} runs of the reference controllers, "
-         f"{int(_broken(live, 'liveness').sum())} without progress; the largest value (best tail V / V(0) over "
-         f"{C.LIVENESS_FACTOR:g}, 0 once converged; <= 1 passes) is {float(live_values.max()):.3g}."
+         f"{int(_broken(live, 'liveness').sum())} without progress; the largest value (> 1 fails) is "
+         f"{float(live_values.max()):.6g}"
+         + (f"; {int((~live.near_cvt.astype(bool)).sum())} never came near a CVT within the horizon"
+            + (f" ({', '.join(sorted(set(map(str, live.scenario[~live.near_cvt.astype(bool)]))))})"
+               if (~live.near_cvt.astype(bool)).any() else "")
+            if "near_cvt" in live else "") + "."
          if live_values is not None and live_values.notna().any() else "* Scenario suite: not run."),
-        f"* {mutant('never-moves')}.",
+        *[f"* {mutant(k)}." for k in LIVENESS_MUTANTS],
         f"* What it shows: {_doc_paragraph(C.liveness, 'What it shows:')}",
         f"* What it cannot show: {_doc_paragraph(C.liveness, 'What it cannot show:')}",
         "",
@@ -787,10 +840,13 @@ def readme_claims_table(stored: dict[str, Any]) -> str:
     rows = ["| claim | verdict |", "| --- | --- |", "| V positive definite | holds |"]
     b = (f"**fails** as stated: a centre at its own centroid at slack {wall[-1]['slack']:g} has "
          f"V_k = {wall[-1]['V_1']:.1g}")
-    if bmin:
-        slacks = ", ".join(f"{r['slack']:g}" for r in bmin)
-        found = ", ".join(f"{r['min_V_found']:.2g}" for r in bmin)
-        b += f"; the smallest V found with one centre at slack {slacks} is {found} (far below 1/s)"
+    growth = _records(stored.get("barrier_growth"))
+    if bmin and growth:
+        n_max = max(int(r["n"]) for r in bmin)
+        worst = min((r for r in bmin if int(r["n"]) == n_max), key=lambda r: r["slack"])
+        fit = next(r for r in growth if int(r["n"]) == n_max)
+        b += (f"; with {n_max} agents, V = {worst['min_V_found']:.2g} with one centre at slack {worst['slack']:g} "
+              f"(smallest V found grows like s^-{fit['b_fit']:.2g}, derived s^-1/(2^N - 1))")
     rows.append(f"| barrier property (Lemma 2) | {b} |")
     if smp:
         rows.append(f"| V' <= 0 (eq. 14) | holds in continuous time; **fails** step by step under sampled sign "
@@ -810,14 +866,18 @@ def readme_claims_table(stored: dict[str, Any]) -> str:
     crit = _records(stored.get("v_critical"))
     if crit:
         c = crit[0]
-        conv += (f"; and eq. (15) is false: near the paper run's end V has a critical point that is no CVT "
-                 f"(V = {c['V']:.2g}, abs(grad V) = {c['grad_norm']:.1g}, max abs(z - C) = {c['err_max']:.2f}), "
-                 "an equilibrium of the closed loop")
+        kind = "strict local minimum" if c["hess_min_eig"] > 0 else "critical point"
+        conv = (f"**fails**, first because eq. (15) is false: near the paper run's end V has a {kind} that is no "
+                f"CVT (V = {c['V']:.2g}, abs(grad V) = {c['grad_norm']:.1g}, max abs(z - C) = {c['err_max']:.2f}), "
+                "an equilibrium of the closed loop for every switching function; then "
+                + conv.replace("**fails** in continuous time: ", "in continuous time ")
+                + "; both from open sets of initial states, not from all (fraction not yet measured)")
     rows.append(f"| convergence to a CVT (LaSalle, III-C) | {conv} |")
     if big:
         brk = next((r for r in big if not StatusCode(r["status"]).is_successful), None)
-        rows.append("| state constraint (III-D) | holds in continuous time if the barrier holds (see above) and for "
-                    "dt up to a stated margin; on the paper scenario it "
+        rows.append("| state constraint (III-D) | holds in continuous time if inf V -> inf (not shown, see above); V "
+                    "gives no usable sampled-time step bound, so the gate checks the slack at every sample; on the "
+                    "paper scenario it "
                     + (f"breaks at dt = {brk['dt']:g} s |" if brk
                        else f"does not break up to dt = {big[-1]['dt']:g} s |"))
     rows.append("| input constraint (eq. 16) | holds; at gamma = abs(w0) (the authors' own setting) the heading stops "
