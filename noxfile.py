@@ -58,12 +58,17 @@ def bench(session: nox.Session) -> None:
     session.run("python", "benchmarks/run.py", *out)
     session.run("python", "benchmarks/quality.py", *out)
     session.run("python", "benchmarks/robustness.py", *out)
+    if "--quick" in session.posargs:  # the full basin study is the ledger's (nox -s ledger)
+        session.run("python", "benchmarks/basin.py", "--quick")
     session.run("coverage-ctrl", "report", *report)  # verify and bench in one page
 
 
 @nox.session
 def ledger(session: nox.Session) -> None:
-    """The claims ledger's slow experiments (small dt, long horizons); writes reports/ledger/ and the
-    docs' claims, simulation and audit blocks (``nox -s ledger -- --only sliding_slow`` for one experiment)."""
+    """The claims ledger's slow experiments (small dt, long horizons) and the basin study; writes reports/ledger/
+    and the docs' claims, simulation and audit blocks (``nox -s ledger -- --only sliding_slow`` for one
+    experiment, without the basin study)."""
     session.install("-e", ".[dev]")
+    if not session.posargs:  # the basin study (about 15 minutes on two cores), then the ledger that quotes it
+        session.run("python", "benchmarks/basin.py", "--scheduler", "local")
     session.run("python", "benchmarks/ledger.py", *session.posargs)

@@ -21,6 +21,9 @@ Writes, atomically, under ``reports/ledger/`` (read back by ``coverage-ctrl veri
   switching, naive clipping), one row each (``coverage_ctrl.paper.experiments.SIMULATION_RUNS``);
 * ``robot_log.csv``: the audit of the authors' robot log, written only when
   ``../shared/data/robot-log-1.log`` is present (``$COVERAGE_CTRL_SHARED/data/`` if set);
+* ``basin.csv`` (and ``basin_runs.csv``, ``basin.png``) are written by ``benchmarks/basin.py`` (the basin
+  study: 1 000 seeded starts per controller and scenario; ``nox -s ledger`` runs it after this script), and
+  read here for claim 4;
 * ``readme_claims.md``: the claims-at-a-glance table (also written into ``docs/ledger.md``
   between the ``claims-table`` markers). The ``simulation-table`` block of ``docs/controllers.md``
   and the ``audit-summary`` block of ``docs/cli.md`` are written from ``simulation_runs.csv`` and

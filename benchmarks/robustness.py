@@ -1,7 +1,7 @@
 """Robustness suite: every unicycle controller against each imperfection on its own (``--quick`` for CI).
 
-Runs ``benchmarks/sweeps/robustness.toml`` and ``robustness-swarm.toml`` (or ``robustness-quick.toml``)
-through the resumable sweep engine and writes, atomically, under ``reports/bench/``:
+Runs ``benchmarks/sweeps/robustness.toml`` (or ``robustness-quick.toml``) through the resumable sweep
+engine and writes, atomically, under ``reports/bench/``:
 
 * ``robustness.csv`` (tracked): one row per run: controller, scenario, seed, imperfection kind and level
   (``coverage_ctrl.simulation.imperfections.KINDS``), status, the signed slack of each claim
@@ -10,7 +10,8 @@ through the resumable sweep engine and writes, atomically, under ``reports/bench
   that violate the claim against the level, one line per controller;
 * ``robustness_slack.png``: the same panels with the smallest slack over the runs;
 * ``robustness_breaking.md``: for each controller and claim, the smallest level of each
-  imperfection at which some run violates the claim; ``--docs`` also writes it into
+  imperfection at which some run (seed) violates the claim, with the share of seeds violating there and
+  its Wilson 95% interval, and the horizon in settling times of the ideal runs; ``--docs`` also writes it into
   ``docs/benchmarks.md`` (``--table-only``: only these two, from an existing ``robustness.csv``);
 * ``robustness_log_noise.csv`` (when the shared robot log ``../shared/data/robot-log-1.log`` is
   there; it is read, never copied): per robot, the jitter of the logged virtual centres and
@@ -32,6 +33,7 @@ import pandas as pd
 
 from coverage_ctrl._common.atomic import write_csv, write_figure, write_text
 from coverage_ctrl.analysis.audit import read_robot_log
+from coverage_ctrl.analysis.basin import wilson_interval
 from coverage_ctrl.apps.sweep import run_sweep
 from coverage_ctrl.simulation.imperfections import CLAIMS, KINDS, violated
 
@@ -154,22 +156,52 @@ def breaking_levels(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def breaking_shares(df: pd.DataFrame) -> pd.DataFrame:
+    """:func:`breaking_levels` with, at that level, how many runs (seeds) violate the claim out of how many,
+    and the Wilson 95% interval of that share: one row per controller, claim and imperfection."""
+    rows = []
+    for r in breaking_levels(df).itertuples(index=False):
+        for kind in KIND_ORDER:
+            level = getattr(r, kind)
+            sub = _by_level(df[df.controller == r.controller], kind)
+            at = sub[sub.level == level] if np.isfinite(level) else sub.iloc[:0]
+            k, n = int(at[f"{r.claim}_violated"].sum()), len(at)
+            lo, hi = wilson_interval(k, n) if n else (np.nan, np.nan)
+            rows.append({"controller": r.controller, "claim": r.claim, "imperfection": kind, "level": level,
+                         "violating": k, "runs": n, "low": float(lo), "high": float(hi)})
+    return pd.DataFrame(rows)
+
+
+def settling_ratio(df: pd.DataFrame) -> float:
+    """The horizon over the median convergence time of the ideal blf-sign runs (NaN if none converged)."""
+    ideal = df[(df.imperfection == "none") & (df.controller == "blf-sign")]
+    t = ideal.convergence_time.dropna()
+    return float(ideal.duration.median() / t.median()) if len(t) else float("nan")
+
+
 def breaking_markdown(df: pd.DataFrame) -> str:
-    """The docs' table: :func:`breaking_levels` with the tried range in the header."""
-    brk = breaking_levels(df)
+    """The docs' table: :func:`breaking_shares` with the tried range in the header."""
+    shares = breaking_shares(df).set_index(["controller", "claim", "imperfection"])
     levels = {k: sorted(df[df.imperfection == k].level.unique()) for k in KIND_ORDER}
     head = [f"{k} ({', '.join(f'{v:g}' for v in levels[k])}{' ' + UNITS[k] if UNITS[k] else ''})"
             for k in KIND_ORDER]
+    seeds = df.groupby(["controller", "imperfection", "level"]).size()
     lines = [f"Sweep {' + '.join(sorted(df.spec.unique()))}, {len(df)} runs "
-             f"({', '.join(sorted(df.scenario_name.unique()))}). Smallest level that breaks each claim "
-             "(`ideal`: broken without imperfection; `-`: not broken at any level tried):", "",
+             f"({', '.join(sorted(df.scenario.unique()))}; {int(seeds.min())} to {int(seeds.max())} runs per cell; "
+             f"horizon {settling_ratio(df):.3g} x the median convergence time of the ideal blf-sign runs). "
+             "Smallest level that breaks each claim, with the share of runs (seeds) broken there and its Wilson 95% "
+             "interval (`ideal`: broken without imperfection; `-`: not broken at any level tried):", "",
              "| controller | claim | " + " | ".join(head) + " |", "| --- | --- |" + " --- |" * len(head)]
-    for r in brk.itertuples(index=False):
+    for (ctl, claim), g in shares.groupby(level=[0, 1], sort=True):
         cells = []
         for k in KIND_ORDER:
-            v = getattr(r, k)
-            cells.append("-" if np.isnan(v) else ("ideal" if v == 0 else f"{v:g}"))
-        lines.append(f"| {r.controller} | {r.claim} | " + " | ".join(cells) + " |")
+            r = g.loc[(ctl, claim, k)]
+            if np.isnan(r.level):
+                cells.append("-")
+            else:
+                where = "ideal" if r.level == 0 else f"{r.level:g}"
+                cells.append(f"{where}: {int(r.violating)}/{int(r.runs)} [{r.low:.2f}, {r.high:.2f}]")
+        lines.append(f"| {ctl} | {claim} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -200,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
             update_docs(md)
         print(md)
         return 0
-    names = ["robustness-quick"] if args.quick else ["robustness", "robustness-swarm"]
+    names = ["robustness-quick"] if args.quick else ["robustness"]
     tables = {n: run_sweep(HERE / "sweeps" / f"{n}.toml", args.out / "robustness_runs" / n, workers=args.workers)
               for n in names}
     df = robustness_table(tables)

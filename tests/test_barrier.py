@@ -57,7 +57,26 @@ def test_the_derived_exponent_matches_a_fresh_fit_for_two_agents():
 
 
 def test_bad_arguments_are_refused_with_the_range():
-    with pytest.raises(ValueError, match=r"s must be in \(0, 1/\(2N\)\) = \(0, 0.125\); got 0.2"):
+    with pytest.raises(ValueError, match=r"s must be in \[1e-30, 1/\(2N\)\) = \[1e-30, 0.125\); got 0.2"):
         B.line_family(0.2, 4)
-    with pytest.raises(ValueError, match="n must be >= 1"):
-        B.growth_exponent(0)
+    for bad in (0, -1, True, 1.5, 1025):
+        with pytest.raises(ValueError, match=r"n must be an int in \[1, 1000\]"):
+            B.growth_exponent(bad)
+    with pytest.raises(ValueError, match="n must be an int"):
+        B.line_family(0.01, 0)
+    with pytest.raises(ValueError, match="starts must be an int >= 1"):
+        B.line_family(0.01, 2, starts=0)
+    with pytest.raises(ValueError, match="gaps must be"):
+        B.line_v(0.1, [-0.2, 1.1])
+    with pytest.raises(ValueError, match="gaps must sum to 1 - s"):
+        B.line_v(0.1, [0.1, 0.1])
+    with pytest.raises(ValueError, match=r"s must be in \(0, 1\)"):
+        B.line_v(1.5, [0.5])
+    with pytest.raises(ValueError, match="smallest must be an int >= 2"):
+        B.fit_growth([{"n": 2, "slack": 1e-2, "V_line": 1.0}], smallest=1)
+    with pytest.raises(ValueError, match="must not repeat"):
+        B.fit_growth([{"n": 2, "slack": 1e-2, "V_line": 1.0}] * 2)
+    with pytest.raises(ValueError, match="finite slack > 0"):
+        B.fit_growth([{"n": 2, "slack": -1e-2, "V_line": 1.0}, {"n": 2, "slack": 1e-3, "V_line": 2.0}])
+    with pytest.raises(ValueError, match="maxiter must be"):
+        B.barrier_search(ns=(2,), slacks=(1e-2,), maxiter=0)

@@ -302,3 +302,46 @@ def test_imperfection_arguments_are_numbers_of_the_right_kind():
         with pytest.raises(ValueError, match=match):
             Imperfections(**kwargs)
     assert Imperfections(failed_agents=[np.int64(2)], delay=np.int64(3)).failed_agents == (2,)
+
+
+def test_the_descent_slack_sees_a_late_rise_that_stays_below_v0():
+    """A rise of V over its running minimum, even while V stays below V(0) + V_tol, breaks descent."""
+    from dataclasses import replace
+
+    from coverage_ctrl.simulation.imperfections import claim_slacks, violated
+
+    res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=20.0)
+    assert not violated("descent", claim_slacks(res)["descent"])
+    V = np.array(res.V, dtype=float)
+    late = len(V) * 3 // 4
+    V[late:] += 0.2 * (V[0] - V[late])  # back up by a fifth of the way travelled, still far below V(0)
+    assert np.all(V <= V[0] + res.V_tol)  # the old measure, V <= V(0) + V_tol, would pass it
+    bumped = replace(res, V=V)
+    assert violated("descent", claim_slacks(bumped)["descent"])
+
+
+def test_the_input_slack_is_the_applied_input():
+    from coverage_ctrl.simulation.imperfections import claim_slacks
+
+    res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=2.0,
+                   imperfections=Imperfections(turn_rate_scale=0.5))
+    # the robots could turn at half of w_max only: the applied inputs use at most half of the bound
+    assert claim_slacks(res)["input"] == pytest.approx(0.5)
+    assert np.max(np.abs(res.u_command) / res.scenario.w_max) == pytest.approx(1.0)
+
+
+def test_the_cbf_noise_margin_keeps_measured_centres_that_far_inside():
+    from coverage_ctrl import CBFFilter, NaiveClip
+    from coverage_ctrl.simulation.registry import CBF_NOISE_MARGIN, CONTROLLERS
+
+    s = scenarios.paper()
+    ctl = CONTROLLERS["cbf-margin"].make(1.0, s, 0.05)
+    assert ctl.name == "cbf-margin" and ctl.margin == pytest.approx(CBF_NOISE_MARGIN * s.region.diameter)
+    res = simulate(s, ctl, dt=0.05, duration=60.0)
+    plain = simulate(s, CONTROLLERS["cbf-predecessor"].make(1.0, s, 0.05), dt=0.05, duration=60.0)
+    # centres that start outside the margin never get closer to a wall than the margin (less rounding)
+    start = s.region.slack(s.z0).min()
+    assert np.nanmin(res.min_slack) >= min(start, ctl.margin) * (1 - 1e-9)
+    assert np.nanmin(plain.min_slack) < ctl.margin  # without it the filter uses the walls
+    with pytest.raises(ValueError, match="margin must be a finite length >= 0"):
+        CBFFilter(NaiveClip(1.0), margin=-1.0)

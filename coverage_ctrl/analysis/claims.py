@@ -28,7 +28,7 @@ Tolerances (why each is what it is):
 * :data:`DIST_RTOL` ``= 1e-12``: ``|u_k' - u_k| <= DIST_RTOL (1 + |u_k|)`` when only agents
   beyond k's two-hop neighbourhood move.
 * Liveness: :data:`LIVENESS_FACTOR`, :data:`LIVENESS_TAIL` (overall), :data:`LIVENESS_WINDOW`,
-  :data:`LIVENESS_PROGRESS` (every window), :data:`LIVENESS_FLOOR`, :data:`LIVENESS_V_DONE` (near a CVT;
+  :data:`LIVENESS_STRIDE`, :data:`LIVENESS_PROGRESS` (every window), :data:`LIVENESS_FLOOR` (near a CVT;
   see :func:`liveness`).
 
 Examples
@@ -59,8 +59,8 @@ __all__ = [
     "LIVENESS_FACTOR",
     "LIVENESS_FLOOR",
     "LIVENESS_PROGRESS",
+    "LIVENESS_STRIDE",
     "LIVENESS_TAIL",
-    "LIVENESS_V_DONE",
     "LIVENESS_WINDOW",
     "ROUND_RTOL",
     "V_DOT_RTOL",
@@ -93,12 +93,13 @@ LIVENESS_FACTOR = 0.75
 LIVENESS_TAIL = 0.1
 #: Liveness in every window: windows of ``LIVENESS_WINDOW`` of the scenario's horizon (``scenario.duration``) ...
 LIVENESS_WINDOW = 0.1
+#: ... starting every ``LIVENESS_STRIDE`` of a window (so that every stall longer than ``1 + LIVENESS_STRIDE``
+#: windows contains a whole window) ...
+LIVENESS_STRIDE = 0.1
 #: ... in each of which the running minimum of V falls by at least this fraction of itself ...
 LIVENESS_PROGRESS = 1e-4
-#: ... until the run is near a CVT: every centre within this fraction of a mean cell radius of its centroid ...
+#: ... until the run is near a CVT: every centre within this fraction of a mean cell radius of its centroid.
 LIVENESS_FLOOR = 0.1
-#: ... or V at most this fraction of V(0).
-LIVENESS_V_DONE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -183,6 +184,8 @@ def state_constraint(res: SimulationResult) -> ClaimResult:
     >>> r.ok, bool(r.value < 0), r.sample
     (True, True, None)
     """
+    if not len(res.t):
+        return ClaimResult("state_constraint", False, float("inf"), f"no sample recorded: {res.status}", 0)
     slack = np.asarray(res.min_slack) / res.scenario.region.inradius
     i = int(np.nanargmin(slack))
     bad = ~(slack > 0) & np.isfinite(slack)
@@ -327,8 +330,11 @@ def centroid_error(res: SimulationResult) -> NDArray[np.float64]:
 
 def near_cvt(res: SimulationResult) -> NDArray[np.bool_]:
     """Whether the run has come near a CVT by each sample, shape (T,): :func:`centroid_error` at most
-    :data:`LIVENESS_FLOOR` at some sample so far, or ``V`` at most :data:`LIVENESS_V_DONE` ``V(0)``
-    (samples without a finite V or tessellation count as not near).
+    :data:`LIVENESS_FLOOR` at some sample so far (samples without a tessellation count as not near).
+
+    Only the centroid error decides: ``V`` relative to ``V(0)`` does not, since a start with a centre next
+    to a wall has a huge ``V(0)`` that falls by orders of magnitude as that centre leaves the wall, far
+    from any CVT.
 
     Examples
     --------
@@ -338,29 +344,32 @@ def near_cvt(res: SimulationResult) -> NDArray[np.bool_]:
     >>> bool(near[0]), bool(near[-1])
     (False, True)
     """
-    V = np.asarray(res.V, dtype=float)
-    E = centroid_error(res)
-    with np.errstate(invalid="ignore"):
-        hit = ((np.nan_to_num(E, nan=np.inf) <= LIVENESS_FLOOR)
-               | (np.nan_to_num(V, nan=np.inf) <= LIVENESS_V_DONE * V[0]))
-    return np.logical_or.accumulate(hit)
+    E = centroid_error(res) if len(res.t) else np.empty(0)
+    return np.logical_or.accumulate(np.nan_to_num(E, nan=np.inf) <= LIVENESS_FLOOR)
 
 
 def liveness_windows(duration: float, t_end: float) -> NDArray[np.float64]:
-    """The start times of the liveness windows, shape (K,): every ``W / 2`` from 0, and one that ends at
-    ``t_end``; ``W = LIVENESS_WINDOW duration`` (at most ``t_end``).
+    """The start times of the liveness windows, shape (K,): every ``LIVENESS_STRIDE W`` from 0, and one
+    that ends at ``t_end``; ``W = LIVENESS_WINDOW duration`` (at most ``t_end``).
+
+    Raises
+    ------
+    ValueError
+        ``duration`` or ``t_end`` not finite and > 0.
 
     Examples
     --------
-    >>> liveness_windows(60.0, 15.0).tolist()     # W = 6 s: starts 0, 3, ..., 9 and one ending at 15 s
-    [0.0, 3.0, 6.0, 9.0]
+    >>> liveness_windows(60.0, 9.0).tolist()     # W = 6 s: starts every 0.6 s, the last window ends at 9 s
+    [0.0, 0.6, 1.2, 1.8, 2.4, 3.0]
     >>> liveness_windows(60.0, 4.0).tolist()      # a run shorter than one window is one window
     [0.0]
     """
+    for name, val in (("duration", duration), ("t_end", t_end)):
+        if not (np.isfinite(val) and val > 0):
+            raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
     w = min(LIVENESS_WINDOW * float(duration), float(t_end))
-    if not (w > 0):
-        return np.zeros(1)
-    starts = np.arange(0.0, t_end - w + 1e-9 * w, w / 2)
+    step = LIVENESS_STRIDE * w
+    starts = step * np.arange(int(np.floor((t_end - w) / step * (1 + 1e-12))) + 1)
     if starts[-1] + w < t_end * (1 - 1e-12):
         starts = np.append(starts, t_end - w)
     return starts
@@ -371,17 +380,20 @@ def liveness(res: SimulationResult) -> ClaimResult:
     III-C, made checkable with teeth).
 
     The paper claims ``z_k -> C_k`` as ``t -> inf``; a bounded run cannot show a limit. Two conditions are
-    checked, and both must hold unless the run comes near a CVT (:func:`near_cvt`: every centre within
-    :data:`LIVENESS_FLOOR` of a mean cell radius of its centroid at some sample, or ``V <=
-    LIVENESS_V_DONE V(0)``):
+    checked on a run that completed its horizon (one that stopped early, e.g. left the region, fails:
+    its progress over the horizon cannot be shown), and both must hold unless the run comes near a CVT
+    (:func:`near_cvt`: every centre within :data:`LIVENESS_FLOOR` of a mean cell radius of its centroid at
+    some sample):
 
     * **overall**: ``V <= LIVENESS_FACTOR V(0)`` at some sample in the last :data:`LIVENESS_TAIL` of the
       run (a law that creeps fails this);
     * **every window**: in every window of ``W = LIVENESS_WINDOW T_s`` seconds (``T_s`` the scenario's
       declared horizon, ``scenario.duration``: its own time scale, the same in a ``--quick`` run; windows
-      start every ``W / 2``), the running minimum of ``V`` falls by at least :data:`LIVENESS_PROGRESS` of
-      itself, unless the run is near a CVT by the window's end (a law that stalls fails this, at any
-      point of the run).
+      start every ``LIVENESS_STRIDE W``; a run shorter than ``W`` is one window), the running minimum of
+      ``V`` falls by at least :data:`LIVENESS_PROGRESS` of itself, unless the run is near a CVT by the
+      window's end (a law that stalls for longer than ``(1 + LIVENESS_STRIDE) W`` fails this, at any point
+      of the run). The recorded samples must be less than ``W / 4`` apart (``record_every``), or the claim
+      fails as not measurable.
 
     ``value`` is the larger of the best tail ``V / (LIVENESS_FACTOR V(0))`` and the largest ratio of the
     running minimum at a window's end to its value at the window's start over ``1 -
@@ -399,13 +411,18 @@ def liveness(res: SimulationResult) -> ClaimResult:
 
     What it shows: on every scenario checked, progress over the run and no window of a tenth of the
     horizon without progress until the run is near a CVT: a controller that freezes the centres,
-    oscillates in place or drifts away before it is near a CVT fails at the first window after the
-    stall, at any point of the run.
+    oscillates in place or drifts away for more than 1.1 windows before it is near a CVT fails, at any
+    point of the run.
 
     What it cannot show: convergence itself, or that the limit is a CVT (a law that makes a quarter of
     the progress and then creeps at more than 0.01% of V per window passes; the BLF laws creep so where
-    they slide); anything after the run first comes near a CVT (staying there is the descent claims'
-    job); anything for initial states outside the suite.
+    they slide); a stall shorter than 1.1 windows, such as one in the last window of a run (a ``--quick``
+    run is a quarter of the horizon: a stall late in it can be shorter); anything after the run first
+    comes near a CVT (staying there is the descent claims'
+    job); anything for initial states outside the suite. "Near a CVT" is a small residual (every
+    centre near its own centroid), not a small distance to a CVT: along a soft mode of H a state can
+    have a residual of 0.04 cell sizes and lie most of a cell size from the nearest CVT
+    (``coverage_ctrl.analysis.basin`` classifies by distance).
 
     Examples
     --------
@@ -425,10 +442,14 @@ def liveness(res: SimulationResult) -> ClaimResult:
     True
     """
     V = np.asarray(res.V, dtype=float)
-    E = centroid_error(res)
+    E = centroid_error(res) if len(res.t) else np.empty(0)
     fin = np.isfinite(V) & np.isfinite(E)
     if fin.sum() < 2 or not np.isfinite(V[0]):
-        return ClaimResult("liveness", False, float("inf"), f"no progress measurable: {res.status}")
+        return ClaimResult("liveness", False, float("inf"), f"no progress measurable: {res.status}",
+                           max(len(res.t) - 1, 0))
+    if res.status.code != StatusCode.COMPLETED:
+        return ClaimResult("liveness", False, float("inf"), f"the run stopped before its horizon ({res.status}): "
+                           "progress over the horizon cannot be shown", int(len(res.t) - 1))
     near = near_cvt(res)[fin]
     t, V, E = res.t[fin], V[fin], E[fin]
     run_min = np.minimum.accumulate(V)
@@ -437,8 +458,14 @@ def liveness(res: SimulationResult) -> ClaimResult:
     j = tail + int(np.argmin(V[tail:]))
     overall = 0.0 if near[-1] else (float(V[j] / V[0]) if V[0] > 0 else 0.0) / LIVENESS_FACTOR
     # every window: the running minimum's fall
-    w = min(LIVENESS_WINDOW * float(res.scenario.duration), float(t[-1] - t[0]))
-    starts = t[0] + liveness_windows(res.scenario.duration, float(t[-1] - t[0]))
+    span = float(t[-1] - t[0])
+    w = min(LIVENESS_WINDOW * float(res.scenario.duration), span)
+    gap = float(np.max(np.diff(t)))
+    if not gap < w / 4:
+        return ClaimResult("liveness", False, float("inf"), f"not measurable: recorded samples up to {gap:.6g} s "
+                           f"apart, windows of {w:.6g} s (record every step, or at least 4 samples per window)",
+                           int(len(res.t) - 1))
+    starts = t[0] + liveness_windows(res.scenario.duration, span)
     i0 = np.searchsorted(t, starts - 1e-9 * w)
     i1 = np.minimum(np.searchsorted(t, starts + w - 1e-9 * w), len(t) - 1)
     judged = ~near[i1]
@@ -451,9 +478,10 @@ def liveness(res: SimulationResult) -> ClaimResult:
     reached = (f"near a CVT from t={t[first_near]:.6g} s" if first_near is not None
                else f"never near a CVT (max |z_k - C_k| / cell radius {E[0]:.3g} -> {E[-1]:.3g}, needs <= "
                     f"{LIVENESS_FLOOR:g})")
+    one = " (the run is shorter than one window: one window of its length)" if len(starts) == 1 else ""
     detail = (f"V went {V[0]:.6g} -> {V[j]:.6g} ({V[j] / V[0] if V[0] > 0 else 0.0:.3g} x, best in the last "
               f"{100 * LIVENESS_TAIL:.0f}% of {t[-1]:.6g} s; needs <= {LIVENESS_FACTOR:g} x); "
-              f"{int(judged.sum())} of {len(starts)} windows of {w:.6g} s judged, least progress in "
+              f"{int(judged.sum())} of {len(starts)} windows of {w:.6g} s judged{one}, least progress in "
               f"[{t[i0[k]]:.6g}, {t[i1[k]]:.6g}] s (running min of V {run_min[i0[k]]:.6g} -> {run_min[i1[k]]:.6g}, "
               f"{run_min[i1[k]] / run_min[i0[k]] if run_min[i0[k]] > 0 else 0.0:.6g} x; needs <= "
               f"{1 - LIVENESS_PROGRESS:g} x); {reached}")

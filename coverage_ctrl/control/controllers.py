@@ -335,6 +335,11 @@ class CBFFilter(Controller):
         does not carry one; ``0`` gives the continuous-time filter.
     label : str or None, optional
         The filter's :attr:`name` (a registry key); default ``cbf(<nominal name>)``.
+    margin : float, optional
+        A length ``>= 0``: the filter keeps the centres it *measures* this far inside (it uses
+        ``h_j - margin``), so that a measurement error smaller than ``margin`` cannot put the true
+        centre outside; default 0. A centre measured within ``margin`` of a wall may not move
+        towards it.
 
     Raises
     ------
@@ -368,9 +373,12 @@ class CBFFilter(Controller):
     alpha: float = 1.0
     dt: float | None = None
     label: str | None = None
+    margin: float = 0.0
     bounded: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
+        if not (is_real(self.margin) and np.isfinite(self.margin) and self.margin >= 0):
+            raise ValueError(f"margin must be a finite length >= 0; got {self.margin!r}")
         if not callable(getattr(self.nominal, "inputs", None)):
             raise TypeError(f"nominal must be a controller with inputs(obs); got {type(self.nominal).__name__}")
         if getattr(self.nominal, "agent", "unicycle") != "unicycle":
@@ -419,6 +427,9 @@ class CBFFilter(Controller):
         if self.alpha * dt >= 1:
             raise ValueError(f"alpha * dt must be < 1 for the sampled CBF guarantee; got alpha={self.alpha!r} 1/s, "
                              f"dt={dt!r} s (valid: alpha < {1 / dt:.6g} 1/s)")
+        if self.margin >= obs.region.inradius:
+            raise ValueError(f"CBFFilter: margin {self.margin!r} must be below the region's inradius "
+                             f"{obs.region.inradius:.6g} (no centre could move at all)")
         h = obs.region.slack(obs.z)  # (N, m)
         bad = np.flatnonzero(h.min(axis=1) <= 0)
         if bad.size:
@@ -429,7 +440,7 @@ class CBFFilter(Controller):
         m = (0.5 * dt * obs.v * obs.w_max)[:, None]
         scale = np.abs(obs.region.vertices).max() + obs.region.diameter + obs.v / np.abs(obs.omega0)
         delta = CBF_MARGIN_ULPS * np.finfo(float).eps * scale  # (N,): rounding of z, with room to spare
-        ah = self.alpha * np.maximum(h - delta[:, None], 0.0)
+        ah = self.alpha * np.maximum(h - delta[:, None] - self.margin, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             up = np.where(p + m > 0, ah / (p + m), np.inf)
             down = np.where(p - m < 0, ah / (p - m), -np.inf)

@@ -45,11 +45,16 @@ from ..control.blf import blf_gradient, blf_values
 from ..geometry.region import Region
 from ..geometry.tessellation import tessellate
 
-__all__ = ["LineMinimum", "barrier_search", "fit_growth", "growth_exponent", "line_family", "line_v"]
+__all__ = ["MAX_AGENTS", "MIN_SLACK", "LineMinimum", "barrier_search", "fit_growth", "growth_exponent",
+           "line_family", "line_v"]
 
 _SQUARE = Region.rectangle(0, 0, 1, 1)
 #: V of a configuration outside the family (a gap of zero): finite, so that finite differences stay finite.
 _HUGE = 1e300
+#: The largest N the family is searched for (``2^N`` must be a float).
+MAX_AGENTS = 1000
+#: The smallest slack searched: below it the log-gaps' optimisation loses accuracy (overflow of ``1 / y``).
+MIN_SLACK = 1e-30
 
 
 def growth_exponent(n: int) -> float:
@@ -60,9 +65,13 @@ def growth_exponent(n: int) -> float:
     >>> [round(growth_exponent(n), 4) for n in (1, 2, 3, 4)]
     [1.0, 0.3333, 0.1429, 0.0667]
     """
-    if n < 1:
-        raise ValueError(f"n must be >= 1 (agents); got {n!r}")
+    _check_n(n)
     return 1.0 / (2.0**n - 1.0)
+
+
+def _check_n(n: Any) -> None:
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= MAX_AGENTS:
+        raise ValueError(f"n must be an int in [1, {MAX_AGENTS}] (agents); got {n!r}")
 
 
 def line_v(s: float, gaps: NDArray[np.float64]) -> float:
@@ -85,6 +94,18 @@ def line_v(s: float, gaps: NDArray[np.float64]) -> float:
     1e+300
     """
     inner = np.asarray(gaps, dtype=float)
+    if not (np.isfinite(s) and 0 < s < 1):
+        raise ValueError(f"s must be in (0, 1) (the unit square); got {s!r}")
+    if inner.ndim != 1 or not len(inner) or not np.all(np.isfinite(inner)) or np.any(inner < 0):
+        raise ValueError(f"gaps must be a non-empty 1-D array of finite lengths >= 0; got {inner.tolist()!r}")
+    if abs(float(inner.sum()) - (1.0 - s)) > 1e-9:
+        raise ValueError(f"gaps must sum to 1 - s = {1 - s!r} (the centres must fill the square); got "
+                         f"{float(inner.sum())!r}")
+    return _line_v(s, inner)
+
+
+def _line_v(s: float, inner: NDArray[np.float64]) -> float:
+    """:func:`line_v` without the checks (the optimiser's inner loop)."""
     d = np.concatenate([[2.0 * s], inner[:-1], [2.0 * inner[-1]]])
     y = s + np.concatenate([[0.0], np.cumsum(inner[:-1])])
     top = np.cumsum(inner[::-1])[::-1]  # 1 - y_k, summed from the gaps above
@@ -156,19 +177,20 @@ def line_family(s: float, n: int, *, starts: int = 6, seed: int = 0) -> LineMini
     >>> bool(m.V <= 0.54), bool(abs(m.V_package - m.V) <= 1e-6 * m.V)
     (True, True)
     """
-    if not (0 < s < 1 / (2 * max(n, 1))):
-        raise ValueError(f"s must be in (0, 1/(2N)) = (0, {1 / (2 * n):g}); got {s!r}")
-    if n < 1:
-        raise ValueError(f"n must be >= 1 (agents); got {n!r}")
+    _check_n(n)
+    if not (MIN_SLACK <= s < 1 / (2 * n)):
+        raise ValueError(f"s must be in [{MIN_SLACK:g}, 1/(2N)) = [{MIN_SLACK:g}, {1 / (2 * n):g}); got {s!r}")
+    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
+        raise ValueError(f"starts must be an int >= 1; got {starts!r}")
     if n == 1:
         y = np.array([s])
-        return LineMinimum(1, s, line_v(s, np.array([1.0 - s])), y, *_package_v(y))
+        return LineMinimum(1, s, _line_v(s, np.array([1.0 - s])), y, *_package_v(y))
     rng = np.random.default_rng(seed)
     inits = [_balanced_gaps(s, n), np.full(n, (1.0 - s) / n)]
     inits += [rng.dirichlet(np.ones(n)) * (1.0 - s) for _ in range(max(starts - 2, 0))]
     best_v, best_g = float("inf"), inits[0]
     for g0 in inits[:max(starts, 1)]:
-        r = minimize(lambda q: line_v(s, (1.0 - s) * _softmax(q)), np.log(g0), method="BFGS",
+        r = minimize(lambda q: _line_v(s, (1.0 - s) * _softmax(q)), np.log(g0), method="BFGS",
                      options={"gtol": 1e-12, "maxiter": 20000})
         if r.fun < best_v:
             best_v, best_g = float(r.fun), (1.0 - s) * _softmax(r.x)
@@ -227,6 +249,13 @@ def barrier_search(ns: tuple[int, ...] = (2, 3, 4, 6, 8, 12, 16),
     >>> r["n"], r["slack"], r["min_V_found"] == min(r["V_line"], r["V_line_2d"], r["V_random_2d"])
     (2, 0.01, True)
     """
+    ns = tuple(ns) if not isinstance(ns, int | np.integer) else (ns,)
+    for n in ns:
+        _check_n(n)
+    if isinstance(random_starts, bool) or not isinstance(random_starts, int) or random_starts < 0:
+        raise ValueError(f"random_starts must be an int >= 0; got {random_starts!r}")
+    if isinstance(maxiter, bool) or not isinstance(maxiter, int) or maxiter < 1:
+        raise ValueError(f"maxiter must be an int >= 1; got {maxiter!r}")
     rng = np.random.default_rng(seed)
     rows = []
     for n in ns:
@@ -267,7 +296,16 @@ def fit_growth(rows: list[dict[str, Any]] | Any, *, smallest: int = 3) -> list[d
     """
     import pandas as pd
 
-    d = pd.DataFrame(rows)
+    if isinstance(smallest, bool) or not isinstance(smallest, int) or smallest < 2:
+        raise ValueError(f"smallest must be an int >= 2 (a line needs two points); got {smallest!r}")
+    d = pd.DataFrame(list(rows)) if not isinstance(rows, pd.DataFrame) else rows
+    if not len(d) or not {"n", "slack", "V_line"} <= set(d.columns):
+        raise ValueError(f"rows must have columns n, slack and V_line (barrier_search's); got {list(d.columns)}")
+    vals = d[["n", "slack", "V_line"]].to_numpy(dtype=float)
+    if not (np.all(np.isfinite(vals)) and np.all(vals[:, 1:] > 0) and np.all(vals[:, 0] == np.round(vals[:, 0]))):
+        raise ValueError("rows need integer n and finite slack > 0 and V_line > 0")
+    if d.duplicated(["n", "slack"]).any():
+        raise ValueError("rows must not repeat an (n, slack) pair")
     out = []
     for n, g in d.groupby("n", sort=True):
         g = g.sort_values("slack").head(smallest)
@@ -276,7 +314,7 @@ def fit_growth(rows: list[dict[str, Any]] | Any, *, smallest: int = 3) -> list[d
         slope, icpt = np.polyfit(np.log(g.slack.to_numpy(float)), np.log(g.V_line.to_numpy(float)), 1)
         b, c = float(-slope), float(np.exp(icpt))
         with np.errstate(over="ignore", under="ignore", divide="ignore"):
-            guaranteed = float(np.power(c, 1.0 / b)) if b > 0 else 0.0
+            guaranteed = float(np.power(c, 1.0 / b)) if b > 0 else float("nan")
         out.append({"n": int(n), "b_fit": b, "c_fit": c, "b_derived": growth_exponent(int(n)),
                     "fit_slacks": " ".join(f"{s:g}" for s in g.slack), "slack_at_V_1": guaranteed})
     return out

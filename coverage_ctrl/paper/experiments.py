@@ -586,7 +586,7 @@ def fast_experiments() -> dict[str, Any]:
 
 #: The slow experiments' files under :data:`LEDGER_DIR` (written by ``nox -s ledger``).
 STORED = ("sliding_slow", "sliding_paper", "barrier_min", "barrier_growth", "sampling", "large_dt", "cvt_time",
-          "cvt_final",
+          "cvt_final", "basin",
           "v_critical", "simulation_runs", "robot_log")
 
 

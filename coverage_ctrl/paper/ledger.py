@@ -22,7 +22,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -46,6 +46,7 @@ __all__ = [
     "appendix_errors",
     "appendix_table",
     "barrier_verdict",
+    "basin_rows",
     "convergence_verdict",
     "cvt_verdict",
     "experiments",
@@ -247,6 +248,60 @@ def _doc_paragraph(fn: Any, prefix: str) -> str:
 
 #: The mutants that only liveness can catch: a controller that never moves, and three that stall.
 LIVENESS_MUTANTS = ("never-moves", "stall-3s", "stall-half", "stall-late")
+
+
+#: The end classes that are a CVT (of either kind): convergence to a CVT holds for a run that ends in one.
+_AT_CVT = ("strict local minimum CVT", "saddle CVT", "degenerate CVT")
+
+
+class _Share(NamedTuple):
+    """How many runs of a basin cell ended in some classes, with the Wilson 95% interval of the share."""
+
+    count: int
+    runs: int
+    share: float
+    low: float
+    high: float
+
+
+def _basin_shares(table: Any, controller: str, scenario: str, kinds: tuple[str, ...],
+                  stratum: str = "all") -> _Share:
+    """The runs of ``controller`` on ``scenario`` that ended in ``kinds`` (Wilson 95% interval of the pooled
+    count)."""
+    from ..analysis.basin import wilson_interval
+
+    g = table[(table.controller == controller) & (table.scenario == scenario) & (table.stratum == stratum)]
+    if not len(g):
+        return _Share(0, 0, float("nan"), float("nan"), float("nan"))
+    k, n = int(g[g.kind.isin(kinds)]["count"].sum()), int(g.runs.iloc[0])
+    lo, hi = wilson_interval(k, n)
+    return _Share(k, n, k / n, float(lo), float(hi))
+
+
+def basin_rows(table: Any) -> list[str]:
+    """The basin study (``benchmarks/basin.py``) as a markdown table: per controller and scenario (and the
+    lab's near-grid strata), the share of runs ending in each class with its Wilson 95% interval.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame([{"controller": "c", "scenario": "s", "stratum": "all", "kind": k, "count": n,
+    ...                    "runs": 4, "share": n / 4, "low": 0.0, "high": 1.0}
+    ...                   for k, n in (("saddle CVT", 1), ("not converged", 3))])
+    >>> basin_rows(t)[2]
+    '| c | s | all | 4 | saddle CVT 25% [0%, 100%]; not converged 75% [0%, 100%] |'
+    """
+    if table is None or not len(table):
+        return [_missing("basin")]
+    lines = ["| controller | scenario | starts | runs | where the runs end: share [Wilson 95%] |",
+             "| --- | --- | --- | --- | --- |"]
+    for (c, sc, st), g in table.groupby(["controller", "scenario", "stratum"], sort=True):
+        parts = [f"{r.kind} {100 * r.share:.0f}% [{100 * r.low:.0f}%, {100 * r.high:.0f}%]"
+                 + (f" (median residual {r.median_residual:.2g} cell sizes)"
+                    if r.kind == "not converged" and np.isfinite(getattr(r, "median_residual", np.nan)) else "")
+                 for r in g.itertuples(index=False) if r.count > 0]
+        lines.append(f"| {c} | {sc} | {st} | {int(g.runs.iloc[0])} | " + "; ".join(parts) + " |")
+    return lines
 
 
 def _barrier_rows(rows: Any) -> list[str]:
@@ -607,6 +662,19 @@ def _claims_sliding_stored(c: ClaimsContext) -> list[str]:
             f"{fin['final_err_max']:.3g} for a chattering step of {fin['chatter_step']:.3g}; final state: "
             f"{fin['cvt_class']} ({fin.get('cvt_message', '')}; the critical point of V above lies near it).",
         ]
+    lines += [
+        "",
+        "**Basin statistics** (*stored*, `python benchmarks/basin.py`, `coverage_ctrl.paper.basin_study`): each",
+        "controller from the same seeded starts per scenario (uniform centres and headings; for the lab also",
+        "starts within 100 and 300 mm of its 3 x 2 grid, a strict local minimum of H), each run over the",
+        "scenario's horizon on the batch engine and its end classified by distance (`analysis.basin.classify_end`:",
+        "a CVT by the Hessian of H, a critical point of V with no CVT at it, or not converged). The intervals",
+        "are about this distribution of starts and these horizons only. \"Not converged\" includes states with a",
+        "small residual that Newton's method could not take to a CVT within a tenth of a cell size (soft modes of",
+        "H: the state is still moving along one), so it is an upper bound on runs that would never converge.",
+        "",
+        *basin_rows(c.stored.get("basin")),
+    ]
     return lines
 
 
@@ -698,10 +766,10 @@ def _claims_cvt_to_mutants(c: ClaimsContext) -> list[str]:
         "## 10. Liveness (claim 4 in a form a bounded run can check)",
         "Convergence (claim 4) is a limit, which no bounded run shows; `coverage_ctrl.analysis.claims.liveness` checks",
         f"progress instead, until the run is near a CVT (every centre within {C.LIVENESS_FLOOR:g} of a mean cell "
-        f"radius of its centroid, or V <= {C.LIVENESS_V_DONE:g} V(0)): overall, V <= {C.LIVENESS_FACTOR:g} V(0) at "
-        f"some sample in the last {100 * C.LIVENESS_TAIL:.0f}% of the run; and in every window of "
-        f"{C.LIVENESS_WINDOW:g} of the scenario's horizon (starting every half window), a fall of the running "
-        f"minimum of V by at least {C.LIVENESS_PROGRESS:g} of itself.",
+        f"radius of its centroid): overall, V <= {C.LIVENESS_FACTOR:g} V(0) at some sample in the last "
+        f"{100 * C.LIVENESS_TAIL:.0f}% of the run; and in every window of {C.LIVENESS_WINDOW:g} of the scenario's "
+        f"horizon (starting every {C.LIVENESS_STRIDE:g} window), a fall of the running minimum of V by at least "
+        f"{C.LIVENESS_PROGRESS:g} of itself. A run that stops before its horizon fails.",
         (f"* Scenario suite: {len(live)} runs of the reference controllers, "
          f"{int(_broken(live, 'liveness').sum())} without progress; the largest value (> 1 fails) is "
          f"{float(live_values.max()):.6g}"
@@ -871,7 +939,19 @@ def readme_claims_table(stored: dict[str, Any]) -> str:
                 f"CVT (V = {c['V']:.2g}, abs(grad V) = {c['grad_norm']:.1g}, max abs(z - C) = {c['err_max']:.2f}), "
                 "an equilibrium of the closed loop for every switching function; then "
                 + conv.replace("**fails** in continuous time: ", "in continuous time ")
-                + "; both from open sets of initial states, not from all (fraction not yet measured)")
+                + "; both from open sets of initial states, not from all")
+    basin = stored.get("basin")
+    if basin is not None and len(basin):
+        parts = []
+        for scen in dict.fromkeys(basin.scenario):
+            sh = _basin_shares(basin, "blf-sign", scen, _AT_CVT)
+            if sh.runs:
+                parts.append(f"{scen} {100 * (1 - sh.share):.0f}% [{100 * (1 - sh.high):.0f}%, "
+                             f"{100 * (1 - sh.low):.0f}%]")
+        if parts:
+            conv += ("; measured: blf-sign is not at a CVT at the end of the scenario's horizon from "
+                     + ", ".join(parts) + " of seeded starts (Wilson 95%; basin.csv; not converged counted as not "
+                     "at a CVT)")
     rows.append(f"| convergence to a CVT (LaSalle, III-C) | {conv} |")
     if big:
         brk = next((r for r in big if not StatusCode(r["status"]).is_successful), None)

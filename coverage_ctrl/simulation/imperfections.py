@@ -255,8 +255,9 @@ class Channel:
 #: state constraint, is a violation): see :func:`claim_slacks`.
 CLAIMS = {
     "state": "min over the run of min_k slack(z_k) / inradius (the true centres; <= 0 is a violation)",
-    "input": "1 - max abs(u_command) / w_max: the controller's commands against the bound it assumes",
-    "descent": "min over t > 0 of (V(0) + V_tol(t) - V(t)) / V(0): V may exceed V(0) only by the sampling allowance",
+    "input": "1 - max abs(u) / w_max: the turn rates the robots applied against the bound the law claims",
+    "descent": "min over t of (V_tol(t) - V_tol(s) - (V(t) - V(s))) / V(0) (/ D if V(0) = 0), s the time of V's "
+               "running minimum up to t: V may rise above its lowest value so far only by the allowance accrued since",
 }
 
 
@@ -280,8 +281,11 @@ def claim_slacks(res) -> dict[str, float]:
     """Signed slacks of the :data:`CLAIMS` of one :class:`~coverage_ctrl.SimulationResult`.
 
     A run that stopped early (a centre left the region) has a negative state slack; the
-    other slacks cover the samples up to then. The input claim uses the commanded inputs
-    (``u_command``, or ``u`` for an ideal run); integrators have no input claim (NaN).
+    other slacks cover the samples up to then. The input claim uses the applied inputs ``u``
+    (what the robots held: delayed, dropped, failed or clipped by a weaker robot), not the
+    commanded ones, which a saturated law never breaks; integrators have no input claim (NaN).
+    The descent claim sees a late rise: it compares V with its running minimum, not with
+    ``V(0)``, allowing only the sampling allowance ``V_tol`` accrued since that minimum.
 
     Examples
     --------
@@ -294,15 +298,23 @@ def claim_slacks(res) -> dict[str, float]:
     0.0
     """
     sc = res.scenario
+    if not len(res.t):  # the run never started (e.g. its initial tessellation failed)
+        return {"state": float("-inf"), "input": float("nan"), "descent": float("nan")}
     state = float(np.nanmin(res.min_slack)) / sc.region.inradius
-    u = res.u if res.u_command is None else res.u_command
+    u = np.asarray(res.u)
     if u.ndim == 2:
         inp = float(1.0 - np.nanmax(np.abs(u) / sc.w_max[None, :]))
     else:
         inp = float("nan")
     ok = np.isfinite(res.V)
     V, tol = res.V[ok], res.V_tol[ok]
-    descent = float(np.min(V[0] + tol[1:] - V[1:]) / V[0]) if len(V) > 1 and V[0] > 0 else float("nan")
+    if len(V) > 1:
+        low = np.minimum.accumulate(V)
+        at = np.maximum.accumulate(np.where(V == low, np.arange(len(V)), 0))  # the sample of the running minimum
+        scale = V[0] if V[0] > 0 else sc.region.diameter  # V has units of length: D when it starts at 0
+        descent = float(np.min((tol - tol[at]) - (V - low)) / scale)
+    else:
+        descent = float("nan")
     return {"state": state, "input": inp, "descent": descent}
 
 

@@ -40,6 +40,7 @@ from ..control.problem import Controller, Scenario
 from . import scenarios as sc
 
 __all__ = [
+    "CBF_NOISE_MARGIN",
     "CONTROLLERS",
     "SCENARIOS",
     "ControllerRecipe",
@@ -510,6 +511,17 @@ def _cbf_predecessor(gain: float, s: Scenario, dt: float | None) -> CBFFilter:
     return CBFFilter(nominal, alpha=min(1.0, 0.5 / dt), dt=dt, label="cbf-predecessor")
 
 
+#: The noise margin of ``cbf-margin``, as a fraction of the region's diameter: three standard deviations of
+#: the robustness sweep's sensor noise at level 0.003 D (per coordinate, so about 1.4 of them on a distance).
+CBF_NOISE_MARGIN = 0.01
+
+
+def _cbf_margin(gain: float, s: Scenario, dt: float | None) -> CBFFilter:
+    f = _cbf_predecessor(gain, s, dt)
+    return CBFFilter(f.nominal, alpha=f.alpha, dt=f.dt, label="cbf-margin",
+                     margin=CBF_NOISE_MARGIN * s.region.diameter)
+
+
 for _spec in (
     ControllerSpec("blf-sign", lambda gain, s, dt: BLFController(gamma=_blf_gamma(gain, s)),
                    "BLFController, gamma = gain x (w_max - abs(w0)) (gain <= 1 keeps eq. 16)",
@@ -537,6 +549,11 @@ for _spec in (
                    needs_dt=True, verify=lambda s, dt: _cbf_predecessor(1.0, s, dt),
                    note="predecessor's law, CBF filter (the sweep's gain and alpha per scenario)",
                    color="C5", label="CBF-filtered predecessor"),
+    ControllerSpec("cbf-margin", _cbf_margin,
+                   "as cbf-predecessor, keeping measured centres CBF_NOISE_MARGIN x diameter inside (a noise margin)",
+                   needs_dt=True, verify=lambda s, dt: _cbf_margin(1.0, s, dt),
+                   note="predecessor's law, CBF filter with a noise margin of 1% of the diameter",
+                   color="C6", label="CBF with noise margin"),
 ):
     register_controller(_spec)
 

@@ -16,7 +16,7 @@ from ..control.problem import Scenario
 from ..geometry.density import Density, Uniform
 from ..geometry.region import Region, random_points
 
-__all__ = ["PAPER_REGION", "lab", "paper", "random_scenario", "sim6", "swarm"]
+__all__ = ["PAPER_REGION", "lab", "paper", "random_scenario", "restart", "sim6", "swarm"]
 
 #: The convex pentagon of the paper's simulations.
 PAPER_REGION = Region.from_vertices([(0, 0), (300, 0), (800, 300), (300, 600), (0, 300)])
@@ -166,3 +166,73 @@ def swarm(n: int = 100, seed: int = 0, density: Density | None = None,
     region = Region.rectangle(0, 0, 800, 600)
     return random_scenario(region, n, seed, v=10.0, omega0=omega0, w_max=4.0, density=density,
                            name=f"swarm-{n}-seed{seed}", dt=0.01, duration=60.0)
+
+
+def restart(base: Scenario, seed: int, *, around: ArrayLike | None = None, radius: float | None = None,
+            margin: float | None = None, name: str | None = None) -> Scenario:
+    """``base`` from a new seeded initial state: its agents, region, density, ``dt`` and horizon, with new
+    virtual centres and headings.
+
+    Parameters
+    ----------
+    base : Scenario
+    seed : int
+        The start's seed (the same seed gives the same start).
+    around : array_like, shape (N, 2), optional
+        Centres to start near: each agent's centre is drawn uniformly from the disc of ``radius`` about
+        its row (redrawn until it is ``margin`` inside the region). Default: uniformly in the region,
+        at least ``0.2 sqrt(area / N)`` apart.
+    radius : float, optional
+        Required with ``around``; > 0.
+    margin : float, optional
+        Least slack of a new centre; default 2% of the region's diameter.
+    name : str, optional
+        Default ``"{base.name}-start{seed}"``.
+
+    Examples
+    --------
+    >>> a, b = restart(paper(), 1), restart(paper(), 1)
+    >>> bool(np.array_equal(a.pose0, b.pose0)), a.name, a.n, bool(np.all(a.region.contains(a.z0)))
+    (True, 'paper-start1', 3, True)
+    >>> near = restart(paper(), 2, around=paper().z0 + 100.0, radius=5.0)
+    >>> bool(np.all(np.linalg.norm(near.z0 - (paper().z0 + 100.0), axis=1) <= 5.0))
+    True
+    """
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed must be an int >= 0; got {seed!r}")
+    region, n = base.region, base.n
+    margin = 0.02 * region.diameter if margin is None else margin
+    if isinstance(margin, bool) or not (np.isfinite(margin) and margin >= 0):
+        raise ValueError(f"margin must be a finite length >= 0; got {margin!r}")
+    margin = float(margin)
+    rng = np.random.default_rng([int(seed), 0x5EED])
+    if around is None:
+        if radius is not None:
+            raise ValueError("radius needs around (the centres to start near)")
+        z0 = random_points(region, n, rng, margin=margin, min_separation=0.2 * np.sqrt(region.area / n))
+    else:
+        ref = np.asarray(around, dtype=float)
+        if ref.shape != (n, 2):
+            raise ValueError(f"around must have shape ({n}, 2) (one centre per agent); got {ref.shape}")
+        if radius is None or not (np.isfinite(radius) and radius > 0):
+            raise ValueError(f"radius must be finite and > 0 with around; got {radius!r}")
+        z0 = np.empty((n, 2))
+        for k in range(n):  # per agent, at most 1000 draws: setup, not the hot path
+            for _ in range(1000):
+                r, a = radius * np.sqrt(rng.uniform()), rng.uniform(-np.pi, np.pi)
+                q = ref[k] + r * np.array([np.cos(a), np.sin(a)])
+                if region.slack(q[None]).min() >= margin:
+                    z0[k] = q
+                    break
+            else:
+                raise ValueError(f"around[{k}] = {ref[k].tolist()}: no point of the disc of radius {radius:g} is "
+                                 f"{margin:g} inside the region")
+        gaps = np.linalg.norm(z0[:, None] - z0[None], axis=-1) + np.diag(np.full(n, np.inf))
+        if n > 1 and not gaps.min() > 1e-9 * region.diameter:
+            i, j = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
+            raise ValueError(f"the centres drawn for agents {i} and {j} coincide (radius {radius:g} about "
+                             f"around[{i}] = {ref[i].tolist()} and around[{j}] = {ref[j].tolist()}): give distinct "
+                             "centres or a larger radius")
+    pose0 = poses_from_centers(z0, rng.uniform(-np.pi, np.pi, n), base.v, base.omega0)
+    return Scenario(region, pose0, base.v, base.omega0, base.w_max, density=base.density,
+                    name=name or f"{base.name}-start{seed}", dt=base.dt, duration=base.duration)
