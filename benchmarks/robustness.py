@@ -1,7 +1,9 @@
 """Robustness suite: every unicycle controller against each imperfection on its own (``--quick`` for CI).
 
-Runs ``benchmarks/sweeps/robustness.toml`` (or ``robustness-quick.toml``) through the resumable sweep
-engine and writes, atomically, under ``reports/bench/``:
+Runs ``benchmarks/sweeps/robustness.toml`` and ``robustness-swarm.toml`` (one seed, short horizons; or
+``robustness-quick.toml``) through the resumable sweep engine and writes, atomically, under ``reports/bench/``
+(``--study`` runs ``robustness-study.toml`` instead, ten seeds over ten settling times, about 7 hours on two
+cores, into ``robustness_study.csv``, ``robustness_study_*.png`` and ``robustness_study_breaking.md``):
 
 * ``robustness.csv`` (tracked): one row per run: controller, scenario, seed, imperfection kind and level
   (``coverage_ctrl.simulation.imperfections.KINDS``), status, the signed slack of each claim
@@ -186,10 +188,13 @@ def breaking_markdown(df: pd.DataFrame) -> str:
     head = [f"{k} ({', '.join(f'{v:g}' for v in levels[k])}{' ' + UNITS[k] if UNITS[k] else ''})"
             for k in KIND_ORDER]
     seeds = df.groupby(["controller", "imperfection", "level"]).size()
+    per = f"{int(seeds.min())}" if seeds.min() == seeds.max() else f"{int(seeds.min())} to {int(seeds.max())}"
+    ratio = settling_ratio(df)
+    horizon = (f"horizon {ratio:.3g} x the median convergence time of the ideal blf-sign runs" if np.isfinite(ratio)
+               else "the ideal blf-sign runs do not converge within the horizon")
     lines = [f"Sweep {' + '.join(sorted(df.spec.unique()))}, {len(df)} runs "
-             f"({', '.join(sorted(df.scenario.unique()))}; {int(seeds.min())} to {int(seeds.max())} runs per cell; "
-             f"horizon {settling_ratio(df):.3g} x the median convergence time of the ideal blf-sign runs). "
-             "Smallest level that breaks each claim, with the share of runs (seeds) broken there and its Wilson 95% "
+             f"({', '.join(sorted(df.scenario.unique()))}; {per} runs per cell; {horizon}). "
+             "Smallest level that breaks each claim, with the share of runs broken there and its Wilson 95% "
              "interval (`ideal`: broken without imperfection; `-`: not broken at any level tried):", "",
              "| controller | claim | " + " | ".join(head) + " |", "| --- | --- |" + " --- |" * len(head)]
     for (ctl, claim), g in shares.groupby(level=[0, 1], sort=True):
@@ -219,6 +224,8 @@ def docs_table() -> str | None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="the reduced suite (robustness-quick.toml)")
+    ap.add_argument("--study", action="store_true", help="the ten-seed study over ten settling times "
+                    "(robustness-study.toml; about 7 hours on two cores)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     ap.add_argument("--docs", action="store_true", help=f"write the breaking-level table into {page(MARK).name}")
@@ -232,24 +239,26 @@ def main(argv: list[str] | None = None) -> int:
             update_docs(md)
         print(md)
         return 0
-    names = ["robustness-quick"] if args.quick else ["robustness"]
+    names = ["robustness-quick"] if args.quick else (["robustness-study"] if args.study
+                                                     else ["robustness", "robustness-swarm"])
+    stem = "robustness_study" if args.study else "robustness"
     tables = {n: run_sweep(HERE / "sweeps" / f"{n}.toml", args.out / "robustness_runs" / n, workers=args.workers)
               for n in names}
     df = robustness_table(tables)
-    write_csv(args.out / "robustness.csv", df)
+    write_csv(args.out / f"{stem}.csv", df)
     noise = log_noise()
     if noise is not None:
         write_csv(args.out / "robustness_log_noise.csv", noise)
         print(f"robot log jitter (median over robots): centres {noise.noise_z_mm.median():.3g} mm = "
               f"{noise.noise_z_over_D.median():.3g} D, headings {noise.noise_theta_rad.median():.3g} rad")
     for fname, fig in figures(df, noise):
-        write_figure(args.out / fname, fig)
+        write_figure(args.out / fname.replace("robustness", stem), fig)
     md = breaking_markdown(df)
-    write_text(args.out / "robustness_breaking.md", md)
-    if args.docs:
+    write_text(args.out / f"{stem}_breaking.md", md)
+    if args.docs and not args.study:
         update_docs(md)
     print(md)
-    print(f"{len(df)} runs; wrote {args.out}/robustness.csv, robustness_*.png, robustness_breaking.md")
+    print(f"{len(df)} runs; wrote {args.out}/{stem}.csv, {stem}_*.png, {stem}_breaking.md")
     return 0
 
 

@@ -229,6 +229,7 @@ def test_docs_robustness_table_is_the_one_generated_from_robustness_csv():
     rb = _robustness_module()
     df = pd.read_csv(Path(__file__).resolve().parents[1] / "reports" / "bench" / "robustness.csv")  # tracked
     assert sorted(set(df.spec)) == ["robustness", "robustness-swarm"]  # the docs quote the full sweeps
+    assert "cbf-margin" in set(df.controller)
     table = rb.docs_table()
     assert table is not None and table == rb.breaking_markdown(df)
 
