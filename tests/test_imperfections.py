@@ -346,3 +346,13 @@ def test_the_cbf_noise_margin_keeps_measured_centres_that_far_inside():
     assert np.nanmin(plain.min_slack) < ctl.margin  # without it the filter uses the walls
     with pytest.raises(ValueError, match="margin must be a finite length >= 0"):
         CBFFilter(NaiveClip(1.0), margin=-1.0)
+
+
+def test_claim_slacks_refuses_a_sparse_recording():
+    """A claim broken between recorded samples would read as holding (found by an attack: cbf-margin's
+    descent rise of 2.1 V(0) vanished at record_every=1200)."""
+    from coverage_ctrl.simulation.imperfections import claim_slacks
+
+    res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=2.0, record_every=10)
+    with pytest.raises(ValueError, match="record_every=1"):
+        claim_slacks(res)

@@ -415,10 +415,12 @@ def liveness(res: SimulationResult) -> ClaimResult:
     point of the run.
 
     What it cannot show: convergence itself, or that the limit is a CVT (a law that makes a quarter of
-    the progress and then creeps at more than 0.01% of V per window passes; the BLF laws creep so where
-    they slide); a stall shorter than 1.1 windows, such as one in the last window of a run (a ``--quick``
-    run is a quarter of the horizon: a stall late in it can be shorter); anything after the run first
-    comes near a CVT (staying there is the descent claims'
+    the progress and then creeps at more than 0.01% of V per window passes, whether it creeps
+    continuously or in rare kicks, such as one step of the law per window with the centres frozen in
+    between: the BLF laws themselves creep at about 0.1% of V per window where they slide, so no
+    threshold on the progress per window separates the two); a stall shorter than 1.1 windows, such as
+    one in the last window of a run (a ``--quick`` run is a quarter of the horizon: a stall late in it
+    can be shorter); anything after the run first comes near a CVT (staying there is the descent claims'
     job); anything for initial states outside the suite. "Near a CVT" is a small residual (every
     centre near its own centroid), not a small distance to a CVT: along a soft mode of H a state can
     have a residual of 0.04 cell sizes and lie most of a cell size from the nearest CVT

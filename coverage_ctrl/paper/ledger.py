@@ -914,7 +914,9 @@ def readme_claims_table(stored: dict[str, Any]) -> str:
         worst = min((r for r in bmin if int(r["n"]) == n_max), key=lambda r: r["slack"])
         fit = next(r for r in growth if int(r["n"]) == n_max)
         b += (f"; with {n_max} agents, V = {worst['min_V_found']:.2g} with one centre at slack {worst['slack']:g} "
-              f"(smallest V found grows like s^-{fit['b_fit']:.2g}, derived s^-1/(2^N - 1))")
+              f"(the smallest V found grows like s^-{fit['b_fit']:.2g} over s = "
+              f"{fit['fit_slacks'].replace(' ', ', ')}; "
+              f"the derived asymptote s^-1/(2^N - 1) = s^-{fit['b_derived']:.2g} is not reached there)")
     rows.append(f"| barrier property (Lemma 2) | {b} |")
     if smp:
         rows.append(f"| V' <= 0 (eq. 14) | holds in continuous time; **fails** step by step under sampled sign "

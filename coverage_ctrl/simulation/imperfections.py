@@ -280,7 +280,8 @@ def violated(claim: str, slack: float | NDArray[np.float64]) -> bool | NDArray[n
 def claim_slacks(res) -> dict[str, float]:
     """Signed slacks of the :data:`CLAIMS` of one :class:`~coverage_ctrl.SimulationResult`.
 
-    A run that stopped early (a centre left the region) has a negative state slack; the
+    Every step must be recorded (``record_every=1``, which the sweep uses), or a :class:`ValueError`
+    is raised. A run that stopped early (a centre left the region) has a negative state slack; the
     other slacks cover the samples up to then. The input claim uses the applied inputs ``u``
     (what the robots held: delayed, dropped, failed or clipped by a weaker robot), not the
     commanded ones, which a saturated law never breaks; integrators have no input claim (NaN).
@@ -297,6 +298,9 @@ def claim_slacks(res) -> dict[str, float]:
     >>> float(slacks["input"])   # the BLF law uses the whole bound
     0.0
     """
+    if res.record_every != 1:
+        raise ValueError(f"claim_slacks needs every step recorded (record_every=1); this run has record_every="
+                         f"{res.record_every}, and a claim broken between samples would read as holding")
     sc = res.scenario
     if not len(res.t):  # the run never started (e.g. its initial tessellation failed)
         return {"state": float("-inf"), "input": float("nan"), "descent": float("nan")}
