@@ -272,6 +272,18 @@ def test_verify_fails_a_controller_that_makes_no_progress(tmp_path, capsys):
     assert (pd.read_csv(tmp_path / "summary.csv").verdict == "PASS").all()  # safe and bounded: only liveness
 
 
+def test_verify_fails_the_referee_s_controller_that_stalls_after_8_s(tmp_path, capsys):
+    """It passed the old gate (`verify --controller ... --profile ci --quick`: PASS, 0 with violations)."""
+    rc = main(["verify", "--controller", "user_controllers:stalls_after_8s", *FAST, "--quick", "--random-scenarios",
+               "0", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert rc == 1, out
+    scen = pd.read_csv(tmp_path / "scenarios.csv")
+    stalled = scen[scen.violations.fillna("").str.startswith("liveness: ")]
+    assert "paper" in set(stalled.scenario), scen.violations
+    assert (pd.read_csv(tmp_path / "summary.csv").verdict == "PASS").all()  # safe, bounded: only liveness
+
+
 def test_verify_fails_a_bad_user_controller_with_a_minimal_counterexample(tmp_path, capsys):
     rc = main(["verify", "--controller", "user_controllers:greedy", "--profile", "dev", "--out", str(tmp_path),
                "--no-scenarios", "--shrink-seconds", "5", "--max-examples", "8"])

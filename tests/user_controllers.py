@@ -144,6 +144,18 @@ def sluggish():
     return Sluggish()
 
 
+class StallsAfter8s(Honest):
+    """The honest law for 8 s, then u = omega0 for ever: the referee's controller that passed the old gate."""
+
+    def inputs(self, obs):
+        u = super().inputs(obs)
+        return u if obs.t < 8.0 else obs.omega0.copy()
+
+
+def stalls_after_8s():
+    return StallsAfter8s()
+
+
 def crashes_when_crowded():
     return CrashesWhenCrowded()
 
@@ -184,6 +196,7 @@ EXPECTED = {
     "far_reader": ("FAIL", "distributedness"),
     "frozen": ("FAIL", "liveness"),
     "sluggish": ("FAIL", "liveness"),
+    "stalls_after_8s": ("FAIL", "liveness"),
     "crashes_when_crowded": ("ERROR", ""),
     "crashes_near_wall": ("ERROR", ""),
     "wrong_shape": ("ERROR", ""),
