@@ -2,7 +2,7 @@
 
 Runs ``benchmarks/sweeps/robustness.toml`` and ``robustness-swarm.toml`` (one seed, short horizons; or
 ``robustness-quick.toml``) through the resumable sweep engine and writes, atomically, under ``reports/bench/``
-(``--study`` runs ``robustness-study.toml`` instead, ten seeds over ten settling times, about 4 hours on two
+(``--study`` runs ``robustness-study.toml`` instead, ten seeds over ten settling times, about 2.5 hours on two
 cores, into ``robustness_study.csv``, ``robustness_study_*.png`` and ``robustness_study_breaking.md``):
 
 * ``robustness.csv`` (tracked): one row per run: controller, scenario, seed, imperfection kind and level
@@ -225,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="the reduced suite (robustness-quick.toml)")
     ap.add_argument("--study", action="store_true", help="the ten-seed study over ten settling times "
-                    "(robustness-study.toml; about 4 hours on two cores)")
+                    "(robustness-study.toml; about 2.5 hours on two cores)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     ap.add_argument("--docs", action="store_true", help=f"write the breaking-level table into {page(MARK).name}")
