@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
 
+from .._common.validation import is_integer
 from ..control.blf import blf_gradient, blf_values
 from ..geometry.region import Region
 from ..geometry.tessellation import tessellate
@@ -70,7 +71,7 @@ def growth_exponent(n: int) -> float:
 
 
 def _check_n(n: Any) -> None:
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= MAX_AGENTS:
+    if not is_integer(n) or not 1 <= n <= MAX_AGENTS:
         raise ValueError(f"n must be an int in [1, {MAX_AGENTS}] (agents); got {n!r}")
 
 
@@ -180,7 +181,7 @@ def line_family(s: float, n: int, *, starts: int = 6, seed: int = 0) -> LineMini
     _check_n(n)
     if not (MIN_SLACK <= s < 1 / (2 * n)):
         raise ValueError(f"s must be in [{MIN_SLACK:g}, 1/(2N)) = [{MIN_SLACK:g}, {1 / (2 * n):g}); got {s!r}")
-    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
+    if not is_integer(starts) or starts < 1:
         raise ValueError(f"starts must be an int >= 1; got {starts!r}")
     if n == 1:
         y = np.array([s])
@@ -252,9 +253,9 @@ def barrier_search(ns: tuple[int, ...] = (2, 3, 4, 6, 8, 12, 16),
     ns = tuple(ns) if not isinstance(ns, int | np.integer) else (ns,)
     for n in ns:
         _check_n(n)
-    if isinstance(random_starts, bool) or not isinstance(random_starts, int) or random_starts < 0:
+    if not is_integer(random_starts) or random_starts < 0:
         raise ValueError(f"random_starts must be an int >= 0; got {random_starts!r}")
-    if isinstance(maxiter, bool) or not isinstance(maxiter, int) or maxiter < 1:
+    if not is_integer(maxiter) or maxiter < 1:
         raise ValueError(f"maxiter must be an int >= 1; got {maxiter!r}")
     rng = np.random.default_rng(seed)
     rows = []
@@ -296,7 +297,7 @@ def fit_growth(rows: list[dict[str, Any]] | Any, *, smallest: int = 3) -> list[d
     """
     import pandas as pd
 
-    if isinstance(smallest, bool) or not isinstance(smallest, int) or smallest < 2:
+    if not is_integer(smallest) or smallest < 2:
         raise ValueError(f"smallest must be an int >= 2 (a line needs two points); got {smallest!r}")
     d = pd.DataFrame(list(rows)) if not isinstance(rows, pd.DataFrame) else rows
     if not len(d) or not {"n", "slack", "V_line"} <= set(d.columns):

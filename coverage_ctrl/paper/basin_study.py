@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from .._common.progress import Progress
+from .._common.validation import is_integer
 from ..analysis.basin import EndClass, classify_end, wilson_interval
 from ..control.problem import Scenario
 from ..geometry.region import Region
@@ -88,9 +89,9 @@ def basin_starts(scenario: str, starts: int, seed: int = 0) -> list[tuple[str, S
     """
     if scenario not in BASIN_SCENARIOS:
         raise ValueError(f"scenario must be one of {', '.join(BASIN_SCENARIOS)}; got {scenario!r}")
-    if isinstance(starts, bool) or not (isinstance(starts, int | np.integer) and starts >= 1):
+    if not (is_integer(starts) and starts >= 1):
         raise ValueError(f"starts must be an int >= 1; got {starts!r}")
-    if isinstance(seed, bool) or not (isinstance(seed, int | np.integer) and 0 <= seed < 2**31):
+    if not (is_integer(seed) and 0 <= seed < 2**31):
         raise ValueError(f"seed must be an int in [0, 2**31); got {seed!r}")
     base = BASIN_SCENARIOS[scenario]()
     near = LAB_GRID_RADII if scenario == "lab" else ()

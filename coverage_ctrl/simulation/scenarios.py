@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._common.validation import is_integer, is_real
 from ..control.dynamics import poses_from_centers
 from ..control.problem import Scenario
 from ..geometry.density import Density, Uniform
@@ -198,11 +199,11 @@ def restart(base: Scenario, seed: int, *, around: ArrayLike | None = None, radiu
     >>> bool(np.all(np.linalg.norm(near.z0 - (paper().z0 + 100.0), axis=1) <= 5.0))
     True
     """
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+    if not is_integer(seed) or seed < 0:
         raise ValueError(f"seed must be an int >= 0; got {seed!r}")
     region, n = base.region, base.n
     margin = 0.02 * region.diameter if margin is None else margin
-    if isinstance(margin, bool) or not (np.isfinite(margin) and margin >= 0):
+    if not (is_real(margin) and np.isfinite(margin) and margin >= 0):
         raise ValueError(f"margin must be a finite length >= 0; got {margin!r}")
     margin = float(margin)
     rng = np.random.default_rng([int(seed), 0x5EED])
