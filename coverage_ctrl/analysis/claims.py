@@ -344,7 +344,11 @@ def near_cvt(res: SimulationResult) -> NDArray[np.bool_]:
     >>> bool(near[0]), bool(near[-1])
     (False, True)
     """
-    E = centroid_error(res) if len(res.t) else np.empty(0)
+    return _near_from(centroid_error(res) if len(res.t) else np.empty(0))
+
+
+def _near_from(E: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """:func:`near_cvt` from the centroid errors already computed."""
     return np.logical_or.accumulate(np.nan_to_num(E, nan=np.inf) <= LIVENESS_FLOOR)
 
 
@@ -452,7 +456,7 @@ def liveness(res: SimulationResult) -> ClaimResult:
     if res.status.code != StatusCode.COMPLETED:
         return ClaimResult("liveness", False, float("inf"), f"the run stopped before its horizon ({res.status}): "
                            "progress over the horizon cannot be shown", int(len(res.t) - 1))
-    near = near_cvt(res)[fin]
+    near = _near_from(E)[fin]
     t, V, E = res.t[fin], V[fin], E[fin]
     run_min = np.minimum.accumulate(V)
     # overall: the best V in the last tail of the run
