@@ -403,7 +403,8 @@ def test_a_sweep_that_cannot_fit_in_memory_is_refused_before_any_run():
 
 
 @pytest.mark.parametrize("content", [b"{}", b"null", b"[1, 2]", b"NaN", b"\xff\xfe garbage", "ID", "OTHER-ID",
-                                     "EDITED-TYPE", "EDITED-PARAM", "INT-DT", "ANOTHER-RUN"])
+                                     "EDITED-TYPE", "EDITED-PARAM", "INT-DT", "ANOTHER-RUN", "EDITED-VALUE",
+                                     "NO-HASH"])
 def test_a_stored_run_that_is_not_valid_is_named_and_run_again_never_reused(tmp_path, content):
     # issue 21/23: stored records are checked against their schema before reuse; a bad one never reaches the table
     spec = _spec(tmp_path, SLOW_SPEC.replace("seeds = [0, 1, 2]", "seeds = [0]").replace("30.0", "2.0"))
@@ -423,6 +424,10 @@ def test_a_stored_run_that_is_not_valid_is_named_and_run_again_never_reused(tmp_
     elif content == "ANOTHER-RUN":  # another run's record under this id
         other = json.loads(sorted((tmp_path / "o" / "runs").glob("*.json"))[1].read_text())
         content = json.dumps({**other, "id": path.stem}).encode()
+    elif content == "EDITED-VALUE":  # every field valid and this run's, but a result changed: the hash differs
+        content = json.dumps({**rec, "final_H": rec["final_H"] * 0.5}).encode()
+    elif content == "NO-HASH":
+        content = json.dumps({k: v for k, v in rec.items() if k != "sha256"}).encode()
     path.write_bytes(content)
     notes, seen = [], []
     again = run_sweep(spec, tmp_path / "o", workers=1, progress=False, log=notes.append, on_stored=seen.append)
@@ -430,6 +435,30 @@ def test_a_stored_run_that_is_not_valid_is_named_and_run_again_never_reused(tmp_
     assert len(notes) == 1 and str(path) in notes[0] and "running it again" in notes[0]
     pd.testing.assert_frame_equal(again, good)
     assert json.loads(path.read_text()) == rec
+
+
+def test_an_out_folder_of_another_sweep_is_refused_before_anything_is_written_unless_forced(tmp_path):
+    # issue 23: two specs run one after the other into one --out mixed their runs silently
+    first = _spec(tmp_path, 'name = "first"\nduration = 0.5\n[grid]\ncontrollers = ["lloyd"]\n', "a.toml")
+    second = _spec(tmp_path, 'name = "second"\nduration = 0.5\n[grid]\ncontrollers = ["blf-sign"]\n', "b.toml")
+    run_sweep(first, tmp_path / "o", workers=1, progress=False)
+    before = {f.name: f.read_bytes() for f in (tmp_path / "o").rglob("*") if f.is_file()}
+    with pytest.raises(ValueError, match=r"holds the runs of sweep 'first' .*not of 'second'.*--force"):
+        run_sweep(second, tmp_path / "o", workers=1, progress=False)
+    assert {f.name: f.read_bytes() for f in (tmp_path / "o").rglob("*") if f.is_file()} == before
+    table = run_sweep(second, tmp_path / "o", workers=1, progress=False, force=True)
+    assert list(table.controller) == ["blf-sign"]  # its table holds its own runs only
+    assert len(list((tmp_path / "o" / "runs").glob("*.json"))) == 2
+
+
+def test_an_unnamed_spec_resumes_into_its_folder_and_an_edited_grid_of_the_same_sweep_too(tmp_path):
+    spec = _spec(tmp_path, 'duration = 0.5\n[grid]\ncontrollers = ["lloyd"]\n', "unnamed.toml")
+    run_sweep(spec, tmp_path / "o", workers=1, progress=False)
+    assert (tmp_path / "o" / "spec.toml").read_text().startswith('name = "unnamed"')
+    spec.write_text('duration = 0.5\n[grid]\ncontrollers = ["lloyd", "blf-sign"]\n')
+    seen = []
+    table = run_sweep(spec, tmp_path / "o", workers=1, progress=False, on_stored=seen.append)
+    assert list(table.controller) == ["lloyd", "blf-sign"] and [r["controller"] for r in seen] == ["blf-sign"]
 
 
 def test_a_grid_too_large_to_expand_is_refused_before_it_is(tmp_path):

@@ -61,7 +61,7 @@ from ..simulation.plan import MEMORY_SHARE, available_memory, format_bytes, run_
 from ..simulation.registry import build_controller, build_scenario
 from ..simulation.run import simulate, simulate_batch
 from .sweep_spec import GRID_KEYS, TOP_KEYS, SweepSpec, describe_run, load_spec, run_id, validate_spec
-from .sweep_store import TABLE_COLUMNS, open_out, read_stored, store, write_table
+from .sweep_store import TABLE_COLUMNS, check_out, open_out, read_stored, store, write_table
 
 __all__ = ["GRID_KEYS", "TABLE_COLUMNS", "TOP_KEYS", "RunError", "SweepSpec", "describe_run", "load_spec", "run_id",
            "run_many", "run_one", "run_sweep", "validate_spec"]
@@ -405,7 +405,7 @@ def _start_method(start_method: str | None) -> multiprocessing.context.BaseConte
 def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *, scheduler: str | None = None,
               workers: int | None = None, progress: bool = True,
               on_stored: Callable[[dict[str, Any]], None] | None = None, plugins: Sequence[str] = (),
-              start_method: str | None = None,
+              start_method: str | None = None, force: bool = False,
               log: Callable[[str], None] = lambda m: print(m, file=sys.stderr)) -> Any:  # -> DataFrame
     """Run (or resume) a sweep; return the table of every run, in grid order.
 
@@ -431,14 +431,17 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     start_method : {"fork", "spawn", "forkserver"} or None, optional
         How local worker processes start (default: the platform's). Registrations reach
         them either way (see the module docstring).
+    force : bool, optional
+        Run into an ``out`` that holds another sweep's runs (refused by default: :func:`check_out`).
     log : callable, optional
         Where one-line notices go (a stored run that is not valid and is run again); default stderr.
 
     Raises
     ------
     ValueError
-        A mistake found before any run starts: the spec, ``workers``, ``plugins``, an
-        unreachable scheduler, a controller factory that fails or a scenario a controller refuses.
+        A mistake found before any run starts: the spec, ``workers``, ``plugins``,
+        an ``out`` holding another sweep's runs, an unreachable scheduler, a controller factory
+        that fails or a scenario a controller refuses.
     RunError
         A run raised once started (the runs stored before stay; rerunning resumes).
 
@@ -462,6 +465,7 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     if scheduler is not None and scheduler != "local":
         _check_reachable(scheduler)  # before any work or output: an unreachable cluster is a usage mistake
     out = Path(out)
+    check_out(out, spec.name, force=force)
     ids = [run_id(p) for p in spec.runs]
     runs = dict(zip(ids, spec.runs, strict=True))
     found = read_stored(out, runs)
@@ -474,7 +478,7 @@ def run_sweep(spec_path: str | os.PathLike[str], out: str | os.PathLike[str], *,
     _check_memory(batches, workers)  # every refusal before anything is written
     forked = scheduler is None and (workers == 1 or context.get_start_method() == "fork")
     worker = _worker_for(todo, plugins, forked=forked)
-    open_out(out, spec_path)
+    open_out(out, spec_path, spec.name)
     bar = Progress(len(spec.runs), label=f"sweep {spec.name}", enabled=progress)
     finished = len(spec.runs) - len(todo)
     bar.update(finished)

@@ -2,14 +2,18 @@
 the record schema (:class:`RunRecord`, pydantic) before it is reused, and the table built from them.
 
 A record that does not validate (not a JSON object, a field missing or of the wrong type, an ``id``
-that is not its file's name, bytes that are not UTF-8 JSON) is never reused and never reaches the
-table: :func:`read_stored` names it, and the sweep runs it again.
+that is not its file's name, bytes that are not UTF-8 JSON, content that does not match the SHA-256
+:func:`store` wrote into it) is never reused and never reaches the table: :func:`read_stored` names it,
+and the sweep runs it again. An output folder holds one sweep's runs: :func:`check_out` refuses
+another sweep's folder unless forced.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import tomllib
 from pathlib import Path
 from typing import Annotated, Any, NamedTuple
 
@@ -19,8 +23,8 @@ from pydantic import BaseModel, ConfigDict, Field
 from .._common.atomic import write_csv, write_text
 from ..simulation.outcome import StatusCode
 
-__all__ = ["METRICS", "TABLE_COLUMNS", "BadRecord", "RunRecord", "Stored", "open_out", "read_stored", "store",
-           "write_table"]
+__all__ = ["METRICS", "TABLE_COLUMNS", "BadRecord", "RunRecord", "Stored", "check_out", "open_out", "read_stored",
+           "record_hash", "store", "write_table"]
 
 #: Leading columns of ``table.csv`` (the run's parameters, then its outcome).
 TABLE_COLUMNS = ("id", "controller", "scenario", "seed", "dt", "gain", "n", "duration", "eps", "scenario_name",
@@ -42,7 +46,7 @@ class RunRecord(BaseModel):
     >>> ok = {"id": "0123456789abcdef", "controller": "lloyd", "scenario": "paper", "seed": 0, "dt": 0.05,
     ...       "gain": 1.0, "n": None, "duration": 1.0, "eps": 0.02, "scenario_name": "paper", "n_agents": 3,
     ...       "status": "completed", "status_message": "completed", **dict.fromkeys(METRICS, 0.5),
-    ...       "cvt_class": "saddle", "cvt_message": "", "cvt_negative_modes": 1}
+    ...       "cvt_class": "saddle", "cvt_message": "", "cvt_negative_modes": 1, "sha256": "0" * 64}
     >>> RunRecord.model_validate(ok).controller
     'lloyd'
     """
@@ -89,6 +93,7 @@ class RunRecord(BaseModel):
     state_slack: _Metric | None = None
     input_slack: _Metric | None = None
     descent_slack: _Metric | None = None
+    sha256: Annotated[str, Field(pattern=r"^[0-9a-f]{64}$")]  # record_hash of the rest, written by store
 
     @pydantic.field_validator("status")
     @classmethod
@@ -188,6 +193,9 @@ def read_stored(out: str | os.PathLike[str], runs: dict[str, dict[str, Any]] | N
             bad.append(BadRecord(f, f"its id {rec.id!r} is not its file's name"))
             continue
         stored = json.loads(data)  # as stored (the table keeps the fields a record has)
+        if record_hash(stored) != stored.pop("sha256"):
+            bad.append(BadRecord(f, "its content does not match the sha256 written with it (edited since)"))
+            continue
         mismatch = None if runs is None else _param_mismatch(stored, runs[f.stem])
         if mismatch:
             bad.append(BadRecord(f, mismatch))
@@ -196,8 +204,25 @@ def read_stored(out: str | os.PathLike[str], runs: dict[str, dict[str, Any]] | N
     return Stored(records, bad)
 
 
+def _canonical(rec: dict[str, Any]) -> str:
+    return json.dumps(rec, sort_keys=True, default=float)
+
+
+def record_hash(rec: dict[str, Any]) -> str:
+    """The SHA-256 (hex) of a record's canonical JSON, its ``sha256`` field left out.
+
+    Examples
+    --------
+    >>> h = record_hash({"id": "0123456789abcdef", "x": 1.5})
+    >>> len(h), h == record_hash({"x": 1.5, "id": "0123456789abcdef", "sha256": "anything"})
+    (64, True)
+    """
+    return hashlib.sha256(_canonical({k: v for k, v in rec.items() if k != "sha256"}).encode()).hexdigest()
+
+
 def store(out: str | os.PathLike[str], rec: dict[str, Any]) -> None:
-    """Write one run's record durably (atomically: a temporary file, fsynced and renamed).
+    """Write one run's record durably (atomically: a temporary file, fsynced and renamed), with the
+    :func:`record_hash` of its content as its ``sha256`` field.
 
     Parameters
     ----------
@@ -212,14 +237,62 @@ def store(out: str | os.PathLike[str], rec: dict[str, Any]) -> None:
     >>> with tempfile.TemporaryDirectory() as d:
     ...     (Path(d) / "runs").mkdir()
     ...     store(d, {"id": "0123456789abcdef", "x": float("nan")})
-    ...     (Path(d) / "runs" / "0123456789abcdef.json").read_text()
-    '{"id": "0123456789abcdef", "x": NaN}'
+    ...     (Path(d) / "runs" / "0123456789abcdef.json").read_text()[:58]
+    '{"id": "0123456789abcdef", "sha256": "7a5e6a3ad1b52d1e8d3'
     """
-    write_text(Path(out) / "runs" / f"{rec['id']}.json", json.dumps(rec, sort_keys=True, default=float))
+    body = {k: v for k, v in rec.items() if k != "sha256"}
+    write_text(Path(out) / "runs" / f"{rec['id']}.json", _canonical({**body, "sha256": record_hash(body)}))
 
 
-def open_out(out: str | os.PathLike[str], spec_path: str | os.PathLike[str]) -> None:
-    """Create ``out/runs``, drop temporaries left by a killed write, keep a copy of the spec.
+def check_out(out: str | os.PathLike[str], name: str, force: bool = False) -> None:
+    """Refuse an output folder that holds another sweep's runs (its ``spec.toml`` names another sweep).
+
+    A folder of the same sweep, even with an edited grid, is resumed: a run whose parameters did not change
+    keeps its stored record. Nothing is written here.
+
+    Parameters
+    ----------
+    out : path-like
+        The sweep's output folder.
+    name : str
+        The sweep's name (its spec's ``name``, or the spec file's stem).
+    force : bool, optional
+        Add this sweep's runs beside the other sweep's (each table holds its own sweep's runs only).
+
+    Raises
+    ------
+    ValueError
+        ``out`` holds the runs of another sweep, or a ``spec.toml`` that cannot be read, and ``force`` is False.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     _ = (Path(d) / "spec.toml").write_text('name = "first"')
+    ...     check_out(d, "first")
+    ...     try:
+    ...         check_out(d, "second")
+    ...     except ValueError as exc:
+    ...         print(str(exc).split(" (")[0].split("holds ")[1])
+    the runs of sweep 'first'
+    """
+    held = Path(out) / "spec.toml"
+    if force or not held.is_file():
+        return
+    try:
+        other = tomllib.loads(held.read_text()).get("name") or "(unnamed)"
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ValueError(f"out folder {out} holds a spec.toml that cannot be read ({exc}): choose another --out, "
+                         "or pass --force to run this sweep there") from exc
+    if other != name:
+        raise ValueError(f"out folder {out} holds the runs of sweep {other!r} ({held}), not of {name!r}: choose "
+                         "another --out, or pass --force to store this sweep's runs beside them")
+
+
+def open_out(out: str | os.PathLike[str], spec_path: str | os.PathLike[str], name: str | None = None) -> None:
+    """Create ``out/runs``, drop temporaries left by a killed write, keep a copy of the spec
+    (``out/spec.toml``; with a first line ``name = ...`` if the spec has no name of its own, so that
+    :func:`check_out` knows whose runs the folder holds).
 
     Parameters
     ----------
@@ -227,6 +300,8 @@ def open_out(out: str | os.PathLike[str], spec_path: str | os.PathLike[str]) -> 
         The sweep's output folder.
     spec_path : path-like
         The TOML spec, copied to ``out/spec.toml``.
+    name : str, optional
+        The sweep's name, written into the copy when the spec has none (default: the spec file's stem).
 
     Examples
     --------
@@ -240,7 +315,11 @@ def open_out(out: str | os.PathLike[str], spec_path: str | os.PathLike[str]) -> 
     (out / "runs").mkdir(parents=True, exist_ok=True)
     for stale in (out / "runs").glob(".*.tmp"):  # left by a run killed mid-write: never renamed
         stale.unlink(missing_ok=True)
-    write_text(out / "spec.toml", Path(spec_path).read_text())
+    text = Path(spec_path).read_text()
+    if "name" not in tomllib.loads(text):
+        label = name if name is not None else Path(spec_path).stem
+        text = f"name = {json.dumps(label)}  # the spec file's name (added by coverage-ctrl)\n" + text
+    write_text(out / "spec.toml", text)
 
 
 def write_table(out: str | os.PathLike[str], records: list[dict[str, Any]]) -> Any:
