@@ -153,3 +153,88 @@ def test_real_log_with_one_stray_line_still_audits_every_frame(tmp_path):
     assert log.rows.equals(clean.rows)  # the known robots' lines, every one of them
     rep = audit_log(log, LAB_REGION, omega_unit="deg/s", w_max=1.6)
     assert rep.frames_checked == len(clean.complete) and rep.verdict == "PASS"  # was: 854 of 855 skipped
+
+
+# issue 23: the audit counts against what the log holds, not against what parsed
+
+
+def _edit(path: Path, dst: Path, edit) -> Path:
+    """``path`` with ``edit(lineno, line) -> line or None`` (None drops the line) applied to every line."""
+    out = []
+    for i, line in enumerate(path.read_text().splitlines()):
+        new = edit(i, line)
+        if new is not None:
+            out.append(new)
+    dst.write_text("\n".join(out) + "\n")
+    return dst
+
+
+def _robot(line: str) -> str:
+    return line.split(",")[0].strip()
+
+
+def _with_w(line: str, w: str) -> str:
+    parts = line.split(",")
+    parts[9] = f" {w}"
+    return ",".join(parts)
+
+
+@pytest.fixture
+def lab_log(tmp_path, lab_run):
+    return write_robot_log(lab_run, tmp_path / "sim.log", omega_unit="deg/s")
+
+
+def _audit(path: Path, **kw):
+    return audit_log(read_robot_log(path, **kw), LAB_REGION, omega_unit="deg/s", w_max=1.6)
+
+
+def test_a_robot_whose_every_line_is_unusable_is_missing_from_every_frame_not_dropped(tmp_path, lab_log):
+    bad = _edit(lab_log, tmp_path / "nan.log", lambda i, s: _with_w(s, "nan") if _robot(s) == "20002" else s)
+    rep = _audit(bad)
+    assert 20002 in rep.log.agents and rep.log.bad_lines_per_agent[20002] == rep.log.lines_per_agent[20002] > 0
+    assert rep.frames_checked == 0 and rep.verdict == "INCONCLUSIVE"
+    assert any(r.startswith("robot 20002:") and "unusable" in r for r in rep.inconclusive_reasons())
+
+
+def test_a_robot_with_most_of_its_lines_unusable_is_inconclusive_and_named(tmp_path, lab_log):
+    count = iter(range(10**6))
+    bad = _edit(lab_log, tmp_path / "most.log",
+                lambda i, s: (_with_w(s, "nan") if next(count) % 20 else s) if _robot(s) == "20002" else s)
+    rep = _audit(bad)
+    assert 20002 in rep.log.agents and rep.log.unknown_agents == ()  # not a stray: its lines are there
+    assert rep.verdict == "INCONCLUSIVE"
+    assert any(r.startswith("robot 20002:") for r in rep.inconclusive_reasons())
+
+
+def test_lines_the_parser_cannot_split_count_against_the_log(tmp_path, lab_log):
+    semi = _edit(lab_log, tmp_path / "semi.log", lambda i, s: s.replace(",", ";") if _robot(s) == "20003" else s)
+    rep = _audit(semi)
+    assert rep.verdict == "INCONCLUSIVE" and rep.line_fraction < MIN_CHECKED
+    garbage = _edit(lab_log, tmp_path / "garbage.log", lambda i, s: "garbage," + s if i >= 200 and s else s)
+    rep = _audit(garbage)
+    assert rep.log.n_frames < 40 and rep.checked_fraction == 1.0  # what parsed is all checked ...
+    assert rep.verdict == "INCONCLUSIVE" and rep.line_fraction < 0.2  # ... but it is a sliver of the log
+    assert any("robot lines are in checked frames" in r for r in rep.inconclusive_reasons())
+
+
+def test_the_declared_robot_count_and_ids_are_held(tmp_path, lab_log):
+    assert _audit(lab_log, n_agents=6).verdict == "PASS"
+    rep = _audit(lab_log, n_agents=7)
+    assert rep.verdict == "INCONCLUSIVE" and rep.frames_checked == 0
+    assert any("7 robots were declared but the log holds 6" in r for r in rep.inconclusive_reasons())
+    gone = _edit(lab_log, tmp_path / "gone.log", lambda i, s: None if _robot(s) == "20002" else s)
+    assert _audit(gone).verdict == "PASS"  # nothing says a sixth robot should be there
+    assert _audit(gone, n_agents=6).verdict == "INCONCLUSIVE"
+    rep = _audit(gone, robot_ids=tuple(range(20001, 20007)))
+    assert rep.verdict == "INCONCLUSIVE" and any("[20002]" in r for r in rep.inconclusive_reasons())
+    with pytest.raises(ValueError, match="robot_ids"):
+        read_robot_log(lab_log, robot_ids=(1, 1))
+    with pytest.raises(ValueError, match=r"n_agents .*robot_ids"):
+        read_robot_log(lab_log, n_agents=5, robot_ids=(1, 2))
+
+
+def test_an_infinite_input_is_an_input_bound_violation_not_a_skipped_line(tmp_path, lab_log):
+    inf = _edit(lab_log, tmp_path / "inf.log", lambda i, s: _with_w(s, "inf") if i == 3 else s)
+    rep = _audit(inf)
+    assert rep.log.problems["malformed_lines"] == 0 and rep.frames_checked == rep.log.n_frames
+    assert rep.verdict == "FAIL" and not rep.summary.input_ok.all()

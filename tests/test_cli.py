@@ -102,7 +102,7 @@ def _one_line_error(capsys, needle: str) -> str:
         (["reproduce", "paper", "--out", "FILE/sub"], "inside"),
         (["reproduce", "paper", "--dt", "1e-7"], "needs about"),
         (["audit", "FILE", "--region", "0,0,1,1", "--w-max", "1", "--out", "FILE"], "is an existing file"),
-        (["audit", "FILE", "--region", "0,0,1,1", "--w-max", "1", "--out", "DIR"], "no complete frame"),
+        (["audit", "FILE", "--region", "0,0,1,1", "--w-max", "1", "--out", "DIR"], "no robot line"),
         (["audit", "DIR", "--region", "0,0,1,1", "--w-max", "1"], "is not a file"),
         (["verify", "--out", "FILE"], "is an existing file"),
         (["verify", "--controller", "no_such_module_14:make", "--out", "DIR"], "cannot import 'no_such_module_14'"),
@@ -141,7 +141,9 @@ def test_usage_mistakes_are_one_line_and_exit_2(argv, needle, tmp_path, capsys):
     [(["reproduce", "paper", "--record-every", "0"], "whole number >= 1"),
      (["sweep", "S", "--out", "o", "--workers", "0"], "whole number >= 1"),
      (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--min-checked", "1.5"], "fraction in [0, 1]"),
-     (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--robots", "x"], "whole number")],
+     (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--robots", "x"], "whole number"),
+     (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--robot-ids", "1,2,1"], "an id repeats"),
+     (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--robot-ids", "1,x"], "integers separated")],
 )
 def test_argument_type_mistakes_exit_2(argv, needle, capsys):
     with pytest.raises(SystemExit) as ex:
@@ -197,7 +199,7 @@ def test_audit_with_too_few_complete_frames_is_inconclusive_exit_3(tmp_path, cap
             "--out", str(tmp_path / "a"), "--no-progress"]
     assert main(argv) == 3
     out = capsys.readouterr().out
-    assert "\nINCONCLUSIVE (only" in out and "\nPASS" not in out
+    assert "\nINCONCLUSIVE: over the" in out and "not a PASS: only" in out and "\nPASS" not in out
     assert f"{n} frames" in out and f"{n - int(n * 0.3)} incomplete" in out
     assert main([*argv, "--min-checked", "0.25"]) == 0
     assert "\nPASS:" in capsys.readouterr().out
@@ -212,7 +214,28 @@ def test_audit_with_a_stray_robot_line_audits_every_frame(tmp_path, capsys):
                "--out", str(tmp_path / "a"), "--no-progress"])
     out = capsys.readouterr().out
     assert rc == 0 and "PASS" in out
-    assert f"{len(res.t)} checked (100.0%" in out and "1 lines of unknown robots [99999]" in out
+    assert f"{len(res.t)} of them tessellated and fully checked (100.0% of the frames" in out
+    assert "1 lines of unknown robots [99999]" in out
+
+
+def test_audit_holds_the_declared_robots_and_says_why_it_is_inconclusive(tmp_path, capsys):
+    res = simulate(scenarios.lab(2), BLFController(switching="sigmoid", eps=2.0), duration=1.0)
+    log = write_robot_log(res, tmp_path / "run.log", omega_unit="deg/s")
+    argv = ["audit", str(log), "--region", "20,20,4000,2800", "--omega-unit", "deg/s", "--w-max", "1.6",
+            "--out", str(tmp_path / "a"), "--no-progress"]
+    assert main([*argv, "--robots", "7"]) == 3
+    out = capsys.readouterr().out
+    assert "INCONCLUSIVE: no complete frame, nothing checked: 7 robots were declared but the log holds 6" in out
+    assert main([*argv, "--robot-ids", "20001,20002,20003,20004,20005,20009"]) == 3
+    assert "robots [20009] were declared but have no line in the log" in capsys.readouterr().out
+    assert main([*argv, "--robot-ids", ",".join(str(20001 + k) for k in range(6))]) == 0
+    capsys.readouterr()
+    assert main([*argv, "--robots", "5", "--robot-ids", "20001,20002"]) == 2
+    _one_line_error(capsys, "disagree")
+    # a robot outside the region in every frame: nothing tessellates, the state check still speaks
+    assert main([*argv[:2], "--region", "5000,5000,6000,6000", *argv[4:]]) == 1
+    out = capsys.readouterr().out
+    assert "FAIL: over the" in out and "(0 tessellated)" in out and "state constraint VIOLATED" in out
 
 
 def test_verify_controller_is_found_in_the_current_directory(tmp_path):

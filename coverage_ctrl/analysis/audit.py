@@ -10,11 +10,18 @@ Robots may come in any order. :func:`read_robot_log` never fails on bad content:
 line that does not parse, a frame that repeats a robot or lacks one, a line from a robot
 that is not part of the experiment (an id seen in fewer than a tenth of the frames), are
 counted and reported; a stray robot's lines are set aside, never the frames of the
-known robots. :func:`audit_log` recomputes every complete frame's Voronoi centroids and
-BLF values from the logged virtual centres and checks the input and state
-constraints; its verdict is INCONCLUSIVE, not PASS, when fewer than
-:data:`MIN_CHECKED` of the log's frames could be checked. :func:`write_robot_log`
-writes a simulation in the same format (for tests and for comparing with real logs).
+known robots. A robot is known by every line whose id parses, usable or not, so a robot
+whose lines are all unusable is missing from every frame, not dropped from the experiment.
+A ``W`` of ``inf`` is a reading (an input-bound violation), not a malformed line.
+
+:func:`audit_log` recomputes every complete frame's Voronoi centroids and BLF values from
+the logged virtual centres and checks the input and state constraints. It counts against
+what the log holds: its verdict is INCONCLUSIVE, not PASS, with the reasons named
+(:meth:`AuditReport.inconclusive_reasons`), when fewer than :data:`MIN_CHECKED` of the
+log's frames, or of its robot lines, could be checked, when a robot's lines are mostly
+unusable, or when the robots declared (``n_agents``, ``robot_ids``) are not the robots
+logged. :func:`write_robot_log` writes a simulation in the same format (for tests and
+for comparing with real logs).
 """
 
 from __future__ import annotations
@@ -39,6 +46,10 @@ from .verdicts import Verdict
 __all__ = ["MIN_CHECKED", "OMEGA_UNITS", "AuditReport", "RobotLog", "audit_log", "read_robot_log", "write_robot_log"]
 
 COLUMNS = ("agent_id", "t_ms", "x", "y", "theta", "z_x", "z_y", "c_x", "c_y", "w", "vk")
+W_COLUMN = COLUMNS.index("w")
+#: Columns of :attr:`AuditReport.frames`.
+FRAME_COLUMNS = ("frame", "agent", "t_ms", "tessellated", "c_x", "c_y", "c_x_logged", "c_y_logged", "centroid_err",
+                 "V_k", "V_k_logged", "V_err", "slack", "u_rad_s", "u_logged")
 #: Factors from a log's turn-rate unit to rad/s.
 OMEGA_UNITS = {"rad/s": 1.0, "deg/s": np.pi / 180.0}
 #: Default smallest fraction of a log's frames that must be fully checked for a PASS.
@@ -69,6 +80,15 @@ class RobotLog:
         counted in ``problems["unknown_robot_lines"]`` and left out of ``rows``.
     examples : tuple of str
         A few of the offending lines or frames, for the report.
+    data_lines : int
+        Non-empty lines that are not ``Logging`` separators: every robot line the log holds,
+        usable or not (the denominator of :attr:`AuditReport.line_fraction`).
+    lines_per_agent : dict
+        Per robot of :attr:`agents`: its lines, usable or not (a line counts for a robot when its id parses).
+    bad_lines_per_agent : dict
+        Per robot of :attr:`agents`: its lines that were malformed.
+    declared : int or None
+        The number of robots declared (``n_agents``, or the length of ``robot_ids``); None if inferred.
 
     Examples
     --------
@@ -94,13 +114,21 @@ class RobotLog:
     agents: tuple[int, ...]
     examples: tuple[str, ...] = field(default=())
     unknown_agents: tuple[int, ...] = field(default=())
+    data_lines: int = 0
+    lines_per_agent: dict[int, int] = field(default_factory=dict)
+    bad_lines_per_agent: dict[int, int] = field(default_factory=dict)
+    declared: int | None = None
 
 
-def _known_robots(rows: Any, n_agents: int | None) -> tuple[int, ...]:
+def _known_robots(rows: Any, n_agents: int | None, robot_ids: tuple[int, ...] | None = None) -> tuple[int, ...]:
     """The experiment's robots: ids in at least :data:`KNOWN_ROBOT_SHARE` of the non-empty frames.
 
-    With ``n_agents``, the ``n_agents`` ids seen in the most frames (ties: smaller id first).
+    ``rows`` holds the frame and id of every line whose id parses (usable or not). With ``robot_ids``,
+    those; with ``n_agents``, the ``n_agents`` ids seen in the most frames (ties: smaller id first;
+    fewer if fewer are logged).
     """
+    if robot_ids is not None:
+        return tuple(sorted(robot_ids))
     if not len(rows):
         return ()
     per_id = rows.groupby("agent_id").frame.nunique()
@@ -111,7 +139,16 @@ def _known_robots(rows: Any, n_agents: int | None) -> tuple[int, ...]:
     return tuple(sorted(int(k) for k, c in per_id.items() if c >= KNOWN_ROBOT_SHARE * frames))
 
 
-def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) -> RobotLog:
+def _parse_id(field_text: str) -> int | None:
+    try:
+        v = float(field_text)
+    except ValueError:
+        return None
+    return int(v) if np.isfinite(v) and v == int(v) else None
+
+
+def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None,
+                   robot_ids: tuple[int, ...] | None = None) -> RobotLog:
     """Parse a robot log; never raises on malformed content.
 
     Parameters
@@ -120,7 +157,10 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) ->
     n_agents : int, optional
         Robots per complete frame; default: the robots seen in at least a tenth of the
         non-empty frames (an id seen less often is a stray: its lines are set aside and
-        counted, the frames it appears in are kept).
+        counted, the frames it appears in are kept). A frame is complete only with
+        ``n_agents`` robots: if the log holds fewer, no frame is.
+    robot_ids : tuple of int, optional
+        The experiment's robot ids (implies ``n_agents = len(robot_ids)``); lines of other ids are strays.
 
     Examples
     --------
@@ -140,10 +180,22 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) ->
 
     if n_agents is not None and (isinstance(n_agents, bool) or not isinstance(n_agents, int) or n_agents < 1):
         raise ValueError(f"n_agents must be an integer >= 1; got {n_agents!r}")
+    if robot_ids is not None:
+        ids = tuple(robot_ids)
+        if not ids or any(isinstance(i, bool) or not isinstance(i, int | np.integer) for i in ids) \
+                or len(set(ids)) != len(ids):
+            raise ValueError(f"robot_ids must be distinct integers, at least one; got {robot_ids!r}")
+        if n_agents is not None and n_agents != len(ids):
+            raise ValueError(f"n_agents ({n_agents}) must equal the number of robot_ids ({len(ids)}) when both "
+                             "are given")
+        robot_ids = tuple(int(i) for i in ids)
+    declared = len(robot_ids) if robot_ids is not None else n_agents
     problems = Counter(malformed_lines=0, incomplete_frames=0, duplicate_agent_frames=0, empty_frames=0,
                        unknown_robot_lines=0)
     examples: list[str] = []
     records: list[tuple] = []
+    ids_seen: list[tuple[int, int, bool]] = []  # (frame, id, usable) of every line whose id parses
+    data_lines = 0
     frame, seen_separator = 0, False
     with open(path, encoding="utf-8", errors="replace") as fh:
         for lineno, raw in enumerate(fh, 1):
@@ -155,24 +207,36 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) ->
                     frame += 1
                 seen_separator = True
                 continue
+            data_lines += 1
             parts = [p.strip() for p in line.split(",")]
+            rid = _parse_id(parts[0])
             try:
                 if len(parts) != len(COLUMNS):
                     raise ValueError(f"{len(parts)} fields, expected {len(COLUMNS)}")
                 vals = [float(p) for p in parts]
-                if not all(np.isfinite(vals)):
-                    raise ValueError("non-finite value")
-                if vals[0] != int(vals[0]):
+                finite = np.isfinite(vals)
+                finite[W_COLUMN] = not np.isnan(vals[W_COLUMN])  # an infinite input is a reading, out of bounds
+                if not finite.all():
+                    bad = ", ".join(c for c, ok in zip(COLUMNS, finite, strict=True) if not ok)
+                    raise ValueError(f"non-finite value in {bad}")
+                if rid is None:
                     raise ValueError(f"robot id {parts[0]!r} is not an integer")
             except ValueError as exc:
                 problems["malformed_lines"] += 1
+                if rid is not None:
+                    ids_seen.append((frame, rid, False))
                 if len(examples) < 5:
                     examples.append(f"line {lineno}: {exc}: {line[:80]!r}")
                 continue
-            records.append((frame, int(vals[0]), *vals[1:], lineno))
+            ids_seen.append((frame, rid, True))
+            records.append((frame, rid, *vals[1:], lineno))
     rows = pd.DataFrame.from_records(records, columns=("frame", *COLUMNS, "lineno"))
-    n_frames = frame + 1 if (records or seen_separator) else 0
-    agents = _known_robots(rows, n_agents)
+    seen = pd.DataFrame.from_records(ids_seen, columns=("frame", "agent_id", "usable"))
+    n_frames = frame + 1 if (ids_seen or records or seen_separator) else 0
+    agents = _known_robots(seen, n_agents, robot_ids)
+    mine = seen[seen.agent_id.isin(agents)]
+    lines_per_agent = {a: int((mine.agent_id == a).sum()) for a in agents}
+    bad_per_agent = {a: int(((mine.agent_id == a) & ~mine.usable).sum()) for a in agents}
     stray = rows[~rows.agent_id.isin(agents)] if len(rows) else rows
     unknown = tuple(sorted(int(a) for a in stray.agent_id.unique())) if len(stray) else ()
     if len(stray):
@@ -182,7 +246,7 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) ->
                             f"{len(agents)} robots (seen in too few frames); line set aside")
         rows = rows[rows.agent_id.isin(agents)]
     rows = rows.drop(columns="lineno").reset_index(drop=True)
-    n_agents = len(agents)
+    n_agents = declared if declared is not None else len(agents)  # a frame needs every declared robot
     complete = []
     counts = rows.groupby("frame").agent_id.agg(["size", "nunique"]) if len(rows) else None
     for f in range(n_frames):
@@ -201,7 +265,8 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None) ->
         else:
             complete.append(f)
     return RobotLog(rows=rows, n_frames=n_frames, complete=tuple(complete), problems=dict(problems),
-                    agents=agents, examples=tuple(examples), unknown_agents=unknown)
+                    agents=agents, examples=tuple(examples), unknown_agents=unknown, data_lines=data_lines,
+                    lines_per_agent=lines_per_agent, bad_lines_per_agent=bad_per_agent, declared=declared)
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,6 +322,50 @@ class AuditReport:
         """``frames_checked`` over every frame of the log (0 for an empty log)."""
         return self.frames_checked / self.log.n_frames if self.log.n_frames else 0.0
 
+    @property
+    def lines_checked(self) -> int:
+        """Robot lines in the frames fully checked."""
+        return int(self.frames.tessellated.sum()) if len(self.frames) else 0
+
+    @property
+    def line_fraction(self) -> float:
+        """``lines_checked`` over every robot line the log holds, usable or not (0 for an empty log): a log
+        whose separators were garbled, or whose lines are mostly unusable, has few frames but many lines."""
+        return self.lines_checked / self.log.data_lines if self.log.data_lines else 0.0
+
+    def inconclusive_reasons(self) -> list[str]:
+        """Why the log does not support a PASS, one sentence each (empty: it does).
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     with open(f"{d}/run.log", "w") as fh:
+        ...         _ = fh.write("Logging\\n1, 0, 1, 1, 0, 1, 1, 1, 1, 0, 0\\n2, 0, 3, 3, 0, 3, 3, 3, 3, nan, 0\\n")
+        ...     rep = audit_log(read_robot_log(f"{d}/run.log"), Region.rectangle(0, 0, 4, 4), w_max=1.0)
+        >>> rep.verdict.name, rep.inconclusive_reasons()[-1]
+        ('INCONCLUSIVE', 'robot 2: 1 of its 1 lines are unusable')
+        """
+        log, need = self.log, self.min_checked
+        reasons = []
+        if log.declared is not None and len(log.lines_per_agent) and min(log.lines_per_agent.values()) == 0:
+            missing = [a for a, n in log.lines_per_agent.items() if n == 0]
+            reasons.append(f"robots {missing} were declared but have no line in the log")
+        elif log.declared is not None and len(log.agents) < log.declared:
+            reasons.append(f"{log.declared} robots were declared but the log holds {len(log.agents)} "
+                           f"({list(log.agents)})")
+        if self.frames_checked == 0 or self.checked_fraction < need:
+            reasons.append(f"only {self.frames_checked} of the log's {log.n_frames} frames could be checked "
+                           f"({self.checked_fraction:.1%}; a PASS needs {need:.0%})")
+        if self.line_fraction < need:
+            reasons.append(f"only {self.lines_checked} of the log's {log.data_lines} robot lines are in checked "
+                           f"frames ({self.line_fraction:.1%}; a PASS needs {need:.0%})")
+        for a in log.agents:
+            bad, total = log.bad_lines_per_agent.get(a, 0), log.lines_per_agent.get(a, 0)
+            if total and bad > (1 - need) * total:
+                reasons.append(f"robot {a}: {bad} of its {total} lines are unusable")
+        return reasons
+
     def skipped(self) -> dict[str, int]:
         """Frames not fully checked, by reason (the counts add up to ``n_frames - frames_checked``)."""
         p = self.log.problems
@@ -265,17 +374,18 @@ class AuditReport:
 
     @property
     def violated(self) -> bool:
-        """Some robot broke the input bound or the state constraint in a checked frame."""
+        """Some robot broke the input bound or the state constraint in a complete frame (tessellable or not:
+        neither check needs the cells)."""
         s = self.summary
         return bool(len(s) and not (s.input_ok.all() and s.state_ok.all()))
 
     @property
     def verdict(self) -> Verdict:
-        """``FAIL`` on any violation; else ``INCONCLUSIVE`` when under ``min_checked`` of the frames were
-        checked; else ``PASS``."""
+        """``FAIL`` on any violation in a complete frame; else ``INCONCLUSIVE`` when there is any
+        :meth:`inconclusive_reasons`; else ``PASS``."""
         if self.violated:
             return Verdict.FAIL
-        if self.frames_checked == 0 or self.checked_fraction < self.min_checked:
+        if self.inconclusive_reasons():
             return Verdict.INCONCLUSIVE
         return Verdict.PASS
 
@@ -366,6 +476,7 @@ def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max
             logged_c = fr[["c_x", "c_y"]].to_numpy()
             out.append(pd.DataFrame({
                 "frame": fr.frame.to_numpy(), "agent": fr.agent_id.to_numpy(), "t_ms": fr.t_ms.to_numpy(),
+                "tessellated": np.isfinite(c[:, 0]),
                 "c_x": c[:, 0], "c_y": c[:, 1], "c_x_logged": logged_c[:, 0], "c_y_logged": logged_c[:, 1],
                 "centroid_err": np.hypot(*(c - logged_c).T),
                 "V_k": vk, "V_k_logged": fr.vk.to_numpy(), "V_err": np.abs(vk - fr.vk.to_numpy()),
@@ -373,7 +484,7 @@ def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max
             }))
             bar.update(done)
     frames = pd.concat(out, ignore_index=True) if out else pd.DataFrame(
-        columns=["frame", "agent", "t_ms", "centroid_err", "V_err", "slack", "u_rad_s", "u_logged"])
+        {c: pd.Series(dtype=bool if c == "tessellated" else float) for c in FRAME_COLUMNS})
     summary = frames.groupby("agent").agg(
         frames=("frame", "size"),
         centroid_err_median=("centroid_err", "median"), centroid_err_max=("centroid_err", "max"),

@@ -5,7 +5,7 @@ Commands:
 * ``coverage-ctrl reproduce paper [--out DIR]``: the paper's Figures 1-4 from a real run;
 * ``coverage-ctrl audit LOG --region X0,Y0,X1,Y1 --omega-unit deg/s --w-max 1.6 --out DIR``;
 * ``coverage-ctrl verify [--controller package.module:factory] [--plugin MODULE] [--profile ci] [--out DIR]``;
-* ``coverage-ctrl sweep SPEC --out DIR [--plugin MODULE] [--scheduler ADDRESS|local] [--workers N]``;
+* ``coverage-ctrl sweep SPEC --out DIR [--plugin MODULE] [--scheduler ADDRESS|local] [--workers N] [--force]``;
 * ``coverage-ctrl report [--verify DIR] [--bench DIR] [--out FILE]``: one self-contained HTML page.
 
 Every command has ``--help``; long runs draw a progress bar on stderr (plain lines when
@@ -135,10 +135,13 @@ def _cmd_audit(args: argparse.Namespace) -> int:
     from ..analysis.audit import audit_log, read_robot_log
     from .figures import audit_blf_figure, audit_centroid_error_figure
 
-    log = read_robot_log(args.log, n_agents=args.robots)
-    if not log.complete:
-        raise UsageError(f"no complete frame in {str(args.log)!r} (is it a robot log?): {log.n_frames} frames, "
-                         f"problems {log.problems}")
+    if args.robots is not None and args.robot_ids is not None and args.robots != len(args.robot_ids):
+        raise UsageError(f"--robots {args.robots} and --robot-ids (of {len(args.robot_ids)} robots) disagree; "
+                         "give one of them")
+    log = read_robot_log(args.log, n_agents=args.robots, robot_ids=args.robot_ids)
+    if not log.agents or not log.data_lines:
+        raise UsageError(f"no robot line in {str(args.log)!r} (is it a robot log?): {log.n_frames} frames, "
+                         f"{log.data_lines} lines, problems {log.problems}")
     report = audit_log(log, args.region, omega_unit=args.omega_unit, w_max=args.w_max,
                        progress=args.progress, min_checked=args.min_checked)
     out = Path(args.out)
@@ -153,9 +156,10 @@ def _cmd_audit(args: argparse.Namespace) -> int:
     p = log.problems
     skipped = report.skipped()
     stray = f" {list(log.unknown_agents)}" if log.unknown_agents else ""
-    print(f"{args.log}: {log.n_frames} frames of robots {list(log.agents)}; {report.frames_checked} checked "
-          f"({report.checked_fraction:.1%}; a PASS needs {report.min_checked:.0%}); skipped: "
-          + ", ".join(f"{v} {k}" for k, v in skipped.items())
+    print(f"{args.log}: {log.n_frames} frames and {log.data_lines} robot lines, robots {list(log.agents)}; "
+          f"{len(log.complete)} frames complete, {report.frames_checked} of them tessellated and fully checked "
+          f"({report.checked_fraction:.1%} of the frames, {report.line_fraction:.1%} of the lines; a PASS needs "
+          f"{report.min_checked:.0%} of each); skipped: " + ", ".join(f"{v} {k}" for k, v in skipped.items())
           + f"; {p['malformed_lines']} malformed lines and {p['unknown_robot_lines']} lines of unknown "
           f"robots{stray} set aside")
     for ex in log.examples:
@@ -169,10 +173,14 @@ def _cmd_audit(args: argparse.Namespace) -> int:
               f"{int(r['transitions'])} frame transitions (largest rise {r['max_rise']:.4g}, total "
               f"{r['total_rise']:.4g}): eq. (14) claims it never rises")
     verdict = report.verdict
-    why = (f" (only {report.frames_checked} of {log.n_frames} frames could be checked)"
-           if verdict is Verdict.INCONCLUSIVE else "")
-    print(f"{verdict}{why}: input bound {'kept' if report.summary.input_ok.all() else 'VIOLATED'}, "
-          f"state constraint {'kept' if report.summary.state_ok.all() else 'VIOLATED'} in the checked frames")
+    reasons = report.inconclusive_reasons()
+    if len(log.complete):
+        print(f"{verdict}: over the {len(log.complete)} complete frames ({report.frames_checked} tessellated), "
+              f"input bound {'kept' if report.summary.input_ok.all() else 'VIOLATED'}, state constraint "
+              f"{'kept' if report.summary.state_ok.all() else 'VIOLATED'}"
+              + (f"; not a PASS: {'; '.join(reasons)}" if reasons and verdict is not Verdict.FAIL else ""))
+    else:
+        print(f"{verdict}: no complete frame, nothing checked: {'; '.join(reasons)}")
     print(f"wrote {out}/summary.csv, frames.csv, V.png, centroid_error.png")
     return verdict.exit_code
 
@@ -260,7 +268,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     try:
         table = run_sweep(args.spec, args.out, scheduler=args.scheduler, workers=args.workers,
-                          progress=args.progress, plugins=args.plugin)
+                          progress=args.progress, plugins=args.plugin, force=args.force)
     except RunError as exc:  # a run raised once started: the runs stored so far stay, the command resumes
         print(f"coverage-ctrl sweep: ERROR: {exc}; the finished runs are stored in {args.out}/runs/ "
               "(the same command resumes)", file=sys.stderr)
@@ -300,6 +308,17 @@ def _fraction(text: str) -> float:
     if not 0 <= val <= 1:
         raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1], got {text!r}")
     return val
+
+
+def _ids(text: str) -> tuple[int, ...]:
+    """``--robot-ids``: distinct integers separated by commas."""
+    try:
+        ids = tuple(int(p) for p in text.split(","))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected distinct integers separated by commas, got {text!r}") from exc
+    if len(set(ids)) != len(ids):
+        raise argparse.ArgumentTypeError(f"expected distinct integers, got {text!r} (an id repeats)")
+    return ids
 
 
 def _count(text: str) -> int:
@@ -345,8 +364,11 @@ def _add_audit(sub: argparse._SubParsersAction) -> None:
                     help="verdict INCONCLUSIVE (exit 3) when fewer than this fraction of the frames could be "
                          "checked (default: 0.9)")
     au.add_argument("--robots", type=_count, default=None, metavar="N",
-                    help="robots in the experiment (default: the ids seen in at least a tenth of the frames; "
-                         "others are strays, set aside)")
+                    help="robots in the experiment: a frame is complete only with N robots, and a log of fewer "
+                         "is INCONCLUSIVE (default: the ids seen in at least a tenth of the frames; others are "
+                         "strays, set aside)")
+    au.add_argument("--robot-ids", type=_ids, default=None, metavar="ID,ID,...",
+                    help="the experiment's robot ids: every frame needs each of them, other ids are strays")
     au.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     au.set_defaults(func=_cmd_audit)
 
@@ -411,6 +433,8 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     sw.add_argument("--workers", type=_count, default=None,
                     help="processes / LocalCluster workers (default: cores)")
     sw.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    sw.add_argument("--force", action="store_true", help="run into an OUT that holds another sweep's runs "
+                    "(refused by default; each table holds its own sweep's runs only)")
     sw.set_defaults(func=_cmd_sweep)
 
 

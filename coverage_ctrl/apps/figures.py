@@ -285,8 +285,18 @@ def audit_blf_figure(report: Any):
     ax.set(xlabel="t [s] (from first audited frame)", ylabel="V [length unit of the log]",
            title="Audit: BLF V(t)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    _legend_or_empty(ax, fontsize=8, empty=not len(table))
     return fig, table
+
+
+def _legend_or_empty(ax: Any, empty: bool | None = None, **kw: Any) -> None:
+    """A legend, or (nothing audited: no complete frame) a note saying so across the axes."""
+    if empty is None:
+        empty = not ax.get_legend_handles_labels()[0]
+    if empty:
+        ax.text(0.5, 0.5, "no complete frame: nothing audited", transform=ax.transAxes, ha="center", va="center")
+    else:
+        ax.legend(**kw)
 
 
 def audit_centroid_error_figure(report: Any):
@@ -319,5 +329,5 @@ def audit_centroid_error_figure(report: Any):
     ax.set(xlabel="t [s]", ylabel="|C recomputed - C logged| [length unit]",
            title="Audit: recomputed vs logged centroids")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    _legend_or_empty(ax, fontsize=7, ncol=2)
     return fig, fr[["frame", "agent", "t_ms", "centroid_err"]]
