@@ -179,3 +179,41 @@ def test_one_rule_for_too_thin_regions_in_both_constructors():
     assert msgs[0] == msgs[1]
     with pytest.raises(RegionError, match="extent is 1e-300"):
         Region.rectangle(0, 0, 1e-300, 1e-300)
+
+
+def _random_points_by_every_pair(region, n, seed, margin, min_separation, max_tries=1000):
+    """The placement compared with every accepted point (the O(n^2) original): the oracle for the grid."""
+    rng = np.random.default_rng(seed)
+    lo, hi = region.vertices.min(axis=0), region.vertices.max(axis=0)
+    out = np.empty((0, 2))
+    for _ in range(max_tries):
+        cand = rng.uniform(lo, hi, size=(max(4 * (n - len(out)), 16), 2))
+        cand = cand[np.all(region.slack(cand) > margin, axis=1)]
+        for p in cand:
+            if len(out) == n:
+                break
+            if len(out) == 0 or np.min(np.linalg.norm(out - p, axis=1)) >= min_separation:
+                out = np.vstack([out, p])
+        if len(out) == n:
+            return out
+    raise AssertionError("the oracle could not place the points")
+
+
+@pytest.mark.parametrize(("region", "n", "sep"), [
+    (Region.rectangle(0, 0, 10, 10), 40, "default"),
+    (Region.rectangle(0, 0, 1024, 1024), 600, "default"),
+    (Region.rectangle(0, 0, 1000, 0.5), 50, "default"),  # a sliver: cells far larger than the height
+    (Region.from_vertices(3.0 * np.column_stack([np.cos(np.arange(5) * 1.2566), np.sin(np.arange(5) * 1.2566)])),
+     200, 1e-6),  # a separation far below the cell size
+    (Region.rectangle(0, 0, 1, 1), 30, 0.15),  # crowded: many rejections, near the packing limit
+])
+def test_random_points_with_a_separation_are_the_every_pair_placement_at_grid_cost(region, n, sep):
+    # issue 23: the every-pair test made a 20 000-agent scenario take 10.5 s; the grid gives the same points
+    sep = 0.2 * np.sqrt(region.area / n) if sep == "default" else sep
+    margin = min(0.01 * region.diameter, 0.1 * region.inradius)
+    for seed in range(3):
+        got = random_points(region, n, seed=seed, margin=margin, min_separation=sep)
+        want = _random_points_by_every_pair(region, n, seed, margin, sep)
+        assert np.array_equal(got, want)
+        d = np.linalg.norm(got[:, None] - got[None], axis=-1) + np.eye(n) * 1e300
+        assert d.min() >= sep

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import NamedTuple
@@ -505,6 +507,38 @@ def _vertices_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]) -> N
     return origin + scale * pts[hull.vertices]  # ConvexHull orders 2-D hull vertices counter-clockwise
 
 
+class _SeparationGrid:
+    """Accepted points bucketed in square cells no smaller than the separation: a candidate is compared
+    with the points of its own and the eight neighbouring cells only (any point within the separation is
+    there), so placing ``n`` points costs O(n), not O(n^2). The test is the one a comparison with every
+    accepted point makes, ``hypot >= separation`` as ``numpy.linalg.norm`` computes it, so the points are
+    the same."""
+
+    def __init__(self, lo: NDArray[np.float64], hi: NDArray[np.float64], n: int, separation: float) -> None:
+        span = float(np.max(hi - lo))
+        # cells at least the separation (a hair more: index rounding never hides a neighbour) and at most
+        # about 4 n of them over the bounding box
+        self.cell = max(separation * (1 + 1e-9), span / (2 * np.sqrt(n) + 1))
+        self.lo, self.separation = lo, separation
+        self.points: list[tuple[float, float]] = []
+        self.buckets: dict[tuple[int, int], list[int]] = {}
+
+    def offer(self, p: NDArray[np.float64]) -> bool:
+        """Accept ``p`` (and return True) if it is at least the separation from every accepted point."""
+        x, y = float(p[0]), float(p[1])
+        ix, iy = int((x - self.lo[0]) // self.cell), int((y - self.lo[1]) // self.cell)
+        pts, sep = self.points, self.separation
+        for jx in (ix - 1, ix, ix + 1):
+            for jy in (iy - 1, iy, iy + 1):
+                for k in self.buckets.get((jx, jy), ()):
+                    dx, dy = pts[k][0] - x, pts[k][1] - y
+                    if not math.sqrt(dx * dx + dy * dy) >= sep:  # correctly rounded, as np.sqrt
+                        return False
+        self.buckets.setdefault((ix, iy), []).append(len(pts))
+        pts.append((x, y))
+        return True
+
+
 def random_points(
     region: Region,
     n: int,
@@ -553,22 +587,25 @@ def random_points(
         raise ValueError(f"min_separation must be finite and >= 0; got {min_separation!r}")
     rng = np.random.default_rng(seed)
     lo, hi = region.vertices.min(axis=0), region.vertices.max(axis=0)
-    out = np.empty((0, 2))
-    for _ in range(max_tries):
-        cand = rng.uniform(lo, hi, size=(max(4 * (n - len(out)), 16), 2))
-        cand = cand[np.all(region.slack(cand) > margin, axis=1)]
-        if min_separation == 0:
+    if min_separation == 0:
+        out = np.empty((0, 2))
+        for _ in range(max_tries):
+            cand = rng.uniform(lo, hi, size=(max(4 * (n - len(out)), 16), 2))
+            cand = cand[np.all(region.slack(cand) > margin, axis=1)]
             out = np.vstack([out, cand[: n - len(out)]])
             if len(out) == n:
                 return out
-            continue
-        for p in cand:  # sequential acceptance keeps the separation exact
-            if len(out) == n:
-                break
-            if len(out) == 0 or np.min(np.linalg.norm(out - p, axis=1)) >= min_separation:
-                out = np.vstack([out, p])
-        if len(out) == n:
-            return out
+    else:
+        grid = _SeparationGrid(lo, hi, n, float(min_separation))
+        for _ in range(max_tries):
+            cand = rng.uniform(lo, hi, size=(max(4 * (n - len(grid.points)), 16), 2))
+            cand = cand[np.all(region.slack(cand) > margin, axis=1)]
+            for p in cand:  # sequential acceptance keeps the separation exact
+                if len(grid.points) == n:
+                    break
+                grid.offer(p)
+            if len(grid.points) == n:
+                return np.array(grid.points, dtype=float).reshape(n, 2)
     raise ValueError(
         f"could not place n={n} points with margin={margin} and min_separation={min_separation} "
         f"in a region of area {region.area:.6g} after {max_tries} rounds; lower them"
