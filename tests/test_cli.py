@@ -159,6 +159,7 @@ def test_memory_refusal_is_immediate_and_names_the_estimate(tmp_path):
     assert out.returncode == 2 and "Traceback" not in out.stderr
     line = out.stderr.strip()
     assert len(line.splitlines()) == 1 and "4e+09 steps" in line and "TB" in line and "--record-every" in line
+    assert "(about 61 days on the reference loop)" in line  # the memory is not the only thing it lacks
     assert not (tmp_path / "p").exists()
 
 

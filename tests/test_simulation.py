@@ -11,6 +11,8 @@ steps where V rose, final errors) are in ``reports/ledger/simulation_runs.csv`` 
 which docs/controllers.md quotes.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -407,3 +409,16 @@ def test_a_step_longer_than_the_horizon_is_refused_and_halves_round_up():
     assert len(res.t) == 3  # two steps, halves up
     with pytest.raises(MemoryError, match="use record_every"):
         simulate(scenarios.paper(), BLFController(), dt=1e-12, duration=400.0)
+
+
+def test_the_run_time_estimate_is_within_a_factor_2_of_the_measured_reference_loop():
+    # issue 23: 'reproduce --dt 1e-7' suggested a --record-every without saying the run would take two months
+    import pandas as pd
+
+    from coverage_ctrl.simulation.plan import REFERENCE_AGENT_STEP_S, REFERENCE_STEP_S
+
+    speed = pd.read_csv(Path(__file__).resolve().parents[1] / "reports" / "bench" / "speed.csv")  # tracked
+    ref = speed[speed.case == "closed_loop_reference"]
+    assert len(ref) >= 4
+    fit = REFERENCE_STEP_S + REFERENCE_AGENT_STEP_S * ref.n
+    assert ((fit / ref.min_s).between(0.5, 2.0)).all(), pd.DataFrame({"n": ref.n, "ratio": fit / ref.min_s})

@@ -35,6 +35,8 @@ __all__ = ["EXIT_ERROR", "EXIT_FAIL", "EXIT_INCONCLUSIVE", "EXIT_OK", "EXIT_USAG
 EXIT_OK, EXIT_FAIL, EXIT_INCONCLUSIVE = Verdict.PASS.exit_code, Verdict.FAIL.exit_code, Verdict.INCONCLUSIVE.exit_code
 #: A mistake found before anything ran (a bad argument, spec or file): never a verdict.
 EXIT_USAGE = 2
+#: A reproduce run estimated to take longer than this (s) says so before it starts.
+LONG_RUN_S = 60.0
 #: A run failed once started (a sweep run raised, a verified controller crashed): not a usage mistake.
 EXIT_ERROR = Verdict.ERROR.exit_code
 
@@ -117,6 +119,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     problem = plan.memory_problem(flags=("--dt", "--record-every"))
     if problem:
         raise UsageError(problem)
+    if plan.seconds > LONG_RUN_S:
+        from ..simulation.plan import format_seconds
+
+        print(f"coverage-ctrl reproduce: {plan.n_steps:.3g} steps will take about {format_seconds(plan.seconds)} "
+              "(Ctrl-C stops it; a larger --dt is faster)", file=sys.stderr)
     res = simulate(scenario, BLFController(), dt=args.dt, duration=args.duration,
                    record_every=args.record_every, progress=args.progress)
     files = write_paper_figures(res, args.out)

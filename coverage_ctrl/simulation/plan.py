@@ -12,13 +12,19 @@ from dataclasses import dataclass
 from .._common.validation import is_integer, is_real
 from ..control.problem import Scenario
 
-__all__ = ["MAX_STEPS", "MEMORY_SHARE", "RunPlan", "available_memory", "format_bytes", "recording_bytes",
-           "run_plan"]
+__all__ = ["MAX_STEPS", "MEMORY_SHARE", "REFERENCE_AGENT_STEP_S", "REFERENCE_STEP_S", "RunPlan", "available_memory",
+           "format_bytes", "format_seconds", "recording_bytes", "run_plan"]
 
 #: A run of more steps than this is refused outright (the step count itself would lose precision).
 MAX_STEPS = 1e15
 #: Share of the available memory a run's recording may take.
 MEMORY_SHARE = 0.5
+#: Seconds per step of the reference loop (:func:`~coverage_ctrl.simulate`), fixed part and per agent: a fit to
+#: ``closed_loop_reference`` in ``reports/bench/speed.csv`` (1.3 ms at 3 agents, 9.6 ms at 1 000, one core of the
+#: benchmark machine; ``tests/test_simulation.py`` holds the fit within a factor 2 of that file). For estimates
+#: of the order of a run's time, never for timing claims.
+REFERENCE_STEP_S = 1.3e-3
+REFERENCE_AGENT_STEP_S = 8.3e-6
 #: A recording this small always fits: its plan does not read the system's available memory.
 _SMALL = 64 << 20
 
@@ -81,6 +87,20 @@ def format_bytes(n: float) -> str:
     return f"{n:.3g} PB"  # pragma: no cover
 
 
+def format_seconds(t: float) -> str:
+    """A duration in the largest unit that keeps it at least 1 (s, min, h, days, years), two significant digits.
+
+    Examples
+    --------
+    >>> format_seconds(0.5), format_seconds(90.0), format_seconds(5.2e6), format_seconds(4e9)
+    ('0.5 s', '1.5 min', '60 days', '1.3e+02 years')
+    """
+    for unit, size in (("years", 365.25 * 86400), ("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if t >= size:
+            return f"{t / size:.2g} {unit}"
+    return f"{t:.2g} s"
+
+
 @dataclass(frozen=True)
 class RunPlan:
     """What a run will take: its step, horizon, steps, recorded rows and memory.
@@ -123,6 +143,18 @@ class RunPlan:
         """The recording's memory, estimated from above (:func:`recording_bytes`)."""
         return recording_bytes(self.n_agents, self.n_steps, self.record_every)
 
+    @property
+    def seconds(self) -> float:
+        """The run's time on the reference loop, about (:data:`REFERENCE_STEP_S`; the batch engine is faster).
+
+        Examples
+        --------
+        >>> from coverage_ctrl import scenarios
+        >>> format_seconds(run_plan(scenarios.paper(), dt=1e-7, duration=400.0).seconds)
+        '61 days'
+        """
+        return self.n_steps * (REFERENCE_STEP_S + REFERENCE_AGENT_STEP_S * self.n_agents)
+
     def memory_problem(self, *, available: float | None = None, share: float = MEMORY_SHARE,
                        flags: tuple[str, str] = ("dt", "record_every")) -> str | None:
         """Why the recording would not fit in ``share`` of the ``available`` memory, or ``None`` if it does.
@@ -142,7 +174,7 @@ class RunPlan:
         >>> from coverage_ctrl import scenarios
         >>> plan = run_plan(scenarios.paper(), dt=1e-7, duration=400.0)
         >>> plan.memory_problem(available=8e9).split(";")[0]
-        'dt 1e-07 over 400 s is 4e+09 steps'
+        'dt 1e-07 over 400 s is 4e+09 steps (about 61 days on the reference loop)'
         >>> run_plan(scenarios.paper()).memory_problem() is None
         True
         """
@@ -154,10 +186,10 @@ class RunPlan:
             return None
         k = int(-(-need * self.record_every // have)) + 1
         dt_flag, every_flag = flags
-        return (f"{dt_flag} {self.dt:g} over {self.duration:g} s is {self.n_steps:.3g} steps; recording every "
-                f"{self.record_every} needs about {format_bytes(need)}, more than the {format_bytes(have)} "
-                f"one run may use ({share:.0%} of the available memory): use {every_flag} {k} or more, or a "
-                f"larger {dt_flag}")
+        return (f"{dt_flag} {self.dt:g} over {self.duration:g} s is {self.n_steps:.3g} steps (about "
+                f"{format_seconds(self.seconds)} on the reference loop); recording every {self.record_every} needs "
+                f"about {format_bytes(need)}, more than the {format_bytes(have)} one run may use ({share:.0%} of "
+                f"the available memory): use {every_flag} {k} or more, or a larger {dt_flag}")
 
 
 def run_plan(scenario: Scenario, dt: float | None = None, duration: float | None = None,
