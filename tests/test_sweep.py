@@ -472,3 +472,36 @@ def test_a_sweep_refused_for_memory_writes_nothing(tmp_path):
     with pytest.raises(ValueError, match=r"needs about .* to record"):
         run_sweep(spec, tmp_path / "o", workers=1, progress=False)
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs Linux /proc to find the workers")
+def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_worker(tmp_path):
+    # issue 23: Ctrl-C on --scheduler local printed 72 lines (worker tracebacks, "Worker process still alive")
+    pytest.importorskip("dask.distributed")
+    spec = _spec(tmp_path, SLOW_SPEC.replace("30.0", "60.0"))
+    cmd = [sys.executable, "-m", "coverage_ctrl", "sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "2",
+           "--scheduler", "local", "--no-progress"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    workers: set[int] = set()
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and len(workers) < 2:
+            workers = _children(proc.pid)
+            time.sleep(0.2)
+        assert len(workers) >= 2, "the sweep should have started its cluster"
+        time.sleep(4.0)  # the workers are inside their runs now
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends: the whole foreground group
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130
+        assert err.strip().splitlines() == [f"coverage-ctrl sweep: interrupted; the finished runs are stored in "
+                                            f"{tmp_path / 'o'}/runs/ (the same command resumes)"], err
+        deadline = time.time() + 10
+        while time.time() < deadline and any(_alive(w) for w in workers):
+            time.sleep(0.1)
+        assert not [w for w in workers if _alive(w)]
+    finally:
+        for w in workers:
+            if _alive(w):
+                os.kill(w, signal.SIGKILL)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)

@@ -527,7 +527,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"coverage-ctrl {args.command}: {exc.strerror or exc}"
               + (f": {exc.filename!r}" if getattr(exc, "filename", None) else ""), file=sys.stderr)
     except KeyboardInterrupt:
-        print(f"coverage-ctrl {args.command}: interrupted", file=sys.stderr)
+        kept = (f"; the finished runs are stored in {args.out}/runs/ (the same command resumes)"
+                if args.command == "sweep" else "")
+        print(f"coverage-ctrl {args.command}: interrupted{kept}", file=sys.stderr)
         return 130
     return EXIT_USAGE
 

@@ -38,11 +38,14 @@ same command resumes after the cause is fixed.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import inspect
+import logging
 import multiprocessing
 import os
 import pickle
+import signal
 import sys
 import threading
 import time
@@ -376,22 +379,67 @@ def _dask(todo: list[list[dict[str, Any]]], scheduler: str, workers: int,
         from dask.distributed import as_completed as dask_completed
     except ImportError as exc:
         raise ValueError("--scheduler needs dask.distributed: pip install 'coverage-ctrl[dask]'") from exc
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) \
-        if scheduler == "local" else None
+    # the cluster's own warnings (a cancelled task, a worker killed at close) are noise to a sweep: a run's
+    # failure reaches it through its future; errors still print
+    cluster = None
+    if scheduler == "local":
+        with _sigint_ignored():  # the workers inherit it: Ctrl-C reaches this process, which closes them quietly
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)
     try:
         client = Client(cluster if cluster is not None else scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError) as exc:
         if cluster is not None:
             cluster.close()
         raise ValueError(f"--scheduler {scheduler!r}: cannot connect to the Dask scheduler: {exc}") from exc
+    finished, futures = False, []
     try:
         futures = client.map(worker, todo, pure=False)
         for fut in dask_completed(futures):
             yield fut.result()
+        finished = True
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        with _quiet_dask(not finished):  # interrupted (Ctrl-C, an error): tear down without a word
+            if not finished and futures:
+                client.cancel(futures)
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored while processes are started (an ignored signal stays ignored across fork and exec, and
+    Python then installs no KeyboardInterrupt handler): Ctrl-C, which a terminal sends to the whole foreground
+    process group, then reaches only this process. No-op off the main thread, where signals cannot be set."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def _quiet_dask(quiet: bool) -> Iterator[None]:
+    """Silence every ``distributed`` logger in this process while an interrupted sweep closes its cluster (the
+    nanny logs workers it must kill, and tracebacks of the cancelled closing itself); restore them after."""
+    if not quiet:
+        yield
+        return
+    loggers = [logging.getLogger("distributed")] + [
+        lg for name, lg in logging.Logger.manager.loggerDict.items()
+        if name.startswith("distributed.") and isinstance(lg, logging.Logger)]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
 
 
 def _start_method(start_method: str | None) -> multiprocessing.context.BaseContext:
