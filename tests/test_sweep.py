@@ -505,3 +505,16 @@ def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_wor
                 os.kill(w, signal.SIGKILL)
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_runs_with_an_imperfection_are_batches_of_one_and_ideal_runs_share_batches():
+    # the reference loop gains nothing from a batch: 40 such runs in one kept the progress bar at 0 for 15 min
+    from coverage_ctrl.apps.sweep import _batches
+
+    base = {"controller": "blf-sign", "gain": 1.0, "dt": 0.05, "duration": 10.0, "n": None}
+    ideal = [{**base, "seed": s, "imperfection": "none", "level": 0.0} for s in range(6)]
+    noisy = [{**base, "seed": s, "imperfection": "delay", "level": 2.0} for s in range(6)]
+    batches = _batches(ideal + noisy, workers=1)
+    assert sorted(len(b) for b in batches) == [1] * 6 + [2, 2, 2]  # 6 ideal runs in batches of ceil(6 / 4)
+    assert all(len(b) == 1 for b in batches if b[0]["imperfection"] == "delay")
+    assert sorted(id(p) for b in batches for p in b) == sorted(id(p) for p in ideal + noisy)

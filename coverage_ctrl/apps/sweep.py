@@ -182,13 +182,23 @@ BATCH_MAX = 64
 
 
 def _batches(todo: list[dict[str, Any]], workers: int) -> list[list[dict[str, Any]]]:
-    """``todo`` in batches of runs the batch engine can advance together (same controller, dt, horizon, n)."""
+    """``todo`` in batches of runs the batch engine can advance together (same controller, dt, horizon, n).
+
+    A run with an imperfection takes the reference loop (the engine cannot take it: gained nothing from a
+    batch), so it is a batch of its own: stored as soon as it ends, and the progress bar moves with it (a batch
+    of 40 such runs of 300 s kept the bar at 0 for a quarter of an hour, and a kill lost them all).
+    """
     groups: dict[tuple, list[dict[str, Any]]] = {}
+    alone: list[list[dict[str, Any]]] = []
     for p in todo:
+        if p.get("imperfection") not in (None, "none") and p.get("level"):
+            alone.append([p])
+            continue
         key = (p["controller"], p["gain"], p["dt"], p["duration"], p["n"], p.get("imperfection"))
         groups.setdefault(key, []).append(p)
-    size = max(1, min(BATCH_MAX, -(-len(todo) // (4 * workers))))
-    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]
+    batched = sum(len(g) for g in groups.values())
+    size = max(1, min(BATCH_MAX, -(-batched // (4 * workers))))
+    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)] + alone
 
 
 def _preflight(runs: list[dict[str, Any]]) -> None:
