@@ -14,7 +14,7 @@ from coverage_ctrl.apps.cli import main
 from coverage_ctrl.apps.html_report import EXPECTED, ReportInputs, derive_verdict, write_report
 
 ROOT = Path(__file__).resolve().parents[1]
-SECTIONS = ("verdict", "claims", "properties", "mutants", "scenarios", "quality", "speed", "figures", "provenance")
+SECTIONS = ("verdict", "paper", "claims", "properties", "mutants", "scenarios", "quality", "speed", "figures", "provenance")
 TABLES = ("summary.csv", "mutants.csv", "scenarios.csv", "quality.csv", "speed.csv", "markdown", "provenance")
 
 SUMMARY = """property,controller,gating,examples,violations,worst_value,worst_case,minimal_counterexample,seconds,a_new_column
@@ -64,6 +64,11 @@ def folders(tmp_path):
                                (b, "quality_convergence.csv", "t,err\n0,1.0\n1,0.5\n")):
         (folder / name).write_text(text)
     _png(b / "speed.png")
+    paper = tmp_path / "reports" / "paper"  # the verify folder's sibling: what reproduce paper writes
+    paper.mkdir()
+    _png(paper / "fig1_blf.png")
+    (paper / "provenance.json").write_text(json.dumps({"run": "the paper run, dt 0.05 s over 400 s: completed",
+                                                       "time_utc": "2026-12-20T10:00:00Z"}))
     return v, b
 
 
@@ -203,3 +208,40 @@ def test_expected_files_are_the_ones_the_docs_name():
     readme = (ROOT / "reports" / "README.md").read_text()
     for folder, name, *_ in EXPECTED:
         assert f"{folder}/{name}" in readme
+
+
+def test_the_paper_reproduction_comes_first_and_no_file_is_dated_by_its_mtime(folders, tmp_path):
+    # issue 23: after the README's `coverage-ctrl reproduce paper` the report showed none of its figures, and it
+    # dated every file by its mtime (on a fresh clone, the clone's time)
+    import os
+
+    v, b = folders
+    for f in [*b.iterdir(), *(v.parent / "paper").iterdir()]:
+        os.utime(f, (978307200, 978307200))  # 2001-01-01
+    out, _ = write_report(tmp_path / "r.html", verify=v, bench=b)
+    page = out.read_text()
+    assert page.index('<section id="paper">') < page.index('<section id="claims">')
+    paper = page[page.index('<section id="paper">'):page.index('<section id="claims">')]
+    assert paper.count("<img") == 1 and "the paper run, dt 0.05 s over 400 s: completed" in paper
+    assert "2001" not in page
+    assert "the provenance.json of its folder records a run of 2026-12-20T10:00:00Z" in page  # the paper's files
+    assert "not tracked, and no provenance.json records its run" in page  # the bench fixture's
+    shutil.rmtree(v.parent / "paper")
+    out, missing = write_report(tmp_path / "r.html", verify=v, bench=b)
+    assert str(v.parent / "paper" / "*.png") in missing
+    assert "coverage-ctrl reproduce paper" in out.read_text()
+
+
+@pytest.mark.skipif(not (ROOT / ".git").exists(), reason="needs the git checkout (tracked files)")
+def test_a_tracked_file_is_dated_by_the_commit_that_last_changed_it(tmp_path):
+    out, _ = write_report(tmp_path / "r.html", verify=tmp_path / "none", bench=ROOT / "reports" / "bench",
+                          paper=tmp_path / "none")
+    page = out.read_text()
+    rev = subprocess.run(["git", "log", "-1", "--format=%h %cs", "--", "reports/bench/speed.csv"], cwd=ROOT,
+                         capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "status", "--porcelain", "--", "reports/bench/speed.csv"], cwd=ROOT,
+                           capture_output=True, text=True).stdout.strip()
+    if dirty:
+        pytest.skip("reports/bench/speed.csv is modified in this checkout")
+    assert f"speed.csv ({(ROOT / 'reports' / 'bench' / 'speed.csv').stat().st_size} bytes; tracked, last changed " \
+           f"in commit {rev})" in page

@@ -110,6 +110,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ..simulation.run import simulate
     from ..simulation.scenarios import paper
     from .figures import write_paper_figures
+    from .html_report import write_provenance
 
     scenario = paper()
     try:
@@ -128,10 +129,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                    record_every=args.record_every, progress=args.progress)
     files = write_paper_figures(res, args.out)
     err = np.linalg.norm(res.z[-1] - res.centroid[-1], axis=1)
-    print(f"{res.status}")
-    print(f"V: {res.V[0]:.6g} -> {res.V[-1]:.6g}; max |u| = {np.nanmax(np.abs(res.u)):.6g} rad/s "
-          f"(w_max = {scenario.w_max.max():g}); min slack = {np.nanmin(res.min_slack):.6g}; "
-          f"final |z - C| = {', '.join(f'{e:.3g}' for e in err)}")
+    run = (f"{res.status}; V: {res.V[0]:.6g} -> {res.V[-1]:.6g}; max |u| = {np.nanmax(np.abs(res.u)):.6g} rad/s "
+           f"(w_max = {scenario.w_max.max():g}); min slack = {np.nanmin(res.min_slack):.6g}; "
+           f"final |z - C| = {', '.join(f'{e:.3g}' for e in err)}")
+    files.append(write_provenance(args.out, run=f"the paper run, dt {plan.dt:g} s over {plan.duration:g} s: {run}",
+                                  dt=plan.dt, duration=plan.duration, record_every=plan.record_every,
+                                  status=str(res.status.code)))
+    print(run.replace("; V: ", "\nV: ", 1))
     for f in files:
         print(f"wrote {f}")
     return 0 if res.ok else 1
@@ -297,10 +301,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if args.out.is_dir():
         raise UsageError(f"--out {str(args.out)!r} is a folder; give the HTML file to write")
     _check_out_dir(args.out.parent, "--out")
-    if not args.verify.is_dir() and not args.bench.is_dir():
-        raise UsageError(f"nothing to report: neither --verify {str(args.verify)!r} nor --bench {str(args.bench)!r} "
-                         "is a folder (run coverage-ctrl verify or nox -s bench first)")
-    out, missing = write_report(args.out, verify=args.verify, bench=args.bench)
+    if not args.verify.is_dir() and not args.bench.is_dir() and not args.paper.is_dir():
+        raise UsageError(f"nothing to report: none of --verify {str(args.verify)!r}, --bench {str(args.bench)!r}, "
+                         f"--paper {str(args.paper)!r} is a folder (run coverage-ctrl reproduce paper, coverage-ctrl "
+                         "verify or nox -s bench first)")
+    out, missing = write_report(args.out, verify=args.verify, bench=args.bench, paper=args.paper)
     for m in missing:
         print(f"missing: {m}", file=sys.stderr)
     print(f"wrote {out}")
@@ -393,10 +398,11 @@ def _add_verify(sub: argparse._SubParsersAction) -> None:
     ve = sub.add_parser("verify", help="run the property suite, mutants and scenario suite (the CI gate)",
                         description="Check the reference controller (or yours, with --controller) against "
                                     "every property, prove the suite catches the mutants, run the scenario "
-                                    "suite, and write summary.csv, scenarios.csv and mutants.csv (with whatever "
-                                    "completed, whatever the verdict), claims.md after a complete run of the "
-                                    "package's controllers, and verdict.txt with --controller (which runs no "
-                                    "mutants and writes no ledger). Exit status: 0 PASS; 1 FAIL (a claim "
+                                    "suite, and write, with whatever completed and whatever the verdict, summary.csv, "
+                                    "scenarios.csv (unless --no-scenarios) and mutants.csv (unless --no-mutants or "
+                                    "--controller, which runs no mutants); claims.md after a complete run of the "
+                                    "package's controllers; and verdict.txt with --controller (which writes no "
+                                    "ledger). Exit status: 0 PASS; 1 FAIL (a claim "
                                     "violated by a gating controller: minimal counterexample printed; or an "
                                     "uncaught mutant); 3 ERROR (the controller or its factory raised, or returned "
                                     "the wrong shape or non-finite values: exception and smallest example "
@@ -447,12 +453,14 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
 
 def _add_report(sub: argparse._SubParsersAction) -> None:
     """The ``report`` subcommand."""
-    re_ = sub.add_parser("report", help="one self-contained HTML report of the verify and bench folders",
-                         description="Read whatever exists in the verify and bench folders (CSV tables, claims.md, "
-                                     "figures) and write one HTML file with everything embedded; expected files "
-                                     "that are missing are named in it.")
+    re_ = sub.add_parser("report", help="one self-contained HTML report of the paper, verify and bench folders",
+                         description="Read whatever exists in the paper reproduction, verify and bench folders "
+                                     "(figures, CSV tables, claims.md) and write one HTML file with everything "
+                                     "embedded; expected files that are missing are named in it.")
     re_.add_argument("--verify", type=Path, default=Path("reports/verify"), help="verify folder (default: %(default)s)")
     re_.add_argument("--bench", type=Path, default=Path("reports/bench"), help="bench folder (default: %(default)s)")
+    re_.add_argument("--paper", type=Path, default=Path("reports/paper"),
+                     help="paper reproduction folder (default: %(default)s)")
     re_.add_argument("--out", type=Path, default=Path("reports/report.html"), help="HTML file (default: %(default)s)")
     re_.set_defaults(func=_cmd_report)
 

@@ -1,16 +1,19 @@
 """One self-contained HTML report of where a controller stands.
 
-:func:`write_report` reads whatever files exist in the report folders (``verify``:
+:func:`write_report` reads whatever files exist in the report folders (``paper``: the figures of
+``coverage-ctrl reproduce paper`` and its ``provenance.json``, shown first; ``verify``:
 ``summary.csv``, ``mutants.csv``, ``scenarios.csv``, ``claims.md``, ``provenance.json``;
 ``bench``: ``quality.csv``, ``speed.csv``, every ``*.png``; any other ``*.csv`` or ``*.png``
 there too) and writes one HTML file: the verdict, the claims ledger with its evidence,
 the property table with counterexamples, the mutants, the scenario suite, the quality and
 speed tables, the figures (embedded as base64 PNG, so the file needs no network and no
 other file to be viewed) and the provenance (version, git revision when available,
-profile, seed policy, time). Each expected file that is missing is named, with the
+profile, seed policy, time; per file, the commit that last changed a tracked file or the run
+its folder's ``provenance.json`` records, never a file's mtime, which on a fresh clone is the
+clone's time). Each expected file that is missing is named, with the
 command that produces it; a table gaining columns is shown with all of them.
 
-Every section has a stable ``id`` (``verdict``, ``claims``, ``properties``, ``mutants``,
+Every section has a stable ``id`` (``verdict``, ``paper``, ``claims``, ``properties``, ``mutants``,
 ``scenarios``, ``quality``, ``speed``, ``figures``, ``provenance``) and every table a
 ``data-table`` attribute naming its file, for tests and for readers who link to it.
 """
@@ -67,20 +70,26 @@ border:1px solid #ddd}figcaption{font-size:.85em;color:#555}code{background:#f6f
 
 @dataclass(frozen=True)
 class ReportInputs:
-    """The folders the report reads (either may be missing).
+    """The folders the report reads (any may be missing): the gate's, the benchmarks' and the paper
+    reproduction's (``coverage-ctrl reproduce paper``, whose figures come first).
 
     Examples
     --------
     >>> inputs = ReportInputs(Path("reports/verify"), Path("reports/bench"))
-    >>> inputs.folder("verify").name, inputs.folder("bench").name
-    ('verify', 'bench')
+    >>> inputs.folder("verify").name, inputs.folder("bench").name, str(inputs.folder("paper"))
+    ('verify', 'bench', 'reports/paper')
     """
 
     verify: Path
     bench: Path
+    paper: Path | None = None  # default: the verify folder's sibling "paper", as reports/verify and reports/paper
+
+    def __post_init__(self) -> None:
+        if self.paper is None:
+            object.__setattr__(self, "paper", Path(self.verify).parent / "paper")
 
     def folder(self, key: str) -> Path:
-        return self.verify if key == "verify" else self.bench
+        return {"verify": self.verify, "bench": self.bench, "paper": self.paper}[key]
 
 
 def git_revision(cwd: str | os.PathLike[str] | None = None) -> str | None:
@@ -174,7 +183,7 @@ def derive_verdict(inputs: ReportInputs) -> tuple[Verdict, list[str]]:
                                  f"{prov['verdict']!r} (one of {[str(v) for v in Verdict]})"]
     reasons: list[str] = []
     summary, err = _read_csv(inputs.verify / "summary.csv") if (inputs.verify / "summary.csv").is_file() \
-        else (None, "missing")
+        else (None, "missing: no verify run yet (coverage-ctrl verify writes it)")
     if summary is None:
         return Verdict.UNKNOWN, [f"{inputs.verify / 'summary.csv'}: {err}"]
     if not {"controller", "violations"} <= set(summary.columns):
@@ -197,6 +206,47 @@ def derive_verdict(inputs: ReportInputs) -> tuple[Verdict, list[str]]:
                 reasons.append(f"{r.controller} on {getattr(r, 'scenario', '?')}: {r.violations}")
     return (Verdict.FAIL if reasons else Verdict.PASS), reasons or ["derived from the CSVs: no violation by a gating "
                                                         "controller, every mutant caught"]
+
+
+def _tracked(folder: Path) -> dict[Path, str]:
+    """Files of ``folder`` tracked by git and unmodified, with the commit that last changed each (one git call
+    per file; empty outside a repository)."""
+    if not folder.is_dir():
+        return {}
+    try:
+        listed = subprocess.run(["git", "ls-files", "--modified", "--others", "--exclude-standard", "-z", "."],
+                                cwd=folder, capture_output=True, text=True, timeout=10)
+        tracked = subprocess.run(["git", "ls-files", "-z", "."], cwd=folder, capture_output=True, text=True,
+                                 timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return {}
+    if listed.returncode or tracked.returncode:
+        return {}
+    changed = {folder / f for f in listed.stdout.split("\0") if f}
+    out = {}
+    for f in (folder / f for f in tracked.stdout.split("\0") if f):
+        if f in changed or f.parent != folder:
+            continue
+        log = subprocess.run(["git", "log", "-1", "--format=%h %cs", "--", f.name], cwd=folder,
+                             capture_output=True, text=True, timeout=10)
+        if log.returncode == 0 and log.stdout.strip():
+            out[f] = log.stdout.strip()
+    return out
+
+
+def _file_provenance(folder: Path, rec: dict[str, Any]) -> list[tuple[str, str]]:
+    """Per file of ``folder``: where it comes from, as the files record it (never their mtime, which on a fresh
+    clone is the clone's time): a tracked, unmodified file by the commit that last changed it; another by the
+    run its folder's ``provenance.json`` records, or as unrecorded."""
+    tracked = _tracked(folder)
+    run = (f"not tracked; the provenance.json of its folder records a run of {rec.get('time_utc', '?')} (revision "
+           f"{rec.get('git_revision') or '?'})" if rec else "not tracked, and no provenance.json records its run")
+    rows = []
+    for p in sorted(folder.iterdir()) if folder.is_dir() else []:
+        if p.is_file() and not p.name.startswith(".") and p.name != "provenance.json":
+            where = f"tracked, last changed in commit {tracked[p]}" if p in tracked else run
+            rows.append((f"{folder.name} file", f"{p} ({p.stat().st_size} bytes; {where})"))
+    return rows
 
 
 def _provenance(folder: Path) -> dict[str, Any]:
@@ -335,6 +385,20 @@ def _png(path: Path) -> str:
             f'src="data:image/png;base64,{data}"><figcaption>{html.escape(str(path))}</figcaption></figure>')
 
 
+def _paper_section(folder: Path, missing: list[str]) -> str:
+    """The paper reproduction: what its run recorded (``provenance.json``) and its figures."""
+    figures = [_png(p) for p in (sorted(folder.glob("*.png")) if folder.is_dir() else [])]
+    if not figures:
+        missing.append(f"{folder}/*.png")
+        return ('<section id="paper"><h2>Paper reproduction</h2>'
+                + _missing(folder / "*.png", "coverage-ctrl reproduce paper") + "</section>")
+    rec = _provenance(folder)
+    run = rec.get("run") if isinstance(rec.get("run"), str) else None
+    note = (f'<p class="note">{html.escape(run)}</p>' if run else
+            f'<p class="note">{html.escape(str(folder))}: no provenance.json records the run.</p>')
+    return '<section id="paper"><h2>Paper reproduction</h2>' + note + "".join(figures) + "</section>"
+
+
 def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") -> tuple[str, list[str]]:
     """The report's HTML and the list of expected files that are missing.
 
@@ -348,7 +412,7 @@ def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") 
     >>> page.startswith("<!DOCTYPE html>"), 'data-verdict="UNKNOWN"' in page
     (True, True)
     >>> [Path(m).name for m in missing]
-    ['claims.md', 'summary.csv', 'mutants.csv', 'scenarios.csv', 'quality.csv', 'speed.csv', '*.png']
+    ['*.png', 'claims.md', 'summary.csv', 'mutants.csv', 'scenarios.csv', 'quality.csv', 'speed.csv', '*.png']
     """
 
     verdict, reasons = derive_verdict(inputs)
@@ -358,6 +422,7 @@ def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") 
              f'<div class="verdict {html.escape(verdict)}" data-verdict="{html.escape(verdict)}">'
              f"{html.escape(verdict)}</div><ul>" + "".join(f"<li>{html.escape(r)}</li>" for r in reasons[:50])
              + (f"<li>... {len(reasons) - 50} more</li>" if len(reasons) > 50 else "") + "</ul></section>"]
+    parts.append(_paper_section(inputs.paper, missing))
     shown: set[Path] = set()
     for folder, name, section, heading, producer in EXPECTED:
         path = inputs.folder(folder) / name
@@ -400,17 +465,13 @@ def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") 
     now = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
     prov_rows = [("coverage-ctrl version", __version__), ("git revision", git_revision() or "not available"),
                  ("report written", now)]
-    for folder in ("verify", "bench"):
+    for folder in ("paper", "verify", "bench"):
         rec = _provenance(inputs.folder(folder))
         if not rec:
             prov_rows.append((f"{folder} run", f"no {inputs.folder(folder) / 'provenance.json'}"))
         for k, v in sorted(rec.items()):
             prov_rows.append((f"{folder}: {k}", json.dumps(v) if not isinstance(v, str) else v))
-        d = inputs.folder(folder)
-        for p in sorted(d.iterdir()) if d.is_dir() else []:
-            if p.is_file() and not p.name.startswith("."):
-                mtime = _dt.datetime.fromtimestamp(p.stat().st_mtime, _dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
-                prov_rows.append((f"{folder} file", f"{p} ({p.stat().st_size} bytes, written {mtime})"))
+        prov_rows += _file_provenance(inputs.folder(folder), rec)
     parts.append('<section id="provenance"><h2>Provenance</h2><table data-table="provenance">'
                  + "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in prov_rows)
                  + "</table>"
@@ -423,7 +484,8 @@ def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") 
 
 
 def write_report(out: str | os.PathLike[str], *, verify: str | os.PathLike[str] = "reports/verify",
-                 bench: str | os.PathLike[str] = "reports/bench") -> tuple[Path, list[str]]:
+                 bench: str | os.PathLike[str] = "reports/bench",
+                 paper: str | os.PathLike[str] | None = None) -> tuple[Path, list[str]]:
     """Write the report to ``out`` (atomically); return its path and the missing files.
 
     Examples
@@ -432,8 +494,8 @@ def write_report(out: str | os.PathLike[str], *, verify: str | os.PathLike[str] 
     >>> with tempfile.TemporaryDirectory() as d:
     ...     path, missing = write_report(f"{d}/report.html", verify=f"{d}/verify", bench=f"{d}/bench")
     ...     text = path.read_text()
-    >>> path.name, len(missing), '<section id="provenance">' in text
-    ('report.html', 7, True)
+    >>> path.name, len(missing), '<section id="provenance">' in text   # paper: the verify folder's sibling
+    ('report.html', 8, True)
     """
-    page, missing = render_report(ReportInputs(Path(verify), Path(bench)))
+    page, missing = render_report(ReportInputs(Path(verify), Path(bench), None if paper is None else Path(paper)))
     return write_text(out, page), missing
