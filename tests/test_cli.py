@@ -100,6 +100,8 @@ def _one_line_error(capsys, needle: str) -> str:
     [
         (["reproduce", "paper", "--out", "FILE"], "is an existing file; give a folder"),
         (["reproduce", "paper", "--out", "FILE/sub"], "inside"),
+        (["reproduce", "paper", "--out", "DANGLING"], "is a symbolic link to"),
+        (["sweep", "SPEC:[grid]", "--out", "DANGLING/sub"], "which does not exist; remove the link"),
         (["reproduce", "paper", "--dt", "1e-7"], "needs about"),
         (["audit", "FILE", "--region", "0,0,1,1", "--w-max", "1", "--out", "FILE"], "is an existing file"),
         (["audit", "FILE", "--region", "0,0,1,1", "--w-max", "1", "--out", "DIR"], "no robot line"),
@@ -124,13 +126,15 @@ def _one_line_error(capsys, needle: str) -> str:
 def test_usage_mistakes_are_one_line_and_exit_2(argv, needle, tmp_path, capsys):
     afile = tmp_path / "a.txt"
     afile.write_text("not a robot log\n")
+    (tmp_path / "dangling").symlink_to(tmp_path / "gone")  # issue 23: gave "[Errno 17] File exists"
     spec = tmp_path / "spec.toml"
     args = []
     for a in argv:
         if a.startswith("SPEC:"):
             spec.write_text(a[5:])
             a = str(spec)
-        args.append(a.replace("FILE", str(afile)).replace("DIR", str(tmp_path)))
+        args.append(a.replace("FILE", str(afile)).replace("DANGLING", str(tmp_path / "dangling"))
+                    .replace("DIR", str(tmp_path)))
     assert main(args) == 2
     _one_line_error(capsys, needle)
     assert not (tmp_path / "runs").exists()  # a refused sweep starts nothing

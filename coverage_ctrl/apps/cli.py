@@ -57,8 +57,12 @@ class UsageError(ValueError):
 
 
 def _check_out_dir(out: Path, flag: str = "--out") -> None:
-    """``out`` must be a folder or creatable as one: no existing file on its path."""
+    """``out`` must be a folder or creatable as one: no existing file, and no broken link, on its path."""
     for p in (out, *out.parents):
+        if p.is_symlink() and not p.exists():
+            where = "" if p == out else f" on its path, {str(p)!r},"
+            raise UsageError(f"{flag} {str(out)!r}{where} is a symbolic link to {os.readlink(p)!r}, which does not "
+                             "exist; remove the link or give another folder")
         if p.exists():
             if not p.is_dir():
                 what = "is an existing file" if p == out else f"is inside {str(p)!r}, an existing file"
