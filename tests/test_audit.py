@@ -238,3 +238,61 @@ def test_an_infinite_input_is_an_input_bound_violation_not_a_skipped_line(tmp_pa
     rep = _audit(inf)
     assert rep.log.problems["malformed_lines"] == 0 and rep.frames_checked == rep.log.n_frames
     assert rep.verdict == "FAIL" and not rep.summary.input_ok.all()
+
+
+# attack finds (issue 23 review): violations that no complete frame holds, and robots left out
+
+
+def test_a_violation_in_an_incomplete_or_repeated_frame_is_a_fail_not_skipped(tmp_path, lab_log):
+    lines = lab_log.read_text().splitlines()
+    starts = [i for i, s in enumerate(lines) if s.startswith("Logging")]
+    f = starts[5]
+    lines[f + 1] = _with_w(lines[f + 1], "5000")  # robot 20001 far over the bound ...
+    del lines[f + 2]  # ... in a frame that lacks a robot
+    path = tmp_path / "incomplete.log"
+    path.write_text("\n".join(lines) + "\n")
+    rep = _audit(path)
+    assert 5 not in rep.log.complete and rep.verdict == "FAIL" and not rep.summary.input_ok.all()
+    lines = lab_log.read_text().splitlines()
+    f = [i for i, s in enumerate(lines) if s.startswith("Logging")][5]
+    outside = lines[f + 1].split(",")
+    outside[5] = " -500.0"  # a virtual centre outside, on a repeated robot's extra line
+    lines.insert(f + 1, ",".join(outside))
+    path.write_text("\n".join(lines) + "\n")
+    rep = _audit(path)
+    assert rep.log.problems["duplicate_agent_frames"] == 1 and rep.verdict == "FAIL"
+    assert not rep.summary.state_ok.all()
+
+
+def test_a_robot_left_out_of_the_declaration_is_inconclusive_not_a_stray(tmp_path, lab_log):
+    rep = _audit(lab_log, n_agents=5)
+    assert rep.log.undeclared and rep.verdict == "INCONCLUSIVE"
+    assert any("not among the robots declared" in r for r in rep.inconclusive_reasons())
+    rep = audit_log(read_robot_log(lab_log, n_agents=5), LAB_REGION, omega_unit="deg/s", w_max=1.6, min_checked=0.5)
+    assert rep.verdict == "INCONCLUSIVE"  # not only for the share of lines checked
+    assert any("not one of the declared robots" in e for e in rep.log.examples)
+
+
+def test_a_stray_robot_that_breaks_a_bound_keeps_the_audit_from_passing(tmp_path, lab_log):
+    lines = lab_log.read_text().splitlines()
+    starts = [i for i, s in enumerate(lines) if s.startswith("Logging")]
+    for f in reversed(starts[:1]):  # a few lines of robot 99999, far over the bound
+        lines.insert(f + 1, _with_w(STRAY, "9999"))
+    path = tmp_path / "stray.log"
+    path.write_text("\n".join(lines) + "\n")
+    rep = _audit(path)
+    assert rep.log.unknown_agents == (99999,) and rep.summary.input_ok.all()
+    assert rep.verdict == "INCONCLUSIVE" and any(r.startswith("robot 99999, set aside as a stray")
+                                                 for r in rep.inconclusive_reasons())
+
+
+def test_a_robot_line_glued_onto_a_separator_is_counted_not_lost(tmp_path, lab_log):
+    lines = lab_log.read_text().splitlines()
+    f = [i for i, s in enumerate(lines) if s.startswith("Logging")][3]
+    lines[f] = "Logging " + lines[f + 1]
+    del lines[f + 1]
+    path = tmp_path / "glued.log"
+    path.write_text("\n".join(lines) + "\n")
+    log = read_robot_log(path)
+    assert log.problems["malformed_lines"] == 1 and log.data_lines == len(read_robot_log(lab_log).rows)
+    assert any("after the Logging separator" in e for e in log.examples)

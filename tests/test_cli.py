@@ -119,7 +119,11 @@ def _one_line_error(capsys, needle: str) -> str:
         (["sweep", "SPEC:[grid]", "--out", "DIR", "--scheduler", "tcp://127.0.0.1:1"], "no Dask scheduler reachable"),
         (["sweep", "SPEC:[grid]", "--out", "DIR", "--scheduler", "nowhere"], "address like tcp://host:8786"),
         (["sweep", "DIR", "--out", "DIR"], "is not a file"),
+        (["sweep", "SPEC:[grid]", "--out", "DIR/o", "--plugin", ""], "an empty module name"),  # was a traceback
+        (["verify", "--plugin", " ", "--out", "DIR/v"], "an empty module name"),
         (["report", "--out", "DIR"], "is a folder"),
+        (["report", "--out", "FILE"], "must name an .html file"),  # was: a figure overwritten by the report
+        (["report", "--out", "DANGLING"], "must name an .html file"),
         (["report", "--verify", "DIR/none", "--bench", "DIR/none2", "--out", "DIR/r.html"], "nothing to report"),
     ],
 )
@@ -230,7 +234,8 @@ def test_audit_holds_the_declared_robots_and_says_why_it_is_inconclusive(tmp_pat
             "--out", str(tmp_path / "a"), "--no-progress"]
     assert main([*argv, "--robots", "7"]) == 3
     out = capsys.readouterr().out
-    assert "INCONCLUSIVE: no complete frame, nothing checked: 7 robots were declared but the log holds 6" in out
+    assert "INCONCLUSIVE: over the" in out and "(0 complete frames, 0 tessellated)" in out
+    assert "not a PASS: 7 robots were declared but the log holds 6" in out
     assert main([*argv, "--robot-ids", "20001,20002,20003,20004,20005,20009"]) == 3
     assert "robots [20009] were declared but have no line in the log" in capsys.readouterr().out
     assert main([*argv, "--robot-ids", ",".join(str(20001 + k) for k in range(6))]) == 0
@@ -240,7 +245,7 @@ def test_audit_holds_the_declared_robots_and_says_why_it_is_inconclusive(tmp_pat
     # a robot outside the region in every frame: nothing tessellates, the state check still speaks
     assert main([*argv[:2], "--region", "5000,5000,6000,6000", *argv[4:]]) == 1
     out = capsys.readouterr().out
-    assert "FAIL: over the" in out and "(0 tessellated)" in out and "state constraint VIOLATED" in out
+    assert "FAIL: over the" in out and "0 tessellated)" in out and "state constraint VIOLATED" in out
 
 
 def test_verify_controller_is_found_in_the_current_directory(tmp_path):
@@ -341,3 +346,13 @@ def test_a_value_error_while_verifying_is_an_error_not_a_usage_mistake(tmp_path,
     monkeypatch.setattr(V, "verify", broken)
     assert main(["verify", "--out", str(tmp_path / "v"), "--no-progress"]) == 3
     assert "ERROR: ValueError while verifying: a geometry bug" in capsys.readouterr().err
+
+
+def test_audit_refuses_an_out_folder_that_would_overwrite_the_log(tmp_path, capsys):
+    res = simulate(scenarios.lab(2), BLFController(switching="sigmoid", eps=2.0), duration=0.5)
+    log = write_robot_log(res, tmp_path / "frames.csv", omega_unit="deg/s")  # a log named like an output
+    before = log.read_bytes()
+    assert main(["audit", str(log), "--region", "20,20,4000,2800", "--omega-unit", "deg/s", "--w-max", "1.6",
+                 "--out", str(tmp_path), "--no-progress"]) == 2
+    _one_line_error(capsys, "would overwrite the log being audited")
+    assert log.read_bytes() == before

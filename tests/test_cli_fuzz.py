@@ -75,7 +75,7 @@ def reproduce_args(draw) -> list[str]:
         args += ["--duration", draw(_mostly(["0.2", "0.5"], ["0", "-3", "inf", "abc"]))]
     if draw(st.booleans()):
         args += ["--record-every", draw(_mostly(["1", "2"], ["0", "-1", "x", "1.5"]))]
-    return args + ["--no-progress"]
+    return [*args, "--no-progress"]
 
 
 @st.composite
@@ -92,7 +92,7 @@ def audit_args(draw) -> list[str]:
                            ("--min-checked", _mostly(["0.5", "1", "0"], ["2", "-0.1", "x"])), ("--out", OUTS)):
         if draw(st.booleans()):
             args += [flag, draw(strategy)]
-    return args + ["--no-progress"]
+    return [*args, "--no-progress"]
 
 
 @st.composite
@@ -107,8 +107,8 @@ def sweep_args(draw) -> list[str]:
     if draw(st.booleans()):
         args += ["--force"]
     if not draw(st.integers(0, 5)):
-        args += ["--plugin", draw(st.sampled_from(["no_such_plugin_module", "os"]))]
-    return args + ["--no-progress"]
+        args += ["--plugin", draw(st.sampled_from(["no_such_plugin_module", "os", ""]))]
+    return [*args, "--no-progress"]
 
 
 @st.composite

@@ -66,7 +66,8 @@ def folders(tmp_path):
     _png(b / "speed.png")
     paper = tmp_path / "reports" / "paper"  # the verify folder's sibling: what reproduce paper writes
     paper.mkdir()
-    _png(paper / "fig1_blf.png")
+    for stem in ("fig1_blf", "fig2_cvt", "fig3_trajectories", "fig4_inputs"):
+        _png(paper / f"{stem}.png")
     (paper / "provenance.json").write_text(json.dumps({"run": "the paper run, dt 0.05 s over 400 s: completed",
                                                        "time_utc": "2026-12-20T10:00:00Z"}))
     return v, b
@@ -222,7 +223,7 @@ def test_the_paper_reproduction_comes_first_and_no_file_is_dated_by_its_mtime(fo
     page = out.read_text()
     assert page.index('<section id="paper">') < page.index('<section id="claims">')
     paper = page[page.index('<section id="paper">'):page.index('<section id="claims">')]
-    assert paper.count("<img") == 1 and "the paper run, dt 0.05 s over 400 s: completed" in paper
+    assert paper.count("<img") == 4 and "the paper run, dt 0.05 s over 400 s: completed" in paper
     assert "2001" not in page
     assert "the provenance.json of its folder records a run of 2026-12-20T10:00:00Z" in page  # the paper's files
     assert "not tracked, and no provenance.json records its run" in page  # the bench fixture's
@@ -245,3 +246,17 @@ def test_a_tracked_file_is_dated_by_the_commit_that_last_changed_it(tmp_path):
         pytest.skip("reports/bench/speed.csv is modified in this checkout")
     assert f"speed.csv ({(ROOT / 'reports' / 'bench' / 'speed.csv').stat().st_size} bytes; tracked, last changed " \
            f"in commit {rev})" in page
+
+
+def test_a_missing_paper_figure_is_named_and_a_broken_figure_never_aborts_the_report(folders, tmp_path):
+    # attack finds: a deleted fig2 went unnamed; a dangling PNG link aborted the whole report (exit 2)
+    v, b = folders
+    paper = v.parent / "paper"
+    (paper / "fig2_cvt.png").unlink()
+    (paper / "fig3_trajectories.png").unlink()
+    (paper / "fig3_trajectories.png").symlink_to(tmp_path / "gone.png")
+    (b / "junk.png").write_bytes(b"not a png")
+    out, missing = write_report(tmp_path / "r.html", verify=v, bench=b)
+    page = out.read_text()
+    assert str(paper / "fig2_cvt.png") in missing and f'data-missing="{paper / "fig2_cvt.png"}"' in page
+    assert "Unreadable figure" in page and "Not a PNG file" in page

@@ -89,6 +89,12 @@ class RobotLog:
         Per robot of :attr:`agents`: its lines that were malformed.
     declared : int or None
         The number of robots declared (``n_agents``, or the length of ``robot_ids``); None if inferred.
+    stray_rows : pandas.DataFrame or None
+        The usable lines set aside (robots not of :attr:`agents`), columns as :attr:`rows`: still checked
+        against the constraints, so that a stray that breaks one never hides behind a PASS.
+    undeclared : tuple of int
+        With robots declared: ids left out of the declaration although seen in at least
+        :data:`KNOWN_ROBOT_SHARE` of the frames (robots of the experiment, by the log).
 
     Examples
     --------
@@ -118,6 +124,8 @@ class RobotLog:
     lines_per_agent: dict[int, int] = field(default_factory=dict)
     bad_lines_per_agent: dict[int, int] = field(default_factory=dict)
     declared: int | None = None
+    stray_rows: Any = None
+    undeclared: tuple[int, ...] = field(default=())
 
 
 def _known_robots(rows: Any, n_agents: int | None, robot_ids: tuple[int, ...] | None = None) -> tuple[int, ...]:
@@ -206,6 +214,11 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None,
                 if seen_separator or records:
                     frame += 1
                 seen_separator = True
+                if line[len("Logging"):].strip():  # a robot line glued onto the separator: counted, never lost
+                    data_lines += 1
+                    problems["malformed_lines"] += 1
+                    if len(examples) < 5:
+                        examples.append(f"line {lineno}: text after the Logging separator: {line[:120]!r}")
                 continue
             data_lines += 1
             parts = [p.strip() for p in line.split(",")]
@@ -226,7 +239,7 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None,
                 if rid is not None:
                     ids_seen.append((frame, rid, False))
                 if len(examples) < 5:
-                    examples.append(f"line {lineno}: {exc}: {line[:80]!r}")
+                    examples.append(f"line {lineno}: {exc}: {line[:120]!r}")
                 continue
             ids_seen.append((frame, rid, True))
             records.append((frame, rid, *vals[1:], lineno))
@@ -239,11 +252,17 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None,
     bad_per_agent = {a: int(((mine.agent_id == a) & ~mine.usable).sum()) for a in agents}
     stray = rows[~rows.agent_id.isin(agents)] if len(rows) else rows
     unknown = tuple(sorted(int(a) for a in stray.agent_id.unique())) if len(stray) else ()
+    undeclared: tuple[int, ...] = ()
+    if declared is not None and len(seen):
+        per_id = seen.groupby("agent_id").frame.nunique()
+        undeclared = tuple(sorted(int(k) for k, c in per_id.items()
+                                  if k not in agents and c >= KNOWN_ROBOT_SHARE * seen.frame.nunique()))
     if len(stray):
         problems["unknown_robot_lines"] = len(stray)
+        why = "not one of the declared robots" if declared is not None else \
+            f"not one of the experiment's {len(agents)} robots (seen in too few frames)"
         for r in stray.head(max(0, 5 - len(examples))).itertuples():
-            examples.append(f"line {r.lineno}: robot {r.agent_id} is not one of the experiment's "
-                            f"{len(agents)} robots (seen in too few frames); line set aside")
+            examples.append(f"line {r.lineno}: robot {r.agent_id} is {why}; line set aside")
         rows = rows[rows.agent_id.isin(agents)]
     rows = rows.drop(columns="lineno").reset_index(drop=True)
     n_agents = declared if declared is not None else len(agents)  # a frame needs every declared robot
@@ -266,7 +285,9 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None,
             complete.append(f)
     return RobotLog(rows=rows, n_frames=n_frames, complete=tuple(complete), problems=dict(problems),
                     agents=agents, examples=tuple(examples), unknown_agents=unknown, data_lines=data_lines,
-                    lines_per_agent=lines_per_agent, bad_lines_per_agent=bad_per_agent, declared=declared)
+                    lines_per_agent=lines_per_agent, bad_lines_per_agent=bad_per_agent, declared=declared,
+                    stray_rows=stray.drop(columns="lineno").reset_index(drop=True) if len(stray) else None,
+                    undeclared=undeclared)
 
 
 @dataclass(frozen=True, eq=False)
@@ -276,9 +297,10 @@ class AuditReport:
     Attributes
     ----------
     summary : pandas.DataFrame
-        One row per robot: ``agent, frames, centroid_err_median, centroid_err_max,
+        One row per robot: ``agent, lines, frames, centroid_err_median, centroid_err_max,
         V_err_median, V_err_max, u_max, u_max_rad_s, w_max_rad_s, input_ok, min_slack,
-        state_ok`` (lengths in the log's units, ``u_max`` in the log's turn-rate unit).
+        state_ok`` (lengths in the log's units, ``u_max`` in the log's turn-rate unit): the input
+        and the slack over every usable line (``lines``), the errors over the ``frames`` checked.
     frames : pandas.DataFrame
         Per audited frame and robot: time, recomputed and logged centroid and ``V_k``,
         their differences, the slack and the input in rad/s.
@@ -288,6 +310,8 @@ class AuditReport:
     omega_unit : str
     min_checked : float
         Smallest fraction of the log's frames that must be fully checked for a PASS.
+    stray_findings : tuple of str
+        Constraints broken by the lines of robots set aside as strays (each an inconclusive reason).
 
     Examples
     --------
@@ -311,6 +335,7 @@ class AuditReport:
     unusable_frames: int
     omega_unit: str
     min_checked: float = MIN_CHECKED
+    stray_findings: tuple[str, ...] = ()
 
     @property
     def frames_checked(self) -> int:
@@ -364,6 +389,10 @@ class AuditReport:
             bad, total = log.bad_lines_per_agent.get(a, 0), log.lines_per_agent.get(a, 0)
             if total and bad > (1 - need) * total:
                 reasons.append(f"robot {a}: {bad} of its {total} lines are unusable")
+        if log.undeclared:
+            reasons.append(f"robots {list(log.undeclared)} are in at least {KNOWN_ROBOT_SHARE:.0%} of the frames "
+                           "but not among the robots declared")
+        reasons += list(self.stray_findings)
         return reasons
 
     def skipped(self) -> dict[str, int]:
@@ -374,14 +403,14 @@ class AuditReport:
 
     @property
     def violated(self) -> bool:
-        """Some robot broke the input bound or the state constraint in a complete frame (tessellable or not:
-        neither check needs the cells)."""
+        """Some robot of the experiment broke the input bound or the state constraint on a usable line, in any
+        frame (neither check needs the cells, nor a complete frame)."""
         s = self.summary
         return bool(len(s) and not (s.input_ok.all() and s.state_ok.all()))
 
     @property
     def verdict(self) -> Verdict:
-        """``FAIL`` on any violation in a complete frame; else ``INCONCLUSIVE`` when there is any
+        """``FAIL`` on any violation by a robot of the experiment; else ``INCONCLUSIVE`` when there is any
         :meth:`inconclusive_reasons`; else ``PASS``."""
         if self.violated:
             return Verdict.FAIL
@@ -485,21 +514,46 @@ def audit_log(log: RobotLog, region: Region, *, omega_unit: str = "rad/s", w_max
             bar.update(done)
     frames = pd.concat(out, ignore_index=True) if out else pd.DataFrame(
         {c: pd.Series(dtype=bool if c == "tessellated" else float) for c in FRAME_COLUMNS})
-    summary = frames.groupby("agent").agg(
+    checked = frames.groupby("agent").agg(
         frames=("frame", "size"),
         centroid_err_median=("centroid_err", "median"), centroid_err_max=("centroid_err", "max"),
         V_err_median=("V_err", "median"), V_err_max=("V_err", "max"),
-        u_max=("u_logged", lambda s: float(np.abs(s).max())),
-        u_max_rad_s=("u_rad_s", lambda s: float(np.abs(s).max())),
-        min_slack=("slack", "min"),
-    ).reset_index()
+    )
+    # the input bound and the state constraint need no cells and no complete frame: every usable line counts
+    lines = _line_checks(log.rows, region, to_rad)
+    summary = lines.join(checked, how="left").reset_index()
+    summary["frames"] = summary["frames"].fillna(0).astype(int)
     summary["w_max_rad_s"] = w_max
     summary["input_ok"] = summary.u_max_rad_s <= w_max
     summary["state_ok"] = summary.min_slack > 0
-    cols = ["agent", "frames", "centroid_err_median", "centroid_err_max", "V_err_median", "V_err_max",
+    cols = ["agent", "lines", "frames", "centroid_err_median", "centroid_err_max", "V_err_median", "V_err_max",
             "u_max", "u_max_rad_s", "w_max_rad_s", "input_ok", "min_slack", "state_ok"]
+    strays = []
+    if log.stray_rows is not None:
+        for agent, r in _line_checks(log.stray_rows, region, to_rad).iterrows():
+            broken = [what for what, bad in (("the input bound", r.u_max_rad_s > w_max),
+                                             ("the state constraint", r.min_slack <= 0)) if bad]
+            if broken:
+                strays.append(f"robot {agent}, set aside as a stray ({int(r.lines)} lines), breaks "
+                              f"{' and '.join(broken)}: declare it with --robot-ids if it is one of the experiment's")
     return AuditReport(summary=summary[cols], frames=frames, log=log, unusable_frames=unusable,
-                       omega_unit=omega_unit, min_checked=float(min_checked))
+                       omega_unit=omega_unit, min_checked=float(min_checked), stray_findings=tuple(strays))
+
+
+def _line_checks(rows: Any, region: Region, to_rad: float) -> Any:
+    """Per robot (index ``agent``) over every usable line: ``lines``, ``u_max`` (log's unit), ``u_max_rad_s``,
+    ``min_slack`` (of the virtual centre)."""
+    import pandas as pd
+
+    if not len(rows):
+        return pd.DataFrame({"lines": pd.Series(dtype=int), "u_max": pd.Series(dtype=float),
+                             "u_max_rad_s": pd.Series(dtype=float), "min_slack": pd.Series(dtype=float)},
+                            index=pd.Index([], name="agent"))
+    work = pd.DataFrame({"agent": rows.agent_id.to_numpy(), "u": np.abs(rows.w.to_numpy()),
+                         "slack": region.slack(rows[["z_x", "z_y"]].to_numpy()).min(axis=1)})
+    out = work.groupby("agent").agg(lines=("u", "size"), u_max=("u", "max"), min_slack=("slack", "min"))
+    out["u_max_rad_s"] = out.u_max * to_rad
+    return out[["lines", "u_max", "u_max_rad_s", "min_slack"]]
 
 
 def write_robot_log(res: SimulationResult, path: str | os.PathLike[str], *, omega_unit: str = "deg/s",

@@ -35,6 +35,8 @@ __all__ = ["EXIT_ERROR", "EXIT_FAIL", "EXIT_INCONCLUSIVE", "EXIT_OK", "EXIT_USAG
 EXIT_OK, EXIT_FAIL, EXIT_INCONCLUSIVE = Verdict.PASS.exit_code, Verdict.FAIL.exit_code, Verdict.INCONCLUSIVE.exit_code
 #: A mistake found before anything ran (a bad argument, spec or file): never a verdict.
 EXIT_USAGE = 2
+#: The files ``audit`` writes into its --out folder.
+AUDIT_FILES = ("summary.csv", "frames.csv", "V.png", "centroid_error.png")
 #: A reproduce run estimated to take longer than this (s) says so before it starts.
 LONG_RUN_S = 60.0
 #: A run failed once started (a sweep run raised, a verified controller crashed): not a usage mistake.
@@ -133,8 +135,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                    record_every=args.record_every, progress=args.progress)
     files = write_paper_figures(res, args.out)
     err = np.linalg.norm(res.z[-1] - res.centroid[-1], axis=1)
+    over = "" if plan.record_every == 1 else f" over the {len(res.t)} recorded samples of {plan.n_steps} steps"
     run = (f"{res.status}; V: {res.V[0]:.6g} -> {res.V[-1]:.6g}; max |u| = {np.nanmax(np.abs(res.u)):.6g} rad/s "
-           f"(w_max = {scenario.w_max.max():g}); min slack = {np.nanmin(res.min_slack):.6g}; "
+           f"(w_max = {scenario.w_max.max():g}); min slack = {np.nanmin(res.min_slack):.6g}{over}; "
            f"final |z - C| = {', '.join(f'{e:.3g}' for e in err)}")
     files.append(write_provenance(args.out, run=f"the paper run, dt {plan.dt:g} s over {plan.duration:g} s: {run}",
                                   dt=plan.dt, duration=plan.duration, record_every=plan.record_every,
@@ -153,6 +156,10 @@ def _cmd_audit(args: argparse.Namespace) -> int:
     if args.robots is not None and args.robot_ids is not None and args.robots != len(args.robot_ids):
         raise UsageError(f"--robots {args.robots} and --robot-ids (of {len(args.robot_ids)} robots) disagree; "
                          "give one of them")
+    written = [Path(args.out) / f for f in AUDIT_FILES]
+    if any(f.exists() and f.samefile(args.log) for f in written):
+        raise UsageError(f"--out {str(args.out)!r} would overwrite the log being audited, {str(args.log)!r}; give "
+                         "another folder")
     log = read_robot_log(args.log, n_agents=args.robots, robot_ids=args.robot_ids)
     if not log.agents or not log.data_lines:
         raise UsageError(f"no robot line in {str(args.log)!r} (is it a robot log?): {log.n_frames} frames, "
@@ -189,13 +196,15 @@ def _cmd_audit(args: argparse.Namespace) -> int:
               f"{r['total_rise']:.4g}): eq. (14) claims it never rises")
     verdict = report.verdict
     reasons = report.inconclusive_reasons()
-    if len(log.complete):
-        print(f"{verdict}: over the {len(log.complete)} complete frames ({report.frames_checked} tessellated), "
-              f"input bound {'kept' if report.summary.input_ok.all() else 'VIOLATED'}, state constraint "
-              f"{'kept' if report.summary.state_ok.all() else 'VIOLATED'}"
+    summ = report.summary
+    if len(summ):
+        print(f"{verdict}: over the {int(summ.lines.sum())} usable lines of the experiment's robots, input bound "
+              f"{'kept' if summ.input_ok.all() else 'VIOLATED'}, state constraint "
+              f"{'kept' if summ.state_ok.all() else 'VIOLATED'} ({len(log.complete)} complete frames, "
+              f"{report.frames_checked} tessellated)"
               + (f"; not a PASS: {'; '.join(reasons)}" if reasons and verdict is not Verdict.FAIL else ""))
     else:
-        print(f"{verdict}: no complete frame, nothing checked: {'; '.join(reasons)}")
+        print(f"{verdict}: no usable line of the experiment's robots, nothing checked: {'; '.join(reasons)}")
     print(f"wrote {out}/summary.csv, frames.csv, V.png, centroid_error.png")
     return verdict.exit_code
 
@@ -304,6 +313,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     if args.out.is_dir():
         raise UsageError(f"--out {str(args.out)!r} is a folder; give the HTML file to write")
+    if args.out.suffix.lower() not in (".html", ".htm"):  # never over one of its own inputs (a figure, a table)
+        raise UsageError(f"--out {str(args.out)!r} must name an .html file")
+    if args.out.is_symlink() and not args.out.exists():
+        raise UsageError(f"--out {str(args.out)!r} is a symbolic link to {os.readlink(args.out)!r}, which does not "
+                         "exist; remove the link or give another file")
     _check_out_dir(args.out.parent, "--out")
     if not args.verify.is_dir() and not args.bench.is_dir() and not args.paper.is_dir():
         raise UsageError(f"nothing to report: none of --verify {str(args.verify)!r}, --bench {str(args.bench)!r}, "
@@ -450,8 +464,8 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     sw.add_argument("--workers", type=_count, default=None,
                     help="processes / LocalCluster workers (default: cores)")
     sw.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
-    sw.add_argument("--force", action="store_true", help="run into an OUT that holds another sweep's runs "
-                    "(refused by default; each table holds its own sweep's runs only)")
+    sw.add_argument("--force", action="store_true", help="take over an OUT that holds another sweep's runs "
+                    "(refused by default): this sweep's spec.toml and table.csv replace the other's")
     sw.set_defaults(func=_cmd_sweep)
 
 

@@ -17,6 +17,7 @@ from ..geometry.tessellation import tessellate
 from ..simulation.run import SimulationResult
 
 __all__ = [
+    "PAPER_FIGURES",
     "audit_blf_figure",
     "audit_centroid_error_figure",
     "blf_figure",
@@ -215,6 +216,10 @@ def inputs_figure(res: SimulationResult):
     return fig, table
 
 
+#: The stems of the paper's figures, as :func:`write_paper_figures` writes them (``.png`` and ``.csv``).
+PAPER_FIGURES = ("fig1_blf", "fig2_cvt", "fig3_trajectories", "fig4_inputs")
+
+
 def write_paper_figures(res: SimulationResult, out: str | Path) -> list[Path]:
     """Write ``fig1_blf``, ``fig2_cvt``, ``fig3_trajectories``, ``fig4_inputs`` (.png and .csv).
 
@@ -242,8 +247,9 @@ def write_paper_figures(res: SimulationResult, out: str | Path) -> list[Path]:
     plt = _plt()
     out = Path(out)
     written = []
-    for stem, make in (("fig1_blf", blf_figure), ("fig2_cvt", cvt_figure),
-                       ("fig3_trajectories", trajectories_figure), ("fig4_inputs", inputs_figure)):
+    makers = {"fig1_blf": blf_figure, "fig2_cvt": cvt_figure, "fig3_trajectories": trajectories_figure,
+              "fig4_inputs": inputs_figure}
+    for stem, make in ((stem, makers[stem]) for stem in PAPER_FIGURES):
         fig, table = make(res)
         written.append(write_figure(out / f"{stem}.png", fig))
         written.append(write_csv(out / f"{stem}.csv", table))

@@ -35,6 +35,7 @@ from .._common.atomic import write_text
 from .._common.version import __version__
 from ..analysis.verdicts import Verdict
 from ..simulation.run import StatusCode
+from .figures import PAPER_FIGURES
 
 __all__ = ["EXPECTED", "ReportInputs", "derive_verdict", "git_revision", "markdown_to_html", "render_report",
            "write_provenance", "write_report"]
@@ -379,8 +380,19 @@ def _missing(path: Path, producer: str) -> str:
             f"</code> (written by <code>{html.escape(producer)}</code>).</p>")
 
 
+_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
 def _png(path: Path) -> str:
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    """The figure embedded, or (a broken link, an unreadable file, bytes that are no PNG) a note naming it."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        return (f'<p class="missing">Unreadable figure: <code>{html.escape(str(path))}</code>: '
+                f"{html.escape(str(exc))}</p>")
+    if not raw.startswith(_PNG_MAGIC):
+        return f'<p class="missing">Not a PNG file: <code>{html.escape(str(path))}</code></p>'
+    data = base64.b64encode(raw).decode("ascii")
     return (f'<figure data-figure="{html.escape(path.name)}"><img alt="{html.escape(path.stem)}" '
             f'src="data:image/png;base64,{data}"><figcaption>{html.escape(str(path))}</figcaption></figure>')
 
@@ -392,6 +404,10 @@ def _paper_section(folder: Path, missing: list[str]) -> str:
         missing.append(f"{folder}/*.png")
         return ('<section id="paper"><h2>Paper reproduction</h2>'
                 + _missing(folder / "*.png", "coverage-ctrl reproduce paper") + "</section>")
+    for stem in PAPER_FIGURES:  # one of the run's figures gone: named, as every expected file
+        if not (folder / f"{stem}.png").is_file():
+            missing.append(str(folder / f"{stem}.png"))
+            figures.insert(0, _missing(folder / f"{stem}.png", "coverage-ctrl reproduce paper"))
     rec = _provenance(folder)
     run = rec.get("run") if isinstance(rec.get("run"), str) else None
     note = (f'<p class="note">{html.escape(run)}</p>' if run else

@@ -257,7 +257,9 @@ def check_out(out: str | os.PathLike[str], name: str, force: bool = False) -> No
     name : str
         The sweep's name (its spec's ``name``, or the spec file's stem).
     force : bool, optional
-        Add this sweep's runs beside the other sweep's (each table holds its own sweep's runs only).
+        Take the folder over: this sweep's ``spec.toml`` and ``table.csv`` replace the other's (whose stored
+        runs stay, reused only by a run of the same parameters; running the other sweep there again then
+        needs ``--force`` too).
 
     Raises
     ------
@@ -286,7 +288,9 @@ def check_out(out: str | os.PathLike[str], name: str, force: bool = False) -> No
                          "or pass --force to run this sweep there") from exc
     if other != name:
         raise ValueError(f"out folder {out} holds the runs of sweep {other!r} ({held}), not of {name!r}: choose "
-                         "another --out, or pass --force to store this sweep's runs beside them")
+                         "another --out, or pass --force to take the folder over (this sweep's spec.toml and "
+                         "table.csv replace the other's; the other's stored runs stay, reused only by a run of the "
+                         "same parameters)")
 
 
 def open_out(out: str | os.PathLike[str], spec_path: str | os.PathLike[str], name: str | None = None) -> None:

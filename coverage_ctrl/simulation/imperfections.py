@@ -340,19 +340,21 @@ def imperfection_levels(table: object, where: str = "spec") -> list[tuple[str, f
         if kind not in KINDS or kind == "none":
             raise ValueError(f"{where}: imperfection {kind!r} is not one of {sorted(set(KINDS) - {'none'})}")
         levels = levels if isinstance(levels, list) else [levels]
-        seen = [float(lv) for lv in levels if isinstance(lv, int | float)]
+        seen = [float(lv) for lv in levels if isinstance(lv, int | float) and not isinstance(lv, bool)]
         if len(set(seen)) != len(seen):  # two runs with one id (found: noise_z = [0.01, 0.01], delay = [2, 2.0])
             raise ValueError(f"{where}: imperfection {kind} repeats a level; got {levels}")
         for lv in levels:
-            ok = isinstance(lv, int | float) and np.isfinite(lv) and lv >= 0
+            ok = isinstance(lv, int | float) and not isinstance(lv, bool) and np.isfinite(lv) and lv >= 0
             if kind in ("message_loss", "turn_rate"):
-                ok, rng = ok and lv < 1, "in [0, 1)"
+                ok, rng = ok and lv < 1, "numbers in [0, 1)"
             elif kind.startswith("failure"):
-                ok, rng = ok and lv <= 1, "in [0, 1] (a fraction of the agents)"
+                ok, rng = ok and lv <= 1, "numbers in [0, 1] (a fraction of the agents)"
             elif kind == "delay":
-                ok, rng = ok and lv == int(lv), "a whole number of steps >= 0"
+                ok, rng = ok and lv == int(lv) and lv <= MAX_DELAY, f"whole numbers of steps in [0, {MAX_DELAY}]"
+            elif kind == "noise_z":
+                ok, rng = ok and lv <= 1, "numbers in [0, 1] (region diameters)"
             else:
-                rng = "finite and >= 0"
+                rng = "finite numbers >= 0"
             if not ok:
                 raise ValueError(f"{where}: imperfection {kind} levels must be {rng}; got {lv!r}")
             if lv > 0:

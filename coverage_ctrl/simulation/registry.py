@@ -621,8 +621,9 @@ def fingerprint(spec: ControllerSpec | ScenarioSpec) -> str:
 
     A sweep puts it in the run id of every user-registered controller and scenario, so that
     re-registering a name with another factory or other parameters never resumes from the
-    old runs (the package's own specs are identified by the package's version instead, so
-    their run ids are unchanged).
+    old runs. The package's own specs are not fingerprinted: their run ids depend on their names
+    and parameters only, so a folder of runs stored by another version of the package is reused
+    as it is; after an upgrade that changes results, sweep into a fresh ``--out``.
 
     Parameters
     ----------
@@ -666,7 +667,7 @@ def import_plugins(modules: Sequence[str], *, where: str = "plugins") -> list[Mo
     TypeError
         ``modules`` is a string (one name, not a list) or holds a non-string.
     ValueError
-        A module cannot be imported or raised while importing (the message names it and the
+        A name is empty, or a module cannot be imported or raised while importing (the message names it and the
         exception).
 
     Examples
@@ -679,8 +680,11 @@ def import_plugins(modules: Sequence[str], *, where: str = "plugins") -> list[Mo
     ...     print(str(exc).split(" (")[0])
     --plugin: cannot import 'no_such_module_here'
     """
-    if isinstance(modules, str) or not all(isinstance(m, str) and m for m in modules):
+    if isinstance(modules, str) or not all(isinstance(m, str) for m in modules):
         raise TypeError(f"{where} must be a list of dotted module names; got {modules!r}")
+    if not all(m.strip() for m in modules):
+        raise ValueError(f"{where}: an empty module name; give a dotted module name such as mypkg.controllers "
+                         f"(got {list(modules)!r})")
     cwd = str(Path.cwd())
     if cwd not in sys.path and "" not in sys.path:
         sys.path.append(cwd)
