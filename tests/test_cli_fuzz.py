@@ -24,6 +24,7 @@ from coverage_ctrl import BLFController, simulate
 from coverage_ctrl.analysis.audit import write_robot_log
 from coverage_ctrl.apps.cli import main
 from coverage_ctrl.simulation import scenarios
+from coverage_ctrl.verification import register_profiles
 
 EXIT_CODES = {0, 1, 2, 3, 130}
 _LOG = None
@@ -173,7 +174,12 @@ def _files(root: Path) -> set[Path]:
     return {p.relative_to(root) for p in root.rglob("*") if p.is_file() or p.is_symlink()}
 
 
-@settings(max_examples=3 * settings.default.max_examples, deadline=None,
+register_profiles()
+#: Three times the examples of the profile the property tests load (the suite may import this file first).
+FUZZ_EXAMPLES = 3 * settings.get_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev")).max_examples
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(command_lines())
 def test_the_command_line_never_crashes_and_writes_only_where_it_was_told(argv):
