@@ -25,6 +25,7 @@ PAGES: dict[str, Path] = {
     "deep-run": DOCS / "geometry.md",  # benchmarks/deep_partition.py
     "quality-table": DOCS / "benchmarks.md",  # benchmarks/quality.py
     "robustness-table": DOCS / "benchmarks.md",  # benchmarks/robustness.py --docs / --table-only
+    "robustness-study-table": DOCS / "benchmarks.md",  # benchmarks/robustness.py --study --docs / --table-only
     "speed-table": DOCS / "benchmarks.md",  # benchmarks/run.py
     "versus": DOCS / "benchmarks.md",  # benchmarks/versus.py
 }

@@ -2,8 +2,9 @@
 
 Runs ``benchmarks/sweeps/robustness.toml`` and ``robustness-swarm.toml`` (one seed, short horizons; or
 ``robustness-quick.toml``) through the resumable sweep engine and writes, atomically, under ``reports/bench/``
-(``--study`` runs ``robustness-study.toml`` instead, ten seeds over ten settling times, about 2.5 hours on two
-cores, into ``robustness_study.csv``, ``robustness_study_*.png`` and ``robustness_study_breaking.md``):
+(``--study`` runs ``robustness-study.toml`` and ``robustness-study-margin.toml`` instead, ten seeds over ten
+settling times, about 5 hours on two cores, into ``robustness_study.csv`` (tracked), ``robustness_study_*.png``
+and ``robustness_study_breaking.md``; ``--docs`` writes its table into ``docs/benchmarks.md``):
 
 * ``robustness.csv`` (tracked): one row per run: controller, scenario, seed, imperfection kind and level
   (``coverage_ctrl.simulation.imperfections.KINDS``), status, the signed slack of each claim
@@ -52,6 +53,8 @@ ROBOT_LOG = ROOT.parent / "shared" / "data" / "robot-log-1.log"
 LAB_DIAMETER = float(np.hypot(4000 - 20, 2800 - 20))  # the lab rectangle [20, 4000] x [20, 2800] mm
 DEFAULT_OUT = ROOT / "reports" / "bench"
 MARK = "robustness-table"  # docs block: <!-- robustness-table:begin --> ... <!-- robustness-table:end -->
+#: Output stem -> its docs block: the one-seed suite's table and the ten-seed study's.
+MARKS = {"robustness": MARK, "robustness_study": "robustness-study-table"}
 COLUMNS = ["spec", "controller", "scenario", "scenario_name", "seed", "dt", "duration", "imperfection", "level",
            "status", *[f"{c}_slack" for c in CLAIMS], *[f"{c}_violated" for c in CLAIMS], "convergence_time",
            "final_err_over_diameter", "control_effort", "id"]
@@ -143,9 +146,14 @@ def figures(df: pd.DataFrame, noise: pd.DataFrame | None = None):
     return out
 
 
+#: :func:`breaking_levels`' value for an imperfection the controller was not run with.
+NOT_RUN = -1.0
+
+
 def breaking_levels(df: pd.DataFrame) -> pd.DataFrame:
     """For each controller and claim (rows) and imperfection (columns): the smallest level at which
-    some run violates the claim; ``0`` if the ideal runs already do, NaN if no level tried does."""
+    some run violates the claim; ``0`` if the ideal runs already do, NaN if no level tried does, and
+    :data:`NOT_RUN` if the controller was not run with that imperfection."""
     rows = []
     for ctl in sorted(df.controller.unique()):
         for claim in CLAIMS:
@@ -153,6 +161,9 @@ def breaking_levels(df: pd.DataFrame) -> pd.DataFrame:
             for kind in KIND_ORDER:
                 sub = _by_level(df[df.controller == ctl], kind)
                 bad = sub[sub[f"{claim}_violated"]]
+                if not ((df.controller == ctl) & (df.imperfection == kind)).any():
+                    row[kind] = NOT_RUN  # even if the ideal runs break it: that column was not tried
+                    continue
                 row[kind] = float(bad.level.min()) if len(bad) else float("nan")
             rows.append(row)
     return pd.DataFrame(rows)
@@ -166,7 +177,7 @@ def breaking_shares(df: pd.DataFrame) -> pd.DataFrame:
         for kind in KIND_ORDER:
             level = getattr(r, kind)
             sub = _by_level(df[df.controller == r.controller], kind)
-            at = sub[sub.level == level] if np.isfinite(level) else sub.iloc[:0]
+            at = sub[sub.level == level] if np.isfinite(level) and level != NOT_RUN else sub.iloc[:0]
             k, n = int(at[f"{r.claim}_violated"].sum()), len(at)
             lo, hi = wilson_interval(k, n) if n else (np.nan, np.nan)
             rows.append({"controller": r.controller, "claim": r.claim, "imperfection": kind, "level": level,
@@ -174,11 +185,31 @@ def breaking_shares(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def settling_ratio(df: pd.DataFrame) -> float:
-    """The horizon over the median convergence time of the ideal blf-sign runs (NaN if none converged)."""
-    ideal = df[(df.imperfection == "none") & (df.controller == "blf-sign")]
-    t = ideal.convergence_time.dropna()
-    return float(ideal.duration.median() / t.median()) if len(t) else float("nan")
+def settling_ratio(df: pd.DataFrame, controller: str = "blf-sign") -> float:
+    """The horizon over the median convergence time of ``controller``'s ideal runs.
+
+    A run that never converges counts as infinitely slow (it is not dropped, which would flatter the
+    median), so the ratio is 0 once half the ideal runs never converge; NaN if ``controller`` has no ideal run.
+    """
+    ideal = df[(df.imperfection == "none") & (df.controller == controller)]
+    if not len(ideal):
+        return float("nan")
+    t = float(np.median(ideal.convergence_time.fillna(np.inf).to_numpy(dtype=float)))
+    return float(ideal.duration.median() / t) if np.isfinite(t) else 0.0
+
+
+def _settling_text(df: pd.DataFrame) -> str:
+    """The header's horizon, per controller: horizon over median ideal convergence time, with how many converged."""
+    parts = []
+    for ctl in sorted(df.controller.unique()):
+        ideal = df[(df.imperfection == "none") & (df.controller == ctl)]
+        if len(ideal):
+            conv = int(ideal.convergence_time.notna().sum())
+            ratio = settling_ratio(df, ctl)
+            parts.append(f"{ctl} {ratio:.3g}" if ratio > 0 else f"{ctl} unsettled")
+            parts[-1] += f" ({conv}/{len(ideal)} converged)"
+    return ("horizon over the median convergence time of the ideal runs, a run that never converges counting as "
+            "infinitely slow: " + ", ".join(parts))
 
 
 def breaking_markdown(df: pd.DataFrame) -> str:
@@ -189,19 +220,21 @@ def breaking_markdown(df: pd.DataFrame) -> str:
             for k in KIND_ORDER]
     seeds = df.groupby(["controller", "imperfection", "level"]).size()
     per = f"{int(seeds.min())}" if seeds.min() == seeds.max() else f"{int(seeds.min())} to {int(seeds.max())}"
-    ratio = settling_ratio(df)
-    horizon = (f"horizon {ratio:.3g} x the median convergence time of the ideal blf-sign runs" if np.isfinite(ratio)
-               else "the ideal blf-sign runs do not converge within the horizon")
+    horizon = _settling_text(df)
     lines = [f"Sweep {' + '.join(sorted(df.spec.unique()))}, {len(df)} runs "
              f"({', '.join(sorted(df.scenario.unique()))}; {per} runs per cell; {horizon}). "
              "Smallest level that breaks each claim, with the share of runs broken there and its Wilson 95% "
-             "interval (`ideal`: broken without imperfection; `-`: not broken at any level tried):", "",
+             "interval (`ideal`: broken without imperfection; `-`: not broken at any level tried"
+             + ("; `not run`: that controller was not run with that imperfection" if (
+                 breaking_levels(df)[KIND_ORDER] == NOT_RUN).any().any() else "") + "):", "",
              "| controller | claim | " + " | ".join(head) + " |", "| --- | --- |" + " --- |" * len(head)]
     for (ctl, claim), g in shares.groupby(level=[0, 1], sort=True):
         cells = []
         for k in KIND_ORDER:
             r = g.loc[(ctl, claim, k)]
-            if np.isnan(r.level):
+            if r.level == NOT_RUN:
+                cells.append("not run")
+            elif np.isnan(r.level):
                 cells.append("-")
             else:
                 where = "ideal" if r.level == 0 else f"{r.level:g}"
@@ -210,14 +243,16 @@ def breaking_markdown(df: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def update_docs(table_md: str) -> Path:
-    """Write ``table_md`` between the ``robustness-table`` markers of its docs page (``doc_blocks.PAGES``)."""
-    return write_block(MARK, table_md)
+def update_docs(table_md: str, stem: str = "robustness") -> Path:
+    """Write ``table_md`` between the markers of ``stem``'s block (:data:`MARKS`) on its docs page
+    (``doc_blocks.PAGES``)."""
+    return write_block(MARKS[stem], table_md)
 
 
-def docs_table() -> str | None:
-    """The table between the markers on its docs page (None if absent), as :func:`breaking_markdown` writes it."""
-    text = block(MARK)
+def docs_table(stem: str = "robustness") -> str | None:
+    """``stem``'s table between its markers on its docs page (None if absent), as :func:`breaking_markdown`
+    writes it."""
+    text = block(MARKS[stem])
     return None if text is None else text + "\n"
 
 
@@ -225,23 +260,26 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="the reduced suite (robustness-quick.toml)")
     ap.add_argument("--study", action="store_true", help="the ten-seed study over ten settling times "
-                    "(robustness-study.toml; about 2.5 hours on two cores)")
+                    "(robustness-study.toml and robustness-study-margin.toml; about 5 hours on two cores, resumable)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     ap.add_argument("--docs", action="store_true", help=f"write the breaking-level table into {page(MARK).name}")
-    ap.add_argument("--table-only", action="store_true", help="only rewrite robustness_breaking.md and (for the "
-                    "default --out) the docs' table from an existing robustness.csv")
+    ap.add_argument("--table-only", action="store_true", help="only rewrite robustness_breaking.md (with --study: "
+                    "robustness_study_breaking.md) and (for the default --out) the docs' table from an existing "
+                    "robustness.csv (robustness_study.csv)")
     args = ap.parse_args(argv)
+    if args.quick and args.study:
+        ap.error("--quick and --study are exclusive: --quick runs robustness-quick.toml, --study robustness-study.toml")
+    stem = "robustness_study" if args.study else "robustness"
     if args.table_only:
-        md = breaking_markdown(pd.read_csv(args.out / "robustness.csv"))
-        write_text(args.out / "robustness_breaking.md", md)
+        md = breaking_markdown(pd.read_csv(args.out / f"{stem}.csv"))
+        write_text(args.out / f"{stem}_breaking.md", md)
         if args.out.resolve() == DEFAULT_OUT.resolve():  # the docs cite the repository's reports only
-            update_docs(md)
+            update_docs(md, stem)
         print(md)
         return 0
-    names = ["robustness-quick"] if args.quick else (["robustness-study"] if args.study
+    names = ["robustness-quick"] if args.quick else (["robustness-study", "robustness-study-margin"] if args.study
                                                      else ["robustness", "robustness-swarm"])
-    stem = "robustness_study" if args.study else "robustness"
     tables = {n: run_sweep(HERE / "sweeps" / f"{n}.toml", args.out / "robustness_runs" / n, workers=args.workers)
               for n in names}
     df = robustness_table(tables)
@@ -255,8 +293,8 @@ def main(argv: list[str] | None = None) -> int:
         write_figure(args.out / fname.replace("robustness", stem), fig)
     md = breaking_markdown(df)
     write_text(args.out / f"{stem}_breaking.md", md)
-    if args.docs and not args.study:
-        update_docs(md)
+    if args.docs and not args.quick:
+        update_docs(md, stem)
     print(md)
     print(f"{len(df)} runs; wrote {args.out}/{stem}.csv, {stem}_*.png, {stem}_breaking.md")
     return 0

@@ -186,7 +186,9 @@ def test_sweep_expands_one_imperfection_at_a_time(tmp_path):
     rec = run_one(runs[1])
     assert rec["status"] == "completed" and rec["imperfection"] == "delay"
     assert imperfection_levels({"turn_rate": 0.5}) == [("none", 0.0), ("turn_rate", 0.5)]
-    for bad in ({"teleport": [0.1]}, {"delay": [0.5]}, {"message_loss": [1.5]}):
+    for bad in ({"teleport": [0.1]}, {"delay": [0.5]}, {"message_loss": [1.5]},
+                # attack finds: out-of-range levels failed mid-sweep (exit 3), booleans ran as 1
+                {"delay": [10**12]}, {"noise_z": [1e308]}, {"delay": [True]}, {"failure_freeze": [True]}):
         with pytest.raises(ValueError, match=r"imperfection|delay"):
             imperfection_levels(bad)
 
@@ -218,7 +220,10 @@ def test_breaking_levels_are_the_smallest_violating_level_or_ideal_or_none():
     brk = rb.breaking_levels(df).set_index(["controller", "claim"])
     assert brk.loc[("a", "state"), "delay"] == 0.6
     assert brk.loc[("b", "state"), "delay"] == 0.0  # broken without imperfection
-    assert np.isnan(brk.loc[("a", "input"), "delay"]) and np.isnan(brk.loc[("a", "state"), "noise_z"])
+    assert np.isnan(brk.loc[("a", "input"), "delay"])  # tried at every level, never broken
+    assert brk.loc[("a", "state"), "noise_z"] == rb.NOT_RUN  # never tried: not "never broken"
+    assert "not run" in rb.breaking_markdown(df.assign(spec="s", scenario="x", seed=0, duration=1.0,
+                                                       convergence_time=np.nan))
 
 
 def test_docs_robustness_table_is_the_one_generated_from_robustness_csv():
@@ -232,6 +237,45 @@ def test_docs_robustness_table_is_the_one_generated_from_robustness_csv():
     assert "cbf-margin" in set(df.controller)
     table = rb.docs_table()
     assert table is not None and table == rb.breaking_markdown(df)
+
+
+def test_docs_robustness_study_table_is_generated_from_a_study_that_measures_robustness():
+    """The tracked study (``robustness.py --study``) has what a robustness claim needs, or this fails: at least
+    ten seeds in every cell, a horizon of at least ten settling times of the ideal blf-sign runs (a run that
+    never converges counting as infinitely slow), the paper's laws and the CBF filter at every level of every
+    imperfection, the CBF filter with a noise margin beside the plain one under noise; and the docs' table is
+    the one written from it."""
+    from pathlib import Path
+
+    import pandas as pd
+
+    rb = _robustness_module()
+    df = pd.read_csv(Path(__file__).resolve().parents[1] / "reports" / "bench" / "robustness_study.csv")  # tracked
+    assert set(df.spec) == {"robustness-study", "robustness-study-margin"}
+    cells = df.groupby(["controller", "imperfection", "level"]).seed.nunique()
+    assert cells.min() >= 10, cells[cells < 10]
+    kinds = df[df.imperfection != "none"].groupby(["controller", "imperfection"])["level"].nunique()
+    for ctl in ("blf-sign", "blf-sigmoid", "cbf-predecessor"):
+        assert set(kinds[ctl].index) == set(rb.KIND_ORDER) and (kinds[ctl] == 4).all(), kinds[ctl]
+    assert set(kinds["cbf-margin"].index) == {"noise_z", "noise_theta"} and (kinds["cbf-margin"] == 4).all()
+    assert rb.settling_ratio(df) >= 10
+    # every run ran to its horizon or ended by leaving the region (a state violation the table counts), none broke
+    assert df.status.isin(["completed", "left_region"]).all(), df.status.value_counts()
+    table = rb.docs_table("robustness_study")
+    assert table is not None and table == rb.breaking_markdown(df)
+    assert "cbf-margin | state | " in table and "not run" in table  # the margin variant: the noise columns only
+
+
+def test_settling_ratio_counts_a_run_that_never_converges_as_infinitely_slow():
+    import pandas as pd
+
+    rb = _robustness_module()
+    base = {"controller": "blf-sign", "imperfection": "none", "duration": 300.0}
+    df = pd.DataFrame([{**base, "convergence_time": t} for t in (10.0, 20.0, float("nan"))])
+    assert rb.settling_ratio(df) == 300.0 / 20.0  # not 300 / 15, the median of the converged runs only
+    df = pd.DataFrame([{**base, "convergence_time": t} for t in (10.0, float("nan"), float("nan"))])
+    assert rb.settling_ratio(df) == 0.0 and "blf-sign unsettled (1/3 converged)" in rb._settling_text(df)
+    assert np.isnan(rb.settling_ratio(df, "naive-clip"))
 
 
 def test_message_passing_with_loss_reuses_the_last_message_and_loses_its_certificate():
