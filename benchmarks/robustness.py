@@ -3,7 +3,8 @@
 Runs ``benchmarks/sweeps/robustness.toml`` and ``robustness-swarm.toml`` (one seed, short horizons; or
 ``robustness-quick.toml``) through the resumable sweep engine and writes, atomically, under ``reports/bench/``
 (``--study`` runs ``robustness-study.toml`` and ``robustness-study-margin.toml`` instead, ten seeds over ten
-settling times, about 5 hours on two cores, into ``robustness_study.csv`` (tracked), ``robustness_study_*.png``
+settling times of the ideal blf-sign runs (the median; the table's header gives every controller's ratio),
+about 5 hours on two cores, into ``robustness_study.csv`` (tracked), ``robustness_study_*.png``
 and ``robustness_study_breaking.md``; ``--docs`` writes its table into ``docs/benchmarks.md``):
 
 * ``robustness.csv`` (tracked): one row per run: controller, scenario, seed, imperfection kind and level
@@ -39,6 +40,7 @@ from coverage_ctrl.analysis.audit import read_robot_log
 from coverage_ctrl.analysis.basin import wilson_interval
 from coverage_ctrl.apps.sweep import run_sweep
 from coverage_ctrl.simulation.imperfections import CLAIMS, KINDS, violated
+from coverage_ctrl.simulation.registry import build_scenario
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -148,6 +150,22 @@ def figures(df: pd.DataFrame, noise: pd.DataFrame | None = None):
 
 #: :func:`breaking_levels`' value for an imperfection the controller was not run with.
 NOT_RUN = -1.0
+#: :func:`breaking_levels`' value for an imperfection whose every run is the ideal run of its seed, slack for
+#: slack (message loss on a controller that reads no neighbour message): it never reached the controller.
+NO_EFFECT = -2.0
+
+
+def _no_effect(runs: pd.DataFrame, kind: str) -> bool:
+    """Every run of ``kind`` has exactly the claims' slacks of the ideal run of its scenario and seed."""
+    slacks, key = [f"{c}_slack" for c in CLAIMS], ["scenario", "seed"]
+    if not set(key) <= set(runs.columns):  # nothing to pair the runs by
+        return False
+    ideal = runs[runs.imperfection == "none"][key + slacks]
+    imp = runs[runs.imperfection == kind][key + slacks]
+    if ideal.empty or imp.empty or ideal.duplicated(key).any():
+        return False
+    paired = imp.merge(ideal, on=key, how="left", suffixes=("", "_ideal"))
+    return bool(all((paired[c] == paired[f"{c}_ideal"]).all() for c in slacks))
 
 
 def breaking_levels(df: pd.DataFrame) -> pd.DataFrame:
@@ -164,6 +182,9 @@ def breaking_levels(df: pd.DataFrame) -> pd.DataFrame:
                 if not ((df.controller == ctl) & (df.imperfection == kind)).any():
                     row[kind] = NOT_RUN  # even if the ideal runs break it: that column was not tried
                     continue
+                if _no_effect(df[df.controller == ctl], kind):
+                    row[kind] = NO_EFFECT  # the imperfection never reached this controller: no evidence either way
+                    continue
                 row[kind] = float(bad.level.min()) if len(bad) else float("nan")
             rows.append(row)
     return pd.DataFrame(rows)
@@ -177,7 +198,7 @@ def breaking_shares(df: pd.DataFrame) -> pd.DataFrame:
         for kind in KIND_ORDER:
             level = getattr(r, kind)
             sub = _by_level(df[df.controller == r.controller], kind)
-            at = sub[sub.level == level] if np.isfinite(level) and level != NOT_RUN else sub.iloc[:0]
+            at = sub[sub.level == level] if np.isfinite(level) and level >= 0 else sub.iloc[:0]
             k, n = int(at[f"{r.claim}_violated"].sum()), len(at)
             lo, hi = wilson_interval(k, n) if n else (np.nan, np.nan)
             rows.append({"controller": r.controller, "claim": r.claim, "imperfection": kind, "level": level,
@@ -212,12 +233,26 @@ def _settling_text(df: pd.DataFrame) -> str:
             "infinitely slow: " + ", ".join(parts))
 
 
+def _failed_agents(df: pd.DataFrame, kind: str, levels: list[float]) -> str:
+    """For a failure kind on one scenario: the agents each level fails (``ceil(level N)``, so two levels can
+    fail as many), and when (:func:`~coverage_ctrl.simulation.imperfections.imperfection_for`: a quarter of
+    the horizon); else ''."""
+    if not kind.startswith("failure") or not levels or df.scenario.nunique() != 1:
+        return ""
+    try:
+        n = build_scenario(str(df.scenario.iloc[0]), 0, None).n
+    except ValueError:  # not a registered scenario: its agent count is unknown here
+        return ""
+    counts = [min(n, int(np.ceil(lv * n))) for lv in levels]
+    return f": {', '.join(map(str, counts))} of {n} agents, failing at a quarter of the horizon"
+
+
 def breaking_markdown(df: pd.DataFrame) -> str:
     """The docs' table: :func:`breaking_shares` with the tried range in the header."""
     shares = breaking_shares(df).set_index(["controller", "claim", "imperfection"])
     levels = {k: sorted(df[df.imperfection == k].level.unique()) for k in KIND_ORDER}
-    head = [f"{k} ({', '.join(f'{v:g}' for v in levels[k])}{' ' + UNITS[k] if UNITS[k] else ''})"
-            for k in KIND_ORDER]
+    head = [f"{k} ({', '.join(f'{v:g}' for v in levels[k])}{' ' + UNITS[k] if UNITS[k] else ''}"
+            f"{_failed_agents(df, k, levels[k])})" for k in KIND_ORDER]
     seeds = df.groupby(["controller", "imperfection", "level"]).size()
     per = f"{int(seeds.min())}" if seeds.min() == seeds.max() else f"{int(seeds.min())} to {int(seeds.max())}"
     horizon = _settling_text(df)
@@ -226,7 +261,9 @@ def breaking_markdown(df: pd.DataFrame) -> str:
              "Smallest level that breaks each claim, with the share of runs broken there and its Wilson 95% "
              "interval (`ideal`: broken without imperfection; `-`: not broken at any level tried"
              + ("; `not run`: that controller was not run with that imperfection" if (
-                 breaking_levels(df)[KIND_ORDER] == NOT_RUN).any().any() else "") + "):", "",
+                 breaking_levels(df)[KIND_ORDER] == NOT_RUN).any().any() else "")
+             + ("; `no effect`: every run with that imperfection is the ideal run of its seed, so it never reached "
+                "the controller" if (breaking_levels(df)[KIND_ORDER] == NO_EFFECT).any().any() else "") + "):", "",
              "| controller | claim | " + " | ".join(head) + " |", "| --- | --- |" + " --- |" * len(head)]
     for (ctl, claim), g in shares.groupby(level=[0, 1], sort=True):
         cells = []
@@ -234,6 +271,8 @@ def breaking_markdown(df: pd.DataFrame) -> str:
             r = g.loc[(ctl, claim, k)]
             if r.level == NOT_RUN:
                 cells.append("not run")
+            elif r.level == NO_EFFECT:
+                cells.append("no effect")
             elif np.isnan(r.level):
                 cells.append("-")
             else:

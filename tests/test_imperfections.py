@@ -400,3 +400,26 @@ def test_claim_slacks_refuses_a_sparse_recording():
     res = simulate(scenarios.paper(), BLFController(), dt=0.05, duration=2.0, record_every=10)
     with pytest.raises(ValueError, match="record_every=1"):
         claim_slacks(res)
+
+
+def test_an_imperfection_that_never_reached_the_controller_is_no_effect_not_unbroken():
+    # referee find: message loss leaves the CBF filter's runs bit-identical to its ideal runs, yet read '-'
+    import pandas as pd
+
+    rb = _robustness_module()
+    rows = []
+    for seed in (0, 1):
+        base = {"controller": "c", "scenario": "sim6", "seed": seed, "state_slack": 0.1 + seed,
+                "input_slack": 0.0, "descent_slack": 0.5}
+        rows.append({**base, "imperfection": "none", "level": 0.0})
+        rows += [{**base, "imperfection": "message_loss", "level": lv} for lv in (0.3, 0.9)]
+        rows += [{**base, "imperfection": "delay", "level": 2.0, "state_slack": 0.05}]
+    df = pd.DataFrame(rows)
+    for claim in ("state", "input", "descent"):
+        df[f"{claim}_violated"] = df[f"{claim}_slack"] <= 0 if claim == "state" else df[f"{claim}_slack"] < 0
+    brk = rb.breaking_levels(df).set_index(["controller", "claim"])
+    assert brk.loc[("c", "state"), "message_loss"] == rb.NO_EFFECT
+    assert np.isnan(brk.loc[("c", "state"), "delay"])  # it changed the runs, and broke nothing
+    md = rb.breaking_markdown(df.assign(spec="s", duration=300.0, convergence_time=30.0))
+    assert "no effect" in md and "failure_orbit (0.1" not in md  # no failure column was run: 'not run'
+    assert "1, 3, 3, 6 of 6 agents" in rb._failed_agents(df, "failure_freeze", [0.1, 0.34, 0.5, 1.0])
