@@ -30,7 +30,7 @@ import os
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -155,6 +155,109 @@ def _parse_id(field_text: str) -> int | None:
     return int(v) if np.isfinite(v) and v == int(v) else None
 
 
+class _ParsedLines(NamedTuple):
+    """What :func:`_parse_lines` read: usable lines, every line's id where it parses, counts, examples."""
+
+    records: list[tuple]
+    ids_seen: list[tuple[int, int, bool]]  # (frame, id, usable) of every line whose id parses
+    data_lines: int
+    n_frames: int
+    malformed: int
+    examples: list[str]
+
+
+def _declared(n_agents: int | None, robot_ids: Any) -> tuple[tuple[int, ...] | None, int | None]:
+    """``robot_ids`` checked and as ints, and the number of robots declared (None: inferred)."""
+    if n_agents is not None and (isinstance(n_agents, bool) or not isinstance(n_agents, int) or n_agents < 1):
+        raise ValueError(f"n_agents must be an integer >= 1; got {n_agents!r}")
+    if robot_ids is None:
+        return None, n_agents
+    ids = tuple(robot_ids)
+    if not ids or any(isinstance(i, bool) or not isinstance(i, int | np.integer) for i in ids) \
+            or len(set(ids)) != len(ids):
+        raise ValueError(f"robot_ids must be distinct integers, at least one; got {robot_ids!r}")
+    if n_agents is not None and n_agents != len(ids):
+        raise ValueError(f"n_agents ({n_agents}) must equal the number of robot_ids ({len(ids)}) when both are given")
+    return tuple(int(i) for i in ids), len(ids)
+
+
+def _parse_lines(path: str | os.PathLike[str]) -> _ParsedLines:
+    """Every line of a log: frames split at ``Logging``, robot lines parsed or counted as malformed."""
+    examples: list[str] = []
+    records: list[tuple] = []
+    ids_seen: list[tuple[int, int, bool]] = []
+    data_lines = malformed = 0
+    frame, seen_separator = 0, False
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for lineno, raw in enumerate(fh, 1):
+            line = raw.strip()
+            if not line:
+                continue
+            if line.startswith("Logging"):
+                if seen_separator or records:
+                    frame += 1
+                seen_separator = True
+                if line[len("Logging"):].strip():  # a robot line glued onto the separator: counted, never lost
+                    data_lines += 1
+                    malformed += 1
+                    if len(examples) < 5:
+                        examples.append(f"line {lineno}: text after the Logging separator: {line[:120]!r}")
+                continue
+            data_lines += 1
+            parts = [p.strip() for p in line.split(",")]
+            rid = _parse_id(parts[0])
+            try:
+                vals = _parse_values(parts, rid)
+            except ValueError as exc:
+                malformed += 1
+                if rid is not None:
+                    ids_seen.append((frame, rid, False))
+                if len(examples) < 5:
+                    examples.append(f"line {lineno}: {exc}: {line[:120]!r}")
+                continue
+            ids_seen.append((frame, rid, True))
+            records.append((frame, rid, *vals[1:], lineno))
+    n_frames = frame + 1 if (ids_seen or records or seen_separator) else 0
+    return _ParsedLines(records, ids_seen, data_lines, n_frames, malformed, examples)
+
+
+def _parse_values(parts: list[str], rid: int | None) -> list[float]:
+    """A robot line's fields as numbers, or ``ValueError`` saying what is wrong (``W`` may be infinite)."""
+    if len(parts) != len(COLUMNS):
+        raise ValueError(f"{len(parts)} fields, expected {len(COLUMNS)}")
+    vals = [float(p) for p in parts]
+    finite = np.isfinite(vals)
+    finite[W_COLUMN] = not np.isnan(vals[W_COLUMN])  # an infinite input is a reading, out of bounds
+    if not finite.all():
+        bad = ", ".join(c for c, ok in zip(COLUMNS, finite, strict=True) if not ok)
+        raise ValueError(f"non-finite value in {bad}")
+    if rid is None:
+        raise ValueError(f"robot id {parts[0]!r} is not an integer")
+    return vals
+
+
+def _complete_frames(rows: Any, n_frames: int, n_agents: int, problems: Counter, examples: list[str]) -> list[int]:
+    """The frames holding every one of ``n_agents`` robots exactly once; the others counted in ``problems``."""
+    complete = []
+    counts = rows.groupby("frame").agent_id.agg(["size", "nunique"]) if len(rows) else None
+    for f in range(n_frames):
+        if counts is None or f not in counts.index:
+            problems["empty_frames"] += 1
+            continue
+        size, uniq = counts.loc[f]
+        if size != uniq:
+            problems["duplicate_agent_frames"] += 1
+            if len(examples) < 5:
+                examples.append(f"frame {f}: a robot appears more than once")
+        elif uniq < n_agents:
+            problems["incomplete_frames"] += 1
+            if len(examples) < 5:
+                examples.append(f"frame {f}: {uniq} of {n_agents} robots")
+        else:
+            complete.append(f)
+    return complete
+
+
 def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None,
                    robot_ids: tuple[int, ...] | None = None) -> RobotLog:
     """Parse a robot log; never raises on malformed content.
@@ -186,66 +289,15 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None,
     """
     import pandas as pd
 
-    if n_agents is not None and (isinstance(n_agents, bool) or not isinstance(n_agents, int) or n_agents < 1):
-        raise ValueError(f"n_agents must be an integer >= 1; got {n_agents!r}")
-    if robot_ids is not None:
-        ids = tuple(robot_ids)
-        if not ids or any(isinstance(i, bool) or not isinstance(i, int | np.integer) for i in ids) \
-                or len(set(ids)) != len(ids):
-            raise ValueError(f"robot_ids must be distinct integers, at least one; got {robot_ids!r}")
-        if n_agents is not None and n_agents != len(ids):
-            raise ValueError(f"n_agents ({n_agents}) must equal the number of robot_ids ({len(ids)}) when both "
-                             "are given")
-        robot_ids = tuple(int(i) for i in ids)
-    declared = len(robot_ids) if robot_ids is not None else n_agents
+    robot_ids, declared = _declared(n_agents, robot_ids)
     problems = Counter(malformed_lines=0, incomplete_frames=0, duplicate_agent_frames=0, empty_frames=0,
                        unknown_robot_lines=0)
-    examples: list[str] = []
-    records: list[tuple] = []
-    ids_seen: list[tuple[int, int, bool]] = []  # (frame, id, usable) of every line whose id parses
-    data_lines = 0
-    frame, seen_separator = 0, False
-    with open(path, encoding="utf-8", errors="replace") as fh:
-        for lineno, raw in enumerate(fh, 1):
-            line = raw.strip()
-            if not line:
-                continue
-            if line.startswith("Logging"):
-                if seen_separator or records:
-                    frame += 1
-                seen_separator = True
-                if line[len("Logging"):].strip():  # a robot line glued onto the separator: counted, never lost
-                    data_lines += 1
-                    problems["malformed_lines"] += 1
-                    if len(examples) < 5:
-                        examples.append(f"line {lineno}: text after the Logging separator: {line[:120]!r}")
-                continue
-            data_lines += 1
-            parts = [p.strip() for p in line.split(",")]
-            rid = _parse_id(parts[0])
-            try:
-                if len(parts) != len(COLUMNS):
-                    raise ValueError(f"{len(parts)} fields, expected {len(COLUMNS)}")
-                vals = [float(p) for p in parts]
-                finite = np.isfinite(vals)
-                finite[W_COLUMN] = not np.isnan(vals[W_COLUMN])  # an infinite input is a reading, out of bounds
-                if not finite.all():
-                    bad = ", ".join(c for c, ok in zip(COLUMNS, finite, strict=True) if not ok)
-                    raise ValueError(f"non-finite value in {bad}")
-                if rid is None:
-                    raise ValueError(f"robot id {parts[0]!r} is not an integer")
-            except ValueError as exc:
-                problems["malformed_lines"] += 1
-                if rid is not None:
-                    ids_seen.append((frame, rid, False))
-                if len(examples) < 5:
-                    examples.append(f"line {lineno}: {exc}: {line[:120]!r}")
-                continue
-            ids_seen.append((frame, rid, True))
-            records.append((frame, rid, *vals[1:], lineno))
+    parsed = _parse_lines(path)
+    problems["malformed_lines"] = parsed.malformed
+    examples = list(parsed.examples)
+    records, ids_seen, data_lines, n_frames = parsed.records, parsed.ids_seen, parsed.data_lines, parsed.n_frames
     rows = pd.DataFrame.from_records(records, columns=("frame", *COLUMNS, "lineno"))
     seen = pd.DataFrame.from_records(ids_seen, columns=("frame", "agent_id", "usable"))
-    n_frames = frame + 1 if (ids_seen or records or seen_separator) else 0
     agents = _known_robots(seen, n_agents, robot_ids)
     mine = seen[seen.agent_id.isin(agents)]
     lines_per_agent = {a: int((mine.agent_id == a).sum()) for a in agents}
@@ -266,23 +318,7 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None,
         rows = rows[rows.agent_id.isin(agents)]
     rows = rows.drop(columns="lineno").reset_index(drop=True)
     n_agents = declared if declared is not None else len(agents)  # a frame needs every declared robot
-    complete = []
-    counts = rows.groupby("frame").agent_id.agg(["size", "nunique"]) if len(rows) else None
-    for f in range(n_frames):
-        if counts is None or f not in counts.index:
-            problems["empty_frames"] += 1
-            continue
-        size, uniq = counts.loc[f]
-        if size != uniq:
-            problems["duplicate_agent_frames"] += 1
-            if len(examples) < 5:
-                examples.append(f"frame {f}: a robot appears more than once")
-        elif uniq < n_agents:
-            problems["incomplete_frames"] += 1
-            if len(examples) < 5:
-                examples.append(f"frame {f}: {uniq} of {n_agents} robots")
-        else:
-            complete.append(f)
+    complete = _complete_frames(rows, n_frames, n_agents, problems, examples)
     return RobotLog(rows=rows, n_frames=n_frames, complete=tuple(complete), problems=dict(problems),
                     agents=agents, examples=tuple(examples), unknown_agents=unknown, data_lines=data_lines,
                     lines_per_agent=lines_per_agent, bad_lines_per_agent=bad_per_agent, declared=declared,

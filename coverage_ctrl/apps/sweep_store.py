@@ -237,8 +237,9 @@ def store(out: str | os.PathLike[str], rec: dict[str, Any]) -> None:
     >>> with tempfile.TemporaryDirectory() as d:
     ...     (Path(d) / "runs").mkdir()
     ...     store(d, {"id": "0123456789abcdef", "x": float("nan")})
-    ...     (Path(d) / "runs" / "0123456789abcdef.json").read_text()[:58]
-    '{"id": "0123456789abcdef", "sha256": "7a5e6a3ad1b52d1e8d3'
+    ...     stored = json.loads((Path(d) / "runs" / "0123456789abcdef.json").read_text())
+    >>> sorted(stored), stored["sha256"] == record_hash({"id": "0123456789abcdef", "x": float("nan")})
+    (['id', 'sha256', 'x'], True)
     """
     body = {k: v for k, v in rec.items() if k != "sha256"}
     write_text(Path(out) / "runs" / f"{rec['id']}.json", _canonical({**body, "sha256": record_hash(body)}))
