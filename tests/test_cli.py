@@ -151,7 +151,9 @@ def test_usage_mistakes_are_one_line_and_exit_2(argv, needle, tmp_path, capsys):
      (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--min-checked", "1.5"], "fraction in [0, 1]"),
      (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--robots", "x"], "whole number"),
      (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--robot-ids", "1,2,1"], "an id repeats"),
-     (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--robot-ids", "1,x"], "integers separated")],
+     (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--robot-ids", "1,x"], "integers separated"),
+     (["audit", "L", "--region", "0,0,1,1", "--w-max", "1", "--out", ""], "an empty path"),  # was: the cwd
+     (["sweep", "S", "--out", " "], "an empty path")],
 )
 def test_argument_type_mistakes_exit_2(argv, needle, capsys):
     with pytest.raises(SystemExit) as ex:

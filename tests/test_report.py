@@ -260,3 +260,13 @@ def test_a_missing_paper_figure_is_named_and_a_broken_figure_never_aborts_the_re
     page = out.read_text()
     assert str(paper / "fig2_cvt.png") in missing and f'data-missing="{paper / "fig2_cvt.png"}"' in page
     assert "Unreadable figure" in page and "Not a PNG file" in page
+
+
+def test_an_unreadable_provenance_and_a_broken_table_link_are_said_as_such(folders, tmp_path):
+    v, b = folders
+    (v / "provenance.json").write_text("{not json")
+    (b / "extra.csv").symlink_to(tmp_path / "gone.csv")
+    out, _ = write_report(tmp_path / "r.html", verify=v, bench=b)
+    page = out.read_text()
+    assert "provenance.json cannot be read as a JSON object" in page
+    assert "gone.csv" not in page and "FileNotFoundError" not in page

@@ -74,6 +74,13 @@ def _check_out_dir(out: Path, flag: str = "--out") -> None:
             return
 
 
+def _out_path(text: str) -> Path:
+    """``--out``: a path, never empty (``Path("")`` would silently mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path; give a folder or file to write")
+    return Path(text)
+
+
 def _region_arg(text: str):
     """``X0,Y0,X1,Y1`` (a rectangle) or a file of ``x,y`` vertex lines (CSV, '#' comments)."""
     from ..geometry.region import Region
@@ -367,7 +374,7 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> None:
                         description="Simulate the paper scenario with the BLF controller and write "
                                     "fig1_blf, fig2_cvt, fig3_trajectories, fig4_inputs (PNG + CSV).")
     rp.add_argument("target", choices=["paper"], help="what to reproduce")
-    rp.add_argument("--out", type=Path, default=Path("reports/paper"),
+    rp.add_argument("--out", type=_out_path, default=Path("reports/paper"),
                     help="output folder (default: %(default)s)")
     rp.add_argument("--dt", type=_positive, default=None,
                     help="sampling period in s (default: the scenario's, 0.05)")
@@ -388,7 +395,7 @@ def _add_audit(sub: argparse._SubParsersAction) -> None:
     au.add_argument("--omega-unit", choices=["rad/s", "deg/s"], default="rad/s",
                     help="unit of the log's W column (default: %(default)s)")
     au.add_argument("--w-max", type=_positive, required=True, help="turn-rate bound in rad/s")
-    au.add_argument("--out", type=Path, default=Path("reports/audit"),
+    au.add_argument("--out", type=_out_path, default=Path("reports/audit"),
                     help="output folder (default: %(default)s)")
     au.add_argument("--min-checked", type=_fraction, default=None, metavar="FRACTION",
                     help="verdict INCONCLUSIVE (exit 3) when fewer than this fraction of the frames could be "
@@ -431,7 +438,8 @@ def _add_verify(sub: argparse._SubParsersAction) -> None:
     _add_plugin(ve)
     ve.add_argument("--profile", choices=["dev", "ci", "deep"], default="ci",
                     help="Hypothesis profile (default: %(default)s)")
-    ve.add_argument("--out", type=Path, default=Path("reports/verify"), help="output folder (default: %(default)s)")
+    ve.add_argument("--out", type=_out_path, default=Path("reports/verify"),
+                    help="output folder (default: %(default)s)")
     ve.add_argument("--no-mutants", dest="mutants", action="store_false", help="skip the mutant check")
     ve.add_argument("--no-scenarios", dest="scenarios", action="store_false", help="skip the scenario suite")
     ve.add_argument("--no-baselines", dest="baselines", action="store_false", help="skip the baselines")
@@ -456,7 +464,7 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
                                     "resumes without redoing finished runs. OUT/table.csv holds every run in grid "
                                     "order.")
     sw.add_argument("spec", type=Path, help="the TOML spec (e.g. benchmarks/sweeps/smoke.toml)")
-    sw.add_argument("--out", type=Path, required=True, help="output folder")
+    sw.add_argument("--out", type=_out_path, required=True, help="output folder")
     _add_plugin(sw)
     sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="run on Dask: a scheduler address (tcp://host:8786) or 'local' for a LocalCluster "
@@ -479,7 +487,8 @@ def _add_report(sub: argparse._SubParsersAction) -> None:
     re_.add_argument("--bench", type=Path, default=Path("reports/bench"), help="bench folder (default: %(default)s)")
     re_.add_argument("--paper", type=Path, default=Path("reports/paper"),
                      help="paper reproduction folder (default: %(default)s)")
-    re_.add_argument("--out", type=Path, default=Path("reports/report.html"), help="HTML file (default: %(default)s)")
+    re_.add_argument("--out", type=_out_path, default=Path("reports/report.html"),
+                     help="HTML file (default: %(default)s)")
     re_.set_defaults(func=_cmd_report)
 
 

@@ -464,7 +464,7 @@ def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") 
     for folder in ("verify", "bench"):
         d = inputs.folder(folder)
         for path in sorted(d.glob("*.csv")) if d.is_dir() else []:
-            if path not in shown:
+            if path not in shown and not (path.is_symlink() and not path.exists()):  # a broken link: not a table
                 df, err = _read_csv(path)
                 others.append(f"<h3>{html.escape(str(path))}</h3>" + (
                     _table(df, path.name) if df is not None else f'<p class="missing">{html.escape(str(err))}</p>'))
@@ -484,7 +484,9 @@ def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") 
     for folder in ("paper", "verify", "bench"):
         rec = _provenance(inputs.folder(folder))
         if not rec:
-            prov_rows.append((f"{folder} run", f"no {inputs.folder(folder) / 'provenance.json'}"))
+            where = inputs.folder(folder) / "provenance.json"
+            prov_rows.append((f"{folder} run", f"{where} cannot be read as a JSON object" if where.exists()
+                              else f"no {where}"))
         for k, v in sorted(rec.items()):
             prov_rows.append((f"{folder}: {k}", json.dumps(v) if not isinstance(v, str) else v))
         prov_rows += _file_provenance(inputs.folder(folder), rec)
