@@ -190,11 +190,12 @@ def breaking_levels(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def breaking_shares(df: pd.DataFrame) -> pd.DataFrame:
-    """:func:`breaking_levels` with, at that level, how many runs (seeds) violate the claim out of how many,
-    and the Wilson 95% interval of that share: one row per controller, claim and imperfection."""
+def breaking_shares(df: pd.DataFrame, levels: pd.DataFrame | None = None) -> pd.DataFrame:
+    """:func:`breaking_levels` (or ``levels``, already computed from ``df``) with, at that level, how many runs
+    (seeds) violate the claim out of how many, and the Wilson 95% interval of that share: one row per
+    controller, claim and imperfection."""
     rows = []
-    for r in breaking_levels(df).itertuples(index=False):
+    for r in (breaking_levels(df) if levels is None else levels).itertuples(index=False):
         for kind in KIND_ORDER:
             level = getattr(r, kind)
             sub = _by_level(df[df.controller == r.controller], kind)
@@ -249,7 +250,8 @@ def _failed_agents(df: pd.DataFrame, kind: str, levels: list[float]) -> str:
 
 def breaking_markdown(df: pd.DataFrame) -> str:
     """The docs' table: :func:`breaking_shares` with the tried range in the header."""
-    shares = breaking_shares(df).set_index(["controller", "claim", "imperfection"])
+    breaking = breaking_levels(df)
+    shares = breaking_shares(df, breaking).set_index(["controller", "claim", "imperfection"])
     levels = {k: sorted(df[df.imperfection == k].level.unique()) for k in KIND_ORDER}
     head = [f"{k} ({', '.join(f'{v:g}' for v in levels[k])}{' ' + UNITS[k] if UNITS[k] else ''}"
             f"{_failed_agents(df, k, levels[k])})" for k in KIND_ORDER]
@@ -261,9 +263,9 @@ def breaking_markdown(df: pd.DataFrame) -> str:
              "Smallest level that breaks each claim, with the share of runs broken there and its Wilson 95% "
              "interval (`ideal`: broken without imperfection; `-`: not broken at any level tried"
              + ("; `not run`: that controller was not run with that imperfection" if (
-                 breaking_levels(df)[KIND_ORDER] == NOT_RUN).any().any() else "")
+                 breaking[KIND_ORDER] == NOT_RUN).any().any() else "")
              + ("; `no effect`: every run with that imperfection is the ideal run of its seed, so it never reached "
-                "the controller" if (breaking_levels(df)[KIND_ORDER] == NO_EFFECT).any().any() else "") + "):", "",
+                "the controller" if (breaking[KIND_ORDER] == NO_EFFECT).any().any() else "") + "):", "",
              "| controller | claim | " + " | ".join(head) + " |", "| --- | --- |" + " --- |" * len(head)]
     for (ctl, claim), g in shares.groupby(level=[0, 1], sort=True):
         cells = []

@@ -304,11 +304,8 @@ def read_robot_log(path: str | os.PathLike[str], n_agents: int | None = None,
     bad_per_agent = {a: int(((mine.agent_id == a) & ~mine.usable).sum()) for a in agents}
     stray = rows[~rows.agent_id.isin(agents)] if len(rows) else rows
     unknown = tuple(sorted(int(a) for a in stray.agent_id.unique())) if len(stray) else ()
-    undeclared: tuple[int, ...] = ()
-    if declared is not None and len(seen):
-        per_id = seen.groupby("agent_id").frame.nunique()
-        undeclared = tuple(sorted(int(k) for k, c in per_id.items()
-                                  if k not in agents and c >= KNOWN_ROBOT_SHARE * seen.frame.nunique()))
+    # robots the log itself would call the experiment's (the inferred rule) but the declaration leaves out
+    undeclared = tuple(sorted(set(_known_robots(seen, None)) - set(agents))) if declared is not None else ()
     if len(stray):
         problems["unknown_robot_lines"] = len(stray)
         why = "not one of the declared robots" if declared is not None else \

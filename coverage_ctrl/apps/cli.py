@@ -58,13 +58,18 @@ class UsageError(ValueError):
     """
 
 
+def _refuse_broken_link(p: Path, out: Path, flag: str = "--out") -> None:
+    """A usage error if ``p`` (``out`` or a folder on its path) is a symbolic link to nothing."""
+    if p.is_symlink() and not p.exists():
+        where = "" if p == out else f" on its path, {str(p)!r},"
+        raise UsageError(f"{flag} {str(out)!r}{where} is a symbolic link to {os.readlink(p)!r}, which does not "
+                         "exist; remove the link or give another path")
+
+
 def _check_out_dir(out: Path, flag: str = "--out") -> None:
     """``out`` must be a folder or creatable as one: no existing file, and no broken link, on its path."""
     for p in (out, *out.parents):
-        if p.is_symlink() and not p.exists():
-            where = "" if p == out else f" on its path, {str(p)!r},"
-            raise UsageError(f"{flag} {str(out)!r}{where} is a symbolic link to {os.readlink(p)!r}, which does not "
-                             "exist; remove the link or give another folder")
+        _refuse_broken_link(p, out, flag)
         if p.exists():
             if not p.is_dir():
                 what = "is an existing file" if p == out else f"is inside {str(p)!r}, an existing file"
@@ -212,7 +217,7 @@ def _cmd_audit(args: argparse.Namespace) -> int:
               + (f"; not a PASS: {'; '.join(reasons)}" if reasons and verdict is not Verdict.FAIL else ""))
     else:
         print(f"{verdict}: no usable line of the experiment's robots, nothing checked: {'; '.join(reasons)}")
-    print(f"wrote {out}/summary.csv, frames.csv, V.png, centroid_error.png")
+    print(f"wrote {out}/{', '.join(AUDIT_FILES)}")
     return verdict.exit_code
 
 
@@ -322,9 +327,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {str(args.out)!r} is a folder; give the HTML file to write")
     if args.out.suffix.lower() not in (".html", ".htm"):  # never over one of its own inputs (a figure, a table)
         raise UsageError(f"--out {str(args.out)!r} must name an .html file")
-    if args.out.is_symlink() and not args.out.exists():
-        raise UsageError(f"--out {str(args.out)!r} is a symbolic link to {os.readlink(args.out)!r}, which does not "
-                         "exist; remove the link or give another file")
+    _refuse_broken_link(args.out, args.out)
     _check_out_dir(args.out.parent, "--out")
     if not args.verify.is_dir() and not args.bench.is_dir() and not args.paper.is_dir():
         raise UsageError(f"nothing to report: none of --verify {str(args.verify)!r}, --bench {str(args.bench)!r}, "

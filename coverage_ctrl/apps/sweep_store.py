@@ -241,8 +241,7 @@ def store(out: str | os.PathLike[str], rec: dict[str, Any]) -> None:
     >>> sorted(stored), stored["sha256"] == record_hash({"id": "0123456789abcdef", "x": float("nan")})
     (['id', 'sha256', 'x'], True)
     """
-    body = {k: v for k, v in rec.items() if k != "sha256"}
-    write_text(Path(out) / "runs" / f"{rec['id']}.json", _canonical({**body, "sha256": record_hash(body)}))
+    write_text(Path(out) / "runs" / f"{rec['id']}.json", _canonical({**rec, "sha256": record_hash(rec)}))
 
 
 def check_out(out: str | os.PathLike[str], name: str, force: bool = False) -> None:
