@@ -39,12 +39,15 @@ from .analysis.verdicts import Verdict
 from .control import problem
 from .control.blf import blf_gradient, blf_values, coverage_cost, coverage_cost_gradient
 from .control.controllers import (
+    AuthorsBLF,
     BLFController,
+    CappedLloyd,
     CBFFilter,
     LloydIntegrator,
     NaiveClip,
     UnsaturatedUnicycle,
 )
+from .control.declared import Claim
 from .control.dynamics import integrator_step, poses_from_centers, unicycle_step, virtual_centers
 from .control.problem import INPUT_RTOL, Controller, Observation, Scenario
 from .geometry.density import Density, FunctionDensity, GaussianMixture, Uniform
@@ -62,10 +65,13 @@ __all__ = [
     "INPUT_RTOL",
     "STATUS_CODES",
     "AgentError",
+    "AuthorsBLF",
     "BLFController",
     "BlockJacobian",
     "CBFFilter",
     "CVTReport",
+    "CappedLloyd",
+    "Claim",
     "Controller",
     "Density",
     "DensityError",

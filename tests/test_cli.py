@@ -270,11 +270,12 @@ def test_verify_controller_is_found_in_the_current_directory(tmp_path):
 
 PLUGIN = '''
 import numpy as np
-from coverage_ctrl import Controller
+from coverage_ctrl import Claim, Controller
 from coverage_ctrl.simulation.registry import ControllerSpec, register_controller
 
 class Still(Controller):
     name = "myplug-still"
+    claims = frozenset({{Claim.REGION_INVARIANCE, Claim.INPUT_BOUND}})
     def inputs(self, obs):
         if obs.t > {crash_after}:
             raise ValueError("a bug inside the run")

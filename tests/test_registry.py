@@ -7,6 +7,7 @@ import pytest
 
 from coverage_ctrl import Controller
 from coverage_ctrl.apps.sweep import load_spec, run_one
+from coverage_ctrl.control.declared import declared_claims
 from coverage_ctrl.control.dynamics import AGENT_MODELS, agent_model
 from coverage_ctrl.simulation import scenarios
 from coverage_ctrl.simulation.registry import (
@@ -14,6 +15,7 @@ from coverage_ctrl.simulation.registry import (
     SCENARIOS,
     ControllerSpec,
     build_controller,
+    is_builtin,
     register_controller,
 )
 from coverage_ctrl.verification.subjects import registered_subjects
@@ -24,7 +26,8 @@ def test_every_registered_controller_is_named_by_its_key_and_has_its_agent_model
     spec = CONTROLLERS[name]
     for s in (scenarios.paper(), scenarios.lab(0)):
         ctl = build_controller(name, 0.5, s, 0.05)
-        assert ctl.name == name and ctl.agent == spec.agent and getattr(ctl, "bounded", True) == spec.bounded
+        assert ctl.name == name and ctl.agent == spec.agent
+        assert declared_claims(ctl) or not is_builtin(spec)  # every built-in declares its claims
     if spec.verify is not None:
         assert spec.verifier().make(scenarios.paper(), 0.05).name == name
 
@@ -93,12 +96,12 @@ def test_agent_models_centre_velocity_is_the_derivative_of_their_exact_step(name
 @pytest.mark.parametrize(("kw", "error", "needle"), [
     ({"agent": ["unicycle"]}, TypeError, "ControllerSpec.agent must be str; got ['unicycle']"),
     ({"agent": "boat"}, ValueError, "ControllerSpec.agent must be one of ['integrator', 'unicycle']; got 'boat'"),
-    ({"bounded": "yes"}, TypeError, "ControllerSpec.bounded must be bool; got 'yes'"),
-    ({"bounded": 1}, TypeError, "ControllerSpec.bounded must be bool; got 1 (int)"),
+    ({"integrator": 1}, TypeError, "ControllerSpec.integrator must be str; got 1 (int)"),
+    ({"integrator": "rk4"}, ValueError, "ControllerSpec.integrator must be one of ('exact', 'euler'); got 'rk4'"),
     ({"needs_dt": None}, TypeError, "ControllerSpec.needs_dt must be bool; got None"),
     ({"color": 3}, TypeError, "ControllerSpec.color must be str or None; got 3"),
 ])
-def test_controller_spec_checks_agent_bounded_and_the_other_fields(kw, error, needle):
+def test_controller_spec_checks_agent_integrator_and_the_other_fields(kw, error, needle):
     with pytest.raises(error) as info:
         ControllerSpec("test-bad", lambda gain, s, dt: _Still(), "no gain", **kw)
     assert needle in str(info.value)
@@ -136,14 +139,11 @@ def test_fingerprint_tells_factories_and_parameters_apart():
 
     assert fingerprint(spec(1.0)) == fingerprint(spec(1.0))  # same code, same closure value
     assert fingerprint(spec(1.0)) != fingerprint(spec(2.0))  # a closure value changed
-    assert fingerprint(spec(1.0)) != fingerprint(spec(1.0, bounded=False))  # a field changed
+    assert fingerprint(spec(1.0)) != fingerprint(spec(1.0, needs_dt=True))  # a field changed
     assert is_builtin(CONTROLLERS["lloyd"]) and not is_builtin(spec(1.0))
 
 
-def test_a_built_controller_must_have_the_agent_model_and_bound_claim_its_spec_says():
+def test_a_built_controller_must_have_the_agent_model_its_spec_says():
     spec = ControllerSpec("test-still", lambda gain, s, dt: _Still(), "no gain", agent="integrator")
     with pytest.raises(ValueError, match="built one with agent='unicycle'; its spec says agent='integrator'"):
-        spec.make(1.0, scenarios.paper(), 0.05)
-    spec = ControllerSpec("test-still", lambda gain, s, dt: _Still(), "no gain", bounded=False)
-    with pytest.raises(ValueError, match="built one with bounded=True; its spec says bounded=False"):
         spec.make(1.0, scenarios.paper(), 0.05)

@@ -349,7 +349,8 @@ def test_a_density_invalid_at_t0_ends_the_run_with_a_status_and_a_summary_that_c
     assert "density must be finite and >= 0" in res.status.message
     m = summary(res)
     assert m["status"] == "tessellation_failed" and m["cvt_class"] == "no valid state"
-    assert np.isnan(m["final_H"]) and np.isnan(m["duration"]) and "density" in m["cvt_message"]
+    # the run's duration is its last time, 0 without a sample (NaN made a sweep's store refuse the record)
+    assert np.isnan(m["final_H"]) and m["duration"] == 0.0 and "density" in m["cvt_message"]
 
 
 def test_a_tessellation_error_propagates_instead_of_becoming_a_run_status(monkeypatch):

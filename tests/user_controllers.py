@@ -7,7 +7,11 @@ from beyond the two-hop neighbourhood, no progress, crashes on some inputs, wron
 
 import numpy as np
 
-from coverage_ctrl import BLFController, Controller
+from coverage_ctrl import BLFController, Claim, Controller
+
+#: What a user's BLF law claims: the paper's claims (declared the way the docs show).
+BLF_CLAIMS = frozenset({Claim.REGION_INVARIANCE, Claim.INPUT_BOUND, Claim.V_DESCENT, Claim.CONVERGENCE,
+                        Claim.DISTRIBUTED})
 
 
 class Honest(Controller):
@@ -18,6 +22,7 @@ class Honest(Controller):
     """
 
     name = "honest"
+    claims = BLF_CLAIMS
     eps = 1e-3
 
     def law(self, obs, x):
@@ -59,6 +64,7 @@ class Frozen(Controller):
     """u = w0 for ever: bounded, safe, distributed, and the centres never move."""
 
     name = "frozen"
+    claims = BLF_CLAIMS
 
     def inputs(self, obs):
         return obs.omega0.copy()
@@ -110,6 +116,7 @@ class Greedy(Controller):
     """Turns at twice the bound toward the centroid: violates |u| <= w_max everywhere."""
 
     name = "greedy"
+    claims = BLF_CLAIMS
 
     def inputs(self, obs):
         to_c = obs.centroid - obs.z

@@ -42,11 +42,13 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..control.blf import coverage_cost_gradient
+from ..control.declared import Claim
 from ..control.dynamics import agent_model
 from ..control.problem import INPUT_RTOL
 from ..geometry.tessellation import tessellate
@@ -63,12 +65,15 @@ __all__ = [
     "LIVENESS_TAIL",
     "LIVENESS_WINDOW",
     "ROUND_RTOL",
+    "UNDECLARED_SAMPLES",
     "V_DOT_RTOL",
     "V_RTOL",
     "Z_ROUND",
+    "ClaimOutcome",
     "ClaimResult",
     "blf_descent",
     "centroid_error",
+    "claim_checks",
     "distributedness",
     "input_bound",
     "liveness",
@@ -141,10 +146,17 @@ def _first(bad: NDArray[np.bool_]) -> int | None:
 
 
 def input_bound(res: SimulationResult) -> ClaimResult:
-    """``|u_k| <= w_max_k`` (eq. 16) at every recorded sample, for every agent.
+    """``|u_k| <=`` the declared bound at every recorded sample, for every agent.
 
-    ``value`` is ``max |u_k| / w_max_k`` over the run. Integrator agents make no input-bound
-    claim: a :class:`ValueError` is raised for them.
+    The bound is the run's ``input_limit`` (what its controller declared,
+    :func:`~coverage_ctrl.control.declared.declared_input_limit`), or ``w_max`` for a unicycle run whose
+    controller declared none (the paper's eq. 16, measured as "not claimed"); for a unicycle it is never
+    above ``w_max`` (a declared bound above the robot's turn-rate limit is checked at ``w_max``, and the
+    detail says so: the authors' code declares ``|w0| (1 + gamma_rel)``, which exceeds ``w_max`` on some
+    scenarios because it never applies its saturation). ``|u_k|`` is the turn rate of a unicycle and the
+    speed of an integrator; a run that ended ``invalid_input`` breaks the claim. ``value`` is
+    ``max |u_k| / bound_k`` over the run. An
+    integrator run without a declared bound has nothing to measure: a :class:`ValueError`.
 
     Examples
     --------
@@ -156,20 +168,32 @@ def input_bound(res: SimulationResult) -> ClaimResult:
     >>> r.ok, r.sample, round(r.value, 2)
     (False, 0, 2.78)
     """
-    if res.u.ndim != 2:
-        raise ValueError(f"input_bound needs a unicycle run (u of shape (T, N)); got u of shape {res.u.shape}")
-    ratio = np.abs(res.u) / res.scenario.w_max[None, :]
+    u = np.asarray(res.u)
+    s = res.scenario
+    limit = res.input_limit if res.input_limit is not None else (s.w_max if u.ndim == 2 else None)
+    if limit is None:
+        raise ValueError("input_bound: this integrator run's controller declares no input bound (input_limit); "
+                         "there is no bound to measure its speeds against")
+    above = ""
+    if u.ndim == 2 and np.any(limit > s.w_max):  # a robot cannot turn faster than w_max, whatever is declared
+        above = f"; the declared bound exceeds w_max for {int(np.sum(limit > s.w_max))} agent(s): w_max is checked"
+        limit = np.minimum(limit, s.w_max)
+    if res.status.code == StatusCode.INVALID_INPUT:  # an input the run could not apply: no bound holds
+        return ClaimResult("input_bound", False, float("inf"), f"the controller's input was invalid: {res.status}",
+                           max(len(res.t) - 1, 0))
+    mag = np.abs(u) if u.ndim == 2 else np.linalg.norm(u, axis=2)
+    ratio = mag / np.asarray(limit)[None, :]
     if not np.any(np.isfinite(ratio)):
         return ClaimResult("input_bound", True, 0.0, "no input recorded")
     i, k = np.unravel_index(int(np.nanargmax(ratio)), ratio.shape)
     worst = float(ratio[i, k])
-    bad = np.nan_to_num(ratio, nan=0.0).max(axis=1) > 1 + INPUT_RTOL
-    s = res.scenario
+    bad = np.nan_to_num(ratio, nan=0.0).max(axis=1) > 1 + INPUT_RTOL  # NaN: no input at that sample (the last)
     slack = float(res.min_slack[i]) / s.region.inradius
-    detail = (f"agent {k} at t={res.t[i]:.6g} s (sample {i} of {len(res.t)}): u={res.u[i, k]:.9g} rad/s, "
-              f"w_max={s.w_max[k]:.6g} ({worst:.6g} x); smallest slack then {slack:.3g} x inradius")
+    what = f"u={res.u[i, k]:.9g} rad/s" if u.ndim == 2 else f"|u|={mag[i, k]:.9g} length/s"
+    detail = (f"agent {k} at t={res.t[i]:.6g} s (sample {i} of {len(res.t)}): {what}, "
+              f"bound={limit[k]:.6g} ({worst:.6g} x); smallest slack then {slack:.3g} x inradius{above}")
     return ClaimResult("input_bound", not bad.any(), worst, detail, _first(bad),
-                       {"max |u| / w_max": worst})
+                       {"max |u| / bound": worst})
 
 
 def state_constraint(res: SimulationResult) -> ClaimResult:
@@ -260,10 +284,12 @@ def lloyd_descent(res: SimulationResult) -> ClaimResult:
                        f"largest rise of H {d[i]:.3g} x H(0) at t={res.t[fin][i + 1]:.6g} s", _first(bad))
 
 
-def predecessor_descent(res: SimulationResult) -> ClaimResult:
+def predecessor_descent(res: SimulationResult, every: int = 1) -> ClaimResult:
     """The predecessor's law [3] (clipped or not): ``dH/dt = sum_k <dH/dz_k, z_k'> <= 0`` in
     continuous time at every recorded sample (each is re-tessellated). ``value``: the largest
-    ``dH/dt`` relative to ``sum_k |dH/dz_k| |z_k'|``; tolerance :data:`ROUND_RTOL`.
+    ``dH/dt`` relative to ``sum_k |dH/dz_k| |z_k'|``; tolerance :data:`ROUND_RTOL`. ``every``: check
+    every this many samples only (and the last; the detail says how many), for a claim measured but not
+    declared.
 
     Examples
     --------
@@ -275,23 +301,103 @@ def predecessor_descent(res: SimulationResult) -> ClaimResult:
     """
     s = res.scenario
     vals = np.full(len(res.t), -np.inf)
-    for i in range(len(res.t)):
+    checked = sorted(set(range(0, len(res.t), max(int(every), 1))) | {len(res.t) - 1}) if len(res.t) else []
+    for i in checked:
         if not (np.all(np.isfinite(res.u[i])) and np.all(np.isfinite(res.z[i]))):
             continue
         grad = coverage_cost_gradient(tessellate(res.z[i], s.region, s.density))
         zdot = agent_model(res.agent).centre_velocity(res.pose[i], s.v, s.omega0, res.u[i])
         scale = float(np.sum(np.linalg.norm(grad, axis=1) * np.linalg.norm(zdot, axis=1))) + 1e-300
         vals[i] = float(np.sum(grad * zdot)) / scale
+    if not len(vals):
+        return ClaimResult("predecessor_descent", True, 0.0, "no sample recorded")
     bad = vals > ROUND_RTOL
     i = int(np.argmax(vals))
+    where = "" if len(checked) == len(res.t) else f" ({len(checked)} of {len(res.t)} samples checked)"
     return ClaimResult("predecessor_descent", not bad.any(), float(vals[i]),
-                       f"largest continuous-time dH/dt {vals[i]:.3g} (relative) at t={res.t[i]:.6g} s", _first(bad))
+                       f"largest continuous-time dH/dt {vals[i]:.3g} (relative) at t={res.t[i]:.6g} s{where}",
+                       _first(bad))
+
+
+#: A claim measured on a run but not declared is checked at this many samples at most where each costs a
+#: tessellation (H's descent for unicycles); a declared one at every sample.
+UNDECLARED_SAMPLES = 400
+
+
+def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
+    """Every claim of the vocabulary measured on one run, declared or not (``None``: not measurable on a
+    single run, or not applicable to it).
+
+    * ``region_invariance``: :func:`state_constraint`; ``input_bound``: :func:`input_bound` against the
+      declared bound (``w_max`` for an undeclared unicycle; ``None`` for an integrator without a bound);
+    * ``v_descent``: :func:`blf_descent` (with the run's ``barrier``); ``h_descent``: :func:`lloyd_descent`
+      for integrators, :func:`predecessor_descent` for unicycles (every sample if declared, at most
+      :data:`UNDECLARED_SAMPLES` otherwise); ``convergence``: :func:`liveness`;
+    * ``distributed``: ``None`` (it needs perturbed states: the verifier's ``distributedness`` property).
+
+    A run that recorded no valid sample (stopped at ``t = 0``) has every claim ``None``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios, simulate
+    >>> checks = claim_checks(simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.05, duration=4.0))
+    >>> for c, r in checks.items():
+    ...     print(c, None if r is None else r.ok)
+    region_invariance True
+    input_bound None
+    v_descent True
+    h_descent True
+    convergence True
+    distributed None
+    """
+    turns = agent_model(res.agent).turns
+    declared = res.claims
+    if not len(res.t) or not np.isfinite(res.centroid[:, 0, 0]).any():  # no valid sample: nothing to measure
+        return dict.fromkeys(Claim)
+    out: dict[Claim, ClaimResult | None] = {
+        Claim.REGION_INVARIANCE: state_constraint(res),
+        Claim.INPUT_BOUND: input_bound(res) if turns or res.input_limit is not None else None,
+        Claim.V_DESCENT: blf_descent(res),
+    }
+    if turns:
+        every = 1 if Claim.H_DESCENT in declared else -(-len(res.t) // UNDECLARED_SAMPLES)
+        out[Claim.H_DESCENT] = predecessor_descent(res, every)
+    else:
+        out[Claim.H_DESCENT] = lloyd_descent(res)
+    out[Claim.CONVERGENCE] = liveness(res)
+    out[Claim.DISTRIBUTED] = None
+    return out
+
+
+class ClaimOutcome(StrEnum):
+    """What became of one claim on one run, declared or not (a ``str``).
+
+    Examples
+    --------
+    >>> str(ClaimOutcome.of(True, False)), str(ClaimOutcome.of(False, False)), str(ClaimOutcome.of(True, None))
+    ('FAIL', 'not claimed (broken)', 'not measured')
+    """
+
+    PASS = "PASS"
+    FAIL = "FAIL"
+    NOT_CLAIMED_HELD = "not claimed (held)"
+    NOT_CLAIMED_BROKEN = "not claimed (broken)"
+    NOT_MEASURED = "not measured"
+
+    @classmethod
+    def of(cls, declared: bool, ok: bool | None) -> ClaimOutcome:
+        """The outcome of a claim ``declared`` or not that held (``ok``), broke, or was not measured (``None``)."""
+        if ok is None:
+            return cls.NOT_MEASURED
+        if declared:
+            return cls.PASS if ok else cls.FAIL
+        return cls.NOT_CLAIMED_HELD if ok else cls.NOT_CLAIMED_BROKEN
 
 
 def distributedness(u_before: NDArray[np.float64], u_after: NDArray[np.float64], k: int,
-                    moved: NDArray[np.int_]) -> ClaimResult:
+                    moved: NDArray[np.int_], hops: int = 2) -> ClaimResult:
     """III-B: agent ``k``'s input is unchanged (:data:`DIST_RTOL`) when only the agents
-    ``moved`` (all beyond k's two-hop neighbourhood, which did not change) moved.
+    ``moved`` (all beyond k's ``hops``-hop neighbourhood, which did not change) moved.
 
     ``u_before``, ``u_after``: the inputs of all agents before and after, shape (N,) or (N, 2).
     ``value``: the change of ``u_k``.
@@ -308,7 +414,10 @@ def distributedness(u_before: NDArray[np.float64], u_after: NDArray[np.float64],
     scale = 1 + float(np.max(np.abs(np.asarray(u_before)[k])))
     return ClaimResult("distributedness", diff <= DIST_RTOL * scale, diff,
                        f"agent {k}'s input changed by {diff:.3g} when agents {np.asarray(moved).tolist()} "
-                       "outside its two-hop neighbourhood moved")
+                       f"outside its {_HOPS.get(hops, f'{hops}-hop')} neighbourhood moved")
+
+
+_HOPS = {1: "one-hop", 2: "two-hop"}
 
 
 def centroid_error(res: SimulationResult) -> NDArray[np.float64]:

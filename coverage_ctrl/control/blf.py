@@ -9,6 +9,14 @@ and ``g_i = sum_j a_j / s_ij^2``, the BLF term of agent ``i`` is
 with ``J_ik = dC_i/dz_k`` (:func:`~coverage_ctrl.centroid_jacobian`). This is the
 ``"corrected"`` variant; finite differences confirm it to rounding error for a
 uniform density.
+
+**Wall normalisation** (``barrier``). ``"unit"`` (the paper's) writes each wall with a unit
+outward normal: ``s_ij`` is the distance to wall ``j``. ``"authors"`` is what the authors'
+published code computes (NOTES.md): they divide each row ``[a_j, b_j]`` by the norm of all three
+entries, so wall ``j`` has weight ``w_j = 1 / sqrt(1 + b_j^2)`` (``b_j`` the unit-normal offset,
+which depends on where the origin of coordinates is) and ``s_ij`` becomes ``w_j`` times the
+distance. Every formula above holds with the rows ``(w_j a_j, w_j b_j)`` in place of ``(a_j, b_j)``
+(:func:`barrier_rows`): ``d(1/s)/dz = a / s^2`` for any row, unit or not.
 """
 
 from __future__ import annotations
@@ -25,7 +33,37 @@ from ..geometry.tessellation import Tessellation
 #: The three places where the paper's printed Appendix A differs from the derivative of eq. (10).
 PRINTED_DEVIATIONS = ("jacobian-sign", "operator", "barrier-sign")
 
-__all__ = ["PRINTED_DEVIATIONS", "blf_gradient", "blf_values", "coverage_cost", "coverage_cost_gradient"]
+#: The wall normalisations of the barrier (see the module docstring).
+BARRIERS = ("unit", "authors")
+
+__all__ = ["BARRIERS", "PRINTED_DEVIATIONS", "barrier_rows", "blf_gradient", "blf_values", "coverage_cost",
+           "coverage_cost_gradient"]
+
+
+def barrier_rows(region: Region, barrier: str = "unit") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The barrier's half-plane rows ``(A, b)`` (shapes (m, 2) and (m,)) under a wall normalisation.
+
+    Parameters
+    ----------
+    region : Region
+    barrier : {"unit", "authors"}
+        ``"unit"``: the region's unit rows; ``"authors"``: each row ``[a_j, b_j]`` divided by
+        ``sqrt(1 + b_j^2)`` (their code's normalisation, which depends on the origin).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region
+    >>> A, b = barrier_rows(Region.rectangle(0, 0, 800, 600), "authors")
+    >>> np.round(1 / np.hypot(A[:, 0], A[:, 1]), 3).tolist()   # the walls x = 800 and y = 600 weigh less
+    [1.0, 800.001, 600.001, 1.0]
+    """
+    if barrier not in BARRIERS:
+        raise ValueError(f"barrier must be one of {BARRIERS}; got {barrier!r}")
+    A, b = np.asarray(region.A, dtype=float), np.asarray(region.b, dtype=float)
+    if barrier == "unit":
+        return A, b
+    w = 1.0 / np.sqrt(1.0 + b**2)
+    return A * w[:, None], b * w
 
 
 def coverage_cost(tess: Tessellation) -> float:
@@ -67,7 +105,7 @@ def coverage_cost_gradient(tess: Tessellation) -> NDArray[np.float64]:
     return 2.0 * tess.mass[:, None] * (tess.points - tess.centroid)
 
 
-def blf_values(tess: Tessellation, region: Region | None = None) -> NDArray[np.float64]:
+def blf_values(tess: Tessellation, region: Region | None = None, barrier: str = "unit") -> NDArray[np.float64]:
     """The BLF terms ``V_k = sum_j |z_k - C_k|^2 / (2 (b_j - <z_k, a_j>))`` (eq. 10), shape (N,).
 
     Parameters
@@ -75,6 +113,8 @@ def blf_values(tess: Tessellation, region: Region | None = None) -> NDArray[np.f
     tess : Tessellation
     region : Region, optional
         The constraint set whose half-planes form the barrier; default ``tess.region``.
+    barrier : {"unit", "authors"}, optional
+        The wall normalisation (:func:`barrier_rows`).
 
     Examples
     --------
@@ -84,9 +124,17 @@ def blf_values(tess: Tessellation, region: Region | None = None) -> NDArray[np.f
     array([0.])
     """
     region = tess.region if region is None else region
-    s = region.require_inside(tess.points, "for the BLF, agents")
+    s = region.require_inside(tess.points, "for the BLF, agents") * _weights(region, barrier)
     e = tess.points - tess.centroid
     return 0.5 * (e**2).sum(1) * (1.0 / s).sum(1)
+
+
+def _weights(region: Region, barrier: str) -> NDArray[np.float64] | float:
+    """Per wall, the factor that turns a distance into the barrier's slack (1 for ``"unit"``)."""
+    if barrier == "unit":
+        return 1.0
+    A, _ = barrier_rows(region, barrier)
+    return np.hypot(A[:, 0], A[:, 1])
 
 
 def blf_gradient(
@@ -94,6 +142,7 @@ def blf_gradient(
     region: Region | None = None,
     variant: Literal["corrected", "printed"] | tuple[str, ...] = "corrected",
     jacobian: BlockJacobian | None = None,
+    barrier: str = "unit",
 ) -> BlockJacobian:
     """Gradients ``dV_i / dz_k`` of the BLF terms as sparse blocks of shape (2,).
 
@@ -115,6 +164,8 @@ def blf_gradient(
         3. ``"barrier-sign"``: the barrier term enters with a minus sign: ``- |e|^2 g / 2``.
     jacobian : BlockJacobian, optional
         A precomputed :func:`centroid_jacobian` of ``tess``, to avoid recomputing it.
+    barrier : {"unit", "authors"}, optional
+        The wall normalisation (:func:`barrier_rows`).
 
     Returns
     -------
@@ -138,11 +189,12 @@ def blf_gradient(
         raise ValueError(f"variant must be 'corrected', 'printed' or a tuple of {PRINTED_DEVIATIONS}; got {variant!r}")
     region = tess.region if region is None else region
     jac = centroid_jacobian(tess) if jacobian is None else jacobian
-    s = region.require_inside(tess.points, "for the BLF, agents")
+    A, _ = barrier_rows(region, barrier)
+    s = region.require_inside(tess.points, "for the BLF, agents") * _weights(region, barrier)
     n = tess.n
     e = tess.points - tess.centroid
     beta = (1.0 / s).sum(1)
-    g = (1.0 / s**2) @ region.A
+    g = (1.0 / s**2) @ A
     rows, cols, blocks = jac.rows, jac.cols, jac.blocks
     is_self = rows == cols
     m = -blocks  # -J_ik ...

@@ -19,11 +19,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._common.validation import describe_indices, is_real, per_agent
+from .declared import Claim, declared_claims, declared_hops
 from .problem import Controller, Observation, Scenario
 
 __all__ = [
+    "AuthorsBLF",
     "BLFController",
     "CBFFilter",
+    "CappedLloyd",
     "Controller",
     "LloydIntegrator",
     "NaiveClip",
@@ -66,6 +69,9 @@ class BLFController(Controller):
         return f"blf-{self.switching}"
 
     pointwise: ClassVar[bool] = True  # eq. (11) is per agent (per-agent gains: see gains)
+    #: The paper's claims: Sec. III-D (invariance), eq. (16) (input bound), eq. (14) (descent), III-C, III-B.
+    claims: ClassVar[frozenset[Claim]] = frozenset({Claim.REGION_INVARIANCE, Claim.INPUT_BOUND, Claim.V_DESCENT,
+                                                    Claim.CONVERGENCE, Claim.DISTRIBUTED})
 
     def __post_init__(self) -> None:
         if self.switching not in ("sign", "sigmoid"):
@@ -208,8 +214,10 @@ class UnsaturatedUnicycle(Controller):
 
     gain: float
     name: ClassVar[str] = "unsaturated"
-    bounded: ClassVar[bool] = False
     pointwise: ClassVar[bool] = True
+    #: [3]'s claims: H non-increasing, convergence to a CVT; its input uses ``z_k - C_k`` only (one hop).
+    claims: ClassVar[frozenset[Claim]] = frozenset({Claim.H_DESCENT, Claim.CONVERGENCE, Claim.DISTRIBUTED})
+    hops: ClassVar[int] = 1
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.gain) and self.gain > 0):
@@ -238,8 +246,9 @@ class NaiveClip(UnsaturatedUnicycle):
     """
 
     name: ClassVar[str] = "naive-clip"
-    bounded: ClassVar[bool] = True
     pointwise: ClassVar[bool] = True
+    #: The clip keeps the sign of ``1 - u / w0``, so [3]'s descent survives it, and adds the bound ``w_max``.
+    claims: ClassVar[frozenset[Claim]] = UnsaturatedUnicycle.claims | {Claim.INPUT_BOUND}
 
     def inputs(self, obs: Observation) -> NDArray[np.float64]:
         return np.clip(super().inputs(obs), -obs.w_max, obs.w_max)
@@ -267,6 +276,10 @@ class LloydIntegrator(Controller):
     name: ClassVar[str] = "lloyd"
     agent: ClassVar[Literal["unicycle", "integrator"]] = "integrator"
     pointwise: ClassVar[bool] = True
+    #: Cortés et al. 2004: invariance and descent of H for ``gain dt <= 1``, convergence, one-hop information.
+    claims: ClassVar[frozenset[Claim]] = frozenset({Claim.REGION_INVARIANCE, Claim.H_DESCENT, Claim.CONVERGENCE,
+                                                    Claim.DISTRIBUTED})
+    hops: ClassVar[int] = 1
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.gain) and self.gain > 0):
@@ -374,7 +387,6 @@ class CBFFilter(Controller):
     dt: float | None = None
     label: str | None = None
     margin: float = 0.0
-    bounded: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         if not (is_real(self.margin) and np.isfinite(self.margin) and self.margin >= 0):
@@ -392,6 +404,18 @@ class CBFFilter(Controller):
                              f"dt={self.dt!r} s (valid: alpha < {1 / self.dt:.6g} 1/s)")
 
     @property
+    def claims(self) -> frozenset[Claim]:  # type: ignore[override]
+        """Region invariance and ``|u| <= w_max``, and distributedness where the nominal law declares it (the
+        filter uses agent ``k``'s own pose and the region only)."""
+        own = {Claim.REGION_INVARIANCE, Claim.INPUT_BOUND}
+        return frozenset(own | (declared_claims(self.nominal) & {Claim.DISTRIBUTED}))
+
+    @property
+    def hops(self) -> int:  # type: ignore[override]
+        """The nominal law's hops."""
+        return declared_hops(self.nominal)
+
+    @property
     def name(self) -> str:  # type: ignore[override]
         """:attr:`label`, or ``cbf(<the nominal controller's name>)``."""
         if self.label is not None:
@@ -399,6 +423,9 @@ class CBFFilter(Controller):
         return f"cbf({getattr(self.nominal, 'name', type(self.nominal).__name__)})"
 
     def validate(self, scenario: Scenario) -> None:
+        if self.margin >= scenario.region.inradius:  # refused before the run (found: it raised at t = 0)
+            raise ValueError(f"CBFFilter: margin {self.margin!r} must be below the region's inradius "
+                             f"{scenario.region.inradius:.6g} (no centre could move at all)")
         check = getattr(self.nominal, "validate", None)
         if callable(check):
             check(scenario)
@@ -465,3 +492,119 @@ class CBFFilter(Controller):
             raise ValueError(f"CBFFilter: empty feasible interval for agent {k} ([{lo[k]!r}, {hi[k]!r}])")
         s = np.clip(1.0 - u_nom / obs.omega0, lo, hi)
         return np.clip(obs.omega0 * (1.0 - s), -obs.w_max, obs.w_max)
+
+
+@dataclass(frozen=True, repr=False)
+class AuthorsBLF(Controller):
+    r"""The authors' published implementation of the BLF law (Liu, Zhang, Le, Qin, Liu, Hirche, IEEE T-ASE 2024,
+    arXiv 2304.05723), as their MATLAB code computes it.
+
+    ``u_k = w0_k + gamma_rel w0_k s(<g_k, e^{j theta_k}>)``, ``s(x) = x / (|x| + eps)``, so that
+    ``|u_k| < |w0_k| (1 + gamma_rel)`` (its declared bound, :meth:`input_limit`). Three differences from
+    :class:`BLFController` (sigmoid switching), each the code's, not the paper's:
+
+    * the gain multiplies ``w0`` (``gamma = gamma_rel |w0|`` in the paper's form), with no check against
+      ``w_max``: the code stores a saturation ``wSat`` and never applies it;
+    * the barrier's walls are normalised as the code does (``barrier = "authors"``,
+      :func:`~coverage_ctrl.control.blf.barrier_rows`): wall ``j``'s slack is its distance divided by
+      ``sqrt(1 + b_j^2)``, so the law depends on where the origin of coordinates is;
+    * the code integrates with forward Euler: run it with ``simulate(..., integrator="euler")`` to
+      reproduce their runs (the registered ``blf-authors`` does; the exact arc stays the default).
+
+    Its centre moves as ``z_k' = -v_k gamma_rel s(<g_k, e_k>) e_k`` (eq. 8), so ``V' = sum_k <g_k, z_k'> <= 0``
+    in continuous time with either wall normalisation (each is a sum of positive barrier terms).
+
+    Parameters
+    ----------
+    gamma_rel : float, optional
+        The gain relative to the orbit rate, ``> 0``; their code uses 1.
+    eps : float, optional
+        The sigmoid's smoothing, ``> 0`` (units of ``<g, e>``); their code uses 2.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> s = scenarios.authors_case(1)
+    >>> res = simulate(s, AuthorsBLF(), dt=0.01, duration=1.0, integrator="euler")
+    >>> res.controller, res.barrier, res.integrator, res.input_limit.tolist()[:2]
+    ('blf-authors', 'authors', 'euler', [1.6, 1.6])
+    """
+
+    gamma_rel: float = 1.0
+    eps: float = 2.0
+    name: ClassVar[str] = "blf-authors"
+    barrier: ClassVar[Literal["unit", "authors"]] = "authors"
+    pointwise: ClassVar[bool] = True
+    #: The journal paper's claims (its abstract): the state and input constraints hold, the BLF descends, the
+    #: agents converge to a CVT, with a distributed law (two-hop ``g_k``).
+    claims: ClassVar[frozenset[Claim]] = BLFController.claims
+
+    def __post_init__(self) -> None:
+        for name in ("gamma_rel", "eps"):
+            val = getattr(self, name)
+            if not (is_real(val) and np.isfinite(val) and val > 0):
+                raise ValueError(f"{name} must be a finite number > 0; got {val!r}")
+
+    def input_limit(self, scenario: Scenario) -> NDArray[np.float64]:
+        """``|w0_k| (1 + gamma_rel)``, shape (N,) (rad/s): the bound the law keeps by construction."""
+        return np.abs(np.asarray(scenario.omega0, dtype=float)) * (1.0 + self.gamma_rel)
+
+    def inputs(self, obs: Observation) -> NDArray[np.float64]:
+        x = np.einsum("ij,ij->i", obs.g, obs.heading)
+        return obs.omega0 + self.gamma_rel * obs.omega0 * x / (np.abs(x) + self.eps)
+
+
+@dataclass(frozen=True, repr=False)
+class CappedLloyd(Controller):
+    """Discrete Lloyd with a speed cap (what CoverageControl ships as its ``ClairvoyantCVT`` baseline):
+    each step moves every agent straight toward its centroid by ``min(|C_k - p_k|, v_max dt)``
+    (Cortés, Martínez, Karataş, Bullo, IEEE T-RA 20(2), 2004, for the Lloyd laws).
+
+    Held as a velocity ``u_k = (C_k - p_k) min(1 / dt, v_max / |C_k - p_k|)`` over the step, so
+    ``|u_k| <= v_max`` (:meth:`input_limit`) and the new position lies on the segment from ``p_k`` to
+    ``C_k``: inside the (convex) region, and ``H`` does not rise (each agent's term falls with its cell
+    fixed, and re-partitioning only lowers it). Single-integrator agents; one-hop information.
+
+    Parameters
+    ----------
+    v_max : float
+        The speed cap (length/s), ``> 0``.
+
+    Raises
+    ------
+    ValueError
+        From :meth:`inputs`, when the observation carries no step ``dt > 0`` (the law is discrete).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import claims, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), CappedLloyd(5.0), dt=0.05, duration=2.0)
+    >>> res.agent, claims.input_bound(res).ok, round(claims.input_bound(res).value, 9), bool(res.H[-1] < res.H[0])
+    ('integrator', True, 1.0, True)
+    """
+
+    v_max: float
+    name: ClassVar[str] = "lloyd-capped"
+    agent: ClassVar[Literal["unicycle", "integrator"]] = "integrator"
+    pointwise: ClassVar[bool] = True
+    claims: ClassVar[frozenset[Claim]] = frozenset({Claim.REGION_INVARIANCE, Claim.INPUT_BOUND, Claim.H_DESCENT,
+                                                    Claim.CONVERGENCE, Claim.DISTRIBUTED})
+    hops: ClassVar[int] = 1
+
+    def __post_init__(self) -> None:
+        if not (is_real(self.v_max) and np.isfinite(self.v_max) and self.v_max > 0):
+            raise ValueError(f"v_max must be a finite speed > 0 (length/s); got {self.v_max!r}")
+
+    def input_limit(self, scenario: Scenario) -> NDArray[np.float64]:
+        """``v_max`` for every agent, shape (N,) (length/s)."""
+        return np.full(len(np.atleast_1d(scenario.w_max)), float(self.v_max))
+
+    def inputs(self, obs: Observation) -> NDArray[np.float64]:
+        dt = obs.dt
+        if dt is None or not dt > 0:
+            raise ValueError(f"CappedLloyd is a discrete law and needs the step: obs.dt must be > 0 (s); got {dt!r}")
+        d = obs.centroid - obs.z
+        dist = np.linalg.norm(d, axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scale = np.where(dist > 0, np.minimum(1.0 / dt, self.v_max / dist), 0.0)
+        return d * scale[:, None]

@@ -29,7 +29,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["AGENT_MODELS", "AgentModel", "IntegratorModel", "UnicycleModel", "agent_model", "integrator_step",
+__all__ = ["AGENT_MODELS", "INTEGRATORS", "AgentModel", "IntegratorModel", "UnicycleModel", "agent_model",
+           "integrator_step",
            "poses_from_centers", "unicycle_step", "virtual_centers"]
 
 
@@ -244,6 +245,11 @@ class AgentModel(Protocol):
         """The exact state ``(pose, z)`` after ``dt`` under the held input ``u``."""
         ...
 
+    def euler(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """One forward-Euler step (the authors' integrator): the new pose and centres."""
+        ...
+
     def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
                 u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:
         """:meth:`step` and the :meth:`headings` of the new poses: ``(pose, z, heading)`` (the batch engine's step)."""
@@ -308,6 +314,15 @@ class UnicycleModel:
              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         pose, z, _ = self.advance(pose, v, omega0, u, dt)
         return pose, z
+
+    def euler(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Forward Euler as the authors' code has it: the position with the old heading, then the heading
+        (``x += dt v cos(theta)``, ``y += dt v sin(theta)``, ``theta += dt u``, never wrapped)."""
+        pose = np.asarray(pose, dtype=float)
+        new = np.column_stack([pose[:, 0] + dt * v * np.cos(pose[:, 2]), pose[:, 1] + dt * v * np.sin(pose[:, 2]),
+                               pose[:, 2] + dt * np.asarray(u, dtype=float)])
+        return new, virtual_centers(new, v, omega0)
 
     def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
                 u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:
@@ -381,6 +396,11 @@ class IntegratorModel:
         z = integrator_step(pose[:, :2], u, dt)
         return np.column_stack([z, np.full(len(z), np.nan)]), z
 
+    def euler(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """A held velocity: forward Euler is the exact step."""
+        return self.step(pose, v, omega0, u, dt)
+
     def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
                 u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:
         pose, z = self.step(pose, v, omega0, u, dt)
@@ -399,6 +419,10 @@ class IntegratorModel:
     def __repr__(self) -> str:
         return "IntegratorModel()"
 
+
+#: How :func:`~coverage_ctrl.simulate` integrates a held input: ``"exact"`` (arcs for unicycles, the default)
+#: or ``"euler"`` (forward Euler, as the authors' code does: :meth:`UnicycleModel.euler`).
+INTEGRATORS = ("exact", "euler")
 
 #: Every agent model by the name a controller's ``agent`` attribute gives.
 AGENT_MODELS: dict[str, AgentModel] = {m.name: m for m in (UnicycleModel(), IntegratorModel())}

@@ -25,7 +25,8 @@ from ..geometry.density import Density, Uniform, check_density
 from ..geometry.jacobian import BlockJacobian, centroid_jacobian
 from ..geometry.region import Region
 from ..geometry.tessellation import Tessellation
-from .blf import blf_gradient
+from .blf import BARRIERS, blf_gradient
+from .declared import Claim, declared_claims
 from .dynamics import virtual_centers
 
 __all__ = ["INPUT_RTOL", "Controller", "Observation", "Scenario"]
@@ -165,6 +166,8 @@ class Observation:
     dt : float or None
         The sampling period (s) the returned input will be held for, when known
         (:func:`~coverage_ctrl.simulate` sets it); ``None`` otherwise.
+    barrier : {"unit", "authors"}
+        The wall normalisation of the BLF behind :attr:`g` (the controller's ``barrier``); default ``"unit"``.
 
     The arrays are read-only views: a controller cannot move the state it is handed. They
     are checked when the observation is made: shapes ``(N, 2)``, ``(N, 3)`` and ``(N,)``,
@@ -201,6 +204,7 @@ class Observation:
     region: Region
     tess: Tessellation
     dt: float | None = None
+    barrier: str = "unit"
 
     def __post_init__(self) -> None:
         # read-only views: a controller must not move the state it is handed (found: a controller
@@ -233,6 +237,8 @@ class Observation:
                              f"got {dt!r}")
         if not isinstance(self.region, Region):
             raise TypeError(f"Observation.region must be a Region; got {type(self.region).__name__}")
+        if self.barrier not in BARRIERS:
+            raise ValueError(f"Observation.barrier must be one of {BARRIERS}; got {self.barrier!r}")
         cells = getattr(self.tess, "n", None)
         if cells != n:
             raise ValueError(f"Observation.tess must be the partition of the {n} agents of z; got "
@@ -248,7 +254,8 @@ class Observation:
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float64],
-                      tess: Tessellation, *, t: float = 0.0, dt: float | None = None) -> Observation:
+                      tess: Tessellation, *, t: float = 0.0, dt: float | None = None,
+                      barrier: str = "unit") -> Observation:
         """The observation of ``scenario``'s agents at ``pose`` (virtual centres ``z``, partition ``tess``).
 
         Parameters
@@ -265,13 +272,15 @@ class Observation:
             Time (s).
         dt : float or None, optional
             The holding period (s) of the next input, when known.
+        barrier : {"unit", "authors"}, optional
+            The BLF's wall normalisation (the controller's ``barrier``).
 
         Returns
         -------
         Observation
         """
         return cls(t=t, pose=pose, z=z, v=scenario.v, omega0=scenario.omega0, w_max=scenario.w_max,
-                   region=scenario.region, tess=tess, dt=dt)
+                   region=scenario.region, tess=tess, dt=dt, barrier=barrier)
 
     @property
     def centroid(self) -> NDArray[np.float64]:
@@ -280,23 +289,35 @@ class Observation:
 
     @cached_property
     def heading(self) -> NDArray[np.float64]:
-        """Unit headings ``e^{j theta_k}``, shape (N, 2)."""
-        return np.column_stack([np.cos(self.pose[:, 2]), np.sin(self.pose[:, 2])])
+        """Unit headings ``e^{j theta_k}``, shape (N, 2) (read-only)."""
+        return _frozen(np.column_stack([np.cos(self.pose[:, 2]), np.sin(self.pose[:, 2])]))
 
     @cached_property
     def jacobian(self) -> BlockJacobian:
-        """The centroid Jacobian of :attr:`tess`."""
-        return centroid_jacobian(self.tess)
+        """The centroid Jacobian of :attr:`tess` (read-only blocks)."""
+        jac = centroid_jacobian(self.tess)
+        _frozen(jac.blocks)
+        return jac
 
     @cached_property
     def blf_gradient(self) -> BlockJacobian:
-        """``dV_i/dz_k`` blocks (corrected), sharing :attr:`jacobian`."""
-        return blf_gradient(self.tess, self.region, jacobian=self.jacobian)
+        """``dV_i/dz_k`` blocks (corrected), sharing :attr:`jacobian` (read-only blocks)."""
+        grad = blf_gradient(self.tess, self.region, jacobian=self.jacobian, barrier=self.barrier)
+        _frozen(grad.blocks)
+        return grad
 
     @cached_property
     def g(self) -> NDArray[np.float64]:
-        """``g_k = sum_i dV_i/dz_k``, shape (N, 2): what agent k needs in eq. (11)."""
-        return self.blf_gradient.total()
+        """``g_k = sum_i dV_i/dz_k``, shape (N, 2): what agent k needs in eq. (11). Read-only: the simulator
+        reads it back for the recorded ``V_dot`` and ``V_tol`` (found: a controller that wrote into it
+        passed the descent claim it broke)."""
+        return _frozen(self.blf_gradient.total())
+
+
+def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``a``, made read-only."""
+    a.setflags(write=False)
+    return a
 
 
 class Controller(Protocol):
@@ -313,9 +334,16 @@ class Controller(Protocol):
     agent : {"unicycle", "integrator"}
         The agent model (:data:`coverage_ctrl.control.dynamics.AGENT_MODELS`): turn rates, shape
         (N,), rad/s; or velocities, shape (N, 2), length/s. Default ``"unicycle"``.
-    bounded : bool
-        Whether the law claims ``|u_k| <= w_max_k`` (the verifier then checks it, up to
-        :data:`INPUT_RTOL`). Default ``True``.
+    claims : frozenset of Claim
+        The claims the law makes (:class:`~coverage_ctrl.control.declared.Claim`): the gate checks
+        exactly these and reports the others as "not claimed". Default: none (the gate then says
+        what can be declared, verdict INCONCLUSIVE).
+    hops : int
+        With :attr:`Claim.DISTRIBUTED <coverage_ctrl.control.declared.Claim>`: the Voronoi hops
+        agent ``k``'s input depends on. Default 2.
+    barrier : {"unit", "authors"}
+        The wall normalisation of the BLF the law descends (:func:`~coverage_ctrl.control.blf.barrier_rows`):
+        the simulator computes ``obs.g`` and records ``V`` with it. Default ``"unit"``.
     pointwise : bool
         Whether :meth:`inputs` computes agent ``k``'s input from row ``k`` of the
         observation's per-agent arrays only (``pose, z, v, omega0, w_max, centroid,
@@ -332,8 +360,10 @@ class Controller(Protocol):
 
     >>> import numpy as np
     >>> from coverage_ctrl import scenarios, simulate
+    >>> from coverage_ctrl import Claim
     >>> class TowardCentroid(Controller):
     ...     name = "toward-centroid"
+    ...     claims = frozenset({Claim.INPUT_BOUND})   # what the gate will check: |u| <= w_max
     ...
     ...     def __init__(self, gain: float) -> None:
     ...         self.gain = gain
@@ -350,8 +380,27 @@ class Controller(Protocol):
 
     name: ClassVar[str] = "controller"
     agent: ClassVar[Literal["unicycle", "integrator"]] = "unicycle"
-    bounded: ClassVar[bool] = True
+    claims: ClassVar[frozenset[Claim]] = frozenset()
+    hops: ClassVar[int] = 2
+    barrier: ClassVar[Literal["unit", "authors"]] = "unit"
     pointwise: ClassVar[bool] = False
+
+    @property
+    def bounded(self) -> bool:
+        """Whether the law declares an input bound (``Claim.INPUT_BOUND``)."""
+        return Claim.INPUT_BOUND in declared_claims(self)
+
+    def input_limit(self, scenario: Scenario) -> NDArray[np.float64]:
+        """The input bound the law declares on ``scenario``, shape (N,); default ``w_max`` (eq. 16).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The scenario (anything with ``v``, ``omega0`` and ``w_max``).
+        """
+        return np.asarray(scenario.w_max, dtype=float)
+
+    input_limit.protocol_default = True  # type: ignore[attr-defined]  # declared_input_limit tells it from a law's
 
     def validate(self, scenario: Scenario) -> None:
         """Raise :class:`ValueError` if this controller cannot run on ``scenario`` (default: accept).

@@ -122,6 +122,15 @@ class SimulationResult:
     engine : {"reference", "batch"}
         Which loop produced it: the reference loop below, or the compiled batch engine
         (:mod:`coverage_ctrl.simulation.ensemble`).
+    integrator : {"exact", "euler"}
+        How the held inputs were integrated (:data:`~coverage_ctrl.control.dynamics.INTEGRATORS`).
+    barrier : {"unit", "authors"}
+        The BLF wall normalisation of ``V``, ``V_k``, ``V_dot`` (the controller's ``barrier``).
+    claims : frozenset of Claim
+        The claims the controller declared (:func:`~coverage_ctrl.control.declared.declared_claims`).
+    input_limit : ndarray, shape (N,), or None
+        The input bound it declared (:func:`~coverage_ctrl.control.declared.declared_input_limit`), where
+        it declared :attr:`Claim.INPUT_BOUND <coverage_ctrl.control.declared.Claim>`.
 
     Examples
     --------
@@ -151,6 +160,10 @@ class SimulationResult:
     imperfections: Imperfections = field(default_factory=Imperfections)
     u_command: NDArray[np.float64] | None = None
     engine: str = "reference"
+    integrator: str = "exact"
+    barrier: str = "unit"
+    claims: frozenset = frozenset()
+    input_limit: NDArray[np.float64] | None = None
 
     @property
     def ok(self) -> bool:

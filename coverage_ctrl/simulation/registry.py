@@ -34,9 +34,19 @@ from typing import Any, Literal
 import numpy as np
 
 from .._common.validation import is_real
-from ..control.controllers import BLFController, CBFFilter, LloydIntegrator, NaiveClip, UnsaturatedUnicycle
-from ..control.dynamics import AGENT_MODELS
+from ..control.controllers import (
+    AuthorsBLF,
+    BLFController,
+    CappedLloyd,
+    CBFFilter,
+    LloydIntegrator,
+    NaiveClip,
+    UnsaturatedUnicycle,
+)
+from ..control.dynamics import AGENT_MODELS, INTEGRATORS
 from ..control.problem import Controller, Scenario
+from ..geometry.density import GaussianMixture
+from ..geometry.region import Region
 from . import scenarios as sc
 
 __all__ = [
@@ -110,8 +120,9 @@ class ControllerSpec:
         How ``gain`` maps to the law's parameters (for people; ``sweep`` lists it).
     agent : str, optional
         A key of :data:`~coverage_ctrl.control.dynamics.AGENT_MODELS`; default ``"unicycle"``.
-    bounded : bool, optional
-        Whether the law claims ``|u| <= w_max``; default ``True``.
+    integrator : {"exact", "euler"}, optional
+        How the sweep and the leaderboard integrate its runs (:func:`~coverage_ctrl.simulate`'s
+        ``integrator``); default ``"exact"``. ``blf-authors`` runs with ``"euler"``, as its code does.
     needs_dt : bool, optional
         Whether :attr:`build` needs a sampling step ``dt > 0``; default ``False``.
     verify : callable or None, optional
@@ -128,17 +139,17 @@ class ControllerSpec:
     Raises
     ------
     TypeError
-        A field of the wrong type (``bounded="yes"``, ``agent=["unicycle"]``), or a ``build``
+        A field of the wrong type (``needs_dt="yes"``, ``agent=["unicycle"]``), or a ``build``
         (``verify``) that is not callable with three (no) positional arguments: the factory is
         checked when the spec is made, not when a sweep first calls it.
     ValueError
-        An empty name, an unknown agent model or role.
+        An empty name, an unknown agent model, role or integrator.
 
     Examples
     --------
     >>> spec = CONTROLLERS["naive-clip"]
     >>> ctl = spec.make(1.0, sc.paper(), 0.05)
-    >>> ctl.name == spec.name, spec.agent, spec.bounded
+    >>> ctl.name == spec.name, spec.agent, ctl.bounded
     (True, 'unicycle', True)
     """
 
@@ -146,7 +157,7 @@ class ControllerSpec:
     build: Callable[[float, Scenario, float | None], Controller]
     gain_mapping: str
     agent: str = "unicycle"
-    bounded: bool = True
+    integrator: str = "exact"
     needs_dt: bool = False
     verify: Callable[[], Controller] | Callable[[Scenario, float | None], Controller] | None = None
     role: Literal["reference", "baseline"] = "baseline"
@@ -156,7 +167,7 @@ class ControllerSpec:
 
     def __post_init__(self) -> None:
         _check_field_types("ControllerSpec", self, {
-            "name": (str,), "gain_mapping": (str,), "agent": (str,), "bounded": (bool,), "needs_dt": (bool,),
+            "name": (str,), "gain_mapping": (str,), "agent": (str,), "integrator": (str,), "needs_dt": (bool,),
             "role": (str,), "note": (str,), "color": (str, type(None)), "label": (str, type(None))})
         if not self.name:
             raise ValueError(f"ControllerSpec.name must be a non-empty string; got {self.name!r}")
@@ -164,6 +175,8 @@ class ControllerSpec:
             raise ValueError(f"ControllerSpec.agent must be one of {sorted(AGENT_MODELS)}; got {self.agent!r}")
         if self.role not in ("reference", "baseline"):
             raise ValueError(f"ControllerSpec.role must be 'reference' or 'baseline'; got {self.role!r}")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"ControllerSpec.integrator must be one of {INTEGRATORS}; got {self.integrator!r}")
         _check_callable(f"ControllerSpec {self.name!r}", "build", self.build, ("gain", "scenario", "dt"))
         if self.verify is not None and _arity(self.verify) is None:
             raise TypeError(f"ControllerSpec {self.name!r}.verify must be callable with no arguments or with "
@@ -204,7 +217,7 @@ class ControllerSpec:
         ------
         ValueError
             A bad ``gain`` or ``dt``, or a built controller whose ``name`` is not :attr:`name`
-            or whose ``agent`` or ``bounded`` differs from the spec's.
+            or whose ``agent`` differs from the spec's.
         """
         _check_gain(gain)
         if self.needs_dt and dt is not None and not (is_real(dt) and np.isfinite(dt) and dt > 0):
@@ -213,10 +226,9 @@ class ControllerSpec:
         if getattr(ctl, "name", None) != self.name:
             raise ValueError(f"controller {self.name!r} built one named {getattr(ctl, 'name', None)!r}; "
                              f"a controller's name must equal its registry key")
-        for attr, default in (("agent", "unicycle"), ("bounded", True)):
-            if getattr(ctl, attr, default) != getattr(self, attr):
-                raise ValueError(f"controller {self.name!r} built one with {attr}={getattr(ctl, attr, default)!r}; "
-                                 f"its spec says {attr}={getattr(self, attr)!r}")
+        if getattr(ctl, "agent", "unicycle") != self.agent:
+            raise ValueError(f"controller {self.name!r} built one with agent={getattr(ctl, 'agent', 'unicycle')!r}; "
+                             f"its spec says agent={self.agent!r}")
         return ctl
 
 
@@ -534,7 +546,7 @@ for _spec in (
                    note="eq. (11), s(x) = x / (|x| + eps)", color="C1", label="BLF, sigmoid (eps = 2)"),
     ControllerSpec("unsaturated", lambda gain, s, dt: UnsaturatedUnicycle(_predecessor_gain(gain, s)),
                    "UnsaturatedUnicycle(20 gain / (max v * diameter)): abs(u - w0) ~ 20 gain abs(w0) abs(z - C) / D",
-                   bounded=False, verify=lambda: UnsaturatedUnicycle(1.0), note="predecessor [3], no bound",
+                   verify=lambda: UnsaturatedUnicycle(1.0), note="predecessor [3], no bound",
                    color="C3", label="unsaturated"),
     ControllerSpec("naive-clip", lambda gain, s, dt: NaiveClip(_predecessor_gain(gain, s)),
                    "NaiveClip(20 gain / (max v * diameter)), clipped to +-w_max",
@@ -554,6 +566,16 @@ for _spec in (
                    needs_dt=True, verify=lambda s, dt: _cbf_margin(1.0, s, dt),
                    note="predecessor's law, CBF filter with a noise margin of 1% of the diameter",
                    color="C6", label="CBF with noise margin"),
+    ControllerSpec("blf-authors", lambda gain, s, dt: AuthorsBLF(gamma_rel=gain),
+                   "AuthorsBLF(gamma_rel = gain, eps = 2): the authors' code (their gamma_rel = 1 is gain 1), "
+                   "run with forward Euler as their code is", integrator="euler",
+                   verify=AuthorsBLF, note="the authors' published code: u = w0 (1 + gamma_rel s(x)), their walls",
+                   color="C7", label="authors' code"),
+    ControllerSpec("lloyd-capped", lambda gain, s, dt: CappedLloyd(gain * float(np.mean(s.v))),
+                   "CappedLloyd(v_max = gain x mean forward speed v of the scenario's robots)",
+                   agent="integrator", verify=lambda s, dt: CappedLloyd(float(np.mean(s.v))),
+                   note="discrete Lloyd with a speed cap (CoverageControl's ClairvoyantCVT)",
+                   color="C8", label="Lloyd, speed cap"),
 ):
     register_controller(_spec)
 
@@ -564,12 +586,55 @@ def _random(seed: int, n: int) -> Scenario:
                               w_max=1.0, signs="random", name=f"random-{n}-seed{seed}", dt=0.05, duration=200.0)
 
 
+#: The Gaussian mixture of the leaderboard's ``pentagon-gmm`` and ``convex-gmm`` (three components of widths
+#: 0.08-0.12 of the region's diameter and a uniform floor holding a fifth of the mass), placed in each region.
+_GMM_SPOTS = ((0.3, 0.3, 0.08), (0.7, 0.5, 0.12), (0.35, 0.75, 0.1))
+
+
+def _mixture(region: Region) -> GaussianMixture:
+    lo, hi = region.vertices.min(axis=0), region.vertices.max(axis=0)
+    means = [lo + (hi - lo) * (fx, fy) for fx, fy, _ in _GMM_SPOTS]
+    covs = [(w * region.diameter) ** 2 * np.eye(2) for _, _, w in _GMM_SPOTS]
+    inside = region.contains(np.array(means))
+    means = [m if ok else region.center for m, ok in zip(means, inside, strict=True)]
+    return GaussianMixture(np.array(means), np.array(covs), np.full(3, 0.8 / 3), base=0.2 / region.area)
+
+
+def _random_convex(seed: int) -> Region:
+    """A seeded random convex region: the hull of 12 points uniform in a disc of radius 400."""
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng([int(seed), 0xC0E5])
+    r, a = 400.0 * np.sqrt(rng.uniform(size=12)), rng.uniform(-np.pi, np.pi, 12)
+    pts = 400.0 + np.column_stack([r * np.cos(a), r * np.sin(a)])
+    return Region.from_vertices(pts[ConvexHull(pts).vertices])
+
+
+def _on(region: Region, seed: int, n: int, label: str, density: Any = None) -> Scenario:
+    d = region.diameter  # as "random": orbit radii of 1% to 5% of the diameter
+    return sc.random_scenario(region, n, seed, v=(0.006 * d, 0.015 * d), omega0=(0.3, 0.6), w_max=1.0,
+                              signs="random", density=density, name=f"{label}-{n}-seed{seed}", dt=0.05,
+                              duration=200.0)
+
+
+def _authors_case(seed: int, n: int) -> Scenario:
+    if seed not in (1, 2, 3):
+        raise ValueError(f"scenario 'authors-case' takes the case as its seed: 1, 2 or 3; got seed {seed!r}")
+    return sc.authors_case(seed)
+
+
 for _scenario in (
     ScenarioSpec("paper", lambda seed, n: sc.paper(), seeded=False),
     ScenarioSpec("lab", lambda seed, n: sc.lab(seed)),
     ScenarioSpec("sim6", lambda seed, n: sc.sim6(seed)),
     ScenarioSpec("swarm", lambda seed, n: sc.swarm(n, seed), sized=True),
     ScenarioSpec("random", _random, sized=True),
+    ScenarioSpec("pentagon-gmm", lambda seed, n: _on(sc.PAPER_REGION, seed, n, "pentagon-gmm",
+                                                     _mixture(sc.PAPER_REGION)), sized=True),
+    ScenarioSpec("convex", lambda seed, n: _on(_random_convex(seed), seed, n, "convex"), sized=True),
+    ScenarioSpec("convex-gmm", lambda seed, n: _on(_random_convex(seed), seed, n, "convex-gmm",
+                                                   _mixture(_random_convex(seed))), sized=True),
+    ScenarioSpec("authors-case", _authors_case),
 ):
     register_scenario(_scenario)
 

@@ -23,16 +23,18 @@ Besides the states it records, at every sample,
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .._common.errors import AgentError, TessellationError
 from .._common.progress import Progress
-from ..control.blf import blf_values
-from ..control.dynamics import AgentModel, agent_model
+from ..control.blf import BARRIERS, blf_values
+from ..control.declared import Claim, declared_claims, declared_input_limit
+from ..control.dynamics import INTEGRATORS, AgentModel, agent_model
 from ..control.problem import Observation, Scenario
 from ..geometry.tessellation import tessellate
 from .ensemble import ENGINES, Run, run_group, supported
@@ -120,7 +122,7 @@ class _Recorder:
         rec, row = self.arrays, self.row
         self.state(obs.t, obs.pose, obs.z, slack)
         rec["centroid"][row] = obs.tess.centroid
-        rec["V_k"][row] = blf_values(obs.tess, obs.region)
+        rec["V_k"][row] = blf_values(obs.tess, obs.region, obs.barrier)
         rec["H"][row] = float(obs.tess.cost.sum())
         rec["V_tol"][row] = v_tol
         if u is not None:
@@ -196,11 +198,12 @@ def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: f
 
 
 def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float64], t: float, dt: float,
-             channel: Channel | None) -> tuple[Observation, Observation]:
+             channel: Channel | None, barrier: str = "unit") -> tuple[Observation, Observation]:
     """The true observation and the one the controller sees; a geometry failure stops the run."""
     region, density = scenario.region, scenario.density
     try:
-        obs = Observation.from_scenario(scenario, pose, z, tessellate(z, region, density), t=t, dt=float(dt))
+        obs = Observation.from_scenario(scenario, pose, z, tessellate(z, region, density), t=t, dt=float(dt),
+                                        barrier=barrier)
     except TessellationError:
         raise  # the tessellation's own check failed: an internal error, never a run's outcome
     except AgentError as exc:
@@ -217,6 +220,37 @@ def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float6
                            time=t)) from None
 
 
+class Declared(NamedTuple):
+    """What a run takes from its controller's declarations (:mod:`coverage_ctrl.control.declared`)."""
+
+    barrier: str  #: the BLF's wall normalisation
+    claims: frozenset  #: the declared claims
+    input_limit: NDArray[np.float64] | None  #: the declared input bound, shape (N,), if one is declared
+
+
+def _declared(scenario: Scenario, controller: Any, integrator: Any) -> Declared:
+    """Check ``integrator`` and the controller's ``barrier`` and declarations (a ``ValueError`` naming them)."""
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {INTEGRATORS}; got {integrator!r}")
+    barrier = getattr(controller, "barrier", "unit")
+    if barrier not in BARRIERS:
+        raise ValueError(f"controller.barrier must be one of {BARRIERS}; got {barrier!r}")
+    claims = declared_claims(controller)
+    agent = getattr(controller, "agent", "unicycle")
+    limit = declared_input_limit(controller, scenario, agent) if Claim.INPUT_BOUND in claims else None
+    return Declared(barrier, claims, limit)
+
+
+def _stamp(res: SimulationResult, declared: Declared, integrator: str) -> SimulationResult:
+    """``res`` with the declarations and the integrator of its run."""
+    limit = declared.input_limit
+    if limit is not None:
+        limit = np.array(limit)
+        limit.setflags(write=False)
+    return dataclasses.replace(res, integrator=integrator, barrier=declared.barrier, claims=declared.claims,
+                               input_limit=limit)
+
+
 def simulate(
     scenario: Scenario,
     controller: Any,
@@ -227,6 +261,7 @@ def simulate(
     progress: bool = False,
     imperfections: Imperfections | None = None,
     engine: str = "auto",
+    integrator: str = "exact",
 ) -> SimulationResult:
     """Run ``controller`` on ``scenario`` with zero-order-hold sampling and exact integration.
 
@@ -257,6 +292,12 @@ def simulate(
         support (checked before it starts); a run the engine flags while running is still
         finished by the reference loop, from the start. ``result.engine`` says which
         produced the result.
+    integrator : {"exact", "euler"}, optional
+        ``"exact"`` (default): each held input is integrated exactly (arcs for unicycles), so that any
+        violation is the controller's. ``"euler"``: forward Euler as the authors' code does (the
+        position with the old heading, then the heading; :meth:`~coverage_ctrl.control.dynamics.UnicycleModel.euler`),
+        in the reference loop; the sampling allowance ``V_tol`` is derived for exact arcs and does not
+        bound Euler's error, so a claim broken under ``"euler"`` may be the integrator's.
 
     Returns
     -------
@@ -302,14 +343,22 @@ def simulate(
     _check_types(scenario, controller, progress)
     dt, n_steps, model, imp = _settings(scenario, controller, dt, duration, record_every, imperfections)
     _check_engine(engine)
+    declared = _declared(scenario, controller, integrator)
     if engine != "reference":
-        if supported(scenario, controller, imp):
+        if _batchable(scenario, controller, imp, declared, integrator):
             res = run_group([Run(scenario, controller, dt, n_steps, model, imp, record_every)], progress)[0]
             if res is not None:
-                return res
+                return _stamp(res, declared, integrator)
         elif engine == "batch":
             raise ValueError(_unsupported("the run"))
-    return _reference(scenario, controller, dt, n_steps, model, imp, record_every, progress)
+    return _stamp(_reference(scenario, controller, dt, n_steps, model, imp, record_every, progress,
+                             declared.barrier, integrator), declared, integrator)
+
+
+def _batchable(scenario: Scenario, controller: Any, imp: Imperfections, declared: Declared, integrator: str) -> bool:
+    """Whether the batch engine takes the run: :func:`~coverage_ctrl.simulation.ensemble.supported`, the unit
+    barrier and exact integration."""
+    return declared.barrier == "unit" and integrator == "exact" and supported(scenario, controller, imp)
 
 
 def _check_engine(engine: Any) -> None:
@@ -319,12 +368,13 @@ def _check_engine(engine: Any) -> None:
 
 def _unsupported(what: str) -> str:
     return (f"{what} is not supported by the batch engine: it needs a controller whose class declares "
-            f"pointwise = True, a uniform density and no imperfections; use engine='auto' to send it through the "
+            f"pointwise = True, a uniform density, no imperfections, the unit barrier and exact integration; use "
+            f"engine='auto' to send it through the "
             f"reference loop")
 
 
 def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, model: AgentModel, imp: Imperfections,
-               record_every: int, progress: bool) -> SimulationResult:
+               record_every: int, progress: bool, barrier: str = "unit", integrator: str = "exact") -> SimulationResult:
     """The reference loop of :func:`simulate` (checked arguments)."""
     n, v, omega0 = scenario.n, scenario.v, scenario.omega0
     channel = None if imp.ideal else Channel(imp, n, model.hold_input(omega0), scenario.w_max, model)
@@ -335,10 +385,11 @@ def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, mod
     status = Status(StatusCode.COMPLETED, f"ran {n_steps} steps of dt={dt:g} s")
     name = getattr(controller, "name", type(controller).__name__)
     bar = Progress(n_steps, label=f"{scenario.name}/{name}", enabled=progress)
+    advance = model.euler if integrator == "euler" else model.step
     try:
         for step in range(n_steps + 1):
             t = step * dt
-            obs, seen = _observe(scenario, pose, z, t, dt, channel)
+            obs, seen = _observe(scenario, pose, z, t, dt, channel, barrier)
             allowance.add(obs.g)  # for the step just taken (see module docstring)
             u_cmd, problem = check_inputs(controller.inputs(seen), model.name, n)
             u = u_cmd if channel is None or u_cmd is None else channel.apply(u_cmd, t)
@@ -352,7 +403,7 @@ def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, mod
                 break
             if u is None:
                 raise _Stop(Status(StatusCode.INVALID_INPUT, f"at t={t:g} s: {problem}", time=t))
-            pose, z = model.step(pose, v, omega0, u, dt)
+            pose, z = advance(pose, v, omega0, u, dt)
             allowance.hold(obs.g, zdot, model.turn_rate(u))
             slack = scenario.region.slack(z).min(axis=1)
             left = _left_region(z, slack, t + dt)
@@ -388,6 +439,7 @@ def simulate_batch(
     imperfections: Imperfections | Sequence[Imperfections | None] | None = None,
     progress: bool = False,
     engine: str = "auto",
+    integrator: str = "exact",
 ) -> list[SimulationResult]:
     """Run every ``(scenarios[i], controllers[i])`` pair; each result is the one :func:`simulate` gives.
 
@@ -412,6 +464,8 @@ def simulate_batch(
         A progress bar per group of runs advanced together (and per reference run).
     engine : {"auto", "reference", "batch"}
         As for :func:`simulate`.
+    integrator : {"exact", "euler"}
+        As for :func:`simulate` (every run).
 
     Returns
     -------
@@ -468,10 +522,12 @@ def simulate_batch(
     dts, durs, imps = (_per_run(k, v, n) for k, v in (("dt", dt), ("duration", duration),
                                                       ("imperfections", imperfections)))
     runs: list[Run] = []
+    decls: list[Declared] = []
     for i in range(n):
         try:
             _check_types(scenarios[i], ctrls[i], progress)
             d, steps, model, imp = _settings(scenarios[i], ctrls[i], dts[i], durs[i], record_every, imps[i])
+            decls.append(_declared(scenarios[i], ctrls[i], integrator))
         except (TypeError, ValueError) as exc:
             raise type(exc)(f"run {i}: {exc}") from exc
         runs.append(Run(scenarios[i], ctrls[i], d, steps, model, imp, record_every))
@@ -479,13 +535,14 @@ def simulate_batch(
     groups: dict[tuple, list[int]] = {}
     keys: dict[int, tuple] = {}  # the controllers' keys, once per object (runs hold them alive meanwhile)
     for i, run in enumerate(runs):
-        if engine != "reference" and supported(run.scenario, run.controller, run.imperfections):
+        if engine != "reference" and _batchable(run.scenario, run.controller, run.imperfections, decls[i], integrator):
             groups.setdefault(run.group_key(keys), []).append(i)
         elif engine == "batch":
             raise ValueError(_unsupported(f"run {i}"))
     for idx in groups.values():
         for i, res in zip(idx, run_group([runs[i] for i in idx], progress), strict=True):
             results[i] = res
-    return [res if res is not None else _reference(r.scenario, r.controller, r.dt, r.n_steps, r.model,
-                                                   r.imperfections, r.record_every, progress)
-            for res, r in zip(results, runs, strict=True)]
+    return [_stamp(res if res is not None else _reference(r.scenario, r.controller, r.dt, r.n_steps, r.model,
+                                                          r.imperfections, r.record_every, progress,
+                                                          dec.barrier, integrator), dec, integrator)
+            for res, r, dec in zip(results, runs, decls, strict=True)]

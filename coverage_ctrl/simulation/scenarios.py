@@ -17,7 +17,8 @@ from ..control.problem import Scenario
 from ..geometry.density import Density, Uniform
 from ..geometry.region import Region, random_points
 
-__all__ = ["PAPER_REGION", "lab", "paper", "random_scenario", "restart", "sim6", "swarm"]
+__all__ = ["AUTHORS_CASES", "PAPER_REGION", "authors_case", "lab", "paper", "random_scenario", "restart", "sim6",
+           "swarm"]
 
 #: The convex pentagon of the paper's simulations.
 PAPER_REGION = Region.from_vertices([(0, 0), (300, 0), (800, 300), (300, 600), (0, 300)])
@@ -147,6 +148,39 @@ def sim6(seed: int = 0) -> Scenario:
     region = Region.rectangle(0, 0, 800, 600)
     return random_scenario(region, 6, seed, v=40.0, omega0=0.8, w_max=2.0, margin=20.0,
                            name=f"sim6-seed{seed}", dt=0.01, duration=500.0)
+
+
+#: The authors' three initial-pose cases (their ``Config.m``, MATLAB code of the journal version): per case,
+#: the rows ``x``, ``y`` (length) and ``theta`` (rad) of their six robots (columns).
+AUTHORS_CASES: dict[int, tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]] = {
+    1: ((60.68, 624.4, 350.6, 579.2, 782.5, 430.3), (301.0, 43.43, 161.5, 299.7, 408.0, 482.4),
+        (2.394, 0.414, 1.810, 5.715, 1.341, 2.84)),
+    2: ((177.1, 696.9, 165.7, 734.8, 390.3, 489.3), (459.7, 311.5, 177.7, 113.1, 48.70, 443.5),
+        (2.773, 0.995, 5.529, 1.722, 2.603, 1.860)),
+    3: ((349.1, 20.24, 439.9, 348.4, 336.6, 263.8), (123.2, 371.5, 180.3, 159.6, 372.3, 317.5),
+        (0.845, 3.227, 1.159, 4.934, 5.366, 3.105)),
+}
+
+
+def authors_case(case: int = 1) -> Scenario:
+    """The authors' own simulation, one of their three initial-pose cases (:data:`AUTHORS_CASES`): 6 robots in
+    ``800 x 600``, ``v = 40``, ``w0 = 0.8``, ``w_max = 2`` (their ``wSat``), ``dt = 0.01`` s, 500 s.
+
+    Examples
+    --------
+    >>> s = authors_case(2)
+    >>> s.name, s.n, s.pose0[0].tolist(), s.dt
+    ('authors-case2', 6, [177.1, 459.7, 2.773], 0.01)
+    >>> authors_case(4)
+    Traceback (most recent call last):
+    ...
+    ValueError: case must be 1, 2 or 3 (the authors' Config.m has three); got 4
+    """
+    if not is_integer(case) or case not in AUTHORS_CASES:
+        raise ValueError(f"case must be 1, 2 or 3 (the authors' Config.m has three); got {case!r}")
+    pose0 = np.array(AUTHORS_CASES[case], dtype=float).T
+    return Scenario(Region.rectangle(0, 0, 800, 600), pose0, 40.0, 0.8, 2.0, name=f"authors-case{case}",
+                    dt=0.01, duration=500.0)
 
 
 def swarm(n: int = 100, seed: int = 0, density: Density | None = None,

@@ -10,7 +10,8 @@ from __future__ import annotations
 from typing import Any
 
 from ..analysis import claims as C
-from .core import Outcome, Property, Subject, combine, is_unicycle, safe_dt
+from ..control.declared import Claim
+from .core import Outcome, Property, Subject, combine, declares, safe_dt
 from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
 
 __all__ = ["INPUT_BOUNDS", "check_input_bounds", "is_bounded"]
@@ -42,7 +43,7 @@ def _slack_target(res: Any) -> C.ClaimResult:
 
 
 def is_bounded(subject: Subject) -> bool:
-    """Unicycle controllers that claim an input bound (``bounded``, default True).
+    """Controllers that declare an input bound (:attr:`Claim.INPUT_BOUND <coverage_ctrl.control.declared.Claim>`).
 
     Examples
     --------
@@ -52,10 +53,10 @@ def is_bounded(subject: Subject) -> bool:
     >>> is_bounded(Subject("unsaturated", controller=lambda: UnsaturatedUnicycle(1e-3))), is_bounded(Subject("math"))
     (False, False)
     """
-    return is_unicycle(subject) and bool(getattr(subject.make_controller(), "bounded", True))
+    return declares(subject, Claim.INPUT_BOUND)
 
 
 INPUT_BOUNDS = Property(
-    "input_bounds", "|u_k| <= w_max at every recorded sample of runs from hard states "
-    "(next to edges and vertices, up to 64 agents, up to 640 steps)", "max |u| / w_max",
+    "input_bounds", "|u_k| <= its declared bound at every recorded sample of runs from hard states "
+    "(next to edges and vertices, up to 64 agents, up to 640 steps)", "max |u| / bound",
     trajectory_cases(long_runs=True), check_input_bounds, is_bounded, cost=0.75)

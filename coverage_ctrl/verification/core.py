@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from ..analysis import claims as C
 from ..control.blf import blf_gradient
+from ..control.declared import Claim, declared_claims
 from ..control.dynamics import agent_model
 from ..control.problem import Observation, Scenario
 from ..geometry.jacobian import centroid_jacobian
@@ -45,6 +46,7 @@ __all__ = [
     "Property",
     "Subject",
     "combine",
+    "declares",
     "describe",
     "evaluate",
     "format_array",
@@ -252,9 +254,9 @@ def describe(example: Any) -> str:
 def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np.float64] | None = None,
             t: float = 0.0, dt: float | None = None) -> Observation:
     """The observation of ``scenario`` at ``pose`` (default: the initial one), as :func:`~coverage_ctrl.simulate`
-    makes it for ``subject``'s agent model: integrator agents sit at the virtual centres of ``pose`` with
-    no heading (NaN). ``dt`` (default :func:`safe_dt`) is the holding period the observation announces
-    (simulate always sets one).
+    makes it for ``subject``'s agent model and barrier: integrator agents sit at the virtual centres of ``pose``
+    with no heading (NaN), and ``obs.g`` is the gradient of the BLF the controller descends (its ``barrier``).
+    ``dt`` (default :func:`safe_dt`) is the holding period the observation announces (simulate always sets one).
 
     Parameters
     ----------
@@ -283,7 +285,10 @@ def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np
     pose, z = model.initial(scenario.pose0 if pose is None else np.asarray(pose, dtype=float), scenario.v,
                             scenario.omega0)
     dt = safe_dt(scenario) if dt is None else dt
-    return Observation.from_scenario(scenario, pose, z, tess_fn(z, scenario.region, scenario.density), t=t, dt=dt)
+    barrier = "unit" if subject is None or subject.controller is None else getattr(
+        subject.make_controller(scenario, dt), "barrier", "unit")  # the BLF behind obs.g, as simulate has it
+    return Observation.from_scenario(scenario, pose, z, tess_fn(z, scenario.region, scenario.density), t=t, dt=dt,
+                                     barrier=barrier)
 
 
 def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
@@ -367,6 +372,20 @@ def combine(results: list[C.ClaimResult]) -> Outcome:
 
 
 # ---- which subjects a property applies to ------------------------------------------------
+
+def declares(subject: Subject, *claims: Claim) -> bool:
+    """A controller that declares any of ``claims`` (:func:`~coverage_ctrl.control.declared.declared_claims`).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, UnsaturatedUnicycle
+    >>> declares(Subject("blf", controller=BLFController), Claim.INPUT_BOUND)
+    True
+    >>> declares(Subject("u", controller=lambda: UnsaturatedUnicycle(1.0)), Claim.INPUT_BOUND), declares(Subject("m"))
+    (False, False)
+    """
+    return subject.kind == "controller" and bool(declared_claims(subject.make_controller()) & set(claims))
+
 
 def is_math(subject: Subject) -> bool:
     """The core math (no controller).

@@ -9,10 +9,10 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ..analysis import claims as C
-from ..control.controllers import UnsaturatedUnicycle
+from ..control.declared import Claim
 from ..control.dynamics import agent_model
 from ..simulation.run import simulate
-from .core import Outcome, Property, Subject, combine, is_controller, is_unicycle, safe_dt
+from .core import Outcome, Property, Subject, combine, declares, is_unicycle, safe_dt
 from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
 
 __all__ = ["LLOYD_DESCENT", "UNSATURATED_DESCENT", "check_lloyd_descent", "check_unsaturated_descent"]
@@ -58,17 +58,20 @@ def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome
 
 
 def _integrator(subject: Subject) -> bool:
-    return is_controller(subject) and not agent_model(subject.agent()).turns
+    """An integrator controller that declares H's descent."""
+    return declares(subject, Claim.H_DESCENT) and not agent_model(subject.agent()).turns
 
 
 def _predecessor(subject: Subject) -> bool:
-    return is_unicycle(subject) and isinstance(subject.raw_controller(), UnsaturatedUnicycle)
+    """A unicycle controller that declares H's descent (in continuous time)."""
+    return is_unicycle(subject) and declares(subject, Claim.H_DESCENT)
 
 
 LLOYD_DESCENT = Property(
-    "lloyd_descent", "Lloyd's H never increases (gain dt <= 1)", "largest rise of H / H(0)",
+    "lloyd_descent", "an integrator law that declares H's descent (Lloyd, gain dt <= 1) never raises H",
+    "largest rise of H / H(0)",
     trajectory_cases(max_agents=8), check_lloyd_descent, _integrator, cost=0.5)
 UNSATURATED_DESCENT = Property(
-    "unsaturated_descent", "the predecessor's law (clipped or not) has dH/dt <= 0 in "
-    "continuous time at every sample", "dH/dt / scale", trajectory_cases(max_agents=16),
+    "unsaturated_descent", "a unicycle law that declares H's descent (the predecessor's, clipped or not) has "
+    "dH/dt <= 0 in continuous time at every sample", "dH/dt / scale", trajectory_cases(max_agents=16),
     check_unsaturated_descent, _predecessor, cost=0.5)

@@ -16,11 +16,12 @@ from numpy.typing import NDArray
 
 from ..analysis import claims as C
 from ..control.controllers import BLFController
+from ..control.declared import Claim, declared_hops
 from ..control.distributed import message_passing_inputs
 from ..control.problem import Scenario
 from ..geometry.tessellation import Tessellation
 from . import strategies as S
-from .core import Outcome, Property, Subject, describe, format_array, is_controller, observe
+from .core import Outcome, Property, Subject, declares, describe, format_array, observe
 
 __all__ = [
     "DISTRIBUTEDNESS",
@@ -120,9 +121,12 @@ def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
     obs = observe(s, subject)
     ctl = subject.make_controller(s, obs.dt)
     nb = _neighbour_sets(obs.tess)
-    hop1 = nb[k] | {k}
-    hop2 = set().union(*(nb[i] for i in hop1)) | hop1
-    outside = np.array(sorted(set(range(s.n)) - hop2), dtype=int)
+    hops = declared_hops(ctl)
+    inner = {k}  # the agents within hops - 1 of k: their neighbour sets must not change
+    for _ in range(hops - 1):
+        inner = inner | set().union(*(nb[i] for i in inner))
+    reach = inner | set().union(*(nb[i] for i in inner))  # within hops of k
+    outside = np.array(sorted(set(range(s.n)) - reach), dtype=int)
     assume(outside.size > 0)
     shift = np.zeros_like(obs.z)
     shift[outside] = case.moves[outside] * s.region.diameter
@@ -132,8 +136,8 @@ def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
     pose2[:, :2] += shift
     obs2 = observe(s, subject, pose=pose2)
     nb2 = _neighbour_sets(obs2.tess)
-    assume(all(nb2[i] == nb[i] for i in hop1))  # k's two-hop neighbourhood is unchanged
-    r = C.distributedness(ctl.inputs(obs), ctl.inputs(obs2), k, outside)
+    assume(all(nb2[i] == nb[i] for i in inner))  # k's neighbourhood of the declared hops is unchanged
+    r = C.distributedness(ctl.inputs(obs), ctl.inputs(obs2), k, outside, hops)
     return Outcome(ok=r.ok, value=r.value, detail=r.detail)
 
 
@@ -180,12 +184,16 @@ def check_message_passing(subject: Subject, case: PerturbationCase) -> Outcome:
 
 
 def _is_blf(subject: Subject) -> bool:
-    return is_controller(subject) and isinstance(subject.raw_controller(), BLFController)
+    return declares(subject, Claim.DISTRIBUTED) and isinstance(subject.raw_controller(), BLFController)
+
+
+def _distributed(subject: Subject) -> bool:
+    return declares(subject, Claim.DISTRIBUTED)
 
 
 DISTRIBUTEDNESS = Property(
-    "distributedness", "u_k does not change when agents outside k's two-hop neighbourhood move",
-    "largest change of u_k", perturbation_cases(), check_distributedness, is_controller, cost=2.0)
+    "distributedness", "u_k does not change when agents beyond k's declared hops (two for the BLF laws) move",
+    "largest change of u_k", perturbation_cases(), check_distributedness, _distributed, cost=2.0)
 MESSAGE_PASSING = Property(
     "message_passing", "inputs from agents that hear only within R equal the centralised ones "
     "when R covers the cells, and are reported otherwise", "largest difference",

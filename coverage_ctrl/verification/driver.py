@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..control.declared import declared_claims, declared_hops, declared_input_limit
 from ..simulation.ensemble import is_pointwise
 from ..simulation.run import check_inputs
 
@@ -105,6 +106,31 @@ class Guarded:
     @property
     def name(self) -> str:
         return str(getattr(self.inner, "name", type(self.inner).__name__))
+
+    @property
+    def claims(self) -> frozenset:
+        """The wrapped controller's declared claims; an invalid declaration is its failure (``ControllerError``)."""
+        try:
+            return declared_claims(self.inner)
+        except (TypeError, ValueError) as exc:
+            raise ControllerError(f"its claims declaration is invalid: {exc}", "invalid output", exc) from exc
+
+    @property
+    def hops(self) -> int:
+        """The wrapped controller's declared hops (``ControllerError`` if invalid)."""
+        try:
+            return declared_hops(self.inner)
+        except ValueError as exc:
+            raise ControllerError(f"its hops declaration is invalid: {exc}", "invalid output", exc) from exc
+
+    def input_limit(self, scenario: Any) -> np.ndarray:
+        """The wrapped controller's declared input bound, checked; one that raises or is invalid is its failure."""
+        try:
+            return declared_input_limit(self.inner, scenario, self.agent)
+        except ValueError as exc:
+            raise ControllerError(f"input_limit() is invalid: {exc}", "invalid output", exc) from exc
+        except (Exception, SystemExit) as exc:  # user code
+            raise ControllerError(f"input_limit() raised {type(exc).__name__}: {exc}", "raised", exc) from exc
 
     @property
     def pointwise(self) -> bool:

@@ -10,15 +10,17 @@ centres in one step). The claims and their tolerances are
 from __future__ import annotations
 
 from ..analysis import claims as C
-from .core import Outcome, Property, Subject, combine, is_unicycle, local_safe_dt
+from ..control.declared import Claim, declared_claims
+from .core import Outcome, Property, Subject, combine, declares, local_safe_dt
+from .driver import ControllerError
 from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
 
 __all__ = ["BLF_INVARIANCE", "check_blf_invariance"]
 
 
 def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
-    """The state constraint, BLF descent (``V_dot <= 0``, ``V <= V(0) + V_tol``) and, for a
-    bounded controller, the input bound, at every sample of a run with ``dt`` up to
+    """Of the claims the controller declares: the state constraint, BLF descent (``V_dot <= 0``,
+    ``V <= V(0) + V_tol``) and the input bound, at every sample of a run with ``dt`` up to
     :func:`~.core.local_safe_dt`.
 
     Examples
@@ -33,13 +35,22 @@ def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
     """
     dt = case.dt_fraction * local_safe_dt(case.scenario)
     res = run(subject, case, dt)
-    results = [C.state_constraint(res), C.blf_descent(res)]
-    if getattr(subject.make_controller(case.scenario, dt), "bounded", True):
-        results.append(C.input_bound(res))
+    claims = declared_claims(subject.make_controller(case.scenario, dt))
+    results = [check(res) for claim, check in ((Claim.REGION_INVARIANCE, C.state_constraint),
+                                               (Claim.V_DESCENT, C.blf_descent), (Claim.INPUT_BOUND, C.input_bound))
+               if claim in claims]
+    if not results:  # the property applies by the probe scenario's declaration: this one declares otherwise
+        raise ControllerError(f"it declares {sorted(map(str, claims))} on {case.scenario.name}, none of the claims "
+                              "it declared on the paper scenario that this property checks: a controller's claims "
+                              "must not depend on the scenario", "invalid output")
     return with_dt(combine(results), case, dt, "local_safe_dt")
 
 
+def _claims_invariance(subject: Subject) -> bool:
+    return declares(subject, Claim.REGION_INVARIANCE, Claim.V_DESCENT)
+
+
 BLF_INVARIANCE = Property(
-    "blf_invariance", "centres stay inside, V <= V(0) + V_tol, V_dot <= 0 (and |u| <= w_max "
-    "if bounded) at every sample (dt <= local_safe_dt)", "worst relative excess",
-    trajectory_cases(), check_blf_invariance, is_unicycle, cost=1.0)
+    "blf_invariance", "of the declared claims: centres stay inside, V <= V(0) + V_tol and V_dot <= 0, "
+    "|u| <= its bound, at every sample (dt <= local_safe_dt)", "worst relative excess",
+    trajectory_cases(), check_blf_invariance, _claims_invariance, cost=1.0)

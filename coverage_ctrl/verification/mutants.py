@@ -85,6 +85,7 @@ class NeverMoves(Controller):
     """u = omega0 for ever: the centres never move (bounded, safe, distributed, useless)."""
 
     name = "never-moves"
+    claims = BLFController.claims  # a mutant of the reference law makes its claims
 
     def inputs(self, obs: Observation) -> np.ndarray:
         return np.array(obs.omega0, dtype=float)
@@ -94,6 +95,7 @@ class LateOvershoot(Controller):
     """eq. (11), but agent 0 gets 1.1 w_max from its 251st call on (late in a run)."""
 
     name = "late-overshoot"
+    claims = BLFController.claims
     LATE = 250
 
     def __init__(self) -> None:

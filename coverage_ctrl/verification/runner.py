@@ -27,7 +27,7 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from hypothesis import find, given, settings
@@ -38,7 +38,7 @@ from .._common.atomic import write_csv, write_text
 from .._common.progress import Progress
 from ..analysis import claims as C
 from ..analysis.verdicts import Verdict
-from ..control.dynamics import agent_model
+from ..control.declared import Claim, declaration_help, declared_claims
 from ..control.problem import Scenario
 from ..geometry.region import Region
 from ..simulation.registry import ControllerRecipe
@@ -414,19 +414,31 @@ def suite_scenarios(n_random: int = 40) -> list[Any]:
     return cases
 
 
-def scenario_claims(res: Any, controller: Any) -> list[C.ClaimResult]:
-    """The claims the scenario suite checks on one run: the state constraint, the input
-    bound (bounded unicycle controllers), BLF descent (unicycles) or Lloyd descent
-    (integrators), and liveness."""
-    out = [C.state_constraint(res)]
-    if agent_model(res.agent).turns:
-        if getattr(controller, "bounded", True):
-            out.append(C.input_bound(res))
-        out.append(C.blf_descent(res))
-    else:
-        out.append(C.lloyd_descent(res))
-    out.append(C.liveness(res))
-    return out
+def scenario_claims(res: Any, controller: Any = None) -> list[C.ClaimResult]:
+    """The claims the scenario suite gates on one run: those the run's controller declared (``res.claims``)
+    among the ones a single run can show (:func:`~coverage_ctrl.analysis.claims.claim_checks`: every claim but
+    distributedness, which the ``distributedness`` property checks). ``controller`` is not read (kept for
+    callers that pass it)."""
+    return _gated(res, C.claim_checks(res))
+
+
+def _gated(res: Any, checks: dict[Claim, C.ClaimResult | None]) -> list[C.ClaimResult]:
+    return [r for c, r in checks.items() if c in res.claims and r is not None]
+
+
+#: Which claims each property is evidence for (the gate's per-claim verdicts, ``claims.csv``).
+PROPERTY_CLAIMS: dict[str, tuple[Claim, ...]] = {
+    "input_bounds": (Claim.INPUT_BOUND,),
+    "blf_invariance": (Claim.REGION_INVARIANCE, Claim.V_DESCENT, Claim.INPUT_BOUND),
+    "distributedness": (Claim.DISTRIBUTED,), "message_passing": (Claim.DISTRIBUTED,),
+    "lloyd_descent": (Claim.H_DESCENT,), "unsaturated_descent": (Claim.H_DESCENT,),
+}
+
+
+def _claim_columns(res: Any, checks: dict[Claim, C.ClaimResult | None]) -> dict[str, str]:
+    """Per claim of the vocabulary, its :class:`~coverage_ctrl.analysis.claims.ClaimOutcome` on one run."""
+    return {f"claim_{c}": str(C.ClaimOutcome.of(c in res.claims, None if r is None else r.ok))
+            for c, r in checks.items()}
 
 
 def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_random: int = 40, quick: bool = False,
@@ -482,8 +494,9 @@ def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_rando
         V0 = float(res.V[0])
         fin = np.isfinite(res.V)
         u = np.asarray(res.u)
-        checked = scenario_claims(res, ctl)
-        by = {c.claim: c for c in checked}
+        checks = C.claim_checks(res)
+        checked = _gated(res, checks)
+        row.update(_claim_columns(res, checks))
         row.update({
             "status": res.status.code.value, "steps": len(res.t) - 1,
             "max_u_over_w_max": float(np.nanmax(np.abs(u) / s.w_max[None, :])) if u.ndim == 2 else float("nan"),
@@ -494,7 +507,7 @@ def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_rando
             "final_err_over_diameter": float(
                 np.max(np.linalg.norm(res.z[fin][-1] - res.centroid[fin][-1], axis=1)) / s.region.diameter),
             "V_end_over_V0": float(res.V[fin][-1] / V0) if V0 > 0 else 0.0,
-            "liveness": by["liveness"].value,
+            "liveness": checks[Claim.CONVERGENCE].value,
             "near_cvt": bool(C.near_cvt(res)[-1]),
         })
         bad = [f"{c.claim}: {c.detail}" for c in checked if not c.ok]
@@ -558,6 +571,45 @@ def load_controller(spec: str) -> ControllerRecipe:
     return recipe
 
 
+def _claim_row(name: str, claim: Claim, runs: Any, props: list[PropertyResult],
+               declared: frozenset | None) -> dict[str, Any]:
+    """One row of :meth:`VerifyReport.claim_verdicts` (``declared`` None: inferred from the outcomes)."""
+    import pandas as pd
+
+    key = f"claim_{claim}"
+    col = runs[key].dropna() if key in runs else pd.Series(dtype=str)
+    col = col[col != str(C.ClaimOutcome.NOT_MEASURED)]
+    props = [r for r in props if claim in PROPERTY_CLAIMS.get(r.property, ())]
+    failed = [r for r in props if not r.ok and _blames(r, claim)]
+    is_declared = claim in declared if declared is not None else bool(col.isin(["PASS", "FAIL"]).any() or props)
+    broken = int(col.isin(["FAIL", str(C.ClaimOutcome.NOT_CLAIMED_BROKEN)]).sum())
+    if is_declared:
+        verdict = ("ERROR" if failed and not broken and all(r.error for r in failed) else
+                   "FAIL" if broken or failed else
+                   "PASS" if len(col) or props else str(C.ClaimOutcome.NOT_MEASURED))
+    else:
+        verdict = str(C.ClaimOutcome.NOT_CLAIMED_BROKEN if broken else C.ClaimOutcome.NOT_CLAIMED_HELD if len(col)
+                      else C.ClaimOutcome.NOT_MEASURED)
+    return {"controller": name, "claim": str(claim), "declared": is_declared, "verdict": verdict,
+            "suite_runs": len(col), "suite_broken": broken,
+            "properties": "; ".join(f"{r.property} {r.verdict}" for r in props)}
+
+
+#: The claim function whose failure each claim's verdict follows, in a property that checks several.
+_CHECKED_AS = {Claim.REGION_INVARIANCE: "state_constraint", Claim.V_DESCENT: "blf_descent",
+               Claim.INPUT_BOUND: "input_bound"}
+
+
+def _blames(r: PropertyResult, claim: Claim) -> bool:
+    """Whether property result ``r`` (not ok) is evidence against ``claim``: a property of that claim alone, an
+    error, or one whose failing check (the first words of its worst case or counterexample) is the claim's."""
+    if r.error is not None or len(PROPERTY_CLAIMS.get(r.property, ())) == 1:
+        return True
+    text = f"{r.counterexample or ''} {r.worst_detail}"
+    name = _CHECKED_AS.get(claim)
+    return name is not None and (text.lstrip().startswith(f"{name}:") or f" {name}: " in text)
+
+
 @dataclass(frozen=True)
 class VerifyReport:
     """What ``verify`` found; :attr:`verdict` is PASS, FAIL or ERROR (see the module docstring).
@@ -584,6 +636,37 @@ class VerifyReport:
     gating: set[str]
     seconds: float
     factory_error: str | None = None
+    undeclared: tuple[str, ...] = ()  # controllers that declare no claims (gating ones: nothing to gate)
+
+    declared: tuple[tuple[str, frozenset], ...] = ()  # each gating controller's declared claims
+    suite_requested: bool = False  # the scenario suite was asked for: a declared claim it alone shows must be shown
+
+    def claim_verdicts(self) -> Any:
+        """Per gating controller and claim of the vocabulary: whether it is declared, and its verdict from the
+        properties (:data:`PROPERTY_CLAIMS`) and the scenario suite (columns ``claim_<name>``): PASS, FAIL,
+        or for an undeclared claim what the suite measured (``not claimed (held)`` / ``not claimed (broken)``);
+        ``not measured`` where nothing could show it.
+
+        Examples
+        --------
+        >>> import pandas as pd
+        >>> suite = pd.DataFrame({"controller": ["c", "c"], "claim_input_bound": ["PASS", "FAIL"],
+        ...                       "claim_h_descent": ["not claimed (held)", "not claimed (broken)"]})
+        >>> rep = VerifyReport([], [], suite, {"c"}, 1.0, declared=(("c", frozenset({Claim.INPUT_BOUND})),))
+        >>> t = rep.claim_verdicts().set_index("claim")
+        >>> t.loc[["input_bound", "h_descent"], ["declared", "verdict", "suite_runs", "suite_broken"]].values.tolist()
+        [[True, 'FAIL', 2, 1], [False, 'not claimed (broken)', 2, 1]]
+        """
+        import pandas as pd
+
+        known = dict(self.declared)
+        s = self.scenarios
+        names = [n for n in sorted(self.gating) if n in known] if known else sorted(self.gating)  # controllers
+        rows = [_claim_row(name, claim, s[s.controller == name] if len(s) and "controller" in s else s,
+                           [r for r in self.properties if r.subject == name], known.get(name))
+                for name in names for claim in Claim]
+        return pd.DataFrame(rows, columns=["controller", "claim", "declared", "verdict", "suite_runs",
+                                           "suite_broken", "properties"])
 
     @property
     def reference_violations(self) -> list[PropertyResult]:
@@ -616,7 +699,27 @@ class VerifyReport:
             return Verdict.ERROR
         if self.reference_violations or len(self.scenario_violations) or self.uncaught:
             return Verdict.FAIL
+        if set(self.undeclared) & self.gating or self.unshown:
+            return Verdict.INCONCLUSIVE
         return Verdict.PASS
+
+    @property
+    def unshown(self) -> list[str]:
+        """Declared claims of gating controllers that nothing checked, as ``controller: claim`` (verdict
+        INCONCLUSIVE): all of a controller's claims, or one only the scenario suite shows (convergence) when
+        the suite was asked for and every scenario was refused. A claim left out by ``--no-scenarios`` is
+        not counted here (the command line says liveness was not checked)."""
+        if not self.declared:
+            return []
+        table = self.claim_verdicts()
+        out = []
+        for name, rows in table[table.declared].groupby("controller"):
+            unmeasured = rows[rows.verdict == str(C.ClaimOutcome.NOT_MEASURED)]
+            if len(unmeasured) == len(rows):
+                out += [f"{name}: {c}" for c in unmeasured.claim]
+            elif self.suite_requested:
+                out += [f"{name}: {c}" for c in unmeasured.claim if c == str(Claim.CONVERGENCE)]
+        return out
 
     @property
     def ok(self) -> bool:
@@ -643,6 +746,66 @@ def _summary_rows(results: list[PropertyResult], gating: set[str]) -> list[dict[
         "minimal_counterexample": r.counterexample or "", "error": r.error or "",
         "rejected": r.rejected, "rejected_detail": r.rejected_detail,
         "seconds": round(r.seconds, 2)} for r in results]
+
+
+def _declarations(subjects: list[Subject], gating: set[str]) -> tuple[tuple[str, frozenset], ...]:
+    """The declared claims of the controllers named in ``gating`` (those whose factory builds one)."""
+    out = []
+    for s in subjects:
+        if s.name in gating and s.controller is not None:
+            try:
+                out.append((s.name, declared_claims(s.make_controller())))
+            except (ControllerError, TypeError, ValueError):
+                continue  # reported as the factory's error
+    return tuple(out)
+
+
+def _registered(baselines: bool, log: Callable[[str], None]) -> tuple[list[Subject], set[str], tuple[str, ...]]:
+    """The core math and the registered controllers (read now: registered ones count), the gating ones' names,
+    and those that declare no claims (each logged with what it can declare)."""
+    subjects = ([REFERENCE["core-math"], *registered_subjects("reference").values()]
+                + (list(registered_subjects("baseline").values()) if baselines else []))
+    undeclared = tuple(name for name, claims in _declarations(subjects, {s.name for s in subjects}) if not claims)
+    for name in undeclared:
+        log(f"verify: {declaration_help(name)}")
+    return subjects, {s.name for s in subjects if s.reference}, undeclared
+
+
+def _probe() -> Scenario:
+    from ..simulation import scenarios as sc
+
+    return sc.paper()
+
+
+class _UserSubject(NamedTuple):
+    """A user's controller made ready for :func:`verify`."""
+
+    subjects: list[Subject]  #: the one subject, or none if its factory failed
+    gating: set[str]
+    factory_error: str | None  #: why the factory failed (verdict ERROR)
+    undeclared: tuple[str, ...]  #: its name, if it declares no claims (verdict INCONCLUSIVE)
+
+
+def _user_subject(controller: str | ControllerRecipe, log: Callable[[str], None]) -> _UserSubject:
+    """The subject of a user's controller (``package.module:factory`` or a recipe); a factory that raises, builds
+    no controller or declares claims outside the vocabulary is an error, one that declares none is logged."""
+    recipe = load_controller(controller) if isinstance(controller, str) else ControllerRecipe.of(controller)
+    subject = Subject(recipe.name, controller=recipe, reference=True, note="user controller")
+    try:
+        made = subject.make_controller()  # a factory that raises or builds no controller: verdict ERROR
+        claims = made.claims  # an invalid declaration (claims, hops, input_limit): ControllerError, verdict ERROR
+        if Claim.DISTRIBUTED in claims:
+            made.hops  # noqa: B018 - read to check it
+        if Claim.INPUT_BOUND in claims:
+            made.input_limit(_probe())
+        if not claims:
+            log(f"verify: {declaration_help(recipe.name)}")
+            return _UserSubject([subject], {recipe.name}, None, (recipe.name,))
+    except ControllerError as exc:
+        return _UserSubject([], {recipe.name}, f"{exc.kind}: {exc}", ())
+    except (TypeError, ValueError) as exc:  # a declaration outside the vocabulary
+        return _UserSubject([], {recipe.name}, f"invalid claims declaration: {exc}", ())
+    return _UserSubject([subject], {recipe.name}, None, ())
 
 
 def verify(*, out: str | Path = "reports/verify", profile: str = "ci",
@@ -675,7 +838,7 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci",
     ...                  max_examples=1, progress=False, log=lambda m: None)
     ...     files = sorted(os.listdir(out))
     >>> str(rep.verdict), files
-    ('PASS', ['summary.csv'])
+    ('PASS', ['claims.csv', 'summary.csv'])
     >>> sorted({p.property for p in rep.properties})
     ['blf_invariance', 'distributedness', 'finite_differences', 'input_bounds', 'message_passing', 'partition']
     """
@@ -686,29 +849,21 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci",
     results: list[PropertyResult] = []
     mres: list[MutantResult] = []
     frames: list[Any] = []
+    undeclared: tuple[str, ...] = ()
     factory_error = None
-    subjects: list[Subject] = []
-    gating: set[str] = set()
-    if controller is not None:  # a user's controller: "package.module:factory", or its recipe loaded already
+    if controller is not None:  # a user's controller: "package.module:factory", its recipe, or a factory
         mutants = False
-        recipe = load_controller(controller) if isinstance(controller, str) else controller
-        gating = {recipe.name}
-        subject = Subject(recipe.name, controller=recipe, reference=True, note="user controller")
-        try:
-            subject.make_controller()  # a factory that raises or builds no controller: verdict ERROR
-            subjects = [subject]
-        except ControllerError as exc:
-            factory_error = f"{exc.kind}: {exc}"
+        subjects, gating, factory_error, undeclared = _user_subject(controller, log)
     else:
-        subjects = ([REFERENCE["core-math"], *registered_subjects("reference").values()]  # read now: registered
-                    + (list(registered_subjects("baseline").values()) if baselines else []))  # ones count
-        gating = {s.name for s in subjects if s.reference}
+        subjects, gating, undeclared = _registered(baselines, log)
 
     def report() -> VerifyReport:
         scen = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
             columns=["scenario", "controller", "status", "violations", "error"])
-        return VerifyReport(results, mres, scen, gating, time.perf_counter() - start, factory_error)
+        return VerifyReport(results, mres, scen, gating, time.perf_counter() - start, factory_error, undeclared,
+                            declared, suite_requested=scenarios)
 
+    declared = _declarations(subjects, gating)
     complete = False
     try:
         checked = subjects + (list(MUTANTS.values()) if mutants else [])
@@ -748,8 +903,12 @@ def verify(*, out: str | Path = "reports/verify", profile: str = "ci",
                 columns=["mutant", "caught", "by_property", "detail"]))
         if scenarios:
             write_csv(out / "scenarios.csv", rep.scenarios)
-        if controller is not None:
-            write_text(out / "verdict.txt", f"{rep.verdict}\n" + "".join(f"ERROR: {e}\n" for e in rep.errors))
+        if gating and complete:
+            write_csv(out / "claims.csv", rep.claim_verdicts())
+        if controller is not None:  # an incomplete run has no verdict of its own (found: an interrupted one read PASS)
+            verdict = rep.verdict if complete else "INCONCLUSIVE\nthe run did not complete (interrupted or crashed)"
+            write_text(out / "verdict.txt", f"{verdict}\n" + "".join(f"ERROR: {e}\n" for e in rep.errors)
+                       + "".join(f"NOT CHECKED: {u}\n" for u in rep.unshown))
     if complete and controller is None and ledger is not None:
         write_text(out / "claims.md", ledger(rep))
     return rep

@@ -10,7 +10,7 @@ Verify it from this folder: coverage-ctrl verify --controller soft_blf:make
 
 import numpy as np
 
-from coverage_ctrl import Controller
+from coverage_ctrl import Claim, Controller
 from coverage_ctrl.simulation.registry import ControllerSpec, register_controller
 
 
@@ -19,6 +19,9 @@ class SoftBLF(Controller):
 
     name = "soft-blf"
     pointwise = True  # row k of the observation decides agent k's input
+    # what the law promises, and so what the gate checks (the bound is w_max: the default input_limit)
+    claims = frozenset({Claim.REGION_INVARIANCE, Claim.INPUT_BOUND, Claim.V_DESCENT, Claim.CONVERGENCE,
+                        Claim.DISTRIBUTED})
 
     def __init__(self, eps: float = 1.0) -> None:
         if not eps > 0:

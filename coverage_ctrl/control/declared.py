@@ -1,0 +1,188 @@
+"""The claims a controller can declare, in one vocabulary, and how to read a controller's declaration.
+
+A controller says what it promises with a class attribute ``claims`` (a frozenset of :class:`Claim`)
+and, if it declares :attr:`Claim.INPUT_BOUND`, the bound's value through ``input_limit(scenario)``
+(default ``w_max``, the paper's eq. 16). ``hops`` (default 2) is the neighbourhood its input depends
+on, when it declares :attr:`Claim.DISTRIBUTED`. The gate checks exactly the declared claims; the
+others are still measured and reported as "not claimed" (:mod:`coverage_ctrl.analysis.claims`).
+
+Examples
+--------
+>>> from coverage_ctrl import BLFController, LloydIntegrator
+>>> sorted(map(str, declared_claims(BLFController())))
+['convergence', 'distributed', 'input_bound', 'region_invariance', 'v_descent']
+>>> sorted(map(str, declared_claims(LloydIntegrator(1.0))))
+['convergence', 'distributed', 'h_descent', 'region_invariance']
+>>> Claim("input_bound").describe()
+'|u_k| <= the declared bound (input_limit) at every sample'
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._common.validation import is_integer
+
+__all__ = ["CLAIM_TEXT", "Claim", "declaration_help", "declared_claims", "declared_hops", "declared_input_limit"]
+
+
+class Claim(StrEnum):
+    """A claim a controller can declare (a ``str``: ``Claim.INPUT_BOUND == "input_bound"``).
+
+    Examples
+    --------
+    >>> [str(c) for c in Claim]
+    ['region_invariance', 'input_bound', 'v_descent', 'h_descent', 'convergence', 'distributed']
+    """
+
+    REGION_INVARIANCE = "region_invariance"
+    INPUT_BOUND = "input_bound"
+    V_DESCENT = "v_descent"
+    H_DESCENT = "h_descent"
+    CONVERGENCE = "convergence"
+    DISTRIBUTED = "distributed"
+
+    def describe(self) -> str:
+        """What the claim says, in one line."""
+        return CLAIM_TEXT[self]
+
+
+#: What each claim says and how it is checked (:mod:`coverage_ctrl.analysis.claims` has the checks).
+CLAIM_TEXT: dict[Claim, str] = {
+    Claim.REGION_INVARIANCE: "every centre (position, for integrators) strictly inside the region at every sample",
+    Claim.INPUT_BOUND: "|u_k| <= the declared bound (input_limit) at every sample",
+    Claim.V_DESCENT: "the barrier Lyapunov function V never rises beyond its sampling allowance (eq. 14)",
+    Claim.H_DESCENT: "the coverage cost H never rises (per step for integrators, dH/dt <= 0 for unicycles)",
+    Claim.CONVERGENCE: "progress towards a CVT over the run and in every window until near one (liveness)",
+    Claim.DISTRIBUTED: "u_k unchanged when agents beyond the declared number of Voronoi hops move",
+}
+
+
+def declaration_help(name: str = "this controller") -> str:
+    """The message for a controller that declares nothing: what it can declare, and how.
+
+    Examples
+    --------
+    >>> print(declaration_help("mine").splitlines()[1])
+      region_invariance: every centre (position, for integrators) strictly inside the region at every sample
+    """
+    lines = [f"{name} declares no claims, so the gate has nothing to check (verdict INCONCLUSIVE). Declare them as "
+             "a class attribute, e.g. claims = frozenset({Claim.REGION_INVARIANCE, Claim.INPUT_BOUND}) "
+             "(from coverage_ctrl import Claim); the vocabulary:"]
+    lines += [f"  {c.value}: {CLAIM_TEXT[c]}" for c in Claim]
+    lines.append("  (input_bound reads input_limit(scenario), default w_max; distributed reads hops, default 2)")
+    return "\n".join(lines)
+
+
+def _owner(controller: Any) -> str:
+    """The class name to put in messages (a guarded controller's inner one)."""
+    return type(getattr(controller, "inner", controller)).__name__
+
+
+def declared_claims(controller: Any) -> frozenset[Claim]:
+    """The claims ``controller`` declares (its ``claims`` attribute; none if it has none).
+
+    Parameters
+    ----------
+    controller : Controller
+        Any controller.
+
+    Raises
+    ------
+    TypeError
+        ``claims`` is not a set, frozenset, list or tuple (a string, a dict, a generator that a second read
+        would find empty), or reading it raised.
+    ValueError
+        ``claims`` names something outside the vocabulary (the message lists it).
+
+    Examples
+    --------
+    >>> class Mine:
+    ...     claims = {"input_bound", "region_invariance"}
+    >>> sorted(map(str, declared_claims(Mine())))
+    ['input_bound', 'region_invariance']
+    >>> class Wrong:
+    ...     claims = {"safety"}
+    >>> try:
+    ...     declared_claims(Wrong())
+    ... except ValueError as exc:
+    ...     print(str(exc).split(";")[0])
+    Wrong.claims: 'safety' is not a claim
+    """
+    owner = _owner(controller)
+    try:
+        raw = controller.claims
+    except AttributeError as exc:
+        if any("claims" in vars(k) for k in type(getattr(controller, "inner", controller)).__mro__):
+            raise TypeError(f"{owner}.claims raised AttributeError: {exc}") from exc  # a broken property
+        return frozenset()
+    if not isinstance(raw, set | frozenset | list | tuple):
+        raise TypeError(f"{owner}.claims must be a set of Claim (e.g. frozenset({{Claim.INPUT_BOUND}})), read the same "
+                        f"every time; got {type(raw).__name__} {raw!r}")
+    out = set()
+    for c in raw:
+        try:
+            out.add(Claim(c))
+        except ValueError:
+            raise ValueError(f"{owner}.claims: {c!r} is not a claim; valid: {', '.join(x.value for x in Claim)}") \
+                from None
+    return frozenset(out)
+
+
+def declared_input_limit(controller: Any, scenario: Any, agent: str = "unicycle") -> NDArray[np.float64]:
+    """The input bound ``controller`` declares on ``scenario``, shape (N,): its ``input_limit(scenario)``
+    (a turn rate in rad/s for unicycles, a speed for integrators), or ``w_max`` where a unicycle controller
+    has none.
+
+    Parameters
+    ----------
+    controller : Controller
+    scenario : Scenario
+    agent : {"unicycle", "integrator"}, optional
+        The controller's agent model: an integrator's bound is a speed, which ``w_max`` (a turn rate) is not,
+        so it must come from its own ``input_limit``.
+
+    Raises
+    ------
+    ValueError
+        The limit is not N finite numbers > 0, or an integrator controller has no ``input_limit`` of its own.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios
+    >>> declared_input_limit(BLFController(), scenarios.paper()).tolist()
+    [0.5, 0.5, 0.5]
+    """
+    inner = getattr(controller, "inner", controller)
+    fn = getattr(controller, "input_limit", None)  # a guarded controller's wraps the inner one's failures
+    own = callable(getattr(inner, "input_limit", None)) and not getattr(
+        getattr(type(inner), "input_limit", None), "protocol_default", False)  # not the protocol's w_max
+    if agent != "unicycle" and not own:
+        raise ValueError(f"{_owner(controller)} declares input_bound for {agent} agents but no input_limit(scenario): "
+                         "their input is a velocity, so the bound is a speed (length/s) it must give")
+    lim = np.asarray(fn(scenario) if callable(fn) else scenario.w_max, dtype=float)
+    lim = np.broadcast_to(lim, (scenario.n,)) if lim.ndim == 0 else lim
+    if lim.shape != (scenario.n,) or not np.all(np.isfinite(lim) & (lim > 0)):
+        raise ValueError(f"{_owner(controller)}.input_limit must give {scenario.n} finite bounds > 0, one per "
+                         f"agent; got {lim!r}")
+    return lim
+
+
+def declared_hops(controller: Any) -> int:
+    """The Voronoi hops ``controller``'s input depends on, when it declares :attr:`Claim.DISTRIBUTED`
+    (its ``hops``, default 2).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, LloydIntegrator
+    >>> declared_hops(BLFController()), declared_hops(LloydIntegrator(1.0))
+    (2, 1)
+    """
+    hops = getattr(controller, "hops", 2)
+    if not is_integer(hops) or hops < 1:
+        raise ValueError(f"{_owner(controller)}.hops must be an integer >= 1 (Voronoi hops); got {hops!r}")
+    return int(hops)
