@@ -33,12 +33,16 @@ from ..geometry.tessellation import tessellate
 from ..simulation.run import SimulationResult
 
 __all__ = [
+    "H_SETTLE_RTOL",
     "INPUT_RTOL",
     "best_known_cost",
+    "claim_metrics",
     "control_effort",
     "convergence_time",
     "cvt_quality",
+    "h_settle_time",
     "input_violation",
+    "max_input_over_bound",
     "max_input_ratio",
     "state_violation",
     "summary",
@@ -280,7 +284,8 @@ def _nan_summary(res: SimulationResult, best_cost: float | None) -> dict[str, An
             "min_slack", "min_slack_over_inradius", "state_violation", "state_violation_time", "input_violation",
             "input_violation_time", "control_effort", "switching_rate", "V_rise_fraction", "duration")
     return {"status": res.status.code.value, **dict.fromkeys(keys, nan), **_CVT_NONE,
-            "cvt_message": f"the run recorded no valid state ({res.status})"}
+            "duration": float(res.t[-1]) if len(res.t) else 0.0,  # a record's duration is finite (found: NaN
+            "cvt_message": f"the run recorded no valid state ({res.status})"}   # made the store refuse it)
 
 
 def summary(res: SimulationResult, *, eps: float = 0.01, best_cost: float | None = None) -> dict[str, Any]:
@@ -335,3 +340,70 @@ def summary(res: SimulationResult, *, eps: float = 0.01, best_cost: float | None
         "duration": float(res.t[-1]),
         **cvt_quality(res),
     }
+
+
+#: :func:`h_settle_time`: within this fraction of the final ``H``.
+H_SETTLE_RTOL = 0.01
+
+
+def h_settle_time(res: SimulationResult, rtol: float = H_SETTLE_RTOL) -> float:
+    """The time from which ``H`` stays within ``rtol`` of its final value to the end (s; NaN without a valid
+    sample, and NaN for a run whose ``H`` never left ``rtol`` of its final value: one that does not move has
+    nothing to settle, and 0 would rank it fastest). A plateau is not a minimum: this says when the run stopped
+    improving, not that it is optimal.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios, simulate
+    >>> res = simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.05, duration=20.0)
+    >>> 0 < h_settle_time(res) < 20
+    True
+    """
+    ok = _valid(res)
+    if not ok.any():
+        return float("nan")
+    t, H = res.t[ok], res.H[ok]
+    off = np.abs(H - H[-1]) > rtol * abs(H[-1])
+    last = np.flatnonzero(off)
+    return float("nan") if not last.size else float(t[min(last[-1] + 1, len(t) - 1)])
+
+
+def max_input_over_bound(res: SimulationResult) -> float:
+    """``max |u_k| / bound_k`` over the run against the bound its controller declared (``res.input_limit``;
+    the speed for integrators); NaN if it declared none.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import CappedLloyd, UnsaturatedUnicycle, scenarios, simulate
+    >>> round(max_input_over_bound(simulate(scenarios.paper(), CappedLloyd(5.0), dt=0.1, duration=1.0)), 9)
+    1.0
+    >>> max_input_over_bound(simulate(scenarios.paper(), UnsaturatedUnicycle(1.0), dt=0.1, duration=1.0))
+    nan
+    """
+    if res.input_limit is None:
+        return float("nan")
+    u = np.asarray(res.u)
+    mag = np.abs(u) if u.ndim == 2 else np.linalg.norm(u, axis=2)
+    ratio = mag / np.asarray(res.input_limit)[None, :]
+    return float(np.nanmax(ratio)) if np.isfinite(ratio).any() else float("nan")
+
+
+def claim_metrics(res: SimulationResult) -> dict[str, Any]:
+    """What the leaderboard reads of one run besides :func:`summary`: :func:`h_settle_time`,
+    :func:`max_input_over_bound` and, per claim of the vocabulary, ``claim_<name>``: its
+    :class:`~coverage_ctrl.analysis.claims.ClaimOutcome` (declared or not,
+    :func:`~coverage_ctrl.analysis.claims.claim_checks`).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import UnsaturatedUnicycle, scenarios, simulate
+    >>> m = claim_metrics(simulate(scenarios.paper(), UnsaturatedUnicycle(1e-3), dt=0.05, duration=2.0))
+    >>> m["claim_input_bound"], m["claim_h_descent"], m["claim_distributed"]
+    ('not claimed (broken)', 'PASS', 'not measured')
+    """
+    from .claims import ClaimOutcome, claim_checks
+
+    out: dict[str, Any] = {"h_settle_time": h_settle_time(res), "max_u_over_bound": max_input_over_bound(res)}
+    for c, r in claim_checks(res).items():
+        out[f"claim_{c}"] = str(ClaimOutcome.of(c in res.claims, None if r is None else r.ok))
+    return out

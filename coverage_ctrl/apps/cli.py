@@ -6,6 +6,8 @@ Commands:
 * ``coverage-ctrl audit LOG --region X0,Y0,X1,Y1 --omega-unit deg/s --w-max 1.6 --out DIR``;
 * ``coverage-ctrl verify [--controller package.module:factory] [--plugin MODULE] [--profile ci] [--out DIR]``;
 * ``coverage-ctrl sweep SPEC --out DIR [--plugin MODULE] [--scheduler ADDRESS|local] [--workers N] [--force]``;
+* ``coverage-ctrl compare --out DIR [--quick] [--controllers NAME ...] [--families F ...] [--seeds N]
+  [--scheduler ADDRESS|local] [--workers N]``: the leaderboard (:mod:`coverage_ctrl.apps.compare`);
 * ``coverage-ctrl report [--verify DIR] [--bench DIR] [--out FILE]``: one self-contained HTML page.
 
 Every command has ``--help``; long runs draw a progress bar on stderr (plain lines when
@@ -266,6 +268,16 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         print(f"VIOLATION: {row.controller} on {row.scenario}: {row.violations}")
     for m in report.uncaught:
         print(f"UNCAUGHT MUTANT: {m.mutant}: {m.detail}")
+    claims = report.claim_verdicts()
+    for name, rows in claims.groupby("controller", sort=False):  # every claim's verdict, declared or not
+        cells = [f"{r.claim} {r.verdict}" for r in rows.itertuples() if r.declared]
+        others = [f"{r.claim}: {r.verdict}" for r in rows.itertuples()
+                  if not r.declared and r.verdict != "not measured"]
+        print(f"  claims of {name}: " + ("; ".join(cells) or "none declared")
+              + (f" | {'; '.join(others)}" if others else ""))
+    for name in report.undeclared:
+        if name in report.gating:
+            print(f"INCONCLUSIVE: {name} declares no claims (see the message above for what it can declare)")
     try:  # the report is a view of the verdict: failing to write it must not change the verdict
         _report_step(Path(args.out), verdict=report.verdict, command="verify",
                      profile=args.profile,
@@ -314,9 +326,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     except OSError as exc:
         raise UsageError(str(exc)) from exc
-    failed = table[table.status != StatusCode.COMPLETED] if len(table) else table
+    failed = table[table.status != StatusCode.COMPLETED] if len(table) and "status" in table else table.iloc[:0]
     print(f"{len(table)} runs in {args.out}/table.csv ({len(failed)} did not complete: "
-          f"{', '.join(sorted(set(failed.status))) or 'none'})")
+          f"{', '.join(sorted(set(failed.get('status', [])))) or 'none'})")
     return 0
 
 
@@ -480,6 +492,62 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     sw.set_defaults(func=_cmd_sweep)
 
 
+def _seeds(text: str) -> int:
+    """``--seeds``: a whole number >= 2 (a confidence interval needs two)."""
+    try:
+        val = int(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from exc
+    if val < 2:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 2 (a confidence interval needs two), "
+                                         f"got {text!r}")
+    return val
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import compare
+    from .sweep import RunError
+
+    try:
+        rows = compare(args.out, quick=args.quick, controllers=args.controllers, families=args.families,
+                       seeds=args.seeds, duration=args.duration, scheduler=args.scheduler, workers=args.workers,
+                       plugins=args.plugin,
+                       progress=args.progress)
+    except RunError as exc:
+        print(f"coverage-ctrl compare: ERROR: {exc}; the finished runs are stored under {args.out}/sweeps/ "
+              "(the same command resumes)", file=sys.stderr)
+        return EXIT_ERROR
+    except ValueError as exc:
+        print(f"coverage-ctrl compare: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    print(f"{len(rows)} runs in {args.out}/leaderboard.csv; the table is {args.out}/leaderboard.md")
+    return 0
+
+
+def _add_compare(sub: argparse._SubParsersAction) -> None:
+    """The ``compare`` subcommand."""
+    co = sub.add_parser("compare", help="the leaderboard: every registered controller on the standard suite",
+                        description="Run every registered controller (or --controllers) on the standard suite "
+                                    "(coverage_ctrl.apps.compare.FAMILIES) over many seeds, with the sweep "
+                                    "machinery (resumes after a kill), and write OUT/leaderboard.csv, "
+                                    "OUT/leaderboard.md (means with 95% intervals, every claim's verdict) and a "
+                                    "figure per family.")
+    co.add_argument("--out", type=_out_path, required=True, help="output folder")
+    co.add_argument("--quick", action="store_true", help="5 seeds, N = 6, short horizons (minutes, not hours)")
+    co.add_argument("--controllers", nargs="+", default=None, metavar="NAME", help="registered controllers "
+                    "(default: all)")
+    co.add_argument("--families", nargs="+", default=None, metavar="FAMILY", help="scenario families (default: all)")
+    co.add_argument("--seeds", type=_seeds, default=None, help="seeds per family, >= 2 (default 20, 5 with --quick)")
+    co.add_argument("--duration", type=_positive, default=None, help="horizon of every run, s (default: each "
+                    "family's)")
+    _add_plugin(co)
+    co.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="run on Dask: a scheduler address or 'local' (as for sweep)")
+    co.add_argument("--workers", type=_count, default=None, help="processes / LocalCluster workers (default: cores)")
+    co.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    co.set_defaults(func=_cmd_compare)
+
+
 def _add_report(sub: argparse._SubParsersAction) -> None:
     """The ``report`` subcommand."""
     re_ = sub.add_parser("report", help="one self-contained HTML report of the paper, verify and bench folders",
@@ -496,13 +564,13 @@ def _add_report(sub: argparse._SubParsersAction) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The command line: ``reproduce``, ``audit``, ``verify``, ``sweep``, ``report``."""
+    """The command line: ``reproduce``, ``audit``, ``verify``, ``sweep``, ``compare``, ``report``."""
     ap = argparse.ArgumentParser(
         prog="coverage-ctrl",
         description="Verify and benchmark constrained coverage controllers for unicycle swarms.",
     )
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add in (_add_reproduce, _add_audit, _add_verify, _add_sweep, _add_report):
+    for add in (_add_reproduce, _add_audit, _add_verify, _add_sweep, _add_compare, _add_report):
         add(sub)
     return ap
 
@@ -513,7 +581,7 @@ def _check_args(args: argparse.Namespace) -> None:
         raise UsageError(f"LOG {str(args.log)!r} is not a file")
     if args.command == "sweep" and not args.spec.is_file():
         raise UsageError(f"SPEC {str(args.spec)!r} is not a file")
-    if args.command in ("reproduce", "audit", "verify", "sweep"):
+    if args.command in ("reproduce", "audit", "verify", "sweep", "compare"):
         _check_out_dir(Path(args.out))
     if getattr(args, "plugin", None):
         from ..simulation.registry import import_plugins
@@ -566,7 +634,8 @@ def main(argv: Sequence[str] | None = None) -> int:
               + (f": {exc.filename!r}" if getattr(exc, "filename", None) else ""), file=sys.stderr)
     except KeyboardInterrupt:
         kept = (f"; the finished runs are stored in {args.out}/runs/ (the same command resumes)"
-                if args.command == "sweep" else "")
+                if args.command == "sweep" else f"; the finished runs are stored under {args.out}/sweeps/ (the same "
+                "command resumes)" if args.command == "compare" else "")
         print(f"coverage-ctrl {args.command}: interrupted{kept}", file=sys.stderr)
         return 130
     return EXIT_USAGE

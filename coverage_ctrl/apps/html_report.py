@@ -84,13 +84,16 @@ class ReportInputs:
     verify: Path
     bench: Path
     paper: Path | None = None  # default: the verify folder's sibling "paper", as reports/verify and reports/paper
+    compare: Path | None = None  # default: the verify folder's sibling "compare" (coverage-ctrl compare --out)
 
     def __post_init__(self) -> None:
         if self.paper is None:
             object.__setattr__(self, "paper", Path(self.verify).parent / "paper")
+        if self.compare is None:
+            object.__setattr__(self, "compare", Path(self.verify).parent / "compare")
 
     def folder(self, key: str) -> Path:
-        return {"verify": self.verify, "bench": self.bench, "paper": self.paper}[key]
+        return {"verify": self.verify, "bench": self.bench, "paper": self.paper, "compare": self.compare}[key]
 
 
 def git_revision(cwd: str | os.PathLike[str] | None = None) -> str | None:
@@ -415,6 +418,18 @@ def _paper_section(folder: Path, missing: list[str]) -> str:
     return '<section id="paper"><h2>Paper reproduction</h2>' + note + "".join(figures) + "</section>"
 
 
+def _leaderboard_section(folder: Path) -> str:
+    """The leaderboard (``coverage-ctrl compare``), if one was run into ``folder``: its tables and figures."""
+    md = folder / "leaderboard.md"
+    if not md.is_file():
+        return ('<section id="leaderboard"><h2>Leaderboard</h2><p class="note">No leaderboard in '
+                f"<code>{html.escape(str(folder))}</code> (optional: <code>coverage-ctrl compare --out "
+                f"{html.escape(str(folder))}</code>).</p></section>")
+    figures = "".join(_png(p) for p in sorted(folder.glob("leaderboard-*.png")))
+    return (f'<section id="leaderboard"><h2>Leaderboard</h2><div data-file="{html.escape(str(md))}">'
+            f"{markdown_to_html(md.read_text(encoding='utf-8', errors='replace'))}</div>{figures}</section>")
+
+
 def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") -> tuple[str, list[str]]:
     """The report's HTML and the list of expected files that are missing.
 
@@ -439,6 +454,7 @@ def render_report(inputs: ReportInputs, *, title: str = "coverage-ctrl report") 
              f"{html.escape(verdict)}</div><ul>" + "".join(f"<li>{html.escape(r)}</li>" for r in reasons[:50])
              + (f"<li>... {len(reasons) - 50} more</li>" if len(reasons) > 50 else "") + "</ul></section>"]
     parts.append(_paper_section(inputs.paper, missing))
+    parts.append(_leaderboard_section(inputs.compare))
     shown: set[Path] = set()
     for folder, name, section, heading, producer in EXPECTED:
         path = inputs.folder(folder) / name

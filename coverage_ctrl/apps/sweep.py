@@ -53,10 +53,11 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from .._common.progress import Progress
-from ..analysis.metrics import summary
+from ..analysis.metrics import claim_metrics, summary
+from ..control.declared import Claim, declared_claims, declared_input_limit
 from ..control.problem import Controller, Scenario
 from ..simulation import registry
 from ..simulation.imperfections import claim_slacks, imperfection_for
@@ -98,20 +99,32 @@ class RunError(RuntimeError):
         return (type(self), (str(self), self.records))
 
 
-def _prepare(params: dict[str, Any]) -> tuple[Scenario, Controller, float, Any]:
-    """A run's scenario, controller, horizon and imperfections."""
+class Prepared(NamedTuple):
+    """A run ready to simulate (:func:`_prepare`)."""
+
+    scenario: Scenario
+    controller: Controller
+    duration: float  #: the horizon (s)
+    imperfections: Any  #: an Imperfections, or None
+    integrator: str  #: the registered controller's (``ControllerSpec.integrator``)
+
+
+def _prepare(params: dict[str, Any]) -> Prepared:
+    """A run's scenario, controller, horizon, imperfections and integrator."""
     s = build_scenario(params["scenario"], params["seed"], params["n"] or 6)
     ctl = build_controller(params["controller"], params["gain"], s, params["dt"])
     duration = params["duration"] or s.duration
     imp = None
     if "imperfection" in params:
         imp = imperfection_for(params["imperfection"], params["level"], s, params["seed"], duration)
-    return s, ctl, duration, imp
+    return Prepared(s, ctl, duration, imp, registry.CONTROLLERS[params["controller"]].integrator)
 
 
 def _record(params: dict[str, Any], res: Any) -> dict[str, Any]:
     """A run's stored record: its parameters and the metrics of its result."""
     metrics = summary(res, eps=params["eps"])
+    if params.get("claims"):
+        metrics.update(claim_metrics(res))
     if "imperfection" in params:
         metrics.update({f"{k}_slack": v for k, v in claim_slacks(res).items()})
     return {"id": run_id(params), **params, "scenario_name": res.scenario.name, "n_agents": res.scenario.n,
@@ -134,8 +147,9 @@ def run_one(params: dict[str, Any]) -> dict[str, Any]:
     ('lloyd', 'completed', 3)
     """
     with _one_blas_thread():
-        s, ctl, duration, imp = _prepare(params)
-        res = simulate(s, ctl, dt=params["dt"], duration=duration, record_every=1, imperfections=imp)
+        p = _prepare(params)
+        res = simulate(p.scenario, p.controller, dt=params["dt"], duration=p.duration, record_every=1,
+                       imperfections=p.imperfections, integrator=p.integrator)
         return _record(params, res)
 
 
@@ -172,8 +186,11 @@ def _one_blas_thread() -> Any:
 
 def _run_many(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     built = [_prepare(p) for p in batch]  # the engine batches runs whose controllers' parameters are equal
-    results = simulate_batch([b[0] for b in built], [b[1] for b in built], dt=[p["dt"] for p in batch],
-                             duration=[b[2] for b in built], record_every=1, imperfections=[b[3] for b in built])
+    if len({b.integrator for b in built}) > 1:  # never in a sweep's batches (one controller each): run apart
+        return [r for p in batch for r in _run_many([p])]
+    results = simulate_batch([b.scenario for b in built], [b.controller for b in built], dt=[p["dt"] for p in batch],
+                             duration=[b.duration for b in built], record_every=1,
+                             imperfections=[b.imperfections for b in built], integrator=built[0].integrator)
     return [_record(p, res) for p, res in zip(batch, results, strict=True)]
 
 
@@ -218,6 +235,9 @@ def _preflight(runs: list[dict[str, Any]]) -> None:
             validate = getattr(ctl, "validate", None)
             if callable(validate):
                 validate(s)
+            claims = declared_claims(ctl)  # a declaration outside the vocabulary, or a bad bound: before any run
+            if Claim.INPUT_BOUND in claims:
+                declared_input_limit(ctl, s, getattr(ctl, "agent", "unicycle"))
         except Exception as exc:  # a user's factory can raise anything: the spec cannot run
             raise ValueError(f"{describe_run(p)} cannot start: {type(exc).__name__}: {exc}") from exc
 

@@ -31,7 +31,7 @@ __all__ = ["GRID_KEYS", "MAX_RUNS", "TOP_KEYS", "GridModel", "SpecModel", "Sweep
 MAX_RUNS = 1_000_000
 #: Top-level keys of a spec and their valid values (for messages).
 TOP_KEYS = {"name": "a non-empty string", "duration": "a number > 0 (s)", "eps": "a number in (0, 1]",
-            "grid": "a table"}
+            "claims": "true or false (measure every claim of the vocabulary per run)", "grid": "a table"}
 #: Grid keys: (default, description of the valid values).
 GRID_KEYS: dict[str, tuple[list[Any], str]] = {
     "controllers": (["blf-sign"], "names of registered controllers"),
@@ -91,6 +91,7 @@ class SpecModel(BaseModel):
     name: Annotated[str, Field(min_length=1, pattern=r"\S")] | None = None
     duration: _Positive | None = None
     eps: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = 0.01
+    claims: bool = False
     grid: GridModel
 
 
@@ -177,7 +178,7 @@ def validate_spec(raw: dict[str, Any], path: Any = "<spec>") -> dict[str, Any]:
         imperfection_levels(imperfections, where=str(path))  # checked here: a bad table is a spec mistake
     name = spec.name if spec.name is not None else Path(str(path)).stem
     return {"name": name, "duration": spec.duration, "eps": float(spec.eps), "grid": grid,
-            "imperfections": imperfections}
+            "imperfections": imperfections, "claims": spec.claims}
 
 
 @dataclass(frozen=True)
@@ -259,7 +260,8 @@ def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
             continue  # and an unseeded one (the paper's) has one run, not one per seed
         runs.append({"controller": c, "scenario": s, "seed": seed, "dt": dt, "gain": gain,
                      "n": n if scenarios[s].sized else None,
-                     "duration": duration, "eps": eps, **_fingerprints(c, s)})
+                     "duration": duration, "eps": eps, **_fingerprints(c, s),
+                     **({"claims": True} if spec["claims"] else {})})  # absent otherwise: old run ids stay
     if spec["imperfections"] is not None:  # one imperfection at a time (coverage_ctrl.simulation.imperfections)
         levels = imperfection_levels(spec["imperfections"], where=str(path))
         seeded = [{**r, "seed": sd} for r in runs

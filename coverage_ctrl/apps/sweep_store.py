@@ -93,6 +93,15 @@ class RunRecord(BaseModel):
     state_slack: _Metric | None = None
     input_slack: _Metric | None = None
     descent_slack: _Metric | None = None
+    claims: bool | None = None  # the spec's claims = true: the measures below were taken
+    h_settle_time: _Metric | None = None
+    max_u_over_bound: _Metric | None = None
+    claim_region_invariance: str | None = None
+    claim_input_bound: str | None = None
+    claim_v_descent: str | None = None
+    claim_h_descent: str | None = None
+    claim_convergence: str | None = None
+    claim_distributed: str | None = None
     sha256: Annotated[str, Field(pattern=r"^[0-9a-f]{64}$")]  # record_hash of the rest, written by store
 
     @pydantic.field_validator("status")
@@ -105,7 +114,7 @@ class RunRecord(BaseModel):
 
 #: The run parameters a record carries (what its id is the hash of).
 _PARAMS = ("controller", "scenario", "seed", "dt", "gain", "n", "duration", "eps", "controller_fingerprint",
-           "scenario_fingerprint", "imperfection", "level")
+           "scenario_fingerprint", "imperfection", "level", "claims")
 #: The metric fields of a record (every float field that may be NaN).
 METRICS = tuple(name for name, f in RunRecord.model_fields.items() if f.annotation is float and not f.metadata)
 
@@ -279,6 +288,9 @@ def check_out(out: str | os.PathLike[str], name: str, force: bool = False) -> No
     the runs of sweep 'first'
     """
     held = Path(out) / "spec.toml"
+    if not force and (Path(out) / "specs").is_dir() and (Path(out) / "sweeps").is_dir():
+        raise ValueError(f"out folder {out} holds a comparison (specs/, sweeps/ of coverage-ctrl compare): choose "
+                         "another --out, or pass --force to run this sweep there")
     if force or not held.is_file():
         return
     try:

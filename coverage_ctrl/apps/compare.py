@@ -1,0 +1,379 @@
+"""The leaderboard: every registered controller on a standard suite, with confidence intervals.
+
+``coverage-ctrl compare --out DIR`` runs one sweep per scenario family (:data:`FAMILIES`) with the sweep
+machinery (:func:`~coverage_ctrl.apps.sweep.run_sweep`: each run stored the moment it ends, so a killed
+comparison resumes; local processes or Dask with ``--scheduler``; the batch engine where it applies) and
+``claims = true`` (every run measures every claim of the vocabulary,
+:func:`~coverage_ctrl.analysis.metrics.claim_metrics`). From the sweeps' tables it writes
+
+* ``DIR/leaderboard.csv``: one row per controller x scenario x seed;
+* ``DIR/leaderboard.md``: per family and number of agents, each controller's means with 95% confidence
+  intervals (Student's t over the seeds) of the final ``H`` over the best known ``H``, the time to within
+  1% of its final ``H``, the smallest slack and the largest ``|u|`` over its declared bound, then the verdict
+  of every claim (declared: PASS or FAIL with the count; undeclared: what was measured);
+* ``DIR/leaderboard-<family>.png``: the final-cost ratio with its interval, per controller and ``N``.
+
+What it can show: how the controllers compare on these starts, with the spread over seeds. What it cannot:
+"best known H" is the smallest final ``H`` any controller reached from the same start, not the infimum
+(a ratio of 1 is the best of the field, not optimal); a 95% interval over 3 to 20 seeds is wide; the
+time to within 1% of the final ``H`` measures when a run stopped improving, not that it converged; a
+claim that held on every run is evidence on these starts, not a proof.
+
+Examples
+--------
+>>> sorted(FAMILIES)
+['authors-cases', 'authors-rectangle', 'convex', 'pentagon', 'pentagon-gmm']
+>>> FAMILIES["authors-cases"].seeds(quick=False)
+(1, 2, 3)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._common.atomic import write_csv, write_figure, write_text
+from ..control.declared import Claim
+from ..simulation import registry
+
+__all__ = ["FAMILIES", "SIZES", "Family", "compare", "leaderboard_rows", "leaderboard_tables", "mean_ci"]
+
+
+@dataclass(frozen=True)
+class Family:
+    """A scenario family of the suite: one registered scenario, its seeds, sizes, step and horizons.
+
+    Attributes
+    ----------
+    name : str
+    scenario : str
+        A key of :data:`~coverage_ctrl.simulation.registry.SCENARIOS`.
+    label : str
+        For the tables.
+    dt : float
+        The sampling step (s).
+    duration, quick_duration : float
+        Horizons (s) of a full and a ``--quick`` comparison.
+    fixed_seeds : tuple of int, optional
+        Seeds that are the family's cases (the authors' three), instead of ``0 .. seeds - 1``.
+
+    Examples
+    --------
+    >>> fam = FAMILIES["pentagon"]
+    >>> fam.scenario, fam.sized, fam.seeds(quick=True), len(fam.seeds(quick=False))
+    ('random', True, (0, 1, 2, 3, 4), 20)
+    """
+
+    name: str
+    scenario: str
+    label: str
+    dt: float
+    duration: float
+    quick_duration: float
+    fixed_seeds: tuple[int, ...] = ()
+
+    def seeds(self, quick: bool, count: int | None = None) -> tuple[int, ...]:
+        """The seeds of this family (``count`` of them, default 20 full and 5 quick)."""
+        if self.fixed_seeds:
+            return self.fixed_seeds
+        return tuple(range(count if count is not None else (5 if quick else 20)))
+
+    @property
+    def sized(self) -> bool:
+        """Whether its scenario takes the number of agents."""
+        return registry.SCENARIOS[self.scenario].sized
+
+
+#: The standard suite.
+FAMILIES: dict[str, Family] = {f.name: f for f in (
+    Family("pentagon", "random", "the paper's pentagon, random starts, uniform density", 0.05, 200.0, 60.0),
+    Family("pentagon-gmm", "pentagon-gmm", "the paper's pentagon, a three-component Gaussian mixture", 0.05,
+           200.0, 30.0),
+    Family("convex", "convex", "random convex regions (hull of 12 points), uniform density", 0.05, 200.0, 60.0),
+    Family("authors-cases", "authors-case", "the authors' 800 x 600 rectangle, their three initial-pose cases",
+           0.01, 100.0, 20.0, fixed_seeds=(1, 2, 3)),
+    Family("authors-rectangle", "sim6", "the authors' 800 x 600 rectangle, random starts", 0.01, 100.0, 20.0),
+)}
+#: The numbers of agents of the sized families (a ``--quick`` comparison takes the first).
+SIZES = (6, 20, 100)
+
+
+def _spec_text(name: str, family: Family, controllers: Sequence[str], seeds: Sequence[int], sizes: Sequence[int],
+               duration: float) -> str:
+    """The TOML sweep spec of one family."""
+    grid = {"controllers": list(controllers), "scenarios": [family.scenario], "seeds": list(seeds),
+            "dt": [family.dt], "n": list(sizes) if family.sized else [6]}
+    lines = [f"name = {json.dumps(name)}", f"duration = {duration!r}", "claims = true", "[grid]"]
+    lines += [f"{k} = {json.dumps(v)}" for k, v in grid.items()]  # JSON strings and lists are TOML
+    return "\n".join(lines) + "\n"
+
+
+def compare(out: str | os.PathLike[str], *, quick: bool = False, controllers: Sequence[str] | None = None,
+            families: Sequence[str] | None = None, seeds: int | None = None, duration: float | None = None,
+            scheduler: str | None = None,
+            workers: int | None = None, plugins: Sequence[str] = (), progress: bool = True,
+            log: Callable[[str], None] = lambda m: print(m, file=sys.stderr)) -> Any:
+    """Run (or resume) the leaderboard into ``out``; return the table of ``leaderboard.csv``.
+
+    Parameters
+    ----------
+    out : path-like
+        The output folder (``sweeps/<family>/`` holds each family's stored runs).
+    quick : bool, optional
+        Five seeds (the authors' cases: their three), ``N = 6`` only and the short horizons.
+    controllers : sequence of str, optional
+        Registered controllers (default: every one registered).
+    families : sequence of str, optional
+        Keys of :data:`FAMILIES` (default: all).
+    seeds : int, optional
+        Seeds per family (default 20, or 5 with ``quick``; the authors' cases are always their three).
+    duration : float, optional
+        The horizon of every run (s; default: each family's, :attr:`Family.duration` or
+        :attr:`Family.quick_duration`).
+    scheduler, workers, plugins, progress
+        As for :func:`~coverage_ctrl.apps.sweep.run_sweep`.
+    log : callable, optional
+        Where one-line notices go.
+
+    Raises
+    ------
+    ValueError
+        An unknown controller or family, ``seeds < 2`` (no interval from one seed), a ``duration`` that is not
+        a finite number > 0, or what
+        :func:`~coverage_ctrl.apps.sweep.run_sweep` refuses.
+
+    Examples
+    --------
+    Capped Lloyd on the authors' three cases for a fifth of a second (a real comparison runs for hours):
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     rows = compare(d, quick=True, controllers=["lloyd-capped"], families=["authors-cases"], duration=0.2,
+    ...                    workers=1, progress=False, log=lambda m: None)
+    ...     files = sorted(p.name for p in Path(d).iterdir())
+    >>> rows.scenario_name.tolist(), rows.claim_input_bound.tolist()
+    (['authors-case1', 'authors-case2', 'authors-case3'], ['PASS', 'PASS', 'PASS'])
+    >>> files
+    ['leaderboard-authors-cases.png', 'leaderboard.csv', 'leaderboard.md', 'specs', 'sweeps']
+    """
+    from .sweep import run_sweep
+
+    registry.import_plugins(plugins, where="plugins")
+    names = list(registry.CONTROLLERS) if controllers is None else list(controllers)
+    unknown = [c for c in names if c not in registry.CONTROLLERS]
+    if unknown or not names:
+        raise ValueError(f"--controllers: {unknown or 'none given'} not registered; valid: "
+                         f"{', '.join(registry.CONTROLLERS)}")
+    fams = list(FAMILIES) if families is None else list(families)
+    bad = [f for f in fams if f not in FAMILIES]
+    if bad or not fams:
+        raise ValueError(f"--families: {bad or 'none given'} unknown; valid: {', '.join(FAMILIES)}")
+    for flag, given in (("--controllers", names), ("--families", fams)):  # a repeat would count runs twice
+        twice = sorted({g for g in given if given.count(g) > 1})
+        if twice:
+            raise ValueError(f"{flag} repeats {twice}: give each once")
+    if seeds is not None and not (isinstance(seeds, int) and not isinstance(seeds, bool) and seeds >= 2):
+        raise ValueError(f"--seeds must be an integer >= 2 (a confidence interval needs two); got {seeds!r}")
+    if duration is not None and not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
+        raise ValueError(f"--duration must be a finite number of seconds > 0; got {duration!r}")
+    out = Path(out)
+    if (out / "spec.toml").exists() or (out / "runs").exists():
+        raise ValueError(f"--out {out} holds a sweep's runs (spec.toml, runs/): give compare a folder of its own")
+    for stale in [out / "leaderboard.csv", out / "leaderboard.md", *out.glob("leaderboard-*.png")]:
+        stale.unlink(missing_ok=True)  # a comparison that fails leaves no leaderboard of an earlier one
+    tables = []
+    for name in fams:
+        fam = FAMILIES[name]
+        spec = out / "specs" / f"{name}.toml"
+        label = f"compare-{name}"  # quick or not: one sweep folder per family (runs differ by their horizons)
+        write_text(spec, _spec_text(label, fam, names, fam.seeds(quick, seeds), SIZES[:1] if quick else SIZES,
+                                    duration or (fam.quick_duration if quick else fam.duration)))
+        log(f"compare: {name} ({fam.label})")
+        table = run_sweep(spec, out / "sweeps" / name, scheduler=scheduler, workers=workers, progress=progress,
+                          plugins=plugins, log=log)
+        tables.append(table.assign(family=name))
+    import pandas as pd
+
+    rows = leaderboard_rows(pd.concat(tables, ignore_index=True))
+    write_csv(out / "leaderboard.csv", rows)
+    text, figures = leaderboard_tables(rows, quick=quick)
+    write_text(out / "leaderboard.md", text)
+    for fam, fig in figures.items():
+        write_figure(out / f"leaderboard-{fam}.png", fig)
+    return rows
+
+
+#: The columns of ``leaderboard.csv`` (then one ``claim_<name>`` per claim of the vocabulary).
+ROW_COLUMNS = ["family", "controller", "scenario", "scenario_name", "seed", "n_agents", "status", "final_H",
+               "best_H", "H_over_best", "h_settle_time", "min_slack_over_inradius", "max_u_over_bound",
+               "max_u_over_w_max", "duration"]
+
+
+def leaderboard_rows(table: Any) -> Any:
+    """``leaderboard.csv`` from the sweeps' tables: one row per run, with the best known ``H`` of its start
+    (the smallest final ``H`` of any controller from the same scenario and seed) and the ratio to it.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"family": "f", "controller": ["a", "b"], "scenario": "s", "scenario_name": "s-0",
+    ...                   "seed": 0, "n_agents": 6, "status": "completed", "final_H": [2.0, 1.0],
+    ...                   "h_settle_time": 1.0, "min_slack_over_inradius": 0.1, "max_u_over_bound": 1.0,
+    ...                   "duration": 1.0})
+    >>> leaderboard_rows(t).H_over_best.tolist()
+    [2.0, 1.0]
+    """
+    t = table.copy()
+    good = t.final_H.where(np.isfinite(t.final_H) & (t.status == "completed"))
+    t["best_H"] = good.groupby(t.scenario_name).transform("min")
+    t["H_over_best"] = t.final_H / t.best_H
+    claims = [f"claim_{c}" for c in Claim]
+    for c in claims:
+        if c not in t:
+            t[c] = "not measured"
+    for c in ("h_settle_time", "min_slack_over_inradius", "max_u_over_bound", "max_u_over_w_max", "duration"):
+        if c not in t:
+            t[c] = np.nan
+    return t[[c for c in ROW_COLUMNS if c in t] + claims].reset_index(drop=True)
+
+
+def mean_ci(values: Any) -> tuple[float, float, int]:
+    """The mean of the finite values, the half-width of its 95% interval (Student's t; NaN for fewer than
+    two) and how many there were.
+
+    Examples
+    --------
+    >>> m, half, k = mean_ci([1.0, 2.0, 3.0, float("nan")])
+    >>> m, round(half, 4), k          # t(0.975, 2) = 4.3027, sd 1, sqrt(3)
+    (2.0, 2.4841, 3)
+    """
+    from scipy import stats
+
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return float("nan"), float("nan"), 0
+    half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else float("nan")
+    return float(v.mean()), half, int(v.size)
+
+
+def _ci(values: Any) -> str:
+    """``mean [lo, hi]`` (:func:`mean_ci`); ``-`` without a finite value, ``(n = 1)`` for one."""
+    m, half, k = mean_ci(values)
+    if not k:
+        return "-"
+    if k == 1:
+        return f"{m:.3g} (n = 1)"
+    return f"{m:.3g} [{m - half:.3g}, {m + half:.3g}]"
+
+
+def _claim_cell(col: Any) -> str:
+    """A claim's verdict over a cell's runs: ``PASS n/n`` or ``FAIL k/n`` for a declared claim; for an undeclared
+    one what was measured, ``not claimed: broken k/n`` or ``not claimed: held n/n``; ``-`` where nothing was.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> _claim_cell(pd.Series(["PASS", "FAIL", "PASS"])), _claim_cell(pd.Series(["not claimed (held)"] * 2))
+    ('FAIL 1/3', 'not claimed: held 2/2')
+    """
+    counts = col.value_counts()
+    judged = int(counts.get("PASS", 0) + counts.get("FAIL", 0))
+    broken, held = int(counts.get("not claimed (broken)", 0)), int(counts.get("not claimed (held)", 0))
+    if judged:
+        fails = int(counts.get("FAIL", 0))
+        cell = f"FAIL {fails}/{judged}" if fails else f"PASS {judged}/{judged}"
+        if broken + held:  # never hide runs where the claim was not declared (claims that vary by scenario)
+            cell += f"; not declared on {broken + held} runs (broken on {broken})"
+        return cell
+    if broken:
+        return f"not claimed: broken {broken}/{broken + held}"
+    if held:
+        return f"not claimed: held {held}/{held}"
+    return "-"
+
+
+def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str, Any]]:
+    """``leaderboard.md`` and a figure per family from :func:`leaderboard_rows`.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> rows = pd.DataFrame({"family": "convex", "controller": "c", "n_agents": 6, "status": "completed",
+    ...                      "H_over_best": [1.0, 1.2], "h_settle_time": [3.0, 5.0],
+    ...                      "min_slack_over_inradius": 0.1, "max_u_over_bound": np.nan,
+    ...                      "max_u_over_w_max": [0.9, 1.0], **{f"claim_{c}": "PASS" for c in Claim}})
+    >>> text, figures = leaderboard_tables(rows)
+    >>> [line for line in text.splitlines() if line.startswith("| c |")][0]
+    '| c | 6 | 2 | 2 | 1.1 [-0.171, 2.37] | 4 [-8.71, 16.7] | 0.1 [0.1, 0.1] | - | 0.95 [0.315, 1.59] |'
+    >>> list(figures)
+    ['convex']
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    head = ["# Leaderboard" + (" (--quick)" if quick else ""), "",
+            "Generated by `coverage-ctrl compare`. Means over seeds with 95% confidence intervals (Student's t). "
+            "`H / best`: final coverage cost over the best known, the smallest final H any controller reached "
+            "from the same start (not the infimum). `t(1% H)`: time from which H stays within 1% of its final "
+            "value (a plateau, not a proof of convergence). `slack`: the smallest slack over the inradius "
+            "(negative: left the region). `H / best` and `t(1% H)` are over the completed runs only; `t(1% H)` is "
+            "`-` for a run whose H never changed by 1% (a controller that does not move). A t interval on few "
+            "seeds of a skewed ratio can reach below 1 although no "
+            "run is below 1. `|u| / bound`: the largest input over the bound the controller "
+            "declares (`-`: it declares none); `abs(u) / w_max` the largest turn rate over the robot's limit "
+            "(unicycles; `-` for integrators). Claims: PASS or FAIL with the count of runs for declared ones; "
+            "undeclared ones are measured and shown as not claimed (`-`: not measurable, e.g. an input bound for a "
+            "controller of integrators that declares none); distributedness needs perturbed states and is checked "
+            "by `verify`, not here.", ""]
+    figures: dict[str, Any] = {}
+    for fam, part in rows.groupby("family", sort=False):
+        head += [f"## {fam}: {FAMILIES[fam].label if fam in FAMILIES else fam}", ""]
+        head += ["| controller | N | runs | completed | H / best | t(1% H) (s) | slack | abs(u) / bound | "
+                 "abs(u) / w_max |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        shown = [c for c in Claim if c is not Claim.DISTRIBUTED]  # needs perturbed states: verify checks it
+        claim_lines = ["", "| controller | N | " + " | ".join(str(c) for c in shown) + " |",
+                       "| --- | --- |" + " --- |" * len(shown)]
+        stats_rows = []
+        for (ctl, n), cell in part.groupby(["controller", "n_agents"], sort=False):
+            ok = cell.status == "completed"  # cost and settling: completed runs only (a truncated run's H is no end)
+            head.append(f"| {ctl} | {n} | {len(cell)} | {int(ok.sum())} | {_ci(cell.H_over_best[ok])} "
+                        f"| {_ci(cell.h_settle_time[ok])} | {_ci(cell.min_slack_over_inradius)} "
+                        f"| {_ci(cell.max_u_over_bound)} | {_ci(cell.max_u_over_w_max)} |")
+            claim_lines.append(f"| {ctl} | {n} | " + " | ".join(_claim_cell(cell[f'claim_{c}']) for c in shown) + " |")
+            m, half, _ = mean_ci(cell.H_over_best[ok])
+            stats_rows.append((ctl, n, m, 0.0 if not np.isfinite(half) else half))
+        head += [*claim_lines, ""]
+        figures[fam] = _figure(plt, fam, stats_rows)
+        figures[fam].tight_layout()
+    return "\n".join(head), figures
+
+
+def _figure(plt: Any, fam: str, stats_rows: list[tuple[str, int, float, float]]) -> Any:
+    """Final H over the best known, per controller (bars) and N (groups), with its interval."""
+    ctls = list(dict.fromkeys(r[0] for r in stats_rows))
+    ns = sorted({r[1] for r in stats_rows})
+    fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(ctls) * len(ns), 3.2))
+    width = 0.8 / max(len(ns), 1)
+    by = {(r[0], r[1]): r for r in stats_rows}
+    for j, n in enumerate(ns):
+        xs = [i + j * width for i, c in enumerate(ctls) if (c, n) in by]
+        ys = [by[(c, n)][2] for c in ctls if (c, n) in by]
+        es = [by[(c, n)][3] for c in ctls if (c, n) in by]
+        ax.bar(xs, ys, width, yerr=es, capsize=3, label=f"N = {n}")
+    ax.set_xticks([i + width * (len(ns) - 1) / 2 for i in range(len(ctls))], ctls, rotation=30, ha="right")
+    ax.axhline(1.0, color="0.4", lw=0.8)
+    ax.set_ylabel("final H / best known H")
+    ax.set_title(f"{fam}: mean over seeds, 95% interval")
+    ax.legend(fontsize=8)
+    return fig
