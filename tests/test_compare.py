@@ -106,3 +106,19 @@ def test_cost_and_settling_means_leave_out_runs_that_did_not_complete():
     line = next(x for x in text.splitlines() if x.startswith("| c | 6 |"))
     assert line.startswith("| c | 6 | 3 | 2 | 1.1 [") and "| 4 [" in line  # 0.5 and 0.1 s left out
     assert "FAIL 1/3" in text
+
+
+def test_the_tracked_quick_leaderboard_is_the_table_of_its_rows():
+    from pathlib import Path
+
+    from coverage_ctrl.apps.compare import leaderboard_tables
+
+    folder = Path(__file__).resolve().parents[1] / "reports" / "compare"
+    rows = pd.read_csv(folder / "leaderboard.csv")
+    text, _ = leaderboard_tables(rows, quick=True)
+    assert (folder / "leaderboard.md").read_text() == text
+    assert set(rows.family) == set(FAMILIES)  # every family, every registered controller on each
+    from coverage_ctrl.simulation.registry import CONTROLLERS, is_builtin
+
+    assert set(rows.controller) == {n for n, s in CONTROLLERS.items() if is_builtin(s)}
+    assert rows.groupby(["family", "controller"]).size().min() >= 3
