@@ -122,3 +122,12 @@ def test_the_tracked_quick_leaderboard_is_the_table_of_its_rows():
 
     assert set(rows.controller) == {n for n, s in CONTROLLERS.items() if is_builtin(s)}
     assert rows.groupby(["family", "controller"]).size().min() >= 3
+
+
+def test_on_dask_the_leaderboard_is_the_local_one(tmp_path, board):
+    pytest.importorskip("dask.distributed")
+    _, local = board
+    kw = dict(quick=True, controllers=CTLS, families=["authors-cases"], duration=1.0, progress=False,
+              log=lambda m: None)
+    via_dask = compare(tmp_path, scheduler="local", workers=2, **kw)
+    pd.testing.assert_frame_equal(via_dask, local[local.family == "authors-cases"].reset_index(drop=True))
