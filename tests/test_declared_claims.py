@@ -247,3 +247,103 @@ def test_a_run_without_a_valid_sample_measures_nothing_and_is_stored():
                  density=FunctionDensity(lambda q: q[:, 0] - 5.0))
     res = simulate(s, BLFController(), dt=0.1, duration=1.0)
     assert set(claim_metrics(res).values()) >= {"not measured"} and np.isfinite(summary(res)["duration"])
+
+
+# ---- regressions from a second attack ----------------------------------------------------------------------
+
+from user_controllers import BLF_CLAIMS, Honest  # noqa: E402
+
+
+class _OnPaperOnly(Honest):
+    """Declares convergence on the paper scenario only, and freezes elsewhere."""
+
+    name = "on-paper-only"
+
+    def __init__(self, scenario=None, dt=None):
+        self.paper = scenario is None or scenario.name == "paper"
+        self.claims = BLF_CLAIMS if self.paper else BLF_CLAIMS - {Claim.CONVERGENCE}
+
+    def inputs(self, obs):
+        return super().inputs(obs) if self.paper else obs.omega0.copy()
+
+
+def test_claims_that_depend_on_the_scenario_are_an_error(tmp_path):
+    rep = verify(out=tmp_path, profile="dev", controller=ControllerRecipe.from_factory(
+        lambda scenario, dt: _OnPaperOnly(scenario, dt), "on-paper-only"), max_examples=3, n_random=0, quick=True,
+        progress=False, log=lambda m: None)
+    assert str(rep.verdict) == "ERROR" and any("must not depend on the scenario" in e for e in rep.errors)
+
+
+class _LateGlobal(Honest):
+    name = "late-global"
+
+    def inputs(self, obs):
+        x = np.einsum("ij,ij->i", obs.g, obs.heading)
+        if obs.t > 0:  # every agent's position: not distributed
+            x = x * (1.0 + 0.5 * np.tanh((obs.z.mean(axis=0)[0] - obs.region.center[0]) / obs.region.diameter))
+        return self.law(obs, x)
+
+
+class _HeadingReader(Honest):
+    name = "heading-reader"
+
+    def inputs(self, obs):
+        x = np.einsum("ij,ij->i", obs.g, obs.heading)
+        return self.law(obs, x * (1.5 + np.tanh(np.cos(obs.pose[:, 2]).mean())))
+
+
+class _Memo(Honest):
+    name = "memo"
+
+    def __init__(self):
+        self.t = None
+
+    def inputs(self, obs):
+        if self.t != obs.t:
+            x = np.einsum("ij,ij->i", obs.g, obs.heading)
+            x = x * (1.0 + 0.5 * np.tanh((obs.z.mean(axis=0)[0] - obs.region.center[0]) / obs.region.diameter))
+            self.t, self.u = obs.t, self.law(obs, x)
+        return self.u
+
+
+@pytest.mark.parametrize("cls", [_LateGlobal, _HeadingReader, _Memo])
+def test_distributedness_catches_late_heading_and_memoised_global_information(cls):
+    from coverage_ctrl.verification.catalog import PROPERTIES
+    from coverage_ctrl.verification.core import Subject
+    from coverage_ctrl.verification.runner import run_property
+
+    r = run_property(PROPERTIES["distributedness"], Subject(cls.name, controller=cls), profile="dev",
+                     max_examples=6, minimise=False)
+    assert r.violations, r
+
+
+def test_a_bogus_barrier_is_an_error_before_any_run(tmp_path):
+    rep = _verify(tmp_path, type("Bogus", (Honest,), {"name": "bogus", "barrier": "mine"}))
+    assert str(rep.verdict) == "ERROR" and "barrier must be one of" in rep.errors[0]
+
+
+def test_an_unusable_gain_attribute_is_not_a_crash(tmp_path):
+    class GainNone(Controller):
+        name = "gain-none"
+        agent = "integrator"
+        claims = frozenset({Claim.REGION_INVARIANCE, Claim.H_DESCENT})
+        gain = None
+
+        def inputs(self, obs):
+            return 1.0 * (obs.centroid - obs.z)
+
+    rep = _verify(tmp_path, GainNone)
+    assert str(rep.verdict) in ("PASS", "FAIL") and not rep.errors
+
+
+def test_rebinding_the_observation_cannot_forge_the_record():
+    class Straight(Controller):
+        name = "straight"
+        claims = frozenset({Claim.V_DESCENT})
+
+        def inputs(self, obs):
+            object.__setattr__(obs, "g", -1e9 * np.asarray(obs.heading))  # frozen, but object.__setattr__ works
+            return np.zeros(len(obs.z))
+
+    res = simulate(scenarios.paper(), Straight(), dt=0.05, duration=3.0)
+    assert not C.blf_descent(res).ok

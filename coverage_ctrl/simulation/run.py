@@ -23,6 +23,7 @@ Besides the states it records, at every sample,
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from collections.abc import Sequence
 from typing import Any, NamedTuple
@@ -391,7 +392,9 @@ def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, mod
             t = step * dt
             obs, seen = _observe(scenario, pose, z, t, dt, channel, barrier)
             allowance.add(obs.g)  # for the step just taken (see module docstring)
-            u_cmd, problem = check_inputs(controller.inputs(seen), model.name, n)
+            # a copy: rebinding its attributes (object.__setattr__) cannot change what is recorded (found: a
+            # controller that rebound obs.g passed the descent claim it broke)
+            u_cmd, problem = check_inputs(controller.inputs(copy.copy(seen)), model.name, n)
             u = u_cmd if channel is None or u_cmd is None else channel.apply(u_cmd, t)
             zdot = None if u is None else model.centre_velocity(pose, v, omega0, u)
             if rec.due(step):

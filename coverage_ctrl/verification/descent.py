@@ -8,12 +8,15 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
+
+from .._common.validation import is_real
 from ..analysis import claims as C
 from ..control.declared import Claim
 from ..control.dynamics import agent_model
 from ..simulation.run import simulate
 from .core import Outcome, Property, Subject, combine, declares, is_unicycle, safe_dt
-from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
+from .trajectories import TrajectoryCase, run, same_claims, trajectory_cases, with_dt
 
 __all__ = ["LLOYD_DESCENT", "UNSATURATED_DESCENT", "check_lloyd_descent", "check_unsaturated_descent"]
 
@@ -32,11 +35,15 @@ def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
     >>> out.ok, bool(out.value <= 0), out.detail.endswith("run with dt=0.5 s (0.5 x 1/gain (gain=1))")
     (True, True, True)
     """
-    gain = float(getattr(subject.make_controller(case.scenario, case.scenario.dt), "gain", 1.0))
-    dt = case.dt_fraction / gain
+    gain = getattr(subject.make_controller(case.scenario, case.scenario.dt), "gain", None)
+    if is_real(gain) and np.isfinite(gain) and gain > 0:  # a Lloyd gain (1/s): steps with gain dt <= 1
+        dt, unit = case.dt_fraction / float(gain), f"1/gain (gain={float(gain):.6g})"
+    else:  # no usable gain (found: None or 0 crashed the verifier): the property's step
+        dt, unit = case.dt_fraction * safe_dt(case.scenario), "safe_dt"
     ctl = subject.make_controller(case.scenario, dt)
+    same_claims(subject, ctl, case.scenario)
     res = simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
-    return with_dt(combine([C.lloyd_descent(res), C.state_constraint(res)]), case, dt, f"1/gain (gain={gain:.6g})")
+    return with_dt(combine([C.lloyd_descent(res), C.state_constraint(res)]), case, dt, unit)
 
 
 def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome:

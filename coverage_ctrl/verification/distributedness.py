@@ -18,6 +18,7 @@ from ..analysis import claims as C
 from ..control.controllers import BLFController
 from ..control.declared import Claim, declared_hops
 from ..control.distributed import message_passing_inputs
+from ..control.dynamics import poses_from_centers
 from ..control.problem import Scenario
 from ..geometry.tessellation import Tessellation
 from . import strategies as S
@@ -96,9 +97,10 @@ def _neighbour_sets(t: Tessellation) -> list[set[int]]:
 
 
 def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
-    """:func:`coverage_ctrl.analysis.claims.distributedness`: move every agent outside ``k``'s two-hop
-    neighbourhood (examples that change that neighbourhood or leave the region are
-    rejected) and compare ``u_k`` before and after.
+    """:func:`coverage_ctrl.analysis.claims.distributedness`: move and turn every agent beyond ``k``'s declared
+    hops (examples that change that neighbourhood or leave the region are rejected) and compare ``u_k`` before
+    and after, at ``t = 0`` and at half the horizon, each input from a fresh controller. A law that reads far
+    agents only at other times, or reads their ``v`` or ``omega0`` (fixed per agent), is not caught.
 
     Examples
     --------
@@ -134,10 +136,19 @@ def check_distributedness(subject: Subject, case: PerturbationCase) -> Outcome:
     assume(bool(np.all(s.region.contains(z2))))
     pose2 = np.array(s.pose0)
     pose2[:, :2] += shift
+    if np.isfinite(pose2[:, 2]).all():  # far agents turn as well as move (found: a law reading every heading passed)
+        pose2[outside, 2] += 1.0 + np.pi * case.moves[outside, 0] / max(float(np.abs(case.moves).max()), 1e-300)
+        pose2 = poses_from_centers(z2, pose2[:, 2], s.v, s.omega0)
     obs2 = observe(s, subject, pose=pose2)
     nb2 = _neighbour_sets(obs2.tess)
     assume(all(nb2[i] == nb[i] for i in inner))  # k's neighbourhood of the declared hops is unchanged
-    r = C.distributedness(ctl.inputs(obs), ctl.inputs(obs2), k, outside, hops)
+    # at t = 0 and mid-horizon, a fresh controller for every call (found: a law that read far agents only for
+    # t > 0 passed, and so did one that memoised its inputs by obs.t)
+    late = 0.5 * s.duration
+    pairs = ((obs, obs2), (observe(s, subject, t=late), observe(s, subject, pose=pose2, t=late)))
+    results = [C.distributedness(subject.make_controller(s, obs.dt).inputs(a),
+                                 subject.make_controller(s, obs.dt).inputs(b), k, outside, hops) for a, b in pairs]
+    r = max(results, key=lambda x: (not x.ok, x.value))
     return Outcome(ok=r.ok, value=r.value, detail=r.detail)
 
 

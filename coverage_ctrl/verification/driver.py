@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..control.blf import BARRIERS
 from ..control.declared import declared_claims, declared_hops, declared_input_limit
 from ..simulation.ensemble import is_pointwise
 from ..simulation.run import check_inputs
@@ -114,6 +115,14 @@ class Guarded:
             return declared_claims(self.inner)
         except (TypeError, ValueError) as exc:
             raise ControllerError(f"its claims declaration is invalid: {exc}", "invalid output", exc) from exc
+
+    @property
+    def barrier(self) -> str:
+        """The wrapped controller's barrier (``ControllerError`` if it is not one of the BLF's normalisations)."""
+        barrier = getattr(self.inner, "barrier", "unit")
+        if barrier not in BARRIERS:
+            raise ControllerError(f"its barrier must be one of {BARRIERS}; got {barrier!r}", "invalid output")
+        return barrier
 
     @property
     def hops(self) -> int:

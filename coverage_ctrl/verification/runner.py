@@ -44,7 +44,7 @@ from ..geometry.region import Region
 from ..simulation.registry import ControllerRecipe
 from ..simulation.run import StatusCode, simulate
 from .catalog import PROPERTIES
-from .core import Outcome, Property, Subject, describe, evaluate
+from .core import Outcome, Property, Subject, _probe_scenario, describe, evaluate
 from .driver import ControllerError, ScenarioRefused, make_guarded
 from .profiles import register_profiles
 from .subjects import BASELINES, MUTANTS, REFERENCE, registered_subjects
@@ -478,10 +478,17 @@ def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_rando
     recipe = ControllerRecipe.of(controller)
     horizon = 0.25 if quick else 1.0
     rows = []
+    probe: frozenset | None = None
     for s in suite_scenarios(n_random):
         row: dict[str, Any] = {"scenario": s.name, "controller": label}
         try:
             ctl = make_guarded(lambda s=s: recipe.make(s, s.dt))
+            if probe is None:
+                probe = make_guarded(lambda: recipe.make(_probe_scenario(), _probe_scenario().dt)).claims
+            if ctl.claims != probe:  # found: a law that declared convergence on the paper scenario only passed
+                raise ControllerError(f"it declares {sorted(map(str, ctl.claims))} on {s.name} but "
+                                      f"{sorted(map(str, probe))} on the paper scenario: a controller's claims "
+                                      "must not depend on the scenario", "invalid output")
             res = simulate(s, ctl, dt=s.dt, duration=s.duration * horizon, record_every=1, progress=progress)
         except ControllerError as exc:
             rows.append({**row, "status": "error", "violations": "", "error": f"{exc.kind}: {exc} | on {s.name}"})
@@ -771,12 +778,6 @@ def _registered(baselines: bool, log: Callable[[str], None]) -> tuple[list[Subje
     return subjects, {s.name for s in subjects if s.reference}, undeclared
 
 
-def _probe() -> Scenario:
-    from ..simulation import scenarios as sc
-
-    return sc.paper()
-
-
 class _UserSubject(NamedTuple):
     """A user's controller made ready for :func:`verify`."""
 
@@ -793,11 +794,12 @@ def _user_subject(controller: str | ControllerRecipe, log: Callable[[str], None]
     subject = Subject(recipe.name, controller=recipe, reference=True, note="user controller")
     try:
         made = subject.make_controller()  # a factory that raises or builds no controller: verdict ERROR
-        claims = made.claims  # an invalid declaration (claims, hops, input_limit): ControllerError, verdict ERROR
+        claims = made.claims  # an invalid declaration (claims, hops, input_limit, barrier): ControllerError, ERROR
+        _ = made.barrier
         if Claim.DISTRIBUTED in claims:
             made.hops  # noqa: B018 - read to check it
         if Claim.INPUT_BOUND in claims:
-            made.input_limit(_probe())
+            made.input_limit(_probe_scenario())
         if not claims:
             log(f"verify: {declaration_help(recipe.name)}")
             return _UserSubject([subject], {recipe.name}, None, (recipe.name,))

@@ -11,6 +11,7 @@ from typing import Any
 from hypothesis import strategies as st
 
 from .._common.errors import AgentError
+from ..control.declared import declared_claims
 from ..control.dynamics import poses_from_centers
 from ..control.problem import Scenario
 from ..simulation.run import simulate
@@ -18,8 +19,9 @@ from . import strategies as S
 from ._strategy_args import check_integer, check_number, check_type, validated
 from .core import Outcome, Subject, describe
 from .degenerate import degenerate_configurations, skewed_regions
+from .driver import ControllerError
 
-__all__ = ["TrajectoryCase", "degenerate_scenarios", "run", "trajectory_cases", "with_dt"]
+__all__ = ["TrajectoryCase", "degenerate_scenarios", "run", "same_claims", "trajectory_cases", "with_dt"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,6 +152,24 @@ def trajectory_cases(draw: st.DrawFn, *, max_agents: int = 64, long_runs: bool =
     return TrajectoryCase(scenario, draw(st.floats(0.05, 1.0)), steps)
 
 
+def same_claims(subject: Subject, ctl: Any, scenario: Any) -> None:
+    """Raise :class:`~coverage_ctrl.verification.driver.ControllerError` if ``ctl`` (made for ``scenario``) declares
+    other claims than ``subject``'s controller made for the probe scenario: which properties apply is read
+    off the probe, so a declaration that changes with the scenario would leave a claim unchecked (found: one
+    that dropped v_descent on the verifier's scenarios passed while V rose).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios
+    >>> same_claims(Subject("blf", controller=BLFController), BLFController(), scenarios.lab(0))   # no error
+    """
+    here, probe = declared_claims(ctl), declared_claims(subject.make_controller())
+    if here != probe:
+        raise ControllerError(f"it declares {sorted(map(str, here))} on {getattr(scenario, 'name', 'a scenario')} but "
+                              f"{sorted(map(str, probe))} on the paper scenario: a controller's claims must not depend "
+                              "on the scenario", "invalid output")
+
+
 def run(subject: Subject, case: TrajectoryCase, dt: float) -> Any:
     """Simulate ``case`` with ``subject``'s (guarded) controller for ``case.steps`` steps of ``dt``.
 
@@ -161,4 +181,6 @@ def run(subject: Subject, case: TrajectoryCase, dt: float) -> Any:
     >>> res.controller, len(res.t), float(res.t[-1])
     ('blf-sign', 11, 0.5)
     """
-    return simulate(case.scenario, subject.make_controller(case.scenario, dt), dt=dt, duration=case.steps * dt)
+    ctl = subject.make_controller(case.scenario, dt)
+    same_claims(subject, ctl, case.scenario)
+    return simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
