@@ -373,14 +373,19 @@ def _ids(text: str) -> tuple[int, ...]:
     return ids
 
 
-def _count(text: str) -> int:
+def _whole(text: str, least: int, why: str = "") -> int:
+    """A whole number ``>= least`` (``why``: the reason, for the message), or an ``ArgumentTypeError``."""
     try:
         val = int(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from exc
-    if val < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    if val < least:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= {least}{why}, got {text!r}")
     return val
+
+
+def _count(text: str) -> int:
+    return _whole(text, 1)
 
 
 def _add_reproduce(sub: argparse._SubParsersAction) -> None:
@@ -494,14 +499,7 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
 
 def _seeds(text: str) -> int:
     """``--seeds``: a whole number >= 2 (a confidence interval needs two)."""
-    try:
-        val = int(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from exc
-    if val < 2:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 2 (a confidence interval needs two), "
-                                         f"got {text!r}")
-    return val
+    return _whole(text, 2, " (a confidence interval needs two)")
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
