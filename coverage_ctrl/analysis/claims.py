@@ -74,6 +74,7 @@ __all__ = [
     "blf_descent",
     "centroid_error",
     "claim_checks",
+    "claim_outcomes",
     "distributedness",
     "input_bound",
     "liveness",
@@ -392,6 +393,22 @@ class ClaimOutcome(StrEnum):
         if declared:
             return cls.PASS if ok else cls.FAIL
         return cls.NOT_CLAIMED_HELD if ok else cls.NOT_CLAIMED_BROKEN
+
+
+def claim_outcomes(res: SimulationResult, checks: dict[Claim, ClaimResult | None] | None = None) -> dict[str, str]:
+    """Per claim of the vocabulary, ``claim_<name>``: its :class:`ClaimOutcome` on one run (the columns of the
+    scenario suite, sweeps with ``claims = true`` and the leaderboard); ``checks``: :func:`claim_checks` of
+    ``res``, if computed already.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import UnsaturatedUnicycle, scenarios, simulate
+    >>> out = claim_outcomes(simulate(scenarios.paper(), UnsaturatedUnicycle(1e-3), dt=0.05, duration=2.0))
+    >>> out["claim_input_bound"], out["claim_h_descent"]
+    ('not claimed (broken)', 'PASS')
+    """
+    checks = claim_checks(res) if checks is None else checks
+    return {f"claim_{c}": str(ClaimOutcome.of(c in res.claims, None if r is None else r.ok)) for c, r in checks.items()}
 
 
 def distributedness(u_before: NDArray[np.float64], u_after: NDArray[np.float64], k: int,

@@ -401,9 +401,7 @@ def claim_metrics(res: SimulationResult) -> dict[str, Any]:
     >>> m["claim_input_bound"], m["claim_h_descent"], m["claim_distributed"]
     ('not claimed (broken)', 'PASS', 'not measured')
     """
-    from .claims import ClaimOutcome, claim_checks
+    from .claims import claim_outcomes
 
-    out: dict[str, Any] = {"h_settle_time": h_settle_time(res), "max_u_over_bound": max_input_over_bound(res)}
-    for c, r in claim_checks(res).items():
-        out[f"claim_{c}"] = str(ClaimOutcome.of(c in res.claims, None if r is None else r.ok))
-    return out
+    return {"h_settle_time": h_settle_time(res), "max_u_over_bound": max_input_over_bound(res),
+            **claim_outcomes(res)}

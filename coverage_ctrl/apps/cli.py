@@ -438,6 +438,17 @@ def _add_plugin(parser: argparse.ArgumentParser) -> None:
                              "import")
 
 
+def _add_run_options(parser: argparse.ArgumentParser) -> None:
+    """``--plugin``, ``--scheduler``, ``--workers`` and ``--no-progress``: how ``sweep`` and ``compare`` run."""
+    _add_plugin(parser)
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run on Dask: a scheduler address (tcp://host:8786) or 'local' for a LocalCluster "
+                             "(needs coverage-ctrl[dask]); default: local processes")
+    parser.add_argument("--workers", type=_count, default=None,
+                        help="processes / LocalCluster workers (default: cores)")
+    parser.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+
+
 def _add_verify(sub: argparse._SubParsersAction) -> None:
     """The ``verify`` subcommand."""
     ve = sub.add_parser("verify", help="run the property suite, mutants and scenario suite (the CI gate)",
@@ -485,13 +496,7 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
                                     "order.")
     sw.add_argument("spec", type=Path, help="the TOML spec (e.g. benchmarks/sweeps/smoke.toml)")
     sw.add_argument("--out", type=_out_path, required=True, help="output folder")
-    _add_plugin(sw)
-    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                    help="run on Dask: a scheduler address (tcp://host:8786) or 'local' for a LocalCluster "
-                         "(needs coverage-ctrl[dask]); default: local processes")
-    sw.add_argument("--workers", type=_count, default=None,
-                    help="processes / LocalCluster workers (default: cores)")
-    sw.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    _add_run_options(sw)
     sw.add_argument("--force", action="store_true", help="take over an OUT that holds another sweep's runs "
                     "(refused by default): this sweep's spec.toml and table.csv replace the other's")
     sw.set_defaults(func=_cmd_sweep)
@@ -538,11 +543,7 @@ def _add_compare(sub: argparse._SubParsersAction) -> None:
     co.add_argument("--seeds", type=_seeds, default=None, help="seeds per family, >= 2 (default 20, 5 with --quick)")
     co.add_argument("--duration", type=_positive, default=None, help="horizon of every run, s (default: each "
                     "family's)")
-    _add_plugin(co)
-    co.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                    help="run on Dask: a scheduler address or 'local' (as for sweep)")
-    co.add_argument("--workers", type=_count, default=None, help="processes / LocalCluster workers (default: cores)")
-    co.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    _add_run_options(co)
     co.set_defaults(func=_cmd_compare)
 
 

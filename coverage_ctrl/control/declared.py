@@ -26,8 +26,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._common.validation import is_integer
+from .blf import BARRIERS
 
-__all__ = ["CLAIM_TEXT", "Claim", "declaration_help", "declared_claims", "declared_hops", "declared_input_limit"]
+__all__ = ["CLAIM_TEXT", "Claim", "declaration_help", "declared_barrier", "declared_claims", "declared_hops",
+           "declared_input_limit"]
 
 
 class Claim(StrEnum):
@@ -170,6 +172,26 @@ def declared_input_limit(controller: Any, scenario: Any, agent: str = "unicycle"
         raise ValueError(f"{_owner(controller)}.input_limit must give {scenario.n} finite bounds > 0, one per "
                          f"agent; got {lim!r}")
     return lim
+
+
+def declared_barrier(controller: Any) -> str:
+    """The wall normalisation of the BLF ``controller`` descends (its ``barrier``, default ``"unit"``).
+
+    Raises
+    ------
+    ValueError
+        Not one of :data:`~coverage_ctrl.control.blf.BARRIERS`.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import AuthorsBLF, BLFController
+    >>> declared_barrier(BLFController()), declared_barrier(AuthorsBLF())
+    ('unit', 'authors')
+    """
+    barrier = getattr(controller, "barrier", "unit")
+    if barrier not in BARRIERS:
+        raise ValueError(f"{_owner(controller)}.barrier must be one of {BARRIERS}; got {barrier!r}")
+    return barrier
 
 
 def declared_hops(controller: Any) -> int:

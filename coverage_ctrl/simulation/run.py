@@ -33,8 +33,8 @@ from numpy.typing import NDArray
 
 from .._common.errors import AgentError, TessellationError
 from .._common.progress import Progress
-from ..control.blf import BARRIERS, blf_values
-from ..control.declared import Claim, declared_claims, declared_input_limit
+from ..control.blf import blf_values
+from ..control.declared import Claim, declared_barrier, declared_claims, declared_input_limit
 from ..control.dynamics import INTEGRATORS, AgentModel, agent_model
 from ..control.problem import Observation, Scenario
 from ..geometry.tessellation import tessellate
@@ -233,9 +233,7 @@ def _declared(scenario: Scenario, controller: Any, integrator: Any) -> Declared:
     """Check ``integrator`` and the controller's ``barrier`` and declarations (a ``ValueError`` naming them)."""
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator must be one of {INTEGRATORS}; got {integrator!r}")
-    barrier = getattr(controller, "barrier", "unit")
-    if barrier not in BARRIERS:
-        raise ValueError(f"controller.barrier must be one of {BARRIERS}; got {barrier!r}")
+    barrier = declared_barrier(controller)
     claims = declared_claims(controller)
     agent = getattr(controller, "agent", "unicycle")
     limit = declared_input_limit(controller, scenario, agent) if Claim.INPUT_BOUND in claims else None

@@ -15,8 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..control.blf import BARRIERS
-from ..control.declared import declared_claims, declared_hops, declared_input_limit
+from ..control.declared import declared_barrier, declared_claims, declared_hops, declared_input_limit
 from ..simulation.ensemble import is_pointwise
 from ..simulation.run import check_inputs
 
@@ -119,10 +118,10 @@ class Guarded:
     @property
     def barrier(self) -> str:
         """The wrapped controller's barrier (``ControllerError`` if it is not one of the BLF's normalisations)."""
-        barrier = getattr(self.inner, "barrier", "unit")
-        if barrier not in BARRIERS:
-            raise ControllerError(f"its barrier must be one of {BARRIERS}; got {barrier!r}", "invalid output")
-        return barrier
+        try:
+            return declared_barrier(self.inner)
+        except ValueError as exc:
+            raise ControllerError(f"its barrier declaration is invalid: {exc}", "invalid output", exc) from exc
 
     @property
     def hops(self) -> int:

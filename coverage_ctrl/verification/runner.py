@@ -414,11 +414,10 @@ def suite_scenarios(n_random: int = 40) -> list[Any]:
     return cases
 
 
-def scenario_claims(res: Any, controller: Any = None) -> list[C.ClaimResult]:
+def scenario_claims(res: Any) -> list[C.ClaimResult]:
     """The claims the scenario suite gates on one run: those the run's controller declared (``res.claims``)
     among the ones a single run can show (:func:`~coverage_ctrl.analysis.claims.claim_checks`: every claim but
-    distributedness, which the ``distributedness`` property checks). ``controller`` is not read (kept for
-    callers that pass it)."""
+    distributedness, which the ``distributedness`` property checks)."""
     return _gated(res, C.claim_checks(res))
 
 
@@ -433,12 +432,6 @@ PROPERTY_CLAIMS: dict[str, tuple[Claim, ...]] = {
     "distributedness": (Claim.DISTRIBUTED,), "message_passing": (Claim.DISTRIBUTED,),
     "lloyd_descent": (Claim.H_DESCENT,), "unsaturated_descent": (Claim.H_DESCENT,),
 }
-
-
-def _claim_columns(res: Any, checks: dict[Claim, C.ClaimResult | None]) -> dict[str, str]:
-    """Per claim of the vocabulary, its :class:`~coverage_ctrl.analysis.claims.ClaimOutcome` on one run."""
-    return {f"claim_{c}": str(C.ClaimOutcome.of(c in res.claims, None if r is None else r.ok))
-            for c, r in checks.items()}
 
 
 def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_random: int = 40, quick: bool = False,
@@ -503,7 +496,7 @@ def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_rando
         u = np.asarray(res.u)
         checks = C.claim_checks(res)
         checked = _gated(res, checks)
-        row.update(_claim_columns(res, checks))
+        row.update(C.claim_outcomes(res, checks))
         row.update({
             "status": res.status.code.value, "steps": len(res.t) - 1,
             "max_u_over_w_max": float(np.nanmax(np.abs(u) / s.w_max[None, :])) if u.ndim == 2 else float("nan"),
