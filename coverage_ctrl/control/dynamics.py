@@ -29,9 +29,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["AGENT_MODELS", "INTEGRATORS", "AgentModel", "IntegratorModel", "UnicycleModel", "agent_model",
-           "integrator_step",
-           "poses_from_centers", "unicycle_step", "virtual_centers"]
+__all__ = ["AGENT_MODELS", "INTEGRATORS", "AgentModel", "DiffDriveModel", "IntegratorModel", "UnicycleModel",
+           "agent_model", "integrator_step", "near_identity", "poses_from_centers", "unicycle_step", "virtual_centers"]
 
 
 def virtual_centers(pose: ArrayLike, v: ArrayLike, omega0: ArrayLike) -> NDArray[np.float64]:
@@ -174,6 +173,56 @@ def integrator_step(z: ArrayLike, velocity: ArrayLike, dt: float) -> NDArray[np.
     return np.asarray(z, dtype=float) + dt * np.asarray(velocity, dtype=float)
 
 
+def near_identity(u: ArrayLike, theta: ArrayLike, look_ahead: ArrayLike, *, magnitude_limit: ArrayLike | None = None,
+                  omega_max: ArrayLike | None = None) -> NDArray[np.float64]:
+    """Differential-drive inputs ``(v, omega)`` that move the look-ahead point ``p + l e_theta`` at ``u``.
+
+    ``v = <e_theta, u>`` and ``omega = <e_theta_perp, u> / l`` (then ``z' = u`` exactly), with the
+    saturation the Robotarium applies: ``u`` is first scaled down to ``magnitude_limit`` where it is
+    longer, and ``omega`` is clipped to ``[-omega_max, omega_max]``. Scaling keeps ``z'`` along ``u``;
+    clipping ``omega`` shortens only its part across the heading, so ``<z', u> >= 0`` still.
+
+    Parameters
+    ----------
+    u : array_like, shape (N, 2)
+        Velocities of the look-ahead points (length/s).
+    theta : array_like, shape (N,)
+        Headings (rad).
+    look_ahead : float or array_like, shape (N,)
+        ``l`` (length), > 0.
+    magnitude_limit, omega_max : float or array_like, shape (N,), optional
+        The speed that ``u`` is scaled to (length/s), and the turn-rate clip (rad/s); default: none.
+
+    Returns
+    -------
+    ndarray, shape (N, 2)
+        ``(v, omega)`` per robot (length/s, rad/s).
+
+    Examples
+    --------
+    A robot heading east asked to move its point north-east at speed 0.2, look-ahead 0.05:
+
+    >>> u = [[0.1 * np.sqrt(2), 0.1 * np.sqrt(2)]]
+    >>> np.round(near_identity(u, [0.0], 0.05), 6).tolist()
+    [[0.141421, 2.828427]]
+    >>> np.round(near_identity(u, [0.0], 0.05, magnitude_limit=0.1, omega_max=1.0), 6).tolist()
+    [[0.070711, 1.0]]
+    """
+    u = np.asarray(u, dtype=float)
+    th = np.asarray(theta, dtype=float)
+    if magnitude_limit is not None:
+        norm = np.linalg.norm(u, axis=1)
+        lim = np.broadcast_to(np.asarray(magnitude_limit, dtype=float), norm.shape)
+        u = u * np.where(norm > lim, lim / np.where(norm > 0, norm, 1.0), 1.0)[:, None]
+    c, s = np.cos(th), np.sin(th)
+    v = c * u[:, 0] + s * u[:, 1]
+    omega = (c * u[:, 1] - s * u[:, 0]) / np.asarray(look_ahead, dtype=float)
+    if omega_max is not None:
+        lim = np.asarray(omega_max, dtype=float)
+        omega = np.clip(omega, -lim, lim)
+    return np.column_stack([v, omega])
+
+
 def _heading(pose: NDArray[np.float64]) -> NDArray[np.float64]:
     """Unit headings ``e^{j theta_k}``, shape (N, 2)."""
     out = np.empty((len(pose), 2))
@@ -192,6 +241,8 @@ class AgentModel(Protocol):
     turns : bool
         Whether the agent has a heading and a turn-rate input bounded by ``w_max`` (then
         the input bound and BLF descent apply to its controllers).
+    input_columns : tuple of str
+        The names of an agent's inputs in tables (``("u",)``, ``("u_x", "u_y")``, ``("v", "omega")``).
 
     Examples
     --------
@@ -210,6 +261,7 @@ class AgentModel(Protocol):
 
     name: ClassVar[str]
     turns: ClassVar[bool]
+    input_columns: ClassVar[tuple[str, ...]]
 
     def input_shape(self, n: int) -> tuple[int, ...]:
         """The shape of the inputs of ``n`` agents."""
@@ -237,7 +289,8 @@ class AgentModel(Protocol):
         ...
 
     def turn_rate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The rate at which ``z_k'`` turns under ``u``, shape (N,) (rad/s)."""
+        """The rate at which ``z_k'`` turns under ``u`` (the robots' turn rates), shape ``u``'s without the input
+        axis: (N,) for one sample, (T, N) for a run (rad/s)."""
         ...
 
     def step(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
@@ -268,6 +321,22 @@ class AgentModel(Protocol):
         """``u`` with its turn rates clipped to ``[-limit, limit]`` (unchanged if the agent does not turn)."""
         ...
 
+    def limit_shape(self, n: int) -> tuple[int, ...]:
+        """The shape of a declared input bound of ``n`` agents (``input_limit``)."""
+        ...
+
+    def robot_limit(self, v: NDArray[np.float64], w_max: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """What the robots can do, in the shape of :meth:`limit_shape` (``None``: no physical bound)."""
+        ...
+
+    def input_ratio(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Each agent's input over its bound, shape ``u.shape[:-1]`` or ``u.shape`` (> 1: outside the bound)."""
+        ...
+
+    def describe_input(self, u_k: NDArray[np.float64]) -> str:
+        """One agent's input, with units, for a message."""
+        ...
+
 
 class UnicycleModel:
     """Unicycles of eq. (5) with virtual centres (eq. 7): inputs are turn rates, shape (N,).
@@ -289,6 +358,7 @@ class UnicycleModel:
 
     name: ClassVar[str] = "unicycle"
     turns: ClassVar[bool] = True
+    input_columns: ClassVar[tuple[str, ...]] = ("u",)
 
     def input_shape(self, n: int) -> tuple[int, ...]:
         return (n,)
@@ -345,6 +415,18 @@ class UnicycleModel:
     def limit_turn_rate(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.clip(u, -limit, limit)
 
+    def limit_shape(self, n: int) -> tuple[int, ...]:
+        return (n,)
+
+    def robot_limit(self, v: NDArray[np.float64], w_max: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        return np.asarray(w_max, dtype=float)
+
+    def input_ratio(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.abs(u) / limit
+
+    def describe_input(self, u_k: NDArray[np.float64]) -> str:
+        return f"u={float(u_k):.9g} rad/s"
+
     def __repr__(self) -> str:
         return "UnicycleModel()"
 
@@ -365,6 +447,7 @@ class IntegratorModel:
 
     name: ClassVar[str] = "integrator"
     turns: ClassVar[bool] = False
+    input_columns: ClassVar[tuple[str, ...]] = ("u_x", "u_y")
 
     def input_shape(self, n: int) -> tuple[int, ...]:
         return (n, 2)
@@ -389,7 +472,7 @@ class IntegratorModel:
         return np.full((len(pose), 2), np.nan)
 
     def turn_rate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.zeros(len(u))
+        return np.zeros(np.shape(u)[:-1])
 
     def step(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -416,8 +499,133 @@ class IntegratorModel:
     def limit_turn_rate(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
         return u
 
+    def limit_shape(self, n: int) -> tuple[int, ...]:
+        return (n,)
+
+    def robot_limit(self, v: NDArray[np.float64], w_max: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        return None  # a point that moves at the velocity it is given: any bound is the law's own
+
+    def input_ratio(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.linalg.norm(u, axis=-1) / limit
+
+    def describe_input(self, u_k: NDArray[np.float64]) -> str:
+        return f"|u|={float(np.linalg.norm(u_k)):.9g} length/s"
+
     def __repr__(self) -> str:
         return "IntegratorModel()"
+
+
+class DiffDriveModel:
+    """Differential-drive robots steered through a look-ahead point: inputs ``(v, omega)``, shape (N, 2).
+
+    The robot at ``p`` with heading ``theta`` moves by ``p' = v e_theta``, ``theta' = omega``, with
+    ``|v| <= v_max`` and ``|omega| <= omega_max``; the point the partition and the claims see is
+    ``z = p + l e_theta``, whose velocity is ``z' = v e_theta + l omega e_theta_perp``. So ``z`` is a
+    single integrator through the near-identity map (:func:`near_identity`).
+
+    The scenario's parameters, per agent: the speed limit ``v_max`` is its ``v``, the turn-rate limit
+    ``omega_max`` its ``w_max``, and the look-ahead ``l = v / |omega0|`` (the constant-speed unicycle's
+    orbit radius). A run starts each robot where the unicycle starts, turned by ``sign(omega0) pi / 2``:
+    its look-ahead point is then the scenario's virtual centre (eq. 7), so every agent model starts
+    from the same robots and the same partition. A held ``(v, omega)`` is integrated exactly (an arc of
+    the speed ``v``, as for the unicycle); ``z'`` then keeps its length and turns at ``omega``.
+
+    Examples
+    --------
+    A robot at the origin whose look-ahead point is 0.05 ahead, driven at ``(0.1, 0)`` for 1 s:
+
+    >>> m = DiffDriveModel()
+    >>> v, w0 = np.array([0.2]), np.array([4.0])            # l = v / |omega0| = 0.05
+    >>> pose, z = m.initial(np.array([[0.0, 0.0, -np.pi / 2]]), v, w0)
+    >>> np.round(pose, 12).tolist(), np.round(z, 12).tolist()   # turned to heading 0; z = p + l e_theta
+    ([[0.0, 0.0, 0.0]], [[0.05, 0.0]])
+    >>> np.round(m.step(pose, v, w0, np.array([[0.1, 0.0]]), 1.0)[1], 12).tolist()
+    [[0.15, 0.0]]
+    >>> m.centre_velocity(pose, v, w0, np.array([[0.0, 2.0]])).round(12).tolist()   # turning in place
+    [[0.0, 0.1]]
+    """
+
+    name: ClassVar[str] = "diff-drive"
+    turns: ClassVar[bool] = True
+    input_columns: ClassVar[tuple[str, ...]] = ("v", "omega")
+
+    @staticmethod
+    def look_ahead(v: NDArray[np.float64], omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The look-ahead distances ``l = v / |omega0|``, shape (N,) (length)."""
+        return np.asarray(v, dtype=float) / np.abs(np.asarray(omega0, dtype=float))
+
+    def input_shape(self, n: int) -> tuple[int, ...]:
+        return (n, 2)
+
+    def initial(self, pose0: NDArray[np.float64], v: NDArray[np.float64],
+                omega0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        pose = np.array(pose0, dtype=float)
+        pose[:, 2] += np.sign(omega0) * (0.5 * np.pi)
+        return pose, self.centres(pose, v, omega0)
+
+    def centres(self, pose: NDArray[np.float64], v: NDArray[np.float64],
+                omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return pose[:, :2] + self.look_ahead(v, omega0)[:, None] * _heading(pose)
+
+    def centre_velocity(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+                        u: NDArray[np.float64], heading: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        e = _heading(pose) if heading is None else heading
+        lw = self.look_ahead(v, omega0) * u[:, 1]
+        return np.column_stack([u[:, 0] * e[:, 0] - lw * e[:, 1], u[:, 0] * e[:, 1] + lw * e[:, 0]])
+
+    def headings(self, pose: NDArray[np.float64], v: NDArray[np.float64],
+                 omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return _heading(pose)
+
+    def turn_rate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(u)[..., 1]
+
+    def step(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+             u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        pose, z, _ = self.advance(pose, v, omega0, u, dt)
+        return pose, z
+
+    def euler(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+              u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Forward Euler as the Robotarium's simulator has it: the position with the old heading, then the heading."""
+        pose = np.asarray(pose, dtype=float)
+        new = np.column_stack([pose[:, 0] + dt * u[:, 0] * np.cos(pose[:, 2]),
+                               pose[:, 1] + dt * u[:, 0] * np.sin(pose[:, 2]), pose[:, 2] + dt * u[:, 1]])
+        return new, self.centres(new, v, omega0)
+
+    def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
+                u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:
+        u = np.ascontiguousarray(u, dtype=float)
+        new = unicycle_step(pose, u[:, 0], u[:, 1], dt)
+        heading = _heading(new)
+        return new, new[:, :2] + self.look_ahead(v, omega0)[:, None] * heading, heading
+
+    def hold_input(self, omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.zeros((len(omega0), 2))
+
+    def pose_from_centres(self, z: NDArray[np.float64], theta: NDArray[np.float64], v: NDArray[np.float64],
+                          omega0: NDArray[np.float64]) -> NDArray[np.float64]:
+        th = np.broadcast_to(np.asarray(theta, dtype=float), (len(z),))
+        e = np.column_stack([np.cos(th), np.sin(th)])
+        return np.column_stack([np.asarray(z, dtype=float) - self.look_ahead(v, omega0)[:, None] * e, th])
+
+    def limit_turn_rate(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.column_stack([u[:, 0], np.clip(u[:, 1], -limit, limit)])
+
+    def limit_shape(self, n: int) -> tuple[int, ...]:
+        return (n, 2)
+
+    def robot_limit(self, v: NDArray[np.float64], w_max: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        return np.column_stack([np.asarray(v, dtype=float), np.asarray(w_max, dtype=float)])  # (v_max, omega_max)
+
+    def input_ratio(self, u: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.max(np.abs(u) / limit, axis=-1)
+
+    def describe_input(self, u_k: NDArray[np.float64]) -> str:
+        return f"(v, omega)=({float(u_k[0]):.9g} length/s, {float(u_k[1]):.9g} rad/s)"
+
+    def __repr__(self) -> str:
+        return "DiffDriveModel()"
 
 
 #: How :func:`~coverage_ctrl.simulate` integrates a held input: ``"exact"`` (arcs for unicycles, the default)
@@ -425,7 +633,7 @@ class IntegratorModel:
 INTEGRATORS = ("exact", "euler")
 
 #: Every agent model by the name a controller's ``agent`` attribute gives.
-AGENT_MODELS: dict[str, AgentModel] = {m.name: m for m in (UnicycleModel(), IntegratorModel())}
+AGENT_MODELS: dict[str, AgentModel] = {m.name: m for m in (UnicycleModel(), IntegratorModel(), DiffDriveModel())}
 
 
 def agent_model(agent: object) -> AgentModel:
@@ -448,7 +656,7 @@ def agent_model(agent: object) -> AgentModel:
     >>> agent_model("boat")
     Traceback (most recent call last):
     ...
-    ValueError: controller.agent must be one of ['integrator', 'unicycle']; got 'boat'
+    ValueError: controller.agent must be one of ['diff-drive', 'integrator', 'unicycle']; got 'boat'
     """
     try:
         return AGENT_MODELS[agent]  # type: ignore[index]
