@@ -200,7 +200,7 @@ def test_a_declared_turn_rate_bound_above_w_max_is_checked_at_w_max():
             return 1000.0 * scenario.w_max
 
     r = C.input_bound(simulate(scenarios.paper(), Loose(), dt=0.05, duration=0.5))
-    assert not r.ok and "exceeds w_max" in r.detail and r.value == pytest.approx(2.0)
+    assert not r.ok and "exceeds the robot's" in r.detail and r.value == pytest.approx(2.0)
 
 
 def test_an_integrator_that_declares_a_bound_must_give_it_as_a_speed():

@@ -95,7 +95,7 @@ def test_agent_models_centre_velocity_is_the_derivative_of_their_exact_step(name
 
 @pytest.mark.parametrize(("kw", "error", "needle"), [
     ({"agent": ["unicycle"]}, TypeError, "ControllerSpec.agent must be str; got ['unicycle']"),
-    ({"agent": "boat"}, ValueError, "ControllerSpec.agent must be one of ['integrator', 'unicycle']; got 'boat'"),
+    ({"agent": "boat"}, ValueError, "ControllerSpec.agent must be one of ['diff-drive', 'integrator', 'unicycle']; got 'boat'"),
     ({"integrator": 1}, TypeError, "ControllerSpec.integrator must be str; got 1 (int)"),
     ({"integrator": "rk4"}, ValueError, "ControllerSpec.integrator must be one of ('exact', 'euler'); got 'rk4'"),
     ({"needs_dt": None}, TypeError, "ControllerSpec.needs_dt must be bool; got None"),

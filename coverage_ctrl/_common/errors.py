@@ -1,15 +1,16 @@
 """Exception types raised by coverage-ctrl.
 
-Every exception subclasses :class:`ValueError`, so callers that only know the
-built-ins still catch them; the subclasses let tests and tools tell *what* was
-wrong. Messages always name the argument, the bad value and what was expected.
+Every exception subclasses a built-in (:class:`ValueError`, and :class:`RuntimeError` for
+:class:`ControllerFailure`), so callers that only know the built-ins still catch them; the
+subclasses let tests and tools tell *what* was wrong. Messages always name the argument, the bad
+value and what was expected.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-__all__ = ["AgentError", "DensityError", "RegionError", "TessellationError", "ZeroMassError"]
+__all__ = ["AgentError", "ControllerFailure", "DensityError", "RegionError", "TessellationError", "ZeroMassError"]
 
 
 class RegionError(ValueError):
@@ -96,4 +97,17 @@ class TessellationError(AgentError):
     >>> from coverage_ctrl import AgentError, TessellationError
     >>> issubclass(TessellationError, AgentError), issubclass(TessellationError, ValueError)
     (True, True)
+    """
+
+
+class ControllerFailure(RuntimeError):
+    """A controller found that it cannot compute a valid input at this state (its QP was infeasible, or
+    its solver stopped short): :func:`~coverage_ctrl.simulate` ends the run ``controller_failed`` with
+    this message, instead of applying an input nobody checked.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import ControllerFailure
+    >>> isinstance(ControllerFailure("the QP was infeasible"), RuntimeError)
+    True
     """

@@ -43,9 +43,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..control.blf import coverage_cost_gradient
 from ..control.declared import Claim
@@ -65,16 +66,19 @@ __all__ = [
     "LIVENESS_TAIL",
     "LIVENESS_WINDOW",
     "ROUND_RTOL",
+    "SEPARATION_RTOL",
     "UNDECLARED_SAMPLES",
     "V_DOT_RTOL",
     "V_RTOL",
     "Z_ROUND",
     "ClaimOutcome",
     "ClaimResult",
+    "ClosestRobots",
     "blf_descent",
     "centroid_error",
     "claim_checks",
     "claim_outcomes",
+    "closest_robots",
     "distributedness",
     "input_bound",
     "liveness",
@@ -82,6 +86,7 @@ __all__ = [
     "lloyd_descent",
     "near_cvt",
     "predecessor_descent",
+    "separation",
     "state_constraint",
 ]
 
@@ -155,7 +160,9 @@ def input_bound(res: SimulationResult) -> ClaimResult:
     above ``w_max`` (a declared bound above the robot's turn-rate limit is checked at ``w_max``, and the
     detail says so: the authors' code declares ``|w0| (1 + gamma_rel)``, which exceeds ``w_max`` on some
     scenarios because it never applies its saturation). ``|u_k|`` is the turn rate of a unicycle and the
-    speed of an integrator; a run that ended ``invalid_input`` breaks the claim. ``value`` is
+    speed of an integrator; a differential-drive robot's ``(v, omega)`` is checked against ``(v_max,
+    omega_max)`` (default the scenario's ``v`` and ``w_max``, never above them), the larger ratio
+    counting; a run that ended ``invalid_input`` breaks the claim. ``value`` is
     ``max |u_k| / bound_k`` over the run. An
     integrator run without a declared bound has nothing to measure: a :class:`ValueError`.
 
@@ -171,30 +178,118 @@ def input_bound(res: SimulationResult) -> ClaimResult:
     """
     u = np.asarray(res.u)
     s = res.scenario
-    limit = res.input_limit if res.input_limit is not None else (s.w_max if u.ndim == 2 else None)
+    model = agent_model(res.agent)
+    robot = model.robot_limit(s.v, s.w_max)
+    limit = res.input_limit if res.input_limit is not None else robot
     if limit is None:
         raise ValueError("input_bound: this integrator run's controller declares no input bound (input_limit); "
                          "there is no bound to measure its speeds against")
     above = ""
-    if u.ndim == 2 and np.any(limit > s.w_max):  # a robot cannot turn faster than w_max, whatever is declared
-        above = f"; the declared bound exceeds w_max for {int(np.sum(limit > s.w_max))} agent(s): w_max is checked"
-        limit = np.minimum(limit, s.w_max)
+    if robot is not None and np.any(limit > robot):  # a robot cannot turn (or drive) faster than it can
+        n_above = int(np.sum(np.any(np.reshape(limit > robot, (s.n, -1)), axis=1)))
+        above = f"; the declared bound exceeds the robot's for {n_above} agent(s): the robot's is checked"
+        limit = np.minimum(limit, robot)
     if res.status.code == StatusCode.INVALID_INPUT:  # an input the run could not apply: no bound holds
         return ClaimResult("input_bound", False, float("inf"), f"the controller's input was invalid: {res.status}",
                            max(len(res.t) - 1, 0))
-    mag = np.abs(u) if u.ndim == 2 else np.linalg.norm(u, axis=2)
-    ratio = mag / np.asarray(limit)[None, :]
+    ratio = model.input_ratio(u, np.asarray(limit))
     if not np.any(np.isfinite(ratio)):
         return ClaimResult("input_bound", True, 0.0, "no input recorded")
     i, k = np.unravel_index(int(np.nanargmax(ratio)), ratio.shape)
     worst = float(ratio[i, k])
     bad = np.nan_to_num(ratio, nan=0.0).max(axis=1) > 1 + INPUT_RTOL  # NaN: no input at that sample (the last)
     slack = float(res.min_slack[i]) / s.region.inradius
-    what = f"u={res.u[i, k]:.9g} rad/s" if u.ndim == 2 else f"|u|={mag[i, k]:.9g} length/s"
-    detail = (f"agent {k} at t={res.t[i]:.6g} s (sample {i} of {len(res.t)}): {what}, "
-              f"bound={limit[k]:.6g} ({worst:.6g} x); smallest slack then {slack:.3g} x inradius{above}")
+    bound = np.asarray(limit)[k]
+    bound_text = f"{float(bound):.6g}" if bound.ndim == 0 else "(" + ", ".join(f"{b:.6g}" for b in bound) + ")"
+    detail = (f"agent {k} at t={res.t[i]:.6g} s (sample {i} of {len(res.t)}): {model.describe_input(res.u[i, k])}, "
+              f"bound={bound_text} ({worst:.6g} x); smallest slack then {slack:.3g} x inradius{above}")
     return ClaimResult("input_bound", not bad.any(), worst, detail, _first(bad),
                        {"max |u| / bound": worst})
+
+
+#: ``|p_i - p_j| >= r (1 - SEPARATION_RTOL)`` counts as apart (the rounding of the positions).
+SEPARATION_RTOL = 1e-9
+
+
+class ClosestRobots(NamedTuple):
+    """The closest two robots at each sample (:func:`closest_robots`).
+
+    Examples
+    --------
+    >>> ClosestRobots(np.array([1.0]), np.array([0]), np.array([2])).distance.tolist()
+    [1.0]
+    """
+
+    distance: NDArray[np.float64]  #: shape (T,), length; NaN where a sample has no finite pose
+    first: NDArray[np.intp]  #: shape (T,), the lower index of the pair
+    second: NDArray[np.intp]  #: shape (T,)
+
+
+def closest_robots(positions: ArrayLike, chunk: int = 256) -> ClosestRobots:
+    """The smallest distance between two robots at each sample, and which two.
+
+    Parameters
+    ----------
+    positions : array_like, shape (T, N, 2)
+        Robot positions (``pose[..., :2]``, not the centres), N >= 2.
+    chunk : int, optional
+        Samples per vectorised block (memory: ``chunk N (N - 1) / 2`` floats).
+
+    Examples
+    --------
+    >>> c = closest_robots([[[0.0, 0.0], [3.0, 4.0], [0.0, 1.0]]])
+    >>> c.distance.tolist(), c.first.tolist(), c.second.tolist()
+    ([1.0], [0], [2])
+    """
+    p = np.asarray(positions, dtype=float)
+    if p.ndim != 3 or p.shape[2] != 2 or p.shape[1] < 2:
+        raise ValueError(f"positions must have shape (T, N, 2) with N >= 2; got shape {p.shape}")
+    i, j = np.triu_indices(p.shape[1], 1)
+    T = len(p)
+    dist, first, second = np.full(T, np.nan), np.zeros(T, dtype=np.intp), np.zeros(T, dtype=np.intp)
+    for a in range(0, T, max(int(chunk), 1)):
+        d = np.linalg.norm(p[a:a + chunk, i] - p[a:a + chunk, j], axis=2)  # (chunk, pairs)
+        ok = np.isfinite(d).all(axis=1)
+        k = np.argmin(np.where(np.isfinite(d), d, np.inf), axis=1)
+        rows = np.arange(len(d))
+        dist[a:a + chunk] = np.where(ok, d[rows, k], np.nan)
+        first[a:a + chunk], second[a:a + chunk] = i[k], j[k]
+    return ClosestRobots(dist, first, second)
+
+
+def separation(res: SimulationResult) -> ClaimResult:
+    """Every two robots at least ``r`` apart at every recorded sample: their positions ``pose[:, :2]``
+    (a unicycle's, not its virtual centre; a differential drive's, not its look-ahead point).
+
+    ``r`` is the distance the controller declared (the run's ``separation``,
+    :func:`~coverage_ctrl.control.declared.declared_separation`), or the scenario's ``safety_radius``;
+    coinciding robots break the claim whatever ``r`` (so ``r = 0`` checks for collisions of points).
+    Tolerance :data:`SEPARATION_RTOL`. ``value``: ``r`` over the smallest distance (> 1 breaks it;
+    ``inf`` if two robots coincide). A run of one robot holds it.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> r = separation(simulate(scenarios.robotarium(6, seed=1), BLFController(), duration=3.0))
+    >>> r.ok, r.detail.split(":")[0]
+    (True, 'closest robots 0 and 4 at t=2.079 s')
+    """
+    s = res.scenario
+    r = float(s.safety_radius if res.separation is None else res.separation)
+    if s.n < 2 or not len(res.t):
+        return ClaimResult("separation", True, 0.0, "fewer than two robots" if s.n < 2 else "no sample recorded")
+    c = closest_robots(res.pose[:, :, :2])
+    if not np.isfinite(c.distance).any():
+        return ClaimResult("separation", True, 0.0, "no finite pose recorded")
+    i = int(np.nanargmin(c.distance))
+    d = float(c.distance[i])
+    bad = np.nan_to_num(c.distance, nan=np.inf)
+    bad = (bad < r * (1 - SEPARATION_RTOL)) | (bad <= 0)
+    value = r / d if d > 0 else float("inf")
+    rel = f"; {d / r:.6g} x r" if r > 0 else ""
+    detail = (f"closest robots {c.first[i]} and {c.second[i]} at t={res.t[i]:.6g} s: {d:.6g} apart "
+              f"(r = {r:.6g}{rel})")
+    return ClaimResult("separation", not bad.any(), value, detail, _first(bad), {"r / closest distance": value})
 
 
 def state_constraint(res: SimulationResult) -> ClaimResult:
@@ -334,7 +429,9 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
     * ``v_descent``: :func:`blf_descent` (with the run's ``barrier``); ``h_descent``: :func:`lloyd_descent`
       for integrators, :func:`predecessor_descent` for unicycles (every sample if declared, at most
       :data:`UNDECLARED_SAMPLES` otherwise); ``convergence``: :func:`liveness`;
-    * ``distributed``: ``None`` (it needs perturbed states: the verifier's ``distributedness`` property).
+    * ``distributed``: ``None`` (it needs perturbed states: the verifier's ``distributedness`` property);
+    * ``separation``: :func:`separation` (the robots' positions, against the declared distance or the
+      scenario's ``safety_radius``).
 
     A run that recorded no valid sample (stopped at ``t = 0``) has every claim ``None``.
 
@@ -350,6 +447,7 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
     h_descent True
     convergence True
     distributed None
+    separation True
     """
     turns = agent_model(res.agent).turns
     declared = res.claims
@@ -357,7 +455,7 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
         return dict.fromkeys(Claim)
     out: dict[Claim, ClaimResult | None] = {
         Claim.REGION_INVARIANCE: state_constraint(res),
-        Claim.INPUT_BOUND: input_bound(res) if turns or res.input_limit is not None else None,
+        Claim.INPUT_BOUND: input_bound(res) if turns or res.input_limit is not None else None,  # turns: a robot bound
         Claim.V_DESCENT: blf_descent(res),
     }
     if turns:
@@ -367,6 +465,7 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
         out[Claim.H_DESCENT] = lloyd_descent(res)
     out[Claim.CONVERGENCE] = liveness(res)
     out[Claim.DISTRIBUTED] = None
+    out[Claim.SEPARATION] = separation(res)
     return out
 
 
@@ -377,6 +476,9 @@ class ClaimOutcome(StrEnum):
     --------
     >>> str(ClaimOutcome.of(True, False)), str(ClaimOutcome.of(False, False)), str(ClaimOutcome.of(True, None))
     ('FAIL', 'not claimed (broken)', 'not measured')
+    >>> str(ClaimOutcome.of(True, False, covered=False))
+    'not covered (start outside its set)'
+
     """
 
     PASS = "PASS"
@@ -384,13 +486,18 @@ class ClaimOutcome(StrEnum):
     NOT_CLAIMED_HELD = "not claimed (held)"
     NOT_CLAIMED_BROKEN = "not claimed (broken)"
     NOT_MEASURED = "not measured"
+    NOT_COVERED = "not covered (start outside its set)"
 
     @classmethod
-    def of(cls, declared: bool, ok: bool | None) -> ClaimOutcome:
-        """The outcome of a claim ``declared`` or not that held (``ok``), broke, or was not measured (``None``)."""
+    def of(cls, declared: bool, ok: bool | None, covered: bool = True) -> ClaimOutcome:
+        """The outcome of a claim ``declared`` or not that held (``ok``), broke, or was not measured (``None``);
+        a declared claim on a run from a start its controller's claims do not cover (``covered=False``) is
+        neither PASS nor FAIL."""
         if ok is None:
             return cls.NOT_MEASURED
         if declared:
+            if not covered:
+                return cls.NOT_COVERED
             return cls.PASS if ok else cls.FAIL
         return cls.NOT_CLAIMED_HELD if ok else cls.NOT_CLAIMED_BROKEN
 
@@ -408,7 +515,9 @@ def claim_outcomes(res: SimulationResult, checks: dict[Claim, ClaimResult | None
     ('not claimed (broken)', 'PASS')
     """
     checks = claim_checks(res) if checks is None else checks
-    return {f"claim_{c}": str(ClaimOutcome.of(c in res.claims, None if r is None else r.ok)) for c, r in checks.items()}
+    covered = getattr(res, "start_outside", None) is None
+    return {f"claim_{c}": str(ClaimOutcome.of(c in res.claims, None if r is None else r.ok, covered))
+            for c, r in checks.items()}
 
 
 def distributedness(u_before: NDArray[np.float64], u_after: NDArray[np.float64], k: int,

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..control.dynamics import agent_model
 from ..control.problem import INPUT_RTOL
 from ..geometry.region import Region, random_points
 from ..geometry.tessellation import tessellate
@@ -37,6 +38,7 @@ __all__ = [
     "INPUT_RTOL",
     "best_known_cost",
     "claim_metrics",
+    "closest_approach",
     "control_effort",
     "convergence_time",
     "cvt_quality",
@@ -85,7 +87,8 @@ def convergence_time(res: SimulationResult, eps: float = 0.01) -> float:
 
 
 def max_input_ratio(res: SimulationResult) -> float:
-    """``max abs(u) / w_max`` over the run (NaN for integrator agents).
+    """``max abs(turn rate) / w_max`` over the run (the turn rate ``omega`` of a differential drive; NaN for
+    integrator agents).
 
     Parameters
     ----------
@@ -103,9 +106,11 @@ def max_input_ratio(res: SimulationResult) -> float:
     >>> max_input_ratio(simulate(s, LloydIntegrator(1.0), dt=0.1, duration=1.0))
     nan
     """
-    if res.u.ndim != 2:
+    model = agent_model(res.agent)
+    if not model.turns:
         return float("nan")
-    return float(np.nanmax(np.abs(res.u) / res.scenario.w_max[None, :]))
+    ratio = np.abs(model.turn_rate(res.u)) / res.scenario.w_max[None, :]
+    return float(np.nanmax(ratio)) if np.isfinite(ratio).any() else float("nan")  # none: stopped at t = 0
 
 
 def state_violation(res: SimulationResult) -> tuple[float, float]:
@@ -132,7 +137,7 @@ def state_violation(res: SimulationResult) -> tuple[float, float]:
 
 
 def input_violation(res: SimulationResult) -> tuple[float, float]:
-    """``(worst excess abs(u) - w_max in rad/s, time in violation in s)`` (0, 0 for integrators).
+    """``(worst excess abs(turn rate) - w_max in rad/s, time in violation in s)`` (0, 0 for integrators).
 
     Parameters
     ----------
@@ -149,17 +154,19 @@ def input_violation(res: SimulationResult) -> tuple[float, float]:
     >>> worst > 0, seconds > 0
     (True, True)
     """
-    if res.u.ndim != 2:
+    model = agent_model(res.agent)
+    if not model.turns:
         return 0.0, 0.0
-    excess = np.abs(res.u) - res.scenario.w_max[None, :]
-    bad = np.abs(res.u) > res.scenario.w_max[None, :] * (1 + INPUT_RTOL)
-    worst = float(max(0.0, np.nanmax(excess)))
+    rate = np.abs(model.turn_rate(res.u))
+    excess = rate - res.scenario.w_max[None, :]
+    bad = rate > res.scenario.w_max[None, :] * (1 + INPUT_RTOL)
+    worst = float(max(0.0, np.nanmax(excess))) if np.isfinite(excess).any() else 0.0
     return worst, float(np.sum(np.any(bad, axis=1)) * res.dt * res.record_every)
 
 
 def control_effort(res: SimulationResult) -> float:
-    """``int sum_k abs(u_k - w0_k) dt`` (rad): turning beyond the orbit. For integrators,
-    ``int sum_k abs(z_k') dt`` (length).
+    """``int sum_k abs(u_k - w0_k) dt`` (rad): turning beyond the orbit. For integrators and differential
+    drives, ``int sum_k abs(z_k') dt`` (length: the distance the centres travel).
 
     Parameters
     ----------
@@ -180,10 +187,14 @@ def control_effort(res: SimulationResult) -> float:
     True
     """
     step = res.dt * res.record_every
+    s = res.scenario
     if res.u.ndim == 2:
-        dev = np.abs(res.u - res.scenario.omega0[None, :])
-    else:
-        dev = np.linalg.norm(res.u, axis=2)
+        dev = np.abs(res.u - s.omega0[None, :])
+    else:  # the speed of the centre (an integrator's speed; a differential drive's look-ahead point's)
+        T, N = res.u.shape[:2]
+        zdot = agent_model(res.agent).centre_velocity(res.pose.reshape(T * N, 3), np.tile(s.v, T),
+                                                      np.tile(s.omega0, T), res.u.reshape(T * N, -1))
+        dev = np.linalg.norm(zdot, axis=1).reshape(T, N)
     return float(np.nansum(dev[:-1]) * step)
 
 
@@ -370,7 +381,8 @@ def h_settle_time(res: SimulationResult, rtol: float = H_SETTLE_RTOL) -> float:
 
 def max_input_over_bound(res: SimulationResult) -> float:
     """``max |u_k| / bound_k`` over the run against the bound its controller declared (``res.input_limit``;
-    the speed for integrators); NaN if it declared none.
+    the speed for integrators, the larger of ``|v| / v_max`` and ``|omega| / omega_max`` for differential
+    drives); NaN if it declared none.
 
     Examples
     --------
@@ -382,15 +394,14 @@ def max_input_over_bound(res: SimulationResult) -> float:
     """
     if res.input_limit is None:
         return float("nan")
-    u = np.asarray(res.u)
-    mag = np.abs(u) if u.ndim == 2 else np.linalg.norm(u, axis=2)
-    ratio = mag / np.asarray(res.input_limit)[None, :]
+    ratio = agent_model(res.agent).input_ratio(np.asarray(res.u), np.asarray(res.input_limit))
     return float(np.nanmax(ratio)) if np.isfinite(ratio).any() else float("nan")
 
 
 def claim_metrics(res: SimulationResult) -> dict[str, Any]:
     """What the leaderboard reads of one run besides :func:`summary`: :func:`h_settle_time`,
-    :func:`max_input_over_bound` and, per claim of the vocabulary, ``claim_<name>``: its
+    :func:`max_input_over_bound`, :func:`closest_approach` (and over the separation ``r``: the declared one or
+    the scenario's ``safety_radius``; NaN where it is 0) and, per claim of the vocabulary, ``claim_<name>``: its
     :class:`~coverage_ctrl.analysis.claims.ClaimOutcome` (declared or not,
     :func:`~coverage_ctrl.analysis.claims.claim_checks`).
 
@@ -403,5 +414,26 @@ def claim_metrics(res: SimulationResult) -> dict[str, Any]:
     """
     from .claims import claim_outcomes
 
+    close = closest_approach(res)
+    r = float(res.scenario.safety_radius if res.separation is None else res.separation)
     return {"h_settle_time": h_settle_time(res), "max_u_over_bound": max_input_over_bound(res),
+            "closest_robots": close, "closest_over_r": close / r if r > 0 else float("nan"),
             **claim_outcomes(res)}
+
+
+def closest_approach(res: SimulationResult) -> float:
+    """The smallest distance between two robots (their positions, ``pose[:, :2]``) over the run (length); NaN for
+    one robot or no finite pose.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import RobotariumLloyd, scenarios, simulate
+    >>> round(closest_approach(simulate(scenarios.robotarium(6, seed=0), RobotariumLloyd(), duration=2.0)), 4)
+    0.4108
+    """
+    from .claims import closest_robots
+
+    if res.n < 2 or not len(res.t):
+        return float("nan")
+    d = closest_robots(res.pose[:, :, :2]).distance
+    return float(np.nanmin(d)) if np.isfinite(d).any() else float("nan")

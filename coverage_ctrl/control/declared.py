@@ -25,11 +25,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._common.validation import is_integer
+from .._common.validation import is_integer, is_real
 from .blf import BARRIERS
+from .dynamics import agent_model
 
 __all__ = ["CLAIM_TEXT", "Claim", "declaration_help", "declared_barrier", "declared_claims", "declared_hops",
-           "declared_input_limit"]
+           "declared_input_limit", "declared_separation"]
 
 
 class Claim(StrEnum):
@@ -38,7 +39,7 @@ class Claim(StrEnum):
     Examples
     --------
     >>> [str(c) for c in Claim]
-    ['region_invariance', 'input_bound', 'v_descent', 'h_descent', 'convergence', 'distributed']
+    ['region_invariance', 'input_bound', 'v_descent', 'h_descent', 'convergence', 'distributed', 'separation']
     """
 
     REGION_INVARIANCE = "region_invariance"
@@ -47,6 +48,7 @@ class Claim(StrEnum):
     H_DESCENT = "h_descent"
     CONVERGENCE = "convergence"
     DISTRIBUTED = "distributed"
+    SEPARATION = "separation"
 
     def describe(self) -> str:
         """What the claim says, in one line."""
@@ -58,9 +60,11 @@ CLAIM_TEXT: dict[Claim, str] = {
     Claim.REGION_INVARIANCE: "every centre (position, for integrators) strictly inside the region at every sample",
     Claim.INPUT_BOUND: "|u_k| <= the declared bound (input_limit) at every sample",
     Claim.V_DESCENT: "the barrier Lyapunov function V never rises beyond its sampling allowance (eq. 14)",
-    Claim.H_DESCENT: "the coverage cost H never rises (per step for integrators, dH/dt <= 0 for unicycles)",
+    Claim.H_DESCENT: "the coverage cost H never rises (per step for integrators, dH/dt <= 0 for robots that turn)",
     Claim.CONVERGENCE: "progress towards a CVT over the run and in every window until near one (liveness)",
     Claim.DISTRIBUTED: "u_k unchanged when agents beyond the declared number of Voronoi hops move",
+    Claim.SEPARATION: "every two robots (their positions, not the centres) at least the declared separation apart "
+                      "at every sample",
 }
 
 
@@ -136,22 +140,26 @@ def declared_claims(controller: Any) -> frozenset[Claim]:
 
 
 def declared_input_limit(controller: Any, scenario: Any, agent: str = "unicycle") -> NDArray[np.float64]:
-    """The input bound ``controller`` declares on ``scenario``, shape (N,): its ``input_limit(scenario)``
-    (a turn rate in rad/s for unicycles, a speed for integrators), or ``w_max`` where a unicycle controller
-    has none.
+    """The input bound ``controller`` declares on ``scenario``: its ``input_limit(scenario)``, or what the
+    robots can do where it has none (:meth:`~coverage_ctrl.control.dynamics.AgentModel.robot_limit`).
+
+    The shape is the model's :meth:`~coverage_ctrl.control.dynamics.AgentModel.limit_shape`: (N,) turn
+    rates (rad/s) for unicycles, (N,) speeds for integrators, (N, 2) ``(v_max, omega_max)`` for
+    differential-drive robots (default: the scenario's ``v`` and ``w_max``).
 
     Parameters
     ----------
     controller : Controller
     scenario : Scenario
-    agent : {"unicycle", "integrator"}, optional
+    agent : {"unicycle", "integrator", "diff-drive"}, optional
         The controller's agent model: an integrator's bound is a speed, which ``w_max`` (a turn rate) is not,
         so it must come from its own ``input_limit``.
 
     Raises
     ------
     ValueError
-        The limit is not N finite numbers > 0, or an integrator controller has no ``input_limit`` of its own.
+        The limit is not finite numbers > 0 of that shape, or an integrator controller has no
+        ``input_limit`` of its own.
 
     Examples
     --------
@@ -163,15 +171,23 @@ def declared_input_limit(controller: Any, scenario: Any, agent: str = "unicycle"
     fn = getattr(controller, "input_limit", None)  # a guarded controller's wraps the inner one's failures
     own = callable(getattr(inner, "input_limit", None)) and not getattr(
         getattr(type(inner), "input_limit", None), "protocol_default", False)  # not the protocol's w_max
-    if agent != "unicycle" and not own:
+    model = agent_model(agent)
+    robot = model.robot_limit(scenario.v, scenario.w_max)
+    if robot is None and not own:
         raise ValueError(f"{_owner(controller)} declares input_bound for {agent} agents but no input_limit(scenario): "
                          "their input is a velocity, so the bound is a speed (length/s) it must give")
-    lim = np.asarray(fn(scenario) if callable(fn) else scenario.w_max, dtype=float)
-    lim = np.broadcast_to(lim, (scenario.n,)) if lim.ndim == 0 else lim
-    if lim.shape != (scenario.n,) or not np.all(np.isfinite(lim) & (lim > 0)):
-        raise ValueError(f"{_owner(controller)}.input_limit must give {scenario.n} finite bounds > 0, one per "
-                         f"agent; got {lim!r}")
+    lim = np.asarray(fn(scenario) if callable(fn) and own else robot, dtype=float)
+    shape = model.limit_shape(scenario.n)
+    lim = np.broadcast_to(lim, shape) if lim.ndim == 0 else lim
+    if lim.shape != shape or not np.all(np.isfinite(lim) & (lim > 0)):
+        what = f"{scenario.n} finite bounds > 0, one per agent" if len(shape) == 1 else \
+            f"finite bounds > 0 of shape {shape} (per agent: {_LIMIT_COLUMNS.get(agent, 'one per input')})"
+        raise ValueError(f"{_owner(controller)}.input_limit must give {what}; got {lim!r}")
     return lim
+
+
+#: What the columns of a declared bound are, for agents whose bound has more than one.
+_LIMIT_COLUMNS = {"diff-drive": "v_max in length/s, omega_max in rad/s"}
 
 
 def declared_barrier(controller: Any) -> str:
@@ -192,6 +208,29 @@ def declared_barrier(controller: Any) -> str:
     if barrier not in BARRIERS:
         raise ValueError(f"{_owner(controller)}.barrier must be one of {BARRIERS}; got {barrier!r}")
     return barrier
+
+
+def declared_separation(controller: Any, scenario: Any) -> float:
+    """The distance between robots ``controller`` declares it keeps on ``scenario`` (length): its
+    ``separation(scenario)``, or the scenario's ``safety_radius`` where it has none.
+
+    Raises
+    ------
+    ValueError
+        Not a finite number >= 0.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, RobotariumLloydBC, scenarios
+    >>> declared_separation(BLFController(), scenarios.robotarium(6)), declared_separation(
+    ...     RobotariumLloydBC(safety_radius=0.2), scenarios.robotarium(6))
+    (0.12, 0.2)
+    """
+    fn = getattr(controller, "separation", None)
+    val = fn(scenario) if callable(fn) else getattr(scenario, "safety_radius", 0.0)
+    if not (is_real(val) and np.isfinite(val) and val >= 0):
+        raise ValueError(f"{_owner(controller)}.separation must give a finite distance >= 0 (length); got {val!r}")
+    return float(val)
 
 
 def declared_hops(controller: Any) -> int:

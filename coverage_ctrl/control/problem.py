@@ -54,6 +54,9 @@ class Scenario:
     name : str, optional
     dt, duration : float, optional
         Recommended step and horizon (s), used by :func:`simulate` when not given.
+    safety_radius : float, optional
+        The distance robots must keep between their positions (``pose[:, :2]``, not the centres), length,
+        ``>= 0``; default 0 (only coinciding robots collide). The separation claim is measured against it.
 
     Raises
     ------
@@ -85,6 +88,7 @@ class Scenario:
     name: str = "custom"
     dt: float = 0.01
     duration: float = 100.0
+    safety_radius: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.region, Region):
@@ -129,6 +133,11 @@ class Scenario:
                 raise ValueError(f"{name} must be finite and > 0 (s); got {val!r}")
         if not isinstance(self.name, str):
             raise TypeError(f"name must be a str; got {self.name!r} ({type(self.name).__name__})")
+        r = self.safety_radius
+        if not is_real(r):
+            raise TypeError(f"safety_radius must be a number (length); got {r!r} ({type(r).__name__})")
+        if not (np.isfinite(r) and r >= 0):
+            raise ValueError(f"safety_radius must be finite and >= 0 (length); got {r!r}")
         if not isinstance(self.density, Density):
             check_density("density", self.density, np.zeros((0, 2)))  # the TypeError, before any evaluation
 
@@ -168,6 +177,8 @@ class Observation:
         (:func:`~coverage_ctrl.simulate` sets it); ``None`` otherwise.
     barrier : {"unit", "authors"}
         The wall normalisation of the BLF behind :attr:`g` (the controller's ``barrier``); default ``"unit"``.
+    safety_radius : float
+        The distance robots must keep (the scenario's, length); default 0.
 
     The arrays are read-only views: a controller cannot move the state it is handed. They
     are checked when the observation is made: shapes ``(N, 2)``, ``(N, 3)`` and ``(N,)``,
@@ -205,6 +216,7 @@ class Observation:
     tess: Tessellation
     dt: float | None = None
     barrier: str = "unit"
+    safety_radius: float = 0.0
 
     def __post_init__(self) -> None:
         # read-only views: a controller must not move the state it is handed (found: a controller
@@ -280,7 +292,8 @@ class Observation:
         Observation
         """
         return cls(t=t, pose=pose, z=z, v=scenario.v, omega0=scenario.omega0, w_max=scenario.w_max,
-                   region=scenario.region, tess=tess, dt=dt, barrier=barrier)
+                   region=scenario.region, tess=tess, dt=dt, barrier=barrier,
+                   safety_radius=float(getattr(scenario, "safety_radius", 0.0)))
 
     @property
     def centroid(self) -> NDArray[np.float64]:
@@ -331,9 +344,10 @@ class Controller(Protocol):
     name : str
         A label for reports; for a registered controller, its registry key
         (:mod:`coverage_ctrl.simulation.registry`). Default ``"controller"``.
-    agent : {"unicycle", "integrator"}
+    agent : {"unicycle", "integrator", "diff-drive"}
         The agent model (:data:`coverage_ctrl.control.dynamics.AGENT_MODELS`): turn rates, shape
-        (N,), rad/s; or velocities, shape (N, 2), length/s. Default ``"unicycle"``.
+        (N,), rad/s; velocities, shape (N, 2), length/s; or ``(v, omega)`` of differential-drive robots,
+        shape (N, 2). Default ``"unicycle"``.
     claims : frozenset of Claim
         The claims the law makes (:class:`~coverage_ctrl.control.declared.Claim`): the gate checks
         exactly these and reports the others as "not claimed". Default: none (the gate then says
@@ -379,7 +393,7 @@ class Controller(Protocol):
     """
 
     name: ClassVar[str] = "controller"
-    agent: ClassVar[Literal["unicycle", "integrator"]] = "unicycle"
+    agent: ClassVar[Literal["unicycle", "integrator", "diff-drive"]] = "unicycle"
     claims: ClassVar[frozenset[Claim]] = frozenset()
     hops: ClassVar[int] = 2
     barrier: ClassVar[Literal["unit", "authors"]] = "unit"
@@ -401,6 +415,18 @@ class Controller(Protocol):
         return np.asarray(scenario.w_max, dtype=float)
 
     input_limit.protocol_default = True  # type: ignore[attr-defined]  # declared_input_limit tells it from a law's
+
+    def start_outside(self, scenario: Scenario) -> str | None:
+        """Why ``scenario``'s start lies outside the set the declared claims are made from, or ``None`` if they
+        cover it (default: every start). A certificate's claims hold from its safe set only: the verifier
+        draws no example from outside it (it rejects them), while :func:`~coverage_ctrl.simulate` runs any start.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The scenario about to be run.
+        """
+        return None
 
     def validate(self, scenario: Scenario) -> None:
         """Raise :class:`ValueError` if this controller cannot run on ``scenario`` (default: accept).

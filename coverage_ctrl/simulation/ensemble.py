@@ -37,6 +37,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from .._common.errors import ControllerFailure
 from .._common.progress import Progress
 from ..control.dynamics import AgentModel
 from ..control.problem import Scenario
@@ -357,7 +358,7 @@ class _Group:
                                    agents_per_run=self.N)
         try:
             u = np.asarray(self.controller.inputs(obs), dtype=float)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, ControllerFailure):  # the reference loop reports it, with its status
             u = np.full(0, np.nan)
         if u.shape != self.u_shape:  # the reference loop gives this its own message
             self.fallback |= self.live

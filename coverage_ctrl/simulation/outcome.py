@@ -34,6 +34,7 @@ class StatusCode(StrEnum):
     LEFT_REGION = "left_region"
     TESSELLATION_FAILED = "tessellation_failed"
     INVALID_INPUT = "invalid_input"
+    CONTROLLER_FAILED = "controller_failed"  #: the controller raised ControllerFailure (e.g. its QP failed)
 
     @property
     def is_successful(self) -> bool:
@@ -106,8 +107,8 @@ class SimulationResult:
     t : (T,)
     pose : (T, N, 3)
     z, centroid : (T, N, 2)
-    u : (T, N) turn rates (rad/s) for unicycles, (T, N, 2) velocities for integrators;
-        the input held from ``t[i]`` to ``t[i + 1]``
+    u : (T, N) turn rates (rad/s) for unicycles, (T, N, 2) velocities for integrators and ``(v, omega)``
+        for differential drives; the input held from ``t[i]`` to ``t[i + 1]``
     V, H, min_slack, V_dot, V_tol : (T,)
     V_k : (T, N)
     status : Status
@@ -128,9 +129,15 @@ class SimulationResult:
         The BLF wall normalisation of ``V``, ``V_k``, ``V_dot`` (the controller's ``barrier``).
     claims : frozenset of Claim
         The claims the controller declared (:func:`~coverage_ctrl.control.declared.declared_claims`).
-    input_limit : ndarray, shape (N,), or None
+    input_limit : ndarray, shape (N,) or (N, 2), or None
         The input bound it declared (:func:`~coverage_ctrl.control.declared.declared_input_limit`), where
         it declared :attr:`Claim.INPUT_BOUND <coverage_ctrl.control.declared.Claim>`.
+    separation : float or None
+        The distance between robots it declared (:func:`~coverage_ctrl.control.declared.declared_separation`),
+        where it declared :attr:`Claim.SEPARATION <coverage_ctrl.control.declared.Claim>`.
+    start_outside : str or None
+        Why the start lies outside the set the controller's claims are made from (its ``start_outside``);
+        ``None``: they cover it. The claims of such a run are reported as not covered, never PASS or FAIL.
 
     Examples
     --------
@@ -164,6 +171,8 @@ class SimulationResult:
     barrier: str = "unit"
     claims: frozenset = frozenset()
     input_limit: NDArray[np.float64] | None = None
+    separation: float | None = None
+    start_outside: str | None = None
 
     @property
     def ok(self) -> bool:
@@ -177,8 +186,9 @@ class SimulationResult:
     def to_frame(self) -> Any:  # -> pandas.DataFrame
         """Tidy table: one row per (sample, agent).
 
-        Columns: ``t, agent, x, y, theta, z_x, z_y, c_x, c_y, u`` (``u_x, u_y`` for
-        integrators), ``V_k`` and the per-sample ``V, H, min_slack, V_dot, V_tol``.
+        Columns: ``t, agent, x, y, theta, z_x, z_y, c_x, c_y``, the inputs (the model's ``input_columns``:
+        ``u``; ``u_x, u_y`` for integrators; ``v, omega`` for differential drives), ``V_k`` and the
+        per-sample ``V, H, min_slack, V_dot, V_tol``.
         """
         import pandas as pd
 
@@ -191,10 +201,9 @@ class SimulationResult:
             "z_x": self.z[:, :, 0].ravel(), "z_y": self.z[:, :, 1].ravel(),
             "c_x": self.centroid[:, :, 0].ravel(), "c_y": self.centroid[:, :, 1].ravel(),
         }
-        if self.u.ndim == 3:
-            cols["u_x"], cols["u_y"] = self.u[:, :, 0].ravel(), self.u[:, :, 1].ravel()
-        else:
-            cols["u"] = self.u.ravel()
+        names = agent_model(self.agent).input_columns
+        for c, name in enumerate(names):
+            cols[name] = (self.u[:, :, c] if len(names) > 1 else self.u).ravel()
         cols["V_k"] = self.V_k.ravel()
         for name in ("V", "H", "min_slack", "V_dot", "V_tol"):
             cols[name] = np.repeat(getattr(self, name), N)

@@ -31,10 +31,10 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .._common.errors import AgentError, TessellationError
+from .._common.errors import AgentError, ControllerFailure, TessellationError
 from .._common.progress import Progress
 from ..control.blf import blf_values
-from ..control.declared import Claim, declared_barrier, declared_claims, declared_input_limit
+from ..control.declared import Claim, declared_barrier, declared_claims, declared_input_limit, declared_separation
 from ..control.dynamics import INTEGRATORS, AgentModel, agent_model
 from ..control.problem import Observation, Scenario
 from ..geometry.tessellation import tessellate
@@ -227,6 +227,8 @@ class Declared(NamedTuple):
     barrier: str  #: the BLF's wall normalisation
     claims: frozenset  #: the declared claims
     input_limit: NDArray[np.float64] | None  #: the declared input bound, shape (N,), if one is declared
+    separation: float | None  #: the declared distance between robots, if separation is declared
+    start_outside: str | None  #: why the start is outside the set the claims are made from (``None``: covered)
 
 
 def _declared(scenario: Scenario, controller: Any, integrator: Any) -> Declared:
@@ -237,7 +239,12 @@ def _declared(scenario: Scenario, controller: Any, integrator: Any) -> Declared:
     claims = declared_claims(controller)
     agent = getattr(controller, "agent", "unicycle")
     limit = declared_input_limit(controller, scenario, agent) if Claim.INPUT_BOUND in claims else None
-    return Declared(barrier, claims, limit)
+    sep = declared_separation(controller, scenario) if Claim.SEPARATION in claims else None
+    outside = getattr(controller, "start_outside", None)
+    why = outside(scenario) if callable(outside) else None
+    if why is not None and not isinstance(why, str):
+        raise TypeError(f"controller.start_outside must return None or a str; got {why!r}")
+    return Declared(barrier, claims, limit, sep, why)
 
 
 def _stamp(res: SimulationResult, declared: Declared, integrator: str) -> SimulationResult:
@@ -247,7 +254,8 @@ def _stamp(res: SimulationResult, declared: Declared, integrator: str) -> Simula
         limit = np.array(limit)
         limit.setflags(write=False)
     return dataclasses.replace(res, integrator=integrator, barrier=declared.barrier, claims=declared.claims,
-                               input_limit=limit)
+                               input_limit=limit, separation=declared.separation,
+                               start_outside=declared.start_outside)
 
 
 def simulate(
@@ -392,7 +400,11 @@ def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, mod
             allowance.add(obs.g)  # for the step just taken (see module docstring)
             # a copy: rebinding its attributes (object.__setattr__) cannot change what is recorded (found: a
             # controller that rebound obs.g passed the descent claim it broke)
-            u_cmd, problem = check_inputs(controller.inputs(copy.copy(seen)), model.name, n)
+            try:
+                u_cmd, problem = check_inputs(controller.inputs(copy.copy(seen)), model.name, n)
+                failed = None
+            except ControllerFailure as exc:  # the controller says its input cannot be trusted: never apply it
+                u_cmd, problem, failed = None, f"the controller failed: {exc}", exc
             u = u_cmd if channel is None or u_cmd is None else channel.apply(u_cmd, t)
             zdot = None if u is None else model.centre_velocity(pose, v, omega0, u)
             if rec.due(step):
@@ -403,7 +415,8 @@ def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, mod
                                     f"(the last sample, never applied) was invalid: {problem}")
                 break
             if u is None:
-                raise _Stop(Status(StatusCode.INVALID_INPUT, f"at t={t:g} s: {problem}", time=t))
+                code = StatusCode.INVALID_INPUT if failed is None else StatusCode.CONTROLLER_FAILED
+                raise _Stop(Status(code, f"at t={t:g} s: {problem}", time=t))
             pose, z = advance(pose, v, omega0, u, dt)
             allowance.hold(obs.g, zdot, model.turn_rate(u))
             slack = scenario.region.slack(z).min(axis=1)
