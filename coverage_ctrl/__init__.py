@@ -31,13 +31,14 @@ the verifier, and the applications only compose. ``paper`` sits above ``verifica
 because its ledger is written from a verify report.
 """
 
-from ._common.errors import AgentError, DensityError, RegionError, TessellationError, ZeroMassError
+from ._common.errors import AgentError, ControllerFailure, DensityError, RegionError, TessellationError, ZeroMassError
 from ._common.version import __version__ as __version__
 from .analysis import checks, claims
 from .analysis.cvt import CVT_CLASSES, CVTReport, VDescentIntegrator, classify_state, cost_hessian, newton_cvt
 from .analysis.verdicts import Verdict
 from .control import problem
 from .control.blf import blf_gradient, blf_values, coverage_cost, coverage_cost_gradient
+from .control.certificates import BarrierCertificate, CertificateStatus, Certified, InputBox, certify
 from .control.controllers import (
     AuthorsBLF,
     BLFController,
@@ -48,7 +49,15 @@ from .control.controllers import (
     UnsaturatedUnicycle,
 )
 from .control.declared import Claim
-from .control.dynamics import integrator_step, poses_from_centers, unicycle_step, virtual_centers
+from .control.dynamics import (
+    DiffDriveModel,
+    integrator_step,
+    near_identity,
+    poses_from_centers,
+    unicycle_step,
+    virtual_centers,
+)
+from .control.lifted import RobotariumLloyd, RobotariumLloydBC
 from .control.problem import INPUT_RTOL, Controller, Observation, Scenario
 from .geometry.density import Density, FunctionDensity, GaussianMixture, Uniform
 from .geometry.jacobian import BlockJacobian, centroid_jacobian
@@ -67,22 +76,30 @@ __all__ = [
     "AgentError",
     "AuthorsBLF",
     "BLFController",
+    "BarrierCertificate",
     "BlockJacobian",
     "CBFFilter",
     "CVTReport",
     "CappedLloyd",
+    "CertificateStatus",
+    "Certified",
     "Claim",
     "Controller",
+    "ControllerFailure",
     "Density",
     "DensityError",
+    "DiffDriveModel",
     "FunctionDensity",
     "GaussianMixture",
     "Imperfections",
+    "InputBox",
     "LloydIntegrator",
     "NaiveClip",
     "Observation",
     "Region",
     "RegionError",
+    "RobotariumLloyd",
+    "RobotariumLloydBC",
     "Scenario",
     "SimulationResult",
     "Status",
@@ -97,6 +114,7 @@ __all__ = [
     "blf_gradient",
     "blf_values",
     "centroid_jacobian",
+    "certify",
     "checks",
     "claims",
     "classify_state",
@@ -104,6 +122,7 @@ __all__ = [
     "coverage_cost",
     "coverage_cost_gradient",
     "integrator_step",
+    "near_identity",
     "newton_cvt",
     "poses_from_centers",
     "problem",

@@ -44,6 +44,7 @@ from ..control.controllers import (
     UnsaturatedUnicycle,
 )
 from ..control.dynamics import AGENT_MODELS, INTEGRATORS
+from ..control.lifted import RobotariumLloyd, RobotariumLloydBC
 from ..control.problem import Controller, Scenario
 from ..geometry.density import GaussianMixture
 from ..geometry.region import Region
@@ -576,6 +577,16 @@ for _spec in (
                    agent="integrator", verify=lambda s, dt: CappedLloyd(float(np.mean(s.v))),
                    note="discrete Lloyd with a speed cap (CoverageControl's ClairvoyantCVT)",
                    color="C8", label="Lloyd, speed cap"),
+    ControllerSpec("robotarium-lloyd", lambda gain, s, dt: RobotariumLloyd(gain=gain),
+                   "RobotariumLloyd(gain 1/s): u = gain (C - z) on the look-ahead points, near-identity map",
+                   agent="diff-drive", verify=RobotariumLloyd,
+                   note="the Robotarium's practice: Lloyd on look-ahead points of differential drives",
+                   color="C9", label="Robotarium Lloyd"),
+    ControllerSpec("robotarium-lloyd-bc", lambda gain, s, dt: RobotariumLloydBC(gain=gain),
+                   "RobotariumLloydBC(gain 1/s): as robotarium-lloyd, filtered by barrier certificates (a QP)",
+                   agent="diff-drive", verify=RobotariumLloydBC,
+                   note="the Robotarium's pipeline: Lloyd, then barrier certificates (robots apart, inside)",
+                   color="tab:olive", label="Robotarium Lloyd + certificates"),
 ):
     register_controller(_spec)
 
@@ -635,6 +646,7 @@ for _scenario in (
     ScenarioSpec("convex-gmm", lambda seed, n: _on(_random_convex(seed), seed, n, "convex-gmm",
                                                    _mixture(_random_convex(seed))), sized=True),
     ScenarioSpec("authors-case", _authors_case),
+    ScenarioSpec("robotarium", lambda seed, n: sc.robotarium(n, seed), sized=True),
 ):
     register_scenario(_scenario)
 

@@ -17,8 +17,8 @@ from ..control.problem import Scenario
 from ..geometry.density import Density, Uniform
 from ..geometry.region import Region, random_points
 
-__all__ = ["AUTHORS_CASES", "PAPER_REGION", "authors_case", "lab", "paper", "random_scenario", "restart", "sim6",
-           "swarm"]
+__all__ = ["AUTHORS_CASES", "PAPER_REGION", "ROBOTARIUM_ROBOT", "authors_case", "lab", "paper", "random_scenario",
+           "restart", "robotarium", "sim6", "swarm"]
 
 #: The convex pentagon of the paper's simulations.
 PAPER_REGION = Region.from_vertices([(0, 0), (300, 0), (800, 300), (300, 600), (0, 300)])
@@ -60,6 +60,7 @@ def random_scenario(
     name: str | None = None,
     dt: float = 0.01,
     duration: float = 100.0,
+    safety_radius: float = 0.0,
 ) -> Scenario:
     """Seeded random initial conditions in any region.
 
@@ -80,6 +81,8 @@ def random_scenario(
     name : str, optional
     dt, duration : float
         Recommendations stored in the scenario.
+    safety_radius : float
+        The distance robots must keep (:class:`~coverage_ctrl.Scenario`); default 0.
 
     Examples
     --------
@@ -107,7 +110,34 @@ def random_scenario(
     z0 = random_points(region, n, rng, margin=margin, min_separation=min_sep)
     pose0 = poses_from_centers(z0, rng.uniform(-np.pi, np.pi, n), vv, om)
     return Scenario(region, pose0, vv, om, w_max, density=Uniform() if density is None else density,
-                    name=name or f"random-{n}-seed{seed}", dt=dt, duration=duration)
+                    name=name or f"random-{n}-seed{seed}", dt=dt, duration=duration, safety_radius=safety_radius)
+
+
+#: The Robotarium's robots (its ``robotarium_abc``): top speed 0.2 m/s and turn rate ``2 v_max / d`` for the
+#: body diameter ``d = 0.11`` m; its simulator steps 0.033 s; its certificates keep 0.12 m between robots.
+ROBOTARIUM_ROBOT = {"v_max": 0.2, "omega_max": 2 * 0.2 / 0.11, "dt": 0.033, "safety_radius": 0.12}
+
+
+def robotarium(n: int = 6, seed: int = 0) -> Scenario:
+    """The Robotarium's arena ``[-1.6, 1.6] x [-1, 1]`` m with ``n`` robots at random starts, 60 s.
+
+    Its robots' turn-rate limit (``w_max = 3.64`` rad/s), step (0.033 s) and safety radius (0.12 m)
+    (:data:`ROBOTARIUM_ROBOT`); speed ``v = 0.15`` m/s and ``|omega0| = 3`` rad/s (random signs), so that a
+    differential-drive robot's look-ahead ``l = v / |omega0|`` is the Robotarium's 0.05 m (and its
+    ``v_max`` 0.15, within the robots' 0.2). The look-ahead points (the virtual centres) start at least
+    0.25 m apart and 0.12 m from the walls: inside the barrier certificate's safe set (``r + 2 l =
+    0.22`` m apart, ``r / 2 + l = 0.11`` m from the walls), so the robots start at least 0.15 m apart.
+
+    Examples
+    --------
+    >>> s = robotarium(20, seed=3)
+    >>> s.n, s.name, s.region.vertices.min(axis=0).tolist(), s.safety_radius, round(float(s.w_max[0]), 3)
+    (20, 'robotarium-20-seed3', [-1.6, -1.0], 0.12, 3.636)
+    """
+    bot = ROBOTARIUM_ROBOT
+    return random_scenario(Region.rectangle(-1.6, -1.0, 1.6, 1.0), n, seed, v=0.15, omega0=3.0, w_max=bot["omega_max"],
+                           signs="random", margin=0.12, min_separation=0.25, name=f"robotarium-{n}-seed{seed}",
+                           dt=bot["dt"], duration=60.0, safety_radius=bot["safety_radius"])
 
 
 def lab(seed: int = 0) -> Scenario:
@@ -270,4 +300,5 @@ def restart(base: Scenario, seed: int, *, around: ArrayLike | None = None, radiu
                              "centres or a larger radius")
     pose0 = poses_from_centers(z0, rng.uniform(-np.pi, np.pi, n), base.v, base.omega0)
     return Scenario(region, pose0, base.v, base.omega0, base.w_max, density=base.density,
-                    name=name or f"{base.name}-start{seed}", dt=base.dt, duration=base.duration)
+                    name=name or f"{base.name}-start{seed}", dt=base.dt, duration=base.duration,
+                    safety_radius=base.safety_radius)
