@@ -12,7 +12,7 @@ from typing import Any
 from ..analysis import claims as C
 from ..control.declared import Claim
 from .core import Outcome, Property, Subject, combine, declares, safe_dt
-from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
+from .trajectories import TrajectoryCase, failed_run, run, trajectory_cases, with_dt
 
 __all__ = ["INPUT_BOUNDS", "check_input_bounds", "is_bounded"]
 
@@ -33,7 +33,7 @@ def check_input_bounds(subject: Subject, case: TrajectoryCase) -> Outcome:
     """
     dt = case.dt_fraction * safe_dt(case.scenario)
     res = run(subject, case, dt)
-    return with_dt(combine([C.input_bound(res), _slack_target(res)]), case, dt, "safe_dt")
+    return with_dt(combine([C.input_bound(res), _slack_target(res), *failed_run(res)]), case, dt, "safe_dt")
 
 
 def _slack_target(res: Any) -> C.ClaimResult:

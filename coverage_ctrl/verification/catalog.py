@@ -13,6 +13,7 @@ family (module)           properties
 :mod:`~.invariance`       ``blf_invariance`` (state constraint and BLF descent)
 :mod:`~.distributedness`  ``distributedness``, ``message_passing``
 :mod:`~.descent`          ``lloyd_descent``, ``unsaturated_descent`` (the baselines)
+:mod:`~.separation`       ``separation`` (robots apart, from separated starts)
 ========================  ===========================================================
 
 The shared core (:class:`~.core.Subject`, :class:`~.core.Outcome`,
@@ -47,6 +48,7 @@ from .partition import (
     degenerate_geometry_cases,
     geometry_cases,
 )
+from .separation import SEPARATION, check_separation, separation_cases
 from .trajectories import TrajectoryCase, degenerate_scenarios, trajectory_cases
 
 __all__ = [
@@ -64,6 +66,7 @@ __all__ = [
     "check_lloyd_descent",
     "check_message_passing",
     "check_partition",
+    "check_separation",
     "check_unsaturated_descent",
     "degenerate_geometry_cases",
     "degenerate_scenarios",
@@ -74,6 +77,7 @@ __all__ = [
     "observe",
     "perturbation_cases",
     "safe_dt",
+    "separation_cases",
     "trajectory_cases",
 ]
 
@@ -87,4 +91,5 @@ PROPERTIES: dict[str, Property] = {p.name: p for p in (
     MESSAGE_PASSING,
     LLOYD_DESCENT,
     UNSATURATED_DESCENT,
+    SEPARATION,
 )}

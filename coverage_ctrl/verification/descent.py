@@ -16,7 +16,7 @@ from ..control.declared import Claim
 from ..control.dynamics import agent_model
 from ..simulation.run import simulate
 from .core import Outcome, Property, Subject, combine, declares, is_unicycle, safe_dt
-from .trajectories import TrajectoryCase, run, same_claims, trajectory_cases, with_dt
+from .trajectories import TrajectoryCase, failed_run, run, same_claims, trajectory_cases, with_dt
 
 __all__ = ["LLOYD_DESCENT", "UNSATURATED_DESCENT", "check_lloyd_descent", "check_unsaturated_descent"]
 
@@ -43,7 +43,7 @@ def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
     ctl = subject.make_controller(case.scenario, dt)
     same_claims(subject, ctl, case.scenario)
     res = simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
-    return with_dt(combine([C.lloyd_descent(res), C.state_constraint(res)]), case, dt, unit)
+    return with_dt(combine([C.lloyd_descent(res), C.state_constraint(res), *failed_run(res)]), case, dt, unit)
 
 
 def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
@@ -61,7 +61,7 @@ def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome
     """
     dt = case.dt_fraction * safe_dt(case.scenario)
     res = run(subject, replace(case, steps=min(case.steps, 10)), dt)
-    return with_dt(combine([C.predecessor_descent(res)]), case, dt, "safe_dt")
+    return with_dt(combine([C.predecessor_descent(res), *failed_run(res)]), case, dt, "safe_dt")
 
 
 def _integrator(subject: Subject) -> bool:

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .._common.errors import ControllerFailure
 from ..control.declared import declared_barrier, declared_claims, declared_hops, declared_input_limit
 from ..simulation.ensemble import is_pointwise
 from ..simulation.run import check_inputs
@@ -147,19 +148,29 @@ class Guarded:
         return is_pointwise(self.inner)
 
     def validate(self, scenario: Any) -> None:
+        """The wrapped controller's ``validate``, then its ``start_outside``: a start its claims do not cover is
+        refused (:class:`ScenarioRefused`: the verifier rejects the example, no evidence either way)."""
         validate = getattr(self.inner, "validate", None)
-        if not callable(validate):
-            return
+        outside = getattr(self.inner, "start_outside", None)
         try:
-            validate(scenario)
+            if callable(validate):
+                validate(scenario)
+            why = outside(scenario) if callable(outside) else None
         except ValueError as exc:
             raise ScenarioRefused(f"validate() refused the scenario: {exc}") from exc
         except (Exception, SystemExit) as exc:  # user code: sys.exit() in it is its failure too
-            raise ControllerError(f"validate() raised {type(exc).__name__}: {exc}", "raised", exc) from exc
+            raise ControllerError(f"validate() or start_outside() raised {type(exc).__name__}: {exc}", "raised",
+                                  exc) from exc
+        if why is not None:
+            if not isinstance(why, str):
+                raise ControllerError(f"start_outside() must return None or a str; got {why!r}", "invalid output")
+            raise ScenarioRefused(f"the start is outside the set its claims are made from: {why}")
 
     def inputs(self, obs: Any) -> np.ndarray:
         try:
             u = self.inner.inputs(obs)
+        except ControllerFailure:  # the law's own "no valid input here": simulate ends the run controller_failed
+            raise
         except (Exception, SystemExit) as exc:
             raise ControllerError(f"inputs() raised {type(exc).__name__}: {exc} (at t={obs.t:g} s, "
                                   f"{len(obs.z)} agents)", "raised", exc) from exc

@@ -13,7 +13,7 @@ from ..analysis import claims as C
 from ..control.declared import Claim, declared_claims
 from .core import Outcome, Property, Subject, combine, declares, local_safe_dt
 from .driver import ControllerError
-from .trajectories import TrajectoryCase, run, trajectory_cases, with_dt
+from .trajectories import TrajectoryCase, failed_run, run, trajectory_cases, with_dt
 
 __all__ = ["BLF_INVARIANCE", "check_blf_invariance"]
 
@@ -43,7 +43,7 @@ def check_blf_invariance(subject: Subject, case: TrajectoryCase) -> Outcome:
         raise ControllerError(f"it declares {sorted(map(str, claims))} on {case.scenario.name}, none of the claims "
                               "it declared on the paper scenario that this property checks: a controller's claims "
                               "must not depend on the scenario", "invalid output")
-    return with_dt(combine(results), case, dt, "local_safe_dt")
+    return with_dt(combine([*results, *failed_run(res)]), case, dt, "local_safe_dt")
 
 
 def _claims_invariance(subject: Subject) -> bool:

@@ -37,6 +37,7 @@ from hypothesis.errors import NoSuchExample, Unsatisfiable
 from .._common.atomic import write_csv, write_text
 from .._common.progress import Progress
 from ..analysis import claims as C
+from ..analysis.metrics import max_input_ratio
 from ..analysis.verdicts import Verdict
 from ..control.declared import Claim, declaration_help, declared_claims
 from ..control.problem import Scenario
@@ -431,6 +432,7 @@ PROPERTY_CLAIMS: dict[str, tuple[Claim, ...]] = {
     "blf_invariance": (Claim.REGION_INVARIANCE, Claim.V_DESCENT, Claim.INPUT_BOUND),
     "distributedness": (Claim.DISTRIBUTED,), "message_passing": (Claim.DISTRIBUTED,),
     "lloyd_descent": (Claim.H_DESCENT,), "unsaturated_descent": (Claim.H_DESCENT,),
+    "separation": (Claim.SEPARATION,),
 }
 
 
@@ -493,13 +495,12 @@ def scenario_suite(controller: ControllerRecipe | Callable[..., Any], *, n_rando
             continue
         V0 = float(res.V[0])
         fin = np.isfinite(res.V)
-        u = np.asarray(res.u)
         checks = C.claim_checks(res)
         checked = _gated(res, checks)
         row.update(C.claim_outcomes(res, checks))
         row.update({
             "status": res.status.code.value, "steps": len(res.t) - 1,
-            "max_u_over_w_max": float(np.nanmax(np.abs(u) / s.w_max[None, :])) if u.ndim == 2 else float("nan"),
+            "max_u_over_w_max": max_input_ratio(res),
             "min_slack_over_inradius": float(np.nanmin(res.min_slack)) / s.region.inradius,
             "V_excess": float(np.max((res.V[fin] - V0 - res.V_tol[fin]) / V0)) if V0 > 0 else 0.0,
             "max_V_dot": float(np.nanmax(res.V_dot)),

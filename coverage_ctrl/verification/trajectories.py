@@ -11,17 +11,19 @@ from typing import Any
 from hypothesis import strategies as st
 
 from .._common.errors import AgentError
+from ..analysis import claims as C
 from ..control.declared import declared_claims
 from ..control.dynamics import poses_from_centers
 from ..control.problem import Scenario
-from ..simulation.run import simulate
+from ..simulation.run import StatusCode, simulate
 from . import strategies as S
 from ._strategy_args import check_integer, check_number, check_type, validated
 from .core import Outcome, Subject, describe
 from .degenerate import degenerate_configurations, skewed_regions
 from .driver import ControllerError
 
-__all__ = ["TrajectoryCase", "degenerate_scenarios", "run", "same_claims", "trajectory_cases", "with_dt"]
+__all__ = ["TrajectoryCase", "degenerate_scenarios", "failed_run", "run", "same_claims", "trajectory_cases",
+           "with_dt"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,3 +186,22 @@ def run(subject: Subject, case: TrajectoryCase, dt: float) -> Any:
     ctl = subject.make_controller(case.scenario, dt)
     same_claims(subject, ctl, case.scenario)
     return simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
+
+
+def failed_run(res: Any) -> list[C.ClaimResult]:
+    """``[ClaimResult]`` failing if ``res`` ended ``controller_failed``, else ``[]``: every trajectory property adds it,
+    because the verifier draws only starts the controller's claims cover (:meth:`Controller.start_outside
+    <coverage_ctrl.control.problem.Controller.start_outside>`), and from those a law that cannot go on has
+    broken its promise (no claim holds for the rest of the horizon).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, scenarios, simulate
+    >>> failed_run(simulate(scenarios.paper(), BLFController(), dt=0.05, duration=0.5))
+    []
+    """
+    if res.status.code is not StatusCode.CONTROLLER_FAILED:
+        return []
+    return [C.ClaimResult("controller_failed", False, float("inf"),
+                          f"from a start its claims cover, the controller could not go on: {res.status}",
+                          max(len(res.t) - 1, 0))]
