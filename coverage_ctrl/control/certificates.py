@@ -219,24 +219,28 @@ def certificate_constraints(x: ArrayLike, region: Region, cert: BarrierCertifica
         s = box.speed_max
         keep = 2.0 * np.linalg.norm(d, axis=1) * (s[i] + s[j]) >= hp
         i, j, d, hp = i[keep], j[keep], d[keep], hp[keep]
-    m = len(i)
-    rows = np.repeat(np.arange(m), 4)
-    cols = np.column_stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1]).ravel()
-    pairs = sp.csr_matrix((np.column_stack([-2 * d, 2 * d]).ravel(), (rows, cols)), shape=(m, 2 * n))
-    A = region.A
-    walls = sp.kron(sp.identity(n, format="csr"), sp.csr_matrix(A), format="csr")
+    m, A = len(i), region.A
+    walls = len(A)
     hw = (cert.wall_rate * (region.slack(x) - (cert.margin + off)[:, None]) ** 3).ravel()
-    blocks, rhs = [pairs, walls], [hp, hw]
+    # one COO triplet for every block (building blocks and stacking them cost 6x the solve at N = 6)
+    k = np.arange(n)
+    rows = [np.repeat(np.arange(m), 4),
+            m + np.repeat(k * walls, 2 * walls) + np.tile(np.repeat(np.arange(walls), 2), n)]  # agent-major walls
+    cols = [np.column_stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1]).ravel(),
+            np.tile([0, 1], n * walls) + np.repeat(2 * k, 2 * walls)]
+    vals = [np.column_stack([-2 * d, 2 * d]).ravel(), np.tile(A.ravel(), n)]
+    rhs = [hp, hw]
     if box is not None:
         e = box.heading
         perp = np.column_stack([-e[:, 1], e[:, 0]])
         dirs = np.stack([e, -e, perp, -perp], axis=1)  # (N, 4, 2)
-        r4 = np.arange(4 * n)
-        blocks.append(sp.csr_matrix((dirs.reshape(-1, 2).ravel(),
-                                     (np.repeat(r4, 2), (2 * np.repeat(np.arange(n), 4)[:, None] + [0, 1]).ravel())),
-                                    shape=(4 * n, 2 * n)))
+        rows.append(m + n * walls + np.repeat(np.arange(4 * n), 2))
+        cols.append(np.tile([0, 1], 4 * n) + np.repeat(2 * k, 8))
+        vals.append(dirs.ravel())
         rhs.append(np.column_stack([box.v_max, box.v_max, box.across, box.across]).ravel())
-    return sp.vstack(blocks, format="csc"), np.concatenate(rhs)
+    h = np.concatenate(rhs)
+    G = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(len(h), 2 * n))
+    return G, h
 
 
 @dataclass(frozen=True, eq=False)
@@ -386,7 +390,11 @@ def _polish(flat: NDArray[np.float64], z: NDArray[np.float64], u_hat: NDArray[np
         rows = np.array(sorted(active), dtype=np.intp)
         if rows.size:
             GA = G[rows].toarray()
-            lam, *_ = np.linalg.lstsq(GA @ GA.T, GA @ u_hat - h[rows], rcond=None)
+            gram, rhs = GA @ GA.T, GA @ u_hat - h[rows]
+            try:  # independent active rows (the usual case): LU, 5x faster than lstsq's SVD at N = 100
+                lam = np.linalg.solve(gram, rhs)
+            except np.linalg.LinAlgError:
+                lam, *_ = np.linalg.lstsq(gram, rhs, rcond=None)
             cand = u_hat - GA.T @ lam
         else:
             lam, cand = np.zeros(0), u_hat.copy()
@@ -396,6 +404,8 @@ def _polish(flat: NDArray[np.float64], z: NDArray[np.float64], u_hat: NDArray[np
             active.discard(int(rows[np.argmin(lam)]))
             continue
         excess = (G @ cand - h) / (1.0 + np.abs(h) + abs(G) @ np.abs(cand))
+        if rows.size and np.max(np.abs(excess[rows])) > tol:  # complementarity: the active rows must be tight
+            return None  # (a solve of an ill-conditioned Gram matrix that missed them)
         worst = int(np.argmax(excess))
         if excess[worst] > tol:
             active.add(worst)
