@@ -12,9 +12,12 @@ same filtered by barrier certificates.
 Why the claims hold (continuous time). The look-ahead point ``z = p + l e_theta`` moves at
 ``z' = v e + l omega e_perp``. Unsaturated, ``z' = u``. Scaling ``u`` by ``s_k > 0`` and clipping
 ``omega`` (factor ``c_k`` in ``(0, 1]``) give ``<z_k - C_k, z_k'> = -(s_k / gain)(<e, u>^2 + c_k <e_perp,
-u>^2) / s_k <= 0``, so ``dH/dt = sum_k 2 M_k <z_k - C_k, z_k'> <= 0``, zero only where every ``z_k =
-C_k``: H descends and the run approaches a CVT. Clipping ``omega`` can point ``z'`` out of the region
-(its part along the heading is kept): region invariance is not claimed for the unfiltered law.
+u>^2) <= 0``, so ``dH/dt = sum_k 2 M_k <z_k - C_k, z_k'> <= 0``, zero only where every ``z_k = C_k``:
+H descends and the run approaches a CVT. With this package's look-ahead ``l = v / |omega0|`` and
+``|omega0| < w_max``, a ``u`` scaled to ``|u| <= v_max`` turns at ``|omega| <= v_max / l = |omega0| <
+omega_max``: the clip never binds, so ``z' = s_k u_k`` points at the centroid, inside the convex
+region, and the look-ahead points stay inside (region invariance; a shorter look-ahead, as on the
+Robotarium itself, can make the clip bind, and then ``z'`` can point out of the region).
 
 For the filtered law, the certificate keeps look-ahead points ``r + l_i + l_j`` apart and ``r/2 + l_k``
 from every wall (``offsets``), so by the triangle inequality the robots ``p = z - l e`` are ``r`` apart
@@ -80,8 +83,8 @@ class RobotariumLloyd(Controller):
     name: ClassVar[str] = "robotarium-lloyd"
     agent: ClassVar[Literal["unicycle", "integrator", "diff-drive"]] = "diff-drive"
     pointwise: ClassVar[bool] = True
-    claims: ClassVar[frozenset[Claim]] = frozenset({Claim.INPUT_BOUND, Claim.H_DESCENT, Claim.CONVERGENCE,
-                                                    Claim.DISTRIBUTED})
+    claims: ClassVar[frozenset[Claim]] = frozenset({Claim.REGION_INVARIANCE, Claim.INPUT_BOUND, Claim.H_DESCENT,
+                                                    Claim.CONVERGENCE, Claim.DISTRIBUTED})
     hops: ClassVar[int] = 1
 
     def __post_init__(self) -> None:
