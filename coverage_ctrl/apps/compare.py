@@ -11,7 +11,9 @@ comparison resumes; local processes or Dask with ``--scheduler``; the batch engi
   intervals (Student's t over the seeds) of the final ``H`` over the best known ``H``, the time to within
   1% of its final ``H``, the smallest slack and the largest ``|u|`` over its declared bound, then the verdict
   of every claim (declared: PASS or FAIL with the count; undeclared: what was measured);
-* ``DIR/leaderboard-<family>.png``: the final-cost ratio with its interval, per controller and ``N``.
+* ``DIR/leaderboard-<family>.png``: the final-cost ratio with its interval, per controller and ``N``;
+* ``DIR/leaderboard-robotarium-robots.png`` (with the ``robotarium`` family): the robots' paths of the
+  differential-drive controllers compared, on its first start.
 
 What it can show: how the controllers compare on these starts, with the spread over seeds. What it cannot:
 "best known H" is the smallest final ``H`` any controller reached from the same start, not the infimum
@@ -22,7 +24,7 @@ claim that held on every run is evidence on these starts, not a proof.
 Examples
 --------
 >>> sorted(FAMILIES)
-['authors-cases', 'authors-rectangle', 'convex', 'pentagon', 'pentagon-gmm']
+['authors-cases', 'authors-rectangle', 'convex', 'pentagon', 'pentagon-gmm', 'robotarium']
 >>> FAMILIES["authors-cases"].seeds(quick=False)
 (1, 2, 3)
 """
@@ -64,6 +66,8 @@ class Family:
         Horizons (s) of a full and a ``--quick`` comparison.
     fixed_seeds : tuple of int, optional
         Seeds that are the family's cases (the authors' three), instead of ``0 .. seeds - 1``.
+    sizes : tuple of int, optional
+        Its numbers of agents in a full comparison, default :data:`SIZES` (a ``--quick`` one takes the first).
 
     Examples
     --------
@@ -79,6 +83,7 @@ class Family:
     duration: float
     quick_duration: float
     fixed_seeds: tuple[int, ...] = ()
+    sizes: tuple[int, ...] = (6, 20, 100)
 
     def seeds(self, quick: bool, count: int | None = None) -> tuple[int, ...]:
         """The seeds of this family (``count`` of them, default 20 full and 5 quick)."""
@@ -101,6 +106,8 @@ FAMILIES: dict[str, Family] = {f.name: f for f in (
     Family("authors-cases", "authors-case", "the authors' 800 x 600 rectangle, their three initial-pose cases",
            0.01, 100.0, 20.0, fixed_seeds=(1, 2, 3)),
     Family("authors-rectangle", "sim6", "the authors' 800 x 600 rectangle, random starts", 0.01, 100.0, 20.0),
+    Family("robotarium", "robotarium", "the Robotarium's 3.2 x 2 m arena, random starts, its robots' limits and "
+           "safety radius (the testbed has 20 robots)", 0.033, 60.0, 20.0, sizes=(6, 20)),
 )}
 #: The numbers of agents of the sized families (a ``--quick`` comparison takes the first).
 SIZES = (6, 20, 100)
@@ -194,7 +201,7 @@ def compare(out: str | os.PathLike[str], *, quick: bool = False, controllers: Se
         fam = FAMILIES[name]
         spec = out / "specs" / f"{name}.toml"
         label = f"compare-{name}"  # quick or not: one sweep folder per family (runs differ by their horizons)
-        write_text(spec, _spec_text(label, fam, names, fam.seeds(quick, seeds), SIZES[:1] if quick else SIZES,
+        write_text(spec, _spec_text(label, fam, names, fam.seeds(quick, seeds), fam.sizes[:1] if quick else fam.sizes,
                                     duration or (fam.quick_duration if quick else fam.duration)))
         log(f"compare: {name} ({fam.label})")
         table = run_sweep(spec, out / "sweeps" / name, scheduler=scheduler, workers=workers, progress=progress,
@@ -208,13 +215,34 @@ def compare(out: str | os.PathLike[str], *, quick: bool = False, controllers: Se
     write_text(out / "leaderboard.md", text)
     for fam, fig in figures.items():
         write_figure(out / f"leaderboard-{fam}.png", fig)
+    if "robotarium" in fams:
+        _robot_paths(out, names, quick, duration, plugins)
     return rows
+
+
+def _robot_paths(out: Path, names: Sequence[str], quick: bool, duration: float | None,
+                 plugins: Sequence[str]) -> None:
+    """``leaderboard-robotarium-robots.png``: the differential-drive controllers compared (the Robotarium's
+    practice) on the family's first start, their robots' paths side by side (:func:`~.figures.robots_figure`)."""
+    from ..simulation.run import simulate
+    from .figures import robots_figure
+
+    fam = FAMILIES["robotarium"]
+    chosen = [c for c in names if registry.CONTROLLERS[c].agent == "diff-drive"]
+    if not chosen:
+        return
+    scenario = registry.build_scenario(fam.scenario, seed=0, n=fam.sizes[0] if quick else fam.sizes[-1])
+    horizon = duration or (fam.quick_duration if quick else fam.duration)
+    runs = [simulate(scenario, registry.CONTROLLERS[c].make(1.0, scenario, fam.dt), dt=fam.dt, duration=horizon,
+                     integrator=registry.CONTROLLERS[c].integrator) for c in chosen]
+    fig, _ = robots_figure(runs)
+    write_figure(out / "leaderboard-robotarium-robots.png", fig)
 
 
 #: The columns of ``leaderboard.csv`` (then one ``claim_<name>`` per claim of the vocabulary).
 ROW_COLUMNS = ["family", "controller", "scenario", "scenario_name", "seed", "n_agents", "status", "final_H",
                "best_H", "H_over_best", "h_settle_time", "min_slack_over_inradius", "max_u_over_bound",
-               "max_u_over_w_max", "duration"]
+               "max_u_over_w_max", "closest_robots", "closest_over_r", "duration"]
 
 
 def leaderboard_rows(table: Any) -> Any:
@@ -239,7 +267,8 @@ def leaderboard_rows(table: Any) -> Any:
     for c in claims:
         if c not in t:
             t[c] = "not measured"
-    for c in ("h_settle_time", "min_slack_over_inradius", "max_u_over_bound", "max_u_over_w_max", "duration"):
+    for c in ("h_settle_time", "min_slack_over_inradius", "max_u_over_bound", "max_u_over_w_max", "closest_robots",
+              "closest_over_r", "duration"):
         if c not in t:
             t[c] = np.nan
     return t[[c for c in ROW_COLUMNS if c in t] + claims].reset_index(drop=True)
@@ -288,9 +317,12 @@ def _claim_cell(col: Any) -> str:
     counts = col.value_counts()
     judged = int(counts.get("PASS", 0) + counts.get("FAIL", 0))
     broken, held = int(counts.get("not claimed (broken)", 0)), int(counts.get("not claimed (held)", 0))
-    if judged:
+    uncovered = int(counts.get("not covered (start outside its set)", 0))
+    if judged or uncovered:
         fails = int(counts.get("FAIL", 0))
-        cell = f"FAIL {fails}/{judged}" if fails else f"PASS {judged}/{judged}"
+        cell = (f"FAIL {fails}/{judged}" if fails else f"PASS {judged}/{judged}") if judged else "-"
+        if uncovered:  # runs from starts its claims do not cover: neither evidence for nor against
+            cell += f"; start not covered on {uncovered} runs"
         if broken + held:  # never hide runs where the claim was not declared (claims that vary by scenario)
             cell += f"; not declared on {broken + held} runs (broken on {broken})"
         return cell
@@ -310,10 +342,11 @@ def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str
     >>> rows = pd.DataFrame({"family": "convex", "controller": "c", "n_agents": 6, "status": "completed",
     ...                      "H_over_best": [1.0, 1.2], "h_settle_time": [3.0, 5.0],
     ...                      "min_slack_over_inradius": 0.1, "max_u_over_bound": np.nan,
-    ...                      "max_u_over_w_max": [0.9, 1.0], **{f"claim_{c}": "PASS" for c in Claim}})
+    ...                      "max_u_over_w_max": [0.9, 1.0], "closest_over_r": np.nan,
+    ...                      **{f"claim_{c}": "PASS" for c in Claim}})
     >>> text, figures = leaderboard_tables(rows)
     >>> [line for line in text.splitlines() if line.startswith("| c |")][0]
-    '| c | 6 | 2 | 2 | 1.1 [-0.171, 2.37] | 4 [-8.71, 16.7] | 0.1 [0.1, 0.1] | - | 0.95 [0.315, 1.59] |'
+    '| c | 6 | 2 | 2 | 1.1 [-0.171, 2.37] | 4 [-8.71, 16.7] | 0.1 [0.1, 0.1] | - | 0.95 [0.315, 1.59] | - |'
     >>> list(figures)
     ['convex']
     """
@@ -332,7 +365,12 @@ def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str
             "seeds of a skewed ratio can reach below 1 although no "
             "run is below 1. `|u| / bound`: the largest input over the bound the controller "
             "declares (`-`: it declares none); `abs(u) / w_max` the largest turn rate over the robot's limit "
-            "(unicycles; `-` for integrators). Claims: PASS or FAIL with the count of runs for declared ones; "
+            "(the turn rate for robots that turn; `-` for integrators). `closest / r`: the closest two robots "
+            "(their positions, not the centres) over the scenario's safety radius (`-` where it has none). "
+            "`completed` counts the runs that went the whole horizon (a barrier certificate whose QP has no "
+            "solution ends its run `controller_failed`). Claims: PASS or FAIL with the count of runs for declared "
+            "ones (a run from a start outside the set a controller's claims are made from counts for neither: "
+            "`start not covered`); "
             "undeclared ones are measured and shown as not claimed (`-`: not measurable, e.g. an input bound for a "
             "controller of integrators that declares none); distributedness needs perturbed states and is checked "
             "by `verify`, not here.", ""]
@@ -340,7 +378,7 @@ def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str
     for fam, part in rows.groupby("family", sort=False):
         head += [f"## {fam}: {FAMILIES[fam].label if fam in FAMILIES else fam}", ""]
         head += ["| controller | N | runs | completed | H / best | t(1% H) (s) | slack | abs(u) / bound | "
-                 "abs(u) / w_max |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+                 "abs(u) / w_max | closest / r |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         shown = [c for c in Claim if c is not Claim.DISTRIBUTED]  # needs perturbed states: verify checks it
         claim_lines = ["", "| controller | N | " + " | ".join(str(c) for c in shown) + " |",
                        "| --- | --- |" + " --- |" * len(shown)]
@@ -349,7 +387,8 @@ def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str
             ok = cell.status == "completed"  # cost and settling: completed runs only (a truncated run's H is no end)
             head.append(f"| {ctl} | {n} | {len(cell)} | {int(ok.sum())} | {_ci(cell.H_over_best[ok])} "
                         f"| {_ci(cell.h_settle_time[ok])} | {_ci(cell.min_slack_over_inradius)} "
-                        f"| {_ci(cell.max_u_over_bound)} | {_ci(cell.max_u_over_w_max)} |")
+                        f"| {_ci(cell.max_u_over_bound)} | {_ci(cell.max_u_over_w_max)} "
+                        f"| {_ci(cell.closest_over_r)} |")
             claim_lines.append(f"| {ctl} | {n} | " + " | ".join(_claim_cell(cell[f'claim_{c}']) for c in shown) + " |")
             m, half, _ = mean_ci(cell.H_over_best[ok])
             stats_rows.append((ctl, n, m, 0.0 if not np.isfinite(half) else half))

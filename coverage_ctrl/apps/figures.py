@@ -23,6 +23,7 @@ __all__ = [
     "blf_figure",
     "cvt_figure",
     "inputs_figure",
+    "robots_figure",
     "trajectories_figure",
     "write_paper_figures",
 ]
@@ -165,6 +166,62 @@ def trajectories_figure(res: SimulationResult):
     ax.set(title="Fig. 3: virtual-centre trajectories (open: start, filled: end)", xlabel="x", ylabel="y")
     ax.legend(fontsize=8, loc="best")
     return fig, table
+
+
+def robots_figure(results: list[SimulationResult]):
+    """The robots' paths (their positions, solid) and their centres' (thin), one panel per run, with the closest
+    approach of two robots marked and given over the scenario's safety radius.
+
+    Parameters
+    ----------
+    results : list of SimulationResult
+        Runs to draw side by side (e.g. one start under several controllers).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import RobotariumLloyd, scenarios, simulate
+    >>> res = simulate(scenarios.robotarium(4, seed=0), RobotariumLloyd(), duration=1.0)
+    >>> fig, table = robots_figure([res])
+    >>> sorted(table.columns), len(table) == len(res.t) * 4
+    (['agent', 'controller', 'p_x', 'p_y', 't', 'z_x', 'z_y'], True)
+    >>> plt.close(fig)
+    """
+    import pandas as pd
+
+    from ..analysis.claims import closest_robots
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 4.4), squeeze=False)
+    tables = []
+    for ax, res in zip(axes[0], results, strict=True):
+        T, N = res.z.shape[:2]
+        tables.append(pd.DataFrame({"controller": res.controller, "t": np.repeat(res.t, N),
+                                    "agent": np.tile(np.arange(1, N + 1), T), "p_x": res.pose[:, :, 0].ravel(),
+                                    "p_y": res.pose[:, :, 1].ravel(), "z_x": res.z[:, :, 0].ravel(),
+                                    "z_y": res.z[:, :, 1].ravel()}))
+        _region_outline(ax, res)
+        for k in range(N):
+            c = f"C{k % 10}"
+            ax.plot(res.pose[:, k, 0], res.pose[:, k, 1], "-", lw=1, color=c)
+            ax.plot(res.z[:, k, 0], res.z[:, k, 1], "-", lw=0.4, color=c, alpha=0.6)
+            ax.plot(*res.pose[0, k, :2], "o", color=c, mfc="none", ms=4)
+            ax.plot(*res.pose[-1, k, :2], "o", color=c, ms=4)
+        title = f"{res.controller}: {res.status.code}"
+        if N > 1:
+            close = closest_robots(res.pose[:, :, :2])
+            if np.isfinite(close.distance).any():
+                i = int(np.nanargmin(close.distance))
+                a, b = res.pose[i, close.first[i], :2], res.pose[i, close.second[i], :2]
+                ax.plot([a[0], b[0]], [a[1], b[1]], "r-", lw=2, label="closest robots")
+                r = res.scenario.safety_radius
+                rel = f" = {close.distance[i] / r:.2f} r" if r > 0 else ""
+                title += f"\nclosest {close.distance[i]:.3g}{rel} at t = {res.t[i]:.3g} s"
+        ax.set(title=title, xlabel="x", ylabel="y")
+        ax.title.set_fontsize(9)
+    fig.suptitle("robots (solid; open: start, filled: end) and their centres (thin)", fontsize=9)
+    fig.tight_layout()
+    return fig, pd.concat(tables, ignore_index=True)
 
 
 def inputs_figure(res: SimulationResult):
