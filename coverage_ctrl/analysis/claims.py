@@ -67,6 +67,7 @@ __all__ = [
     "LIVENESS_WINDOW",
     "ROUND_RTOL",
     "SEPARATION_RTOL",
+    "STILL_RTOL",
     "UNDECLARED_SAMPLES",
     "V_DOT_RTOL",
     "V_RTOL",
@@ -241,13 +242,15 @@ def closest_robots(positions: ArrayLike, chunk: int = 256) -> ClosestRobots:
     >>> c.distance.tolist(), c.first.tolist(), c.second.tolist()
     ([1.0], [0], [2])
     """
+    if not (isinstance(chunk, int | np.integer) and not isinstance(chunk, bool) and chunk >= 1):
+        raise ValueError(f"chunk must be an integer >= 1 (samples per block); got {chunk!r}")
     p = np.asarray(positions, dtype=float)
     if p.ndim != 3 or p.shape[2] != 2 or p.shape[1] < 2:
         raise ValueError(f"positions must have shape (T, N, 2) with N >= 2; got shape {p.shape}")
     i, j = np.triu_indices(p.shape[1], 1)
     T = len(p)
     dist, first, second = np.full(T, np.nan), np.zeros(T, dtype=np.intp), np.zeros(T, dtype=np.intp)
-    for a in range(0, T, max(int(chunk), 1)):
+    for a in range(0, T, int(chunk)):
         d = np.linalg.norm(p[a:a + chunk, i] - p[a:a + chunk, j], axis=2)  # (chunk, pairs)
         ok = np.isfinite(d).all(axis=1)
         k = np.argmin(np.where(np.isfinite(d), d, np.inf), axis=1)
@@ -262,7 +265,9 @@ def separation(res: SimulationResult) -> ClaimResult:
     (a unicycle's, not its virtual centre; a differential drive's, not its look-ahead point).
 
     ``r`` is the distance the controller declared (the run's ``separation``,
-    :func:`~coverage_ctrl.control.declared.declared_separation`), or the scenario's ``safety_radius``;
+    :func:`~coverage_ctrl.control.declared.declared_separation`), never below the scenario's ``safety_radius``
+    (a declaration below what the robots need is checked at their need, and the detail says so), or the
+    scenario's ``safety_radius`` for a controller that declares none;
     coinciding robots break the claim whatever ``r`` (so ``r = 0`` checks for collisions of points).
     Tolerance :data:`SEPARATION_RTOL`. ``value``: ``r`` over the smallest distance (> 1 breaks it;
     ``inf`` if two robots coincide). A run of one robot holds it.
@@ -275,7 +280,10 @@ def separation(res: SimulationResult) -> ClaimResult:
     (True, 'closest robots 0 and 4 at t=2.079 s')
     """
     s = res.scenario
-    r = float(s.safety_radius if res.separation is None else res.separation)
+    declared = res.separation
+    r = float(s.safety_radius if declared is None else max(declared, s.safety_radius))
+    below = (f"; the declared {declared:.6g} is below the scenario's safety radius: the scenario's is checked"
+             if declared is not None and declared < s.safety_radius else "")
     if s.n < 2 or not len(res.t):
         return ClaimResult("separation", True, 0.0, "fewer than two robots" if s.n < 2 else "no sample recorded")
     c = closest_robots(res.pose[:, :, :2])
@@ -288,7 +296,7 @@ def separation(res: SimulationResult) -> ClaimResult:
     value = r / d if d > 0 else float("inf")
     rel = f"; {d / r:.6g} x r" if r > 0 else ""
     detail = (f"closest robots {c.first[i]} and {c.second[i]} at t={res.t[i]:.6g} s: {d:.6g} apart "
-              f"(r = {r:.6g}{rel})")
+              f"(r = {r:.6g}{rel}){below}")
     return ClaimResult("separation", not bad.any(), value, detail, _first(bad), {"r / closest distance": value})
 
 
@@ -398,22 +406,39 @@ def predecessor_descent(res: SimulationResult, every: int = 1) -> ClaimResult:
     s = res.scenario
     vals = np.full(len(res.t), -np.inf)
     checked = sorted(set(range(0, len(res.t), max(int(every), 1))) | {len(res.t) - 1}) if len(res.t) else []
+    rates, scales = {}, {}
     for i in checked:
         if not (np.all(np.isfinite(res.u[i])) and np.all(np.isfinite(res.z[i]))):
             continue
         grad = coverage_cost_gradient(tessellate(res.z[i], s.region, s.density))
         zdot = agent_model(res.agent).centre_velocity(res.pose[i], s.v, s.omega0, res.u[i])
-        scale = float(np.sum(np.linalg.norm(grad, axis=1) * np.linalg.norm(zdot, axis=1))) + 1e-300
-        vals[i] = float(np.sum(grad * zdot)) / scale
+        rates[i] = float(np.sum(grad * zdot))
+        scales[i] = float(np.sum(np.linalg.norm(grad, axis=1) * np.linalg.norm(zdot, axis=1)))
+    # a sample where the centres sit at a CVT and still is rounding over rounding (found: |grad H| 2e-16 and
+    # |z'| 1e-15 read as a ratio of 1): judged only above STILL_RTOL of the run's largest scale
+    floor = STILL_RTOL * max(scales.values(), default=0.0)
+    still = 0
+    for i, rate in rates.items():
+        if scales[i] > floor:
+            vals[i] = rate / scales[i]
+        else:
+            still += 1
     if not len(vals):
         return ClaimResult("predecessor_descent", True, 0.0, "no sample recorded")
     bad = vals > ROUND_RTOL
     i = int(np.argmax(vals))
     where = "" if len(checked) == len(res.t) else f" ({len(checked)} of {len(res.t)} samples checked)"
-    return ClaimResult("predecessor_descent", not bad.any(), float(vals[i]),
-                       f"largest continuous-time dH/dt {vals[i]:.3g} (relative) at t={res.t[i]:.6g} s{where}",
+    if still:
+        where += f"; {still} samples with the centres still (below {STILL_RTOL:g} of the run's largest rate) not judged"
+    value = float(vals[i]) if np.isfinite(vals[i]) else 0.0
+    return ClaimResult("predecessor_descent", not bad.any(), value,
+                       f"largest continuous-time dH/dt {value:.3g} (relative) at t={res.t[i]:.6g} s{where}",
                        _first(bad))
 
+
+#: ``predecessor_descent`` judges a sample only where ``sum_k |dH/dz_k| |z_k'|`` exceeds this fraction of the run's
+#: largest: below it the centres are still at a CVT and the ratio is rounding over rounding.
+STILL_RTOL = 1e-9
 
 #: A claim measured on a run but not declared is checked at this many samples at most where each costs a
 #: tessellation (H's descent for unicycles); a declared one at every sample.

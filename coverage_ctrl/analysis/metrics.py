@@ -137,7 +137,9 @@ def state_violation(res: SimulationResult) -> tuple[float, float]:
 
 
 def input_violation(res: SimulationResult) -> tuple[float, float]:
-    """``(worst excess abs(turn rate) - w_max in rad/s, time in violation in s)`` (0, 0 for integrators).
+    """``(worst excess abs(turn rate) - w_max in rad/s, time in violation in s)`` (0, 0 for integrators; for a
+    differential drive the worst excess is relative: the larger of ``|v| / v_max`` and ``|omega| / omega_max``,
+    minus 1).
 
     Parameters
     ----------
@@ -155,11 +157,15 @@ def input_violation(res: SimulationResult) -> tuple[float, float]:
     (True, True)
     """
     model = agent_model(res.agent)
-    if not model.turns:
+    robot = model.robot_limit(res.scenario.v, res.scenario.w_max)
+    if robot is None:
         return 0.0, 0.0
-    rate = np.abs(model.turn_rate(res.u))
-    excess = rate - res.scenario.w_max[None, :]
-    bad = rate > res.scenario.w_max[None, :] * (1 + INPUT_RTOL)
+    if robot.ndim == 1:  # a turn rate: the excess in rad/s
+        excess = np.abs(model.turn_rate(res.u)) - robot[None, :]
+        bad = np.abs(model.turn_rate(res.u)) > robot[None, :] * (1 + INPUT_RTOL)
+    else:  # several inputs of different units (a differential drive's v and omega): the excess over the limit
+        ratio = model.input_ratio(np.asarray(res.u), robot)
+        excess, bad = ratio - 1.0, ratio > 1 + INPUT_RTOL
     worst = float(max(0.0, np.nanmax(excess))) if np.isfinite(excess).any() else 0.0
     return worst, float(np.sum(np.any(bad, axis=1)) * res.dt * res.record_every)
 
@@ -400,8 +406,8 @@ def max_input_over_bound(res: SimulationResult) -> float:
 
 def claim_metrics(res: SimulationResult) -> dict[str, Any]:
     """What the leaderboard reads of one run besides :func:`summary`: :func:`h_settle_time`,
-    :func:`max_input_over_bound`, :func:`closest_approach` (and over the separation ``r``: the declared one or
-    the scenario's ``safety_radius``; NaN where it is 0) and, per claim of the vocabulary, ``claim_<name>``: its
+    :func:`max_input_over_bound`, :func:`closest_approach` (and over the scenario's ``safety_radius``; NaN where
+    it is 0) and, per claim of the vocabulary, ``claim_<name>``: its
     :class:`~coverage_ctrl.analysis.claims.ClaimOutcome` (declared or not,
     :func:`~coverage_ctrl.analysis.claims.claim_checks`).
 
@@ -415,7 +421,7 @@ def claim_metrics(res: SimulationResult) -> dict[str, Any]:
     from .claims import claim_outcomes
 
     close = closest_approach(res)
-    r = float(res.scenario.safety_radius if res.separation is None else res.separation)
+    r = float(res.scenario.safety_radius)  # what the robots need, whatever a controller declares
     return {"h_settle_time": h_settle_time(res), "max_u_over_bound": max_input_over_bound(res),
             "closest_robots": close, "closest_over_r": close / r if r > 0 else float("nan"),
             **claim_outcomes(res)}

@@ -261,7 +261,10 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         print(f"  mutant {m.mutant:<28} {'caught by ' + m.by if m.caught else 'NOT CAUGHT'}")
     bad = report.scenario_violations
     if len(report.scenarios):
-        print(f"  scenario suite: {len(report.scenarios)} runs, {len(bad)} with violations by gating controllers")
+        refused = int((report.scenarios.status == "refused").sum()) if "status" in report.scenarios else 0
+        what = (f"{len(report.scenarios) - refused} runs checked, {refused} refused (the controller's validate or "
+                f"start_outside: nothing checked on them)" if refused else f"{len(report.scenarios)} runs")
+        print(f"  scenario suite: {what}, {len(bad)} with violations by gating controllers")
     elif not args.scenarios:
         print("  scenario suite skipped (--no-scenarios): liveness was not checked")
     for _, row in bad.iterrows():

@@ -170,6 +170,22 @@ class InputBox:
     v_max: NDArray[np.float64]
     across: NDArray[np.float64]
 
+    def __post_init__(self) -> None:
+        e = np.array(self.heading, dtype=float)
+        if e.ndim != 2 or e.shape[1] != 2 or not len(e):
+            raise ValueError(f"InputBox.heading must have shape (N, 2) with N >= 1; got shape {e.shape}")
+        n = len(e)
+        if not (np.all(np.isfinite(e)) and np.allclose(np.hypot(e[:, 0], e[:, 1]), 1.0, rtol=0, atol=1e-9)):
+            raise ValueError("InputBox.heading must hold unit vectors (cos theta, sin theta)")
+        object.__setattr__(self, "heading", e)
+        for name in ("v_max", "across"):
+            val = np.array(np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (n,))) if np.ndim(
+                getattr(self, name)) == 0 else np.array(getattr(self, name), dtype=float)
+            if val.shape != (n,) or not np.all(np.isfinite(val) & (val > 0)):
+                raise ValueError(f"InputBox.{name} must be {n} finite numbers > 0 (length/s), one per heading; "
+                                 f"got {getattr(self, name)!r}")
+            object.__setattr__(self, name, val)
+
     @property
     def speed_max(self) -> NDArray[np.float64]:
         """The largest ``|u_k|`` inside the box, shape (N,)."""
@@ -338,33 +354,81 @@ def certify(u_hat: ArrayLike, x: ArrayLike, region: Region, cert: BarrierCertifi
     >>> np.round(out.u, 9).tolist()
     [[0.0, 0.0], [-0.0, 0.0]]
     """
-    import clarabel
-
     u_hat, x = _pair("u_hat", u_hat, "x", x)
+    _check_inputs(region, cert, box, offsets, len(x))
     if cert.magnitude_limit is not None:
         u_hat = scale_to(u_hat, cert.magnitude_limit)
     G, h = certificate_constraints(x, region, cert, box, offsets)
-    n2 = u_hat.size
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    # 1e-10 (default 1e-8): at the default, solutions differ by up to 1e-5 from a tight solve (the gap is
-    # an objective error; |u - u*| goes with its square root); at 1e-10, by 2e-7, for 20% more iterations
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = SOLVER_TOL
-    solver = clarabel.DefaultSolver(sp.identity(n2, format="csc"), -u_hat.ravel(), G, h,
-                                    [clarabel.NonnegativeConeT(len(h))], settings)
-    sol = solver.solve()
-    said = str(sol.status)
-    status = _STATUS.get(said, CertificateStatus.FAILED)
-    flat = np.asarray(sol.x, dtype=float) if len(sol.x) == n2 else np.full(n2, np.nan)
-    if len(sol.z) == len(h):  # whatever the status: a point that passes the KKT check is the optimum
-        polished = _polish(flat, np.asarray(sol.z, dtype=float), u_hat.ravel(), G, h)
-        if polished is not None:  # a verified KKT point: the optimum, whatever the solver's last iterate
-            flat, status = polished, CertificateStatus.SOLVED
-    u = flat.reshape(-1, 2)
-    violation = _violation(flat, G, h)
+    # in units where every row of G is a unit vector and velocities are of order one: the tolerances are
+    # then relative to the problem's own speed, at every scale (found: at 1e-5 of the arena an absolute
+    # tolerance passed an answer 18 times over its bound; at 1e3 Clarabel stopped on feasible problems)
+    speed = float(max(np.abs(u_hat).max(), 0.0 if box is None else float(box.speed_max.max())))
+    speed = speed if speed > 0 else 1.0
+    norms = np.sqrt(np.asarray(G.multiply(G).sum(axis=1)).ravel())
+    norms = np.where(norms > 0, norms, 1.0)
+    Gn = sp.diags(1.0 / norms) @ G
+    hn = h / (norms * speed)
+    wn, status, said, iterations = _solve(u_hat.ravel() / speed, Gn.tocsc(), hn)
+    u = (wn * speed).reshape(-1, 2)
+    violation = _violation(wn, Gn, hn)
     if status.ok and not (np.isfinite(violation) and violation <= FEAS_TOL):
         status = CertificateStatus.INACCURATE
-    return Certified(u, status, said, violation, int(sol.iterations), len(h))
+    return Certified(u, status, said, violation, iterations, len(h))
+
+
+#: Normalised right-hand sides above this are capped for the solver (a unit row can bind there only at a
+#: speed 1e4 times the problem's); a capped row found tight sends the problem back uncapped.
+_RHS_CAP = 1e4
+
+
+def _solve(w_hat: NDArray[np.float64], G: sp.csc_matrix, h: NDArray[np.float64]
+           ) -> tuple[NDArray[np.float64], CertificateStatus, str, int]:
+    """``min |w - w_hat|^2 / 2`` s.t. ``G w <= h`` (normalised): Clarabel on the capped right-hand sides, then
+    without equilibration if that failed (found: a well-posed 14-row problem that hit its iteration limit
+    with it and took 12 iterations without), then on the true ones; each answer polished and verified
+    (:func:`_polish`). Without a verified answer: the last iterate and Clarabel's status for it."""
+    import clarabel
+
+    capped = np.minimum(h, _RHS_CAP)
+    last = (np.full(w_hat.size, np.nan), CertificateStatus.FAILED, "not solved", 0)
+    for rhs in (capped, h):
+        for equilibrate in (True, False):
+            settings = clarabel.DefaultSettings()
+            settings.verbose = False
+            # 1e-10 (default 1e-8): at the default, answers differ by up to 1e-5 from a tight solve
+            settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = SOLVER_TOL
+            settings.equilibrate_enable = equilibrate
+            sol = clarabel.DefaultSolver(sp.identity(w_hat.size, format="csc"), -w_hat, G, rhs,
+                                         [clarabel.NonnegativeConeT(len(rhs))], settings).solve()
+            said = str(sol.status) + ("" if equilibrate else " (without equilibration)")
+            status = _STATUS.get(str(sol.status), CertificateStatus.FAILED)
+            flat = np.asarray(sol.x, dtype=float) if len(sol.x) == w_hat.size else np.full(w_hat.size, np.nan)
+            last = (flat, status, said, int(sol.iterations))
+            polished = _polish(flat, np.asarray(sol.z, dtype=float), w_hat, G, h) if len(sol.z) == len(h) else None
+            if polished is not None:  # a verified KKT point of the true problem: the optimum
+                return polished, CertificateStatus.SOLVED, said, int(sol.iterations)
+            if status is CertificateStatus.SOLVED and rhs is h:
+                return last  # Solved, not polished: certify checks its feasibility
+            if status is CertificateStatus.INFEASIBLE:
+                break  # no other setting changes that: try the true right-hand sides, or report it
+    return last
+
+
+def _check_inputs(region: object, cert: object, box: object, offsets: object, n: int) -> None:
+    """The other arguments of :func:`certify`: a ``TypeError`` or ``ValueError`` naming the bad one."""
+    if not isinstance(region, Region):
+        raise TypeError(f"region must be a Region; got {type(region).__name__}")
+    if not isinstance(cert, BarrierCertificate):
+        raise TypeError(f"cert must be a BarrierCertificate; got {type(cert).__name__}")
+    if box is not None:
+        if not isinstance(box, InputBox):
+            raise TypeError(f"box must be an InputBox or None; got {type(box).__name__}")
+        if len(box.v_max) != n:
+            raise ValueError(f"box must be for the {n} points of x; got one for {len(box.v_max)}")
+    if offsets is not None:
+        off = np.asarray(offsets, dtype=float)
+        if off.shape not in ((), (n,)) or not np.all(np.isfinite(off)) or np.any(off < 0):
+            raise ValueError(f"offsets must be one or {n} finite distances >= 0 (length); got {offsets!r}")
 
 
 def _violation(flat: NDArray[np.float64], G: sp.csc_matrix, h: NDArray[np.float64]) -> float:

@@ -178,7 +178,10 @@ def declared_input_limit(controller: Any, scenario: Any, agent: str = "unicycle"
                          "their input is a velocity, so the bound is a speed (length/s) it must give")
     lim = np.asarray(fn(scenario) if callable(fn) and own else robot, dtype=float)
     shape = model.limit_shape(scenario.n)
-    lim = np.broadcast_to(lim, shape) if lim.ndim == 0 else lim
+    if lim.ndim == 0 and len(shape) == 1:
+        lim = np.broadcast_to(lim, shape)
+    elif len(shape) == 2 and lim.shape == shape[1:]:  # one (v_max, omega_max) for every robot
+        lim = np.broadcast_to(lim, shape)
     if lim.shape != shape or not np.all(np.isfinite(lim) & (lim > 0)):
         what = f"{scenario.n} finite bounds > 0, one per agent" if len(shape) == 1 else \
             f"finite bounds > 0 of shape {shape} (per agent: {_LIMIT_COLUMNS.get(agent, 'one per input')})"

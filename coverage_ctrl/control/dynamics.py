@@ -198,6 +198,12 @@ def near_identity(u: ArrayLike, theta: ArrayLike, look_ahead: ArrayLike, *, magn
     ndarray, shape (N, 2)
         ``(v, omega)`` per robot (length/s, rad/s).
 
+    Raises
+    ------
+    ValueError
+        ``u`` not of shape (N, 2), ``theta`` not N finite headings, or a look-ahead or limit that is not
+        finite and > 0 (one, or one per robot).
+
     Examples
     --------
     A robot heading east asked to move its point north-east at speed 0.2, look-ahead 0.05:
@@ -209,7 +215,16 @@ def near_identity(u: ArrayLike, theta: ArrayLike, look_ahead: ArrayLike, *, magn
     [[0.070711, 1.0]]
     """
     u = np.asarray(u, dtype=float)
+    if u.ndim != 2 or u.shape[1] != 2:
+        raise ValueError(f"u must have shape (N, 2) (velocities of the look-ahead points); got shape {u.shape}")
+    n = len(u)
     th = np.asarray(theta, dtype=float)
+    if th.shape != (n,) or not np.all(np.isfinite(th)):
+        raise ValueError(f"theta must be {n} finite headings (rad); got shape {th.shape}")
+    for name, val in (("look_ahead", look_ahead), ("magnitude_limit", magnitude_limit), ("omega_max", omega_max)):
+        arr = None if val is None else np.asarray(val, dtype=float)
+        if arr is not None and (arr.shape not in ((), (n,)) or not np.all(np.isfinite(arr) & (arr > 0))):
+            raise ValueError(f"{name} must be one or {n} finite numbers > 0; got {val!r}")
     if magnitude_limit is not None:
         norm = np.linalg.norm(u, axis=1)
         lim = np.broadcast_to(np.asarray(magnitude_limit, dtype=float), norm.shape)

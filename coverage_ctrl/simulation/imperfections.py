@@ -18,12 +18,13 @@ Per step, in this order:
    ``k`` then uses the last value it received from ``i`` (zero if none). Only controllers
    that use ``Observation.g`` (the BLF law) are affected.
 3. **Actuation delay.** The input applied at step ``i`` is the one commanded at step
-   ``i - delay``; before the first command arrives, each robot holds ``u = omega0``
-   (integrators: zero velocity).
+   ``i - delay``; before the first command arrives, each robot holds the input that keeps its
+   centre still (the model's ``hold_input``: ``u = omega0`` for unicycles, zero velocity for
+   integrators, ``(v, omega) = (0, 0)`` for differential drives, which stop).
 4. **Agent failure.** From ``failure_time`` on, the agents in ``failed_agents`` ignore their
-   commands: ``failure_mode="orbit"`` holds ``u = omega0`` (the centre stands still; an
-   integrator stops), ``"freeze"`` holds their last applied input (``omega0`` if they fail
-   before the first step).
+   commands: ``failure_mode="orbit"`` holds the input that keeps the centre still (``u = omega0``;
+   an integrator or a differential drive stops), ``"freeze"`` holds their last applied input (that
+   one if they fail before the first step).
 5. **Turn-rate bound.** The robot turns at most ``turn_rate_scale * w_max``: the applied
    input is clipped to that, while the controller still assumes ``w_max``.
 
@@ -42,7 +43,7 @@ from numpy.typing import NDArray
 
 from .._common.validation import is_integer, is_real
 from ..control.distributed import lossy_gradient
-from ..control.dynamics import AgentModel
+from ..control.dynamics import AgentModel, agent_model
 from ..control.problem import INPUT_RTOL, Observation
 from ..geometry.jacobian import BlockJacobian
 from ..geometry.region import Region
@@ -305,11 +306,10 @@ def claim_slacks(res) -> dict[str, float]:
     if not len(res.t):  # the run never started (e.g. its initial tessellation failed)
         return {"state": float("-inf"), "input": float("nan"), "descent": float("nan")}
     state = float(np.nanmin(res.min_slack)) / sc.region.inradius
-    u = np.asarray(res.u)
-    if u.ndim == 2:
-        inp = float(1.0 - np.nanmax(np.abs(u) / sc.w_max[None, :]))
-    else:
-        inp = float("nan")
+    model = agent_model(res.agent)
+    robot = model.robot_limit(sc.v, sc.w_max)  # a differential drive's (v_max, omega_max): both count
+    ratio = None if robot is None else model.input_ratio(np.asarray(res.u), robot)
+    inp = float(1.0 - np.nanmax(ratio)) if ratio is not None and np.isfinite(ratio).any() else float("nan")
     ok = np.isfinite(res.V)
     V, tol = res.V[ok], res.V_tol[ok]
     if len(V) > 1:

@@ -17,8 +17,8 @@ from ..control.problem import Scenario
 from ..geometry.density import Density, Uniform
 from ..geometry.region import Region, random_points
 
-__all__ = ["AUTHORS_CASES", "PAPER_REGION", "ROBOTARIUM_ROBOT", "authors_case", "lab", "paper", "random_scenario",
-           "restart", "robotarium", "sim6", "swarm"]
+__all__ = ["AUTHORS_CASES", "PAPER_REGION", "ROBOTARIUM_MAX", "ROBOTARIUM_ROBOT", "authors_case", "lab", "paper",
+           "random_scenario", "restart", "robotarium", "sim6", "swarm"]
 
 #: The convex pentagon of the paper's simulations.
 PAPER_REGION = Region.from_vertices([(0, 0), (300, 0), (800, 300), (300, 600), (0, 300)])
@@ -118,6 +118,11 @@ def random_scenario(
 ROBOTARIUM_ROBOT = {"v_max": 0.2, "omega_max": 2 * 0.2 / 0.11, "dt": 0.033, "safety_radius": 0.12}
 
 
+#: The most robots :func:`robotarium` places (their look-ahead points 0.25 m apart, 0.12 m from the walls, at
+#: random: well below the densest packing, so that a start is always found quickly).
+ROBOTARIUM_MAX = 40
+
+
 def robotarium(n: int = 6, seed: int = 0) -> Scenario:
     """The Robotarium's arena ``[-1.6, 1.6] x [-1, 1]`` m with ``n`` robots at random starts, 60 s.
 
@@ -134,6 +139,11 @@ def robotarium(n: int = 6, seed: int = 0) -> Scenario:
     >>> s.n, s.name, s.region.vertices.min(axis=0).tolist(), s.safety_radius, round(float(s.w_max[0]), 3)
     (20, 'robotarium-20-seed3', [-1.6, -1.0], 0.12, 3.636)
     """
+    if not (is_integer(n) and 1 <= n <= ROBOTARIUM_MAX):
+        raise ValueError(f"n must be an integer from 1 to {ROBOTARIUM_MAX} (robots whose look-ahead points start "
+                         f"0.25 m apart in the arena); got {n!r}")
+    if seed is not None and not (is_integer(seed) and seed >= 0):
+        raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
     bot = ROBOTARIUM_ROBOT
     return random_scenario(Region.rectangle(-1.6, -1.0, 1.6, 1.0), n, seed, v=0.15, omega0=3.0, w_max=bot["omega_max"],
                            signs="random", margin=0.12, min_separation=0.25, name=f"robotarium-{n}-seed{seed}",
