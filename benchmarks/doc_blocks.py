@@ -28,6 +28,9 @@ PAGES: dict[str, Path] = {
     "robustness-study-table": DOCS / "benchmarks.md",  # benchmarks/robustness.py --study --docs / --table-only
     "speed-table": DOCS / "benchmarks.md",  # benchmarks/run.py
     "versus": DOCS / "benchmarks.md",  # benchmarks/versus.py
+    "robotarium-solvers": DOCS / "controllers.md",  # benchmarks/robotarium_peer.py
+    "robotarium-parity": DOCS / "controllers.md",  # benchmarks/robotarium_peer.py
+    "robotarium-runs": DOCS / "controllers.md",  # benchmarks/robotarium_peer.py
 }
 
 
