@@ -238,6 +238,15 @@ def near_identity(u: ArrayLike, theta: ArrayLike, look_ahead: ArrayLike, *, magn
     return np.column_stack([v, omega])
 
 
+def _euler_pose(pose: ArrayLike, speed: NDArray[np.float64], rate: NDArray[np.float64], dt: float
+                ) -> NDArray[np.float64]:
+    """One forward-Euler step of ``(x, y, theta)`` at ``speed`` and turn ``rate``: the position with the old
+    heading, then the heading (never wrapped)."""
+    pose = np.asarray(pose, dtype=float)
+    return np.column_stack([pose[:, 0] + dt * speed * np.cos(pose[:, 2]),
+                            pose[:, 1] + dt * speed * np.sin(pose[:, 2]), pose[:, 2] + dt * rate])
+
+
 def _heading(pose: NDArray[np.float64]) -> NDArray[np.float64]:
     """Unit headings ``e^{j theta_k}``, shape (N, 2)."""
     out = np.empty((len(pose), 2))
@@ -404,9 +413,7 @@ class UnicycleModel:
               u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Forward Euler as the authors' code has it: the position with the old heading, then the heading
         (``x += dt v cos(theta)``, ``y += dt v sin(theta)``, ``theta += dt u``, never wrapped)."""
-        pose = np.asarray(pose, dtype=float)
-        new = np.column_stack([pose[:, 0] + dt * v * np.cos(pose[:, 2]), pose[:, 1] + dt * v * np.sin(pose[:, 2]),
-                               pose[:, 2] + dt * np.asarray(u, dtype=float)])
+        new = _euler_pose(pose, v, np.asarray(u, dtype=float), dt)
         return new, virtual_centers(new, v, omega0)
 
     def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
@@ -603,9 +610,7 @@ class DiffDriveModel:
     def euler(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
               u: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Forward Euler as the Robotarium's simulator has it: the position with the old heading, then the heading."""
-        pose = np.asarray(pose, dtype=float)
-        new = np.column_stack([pose[:, 0] + dt * u[:, 0] * np.cos(pose[:, 2]),
-                               pose[:, 1] + dt * u[:, 0] * np.sin(pose[:, 2]), pose[:, 2] + dt * u[:, 1]])
+        new = _euler_pose(pose, u[:, 0], u[:, 1], dt)
         return new, self.centres(new, v, omega0)
 
     def advance(self, pose: NDArray[np.float64], v: NDArray[np.float64], omega0: NDArray[np.float64],
