@@ -334,7 +334,15 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="3 seeds, 60 states, few repeats")
     ap.add_argument("--out", type=Path, default=None, help="default reports/robotarium (quick: robotarium-quick)")
+    ap.add_argument("--parity-only", type=int, default=None, metavar="STATES",
+                    help="only the parity with the peer, on STATES states, into --out (the parity test runs this in a "
+                         "process of its own: the peer's cvxopt loads its own OpenBLAS)")
     args = ap.parse_args(argv)
+    if args.parity_only is not None:
+        out = args.out or ROOT / "reports" / "robotarium-parity"
+        out.mkdir(parents=True, exist_ok=True)
+        write_csv(out / "parity.csv", pd.DataFrame([parity(s) for s in random_states(args.parity_only, seed=1)]))
+        return
     out = args.out or ROOT / "reports" / ("robotarium-quick" if args.quick else "robotarium")
     out.mkdir(parents=True, exist_ok=True)
     try:

@@ -9,17 +9,29 @@ tolerance gives (measured, with the peer's violations of its own constraints, in
 
 from __future__ import annotations
 
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
 import pytest
 
-pytest.importorskip("rps.utilities.barrier_certificates", reason="robotarium-python-simulator is not installed")
-pytest.importorskip("cvxopt", reason="cvxopt is not installed")
+# found, not imported: the peer runs in its own process (see rows)
+for _module, _package in (("rps", "robotarium-python-simulator"), ("cvxopt", "cvxopt")):
+    if importlib.util.find_spec(_module) is None:
+        pytest.skip(f"{_package} is not installed (the dev extra installs it)", allow_module_level=True)
 
-import robotarium_peer as rp  # benchmarks/, on the path from conftest.py
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "robotarium_peer.py"
 
 
 @pytest.fixture(scope="module")
-def rows():
-    return [rp.parity(s) for s in rp.random_states(250, seed=1)]
+def rows(tmp_path_factory):
+    # in a process of its own: the peer's cvxopt loads its own OpenBLAS and thread pool, which must not sit in the
+    # test process while other tests time their runs
+    out = tmp_path_factory.mktemp("parity")
+    subprocess.run([sys.executable, str(BENCH), "--parity-only", "250", "--out", str(out)], check=True)
+    return list(pd.read_csv(out / "parity.csv").itertuples(index=False))
 
 
 def test_enough_states_with_active_constraints(rows):
