@@ -184,13 +184,9 @@ def declared_input_limit(controller: Any, scenario: Any, agent: str = "unicycle"
         lim = np.broadcast_to(lim, shape)
     if lim.shape != shape or not np.all(np.isfinite(lim) & (lim > 0)):
         what = f"{scenario.n} finite bounds > 0, one per agent" if len(shape) == 1 else \
-            f"finite bounds > 0 of shape {shape} (per agent: {_LIMIT_COLUMNS.get(agent, 'one per input')})"
+            f"finite bounds > 0 of shape {shape} (per agent: one on each of {', '.join(model.input_columns)})"
         raise ValueError(f"{_owner(controller)}.input_limit must give {what}; got {lim!r}")
     return lim
-
-
-#: What the columns of a declared bound are, for agents whose bound has more than one.
-_LIMIT_COLUMNS = {"diff-drive": "v_max in length/s, omega_max in rad/s"}
 
 
 def declared_barrier(controller: Any) -> str:
