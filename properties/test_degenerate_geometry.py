@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from coverage_ctrl import GaussianMixture, Region
+from coverage_ctrl import GaussianMixture, Region, Scenario
 from coverage_ctrl.analysis.checks import exact_cell_moments
 from coverage_ctrl.verification.partition import GeometryCase, degenerate_geometry_cases
 from coverage_ctrl.verification.trajectories import TrajectoryCase, degenerate_scenarios
@@ -105,7 +105,21 @@ def test_degenerate_configurations_have_exact_derivatives(case):
     check("finite_differences", CORE, case)
 
 
+#: Found in the full test run (issue 25's CI): three centres in a line, the middle one exactly
+#: between the others, 1.25e-4 from each. Its cell is a strip that a move of 1e-8 off the line
+#: turns into a wedge (centroid Jacobian 8e6); blf-sign must leave the line at full speed, and at
+#: 1% of the closest gap per step V rose by a third of V(0) in one step. local_safe_dt now also
+#: bounds each centroid's first-order move.
+COLLINEAR_MIDPOINT = Scenario(
+    Region(np.array([[0.5000000000000001, 0.8660254037844386], [-1.0, 3.5254315917032006e-16],
+                     [0.4999999999999997, -0.8660254037844387]]), np.array([0.5, 0.5000000000000001, 0.4999999999999997])),
+    np.array([[0.2499999999999999, 0.1732050807568879, 0.0], [0.25024999999999986, 0.1732050807568879, 0.0],
+              [0.10437795012177026, 0.09358310452102395, 1.0]]),
+    np.full(3, 0.08660254037844389), np.full(3, -0.5), np.ones(3), name="hypothesis-degenerate")
+
+
 @scaled("blf_invariance")
 @given(degenerate_scenarios(max_agents=8), st.floats(0.05, 1.0), st.integers(10, 30))
+@example(COLLINEAR_MIDPOINT, 1.0, 10)
 def test_blf_runs_from_degenerate_states_keep_the_claims(scenario, dt_fraction, steps):
     check("blf_invariance", BLF_SIGN, TrajectoryCase(scenario, dt_fraction, steps))

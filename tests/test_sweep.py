@@ -170,7 +170,9 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs Linux /proc to find the workers")
 def test_sigkill_of_a_sweep_leaves_no_worker_alive(tmp_path):
-    spec = _spec(tmp_path, SLOW_SPEC.replace("30.0", "60.0"))
+    # runs of 600 s (30 000 steps each): the sweep cannot finish before the Ctrl-C however fast the machine
+    # (at 60 s it took 16-19 s here and still finished first once in the full suite)
+    spec = _spec(tmp_path, SLOW_SPEC.replace("30.0", "600.0"))
     cmd = [sys.executable, "-m", "coverage_ctrl", "sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "2",
            "--no-progress"]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -478,7 +480,9 @@ def test_a_sweep_refused_for_memory_writes_nothing(tmp_path):
 def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_worker(tmp_path):
     # issue 23: Ctrl-C on --scheduler local printed 72 lines (worker tracebacks, "Worker process still alive")
     pytest.importorskip("dask.distributed")
-    spec = _spec(tmp_path, SLOW_SPEC.replace("30.0", "60.0"))
+    # runs of 600 s (30 000 steps each): the sweep cannot finish before the Ctrl-C however fast the machine
+    # (at 60 s it took 16-19 s here and still finished first once in the full suite)
+    spec = _spec(tmp_path, SLOW_SPEC.replace("30.0", "600.0"))
     cmd = [sys.executable, "-m", "coverage_ctrl", "sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "2",
            "--scheduler", "local", "--no-progress"]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

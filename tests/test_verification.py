@@ -413,3 +413,43 @@ def test_a_factory_that_exits_is_an_error_verdict_not_the_exit_code(tmp_path, ca
     rc = main(["verify", "--controller", "user_controllers:factory_exits", "--profile", "dev", "--quick",
                "--max-examples", "1", "--random-scenarios", "0", "--no-progress", "--out", str(tmp_path / "v")])
     assert rc == 3 and "SystemExit" in (tmp_path / "v" / "verdict.txt").read_text()
+
+
+def _collinear(spacing: float, region):
+    """Three centres on a line through the region's middle, the third exactly between the others."""
+    from coverage_ctrl import Scenario
+    from coverage_ctrl.control.dynamics import poses_from_centers
+
+    z = np.array([[0.25, 0.0], [0.25 + spacing, 0.0], [0.25 + spacing / 2, 0.0]])
+    v, w0 = np.full(3, 0.1), np.full(3, -0.5)
+    return Scenario(region, poses_from_centers(z, np.array([0.0, 0.0, 1.0]), v, w0), v, w0, np.ones(3))
+
+
+def test_local_safe_dt_keeps_each_centroid_within_one_percent_of_the_inradius_to_first_order():
+    # issue 25's CI: a middle cell that is a strip across the region turns into a wedge when its centre
+    # leaves the line by 1e-8; at 1% of the closest gap per step blf-sign raised V by a third of V(0)
+    from coverage_ctrl import Region, tessellate
+    from coverage_ctrl.geometry.jacobian import centroid_jacobian
+    from coverage_ctrl.verification.core import local_safe_dt
+
+    tri = Region.from_vertices([(1, 0), (-0.5, 3 ** 0.5 / 2), (-0.5, -(3 ** 0.5) / 2)])
+    s = _collinear(2.5e-4, tri)
+    blocks = centroid_jacobian(tessellate(s.z0, tri)).blocks
+    spread = float(np.linalg.norm(blocks, ord=2, axis=(1, 2)).max())
+    assert spread > 1e6  # the strip's centroid moves a million times as fast as its centre
+    step = local_safe_dt(s) * float(np.max(s.v * (1 + s.w_max / np.abs(s.omega0))))
+    assert step == pytest.approx(0.01 * tri.inradius / spread, rel=1e-12)
+    assert step < 0.01 * 1.25e-4 / 1e3  # a thousandth of the closest-gap rule's step
+
+
+def test_local_safe_dt_refuses_a_state_no_sampling_period_resolves():
+    # found by 4 500 derandomised examples: three centres in a line 6.3e-11 apart, the middle one moving
+    # 1e-14 per step (45 ulps), V rising 100 D in one step; such a run follows the rounding
+    from coverage_ctrl import Region
+    from coverage_ctrl.verification.core import RESOLVED_ULPS, UnresolvedSampling, local_safe_dt
+
+    hexagon = Region.from_vertices([(np.cos(a), np.sin(a)) for a in np.arange(6) * np.pi / 3])
+    with pytest.raises(UnresolvedSampling, match=f"below {RESOLVED_ULPS:g} times the rounding"):
+        local_safe_dt(_collinear(6.3e-11, hexagon))
+    assert local_safe_dt(_collinear(1e-3, hexagon)) > 0  # an ordinary near-collinear state runs
+    assert issubclass(UnresolvedSampling, ValueError)  # the verifier's evaluate() rejects it as no evidence

@@ -21,7 +21,7 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
     ) from exc
 
 from .catalog import PROPERTIES
-from .core import Outcome, Property, Subject, describe, evaluate, local_safe_dt, safe_dt
+from .core import Outcome, Property, Subject, UnresolvedSampling, describe, evaluate, local_safe_dt, safe_dt
 from .driver import ControllerError, ScenarioRefused
 from .partition import GeometryCase
 from .profiles import PROFILES, register_profiles
@@ -56,6 +56,7 @@ __all__ = [
     "ScenarioRefused",
     "Subject",
     "TrajectoryCase",
+    "UnresolvedSampling",
     "VerifyReport",
     "describe",
     "evaluate",

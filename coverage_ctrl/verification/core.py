@@ -42,9 +42,11 @@ from ..simulation.registry import ControllerRecipe
 from .driver import Guarded, ScenarioRefused, make_guarded
 
 __all__ = [
+    "RESOLVED_ULPS",
     "Outcome",
     "Property",
     "Subject",
+    "UnresolvedSampling",
     "combine",
     "declares",
     "describe",
@@ -291,14 +293,55 @@ def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np
                                      barrier=barrier)
 
 
+#: The shortest step :func:`local_safe_dt` accepts, in units of the coordinates' rounding
+#: ``eps (max |z| + D)``: below it the rounding of the centres, not their motion, moves the cells.
+RESOLVED_ULPS = 1e4
+
+
+class UnresolvedSampling(ValueError):
+    """No sampling period resolves the state: the step :func:`local_safe_dt` needs is below
+    :data:`RESOLVED_ULPS` of the coordinates' rounding (a :class:`ValueError`, so the verifier
+    rejects the example as no evidence either way).
+
+    Examples
+    --------
+    Three centres in a line, the middle one exactly between the others, 1e-11 apart:
+
+    >>> from coverage_ctrl import Region, Scenario
+    >>> from coverage_ctrl.control.dynamics import poses_from_centers
+    >>> z = np.array([[0.5, 0.5], [0.5 + 2e-11, 0.5], [0.5 + 1e-11, 0.5]])
+    >>> v, w0 = np.full(3, 0.1), np.full(3, -0.5)
+    >>> s = Scenario(Region.rectangle(0, 0, 1, 1), poses_from_centers(z, np.array([0.0, 0.0, 1.0]), v, w0),
+    ...              v, w0, np.ones(3))
+    >>> try:
+    ...     local_safe_dt(s)
+    ... except UnresolvedSampling as exc:
+    ...     print(str(exc).split(": ")[-1])
+    no sampling period resolves this state
+    """
+
+
 def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
     """:func:`safe_dt` for the state at hand: no virtual centre can move more than
-    ``fraction`` of ``min(inradius, smallest initial slack, closest two centres)`` in one
-    step. Near the boundary a step of 1% of the inradius can cross an edge before any law
-    can react; next to another centre it can carry one past the other, where V (whose
-    Hessian grows like one over their distance) is far from linear over the step and the
-    derived allowance V_tol does not hold (found: two centres 1.7e-3 apart at the centre
-    of a triangle of inradius 0.5, V rising 0.03 in the first step).
+    ``fraction`` of ``min(inradius, smallest initial slack, closest two centres,
+    inradius / |dC/dz|)`` in one step, ``|dC/dz|`` the largest spectral norm of a block of
+    the centroid Jacobian at the start. Near the boundary a step of 1% of the inradius can
+    cross an edge before any law can react; next to another centre it can carry one past
+    the other, where V (whose Hessian grows like one over their distance) is far from linear
+    over the step and the derived allowance V_tol does not hold (found: two centres 1.7e-3
+    apart at the centre of a triangle of inradius 0.5, V rising 0.03 in the first step).
+    The last term keeps every centroid, to first order, within ``fraction`` of the inradius
+    of where it was: three centres in a line, the middle one 1.25e-4 from the others, have
+    a strip for the middle cell that turns into a wedge when that centre leaves the line by
+    1e-8, so its centroid moves 8e6 times as fast as it does; a sign-switched law must leave
+    the line at full speed, and a step of 1% of the closest gap raised V by a third of V(0)
+    (the gradient peaks inside the step, so V_tol, which assumes it varies monotonically
+    over a step, does not bound the rise).
+
+    Raises :class:`UnresolvedSampling` when that step is shorter than :data:`RESOLVED_ULPS`
+    times ``eps (max |z| + D)``: there the centres' rounding changes the cells as much as a
+    step does, and a run either sits still (a vacuous pass) or follows the rounding (found:
+    three centres in a line 6.3e-11 apart, the middle one moving 1e-14 per step, V rising 100 D).
 
     Parameters
     ----------
@@ -318,10 +361,18 @@ def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
     (True, 0.02)
     """
     z0 = scenario.z0
-    scale = min(scenario.region.inradius, float(scenario.region.slack(z0).min()))
+    inradius = scenario.region.inradius
+    scale = min(inradius, float(scenario.region.slack(z0).min()))
     if len(z0) > 1:
         gaps = np.hypot(*(z0[:, None, :] - z0[None, :, :]).transpose(2, 0, 1)) + np.diag(np.full(len(z0), np.inf))
-        scale = min(scale, float(gaps.min()))
+        blocks = centroid_jacobian(tessellate(z0, scenario.region, scenario.density)).blocks
+        spread = float(np.linalg.norm(blocks, ord=2, axis=(1, 2)).max())
+        scale = min(scale, float(gaps.min()), inradius / spread if spread > 1.0 else inradius)
+    rounding = float(np.finfo(float).eps) * (float(np.abs(z0).max()) + scenario.region.diameter)
+    if fraction * scale < RESOLVED_ULPS * rounding:
+        raise UnresolvedSampling(
+            f"a step of {fraction} of the state's length scale is {fraction * scale:.3g}, below {RESOLVED_ULPS:g} "
+            f"times the rounding of its coordinates ({rounding:.3g}): no sampling period resolves this state")
     return safe_dt(scenario, fraction) * scale / scenario.region.inradius
 
 

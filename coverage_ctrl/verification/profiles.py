@@ -2,7 +2,10 @@
 cores), ``deep`` (many random examples, for long runs and exploration).
 
 ``dev`` and ``ci`` are derandomised so that the test command and the gate give the
-same verdict on every run; new random draws come from ``deep``.
+same verdict on every run; new random draws come from ``deep``. (Hypothesis >= 6.131 also
+draws constants found in the loaded local modules, so one test run alone and the same test
+inside the whole suite can see different examples: issue 25's CI failed on an example that
+the test alone never drew. Every such find is kept as an explicit ``@example``.)
 
 ``register_profiles()`` is idempotent; the conftest of ``properties/`` calls it and
 loads ``$HYPOTHESIS_PROFILE`` (default ``dev``).
