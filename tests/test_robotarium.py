@@ -434,3 +434,86 @@ def test_a_scalar_bound_for_two_inputs_of_different_units_is_refused():
     with pytest.raises(ValueError, match=r"shape \(3, 2\)"):
         declared_input_limit(Scalar(), s, "diff-drive")
     assert declared_input_limit(Pair(), s, "diff-drive").tolist() == [[0.1, 2.0]] * 3
+
+
+# ---------------------------------------------------------------- regressions from the second attack on issue 25
+
+_ARENA = cc.Region.rectangle(-1.6, -1, 1.6, 1)
+_R, _V, _OM, _WMAX = 0.12, 0.15, 3.0, 2 * 0.2 / 0.11
+_L = _V / _OM
+
+
+def test_the_lifted_laws_h_descent_is_checked_per_step_not_only_at_the_samples():
+    # found: at gain dt = 3.3, H rose in 214 of 606 steps while dH/dt at the samples (-1 relative by
+    # construction) passed; the look-ahead point moves as commanded, so H is held to a descent per step
+    s = cc.scenarios.robotarium(6, 0)
+    bad = C.claim_checks(cc.simulate(s, cc.RobotariumLloyd(gain=100.0), dt=0.033, duration=20.0))[cc.Claim.H_DESCENT]
+    assert not bad.ok and bad.claim == "lloyd_descent"
+    good = C.claim_checks(cc.simulate(s, cc.RobotariumLloyd(), dt=0.033, duration=20.0))[cc.Claim.H_DESCENT]
+    assert good.ok
+    assert agent_model("diff-drive").steers_centre and not agent_model("unicycle").steers_centre
+
+
+def test_region_invariance_of_differential_drives_covers_the_robots_themselves():
+    # found: a robot 1.4 m outside the arena, its look-ahead point inside, passed a check of the points only
+    s = cc.Scenario(_ARENA, [[3.0, 0.0, np.pi / 2]], 0.15, 0.1, _WMAX, dt=0.033)  # l = 1.5 m: z0 = (1.5, 0)
+    res = cc.simulate(s, cc.RobotariumLloyd(), duration=1.0)
+    r = C.state_constraint(res)
+    assert not r.ok and "a robot's" in r.detail
+    assert cc.Claim.REGION_INVARIANCE not in cc.RobotariumLloyd.claims  # robots can be l outside: not claimed
+    assert C.claim_outcomes(res)["claim_region_invariance"] == "not claimed (broken)"
+
+
+def test_certify_does_not_call_an_answer_solved_that_breaks_a_row_by_more_than_its_tolerance():
+    # found: |u_hat| = 1e15 over a box of 0.15 m/s was "solved" with a row exceeded by 411 m/s
+    R = _R + 2 * _L
+    x = np.array([[-R / 2, 0.0], [R / 2, 0.0], [0.0, R * np.sqrt(3) / 2], [1.0, 0.5]])
+    th = np.array([0.3, 2.0, -1.0, 0.5])
+    box = cc.InputBox(np.column_stack([np.cos(th), np.sin(th)]), _V, _L * _WMAX)
+    d0 = np.array([[0.11, 0.0635], [-0.11, 0.0635], [0.0, -0.127], [0.3, -0.2]])
+    cert = cc.BarrierCertificate(_R)
+    G, h = certificate_constraints(x, _ARENA, cert, box, np.full(4, _L))
+    Gd = G.toarray()
+    for g in (1.0, 1e8, 1e15):
+        out = cc.certify(g * d0, x, _ARENA, cert, box, np.full(4, _L))
+        excess = float(((Gd @ out.u.ravel() - h) / np.linalg.norm(Gd, axis=1)).max())
+        assert not out.status.ok or excess <= FEAS_TOL * _V, (g, excess)
+
+
+def test_the_safe_set_is_closed_and_coincident_robots_are_outside_it():
+    zx = 1.6 - (_R / 2 + _L)  # a look-ahead point exactly on the wall margin: on the boundary, covered
+    s = cc.Scenario(_ARENA, [[zx - _L, 0.0, -np.pi / 2]], _V, _OM, _WMAX, safety_radius=_R)
+    assert cc.RobotariumLloydBC().start_outside(s) is None
+    both = cc.Scenario(_ARENA, [[0, 0, 0], [0, 0, np.pi]], _V, _OM, _WMAX, safety_radius=0.0, dt=0.033)
+    assert cc.RobotariumLloydBC().start_outside(both) == "robots 0 and 1 start at the same point"
+
+
+def test_the_second_attacks_arguments_are_refused_with_their_names():
+    sq = cc.Region.rectangle(-1, -1, 1, 1)
+    for scale in (1e-100, 1e80):
+        with pytest.raises(ValueError, match=r"BarrierCertificate.scale=.* out of float range"):
+            cc.BarrierCertificate(0.1, scale=scale)
+    with pytest.raises(ValueError, match=r"x must have shape \(N, 2\)"):
+        certificate_constraints([0.0, 0.0], sq, cc.BarrierCertificate(0.1))
+    with pytest.raises(ValueError, match="offsets must be one or 2 finite distances >= 0"):
+        certificate_constraints([[0, 0], [0.5, 0]], sq, cc.BarrierCertificate(0.1), offsets=[-1, -1])
+    for bad in (np.nan, np.inf):
+        with pytest.raises(ValueError, match="u must be finite; row 0 is not"):
+            cc.near_identity([[bad, 0.0]], [0.0], 0.05, magnitude_limit=0.1)
+    with pytest.raises(ValueError, match="seed must be an integer >= 0; got None"):
+        cc.scenarios.robotarium(3, None)
+
+
+def test_a_gain_that_makes_the_held_step_unstable_breaks_separation_and_is_reported():
+    # found: gain dt = 3.3 at the Robotarium's dt; the QP answer chatters on the box corners, each held arc
+    # falls short of u dt, and the robots end 0.23 r apart: a FAIL, never a PASS (left as the law's behaviour)
+    R = _R + 2 * _L
+    # look-ahead points at (-R/2, 0) and (R/2, 0), the robots between them r apart (the model turns pose0's
+    # heading by sign(omega0) pi / 2)
+    pose0 = [[-R / 2 + _L, 0.0, np.pi / 2], [R / 2 - _L, 0.0, np.pi / 2]]
+    dens = cc.GaussianMixture([[0.0, 0.0]], [np.eye(2) * 0.02**2], [1.0], base=1e-3)
+    s = cc.Scenario(_ARENA, pose0, _V, [_OM, -_OM], _WMAX, density=dens, safety_radius=_R, dt=0.033)
+    assert cc.RobotariumLloydBC().start_outside(s) is None
+    for gain, outcome in ((30.0, "PASS"), (100.0, "FAIL")):
+        res = cc.simulate(s, cc.RobotariumLloydBC(gain=gain), duration=6.6)
+        assert C.claim_outcomes(res)["claim_separation"] == outcome, gain

@@ -301,7 +301,8 @@ def separation(res: SimulationResult) -> ClaimResult:
 
 
 def state_constraint(res: SimulationResult) -> ClaimResult:
-    """Every virtual centre strictly inside the region at every recorded sample (III-D).
+    """Every virtual centre strictly inside the region at every recorded sample (III-D); for a model whose
+    robots are not its centres (``robot_in_region``: a differential drive) every robot too.
 
     ``value`` is ``-min slack / inradius`` (negative while inside).
 
@@ -314,11 +315,24 @@ def state_constraint(res: SimulationResult) -> ClaimResult:
     """
     if not len(res.t):
         return ClaimResult("state_constraint", False, float("inf"), f"no sample recorded: {res.status}", 0)
-    slack = np.asarray(res.min_slack) / res.scenario.region.inradius
+    region = res.scenario.region
+    slack = np.asarray(res.min_slack) / region.inradius
+    what = "centre"
+    if agent_model(res.agent).robot_in_region:  # the robots too (a differential drive's look-ahead point is not it)
+        pts = np.asarray(res.pose[:, :, :2])
+        fin = np.isfinite(pts).all(axis=(1, 2))
+        body = np.full(len(slack), np.nan)
+        body[fin] = region.slack(pts[fin].reshape(-1, 2)).min(axis=-1).reshape(int(fin.sum()), -1).min(axis=1)
+        body /= region.inradius
+        if np.nanmin(body, initial=np.inf) < np.nanmin(slack, initial=np.inf):
+            what = "robot"
+        slack = np.fmin(slack, body)
     i = int(np.nanargmin(slack))
     bad = ~(slack > 0) & np.isfinite(slack)
     ok = not bad.any() and res.status.code != StatusCode.LEFT_REGION
     detail = f"smallest slack {slack[i]:.4g} x inradius at t={res.t[i]:.6g} s"
+    if agent_model(res.agent).robot_in_region:
+        detail += f" (a {what}'s; robots and look-ahead points are both checked)"
     if res.status.code == StatusCode.LEFT_REGION:
         detail = f"{res.status}; {detail}"
     return ClaimResult("state_constraint", ok, float(-slack[i]), detail, _first(bad),
@@ -483,10 +497,10 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
         Claim.INPUT_BOUND: input_bound(res) if turns or res.input_limit is not None else None,  # turns: a robot bound
         Claim.V_DESCENT: blf_descent(res),
     }
-    if turns:
+    if turns and not agent_model(res.agent).steers_centre:
         every = 1 if Claim.H_DESCENT in declared else -(-len(res.t) // UNDECLARED_SAMPLES)
         out[Claim.H_DESCENT] = predecessor_descent(res, every)
-    else:
+    else:  # the centre moves as commanded: H is held to a descent per step
         out[Claim.H_DESCENT] = lloyd_descent(res)
     out[Claim.CONVERGENCE] = liveness(res)
     out[Claim.DISTRIBUTED] = None

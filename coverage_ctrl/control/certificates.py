@@ -119,6 +119,13 @@ class BarrierCertificate:
             _positive("BarrierCertificate.wall_margin", self.wall_margin, zero=True)
         if self.magnitude_limit is not None:
             _positive("BarrierCertificate.magnitude_limit", self.magnitude_limit)
+        sc, gamma = np.float64(self.scale), np.float64(self.gamma)
+        with np.errstate(over="ignore", under="ignore", divide="ignore"):
+            gains = (float(gamma / sc**4), float(np.float64(self.wall_gain) * gamma / sc**2))
+        if not all(np.isfinite(g) and g >= np.finfo(float).tiny for g in gains):  # found: scale=1e-100 divided by 0
+            raise ValueError(f"BarrierCertificate.scale={self.scale!r} puts the gains gamma / scale^4 and wall_gain "
+                             f"gamma / scale^2 out of float range ({gains[0]!r}, {gains[1]!r}); scale the problem's "
+                             "lengths nearer 1")
 
     @property
     def margin(self) -> float:
@@ -225,8 +232,9 @@ def certificate_constraints(x: ArrayLike, region: Region, cert: BarrierCertifica
     >>> G.shape, G[0].toarray().tolist(), float(h[0])   # -2 (x0 - x1)^T (u0 - u1) <= (1 - 0.25)^3
     ((9, 4), [[2.0, 0.0, -2.0, 0.0]], 0.421875)
     """
-    x = np.asarray(x, dtype=float)
+    x = _pair("x", x, "x", x)[0]  # found by an attack: a 1-d x met an einsum error, negative offsets passed
     n = len(x)
+    _check_inputs(region, cert, box, offsets, n)
     off = np.zeros(n) if offsets is None else np.broadcast_to(np.asarray(offsets, dtype=float), (n,))
     i, j = np.triu_indices(n, 1)
     d = x[i] - x[j]
@@ -362,7 +370,10 @@ def certify(u_hat: ArrayLike, x: ArrayLike, region: Region, cert: BarrierCertifi
     # in units where every row of G is a unit vector and velocities are of order one: the tolerances are
     # then relative to the problem's own speed, at every scale (found: at 1e-5 of the arena an absolute
     # tolerance passed an answer 18 times over its bound; at 1e3 Clarabel stopped on feasible problems)
-    speed = float(max(np.abs(u_hat).max(), 0.0 if box is None else float(box.speed_max.max())))
+    # With a box every feasible answer is within its speeds, so those are the scale; the nominal's own speed
+    # would stretch the tolerance with it (found by an attack: at |u_hat| = 1e15 over a box of 0.15 m/s the
+    # answer was called solved with a row exceeded by 411 m/s).
+    speed = float(np.abs(u_hat).max()) if box is None else float(box.speed_max.max())
     speed = speed if speed > 0 else 1.0
     norms = np.sqrt(np.asarray(G.multiply(G).sum(axis=1)).ravel())
     norms = np.where(norms > 0, norms, 1.0)

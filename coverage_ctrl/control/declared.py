@@ -57,10 +57,12 @@ class Claim(StrEnum):
 
 #: What each claim says and how it is checked (:mod:`coverage_ctrl.analysis.claims` has the checks).
 CLAIM_TEXT: dict[Claim, str] = {
-    Claim.REGION_INVARIANCE: "every centre (position, for integrators) strictly inside the region at every sample",
+    Claim.REGION_INVARIANCE: "every centre (position, for integrators; look-ahead point and robot, for differential "
+                             "drives) strictly inside the region at every sample",
     Claim.INPUT_BOUND: "|u_k| <= the declared bound (input_limit) at every sample",
     Claim.V_DESCENT: "the barrier Lyapunov function V never rises beyond its sampling allowance (eq. 14)",
-    Claim.H_DESCENT: "the coverage cost H never rises (per step for integrators, dH/dt <= 0 for robots that turn)",
+    Claim.H_DESCENT: "the coverage cost H never rises (per step where the centre moves as commanded: integrators, "
+                     "look-ahead points; dH/dt <= 0 at the samples for constant-speed unicycles)",
     Claim.CONVERGENCE: "progress towards a CVT over the run and in every window until near one (liveness)",
     Claim.DISTRIBUTED: "u_k unchanged when agents beyond the declared number of Voronoi hops move",
     Claim.SEPARATION: "every two robots (their positions, not the centres) at least the declared separation apart "
@@ -73,8 +75,8 @@ def declaration_help(name: str = "this controller") -> str:
 
     Examples
     --------
-    >>> print(declaration_help("mine").splitlines()[1])
-      region_invariance: every centre (position, for integrators) strictly inside the region at every sample
+    >>> print(declaration_help("mine").splitlines()[1][:70])
+      region_invariance: every centre (position, for integrators; look-ahe
     """
     lines = [f"{name} declares no claims, so the gate has nothing to check (verdict INCONCLUSIVE). Declare them as "
              "a class attribute, e.g. claims = frozenset({Claim.REGION_INVARIANCE, Claim.INPUT_BOUND}) "

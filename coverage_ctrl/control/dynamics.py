@@ -217,6 +217,8 @@ def near_identity(u: ArrayLike, theta: ArrayLike, look_ahead: ArrayLike, *, magn
     u = np.asarray(u, dtype=float)
     if u.ndim != 2 or u.shape[1] != 2:
         raise ValueError(f"u must have shape (N, 2) (velocities of the look-ahead points); got shape {u.shape}")
+    if not np.all(np.isfinite(u)):  # found by an attack: NaN came back as (NaN, NaN), inf with a warning
+        raise ValueError(f"u must be finite; row {int(np.flatnonzero(~np.isfinite(u).all(axis=1))[0])} is not")
     n = len(u)
     th = np.asarray(theta, dtype=float)
     if th.shape != (n,) or not np.all(np.isfinite(th)):
@@ -265,6 +267,13 @@ class AgentModel(Protocol):
     turns : bool
         Whether the agent has a heading and a turn-rate input bounded by ``w_max`` (then
         the input bound and BLF descent apply to its controllers).
+    steers_centre : bool
+        Whether the centre moves as the held input commands (an integrator's position; a differential
+        drive's look-ahead point, ``z' = u`` unsaturated): a law that descends ``H`` is then held to a
+        descent per step; a constant-speed unicycle's centre is not (its ``dH/dt`` is checked at the samples).
+    robot_in_region : bool
+        Whether region invariance covers the robot's own position ``pose[:, :2]`` too: a differential
+        drive's look-ahead point is a device of its controller, the robot is what must stay inside.
     input_columns : tuple of str
         The names of an agent's inputs in tables (``("u",)``, ``("u_x", "u_y")``, ``("v", "omega")``).
 
@@ -285,6 +294,8 @@ class AgentModel(Protocol):
 
     name: ClassVar[str]
     turns: ClassVar[bool]
+    steers_centre: ClassVar[bool]
+    robot_in_region: ClassVar[bool]
     input_columns: ClassVar[tuple[str, ...]]
 
     def input_shape(self, n: int) -> tuple[int, ...]:
@@ -382,6 +393,8 @@ class UnicycleModel:
 
     name: ClassVar[str] = "unicycle"
     turns: ClassVar[bool] = True
+    steers_centre: ClassVar[bool] = False
+    robot_in_region: ClassVar[bool] = False
     input_columns: ClassVar[tuple[str, ...]] = ("u",)
 
     def input_shape(self, n: int) -> tuple[int, ...]:
@@ -469,6 +482,8 @@ class IntegratorModel:
 
     name: ClassVar[str] = "integrator"
     turns: ClassVar[bool] = False
+    steers_centre: ClassVar[bool] = True
+    robot_in_region: ClassVar[bool] = False
     input_columns: ClassVar[tuple[str, ...]] = ("u_x", "u_y")
 
     def input_shape(self, n: int) -> tuple[int, ...]:
@@ -569,6 +584,8 @@ class DiffDriveModel:
 
     name: ClassVar[str] = "diff-drive"
     turns: ClassVar[bool] = True
+    steers_centre: ClassVar[bool] = True
+    robot_in_region: ClassVar[bool] = True
     input_columns: ClassVar[tuple[str, ...]] = ("v", "omega")
 
     @staticmethod

@@ -16,8 +16,13 @@ u>^2) <= 0``, so ``dH/dt = sum_k 2 M_k <z_k - C_k, z_k'> <= 0``, zero only where
 H descends and the run approaches a CVT. With this package's look-ahead ``l = v / |omega0|`` and
 ``|omega0| < w_max``, a ``u`` scaled to ``|u| <= v_max`` turns at ``|omega| <= v_max / l = |omega0| <
 omega_max``: the clip never binds, so ``z' = s_k u_k`` points at the centroid, inside the convex
-region, and the look-ahead points stay inside (region invariance; a shorter look-ahead, as on the
-Robotarium itself, can make the clip bind, and then ``z'`` can point out of the region).
+region, and the look-ahead points stay inside. The robots need not: ``p = z - l e`` can be up to ``l``
+outside (found by an attack: a start with the robot 1.4 m outside the arena, its look-ahead point inside,
+passed a check of the look-ahead points only). Region invariance is checked on robots and look-ahead
+points alike (the model's ``robot_in_region``), so the unfiltered law does not declare it.
+Sampled, ``H`` is held to a descent per step (the model's ``steers_centre``: the look-ahead point moves as
+commanded); a check of ``dH/dt`` at the samples alone is ``-gain sum 2 M |C - z|^2`` by construction and
+cannot fail (found: with ``gain dt = 3.3`` H rose in 214 of 606 steps while it passed).
 
 For the filtered law, the certificate keeps look-ahead points ``r + l_i + l_j`` apart and ``r/2 + l_k``
 from every wall (``offsets``), so by the triangle inequality the robots ``p = z - l e`` are ``r`` apart
@@ -57,6 +62,11 @@ ROBOTARIUM_ARENA = (-1.6, 1.6, -1.0, 1.0)
 _ARENA_DIAMETER = float(np.hypot(ROBOTARIUM_ARENA[1] - ROBOTARIUM_ARENA[0], ROBOTARIUM_ARENA[3] - ROBOTARIUM_ARENA[2]))
 
 
+#: How far (in units in the last place of the coordinates) a start may lie outside the certificate's safe
+#: set and still count as on its boundary.
+_BOUNDARY_ULPS = 64
+
+
 def _check_positive(name: str, val: object) -> None:
     if not (is_real(val) and np.isfinite(val) and val > 0):  # type: ignore[operator]
         raise ValueError(f"{name} must be a finite number > 0; got {val!r}")
@@ -83,8 +93,9 @@ class RobotariumLloyd(Controller):
     name: ClassVar[str] = "robotarium-lloyd"
     agent: ClassVar[Literal["unicycle", "integrator", "diff-drive"]] = "diff-drive"
     pointwise: ClassVar[bool] = True
-    claims: ClassVar[frozenset[Claim]] = frozenset({Claim.REGION_INVARIANCE, Claim.INPUT_BOUND, Claim.H_DESCENT,
-                                                    Claim.CONVERGENCE, Claim.DISTRIBUTED})
+    #: Not region_invariance: the robots can be up to l outside while their look-ahead points are inside.
+    claims: ClassVar[frozenset[Claim]] = frozenset({Claim.INPUT_BOUND, Claim.H_DESCENT, Claim.CONVERGENCE,
+                                                    Claim.DISTRIBUTED})
     hops: ClassVar[int] = 1
 
     def __post_init__(self) -> None:
@@ -156,17 +167,25 @@ class RobotariumLloydBC(Controller):
         be infeasible: the run then ends ``controller_failed``)."""
         r = self.separation(scenario)
         z, look = scenario.z0, DiffDriveModel.look_ahead(scenario.v, scenario.omega0)
+        # the set is closed: a start on its boundary is in it, to the rounding of the coordinates (found by an
+        # attack: a start placed exactly on the wall margin was refused as "0.11 from a wall, less than 0.11")
+        tol = _BOUNDARY_ULPS * float(np.finfo(float).eps) * (float(np.abs(z).max()) + scenario.region.diameter)
         if scenario.n > 1:
             i, j = np.triu_indices(scenario.n, 1)
             gap = np.linalg.norm(z[i] - z[j], axis=1) - (r + look[i] + look[j])
             k = int(np.argmin(gap))
-            if gap[k] < 0:
+            if gap[k] < -tol:
                 need = r + look[i[k]] + look[j[k]]
                 return (f"the look-ahead points of robots {i[k]} and {j[k]} are {gap[k] + need:.6g} apart, less "
                         f"than r + l_i + l_j = {need:.6g}")
+            robots = DiffDriveModel().initial(scenario.pose0, scenario.v, scenario.omega0)[0][:, :2]
+            apart = np.linalg.norm(robots[i] - robots[j], axis=1)
+            k = int(np.argmin(apart))
+            if not apart[k] > 0:  # r = 0 allows look-ahead points 2 l apart with the robots on one point
+                return f"robots {i[k]} and {j[k]} start at the same point"
         wall = scenario.region.slack(z).min(axis=1) - (0.5 * r + look)
         k = int(np.argmin(wall))
-        if wall[k] < 0:
+        if wall[k] < -tol:
             return (f"robot {k}'s look-ahead point is {wall[k] + 0.5 * r + look[k]:.6g} from a wall, less than "
                     f"r / 2 + l = {0.5 * r + look[k]:.6g}")
         return None

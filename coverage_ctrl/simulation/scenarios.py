@@ -142,7 +142,7 @@ def robotarium(n: int = 6, seed: int = 0) -> Scenario:
     if not (is_integer(n) and 1 <= n <= ROBOTARIUM_MAX):
         raise ValueError(f"n must be an integer from 1 to {ROBOTARIUM_MAX} (robots whose look-ahead points start "
                          f"0.25 m apart in the arena); got {n!r}")
-    if seed is not None and not (is_integer(seed) and seed >= 0):
+    if not (is_integer(seed) and seed >= 0):  # found: None drew a new start at every call, named "seedNone"
         raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
     bot = ROBOTARIUM_ROBOT
     return random_scenario(Region.rectangle(-1.6, -1.0, 1.6, 1.0), n, seed, v=0.15, omega0=3.0, w_max=bot["omega_max"],

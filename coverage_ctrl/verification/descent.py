@@ -65,8 +65,8 @@ def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome
 
 
 def _integrator(subject: Subject) -> bool:
-    """An integrator controller that declares H's descent."""
-    return declares(subject, Claim.H_DESCENT) and not agent_model(subject.agent()).turns
+    """A controller whose centres move as commanded (integrators, look-ahead points) that declares H's descent."""
+    return declares(subject, Claim.H_DESCENT) and agent_model(subject.agent()).steers_centre
 
 
 def _predecessor(subject: Subject) -> bool:
@@ -75,7 +75,8 @@ def _predecessor(subject: Subject) -> bool:
 
 
 LLOYD_DESCENT = Property(
-    "lloyd_descent", "an integrator law that declares H's descent (Lloyd, gain dt <= 1) never raises H",
+    "lloyd_descent", "a law of integrators or look-ahead points that declares H's descent (Lloyd, gain dt <= 1) "
+    "never raises H",
     "largest rise of H / H(0)",
     trajectory_cases(max_agents=8), check_lloyd_descent, _integrator, cost=0.5)
 UNSATURATED_DESCENT = Property(
