@@ -364,10 +364,11 @@ def test_a_well_posed_qp_that_stalls_with_equilibration_is_solved_without_it():
 
 
 def test_h_descent_is_not_judged_on_rounding_at_a_cvt():
-    """Found: at a CVT |grad H| ~ 2e-16 and |z'| ~ 1e-15, and their ratio read as dH/dt = +1 (a false FAIL)."""
+    """Found: at a CVT |grad H| ~ 2e-16 and |z'| ~ 1e-15, and their ratio read as dH/dt = +1 (a false FAIL).
+    The lifted law is now held to a descent per step, whose rounding (8e-17 H(0) here) is within H_RTOL."""
     res = cc.simulate(cc.scenarios.robotarium(2, 0), cc.RobotariumLloyd(gain=30.0), duration=20.0)
     r = C.claim_checks(res)[cc.Claim.H_DESCENT]
-    assert r.ok and "not judged" in r.detail
+    assert r.ok and r.claim == "lloyd_descent" and 0 < r.value < C.H_RTOL
 
 
 def test_separation_is_never_checked_below_the_scenarios_safety_radius():
