@@ -31,6 +31,7 @@ PAGES: dict[str, Path] = {
     "robotarium-solvers": DOCS / "controllers.md",  # benchmarks/robotarium_peer.py
     "robotarium-parity": DOCS / "controllers.md",  # benchmarks/robotarium_peer.py
     "robotarium-runs": DOCS / "controllers.md",  # benchmarks/robotarium_peer.py
+    "tracking-runs": DOCS / "controllers.md",  # benchmarks/tracking.py
 }
 
 

@@ -59,8 +59,17 @@ from .control.dynamics import (
 )
 from .control.lifted import RobotariumLloyd, RobotariumLloydBC
 from .control.problem import INPUT_RTOL, Controller, Observation, Scenario
+from .control.tracking import TVDCentralised, TVDDistributed
 from .geometry.density import Density, FunctionDensity, GaussianMixture, Uniform
 from .geometry.jacobian import BlockJacobian, centroid_jacobian
+from .geometry.moving import (
+    CentroidRate,
+    MovingFunctionDensity,
+    MovingGaussianMixture,
+    TimeVaryingDensity,
+    centroid_rate,
+    density_at,
+)
 from .geometry.quadrature import segment_rule, triangle_rule
 from .geometry.region import Region, random_points
 from .geometry.tessellation import EDGE_RTOL, Tessellation, tessellate
@@ -81,6 +90,7 @@ __all__ = [
     "CBFFilter",
     "CVTReport",
     "CappedLloyd",
+    "CentroidRate",
     "CertificateStatus",
     "Certified",
     "Claim",
@@ -94,6 +104,8 @@ __all__ = [
     "Imperfections",
     "InputBox",
     "LloydIntegrator",
+    "MovingFunctionDensity",
+    "MovingGaussianMixture",
     "NaiveClip",
     "Observation",
     "Region",
@@ -104,8 +116,11 @@ __all__ = [
     "SimulationResult",
     "Status",
     "StatusCode",
+    "TVDCentralised",
+    "TVDDistributed",
     "Tessellation",
     "TessellationError",
+    "TimeVaryingDensity",
     "Uniform",
     "UnsaturatedUnicycle",
     "VDescentIntegrator",
@@ -114,6 +129,7 @@ __all__ = [
     "blf_gradient",
     "blf_values",
     "centroid_jacobian",
+    "centroid_rate",
     "certify",
     "checks",
     "claims",
@@ -121,6 +137,7 @@ __all__ = [
     "cost_hessian",
     "coverage_cost",
     "coverage_cost_gradient",
+    "density_at",
     "integrator_step",
     "near_identity",
     "newton_cvt",

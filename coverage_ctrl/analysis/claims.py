@@ -68,6 +68,8 @@ __all__ = [
     "ROUND_RTOL",
     "SEPARATION_RTOL",
     "STILL_RTOL",
+    "TRACKING_JUDGED",
+    "TRACKING_RTOL",
     "UNDECLARED_SAMPLES",
     "V_DOT_RTOL",
     "V_RTOL",
@@ -75,6 +77,7 @@ __all__ = [
     "ClaimOutcome",
     "ClaimResult",
     "ClosestRobots",
+    "TrackingFit",
     "blf_descent",
     "centroid_error",
     "claim_checks",
@@ -89,6 +92,9 @@ __all__ = [
     "predecessor_descent",
     "separation",
     "state_constraint",
+    "tracking",
+    "tracking_error",
+    "tracking_fit",
 ]
 
 V_RTOL = 1e-9
@@ -258,6 +264,180 @@ def closest_robots(positions: ArrayLike, chunk: int = 256) -> ClosestRobots:
         dist[a:a + chunk] = np.where(ok, d[rows, k], np.nan)
         first[a:a + chunk], second[a:a + chunk] = i[k], j[k]
     return ClosestRobots(dist, first, second)
+
+
+#: Windows of the tracking claim are judged only where ``|e| >= TRACKING_JUDGED`` times the sampling floor
+#: (the measured hold remainder per step over ``kappa dt``); the law's own residual at a sample may be
+#: ``TRACKING_RTOL`` of ``kappa |e| + |dC/dt|`` (quadrature and solve rounding).
+TRACKING_JUDGED = 10.0
+TRACKING_RTOL = 1e-6
+
+
+class TrackingFit(NamedTuple):
+    """The tracking error of a run, the law's residual at the samples and the fitted decay rates.
+
+    Attributes
+    ----------
+    error : ndarray, shape (T,)
+        ``|e(t_k)| = |z - C(t)|`` over all agents stacked (length).
+    law : ndarray, shape (T,)
+        ``|e'(t_k) + kappa e(t_k)|`` relative to ``kappa |e| + |dC/dt|``, ``e' = z' - J z' - C_t`` under the
+        held input, from the recorded state (NaN at the last sample, which holds no input).
+    floor : float
+        The median sampling floor (length): the hold remainder ``|e_{k+1} - e_k - dt e'_k|`` over ``kappa dt``
+        (each window is judged against the largest over its own holds).
+    windows : ndarray of int, shape (W, 2)
+        First and last sample of each judged window (``|e| >= TRACKING_JUDGED floor`` throughout).
+    rates : ndarray, shape (W,)
+        The least-squares slope of ``-log |e|`` over each window (1/s).
+    bands : ndarray, shape (W, 2)
+        The rates each window may show: ``-log(1 - kappa dt (1 -+ floor / min |e|)) / dt``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import TVDCentralised, scenarios, simulate
+    >>> fit = tracking_fit(simulate(scenarios.circling_gaussian(), TVDCentralised(kappa=1.0), duration=2.5), 1.0)
+    >>> isinstance(fit, TrackingFit), fit.windows.shape[1], bool(np.nanmax(fit.law) < TRACKING_RTOL)
+    (True, 2, True)
+    """
+
+    error: NDArray[np.float64]
+    law: NDArray[np.float64]
+    floor: float
+    windows: NDArray[np.intp]
+    rates: NDArray[np.float64]
+    bands: NDArray[np.float64]
+
+
+def tracking_error(res: SimulationResult) -> NDArray[np.float64]:
+    """``|z - C(t)|`` at every recorded sample, over all agents stacked (length); NaN where not recorded.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import LloydIntegrator, scenarios, simulate
+    >>> e = tracking_error(simulate(scenarios.paper(), LloydIntegrator(1.0), dt=0.05, duration=2.0))
+    >>> e.shape, bool(e[-1] < e[0])
+    ((41,), True)
+    """
+    d = np.asarray(res.z) - np.asarray(res.centroid)
+    return np.sqrt((d * d).sum(axis=(1, 2)))
+
+
+def _error_rates(res: SimulationResult) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``e'`` (T, N, 2) under each held input and ``|dC/dt|`` (T,), from the recorded states (tessellated
+    again with the density at each sample's time: a pure function of the result)."""
+    from ..geometry.jacobian import centroid_jacobian
+    from ..geometry.moving import centroid_rate, density_at
+
+    s = res.scenario
+    model = agent_model(res.agent)
+    edot = np.full(np.shape(res.z), np.nan)
+    ct = np.full(len(res.t), np.nan)
+    for k in range(len(res.t) - 1):
+        if not (np.isfinite(res.z[k]).all() and np.isfinite(res.u[k]).all()):
+            continue
+        tess = tessellate(res.z[k], s.region, density_at(s.density, float(res.t[k])))
+        n = tess.n
+        J = centroid_jacobian(tess).to_dense().transpose(0, 2, 1, 3).reshape(2 * n, 2 * n)
+        rate = centroid_rate(tess, s.density, float(res.t[k])).centroid_rate
+        zdot = model.centre_velocity(res.pose[k], s.v, s.omega0, res.u[k])
+        edot[k] = zdot - (J @ zdot.ravel()).reshape(n, 2) - rate
+        ct[k] = float(np.linalg.norm(rate))
+    return edot, ct
+
+
+def tracking_fit(res: SimulationResult, kappa: float) -> TrackingFit:
+    """The law's residual at every sample, and the windows of one time constant ``1 / kappa`` (at least 3
+    samples) over which ``|e|`` stays above the sampling floor, their fitted decay rates and the band each
+    may show (:class:`TrackingFit`).
+
+    Over a step held from ``t_k``, ``e_{k+1} = e_k + dt e'_k + R_k``: ``R_k`` is the hold's remainder (``z'`` is
+    held while ``J`` and ``C_t`` move), measured here from the recorded states. A law with ``e'_k = -kappa e_k``
+    then has ``e_{k+1} = (1 - kappa dt) e_k + R_k``; where ``|e| >= F`` with ``F = max |R| / (kappa dt)`` over the
+    window's holds the factor
+    per step lies in ``1 - kappa dt (1 +- F / |e|)``: the band. The least-squares slope over a window is a
+    positive average of the steps' log factors, so a law that meets ``e' = -kappa e`` at every sample stays in
+    every band, and a law that does not shows as a residual (``law``) and, once it has moved ``e``, outside a band.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import TVDCentralised, scenarios, simulate
+    >>> fit = tracking_fit(simulate(scenarios.moving_gaussian(), TVDCentralised(kappa=2.0), duration=3.0), 2.0)
+    >>> bool(len(fit.rates) > 0 and np.all((fit.bands[:, 0] <= fit.rates) & (fit.rates <= fit.bands[:, 1])))
+    True
+    """
+    e = tracking_error(res)
+    edot, ct = _error_rates(res)
+    err = np.asarray(res.z) - np.asarray(res.centroid)
+    resid = np.sqrt(((edot + kappa * err) ** 2).sum(axis=(1, 2)))
+    law = resid / (kappa * e + ct)
+    h = res.dt * res.record_every
+    hold = err[1:] - err[:-1] - h * edot[:-1]  # record_every > 1: its steps are one hold each here
+    R = np.concatenate([np.sqrt((hold * hold).sum(axis=(1, 2))), [np.nan]])
+    floors = np.where(np.isfinite(R), R, np.inf) / (kappa * h) + ROUND_RTOL * res.scenario.region.diameter
+    width = max(3, int(np.ceil(1.0 / (kappa * h))) + 1)
+    windows, rates, bands = [], [], []
+    kd = kappa * h
+    k = 0
+    while k + width <= len(e):
+        floor = float(floors[k:k + width - 1].max())  # the holds inside the window
+        if not (np.isfinite(e[k:k + width]).all() and e[k:k + width].min() >= TRACKING_JUDGED * floor):
+            k += 1
+            continue
+        tt = np.asarray(res.t[k:k + width])
+        rates.append(-float(np.polyfit(tt - tt[0], np.log(e[k:k + width]), 1)[0]))
+        share = floor / float(e[k:k + width].min())
+        hi = -np.log(1 - kd * (1 + share)) / h if kd * (1 + share) < 1 else np.inf
+        bands.append((-np.log(1 - kd * (1 - share)) / h, hi))
+        windows.append((k, k + width - 1))
+        k += width
+    fin = floors[np.isfinite(floors)]
+    floor = float(np.median(fin)) if fin.size else np.inf
+    return TrackingFit(e, law, floor, np.array(windows, dtype=np.intp).reshape(-1, 2), np.array(rates, dtype=float),
+                       np.array(bands, dtype=float).reshape(-1, 2))
+
+
+def tracking(res: SimulationResult) -> ClaimResult | None:
+    """``|z - C(t)|`` decays at the declared ``kappa`` (the run's ``tracking_rate``): at every sample the law's
+    residual ``|e' + kappa e|`` is within :data:`TRACKING_RTOL`, and in every window of :func:`tracking_fit`
+    the fitted rate lies in its band. ``None`` (not measured) when no rate was declared; a failure when
+    ``kappa dt >= 1`` (the held law overshoots). ``value``: the larger of the worst residual over
+    :data:`TRACKING_RTOL` minus 1 and the largest distance of a rate outside its band over ``kappa``
+    (positive: broken).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import TVDCentralised, scenarios, simulate
+    >>> r = tracking(simulate(scenarios.moving_gaussian(), TVDCentralised(kappa=2.0), duration=3.0))
+    >>> r.ok, r.detail.split(" 1/s over")[0]
+    (True, 'fitted rates 2.03 to 2.04')
+    """
+    kappa = getattr(res, "tracking_rate", None)
+    if kappa is None or not len(res.t):
+        return None
+    if kappa * res.dt >= 1:
+        return ClaimResult("tracking", False, np.inf, f"kappa dt = {kappa * res.dt:.3g} >= 1: the held law "
+                           "overshoots and cannot decay at kappa", 0)
+    fit = tracking_fit(res, kappa)
+    law = np.where(np.isfinite(fit.law), fit.law, 0.0)
+    j = int(np.argmax(law))
+    law_excess = float(law[j]) / TRACKING_RTOL - 1.0
+    if len(fit.rates):
+        worst = np.maximum(fit.bands[:, 0] - fit.rates, fit.rates - fit.bands[:, 1]) / kappa
+        i = int(np.argmax(worst))
+        fitted = (f"fitted rates {fit.rates.min():.3g} to {fit.rates.max():.3g} 1/s over {len(fit.rates)} windows of "
+                  f"1 / kappa (worst from t={res.t[fit.windows[i, 0]]:.4g} s: {fit.rates[i]:.4g} 1/s, band "
+                  f"[{fit.bands[i, 0]:.4g}, {fit.bands[i, 1]:.4g}])")
+        band_excess, first_band = float(worst[i]), (int(fit.windows[int(np.argmax(worst > 0)), 0])
+                                                    if (worst > 0).any() else None)
+    else:
+        fitted, band_excess, first_band = "no window above the sampling floor", -np.inf, None
+    detail = (f"{fitted}; kappa {kappa:.3g} 1/s; largest residual |e' + kappa e| {law[j]:.3g} of kappa |e| + |C_t| "
+              f"at t={res.t[j]:.4g} s (allowed {TRACKING_RTOL:g}); sampling floor {fit.floor:.3g}")
+    first = [k for k in (int(np.argmax(law > TRACKING_RTOL)) if law_excess > 0 else None, first_band) if k is not None]
+    value = max(law_excess, band_excess)
+    return ClaimResult("tracking", value <= 0, value, detail, min(first) if first else None,
+                       {"rate outside band / kappa": band_excess, "law residual / allowed": law_excess})
 
 
 def separation(res: SimulationResult) -> ClaimResult:
@@ -470,7 +650,8 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
       :data:`UNDECLARED_SAMPLES` otherwise); ``convergence``: :func:`liveness`;
     * ``distributed``: ``None`` (it needs perturbed states: the verifier's ``distributedness`` property);
     * ``separation``: :func:`separation` (the robots' positions, against the declared distance or the
-      scenario's ``safety_radius``).
+      scenario's ``safety_radius``);
+    * ``tracking``: :func:`tracking` (``None`` unless a ``tracking_rate`` was declared).
 
     A run that recorded no valid sample (stopped at ``t = 0``) has every claim ``None``.
 
@@ -487,6 +668,7 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
     convergence True
     distributed None
     separation True
+    tracking None
     """
     turns = agent_model(res.agent).turns
     declared = res.claims
@@ -505,6 +687,7 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
     out[Claim.CONVERGENCE] = liveness(res)
     out[Claim.DISTRIBUTED] = None
     out[Claim.SEPARATION] = separation(res)
+    out[Claim.TRACKING] = tracking(res)
     return out
 
 

@@ -206,6 +206,9 @@ def compare(out: str | os.PathLike[str], *, quick: bool = False, controllers: Se
         log(f"compare: {name} ({fam.label})")
         table = run_sweep(spec, out / "sweeps" / name, scheduler=scheduler, workers=workers, progress=progress,
                           plugins=plugins, log=log)
+        if table.empty:  # found: every record refused by the store's schema left an empty table, and an AttributeError
+            raise RuntimeError(f"compare: the {name} family's sweep stored no run (see {out / 'sweeps' / name}); "
+                               "no leaderboard was written")
         tables.append(table.assign(family=name))
     import pandas as pd
 

@@ -103,6 +103,7 @@ class RunRecord(BaseModel):
     claim_convergence: str | None = None
     claim_distributed: str | None = None
     claim_separation: str | None = None
+    claim_tracking: str | None = None
     closest_robots: _Metric | None = None
     closest_over_r: _Metric | None = None
     sha256: Annotated[str, Field(pattern=r"^[0-9a-f]{64}$")]  # record_hash of the rest, written by store

@@ -30,7 +30,7 @@ from .blf import BARRIERS
 from .dynamics import agent_model
 
 __all__ = ["CLAIM_TEXT", "Claim", "declaration_help", "declared_barrier", "declared_claims", "declared_hops",
-           "declared_input_limit", "declared_separation"]
+           "declared_input_limit", "declared_separation", "declared_tracking_rate"]
 
 
 class Claim(StrEnum):
@@ -39,7 +39,8 @@ class Claim(StrEnum):
     Examples
     --------
     >>> [str(c) for c in Claim]
-    ['region_invariance', 'input_bound', 'v_descent', 'h_descent', 'convergence', 'distributed', 'separation']
+    ['region_invariance', 'input_bound', 'v_descent', 'h_descent', 'convergence', 'distributed', 'separation',
+     'tracking']
     """
 
     REGION_INVARIANCE = "region_invariance"
@@ -49,6 +50,7 @@ class Claim(StrEnum):
     CONVERGENCE = "convergence"
     DISTRIBUTED = "distributed"
     SEPARATION = "separation"
+    TRACKING = "tracking"
 
     def describe(self) -> str:
         """What the claim says, in one line."""
@@ -67,6 +69,8 @@ CLAIM_TEXT: dict[Claim, str] = {
     Claim.DISTRIBUTED: "u_k unchanged when agents beyond the declared number of Voronoi hops move",
     Claim.SEPARATION: "every two robots (their positions, not the centres) at least the declared separation apart "
                       "at every sample",
+    Claim.TRACKING: "|z - C(t)| decays exponentially at the declared tracking_rate (fitted over windows of one time "
+                    "constant, within the sampling allowance) while it is above the sampling floor",
 }
 
 
@@ -231,6 +235,31 @@ def declared_separation(controller: Any, scenario: Any) -> float:
     val = fn(scenario) if callable(fn) else getattr(scenario, "safety_radius", 0.0)
     if not (is_real(val) and np.isfinite(val) and val >= 0):
         raise ValueError(f"{_owner(controller)}.separation must give a finite distance >= 0 (length); got {val!r}")
+    return float(val)
+
+
+def declared_tracking_rate(controller: Any, scenario: Any) -> float:
+    """The rate (1/s) at which ``controller`` claims ``|z - C(t)|`` decays, where it declares
+    :attr:`Claim.TRACKING`: its ``tracking_rate(scenario)``.
+
+    Raises
+    ------
+    ValueError
+        It has no ``tracking_rate``, or it is not a finite number > 0.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import TVDCentralised, scenarios
+    >>> declared_tracking_rate(TVDCentralised(kappa=2.0), scenarios.moving_gaussian())
+    2.0
+    """
+    fn = getattr(controller, "tracking_rate", None)
+    if not callable(fn):
+        raise ValueError(f"{_owner(controller)} declares {Claim.TRACKING.value!r} but has no tracking_rate(scenario) "
+                         "giving the rate (1/s) of the decay it claims")
+    val = fn(scenario)
+    if not (is_real(val) and np.isfinite(val) and val > 0):
+        raise ValueError(f"{_owner(controller)}.tracking_rate must give a finite rate > 0 (1/s); got {val!r}")
     return float(val)
 
 

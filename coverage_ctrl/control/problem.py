@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from .._common.validation import check_finite, is_real, per_agent
 from ..geometry.density import Density, Uniform, check_density
 from ..geometry.jacobian import BlockJacobian, centroid_jacobian
+from ..geometry.moving import CentroidRate, TimeVaryingDensity, centroid_rate, is_moving
 from ..geometry.region import Region
 from ..geometry.tessellation import Tessellation
 from .blf import BARRIERS, blf_gradient
@@ -50,7 +51,9 @@ class Scenario:
         Orbit rates, non-zero, either sign (rad/s), with ``|omega0| < w_max``.
     w_max : float or array_like, shape (N,)
         Turn-rate bounds (rad/s).
-    density : Density, optional
+    density : Density or TimeVaryingDensity, optional
+        A moving density (:mod:`coverage_ctrl.geometry.moving`) is evaluated at the current time by
+        everything that tessellates (``density.at(t)``).
     name : str, optional
     dt, duration : float, optional
         Recommended step and horizon (s), used by :func:`simulate` when not given.
@@ -84,7 +87,7 @@ class Scenario:
     v: NDArray[np.float64]
     omega0: NDArray[np.float64]
     w_max: NDArray[np.float64]
-    density: Density = field(default_factory=Uniform)
+    density: Density | TimeVaryingDensity = field(default_factory=Uniform)
     name: str = "custom"
     dt: float = 0.01
     duration: float = 100.0
@@ -121,7 +124,14 @@ class Scenario:
         object.__setattr__(self, "w_max", w_max)
         z0 = self.z0
         self.region.require_inside(z0, "initial virtual centres")
-        check_density("density", self.density, z0)  # its output shape, at points it must take anyway
+        if is_moving(self.density):  # its snapshot and rate at the start, at points they must take anyway
+            check_density("density.at(0)", self.density.at(0.0), z0)
+            rate = np.asarray(self.density.rate_values(z0, 0.0))
+            if rate.shape != (len(z0),):
+                raise ValueError(f"density.rate_values must map points of shape (M, 2) to values of shape (M,); "
+                                 f"it returned shape {rate.shape} for M = {len(z0)}")
+        else:
+            check_density("density", self.density, z0)  # its output shape, at points it must take anyway
 
     def _check_settings(self) -> None:
         """``dt``, ``duration``, ``name`` and the type of ``density``."""
@@ -138,7 +148,7 @@ class Scenario:
             raise TypeError(f"safety_radius must be a number (length); got {r!r} ({type(r).__name__})")
         if not (np.isfinite(r) and r >= 0):
             raise ValueError(f"safety_radius must be finite and >= 0 (length); got {r!r}")
-        if not isinstance(self.density, Density):
+        if not isinstance(self.density, Density) and not is_moving(self.density):
             check_density("density", self.density, np.zeros((0, 2)))  # the TypeError, before any evaluation
 
     @property
@@ -179,6 +189,9 @@ class Observation:
         The wall normalisation of the BLF behind :attr:`g` (the controller's ``barrier``); default ``"unit"``.
     safety_radius : float
         The distance robots must keep (the scenario's, length); default 0.
+    density : Density, TimeVaryingDensity or None
+        The scenario's density (``tess`` was made with its snapshot at ``t``); default None:
+        ``tess.density``, static.
 
     The arrays are read-only views: a controller cannot move the state it is handed. They
     are checked when the observation is made: shapes ``(N, 2)``, ``(N, 3)`` and ``(N,)``,
@@ -217,6 +230,7 @@ class Observation:
     dt: float | None = None
     barrier: str = "unit"
     safety_radius: float = 0.0
+    density: Density | TimeVaryingDensity | None = None
 
     def __post_init__(self) -> None:
         # read-only views: a controller must not move the state it is handed (found: a controller
@@ -293,7 +307,7 @@ class Observation:
         """
         return cls(t=t, pose=pose, z=z, v=scenario.v, omega0=scenario.omega0, w_max=scenario.w_max,
                    region=scenario.region, tess=tess, dt=dt, barrier=barrier,
-                   safety_radius=float(getattr(scenario, "safety_radius", 0.0)))
+                   safety_radius=float(getattr(scenario, "safety_radius", 0.0)), density=scenario.density)
 
     @property
     def centroid(self) -> NDArray[np.float64]:
@@ -304,6 +318,14 @@ class Observation:
     def heading(self) -> NDArray[np.float64]:
         """Unit headings ``e^{j theta_k}``, shape (N, 2) (read-only)."""
         return _frozen(np.column_stack([np.cos(self.pose[:, 2]), np.sin(self.pose[:, 2])]))
+
+    @cached_property
+    def centroid_rate(self) -> CentroidRate:
+        """``dM/dt`` and ``dC/dt`` of the cells at fixed ``z`` (zeros for a static density; read-only)."""
+        rate = centroid_rate(self.tess, self.tess.density if self.density is None else self.density, self.t)
+        for arr in rate:
+            _frozen(arr)
+        return rate
 
     @cached_property
     def jacobian(self) -> BlockJacobian:

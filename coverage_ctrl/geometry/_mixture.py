@@ -9,7 +9,8 @@ docstring states the accuracy contract (``rtol``) this delivers.
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,8 +19,8 @@ from .._common.errors import DensityError
 from .._common.validation import describe_indices
 from .quadrature import segment_rule, triangle_rule
 
-__all__ = ["CHUNK", "EXTRA_PIECES", "FLOOR", "MAX_PIECES", "MAX_POINTS", "edge_moments", "fan_moments", "rule_groups",
-           "split_limit_error"]
+__all__ = ["CHUNK", "EXTRA_PIECES", "FLOOR", "MAX_PIECES", "MAX_POINTS", "FanSums", "edge_moments", "fan_moments",
+           "rule_groups", "split_limit_error"]
 
 # Past its split limit a piece gets MAX_POINTS Gauss points per direction, if its bound
 # accepts that; the pieces to split may number MAX_PIECES per starting element plus EXTRA_PIECES; a
@@ -60,10 +61,24 @@ _FAN_SPLIT_POINTS = 12
 _FAN_MAX_SPLITS = 30
 
 
-def fan_moments(z, cell, p, q, density: Any, n: int):
+class FanSums(NamedTuple):
+    """Per fan triangle: mass, first and second moments about the agent and, when asked for, the
+    mass and first moment of a second integrand (a density's time derivative) on the same nodes."""
+
+    mass: NDArray[np.float64]
+    first: NDArray[np.float64]
+    second: NDArray[np.float64]
+    mass_rate: NDArray[np.float64] | None = None
+    first_rate: NDArray[np.float64] | None = None
+
+
+def fan_moments(z, cell, p, q, density: Any, n: int, rate: Callable[..., NDArray[np.float64]] | None = None
+                ) -> FanSums:
     """Mass, first and second moments about the agent of every fan triangle ``(0, p, q)`` (relative to
     its agent ``z[cell]``) under an adaptive mixture: each piece gets the rule ``density._rule_points``
     asks for, or is split in 4; pieces are grouped by rule (a few numpy calls per group and level).
+    With ``rate`` (called as ``density._values`` is: ``rate(x, y, ox, oy)``), its mass and first
+    moment are summed on the very same nodes (``FanSums.mass_rate``, ``FanSums.first_rate``).
 
     Each piece's error is bounded relative to its area times ``max(phi(centroid), floor)``, the floor
     ``FLOOR`` times a certified lower bound of its cell's mean density: the mass its pieces integrated so
@@ -75,6 +90,7 @@ def fan_moments(z, cell, p, q, density: Any, n: int):
     zc = z[cell]
     n_tri = len(p)
     m_t, s_t, h_t = np.zeros(n_tri), np.zeros((n_tri, 2)), np.zeros(n_tri)
+    mr_t, sr_t = (np.zeros(n_tri), np.zeros((n_tri, 2))) if rate is not None else (None, None)
     tri = np.stack([np.zeros_like(p), p, q], axis=1)  # (T, 3, 2) pieces, relative to their agent
     area = 0.5 * (p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0])
     cell_area = np.bincount(cell, area, minlength=n)
@@ -115,6 +131,11 @@ def fan_moments(z, cell, p, q, density: Any, n: int):
             s_t[:, 0] += np.bincount(o, (wphi * x).sum(1), minlength=n_tri)
             s_t[:, 1] += np.bincount(o, (wphi * y).sum(1), minlength=n_tri)
             h_t += np.bincount(o, (wphi * (x * x + y * y)).sum(1), minlength=n_tri)
+            if rate is not None:
+                wr = (area[g, None] * w[None, :]) * rate(x, y, zc[o, 0, None], zc[o, 1, None])
+                mr_t += np.bincount(o, wr.sum(1), minlength=n_tri)
+                sr_t[:, 0] += np.bincount(o, (wr * x).sum(1), minlength=n_tri)
+                sr_t[:, 1] += np.bincount(o, (wr * y).sum(1), minlength=n_tri)
         split = np.flatnonzero(~take)
         if not split.size:
             break
@@ -123,7 +144,7 @@ def fan_moments(z, cell, p, q, density: Any, n: int):
         tri = np.concatenate([np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (bc, ca, ab))])
         area = np.tile(area[split] / 4, 4)
         owner = np.tile(owner[split], 4)
-    return m_t, s_t, h_t
+    return FanSums(m_t, s_t, h_t, mr_t, sr_t)
 
 
 #: Adaptive edge rules of a Gaussian mixture: a piece asking for more Gauss-Legendre points than this is

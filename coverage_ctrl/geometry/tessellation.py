@@ -688,7 +688,7 @@ def _fan_integrals(z, cell, seg, density: Density, n: int) -> FanMoments:
         h_t = m_t * (p[:, 0] * (p[:, 0] + q[:, 0]) + p[:, 1] * (p[:, 1] + q[:, 1])
                      + q[:, 0] ** 2 + q[:, 1] ** 2) / 6.0
     elif isinstance(density, GaussianMixture) and density.adaptive:
-        m_t, s_t, h_t = fan_moments(z, cell, p, q, density, n)
+        m_t, s_t, h_t = fan_moments(z, cell, p, q, density, n)[:3]
     else:
         bary, w = triangle_rule(int(density.degree), int(density.refine))
         loc = bary[None, :, 1, None] * p[:, None, :] + bary[None, :, 2, None] * q[:, None, :]
@@ -779,6 +779,9 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
         raise TypeError(f"region must be a Region; got {type(region).__name__}")
     density = Uniform() if density is None else density
     if not (callable(density) and hasattr(density, "degree") and hasattr(density, "refine")):
+        if callable(getattr(density, "at", None)):
+            raise TypeError(f"density is a time-varying {type(density).__name__}: tessellate with its snapshot "
+                            "density.at(t) (or coverage_ctrl.density_at(density, t))")
         raise TypeError(
             f"density must be callable with attributes degree and refine; got {type(density).__name__}"
         )

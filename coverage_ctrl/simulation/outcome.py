@@ -138,6 +138,10 @@ class SimulationResult:
     start_outside : str or None
         Why the start lies outside the set the controller's claims are made from (its ``start_outside``);
         ``None``: they cover it. The claims of such a run are reported as not covered, never PASS or FAIL.
+    tracking_rate : float or None
+        The decay rate of ``|z - C(t)|`` it declared (1/s,
+        :func:`~coverage_ctrl.control.declared.declared_tracking_rate`), where it declared
+        :attr:`Claim.TRACKING <coverage_ctrl.control.declared.Claim>`.
 
     Examples
     --------
@@ -173,6 +177,7 @@ class SimulationResult:
     input_limit: NDArray[np.float64] | None = None
     separation: float | None = None
     start_outside: str | None = None
+    tracking_rate: float | None = None
 
     @property
     def ok(self) -> bool:

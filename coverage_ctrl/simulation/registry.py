@@ -46,6 +46,7 @@ from ..control.controllers import (
 from ..control.dynamics import AGENT_MODELS, INTEGRATORS
 from ..control.lifted import RobotariumLloyd, RobotariumLloydBC
 from ..control.problem import Controller, Scenario
+from ..control.tracking import TVDCentralised, TVDDistributed
 from ..geometry.density import GaussianMixture
 from ..geometry.region import Region
 from . import scenarios as sc
@@ -587,6 +588,15 @@ for _spec in (
                    agent="diff-drive", verify=RobotariumLloydBC,
                    note="the Robotarium's pipeline: Lloyd, then barrier certificates (robots apart, inside)",
                    color="tab:olive", label="Robotarium Lloyd + certificates"),
+    ControllerSpec("tvd-c", lambda gain, s, dt: TVDCentralised(kappa=gain),
+                   "TVDCentralised(kappa = gain 1/s): z' = (I - dC/dz)^-1 (kappa (C - z) + dC/dt), Lee et al. 2015",
+                   agent="integrator", note="time-varying densities, centralised: e' = -kappa e (no verifier "
+                   "property yet: the tracking claim is checked on runs)",
+                   color="tab:brown", label="TVD-C"),
+    ControllerSpec("tvd-d1", lambda gain, s, dt: TVDDistributed(kappa=gain),
+                   "TVDDistributed(kappa = gain 1/s): z' = (I + dC/dz) (kappa (C - z) + dC/dt), Lee et al. 2015",
+                   agent="integrator", note="time-varying densities, two hops: the first Neumann term, no guarantee",
+                   color="tab:pink", label="TVD-D1"),
 ):
     register_controller(_spec)
 
@@ -647,6 +657,9 @@ for _scenario in (
                                                    _mixture(_random_convex(seed))), sized=True),
     ScenarioSpec("authors-case", _authors_case),
     ScenarioSpec("robotarium", lambda seed, n: sc.robotarium(n, seed), sized=True),
+    ScenarioSpec("moving-gaussian", lambda seed, n: sc.moving_gaussian(n, seed), sized=True),
+    ScenarioSpec("circling-gaussian", lambda seed, n: sc.circling_gaussian(n, seed), sized=True),
+    ScenarioSpec("splitting-mixture", lambda seed, n: sc.splitting_mixture(n, seed), sized=True),
 ):
     register_scenario(_scenario)
 

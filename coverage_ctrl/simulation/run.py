@@ -34,9 +34,17 @@ from numpy.typing import NDArray
 from .._common.errors import AgentError, ControllerFailure, TessellationError
 from .._common.progress import Progress
 from ..control.blf import blf_values
-from ..control.declared import Claim, declared_barrier, declared_claims, declared_input_limit, declared_separation
+from ..control.declared import (
+    Claim,
+    declared_barrier,
+    declared_claims,
+    declared_input_limit,
+    declared_separation,
+    declared_tracking_rate,
+)
 from ..control.dynamics import INTEGRATORS, AgentModel, agent_model
 from ..control.problem import Observation, Scenario
+from ..geometry.moving import density_at
 from ..geometry.tessellation import tessellate
 from .ensemble import ENGINES, Run, run_group, supported
 from .imperfections import Channel, Imperfections
@@ -201,7 +209,7 @@ def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: f
 def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float64], t: float, dt: float,
              channel: Channel | None, barrier: str = "unit") -> tuple[Observation, Observation]:
     """The true observation and the one the controller sees; a geometry failure stops the run."""
-    region, density = scenario.region, scenario.density
+    region, density = scenario.region, density_at(scenario.density, t)
     try:
         obs = Observation.from_scenario(scenario, pose, z, tessellate(z, region, density), t=t, dt=float(dt),
                                         barrier=barrier)
@@ -229,6 +237,7 @@ class Declared(NamedTuple):
     input_limit: NDArray[np.float64] | None  #: the declared input bound, shape (N,), if one is declared
     separation: float | None  #: the declared distance between robots, if separation is declared
     start_outside: str | None  #: why the start is outside the set the claims are made from (``None``: covered)
+    tracking_rate: float | None  #: the declared decay rate of ``|z - C(t)|`` (1/s), if tracking is declared
 
 
 def _declared(scenario: Scenario, controller: Any, integrator: Any) -> Declared:
@@ -244,7 +253,8 @@ def _declared(scenario: Scenario, controller: Any, integrator: Any) -> Declared:
     why = outside(scenario) if callable(outside) else None
     if why is not None and not isinstance(why, str):
         raise TypeError(f"controller.start_outside must return None or a str; got {why!r}")
-    return Declared(barrier, claims, limit, sep, why)
+    rate = declared_tracking_rate(controller, scenario) if Claim.TRACKING in claims else None
+    return Declared(barrier, claims, limit, sep, why, rate)
 
 
 def _stamp(res: SimulationResult, declared: Declared, integrator: str) -> SimulationResult:
@@ -255,7 +265,7 @@ def _stamp(res: SimulationResult, declared: Declared, integrator: str) -> Simula
         limit.setflags(write=False)
     return dataclasses.replace(res, integrator=integrator, barrier=declared.barrier, claims=declared.claims,
                                input_limit=limit, separation=declared.separation,
-                               start_outside=declared.start_outside)
+                               start_outside=declared.start_outside, tracking_rate=declared.tracking_rate)
 
 
 def simulate(

@@ -15,10 +15,29 @@ from .._common.validation import is_integer, is_real
 from ..control.dynamics import poses_from_centers
 from ..control.problem import Scenario
 from ..geometry.density import Density, Uniform
+from ..geometry.moving import MovingGaussianMixture, TimeVaryingDensity
 from ..geometry.region import Region, random_points
 
-__all__ = ["AUTHORS_CASES", "PAPER_REGION", "ROBOTARIUM_MAX", "ROBOTARIUM_ROBOT", "authors_case", "lab", "paper",
-           "random_scenario", "restart", "robotarium", "sim6", "swarm"]
+__all__ = [
+    "AUTHORS_CASES",
+    "MOVING_LLOYD_ITERATIONS",
+    "MOVING_OFFSET",
+    "MOVING_SCENARIOS",
+    "PAPER_REGION",
+    "ROBOTARIUM_MAX",
+    "ROBOTARIUM_ROBOT",
+    "authors_case",
+    "circling_gaussian",
+    "lab",
+    "moving_gaussian",
+    "paper",
+    "random_scenario",
+    "restart",
+    "robotarium",
+    "sim6",
+    "splitting_mixture",
+    "swarm",
+]
 
 #: The convex pentagon of the paper's simulations.
 PAPER_REGION = Region.from_vertices([(0, 0), (300, 0), (800, 300), (300, 600), (0, 300)])
@@ -54,7 +73,7 @@ def random_scenario(
     omega0: float | tuple[float, float] = 0.5,
     w_max: float = 1.0,
     signs: str = "positive",
-    density: Density | None = None,
+    density: Density | TimeVaryingDensity | None = None,
     margin: float | None = None,
     min_separation: float | None = None,
     name: str | None = None,
@@ -312,3 +331,91 @@ def restart(base: Scenario, seed: int, *, around: ArrayLike | None = None, radiu
     return Scenario(region, pose0, base.v, base.omega0, base.w_max, density=base.density,
                     name=name or f"{base.name}-start{seed}", dt=base.dt, duration=base.duration,
                     safety_radius=base.safety_radius)
+
+
+#: Lloyd iterations on the density at t = 0 that place a moving-density scenario's agents, and how far
+#: (share of the diameter) each is then moved in a seeded random direction.
+MOVING_LLOYD_ITERATIONS = 40
+MOVING_OFFSET = 0.03
+
+
+def _moving(region: Region, density: MovingGaussianMixture, n: int, seed: int, name: str) -> Scenario:
+    """``n`` agents near a centroidal tessellation of the density at ``t = 0`` (``MOVING_LLOYD_ITERATIONS``
+    Lloyd steps from seeded random points, each agent then moved ``MOVING_OFFSET`` of the diameter in a random
+    direction, so that the error starts well above zero and its decay shows), 20 s at ``dt = 0.02`` s.
+    The tracking laws assume ``I - dC/dz`` invertible along the run; far from a centroidal state it need not
+    be (found: from random starts in the circling scenario, ``dC/dz`` had eigenvalues 1.5 and 1.04 and
+    TVD-C's first step left the region)."""
+    if not (is_integer(n) and 1 <= n <= 50):
+        raise ValueError(f"n must be an integer from 1 to 50; got {n!r}")
+    if not (is_integer(seed) and seed >= 0):
+        raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
+    from ..geometry.tessellation import tessellate
+
+    rng = np.random.default_rng(seed)
+    z = random_points(region, n, rng, margin=0.05 * region.diameter, min_separation=0.1 * np.sqrt(region.area / n))
+    start = density.at(0.0)
+    for _ in range(MOVING_LLOYD_ITERATIONS):
+        z = tessellate(z, region, start).centroid
+    angle = rng.uniform(-np.pi, np.pi, n)
+    moved = z + MOVING_OFFSET * region.diameter * np.column_stack([np.cos(angle), np.sin(angle)])
+    z = np.where((region.slack(moved).min(axis=-1) > 0.01 * region.diameter)[:, None], moved, z)
+    v, omega0 = np.full(n, 20.0), np.full(n, 0.25)
+    return Scenario(region, poses_from_centers(z, rng.uniform(-np.pi, np.pi, n), v, omega0), v, omega0, 0.5,
+                    density=density, name=f"{name}-{n}-seed{seed}", dt=0.02, duration=20.0)
+
+
+def moving_gaussian(n: int = 6, seed: int = 0) -> Scenario:
+    """A Gaussian (width 80) crossing the paper's pentagon left to right at 25 length/s in 20 s.
+
+    Its mean goes from (150, 300) to (650, 300); a floor of 2% of the mean density keeps every cell's
+    mass positive. ``n`` agents at seeded random starts; ``dt = 0.05`` s.
+
+    Examples
+    --------
+    >>> s = moving_gaussian()
+    >>> s.n, s.name, s.density.mean_at(20.0).tolist(), s.duration
+    (6, 'moving-gaussian-6-seed0', [[650.0, 300.0]], 20.0)
+    """
+    g = MovingGaussianMixture([[150.0, 300.0]], [6400.0 * np.eye(2)], [1.0], velocities=[[25.0, 0.0]],
+                              base=0.02 / PAPER_REGION.area)
+    return _moving(PAPER_REGION, g, n, seed, "moving-gaussian")
+
+
+#: The rectangle the circling Gaussian goes round.
+CIRCLE_REGION = Region.rectangle(0, 0, 1000, 600)
+
+
+def circling_gaussian(n: int = 6, seed: int = 0) -> Scenario:
+    """A Gaussian (width 100) circling the middle of a 1000 x 600 rectangle once in 20 s, radius 200.
+
+    Examples
+    --------
+    >>> s = circling_gaussian()
+    >>> s.density.mean_at(0.0).tolist(), s.density.mean_at(10.0).round(9).tolist()
+    ([[700.0, 300.0]], [[300.0, 300.0]])
+    """
+    g = MovingGaussianMixture([[700.0, 300.0]], [1e4 * np.eye(2)], [1.0], radii=[200.0],
+                              angular_rates=[2 * np.pi / 20.0], base=0.02 / CIRCLE_REGION.area)
+    return _moving(CIRCLE_REGION, g, n, seed, "circling-gaussian")
+
+
+def splitting_mixture(n: int = 6, seed: int = 0) -> Scenario:
+    """Two Gaussians (width 60) that start 140 apart about (400, 300) in the pentagon and part at 15 length/s
+    each, left and right, spreading (covariance doubled by 20 s).
+
+    Examples
+    --------
+    >>> s = splitting_mixture()
+    >>> s.density.mean_at(20.0).tolist()
+    [[30.0, 300.0], [770.0, 300.0]]
+    """
+    g = MovingGaussianMixture([[330.0, 300.0], [470.0, 300.0]], [3600.0 * np.eye(2)] * 2, [0.5, 0.5],
+                              velocities=[[-15.0, 0.0], [15.0, 0.0]], growth=[0.05, 0.05],
+                              base=0.02 / PAPER_REGION.area)
+    return _moving(PAPER_REGION, g, n, seed, "splitting-mixture")
+
+
+#: The moving-density scenarios by name.
+MOVING_SCENARIOS = {"moving-gaussian": moving_gaussian, "circling-gaussian": circling_gaussian,
+                    "splitting-mixture": splitting_mixture}

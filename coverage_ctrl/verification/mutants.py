@@ -15,11 +15,33 @@ import numpy as np
 
 from ..control.blf import blf_gradient
 from ..control.controllers import BLFController, Controller, Observation
+from ..control.tracking import TVDCentralised
 from ..geometry.region import Region
 from ..geometry.tessellation import Tessellation, tessellate
 from .core import Subject
 
-__all__ = ["MUTANTS"]
+__all__ = ["MUTANTS", "WithoutFeedForward"]
+
+
+@dataclass(frozen=True, repr=False)
+class WithoutFeedForward(TVDCentralised):
+    """TVD-C without its ``dC/dt`` term (issue 26's mutant), still declaring the tracking claim.
+
+    Not in :data:`MUTANTS`: no verifier property checks the tracking claim yet; ``tests/test_moving.py`` and
+    ``benchmarks/tracking.py`` show the claim catching it on runs of the moving-density scenarios.
+
+    Examples
+    --------
+    >>> WithoutFeedForward(kappa=1.0).name
+    'tvd-c-without-dc-dt'
+    """
+
+    name = "tvd-c-without-dc-dt"
+
+    def inputs(self, obs: Observation) -> np.ndarray:
+        n = obs.z.shape[0]
+        J = obs.jacobian.to_dense().transpose(0, 2, 1, 3).reshape(2 * n, 2 * n)
+        return np.linalg.solve(np.eye(2 * n) - J, (self.kappa * (obs.centroid - obs.z)).ravel()).reshape(n, 2)
 
 
 @dataclass(frozen=True, repr=False)

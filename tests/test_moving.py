@@ -1,0 +1,207 @@
+"""Densities that move (issue 26): the scenario carries them, everything that tessellates evaluates them at the
+current time, TVD-C and TVD-D1, and the tracking claim (caught: TVD-C without its dC/dt term)."""
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coverage_ctrl import (
+    BLFController,
+    LloydIntegrator,
+    MovingGaussianMixture,
+    Region,
+    Scenario,
+    TVDCentralised,
+    TVDDistributed,
+    Uniform,
+    centroid_rate,
+    density_at,
+    scenarios,
+    simulate,
+    tessellate,
+)
+from coverage_ctrl.analysis.claims import claim_checks, tracking, tracking_fit
+from coverage_ctrl.control.declared import Claim
+from coverage_ctrl.simulation.registry import CONTROLLERS, SCENARIOS, build_controller
+from coverage_ctrl.verification.mutants import WithoutFeedForward
+
+MOVING = [scenarios.moving_gaussian, scenarios.circling_gaussian, scenarios.splitting_mixture]
+
+
+def _digest(res) -> str:
+    h = hashlib.sha256()
+    for name in ("t", "pose", "z", "centroid", "u", "V", "V_k", "H", "min_slack", "V_dot", "V_tol"):
+        h.update(np.ascontiguousarray(getattr(res, name), dtype=float).tobytes())
+    return h.hexdigest()[:16]
+
+
+#: Digests of static-density runs computed on 056b079, the commit before moving densities existed (39a6bd3 gave
+#: the same for the first three; 056b079 changed the certificate's normalisation, and robotarium-bc's digest).
+STATIC_DIGESTS = {
+    "paper-blf": "a6e17d83ec56e2b6",
+    "paper-blf-reference": "84f32ea65dba1a61",
+    "gmm-lloyd": "309fc1d22ad9caba",
+    "robotarium-bc": "1657361fe4340d8a",
+}
+
+
+def test_static_densities_give_byte_identical_runs_to_those_before_moving_densities():
+    bot = scenarios.robotarium(6, 1)
+    runs = {
+        "paper-blf": lambda: simulate(scenarios.paper(), BLFController(), dt=0.05, duration=3.0),
+        "paper-blf-reference": lambda: simulate(scenarios.paper(), BLFController(), dt=0.05, duration=3.0,
+                                                engine="reference"),
+        "gmm-lloyd": lambda: simulate(SCENARIOS["pentagon-gmm"].build(0, 6), LloydIntegrator(1.0), dt=0.05,
+                                      duration=2.0),
+        "robotarium-bc": lambda: simulate(bot, CONTROLLERS["robotarium-lloyd-bc"].make(1.0, bot, 0.033),
+                                          duration=1.0),
+    }
+    assert {k: _digest(f()) for k, f in runs.items()} == STATIC_DIGESTS
+
+
+def test_a_static_density_has_zero_rates_and_is_its_own_snapshot():
+    sq = Region.rectangle(0, 0, 1, 1)
+    t = tessellate([(0.3, 0.3), (0.7, 0.6)], sq)
+    u = Uniform()
+    assert density_at(u, 5.0) is u
+    r = centroid_rate(t, u, 5.0)
+    assert not r.centroid_rate.any() and not r.mass_rate.any()
+
+
+def test_everything_that_tessellates_sees_the_density_at_the_current_time():
+    s = scenarios.moving_gaussian()
+    res = simulate(s, LloydIntegrator(1.0), duration=1.0, record_every=10)
+    for k in (0, len(res.t) - 1):
+        t = tessellate(res.z[k], s.region, s.density.at(float(res.t[k])))
+        np.testing.assert_allclose(res.centroid[k], t.centroid, rtol=0, atol=1e-9 * s.region.diameter)
+    frozen = tessellate(res.z[-1], s.region, s.density.at(0.0))  # the density at t = 0 would give other cells
+    assert np.abs(frozen.centroid - res.centroid[-1]).max() > 1.0
+
+
+def test_a_moving_density_is_named_where_a_static_one_is_needed():
+    g = scenarios.moving_gaussian().density
+    with pytest.raises(TypeError, match=r"time-varying MovingGaussianMixture: tessellate with its snapshot"):
+        tessellate([(300.0, 300.0)], scenarios.PAPER_REGION, g)
+    t = tessellate([(300.0, 300.0), (500.0, 300.0)], scenarios.PAPER_REGION, g.at(1.0))
+    with pytest.raises(ValueError, match=r"tess was not made with density.at\(2.0\)"):
+        centroid_rate(t, g, 2.0)
+
+
+def test_moving_mixtures_check_their_arguments():
+    kw = dict(means=[[0.0, 0.0]], covs=[np.eye(2)], weights=[1.0])
+    with pytest.raises(ValueError, match=r"velocities must have shape \(1, 2\) \(one per component\); got \(2,\)"):
+        MovingGaussianMixture(**kw, velocities=[1.0, 0.0])
+    with pytest.raises(ValueError, match="growth"):
+        MovingGaussianMixture(**kw, growth=[np.nan])
+    with pytest.raises(ValueError, match=r"t=2.0 s is outside the density's life"):
+        MovingGaussianMixture(**kw, growth=[-0.5]).at(2.0)
+    with pytest.raises(ValueError, match="t must be a finite number of seconds"):
+        MovingGaussianMixture(**kw).at(float("nan"))
+
+
+def test_a_scenario_checks_a_moving_densitys_rate_shape():
+    class BadRate:
+        def at(self, t):
+            return Uniform()
+
+        def rate_values(self, q, t):
+            return np.zeros((len(q), 1))
+
+    with pytest.raises(ValueError, match=r"density.rate_values must map points of shape \(M, 2\) to values of shape"):
+        Scenario(Region.rectangle(0, 0, 10, 10), [[5, 3, 0]], v=1.0, omega0=0.5, w_max=1.0, density=BadRate())
+
+
+def test_moving_densities_run_in_the_reference_loop_and_the_batch_engine_refuses_them():
+    s = scenarios.moving_gaussian()
+    assert simulate(s, LloydIntegrator(1.0), duration=0.2).engine == "reference"
+    with pytest.raises(ValueError, match="batch"):
+        simulate(s, BLFController(), duration=0.2, engine="batch")
+
+
+@pytest.mark.parametrize("make", MOVING, ids=lambda f: f.__name__)
+def test_tvd_c_tracks_at_kappa_on_the_three_scenarios(make):
+    res = simulate(make(), TVDCentralised(kappa=1.0), duration=4.0)
+    assert str(res.status.code) == "completed"
+    r = tracking(res)
+    assert r is not None and r.ok, r.detail
+    assert "windows of 1 / kappa" in r.detail and claim_checks(res)[Claim.TRACKING].ok
+    fit = tracking_fit(res, 1.0)
+    assert len(fit.rates) >= 1 and np.all(np.abs(fit.rates - 1.0) < 0.05)  # the circling one: one window above
+
+
+@pytest.mark.parametrize("make", MOVING, ids=lambda f: f.__name__)
+def test_the_tracking_claim_catches_tvd_c_without_its_dc_dt_term(make):
+    res = simulate(make(), WithoutFeedForward(kappa=1.0), duration=4.0)
+    r = tracking(res)
+    assert r is not None and not r.ok, r.detail
+    assert r.value > 1.0  # the law's residual at a sample: the missing term, far above rounding
+
+
+def test_tvd_c_refuses_to_divide_through_an_ill_conditioned_system():
+    res = simulate(scenarios.moving_gaussian(), TVDCentralised(kappa=1.0, cond_max=1.0 + 1e-12), duration=0.2)
+    assert str(res.status.code) == "controller_failed"
+    assert "condition number" in str(res.status) and "cond_max" in str(res.status)
+
+
+def test_tvd_controllers_check_their_gains():
+    for bad in (0.0, -1.0, float("inf"), True):
+        with pytest.raises(ValueError, match="kappa must be a finite number > 0"):
+            TVDCentralised(kappa=bad)
+    with pytest.raises(ValueError, match="cond_max must be a finite number >= 1"):
+        TVDCentralised(cond_max=0.5)
+    with pytest.raises(ValueError, match="kappa"):
+        TVDDistributed(kappa=float("nan"))
+
+
+def test_kappa_dt_of_one_or_more_breaks_the_tracking_claim():
+    res = simulate(scenarios.moving_gaussian(), TVDCentralised(kappa=60.0), duration=0.1)
+    r = tracking(res)
+    assert not r.ok and "kappa dt = 1.2 >= 1" in r.detail
+
+
+def test_tvd_d1_is_two_hop_and_lloyd_lags():
+    s = scenarios.moving_gaussian()
+    lag = {name: tracking_fit(simulate(s, ctl, duration=4.0), 1.0).error[-1]
+           for name, ctl in (("tvd-c", TVDCentralised(1.0)), ("tvd-d1", TVDDistributed(1.0)),
+                             ("lloyd", LloydIntegrator(1.0)))}
+    assert lag["tvd-c"] < lag["tvd-d1"] < lag["lloyd"]  # measured on this scenario, not a guarantee
+    assert build_controller("tvd-d1", 2.0, s, 0.02).kappa == 2.0 and CONTROLLERS["tvd-d1"].agent == "integrator"
+    assert TVDDistributed.hops == 2 and Claim.DISTRIBUTED in TVDDistributed.claims
+    assert Claim.TRACKING not in TVDDistributed.claims  # no guarantee: measured, never claimed
+
+
+# ---------------------------------------------------------------- the tracked table (benchmarks/tracking.py)
+
+REPORT = Path(__file__).resolve().parents[1] / "reports" / "tracking"
+
+
+def test_the_docs_quote_the_tracked_tracking_table_and_it_is_its_csv():
+    import pandas as pd
+    import tracking as bench
+
+    from doc_blocks import block as doc_block
+
+    text = (REPORT / "runs.md").read_text()
+    assert doc_block("tracking-runs") == text.rstrip("\n")
+    assert bench.runs_table(pd.read_csv(REPORT / "runs.csv")) == text
+
+
+def test_the_tracked_runs_show_what_the_issue_asks():
+    """TVD-C's error decays at kappa within its allowance on all three scenarios (every run PASS, with judged
+    windows, over the part it ran), the mutant without dC/dt is caught on every run, and Lloyd lags behind TVD-C."""
+    import pandas as pd
+
+    runs = pd.read_csv(REPORT / "runs.csv")
+    assert set(runs.scenario) == set(scenarios.MOVING_SCENARIOS) and runs.groupby(["scenario", "controller"]).size().min() >= 5
+    tvd = runs[runs.controller == "tvd-c"]
+    assert (tvd.claim == "PASS").all() and (tvd[tvd.status == "completed"].windows >= 1).all()
+    assert np.all(np.abs(tvd.rate_median.dropna() - 1.0) < 0.05)
+    # where a run does not complete, I - dC/dz neared singular on its way (the table's last column)
+    assert set(tvd.status) <= {"completed", "left_region", "controller_failed"}
+    assert (tvd[tvd.status != "completed"].max_condition > 100).all()
+    assert (runs[runs.controller == "tvd-c-without-dc-dt"].claim == "FAIL").all()
+    assert set(runs[runs.controller.isin(["tvd-d1", "lloyd"])].claim) == {"not claimed"}
+    mean = runs.groupby(["scenario", "controller"]).error_second_half.mean().unstack()
+    assert (mean["tvd-c"] < mean["lloyd"]).all()
