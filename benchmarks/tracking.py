@@ -44,9 +44,8 @@ def max_condition(res: cc.SimulationResult, every: int = 10) -> float:
         if not np.isfinite(res.z[k]).all() or not s.region.contains(res.z[k]).all():
             continue
         tess = cc.tessellate(res.z[k], s.region, cc.density_at(s.density, float(res.t[k])))
-        n = tess.n
-        J = cc.centroid_jacobian(tess).to_dense().transpose(0, 2, 1, 3).reshape(2 * n, 2 * n)
-        worst = max(worst, float(np.linalg.cond(np.eye(2 * n) - J)))
+        J = cc.centroid_jacobian(tess).to_matrix()
+        worst = max(worst, float(np.linalg.cond(np.eye(len(J)) - J)))
     return worst
 
 

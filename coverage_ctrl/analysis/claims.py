@@ -338,7 +338,7 @@ def _error_rates(res: SimulationResult) -> tuple[NDArray[np.float64], NDArray[np
             continue
         tess = tessellate(res.z[k], s.region, density_at(s.density, float(res.t[k])))
         n = tess.n
-        J = centroid_jacobian(tess).to_dense().transpose(0, 2, 1, 3).reshape(2 * n, 2 * n)
+        J = centroid_jacobian(tess).to_matrix()
         rate = centroid_rate(tess, s.density, float(res.t[k])).centroid_rate
         zdot = model.centre_velocity(res.pose[k], s.v, s.omega0, res.u[k])
         edot[k] = zdot - (J @ zdot.ravel()).reshape(n, 2) - rate

@@ -81,7 +81,7 @@ def cost_hessian(tess: Tessellation) -> NDArray[np.float64]:
            [0., 2.]])
     """
     n = tess.n
-    jac = centroid_jacobian(tess).to_dense().transpose(0, 2, 1, 3).reshape(2 * n, 2 * n)
+    jac = centroid_jacobian(tess).to_matrix()
     hess = 2.0 * np.repeat(tess.mass, 2)[:, None] * (np.eye(2 * n) - jac)
     return 0.5 * (hess + hess.T)
 
@@ -187,7 +187,7 @@ def newton_cvt(z: ArrayLike, region: Region, density: Density | None = None, *, 
             return z, it, True
         if it == max_iter:
             break
-        jac = centroid_jacobian(t).to_dense().transpose(0, 2, 1, 3).reshape(2 * n, 2 * n)
+        jac = centroid_jacobian(t).to_matrix()
         try:
             step = np.linalg.solve(np.eye(2 * n) - jac, r.ravel()).reshape(n, 2)
         except np.linalg.LinAlgError:

@@ -50,8 +50,7 @@ def drift_terms(obs: Observation, kappa: float) -> tuple[NDArray[np.float64], ND
     >>> J.shape, rhs.round(6).tolist()    # centres at (0.5, 0.5) and (1.5, 0.5): their own centroids
     ((4, 4), [0.0, 0.0, 0.0, 0.0])
     """
-    n = obs.z.shape[0]
-    J = obs.jacobian.to_dense().transpose(0, 2, 1, 3).reshape(2 * n, 2 * n)
+    J = obs.jacobian.to_matrix()
     rhs = (kappa * (obs.centroid - obs.z) + obs.centroid_rate.centroid_rate).ravel()
     return J, rhs
 

@@ -60,6 +60,21 @@ class BlockJacobian:
     blocks: NDArray[np.float64]
     n: int
 
+    def to_matrix(self) -> NDArray[np.float64]:
+        """For 2x2 blocks: the ``(2N, 2N)`` matrix, rows ``(i, a)`` and columns ``(k, b)`` (``2 i + a``,
+        ``2 k + b``), entry ``d f_i^a / d z_k^b``: what a linear solve over all agents takes.
+
+        Examples
+        --------
+        >>> from coverage_ctrl import Region, tessellate
+        >>> J = centroid_jacobian(tessellate([(0.25, 0.5), (0.75, 0.5)], Region.rectangle(0, 0, 1, 1)))
+        >>> J.to_matrix()[0:2, 2:4].round(8).tolist()   # block (0, 1), as in centroid_jacobian's example
+        [[0.25, 0.0], [0.0, -0.33333333]]
+        """
+        if self.blocks.shape[1:] != (2, 2):
+            raise ValueError(f"to_matrix needs 2x2 blocks; these have shape {self.blocks.shape[1:]}")
+        return self.to_dense().transpose(0, 2, 1, 3).reshape(2 * self.n, 2 * self.n)
+
     def to_dense(self) -> NDArray[np.float64]:
         """Dense array of shape ``(n, n, *block_shape)``; entry ``[i, k]`` is block (i, k)."""
         out = np.zeros((self.n, self.n, *self.blocks.shape[1:]))

@@ -39,9 +39,8 @@ class WithoutFeedForward(TVDCentralised):
     name = "tvd-c-without-dc-dt"
 
     def inputs(self, obs: Observation) -> np.ndarray:
-        n = obs.z.shape[0]
-        J = obs.jacobian.to_dense().transpose(0, 2, 1, 3).reshape(2 * n, 2 * n)
-        return np.linalg.solve(np.eye(2 * n) - J, (self.kappa * (obs.centroid - obs.z)).ravel()).reshape(n, 2)
+        J = obs.jacobian.to_matrix()
+        return np.linalg.solve(np.eye(len(J)) - J, (self.kappa * (obs.centroid - obs.z)).ravel()).reshape(-1, 2)
 
 
 @dataclass(frozen=True, repr=False)
