@@ -63,7 +63,8 @@ def run_rows(seeds: int, duration: float) -> list[dict]:
                 e = fit.error / D
                 half = e[len(e) // 2:]
                 rows.append({"scenario": name, "controller": ctl, "seed": seed, "status": str(res.status.code),
-                             "claim": "not claimed" if claim is None else ("PASS" if claim.ok else "FAIL"),
+                             "claim": (("not measured" if C.Claim.TRACKING in res.claims else "not claimed")
+                                       if claim is None else ("PASS" if claim.ok else "FAIL")),
                              "windows": len(fit.rates),
                              "rate_median": float(np.median(fit.rates)) if len(fit.rates) else np.nan,
                              "error_start": float(e[0]), "error_end": float(e[-1]),

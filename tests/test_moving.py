@@ -10,6 +10,7 @@ import pytest
 from coverage_ctrl import (
     BLFController,
     LloydIntegrator,
+    MovingFunctionDensity,
     MovingGaussianMixture,
     Region,
     Scenario,
@@ -189,19 +190,88 @@ def test_the_docs_quote_the_tracked_tracking_table_and_it_is_its_csv():
 
 
 def test_the_tracked_runs_show_what_the_issue_asks():
-    """TVD-C's error decays at kappa within its allowance on all three scenarios (every run PASS, with judged
-    windows, over the part it ran), the mutant without dC/dt is caught on every run, and Lloyd lags behind TVD-C."""
+    """Where TVD-C's windows are judged its error decays at kappa (fitted rates within 5%), the mutant without
+    dC/dt is caught on every run, and Lloyd lags behind TVD-C. TVD-C's own FAILs are its breakdowns near folds
+    of dC/dz (the error jumps in a step: test_a_jump_of_the_error_in_one_step_breaks_the_tracking_claim)."""
     import pandas as pd
 
     runs = pd.read_csv(REPORT / "runs.csv")
-    assert set(runs.scenario) == set(scenarios.MOVING_SCENARIOS) and runs.groupby(["scenario", "controller"]).size().min() >= 5
+    assert set(runs.scenario) == set(scenarios.MOVING_SCENARIOS)
+    assert runs.groupby(["scenario", "controller"]).size().min() >= 5
     tvd = runs[runs.controller == "tvd-c"]
-    assert (tvd.claim == "PASS").all() and (tvd[tvd.status == "completed"].windows >= 1).all()
+    assert set(tvd.claim) <= {"PASS", "FAIL", "not measured"} and (tvd.windows >= 1).sum() >= 10
     assert np.all(np.abs(tvd.rate_median.dropna() - 1.0) < 0.05)
-    # where a run does not complete, I - dC/dz neared singular on its way (the table's last column)
     assert set(tvd.status) <= {"completed", "left_region", "controller_failed"}
-    assert (tvd[tvd.status != "completed"].max_condition > 100).all()
+    assert (tvd[tvd.status != "completed"].claim == "FAIL").all()  # a run thrown out of the region broke tracking
     assert (runs[runs.controller == "tvd-c-without-dc-dt"].claim == "FAIL").all()
     assert set(runs[runs.controller.isin(["tvd-d1", "lloyd"])].claim) == {"not claimed"}
     mean = runs.groupby(["scenario", "controller"]).error_second_half.mean().unstack()
     assert (mean["tvd-c"] < mean["lloyd"]).all()
+
+
+# ---------------------------------------------------------------- regressions from the attack on issue 26
+
+
+def test_the_tracking_claim_is_not_measured_from_every_kth_step():
+    # found: a law ignoring dC/dt on the steps record_every = 5 does not record passed, its floor excusing it
+    res = simulate(scenarios.moving_gaussian(n=4), TVDCentralised(kappa=2.0), duration=1.0, record_every=5)
+    assert tracking(res) is None
+
+
+def test_a_run_where_nothing_but_the_law_could_be_judged_is_not_a_pass():
+    res = simulate(scenarios.moving_gaussian(), TVDCentralised(kappa=1.0), duration=0.1)  # shorter than a window
+    assert tracking(res) is None
+
+
+def test_a_jump_of_the_error_in_one_step_breaks_the_tracking_claim():
+    # found: |e| from 2.35 to 24.8 in one step near a fold of dC/dz, skipped as sampling floor, and a PASS
+    res = simulate(scenarios.moving_gaussian(6, 1), TVDCentralised(kappa=1.0), duration=5.0)
+    r = tracking(res)
+    assert not r.ok and "|e| grew from 2.35 to 24.8 in the step from t=3.86 s" in r.detail
+
+
+def test_a_rate_that_is_not_the_derivative_of_the_density_is_refused():
+    # found: phi_t = 0 for a moving phi made a lagging law look exact (the claim trusts phi_t)
+    g = scenarios.moving_gaussian().density
+    lie = MovingFunctionDensity(lambda q, t: g.at(t)(q), lambda q, t: 0.0 * q[:, 0])
+    with pytest.raises(ValueError, match=r"rate_values is not the time derivative of density\.at"):
+        Scenario(scenarios.PAPER_REGION, scenarios.moving_gaussian().pose0, 20.0, 0.25, 0.5, density=lie, duration=20.0)
+    nan = MovingFunctionDensity(lambda q, t: g.at(t)(q), lambda q, t: np.full(len(q), np.nan))
+    with pytest.raises(ValueError, match="rate_values must be finite"):
+        Scenario(scenarios.PAPER_REGION, scenarios.moving_gaussian().pose0, 20.0, 0.25, 0.5, density=nan)
+
+
+def test_a_users_time_varying_density_gets_the_adaptive_nodes_and_nan_rates_are_named():
+    # found: an object with at(t) and rate_values(q, t) whose snapshot is a GaussianMixture crashed (degree None)
+    g = MovingGaussianMixture([[0.5, 0.5]], [0.02 * np.eye(2)], [1.0], velocities=[[1.0, 0.0]], base=0.01)
+
+    class Mine:
+        def at(self, t):
+            return g.at(t)
+
+        def rate_values(self, q, t):
+            return g.rate_values(q, t)
+
+    sq = Region.rectangle(0, 0, 1, 1)
+    t = tessellate(np.array([[0.2, 0.2], [0.8, 0.3], [0.5, 0.8]]), sq, g.at(0.0))
+    np.testing.assert_allclose(centroid_rate(t, Mine(), 0.0).centroid_rate, centroid_rate(t, g, 0.0).centroid_rate,
+                               rtol=1e-12, atol=1e-14)
+
+    class Broken(Mine):
+        def rate_values(self, q, t):
+            return np.full(len(q), np.nan)
+
+    from coverage_ctrl import DensityError
+
+    with pytest.raises(DensityError, match="d phi / dt is not finite"):
+        centroid_rate(t, Broken(), 0.0)
+
+
+def test_moving_densities_check_times_and_name_phi_t():
+    g = scenarios.moving_gaussian().density
+    for bad in ("0.5", True, float("inf")):
+        with pytest.raises(ValueError, match="t must be a finite number of seconds"):
+            g.rate_values(np.zeros((1, 2)), bad)
+    d = MovingFunctionDensity(lambda q, t: 1.0 + 0 * q[:, 0], lambda q, t: np.zeros((len(q), 1)))
+    with pytest.raises(ValueError, match=r"phi_t must map points of shape \(M, 2\)"):
+        d.rate_values(np.zeros((3, 2)), 0.0)

@@ -69,6 +69,7 @@ __all__ = [
     "SEPARATION_RTOL",
     "STILL_RTOL",
     "TRACKING_JUDGED",
+    "TRACKING_JUMP",
     "TRACKING_RTOL",
     "UNDECLARED_SAMPLES",
     "V_DOT_RTOL",
@@ -271,6 +272,9 @@ def closest_robots(positions: ArrayLike, chunk: int = 256) -> ClosestRobots:
 #: ``TRACKING_RTOL`` of ``kappa |e| + |dC/dt|`` (quadrature and solve rounding).
 TRACKING_JUDGED = 10.0
 TRACKING_RTOL = 1e-6
+#: A step in which ``|e|`` grows by more than this factor to above ``TRACKING_JUDGED`` median floors breaks the
+#: claim: the held step did not resolve the law there.
+TRACKING_JUMP = 2.0
 
 
 class TrackingFit(NamedTuple):
@@ -370,7 +374,13 @@ def tracking_fit(res: SimulationResult, kappa: float) -> TrackingFit:
     edot, ct = _error_rates(res)
     err = np.asarray(res.z) - np.asarray(res.centroid)
     resid = np.sqrt(((edot + kappa * err) ** 2).sum(axis=(1, 2)))
-    law = resid / (kappa * e + ct)
+    scale = kappa * e + ct
+    with np.errstate(divide="ignore", invalid="ignore"):  # a residual over a zero scale is broken, 0 / 0 is not
+        law = np.where(scale > 0, resid / scale, np.where(resid > 0, np.inf, 0.0))
+    held = np.isfinite(np.asarray(res.u)).reshape(len(e), -1).all(axis=1) & np.isfinite(err).all(axis=(1, 2))
+    held[-1] = False  # the last sample holds no input
+    # a held input whose e' could not be computed (NaN rates of the density: found by an attack) is broken
+    law = np.where(held, np.where(np.isfinite(edot).all(axis=(1, 2)), law, np.inf), np.nan)
     h = res.dt * res.record_every
     hold = err[1:] - err[:-1] - h * edot[:-1]  # record_every > 1: its steps are one hold each here
     R = np.concatenate([np.sqrt((hold * hold).sum(axis=(1, 2))), [np.nan]])
@@ -400,10 +410,13 @@ def tracking_fit(res: SimulationResult, kappa: float) -> TrackingFit:
 def tracking(res: SimulationResult) -> ClaimResult | None:
     """``|z - C(t)|`` decays at the declared ``kappa`` (the run's ``tracking_rate``): at every sample the law's
     residual ``|e' + kappa e|`` is within :data:`TRACKING_RTOL`, and in every window of :func:`tracking_fit`
-    the fitted rate lies in its band. ``None`` (not measured) when no rate was declared; a failure when
-    ``kappa dt >= 1`` (the held law overshoots). ``value``: the larger of the worst residual over
-    :data:`TRACKING_RTOL` minus 1 and the largest distance of a rate outside its band over ``kappa``
-    (positive: broken).
+    the fitted rate lies in its band, and in no step does ``|e|`` grow by :data:`TRACKING_JUMP` to above
+    :data:`TRACKING_JUDGED` median floors. ``None`` (not measured) when no rate was declared, when only every
+    ``record_every``-th step was recorded (the law acts at every step), or when nothing but the law at the
+    samples could be judged (no window above the floor, no jump: no evidence of the decay); a failure when
+    ``kappa dt >= 1`` (the held law overshoots). ``value``: the largest of the worst residual over
+    :data:`TRACKING_RTOL` minus 1, the largest distance of a rate outside its band over ``kappa``, and
+    :data:`TRACKING_JUMP` for a jump (positive: broken).
 
     Examples
     --------
@@ -415,13 +428,20 @@ def tracking(res: SimulationResult) -> ClaimResult | None:
     kappa = getattr(res, "tracking_rate", None)
     if kappa is None or not len(res.t):
         return None
+    if res.record_every != 1:  # the law acts every step; only the recorded ones could be checked (found by an
+        return None            # attack: a law ignoring dC/dt on the steps between samples passed)
     if kappa * res.dt >= 1:
         return ClaimResult("tracking", False, np.inf, f"kappa dt = {kappa * res.dt:.3g} >= 1: the held law "
                            "overshoots and cannot decay at kappa", 0)
     fit = tracking_fit(res, kappa)
-    law = np.where(np.isfinite(fit.law), fit.law, 0.0)
+    law = np.where(np.isnan(fit.law), 0.0, fit.law)  # NaN: the last sample, or a state not recorded
     j = int(np.argmax(law))
     law_excess = float(law[j]) / TRACKING_RTOL - 1.0
+    e = fit.error
+    with np.errstate(invalid="ignore"):  # found by an attack: |e| from 2.35 to 24.8 in one step, skipped as floor
+        jumps = np.flatnonzero((e[1:] > TRACKING_JUMP * e[:-1]) & (e[1:] > TRACKING_JUDGED * fit.floor))
+    jump = (f"; |e| grew from {e[jumps[0]]:.3g} to {e[jumps[0] + 1]:.3g} in the step from t={res.t[jumps[0]]:.4g} s: "
+            "the held step does not resolve the law there") if jumps.size else ""
     if len(fit.rates):
         worst = np.maximum(fit.bands[:, 0] - fit.rates, fit.rates - fit.bands[:, 1]) / kappa
         i = int(np.argmax(worst))
@@ -432,10 +452,13 @@ def tracking(res: SimulationResult) -> ClaimResult | None:
                                                     if (worst > 0).any() else None)
     else:
         fitted, band_excess, first_band = "no window above the sampling floor", -np.inf, None
+    if law_excess <= 0 and not jumps.size and not len(fit.rates):
+        return None  # nothing was judged but the law at the samples: no evidence of the decay (not measured)
     detail = (f"{fitted}; kappa {kappa:.3g} 1/s; largest residual |e' + kappa e| {law[j]:.3g} of kappa |e| + |C_t| "
-              f"at t={res.t[j]:.4g} s (allowed {TRACKING_RTOL:g}); sampling floor {fit.floor:.3g}")
-    first = [k for k in (int(np.argmax(law > TRACKING_RTOL)) if law_excess > 0 else None, first_band) if k is not None]
-    value = max(law_excess, band_excess)
+              f"at t={res.t[j]:.4g} s (allowed {TRACKING_RTOL:g}); median sampling floor {fit.floor:.3g}{jump}")
+    first = [k for k in (int(np.argmax(law > TRACKING_RTOL)) if law_excess > 0 else None, first_band,
+                         int(jumps[0]) + 1 if jumps.size else None) if k is not None]
+    value = max(law_excess, band_excess, float(TRACKING_JUMP) if jumps.size else -np.inf)
     return ClaimResult("tracking", value <= 0, value, detail, min(first) if first else None,
                        {"rate outside band / kappa": band_excess, "law residual / allowed": law_excess})
 

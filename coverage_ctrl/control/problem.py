@@ -30,7 +30,13 @@ from .blf import BARRIERS, blf_gradient
 from .declared import Claim, declared_claims
 from .dynamics import virtual_centers
 
-__all__ = ["INPUT_RTOL", "Controller", "Observation", "Scenario"]
+__all__ = ["INPUT_RTOL", "RATE_CHECK_RTOL", "RATE_CHECK_STEP", "Controller", "Observation", "Scenario"]
+
+#: A moving density's ``rate_values`` is compared, when a scenario is made, with a second-order one-sided
+#: difference of its snapshots over ``RATE_CHECK_STEP`` times the duration, to ``RATE_CHECK_RTOL`` of
+#: ``max |rate| + max phi / duration`` at the initial centres.
+RATE_CHECK_STEP = 1e-6
+RATE_CHECK_RTOL = 1e-3
 
 #: ``|u_k| <= w_max_k (1 + INPUT_RTOL)`` counts as within the bound (rounding of ``w0 + gamma``).
 INPUT_RTOL = 1e-12
@@ -125,13 +131,34 @@ class Scenario:
         z0 = self.z0
         self.region.require_inside(z0, "initial virtual centres")
         if is_moving(self.density):  # its snapshot and rate at the start, at points they must take anyway
-            check_density("density.at(0)", self.density.at(0.0), z0)
-            rate = np.asarray(self.density.rate_values(z0, 0.0))
-            if rate.shape != (len(z0),):
-                raise ValueError(f"density.rate_values must map points of shape (M, 2) to values of shape (M,); "
-                                 f"it returned shape {rate.shape} for M = {len(z0)}")
+            self._check_moving(z0)
         else:
             check_density("density", self.density, z0)  # its output shape, at points it must take anyway
+
+    def _check_moving(self, z0: NDArray[np.float64]) -> None:
+        """A moving density's snapshot and rate at ``t = 0`` at the initial centres: shapes, finite rates, and
+        the rate against a one-sided difference of the snapshots (found by an attack: a ``phi_t`` of 0 for a
+        moving ``phi`` made a lagging law look exact to the tracking claim, which trusts ``phi_t``)."""
+        density = self.density
+        check_density("density.at(0)", density.at(0.0), z0)
+        rate = np.asarray(density.rate_values(z0, 0.0), dtype=float)
+        if rate.shape != (len(z0),):
+            raise ValueError(f"density.rate_values must map points of shape (M, 2) to values of shape (M,); "
+                             f"it returned shape {rate.shape} for M = {len(z0)}")
+        if not np.all(np.isfinite(rate)):
+            raise ValueError(f"density.rate_values must be finite; it is {rate.tolist()} at the initial centres")
+        h = RATE_CHECK_STEP * self.duration
+        try:
+            phi = [np.asarray(density.at(k * h)(z0), dtype=float) for k in range(3)]
+        except ValueError:  # the density's life ends within 2 h: nothing to compare
+            return
+        fd = (-3 * phi[0] + 4 * phi[1] - phi[2]) / (2 * h)
+        scale = float(np.abs(rate).max() + np.abs(phi[0]).max() / self.duration)
+        worst = int(np.argmax(np.abs(fd - rate)))
+        if abs(fd[worst] - rate[worst]) > RATE_CHECK_RTOL * scale:
+            raise ValueError(f"density.rate_values is not the time derivative of density.at(t)(q): at the initial "
+                             f"centre of agent {worst} it gives {float(rate[worst])!r} at t = 0, a difference of the "
+                             f"snapshots over {h:.3g} s gives {float(fd[worst])!r}")
 
     def _check_settings(self) -> None:
         """``dt``, ``duration``, ``name`` and the type of ``density``."""

@@ -29,13 +29,14 @@ from typing import Any, NamedTuple, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._common.validation import as_points, check_finite
+from .._common.errors import DensityError
+from .._common.validation import as_points, check_finite, describe_indices
 from ._mixture import fan_moments
-from .density import Density, FunctionDensity, GaussianMixture, _check_quadrature, density_values
+from .density import Density, FunctionDensity, GaussianMixture, Uniform, _check_quadrature, density_values
 from .quadrature import triangle_rule
 from .tessellation import Tessellation
 
-__all__ = ["MASS_CHECK_RTOL", "CentroidRate", "MovingFunctionDensity", "MovingGaussianMixture",
+__all__ = ["MASS_CHECK_RTOL", "UNIFORM_RATE_DEGREE", "CentroidRate", "MovingFunctionDensity", "MovingGaussianMixture",
            "TimeVaryingDensity", "centroid_rate", "density_at", "is_moving"]
 
 #: How far the masses recomputed by :func:`centroid_rate` may differ from the tessellation's
@@ -250,7 +251,7 @@ class MovingGaussianMixture:
         True
         """
         q = as_points("q", q)
-        return self._rate(float(t), q[:, 0], q[:, 1], 0.0, 0.0)
+        return self._rate(_time(t), q[:, 0], q[:, 1], 0.0, 0.0)
 
     def _rate(self, t: float, x: NDArray[np.float64], y: NDArray[np.float64], ox: NDArray[np.float64] | float,
               oy: NDArray[np.float64] | float) -> NDArray[np.float64]:
@@ -318,8 +319,14 @@ class MovingFunctionDensity:
         array([0., 0.])
         """
         q = as_points("q", q)
-        return density_values(FunctionDensity(functools.partial(_call_at, self.phi_t, _time(t)), degree=self.degree,
-                                              refine=self.refine), q)
+        out = self.phi_t(q, _time(t))
+        if np.iscomplexobj(out):
+            raise ValueError(f"phi_t must return real values; it returned {np.asarray(out).dtype}")
+        out = np.asarray(out, dtype=float)
+        if out.shape != (len(q),):  # found by an attack: the message named phi
+            raise ValueError(f"phi_t must map points of shape (M, 2) to values of shape (M,); it returned shape "
+                             f"{out.shape} for M = {len(q)}")
+        return out
 
 
 def _call_at(fn: Callable[[NDArray[np.float64], float], ArrayLike], t: float, q: NDArray[np.float64]) -> ArrayLike:
@@ -392,13 +399,19 @@ def centroid_rate(tess: Tessellation, density: Any, t: float) -> CentroidRate:
     t = _time(t)
     z, cell = tess.points, tess.segment_cell
     p, q = tess.segment[:, 0] - z[cell], tess.segment[:, 1] - z[cell]
-    if isinstance(density, MovingGaussianMixture):
-        snap = density.at(t)
-        sums = fan_moments(z, cell, p, q, snap, n, rate=functools.partial(density._rate, t))
+    snap = density.at(t)
+    if isinstance(snap, GaussianMixture) and snap.adaptive:  # the adaptive rule's own nodes
+        rate = (functools.partial(density._rate, t) if isinstance(density, MovingGaussianMixture)
+                else functools.partial(_absolute_rate, density, t))
+        sums = fan_moments(z, cell, p, q, snap, n, rate=rate)
         m_t, s_t, mr_t, sr_t = sums.mass, sums.first, sums.mass_rate, sums.first_rate
     else:
-        m_t, s_t, mr_t, sr_t = _fixed_rule_sums(z, cell, p, q, density, t)
+        m_t, s_t, mr_t, sr_t = _fixed_rule_sums(z, cell, p, q, density, snap, t)
     mass, first, mass_rate, first_rate = (_per_cell(cell, a, n) for a in (m_t, s_t, mr_t, sr_t))
+    bad = ~(np.isfinite(mass_rate) & np.isfinite(first_rate).all(axis=1))
+    if bad.any():  # found by an attack: a phi_t of NaN came back as NaN rates and blamed the controller
+        raise DensityError(f"the density's d phi / dt is not finite at t={t!r} s in the cells of agents "
+                           f"{describe_indices(np.flatnonzero(bad))}", np.flatnonzero(bad))
     off = np.abs(mass - tess.mass) > MASS_CHECK_RTOL * np.abs(tess.mass)
     if off.any():
         i = int(np.flatnonzero(off)[0])
@@ -414,11 +427,29 @@ def _per_cell(cell: NDArray[np.intp], a: NDArray[np.float64], n: int) -> NDArray
     return np.column_stack([np.bincount(cell, a[:, k], minlength=n) for k in range(a.shape[1])])
 
 
+def _absolute_rate(density: Any, t: float, x: NDArray[np.float64], y: NDArray[np.float64],
+                   ox: NDArray[np.float64], oy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``density.rate_values`` at ``(ox + x, oy + y)``, shaped as the nodes (for a user's density)."""
+    px, py = np.broadcast_arrays(ox + x, oy + y)
+    return np.asarray(density.rate_values(np.column_stack([px.ravel(), py.ravel()]), t), dtype=float).reshape(px.shape)
+
+
+#: The rule for the rate of a density whose snapshot is uniform (exact polygon integrals need no rule; its rate
+#: may vary in space): degree 8, as :class:`~coverage_ctrl.FunctionDensity`'s default.
+UNIFORM_RATE_DEGREE = 8
+
+
 def _fixed_rule_sums(z: NDArray[np.float64], cell: NDArray[np.intp], p: NDArray[np.float64],
-                     q: NDArray[np.float64], density: Any, t: float) -> tuple[NDArray[np.float64], ...]:
-    """Mass, first moment and their rates on every fan triangle, with the density's fixed rule."""
-    snap = density.at(t)
-    bary, w = triangle_rule(int(snap.degree), int(snap.refine))
+                     q: NDArray[np.float64], density: Any, snap: Any, t: float) -> tuple[NDArray[np.float64], ...]:
+    """Mass, first moment and their rates on every fan triangle, with the snapshot's fixed rule."""
+    degree, refine = getattr(snap, "degree", None), getattr(snap, "refine", 0)
+    if degree is None and isinstance(snap, Uniform):
+        degree, refine = UNIFORM_RATE_DEGREE, 0
+    if not isinstance(degree, int | np.integer) or not isinstance(refine, int | np.integer):
+        raise TypeError(f"centroid_rate needs density.at(t) to be a Uniform, an adaptive GaussianMixture or a density "
+                        f"with an integer quadrature degree and refine; got {type(snap).__name__} with degree "
+                        f"{degree!r}, refine {refine!r}")
+    bary, w = triangle_rule(int(degree), int(refine))
     loc = bary[None, :, 1, None] * p[:, None, :] + bary[None, :, 2, None] * q[:, None, :]
     nodes = (loc + z[cell][:, None, :]).reshape(-1, 2)
     area = 0.5 * (p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0])

@@ -12,7 +12,7 @@ import numpy as np
 
 from .._common.validation import is_real
 from ..analysis import claims as C
-from ..control.declared import Claim
+from ..control.declared import Claim, declared_claims
 from ..control.dynamics import agent_model
 from ..simulation.run import simulate
 from .core import Outcome, Property, Subject, combine, declares, is_unicycle, safe_dt
@@ -43,7 +43,10 @@ def check_lloyd_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
     ctl = subject.make_controller(case.scenario, dt)
     same_claims(subject, ctl, case.scenario)
     res = simulate(case.scenario, ctl, dt=dt, duration=case.steps * dt)
-    return with_dt(combine([C.lloyd_descent(res), C.state_constraint(res), *failed_run(res)]), case, dt, unit)
+    # the state constraint only where it is declared: robotarium-lloyd's robots may be l outside, and blaming
+    # that on H's descent would be a false FAIL of h_descent
+    inside = [C.state_constraint(res)] if Claim.REGION_INVARIANCE in declared_claims(ctl) else []
+    return with_dt(combine([C.lloyd_descent(res), *inside, *failed_run(res)]), case, dt, unit)
 
 
 def check_unsaturated_descent(subject: Subject, case: TrajectoryCase) -> Outcome:
