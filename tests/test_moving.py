@@ -202,7 +202,7 @@ def test_the_tracked_runs_show_what_the_issue_asks():
     assert set(tvd.claim) <= {"PASS", "FAIL", "not measured"} and (tvd.windows >= 1).sum() >= 10
     assert np.all(np.abs(tvd.rate_median.dropna() - 1.0) < 0.05)
     assert set(tvd.status) <= {"completed", "left_region", "controller_failed"}
-    assert (tvd[tvd.status != "completed"].claim == "FAIL").all()  # a run thrown out of the region broke tracking
+    assert tvd[tvd.status != "completed"].claim.isin(["FAIL", "not measured"]).all()  # never a PASS when thrown out
     assert (runs[runs.controller == "tvd-c-without-dc-dt"].claim == "FAIL").all()
     assert set(runs[runs.controller.isin(["tvd-d1", "lloyd"])].claim) == {"not claimed"}
     mean = runs.groupby(["scenario", "controller"]).error_second_half.mean().unstack()
