@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._common.errors import ControllerFailure
+from .._common.validation import is_real
 from .declared import Claim
 from .problem import Controller, Observation
 
@@ -56,8 +57,7 @@ def drift_terms(obs: Observation, kappa: float) -> tuple[NDArray[np.float64], ND
 
 
 def _check_kappa(kappa: Any) -> None:
-    if isinstance(kappa, bool) or not isinstance(kappa, int | float | np.integer | np.floating) or not (
-            np.isfinite(kappa) and kappa > 0):
+    if not (is_real(kappa) and np.isfinite(kappa) and kappa > 0):
         raise ValueError(f"kappa must be a finite number > 0 (1/s); got {kappa!r}")
 
 
@@ -94,8 +94,7 @@ class TVDCentralised(Controller):
     def __post_init__(self) -> None:
         _check_kappa(self.kappa)
         c = self.cond_max
-        if isinstance(c, bool) or not isinstance(c, int | float | np.integer | np.floating) or not (
-                np.isfinite(c) and c >= 1):
+        if not (is_real(c) and np.isfinite(c) and c >= 1):
             raise ValueError(f"cond_max must be a finite number >= 1; got {c!r}")
 
     def tracking_rate(self, scenario: Any) -> float:

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._common.errors import DensityError
-from .._common.validation import as_points, check_finite, describe_indices
+from .._common.validation import as_points, check_finite, describe_indices, is_real
 from ._mixture import fan_moments
 from .density import Density, FunctionDensity, GaussianMixture, Uniform, _check_quadrature, density_values
 from .quadrature import triangle_rule
@@ -93,7 +93,7 @@ def density_at(density: Any, t: float) -> Density:
 
 
 def _time(t: object) -> float:
-    if isinstance(t, bool) or not isinstance(t, int | float | np.integer | np.floating) or not np.isfinite(t):
+    if not (is_real(t) and np.isfinite(t)):
         raise ValueError(f"t must be a finite number of seconds; got {t!r}")
     return float(t)
 

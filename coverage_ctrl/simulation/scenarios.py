@@ -17,6 +17,7 @@ from ..control.problem import Scenario
 from ..geometry.density import Density, Uniform
 from ..geometry.moving import MovingGaussianMixture, TimeVaryingDensity
 from ..geometry.region import Region, random_points
+from ..geometry.tessellation import tessellate
 
 __all__ = [
     "AUTHORS_CASES",
@@ -350,8 +351,6 @@ def _moving(region: Region, density: MovingGaussianMixture, n: int, seed: int, n
         raise ValueError(f"n must be an integer from 1 to 50; got {n!r}")
     if not (is_integer(seed) and seed >= 0):
         raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
-    from ..geometry.tessellation import tessellate
-
     rng = np.random.default_rng(seed)
     z = random_points(region, n, rng, margin=0.05 * region.diameter, min_separation=0.1 * np.sqrt(region.area / n))
     start = density.at(0.0)
