@@ -69,6 +69,7 @@ from .geometry.moving import (
     TimeVaryingDensity,
     centroid_rate,
     density_at,
+    density_life,
 )
 from .geometry.quadrature import segment_rule, triangle_rule
 from .geometry.region import Region, random_points
@@ -138,6 +139,7 @@ __all__ = [
     "coverage_cost",
     "coverage_cost_gradient",
     "density_at",
+    "density_life",
     "integrator_step",
     "near_identity",
     "newton_cvt",

@@ -275,3 +275,51 @@ def test_moving_densities_check_times_and_name_phi_t():
     d = MovingFunctionDensity(lambda q, t: 1.0 + 0 * q[:, 0], lambda q, t: np.zeros((len(q), 1)))
     with pytest.raises(ValueError, match=r"phi_t must map points of shape \(M, 2\)"):
         d.rate_values(np.zeros((3, 2)), 0.0)
+
+
+def test_static_density_claims_are_not_covered_where_the_density_moves():
+    # found: Lloyd's h_descent FAILed on a moving Gaussian, where the density, not Lloyd, raised H
+    from coverage_ctrl.analysis.claims import claim_outcomes
+    from coverage_ctrl.control.declared import STATIC_DENSITY_CLAIMS
+
+    s = scenarios.moving_gaussian()
+    res = simulate(s, LloydIntegrator(1.0), duration=4.0)
+    assert np.any(np.diff(res.H) > 0)  # H does rise: judged as descent, the claim would fail
+    checks = claim_checks(res)
+    out = claim_outcomes(res, checks)
+    for c in STATIC_DENSITY_CLAIMS:
+        assert checks[c] is None
+        assert out[f"claim_{c}"] == "not covered (density moves)"
+    assert out["claim_region_invariance"] == "PASS"  # the density-free claims are still judged
+    # the same law on the density frozen at t = 0 is judged as before
+    frozen = simulate(Scenario(s.region, s.pose0, s.v, s.omega0, s.w_max, density=s.density.at(0.0)),
+                      LloydIntegrator(1.0), duration=4.0)
+    assert claim_outcomes(frozen)["claim_h_descent"] == "PASS"
+
+
+def test_a_density_whose_rate_fails_mid_run_ends_the_run_with_a_status():
+    # found: d phi/dt turning NaN at t = 0.5 s, computed lazily for TVD-C, left simulate as a DensityError
+    s = scenarios.moving_gaussian()
+    d = MovingFunctionDensity(lambda q, t: 1.0 + 0.01 * t * q[:, 0],
+                              lambda q, t: 0.01 * q[:, 0] if t < 0.5 else np.nan * q[:, 0], degree=2)
+    res = simulate(Scenario(s.region, s.pose0, s.v, s.omega0, s.w_max, density=d), TVDCentralised(), duration=1.0)
+    assert res.status.code == "tessellation_failed"
+    assert "of the density's rate that the controller asked for" in res.status.message
+    assert res.status.time == pytest.approx(0.5)
+
+
+def test_a_run_must_end_within_the_densitys_life():
+    # found: a shrinking Gaussian's snapshot raised ValueError out of simulate mid-run
+    from coverage_ctrl import density_life
+
+    s = scenarios.moving_gaussian()
+    g = s.density
+    shrinking = MovingGaussianMixture(g.means, g.covs, g.weights, velocities=g.velocities,
+                                      growth=[-0.2] * len(g.weights), base=g.base)
+    assert density_life(shrinking) == pytest.approx(5.0) and density_life(g) == np.inf
+    with pytest.raises(ValueError, match=r"duration 100 s reaches the end of the density's life at t=5 s"):
+        Scenario(s.region, s.pose0, s.v, s.omega0, s.w_max, density=shrinking)
+    ok = Scenario(s.region, s.pose0, s.v, s.omega0, s.w_max, density=shrinking, duration=4.0)
+    with pytest.raises(ValueError, match=r"duration 6 s reaches the end of the density's life"):
+        simulate(ok, LloydIntegrator(1.0), duration=6.0)
+    assert simulate(ok, LloydIntegrator(1.0), duration=1.0).status.code == "completed"

@@ -49,9 +49,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..control.blf import coverage_cost_gradient
-from ..control.declared import Claim
+from ..control.declared import STATIC_DENSITY_CLAIMS, Claim
 from ..control.dynamics import agent_model
 from ..control.problem import INPUT_RTOL
+from ..geometry.moving import is_moving
 from ..geometry.tessellation import tessellate
 from ..simulation.run import SimulationResult, StatusCode
 
@@ -676,7 +677,9 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
       scenario's ``safety_radius``);
     * ``tracking``: :func:`tracking` (``None`` unless a ``tracking_rate`` was declared).
 
-    A run that recorded no valid sample (stopped at ``t = 0``) has every claim ``None``.
+    A run that recorded no valid sample (stopped at ``t = 0``) has every claim ``None``; so has every claim
+    of :data:`~coverage_ctrl.control.declared.STATIC_DENSITY_CLAIMS` on a run whose density moves (their
+    statements do not hold there: :func:`claim_outcomes` reports them "not covered (density moves)").
 
     Examples
     --------
@@ -711,6 +714,8 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
     out[Claim.DISTRIBUTED] = None
     out[Claim.SEPARATION] = separation(res)
     out[Claim.TRACKING] = tracking(res)
+    if is_moving(res.scenario.density):  # found: Lloyd's h_descent FAILed where the density, not Lloyd, raised H
+        out.update(dict.fromkeys(STATIC_DENSITY_CLAIMS))
     return out
 
 
@@ -723,7 +728,8 @@ class ClaimOutcome(StrEnum):
     ('FAIL', 'not claimed (broken)', 'not measured')
     >>> str(ClaimOutcome.of(True, False, covered=False))
     'not covered (start outside its set)'
-
+    >>> str(ClaimOutcome.MOVING_DENSITY)
+    'not covered (density moves)'
     """
 
     PASS = "PASS"
@@ -732,6 +738,8 @@ class ClaimOutcome(StrEnum):
     NOT_CLAIMED_BROKEN = "not claimed (broken)"
     NOT_MEASURED = "not measured"
     NOT_COVERED = "not covered (start outside its set)"
+    #: a claim of :data:`~coverage_ctrl.control.declared.STATIC_DENSITY_CLAIMS` on a run whose density moves
+    MOVING_DENSITY = "not covered (density moves)"
 
     @classmethod
     def of(cls, declared: bool, ok: bool | None, covered: bool = True) -> ClaimOutcome:
@@ -750,7 +758,9 @@ class ClaimOutcome(StrEnum):
 def claim_outcomes(res: SimulationResult, checks: dict[Claim, ClaimResult | None] | None = None) -> dict[str, str]:
     """Per claim of the vocabulary, ``claim_<name>``: its :class:`ClaimOutcome` on one run (the columns of the
     scenario suite, sweeps with ``claims = true`` and the leaderboard); ``checks``: :func:`claim_checks` of
-    ``res``, if computed already.
+    ``res``, if computed already. On a run whose density moves, the claims of
+    :data:`~coverage_ctrl.control.declared.STATIC_DENSITY_CLAIMS` are :attr:`ClaimOutcome.MOVING_DENSITY`,
+    declared or not.
 
     Examples
     --------
@@ -761,7 +771,9 @@ def claim_outcomes(res: SimulationResult, checks: dict[Claim, ClaimResult | None
     """
     checks = claim_checks(res) if checks is None else checks
     covered = getattr(res, "start_outside", None) is None
-    return {f"claim_{c}": str(ClaimOutcome.of(c in res.claims, None if r is None else r.ok, covered))
+    moving = is_moving(res.scenario.density)
+    return {f"claim_{c}": str(ClaimOutcome.MOVING_DENSITY if moving and c in STATIC_DENSITY_CLAIMS
+                              else ClaimOutcome.of(c in res.claims, None if r is None else r.ok, covered))
             for c, r in checks.items()}
 
 

@@ -321,11 +321,14 @@ def _claim_cell(col: Any) -> str:
     judged = int(counts.get("PASS", 0) + counts.get("FAIL", 0))
     broken, held = int(counts.get("not claimed (broken)", 0)), int(counts.get("not claimed (held)", 0))
     uncovered = int(counts.get("not covered (start outside its set)", 0))
-    if judged or uncovered:
+    moving = int(counts.get("not covered (density moves)", 0))
+    if judged or uncovered or moving:
         fails = int(counts.get("FAIL", 0))
         cell = (f"FAIL {fails}/{judged}" if fails else f"PASS {judged}/{judged}") if judged else "-"
         if uncovered:  # runs from starts its claims do not cover: neither evidence for nor against
             cell += f"; start not covered on {uncovered} runs"
+        if moving:  # a static-density claim where the density moves: neither evidence for nor against
+            cell += f"; density moves on {moving} runs"
         if broken + held:  # never hide runs where the claim was not declared (claims that vary by scenario)
             cell += f"; not declared on {broken + held} runs (broken on {broken})"
         return cell

@@ -29,8 +29,8 @@ from .._common.validation import is_integer, is_real
 from .blf import BARRIERS
 from .dynamics import agent_model
 
-__all__ = ["CLAIM_TEXT", "Claim", "declaration_help", "declared_barrier", "declared_claims", "declared_hops",
-           "declared_input_limit", "declared_separation", "declared_tracking_rate"]
+__all__ = ["CLAIM_TEXT", "STATIC_DENSITY_CLAIMS", "Claim", "declaration_help", "declared_barrier", "declared_claims",
+           "declared_hops", "declared_input_limit", "declared_separation", "declared_tracking_rate"]
 
 
 class Claim(StrEnum):
@@ -72,6 +72,13 @@ CLAIM_TEXT: dict[Claim, str] = {
     Claim.TRACKING: "|z - C(t)| decays exponentially at the declared tracking_rate (fitted over windows of one time "
                     "constant, within the sampling allowance) while it is above the sampling floor",
 }
+
+
+#: The claims whose statement needs a density that does not move: descent of V or H (a moving density changes
+#: both with the centres held still) and convergence to a CVT (of which density?). On a run whose scenario's
+#: density moves they are neither PASS nor FAIL, declared or not: "not covered (density moves)"
+#: (:func:`~coverage_ctrl.analysis.claims.claim_outcomes`); ``tracking`` is the claim made for such runs.
+STATIC_DENSITY_CLAIMS: frozenset[Claim] = frozenset({Claim.V_DESCENT, Claim.H_DESCENT, Claim.CONVERGENCE})
 
 
 def declaration_help(name: str = "this controller") -> str:

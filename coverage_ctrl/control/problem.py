@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from .._common.validation import check_finite, is_real, per_agent
 from ..geometry.density import Density, Uniform, check_density
 from ..geometry.jacobian import BlockJacobian, centroid_jacobian
-from ..geometry.moving import CentroidRate, TimeVaryingDensity, centroid_rate, is_moving
+from ..geometry.moving import CentroidRate, TimeVaryingDensity, centroid_rate, density_life, is_moving
 from ..geometry.region import Region
 from ..geometry.tessellation import Tessellation
 from .blf import BARRIERS, blf_gradient
@@ -140,6 +140,10 @@ class Scenario:
         the rate against a one-sided difference of the snapshots (found by an attack: a ``phi_t`` of 0 for a
         moving ``phi`` made a lagging law look exact to the tracking claim, which trusts ``phi_t``)."""
         density = self.density
+        life = density_life(density)
+        if not self.duration < life:  # the scenario's own horizon must lie within the density's life
+            raise ValueError(f"duration {self.duration:g} s reaches the end of the density's life at t={life:g} s "
+                             f"(a covariance scale 1 + growth t reaches 0 there): choose a duration below {life:g} s")
         check_density("density.at(0)", density.at(0.0), z0)
         rate = np.asarray(density.rate_values(z0, 0.0), dtype=float)
         if rate.shape != (len(z0),):

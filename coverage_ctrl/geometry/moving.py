@@ -22,6 +22,7 @@ The centroid rate of cell ``V_i`` (``z`` fixed, so the cell is fixed):
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol, runtime_checkable
@@ -37,7 +38,7 @@ from .quadrature import triangle_rule
 from .tessellation import Tessellation
 
 __all__ = ["MASS_CHECK_RTOL", "UNIFORM_RATE_DEGREE", "CentroidRate", "MovingFunctionDensity", "MovingGaussianMixture",
-           "TimeVaryingDensity", "centroid_rate", "density_at", "is_moving"]
+           "TimeVaryingDensity", "centroid_rate", "density_at", "density_life", "is_moving"]
 
 #: How far the masses recomputed by :func:`centroid_rate` may differ from the tessellation's
 #: (relative) before it refuses a tessellation that was not made with ``density.at(t)``.
@@ -90,6 +91,25 @@ def density_at(density: Any, t: float) -> Density:
     ([[1.0, 0.0]], 3.0)
     """
     return density.at(t) if is_moving(density) else density
+
+
+def density_life(density: Any) -> float:
+    """The first time (s) at which ``density`` stops being defined: its ``life`` if it states one (a
+    :class:`MovingGaussianMixture` that shrinks), else ``inf`` (a static density, or a moving one that states
+    none). A run must end before it (:func:`~coverage_ctrl.simulation.plan.run_plan` refuses one that would not).
+
+    Parameters
+    ----------
+    density : Density or TimeVaryingDensity
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Uniform
+    >>> density_life(Uniform()), density_life(MovingGaussianMixture([[0, 0]], [np.eye(2)], [1.0], growth=[-0.25]))
+    (inf, 4.0)
+    """
+    life = getattr(density, "life", math.inf) if is_moving(density) else math.inf
+    return float(life)
 
 
 def _time(t: object) -> float:
@@ -177,6 +197,18 @@ class MovingGaussianMixture:
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "_first", first)
+
+    @property
+    def life(self) -> float:
+        """The first time at which a covariance scale ``1 + growth_k t`` reaches 0 (s); ``inf`` if none shrinks.
+
+        Examples
+        --------
+        >>> MovingGaussianMixture([[0, 0], [1, 1]], [np.eye(2)] * 2, [1.0, 1.0], growth=[-0.5, 2.0]).life
+        2.0
+        """
+        shrinking = self.growth[self.growth < 0]
+        return float(np.min(-1.0 / shrinking)) if len(shrinking) else math.inf
 
     def _scale(self, t: float) -> NDArray[np.float64]:
         s = 1.0 + self.growth * t

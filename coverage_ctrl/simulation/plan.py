@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from .._common.validation import is_integer, is_real
 from ..control.problem import Scenario
+from ..geometry.moving import density_life
 
 __all__ = ["MAX_STEPS", "MEMORY_SHARE", "REFERENCE_AGENT_STEP_S", "REFERENCE_STEP_S", "RunPlan", "available_memory",
            "format_bytes", "format_seconds", "recording_bytes", "run_plan"]
@@ -241,4 +242,8 @@ def run_plan(scenario: Scenario, dt: float | None = None, duration: float | None
         raise ValueError(f"dt must be at most the duration; got dt {dt:g} s over {duration:g} s (one step would "
                          f"overshoot the horizon)")
     n_steps = max(1, math.floor(steps + 0.5 + 1e-9))  # nearest whole step, halves up (0.075 / 0.05 is 2)
+    life = density_life(scenario.density)
+    if n_steps * dt >= life:  # found: a shrinking Gaussian's snapshot raised out of simulate mid-run
+        raise ValueError(f"duration {n_steps * dt:g} s reaches the end of the density's life at t={life:g} s (a "
+                         f"covariance scale 1 + growth t reaches 0 there): choose a duration below {life:g} s")
     return RunPlan(float(dt), float(duration), n_steps, int(record_every), scenario.n)

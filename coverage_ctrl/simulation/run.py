@@ -31,7 +31,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .._common.errors import AgentError, ControllerFailure, TessellationError
+from .._common.errors import AgentError, ControllerFailure, DensityError, TessellationError
 from .._common.progress import Progress
 from ..control.blf import blf_values
 from ..control.declared import (
@@ -415,6 +415,11 @@ def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, mod
                 failed = None
             except ControllerFailure as exc:  # the controller says its input cannot be trusted: never apply it
                 u_cmd, problem, failed = None, f"the controller failed: {exc}", exc
+            except DensityError as exc:  # found: d phi/dt of a user's moving density turning NaN mid-run, computed
+                # lazily for the controller (Observation.centroid_rate), left simulate as an exception
+                raise _Stop(Status(StatusCode.TESSELLATION_FAILED, f"at t={t:g} s, of the density's rate that the "
+                                   f"controller asked for: {exc}", agent=exc.agents[0] if exc.agents else None,
+                                   time=t)) from None
             u = u_cmd if channel is None or u_cmd is None else channel.apply(u_cmd, t)
             zdot = None if u is None else model.centre_velocity(pose, v, omega0, u)
             if rec.due(step):

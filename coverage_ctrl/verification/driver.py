@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .._common.errors import ControllerFailure
+from .._common.errors import ControllerFailure, DensityError
 from ..control.declared import declared_barrier, declared_claims, declared_hops, declared_input_limit
 from ..simulation.ensemble import is_pointwise
 from ..simulation.run import check_inputs
@@ -169,8 +169,8 @@ class Guarded:
     def inputs(self, obs: Any) -> np.ndarray:
         try:
             u = self.inner.inputs(obs)
-        except ControllerFailure:  # the law's own "no valid input here": simulate ends the run controller_failed
-            raise
+        except (ControllerFailure, DensityError):  # the law's own "no valid input here", or the density's rate
+            raise  # failing where the controller asked for it: simulate ends the run with a status
         except (Exception, SystemExit) as exc:
             raise ControllerError(f"inputs() raised {type(exc).__name__}: {exc} (at t={obs.t:g} s, "
                                   f"{len(obs.z)} agents)", "raised", exc) from exc
