@@ -37,6 +37,7 @@ CATCHERS = {  # mutant -> the property aimed at it
     "stall-3s": "liveness",
     "stall-half": "liveness",
     "stall-late": "liveness",
+    "tvd-c-without-dc-dt": "tracking",
 }
 
 

@@ -208,7 +208,10 @@ class MovingGaussianMixture:
         2.0
         """
         shrinking = self.growth[self.growth < 0]
-        return float(np.min(-1.0 / shrinking)) if len(shrinking) else math.inf
+        if not len(shrinking):
+            return math.inf
+        with np.errstate(over="ignore"):  # a growth of -5e-324 lives for ever (inf), not a warning
+            return float(np.min(-1.0 / shrinking))
 
     def _scale(self, t: float) -> NDArray[np.float64]:
         s = 1.0 + self.growth * t

@@ -590,12 +590,13 @@ for _spec in (
                    color="tab:olive", label="Robotarium Lloyd + certificates"),
     ControllerSpec("tvd-c", lambda gain, s, dt: TVDCentralised(kappa=gain),
                    "TVDCentralised(kappa = gain 1/s): z' = (I - dC/dz)^-1 (kappa (C - z) + dC/dt), Lee et al. 2015",
-                   agent="integrator", note="time-varying densities, centralised: e' = -kappa e (no verifier "
-                   "property yet: the tracking claim is checked on runs)",
+                   agent="integrator", verify=TVDCentralised,
+                   note="time-varying densities, centralised: e' = -kappa e where I - dC/dz is invertible",
                    color="tab:brown", label="TVD-C"),
     ControllerSpec("tvd-d1", lambda gain, s, dt: TVDDistributed(kappa=gain),
                    "TVDDistributed(kappa = gain 1/s): z' = (I + dC/dz) (kappa (C - z) + dC/dt), Lee et al. 2015",
-                   agent="integrator", note="time-varying densities, two hops: the first Neumann term, no guarantee",
+                   agent="integrator", verify=TVDDistributed,
+                   note="time-varying densities, two hops: the first Neumann term, no guarantee",
                    color="tab:pink", label="TVD-D1"),
 ):
     register_controller(_spec)

@@ -14,6 +14,7 @@ family (module)           properties
 :mod:`~.distributedness`  ``distributedness``, ``message_passing``
 :mod:`~.descent`          ``lloyd_descent``, ``unsaturated_descent`` (the baselines)
 :mod:`~.separation`       ``separation`` (robots apart, from separated starts)
+:mod:`~.tracking`         ``tracking`` (``e' = -kappa e`` on moving densities)
 ========================  ===========================================================
 
 The shared core (:class:`~.core.Subject`, :class:`~.core.Outcome`,
@@ -49,6 +50,7 @@ from .partition import (
     geometry_cases,
 )
 from .separation import SEPARATION, check_separation, separation_cases
+from .tracking import TRACKING, TrackingCase, check_tracking, tracking_cases
 from .trajectories import TrajectoryCase, degenerate_scenarios, trajectory_cases
 
 __all__ = [
@@ -58,6 +60,7 @@ __all__ = [
     "PerturbationCase",
     "Property",
     "Subject",
+    "TrackingCase",
     "TrajectoryCase",
     "check_blf_invariance",
     "check_distributedness",
@@ -67,6 +70,7 @@ __all__ = [
     "check_message_passing",
     "check_partition",
     "check_separation",
+    "check_tracking",
     "check_unsaturated_descent",
     "degenerate_geometry_cases",
     "degenerate_scenarios",
@@ -78,6 +82,7 @@ __all__ = [
     "perturbation_cases",
     "safe_dt",
     "separation_cases",
+    "tracking_cases",
     "trajectory_cases",
 ]
 
@@ -92,4 +97,5 @@ PROPERTIES: dict[str, Property] = {p.name: p for p in (
     LLOYD_DESCENT,
     UNSATURATED_DESCENT,
     SEPARATION,
+    TRACKING,
 )}

@@ -37,6 +37,7 @@ from ..control.declared import Claim, declared_claims
 from ..control.dynamics import agent_model
 from ..control.problem import Observation, Scenario
 from ..geometry.jacobian import centroid_jacobian
+from ..geometry.moving import density_at
 from ..geometry.tessellation import Tessellation, tessellate
 from ..simulation.registry import ControllerRecipe
 from .driver import Guarded, ScenarioRefused, make_guarded
@@ -289,7 +290,8 @@ def observe(scenario: Scenario, subject: Subject | None = None, pose: NDArray[np
     dt = safe_dt(scenario) if dt is None else dt
     barrier = "unit" if subject is None or subject.controller is None else getattr(
         subject.make_controller(scenario, dt), "barrier", "unit")  # the BLF behind obs.g, as simulate has it
-    return Observation.from_scenario(scenario, pose, z, tess_fn(z, scenario.region, scenario.density), t=t, dt=dt,
+    density = density_at(scenario.density, t)  # a moving density's snapshot at t
+    return Observation.from_scenario(scenario, pose, z, tess_fn(z, scenario.region, density), t=t, dt=dt,
                                      barrier=barrier)
 
 

@@ -27,8 +27,8 @@ __all__ = ["MUTANTS", "WithoutFeedForward"]
 class WithoutFeedForward(TVDCentralised):
     """TVD-C without its ``dC/dt`` term (issue 26's mutant), still declaring the tracking claim.
 
-    Not in :data:`MUTANTS`: no verifier property checks the tracking claim yet; ``tests/test_moving.py`` and
-    ``benchmarks/tracking.py`` show the claim catching it on runs of the moving-density scenarios.
+    Caught by the verifier's ``tracking`` property (:mod:`~coverage_ctrl.verification.tracking`); on runs of the
+    moving-density scenarios, by the tracking claim (``tests/test_moving.py``, ``benchmarks/tracking.py``).
 
     Examples
     --------
@@ -194,4 +194,6 @@ MUTANTS: dict[str, Subject] = {s.name: s for s in (
             note="centroid = mean of the cell's vertices", aimed_at="partition"),
     Subject("unclipped-voronoi-cell", tessellate=_unclipped_tessellate,
             note="cells not clipped to the region", aimed_at="partition"),
+    Subject("tvd-c-without-dc-dt", controller=WithoutFeedForward, note="TVD-C without its dC/dt term",
+            aimed_at="tracking"),
 )}

@@ -432,7 +432,7 @@ PROPERTY_CLAIMS: dict[str, tuple[Claim, ...]] = {
     "blf_invariance": (Claim.REGION_INVARIANCE, Claim.V_DESCENT, Claim.INPUT_BOUND),
     "distributedness": (Claim.DISTRIBUTED,), "message_passing": (Claim.DISTRIBUTED,),
     "lloyd_descent": (Claim.H_DESCENT,), "unsaturated_descent": (Claim.H_DESCENT,),
-    "separation": (Claim.SEPARATION,),
+    "separation": (Claim.SEPARATION,), "tracking": (Claim.TRACKING,),
 }
 
 

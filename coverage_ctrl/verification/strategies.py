@@ -22,6 +22,7 @@ from .._common.errors import RegionError
 from ..control.dynamics import poses_from_centers
 from ..control.problem import Scenario
 from ..geometry.density import Density, GaussianMixture, Uniform
+from ..geometry.moving import MovingGaussianMixture
 from ..geometry.region import Region
 from ._strategy_args import (
     StrategyArgumentError,
@@ -35,6 +36,7 @@ from ._strategy_args import (
 )
 
 __all__ = [
+    "MAX_SHRINK",
     "SIGNS",
     "AgentParams",
     "StrategyArgumentError",
@@ -46,6 +48,7 @@ __all__ = [
     "densities",
     "gain_fractions",
     "headings",
+    "moving_densities",
     "outward_headings",
     "scenarios",
 ]
@@ -170,6 +173,13 @@ def densities(draw: st.DrawFn, region: Region, *, allow_mixture: bool = True) ->
     """
     if not allow_mixture or draw(st.booleans()):
         return Uniform(draw(st.sampled_from([1.0, 0.5, 3.0])))
+    means, covs, weights = draw(_bumps(region))
+    return GaussianMixture(means, covs, weights, base=0.05 / region.area, degree=10, refine=1)
+
+
+@st.composite
+def _bumps(draw: st.DrawFn, region: Region) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """1-3 Gaussian bumps sized to ``region``'s bounding box: means (K, 2), covariances (K, 2, 2), weights (K,)."""
     k = draw(st.integers(1, 3))
     lo, hi = region.vertices.min(0), region.vertices.max(0)
     span = float((hi - lo).max())
@@ -180,8 +190,46 @@ def densities(draw: st.DrawFn, region: Region, *, allow_mixture: bool = True) ->
         rho = draw(st.floats(-0.8, 0.8))
         covs.append([[sx**2, rho * sx * sy], [rho * sx * sy, sy**2]])
     weights = [draw(st.floats(0.2, 2.0)) for _ in range(k)]
-    return GaussianMixture(np.array(means), np.array(covs), np.array(weights), base=0.05 / region.area,
-                           degree=10, refine=1)
+    return np.array(means), np.array(covs), np.array(weights)
+
+
+def _moving_args(*, region: Region) -> None:
+    check_type("region", region, Region)
+
+
+#: The longest-lived shrinking bump :func:`moving_densities` draws dies at ``1 / MAX_SHRINK`` s.
+MAX_SHRINK = 0.2
+
+
+@validated(_moving_args)
+@st.composite
+def moving_densities(draw: st.DrawFn, region: Region) -> MovingGaussianMixture:
+    """A :class:`~coverage_ctrl.MovingGaussianMixture` of 1-3 bumps sized to ``region`` (as :func:`densities`)
+    that drift (up to one box size per second in each axis), circle (radius up to 0.3 box sizes, up to 2
+    rad/s) and spread or shrink (``growth`` in ``[-MAX_SHRINK, 0.5]`` 1/s: alive for at least ``1 / MAX_SHRINK``
+    = 5 s), with a positive floor. Shrinks towards one still bump at the box's corner.
+
+    Examples
+    --------
+    >>> square = Region.rectangle(0, 0, 1, 1)
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
+    ...     d = moving_densities(square).example()
+    >>> isinstance(d, MovingGaussianMixture), d.life >= 1 / MAX_SHRINK
+    (True, True)
+    """
+    means, covs, weights = draw(_bumps(region))
+    k = len(weights)
+    span = float((region.vertices.max(0) - region.vertices.min(0)).max())
+    unit = st.floats(-1, 1)
+    velocities = np.array([[draw(unit) * span, draw(unit) * span] for _ in range(k)])
+    radii = np.array([draw(st.floats(0, 0.3)) * span for _ in range(k)])
+    rates = np.array([draw(st.floats(-2, 2)) for _ in range(k)])
+    phases = np.array([draw(st.floats(-np.pi, np.pi)) for _ in range(k)])
+    growth = np.array([draw(st.floats(-MAX_SHRINK, 0.5)) for _ in range(k)])
+    return MovingGaussianMixture(means, covs, weights, velocities=velocities, radii=radii, angular_rates=rates,
+                                 phases=phases, growth=growth, base=0.05 / region.area)
 
 
 @validated(_config_args)
