@@ -1,5 +1,6 @@
 """Tracking a moving density (issue 26): TVD-C, TVD-D1, integrator Lloyd and TVD-C without its ``dC/dt`` term
-(the mutant) on the three moving-density scenarios.
+(the mutant) on the three moving-density scenarios; and for differential drives, TVD-C and TVD-D1 through the
+near-identity map (unsaturated) and the Robotarium's Lloyd (saturated at the robots' speed).
 
 ``python benchmarks/tracking.py`` writes ``reports/tracking/`` (tracked): ``runs.csv`` (one row per run) and
 ``runs.md`` (per scenario and controller: the tracking claim's outcomes, the fitted decay rates of
@@ -34,7 +35,10 @@ from doc_blocks import write_block
 ROOT = Path(__file__).resolve().parents[1]
 KAPPA = 1.0
 CONTROLLERS = {"tvd-c": lambda: cc.TVDCentralised(kappa=KAPPA), "tvd-d1": lambda: cc.TVDDistributed(kappa=KAPPA),
-               "lloyd": lambda: cc.LloydIntegrator(KAPPA), "tvd-c-without-dc-dt": lambda: WithoutFeedForward(KAPPA)}
+               "lloyd": lambda: cc.LloydIntegrator(KAPPA), "tvd-c-without-dc-dt": lambda: WithoutFeedForward(KAPPA),
+               "tvd-c-dd": lambda: cc.TVDCentralisedDiffDrive(kappa=KAPPA),
+               "tvd-d1-dd": lambda: cc.TVDDistributedDiffDrive(kappa=KAPPA),
+               "robotarium-lloyd": lambda: cc.RobotariumLloyd(gain=KAPPA)}
 
 
 def max_condition(res: cc.SimulationResult, every: int = 10) -> float:

@@ -59,7 +59,7 @@ from .control.dynamics import (
 )
 from .control.lifted import RobotariumLloyd, RobotariumLloydBC
 from .control.problem import INPUT_RTOL, Controller, Observation, Scenario
-from .control.tracking import TVDCentralised, TVDDistributed
+from .control.tracking import TVDCentralised, TVDCentralisedDiffDrive, TVDDistributed, TVDDistributedDiffDrive
 from .geometry.density import Density, FunctionDensity, GaussianMixture, Uniform
 from .geometry.jacobian import BlockJacobian, centroid_jacobian
 from .geometry.moving import (
@@ -118,7 +118,9 @@ __all__ = [
     "Status",
     "StatusCode",
     "TVDCentralised",
+    "TVDCentralisedDiffDrive",
     "TVDDistributed",
+    "TVDDistributedDiffDrive",
     "Tessellation",
     "TessellationError",
     "TimeVaryingDensity",

@@ -323,3 +323,24 @@ def test_a_run_must_end_within_the_densitys_life():
     with pytest.raises(ValueError, match=r"duration 6 s reaches the end of the density's life"):
         simulate(ok, LloydIntegrator(1.0), duration=6.0)
     assert simulate(ok, LloydIntegrator(1.0), duration=1.0).status.code == "completed"
+
+
+def test_tvd_for_differential_drives_moves_the_look_ahead_points_as_tvd_c_asks():
+    from coverage_ctrl import TVDCentralisedDiffDrive, TVDDistributedDiffDrive
+    from coverage_ctrl.control.dynamics import DiffDriveModel
+    from coverage_ctrl.verification.core import Subject, observe
+
+    s = scenarios.circling_gaussian()
+    for dd, base in ((TVDCentralisedDiffDrive, TVDCentralised), (TVDDistributedDiffDrive, TVDDistributed)):
+        obs = observe(s, Subject(dd.name, controller=dd), t=2.0, dt=s.dt)
+        u = dd(kappa=1.5).inputs(obs)
+        zdot = DiffDriveModel().centre_velocity(obs.pose, s.v, s.omega0, u)
+        np.testing.assert_allclose(zdot, base(kappa=1.5).inputs(obs), rtol=1e-12, atol=1e-12 * np.abs(zdot).max())
+    assert CONTROLLERS["tvd-c-dd"].agent == "diff-drive" and CONTROLLERS["tvd-d1-dd"].agent == "diff-drive"
+    m = scenarios.moving_gaussian()
+    res = simulate(m, build_controller("tvd-c-dd", 2.0, m, m.dt), duration=3.0)
+    assert res.agent == "diff-drive" and res.status.code == "completed"
+    assert tracking(res).ok, tracking(res).detail
+    ref = simulate(m, TVDCentralised(kappa=2.0), duration=3.0)  # the same law on integrators: the same error
+    np.testing.assert_allclose(tracking_fit(res, 2.0).error, tracking_fit(ref, 2.0).error, rtol=0.05,
+                               atol=1e-3 * m.region.diameter)

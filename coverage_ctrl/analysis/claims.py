@@ -700,22 +700,23 @@ def claim_checks(res: SimulationResult) -> dict[Claim, ClaimResult | None]:
     declared = res.claims
     if not len(res.t) or not np.isfinite(res.centroid[:, 0, 0]).any():  # no valid sample: nothing to measure
         return dict.fromkeys(Claim)
+    static = not is_moving(res.scenario.density)  # found: Lloyd's h_descent FAILed where the density raised H
     out: dict[Claim, ClaimResult | None] = {
         Claim.REGION_INVARIANCE: state_constraint(res),
         Claim.INPUT_BOUND: input_bound(res) if turns or res.input_limit is not None else None,  # turns: a robot bound
-        Claim.V_DESCENT: blf_descent(res),
+        Claim.V_DESCENT: blf_descent(res) if static else None,
     }
-    if turns and not agent_model(res.agent).steers_centre:
+    if not static:
+        out[Claim.H_DESCENT] = None
+    elif turns and not agent_model(res.agent).steers_centre:
         every = 1 if Claim.H_DESCENT in declared else -(-len(res.t) // UNDECLARED_SAMPLES)
         out[Claim.H_DESCENT] = predecessor_descent(res, every)
     else:  # the centre moves as commanded: H is held to a descent per step
         out[Claim.H_DESCENT] = lloyd_descent(res)
-    out[Claim.CONVERGENCE] = liveness(res)
+    out[Claim.CONVERGENCE] = liveness(res) if static else None
     out[Claim.DISTRIBUTED] = None
     out[Claim.SEPARATION] = separation(res)
     out[Claim.TRACKING] = tracking(res)
-    if is_moving(res.scenario.density):  # found: Lloyd's h_descent FAILed where the density, not Lloyd, raised H
-        out.update(dict.fromkeys(STATIC_DENSITY_CLAIMS))
     return out
 
 

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from ..control.dynamics import agent_model
 from ..control.problem import INPUT_RTOL
+from ..geometry.moving import density_at
 from ..geometry.region import Region, random_points
 from ..geometry.tessellation import tessellate
 from ..simulation.run import SimulationResult
@@ -265,7 +266,8 @@ _CVT_NONE = {"cvt_class": "no valid state", "residual_over_cell": float("nan"), 
 
 
 def cvt_quality(res: SimulationResult, *, near: float = 0.1) -> dict[str, Any]:
-    """Which CVT a run ended at (:func:`~coverage_ctrl.analysis.cvt.classify_state` on its last valid state).
+    """Which CVT a run ended at (:func:`~coverage_ctrl.analysis.cvt.classify_state` on its last valid state;
+    for a density that moves, a CVT of its snapshot at that state's time).
 
     Returns ``cvt_class`` (one of :data:`~coverage_ctrl.analysis.cvt.CVT_CLASSES`, or ``"no valid state"``
     with NaN values when the run recorded none), ``residual_over_cell``
@@ -287,7 +289,8 @@ def cvt_quality(res: SimulationResult, *, near: float = 0.1) -> dict[str, Any]:
         return {**_CVT_NONE, "cvt_message": f"the run recorded no valid state ({res.status})"}
     z = np.asarray(res.z[ok][-1])
     s = res.scenario
-    rep = classify_state(z, s.region, s.density, near=near)
+    density = density_at(s.density, float(res.t[ok][-1]))  # a moving density: its snapshot at the last state's time
+    rep = classify_state(z, s.region, density, near=near)
     return {"cvt_class": rep.kind, "residual_over_cell": rep.residual, "cvt_H": rep.H,
             "cvt_negative_modes": rep.negative_modes if rep.eigenvalues.size else -1,
             "cvt_min_eig": float(rep.eigenvalues[0]) if rep.eigenvalues.size else float("nan"),

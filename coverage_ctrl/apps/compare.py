@@ -23,8 +23,8 @@ claim that held on every run is evidence on these starts, not a proof.
 
 Examples
 --------
->>> sorted(FAMILIES)
-['authors-cases', 'authors-rectangle', 'convex', 'pentagon', 'pentagon-gmm', 'robotarium']
+>>> sorted(FAMILIES)[:6]
+['authors-cases', 'authors-rectangle', 'circling-gaussian', 'convex', 'moving-gaussian', 'pentagon']
 >>> FAMILIES["authors-cases"].seeds(quick=False)
 (1, 2, 3)
 """
@@ -108,6 +108,12 @@ FAMILIES: dict[str, Family] = {f.name: f for f in (
     Family("authors-rectangle", "sim6", "the authors' 800 x 600 rectangle, random starts", 0.01, 100.0, 20.0),
     Family("robotarium", "robotarium", "the Robotarium's 3.2 x 2 m arena, random starts, its robots' limits and "
            "safety radius (the testbed has 20 robots)", 0.033, 60.0, 20.0, sizes=(6, 20)),
+    Family("moving-gaussian", "moving-gaussian", "a Gaussian crossing the paper's pentagon (a moving density), starts "
+           "near its centroidal tessellation at t = 0", 0.02, 20.0, 20.0, sizes=(6, 20)),
+    Family("circling-gaussian", "circling-gaussian", "a Gaussian circling a 1000 x 600 rectangle (a moving density)",
+           0.02, 20.0, 20.0, sizes=(6, 20)),
+    Family("splitting-mixture", "splitting-mixture", "two Gaussians parting and spreading in the pentagon (a moving "
+           "density)", 0.02, 20.0, 20.0, sizes=(6, 20)),
 )}
 #: The numbers of agents of the sized families (a ``--quick`` comparison takes the first).
 SIZES = (6, 20, 100)
@@ -244,8 +250,8 @@ def _robot_paths(out: Path, names: Sequence[str], quick: bool, duration: float |
 
 #: The columns of ``leaderboard.csv`` (then one ``claim_<name>`` per claim of the vocabulary).
 ROW_COLUMNS = ["family", "controller", "scenario", "scenario_name", "seed", "n_agents", "status", "final_H",
-               "best_H", "H_over_best", "h_settle_time", "min_slack_over_inradius", "max_u_over_bound",
-               "max_u_over_w_max", "closest_robots", "closest_over_r", "duration"]
+               "best_H", "H_over_best", "h_settle_time", "final_err_over_diameter", "min_slack_over_inradius",
+               "max_u_over_bound", "max_u_over_w_max", "closest_robots", "closest_over_r", "duration"]
 
 
 def leaderboard_rows(table: Any) -> Any:
@@ -270,8 +276,8 @@ def leaderboard_rows(table: Any) -> Any:
     for c in claims:
         if c not in t:
             t[c] = "not measured"
-    for c in ("h_settle_time", "min_slack_over_inradius", "max_u_over_bound", "max_u_over_w_max", "closest_robots",
-              "closest_over_r", "duration"):
+    for c in ("h_settle_time", "final_err_over_diameter", "min_slack_over_inradius", "max_u_over_bound",
+              "max_u_over_w_max", "closest_robots", "closest_over_r", "duration"):
         if c not in t:
             t[c] = np.nan
     return t[[c for c in ROW_COLUMNS if c in t] + claims].reset_index(drop=True)
@@ -322,16 +328,18 @@ def _claim_cell(col: Any) -> str:
     broken, held = int(counts.get("not claimed (broken)", 0)), int(counts.get("not claimed (held)", 0))
     uncovered = int(counts.get("not covered (start outside its set)", 0))
     moving = int(counts.get("not covered (density moves)", 0))
+    if moving == len(col):  # a static-density claim on runs whose density moves: neither evidence for nor against
+        return f"not covered: density moves ({moving} runs)"
     if judged or uncovered or moving:
         fails = int(counts.get("FAIL", 0))
-        cell = (f"FAIL {fails}/{judged}" if fails else f"PASS {judged}/{judged}") if judged else "-"
+        parts = [(f"FAIL {fails}/{judged}" if fails else f"PASS {judged}/{judged}")] if judged else []
         if uncovered:  # runs from starts its claims do not cover: neither evidence for nor against
-            cell += f"; start not covered on {uncovered} runs"
-        if moving:  # a static-density claim where the density moves: neither evidence for nor against
-            cell += f"; density moves on {moving} runs"
+            parts.append(f"start not covered on {uncovered} runs")
+        if moving:
+            parts.append(f"density moves on {moving} runs")
         if broken + held:  # never hide runs where the claim was not declared (claims that vary by scenario)
-            cell += f"; not declared on {broken + held} runs (broken on {broken})"
-        return cell
+            parts.append(f"not declared on {broken + held} runs (broken on {broken})")
+        return "; ".join(parts)
     if broken:
         return f"not claimed: broken {broken}/{broken + held}"
     if held:
@@ -347,12 +355,12 @@ def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str
     >>> import pandas as pd
     >>> rows = pd.DataFrame({"family": "convex", "controller": "c", "n_agents": 6, "status": "completed",
     ...                      "H_over_best": [1.0, 1.2], "h_settle_time": [3.0, 5.0],
-    ...                      "min_slack_over_inradius": 0.1, "max_u_over_bound": np.nan,
-    ...                      "max_u_over_w_max": [0.9, 1.0], "closest_over_r": np.nan,
+    ...                      "final_err_over_diameter": 0.01, "min_slack_over_inradius": 0.1,
+    ...                      "max_u_over_bound": np.nan, "max_u_over_w_max": [0.9, 1.0], "closest_over_r": np.nan,
     ...                      **{f"claim_{c}": "PASS" for c in Claim}})
     >>> text, figures = leaderboard_tables(rows)
-    >>> [line for line in text.splitlines() if line.startswith("| c |")][0]
-    '| c | 6 | 2 | 2 | 1.1 [-0.171, 2.37] | 4 [-8.71, 16.7] | 0.1 [0.1, 0.1] | - | 0.95 [0.315, 1.59] | - |'
+    >>> [line for line in text.splitlines() if line.startswith("| c |")][0].split(" | ")[4:8]
+    ['1.1 [-0.171, 2.37]', '4 [-8.71, 16.7]', '0.01 [0.01, 0.01]', '0.1 [0.1, 0.1]']
     >>> list(figures)
     ['convex']
     """
@@ -365,7 +373,9 @@ def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str
             "Generated by `coverage-ctrl compare`. Means over seeds with 95% confidence intervals (Student's t). "
             "`H / best`: final coverage cost over the best known, the smallest final H any controller reached "
             "from the same start (not the infimum). `t(1% H)`: time from which H stays within 1% of its final "
-            "value (a plateau, not a proof of convergence). `slack`: the smallest slack over the inradius "
+            "value (a plateau, not a proof of convergence). `abs(z - C) / D`: the largest distance of a centre from "
+            "its centroid at the end, over the region's diameter (on a density that moves: the tracking error; "
+            "H and the centroids are those of the density at that time). `slack`: the smallest slack over the inradius "
             "(negative: left the region). `H / best` and `t(1% H)` are over the completed runs only; `t(1% H)` is "
             "`-` for a run whose H never changed by 1% (a controller that does not move). A t interval on few "
             "seeds of a skewed ratio can reach below 1 although no "
@@ -376,15 +386,17 @@ def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str
             "`completed` counts the runs that went the whole horizon (a barrier certificate whose QP has no "
             "solution ends its run `controller_failed`). Claims: PASS or FAIL with the count of runs for declared "
             "ones (a run from a start outside the set a controller's claims are made from counts for neither: "
-            "`start not covered`); "
+            "`start not covered`; a claim whose statement needs a density that stands still, on a family whose density "
+            "moves: `not covered: density moves`); "
             "undeclared ones are measured and shown as not claimed (`-`: not measurable, e.g. an input bound for a "
             "controller of integrators that declares none); distributedness needs perturbed states and is checked "
             "by `verify`, not here.", ""]
     figures: dict[str, Any] = {}
     for fam, part in rows.groupby("family", sort=False):
         head += [f"## {fam}: {FAMILIES[fam].label if fam in FAMILIES else fam}", ""]
-        head += ["| controller | N | runs | completed | H / best | t(1% H) (s) | slack | abs(u) / bound | "
-                 "abs(u) / w_max | closest / r |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        head += ["| controller | N | runs | completed | H / best | t(1% H) (s) | abs(z - C) / D | slack | "
+                 "abs(u) / bound | abs(u) / w_max | closest / r |",
+                 "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         shown = [c for c in Claim if c is not Claim.DISTRIBUTED]  # needs perturbed states: verify checks it
         claim_lines = ["", "| controller | N | " + " | ".join(str(c) for c in shown) + " |",
                        "| --- | --- |" + " --- |" * len(shown)]
@@ -392,7 +404,8 @@ def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str
         for (ctl, n), cell in part.groupby(["controller", "n_agents"], sort=False):
             ok = cell.status == "completed"  # cost and settling: completed runs only (a truncated run's H is no end)
             head.append(f"| {ctl} | {n} | {len(cell)} | {int(ok.sum())} | {_ci(cell.H_over_best[ok])} "
-                        f"| {_ci(cell.h_settle_time[ok])} | {_ci(cell.min_slack_over_inradius)} "
+                        f"| {_ci(cell.h_settle_time[ok])} | {_ci(cell.final_err_over_diameter[ok])} "
+                        f"| {_ci(cell.min_slack_over_inradius)} "
                         f"| {_ci(cell.max_u_over_bound)} | {_ci(cell.max_u_over_w_max)} "
                         f"| {_ci(cell.closest_over_r)} |")
             claim_lines.append(f"| {ctl} | {n} | " + " | ".join(_claim_cell(cell[f'claim_{c}']) for c in shown) + " |")

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .._common.atomic import write_csv, write_figure
+from ..geometry.moving import density_at
 from ..geometry.tessellation import tessellate
 from ..simulation.run import SimulationResult
 
@@ -112,7 +113,7 @@ def cvt_figure(res: SimulationResult, sample: int = -1):
     plt = _plt()
     valid = np.flatnonzero(np.isfinite(res.centroid[:, 0, 0]))
     i = int(valid[sample])
-    tess = tessellate(res.z[i], res.scenario.region, res.scenario.density)
+    tess = tessellate(res.z[i], res.scenario.region, density_at(res.scenario.density, float(res.t[i])))
     rows = []
     for k, cell in enumerate(tess.cells):
         for j, (x, y) in enumerate(cell):

@@ -1,6 +1,7 @@
 """Coverage of densities that move (Lee, Diaz-Mercado and Egerstedt, IEEE T-RO 31(2), 2015), for single
 integrators: TVD-C, which cancels the centroids' drift exactly, and its distributed approximation
-TVD-D1.
+TVD-D1; and both for differential drives, through the near-identity map of their look-ahead points
+(:func:`~coverage_ctrl.near_identity`, unsaturated: the point then moves exactly as the law asks).
 
 With ``e = z - C(z, t)`` and ``J = dC/dz`` (the full centroid Jacobian, :func:`~coverage_ctrl.centroid_jacobian`),
 ``e' = (I - J) z' - dC/dt``. TVD-C sets ``z' = (I - J)^-1 (kappa (C - z) + dC/dt)``, so ``e' = -kappa e``
@@ -25,9 +26,11 @@ from numpy.typing import NDArray
 from .._common.errors import ControllerFailure
 from .._common.validation import is_real
 from .declared import Claim
+from .dynamics import DiffDriveModel, near_identity
 from .problem import Controller, Observation
 
-__all__ = ["COND_MAX", "TVDCentralised", "TVDDistributed", "drift_terms"]
+__all__ = ["COND_MAX", "TVDCentralised", "TVDCentralisedDiffDrive", "TVDDistributed", "TVDDistributedDiffDrive",
+           "drift_terms"]
 
 #: TVD-C's default ceiling on the condition number of ``I - dC/dz`` (2-norm): beyond it a solve loses more than
 #: half the digits of float64. It is a numerical ceiling, not a sampling one: along a run ``dC/dz`` often gains an
@@ -87,7 +90,7 @@ class TVDCentralised(Controller):
     kappa: float = 1.0
     cond_max: float = COND_MAX
     name: ClassVar[str] = "tvd-c"
-    agent: ClassVar[Literal["unicycle", "integrator"]] = "integrator"
+    agent: ClassVar[Literal["unicycle", "integrator", "diff-drive"]] = "integrator"
     #: Lee et al. 2015, Thm. 1: e' = -kappa e where I - dC/dz is invertible. Centralised (the inverse couples all).
     claims: ClassVar[frozenset[Claim]] = frozenset({Claim.TRACKING})
 
@@ -133,7 +136,7 @@ class TVDDistributed(Controller):
 
     kappa: float = 1.0
     name: ClassVar[str] = "tvd-d1"
-    agent: ClassVar[Literal["unicycle", "integrator"]] = "integrator"
+    agent: ClassVar[Literal["unicycle", "integrator", "diff-drive"]] = "integrator"
     #: Lee et al. 2015, Sec. IV: the Neumann truncation needs two hops; it carries no tracking guarantee.
     claims: ClassVar[frozenset[Claim]] = frozenset({Claim.DISTRIBUTED})
     hops: ClassVar[int] = 2
@@ -144,3 +147,61 @@ class TVDDistributed(Controller):
     def inputs(self, obs: Observation) -> NDArray[np.float64]:
         J, rhs = drift_terms(obs, self.kappa)
         return (rhs + J @ rhs).reshape(-1, 2)
+
+
+def _through_look_ahead(obs: Observation, zdot: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Differential-drive inputs ``(v, omega)`` that move the look-ahead points at ``zdot`` exactly."""
+    theta = np.arctan2(obs.heading[:, 1], obs.heading[:, 0])
+    return near_identity(zdot, theta, DiffDriveModel.look_ahead(obs.v, obs.omega0))
+
+
+@dataclass(frozen=True, repr=False)
+class TVDCentralisedDiffDrive(TVDCentralised):
+    """:class:`TVDCentralised` on the look-ahead points of differential-drive robots, through the near-identity
+    map without saturation (the point's velocity is the law's; the robots' speeds are whatever that takes:
+    ``input_bound`` is not claimed, and is measured).
+
+    Parameters
+    ----------
+    kappa, cond_max : float, optional
+        As :class:`TVDCentralised`.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> from coverage_ctrl.analysis.claims import tracking
+    >>> res = simulate(scenarios.moving_gaussian(), TVDCentralisedDiffDrive(kappa=2.0), duration=3.0)
+    >>> res.agent, res.u.shape[1:], str(res.status.code), tracking(res).ok
+    ('diff-drive', (6, 2), 'completed', True)
+    """
+
+    name: ClassVar[str] = "tvd-c-dd"
+    agent: ClassVar[Literal["unicycle", "integrator", "diff-drive"]] = "diff-drive"
+
+    def inputs(self, obs: Observation) -> NDArray[np.float64]:
+        return _through_look_ahead(obs, super().inputs(obs))
+
+
+@dataclass(frozen=True, repr=False)
+class TVDDistributedDiffDrive(TVDDistributed):
+    """:class:`TVDDistributed` on the look-ahead points of differential-drive robots, through the near-identity
+    map without saturation (two hops, as TVD-D1: the map is per robot).
+
+    Parameters
+    ----------
+    kappa : float, optional
+        As :class:`TVDDistributed`.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios, simulate
+    >>> res = simulate(scenarios.moving_gaussian(), TVDDistributedDiffDrive(), duration=1.0)
+    >>> res.controller, res.agent, str(res.status.code)
+    ('tvd-d1-dd', 'diff-drive', 'completed')
+    """
+
+    name: ClassVar[str] = "tvd-d1-dd"
+    agent: ClassVar[Literal["unicycle", "integrator", "diff-drive"]] = "diff-drive"
+
+    def inputs(self, obs: Observation) -> NDArray[np.float64]:
+        return _through_look_ahead(obs, super().inputs(obs))

@@ -46,7 +46,7 @@ from ..control.controllers import (
 from ..control.dynamics import AGENT_MODELS, INTEGRATORS
 from ..control.lifted import RobotariumLloyd, RobotariumLloydBC
 from ..control.problem import Controller, Scenario
-from ..control.tracking import TVDCentralised, TVDDistributed
+from ..control.tracking import TVDCentralised, TVDCentralisedDiffDrive, TVDDistributed, TVDDistributedDiffDrive
 from ..geometry.density import GaussianMixture
 from ..geometry.region import Region
 from . import scenarios as sc
@@ -598,6 +598,16 @@ for _spec in (
                    agent="integrator", verify=TVDDistributed,
                    note="time-varying densities, two hops: the first Neumann term, no guarantee",
                    color="tab:pink", label="TVD-D1"),
+    ControllerSpec("tvd-c-dd", lambda gain, s, dt: TVDCentralisedDiffDrive(kappa=gain),
+                   "TVDCentralisedDiffDrive(kappa = gain 1/s): TVD-C on look-ahead points, near-identity map",
+                   agent="diff-drive", verify=TVDCentralisedDiffDrive,
+                   note="TVD-C for differential drives: the look-ahead points as single integrators (unsaturated)",
+                   color="sienna", label="TVD-C (diff-drive)"),
+    ControllerSpec("tvd-d1-dd", lambda gain, s, dt: TVDDistributedDiffDrive(kappa=gain),
+                   "TVDDistributedDiffDrive(kappa = gain 1/s): TVD-D1 on look-ahead points, near-identity map",
+                   agent="diff-drive", verify=TVDDistributedDiffDrive,
+                   note="TVD-D1 for differential drives: the look-ahead points as single integrators (unsaturated)",
+                   color="hotpink", label="TVD-D1 (diff-drive)"),
 ):
     register_controller(_spec)
 

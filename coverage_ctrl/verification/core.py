@@ -367,7 +367,7 @@ def local_safe_dt(scenario: Scenario, fraction: float = 0.01) -> float:
     scale = min(inradius, float(scenario.region.slack(z0).min()))
     if len(z0) > 1:
         gaps = np.hypot(*(z0[:, None, :] - z0[None, :, :]).transpose(2, 0, 1)) + np.diag(np.full(len(z0), np.inf))
-        blocks = centroid_jacobian(tessellate(z0, scenario.region, scenario.density)).blocks
+        blocks = centroid_jacobian(tessellate(z0, scenario.region, density_at(scenario.density, 0.0))).blocks
         spread = float(np.linalg.norm(blocks, ord=2, axis=(1, 2)).max())
         scale = min(scale, float(gaps.min()), inradius / spread if spread > 1.0 else inradius)
     rounding = float(np.finfo(float).eps) * (float(np.abs(z0).max()) + scenario.region.diameter)

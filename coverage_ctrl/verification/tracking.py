@@ -2,10 +2,12 @@
 drawn moving density, the closed loop's ``e = z - C(z, t)`` obeys ``e' = -kappa e``.
 
 ``e'`` is measured, not computed from the harness's Jacobian: a central difference of ``e`` along the
-controller's own velocity, ``(e(z + h u, t + h) - e(z - h u, t - h)) / 2h``, at ``h`` and ``h / 2`` combined by
-Richardson extrapolation (the error is ``O(h^4)``), with ``h`` = :data:`FD_STEP` times the shorter of ``1 /
-kappa`` and the time the fastest centre takes to cross the region. The residual ``|e' + kappa e|`` (largest
-over agents) is judged against ``kappa max|e_k| + max|dC_k/dt|`` and fails above :data:`TRACKING_FD_RTOL`.
+centres' velocity under the controller's input (``z'``: the input itself for integrators, the look-ahead
+points' velocity for differential drives), ``(e(z + h z', t + h) - e(z - h z', t - h)) / 2h``, at ``h``
+and ``h / 2`` combined by Richardson extrapolation (the error is ``O(h^4)``), with ``h`` = :data:`FD_STEP`
+times the shorter of ``1 / kappa`` and the time the fastest centre takes to cross the region. The residual
+``|e' + kappa e|`` (largest over agents) is judged against ``kappa max|e_k| + max|dC_k/dt|`` and fails above
+:data:`TRACKING_FD_RTOL`.
 
 What it shows: the continuous-time law of the tracking claim at every judged state, whatever the density's
 motion (drifting, circling, spreading and shrinking bumps: :func:`~.strategies.moving_densities`); a law that
@@ -28,6 +30,7 @@ from numpy.typing import NDArray
 
 from .._common.errors import ControllerFailure
 from ..control.declared import Claim, declared_tracking_rate
+from ..control.dynamics import agent_model
 from ..control.problem import Scenario
 from ..geometry.moving import density_at
 from ..geometry.tessellation import tessellate
@@ -134,11 +137,12 @@ def check_tracking(subject: Subject, case: TrackingCase) -> Outcome:
     except ControllerFailure as exc:
         return Outcome(False, float("inf"), f"tracking: the controller refused a state where I - dC/dz has "
                        f"condition number {cond:.3g}: {exc}")
-    speed = float(np.linalg.norm(u, axis=1).max())
+    zdot = agent_model(subject.agent()).centre_velocity(obs.pose, s.v, s.omega0, u)  # look-ahead points too
+    speed = float(np.linalg.norm(zdot, axis=1).max())
     h = FD_STEP * min(1.0 / kappa, s.region.diameter / speed if speed > 0 else np.inf)
 
     def rate(step: float) -> NDArray[np.float64]:
-        return (_error(s, obs.z + step * u, t + step) - _error(s, obs.z - step * u, t - step)) / (2 * step)
+        return (_error(s, obs.z + step * zdot, t + step) - _error(s, obs.z - step * zdot, t - step)) / (2 * step)
 
     de = (4 * rate(h / 2) - rate(h)) / 3  # Richardson: the h^2 terms cancel
     e = obs.z - obs.centroid
