@@ -131,3 +131,19 @@ def test_on_dask_the_leaderboard_is_the_local_one(tmp_path, board):
               log=lambda m: None)
     via_dask = compare(tmp_path, scheduler="local", workers=2, **kw)
     pd.testing.assert_frame_equal(via_dask, local[local.family == "authors-cases"].reset_index(drop=True))
+
+
+def test_a_moving_family_gets_its_strip_of_frames_and_static_claims_not_covered(tmp_path):
+    from coverage_ctrl.apps.html_report import write_report
+
+    out = tmp_path / "compare"
+    rows = compare(out, quick=True, controllers=["lloyd", "tvd-c"], families=["moving-gaussian"], seeds=2,
+                   duration=1.0, workers=1, progress=False, log=lambda m: None)
+    assert set(rows.claim_h_descent) == {"not covered (density moves)"}
+    assert set(rows[rows.controller == "tvd-c"].claim_tracking) <= {"PASS", "FAIL", "not measured"}
+    text = (out / "leaderboard.md").read_text()
+    assert "not covered: density moves (2 runs)" in text
+    frames = out / "leaderboard-moving-gaussian-frames.png"
+    assert frames.read_bytes().startswith(b"\x89PNG")
+    html, _ = write_report(tmp_path / "report.html", verify=tmp_path / "verify", bench=tmp_path / "bench")
+    assert 'data-figure="leaderboard-moving-gaussian-frames.png"' in html.read_text()

@@ -13,7 +13,9 @@ comparison resumes; local processes or Dask with ``--scheduler``; the batch engi
   of every claim (declared: PASS or FAIL with the count; undeclared: what was measured);
 * ``DIR/leaderboard-<family>.png``: the final-cost ratio with its interval, per controller and ``N``;
 * ``DIR/leaderboard-robotarium-robots.png`` (with the ``robotarium`` family): the robots' paths of the
-  differential-drive controllers compared, on its first start.
+  differential-drive controllers compared, on its first start;
+* ``DIR/leaderboard-<family>-frames.png`` (with a family whose density moves): a strip of frames of the cells
+  following the density under TVD-C, TVD-D1 and Lloyd (those compared), on its first start.
 
 What it can show: how the controllers compare on these starts, with the spread over seeds. What it cannot:
 "best known H" is the smallest final ``H`` any controller reached from the same start, not the infimum
@@ -46,7 +48,7 @@ from .._common.atomic import write_csv, write_figure, write_text
 from ..control.declared import Claim
 from ..simulation import registry
 
-__all__ = ["FAMILIES", "SIZES", "Family", "compare", "leaderboard_rows", "leaderboard_tables", "mean_ci"]
+__all__ = ["FAMILIES", "FRAME_CONTROLLERS", "SIZES", "Family", "compare", "leaderboard_rows", "leaderboard_tables", "mean_ci"]
 
 
 @dataclass(frozen=True)
@@ -226,7 +228,33 @@ def compare(out: str | os.PathLike[str], *, quick: bool = False, controllers: Se
         write_figure(out / f"leaderboard-{fam}.png", fig)
     if "robotarium" in fams:
         _robot_paths(out, names, quick, duration, plugins)
+    for name in fams:
+        _tracking_frames(out, name, names, quick, duration)
     return rows
+
+
+#: The controllers :func:`_tracking_frames` draws, where they were compared: the tracking laws and the baseline.
+FRAME_CONTROLLERS = ("tvd-c", "tvd-d1", "lloyd")
+
+
+def _tracking_frames(out: Path, family: str, names: Sequence[str], quick: bool, duration: float | None) -> None:
+    """``leaderboard-<family>-frames.png`` for a family whose density moves: a strip of frames of the cells
+    following it (:func:`~.figures.tracking_frames_figure`) under the compared controllers of
+    :data:`FRAME_CONTROLLERS`, on the family's first start and smallest N."""
+    from ..geometry.moving import is_moving
+    from ..simulation.run import simulate
+    from .figures import tracking_frames_figure
+
+    fam = FAMILIES[family]
+    scenario = registry.build_scenario(fam.scenario, seed=fam.seeds(quick)[0], n=fam.sizes[0])
+    chosen = [c for c in FRAME_CONTROLLERS if c in names]
+    if not is_moving(scenario.density) or not chosen:
+        return
+    horizon = duration or (fam.quick_duration if quick else fam.duration)
+    runs = [simulate(scenario, registry.CONTROLLERS[c].make(1.0, scenario, fam.dt), dt=fam.dt, duration=horizon,
+                     integrator=registry.CONTROLLERS[c].integrator) for c in chosen]
+    fig, _ = tracking_frames_figure(runs)
+    write_figure(out / f"leaderboard-{family}-frames.png", fig)
 
 
 def _robot_paths(out: Path, names: Sequence[str], quick: bool, duration: float | None,

@@ -25,6 +25,7 @@ __all__ = [
     "cvt_figure",
     "inputs_figure",
     "robots_figure",
+    "tracking_frames_figure",
     "trajectories_figure",
     "write_paper_figures",
 ]
@@ -223,6 +224,90 @@ def robots_figure(results: list[SimulationResult]):
     fig.suptitle("robots (solid; open: start, filled: end) and their centres (thin)", fontsize=9)
     fig.tight_layout()
     return fig, pd.concat(tables, ignore_index=True)
+
+
+#: :func:`tracking_frames_figure`: the density is drawn on a grid of this many points along the longer side.
+FRAME_GRID = 60
+
+
+def tracking_frames_figure(results: list[SimulationResult], frames: int = 5):
+    """A strip of frames of each run following its density: at ``frames`` recorded times from the start to the
+    end, the density of that time (shaded), the cells (thin), the centres (dots) and their centroids (crosses),
+    with ``max_k |z_k - C_k| / D`` in each frame's title; one row per run.
+
+    Parameters
+    ----------
+    results : list of SimulationResult
+        Runs to draw one above the other (e.g. one start under several controllers); each needs at least one
+        recorded sample with finite centres.
+    frames : int, optional
+        Frames per run, >= 1 (default 5).
+
+    Raises
+    ------
+    ValueError
+        No runs, ``frames`` not an integer >= 1, or a run with no finite sample.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from coverage_ctrl import LloydIntegrator, TVDCentralised, scenarios, simulate
+    >>> s = scenarios.moving_gaussian()
+    >>> runs = [simulate(s, c, duration=1.0) for c in (TVDCentralised(), LloydIntegrator(1.0))]
+    >>> fig, table = tracking_frames_figure(runs, frames=3)
+    >>> sorted(table.columns), len(table) == 2 * 3 * s.n, len(fig.axes)
+    (['agent', 'c_x', 'c_y', 'controller', 'error_over_diameter', 't', 'z_x', 'z_y'], True, 6)
+    >>> plt.close(fig)
+    """
+    import pandas as pd
+
+    from .._common.validation import is_integer
+
+    if not results:
+        raise ValueError("results must hold at least one run; got none")
+    if not (is_integer(frames) and frames >= 1):
+        raise ValueError(f"frames must be an integer >= 1; got {frames!r}")
+    plt = _plt()
+    fig, axes = plt.subplots(len(results), frames, figsize=(2.6 * frames, 2.4 * len(results)), squeeze=False)
+    rows = []
+    for r, res in enumerate(results):
+        valid = np.flatnonzero(np.isfinite(res.z).all(axis=(1, 2)) & np.isfinite(res.centroid).all(axis=(1, 2)))
+        if not valid.size:
+            raise ValueError(f"results[{r}] ({res.controller}) recorded no sample with finite centres")
+        s = res.scenario
+        lo, hi = s.region.vertices.min(0), s.region.vertices.max(0)
+        side = (hi - lo) / float((hi - lo).max())
+        gx, gy = (np.linspace(lo[a], hi[a], max(2, int(FRAME_GRID * side[a]))) for a in (0, 1))
+        X, Y = np.meshgrid(gx, gy)
+        q = np.column_stack([X.ravel(), Y.ravel()])
+        inside = s.region.contains(q)
+        picks = valid[np.unique(np.linspace(0, len(valid) - 1, frames).round().astype(int))]
+        for j, ax in enumerate(axes[r]):
+            if j >= len(picks):
+                ax.set_axis_off()
+                continue
+            i = int(picks[j])
+            t = float(res.t[i])
+            density = density_at(s.density, t)
+            phi = np.where(inside, np.asarray(density(q), dtype=float), np.nan).reshape(X.shape)
+            ax.pcolormesh(X, Y, phi, shading="auto", cmap="Greys", alpha=0.6)
+            _region_outline(ax, res)
+            for cell in tessellate(res.z[i], s.region, density).cells:
+                closed = np.vstack([cell, cell[:1]])
+                ax.plot(closed[:, 0], closed[:, 1], "-", lw=0.5, color="0.3")
+            err = np.linalg.norm(res.z[i] - res.centroid[i], axis=1) / s.region.diameter
+            ax.plot(res.z[i, :, 0], res.z[i, :, 1], "o", ms=3, color="C0")
+            ax.plot(res.centroid[i, :, 0], res.centroid[i, :, 1], "x", ms=4, color="C3")
+            ax.set_title(f"{res.controller}, t = {t:.3g} s\nmax |z - C| / D = {err.max():.2g}", fontsize=7)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            rows.append(pd.DataFrame({"controller": res.controller, "t": t, "agent": np.arange(1, s.n + 1),
+                                      "z_x": res.z[i, :, 0], "z_y": res.z[i, :, 1], "c_x": res.centroid[i, :, 0],
+                                      "c_y": res.centroid[i, :, 1], "error_over_diameter": err}))
+    fig.suptitle("following the density: shaded, the density at each time; dots, the centres; crosses, their "
+                 "centroids", fontsize=8)
+    fig.tight_layout()
+    return fig, pd.concat(rows, ignore_index=True)
 
 
 def inputs_figure(res: SimulationResult):
