@@ -11,7 +11,8 @@ import numbers
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["as_points", "check_finite", "describe_indices", "fmt_point", "is_integer", "is_real", "per_agent"]
+__all__ = ["as_points", "check_finite", "check_positive", "describe_indices", "fmt_point", "is_integer", "is_real",
+           "per_agent"]
 
 
 def is_real(val: object) -> bool:
@@ -22,6 +23,25 @@ def is_real(val: object) -> bool:
 def is_integer(val: object) -> bool:
     """Whether ``val`` is an integer and not a bool."""
     return isinstance(val, numbers.Integral) and not isinstance(val, bool | np.bool_)
+
+
+def check_positive(name: str, val: object, *, zero: bool = False, unit: str = "") -> None:
+    """A ``ValueError`` unless ``val`` is a finite real number > 0 (>= 0 with ``zero``; not a bool), naming
+    ``name``, the range and ``unit`` (e.g. ``"1/s"``).
+
+    Examples
+    --------
+    >>> check_positive("kappa", 1.0)
+    >>> try:
+    ...     check_positive("kappa", -1.0, unit="1/s")
+    ... except ValueError as exc:
+    ...     print(exc)
+    kappa must be a finite number > 0 (1/s); got -1.0
+    """
+    ok = is_real(val) and bool(np.isfinite(val)) and (val >= 0 if zero else val > 0)  # type: ignore[operator]
+    if not ok:
+        raise ValueError(f"{name} must be a finite number {'>= 0' if zero else '> 0'}"
+                         f"{f' ({unit})' if unit else ''}; got {val!r}")
 
 
 def describe_indices(idx: NDArray[np.intp], limit: int = 5) -> str:

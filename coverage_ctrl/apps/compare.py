@@ -48,7 +48,8 @@ from .._common.atomic import write_csv, write_figure, write_text
 from ..control.declared import Claim
 from ..simulation import registry
 
-__all__ = ["FAMILIES", "FRAME_CONTROLLERS", "SIZES", "Family", "compare", "leaderboard_rows", "leaderboard_tables", "mean_ci"]
+__all__ = ["FAMILIES", "FRAME_CONTROLLERS", "SIZES", "Family", "compare", "leaderboard_rows", "leaderboard_tables",
+           "mean_ci"]
 
 
 @dataclass(frozen=True)

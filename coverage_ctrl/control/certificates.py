@@ -33,7 +33,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from .._common.validation import is_real
+from .._common.validation import check_positive
 from ..geometry.region import Region
 
 __all__ = ["FEAS_TOL", "SOLVER_TOL", "BarrierCertificate", "CertificateStatus", "Certified", "InputBox",
@@ -112,13 +112,13 @@ class BarrierCertificate:
     scale: float = 1.0
 
     def __post_init__(self) -> None:
-        _positive("BarrierCertificate.radius", self.radius, zero=True)
+        check_positive("BarrierCertificate.radius", self.radius, zero=True)
         for name in ("gamma", "wall_gain", "scale"):
-            _positive(f"BarrierCertificate.{name}", getattr(self, name))
+            check_positive(f"BarrierCertificate.{name}", getattr(self, name))
         if self.wall_margin is not None:
-            _positive("BarrierCertificate.wall_margin", self.wall_margin, zero=True)
+            check_positive("BarrierCertificate.wall_margin", self.wall_margin, zero=True)
         if self.magnitude_limit is not None:
-            _positive("BarrierCertificate.magnitude_limit", self.magnitude_limit)
+            check_positive("BarrierCertificate.magnitude_limit", self.magnitude_limit)
         sc, gamma = np.float64(self.scale), np.float64(self.gamma)
         with np.errstate(over="ignore", under="ignore", divide="ignore"):
             gains = (float(gamma / sc**4), float(np.float64(self.wall_gain) * gamma / sc**2))
@@ -141,13 +141,6 @@ class BarrierCertificate:
     def wall_rate(self) -> float:
         """``wall_gain gamma / scale^2`` (1 / (length^2 s))."""
         return float(self.wall_gain) * float(self.gamma) / float(self.scale) ** 2
-
-
-def _positive(name: str, val: object, zero: bool = False) -> None:
-    """A ``ValueError`` unless ``val`` is a finite number > 0 (>= 0 with ``zero``)."""
-    ok = is_real(val) and np.isfinite(val) and (val >= 0 if zero else val > 0)  # type: ignore[operator]
-    if not ok:
-        raise ValueError(f"{name} must be a finite number {'>= 0' if zero else '> 0'}; got {val!r}")
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,7 +18,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._common.validation import describe_indices, is_real, per_agent
+from .._common.validation import check_positive, describe_indices, is_real, per_agent
 from .declared import Claim, declared_claims, declared_hops
 from .problem import Controller, Observation, Scenario
 
@@ -541,9 +541,7 @@ class AuthorsBLF(Controller):
 
     def __post_init__(self) -> None:
         for name in ("gamma_rel", "eps"):
-            val = getattr(self, name)
-            if not (is_real(val) and np.isfinite(val) and val > 0):
-                raise ValueError(f"{name} must be a finite number > 0; got {val!r}")
+            check_positive(name, getattr(self, name))
 
     def input_limit(self, scenario: Scenario) -> NDArray[np.float64]:
         """``|w0_k| (1 + gamma_rel)``, shape (N,) (rad/s): the bound the law keeps by construction."""

@@ -49,7 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._common.errors import ControllerFailure
-from .._common.validation import is_real
+from .._common.validation import check_positive
 from .certificates import BarrierCertificate, InputBox, certify
 from .declared import Claim
 from .dynamics import DiffDriveModel, near_identity
@@ -65,11 +65,6 @@ _ARENA_DIAMETER = float(np.hypot(ROBOTARIUM_ARENA[1] - ROBOTARIUM_ARENA[0], ROBO
 #: How far (in units in the last place of the coordinates) a start may lie outside the certificate's safe
 #: set and still count as on its boundary.
 _BOUNDARY_ULPS = 64
-
-
-def _check_positive(name: str, val: object) -> None:
-    if not (is_real(val) and np.isfinite(val) and val > 0):  # type: ignore[operator]
-        raise ValueError(f"{name} must be a finite number > 0; got {val!r}")
 
 
 @dataclass(frozen=True, repr=False)
@@ -99,7 +94,7 @@ class RobotariumLloyd(Controller):
     hops: ClassVar[int] = 1
 
     def __post_init__(self) -> None:
-        _check_positive("gain", self.gain)
+        check_positive("gain", self.gain)
 
     def nominal(self, obs: Observation) -> NDArray[np.float64]:
         """``gain (C_k - z_k)``, shape (N, 2) (length/s)."""
@@ -153,9 +148,9 @@ class RobotariumLloydBC(Controller):
 
     def __post_init__(self) -> None:
         for name in ("gain", "gamma", "wall_gain"):
-            _check_positive(name, getattr(self, name))
+            check_positive(name, getattr(self, name))
         if self.safety_radius is not None:
-            _check_positive("safety_radius", self.safety_radius)
+            check_positive("safety_radius", self.safety_radius)
 
     def separation(self, scenario: Scenario) -> float:
         """The distance kept between robots on ``scenario`` (length): ``safety_radius``, or the scenario's."""

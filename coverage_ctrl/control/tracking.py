@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._common.errors import ControllerFailure
-from .._common.validation import is_real
+from .._common.validation import check_positive, is_real
 from .declared import Claim
 from .dynamics import DiffDriveModel, near_identity
 from .problem import Controller, Observation
@@ -59,11 +59,6 @@ def drift_terms(obs: Observation, kappa: float) -> tuple[NDArray[np.float64], ND
     return J, rhs
 
 
-def _check_kappa(kappa: Any) -> None:
-    if not (is_real(kappa) and np.isfinite(kappa) and kappa > 0):
-        raise ValueError(f"kappa must be a finite number > 0 (1/s); got {kappa!r}")
-
-
 @dataclass(frozen=True, repr=False)
 class TVDCentralised(Controller):
     """TVD-C: ``z' = (I - dC/dz)^-1 (kappa (C - z) + dC/dt)`` (module docstring), single integrators.
@@ -95,7 +90,7 @@ class TVDCentralised(Controller):
     claims: ClassVar[frozenset[Claim]] = frozenset({Claim.TRACKING})
 
     def __post_init__(self) -> None:
-        _check_kappa(self.kappa)
+        check_positive("kappa", self.kappa, unit="1/s")
         c = self.cond_max
         if not (is_real(c) and np.isfinite(c) and c >= 1):
             raise ValueError(f"cond_max must be a finite number >= 1; got {c!r}")
@@ -142,7 +137,7 @@ class TVDDistributed(Controller):
     hops: ClassVar[int] = 2
 
     def __post_init__(self) -> None:
-        _check_kappa(self.kappa)
+        check_positive("kappa", self.kappa, unit="1/s")
 
     def inputs(self, obs: Observation) -> NDArray[np.float64]:
         J, rhs = drift_terms(obs, self.kappa)

@@ -41,7 +41,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .._common.validation import is_integer, is_real
+from .._common.validation import check_positive, is_integer, is_real
 from ..control.distributed import lossy_gradient
 from ..control.dynamics import AgentModel, agent_model
 from ..control.problem import INPUT_RTOL, Observation
@@ -121,9 +121,7 @@ class Imperfections:
 
     def __post_init__(self) -> None:
         for name in ("noise_z", "noise_theta", "failure_time"):
-            val = getattr(self, name)
-            if not (is_real(val) and np.isfinite(val) and val >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0; got {val!r}")
+            check_positive(name, getattr(self, name), zero=True)
         if not (is_integer(self.delay) and 0 <= self.delay <= MAX_DELAY):
             raise ValueError(f"delay must be an integer in [0, {MAX_DELAY}] (steps); got {self.delay!r}")
         if not (is_real(self.message_loss) and 0 <= self.message_loss < 1):

@@ -33,7 +33,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .._common.validation import is_real
+from .._common.validation import check_positive, is_real
 from ..control.controllers import (
     AuthorsBLF,
     BLFController,
@@ -94,8 +94,7 @@ def _binds(fn: Any, n: int) -> bool | None:
 
 def _check_gain(gain: Any) -> None:
     """A sweep's dimensionless ``gain``: a finite number > 0 (``ValueError`` otherwise)."""
-    if not (is_real(gain) and np.isfinite(gain) and gain > 0):
-        raise ValueError(f"gain must be a finite number > 0 (dimensionless); got {gain!r}")
+    check_positive("gain", gain, unit="dimensionless")
 
 
 def _check_field_types(owner: str, obj: Any, kinds: dict[str, tuple[type, ...]]) -> None:

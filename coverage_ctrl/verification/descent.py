@@ -73,8 +73,11 @@ def _integrator(subject: Subject) -> bool:
 
 
 def _predecessor(subject: Subject) -> bool:
-    """A unicycle controller that declares H's descent (in continuous time)."""
-    return is_unicycle(subject) and declares(subject, Claim.H_DESCENT)
+    """A constant-speed unicycle controller that declares H's descent (in continuous time); not one whose centres
+    move as commanded (differential drives' look-ahead points: ``lloyd_descent`` holds those to a descent per
+    step; dH/dt at the samples was negative by construction for them, a vacuous check)."""
+    return (is_unicycle(subject) and not agent_model(subject.agent()).steers_centre
+            and declares(subject, Claim.H_DESCENT))
 
 
 LLOYD_DESCENT = Property(
