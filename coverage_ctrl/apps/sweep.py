@@ -409,13 +409,15 @@ def _dask(todo: list[list[dict[str, Any]]], scheduler: str, workers: int,
         from dask.distributed import as_completed as dask_completed
     except ImportError as exc:
         raise ValueError("--scheduler needs dask.distributed: pip install 'coverage-ctrl[dask]'") from exc
-    # the cluster's own warnings (a cancelled task, a worker killed at close) are noise to a sweep: a run's
-    # failure reaches it through its future; errors still print
+    # the cluster's own messages (a cancelled task, a worker killed at close) are noise to a sweep: a run's
+    # failure, and a worker's death (KilledWorker), reach it through its future. Only CRITICAL prints (found:
+    # under load, a worker busy in a run when an interrupted sweep closed the scheduler logged "Failed to
+    # communicate with scheduler during heartbeat" with tracebacks, at ERROR)
     cluster = None
     if scheduler == "local":
         with _sigint_ignored():  # the workers inherit it: Ctrl-C reaches this process, which closes them quietly
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.CRITICAL)
     try:
         client = Client(cluster if cluster is not None else scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError) as exc:
