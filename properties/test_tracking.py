@@ -1,12 +1,14 @@
-"""The tracking claim as a pointwise law: TVD-C's closed loop has e' = -kappa e (e' measured by central
-differences along its velocity) at random states of random moving densities; the mutant without dC/dt breaks it."""
+"""The tracking claim as the closed loop's law: TVD-C's runs have e' = -kappa e (e' measured by central
+differences along the centres' velocity) at every state, on random moving densities; the mutant without dC/dt
+breaks it."""
 
 import numpy as np
 from hypothesis import given
 
 from coverage_ctrl import scenarios
 from coverage_ctrl.verification import BASELINES, MUTANTS, PROPERTIES
-from coverage_ctrl.verification.tracking import TRACKING_FD_RTOL, TrackingCase
+from coverage_ctrl.verification.tracking import TRACKING_FD_RTOL
+from coverage_ctrl.verification.trajectories import TrajectoryCase
 
 from ._support import check, scaled
 
@@ -21,8 +23,8 @@ def test_tvd_c_cancels_the_drift_of_the_centroids(case):
 
 def test_the_mutant_without_dc_dt_breaks_the_law_on_every_scenario_that_moves():
     for make in (scenarios.moving_gaussian, scenarios.circling_gaussian, scenarios.splitting_mixture):
-        for t in (0.5, 5.0):
-            case = TrackingCase(make(), t)
+        for steps in (1, 10):
+            case = TrajectoryCase(make(), 0.1, steps)
             good = PROPERTIES["tracking"].check(TVD_C, case)
             bad = PROPERTIES["tracking"].check(MUTANTS["tvd-c-without-dc-dt"], case)
             assert good.ok and good.value < TRACKING_FD_RTOL / 10, good.detail

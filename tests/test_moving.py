@@ -224,10 +224,11 @@ def test_a_run_where_nothing_but_the_law_could_be_judged_is_not_a_pass():
 
 
 def test_a_jump_of_the_error_in_one_step_breaks_the_tracking_claim():
-    # found: |e| from 2.35 to 24.8 in one step near a fold of dC/dz, skipped as sampling floor, and a PASS
+    # found: |e| from 2.35 to 24.8 in one step near a fold of dC/dz, skipped as sampling floor, and a PASS (that
+    # run's start came from 40 Lloyd steps; from the converged start of the same seed, the jump below)
     res = simulate(scenarios.moving_gaussian(6, 1), TVDCentralised(kappa=1.0), duration=5.0)
     r = tracking(res)
-    assert not r.ok and "|e| grew from 2.35 to 24.8 in the step from t=3.86 s" in r.detail
+    assert not r.ok and "|e| grew from 11.8 to 131 in the step from t=1.16 s" in r.detail
 
 
 def test_a_rate_that_is_not_the_derivative_of_the_density_is_refused():
@@ -297,15 +298,35 @@ def test_static_density_claims_are_not_covered_where_the_density_moves():
     assert claim_outcomes(frozen)["claim_h_descent"] == "PASS"
 
 
-def test_a_density_whose_rate_fails_mid_run_ends_the_run_with_a_status():
+def test_a_density_whose_rate_fails_mid_run_ends_the_run_with_a_status_and_a_controllers_own_raise_is_its_own():
     # found: d phi/dt turning NaN at t = 0.5 s, computed lazily for TVD-C, left simulate as a DensityError
     s = scenarios.moving_gaussian()
-    d = MovingFunctionDensity(lambda q, t: 1.0 + 0.01 * t * q[:, 0],
-                              lambda q, t: 0.01 * q[:, 0] if t < 0.5 else np.nan * q[:, 0], degree=2)
-    res = simulate(Scenario(s.region, s.pose0, s.v, s.omega0, s.w_max, density=d), TVDCentralised(), duration=1.0)
+    g = s.density
+    d = MovingFunctionDensity(lambda q, t: g.at(t)(q),  # NaN for t in [0.3, 0.4): between the scenario's checks
+                              lambda q, t: g.rate_values(q, t) * (np.nan if 0.3 <= t < 0.4 else 1.0), degree=8, refine=1)
+    s = Scenario(s.region, s.pose0, s.v, s.omega0, s.w_max, density=d, duration=1.0)
+    res = simulate(s, TVDDistributed(), duration=1.0)
     assert res.status.code == "tessellation_failed"
     assert "of the density's rate that the controller asked for" in res.status.message
-    assert res.status.time == pytest.approx(0.5)
+    assert res.status.time == pytest.approx(0.3)
+
+    # found by an attack: a law that raised DensityError itself ended its runs blaming the density, and the verifier
+    # took its refusals for rejected examples
+    from coverage_ctrl import DensityError
+    from coverage_ctrl.verification.core import Subject
+    from coverage_ctrl.verification.driver import ControllerError
+
+    class Refuses(TVDDistributed):
+        def inputs(self, obs):
+            raise DensityError("not mine", agents=[0])
+
+    with pytest.raises(DensityError, match="not mine"):
+        simulate(s, Refuses(), duration=0.1)
+    from coverage_ctrl.verification.core import observe
+
+    guarded = Subject("refuses", controller=Refuses).make_controller(s, s.dt)
+    with pytest.raises(ControllerError, match="raised DensityError where the density's rate is finite"):
+        guarded.inputs(observe(s, Subject("refuses", controller=Refuses), dt=s.dt))
 
 
 def test_a_run_must_end_within_the_densitys_life():
@@ -337,7 +358,7 @@ def test_tvd_for_differential_drives_moves_the_look_ahead_points_as_tvd_c_asks()
         zdot = DiffDriveModel().centre_velocity(obs.pose, s.v, s.omega0, u)
         np.testing.assert_allclose(zdot, base(kappa=1.5).inputs(obs), rtol=1e-12, atol=1e-12 * np.abs(zdot).max())
     assert CONTROLLERS["tvd-c-dd"].agent == "diff-drive" and CONTROLLERS["tvd-d1-dd"].agent == "diff-drive"
-    m = scenarios.moving_gaussian()
+    m = scenarios.splitting_mixture()
     res = simulate(m, build_controller("tvd-c-dd", 2.0, m, m.dt), duration=3.0)
     assert res.agent == "diff-drive" and res.status.code == "completed"
     assert tracking(res).ok, tracking(res).detail

@@ -48,6 +48,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._common.validation import check_positive
 from ..control.blf import coverage_cost_gradient
 from ..control.declared import STATIC_DENSITY_CLAIMS, Claim
 from ..control.dynamics import agent_model
@@ -367,10 +368,11 @@ def tracking_fit(res: SimulationResult, kappa: float) -> TrackingFit:
     Examples
     --------
     >>> from coverage_ctrl import TVDCentralised, scenarios, simulate
-    >>> fit = tracking_fit(simulate(scenarios.moving_gaussian(), TVDCentralised(kappa=2.0), duration=3.0), 2.0)
+    >>> fit = tracking_fit(simulate(scenarios.splitting_mixture(), TVDCentralised(kappa=2.0), duration=3.0), 2.0)
     >>> bool(len(fit.rates) > 0 and np.all((fit.bands[:, 0] <= fit.rates) & (fit.rates <= fit.bands[:, 1])))
     True
     """
+    check_positive("kappa", kappa, unit="1/s")  # found by an attack: 0 divided, -1 gave 8 "judged" windows
     e = tracking_error(res)
     edot, ct = _error_rates(res)
     err = np.asarray(res.z) - np.asarray(res.centroid)
@@ -422,9 +424,9 @@ def tracking(res: SimulationResult) -> ClaimResult | None:
     Examples
     --------
     >>> from coverage_ctrl import TVDCentralised, scenarios, simulate
-    >>> r = tracking(simulate(scenarios.moving_gaussian(), TVDCentralised(kappa=2.0), duration=3.0))
+    >>> r = tracking(simulate(scenarios.splitting_mixture(), TVDCentralised(kappa=2.0), duration=3.0))
     >>> r.ok, r.detail.split(" 1/s over")[0]
-    (True, 'fitted rates 2.03 to 2.04')
+    (True, 'fitted rates 2.04 to 2.06')
     """
     kappa = getattr(res, "tracking_rate", None)
     if kappa is None or not len(res.t):
@@ -438,11 +440,17 @@ def tracking(res: SimulationResult) -> ClaimResult | None:
     law = np.where(np.isnan(fit.law), 0.0, fit.law)  # NaN: the last sample, or a state not recorded
     j = int(np.argmax(law))
     law_excess = float(law[j]) / TRACKING_RTOL - 1.0
-    e = fit.error
+    e = np.array(fit.error)
+    if res.status.code == StatusCode.LEFT_REGION and len(e) > 1 and not np.isfinite(e[-1]):
+        # found by an attack: a held step that threw a centre 705 units out was "not measured". The exit sample
+        # has no centroids, but every C_k is in the region: |e| is at least the centres' distance outside it
+        e[-1] = float(np.linalg.norm(np.maximum(0.0, -res.scenario.region.slack(res.z[-1]).min(axis=1))))
     with np.errstate(invalid="ignore"):  # found by an attack: |e| from 2.35 to 24.8 in one step, skipped as floor
         jumps = np.flatnonzero((e[1:] > TRACKING_JUMP * e[:-1]) & (e[1:] > TRACKING_JUDGED * fit.floor))
-    jump = (f"; |e| grew from {e[jumps[0]]:.3g} to {e[jumps[0] + 1]:.3g} in the step from t={res.t[jumps[0]]:.4g} s: "
-            "the held step does not resolve the law there") if jumps.size else ""
+    exit_ = " (at least: a centre left the region)" if jumps.size and jumps[0] + 1 == len(e) - 1 and not np.isfinite(
+        fit.error[-1]) else ""
+    jump = (f"; |e| grew from {e[jumps[0]]:.3g} to {e[jumps[0] + 1]:.3g}{exit_} in the step from "
+            f"t={res.t[jumps[0]]:.4g} s: the held step does not resolve the law there") if jumps.size else ""
     if len(fit.rates):
         worst = np.maximum(fit.bands[:, 0] - fit.rates, fit.rates - fit.bands[:, 1]) / kappa
         i = int(np.argmax(worst))

@@ -357,6 +357,7 @@ def _claim_cell(col: Any) -> str:
     broken, held = int(counts.get("not claimed (broken)", 0)), int(counts.get("not claimed (held)", 0))
     uncovered = int(counts.get("not covered (start outside its set)", 0))
     moving = int(counts.get("not covered (density moves)", 0))
+    unmeasured = int(counts.get("not measured", 0))
     if moving == len(col):  # a static-density claim on runs whose density moves: neither evidence for nor against
         return f"not covered: density moves ({moving} runs)"
     if judged or uncovered or moving:
@@ -368,11 +369,14 @@ def _claim_cell(col: Any) -> str:
             parts.append(f"density moves on {moving} runs")
         if broken + held:  # never hide runs where the claim was not declared (claims that vary by scenario)
             parts.append(f"not declared on {broken + held} runs (broken on {broken})")
+        if unmeasured:  # found by an attack: PASS 1/1 hid a declared claim not measured on the other run
+            parts.append(f"not measured on {unmeasured} runs")
         return "; ".join(parts)
+    tail = f"; not measured on {unmeasured} runs" if unmeasured else ""
     if broken:
-        return f"not claimed: broken {broken}/{broken + held}"
+        return f"not claimed: broken {broken}/{broken + held}{tail}"
     if held:
-        return f"not claimed: held {held}/{held}"
+        return f"not claimed: held {held}/{held}{tail}"
     return "-"
 
 
@@ -417,9 +421,10 @@ def leaderboard_tables(rows: Any, *, quick: bool = False) -> tuple[str, dict[str
             "ones (a run from a start outside the set a controller's claims are made from counts for neither: "
             "`start not covered`; a claim whose statement needs a density that stands still, on a family whose density "
             "moves: `not covered: density moves`); "
-            "undeclared ones are measured and shown as not claimed (`-`: not measurable, e.g. an input bound for a "
-            "controller of integrators that declares none); distributedness needs perturbed states and is checked "
-            "by `verify`, not here.", ""]
+            "undeclared ones are measured and shown as not claimed (`-`: not measured on any run, e.g. an input "
+            "bound for a controller of integrators that declares none, or a tracking claim where nothing but its "
+            "law could be judged; `not measured on k runs` where some were); distributedness needs perturbed "
+            "states and is checked by `verify`, not here.", ""]
     figures: dict[str, Any] = {}
     for fam, part in rows.groupby("family", sort=False):
         head += [f"## {fam}: {FAMILIES[fam].label if fam in FAMILIES else fam}", ""]

@@ -241,7 +241,7 @@ def tracking_frames_figure(results: list[SimulationResult], frames: int = 5):
         Runs to draw one above the other (e.g. one start under several controllers); each needs at least one
         recorded sample with finite centres.
     frames : int, optional
-        Frames per run, >= 1 (default 5).
+        Frames per run, >= 1 (default 5); a run with fewer finite samples shows each once.
 
     Raises
     ------

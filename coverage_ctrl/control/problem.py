@@ -20,6 +20,7 @@ from typing import ClassVar, Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from .._common.errors import DensityError
 from .._common.validation import check_finite, is_real, per_agent
 from ..geometry.density import Density, Uniform, check_density
 from ..geometry.jacobian import BlockJacobian, centroid_jacobian
@@ -33,8 +34,10 @@ from .dynamics import virtual_centers
 __all__ = ["INPUT_RTOL", "RATE_CHECK_RTOL", "RATE_CHECK_STEP", "Controller", "Observation", "Scenario"]
 
 #: A moving density's ``rate_values`` is compared, when a scenario is made, with a second-order one-sided
-#: difference of its snapshots over ``RATE_CHECK_STEP`` times the duration, to ``RATE_CHECK_RTOL`` of
-#: ``max |rate| + max phi / duration`` at the initial centres.
+#: difference of its snapshots over ``RATE_CHECK_STEP`` times the shorter of the duration and 1 s, to
+#: ``RATE_CHECK_RTOL`` of ``max |rate| + max phi / min(duration, 1 s)`` at the initial centres, at ``t = 0``, half
+#: the duration and the end (found by an attack: a step proportional to the duration called the circling
+#: Gaussian's own rate wrong over 1e5 s, and a rate wrong only after ``t = 0`` passed).
 RATE_CHECK_STEP = 1e-6
 RATE_CHECK_RTOL = 1e-3
 
@@ -136,8 +139,9 @@ class Scenario:
             check_density("density", self.density, z0)  # its output shape, at points it must take anyway
 
     def _check_moving(self, z0: NDArray[np.float64]) -> None:
-        """A moving density's snapshot and rate at ``t = 0`` at the initial centres: shapes, finite rates, and
-        the rate against a one-sided difference of the snapshots (found by an attack: a ``phi_t`` of 0 for a
+        """A moving density within its life over the duration, its snapshot and rate at ``t = 0`` at the initial
+        centres (shapes, finite rates), and the rate against one-sided differences of the snapshots at ``t = 0``,
+        half the duration and the end (:data:`RATE_CHECK_STEP`; found by an attack: a ``phi_t`` of 0 for a
         moving ``phi`` made a lagging law look exact to the tracking claim, which trusts ``phi_t``)."""
         density = self.density
         life = density_life(density)
@@ -151,18 +155,22 @@ class Scenario:
                              f"it returned shape {rate.shape} for M = {len(z0)}")
         if not np.all(np.isfinite(rate)):
             raise ValueError(f"density.rate_values must be finite; it is {rate.tolist()} at the initial centres")
-        h = RATE_CHECK_STEP * self.duration
-        try:
-            phi = [np.asarray(density.at(k * h)(z0), dtype=float) for k in range(3)]
-        except ValueError:  # the density's life ends within 2 h: nothing to compare
-            return
-        fd = (-3 * phi[0] + 4 * phi[1] - phi[2]) / (2 * h)
-        scale = float(np.abs(rate).max() + np.abs(phi[0]).max() / self.duration)
-        worst = int(np.argmax(np.abs(fd - rate)))
-        if abs(fd[worst] - rate[worst]) > RATE_CHECK_RTOL * scale:
-            raise ValueError(f"density.rate_values is not the time derivative of density.at(t)(q): at the initial "
-                             f"centre of agent {worst} it gives {float(rate[worst])!r} at t = 0, a difference of the "
-                             f"snapshots over {h:.3g} s gives {float(fd[worst])!r}")
+        span = min(float(self.duration), 1.0)
+        h = RATE_CHECK_STEP * span
+        for t, sign in ((0.0, 1.0), (0.5 * float(self.duration), 1.0), (float(self.duration), -1.0)):
+            try:  # forward differences, backward at the end (the density's life may end just after it)
+                phi = [np.asarray(density.at(t + sign * k * h)(z0), dtype=float) for k in range(3)]
+                rate = np.asarray(density.rate_values(z0, t), dtype=float)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"the density could not be evaluated at t={t:g} s at the initial centres (within "
+                                 f"the scenario's duration {self.duration:g} s): {type(exc).__name__}: {exc}") from exc
+            fd = sign * (-3 * phi[0] + 4 * phi[1] - phi[2]) / (2 * h)
+            scale = float(np.abs(rate).max() + np.abs(phi[0]).max() / span)
+            worst = int(np.argmax(np.abs(fd - rate)))
+            if not abs(fd[worst] - rate[worst]) <= RATE_CHECK_RTOL * scale:  # NaN too
+                raise ValueError(f"density.rate_values is not the time derivative of density.at(t)(q): at the "
+                                 f"initial centre of agent {worst} it gives {float(rate[worst])!r} at t = {t:g} s, "
+                                 f"a difference of the snapshots over {h:.3g} s gives {float(fd[worst])!r}")
 
     def _check_settings(self) -> None:
         """``dt``, ``duration``, ``name`` and the type of ``density``."""
@@ -357,6 +365,25 @@ class Observation:
         for arr in rate:
             _frozen(arr)
         return rate
+
+    def density_fault(self) -> DensityError | None:
+        """The density's own failure here: the :class:`~coverage_ctrl.DensityError` that :attr:`centroid_rate`
+        raises (a moving density whose rate is not finite in some cell), or ``None`` where it has none. It tells
+        a density's failure from a controller's: a controller that raises ``DensityError`` where this is
+        ``None`` raised it itself (found by an attack: such a law's runs ended blaming the density, and the
+        verifier took its refusals for rejected examples).
+
+        Examples
+        --------
+        >>> from coverage_ctrl import scenarios, tessellate
+        >>> s = scenarios.moving_gaussian()
+        >>> Observation.from_scenario(s, s.pose0, s.z0, tessellate(s.z0, s.region, s.density.at(0.0))).density_fault()
+        """
+        try:
+            self.centroid_rate  # noqa: B018 - computed (and cached) for its check
+        except DensityError as exc:
+            return exc
+        return None
 
     @cached_property
     def jacobian(self) -> BlockJacobian:

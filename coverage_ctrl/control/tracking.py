@@ -76,7 +76,7 @@ class TVDCentralised(Controller):
     --------
     >>> from coverage_ctrl import scenarios, simulate
     >>> from coverage_ctrl.analysis.claims import tracking
-    >>> res = simulate(scenarios.moving_gaussian(), TVDCentralised(kappa=2.0), duration=3.0)
+    >>> res = simulate(scenarios.splitting_mixture(), TVDCentralised(kappa=2.0), duration=3.0)
     >>> r = tracking(res)
     >>> r.ok, str(res.status.code)
     (True, 'completed')
@@ -165,7 +165,7 @@ class TVDCentralisedDiffDrive(TVDCentralised):
     --------
     >>> from coverage_ctrl import scenarios, simulate
     >>> from coverage_ctrl.analysis.claims import tracking
-    >>> res = simulate(scenarios.moving_gaussian(), TVDCentralisedDiffDrive(kappa=2.0), duration=3.0)
+    >>> res = simulate(scenarios.splitting_mixture(), TVDCentralisedDiffDrive(kappa=2.0), duration=3.0)
     >>> res.agent, res.u.shape[1:], str(res.status.code), tracking(res).ok
     ('diff-drive', (6, 2), 'completed', True)
     """

@@ -37,8 +37,12 @@ from .density import Density, FunctionDensity, GaussianMixture, Uniform, _check_
 from .quadrature import triangle_rule
 from .tessellation import Tessellation
 
-__all__ = ["MASS_CHECK_RTOL", "UNIFORM_RATE_DEGREE", "CentroidRate", "MovingFunctionDensity", "MovingGaussianMixture",
-           "TimeVaryingDensity", "centroid_rate", "density_at", "density_life", "is_moving"]
+__all__ = ["MASS_CHECK_RTOL", "SNAPSHOT_CACHE", "UNIFORM_RATE_DEGREE", "CentroidRate", "MovingFunctionDensity",
+           "MovingGaussianMixture", "TimeVaryingDensity", "centroid_rate", "density_at", "density_life", "is_moving"]
+
+#: How many snapshots a :class:`MovingGaussianMixture` keeps (the latest times; a run asks for each time several
+#: times: the tessellation, the rate, the recorded H).
+SNAPSHOT_CACHE = 64
 
 #: How far the masses recomputed by :func:`centroid_rate` may differ from the tessellation's
 #: (relative) before it refuses a tessellation that was not made with ``density.at(t)``.
@@ -90,6 +94,7 @@ def density_at(density: Any, t: float) -> Density:
     >>> density_at(g, 0.5).means.tolist(), density_at(Uniform(3.0), 0.5).value
     ([[1.0, 0.0]], 3.0)
     """
+    t = _time(t)  # found by an attack: a static density took any t
     return density.at(t) if is_moving(density) else density
 
 
@@ -121,7 +126,10 @@ def _time(t: object) -> float:
 def _per_component(name: str, value: ArrayLike | None, k: int, shape: tuple[int, ...]) -> NDArray[np.float64]:
     if value is None:
         return np.zeros((k, *shape))
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:  # found by an attack: growth=["a"] did not name the argument
+        raise ValueError(f"{name} must be numbers, one per component; got {value!r}") from exc
     if arr.shape != (k, *shape):
         raise ValueError(f"{name} must have shape {(k, *shape)} (one per component); got {arr.shape}")
     check_finite(name, arr.reshape(k, -1))
@@ -160,6 +168,10 @@ class MovingGaussianMixture:
         Constant floor (>= 0).
     rtol : float, optional
         The snapshots' quadrature tolerance (:class:`~coverage_ctrl.GaussianMixture`).
+    degree, refine : int or None, optional
+        A fixed rule for the snapshots instead of the adaptive one (:class:`~coverage_ctrl.GaussianMixture`;
+        :func:`centroid_rate` then integrates ``d phi / dt`` with the same rule): the same nodes for a cell
+        whatever the other cells (the verifier's distributedness cases use it). Default: adaptive.
 
     Examples
     --------
@@ -184,9 +196,12 @@ class MovingGaussianMixture:
     growth: NDArray[np.float64] | None = None
     base: float = 0.0
     rtol: float = 1e-10
+    degree: int | None = None
+    refine: int | None = None
 
     def __post_init__(self) -> None:
-        first = GaussianMixture(self.means, self.covs, self.weights, base=self.base, rtol=self.rtol)  # validates
+        first = GaussianMixture(self.means, self.covs, self.weights, base=self.base, rtol=self.rtol,
+                                degree=self.degree, refine=self.refine)  # validates
         k = len(first.means)
         object.__setattr__(self, "means", first.means)
         object.__setattr__(self, "covs", first.covs)
@@ -197,6 +212,9 @@ class MovingGaussianMixture:
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "_first", first)
+        # the snapshots of this density, by time (found by an attack: a class-level lru_cache validated t only on a
+        # miss, so at(True) after at(1.0) returned the t = 1 snapshot, and it kept 64 densities alive)
+        object.__setattr__(self, "_snapshots", {})
 
     @property
     def life(self) -> float:
@@ -249,7 +267,6 @@ class MovingGaussianMixture:
         spin = (self.radii * self.angular_rates)[:, None] * np.column_stack([-np.sin(ang), np.cos(ang)])
         return self.velocities + spin
 
-    @functools.lru_cache(maxsize=64)  # noqa: B019 - a frozen, identity-hashed value: the cache holds snapshots
     def at(self, t: float) -> GaussianMixture:
         """The static mixture at time ``t`` (same ``base`` and ``rtol``).
 
@@ -265,9 +282,16 @@ class MovingGaussianMixture:
         component 0's covariance scale 1 + growth t = 0.0 must be > 0 (growth -1.0 1/s)
         """
         t = _time(t)
-        s = self._scale(t)
-        return GaussianMixture(self.mean_at(t), self.covs * s[:, None, None], self.weights, base=self.base,
-                               rtol=self.rtol)
+        cache: dict[float, GaussianMixture] = self._snapshots  # type: ignore[attr-defined]
+        snap = cache.get(t)
+        if snap is None:
+            s = self._scale(t)
+            snap = GaussianMixture(self.mean_at(t), self.covs * s[:, None, None], self.weights, base=self.base,
+                                   rtol=self.rtol, degree=self.degree, refine=self.refine)
+            if len(cache) >= SNAPSHOT_CACHE:
+                cache.pop(next(iter(cache)))  # the oldest
+            cache[t] = snap
+        return snap
 
     def _rate_terms(self, t: float) -> tuple[GaussianMixture, NDArray[np.float64], NDArray[np.float64]]:
         snap = self.at(t)

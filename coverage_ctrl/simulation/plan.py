@@ -244,6 +244,7 @@ def run_plan(scenario: Scenario, dt: float | None = None, duration: float | None
     n_steps = max(1, math.floor(steps + 0.5 + 1e-9))  # nearest whole step, halves up (0.075 / 0.05 is 2)
     life = density_life(scenario.density)
     if n_steps * dt >= life:  # found: a shrinking Gaussian's snapshot raised out of simulate mid-run
-        raise ValueError(f"duration {n_steps * dt:g} s reaches the end of the density's life at t={life:g} s (a "
-                         f"covariance scale 1 + growth t reaches 0 there): choose a duration below {life:g} s")
+        horizon = "" if n_steps * dt == duration else f" ({duration:g} s to whole steps of {dt:g} s)"
+        raise ValueError(f"duration {n_steps * dt:g} s{horizon} reaches the end of the density's life at t={life:g} s "
+                         f"(a covariance scale 1 + growth t reaches 0 there): choose a duration below {life:g} s")
     return RunPlan(float(dt), float(duration), n_steps, int(record_every), scenario.n)

@@ -415,10 +415,13 @@ def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, mod
                 failed = None
             except ControllerFailure as exc:  # the controller says its input cannot be trusted: never apply it
                 u_cmd, problem, failed = None, f"the controller failed: {exc}", exc
-            except DensityError as exc:  # found: d phi/dt of a user's moving density turning NaN mid-run, computed
+            except DensityError:  # found: d phi/dt of a user's moving density turning NaN mid-run, computed
                 # lazily for the controller (Observation.centroid_rate), left simulate as an exception
+                fault = obs.density_fault()
+                if fault is None:  # the controller raised it itself: its crash, as any other exception
+                    raise
                 raise _Stop(Status(StatusCode.TESSELLATION_FAILED, f"at t={t:g} s, of the density's rate that the "
-                                   f"controller asked for: {exc}", agent=exc.agents[0] if exc.agents else None,
+                                   f"controller asked for: {fault}", agent=fault.agents[0] if fault.agents else None,
                                    time=t)) from None
             u = u_cmd if channel is None or u_cmd is None else channel.apply(u_cmd, t)
             zdot = None if u is None else model.centre_velocity(pose, v, omega0, u)

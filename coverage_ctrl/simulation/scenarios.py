@@ -21,7 +21,8 @@ from ..geometry.tessellation import tessellate
 
 __all__ = [
     "AUTHORS_CASES",
-    "MOVING_LLOYD_ITERATIONS",
+    "MOVING_CVT_RTOL",
+    "MOVING_LLOYD_MAX",
     "MOVING_OFFSET",
     "MOVING_SCENARIOS",
     "PAPER_REGION",
@@ -334,16 +335,20 @@ def restart(base: Scenario, seed: int, *, around: ArrayLike | None = None, radiu
                     safety_radius=base.safety_radius)
 
 
-#: Lloyd iterations on the density at t = 0 that place a moving-density scenario's agents, and how far
-#: (share of the diameter) each is then moved in a seeded random direction.
-MOVING_LLOYD_ITERATIONS = 40
-MOVING_OFFSET = 0.03
+#: A moving-density scenario's agents start at a centroidal tessellation of the density at t = 0: Lloyd's
+#: iteration from seeded random points until every centre is within ``MOVING_CVT_RTOL`` cell sizes (``sqrt(area /
+#: n)``) of its centroid, at most ``MOVING_LLOYD_MAX`` iterations (found by an attack: 40 iterations left N = 20
+#: and 50 far enough from it that dC/dz had eigenvalues up to 8.3 at the start; converging takes 100 to 1 100);
+#: each is then moved ``MOVING_OFFSET`` cell sizes in a seeded random direction.
+MOVING_CVT_RTOL = 1e-4
+MOVING_LLOYD_MAX = 3000
+MOVING_OFFSET = 0.1
 
 
 def _moving(region: Region, density: MovingGaussianMixture, n: int, seed: int, name: str) -> Scenario:
-    """``n`` agents near a centroidal tessellation of the density at ``t = 0`` (``MOVING_LLOYD_ITERATIONS``
-    Lloyd steps from seeded random points, each agent then moved ``MOVING_OFFSET`` of the diameter in a random
-    direction, so that the error starts well above zero and its decay shows), 20 s at ``dt = 0.02`` s.
+    """``n`` agents near a centroidal tessellation of the density at ``t = 0`` (Lloyd's iteration to
+    ``MOVING_CVT_RTOL`` from seeded random points, each agent then moved ``MOVING_OFFSET`` cell sizes in a
+    random direction, so that the error starts well above zero and its decay shows), 20 s at ``dt = 0.02`` s.
     The tracking laws assume ``I - dC/dz`` invertible along the run; far from a centroidal state it need not
     be (found: from random starts in the circling scenario, ``dC/dz`` had eigenvalues 1.5 and 1.04 and
     TVD-C's first step left the region)."""
@@ -352,12 +357,17 @@ def _moving(region: Region, density: MovingGaussianMixture, n: int, seed: int, n
     if not (is_integer(seed) and seed >= 0):
         raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
     rng = np.random.default_rng(seed)
-    z = random_points(region, n, rng, margin=0.05 * region.diameter, min_separation=0.1 * np.sqrt(region.area / n))
+    cell = float(np.sqrt(region.area / n))
+    z = random_points(region, n, rng, margin=0.05 * region.diameter, min_separation=0.1 * cell)
     start = density.at(0.0)
-    for _ in range(MOVING_LLOYD_ITERATIONS):
-        z = tessellate(z, region, start).centroid
+    for _ in range(MOVING_LLOYD_MAX):
+        c = tessellate(z, region, start).centroid
+        done = float(np.linalg.norm(c - z, axis=1).max()) <= MOVING_CVT_RTOL * cell
+        z = c
+        if done:
+            break
     angle = rng.uniform(-np.pi, np.pi, n)
-    moved = z + MOVING_OFFSET * region.diameter * np.column_stack([np.cos(angle), np.sin(angle)])
+    moved = z + MOVING_OFFSET * cell * np.column_stack([np.cos(angle), np.sin(angle)])
     z = np.where((region.slack(moved).min(axis=-1) > 0.01 * region.diameter)[:, None], moved, z)
     v, omega0 = np.full(n, 20.0), np.full(n, 0.25)
     return Scenario(region, poses_from_centers(z, rng.uniform(-np.pi, np.pi, n), v, omega0), v, omega0, 0.5,
@@ -368,7 +378,7 @@ def moving_gaussian(n: int = 6, seed: int = 0) -> Scenario:
     """A Gaussian (width 80) crossing the paper's pentagon left to right at 25 length/s in 20 s.
 
     Its mean goes from (150, 300) to (650, 300); a floor of 2% of the mean density keeps every cell's
-    mass positive. ``n`` agents at seeded random starts; ``dt = 0.05`` s.
+    mass positive. ``n`` agents near its centroidal tessellation at ``t = 0``; ``dt = 0.02`` s.
 
     Examples
     --------

@@ -50,7 +50,7 @@ from .partition import (
     geometry_cases,
 )
 from .separation import SEPARATION, check_separation, separation_cases
-from .tracking import TRACKING, TrackingCase, check_tracking, tracking_cases
+from .tracking import TRACKING, check_tracking, tracking_cases
 from .trajectories import TrajectoryCase, degenerate_scenarios, trajectory_cases
 
 __all__ = [
@@ -60,7 +60,6 @@ __all__ = [
     "PerturbationCase",
     "Property",
     "Subject",
-    "TrackingCase",
     "TrajectoryCase",
     "check_blf_invariance",
     "check_distributedness",

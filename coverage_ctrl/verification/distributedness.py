@@ -7,7 +7,7 @@ claim and its tolerance are :func:`coverage_ctrl.analysis.claims.distributedness
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from hypothesis import assume
@@ -66,7 +66,8 @@ class PerturbationCase:
 
 @st.composite
 def perturbation_cases(draw: st.DrawFn) -> PerturbationCase:
-    """A scenario of 6-14, 15-64 or 40-64 agents, an agent ``k``, moves of the others up to
+    """A scenario of 6-14, 15-64 or 40-64 agents (half of them with a density that moves:
+    :func:`~.strategies.moving_densities`, fixed rule), an agent ``k``, moves of the others up to
     ``10**U(-4, log10 0.2)`` of the diameter, a radius factor in [1, 1.5] and a small factor in
     [0.2, 0.99] (for :func:`check_message_passing`). Shrinks towards six agents and ``k = 0``.
 
@@ -81,6 +82,9 @@ def perturbation_cases(draw: st.DrawFn) -> PerturbationCase:
     """
     scenario = draw(st.one_of(S.scenarios(min_agents=6, max_agents=14), S.scenarios(min_agents=15, max_agents=64),
                               S.scenarios(min_agents=40, max_agents=64)))
+    if draw(st.booleans()):  # found by an attack: a law that read every agent's dC/dt passed on static densities
+        scenario = replace(scenario, density=draw(S.moving_densities(scenario.region, fixed_rule=True)),
+                           duration=0.9 / S.MAX_SHRINK)
     k = draw(st.integers(0, scenario.n - 1))
     moves = np.array(draw(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)),
                                    min_size=scenario.n, max_size=scenario.n)))

@@ -169,8 +169,13 @@ class Guarded:
     def inputs(self, obs: Any) -> np.ndarray:
         try:
             u = self.inner.inputs(obs)
-        except (ControllerFailure, DensityError):  # the law's own "no valid input here", or the density's rate
-            raise  # failing where the controller asked for it: simulate ends the run with a status
+        except ControllerFailure:  # the law's own "no valid input here": simulate ends the run controller_failed
+            raise
+        except DensityError as exc:
+            if obs.density_fault() is not None:  # the density's rate fails here: simulate ends the run with a status
+                raise
+            raise ControllerError(f"inputs() raised DensityError where the density's rate is finite: {exc} (at "
+                                  f"t={obs.t:g} s, {len(obs.z)} agents)", "raised", exc) from exc
         except (Exception, SystemExit) as exc:
             raise ControllerError(f"inputs() raised {type(exc).__name__}: {exc} (at t={obs.t:g} s, "
                                   f"{len(obs.z)} agents)", "raised", exc) from exc

@@ -193,8 +193,9 @@ def _bumps(draw: st.DrawFn, region: Region) -> tuple[NDArray[np.float64], NDArra
     return np.array(means), np.array(covs), np.array(weights)
 
 
-def _moving_args(*, region: Region) -> None:
+def _moving_args(*, region: Region, fixed_rule: bool = False) -> None:
     check_type("region", region, Region)
+    check_type("fixed_rule", fixed_rule, bool)
 
 
 #: The longest-lived shrinking bump :func:`moving_densities` draws dies at ``1 / MAX_SHRINK`` s.
@@ -203,11 +204,13 @@ MAX_SHRINK = 0.2
 
 @validated(_moving_args)
 @st.composite
-def moving_densities(draw: st.DrawFn, region: Region) -> MovingGaussianMixture:
+def moving_densities(draw: st.DrawFn, region: Region, *, fixed_rule: bool = False) -> MovingGaussianMixture:
     """A :class:`~coverage_ctrl.MovingGaussianMixture` of 1-3 bumps sized to ``region`` (as :func:`densities`)
     that drift (up to one box size per second in each axis), circle (radius up to 0.3 box sizes, up to 2
     rad/s) and spread or shrink (``growth`` in ``[-MAX_SHRINK, 0.5]`` 1/s: alive for at least ``1 / MAX_SHRINK``
-    = 5 s), with a positive floor. Shrinks towards one still bump at the box's corner.
+    = 5 s), with a positive floor. Shrinks towards one still bump at the box's corner. ``fixed_rule``: its
+    snapshots integrate with the fixed rule of :func:`densities` (degree 10, refined once) instead of the adaptive
+    one, so that a cell's nodes do not depend on the other cells (distributedness is checked to 1e-12).
 
     Examples
     --------
@@ -228,8 +231,9 @@ def moving_densities(draw: st.DrawFn, region: Region) -> MovingGaussianMixture:
     rates = np.array([draw(st.floats(-2, 2)) for _ in range(k)])
     phases = np.array([draw(st.floats(-np.pi, np.pi)) for _ in range(k)])
     growth = np.array([draw(st.floats(-MAX_SHRINK, 0.5)) for _ in range(k)])
+    rule = {"degree": 10, "refine": 1} if fixed_rule else {}
     return MovingGaussianMixture(means, covs, weights, velocities=velocities, radii=radii, angular_rates=rates,
-                                 phases=phases, growth=growth, base=0.05 / region.area)
+                                 phases=phases, growth=growth, base=0.05 / region.area, **rule)
 
 
 @validated(_config_args)

@@ -1,75 +1,69 @@
-"""The tracking claim (Lee et al. 2015, Thm. 1) as a pointwise law: at a drawn state ``z`` and time ``t`` of a
-drawn moving density, the closed loop's ``e = z - C(z, t)`` obeys ``e' = -kappa e``.
+"""The tracking claim (Lee et al. 2015, Thm. 1) as the closed loop's law along short runs: at every recorded
+state ``z_k`` (time ``t_k``) of a run on a drawn moving density, ``e = z - C(z, t)`` obeys ``e' = -kappa e``
+under the controller's input.
 
-``e'`` is measured, not computed from the harness's Jacobian: a central difference of ``e`` along the
-centres' velocity under the controller's input (``z'``: the input itself for integrators, the look-ahead
-points' velocity for differential drives), ``(e(z + h z', t + h) - e(z - h z', t - h)) / 2h``, at ``h``
-and ``h / 2`` combined by Richardson extrapolation (the error is ``O(h^4)``), with ``h`` = :data:`FD_STEP`
-times the shorter of ``1 / kappa`` and the time the fastest centre takes to cross the region. The residual
-``|e' + kappa e|`` (largest over agents) is judged against ``kappa max|e_k| + max|dC_k/dt|`` and fails above
-:data:`TRACKING_FD_RTOL`.
+``e'`` is measured, not computed from the harness's Jacobian: a central difference of ``e`` along the centres'
+velocity under the recorded input (``z'``: the input itself for integrators, the look-ahead points' velocity for
+differential drives), ``(e(z + h z', t + h) - e(z - h z', t - h)) / 2h``, at ``h`` and ``h / 2`` combined by
+Richardson extrapolation (the error is ``O(h^4)``), with ``h`` = :data:`FD_STEP` times the shortest of ``1 /
+kappa``, the time the fastest centre takes to cross the region, the time the fastest centroid drift takes to,
+and the shortest ``M_k / |dM_k/dt|``. The residual ``|e' + kappa e|`` (largest over agents) is judged against
+``kappa max|e_k| + max|dC_k/dt|`` and fails above :data:`TRACKING_FD_RTOL`.
 
-What it shows: the continuous-time law of the tracking claim at every judged state, whatever the density's
-motion (drifting, circling, spreading and shrinking bumps: :func:`~.strategies.moving_densities`); a law that
-drops or mis-signs ``dC/dt`` (the mutant ``tvd-c-without-dc-dt``) or mis-weights the Jacobian fails. What it
-cannot show: the decay along sampled runs (the held input's remainder; the tracking claim on runs,
-:func:`coverage_ctrl.analysis.claims.tracking`, judges that), or anything at states where ``I - dC/dz`` has a
-condition number above :data:`COND_JUDGED` (the claim's own hypothesis is that it is invertible; those states are
-rejected as no evidence, counted as such; a controller that refuses a state judged well-conditioned fails).
+Runs, not single states (found by an attack: laws that reused their first ``dC/dt`` or Jacobian, or dropped
+``dC/dt`` before ``t = 0.1`` s, passed a check of one fresh call at a drawn time): each case is a run of 1 to
+:data:`MAX_STEPS` steps of ``dt = dt_fraction / kappa`` from ``t = 0``, checked at every recorded state, so the
+same controller instance is judged at successive states and times. The run goes through
+:func:`~coverage_ctrl.simulate` (the controller's ``validate`` and ``start_outside`` refuse what they refuse).
 
-Measured (300 random cases, ``tvd-c``): residuals at most 1.4e-7 of the scale; the mutant's median 0.16.
+What it shows: the continuous-time law at every judged state, whatever the density's motion (drifting,
+circling, spreading and shrinking bumps: :func:`~.strategies.moving_densities`); a law that drops, scales or
+mis-signs ``dC/dt`` (the mutant ``tvd-c-without-dc-dt``), mis-weights the Jacobian or reuses stale terms fails.
+What it cannot show: the decay along sampled runs (the held input's remainder; the tracking claim on runs,
+:func:`coverage_ctrl.analysis.claims.tracking`, judges that); anything after the runs' horizon; anything at states
+not judged: where ``I - dC/dz`` has a condition number above :data:`COND_JUDGED` (the claim's own hypothesis is
+that it is invertible), and where ``kappa max|e| + max|dC/dt|`` is below :data:`SCALE_JUDGED` ``kappa D`` (at a
+tracked equilibrium there is nothing to measure but the differences' noise: found by an attack, states with
+``|e| / D = 3e-17`` failed on it). A run that ends ``controller_failed`` at a state judged well-conditioned fails.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
+from typing import Any, NamedTuple
 
 import numpy as np
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
-from .._common.errors import ControllerFailure
 from ..control.declared import Claim, declared_tracking_rate
 from ..control.dynamics import agent_model
 from ..control.problem import Scenario
-from ..geometry.moving import density_at
+from ..geometry.jacobian import centroid_jacobian
+from ..geometry.moving import centroid_rate, density_at
 from ..geometry.tessellation import tessellate
+from ..simulation.outcome import StatusCode
 from ._strategy_args import check_integer, validated
-from .core import Outcome, Property, Subject, declares, describe, observe
+from .core import Outcome, Property, Subject, declares
 from .driver import ControllerError
 from .strategies import MAX_SHRINK, moving_densities, scenarios
+from .trajectories import TrajectoryCase, run
 
-__all__ = ["COND_JUDGED", "FD_STEP", "TRACKING", "TRACKING_FD_RTOL", "TrackingCase", "check_tracking",
+__all__ = ["COND_JUDGED", "FD_STEP", "MAX_STEPS", "SCALE_JUDGED", "TRACKING", "TRACKING_FD_RTOL", "check_tracking",
            "tracking_cases"]
 
 #: ``h`` of the central differences, as a fraction of the closed loop's time scale.
 FD_STEP = 1e-5
-#: The largest residual ``|e' + kappa e|`` over ``kappa max|e| + max|dC/dt|`` that passes: 70 times the largest
-#: seen on 300 random cases of ``tvd-c`` (1.4e-7), 1e4 times below the mutant's median.
+#: The largest residual ``|e' + kappa e|`` over ``kappa max|e| + max|dC/dt|`` that passes: 250 times the largest
+#: seen on 1 965 judged states of 250 random runs of ``tvd-c`` (3.9e-8), 1e4 times below the mutant's median.
 TRACKING_FD_RTOL = 1e-5
 #: States where ``I - dC/dz`` has a larger condition number are not judged (the claim assumes it invertible; at
 #: a fold the central differences are not resolved either).
 COND_JUDGED = 1e4
-
-
-@dataclass(frozen=True, eq=False)
-class TrackingCase:
-    """A state of a scenario whose density moves, observed at time ``t`` (s).
-
-    Examples
-    --------
-    >>> from coverage_ctrl import scenarios
-    >>> case = TrackingCase(scenarios.moving_gaussian(), t=1.0)
-    >>> case.scenario.n, case.describe().endswith("t=1")
-    (6, True)
-    """
-
-    scenario: Scenario
-    t: float
-
-    def describe(self) -> str:
-        """A reproducible description (for counterexample reports)."""
-        return f"{describe(self.scenario)}, t={self.t:.17g}"
+#: States where ``kappa max|e| + max|dC/dt|`` is below this fraction of ``kappa D`` are not judged.
+SCALE_JUDGED = 1e-4
+#: The longest run of a case (steps).
+MAX_STEPS = 20
 
 
 def _tracking_args(*, max_agents: int) -> None:
@@ -78,9 +72,10 @@ def _tracking_args(*, max_agents: int) -> None:
 
 @validated(_tracking_args)
 @st.composite
-def tracking_cases(draw: st.DrawFn, *, max_agents: int = 8) -> TrackingCase:
-    """A random scenario (:func:`~.strategies.scenarios`) given a moving density
-    (:func:`~.strategies.moving_densities`), observed at ``t`` in [0.1, 4] s (the density lives beyond 5 s).
+def tracking_cases(draw: st.DrawFn, *, max_agents: int = 8) -> TrajectoryCase:
+    """A :class:`~.trajectories.TrajectoryCase`: a random scenario (:func:`~.strategies.scenarios`) given a moving
+    density (:func:`~.strategies.moving_densities`), ``dt_fraction`` (of ``1 / kappa``) in [0.02, 0.5] and 1 to
+    :data:`MAX_STEPS` steps (so runs reach up to 10 time constants; every drawn density lives beyond 5 s).
 
     Examples
     --------
@@ -88,74 +83,130 @@ def tracking_cases(draw: st.DrawFn, *, max_agents: int = 8) -> TrackingCase:
     >>> with warnings.catch_warnings():
     ...     warnings.simplefilter("ignore")   # .example() is meant for interactive use
     ...     case = tracking_cases(max_agents=4).example()
-    >>> 1 <= case.scenario.n <= 4, 0.1 <= case.t <= 4.0
-    (True, True)
+    >>> 1 <= case.scenario.n <= 4, 1 <= case.steps <= MAX_STEPS, 0.02 <= case.dt_fraction <= 0.5
+    (True, True, True)
     """
     s = draw(scenarios(max_agents=max_agents))
     density = draw(moving_densities(s.region))
-    horizon = 0.9 / MAX_SHRINK  # within every drawn density's life
-    return TrackingCase(replace(s, density=density, duration=horizon), draw(st.floats(0.1, 4.0)))
+    scenario = replace(s, density=density, duration=0.9 / MAX_SHRINK)  # within every drawn density's life
+    return TrajectoryCase(scenario, draw(st.floats(0.02, 0.5)), draw(st.integers(1, MAX_STEPS)))
 
 
 def _error(scenario: Scenario, z: NDArray[np.float64], t: float) -> NDArray[np.float64]:
     return z - tessellate(z, scenario.region, density_at(scenario.density, t)).centroid
 
 
-def check_tracking(subject: Subject, case: TrackingCase) -> Outcome:
-    """``|e' + kappa e|`` at the case's state, ``e'`` by central differences along the controller's velocity
-    (module docstring); ``kappa`` the declared ``tracking_rate``.
+class _Judged(NamedTuple):
+    """One recorded state's verdict: the residual over the scale, its agent, the condition number of I - dC/dz and h."""
+
+    value: float
+    agent: int
+    cond: float
+    h: float
+
+
+def _judge(s: Scenario, model: Any, pose: NDArray[np.float64], z: NDArray[np.float64], u: NDArray[np.float64],
+           t: float, kappa: float) -> _Judged | None:
+    """The residual of ``e' = -kappa e`` at one state under the input ``u``; ``None`` where it is not judged."""
+    tess = tessellate(z, s.region, density_at(s.density, t))
+    A = np.eye(2 * len(z)) - centroid_jacobian(tess).to_matrix()
+    cond = float(np.linalg.cond(A))
+    rate = centroid_rate(tess, s.density, t)
+    e = z - tess.centroid
+    drift = float(np.linalg.norm(rate.centroid_rate, axis=1).max())
+    D = s.region.diameter
+    scale = kappa * float(np.linalg.norm(e, axis=1).max()) + drift
+    if not (cond <= COND_JUDGED and scale >= SCALE_JUDGED * kappa * D):
+        return None
+    zdot = model.centre_velocity(pose, s.v, s.omega0, u)  # look-ahead points too
+    speed = float(np.linalg.norm(zdot, axis=1).max())
+    with np.errstate(divide="ignore"):
+        mass_time = float(np.min(tess.mass / np.abs(rate.mass_rate)))
+    h = FD_STEP * min(1.0 / kappa, D / speed if speed > 0 else np.inf, D / drift if drift > 0 else np.inf, mass_time)
+
+    def fd(step: float) -> NDArray[np.float64]:
+        return (_error(s, z + step * zdot, t + step) - _error(s, z - step * zdot, t - step)) / (2 * step)
+
+    try:
+        de = (4 * fd(h / 2) - fd(h)) / 3  # Richardson: the h^2 terms cancel
+    except ValueError:  # a shifted state cannot be tessellated (a centre on the boundary): not judged
+        return None
+    res = np.linalg.norm(de + kappa * e, axis=1)
+    k = int(np.argmax(res))
+    return _Judged(float(res[k] / scale), k, cond, h)
+
+
+def check_tracking(subject: Subject, case: TrajectoryCase) -> Outcome:
+    """``|e' + kappa e|`` at every recorded state of a run of ``case.steps`` steps of ``dt = dt_fraction`` times
+    the shorter of ``1 / kappa`` and the scenario's duration over :data:`MAX_STEPS`,
+    ``e'`` by central differences along the centres' velocity under the recorded input (module docstring);
+    ``kappa`` the declared ``tracking_rate``.
 
     Raises
     ------
     ValueError
-        The state is not judged (``I - dC/dz`` ill-conditioned, or a shifted state cannot be tessellated):
-        :func:`~.core.evaluate` rejects it as no evidence.
+        No state of the run was judged (:func:`~.core.evaluate` rejects the case as no evidence).
 
     Examples
     --------
     >>> from coverage_ctrl import TVDCentralised, scenarios
     >>> from coverage_ctrl.verification.mutants import WithoutFeedForward
-    >>> case = TrackingCase(scenarios.moving_gaussian(), t=1.0)
+    >>> case = TrajectoryCase(scenarios.moving_gaussian(), dt_fraction=0.1, steps=3)
     >>> good = check_tracking(Subject("tvd-c", controller=TVDCentralised), case)
     >>> bad = check_tracking(Subject("mutant", controller=WithoutFeedForward), case)
     >>> good.ok, bool(good.value < 1e-6), bad.ok, bool(bad.value > 0.1)
     (True, True, False, True)
     """
-    s, t = case.scenario, case.t
-    ctl = subject.make_controller(s, s.dt)
+    s = case.scenario
+    probe = subject.make_controller(s, s.dt)
     try:
-        kappa = declared_tracking_rate(ctl, s)
-    except ValueError as exc:  # a broken declaration is the controller's error, never a rejected example
-        raise ControllerError(str(exc), "invalid output") from exc
-    obs = observe(s, subject, t=t, dt=s.dt)
-    A = np.eye(2 * s.n) - obs.jacobian.to_matrix()
+        kappa = declared_tracking_rate(probe, s)
+    except Exception as exc:  # a broken declaration is the controller's error, never a rejected example
+        raise ControllerError(f"tracking_rate: {type(exc).__name__}: {exc}", "invalid output", exc) from exc
+    dt = case.dt_fraction * min(1.0 / kappa, s.duration / MAX_STEPS)  # found: a tiny kappa ran past the life
+    res = run(subject, case, dt)
+    model = agent_model(res.agent)
+    worst: tuple[_Judged, int] | None = None
+    judged = 0
+    for k in range(len(res.t)):
+        z, u = res.z[k], res.u[k]
+        if not (np.isfinite(z).all() and np.isfinite(u).all() and s.region.contains(z).all()):
+            continue
+        verdict = _judge(s, model, res.pose[k], z, u, float(res.t[k]), kappa)
+        if verdict is None:
+            continue
+        judged += 1
+        if worst is None or not verdict.value <= worst[0].value:
+            worst = (verdict, k)
+    failed = _refused(res, s, kappa)
+    if failed is not None:
+        return failed
+    if worst is None:
+        raise ValueError(f"no state of the run ({len(res.t)} samples, {res.status}) was judged: I - dC/dz "
+                         f"ill-conditioned (above {COND_JUDGED:g}) or nothing to measure (below {SCALE_JUDGED:g} "
+                         "kappa D)")
+    v, k = worst
+    ok = bool(v.value <= TRACKING_FD_RTOL)  # NaN fails
+    return Outcome(ok, v.value, f"tracking: |e' + kappa e| / (kappa max|e| + max|dC/dt|) = {v.value:.3g} (needs <= "
+                   f"{TRACKING_FD_RTOL:g}) at agent {v.agent}, t={res.t[k]:.6g} s (sample {k}; {judged} of "
+                   f"{len(res.t)} judged), kappa={kappa:.6g} 1/s, condition number of I - dC/dz {v.cond:.3g}; e' by "
+                   f"central differences over h={v.h:.3g} s and h/2; run with dt={dt:.6g} s "
+                   f"({case.dt_fraction:.6g} x min(1 / kappa, duration / {MAX_STEPS}))", {"tracking residual": v.value})
+
+
+def _refused(res: Any, s: Scenario, kappa: float) -> Outcome | None:
+    """A failing outcome if the run ended ``controller_failed`` at a state judged well-conditioned."""
+    if res.status.code != StatusCode.CONTROLLER_FAILED:
+        return None
+    z, t = res.z[-1], float(res.t[-1])
+    if not np.isfinite(z).all():
+        return None
+    A = np.eye(2 * len(z)) - centroid_jacobian(tessellate(z, s.region, density_at(s.density, t))).to_matrix()
     cond = float(np.linalg.cond(A))
     if not cond <= COND_JUDGED:
-        raise ValueError(f"I - dC/dz has condition number {cond:.3g} (above {COND_JUDGED:g}): not judged")
-    try:
-        u = np.asarray(ctl.inputs(obs), dtype=float)
-    except ControllerFailure as exc:
-        return Outcome(False, float("inf"), f"tracking: the controller refused a state where I - dC/dz has "
-                       f"condition number {cond:.3g}: {exc}")
-    zdot = agent_model(subject.agent()).centre_velocity(obs.pose, s.v, s.omega0, u)  # look-ahead points too
-    speed = float(np.linalg.norm(zdot, axis=1).max())
-    h = FD_STEP * min(1.0 / kappa, s.region.diameter / speed if speed > 0 else np.inf)
-
-    def rate(step: float) -> NDArray[np.float64]:
-        return (_error(s, obs.z + step * zdot, t + step) - _error(s, obs.z - step * zdot, t - step)) / (2 * step)
-
-    de = (4 * rate(h / 2) - rate(h)) / 3  # Richardson: the h^2 terms cancel
-    e = obs.z - obs.centroid
-    scale = kappa * float(np.linalg.norm(e, axis=1).max()) + float(
-        np.linalg.norm(obs.centroid_rate.centroid_rate, axis=1).max())
-    res = np.linalg.norm(de + kappa * e, axis=1)
-    k = int(np.argmax(res))
-    value = float(res[k] / scale) if scale > 0 else float(res[k] > 0) * np.inf
-    ok = bool(value <= TRACKING_FD_RTOL)
-    return Outcome(ok, value, f"tracking: |e' + kappa e| / (kappa max|e| + max|dC/dt|) = {value:.3g} (needs <= "
-                   f"{TRACKING_FD_RTOL:g}) at agent {k}, t={t:.6g} s, kappa={kappa:.6g} 1/s, condition number of "
-                   f"I - dC/dz {cond:.3g}; e' by central differences over h={h:.3g} s and h/2",
-                   {"tracking residual": value})
+        return None  # the law's hypothesis fails there: it may refuse
+    return Outcome(False, float("inf"), f"tracking: the controller refused a state where I - dC/dz has condition "
+                   f"number {cond:.3g} (judged up to {COND_JUDGED:g}): {res.status}")
 
 
 def _declares_tracking(subject: Subject) -> bool:
@@ -163,6 +214,6 @@ def _declares_tracking(subject: Subject) -> bool:
 
 
 TRACKING = Property(
-    "tracking", "e = z - C(z, t) obeys e' = -kappa e at random states of random moving densities (e' by central "
-    "differences along the controller's velocity; states where I - dC/dz is ill-conditioned not judged)",
-    "|e' + kappa e| / scale", tracking_cases(), check_tracking, _declares_tracking, cost=0.5)
+    "tracking", "e = z - C(z, t) obeys e' = -kappa e at every state of short runs on random moving densities (e' "
+    "by central differences along the centres' velocity; ill-conditioned I - dC/dz and tracked equilibria not "
+    "judged)", "|e' + kappa e| / scale", tracking_cases(), check_tracking, _declares_tracking, cost=1.0)
