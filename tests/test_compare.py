@@ -147,3 +147,12 @@ def test_a_moving_family_gets_its_strip_of_frames_and_static_claims_not_covered(
     assert frames.read_bytes().startswith(b"\x89PNG")
     html, _ = write_report(tmp_path / "report.html", verify=tmp_path / "verify", bench=tmp_path / "bench")
     assert 'data-figure="leaderboard-moving-gaussian-frames.png"' in html.read_text()
+
+
+def test_a_claim_not_measured_on_some_runs_says_so():
+    # found by an attack: "PASS 1/1" hid a declared tracking claim not measured on the other run
+    from coverage_ctrl.apps.compare import _claim_cell
+
+    assert _claim_cell(pd.Series(["PASS", "not measured"])) == "PASS 1/1; not measured on 1 runs"
+    assert _claim_cell(pd.Series(["not measured"] * 2)) == "-"
+    assert _claim_cell(pd.Series(["not covered (density moves)"] * 3)) == "not covered: density moves (3 runs)"

@@ -365,3 +365,118 @@ def test_tvd_for_differential_drives_moves_the_look_ahead_points_as_tvd_c_asks()
     ref = simulate(m, TVDCentralised(kappa=2.0), duration=3.0)  # the same law on integrators: the same error
     np.testing.assert_allclose(tracking_fit(res, 2.0).error, tracking_fit(ref, 2.0).error, rtol=0.05,
                                atol=1e-3 * m.region.diameter)
+
+
+# ---------------------------------------------------------------- regressions from the second attack on issue 26
+
+
+class _StaleDrift(TVDCentralised):
+    """TVD-C that keeps the dC/dt of its first call (still declaring tracking)."""
+
+    def inputs(self, obs):
+        if "_ct" not in self.__dict__:
+            object.__setattr__(self, "_ct", obs.centroid_rate.centroid_rate.copy())
+        A = np.eye(2 * len(obs.z)) - obs.jacobian.to_matrix()
+        return np.linalg.solve(A, (self.kappa * (obs.centroid - obs.z) + self._ct).ravel()).reshape(-1, 2)
+
+
+def test_the_tracking_property_judges_runs_not_one_fresh_call():
+    from coverage_ctrl.verification.core import Subject
+    from coverage_ctrl.verification.tracking import check_tracking
+    from coverage_ctrl.verification.trajectories import TrajectoryCase
+
+    case = TrajectoryCase(scenarios.moving_gaussian(), 0.1, 5)
+    assert check_tracking(Subject("tvd-c", controller=TVDCentralised), case).ok
+    stale = check_tracking(Subject("stale", controller=_StaleDrift), case)  # right at t = 0, stale after
+    assert not stale.ok and "sample 0" not in stale.detail
+
+
+def test_the_tracking_property_does_not_judge_a_tracked_equilibrium():
+    # found: one agent at its centroid of a still density: 0 * inf = NaN failed the package's own TVD-C
+    from coverage_ctrl.control.dynamics import poses_from_centers
+    from coverage_ctrl.verification.core import Subject
+    from coverage_ctrl.verification.tracking import check_tracking
+    from coverage_ctrl.verification.trajectories import TrajectoryCase
+
+    g = MovingGaussianMixture([[30.0, 30.0]], [0.01 * np.eye(2)], [1.0], velocities=[[1.0, 0.0]], base=1.0)
+    s = Scenario(Region.rectangle(0, 0, 1, 1), poses_from_centers(np.array([[0.5, 0.5]]), np.zeros(1), 0.1, 0.5),
+                 0.1, 0.5, 1.0, density=g, duration=4.5)
+    with pytest.raises(ValueError, match="no state of the run .* was judged"):
+        check_tracking(Subject("tvd-c", controller=TVDCentralised), TrajectoryCase(s, 0.1, 3))
+
+
+def test_the_tracking_property_blames_broken_declarations_and_respects_validate():
+    from coverage_ctrl.verification.core import Subject
+    from coverage_ctrl.verification.driver import ControllerError, ScenarioRefused
+    from coverage_ctrl.verification.tracking import check_tracking
+    from coverage_ctrl.verification.trajectories import TrajectoryCase
+
+    class BadRate(TVDCentralised):
+        def tracking_rate(self, scenario):
+            return 1 / 0
+
+    class Picky(TVDCentralised):
+        def validate(self, scenario):
+            raise ValueError("not this one")
+
+    case = TrajectoryCase(scenarios.moving_gaussian(), 0.1, 2)
+    with pytest.raises(ControllerError, match="tracking_rate: ZeroDivisionError"):
+        check_tracking(Subject("bad-rate", controller=BadRate), case)
+    with pytest.raises(ScenarioRefused, match="not this one"):
+        check_tracking(Subject("picky", controller=Picky), case)
+
+
+def test_distributedness_is_checked_on_moving_densities_too():
+    # found: TVD-D1 plus the swarm's mean dC/dt (global information) passed on static densities only
+    from coverage_ctrl.verification import PROPERTIES, BASELINES
+    from coverage_ctrl.verification.core import Subject
+    from coverage_ctrl.verification.runner import run_property
+
+    class NonLocal(TVDDistributed):
+        def inputs(self, obs):
+            return super().inputs(obs) + obs.centroid_rate.centroid_rate.mean(axis=0)
+
+    prop = PROPERTIES["distributedness"]
+    bad = run_property(prop, Subject("non-local", controller=NonLocal), profile="dev", minimise=False,
+                       stop_at_violation=True)
+    assert bad.violations > 0, bad
+    good = run_property(prop, BASELINES["tvd-d1"], profile="dev", minimise=False)
+    assert good.violations == 0 and good.examples > 0, good
+
+
+def test_the_scenario_checks_the_rate_at_three_times_with_a_bounded_step():
+    b = scenarios.circling_gaussian()
+    Scenario(b.region, b.pose0, b.v, b.omega0, b.w_max, density=b.density, duration=1e5)  # was refused: step 0.1 s
+    g = b.density
+    late = MovingFunctionDensity(lambda q, t: g.at(t)(q), lambda q, t: g.rate_values(q, t) * (1.0 if t == 0 else 0.95),
+                                 degree=8)
+    with pytest.raises(ValueError, match="not the time derivative .* at t = 10 s"):
+        Scenario(b.region, b.pose0, b.v, b.omega0, b.w_max, density=late, duration=20.0)
+
+
+def test_a_centre_thrown_out_of_the_region_is_a_jump_of_the_error():
+    # found: a held step that put a centre 705 outside was "not measured"
+    res = simulate(scenarios.moving_gaussian(20, 0), TVDCentralised(), duration=20.0)
+    assert res.status.code == "left_region"
+    r = tracking(res)
+    assert r is not None and not r.ok
+
+
+def test_small_argument_checks_of_the_moving_densities():
+    g = scenarios.moving_gaussian().density
+    g.at(1.0)
+    with pytest.raises(ValueError, match="t must be a finite number"):
+        g.at(True)  # found: a cache hit for at(1.0) answered at(True)
+    with pytest.raises(ValueError, match="t must be a finite number"):
+        density_at(Uniform(), float("nan"))
+    with pytest.raises(ValueError, match=r"growth must be numbers"):
+        MovingGaussianMixture([[0, 0]], [np.eye(2)], [1.0], growth=["a"])
+    res = simulate(scenarios.moving_gaussian(), TVDCentralised(), duration=0.5)
+    for bad in (0.0, -1.0, float("nan"), True):
+        with pytest.raises(ValueError, match="kappa must be a finite number > 0"):
+            tracking_fit(res, bad)
+    s = scenarios.moving_gaussian()
+    shrink = MovingGaussianMixture(s.density.means, s.density.covs, s.density.weights, growth=[-0.5], base=1e-7)
+    short = Scenario(s.region, s.pose0, s.v, s.omega0, s.w_max, density=shrink, duration=1.0)
+    with pytest.raises(ValueError, match=r"duration 2 s \(1.995 s to whole steps of 0.02 s\)"):
+        simulate(short, LloydIntegrator(1.0), dt=0.02, duration=1.995)
