@@ -401,7 +401,7 @@ def test_the_tracking_property_does_not_judge_a_tracked_equilibrium():
     g = MovingGaussianMixture([[30.0, 30.0]], [0.01 * np.eye(2)], [1.0], velocities=[[1.0, 0.0]], base=1.0)
     s = Scenario(Region.rectangle(0, 0, 1, 1), poses_from_centers(np.array([[0.5, 0.5]]), np.zeros(1), 0.1, 0.5),
                  0.1, 0.5, 1.0, density=g, duration=4.5)
-    with pytest.raises(ValueError, match="no state of the run .* was judged"):
+    with pytest.raises(ValueError, match=r"no state of the run .* was judged"):
         check_tracking(Subject("tvd-c", controller=TVDCentralised), TrajectoryCase(s, 0.1, 3))
 
 
@@ -428,7 +428,7 @@ def test_the_tracking_property_blames_broken_declarations_and_respects_validate(
 
 def test_distributedness_is_checked_on_moving_densities_too():
     # found: TVD-D1 plus the swarm's mean dC/dt (global information) passed on static densities only
-    from coverage_ctrl.verification import PROPERTIES, BASELINES
+    from coverage_ctrl.verification import BASELINES, PROPERTIES
     from coverage_ctrl.verification.core import Subject
     from coverage_ctrl.verification.runner import run_property
 
@@ -450,7 +450,7 @@ def test_the_scenario_checks_the_rate_at_three_times_with_a_bounded_step():
     g = b.density
     late = MovingFunctionDensity(lambda q, t: g.at(t)(q), lambda q, t: g.rate_values(q, t) * (1.0 if t == 0 else 0.95),
                                  degree=8)
-    with pytest.raises(ValueError, match="not the time derivative .* at t = 10 s"):
+    with pytest.raises(ValueError, match=r"not the time derivative .* at t = 10 s"):
         Scenario(b.region, b.pose0, b.v, b.omega0, b.w_max, density=late, duration=20.0)
 
 
