@@ -480,3 +480,68 @@ def test_small_argument_checks_of_the_moving_densities():
     short = Scenario(s.region, s.pose0, s.v, s.omega0, s.w_max, density=shrink, duration=1.0)
     with pytest.raises(ValueError, match=r"duration 2 s \(1.995 s to whole steps of 0.02 s\)"):
         simulate(short, LloydIntegrator(1.0), dt=0.02, duration=1.995)
+
+
+def test_the_tracking_property_meets_laws_wrong_near_the_tracked_state_for_many_agents_or_late():
+    # found by a third attack: these passed the ci profile (starts never near a CVT, at most 8 agents, runs ending
+    # by 2.25 s); a case near the tracked state, one of 10 agents and one reaching 4 s now fail them
+    from coverage_ctrl.verification.core import Subject
+    from coverage_ctrl.verification.tracking import check_tracking
+    from coverage_ctrl.verification.trajectories import TrajectoryCase
+
+    def law(obs, kappa, ct_scale):
+        A = np.eye(2 * len(obs.z)) - obs.jacobian.to_matrix()
+        rhs = kappa * (obs.centroid - obs.z) + ct_scale * obs.centroid_rate.centroid_rate
+        return np.linalg.solve(A, rhs.ravel()).reshape(-1, 2)
+
+    class NearTracked(TVDCentralised):
+        def inputs(self, obs):
+            small = np.linalg.norm(obs.z - obs.centroid, axis=1).max() < 0.02 * obs.region.diameter
+            return law(obs, self.kappa, 0.0 if small else 1.0)
+
+    class ManyAgents(TVDCentralised):
+        def inputs(self, obs):
+            return law(obs, self.kappa, 0.0 if len(obs.z) >= 9 else 1.0)
+
+    class Late(TVDCentralised):
+        def inputs(self, obs):
+            return law(obs, self.kappa, 0.0 if obs.t > 2.3 else 1.0)
+
+    for cls, case in ((NearTracked, TrajectoryCase(scenarios.moving_gaussian(), 0.1, 3)),
+                      (ManyAgents, TrajectoryCase(scenarios.moving_gaussian(10), 0.1, 3)),
+                      (Late, TrajectoryCase(scenarios.splitting_mixture(), 1.0, 40))):
+        assert check_tracking(Subject("tvd-c", controller=TVDCentralised), case).ok
+        assert not check_tracking(Subject(cls.__name__, controller=cls), case).ok, cls.__name__
+
+
+def test_trajectory_cases_check_their_arguments():
+    from coverage_ctrl.verification.trajectories import TrajectoryCase
+
+    s = scenarios.paper()
+    for steps in (2.5, True, 0):
+        with pytest.raises(ValueError, match="steps must be an integer >= 1"):
+            TrajectoryCase(s, 0.5, steps)
+    with pytest.raises(ValueError, match="dt_fraction must be a finite number > 0"):
+        TrajectoryCase(s, float("inf"), 3)
+    with pytest.raises(TypeError, match="scenario must be a Scenario"):
+        TrajectoryCase("x", 0.5, 3)
+
+
+def test_the_rate_check_meets_aliasing_slow_drifts_negative_densities_and_longer_runs():
+    b = scenarios.circling_gaussian()
+    g = b.density
+    flipped = MovingFunctionDensity(lambda q, t: g.at(t)(q), lambda q, t: -g.rate_values(q, t), degree=8)
+    with pytest.raises(ValueError, match="not the time derivative"):
+        Scenario(b.region, b.pose0, b.v, b.omega0, b.w_max, density=flipped, duration=20.0)
+    slow = MovingGaussianMixture([[500.0, 300.0]], [1e4 * np.eye(2)], [1.0], velocities=[[0.1, 0.0]], base=1e-6)
+    still = MovingFunctionDensity(lambda q, t: slow.at(t)(q), lambda q, t: 0 * q[:, 0], degree=8)
+    with pytest.raises(ValueError, match="not the time derivative"):  # passed against max phi / duration
+        Scenario(b.region, b.pose0, b.v, b.omega0, b.w_max, density=still, duration=4000.0)
+    negative = MovingFunctionDensity(lambda q, t: 1 - 1e-4 * t * q[:, 0], lambda q, t: -1e-4 * q[:, 0], degree=4)
+    with pytest.raises(ValueError, match="must be finite and >= 0 over the run"):
+        Scenario(b.region, b.pose0, b.v, b.omega0, b.w_max, density=negative, duration=20.0)
+    late = MovingFunctionDensity(lambda q, t: g.at(t)(q), lambda q, t: g.rate_values(q, t) * (1.0 if t <= 20 else 2.0),
+                                 degree=8)
+    ok = Scenario(b.region, b.pose0, b.v, b.omega0, b.w_max, density=late, duration=20.0)
+    with pytest.raises(ValueError, match="not the time derivative"):  # wrong only beyond the scenario's duration
+        simulate(ok, LloydIntegrator(1.0), duration=30.0)

@@ -446,7 +446,9 @@ def tracking(res: SimulationResult) -> ClaimResult | None:
         # has no centroids, but every C_k is in the region: |e| is at least the centres' distance outside it
         e[-1] = float(np.linalg.norm(np.maximum(0.0, -res.scenario.region.slack(res.z[-1]).min(axis=1))))
     with np.errstate(invalid="ignore"):  # found by an attack: |e| from 2.35 to 24.8 in one step, skipped as floor
-        jumps = np.flatnonzero((e[1:] > TRACKING_JUMP * e[:-1]) & (e[1:] > TRACKING_JUDGED * fit.floor))
+        # no finite hold (found by an attack: thrown out in the first step): the rounding floor
+        floor = fit.floor if np.isfinite(fit.floor) else ROUND_RTOL * res.scenario.region.diameter
+        jumps = np.flatnonzero((e[1:] > TRACKING_JUMP * e[:-1]) & (e[1:] > TRACKING_JUDGED * floor))
     exit_ = " (at least: a centre left the region)" if jumps.size and jumps[0] + 1 == len(e) - 1 and not np.isfinite(
         fit.error[-1]) else ""
     jump = (f"; |e| grew from {e[jumps[0]]:.3g} to {e[jumps[0] + 1]:.3g}{exit_} in the step from "

@@ -31,15 +31,68 @@ from .blf import BARRIERS, blf_gradient
 from .declared import Claim, declared_claims
 from .dynamics import virtual_centers
 
-__all__ = ["INPUT_RTOL", "RATE_CHECK_RTOL", "RATE_CHECK_STEP", "Controller", "Observation", "Scenario"]
+__all__ = ["INPUT_RTOL", "RATE_CHECK_RTOL", "RATE_CHECK_STEP", "RATE_CHECK_TIMES", "Controller", "Observation",
+           "Scenario", "check_rate"]
 
-#: A moving density's ``rate_values`` is compared, when a scenario is made, with a second-order one-sided
-#: difference of its snapshots over ``RATE_CHECK_STEP`` times the shorter of the duration and 1 s, to
-#: ``RATE_CHECK_RTOL`` of ``max |rate| + max phi / min(duration, 1 s)`` at the initial centres, at ``t = 0``, half
-#: the duration and the end (found by an attack: a step proportional to the duration called the circling
-#: Gaussian's own rate wrong over 1e5 s, and a rate wrong only after ``t = 0`` passed).
+#: A moving density's ``rate_values`` is compared (:func:`check_rate`) with a second-order one-sided difference of
+#: its snapshots over ``RATE_CHECK_STEP`` times the shorter of the horizon and 1 s (found by an attack: a step
+#: proportional to the duration called the circling Gaussian's own rate wrong over 1e5 s), to ``RATE_CHECK_RTOL``.
 RATE_CHECK_STEP = 1e-6
 RATE_CHECK_RTOL = 1e-3
+
+#: The fractions of a horizon at which :func:`check_rate` compares a moving density's rate with its snapshots:
+#: irrational ones (found by an attack: a wrong rate of a bump circling once per horizon vanished at exactly 0,
+#: a half and the end, the times checked before).
+RATE_CHECK_TIMES = (0.0, 1 / np.pi, (np.sqrt(5) - 1) / 2, 1.0)
+
+
+def check_rate(density: TimeVaryingDensity, region: Region, z0: NDArray[np.float64], start: float,
+               end: float) -> None:
+    """Refuse a moving density whose ``rate_values`` is not the time derivative of its snapshots, or whose
+    snapshot is negative or not finite, at :data:`RATE_CHECK_TIMES` of ``[start, end]`` (s), at the points
+    ``z0`` (the initial centres), the region's centre and the midpoints between it and its vertices.
+
+    The rate is compared with a second-order one-sided difference (forward; backward at ``end``, where the
+    density's life may end) over ``h = RATE_CHECK_STEP min(end, 1 s)``, to ``RATE_CHECK_RTOL (|rate| + |fd|)``
+    at each point plus ``1e-8 max phi / min(end, 1 s)`` (found by an attack: judged against ``max phi /
+    duration``, a rate of 0 passed for a slow drift or a large floor). A check of finitely many points and times:
+    a rate wrong only elsewhere passes it (the tracking claim trusts the rate).
+
+    Raises
+    ------
+    ValueError
+        Naming the time, the point and both values.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import scenarios
+    >>> s = scenarios.circling_gaussian()
+    >>> check_rate(s.density, s.region, s.z0, 0.0, 20.0)   # its own rate: no error
+    """
+    q = np.vstack([z0, region.center, 0.5 * (region.vertices + region.center)])
+    span = min(float(end), 1.0)
+    h = RATE_CHECK_STEP * span
+    for frac in RATE_CHECK_TIMES:
+        t = start + frac * (end - start)
+        sign = -1.0 if frac == 1.0 else 1.0  # forward differences, backward at the end
+        try:
+            phi = [np.asarray(density.at(t + sign * k * h)(q), dtype=float) for k in range(3)]
+            rate = np.asarray(density.rate_values(q, t), dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"the density could not be evaluated at t={t:g} s (within the run's horizon "
+                             f"[{start:g}, {end:g}] s): {type(exc).__name__}: {exc}") from exc
+        if not (np.all(np.isfinite(phi[0])) and np.all(phi[0] >= 0)):  # found: phi < 0 by the end was accepted
+            k = int(np.argmax(~(np.isfinite(phi[0]) & (phi[0] >= 0))))
+            raise ValueError(f"the density must be finite and >= 0 over the run; at t={t:g} s it is "
+                             f"{float(phi[0][k])!r} at {q[k].tolist()}")
+        fd = sign * (-3 * phi[0] + 4 * phi[1] - phi[2]) / (2 * h)
+        allowed = RATE_CHECK_RTOL * (np.abs(rate) + np.abs(fd)) + 1e-8 * float(np.abs(phi[0]).max()) / span
+        worst = int(np.argmax(np.abs(fd - rate) - allowed))
+        if not abs(fd[worst] - rate[worst]) <= allowed[worst]:  # NaN too
+            raise ValueError(f"density.rate_values is not the time derivative of density.at(t)(q): at "
+                             f"{q[worst].tolist()} it gives {float(rate[worst])!r} at t = {t:g} s, a difference "
+                             f"of the snapshots over {h:.3g} s gives {float(fd[worst])!r}")
+
 
 #: ``|u_k| <= w_max_k (1 + INPUT_RTOL)`` counts as within the bound (rounding of ``w0 + gamma``).
 INPUT_RTOL = 1e-12
@@ -140,9 +193,9 @@ class Scenario:
 
     def _check_moving(self, z0: NDArray[np.float64]) -> None:
         """A moving density within its life over the duration, its snapshot and rate at ``t = 0`` at the initial
-        centres (shapes, finite rates), and the rate against one-sided differences of the snapshots at ``t = 0``,
-        half the duration and the end (:data:`RATE_CHECK_STEP`; found by an attack: a ``phi_t`` of 0 for a
-        moving ``phi`` made a lagging law look exact to the tracking claim, which trusts ``phi_t``)."""
+        centres (shapes, finite rates), and :func:`check_rate` over the duration (found by an attack: a
+        ``phi_t`` of 0 for a moving ``phi`` made a lagging law look exact to the tracking claim, which trusts
+        ``phi_t``)."""
         density = self.density
         life = density_life(density)
         if not self.duration < life:  # the scenario's own horizon must lie within the density's life
@@ -155,22 +208,7 @@ class Scenario:
                              f"it returned shape {rate.shape} for M = {len(z0)}")
         if not np.all(np.isfinite(rate)):
             raise ValueError(f"density.rate_values must be finite; it is {rate.tolist()} at the initial centres")
-        span = min(float(self.duration), 1.0)
-        h = RATE_CHECK_STEP * span
-        for t, sign in ((0.0, 1.0), (0.5 * float(self.duration), 1.0), (float(self.duration), -1.0)):
-            try:  # forward differences, backward at the end (the density's life may end just after it)
-                phi = [np.asarray(density.at(t + sign * k * h)(z0), dtype=float) for k in range(3)]
-                rate = np.asarray(density.rate_values(z0, t), dtype=float)
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"the density could not be evaluated at t={t:g} s at the initial centres (within "
-                                 f"the scenario's duration {self.duration:g} s): {type(exc).__name__}: {exc}") from exc
-            fd = sign * (-3 * phi[0] + 4 * phi[1] - phi[2]) / (2 * h)
-            scale = float(np.abs(rate).max() + np.abs(phi[0]).max() / span)
-            worst = int(np.argmax(np.abs(fd - rate)))
-            if not abs(fd[worst] - rate[worst]) <= RATE_CHECK_RTOL * scale:  # NaN too
-                raise ValueError(f"density.rate_values is not the time derivative of density.at(t)(q): at the "
-                                 f"initial centre of agent {worst} it gives {float(rate[worst])!r} at t = {t:g} s, "
-                                 f"a difference of the snapshots over {h:.3g} s gives {float(fd[worst])!r}")
+        check_rate(density, self.region, z0, 0.0, float(self.duration))
 
     def _check_settings(self) -> None:
         """``dt``, ``duration``, ``name`` and the type of ``density``."""

@@ -10,8 +10,8 @@ import os
 from dataclasses import dataclass
 
 from .._common.validation import is_integer, is_real
-from ..control.problem import Scenario
-from ..geometry.moving import density_life
+from ..control.problem import Scenario, check_rate
+from ..geometry.moving import density_life, is_moving
 
 __all__ = ["MAX_STEPS", "MEMORY_SHARE", "REFERENCE_AGENT_STEP_S", "REFERENCE_STEP_S", "RunPlan", "available_memory",
            "format_bytes", "format_seconds", "recording_bytes", "run_plan"]
@@ -247,4 +247,6 @@ def run_plan(scenario: Scenario, dt: float | None = None, duration: float | None
         horizon = "" if n_steps * dt == duration else f" ({duration:g} s to whole steps of {dt:g} s)"
         raise ValueError(f"duration {n_steps * dt:g} s{horizon} reaches the end of the density's life at t={life:g} s "
                          f"(a covariance scale 1 + growth t reaches 0 there): choose a duration below {life:g} s")
+    if is_moving(scenario.density) and n_steps * dt > scenario.duration:  # found: a rate wrong only beyond the
+        check_rate(scenario.density, scenario.region, scenario.z0, float(scenario.duration), n_steps * dt)  # scenario's
     return RunPlan(float(dt), float(duration), n_steps, int(record_every), scenario.n)

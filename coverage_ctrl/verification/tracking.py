@@ -37,7 +37,7 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from ..control.declared import Claim, declared_tracking_rate
-from ..control.dynamics import agent_model
+from ..control.dynamics import agent_model, poses_from_centers
 from ..control.problem import Scenario
 from ..geometry.jacobian import centroid_jacobian
 from ..geometry.moving import centroid_rate, density_at
@@ -49,8 +49,8 @@ from .driver import ControllerError
 from .strategies import MAX_SHRINK, moving_densities, scenarios
 from .trajectories import TrajectoryCase, run
 
-__all__ = ["COND_JUDGED", "FD_STEP", "MAX_STEPS", "SCALE_JUDGED", "TRACKING", "TRACKING_FD_RTOL", "check_tracking",
-           "tracking_cases"]
+__all__ = ["COND_JUDGED", "FD_STEP", "MAX_STEPS", "RESOLVED_ULPS", "SCALE_JUDGED", "TRACKING", "TRACKING_FD_RTOL",
+           "check_tracking", "tracking_cases"]
 
 #: ``h`` of the central differences, as a fraction of the closed loop's time scale.
 FD_STEP = 1e-5
@@ -63,7 +63,11 @@ COND_JUDGED = 1e4
 #: States where ``kappa max|e| + max|dC/dt|`` is below this fraction of ``kappa D`` are not judged.
 SCALE_JUDGED = 1e-4
 #: The longest run of a case (steps).
-MAX_STEPS = 20
+MAX_STEPS = 40
+#: A state whose displacement ``h max|z'|`` is within this many ulps of its coordinates (``eps (max|z| + D)``) is
+#: not judged: there the rounding of the shifted centres, not the law, sets the differences (found by an attack:
+#: the correct law failed at 5e-5 in a scenario shifted to (5e5, 5e6)).
+RESOLVED_ULPS = 1e7
 
 
 def _tracking_args(*, max_agents: int) -> None:
@@ -72,10 +76,12 @@ def _tracking_args(*, max_agents: int) -> None:
 
 @validated(_tracking_args)
 @st.composite
-def tracking_cases(draw: st.DrawFn, *, max_agents: int = 8) -> TrajectoryCase:
-    """A :class:`~.trajectories.TrajectoryCase`: a random scenario (:func:`~.strategies.scenarios`) given a moving
-    density (:func:`~.strategies.moving_densities`), ``dt_fraction`` (of ``1 / kappa``) in [0.02, 0.5] and 1 to
-    :data:`MAX_STEPS` steps (so runs reach up to 10 time constants; every drawn density lives beyond 5 s).
+def tracking_cases(draw: st.DrawFn, *, max_agents: int = 16) -> TrajectoryCase:
+    """A :class:`~.trajectories.TrajectoryCase`: a random scenario (:func:`~.strategies.scenarios`, up to 8 agents
+    or 9 to ``max_agents``) given a moving density (:func:`~.strategies.moving_densities`), in half the cases
+    started near a centroidal tessellation of its density at ``t = 0`` (5 to 60 Lloyd steps, then moved up to 5%
+    of the inradius); ``dt_fraction`` in [0.02, 0.5] and 1 to :data:`MAX_STEPS` steps (runs reach up to 20 time
+    constants or the 4.5 s duration, whichever is shorter; every drawn density lives beyond 5 s).
 
     Examples
     --------
@@ -86,9 +92,21 @@ def tracking_cases(draw: st.DrawFn, *, max_agents: int = 8) -> TrajectoryCase:
     >>> 1 <= case.scenario.n <= 4, 1 <= case.steps <= MAX_STEPS, 0.02 <= case.dt_fraction <= 0.5
     (True, True, True)
     """
-    s = draw(scenarios(max_agents=max_agents))
+    s = draw(st.one_of(scenarios(max_agents=min(8, max_agents)),
+                       scenarios(min_agents=min(9, max_agents), max_agents=max_agents)))  # found: wrong for N >= 9
     density = draw(moving_densities(s.region))
     scenario = replace(s, density=density, duration=0.9 / MAX_SHRINK)  # within every drawn density's life
+    if draw(st.booleans()):  # near the tracked state (found: a law wrong only once |e| < 2% of D passed)
+        z = scenario.z0
+        snap = density.at(0.0)
+        for _ in range(draw(st.integers(5, 60))):
+            z = tessellate(z, s.region, snap).centroid
+        moved = z + draw(st.floats(0.0, 0.05)) * s.region.inradius * np.cos(np.arange(2 * len(z))).reshape(-1, 2)
+        z = np.where(s.region.contains(moved)[:, None], moved, z)
+        try:
+            scenario = replace(scenario, pose0=poses_from_centers(z, scenario.pose0[:, 2], s.v, s.omega0))
+        except ValueError:  # a centre placed on the boundary by the pose round trip
+            draw(st.nothing())
     return TrajectoryCase(scenario, draw(st.floats(0.02, 0.5)), draw(st.integers(1, MAX_STEPS)))
 
 
@@ -123,6 +141,9 @@ def _judge(s: Scenario, model: Any, pose: NDArray[np.float64], z: NDArray[np.flo
     with np.errstate(divide="ignore"):
         mass_time = float(np.min(tess.mass / np.abs(rate.mass_rate)))
     h = FD_STEP * min(1.0 / kappa, D / speed if speed > 0 else np.inf, D / drift if drift > 0 else np.inf, mass_time)
+    ulp = float(np.finfo(float).eps) * (float(np.abs(z).max()) + D)
+    if not h * max(speed, drift) > RESOLVED_ULPS * ulp:
+        return None
 
     def fd(step: float) -> NDArray[np.float64]:
         return (_error(s, z + step * zdot, t + step) - _error(s, z - step * zdot, t - step)) / (2 * step)
@@ -138,7 +159,8 @@ def _judge(s: Scenario, model: Any, pose: NDArray[np.float64], z: NDArray[np.flo
 
 def check_tracking(subject: Subject, case: TrajectoryCase) -> Outcome:
     """``|e' + kappa e|`` at every recorded state of a run of ``case.steps`` steps of ``dt = dt_fraction`` times
-    the shorter of ``1 / kappa`` and the scenario's duration over :data:`MAX_STEPS`,
+    the shorter of ``1 / kappa`` and twice the scenario's duration over :data:`MAX_STEPS` (the longest cases
+    reach the end of the duration),
     ``e'`` by central differences along the centres' velocity under the recorded input (module docstring);
     ``kappa`` the declared ``tracking_rate``.
 
@@ -158,13 +180,20 @@ def check_tracking(subject: Subject, case: TrajectoryCase) -> Outcome:
     (True, True, False, True)
     """
     s = case.scenario
-    probe = subject.make_controller(s, s.dt)
-    try:
-        kappa = declared_tracking_rate(probe, s)
-    except Exception as exc:  # a broken declaration is the controller's error, never a rejected example
-        raise ControllerError(f"tracking_rate: {type(exc).__name__}: {exc}", "invalid output", exc) from exc
-    dt = case.dt_fraction * min(1.0 / kappa, s.duration / MAX_STEPS)  # found: a tiny kappa ran past the life
+    if not declares(subject, Claim.TRACKING):
+        raise TypeError(f"check_tracking: {subject.name} does not declare {Claim.TRACKING.value!r}")
+
+    def rate_of(ctl: Any) -> float:
+        try:
+            return declared_tracking_rate(ctl, s)
+        except Exception as exc:  # a broken declaration is the controller's error, never a rejected example
+            raise ControllerError(f"tracking_rate: {type(exc).__name__}: {exc}", "invalid output", exc) from exc
+
+    dt = case.dt_fraction * min(1.0 / rate_of(subject.make_controller(s, s.dt)), 2.0 * s.duration / MAX_STEPS)
     res = run(subject, case, dt)
+    # the rate the controller that ran declares (found by an attack: read off one made for another dt, a law
+    # declaring its own kappa only for the scenario's dt passed, and an honest kappa = 0.1 / dt failed)
+    kappa = rate_of(subject.make_controller(s, dt))
     model = agent_model(res.agent)
     worst: tuple[_Judged, int] | None = None
     judged = 0
@@ -191,7 +220,8 @@ def check_tracking(subject: Subject, case: TrajectoryCase) -> Outcome:
                    f"{TRACKING_FD_RTOL:g}) at agent {v.agent}, t={res.t[k]:.6g} s (sample {k}; {judged} of "
                    f"{len(res.t)} judged), kappa={kappa:.6g} 1/s, condition number of I - dC/dz {v.cond:.3g}; e' by "
                    f"central differences over h={v.h:.3g} s and h/2; run with dt={dt:.6g} s "
-                   f"({case.dt_fraction:.6g} x min(1 / kappa, duration / {MAX_STEPS}))", {"tracking residual": v.value})
+                   f"({case.dt_fraction:.6g} x min(1 / kappa, 2 duration / {MAX_STEPS}))",
+                   {"tracking residual": v.value})
 
 
 def _refused(res: Any, s: Scenario, kappa: float) -> Outcome | None:

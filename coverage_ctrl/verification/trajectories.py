@@ -11,6 +11,7 @@ from typing import Any
 from hypothesis import strategies as st
 
 from .._common.errors import AgentError
+from .._common.validation import check_positive, is_integer
 from ..analysis import claims as C
 from ..control.declared import declared_claims
 from ..control.dynamics import poses_from_centers
@@ -43,6 +44,13 @@ class TrajectoryCase:
     scenario: Scenario
     dt_fraction: float
     steps: int
+
+    def __post_init__(self) -> None:  # found by an attack: steps=2.5, True or 0 and dt_fraction=inf were taken
+        if not isinstance(self.scenario, Scenario):
+            raise TypeError(f"scenario must be a Scenario; got {type(self.scenario).__name__}")
+        if not (is_integer(self.steps) and self.steps >= 1):
+            raise ValueError(f"steps must be an integer >= 1; got {self.steps!r}")
+        check_positive("dt_fraction", self.dt_fraction)
 
     def describe(self) -> str:
         """A reproducible description (for counterexample reports)."""
