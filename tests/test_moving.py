@@ -302,13 +302,13 @@ def test_a_density_whose_rate_fails_mid_run_ends_the_run_with_a_status_and_a_con
     # found: d phi/dt turning NaN at t = 0.5 s, computed lazily for TVD-C, left simulate as a DensityError
     s = scenarios.moving_gaussian()
     g = s.density
-    d = MovingFunctionDensity(lambda q, t: g.at(t)(q),  # NaN for t in [0.3, 0.4): between the scenario's checks
-                              lambda q, t: g.rate_values(q, t) * (np.nan if 0.3 <= t < 0.4 else 1.0), degree=8, refine=1)
+    d = MovingFunctionDensity(lambda q, t: g.at(t)(q),  # NaN for t in [0.4, 0.5): between the scenario's checks
+                              lambda q, t: g.rate_values(q, t) * (np.nan if 0.4 <= t < 0.5 else 1.0), degree=8, refine=1)
     s = Scenario(s.region, s.pose0, s.v, s.omega0, s.w_max, density=d, duration=1.0)
     res = simulate(s, TVDDistributed(), duration=1.0)
     assert res.status.code == "tessellation_failed"
     assert "of the density's rate that the controller asked for" in res.status.message
-    assert res.status.time == pytest.approx(0.3)
+    assert res.status.time == pytest.approx(0.4)
 
     # found by an attack: a law that raised DensityError itself ended its runs blaming the density, and the verifier
     # took its refusals for rejected examples
@@ -444,13 +444,13 @@ def test_distributedness_is_checked_on_moving_densities_too():
     assert good.violations == 0 and good.examples > 0, good
 
 
-def test_the_scenario_checks_the_rate_at_three_times_with_a_bounded_step():
+def test_the_scenario_checks_the_rate_at_several_times_with_a_bounded_step():
     b = scenarios.circling_gaussian()
     Scenario(b.region, b.pose0, b.v, b.omega0, b.w_max, density=b.density, duration=1e5)  # was refused: step 0.1 s
     g = b.density
     late = MovingFunctionDensity(lambda q, t: g.at(t)(q), lambda q, t: g.rate_values(q, t) * (1.0 if t == 0 else 0.95),
                                  degree=8)
-    with pytest.raises(ValueError, match=r"not the time derivative .* at t = 10 s"):
+    with pytest.raises(ValueError, match=r"not the time derivative .* at t = 6.36\d* s"):
         Scenario(b.region, b.pose0, b.v, b.omega0, b.w_max, density=late, duration=20.0)
 
 

@@ -58,6 +58,17 @@ def check_rate(density: TimeVaryingDensity, region: Region, z0: NDArray[np.float
     duration``, a rate of 0 passed for a slow drift or a large floor). A check of finitely many points and times:
     a rate wrong only elsewhere passes it (the tracking claim trusts the rate).
 
+    Parameters
+    ----------
+    density : TimeVaryingDensity
+        The density checked.
+    region : Region
+        Its region (for the extra points).
+    z0 : ndarray, shape (N, 2)
+        The initial centres (length).
+    start, end : float
+        The horizon checked (s), ``0 <= start < end``.
+
     Raises
     ------
     ValueError
