@@ -204,7 +204,9 @@ def test_the_tracked_runs_show_what_the_issue_asks():
     assert set(tvd.status) <= {"completed", "left_region", "controller_failed"}
     assert tvd[tvd.status != "completed"].claim.isin(["FAIL", "not measured"]).all()  # never a PASS when thrown out
     assert (runs[runs.controller == "tvd-c-without-dc-dt"].claim == "FAIL").all()
-    assert set(runs[runs.controller.isin(["tvd-d1", "lloyd"])].claim) == {"not claimed"}
+    assert set(runs[runs.controller.isin(["tvd-d1", "lloyd", "tvd-d1-dd", "robotarium-lloyd"])].claim) == {
+        "not claimed"}
+    assert set(runs[runs.controller == "tvd-c-dd"].claim) <= {"PASS", "FAIL", "not measured"}
     mean = runs.groupby(["scenario", "controller"]).error_second_half.mean().unstack()
     assert (mean["tvd-c"] < mean["lloyd"]).all()
 
