@@ -243,8 +243,9 @@ def test_verify_gives_each_broken_user_controller_its_verdict(name, tmp_path, ca
     # N > 30 is a rarer draw; a state next to a wall is one of five branches of the trajectory cases,
     # so 6 examples miss it 26% of the time (0.8^6): this flaked in full-suite runs, where the draws
     # differ; 30 examples miss it 0.1% of the time
-    # (15 examples for crowd_overshoot missed N > 30 once in a full-suite run: 30 now)
-    examples = {"crowd_overshoot": "30", "crashes_near_wall": "30"}.get(name, "6")
+    # (15 examples for crowd_overshoot missed N > 30 once in a full-suite run, and 30 once more after issue 26
+    # added modules whose constants Hypothesis mixes into its draws: 60 now)
+    examples = {"crowd_overshoot": "60", "crashes_near_wall": "30"}.get(name, "6")
     rc = main(["verify", "--controller", f"user_controllers:{name}", *FAST, "--max-examples", examples,
                "--no-scenarios", "--out", str(tmp_path)])
     out = capsys.readouterr().out

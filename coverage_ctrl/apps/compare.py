@@ -227,6 +227,7 @@ def compare(out: str | os.PathLike[str], *, quick: bool = False, controllers: Se
     write_text(out / "leaderboard.md", text)
     for fam, fig in figures.items():
         write_figure(out / f"leaderboard-{fam}.png", fig)
+        _close(fig)  # found: a suite calling compare often passed matplotlib's 20 open figures
     if "robotarium" in fams:
         _robot_paths(out, names, quick, duration, plugins)
     for name in fams:
@@ -236,6 +237,12 @@ def compare(out: str | os.PathLike[str], *, quick: bool = False, controllers: Se
 
 #: The controllers :func:`_tracking_frames` draws, where they were compared: the tracking laws and the baseline.
 FRAME_CONTROLLERS = ("tvd-c", "tvd-d1", "lloyd")
+
+
+def _close(fig: Any) -> None:
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
 
 
 def _tracking_frames(out: Path, family: str, names: Sequence[str], quick: bool, duration: float | None) -> None:
@@ -256,6 +263,7 @@ def _tracking_frames(out: Path, family: str, names: Sequence[str], quick: bool, 
                      integrator=registry.CONTROLLERS[c].integrator) for c in chosen]
     fig, _ = tracking_frames_figure(runs)
     write_figure(out / f"leaderboard-{family}-frames.png", fig)
+    _close(fig)  # found: a suite calling compare often passed matplotlib's 20 open figures
 
 
 def _robot_paths(out: Path, names: Sequence[str], quick: bool, duration: float | None,
@@ -275,6 +283,7 @@ def _robot_paths(out: Path, names: Sequence[str], quick: bool, duration: float |
                      integrator=registry.CONTROLLERS[c].integrator) for c in chosen]
     fig, _ = robots_figure(runs)
     write_figure(out / "leaderboard-robotarium-robots.png", fig)
+    _close(fig)  # found: a suite calling compare often passed matplotlib's 20 open figures
 
 
 #: The columns of ``leaderboard.csv`` (then one ``claim_<name>`` per claim of the vocabulary).
