@@ -226,8 +226,7 @@ def compare(out: str | os.PathLike[str], *, quick: bool = False, controllers: Se
     text, figures = leaderboard_tables(rows, quick=quick)
     write_text(out / "leaderboard.md", text)
     for fam, fig in figures.items():
-        write_figure(out / f"leaderboard-{fam}.png", fig)
-        _close(fig)  # found: a suite calling compare often passed matplotlib's 20 open figures
+        _write_closed(out / f"leaderboard-{fam}.png", fig)
     if "robotarium" in fams:
         _robot_paths(out, names, quick, duration, plugins)
     for name in fams:
@@ -239,10 +238,21 @@ def compare(out: str | os.PathLike[str], *, quick: bool = False, controllers: Se
 FRAME_CONTROLLERS = ("tvd-c", "tvd-d1", "lloyd")
 
 
-def _close(fig: Any) -> None:
+def _write_closed(path: Path, fig: Any) -> None:
+    """Write ``fig`` and close it (found: a suite calling compare often passed matplotlib's 20 open figures)."""
     import matplotlib.pyplot as plt
 
+    write_figure(path, fig)
     plt.close(fig)
+
+
+def _figure_runs(fam: Family, scenario: Any, chosen: Sequence[str], quick: bool, duration: float | None) -> list[Any]:
+    """The runs a leaderboard figure draws: each of ``chosen`` on ``scenario`` over the family's horizon."""
+    from ..simulation.run import simulate
+
+    horizon = duration or (fam.quick_duration if quick else fam.duration)
+    return [simulate(scenario, registry.CONTROLLERS[c].make(1.0, scenario, fam.dt), dt=fam.dt, duration=horizon,
+                     integrator=registry.CONTROLLERS[c].integrator) for c in chosen]
 
 
 def _tracking_frames(out: Path, family: str, names: Sequence[str], quick: bool, duration: float | None) -> None:
@@ -250,7 +260,6 @@ def _tracking_frames(out: Path, family: str, names: Sequence[str], quick: bool, 
     following it (:func:`~.figures.tracking_frames_figure`) under the compared controllers of
     :data:`FRAME_CONTROLLERS`, on the family's first start and smallest N."""
     from ..geometry.moving import is_moving
-    from ..simulation.run import simulate
     from .figures import tracking_frames_figure
 
     fam = FAMILIES[family]
@@ -258,19 +267,14 @@ def _tracking_frames(out: Path, family: str, names: Sequence[str], quick: bool, 
     chosen = [c for c in FRAME_CONTROLLERS if c in names]
     if not is_moving(scenario.density) or not chosen:
         return
-    horizon = duration or (fam.quick_duration if quick else fam.duration)
-    runs = [simulate(scenario, registry.CONTROLLERS[c].make(1.0, scenario, fam.dt), dt=fam.dt, duration=horizon,
-                     integrator=registry.CONTROLLERS[c].integrator) for c in chosen]
-    fig, _ = tracking_frames_figure(runs)
-    write_figure(out / f"leaderboard-{family}-frames.png", fig)
-    _close(fig)  # found: a suite calling compare often passed matplotlib's 20 open figures
+    fig, _ = tracking_frames_figure(_figure_runs(fam, scenario, chosen, quick, duration))
+    _write_closed(out / f"leaderboard-{family}-frames.png", fig)
 
 
 def _robot_paths(out: Path, names: Sequence[str], quick: bool, duration: float | None,
                  plugins: Sequence[str]) -> None:
     """``leaderboard-robotarium-robots.png``: the differential-drive controllers compared (the Robotarium's
     practice) on the family's first start, their robots' paths side by side (:func:`~.figures.robots_figure`)."""
-    from ..simulation.run import simulate
     from .figures import robots_figure
 
     fam = FAMILIES["robotarium"]
@@ -278,12 +282,8 @@ def _robot_paths(out: Path, names: Sequence[str], quick: bool, duration: float |
     if not chosen:
         return
     scenario = registry.build_scenario(fam.scenario, seed=0, n=fam.sizes[0] if quick else fam.sizes[-1])
-    horizon = duration or (fam.quick_duration if quick else fam.duration)
-    runs = [simulate(scenario, registry.CONTROLLERS[c].make(1.0, scenario, fam.dt), dt=fam.dt, duration=horizon,
-                     integrator=registry.CONTROLLERS[c].integrator) for c in chosen]
-    fig, _ = robots_figure(runs)
-    write_figure(out / "leaderboard-robotarium-robots.png", fig)
-    _close(fig)  # found: a suite calling compare often passed matplotlib's 20 open figures
+    fig, _ = robots_figure(_figure_runs(fam, scenario, chosen, quick, duration))
+    _write_closed(out / "leaderboard-robotarium-robots.png", fig)
 
 
 #: The columns of ``leaderboard.csv`` (then one ``claim_<name>`` per claim of the vocabulary).

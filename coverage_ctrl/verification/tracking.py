@@ -114,6 +114,11 @@ def _error(scenario: Scenario, z: NDArray[np.float64], t: float) -> NDArray[np.f
     return z - tessellate(z, scenario.region, density_at(scenario.density, t)).centroid
 
 
+def _condition(tess: Any) -> float:
+    """The condition number (2-norm) of ``I - dC/dz`` at ``tess``."""
+    return float(np.linalg.cond(np.eye(2 * tess.n) - centroid_jacobian(tess).to_matrix()))
+
+
 class _Judged(NamedTuple):
     """One recorded state's verdict: the residual over the scale, its agent, the condition number of I - dC/dz and h."""
 
@@ -127,8 +132,7 @@ def _judge(s: Scenario, model: Any, pose: NDArray[np.float64], z: NDArray[np.flo
            t: float, kappa: float) -> _Judged | None:
     """The residual of ``e' = -kappa e`` at one state under the input ``u``; ``None`` where it is not judged."""
     tess = tessellate(z, s.region, density_at(s.density, t))
-    A = np.eye(2 * len(z)) - centroid_jacobian(tess).to_matrix()
-    cond = float(np.linalg.cond(A))
+    cond = _condition(tess)
     rate = centroid_rate(tess, s.density, t)
     e = z - tess.centroid
     drift = float(np.linalg.norm(rate.centroid_rate, axis=1).max())
@@ -231,8 +235,7 @@ def _refused(res: Any, s: Scenario, kappa: float) -> Outcome | None:
     z, t = res.z[-1], float(res.t[-1])
     if not np.isfinite(z).all():
         return None
-    A = np.eye(2 * len(z)) - centroid_jacobian(tessellate(z, s.region, density_at(s.density, t))).to_matrix()
-    cond = float(np.linalg.cond(A))
+    cond = _condition(tessellate(z, s.region, density_at(s.density, t)))
     if not cond <= COND_JUDGED:
         return None  # the law's hypothesis fails there: it may refuse
     return Outcome(False, float("inf"), f"tracking: the controller refused a state where I - dC/dz has condition "
