@@ -97,14 +97,29 @@ def test_the_engine_records_what_the_reference_records_when_a_centre_leaves():
 
 def test_runs_the_engine_does_not_take_go_through_the_reference_loop():
     s = scenarios.sim6(seed=0)
+    # a fixed quadrature rule is any density's; the adaptive mixture is the kernel's (the next test)
     mixture = Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max,
-                       density=GaussianMixture([[400.0, 300.0]], [[[1e4, 0], [0, 1e4]]], [1.0], base=1e-3))
+                       density=GaussianMixture([[400.0, 300.0]], [[[1e4, 0], [0, 1e4]]], [1.0], base=1e-3, degree=8))
     noisy = Imperfections(noise_z=0.5)
     out = simulate_batch([mixture, s, s], [BLFController(), BLFController(), CBFFilter(BLFController())],
                          dt=0.05, duration=0.5, imperfections=[None, noisy, None])
     assert [r.engine for r in out] == ["reference"] * 3
     with pytest.raises(ValueError, match="run 0 is not supported by the batch engine"):
         simulate_batch([mixture], BLFController(), dt=0.05, duration=0.5, engine="batch")
+
+
+def test_an_adaptive_mixture_runs_in_the_engine_as_in_the_reference_loop():
+    s = scenarios.sim6(seed=0)
+    g = GaussianMixture([[400.0, 300.0], [200.0, 500.0]], [[[1e4, 0], [0, 1e4]], [[2e4, 5e3], [5e3, 1e4]]],
+                        [1.0, 0.5], base=1e-3)
+    mixture = Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max, density=g)
+    out = simulate_batch([mixture, s, mixture], [BLFController(), BLFController(), LloydIntegrator(1.0)], dt=0.05,
+                         duration=1.0)
+    assert [r.engine for r in out] == ["batch"] * 3
+    for res, ctrl in zip(out, [BLFController(), BLFController(), LloydIntegrator(1.0)], strict=True):
+        ref = simulate(res.scenario, ctrl, dt=0.05, duration=1.0, engine="reference")
+        assert ref.engine == "reference"
+        close(ref, res, 1e-9)
 
 
 def test_a_state_the_kernel_refuses_is_the_reference_loops_to_judge():

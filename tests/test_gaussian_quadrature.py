@@ -20,6 +20,19 @@ RTOL = 1e-10  # the default
 FLOOR = 1e-12  # below this, errors are rounding noise, on the old default as on the new
 
 
+@pytest.fixture(params=["auto", "reference"])
+def engine(request) -> str:
+    """The accuracy tests run on both partitions: the compiled quadrature on clipped cells (``auto``, checked to
+    have run) and the numpy one of the reference."""
+    return request.param
+
+
+def _tess(z, region, density, engine: str):
+    t = tessellate(z, region, density, engine=engine)
+    assert t.engine == ("clip" if engine == "auto" else "reference")
+    return t
+
+
 def _iso(s: float) -> np.ndarray:
     return s**2 * np.eye(2)
 
@@ -72,11 +85,11 @@ CASES = [("broad_10", 40), ("unit_1", 4), ("medium_0.1", 40), ("narrow_0.03", 4)
 
 
 @pytest.mark.parametrize(("name", "n"), CASES)
-def test_adaptive_default_meets_its_tolerance_and_beats_the_former_default(name, n):
+def test_adaptive_default_meets_its_tolerance_and_beats_the_former_default(name, n, engine):
     spec = MIXTURES[name]
     z = random_points(SQ, n, seed=n + 1, margin=1e-3)
     ref = tessellate(z, SQ, _reference(spec, z))
-    new = _errors(tessellate(z, SQ, _mixture(spec)), ref)
+    new = _errors(_tess(z, SQ, _mixture(spec), engine), ref)
     old = _errors(tessellate(z, SQ, _mixture(spec, degree=10, refine=1)), ref)
     assert np.all(new <= RTOL), (new, old)
     assert np.all(new <= np.maximum(old, FLOOR)), (new, old)
@@ -96,25 +109,25 @@ def _narrow_cases():
 
 
 @pytest.mark.parametrize("case", sorted(_narrow_cases()))
-def test_gaussian_much_narrower_than_the_cells_against_exact_masses(case):
+def test_gaussian_much_narrower_than_the_cells_against_exact_masses(case, engine):
     """Width 1e-3 of the region, cells 500 times larger: each cell's mass is the base's exact polygon mass
     plus the Gaussian's share (1, 1/2 across an edge or a wall, 1/3 at a vertex of three 120 degree cells)."""
     z, mean, share = _narrow_cases()[case]
     base = 0.1
     d = GaussianMixture([mean], [_iso(1e-3)], [1.0], base=base)
-    t = tessellate(z, SQ, d)
+    t = _tess(z, SQ, d, engine)
     exact = base * tessellate(z, SQ).mass + np.array(share)
     assert np.max(np.abs(t.mass / exact - 1)) <= RTOL
     old = tessellate(z, SQ, replace(d, degree=10, refine=1))
     assert np.max(np.abs(old.mass / exact - 1)) > 1e-3  # the former default is far off here
 
 
-def test_gaussian_inside_a_cell_has_exact_moments():
+def test_gaussian_inside_a_cell_has_exact_moments(engine):
     """All three moments are exact for a Gaussian of width 1e-3 well inside a cell (its tail beyond the
     cell's edges is below exp(-100))."""
     z, mean, _ = _narrow_cases()["inside_a_cell"]
     base, cov = 0.1, _rot(2e-3, 1e-3, 0.4)
-    t = tessellate(z, SQ, GaussianMixture([mean], [cov], [1.0], base=base))
+    t = _tess(z, SQ, GaussianMixture([mean], [cov], [1.0], base=base), engine)
     u = tessellate(z, SQ)  # exact polygon moments of the base
     mass = base * u.mass + [1.0, 0.0]
     first = base * u.mass[:, None] * u.centroid + np.array([mean, [0.0, 0.0]])
@@ -133,7 +146,7 @@ def test_a_broken_rule_choice_fails_the_accuracy_check(monkeypatch):
     spec = MIXTURES["narrow_0.01"]
     z = random_points(SQ, 4, seed=5, margin=1e-3)
     ref = tessellate(z, SQ, _reference(spec, z))
-    new = _errors(tessellate(z, SQ, _mixture(spec)), ref)
+    new = _errors(tessellate(z, SQ, _mixture(spec), engine="reference"), ref)  # the numpy rule's choice
     assert np.all(new > 1e3 * RTOL), new
 
 
@@ -208,11 +221,11 @@ def test_centroid_jacobian_matches_finite_differences(name):
     assert res.error <= 1e-8, res
 
 
-def test_a_looser_tolerance_is_met_too():
+def test_a_looser_tolerance_is_met_too(engine):
     spec = MIXTURES["narrow_0.01"]
     z = random_points(SQ, 4, seed=5, margin=1e-3)
     ref = tessellate(z, SQ, _reference(spec, z))
-    loose = _errors(tessellate(z, SQ, _mixture(spec, rtol=1e-5)), ref)
+    loose = _errors(_tess(z, SQ, _mixture(spec, rtol=1e-5), engine), ref)
     assert np.all(loose <= 1e-5), loose
 
 
@@ -222,13 +235,13 @@ def test_a_covariance_whose_peak_overflows_is_refused():
         GaussianMixture([[0.0, 0.0]], [1e-170 * np.eye(2)], [1.0])
 
 
-def test_a_region_far_from_the_origin_loses_nothing():
+def test_a_region_far_from_the_origin_loses_nothing(engine):
     # attack find: nodes in absolute coordinates, each rounded by 1.5e-8 at 1e8, put a Gaussian of
     # width 0.01 2.3e-8 off in mass; evaluated relative to the agent, the mass is exact to rounding
     for off in (0.0, 1e4, 1e8):
         region = Region.rectangle(off, off, off + 1.0, off + 1.0)
         g = GaussianMixture([[off + 0.5, off + 0.5]], [1e-4 * np.eye(2)], [1.0])  # all of its mass inside
-        assert abs(tessellate([(off + 0.2, off + 0.3)], region, g).mass[0] - 1.0) <= 1e-14, off
+        assert abs(_tess([(off + 0.2, off + 0.3)], region, g, engine).mass[0] - 1.0) <= 1e-14, off
 
 
 def test_a_large_weight_keeps_a_tail_that_exp_alone_underflows():
@@ -246,7 +259,7 @@ def test_a_large_weight_keeps_a_tail_that_exp_alone_underflows():
 
 
 @pytest.mark.parametrize("sigma", [1e-3, 1e-4, 1e-5, 1e-7])
-def test_narrow_gaussians_are_exact_or_refused_never_silently_off(sigma):
+def test_narrow_gaussians_are_exact_or_refused_never_silently_off(sigma, engine):
     # attack find: past the split limit the largest rule was used without a bound (1.7e-6 off at 1e-3);
     # now it is exact to rtol, or a DensityError names the cells
     from math import erf, sqrt
@@ -258,7 +271,7 @@ def test_narrow_gaussians_are_exact_or_refused_never_silently_off(sigma):
         g = GaussianMixture([[0.5 - 1.5 * sigma, 0.5]], [sigma**2 * np.eye(2)], [1.0], base=base)
         exact = 0.5 * (1 + erf(1.5 / sqrt(2))) + 0.5 * base
         try:
-            t = tessellate([(0.25, 0.5), (0.75, 0.5)], square, g)
+            t = _tess([(0.25, 0.5), (0.75, 0.5)], square, g, engine)
         except DensityError as err:
             assert base == 0.0 and "split limit" in str(err)
             continue

@@ -382,7 +382,7 @@ def test_a_corrupted_tessellation_raises_instead_of_returning(monkeypatch):
     monkeypatch.setattr(tmod, "_edge_extents", too_long)
     region, z = HULL_SLIVER_SQUARE
     with pytest.raises(TessellationError, match=r"consistency check.*nothing was returned") as err:
-        tessellate(z, region)
+        tessellate(z, region, engine="reference")
     assert len(err.value.agents) > 0
 
 
@@ -842,7 +842,7 @@ def test_without_the_local_repair_the_cluster_raises(monkeypatch):
     cluster = np.array([0.1, 0.2]) + 1e-8 * np.array([(0.0, 0.0), (1.0, 0.3), (0.2, 1.1), (-0.9, 0.4),
                                                       (-0.3, -1.2), (0.8, -0.7)])
     with pytest.raises(TessellationError):
-        tessellate(np.vstack([grid[:59], cluster]), region)
+        tessellate(np.vstack([grid[:59], cluster]), region, engine="reference")
 
 
 def test_edges_are_bounded_in_chunks_with_the_same_result(monkeypatch):

@@ -37,9 +37,11 @@ states (near-degenerate ones and swarms of thousands included).
 
 from __future__ import annotations
 
+import weakref
 from collections import namedtuple
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -48,12 +50,15 @@ from scipy.spatial import cKDTree
 
 from .._common.errors import AgentError
 from .._common.validation import as_points
-from .density import Density, Uniform
+from .density import Density, GaussianMixture, Uniform
+from ._mixture import FLOOR
+from ._mixture_jit import MIX_OK, edge_cell, fan_cell, mixture_arrays
 from .jacobian import BlockJacobian
 from .region import Region
 
 __all__ = ["CLIP_MAX_AGENTS", "GRID_BUDGET", "GRID_RING_MAX", "MASS_RTOL", "OUTSIDE", "SEPARATION_RTOL", "ClipCells",
-           "ClipStatus", "RegionStack", "clip_cells", "clip_into", "clip_supported"]
+           "ClipStatus", "ClippedPartition", "DensityStack", "RegionStack", "clip_cells", "clip_into", "clip_supported",
+           "clipped_partition", "polygon_supported"]
 
 #: Up to this many agents a cell's candidates are all the other agents, sorted, and the
 #: Jacobian is dense; above it they come from a grid and the Jacobian is sparse. (Measured:
@@ -97,6 +102,7 @@ class ClipStatus(IntEnum):
     MASS = 4
     OUTSIDE = 5
     CROWDED = 6
+    DENSITY = 8
 
     @property
     def message(self) -> str:
@@ -113,9 +119,10 @@ _STATUS_MESSAGES = {
     "OUTSIDE": "an agent is not strictly inside the region",
     "CROWDED": "the grid met a clustered or collinear swarm (more candidate agents than GRID_BUDGET per agent, "
                "or more than GRID_RING_MAX in one ring); the reference partition is faster there",
+    "DENSITY": "the mixture's adaptive quadrature met its split limit (the reference raises DensityError)",
 }
 # the compiled kernels read plain integers (numba folds module-level ints into constants)
-_OK, _CLOSE, _OVERFLOW, _EMPTY, _MASS, _OUTSIDE, _CROWDED = (int(s) for s in ClipStatus)
+_OK, _CLOSE, _OVERFLOW, _EMPTY, _MASS, _OUTSIDE, _CROWDED, _DENSITY = (int(s) for s in ClipStatus)
 #: The status of a run with an agent on or outside the boundary.
 OUTSIDE = ClipStatus.OUTSIDE
 
@@ -375,6 +382,79 @@ def _moments_run(z, r, X, Y, L, count, phi, mass, cent, cost, jac, H):  # pragma
 
 
 @numba.njit(**_JIT)
+def _mixed_block(x0, y0, x1, y1, dx, dy, cx, cy, mi, m0, c1, c2):  # pragma: no cover - compiled
+    """:func:`_edge_block` for any density, from ``m0, c1, c2 = int phi, int phi tau, int phi tau^2`` along
+    ``mid + tau chord`` (``tau`` in ``[-1/2, 1/2]``): ``K_c(x) = a (x - mid)^T - b chord^T`` with
+    ``a = m0 (mid - C) + c1 chord`` and ``b = c1 (mid - C) + c2 chord`` (module jacobian)."""
+    chx, chy = x1 - x0, y1 - y0
+    if chx == 0.0 and chy == 0.0:
+        return _EdgeBlock(False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    mx, my = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    scale = 1.0 / (mi * np.sqrt(dx * dx + dy * dy))
+    rx, ry = mx - cx, my - cy
+    arx, ary = (m0 * rx + c1 * chx) * scale, (m0 * ry + c1 * chy) * scale
+    bx, by = (c1 * rx + c2 * chx) * scale, (c1 * ry + c2 * chy) * scale
+    o00, o01 = arx * (dx - mx) - bx * chx, arx * (dy - my) - bx * chy
+    o10, o11 = ary * (dx - mx) - by * chx, ary * (dy - my) - by * chy
+    return _EdgeBlock(True, o00, o01, o10, o11, arx * dx - o00, arx * dy - o01, ary * dx - o10, ary * dy - o11)
+
+
+@numba.njit(**_JIT)
+def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_area, mass, cent, cost, jac,
+                 H):  # pragma: no cover - compiled
+    """:func:`_moments_run` under a Gaussian mixture (run ``r``'s slice of the mixture arrays): every cell's
+    moments by the compiled adaptive quadrature (:func:`~._mixture_jit.fan_cell`), then every shared edge's
+    (:func:`~._mixture_jit.edge_cell`, the floor a tenth of the smaller mean density of its two cells). The
+    cells' total area (the caller checks it against the region's); -1 for a cell of no area or mass, -2 where
+    the quadrature met its split limit."""
+    N = z.shape[1]
+    total = H[r] = 0.0
+    for i in range(N):
+        nv = count[i]
+        a2 = 0.0
+        for k in range(nv):
+            k1 = k + 1 if k + 1 < nv else 0
+            a2 += X[i, k] * Y[i, k1] - X[i, k1] * Y[i, k]
+        if nv < 3 or not a2 > 0:
+            return -1.0
+        m, sx, sy, s2, code = fan_cell(X[i], Y[i], nv, z[r, i, 0], z[r, i, 1], means, inv, log_norm, sigma, par)
+        if code != MIX_OK:
+            return -2.0
+        if not m > 0:
+            return -1.0
+        cell_area[i] = 0.5 * a2
+        total += cell_area[i]
+        mass[r, i], cost[r, i] = m, s2
+        cent[r, i, 0], cent[r, i, 1] = sx / m, sy / m
+        H[r] += s2
+    for i in range(N):
+        nv = count[i]
+        mi, cx, cy = mass[r, i], cent[r, i, 0], cent[r, i, 1]
+        for o in range(N):
+            jac[r, i, o, 0, 0] = jac[r, i, o, 0, 1] = jac[r, i, o, 1, 0] = jac[r, i, o, 1, 1] = 0.0
+        for k in range(nv):
+            o = L[i, k]
+            if o >= N:
+                continue
+            k1 = k + 1 if k + 1 < nv else 0
+            floor = np.log(FLOOR * min(mi / cell_area[i], mass[r, o] / cell_area[o]))
+            m0, c1, c2, code = edge_cell(X[i, k], Y[i, k], X[i, k1], Y[i, k1], z[r, i, 0], z[r, i, 1], floor, means,
+                                         inv, log_norm, sigma, par)
+            if code != MIX_OK:
+                return -2.0
+            used, o00, o01, o10, o11, s00, s01, s10, s11 = _mixed_block(
+                X[i, k], Y[i, k], X[i, k1], Y[i, k1], z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi,
+                m0, c1, c2)
+            if used:
+                jac[r, i, o, 0, 0], jac[r, i, o, 0, 1], jac[r, i, o, 1, 0], jac[r, i, o, 1, 1] = o00, o01, o10, o11
+                jac[r, i, i, 0, 0] += s00
+                jac[r, i, i, 0, 1] += s01
+                jac[r, i, i, 1, 0] += s10
+                jac[r, i, i, 1, 1] += s11
+    return total
+
+
+@numba.njit(**_JIT)
 def _gradient(cent, jac, beta, gbx, gby, r, vk, g):  # pragma: no cover - compiled
     """The BLF terms and ``g_k = sum_i dV_i/dz_k`` of run ``r`` from the dense Jacobian, with
     ``e_k = z_k - C_k = -cent[r, k]`` (the centroid's offset from its agent, as the cell gave it)."""
@@ -407,7 +487,7 @@ def _checked(r, total, phi, area, status):  # pragma: no cover - compiled
 
 
 @numba.njit(**_JIT)
-def _clip_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam,
+def _clip_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, kind, means, inv, log_norm, sigma, par,
                  mass, cent, cost, jac, vk, g, minslack, H, status):  # pragma: no cover - compiled
     """Fill the outputs of every run (see :func:`clip_into`); return how many runs were flagged."""
     R, N = z.shape[0], z.shape[1]
@@ -415,6 +495,7 @@ def _clip_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam,
     X, Y, L = np.empty((N, cap)), np.empty((N, cap)), np.empty((N, cap), np.int64)
     qx, qy, qlab, count = np.empty(cap), np.empty(cap), np.empty(cap, np.int64), np.empty(N, np.int64)
     order, dist2, beta, gbx, gby = np.empty(N, np.int64), np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    cell_area = np.empty(N)
     flagged = 0
     for r in range(R):
         minslack[r] = _walls(z, center, A, b, r, beta, gbx, gby)
@@ -424,8 +505,21 @@ def _clip_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam,
             status[r] = _CLOSE
         elif not _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, order, dist2):
             status[r] = _OVERFLOW
-        elif _checked(r, _moments_run(z, r, X, Y, L, count, phi[r], mass, cent, cost, jac, H), phi, area, status):
-            _gradient(cent, jac, beta, gbx, gby, r, vk, g)
+        elif kind[r] == 0:
+            if _checked(r, _moments_run(z, r, X, Y, L, count, phi[r], mass, cent, cost, jac, H), phi, area, status):
+                _gradient(cent, jac, beta, gbx, gby, r, vk, g)
+        else:
+            total = _mixture_run(z, r, X, Y, L, count, means[r], inv[r], log_norm[r], sigma[r], par[r], cell_area,
+                                 mass, cent, cost, jac, H)
+            if total == -2.0:
+                status[r] = _DENSITY
+            elif total < 0:
+                status[r] = _EMPTY
+            elif not abs(total - area[r]) <= MASS_RTOL * area[r]:
+                status[r] = _MASS
+            else:
+                status[r] = _OK
+                _gradient(cent, jac, beta, gbx, gby, r, vk, g)
         flagged += status[r] != _OK
     return flagged
 
@@ -640,6 +734,94 @@ def _grid_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, mass, ce
     return flagged, nb
 
 
+# ---- one state, every cell's polygon: the public tessellation's fast path ---------------------------------
+
+#: A flat segment buffer too small for the cells (:func:`_polygons_kernel`; the caller grows it and retries).
+_FULL = 7
+
+
+@numba.njit(**_JIT)
+def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, kind, means, inv, log_norm, sigma,
+                     par, seg, seg_cell, seg_label, start, mass, first, second):  # pragma: no cover - compiled
+    """Every cell of the one run ``z`` (shape (1, N, 2)) as segments ``seg[s] = (p, q)`` relative to its agent
+    (``seg_cell``, ``seg_label``: its cell, and the agent or ``N +`` wall it lies on; cell ``i``'s are
+    ``start[i]:start[i + 1]``, counter-clockwise), with each cell's mass, first moment about its agent and
+    second moment: exact for a uniform density (``kind`` 0, value ``par[0]``), the compiled adaptive quadrature
+    for a mixture (``kind`` 1, :mod:`._mixture_jit`). Candidates are every other agent, sorted, up to
+    ``CLIP_MAX_AGENTS``, else from the grid (``limits``: its budget). A :class:`ClipStatus` code (``_FULL``: the
+    segment buffer is too small; ``_DENSITY``: the quadrature's split limit)."""
+    N = z.shape[1]
+    cap = verts.shape[1] + N + 4
+    px, py, qx, qy = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
+    pl, qlab = np.empty(cap, np.int64), np.empty(cap, np.int64)
+    beta, gbx, gby = np.empty(N), np.empty(N), np.empty(N)
+    if not _walls(z, center, A, b, 0, beta, gbx, gby) > 0:
+        return _OUTSIDE
+    tol = SEPARATION_RTOL * diam[0]
+    small = N <= CLIP_MAX_AGENTS
+    order, dist2 = np.empty(N, np.int64), np.empty(N)
+    cd2 = np.empty(N)
+    grid = _bucket(z, 0, tol)
+    budget = np.array([limits[0] * N, limits[1]])
+    ptr = 0
+    total = 0.0
+    start[0] = 0
+    for i in range(N):
+        if small:
+            nv, rmax2 = _start_cell(z, center, verts, nverts, wall, 0, i, px, py, pl)
+            cnt = 0
+            for j in range(N):
+                if j != i:
+                    d2 = (z[0, j, 0] - z[0, i, 0]) ** 2 + (z[0, j, 1] - z[0, i, 1]) ** 2
+                    if d2 <= tol * tol:
+                        return _CLOSE
+                    pos = cnt
+                    while pos > 0 and dist2[pos - 1] > d2:
+                        dist2[pos], order[pos] = dist2[pos - 1], order[pos - 1]
+                        pos -= 1
+                    dist2[pos], order[pos] = d2, j
+                    cnt += 1
+            nv, rmax2 = _clip_sorted(z, 0, i, px, py, pl, nv, rmax2, order, dist2, cnt, qx, qy, qlab)
+        else:
+            nv = _grid_cell(z, center, verts, nverts, wall, 0, i, grid, px, py, pl, qx, qy, qlab, order, cd2,
+                            tol * tol, budget)
+            if nv == -2:
+                return _CLOSE
+            if nv == -3:
+                return _CROWDED
+        if nv < 0:
+            return _OVERFLOW
+        if ptr + nv > seg.shape[0]:
+            return _FULL
+        a2 = 0.0
+        for k in range(nv):
+            k1 = k + 1 if k + 1 < nv else 0
+            seg[ptr + k, 0, 0], seg[ptr + k, 0, 1] = px[k], py[k]
+            seg[ptr + k, 1, 0], seg[ptr + k, 1, 1] = px[k1], py[k1]
+            seg_cell[ptr + k], seg_label[ptr + k] = i, pl[k]
+            a2 += px[k] * py[k1] - px[k1] * py[k]
+        ptr += nv
+        start[i + 1] = ptr
+        if nv < 3 or not a2 > 0:
+            return _EMPTY
+        total += 0.5 * a2
+        if kind == 0:
+            a2, sx, sy, s2 = _shoelace(px, py, nv)
+            mass[i] = 0.5 * a2 * par[0]
+            first[i, 0], first[i, 1] = par[0] * sx / 6.0, par[0] * sy / 6.0
+            second[i] = par[0] * s2 / 12.0
+        else:
+            m, sx, sy, s2, code = fan_cell(px, py, nv, z[0, i, 0], z[0, i, 1], means, inv, log_norm, sigma, par)
+            if code != MIX_OK:
+                return _DENSITY
+            if not m > 0:
+                return _EMPTY
+            mass[i], first[i, 0], first[i, 1], second[i] = m, sx, sy, s2
+    if not abs(total - area[0]) <= MASS_RTOL * area[0]:
+        return _MASS
+    return _OK
+
+
 @dataclass(frozen=True, eq=False)
 class ClipCells:
     """Cell quantities of ``R`` runs of ``N`` agents each (:func:`clip_into`).
@@ -794,8 +976,52 @@ class RegionStack:
                    area=np.array([reg.area for reg in regions]), diam=np.array([reg.diameter for reg in regions]))
 
 
+@dataclass(frozen=True, eq=False)
+class DensityStack:
+    """The densities of a batch as the kernel reads them: per run its kind (0 uniform, 1 an adaptive
+    :class:`~coverage_ctrl.GaussianMixture`) and the mixture's arrays padded to a common number of components
+    ``K`` (padding: ``log_norm = -inf``, a component that is zero everywhere).
+
+    Attributes
+    ----------
+    kind : (R,)
+    means, inv, log_norm, sigma : (R, K, 2), (R, K, 3), (R, K), (R, K)
+        As :func:`~coverage_ctrl.geometry._mixture_jit.mixture_arrays`.
+    par : (R, 4)
+        ``base, log base, rtol`` and the number of components (a uniform run: its value, 0, 1, 0).
+
+    Examples
+    --------
+    >>> from coverage_ctrl import GaussianMixture, Uniform
+    >>> ds = DensityStack.of([Uniform(2.0), GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0])])
+    >>> ds.kind.tolist(), ds.means.shape, ds.par[:, 3].tolist()
+    ([0, 1], (2, 1, 2), [0.0, 1.0])
+    """
+
+    kind: NDArray[np.int64]
+    means: NDArray[np.float64]
+    inv: NDArray[np.float64]
+    log_norm: NDArray[np.float64]
+    sigma: NDArray[np.float64]
+    par: NDArray[np.float64]
+
+    @classmethod
+    def of(cls, densities: list[Density]) -> DensityStack:
+        """Stack ``densities`` (one per run; each :func:`polygon_supported`)."""
+        R = len(densities)
+        parts = [_density_arrays(d) for d in densities]
+        K = max([len(p[1][0]) for p in parts] + [1])
+        means, inv = np.zeros((R, K, 2)), np.zeros((R, K, 3))
+        log_norm, sigma = np.full((R, K), -np.inf), np.ones((R, K))
+        for r, (_, (m, iv, ln, sg), _) in enumerate(parts):
+            k = len(m)
+            means[r, :k], inv[r, :k], log_norm[r, :k], sigma[r, :k] = m, iv, ln, sg
+        return cls(kind=np.array([p[0] for p in parts], dtype=np.int64), means=means, inv=inv, log_norm=log_norm,
+                   sigma=sigma, par=np.array([p[2] for p in parts]))
+
+
 def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi: NDArray[np.float64],
-              budget: bool = True) -> int:
+              budget: bool = True, densities: DensityStack | None = None) -> int:
     """Fill ``out`` with the cell quantities of ``R`` runs.
 
     Parameters
@@ -811,6 +1037,9 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
         Whether the grid kernel (``out.sparse``) flags a run whose candidates exceed :data:`GRID_BUDGET` per
         agent or :data:`GRID_RING_MAX` in a ring (default; the batch engine then hands it to the reference
         loop); ``False`` clips it however long it takes.
+    densities : DensityStack, optional
+        Per run a uniform density (value ``phi[r]``) or an adaptive Gaussian mixture (its compiled quadrature,
+        at most :data:`CLIP_MAX_AGENTS` agents); default: every run uniform.
 
     Returns
     -------
@@ -833,6 +1062,9 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
     R, N = out.mass.shape
     z = np.ascontiguousarray(z, dtype=float).reshape(R, N, 2)
     st = regions
+    if out.sparse and densities is not None and densities.kind.any():
+        raise ValueError(f"clip_into takes a Gaussian mixture up to CLIP_MAX_AGENTS = {CLIP_MAX_AGENTS} agents (the "
+                         f"dense kernel); got N = {N}")
     if out.sparse:
         rows, cols, blocks, count = out.sparse
         flagged, count[0] = _grid_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area,
@@ -840,15 +1072,23 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
                                          out.H, out.status, rows, cols, blocks,
                                          np.array([GRID_BUDGET, GRID_RING_MAX] if budget else [2**40, 2**40]))
     else:
+        ds = _uniform_stack(R) if densities is None else densities
         flagged = _clip_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area, st.diam,
-                               out.mass, out.centroid, out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H,
+                               ds.kind, ds.means, ds.inv, ds.log_norm, ds.sigma, ds.par, out.mass, out.centroid, out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H,
                                out.status)
     np.add(out.centroid, z, out=out.centroid)  # the kernel gives each centroid's offset from its agent
     return flagged
 
 
+def _uniform_stack(R: int) -> DensityStack:
+    """Every run uniform (the values come from ``phi``)."""
+    return DensityStack(kind=np.zeros(R, np.int64), means=np.zeros((R, 1, 2)), inv=np.zeros((R, 1, 3)),
+                        log_norm=np.full((R, 1), -np.inf), sigma=np.ones((R, 1)), par=np.zeros((R, 4)))
+
+
 def clip_supported(region: Region, density: Density | None, n: int) -> bool:
-    """Whether :func:`clip_cells` handles this problem: a uniform density and at least one agent.
+    """Whether :func:`clip_cells` handles this problem: at least one agent, and a uniform density or (up to
+    :data:`CLIP_MAX_AGENTS` agents) an adaptive :class:`~coverage_ctrl.GaussianMixture`.
 
     Parameters
     ----------
@@ -863,10 +1103,14 @@ def clip_supported(region: Region, density: Density | None, n: int) -> bool:
     >>> sq = Region.rectangle(0, 0, 1, 1)
     >>> clip_supported(sq, Uniform(2.0), 10), clip_supported(sq, None, 10_000), clip_supported(sq, None, 0)
     (True, True, False)
-    >>> clip_supported(sq, GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0]), 10)
-    False
+    >>> g = GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0])
+    >>> clip_supported(sq, g, 10), clip_supported(sq, g, 1000), clip_supported(sq, GaussianMixture(g.means, g.covs,
+    ...                                                                                      g.weights, degree=8), 10)
+    (True, False, False)
     """
-    return (density is None or type(density) is Uniform) and 1 <= n and isinstance(region, Region)
+    if density is None or type(density) is Uniform:
+        return 1 <= n and isinstance(region, Region)
+    return polygon_supported(density) and 1 <= n <= CLIP_MAX_AGENTS and isinstance(region, Region)
 
 
 def clip_cells(points: ArrayLike, region: Region, density: Density | None = None, *,
@@ -878,8 +1122,9 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
     points : array_like, shape (N, 2)
         The agents, strictly inside ``region``.
     region : Region
-    density : Uniform, optional
-        Default ``Uniform()``.
+    density : Uniform or GaussianMixture, optional
+        Default ``Uniform()``; an adaptive mixture (up to :data:`CLIP_MAX_AGENTS` agents) by the compiled
+        quadrature (:func:`clip_supported`).
     sparse : bool, optional
         Candidates from a grid and a sparse Jacobian (:meth:`ClipCells.block_jacobian`); default: above
         :data:`CLIP_MAX_AGENTS` agents. Both give the same cells; the choice is speed. By default the grid
@@ -923,14 +1168,17 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
         raise TypeError(f"region must be a Region; got {type(region).__name__} (build one with Region.from_vertices "
                         "or Region.rectangle)")
     density = Uniform() if density is None else density
-    if not clip_supported(region, density, len(z)):
-        raise ValueError(f"clip_cells needs a Uniform density and N >= 1 agents; got {type(density).__name__} and "
+    if not clip_supported(region, density, len(z)) or (sparse and type(density) is not Uniform):
+        raise ValueError(f"clip_cells needs N >= 1 agents and a Uniform density (or an adaptive GaussianMixture, "
+                         f"dense, up to CLIP_MAX_AGENTS = {CLIP_MAX_AGENTS} agents); got {type(density).__name__} and "
                          f"N = {len(z)}")
     if sparse is not None and not isinstance(sparse, bool | np.bool_):
         raise ValueError(f"sparse must be None, True or False; got {sparse!r}")
     region.require_inside(z, "agents")
     out = ClipCells.empty(1, len(z), sparse=sparse)
-    clip_into(out, z, RegionStack.of([region]), np.array([float(density.value)]), budget=sparse is None)
+    uniform = type(density) is Uniform
+    clip_into(out, z, RegionStack.of([region]), np.array([float(density.value) if uniform else 1.0]),
+              budget=sparse is None, densities=None if uniform else DensityStack.of([density]))
     if not out.ok[0]:
         where = ""
         if out.status_of(0) is ClipStatus.CLOSE:
@@ -940,3 +1188,103 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
             where = f": agents {a} and {b} are {d[i, 1]:.3g} apart ({d[i, 1] / region.diameter:.3g} D)"
         raise AgentError(f"clip_cells refused the state: {out.reason(0)}{where}")
     return out
+
+
+_STACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_MIXTURES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_NO_MIXTURE = (np.zeros((0, 2)), np.zeros((0, 3)), np.zeros(0), np.ones(0))
+
+
+def _stack_of(region: Region) -> RegionStack:
+    """The region's :class:`RegionStack` of one, kept while the region lives."""
+    st = _STACKS.get(region)
+    if st is None:
+        st = _STACKS[region] = RegionStack.of([region])
+    return st
+
+
+def _density_arrays(density: Density) -> tuple[int, tuple, NDArray[np.float64]]:
+    """``(kind, mixture arrays, par)`` of a density the polygon kernel takes (see :func:`polygon_supported`)."""
+    if type(density) is Uniform:
+        return 0, _NO_MIXTURE, np.array([float(density.value), 0.0, 1.0, 0.0])
+    arrays = _MIXTURES.get(density)
+    if arrays is None:
+        means, inv, log_norm, sigma, par = mixture_arrays(density)
+        arrays = _MIXTURES[density] = ((means, inv, log_norm, sigma), par)
+    return 1, arrays[0], arrays[1]
+
+
+def polygon_supported(density: Density) -> bool:
+    """Whether :func:`clipped_partition` takes this density: :class:`Uniform` or an adaptive
+    :class:`~coverage_ctrl.GaussianMixture` (a fixed rule or any other density goes to the reference).
+
+    Parameters
+    ----------
+    density : Density
+
+    Examples
+    --------
+    >>> from coverage_ctrl import GaussianMixture, Uniform
+    >>> g = GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0])
+    >>> polygon_supported(Uniform()), polygon_supported(g), polygon_supported(GaussianMixture(g.means, g.covs,
+    ...                                                                                     g.weights, degree=8))
+    (True, True, False)
+    """
+    return type(density) is Uniform or (type(density) is GaussianMixture and density.adaptive)
+
+
+class ClippedPartition(NamedTuple):
+    """One state's cells from :func:`clipped_partition` (what :func:`~coverage_ctrl.tessellate` assembles).
+
+    ``seg`` (S, 2, 2) relative to each segment's agent, ``seg_cell`` and ``seg_label`` (S,) (the agent, or
+    ``N +`` a wall, whose line the segment lies on), ``mass`` (N,), ``first`` (N, 2) and ``second`` (N,)
+    moments about the agents.
+    """
+
+    seg: NDArray[np.float64]
+    seg_cell: NDArray[np.int64]
+    seg_label: NDArray[np.int64]
+    mass: NDArray[np.float64]
+    first: NDArray[np.float64]
+    second: NDArray[np.float64]
+
+
+def clipped_partition(z: NDArray[np.float64], region: Region, density: Density) -> ClippedPartition | ClipStatus:
+    """Every cell of one state by clipping (:func:`_polygons_kernel`), or the :class:`ClipStatus` that sends
+    it to the reference partition.
+
+    Parameters
+    ----------
+    z : ndarray, shape (N, 2)
+        The agents (float, checked by the caller: finite and inside).
+    region : Region
+    density : Density
+        One :func:`polygon_supported` takes.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, Uniform
+    >>> cp = clipped_partition(np.array([[0.25, 0.5], [0.75, 0.5]]), Region.rectangle(0, 0, 1, 1), Uniform())
+    >>> cp.mass.tolist(), cp.seg_label.tolist()
+    ([0.5, 0.5], [2, 1, 4, 5, 2, 3, 4, 0])
+    >>> clipped_partition(np.array([[0.5, 0.5], [0.5, 0.5]]), Region.rectangle(0, 0, 1, 1), Uniform())
+    <ClipStatus.CLOSE: 1>
+    """
+    n = len(z)
+    st = _stack_of(region)
+    kind, mix, par = _density_arrays(density)
+    zz = np.ascontiguousarray(z, dtype=float).reshape(1, n, 2)
+    size = 8 * n + 2 * st.verts.shape[1] + 8
+    limits = np.array([GRID_BUDGET, GRID_RING_MAX])
+    mass, first, second, start = np.empty(n), np.empty((n, 2)), np.empty(n), np.empty(n + 1, np.int64)
+    while True:
+        seg, seg_cell, seg_label = np.empty((size, 2, 2)), np.empty(size, np.int64), np.empty(size, np.int64)
+        code = _polygons_kernel(zz, st.center, st.verts, st.nverts, st.wall, st.A, st.b, st.area, st.diam, limits,
+                                kind, *mix, par, seg, seg_cell, seg_label, start, mass, first, second)
+        if code != _FULL:
+            break
+        size *= 4
+    if code != _OK:
+        return ClipStatus(code)
+    S = int(start[n])
+    return ClippedPartition(seg[:S], seg_cell[:S], seg_label[:S], mass, first, second)

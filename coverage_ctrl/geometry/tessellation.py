@@ -95,7 +95,7 @@ from .density import Density, GaussianMixture, Uniform, density_values
 from .quadrature import triangle_rule
 from .region import Region
 
-__all__ = ["EDGE_RTOL", "MIN_SEPARATION_RTOL", "Tessellation", "tessellate"]
+__all__ = ["EDGE_RTOL", "MIN_SEPARATION_RTOL", "TESSELLATE_ENGINES", "Tessellation", "tessellate"]
 
 _GUARD_SCALE = 10.0
 
@@ -143,6 +143,8 @@ class Tessellation:
     segment_cell, segment : ndarray, shapes (S,) and (S, 2, 2)
         Every boundary segment of every cell with its owner: the fan the integrals
         are taken over (shared edges appear once per side).
+    engine : {"clip", "reference"}
+        Which partition computed it (:func:`tessellate`'s ``engine``).
 
     Examples
     --------
@@ -163,6 +165,7 @@ class Tessellation:
     edges: NDArray[np.float64]
     segment_cell: NDArray[np.intp]
     segment: NDArray[np.float64]
+    engine: str = "reference"
 
     @property
     def n(self) -> int:
@@ -732,7 +735,32 @@ def _attempt(z, zl, region: Region, density: Density, n: int, wide: bool,
                    edges.sliver)
 
 
-def tessellate(points: ArrayLike, region: Region, density: Density | None = None) -> Tessellation:
+def _from_clipped(z, region: Region, density: Density, cp) -> Tessellation | None:
+    """The :class:`Tessellation` of the clip kernel's cells (:func:`~.cellclip.clipped_partition`), or None when
+    its two sides of a shared edge disagree (each cell is clipped on its own: then the reference decides)."""
+    n = len(z)
+    lab, cell, seg = cp.seg_label, cp.seg_cell, cp.seg
+    chord = seg[:, 1] - seg[:, 0]
+    long = (lab < n) & (np.hypot(chord[:, 0], chord[:, 1]) > EDGE_RTOL * region.diameter)
+    fwd, back = long & (lab > cell), long & (lab < cell)
+    pairs = np.column_stack([cell[fwd], lab[fwd]])
+    if not np.array_equal(np.sort(pairs[:, 0] * n + pairs[:, 1]), np.sort(lab[back] * n + cell[back])):
+        return None
+    absolute = seg + z[cell][:, None, :]
+    centroid = z + cp.first / cp.mass[:, None]
+    edges = absolute[fwd]
+    for arr in (z, cp.mass, centroid, cp.second, pairs, edges, cell, absolute):
+        arr.setflags(write=False)
+    return Tessellation(points=z, region=region, density=density, mass=cp.mass, centroid=centroid, cost=cp.second,
+                        neighbors=pairs, edges=edges, segment_cell=cell, segment=absolute, engine="clip")
+
+
+#: The values of :func:`tessellate`'s ``engine``.
+TESSELLATE_ENGINES = ("auto", "clip", "reference")
+
+
+def tessellate(points: ArrayLike, region: Region, density: Density | None = None, *,
+               engine: str = "auto") -> Tessellation:
     """Partition ``region`` into the Voronoi cells of ``points``.
 
     Parameters
@@ -743,6 +771,14 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
         The convex region.
     density : Density, optional
         Weight ``phi``; default :class:`Uniform` (exact polygon integrals).
+    engine : {"auto", "clip", "reference"}, optional
+        ``"auto"`` (default): the compiled clip kernel (:func:`~coverage_ctrl.geometry.cellclip.clipped_partition`)
+        for a uniform density or an adaptive :class:`GaussianMixture`, the reference steps 1-5 above for any
+        other density and for every state the kernel flags (two agents within ``1e-9 D``, a cell of no mass,
+        areas that do not sum to the region's to ``1e-10``, the two sides of a shared edge disagreeing, a
+        crowded grid, the quadrature's split limit); ``"reference"``: always the reference; ``"clip"``: the
+        kernel or a ``ValueError``. The result's ``engine`` says which ran; both give the same cells to the
+        accuracy stated above (a differential property test holds them to it).
 
     Returns
     -------
@@ -785,9 +821,25 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
         raise TypeError(
             f"density must be callable with attributes degree and refine; got {type(density).__name__}"
         )
+    if engine not in TESSELLATE_ENGINES:
+        raise ValueError(f"engine must be one of {TESSELLATE_ENGINES}; got {engine!r}")
     z = as_points("points", points, AgentError).copy()  # frozen below; never the caller's array
     _check_agents(z, region)
     n = len(z)
+    if engine != "reference":
+        from .cellclip import ClippedPartition, clipped_partition, polygon_supported  # cellclip imports jacobian
+
+        if polygon_supported(density):
+            cp = clipped_partition(z, region, density)
+            fast = _from_clipped(z, region, density, cp) if isinstance(cp, ClippedPartition) else None
+            if fast is not None:
+                return fast
+            if engine == "clip":
+                why = cp.message if not isinstance(cp, ClippedPartition) else "the two sides of a shared edge disagree"
+                raise ValueError(f"engine='clip' cannot tessellate this state: {why}")
+        elif engine == "clip":
+            raise ValueError(f"engine='clip' takes a Uniform density or an adaptive GaussianMixture; got "
+                             f"{type(density).__name__} (use engine='auto' or 'reference')")
     origin = region.local_frame[0]
     zl = z - origin  # every geometric step runs in the region's local frame
     # A sliver among the Delaunay triangles (a third vertex within 1e-6 of its edge's line) makes

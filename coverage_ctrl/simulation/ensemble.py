@@ -12,7 +12,9 @@ agents (:func:`run_group`); every other run goes through the reference loop of
   heading, g``) and on ``t`` and ``dt``. A subclass that changes the law (the verifier's
   mutants) inherits ``False`` unless it declares the flag again;
 * its density is uniform (any number of agents: above
-  :data:`~coverage_ctrl.geometry.cellclip.CLIP_MAX_AGENTS` the kernel takes candidates from a grid);
+  :data:`~coverage_ctrl.geometry.cellclip.CLIP_MAX_AGENTS` the kernel takes candidates from a grid) or an
+  adaptive :class:`~coverage_ctrl.GaussianMixture` (up to ``CLIP_MAX_AGENTS`` agents; the compiled quadrature of
+  :mod:`coverage_ctrl.geometry._mixture_jit`, with the density's ``rtol``);
 * it has no imperfections.
 
 :func:`~coverage_ctrl.simulate` itself sends a supported run here as a batch of one, so
@@ -41,7 +43,8 @@ from .._common.errors import ControllerFailure
 from .._common.progress import Progress
 from ..control.dynamics import AgentModel
 from ..control.problem import Scenario
-from ..geometry.cellclip import OUTSIDE, ClipCells, RegionStack, clip_into, clip_supported
+from ..geometry.cellclip import OUTSIDE, ClipCells, DensityStack, RegionStack, clip_into, clip_supported
+from ..geometry.density import Uniform
 from .imperfections import Imperfections
 from .outcome import SimulationResult, Status, StatusCode, _left_region, check_inputs
 
@@ -289,7 +292,9 @@ class _Group:
         self.name = getattr(first.controller, "name", type(first.controller).__name__)
         scen = [r.scenario for r in runs]
         self.stack = RegionStack.of([s.region for s in scen])
-        self.phi = np.array([float(s.density.value) for s in scen])
+        uniform = [type(s.density) is Uniform for s in scen]
+        self.phi = np.array([float(s.density.value) if u else 1.0 for s, u in zip(scen, uniform, strict=True)])
+        self.densities = None if all(uniform) else DensityStack.of([s.density for s in scen])
         self.v, self.omega0, self.w_max = (np.concatenate([getattr(s, f) for s in scen])
                                            for f in ("v", "omega0", "w_max"))
         self.pose, self.z = self.model.initial(np.concatenate([s.pose0 for s in scen]), self.v, self.omega0)
@@ -347,7 +352,7 @@ class _Group:
     def sample(self, step: int) -> NDArray[np.float64] | None:
         """Observe, ask the controller and record at ``step``; the inputs, or ``None`` to stop every run."""
         t = step * self.dt
-        if clip_into(self.cells, self.z, self.stack, self.phi):
+        if clip_into(self.cells, self.z, self.stack, self.phi, densities=self.densities):
             self.flagged(step, (step - 1) * self.dt + self.dt)  # the end of the step just taken, as simulate has it
             if not self.live.any():
                 return None
