@@ -67,10 +67,10 @@ def test_one_agent_and_agents_hugging_the_walls():
 
 def test_bad_arguments_are_named():
     sq = Region.rectangle(0, 0, 1, 1)
-    with pytest.raises(ValueError, match="N >= 1 agents and a Uniform density .* got Uniform and N = 0"):
+    with pytest.raises(ValueError, match=r"N >= 1 agents and a Uniform density .* got Uniform and N = 0"):
         clip_cells(np.zeros((0, 2)), sq)
     g = GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0])
-    with pytest.raises(ValueError, match="up to CLIP_MAX_AGENTS = 48 agents.* got GaussianMixture and N = 60"):
+    with pytest.raises(ValueError, match=r"up to CLIP_MAX_AGENTS = 48 agents.* got GaussianMixture and N = 60"):
         clip_cells(random_points(sq, 60, np.random.default_rng(1)), sq, g)
     with pytest.raises(ValueError, match="got GaussianMixture and N = 3"):
         clip_cells([(0.2, 0.2), (0.5, 0.5), (0.8, 0.3)], sq, g, sparse=True)

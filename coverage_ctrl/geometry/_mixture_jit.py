@@ -26,8 +26,16 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ._mixture import _EDGE_MAX_SPLITS, _EDGE_SPLIT_POINTS, _FAN_MAX_SPLITS, _FAN_SPLIT_POINTS, EXTRA_PIECES, FLOOR
-from ._mixture import MAX_PIECES, MAX_POINTS
+from ._mixture import (
+    _EDGE_MAX_SPLITS,
+    _EDGE_SPLIT_POINTS,
+    _FAN_MAX_SPLITS,
+    _FAN_SPLIT_POINTS,
+    EXTRA_PIECES,
+    FLOOR,
+    MAX_PIECES,
+    MAX_POINTS,
+)
 from .density import GaussianMixture
 from .quadrature import _RHO_CONST, _RHO_EXPONENT, _RHO_LOG2, segment_rule, triangle_rule
 

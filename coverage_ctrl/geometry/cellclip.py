@@ -50,9 +50,9 @@ from scipy.spatial import cKDTree
 
 from .._common.errors import AgentError
 from .._common.validation import as_points
-from .density import Density, GaussianMixture, Uniform
 from ._mixture import FLOOR
 from ._mixture_jit import MIX_OK, edge_cell, fan_cell, mixture_arrays
+from .density import Density, GaussianMixture, Uniform
 from .jacobian import BlockJacobian
 from .region import Region
 
@@ -1074,8 +1074,8 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
     else:
         ds = _uniform_stack(R) if densities is None else densities
         flagged = _clip_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area, st.diam,
-                               ds.kind, ds.means, ds.inv, ds.log_norm, ds.sigma, ds.par, out.mass, out.centroid, out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H,
-                               out.status)
+                               ds.kind, ds.means, ds.inv, ds.log_norm, ds.sigma, ds.par, out.mass, out.centroid,
+                               out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H, out.status)
     np.add(out.centroid, z, out=out.centroid)  # the kernel gives each centroid's offset from its agent
     return flagged
 
