@@ -24,6 +24,8 @@ property checks that a refusal happens only for that reason.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import example, given
@@ -31,7 +33,18 @@ from hypothesis import strategies as st
 from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
-from coverage_ctrl import AgentError, BlockJacobian, Region, blf_gradient, centroid_jacobian, tessellate
+from coverage_ctrl import (
+    AgentError,
+    BlockJacobian,
+    DensityError,
+    GaussianMixture,
+    Region,
+    Uniform,
+    ZeroMassError,
+    blf_gradient,
+    centroid_jacobian,
+    tessellate,
+)
 from coverage_ctrl.geometry.cellclip import CLIP_MAX_AGENTS, SEPARATION_RTOL, clip_cells
 from coverage_ctrl.geometry.exact import Oracle50
 from coverage_ctrl.verification.degenerate import skewed_regions
@@ -59,7 +72,7 @@ def _closest(z: np.ndarray) -> float:
 def _agree(case: GeometryCase, sparse: bool) -> None:
     region, z = case.region, case.points
     try:
-        ref = tessellate(z, region)
+        ref = tessellate(z, region, engine="reference")  # the public default is the clip kernel itself
     except AgentError:
         return  # the reference refuses the state: the engine hands it the reference's verdict
     jac = centroid_jacobian(ref)
@@ -234,3 +247,119 @@ def swarm_cases(draw: st.DrawFn, max_agents: int = 3000) -> GeometryCase:
 @given(swarm_cases())
 def test_grid_kernel_matches_the_reference_for_swarms(case):
     _agree(case, sparse=True)
+
+
+# ---- the public tessellation (engine "auto": the clip kernel's polygons) and the kernel under mixtures ------
+
+#: A shared edge the reference and the kernel may disagree on: shorter than this times the diameter (Qhull's
+#: topology near co-circular agents drops such edges by design, see module tessellation).
+EDGE_DISAGREE_RTOL = 1e-7
+
+
+def _adaptive(case: GeometryCase) -> GeometryCase:
+    """The case with its mixture (the strategies draw a fixed rule) in adaptive mode, what the kernel takes."""
+    if isinstance(case.density, GaussianMixture):
+        return GeometryCase(case.region, case.points, replace(case.density, degree=None, refine=None))
+    return case
+
+
+def _agree_public(case: GeometryCase) -> None:
+    """``tessellate`` (auto) against the reference partition: the same refusals; masses, centroids and costs
+    to the kernel's tolerance (uniform: that of :func:`_agree`, which checks the kernel against the reference
+    and the oracle; a mixture: four times its ``rtol``, each being within ``rtol`` of the truth); the same
+    neighbours but for edges shorter than ``EDGE_DISAGREE_RTOL D``; shared edges and segments that close every
+    cell."""
+    region, z, density = case.region, case.points, _adaptive(case).density
+    try:
+        ref = tessellate(z, region, density, engine="reference")
+    except (AgentError, ZeroMassError, DensityError) as exc:
+        with pytest.raises(type(exc)):
+            tessellate(z, region, density)
+        return
+    got = tessellate(z, region, density)
+    D, n = region.diameter, len(z)
+    mixture = not isinstance(density, Uniform)
+    if not mixture and got.engine == "clip":
+        # uniform: the kernel's cells, which _agree holds to the reference or, where they disagree, the oracle
+        # (the reference is the one off near co-circular agents); the public result must be those cells
+        _agree(GeometryCase(region, z), sparse=len(z) > CLIP_MAX_AGENTS)
+        ref = replace(ref, **{k: getattr(clip_cells(z, region, density, sparse=len(z) > CLIP_MAX_AGENTS), k)[0]
+                              for k in ("mass", "centroid", "cost")})
+    tol = (4 * density.rtol if mixture else RTOL) * _scale(region)
+    j_scale = max(1.0, float(np.abs(centroid_jacobian(ref).blocks).max())) if n > 1 else 1.0
+    rounding = 8 * np.finfo(float).eps * max(float(np.abs(region.vertices).max()), float(np.abs(z).max()))
+    total = float(ref.mass.sum())
+    size = np.sqrt(ref.mass / total) * D  # a cell's length scale
+    assert np.all(np.abs(got.mass - ref.mass) <= (tol + rounding * D / region.area) * total), case.describe()
+    assert np.all(np.abs(got.centroid - ref.centroid).max(axis=1) <= (tol + rounding * j_scale / D) * D), \
+        case.describe()
+    assert np.all(np.abs(got.cost - ref.cost) <= (tol + rounding / D) * ref.mass * np.maximum(size, 1e-300) ** 2
+                  + (tol + rounding / D) * total * D * D * 1e-3), case.describe()
+    # neighbours: the same pairs, but for edges either finds shorter than EDGE_DISAGREE_RTOL D
+    def pairs(t):
+        length = np.hypot(*(t.edges[:, 1] - t.edges[:, 0]).T)
+        return {tuple(p): float(ln) for p, ln in zip(t.neighbors.tolist(), length, strict=True)}
+    a, b = pairs(got), pairs(ref)
+    for p in set(a) ^ set(b):
+        assert max(a.get(p, 0.0), b.get(p, 0.0)) <= EDGE_DISAGREE_RTOL * D, (p, a.get(p), b.get(p), case.describe())
+    # every cell closes, its segments in order, counter-clockwise
+    for i, cell in enumerate(got.cells):
+        assert len(cell) >= 3, (i, case.describe())
+    p, q = (got.segment[:, k] - got.points[got.segment_cell] for k in (0, 1))
+    cross = p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]
+    assert np.all(cross >= -1e-9 * D * D), case.describe()
+
+
+@given(geometry_cases(max_agents=CLIP_MAX_AGENTS, mixture=True))
+@example(GeometryCase(COLLINEAR.region, COLLINEAR.points, GaussianMixture([[0.5, 0.5]], [0.01 * np.eye(2)], [1.0],
+                                                                          base=0.1)))
+@example(COCIRCULAR)
+@example(NEAR_COCIRCULAR)
+@example(SLIVER_COCIRCULAR)
+@example(HUGGING_FAR)
+def test_the_public_tessellation_matches_the_reference(case):
+    _agree_public(case)
+
+
+@given(degenerate_geometry_cases(max_agents=CLIP_MAX_AGENTS, mixture=True))
+def test_the_public_tessellation_matches_the_reference_near_degeneracy(case):
+    _agree_public(case)
+
+
+@given(swarm_cases(max_agents=1500))
+def test_the_public_tessellation_matches_the_reference_for_swarms(case):
+    _agree_public(case)
+
+
+def _agree_mixture(case: GeometryCase) -> None:
+    """The dense kernel under an adaptive mixture (what the batch engine runs) against the reference's
+    tessellation, centroid Jacobian and BLF gradient (four times ``rtol`` of each quantity's scale)."""
+    region, z, density = case.region, case.points, _adaptive(case).density
+    try:
+        ref = tessellate(z, region, density, engine="reference")
+    except (AgentError, ZeroMassError, DensityError):
+        return
+    try:
+        got = clip_cells(z, region, density)
+    except AgentError as exc:  # a refusal only for the kernel's own reasons, which the engine hands on
+        assert any(w in str(exc) for w in ("SEPARATION_RTOL", "split limit", "zero area", "do not sum")), exc
+        return
+    jac = centroid_jacobian(ref)
+    g_ref = blf_gradient(ref, region, jacobian=jac).total()
+    tol = 4 * density.rtol * _scale(region)
+    rounding = 8 * np.finfo(float).eps * max(float(np.abs(region.vertices).max()), float(np.abs(z).max()))
+    d_min = min(region.diameter, _closest(z))
+    j_scale = max(1.0, float(np.abs(jac.blocks).max()))
+    D = region.diameter
+    assert np.abs(got.centroid[0] - ref.centroid).max() <= (tol + rounding * j_scale / D) * D, case.describe()
+    J = _matrix(got.block_jacobian())
+    assert abs(J - _matrix(jac)).max() <= (tol + rounding / d_min) * j_scale * 10, case.describe()
+    s = region.slack(z)
+    g_scale = float(np.max((1.0 / s).sum(1) * D * (1.0 + j_scale)))
+    assert np.abs(got.g[0] - g_ref).max() <= (tol + rounding * (j_scale / d_min + 2 / float(s.min()))) * g_scale * 10, \
+        case.describe()
+
+
+@given(geometry_cases(max_agents=16, mixture=True).filter(lambda c: not isinstance(c.density, Uniform)))
+def test_the_dense_kernel_under_a_mixture_matches_the_reference(case):
+    _agree_mixture(case)

@@ -283,7 +283,7 @@ def check_partition(subject: Subject, case: GeometryCase) -> Outcome:
     >>> case = GeometryCase(Region.rectangle(0, 0, 2, 1), np.array([[0.4, 0.5], [1.5, 0.5]]))
     >>> out = check_partition(Subject("core math"), case)
     >>> out.ok, bool(out.value < 1e-12), out.detail
-    (True, True, 'mass of cell 0: 0.95 vs 0.95 (shapely)')
+    (True, True, 'cell masses sum to 2, region mass 2')
     """
     import shapely
 
