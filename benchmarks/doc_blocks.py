@@ -32,6 +32,7 @@ PAGES: dict[str, Path] = {
     "robotarium-parity": DOCS / "controllers.md",  # benchmarks/robotarium_peer.py
     "robotarium-runs": DOCS / "controllers.md",  # benchmarks/robotarium_peer.py
     "tracking-runs": DOCS / "controllers.md",  # benchmarks/tracking.py
+    "fast-path": DOCS / "benchmarks.md",  # benchmarks/fast_path.py
 }
 
 

@@ -50,6 +50,7 @@ from scipy.spatial import cKDTree
 
 from .._common.errors import AgentError
 from .._common.validation import as_points
+from ._consistency import EDGE_RTOL
 from ._mixture import FLOOR
 from ._mixture_jit import MIX_OK, edge_cell, fan_cell, mixture_arrays
 from .density import Density, GaussianMixture, Uniform
@@ -103,6 +104,7 @@ class ClipStatus(IntEnum):
     OUTSIDE = 5
     CROWDED = 6
     DENSITY = 8
+    ASYMMETRIC = 9
 
     @property
     def message(self) -> str:
@@ -120,9 +122,10 @@ _STATUS_MESSAGES = {
     "CROWDED": "the grid met a clustered or collinear swarm (more candidate agents than GRID_BUDGET per agent, "
                "or more than GRID_RING_MAX in one ring); the reference partition is faster there",
     "DENSITY": "the mixture's adaptive quadrature met its split limit (the reference raises DensityError)",
+    "ASYMMETRIC": "a shared edge longer than EDGE_RTOL D on one side of it only (each cell is clipped on its own)",
 }
 # the compiled kernels read plain integers (numba folds module-level ints into constants)
-_OK, _CLOSE, _OVERFLOW, _EMPTY, _MASS, _OUTSIDE, _CROWDED, _DENSITY = (int(s) for s in ClipStatus)
+_OK, _CLOSE, _OVERFLOW, _EMPTY, _MASS, _OUTSIDE, _CROWDED, _DENSITY, _ASYMMETRIC = (int(s) for s in ClipStatus)
 #: The status of a run with an agent on or outside the boundary.
 OUTSIDE = ClipStatus.OUTSIDE
 
@@ -742,12 +745,14 @@ _FULL = 7
 
 @numba.njit(**_JIT)
 def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, kind, means, inv, log_norm, sigma,
-                     par, seg, seg_cell, seg_label, start, mass, first, second):  # pragma: no cover - compiled
-    """Every cell of the one run ``z`` (shape (1, N, 2)) as segments ``seg[s] = (p, q)`` relative to its agent
-    (``seg_cell``, ``seg_label``: its cell, and the agent or ``N +`` wall it lies on; cell ``i``'s are
-    ``start[i]:start[i + 1]``, counter-clockwise), with each cell's mass, first moment about its agent and
-    second moment: exact for a uniform density (``kind`` 0, value ``par[0]``), the compiled adaptive quadrature
-    for a mixture (``kind`` 1, :mod:`._mixture_jit`). Candidates are every other agent, sorted, up to
+                     par, seg, seg_cell, seg_label, start, mass, centroid, second, pairs):  # pragma: no cover
+    """Every cell of the one run ``z`` (shape (1, N, 2)) as segments ``seg[s] = (p, q)`` (region coordinates;
+    ``seg_cell``, ``seg_label``: its cell, and the agent or ``N +`` wall it lies on; cell ``i``'s are
+    ``start[i]:start[i + 1]``, counter-clockwise), with each cell's mass, centroid and second moment about its
+    agent, and the neighbour pairs ``i < j`` whose shared edge is longer than ``EDGE_RTOL D`` (``pairs[k] = (i, j,
+    s)``, ``s`` cell ``i``'s segment; their count in ``start[N + 1]``; ``_ASYMMETRIC`` if one side of such an edge
+    has it and the other not): exact for a uniform density (``kind`` 0, value ``par[0]``), the compiled adaptive
+    quadrature for a mixture (``kind`` 1, :mod:`._mixture_jit`). Candidates are every other agent, sorted, up to
     ``CLIP_MAX_AGENTS``, else from the grid (``limits``: its budget). A :class:`ClipStatus` code (``_FULL``: the
     segment buffer is too small; ``_DENSITY``: the quadrature's split limit)."""
     N = z.shape[1]
@@ -766,6 +771,7 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, k
     ptr = 0
     total = 0.0
     start[0] = 0
+    seg_len2 = np.empty(seg.shape[0])
     for i in range(N):
         if small:
             nv, rmax2 = _start_cell(z, center, verts, nverts, wall, 0, i, px, py, pl)
@@ -794,11 +800,13 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, k
         if ptr + nv > seg.shape[0]:
             return _FULL
         a2 = 0.0
+        zx, zy = z[0, i, 0], z[0, i, 1]
         for k in range(nv):
             k1 = k + 1 if k + 1 < nv else 0
-            seg[ptr + k, 0, 0], seg[ptr + k, 0, 1] = px[k], py[k]
-            seg[ptr + k, 1, 0], seg[ptr + k, 1, 1] = px[k1], py[k1]
+            seg[ptr + k, 0, 0], seg[ptr + k, 0, 1] = zx + px[k], zy + py[k]
+            seg[ptr + k, 1, 0], seg[ptr + k, 1, 1] = zx + px[k1], zy + py[k1]
             seg_cell[ptr + k], seg_label[ptr + k] = i, pl[k]
+            seg_len2[ptr + k] = (px[k1] - px[k]) ** 2 + (py[k1] - py[k]) ** 2
             a2 += px[k] * py[k1] - px[k1] * py[k]
         ptr += nv
         start[i + 1] = ptr
@@ -808,17 +816,34 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, k
         if kind == 0:
             a2, sx, sy, s2 = _shoelace(px, py, nv)
             mass[i] = 0.5 * a2 * par[0]
-            first[i, 0], first[i, 1] = par[0] * sx / 6.0, par[0] * sy / 6.0
+            centroid[i, 0], centroid[i, 1] = zx + sx / (3.0 * a2), zy + sy / (3.0 * a2)
             second[i] = par[0] * s2 / 12.0
         else:
-            m, sx, sy, s2, code = fan_cell(px, py, nv, z[0, i, 0], z[0, i, 1], means, inv, log_norm, sigma, par)
+            m, sx, sy, s2, code = fan_cell(px, py, nv, zx, zy, means, inv, log_norm, sigma, par)
             if code != MIX_OK:
                 return _DENSITY
             if not m > 0:
                 return _EMPTY
-            mass[i], first[i, 0], first[i, 1], second[i] = m, sx, sy, s2
+            mass[i], centroid[i, 0], centroid[i, 1], second[i] = m, zx + sx / m, zy + sy / m, s2
     if not abs(total - area[0]) <= MASS_RTOL * area[0]:
         return _MASS
+    etol2 = (EDGE_RTOL * diam[0]) ** 2
+    npairs = 0
+    for s in range(ptr):  # every long shared edge, seen from both of its cells
+        i, j = seg_cell[s], seg_label[s]
+        if j >= N or not seg_len2[s] > etol2:
+            continue
+        mirrored = False
+        for s2 in range(start[j], start[j + 1]):
+            if seg_label[s2] == i and seg_len2[s2] > etol2:
+                mirrored = True
+                break
+        if not mirrored:
+            return _ASYMMETRIC
+        if i < j:
+            pairs[npairs, 0], pairs[npairs, 1], pairs[npairs, 2] = i, j, s
+            npairs += 1
+    start[N + 1] = npairs
     return _OK
 
 
@@ -1236,17 +1261,19 @@ def polygon_supported(density: Density) -> bool:
 class ClippedPartition(NamedTuple):
     """One state's cells from :func:`clipped_partition` (what :func:`~coverage_ctrl.tessellate` assembles).
 
-    ``seg`` (S, 2, 2) relative to each segment's agent, ``seg_cell`` and ``seg_label`` (S,) (the agent, or
-    ``N +`` a wall, whose line the segment lies on), ``mass`` (N,), ``first`` (N, 2) and ``second`` (N,)
-    moments about the agents.
+    ``seg`` (S, 2, 2) in region coordinates, ``seg_cell`` and ``seg_label`` (S,) (the agent, or ``N +`` a wall,
+    whose line the segment lies on), ``mass`` (N,), ``centroid`` (N, 2), ``second`` (N,) (about the agents), the
+    neighbour pairs ``pairs`` (E, 2), ``i < j``, and ``edges`` (E, 2, 2), counter-clockwise about ``i``.
     """
 
     seg: NDArray[np.float64]
     seg_cell: NDArray[np.int64]
     seg_label: NDArray[np.int64]
     mass: NDArray[np.float64]
-    first: NDArray[np.float64]
+    centroid: NDArray[np.float64]
     second: NDArray[np.float64]
+    pairs: NDArray[np.int64]
+    edges: NDArray[np.float64]
 
 
 def clipped_partition(z: NDArray[np.float64], region: Region, density: Density) -> ClippedPartition | ClipStatus:
@@ -1276,15 +1303,18 @@ def clipped_partition(z: NDArray[np.float64], region: Region, density: Density) 
     zz = np.ascontiguousarray(z, dtype=float).reshape(1, n, 2)
     size = 8 * n + 2 * st.verts.shape[1] + 8
     limits = np.array([GRID_BUDGET, GRID_RING_MAX])
-    mass, first, second, start = np.empty(n), np.empty((n, 2)), np.empty(n), np.empty(n + 1, np.int64)
+    mass, centroid, second, start = np.empty(n), np.empty((n, 2)), np.empty(n), np.empty(n + 2, np.int64)
     while True:
         seg, seg_cell, seg_label = np.empty((size, 2, 2)), np.empty(size, np.int64), np.empty(size, np.int64)
+        pairs = np.empty((size // 2 + 1, 3), np.int64)
         code = _polygons_kernel(zz, st.center, st.verts, st.nverts, st.wall, st.A, st.b, st.area, st.diam, limits,
-                                kind, *mix, par, seg, seg_cell, seg_label, start, mass, first, second)
+                                kind, *mix, par, seg, seg_cell, seg_label, start, mass, centroid, second, pairs)
         if code != _FULL:
             break
         size *= 4
     if code != _OK:
         return ClipStatus(code)
-    S = int(start[n])
-    return ClippedPartition(seg[:S], seg_cell[:S], seg_label[:S], mass, first, second)
+    S, E = int(start[n]), int(start[n + 1])
+    seg = seg[:S]
+    return ClippedPartition(seg, seg_cell[:S], seg_label[:S], mass, centroid, second, pairs[:E, :2],
+                            seg[pairs[:E, 2]])

@@ -735,24 +735,13 @@ def _attempt(z, zl, region: Region, density: Density, n: int, wide: bool,
                    edges.sliver)
 
 
-def _from_clipped(z, region: Region, density: Density, cp) -> Tessellation | None:
-    """The :class:`Tessellation` of the clip kernel's cells (:func:`~.cellclip.clipped_partition`), or None when
-    its two sides of a shared edge disagree (each cell is clipped on its own: then the reference decides)."""
-    n = len(z)
-    lab, cell, seg = cp.seg_label, cp.seg_cell, cp.seg
-    chord = seg[:, 1] - seg[:, 0]
-    long = (lab < n) & (np.hypot(chord[:, 0], chord[:, 1]) > EDGE_RTOL * region.diameter)
-    fwd, back = long & (lab > cell), long & (lab < cell)
-    pairs = np.column_stack([cell[fwd], lab[fwd]])
-    if not np.array_equal(np.sort(pairs[:, 0] * n + pairs[:, 1]), np.sort(lab[back] * n + cell[back])):
-        return None
-    absolute = seg + z[cell][:, None, :]
-    centroid = z + cp.first / cp.mass[:, None]
-    edges = absolute[fwd]
-    for arr in (z, cp.mass, centroid, cp.second, pairs, edges, cell, absolute):
+def _from_clipped(z, region: Region, density: Density, cp) -> Tessellation:
+    """The :class:`Tessellation` of the clip kernel's cells (:func:`~.cellclip.clipped_partition`)."""
+    for arr in (z, *cp):
         arr.setflags(write=False)
-    return Tessellation(points=z, region=region, density=density, mass=cp.mass, centroid=centroid, cost=cp.second,
-                        neighbors=pairs, edges=edges, segment_cell=cell, segment=absolute, engine="clip")
+    return Tessellation(points=z, region=region, density=density, mass=cp.mass, centroid=cp.centroid,
+                        cost=cp.second, neighbors=cp.pairs, edges=cp.edges, segment_cell=cp.seg_cell,
+                        segment=cp.seg, engine="clip")
 
 
 #: The values of :func:`tessellate`'s ``engine``.
@@ -831,12 +820,10 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
 
         if polygon_supported(density):
             cp = clipped_partition(z, region, density)
-            fast = _from_clipped(z, region, density, cp) if isinstance(cp, ClippedPartition) else None
-            if fast is not None:
-                return fast
+            if isinstance(cp, ClippedPartition):
+                return _from_clipped(z, region, density, cp)
             if engine == "clip":
-                why = cp.message if not isinstance(cp, ClippedPartition) else "the two sides of a shared edge disagree"
-                raise ValueError(f"engine='clip' cannot tessellate this state: {why}")
+                raise ValueError(f"engine='clip' cannot tessellate this state: {cp.message}")
         elif engine == "clip":
             raise ValueError(f"engine='clip' takes a Uniform density or an adaptive GaussianMixture; got "
                              f"{type(density).__name__} (use engine='auto' or 'reference')")

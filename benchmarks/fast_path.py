@@ -1,0 +1,210 @@
+"""Issue 27's targets, measured: the public ``tessellate`` against ``scipy.spatial.Delaunay``, a Gaussian mixture
+against the uniform kernel, the peer CoverageControl, and ensembles through the batch engine.
+
+``python benchmarks/fast_path.py [--peer PATH] [--quick]`` writes, atomically, ``reports/bench/fast_path.csv``
+(tracked: one row per measurement, with the ratio it is judged by and the target) and
+``reports/bench/fast_path.md`` (tracked: the same as a table, quoted by ``docs/benchmarks.md``'s ``fast-path``
+block). Every time is the minimum over repeats, in this process, the reference measured alongside:
+
+* ``tessellate/delaunay``: the public ``tessellate`` (default engine, uniform density) over ``Delaunay`` of the
+  same points, N = 10, 100, 1 000, 10 000 uniform in a 1024 x 1024 square (target <= 2);
+* ``mixture/uniform``: ``tessellate`` under the issue's mixture (three Gaussians of widths 40 to 90, one
+  anisotropic, base 0.01, adaptive at ``rtol = 1e-10``) over the uniform one (target <= 3); and the reference
+  engine's mixture time for comparison;
+* ``peer/mixture``: CoverageControl 1.3.1's ``CoverageSystem.ComputeVoronoiCells`` on its own map of the same
+  three Gaussians (its ``_core`` module loaded directly: the package's ``__init__`` imports torch), over ours
+  (target >= 20), in alternating fresh processes (``--peer``: the directory holding ``coverage_control/``, an
+  unpacked wheel: GPL, benchmark-only, never a dependency);
+* ensembles: ``simulate_batch`` of 1 000 runs of 6 agents under an adaptive mixture, agent-steps per second
+  (target >= 5e5).
+
+What it cannot show: the time of one machine, under whatever else ran on it (the ratios are what is compared);
+the peer computes something else (cells on a pixel map, its own discretisation error), so its ratio is of cost,
+not of accuracy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import Delaunay
+
+from coverage_ctrl import BLFController, GaussianMixture, Region, Scenario, random_points, simulate_batch, tessellate
+from coverage_ctrl._common.atomic import write_csv, write_text
+
+from doc_blocks import write_block
+
+HERE = Path(__file__).resolve().parent
+OUT = HERE.parent / "reports" / "bench"
+SIZES = (10, 100, 1000, 10000)
+SIDE = 1024.0
+#: The issue's mixture: (mean, covariance, weight); widths 40 to 90, one anisotropic.
+COMPONENTS = [((300.0, 300.0), np.diag([40.0**2, 40.0**2]), 3e5), ((700.0, 500.0), np.diag([90.0**2, 50.0**2]), 4e5),
+              ((500.0, 800.0), np.diag([60.0**2, 60.0**2]), 2e5)]
+BASE = 0.01
+
+
+def mixture() -> GaussianMixture:
+    means, covs, weights = zip(*COMPONENTS, strict=True)
+    return GaussianMixture(np.array(means), np.array(covs), np.array(weights), base=BASE)
+
+
+def best(call, repeats: int, number: int = 1) -> float:
+    """The minimum over ``repeats`` of the mean time of ``number`` calls (s)."""
+    call()
+    out = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            call()
+        out = min(out, (time.perf_counter() - t0) / number)
+    return out
+
+
+def _budget(n: int, quick: bool) -> tuple[int, int]:
+    number = max(1, int((300 if quick else 3000) / n))
+    return (3 if quick else 7), number
+
+
+def tessellation_rows(quick: bool) -> list[dict]:
+    sq = Region.rectangle(0.0, 0.0, SIDE, SIDE)
+    g = mixture()
+    rows = []
+    for n in SIZES:
+        z = random_points(sq, n, seed=n, margin=1.0)
+        reps, number = _budget(n, quick)
+        d = best(lambda z=z: Delaunay(z), reps, number)
+        u = best(lambda z=z: tessellate(z, sq), reps, number)
+        m = best(lambda z=z: tessellate(z, sq, g), reps, max(1, number // 4))
+        assert tessellate(z, sq).engine == tessellate(z, sq, g).engine == "clip"
+        r = best(lambda z=z: tessellate(z, sq, g, engine="reference"), max(2, reps // 2), max(1, number // 20))
+        rows += [dict(measure="tessellate/delaunay", n=n, seconds=u, reference_seconds=d, ratio=u / d, target="<= 2"),
+                 dict(measure="mixture/uniform", n=n, seconds=m, reference_seconds=u, ratio=m / u, target="<= 3"),
+                 dict(measure="reference-mixture/mixture", n=n, seconds=r, reference_seconds=m, ratio=r / m,
+                      target="")]
+        print(rows[-3:], flush=True)
+    return rows
+
+
+PEER_PROBE = """
+import glob, importlib.util, sys, time
+import numpy as np
+spec = importlib.util.spec_from_file_location("coverage_control._core",
+                                              glob.glob(sys.argv[1] + "/coverage_control/_core*.so")[0])
+cc = importlib.util.module_from_spec(spec); spec.loader.exec_module(cc)
+n, reps, number = int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+p = cc.Parameters()
+p.pWorldMapSize, p.pNumRobots, p.pResolution = 1024, n, 1.0
+bnds = cc.BNDVector()
+for (mx, my, sx, sy, w) in [(300, 300, 40, 40, 3e5), (700, 500, 90, 50, 4e5), (500, 800, 60, 60, 2e5)]:
+    bnds.append(cc.BivariateNormalDistribution(np.array([[mx], [my]], float), np.array([[sx], [sy]], float), w, 0.0))
+z = np.random.default_rng(n).uniform(1, 1023, (n, 2))
+pts = cc.PointVector()
+for x, y in z:
+    pts.append(np.array([[x], [y]], float))
+system = cc.CoverageSystem(p, bnds, pts)
+system.ComputeVoronoiCells()
+out = float("inf")
+for _ in range(reps):
+    t0 = time.perf_counter()
+    for _ in range(number):
+        system.ComputeVoronoiCells()
+    out = min(out, (time.perf_counter() - t0) / number)
+print(out)
+"""
+
+OURS_PROBE = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+sys.path.insert(0, sys.argv[5])
+from fast_path import mixture, best
+from coverage_ctrl import Region, tessellate
+n, reps, number = int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+sq = Region.rectangle(0.0, 0.0, 1024.0, 1024.0)
+z = np.random.default_rng(n).uniform(1, 1023, (n, 2))
+g = mixture()
+print(best(lambda: tessellate(z, sq, g), reps, number))
+"""
+
+
+def peer_rows(peer: Path, quick: bool) -> list[dict]:
+    """Ours and the peer's, alternating fresh processes (the minimum of each over ``rounds``)."""
+    rows = []
+    for n in SIZES[:3]:
+        reps, number = _budget(n, quick)
+        theirs = ours = np.inf
+        for _ in range(2 if quick else 3):
+            theirs = min(theirs, float(subprocess.run([sys.executable, "-c", PEER_PROBE, str(peer), str(n), str(reps),
+                                                       str(max(1, number // 10))], capture_output=True, text=True,
+                                                      check=True).stdout.split()[-1]))
+            ours = min(ours, float(subprocess.run([sys.executable, "-c", OURS_PROBE, str(HERE.parent), str(n),
+                                                   str(reps), str(max(1, number // 4)), str(HERE)],
+                                                  capture_output=True, text=True, check=True).stdout.split()[-1]))
+        rows.append(dict(measure="peer/mixture", n=n, seconds=ours, reference_seconds=theirs, ratio=theirs / ours,
+                         target=">= 20"))
+        print(rows[-1], flush=True)
+    return rows
+
+
+def ensemble_rows(quick: bool) -> list[dict]:
+    """1 000 runs of 6 agents under the issue's mixture scaled to the scenario (BLF), agent-steps per second."""
+    from coverage_ctrl.simulation import scenarios
+
+    runs, steps = (100, 20) if quick else (1000, 40)
+    base = scenarios.sim6(seed=0)
+    lo, hi = base.region.vertices.min(0), base.region.vertices.max(0)
+    span = hi - lo
+    g = GaussianMixture([lo + 0.3 * span, lo + 0.7 * span], [np.diag((0.2 * span) ** 2), np.diag((0.25 * span) ** 2)],
+                        [1.0, 0.5], base=0.1 / base.region.area)
+    scen = [Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max, density=g)
+            for s in (scenarios.sim6(seed=k) for k in range(runs))]
+    dt = 0.05
+    simulate_batch(scen[:2], BLFController(), dt=dt, duration=dt * 2, progress=False)  # compiled
+    t0 = time.perf_counter()
+    out = simulate_batch(scen, BLFController(), dt=dt, duration=dt * steps, progress=False)
+    sec = time.perf_counter() - t0
+    engines = {r.engine for r in out}
+    assert engines == {"batch"}, engines
+    rate = runs * 6 * steps / sec
+    return [dict(measure="ensemble-mixture agent-steps/s", n=6, seconds=sec, reference_seconds=np.nan, ratio=rate,
+                 target=">= 5e5", runs=runs, steps=steps)]
+
+
+def table(frame: pd.DataFrame) -> str:
+    lines = ["| measure | N | ours (s) | reference (s) | ratio | target |", "|---|---|---|---|---|---|"]
+    for r in frame.itertuples():
+        ref = "" if pd.isna(r.reference_seconds) else f"{r.reference_seconds:.3g}"
+        lines.append(f"| {r.measure} | {r.n} | {r.seconds:.3g} | {ref} | {r.ratio:.3g} | {r.target} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--peer", type=Path, help="an unpacked coverage-control 1.3.1 wheel (benchmark-only)")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=OUT)
+    args = ap.parse_args(argv)
+    rows = tessellation_rows(args.quick)
+    if args.peer:
+        rows += peer_rows(args.peer, args.quick)
+    rows += ensemble_rows(args.quick)
+    frame = pd.DataFrame(rows)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv(args.out / "fast_path.csv", frame)
+    md = table(frame)
+    write_text(args.out / "fast_path.md", md)
+    if args.out == OUT:
+        write_block("fast-path", md)
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
