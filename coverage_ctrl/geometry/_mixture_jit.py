@@ -22,6 +22,8 @@ covariances' ``a, b, c`` of ``a x^2 + 2 b x y + c y^2``), ``log_norm (K,)`` (``l
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numba
 import numpy as np
 from numpy.typing import NDArray
@@ -39,7 +41,7 @@ from ._mixture import (
 from .density import GaussianMixture
 from .quadrature import _RHO_CONST, _RHO_EXPONENT, _RHO_LOG2, segment_rule, triangle_rule
 
-__all__ = ["MIX_OK", "MIX_SPLIT_LIMIT", "MixtureArrays", "edge_cell", "fan_cell", "mixture_arrays"]
+__all__ = ["MIX_OK", "MIX_SPLIT_LIMIT", "FanCell", "MixtureArrays", "edge_cell", "fan_cell", "mixture_arrays"]
 
 #: What :func:`fan_cell` and :func:`edge_cell` return as their code: done, or the split limit met where the
 #: largest rule misses its bound (the reference then raises DensityError).
@@ -175,6 +177,40 @@ def _plus(total, comp, x):  # pragma: no cover - compiled
     return t, comp
 
 
+#: What :func:`fan_cell` returns (a named tuple, which numba compiles as a plain struct): the cell's mass, first
+#: moment about its agent (``sx, sy``), second moment about it, and a code (:data:`MIX_OK`, :data:`MIX_SPLIT_LIMIT`).
+FanCell = namedtuple("FanCell", ["mass", "sx", "sy", "s2", "code"])
+
+
+@numba.njit(**_JIT)
+def _mass_bound(tri, area, n, means, inv, log_norm, sigma, par, ox, oy, lower):  # pragma: no cover - compiled
+    """A certified lower (``lower``) or upper bound of the mass on the first ``n`` pieces."""
+    out = 0.0
+    for t in range(n):
+        cx = (tri[t, 0] + tri[t, 2] + tri[t, 4]) / 3.0
+        cy = (tri[t, 1] + tri[t, 3] + tri[t, 5]) / 3.0
+        rad2 = 0.0
+        for v in range(3):
+            rad2 = max(rad2, (tri[t, 2 * v] - cx) ** 2 + (tri[t, 2 * v + 1] - cy) ** 2)
+        out += abs(area[t]) * _bound(means, inv, log_norm, sigma, par, ox + cx, oy + cy, np.sqrt(rad2), lower)
+    return out
+
+
+@numba.njit(**_JIT)
+def _split4(tri, area, kept):  # pragma: no cover - compiled
+    """Each of the first ``kept`` pieces into its 4 midpoint triangles, in place (rows ``4 t .. 4 t + 3``)."""
+    for t in range(kept - 1, -1, -1):  # from the last: a piece's children never overwrite a piece not yet split
+        ax, ay, bx, by, cx, cy = tri[t, 0], tri[t, 1], tri[t, 2], tri[t, 3], tri[t, 4], tri[t, 5]
+        abx, aby, bcx, bcy = (ax + bx) / 2, (ay + by) / 2, (bx + cx) / 2, (by + cy) / 2
+        cax, cay = (cx + ax) / 2, (cy + ay) / 2
+        a4 = area[t] / 4
+        for s, (x0, y0, x1, y1, x2, y2) in enumerate(((ax, ay, abx, aby, cax, cay), (abx, aby, bx, by, bcx, bcy),
+                                                     (cax, cay, bcx, bcy, cx, cy), (bcx, bcy, cax, cay, abx, aby))):
+            o = 4 * t + s
+            tri[o, 0], tri[o, 1], tri[o, 2], tri[o, 3], tri[o, 4], tri[o, 5] = x0, y0, x1, y1, x2, y2
+            area[o] = a4
+
+
 @numba.njit(**_JIT)
 def fan_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma: no cover - compiled
     """Mass, first moment (two sums) and second moment about the agent of the polygon ``px, py`` (``nv``
@@ -196,14 +232,7 @@ def fan_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma: n
     for level in range(_FAN_MAX_SPLITS + 1):
         if need.shape[0] < n:
             need = np.empty(tri.shape[0], np.int64)
-        known = m + cm
-        for t in range(n):  # the certified lower bound of the cell's mass
-            cx = (tri[t, 0] + tri[t, 2] + tri[t, 4]) / 3.0
-            cy = (tri[t, 1] + tri[t, 3] + tri[t, 5]) / 3.0
-            rad2 = 0.0
-            for v in range(3):
-                rad2 = max(rad2, (tri[t, 2 * v] - cx) ** 2 + (tri[t, 2 * v + 1] - cy) ** 2)
-            known += abs(area[t]) * _bound(means, inv, log_norm, sigma, par, ox + cx, oy + cy, np.sqrt(rad2), True)
+        known = m + cm + _mass_bound(tri, area, n, means, inv, log_norm, sigma, par, ox, oy, True)
         floor = np.log(FLOOR * known / cell_area) if known > 0 else -np.inf
         n_split = 0
         for t in range(n):
@@ -216,20 +245,9 @@ def fan_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma: n
             need[t] = _need(means, inv, log_norm, sigma, par, ox + cx, oy + cy, 0.5 * np.sqrt(h2), floor)
             n_split += need[t] > _FAN_SPLIT_POINTS
         limit = level == _FAN_MAX_SPLITS or 4 * n_split > MAX_PIECES * nv + EXTRA_PIECES
-        if limit:
-            short = False
-            bound = m + cm
-            for t in range(n):
-                short |= need[t] > MAX_POINTS
-                cx = (tri[t, 0] + tri[t, 2] + tri[t, 4]) / 3.0
-                cy = (tri[t, 1] + tri[t, 3] + tri[t, 5]) / 3.0
-                rad2 = 0.0
-                for v in range(3):
-                    rad2 = max(rad2, (tri[t, 2 * v] - cx) ** 2 + (tri[t, 2 * v + 1] - cy) ** 2)
-                bound += abs(area[t]) * _bound(means, inv, log_norm, sigma, par, ox + cx, oy + cy, np.sqrt(rad2),
-                                               False)
-            if short and bound >= _TINY:
-                return 0.0, 0.0, 0.0, 0.0, MIX_SPLIT_LIMIT
+        if limit and need[:n].max() > MAX_POINTS:  # unless the cell's mass is below the smallest normal float
+            if m + cm + _mass_bound(tri, area, n, means, inv, log_norm, sigma, par, ox, oy, False) >= _TINY:
+                return FanCell(0.0, 0.0, 0.0, 0.0, MIX_SPLIT_LIMIT)
         kept = 0
         for t in range(n):
             if need[t] <= _FAN_SPLIT_POINTS or limit:
@@ -260,19 +278,9 @@ def fan_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma: n
             grown, grown_area = np.empty((8 * kept, 6)), np.empty(8 * kept)
             grown[:kept], grown_area[:kept] = tri[:kept], area[:kept]
             tri, area = grown, grown_area
-        for t in range(kept - 1, -1, -1):  # each into its 4 midpoint triangles (a, ab, ca), (ab, b, bc), ...
-            ax, ay, bx, by, cx, cy = tri[t, 0], tri[t, 1], tri[t, 2], tri[t, 3], tri[t, 4], tri[t, 5]
-            abx, aby, bcx, bcy, cax, cay = (ax + bx) / 2, (ay + by) / 2, (bx + cx) / 2, (by + cy) / 2, \
-                (cx + ax) / 2, (cy + ay) / 2
-            a4 = area[t] / 4
-            for s, (x0, y0, x1, y1, x2, y2) in enumerate(((ax, ay, abx, aby, cax, cay), (abx, aby, bx, by, bcx, bcy),
-                                                         (cax, cay, bcx, bcy, cx, cy),
-                                                         (bcx, bcy, cax, cay, abx, aby))):
-                o = 4 * t + s
-                tri[o, 0], tri[o, 1], tri[o, 2], tri[o, 3], tri[o, 4], tri[o, 5] = x0, y0, x1, y1, x2, y2
-                area[o] = a4
+        _split4(tri, area, kept)
         n = 4 * kept
-    return m + cm, sx + csx, sy + csy, s2 + cs2, MIX_OK
+    return FanCell(m + cm, sx + csx, sy + csy, s2 + cs2, MIX_OK)
 
 
 @numba.njit(**_JIT)

@@ -50,11 +50,11 @@ from scipy.spatial import cKDTree
 
 from .._common.errors import AgentError
 from .._common.validation import as_points
+from ._blocks import BlockJacobian
 from ._consistency import EDGE_RTOL
 from ._mixture import FLOOR
 from ._mixture_jit import MIX_OK, edge_cell, fan_cell, mixture_arrays
 from .density import Density, GaussianMixture, Uniform
-from .jacobian import BlockJacobian
 from .region import Region
 
 __all__ = ["CLIP_MAX_AGENTS", "GRID_BUDGET", "GRID_RING_MAX", "MASS_RTOL", "OUTSIDE", "SEPARATION_RTOL", "ClipCells",
@@ -744,6 +744,28 @@ _FULL = 7
 
 
 @numba.njit(**_JIT)
+def _neighbour_pairs(seg_cell, seg_label, seg_len2, start, S, N, etol2, pairs):  # pragma: no cover - compiled
+    """The pairs ``i < j`` sharing a segment longer than ``sqrt(etol2)`` into ``pairs`` (``(i, j, s)``, ``s`` cell
+    ``i``'s segment); their count, or -1 if such a segment has no such mirror in the other cell."""
+    npairs = 0
+    for s in range(S):  # every long shared edge, seen from both of its cells
+        i, j = seg_cell[s], seg_label[s]
+        if j >= N or not seg_len2[s] > etol2:
+            continue
+        mirrored = False
+        for s2 in range(start[j], start[j + 1]):
+            if seg_label[s2] == i and seg_len2[s2] > etol2:
+                mirrored = True
+                break
+        if not mirrored:
+            return -1
+        if i < j:
+            pairs[npairs, 0], pairs[npairs, 1], pairs[npairs, 2] = i, j, s
+            npairs += 1
+    return npairs
+
+
+@numba.njit(**_JIT)
 def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, kind, means, inv, log_norm, sigma,
                      par, seg, seg_cell, seg_label, start, mass, centroid, second, pairs):  # pragma: no cover
     """Every cell of the one run ``z`` (shape (1, N, 2)) as segments ``seg[s] = (p, q)`` (region coordinates;
@@ -827,24 +849,8 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, k
             mass[i], centroid[i, 0], centroid[i, 1], second[i] = m, zx + sx / m, zy + sy / m, s2
     if not abs(total - area[0]) <= MASS_RTOL * area[0]:
         return _MASS
-    etol2 = (EDGE_RTOL * diam[0]) ** 2
-    npairs = 0
-    for s in range(ptr):  # every long shared edge, seen from both of its cells
-        i, j = seg_cell[s], seg_label[s]
-        if j >= N or not seg_len2[s] > etol2:
-            continue
-        mirrored = False
-        for s2 in range(start[j], start[j + 1]):
-            if seg_label[s2] == i and seg_len2[s2] > etol2:
-                mirrored = True
-                break
-        if not mirrored:
-            return _ASYMMETRIC
-        if i < j:
-            pairs[npairs, 0], pairs[npairs, 1], pairs[npairs, 2] = i, j, s
-            npairs += 1
-    start[N + 1] = npairs
-    return _OK
+    start[N + 1] = _neighbour_pairs(seg_cell, seg_label, seg_len2, start, ptr, N, (EDGE_RTOL * diam[0]) ** 2, pairs)
+    return _OK if start[N + 1] >= 0 else _ASYMMETRIC
 
 
 @dataclass(frozen=True, eq=False)
@@ -1264,6 +1270,13 @@ class ClippedPartition(NamedTuple):
     ``seg`` (S, 2, 2) in region coordinates, ``seg_cell`` and ``seg_label`` (S,) (the agent, or ``N +`` a wall,
     whose line the segment lies on), ``mass`` (N,), ``centroid`` (N, 2), ``second`` (N,) (about the agents), the
     neighbour pairs ``pairs`` (E, 2), ``i < j``, and ``edges`` (E, 2, 2), counter-clockwise about ``i``.
+
+    Examples
+    --------
+    >>> from coverage_ctrl import Region, Uniform
+    >>> cp = clipped_partition(np.array([[0.25, 0.5], [0.75, 0.5]]), Region.rectangle(0, 0, 1, 1), Uniform())
+    >>> cp.pairs.tolist(), cp.edges.tolist(), cp.centroid.tolist()
+    ([[0, 1]], [[[0.5, 0.0], [0.5, 1.0]]], [[0.25, 0.5], [0.75, 0.5]])
     """
 
     seg: NDArray[np.float64]
