@@ -113,6 +113,12 @@ def _points(tau, delta, log_tol):  # pragma: no cover - compiled
 
 
 @numba.njit(**_JIT)
+def _mahalanobis2(inv, k, dx, dy):  # pragma: no cover - compiled
+    """The squared Mahalanobis length of ``(dx, dy)`` under component ``k`` (``inv[k] = a, b, c``)."""
+    return inv[k, 0] * dx * dx + 2.0 * inv[k, 1] * dx * dy + inv[k, 2] * dy * dy
+
+
+@numba.njit(**_JIT)
 def _need(means, inv, log_norm, sigma, par, dx0, dy0, h, log_floor):  # pragma: no cover - compiled
     """Points per direction (>= 2) an element of half-size ``h`` needs, centred at offset ``(dx0, dy0)`` from
     the origin of the means (``GaussianMixture._rule_points``)."""
@@ -120,7 +126,7 @@ def _need(means, inv, log_norm, sigma, par, dx0, dy0, h, log_floor):  # pragma: 
     lmax = par[1]
     for k in range(K):
         dx, dy = dx0 - means[k, 0], dy0 - means[k, 1]
-        lk = log_norm[k] - 0.5 * (inv[k, 0] * dx * dx + 2.0 * inv[k, 1] * dx * dy + inv[k, 2] * dy * dy)
+        lk = log_norm[k] - 0.5 * _mahalanobis2(inv, k, dx, dy)
         lmax = max(lmax, lk)
     if lmax == -np.inf:
         log_phi = -np.inf
@@ -128,15 +134,14 @@ def _need(means, inv, log_norm, sigma, par, dx0, dy0, h, log_floor):  # pragma: 
         s = np.exp(par[1] - lmax)
         for k in range(K):
             dx, dy = dx0 - means[k, 0], dy0 - means[k, 1]
-            s += np.exp(log_norm[k] - 0.5 * (inv[k, 0] * dx * dx + 2.0 * inv[k, 1] * dx * dy + inv[k, 2] * dy * dy)
-                        - lmax)
+            s += np.exp(log_norm[k] - 0.5 * _mahalanobis2(inv, k, dx, dy) - lmax)
         log_phi = lmax + np.log(s)
     log_ref = max(log_phi, log_floor)
     log_rt = np.log(par[2] / par[3])  # par[3]: the mixture's own number of components (K may be padding)
     need = 2
     for k in range(K):
         dx, dy = dx0 - means[k, 0], dy0 - means[k, 1]
-        d2 = inv[k, 0] * dx * dx + 2.0 * inv[k, 1] * dx * dy + inv[k, 2] * dy * dy
+        d2 = _mahalanobis2(inv, k, dx, dy)
         lk = log_norm[k] - 0.5 * d2
         if lk == -np.inf:
             continue  # the component underflows here: it asks for nothing
@@ -150,7 +155,7 @@ def _bound(means, inv, log_norm, sigma, par, dx0, dy0, radius, lower):  # pragma
     out = par[0]
     for k in range(means.shape[0]):
         dx, dy = dx0 - means[k, 0], dy0 - means[k, 1]
-        delta = np.sqrt(inv[k, 0] * dx * dx + 2.0 * inv[k, 1] * dx * dy + inv[k, 2] * dy * dy)
+        delta = np.sqrt(_mahalanobis2(inv, k, dx, dy))
         far = delta + radius / sigma[k] if lower else max(delta - radius / sigma[k], 0.0)
         out += np.exp(log_norm[k] - 0.5 * far * far)
     return out
@@ -162,7 +167,7 @@ def _value(means, inv, log_norm, par, ox, oy, x, y):  # pragma: no cover - compi
     out = par[0]
     for k in range(means.shape[0]):
         dx, dy = (ox - means[k, 0]) + x, (oy - means[k, 1]) + y
-        out += np.exp(log_norm[k] - 0.5 * (inv[k, 0] * dx * dx + 2.0 * inv[k, 1] * dx * dy + inv[k, 2] * dy * dy))
+        out += np.exp(log_norm[k] - 0.5 * _mahalanobis2(inv, k, dx, dy))
     return out
 
 

@@ -414,10 +414,7 @@ def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_ar
     total = H[r] = 0.0
     for i in range(N):
         nv = count[i]
-        a2 = 0.0
-        for k in range(nv):
-            k1 = k + 1 if k + 1 < nv else 0
-            a2 += X[i, k] * Y[i, k1] - X[i, k1] * Y[i, k]
+        a2 = _shoelace(X[i], Y[i], nv)[0]
         if nv < 3 or not a2 > 0:
             return -1.0
         m, sx, sy, s2, code = fan_cell(X[i], Y[i], nv, z[r, i, 0], z[r, i, 1], means, inv, log_norm, sigma, par)
@@ -787,7 +784,14 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, k
     tol = SEPARATION_RTOL * diam[0]
     small = N <= CLIP_MAX_AGENTS
     order, dist2 = np.empty(N, np.int64), np.empty(N)
-    cd2 = np.empty(N)
+    X, Y, L = np.empty((N if small else 0, cap)), np.empty((N if small else 0, cap)), np.empty((N if small else 0, cap),
+                                                                                             np.int64)
+    count = np.empty(N, np.int64)
+    if small:  # every cell at once, as the batch kernel clips them
+        if _too_close(z, 0, tol * tol):
+            return _CLOSE
+        if not _clip_run(z, center, verts, nverts, wall, 0, X, Y, L, count, qx, qy, qlab, order, dist2):
+            return _OVERFLOW
     grid = _bucket(z, 0, tol)
     budget = np.array([limits[0] * N, limits[1]])
     ptr = 0
@@ -796,32 +800,18 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, k
     seg_len2 = np.empty(seg.shape[0])
     for i in range(N):
         if small:
-            nv, rmax2 = _start_cell(z, center, verts, nverts, wall, 0, i, px, py, pl)
-            cnt = 0
-            for j in range(N):
-                if j != i:
-                    d2 = (z[0, j, 0] - z[0, i, 0]) ** 2 + (z[0, j, 1] - z[0, i, 1]) ** 2
-                    if d2 <= tol * tol:
-                        return _CLOSE
-                    pos = cnt
-                    while pos > 0 and dist2[pos - 1] > d2:
-                        dist2[pos], order[pos] = dist2[pos - 1], order[pos - 1]
-                        pos -= 1
-                    dist2[pos], order[pos] = d2, j
-                    cnt += 1
-            nv, rmax2 = _clip_sorted(z, 0, i, px, py, pl, nv, rmax2, order, dist2, cnt, qx, qy, qlab)
+            px, py, pl, nv = X[i], Y[i], L[i], count[i]
         else:
-            nv = _grid_cell(z, center, verts, nverts, wall, 0, i, grid, px, py, pl, qx, qy, qlab, order, cd2,
+            nv = _grid_cell(z, center, verts, nverts, wall, 0, i, grid, px, py, pl, qx, qy, qlab, order, dist2,
                             tol * tol, budget)
             if nv == -2:
                 return _CLOSE
             if nv == -3:
                 return _CROWDED
-        if nv < 0:
-            return _OVERFLOW
+            if nv < 0:
+                return _OVERFLOW
         if ptr + nv > seg.shape[0]:
             return _FULL
-        a2 = 0.0
         zx, zy = z[0, i, 0], z[0, i, 1]
         for k in range(nv):
             k1 = k + 1 if k + 1 < nv else 0
@@ -829,14 +819,13 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, k
             seg[ptr + k, 1, 0], seg[ptr + k, 1, 1] = zx + px[k1], zy + py[k1]
             seg_cell[ptr + k], seg_label[ptr + k] = i, pl[k]
             seg_len2[ptr + k] = (px[k1] - px[k]) ** 2 + (py[k1] - py[k]) ** 2
-            a2 += px[k] * py[k1] - px[k1] * py[k]
         ptr += nv
         start[i + 1] = ptr
+        a2, sx, sy, s2 = _shoelace(px, py, nv)
         if nv < 3 or not a2 > 0:
             return _EMPTY
         total += 0.5 * a2
         if kind == 0:
-            a2, sx, sy, s2 = _shoelace(px, py, nv)
             mass[i] = 0.5 * a2 * par[0]
             centroid[i, 0], centroid[i, 1] = zx + sx / (3.0 * a2), zy + sy / (3.0 * a2)
             second[i] = par[0] * s2 / 12.0
@@ -1051,6 +1040,11 @@ class DensityStack:
                    sigma=sigma, par=np.array([p[2] for p in parts]))
 
 
+def _grid_limits(budget: bool) -> NDArray[np.int64]:
+    """What the grid kernel reads as its limits: :data:`GRID_BUDGET` and :data:`GRID_RING_MAX`, or none."""
+    return np.array([GRID_BUDGET, GRID_RING_MAX] if budget else [2**40, 2**40])
+
+
 def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi: NDArray[np.float64],
               budget: bool = True, densities: DensityStack | None = None) -> int:
     """Fill ``out`` with the cell quantities of ``R`` runs.
@@ -1101,7 +1095,7 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
         flagged, count[0] = _grid_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area,
                                          st.diam, out.mass, out.centroid, out.cost, out.V_k, out.g, out.min_slack,
                                          out.H, out.status, rows, cols, blocks,
-                                         np.array([GRID_BUDGET, GRID_RING_MAX] if budget else [2**40, 2**40]))
+                                         _grid_limits(budget))
     else:
         ds = _uniform_stack(R) if densities is None else densities
         flagged = _clip_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area, st.diam,
@@ -1315,7 +1309,7 @@ def clipped_partition(z: NDArray[np.float64], region: Region, density: Density) 
     kind, mix, par = _density_arrays(density)
     zz = np.ascontiguousarray(z, dtype=float).reshape(1, n, 2)
     size = 8 * n + 2 * st.verts.shape[1] + 8
-    limits = np.array([GRID_BUDGET, GRID_RING_MAX])
+    limits = _grid_limits(True)
     mass, centroid, second, start = np.empty(n), np.empty((n, 2)), np.empty(n), np.empty(n + 2, np.int64)
     while True:
         seg, seg_cell, seg_label = np.empty((size, 2, 2)), np.empty(size, np.int64), np.empty(size, np.int64)

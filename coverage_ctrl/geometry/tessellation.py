@@ -91,6 +91,7 @@ from ._consistency import EDGE_RTOL, inconsistent, misowned
 from ._mixture import fan_moments
 from ._partition_types import Attempt, BoundaryGroups, EdgeExtents, FanMoments, VoronoiEdges
 from ._predicates import orientation
+from .cellclip import ClippedPartition, clipped_partition, polygon_supported
 from .density import Density, GaussianMixture, Uniform, density_values
 from .quadrature import triangle_rule
 from .region import Region
@@ -816,8 +817,6 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
     _check_agents(z, region)
     n = len(z)
     if engine != "reference":
-        from .cellclip import ClippedPartition, clipped_partition, polygon_supported  # cellclip imports jacobian
-
         if polygon_supported(density):
             cp = clipped_partition(z, region, density)
             if isinstance(cp, ClippedPartition):
