@@ -104,6 +104,39 @@ def test_the_differential_property_fails_a_kernel_off_by_a_little(monkeypatch, f
         diff._agree(diff.COCIRCULAR, sparse=False)
 
 
+@pytest.mark.parametrize("field", ["mass", "centroid", "cost", "neighbors", "segment"])
+@pytest.mark.parametrize("mixture", [False, True], ids=["uniform", "mixture"])
+def test_the_public_tessellation_property_fails_a_result_off_by_a_little(monkeypatch, field, mixture):
+    # negative control of _agree_public: the public result a little off (or a neighbour pair, or a cell's
+    # segment, lost) while the reference and the kernel's own cells are right
+    from dataclasses import replace
+
+    import properties.test_clip_differential as diff
+
+    real = diff.tessellate
+
+    def off(points, region, density=None, *, engine="auto"):
+        t = real(points, region, density, engine=engine)
+        if engine == "reference":
+            return t
+        if field == "neighbors":
+            return replace(t, neighbors=t.neighbors[1:], edges=t.edges[1:])
+        a = getattr(t, field).copy()
+        if field == "segment":  # the longest segment turned clockwise (the first is a point: co-circular agents)
+            k = int(np.argmax(np.hypot(*(a[:, 1] - a[:, 0]).T)))
+            a[k] = a[k, ::-1]
+        else:  # a mixture's cost is judged against rtol M D_i^2 (its contract), about 1e-8 of H_i here
+            step = (1e-7 if field == "cost" else 1e-8) if mixture else 1e-10
+            a[0] += step * (region.diameter if field == "centroid" else np.abs(a).max())
+        return replace(t, **{field: a})
+
+    monkeypatch.setattr(diff, "tessellate", off)
+    g = GaussianMixture([[0.4, 0.5]], [0.02 * np.eye(2)], [1.0], base=0.1)
+    case = GeometryCase(diff.COCIRCULAR.region, diff.COCIRCULAR.points, g if mixture else diff.COCIRCULAR.density)
+    with pytest.raises(AssertionError):
+        diff._agree_public(case)
+
+
 def test_a_crowded_swarm_is_refused_by_default_and_clipped_when_asked():
     # found: 3 999 agents in a box of 1e-3 and one far away took the grid 18 s (tessellate: 0.02 s), a row of
     # 20 000 agents 137 s (0.35 s): by default the grid refuses such swarms, so the engine hands them to the
