@@ -46,20 +46,19 @@ STATIC_DIGESTS = {
     "gmm-lloyd": "309fc1d22ad9caba",
     "robotarium-bc": "1657361fe4340d8a",
 }
-#: The same runs since issue 27: the reference loop's tessellation comes from the clip kernel (rounding-level
-#: differences), and the adaptive mixture's run is the batch engine's. The first, a batch run of a uniform
-#: density, is bit for bit what it was.
+#: The same runs since issue 27 on the default path: the adaptive mixture's run is the batch engine's, and a run
+#: that falls back to the reference loop takes its cells from the public tessellation (the clip kernel; rounding-level
+#: differences). The batch run of a uniform density is bit for bit what it was.
 CLIP_DIGESTS = {
     "paper-blf": "a6e17d83ec56e2b6",
-    "paper-blf-reference": "9990a3be4d5f5dcb",
     "gmm-lloyd": "654fe9df237fb941",
     "robotarium-bc": "ff87e9b6b7f2ddfd",
 }
 
 
-def _static_runs(engine: str = "auto") -> dict:
+def _static_runs(engine: str) -> dict:
     bot = scenarios.robotarium(6, 1)
-    return {
+    runs = {
         "paper-blf": lambda: simulate(scenarios.paper(), BLFController(), dt=0.05, duration=3.0),  # the engine's
         "paper-blf-reference": lambda: simulate(scenarios.paper(), BLFController(), dt=0.05, duration=3.0,
                                                 engine="reference"),
@@ -68,18 +67,14 @@ def _static_runs(engine: str = "auto") -> dict:
         "robotarium-bc": lambda: simulate(bot, CONTROLLERS["robotarium-lloyd-bc"].make(1.0, bot, 0.033),
                                           duration=1.0, engine=engine),
     }
+    return runs if engine == "reference" else {k: f for k, f in runs.items() if k != "paper-blf-reference"}
 
 
-def test_static_densities_give_byte_identical_runs_to_those_before_moving_densities(monkeypatch):
-    # with the reference partition in the reference loop (what it was before issue 27), the runs are bit for bit
-    # those of 056b079: the moving densities changed nothing for static ones, and the clip path is the only change
-    from functools import partial
-
-    from coverage_ctrl.simulation import run as run_module
-
-    assert {k: _digest(f()) for k, f in _static_runs().items()} == CLIP_DIGESTS
-    monkeypatch.setattr(run_module, "tessellate", partial(tessellate, engine="reference"))
+def test_static_densities_give_byte_identical_runs_to_those_before_moving_densities():
+    # engine="reference" is the reference loop on the reference partition, what every run was before issue 27:
+    # bit for bit the runs of 056b079 (the moving densities changed nothing for static ones)
     assert {k: _digest(f()) for k, f in _static_runs("reference").items()} == STATIC_DIGESTS
+    assert {k: _digest(f()) for k, f in _static_runs("auto").items()} == CLIP_DIGESTS
 
 
 def test_a_static_density_has_zero_rates_and_is_its_own_snapshot():

@@ -44,6 +44,7 @@ from ..control.declared import (
 )
 from ..control.dynamics import INTEGRATORS, AgentModel, agent_model
 from ..control.problem import Observation, Scenario
+from ..geometry.cellclip import CLIP_MAX_AGENTS
 from ..geometry.moving import density_at
 from ..geometry.tessellation import tessellate
 from .ensemble import ENGINES, Run, run_group, supported
@@ -207,12 +208,14 @@ def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: f
 
 
 def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float64], t: float, dt: float,
-             channel: Channel | None, barrier: str = "unit") -> tuple[Observation, Observation]:
-    """The true observation and the one the controller sees; a geometry failure stops the run."""
+             channel: Channel | None, barrier: str = "unit", partition: str = "auto"
+             ) -> tuple[Observation, Observation]:
+    """The true observation and the one the controller sees, the cells from ``tessellate(..., engine=partition)``;
+    a geometry failure stops the run."""
     region, density = scenario.region, density_at(scenario.density, t)
     try:
-        obs = Observation.from_scenario(scenario, pose, z, tessellate(z, region, density), t=t, dt=float(dt),
-                                        barrier=barrier)
+        obs = Observation.from_scenario(scenario, pose, z, tessellate(z, region, density, engine=partition), t=t,
+                                        dt=float(dt), barrier=barrier)
     except TessellationError:
         raise  # the tessellation's own check failed: an internal error, never a run's outcome
     except AgentError as exc:
@@ -221,7 +224,7 @@ def _observe(scenario: Scenario, pose: NDArray[np.float64], z: NDArray[np.float6
     if channel is None:
         return obs, obs
     try:  # what the controller sees: every imperfection is applied in Channel
-        return obs, channel.observe(obs, lambda q: tessellate(q, region, density))
+        return obs, channel.observe(obs, lambda q: tessellate(q, region, density, engine=partition))
     except TessellationError:
         raise
     except AgentError as exc:
@@ -301,14 +304,15 @@ def simulate(
         applied as :mod:`coverage_ctrl.simulation.imperfections` describes; default none (the
         ideal run, unchanged bit for bit).
     engine : {"auto", "reference", "batch"}, optional
-        ``"auto"`` (default) runs a pointwise controller on a uniform density with no
-        imperfections in the compiled batch engine, as a batch of one (:mod:`coverage_ctrl.simulation.ensemble`:
-        the same semantics, and the same result whatever batch a run is in), and
-        everything else in the reference loop; ``"reference"`` always takes the
-        reference loop; ``"batch"`` raises a ``ValueError`` for a run the engine does not
-        support (checked before it starts); a run the engine flags while running is still
-        finished by the reference loop, from the start. ``result.engine`` says which
-        produced the result.
+        ``"auto"`` (default) runs a pointwise controller on a uniform density or an adaptive Gaussian mixture
+        (up to 48 agents) with no imperfections in the compiled batch engine, as a batch of one
+        (:mod:`coverage_ctrl.simulation.ensemble`: the same semantics, and the same result whatever batch a run
+        is in), and everything else in the reference loop, whose cells come from the public
+        :func:`~coverage_ctrl.tessellate` (its compiled clip kernel where it applies); ``"reference"`` always
+        takes the reference loop, on the reference partition (``tessellate(..., engine="reference")``): an
+        oracle that shares no compiled kernel with the batch engine; ``"batch"`` raises a ``ValueError`` for a
+        run the engine does not support (checked before it starts); a run the engine flags while running is
+        still finished by the reference loop, from the start. ``result.engine`` says which produced the result.
     integrator : {"exact", "euler"}, optional
         ``"exact"`` (default): each held input is integrated exactly (arcs for unicycles), so that any
         violation is the controller's. ``"euler"``: forward Euler as the authors' code does (the
@@ -369,13 +373,19 @@ def simulate(
         elif engine == "batch":
             raise ValueError(_unsupported("the run"))
     return _stamp(_reference(scenario, controller, dt, n_steps, model, imp, record_every, progress,
-                             declared.barrier, integrator), declared, integrator)
+                             declared.barrier, integrator, _partition(engine)), declared, integrator)
 
 
 def _batchable(scenario: Scenario, controller: Any, imp: Imperfections, declared: Declared, integrator: str) -> bool:
     """Whether the batch engine takes the run: :func:`~coverage_ctrl.simulation.ensemble.supported`, the unit
     barrier and exact integration."""
     return declared.barrier == "unit" and integrator == "exact" and supported(scenario, controller, imp)
+
+
+def _partition(engine: str) -> str:
+    """The reference loop's partition: the reference one when the reference loop was asked for (an independent
+    oracle), else the public default."""
+    return "reference" if engine == "reference" else "auto"
 
 
 def _check_engine(engine: Any) -> None:
@@ -385,14 +395,16 @@ def _check_engine(engine: Any) -> None:
 
 def _unsupported(what: str) -> str:
     return (f"{what} is not supported by the batch engine: it needs a controller whose class declares "
-            f"pointwise = True, a uniform density, no imperfections, the unit barrier and exact integration; use "
+            f"pointwise = True, a uniform density (or an adaptive GaussianMixture of at most {CLIP_MAX_AGENTS} "
+            f"agents), no imperfections, the unit barrier and exact integration; use "
             f"engine='auto' to send it through the "
             f"reference loop")
 
 
 def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, model: AgentModel, imp: Imperfections,
-               record_every: int, progress: bool, barrier: str = "unit", integrator: str = "exact") -> SimulationResult:
-    """The reference loop of :func:`simulate` (checked arguments)."""
+               record_every: int, progress: bool, barrier: str = "unit", integrator: str = "exact",
+               partition: str = "auto") -> SimulationResult:
+    """The reference loop of :func:`simulate` (checked arguments; ``partition``: :func:`_partition`)."""
     n, v, omega0 = scenario.n, scenario.v, scenario.omega0
     channel = None if imp.ideal else Channel(imp, n, model.hold_input(omega0), scenario.w_max, model)
     rec = _Recorder(n_steps, record_every, n, model.input_shape(n), commanded=channel is not None)
@@ -406,7 +418,7 @@ def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, mod
     try:
         for step in range(n_steps + 1):
             t = step * dt
-            obs, seen = _observe(scenario, pose, z, t, dt, channel, barrier)
+            obs, seen = _observe(scenario, pose, z, t, dt, channel, barrier, partition)
             allowance.add(obs.g)  # for the step just taken (see module docstring)
             # a copy: rebinding its attributes (object.__setattr__) cannot change what is recorded (found: a
             # controller that rebound obs.g passed the descent claim it broke)
@@ -576,5 +588,6 @@ def simulate_batch(
             results[i] = res
     return [_stamp(res if res is not None else _reference(r.scenario, r.controller, r.dt, r.n_steps, r.model,
                                                           r.imperfections, r.record_every, progress,
-                                                          dec.barrier, integrator), dec, integrator)
+                                                          dec.barrier, integrator, _partition(engine)), dec,
+                          integrator)
             for res, r, dec in zip(results, runs, decls, strict=True)]
