@@ -72,7 +72,7 @@ def test_bad_arguments_are_named():
     g = GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0])
     with pytest.raises(ValueError, match=r"up to CLIP_MAX_AGENTS = 48 agents.* got GaussianMixture and N = 60"):
         clip_cells(random_points(sq, 60, np.random.default_rng(1)), sq, g)
-    with pytest.raises(ValueError, match="got GaussianMixture and N = 3"):
+    with pytest.raises(ValueError, match="got GaussianMixture and N = 3, sparse=True"):
         clip_cells([(0.2, 0.2), (0.5, 0.5), (0.8, 0.3)], sq, g, sparse=True)
     out = ClipCells.empty(2, 60)
     rng = np.random.default_rng(3)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -131,7 +133,15 @@ def test_a_state_the_kernel_refuses_is_the_reference_loops_to_judge():
         clip_cells(s.z0, region)
     res = simulate(s, BLFController(), dt=0.05, duration=0.5)
     assert res.engine == "reference"
-    same(res, simulate(s, BLFController(), dt=0.05, duration=0.5, engine="reference"))
+
+    class NotPointwise(BLFController):  # the same law, which the reference loop always runs
+        pass
+
+    # the reference loop on the public tessellation, as a run the engine does not take; engine="reference" is
+    # the reference loop on the reference partition (an independent oracle), within rounding of it
+    fallback = simulate(s, NotPointwise(), dt=0.05, duration=0.5)
+    same(res, replace(fallback, controller=res.controller))
+    close(res, simulate(s, BLFController(), dt=0.05, duration=0.5, engine="reference"), 1e-12)
 
 
 class _Broken(LloydIntegrator):

@@ -364,11 +364,11 @@ def test_a_tessellation_error_propagates_instead_of_becoming_a_run_status(monkey
     calls = []
 
     def failing(kind):
-        def tess(z, region, density):
+        def tess(z, region, density, **kw):
             calls.append(1)
             if len(calls) == 3:
                 raise kind("cells do not tile the region (agents 0, 1)", agents=(0, 1))
-            return real(z, region, density)
+            return real(z, region, density, **kw)
         return tess
 
     monkeypatch.setattr(sim, "tessellate", failing(TessellationError))

@@ -881,3 +881,52 @@ def test_a_ring_of_co_circular_agents_without_a_centre():
     z = 0.5 * np.column_stack([np.cos(t), np.sin(t)])
     exact = clip_cells(z, region, sparse=True).centroid[0]
     assert np.abs(tessellate(z, region).centroid - exact).max() <= 1e-12 * region.diameter
+
+
+def test_a_crowded_ring_the_reference_refuses_is_the_kernels_without_its_budget():
+    # attack find: agents on a circle (radial noise 1e-15) are CROWDED for the grid, and the reference's check
+    # fails (TessellationError); the kernel, given all the time it needs, clips them, and its cells are exact
+    from coverage_ctrl import TessellationError
+    from coverage_ctrl.geometry.exact import Oracle50
+
+    rng = np.random.default_rng(0)
+    th = rng.uniform(0, 2 * np.pi, 300)
+    r = 4 * (1 + 1e-15 * rng.normal(size=300))
+    z = 5 + np.column_stack([r * np.cos(th), r * np.sin(th)])
+    reg = Region.rectangle(0, 0, 10, 10)
+    with pytest.raises(TessellationError):
+        tessellate(z, reg, engine="reference")
+    t = tessellate(z, reg)
+    assert t.engine == "clip" and abs(t.mass.sum() - reg.area) <= 1e-12 * reg.area
+    reach = np.array([np.hypot(*(c - p).T).max() for c, p in zip(t.cells, z, strict=True)]) * 1.1 + 1e-9
+    exact = Oracle50(reg, z, reach)
+    for i in (0, 1, 2):
+        m, c, _ = exact.moments(exact.z, i)
+        assert abs(t.mass[i] - float(m)) <= 1e-12 * reg.area
+        assert np.abs(t.centroid[i] - [float(c[0]), float(c[1])]).max() <= 1e-12 * reg.diameter
+
+
+@pytest.mark.parametrize("engine", ["auto", "reference"])
+@pytest.mark.parametrize("case", ["subnormal-gaussian", "subnormal-gaussian-2", "overflow", "underflow"])
+def test_a_subnormal_or_overflowing_mass_is_refused_on_both_engines(engine, case):
+    # attack finds: a cell of mass 2e-323 in a narrow Gaussian's tail got a centroid outside the cell (the kernel)
+    # or 0.11 off (the reference); Uniform(1e301) gave infinite masses, Uniform(5e-324) zero ones (the kernel)
+    from coverage_ctrl import GaussianMixture, Uniform, ZeroMassError
+
+    sq, big = Region.rectangle(0, 0, 1, 1), Region.rectangle(0, 0, 1e4, 1e4)
+    z, region, density = {
+        "subnormal-gaussian": ([[0.05, 0.05], [0.7, 0.7]], sq, GaussianMixture([[0, 0]], [0.0138**2 * np.eye(2)], [1.0])),
+        "subnormal-gaussian-2": ([[0.05, 0.05], [0.7, 0.7]], sq,
+                                 GaussianMixture([[0, 0]], [0.01385**2 * np.eye(2)], [1.0])),
+        "overflow": ([[5e3, 5e3], [2e3, 1e3]], big, Uniform(1e301)),
+        "underflow": ([[0.1, 0.1], [0.5, 0.5], [0.9, 0.2]], sq, Uniform(5e-324)),
+    }[case]
+    with pytest.raises(ZeroMassError, match="zero, subnormal or non-finite mass"), np.errstate(all="ignore"):
+        tessellate(z, region, density, engine=engine)
+
+
+def test_a_density_class_instead_of_an_instance_is_named():
+    from coverage_ctrl import Uniform
+
+    with pytest.raises(TypeError, match=r"got the class Uniform \(call it"):
+        tessellate([(0.5, 0.5)], Region.rectangle(0, 0, 1, 1), Uniform)

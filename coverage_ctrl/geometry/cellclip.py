@@ -80,6 +80,8 @@ _BLOCKS_PER_AGENT = 8
 #: A run whose cell masses do not sum to the region's mass to this relative tolerance is flagged.
 MASS_RTOL = 1e-10
 
+_TINY = float(np.finfo(float).tiny)
+
 #: A run with two agents closer than this fraction of the region's diameter is flagged (the
 #: reference path, with its exact predicates, handles such states or refuses them).
 SEPARATION_RTOL = 1e-9
@@ -361,6 +363,8 @@ def _moments_run(z, r, X, Y, L, count, phi, mass, cent, cost, jac, H):  # pragma
             return -1.0
         cx, cy = sx / (3.0 * a2), sy / (3.0 * a2)
         mi = 0.5 * a2 * phi
+        if not _TINY <= mi < np.inf:  # zero, subnormal or overflowing: the reference's ZeroMassError
+            return -1.0
         mass[r, i], cost[r, i] = mi, phi * s2 / 12.0
         cent[r, i, 0], cent[r, i, 1] = cx, cy  # C_i - z_i: the caller adds z_i
         total += mi
@@ -403,6 +407,24 @@ def _mixed_block(x0, y0, x1, y1, dx, dy, cx, cy, mi, m0, c1, c2):  # pragma: no 
 
 
 @numba.njit(**_JIT)
+def _sound(px, py, nv, m, sx, sy, s2):  # pragma: no cover - compiled
+    """Whether a cell's quadrature moments can be trusted: a normal, finite mass (a subnormal one has lost its
+    relative precision; found: a cell of mass 2e-323, its centroid outside it), a finite second moment, and
+    the centroid ``(sx, sy) / m`` on the inner side of every edge of the polygon ``px, py`` (to the sine
+    ``1e-9``, the reference's consistency check)."""
+    if not (_TINY <= m < np.inf and abs(s2) < np.inf):
+        return False
+    cx, cy = sx / m, sy / m
+    for k in range(nv):
+        k1 = k + 1 if k + 1 < nv else 0
+        dx, dy = px[k1] - px[k], py[k1] - py[k]
+        ex, ey = cx - px[k], cy - py[k]
+        if dx * ey - dy * ex < -1e-9 * np.sqrt((dx * dx + dy * dy) * (ex * ex + ey * ey)):
+            return False
+    return True
+
+
+@numba.njit(**_JIT)
 def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_area, mass, cent, cost, jac,
                  H):  # pragma: no cover - compiled
     """:func:`_moments_run` under a Gaussian mixture (run ``r``'s slice of the mixture arrays): every cell's
@@ -420,7 +442,7 @@ def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_ar
         m, sx, sy, s2, code = fan_cell(X[i], Y[i], nv, z[r, i, 0], z[r, i, 1], means, inv, log_norm, sigma, par)
         if code != MIX_OK:
             return -2.0
-        if not m > 0:
+        if not _sound(X[i], Y[i], nv, m, sx, sy, s2):
             return -1.0
         cell_area[i] = 0.5 * a2
         total += cell_area[i]
@@ -643,6 +665,8 @@ def _grid_moments(z, r, i, px, py, pl, nv, phi, mass, cent, cost, rows, cols, bl
         return -1
     cx, cy = sx / (3.0 * a2), sy / (3.0 * a2)
     mi = 0.5 * a2 * phi
+    if not _TINY <= mi < np.inf:
+        return -1
     mass[r, i], cost[r, i] = mi, phi * s2 / 12.0
     cent[r, i, 0], cent[r, i, 1] = cx, cy
     rows[i] = cols[i] = i
@@ -829,11 +853,13 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, k
             mass[i] = 0.5 * a2 * par[0]
             centroid[i, 0], centroid[i, 1] = zx + sx / (3.0 * a2), zy + sy / (3.0 * a2)
             second[i] = par[0] * s2 / 12.0
+            if not _TINY <= mass[i] < np.inf:  # zero, subnormal or overflowing: the reference's ZeroMassError
+                return _EMPTY
         else:
             m, sx, sy, s2, code = fan_cell(px, py, nv, zx, zy, means, inv, log_norm, sigma, par)
             if code != MIX_OK:
                 return _DENSITY
-            if not m > 0:
+            if not _sound(px, py, nv, m, sx, sy, s2):
                 return _EMPTY
             mass[i], centroid[i, 0], centroid[i, 1], second[i] = m, zx + sx / m, zy + sy / m, s2
     if not abs(total - area[0]) <= MASS_RTOL * area[0]:
@@ -1196,7 +1222,7 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
     if not clip_supported(region, density, len(z)) or (sparse and type(density) is not Uniform):
         raise ValueError(f"clip_cells needs N >= 1 agents and a Uniform density (or an adaptive GaussianMixture, "
                          f"dense, up to CLIP_MAX_AGENTS = {CLIP_MAX_AGENTS} agents); got {type(density).__name__} and "
-                         f"N = {len(z)}")
+                         f"N = {len(z)}" + (", sparse=True" if sparse else ""))
     if sparse is not None and not isinstance(sparse, bool | np.bool_):
         raise ValueError(f"sparse must be None, True or False; got {sparse!r}")
     region.require_inside(z, "agents")
@@ -1283,7 +1309,8 @@ class ClippedPartition(NamedTuple):
     edges: NDArray[np.float64]
 
 
-def clipped_partition(z: NDArray[np.float64], region: Region, density: Density) -> ClippedPartition | ClipStatus:
+def clipped_partition(z: NDArray[np.float64], region: Region, density: Density,
+                      budget: bool = True) -> ClippedPartition | ClipStatus:
     """Every cell of one state by clipping (:func:`_polygons_kernel`), or the :class:`ClipStatus` that sends
     it to the reference partition.
 
@@ -1294,6 +1321,9 @@ def clipped_partition(z: NDArray[np.float64], region: Region, density: Density) 
     region : Region
     density : Density
         One :func:`polygon_supported` takes.
+    budget : bool, optional
+        Whether the grid refuses a clustered or collinear swarm (``CROWDED``, :data:`GRID_BUDGET`; default) or
+        clips it however long it takes.
 
     Examples
     --------
@@ -1309,7 +1339,7 @@ def clipped_partition(z: NDArray[np.float64], region: Region, density: Density) 
     kind, mix, par = _density_arrays(density)
     zz = np.ascontiguousarray(z, dtype=float).reshape(1, n, 2)
     size = 8 * n + 2 * st.verts.shape[1] + 8
-    limits = _grid_limits(True)
+    limits = _grid_limits(budget)
     mass, centroid, second, start = np.empty(n), np.empty((n, 2)), np.empty(n), np.empty(n + 2, np.int64)
     while True:
         seg, seg_cell, seg_label = np.empty((size, 2, 2)), np.empty(size, np.int64), np.empty(size, np.int64)

@@ -91,7 +91,7 @@ from ._consistency import EDGE_RTOL, inconsistent, misowned
 from ._mixture import fan_moments
 from ._partition_types import Attempt, BoundaryGroups, EdgeExtents, FanMoments, VoronoiEdges
 from ._predicates import orientation
-from .cellclip import ClippedPartition, clipped_partition, polygon_supported
+from .cellclip import ClippedPartition, ClipStatus, clipped_partition, polygon_supported
 from .density import Density, GaussianMixture, Uniform, density_values
 from .quadrature import triangle_rule
 from .region import Region
@@ -110,6 +110,7 @@ _BRUTE_FORCE_MAX = 64
 #: near them, while this many (pair, candidate) entries or fewer; beyond, the two-hop pairs only.
 _LOCAL_BRUTE_MAX = 2_000_000
 _EPS = float(np.finfo(float).eps)
+_TINY = float(np.finfo(float).tiny)
 #: Boundary pieces: the difference of the two nearest agents' distances below which rounding
 #: may have ranked the true nearest third or later (then every agent is compared): this times
 #: the distance, plus ``_TIE_DTOL`` times the diameter (the local frame's rounding of the agents).
@@ -804,6 +805,9 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
     if not isinstance(region, Region):
         raise TypeError(f"region must be a Region; got {type(region).__name__}")
     density = Uniform() if density is None else density
+    if isinstance(density, type):
+        raise TypeError(f"density must be a density instance; got the class {density.__name__} (call it, e.g. "
+                        f"{density.__name__}(...))")
     if not (callable(density) and hasattr(density, "degree") and hasattr(density, "refine")):
         if callable(getattr(density, "at", None)):
             raise TypeError(f"density is a time-varying {type(density).__name__}: tessellate with its snapshot "
@@ -815,17 +819,34 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
         raise ValueError(f"engine must be one of {TESSELLATE_ENGINES}; got {engine!r}")
     z = as_points("points", points, AgentError).copy()  # frozen below; never the caller's array
     _check_agents(z, region)
-    n = len(z)
-    if engine != "reference":
-        if polygon_supported(density):
-            cp = clipped_partition(z, region, density)
-            if isinstance(cp, ClippedPartition):
-                return _from_clipped(z, region, density, cp)
-            if engine == "clip":
-                raise ValueError(f"engine='clip' cannot tessellate this state: {cp.message}")
-        elif engine == "clip":
+    if engine == "reference":
+        return _reference_partition(z, region, density)
+    if not polygon_supported(density):
+        if engine == "clip":
             raise ValueError(f"engine='clip' takes a Uniform density or an adaptive GaussianMixture; got "
                              f"{type(density).__name__} (use engine='auto' or 'reference')")
+        return _reference_partition(z, region, density)
+    cp = clipped_partition(z, region, density)
+    if isinstance(cp, ClippedPartition):
+        return _from_clipped(z, region, density, cp)
+    if engine == "clip":
+        raise ValueError(f"engine='clip' cannot tessellate this state: {cp.message}")
+    if cp is not ClipStatus.CROWDED:
+        return _reference_partition(z, region, density)
+    # a swarm the grid would be slow on: the reference, and where its check fails, the kernel however long it
+    # takes (found: 3 000 agents on a circle, where the reference raised TessellationError and the kernel took 1 s)
+    try:
+        return _reference_partition(z, region, density)
+    except TessellationError:
+        cp = clipped_partition(z, region, density, budget=False)
+        if not isinstance(cp, ClippedPartition):
+            raise
+        return _from_clipped(z, region, density, cp)
+
+
+def _reference_partition(z: NDArray[np.float64], region: Region, density: Density) -> Tessellation:
+    """Steps 1-5 of the module docstring on checked agents ``z`` (a copy the result keeps)."""
+    n = len(z)
     origin = region.local_frame[0]
     zl = z - origin  # every geometric step runs in the region's local frame
     # A sliver among the Delaunay triangles (a third vertex within 1e-6 of its edge's line) makes
@@ -848,10 +869,12 @@ def tessellate(points: ArrayLike, region: Region, density: Density | None = None
             result.culprits,
         )
     mass, offset, second, cell, seg = result.mass, result.offset, result.second, result.cell, result.seg
-    bad = np.flatnonzero(~(mass > 0) | ~np.isfinite(mass))
+    # a subnormal mass has lost its relative precision, and the centroid divides by it (found: a cell of mass
+    # 2e-323 under a narrow Gaussian, its centroid 0.11 off and outside the cell)
+    bad = np.flatnonzero(~(mass >= _TINY) | ~np.isfinite(mass))
     if bad.size:
         raise ZeroMassError(
-            f"the cells of agents {describe_indices(bad)} have zero (or non-finite) mass under "
+            f"the cells of agents {describe_indices(bad)} have zero, subnormal or non-finite mass under "
             f"the density (mass of agent {int(bad[0])}: {float(mass[bad[0]])!r}); use a density that is "
             "positive on the whole region (e.g. GaussianMixture(..., base=1e-6))",
             bad,
