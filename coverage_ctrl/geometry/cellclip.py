@@ -509,9 +509,36 @@ def _checked(r, total, phi, area, status):  # pragma: no cover - compiled
 
 
 @numba.njit(**_JIT)
-def _clip_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, kind, means, inv, log_norm, sigma, par,
+def _clip_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam,
                  mass, cent, cost, jac, vk, g, minslack, H, status):  # pragma: no cover - compiled
     """Fill the outputs of every run (see :func:`clip_into`); return how many runs were flagged."""
+    R, N = z.shape[0], z.shape[1]
+    cap = verts.shape[1] + N + 4
+    X, Y, L = np.empty((N, cap)), np.empty((N, cap)), np.empty((N, cap), np.int64)
+    qx, qy, qlab, count = np.empty(cap), np.empty(cap), np.empty(cap, np.int64), np.empty(N, np.int64)
+    order, dist2, beta, gbx, gby = np.empty(N, np.int64), np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    flagged = 0
+    for r in range(R):
+        minslack[r] = _walls(z, center, A, b, r, beta, gbx, gby)
+        if not minslack[r] > 0:
+            status[r] = _OUTSIDE  # an agent on or outside the boundary is the reference's to refuse
+        elif _too_close(z, r, (SEPARATION_RTOL * diam[r]) ** 2):
+            status[r] = _CLOSE
+        elif not _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, order, dist2):
+            status[r] = _OVERFLOW
+        elif _checked(r, _moments_run(z, r, X, Y, L, count, phi[r], mass, cent, cost, jac, H), phi, area, status):
+            _gradient(cent, jac, beta, gbx, gby, r, vk, g)
+        flagged += status[r] != _OK
+    return flagged
+
+
+@numba.njit(**_JIT)
+def _mixed_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, kind, means, inv, log_norm, sigma, par,
+                 mass, cent, cost, jac, vk, g, minslack, H, status):  # pragma: no cover - compiled
+    """:func:`_clip_kernel` for a batch with Gaussian mixtures among its densities (``kind[r]`` 1: the compiled
+    quadrature of :mod:`._mixture_jit`, run ``r``'s slice of the mixture arrays). A kernel of its own, so that a
+    batch of uniform densities never compiles the quadrature (it made a fresh interpreter's first run 27 s
+    instead of 7.5)."""
     R, N = z.shape[0], z.shape[1]
     cap = verts.shape[1] + N + 4
     X, Y, L = np.empty((N, cap)), np.empty((N, cap)), np.empty((N, cap), np.int64)
@@ -765,6 +792,24 @@ _FULL = 7
 
 
 @numba.njit(**_JIT)
+def _mixture_cells(z, relx, rely, start, means, inv, log_norm, sigma, par, mass, centroid,
+                   second):  # pragma: no cover - compiled
+    """Each cell's mass, centroid and second moment about its agent under a mixture, from the polygons
+    :func:`_polygons_kernel` left in ``relx, rely`` (:func:`~._mixture_jit.fan_cell`, :func:`_sound`); a
+    :class:`ClipStatus` code."""
+    for i in range(z.shape[1]):
+        a, b = start[i], start[i + 1]
+        px, py, zx, zy = relx[a:b], rely[a:b], z[0, i, 0], z[0, i, 1]
+        m, sx, sy, s2, code = fan_cell(px, py, b - a, zx, zy, means, inv, log_norm, sigma, par)
+        if code != MIX_OK:
+            return _DENSITY
+        if not _sound(px, py, b - a, m, sx, sy, s2):
+            return _EMPTY
+        mass[i], centroid[i, 0], centroid[i, 1], second[i] = m, zx + sx / m, zy + sy / m, s2
+    return _OK
+
+
+@numba.njit(**_JIT)
 def _neighbour_pairs(seg_cell, seg_label, seg_len2, start, S, N, etol2, pairs):  # pragma: no cover - compiled
     """The pairs ``i < j`` sharing a segment longer than ``sqrt(etol2)`` into ``pairs`` (``(i, j, s)``, ``s`` cell
     ``i``'s segment); their count, or -1 if such a segment has no such mirror in the other cell."""
@@ -787,17 +832,18 @@ def _neighbour_pairs(seg_cell, seg_label, seg_len2, start, S, N, etol2, pairs): 
 
 
 @numba.njit(**_JIT)
-def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, kind, means, inv, log_norm, sigma,
-                     par, seg, seg_cell, seg_label, start, mass, centroid, second, pairs):  # pragma: no cover
+def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, uniform, phi, seg, seg_cell, seg_label,
+                     relx, rely, start, mass, centroid, second, pairs):  # pragma: no cover - compiled
     """Every cell of the one run ``z`` (shape (1, N, 2)) as segments ``seg[s] = (p, q)`` (region coordinates;
     ``seg_cell``, ``seg_label``: its cell, and the agent or ``N +`` wall it lies on; cell ``i``'s are
-    ``start[i]:start[i + 1]``, counter-clockwise), with each cell's mass, centroid and second moment about its
-    agent, and the neighbour pairs ``i < j`` whose shared edge is longer than ``EDGE_RTOL D`` (``pairs[k] = (i, j,
-    s)``, ``s`` cell ``i``'s segment; their count in ``start[N + 1]``; ``_ASYMMETRIC`` if one side of such an edge
-    has it and the other not): exact for a uniform density (``kind`` 0, value ``par[0]``), the compiled adaptive
-    quadrature for a mixture (``kind`` 1, :mod:`._mixture_jit`). Candidates are every other agent, sorted, up to
+    ``start[i]:start[i + 1]``, counter-clockwise; ``relx, rely``: each segment's first end relative to its agent),
+    the neighbour pairs ``i < j`` whose shared edge is longer than ``EDGE_RTOL D`` (``pairs[k] = (i, j, s)``, ``s``
+    cell ``i``'s segment; their count in ``start[N + 1]``; ``_ASYMMETRIC`` if one side of such an edge has it and
+    the other not) and, for a ``uniform`` density of value ``phi``, each cell's mass, centroid and second moment
+    about its agent (a mixture's are :func:`_mixture_cells`', from ``relx, rely``: a kernel of its own, so that a
+    uniform density never compiles the quadrature). Candidates are every other agent, sorted, up to
     ``CLIP_MAX_AGENTS``, else from the grid (``limits``: its budget). A :class:`ClipStatus` code (``_FULL``: the
-    segment buffer is too small; ``_DENSITY``: the quadrature's split limit)."""
+    segment buffer is too small)."""
     N = z.shape[1]
     cap = verts.shape[1] + N + 4
     px, py, qx, qy = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
@@ -843,25 +889,19 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, k
             seg[ptr + k, 1, 0], seg[ptr + k, 1, 1] = zx + px[k1], zy + py[k1]
             seg_cell[ptr + k], seg_label[ptr + k] = i, pl[k]
             seg_len2[ptr + k] = (px[k1] - px[k]) ** 2 + (py[k1] - py[k]) ** 2
+            relx[ptr + k], rely[ptr + k] = px[k], py[k]
         ptr += nv
         start[i + 1] = ptr
         a2, sx, sy, s2 = _shoelace(px, py, nv)
         if nv < 3 or not a2 > 0:
             return _EMPTY
         total += 0.5 * a2
-        if kind == 0:
-            mass[i] = 0.5 * a2 * par[0]
+        if uniform:
+            mass[i] = 0.5 * a2 * phi
             centroid[i, 0], centroid[i, 1] = zx + sx / (3.0 * a2), zy + sy / (3.0 * a2)
-            second[i] = par[0] * s2 / 12.0
+            second[i] = phi * s2 / 12.0
             if not _TINY <= mass[i] < np.inf:  # zero, subnormal or overflowing: the reference's ZeroMassError
                 return _EMPTY
-        else:
-            m, sx, sy, s2, code = fan_cell(px, py, nv, zx, zy, means, inv, log_norm, sigma, par)
-            if code != MIX_OK:
-                return _DENSITY
-            if not _sound(px, py, nv, m, sx, sy, s2):
-                return _EMPTY
-            mass[i], centroid[i, 0], centroid[i, 1], second[i] = m, zx + sx / m, zy + sy / m, s2
     if not abs(total - area[0]) <= MASS_RTOL * area[0]:
         return _MASS
     start[N + 1] = _neighbour_pairs(seg_cell, seg_label, seg_len2, start, ptr, N, (EDGE_RTOL * diam[0]) ** 2, pairs)
@@ -1122,19 +1162,17 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
                                          st.diam, out.mass, out.centroid, out.cost, out.V_k, out.g, out.min_slack,
                                          out.H, out.status, rows, cols, blocks,
                                          _grid_limits(budget))
-    else:
-        ds = _uniform_stack(R) if densities is None else densities
+    elif densities is None or not densities.kind.any():
         flagged = _clip_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area, st.diam,
-                               ds.kind, ds.means, ds.inv, ds.log_norm, ds.sigma, ds.par, out.mass, out.centroid,
-                               out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H, out.status)
+                               out.mass, out.centroid, out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H,
+                               out.status)
+    else:
+        ds = densities
+        flagged = _mixed_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area, st.diam,
+                                ds.kind, ds.means, ds.inv, ds.log_norm, ds.sigma, ds.par, out.mass, out.centroid,
+                                out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H, out.status)
     np.add(out.centroid, z, out=out.centroid)  # the kernel gives each centroid's offset from its agent
     return flagged
-
-
-def _uniform_stack(R: int) -> DensityStack:
-    """Every run uniform (the values come from ``phi``)."""
-    return DensityStack(kind=np.zeros(R, np.int64), means=np.zeros((R, 1, 2)), inv=np.zeros((R, 1, 3)),
-                        log_norm=np.full((R, 1), -np.inf), sigma=np.ones((R, 1)), par=np.zeros((R, 4)))
 
 
 def clip_supported(region: Region, density: Density | None, n: int) -> bool:
@@ -1343,12 +1381,15 @@ def clipped_partition(z: NDArray[np.float64], region: Region, density: Density,
     mass, centroid, second, start = np.empty(n), np.empty((n, 2)), np.empty(n), np.empty(n + 2, np.int64)
     while True:
         seg, seg_cell, seg_label = np.empty((size, 2, 2)), np.empty(size, np.int64), np.empty(size, np.int64)
-        pairs = np.empty((size // 2 + 1, 3), np.int64)
+        relx, rely, pairs = np.empty(size), np.empty(size), np.empty((size // 2 + 1, 3), np.int64)
         code = _polygons_kernel(zz, st.center, st.verts, st.nverts, st.wall, st.A, st.b, st.area, st.diam, limits,
-                                kind, *mix, par, seg, seg_cell, seg_label, start, mass, centroid, second, pairs)
+                                kind == 0, par[0], seg, seg_cell, seg_label, relx, rely, start, mass, centroid,
+                                second, pairs)
         if code != _FULL:
             break
         size *= 4
+    if code == _OK and kind != 0:
+        code = _mixture_cells(zz, relx, rely, start, *mix, par, mass, centroid, second)
     if code != _OK:
         return ClipStatus(code)
     S, E = int(start[n]), int(start[n + 1])
