@@ -178,11 +178,13 @@ def ensemble_rows(quick: bool) -> list[dict]:
 
 
 def table(frame: pd.DataFrame) -> str:
+    """The Markdown table of ``fast_path.csv`` (written to ``fast_path.md`` and the docs' ``fast-path`` block)."""
     lines = ["| measure | N | ours (s) | reference (s) | ratio | target |", "|---|---|---|---|---|---|"]
     for r in frame.itertuples():
         ref = "" if pd.isna(r.reference_seconds) else f"{r.reference_seconds:.3g}"
-        lines.append(f"| {r.measure} | {r.n} | {r.seconds:.3g} | {ref} | {r.ratio:.3g} | {r.target} |")
-    return "\n".join(lines) + "\n"
+        target = r.target if isinstance(r.target, str) else ""  # a measure without a target reads back as NaN
+        lines.append(f"| {r.measure} | {r.n} | {r.seconds:.3g} | {ref} | {r.ratio:.3g} | {target} |")
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -199,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "fast_path.csv", frame)
     md = table(frame)
-    write_text(args.out / "fast_path.md", md)
+    write_text(args.out / "fast_path.md", md + "\n")
     if args.out == OUT:
         write_block("fast-path", md)
     print(md)

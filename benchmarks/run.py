@@ -38,9 +38,9 @@ PIPELINE = "tessellate+jacobian+blf_gradient"
 #: The same pipeline from the clip kernel (uniform densities; what the batch engine runs).
 CLIP = "clip_cells"
 REFERENCES = ("delaunay", "shapely")
-CASES = ("delaunay", "shapely", "tessellate", "consistency_check", "centroid_jacobian", "blf_gradient",
-         "tessellate+jacobian+blf_gradient", "clip_cells", "controller_step", "simulation_step", "closed_loop_batch",
-         "closed_loop_reference")
+CASES = ("delaunay", "shapely", "tessellate", "tessellate_reference", "consistency_check", "centroid_jacobian",
+         "blf_gradient", "tessellate+jacobian+blf_gradient", "clip_cells", "controller_step", "simulation_step",
+         "closed_loop_batch", "closed_loop_reference")
 #: Cases that are not a function of N in one region (left out of the figure, quoted in the text).
 SINGLE = ("ensemble_batch", "ensemble_batch_long", "ensemble_reference", "first_call_cold", "first_call_warm")
 #: What the first-call cases time, in a fresh interpreter: import, then one short run (compiles the kernels).
@@ -74,7 +74,11 @@ def speed_table(raw: dict) -> pd.DataFrame:
         ref = df[df.case == reference].set_index(["region", "n"])["min_s"]
         df[f"ratio_to_{reference}"] = [r.min_s / ref.get((r.region, r.n), float("nan")) for r in df.itertuples()]
     tess = df[(df.case == "tessellate") & (df.density == "uniform")].set_index(["region", "n"])["min_s"]
-    df["ratio_to_tessellate"] = [r.min_s / tess.get((r.region, r.n), float("nan")) for r in df.itertuples()]
+    ref = df[df.case == "tessellate_reference"].set_index(["region", "n"])["min_s"]
+    # the consistency check is the reference partition's: its share of that
+    df["ratio_to_tessellate"] = [r.min_s / (ref if r.case == "consistency_check" else tess).get((r.region, r.n),
+                                                                                               float("nan"))
+                                 for r in df.itertuples()]
     return df.sort_values(["region", "density", "case", "n"]).reset_index(drop=True)
 
 
@@ -93,9 +97,9 @@ def speed_markdown(df: pd.DataFrame) -> str:
     lines = [f"Suite {suite}. Whole gradient pipeline (cells, centroid Jacobian, BLF gradient, uniform density), "
              "min time over rounds, as a ratio to `scipy.spatial.Delaunay` on the same points in the same run "
              "(target <= 2x): from the clip kernel (`clip_cells`, what the batch engine runs; validation and checks "
-             "included) and from the reference path (`tessellate` + `centroid_jacobian` + `blf_gradient`, which "
-             "also takes mixtures):", "",
-             "| N | " + " | ".join(f"{r}: clip / Delaunay | reference / Delaunay | reference / shapely"
+             "included) and from the numpy path on the public tessellation (`tessellate` + `centroid_jacobian` + "
+             "`blf_gradient`, which also takes mixtures):", "",
+             "| N | " + " | ".join(f"{r}: clip / Delaunay | numpy path / Delaunay | numpy path / shapely"
                                    for r in regions) + " |",
              "| --- |" + " --- | --- | --- |" * len(regions)]
 
@@ -107,6 +111,7 @@ def speed_markdown(df: pd.DataFrame) -> str:
                                                ratio(pipe, (r, n), "shapely"))]
         lines.append(f"| {_n(n)} | " + " | ".join(cells) + " |")
     tess = uni[uni.case == "tessellate"]
+    tref = uni[uni.case == "tessellate_reference"]
     check = df[df.case == "consistency_check"]
     gmm = df[(df.case == "tessellate") & (df.density == "gmm")].set_index(["region", "n"]).min_s
     fixed = df[(df.case == "tessellate") & (df.density == "gmm-fixed")].set_index(["region", "n"]).min_s
@@ -115,9 +120,10 @@ def speed_markdown(df: pd.DataFrame) -> str:
     big = int(gmm.index.unique("n").max()) if len(gmm) else None
     lines += ["", "(`/ shapely`: against shapely's cells and centroids alone, which has no Jacobian or gradient.) "
               f"The smallest tessellation (N = {_n(tess.n.min())}) takes "
-              f"{1e3 * tess[tess.n == tess.n.min()].min_s.min():.2g} ms, a fixed cost (numpy call overhead). "
-              "The always-on consistency check costs at most "
-              f"{check[check.n >= 100].ratio_to_tessellate.max():.2g} of `tessellate` for N >= 100 "
+              f"{1e3 * tess[tess.n == tess.n.min()].min_s.min():.2g} ms on the public default (the clip kernel) and "
+              f"{1e3 * tref[tref.n == tref.n.min()].min_s.min():.2g} ms on the reference partition, whose fixed "
+              "cost is numpy call overhead. Its always-on consistency check costs at most "
+              f"{check[check.n >= 100].ratio_to_tessellate.max():.2g} of the reference partition for N >= 100 "
               f"({check.ratio_to_tessellate.max():.2g} at any N). "
               + (f"A Gaussian mixture costs {cost[cost.index.get_level_values('n') >= 100].median():.2g}x a uniform "
                  "density (tessellate, median over N >= 100) at the default adaptive quadrature (rtol 1e-10): up to "

@@ -76,7 +76,8 @@ def shapely_cells_and_centroids(z: np.ndarray, region: Region):
 
 
 def gradient_pipeline(z: np.ndarray, region: Region, density=None) -> np.ndarray:
-    """What a controller needs each step: cells, centroid Jacobian, BLF gradient sums (the reference path)."""
+    """What a controller needs each step: cells, centroid Jacobian, BLF gradient sums (the numpy path on the public
+    tessellation)."""
     t = tessellate(z, region, density)
     return blf_gradient(t, jacobian=centroid_jacobian(t)).total()
 
@@ -144,14 +145,25 @@ def test_tessellate(benchmark, region, n, density):
 
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("region", sorted(REGIONS))
+def test_tessellate_reference(benchmark, region, n):
+    """The reference partition (``tessellate(..., engine="reference")``), uniform: what the consistency check is
+    part of, and what the public default (the clip kernel) falls back to."""
+    z, reg = _points(region, n), REGIONS[region]
+    _tag(benchmark, "tessellate_reference", region, n)
+    t = benchmark(tessellate, z, reg, engine="reference")
+    assert t.engine == "reference" and np.all(t.mass > 0)
+
+
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("region", sorted(REGIONS))
 def test_consistency_check(benchmark, region, n):
-    """The always-on invariants at the end of tessellate, alone (``ratio_to_tessellate`` in speed.csv):
-    ``inconsistent`` and the boundary-piece owners' ``misowned``."""
+    """The always-on invariants at the end of the reference partition, alone (``ratio_to_tessellate`` in
+    speed.csv, against ``tessellate_reference``): ``inconsistent`` and the boundary-piece owners' ``misowned``."""
     from coverage_ctrl.geometry._consistency import inconsistent, misowned
     from coverage_ctrl.geometry.tessellation import _boundary_pieces, _fan_integrals, _voronoi_edges
 
     z, reg = _points(region, n), REGIONS[region]
-    t = tessellate(z, reg)
+    t = tessellate(z, reg, engine="reference")
     seg = np.asarray(t.segment) - z[t.segment_cell][:, None, :]  # relative to each segment's agent
     mass, first, _, cross, p, q = _fan_integrals(z, t.segment_cell, seg, Uniform(), n)
     zl = z - reg.local_frame.origin

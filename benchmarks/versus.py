@@ -2,7 +2,8 @@
 
 ``python benchmarks/versus.py --ref b1bb958 --n 1000 10000`` extracts ``coverage_ctrl/`` at
 ``--ref`` (``git archive``) and measures, for each N (uniformly random agents in an 800 x 600
-rectangle, seed 1), the cost of one ``tessellate`` call at ``--ref`` and at the working tree,
+rectangle, seed 1), the cost of one ``tessellate`` call at ``--ref`` and at the working tree (its reference
+partition, ``engine="reference"``, where there is a choice),
 and of one ``Delaunay`` call, in the same run:
 
 * ``--mode callgrind`` (default): instructions counted by ``valgrind --tool=callgrind``
@@ -47,8 +48,11 @@ from scipy.spatial import Delaunay
 n, reps, what = int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
 R = cc.Region.rectangle(0, 0, 800, 600)
 z = cc.random_points(R, n, seed=1)
-cc.tessellate(z, R); Delaunay(z)
-call = (lambda: cc.tessellate(z, R)) if what == "t" else (lambda: Delaunay(z))
+import inspect
+# the reference partition, where there are two engines (issue 27): what issue 8's robust edges are part of
+kw = {"engine": "reference"} if "engine" in inspect.signature(cc.tessellate).parameters else {}
+cc.tessellate(z, R, **kw); Delaunay(z)
+call = (lambda: cc.tessellate(z, R, **kw)) if what == "t" else (lambda: Delaunay(z))
 best = float("inf")
 for _ in range(reps):
     t0 = time.perf_counter(); call(); best = min(best, time.perf_counter() - t0)
@@ -116,7 +120,8 @@ def summary_markdown(frame: pd.DataFrame) -> str:
     parts = [f"N = {int(r.n):,}: {r.ref_over_delaunay:.3f}x Delaunay at {r.ref_commit}, {r.new_over_delaunay:.3f}x now "
              f"(now / then {r.new_over_ref:.3f})" for r in frame.itertuples()]
     modes = " and ".join(sorted({unit[m] for m in frame["mode"]}))
-    return (f"`tessellate` against the commit before issue 8's robust edges (`python benchmarks/versus.py`, "
+    return (f"`tessellate`'s reference partition (`engine=\"reference\"`; the one engine before issue 27) against the "
+            f"commit before issue 8's robust edges (`python benchmarks/versus.py`, "
             f"`reports/bench/versus.csv`; {modes}, same run): " + "; ".join(parts) + ".")
 
 

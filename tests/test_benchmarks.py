@@ -76,3 +76,18 @@ def test_docs_versus_sentence_is_the_generated_one():
     frame = pd.read_csv(ROOT / "reports" / "bench" / "versus.csv")  # tracked
     assert block == versus.summary_markdown(frame)
     assert set(frame["n"]) >= {1000, 10000} and (frame["new_over_ref"] <= 1.10).all(), frame  # issue 8's limit
+
+
+def test_docs_fast_path_table_is_the_generated_one():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import fast_path
+
+    from doc_blocks import block as doc_block
+
+    frame = pd.read_csv(ROOT / "reports" / "bench" / "fast_path.csv")  # tracked
+    md = fast_path.table(frame)
+    assert doc_block("fast-path") == md and (ROOT / "reports" / "bench" / "fast_path.md").read_text() == md + "\n"
+    # the measures the issue set, every size it named
+    measured = frame.groupby("measure").n.apply(set).to_dict()
+    assert measured["tessellate/delaunay"] == measured["mixture/uniform"] == {10, 100, 1000, 10000}
+    assert measured["peer/mixture"] == {10, 100, 1000} and "ensemble-mixture agent-steps/s" in measured
