@@ -930,3 +930,14 @@ def test_a_density_class_instead_of_an_instance_is_named():
 
     with pytest.raises(TypeError, match=r"got the class Uniform \(call it"):
         tessellate([(0.5, 0.5)], Region.rectangle(0, 0, 1, 1), Uniform)
+
+
+def test_an_edge_at_the_neighbour_threshold_is_not_asymmetric():
+    # second attack find: on a ring of 4 000 agents one shared edge is 1.415e-10 D from one side and 1.4137e-10 D
+    # from the other, across EDGE_RTOL D; the kernel called it asymmetric, the reference failed, tessellate raised
+    rng = np.random.default_rng(1)
+    th = 2 * np.pi * np.arange(4000) / 4000
+    r = 0.37 * (1 + 1e-15 * rng.standard_normal(4000))
+    z = np.column_stack([0.5 + r * np.cos(th), 0.5 + r * np.sin(th)])
+    t = tessellate(z, Region.rectangle(0, 0, 1, 1))
+    assert t.engine == "clip" and abs(t.mass.sum() - 1.0) <= 1e-12

@@ -812,7 +812,9 @@ def _mixture_cells(z, relx, rely, start, means, inv, log_norm, sigma, par, mass,
 @numba.njit(**_JIT)
 def _neighbour_pairs(seg_cell, seg_label, seg_len2, start, S, N, etol2, pairs):  # pragma: no cover - compiled
     """The pairs ``i < j`` sharing a segment longer than ``sqrt(etol2)`` into ``pairs`` (``(i, j, s)``, ``s`` cell
-    ``i``'s segment); their count, or -1 if such a segment has no such mirror in the other cell."""
+    ``i``'s segment, which decides); their count, or -1 if such a segment has no mirror in the other cell at least
+    half as long (an edge at the threshold is seen 1.415e-10 D long from one side and 1.4137e-10 D from the other:
+    found on a ring of 4 000 agents)."""
     npairs = 0
     for s in range(S):  # every long shared edge, seen from both of its cells
         i, j = seg_cell[s], seg_label[s]
@@ -820,7 +822,7 @@ def _neighbour_pairs(seg_cell, seg_label, seg_len2, start, S, N, etol2, pairs): 
             continue
         mirrored = False
         for s2 in range(start[j], start[j + 1]):
-            if seg_label[s2] == i and seg_len2[s2] > etol2:
+            if seg_label[s2] == i and seg_len2[s2] > 0.25 * etol2:
                 mirrored = True
                 break
         if not mirrored:
