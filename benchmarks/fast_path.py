@@ -16,7 +16,14 @@ block). Every time is the minimum over repeats, in this process, the reference m
   (target >= 20), in alternating fresh processes (``--peer``: the directory holding ``coverage_control/``, an
   unpacked wheel: GPL, benchmark-only, never a dependency);
 * ensembles: ``simulate_batch`` of 1 000 runs of 6 agents under an adaptive mixture, agent-steps per second
-  (target >= 5e5).
+  (target >= 5e5);
+* basin studies (``--sections basin``; about 12 minutes): ``paper.basin_study.basin_runs`` of the paper scenario
+  (3 agents, its whole 400 s horizon: 8 000 steps, four times the issue's 2 000) from 10 000 seeded starts under
+  ``blf-sign``, and of ``random20`` (20 agents, 4 000 steps) from 1 000, each run classified at its end; in this
+  process and on a Dask ``LocalCluster`` of two single-threaded workers; the time (target < 600 s for the paper
+  scenario) and the agent-steps per second, classification included.
+
+``--sections`` reruns only the named sections and keeps the other rows of the tracked CSV.
 
 What it cannot show: the time of one machine, under whatever else ran on it (the ratios are what is compared);
 the peer computes something else (cells on a pixel map, its own discretisation error), so its ratio is of cost,
@@ -177,6 +184,37 @@ def ensemble_rows(quick: bool) -> list[dict]:
                  target=">= 5e5", runs=runs, steps=steps)]
 
 
+def basin_rows(quick: bool) -> list[dict]:
+    """The basin study at the issue's scale, in this process and on a LocalCluster: seconds and agent-steps/s."""
+    from coverage_ctrl.paper.basin_study import BASIN_SCENARIOS, basin_runs
+
+    basin_runs(["blf-sign"], ["paper"], 2, progress=False)  # compiled
+    rows = []
+    for scenario, starts in (("paper", 100 if quick else 10000), ("random20", 20 if quick else 1000)):
+        s = BASIN_SCENARIOS[scenario]()
+        steps = round(s.duration / s.dt)
+        for scheduler in (None, "local"):
+            t0 = time.perf_counter()
+            out = basin_runs(["blf-sign"], [scenario], starts, scheduler=scheduler, workers=2, progress=False)
+            sec = time.perf_counter() - t0
+            assert len(out) == starts and {r["engine"] for r in out} == {"batch"}, {r["engine"] for r in out}
+            where = "1 process" if scheduler is None else "LocalCluster 2 workers"
+            rows.append(dict(measure=f"basin {scenario} x {starts} runs ({where}) agent-steps/s", n=s.n, seconds=sec,
+                             reference_seconds=np.nan, ratio=starts * s.n * steps / sec,
+                             target="< 600 s" if scenario == "paper" else "", runs=starts, steps=steps))
+            print(rows[-1], flush=True)
+    return rows
+
+
+#: The sections of the table, in order, and the measures' prefixes each writes.
+SECTIONS = {"tessellation": ("tessellate/", "mixture/", "reference-mixture/"), "peer": ("peer/",),
+            "ensemble": ("ensemble-",), "basin": ("basin ",)}
+
+
+def section_of(measure: str) -> str:
+    return next(k for k, prefixes in SECTIONS.items() if measure.startswith(prefixes))
+
+
 def table(frame: pd.DataFrame) -> str:
     """The Markdown table of ``fast_path.csv`` (written to ``fast_path.md`` and the docs' ``fast-path`` block)."""
     lines = ["| measure | N | ours (s) | reference (s) | ratio | target |", "|---|---|---|---|---|---|"]
@@ -192,12 +230,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--peer", type=Path, help="an unpacked coverage-control 1.3.1 wheel (benchmark-only)")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--sections", nargs="*", choices=list(SECTIONS), default=["tessellation", "peer", "ensemble"],
+                    help="what to measure (default all but basin); the other rows of the CSV are kept")
     args = ap.parse_args(argv)
-    rows = tessellation_rows(args.quick)
-    if args.peer:
-        rows += peer_rows(args.peer, args.quick)
-    rows += ensemble_rows(args.quick)
-    frame = pd.DataFrame(rows)
+    if "peer" in args.sections and not args.peer:
+        args.sections.remove("peer")
+    run = {"tessellation": lambda: tessellation_rows(args.quick), "peer": lambda: peer_rows(args.peer, args.quick),
+           "ensemble": lambda: ensemble_rows(args.quick), "basin": lambda: basin_rows(args.quick)}
+    new = pd.DataFrame([row for k in args.sections for row in run[k]()])
+    old = args.out / "fast_path.csv"
+    kept = pd.read_csv(old) if old.exists() else new.iloc[:0]
+    kept = kept[~kept.measure.map(section_of).isin(args.sections)]
+    frame = pd.concat([kept, new], ignore_index=True)
+    frame = frame.iloc[sorted(range(len(frame)), key=lambda i: list(SECTIONS).index(section_of(frame.measure[i])))]
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "fast_path.csv", frame)
     md = table(frame)
