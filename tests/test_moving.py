@@ -48,10 +48,11 @@ STATIC_DIGESTS = {
 }
 #: The same runs since issue 27 on the default path: the adaptive mixture's run is the batch engine's, and a run
 #: that falls back to the reference loop takes its cells from the public tessellation (the clip kernel; rounding-level
-#: differences). The batch run of a uniform density is bit for bit what it was.
+#: differences). The batch run of a uniform density is bit for bit what it was. The mixture's moments come from edge
+#: integrals (``_gauss_closed``) since; that run is within 1.5e-16 D and 5.5e-16 H of the reference loop's.
 CLIP_DIGESTS = {
     "paper-blf": "a6e17d83ec56e2b6",
-    "gmm-lloyd": "654fe9df237fb941",
+    "gmm-lloyd": "41af4a6e9363742d",
     "robotarium-bc": "ff87e9b6b7f2ddfd",
 }
 
@@ -472,8 +473,12 @@ def test_the_scenario_checks_the_rate_at_several_times_with_a_bounded_step():
 
 
 def test_a_centre_thrown_out_of_the_region_is_a_jump_of_the_error():
-    # found: a held step that put a centre 705 outside was "not measured"
-    res = simulate(scenarios.moving_gaussian(20, 0), TVDCentralised(), duration=20.0)
+    # found: a held step that put a centre 705 outside was "not measured". TVD-C's runs are chaotic (rounding of
+    # 1e-15 D in the cells grows to the region's size within 20 s): seed 0 left the region on one engine's rounding
+    # and not on the other's, so the run is seed 3's, which leaves at step 225 on both engines
+    res = simulate(scenarios.moving_gaussian(20, 3), TVDCentralised(), duration=20.0)
+    ref = simulate(scenarios.moving_gaussian(20, 3), TVDCentralised(), duration=20.0, engine="reference")
+    assert ref.status.code == "left_region" and len(ref.t) == len(res.t)
     assert res.status.code == "left_region"
     r = tracking(res)
     assert r is not None and not r.ok

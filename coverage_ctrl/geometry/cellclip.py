@@ -52,8 +52,9 @@ from .._common.errors import AgentError
 from .._common.validation import as_points
 from ._blocks import BlockJacobian
 from ._consistency import EDGE_RTOL
+from ._gauss_closed import mixture_cell, mixture_edge
 from ._mixture import FLOOR
-from ._mixture_jit import MIX_OK, edge_cell, fan_cell, mixture_arrays
+from ._mixture_jit import MIX_OK, mixture_arrays
 from .density import Density, GaussianMixture, Uniform
 from .region import Region
 
@@ -428,8 +429,9 @@ def _sound(px, py, nv, m, sx, sy, s2):  # pragma: no cover - compiled
 def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_area, mass, cent, cost, jac,
                  H):  # pragma: no cover - compiled
     """:func:`_moments_run` under a Gaussian mixture (run ``r``'s slice of the mixture arrays): every cell's
-    moments by the compiled adaptive quadrature (:func:`~._mixture_jit.fan_cell`), then every shared edge's
-    (:func:`~._mixture_jit.edge_cell`, the floor a tenth of the smaller mean density of its two cells). The
+    moments by edge integrals or the compiled adaptive quadrature (:func:`~._gauss_closed.mixture_cell`), then
+    every shared edge's (:func:`~._gauss_closed.mixture_edge`, the floor a tenth of the smaller mean density of
+    its two cells). The
     cells' total area (the caller checks it against the region's); -1 for a cell of no area or mass, -2 where
     the quadrature met its split limit."""
     N = z.shape[1]
@@ -439,7 +441,8 @@ def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_ar
         a2 = _shoelace(X[i], Y[i], nv)[0]
         if nv < 3 or not a2 > 0:
             return -1.0
-        m, sx, sy, s2, code = fan_cell(X[i], Y[i], nv, z[r, i, 0], z[r, i, 1], means, inv, log_norm, sigma, par)
+        m, sx, sy, s2, code = mixture_cell(X[i], Y[i], nv, z[r, i, 0], z[r, i, 1], means, inv, log_norm, sigma,
+                                           par)
         if code != MIX_OK:
             return -2.0
         if not _sound(X[i], Y[i], nv, m, sx, sy, s2):
@@ -460,8 +463,8 @@ def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_ar
                 continue
             k1 = k + 1 if k + 1 < nv else 0
             floor = np.log(FLOOR * min(mi / cell_area[i], mass[r, o] / cell_area[o]))
-            m0, c1, c2, code = edge_cell(X[i, k], Y[i, k], X[i, k1], Y[i, k1], z[r, i, 0], z[r, i, 1], floor, means,
-                                         inv, log_norm, sigma, par)
+            m0, c1, c2, code = mixture_edge(X[i, k], Y[i, k], X[i, k1], Y[i, k1], z[r, i, 0], z[r, i, 1], floor, means,
+                                            inv, log_norm, sigma, par)
             if code != MIX_OK:
                 return -2.0
             used, o00, o01, o10, o11, s00, s01, s10, s11 = _mixed_block(
@@ -795,12 +798,12 @@ _FULL = 7
 def _mixture_cells(z, relx, rely, start, means, inv, log_norm, sigma, par, mass, centroid,
                    second):  # pragma: no cover - compiled
     """Each cell's mass, centroid and second moment about its agent under a mixture, from the polygons
-    :func:`_polygons_kernel` left in ``relx, rely`` (:func:`~._mixture_jit.fan_cell`, :func:`_sound`); a
+    :func:`_polygons_kernel` left in ``relx, rely`` (:func:`~._gauss_closed.mixture_cell`, :func:`_sound`); a
     :class:`ClipStatus` code."""
     for i in range(z.shape[1]):
         a, b = start[i], start[i + 1]
         px, py, zx, zy = relx[a:b], rely[a:b], z[0, i, 0], z[0, i, 1]
-        m, sx, sy, s2, code = fan_cell(px, py, b - a, zx, zy, means, inv, log_norm, sigma, par)
+        m, sx, sy, s2, code = mixture_cell(px, py, b - a, zx, zy, means, inv, log_norm, sigma, par)
         if code != MIX_OK:
             return _DENSITY
         if not _sound(px, py, b - a, m, sx, sy, s2):

@@ -1,0 +1,395 @@
+"""A Gaussian mixture's moments over a polygon and along a segment by exact reduction to edge integrals
+(compiled, numba), with an error estimate that hands a cell or edge to the adaptive rule of :mod:`._mixture_jit`
+where it cannot promise the density's accuracy contract (``rtol``).
+
+Each component is whitened: with ``Sigma^-1 = R^T R`` (``R`` upper triangular), ``u = R (q - mean)`` makes it the
+standard normal ``phi2(u) = exp(-|u|^2 / 2) / (2 pi)`` times its weight. For a polygon ``P`` (counter-clockwise)
+and an edge ``A -> B`` of its image, ``h`` the signed distance of the edge's line from the mean, ``t`` the
+coordinate along it (``r^2 = h^2 + t^2``), ``n`` its outward normal and ``e`` its direction:
+
+* **mass**, polar about the mean: the wedge ``(0, A, B)`` holds ``(1 / 2 pi) int (1 - exp(-r^2 / 2)) dtheta``
+  and ``dtheta = h dt / r^2``, so ``m0 = (1 / 2 pi) sum_edges h int g(h^2 + t^2) dt``, ``g(s) = (1 - e^(-s/2)) / s``
+  (smooth: no peak where an edge passes the mean). Beyond ``r^2 = 80`` the exponential is below 4e-18 and the
+  integral is an angle, in closed form. For a cell at least 2 standard deviations from the mean, whose winding
+  number about it is 0, the complement would cancel (``1 - e^(-r^2/2)`` is close to 1 on both sides), so its
+  mass is ``-(1 / 2 pi) sum_edges h int exp(-r^2 / 2) / r^2 dt`` instead, scaled by ``exp(r_min^2 / 2)`` against
+  underflow. Both are integrated by Gauss-Legendre rules of 10 points on pieces of at most 1.5 (and ``3 / |t|``,
+  and half the distance to the pole ``t = i h``), in whitened units.
+* **first and second moments**, by the divergence theorem (``grad phi2 = -u phi2``):
+  ``int u phi2 = -oint phi2 n ds`` and ``int u_i u_j phi2 = delta_ij m0 - oint u_j n_i phi2 ds``, whose edge
+  integrals are error functions and exponentials: closed form.
+* **an edge of the Jacobian**: ``int phi``, ``int phi tau``, ``int phi tau^2`` along ``mid + tau chord`` are
+  error functions and exponentials of the whitened arc length: closed form.
+
+The moments about the agent follow by ``q - z = (mean - z) + R^-1 u``. Each result carries an estimate of its
+rounding (a few ``eps`` times the magnitudes of the terms it sums, propagated through the change of origin);
+where the estimate exceeds a tenth of what the contract allows (``rtol M``, ``rtol M D`` and ``rtol M D^2`` for
+a cell of mass ``M`` and agent-to-vertex reach ``D``; ``rtol`` times the edge's length times the larger of the
+density on it and the floor for an edge), or a component is far out in its tail (beyond 25 standard deviations,
+where ``exp`` underflows) without being negligible, the code is :data:`CLOSED_FALLBACK` and the caller uses the
+adaptive rule. A component whose upper bound on the cell or edge is below ``1e-3 rtol / K`` of the base's share
+(or the edge's floor) is left out.
+
+The rules and cut-offs were chosen against 40-digit integrals (``tests/test_gauss_closed.py`` keeps the check).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numba
+import numpy as np
+
+from ._mixture_jit import MIX_OK, FanCell, edge_cell, fan_cell
+
+__all__ = ["CLOSED_FALLBACK", "CLOSED_OK", "Whitened", "closed_cell", "closed_edge", "mixture_cell", "mixture_edge"]
+
+#: What :func:`closed_cell` and :func:`closed_edge` return as their code: the result holds, or use the adaptive rule.
+CLOSED_OK, CLOSED_FALLBACK = MIX_OK, 2
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+_GL_T, _GL_W = (np.ascontiguousarray(a) for a in np.polynomial.legendre.leggauss(10))
+#: Taylor coefficients of ``F0 / s`` and ``F2 / s^2`` in ``s`` (``(-1/2)^n / (n! (2n + 2))``, ``... (2n + 4))``):
+#: 17 terms reach 1e-19 for ``s < 1``.
+_SERIES = np.array([[(-0.5) ** n / (math.factorial(n) * (2 * n + d)) for n in range(17)] for d in (2, 4)])
+_EPS = float(np.finfo(float).eps)
+_TWO_PI = 2.0 * math.pi
+_SQRT_HALF_PI = math.sqrt(0.5 * math.pi)
+_R2_CUT = 90.0  # beyond r^2 = 90, (r^2 + 2) exp(-r^2 / 2) < 3e-18: the complements' integrands are exact
+_DIRECT_CUT = 90.0  # the direct integrands past (r^2 + 2) exp(-(r^2 - r_min^2) / 2) / r^2: negligible
+_DIRECT_FROM = 2.0  # a cell this many standard deviations from the mean takes the direct form
+_FAR = 35.0  # beyond this, erfc(r / sqrt 2) underflows: not negligible there means the adaptive rule
+_PIECE, _STEP, _POLE = 1.5, 3.0, 0.5
+
+
+@numba.njit(**_JIT)
+def _node(direct, h, ux, uy, s, shift, w, acc):  # pragma: no cover - compiled
+    """Add ``w h / s`` times the wedge integrands at ``u = (ux, uy)`` (``s = |u|^2``) into ``acc``: ``F0`` and
+    ``u u^T F2 / s`` (``F0 = 1 - e^(-s/2)``, ``F2 = int_0^r x^3 e^(-x^2/2) dx = 2 - (s + 2) e^(-s/2)``; direct:
+    minus their complements to infinity, times ``e^(shift / 2)``)."""
+    if direct:
+        e = math.exp(-0.5 * (s - shift))
+        g0 = -e / s
+        g2 = -(s + 2.0) * e / (s * s)
+    elif s < 1.0:  # the series of F0 / s and F2 / s^2 (the closed forms cancel near the mean)
+        g0 = g2 = 0.0
+        for n in range(_SERIES.shape[1] - 1, -1, -1):
+            g0 = g0 * s + _SERIES[0, n]
+            g2 = g2 * s + _SERIES[1, n]
+    else:
+        e = math.exp(-0.5 * s)
+        g0 = (1.0 - e) / s
+        g2 = (2.0 - (s + 2.0) * e) / (s * s)
+    wh = w * h
+    acc[0] += wh * g0
+    acc[1] += wh * g2 * ux * ux
+    acc[2] += wh * g2 * ux * uy
+    acc[3] += wh * g2 * uy * uy
+
+
+@numba.njit(**_JIT)
+def _march(direct, h, nx, ny, ex, ey, a, b, shift, scale, acc):  # pragma: no cover - compiled
+    """``scale int_a^b`` of the wedge integrands along ``u = h n + t e`` into ``acc``, from ``a`` to ``b`` with
+    ``|t|`` growing (``a`` the end nearer 0), in pieces of at most ``_PIECE``, ``_STEP / |t|`` and (direct) ``_POLE``
+    times ``r``, 10 Gauss-Legendre points each."""
+    h2 = h * h
+    sign = 1.0 if b >= a else -1.0
+    t = a
+    while (b - t) * sign > 0.0:
+        at = abs(t)
+        dt = _PIECE if at == 0.0 else min(_PIECE, _STEP / at)
+        if direct:
+            dt = min(dt, _POLE * math.sqrt(h2 + t * t))
+        e = t + sign * dt
+        if (b - e) * sign < 0.0:
+            e = b
+        half, mid = 0.5 * (e - t), 0.5 * (e + t)
+        for j in range(_GL_T.shape[0]):
+            tj = mid + half * _GL_T[j]
+            _node(direct, h, h * nx + tj * ex, h * ny + tj * ey, h2 + tj * tj, shift, scale * half * _GL_W[j], acc)
+        t = e
+
+
+@numba.njit(**_JIT)
+def _inner(direct, h, nx, ny, ex, ey, lo, hi, shift, acc):  # pragma: no cover - compiled
+    """``int_lo^hi`` (``lo <= hi``) of the wedge integrands into ``acc``, marched outward from the point
+    nearest 0."""
+    if hi <= lo:
+        return
+    if lo >= 0.0:
+        _march(direct, h, nx, ny, ex, ey, lo, hi, shift, 1.0, acc)
+    elif hi <= 0.0:  # marched from hi down to lo: the oriented integral is the negative
+        _march(direct, h, nx, ny, ex, ey, hi, lo, shift, -1.0, acc)
+    else:
+        _march(direct, h, nx, ny, ex, ey, 0.0, hi, shift, 1.0, acc)
+        _march(direct, h, nx, ny, ex, ey, 0.0, lo, shift, -1.0, acc)
+
+
+@numba.njit(**_JIT)
+def _angle(h, a, b):  # pragma: no cover - compiled
+    """``int_a^b h / (h^2 + t^2) dt = atan(b / h) - atan(a / h)`` for ``a, b`` of one sign (or ``h`` large)."""
+    if b <= a or h == 0.0:
+        return 0.0
+    return math.atan2(h * (b - a), h * h + a * b)
+
+
+@numba.njit(**_JIT)
+def _gauss(a, b):  # pragma: no cover - compiled
+    """``int_a^b exp(-t^2 / 2) dt`` (``a <= b``) by erfc on one side of 0 (no cancellation in the tails), and
+    the sum of the magnitudes of its two terms (for the rounding estimate)."""
+    r = 1.0 / math.sqrt(2.0)
+    if a >= 0.0:
+        p, q = math.erfc(a * r), math.erfc(b * r)
+        return _SQRT_HALF_PI * (p - q), _SQRT_HALF_PI * (p + q)
+    if b <= 0.0:
+        p, q = math.erfc(-b * r), math.erfc(-a * r)
+        return _SQRT_HALF_PI * (p - q), _SQRT_HALF_PI * (p + q)
+    v = _SQRT_HALF_PI * (math.erf(b * r) - math.erf(a * r))
+    return v, v
+
+
+@numba.njit(**_JIT)
+def _whitener(inv, k):  # pragma: no cover - compiled
+    """``R = [[r11, r12], [0, r22]]`` with ``R^T R`` the inverse covariance ``inv[k] = a, b, c``."""
+    a, b, c = inv[k, 0], inv[k, 1], inv[k, 2]
+    r11 = math.sqrt(a)
+    return r11, b / r11, math.sqrt(max(c - b * b / a, 0.0))
+
+
+@numba.njit(**_JIT)
+def _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy):  # pragma: no cover - compiled
+    """The polygon ``px, py`` (relative to the agent at ``(ox, oy)``) in component ``k``'s whitened frame, into
+    ``ux, uy`` (offsets from the mean taken as ``(o - mean) + p``)."""
+    r11, r12, r22 = _whitener(inv, k)
+    dx0, dy0 = ox - means[k, 0], oy - means[k, 1]
+    for v in range(nv):
+        ux[v] = r11 * (dx0 + px[v]) + r12 * (dy0 + py[v])
+        uy[v] = r22 * (dy0 + py[v])
+
+
+@numba.njit(**_JIT)
+def _reach(ux, uy, nv):  # pragma: no cover - compiled
+    """The distance from the origin to the polygon ``ux, uy`` (0 inside it)."""
+    inside = True
+    best = np.inf
+    for k in range(nv):
+        k1 = k + 1 if k + 1 < nv else 0
+        ex, ey = ux[k1] - ux[k], uy[k1] - uy[k]
+        if ux[k] * ey - uy[k] * ex < 0.0:
+            inside = False
+        ll = ex * ex + ey * ey
+        s = 0.0 if ll == 0.0 else min(max(-(ux[k] * ex + uy[k] * ey) / ll, 0.0), 1.0)
+        px, py = ux[k] + s * ex, uy[k] + s * ey
+        best = min(best, px * px + py * py)
+    return 0.0 if inside else math.sqrt(best)
+
+
+@numba.njit(**_JIT)
+def _outer(h, nx, ny, ex, ey, a, b, acc):  # pragma: no cover - compiled
+    """The wedge integrals of ``[a, b]`` (one sign of ``t``, ``r^2`` past :data:`_R2_CUT`, where ``F0 = 1`` and
+    ``F2 = 2``) in closed form into ``acc``: the angle and ``int 2 u u^T / r^2 dtheta``."""
+    if b <= a:
+        return
+    angle = _angle(h, a, b)
+    ra, rb = math.sqrt(h * h + a * a), math.sqrt(h * h + b * b)
+    acc[0] += angle
+    ax, ay, bx, by = h * nx + a * ex, h * ny + a * ey, h * nx + b * ex, h * ny + b * ey
+    c2 = (bx * bx - by * by) / (rb * rb) - (ax * ax - ay * ay) / (ra * ra)
+    s2 = 2.0 * (bx * by / (rb * rb) - ax * ay / (ra * ra))
+    acc[1] += angle + 0.5 * s2
+    acc[2] += -0.5 * c2
+    acc[3] += angle - 0.5 * s2
+
+
+#: One component's whitened moments over a polygon: ``int phi2``, ``int u phi2`` (two), ``int u u^T phi2``
+#: (three), each times ``exp(shift / 2)``; and the magnitudes of the edges' terms each sums.
+Whitened = namedtuple("Whitened", ["m0", "m1x", "m1y", "xx", "xy", "yy", "am", "a1", "a2"])
+
+
+@numba.njit(**_JIT)
+def _component(ux, uy, nv, reach):  # pragma: no cover - compiled
+    """:class:`Whitened` of the counter-clockwise polygon ``ux, uy`` under the standard normal, ``reach`` its
+    distance from the origin (the direct form from :data:`_DIRECT_FROM` on, scaled by ``exp(reach^2 / 2)``),
+    as the sum of the signed wedges ``(0, u_k, u_k+1)``; the first moment by the divergence theorem."""
+    direct = reach >= _DIRECT_FROM
+    shift = reach * reach if direct else 0.0
+    tot = np.zeros(6)
+    mag = np.zeros(3)
+    acc = np.empty(4)
+    for k in range(nv):
+        k1 = k + 1 if k + 1 < nv else 0
+        ax, ay, bx, by = ux[k], uy[k], ux[k1], uy[k1]
+        length = math.hypot(bx - ax, by - ay)
+        if length == 0.0:
+            continue
+        ex, ey = (bx - ax) / length, (by - ay) / length
+        nx, ny = ey, -ex
+        h = ax * ey - ay * ex
+        t1, t2 = ax * ex + ay * ey, bx * ex + by * ey
+        acc[:] = 0.0
+        if direct:
+            tc2 = _DIRECT_CUT + shift - h * h
+            tc = math.sqrt(tc2) if tc2 > 0.0 else 0.0
+            _inner(True, h, nx, ny, ex, ey, max(t1, -tc), min(t2, tc), shift, acc)
+        else:
+            tc = math.sqrt(max(_R2_CUT - h * h, 0.0))
+            _inner(False, h, nx, ny, ex, ey, max(t1, -tc), min(t2, tc), 0.0, acc)
+            _outer(h, nx, ny, ex, ey, t1, min(t2, -tc), acc)
+            _outer(h, nx, ny, ex, ey, max(t1, tc), t2, acc)
+        g0, g0_mag = _gauss(t1, t2)  # int u phi2 = -oint phi2 n ds, along the edge exp(-h^2 / 2) int exp(-t^2 / 2)
+        scale = math.exp(-0.5 * (h * h - shift))
+        tot[0] += acc[0]
+        tot[1] -= nx * scale * g0
+        tot[2] -= ny * scale * g0
+        tot[3] += acc[1]
+        tot[4] += acc[2]
+        tot[5] += acc[3]
+        mag[0] += abs(acc[0])
+        mag[1] += scale * g0_mag
+        mag[2] += abs(acc[1]) + 2.0 * abs(acc[2]) + abs(acc[3])
+    f = 1.0 / _TWO_PI
+    return Whitened(f * tot[0], f * tot[1], f * tot[2], f * tot[3], f * tot[4], f * tot[5], f * mag[0], f * mag[1],
+                    f * mag[2])
+
+
+@numba.njit(**_JIT)
+def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma: no cover - compiled
+    """:func:`~._mixture_jit.fan_cell`'s mass, first moment and second moment about the agent of the polygon
+    ``px, py`` (``nv`` vertices, counter-clockwise, relative to the agent at ``(ox, oy)``), by edge integrals;
+    code :data:`CLOSED_FALLBACK` where the rounding estimate misses the contract."""
+    base, rtol, count = par[0], par[2], par[3]
+    area = sx = sy = s2 = reach2 = 0.0
+    for k in range(nv):
+        k1 = k + 1 if k + 1 < nv else 0
+        x0, y0, x1, y1 = px[k], py[k], px[k1], py[k1]
+        cr = x0 * y1 - x1 * y0
+        area += cr
+        sx += (x0 + x1) * cr
+        sy += (y0 + y1) * cr
+        s2 += (x0 * x0 + x0 * x1 + x1 * x1 + y0 * y0 + y0 * y1 + y1 * y1) * cr
+        reach2 = max(reach2, x0 * x0 + y0 * y0)
+    area *= 0.5
+    m, mx, my, mm = base * area, base * sx / 6.0, base * sy / 6.0, base * s2 / 12.0
+    err_m = err_s = err_s2 = 0.0
+    ux, uy = np.empty(nv), np.empty(nv)
+    K = means.shape[0]
+    near, log_peak = np.empty(K), np.empty(K)
+    lower = m  # a lower bound of the cell's mass: the base's, and each component's least value times the area
+    for k in range(K):
+        near[k] = np.inf
+        if log_norm[k] == -np.inf:
+            continue  # padding
+        _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy)
+        near[k] = _reach(ux, uy, nv)
+        far2 = 0.0
+        for v in range(nv):
+            far2 = max(far2, ux[v] * ux[v] + uy[v] * uy[v])
+        log_peak[k] = log_norm[k] - 0.5 * near[k] * near[k] + math.log(area)
+        lower += math.exp(log_norm[k] - 0.5 * far2) * area
+    for k in range(K):
+        if near[k] == np.inf or log_peak[k] < math.log(1e-3 * rtol * lower / count):
+            continue  # padding, or negligible against the cell's mass
+        reach = near[k]
+        if reach > _FAR:
+            return FanCell(0.0, 0.0, 0.0, 0.0, CLOSED_FALLBACK)
+        r11, r12, r22 = _whitener(inv, k)
+        dx0, dy0 = ox - means[k, 0], oy - means[k, 1]
+        _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy)
+        c = _component(ux, uy, nv, reach)
+        direct = reach >= _DIRECT_FROM
+        shift = reach * reach if direct else 0.0
+        w = math.exp(log_norm[k] + math.log(_TWO_PI) - math.log(r11 * r22) - 0.5 * shift)
+        i11, i12, i22 = 1.0 / r11, -r12 / (r11 * r22), 1.0 / r22  # R^-1
+        wx, wy = i11 * c.m1x + i12 * c.m1y, i22 * c.m1y
+        dx, dy = -dx0, -dy0  # the mean about the agent
+        trace = i11 * i11 * c.xx + 2.0 * i11 * i12 * c.xy + (i12 * i12 + i22 * i22) * c.yy
+        m += w * c.m0
+        mx += w * (dx * c.m0 + wx)
+        my += w * (dy * c.m0 + wy)
+        mm += w * ((dx * dx + dy * dy) * c.m0 + 2.0 * (dx * wx + dy * wy) + trace)
+        # the rounding estimate: the terms' magnitudes, through the change of origin
+        norm, dd = math.sqrt(i11 * i11 + i12 * i12 + i22 * i22), math.hypot(dx, dy)
+        # (direct: exp(-(s - shift) / 2) carries the rounding of s - shift, about eps s / 2, s <= shift + cut)
+        em = (8.0 + (0.5 * (shift + _DIRECT_CUT) if direct else 0.0)) * _EPS * w * c.am
+        e1 = 8.0 * _EPS * w * c.a1
+        e2 = 8.0 * _EPS * w * c.a2
+        big1 = w * (dd * abs(c.m0) + norm * math.hypot(c.m1x, c.m1y))
+        big2 = w * (dd * dd * abs(c.m0) + 2.0 * dd * norm * math.hypot(c.m1x, c.m1y)
+                    + norm * norm * (abs(c.xx) + 2.0 * abs(c.xy) + abs(c.yy)))
+        err_m += em
+        err_s += dd * em + norm * e1 + 4.0 * _EPS * big1
+        err_s2 += dd * dd * em + 2.0 * dd * norm * e1 + norm * norm * e2 + 4.0 * _EPS * big2
+    tol, reach = 0.25 * rtol * m, math.sqrt(reach2)
+    if not (m > 0.0 and err_m <= tol and err_s <= tol * reach and err_s2 <= tol * reach2):
+        return FanCell(0.0, 0.0, 0.0, 0.0, CLOSED_FALLBACK)
+    return FanCell(m, mx, my, mm, CLOSED_OK)
+
+
+@numba.njit(**_JIT)
+def closed_edge(x0, y0, x1, y1, ox, oy, log_floor, means, inv, log_norm, sigma, par):  # pragma: no cover - compiled
+    """:func:`~._mixture_jit.edge_cell`'s ``int phi``, ``int phi tau``, ``int phi tau^2`` along
+    ``mid + tau chord`` (``tau`` in ``[-1/2, 1/2]``), in closed form; code :data:`CLOSED_FALLBACK` where the
+    rounding estimate misses ``rtol`` times the edge's length times the larger of its mean density and the floor."""
+    base, rtol, count = par[0], par[2], par[3]
+    mx, my = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    chx, chy = x1 - x0, y1 - y0
+    length = math.hypot(chx, chy)
+    floor = math.exp(log_floor)
+    m0, c1, c2 = base * length, 0.0, base * length / 12.0
+    e0 = e1 = e2 = 0.0
+    for k in range(means.shape[0]):
+        if log_norm[k] == -np.inf:
+            continue
+        r11, r12, r22 = _whitener(inv, k)
+        dx0, dy0 = ox - means[k, 0], oy - means[k, 1]
+        umx, umy = r11 * (dx0 + mx) + r12 * (dy0 + my), r22 * (dy0 + my)
+        cx, cy = r11 * chx + r12 * chy, r22 * chy
+        al = math.hypot(cx, cy)
+        if al == 0.0:
+            continue
+        h = (umx * cy - umy * cx) / al
+        tau0 = -(umx * cx + umy * cy) / (al * al)
+        s1, s2 = al * (-0.5 - tau0), al * (0.5 - tau0)
+        near2 = h * h + (0.0 if s1 < 0.0 < s2 else min(s1 * s1, s2 * s2))
+        log_ub = log_norm[k] - 0.5 * near2 + math.log(length)
+        if log_ub < math.log(1e-3 * rtol * length * max(base, floor) / count):
+            continue
+        if near2 > _FAR * _FAR:
+            return 0.0, 0.0, 0.0, CLOSED_FALLBACK
+        f = math.exp(log_norm[k] - 0.5 * h * h) * length / al
+        g0, g0_mag = _gauss(s1, s2)
+        p1, p2 = math.exp(-0.5 * s1 * s1), math.exp(-0.5 * s2 * s2)
+        g1, g2 = p1 - p2, s1 * p1 - s2 * p2 + g0
+        m0 += f * g0
+        c1 += f * (tau0 * g0 + g1 / al)
+        c2 += f * (tau0 * tau0 * g0 + 2.0 * tau0 * g1 / al + g2 / (al * al))
+        # rounding: a few eps of each term, and the exponents' own (about eps s^2 / 2), which the terms do not share
+        at, ulp = abs(tau0), (8.0 + 0.5 * max(s1 * s1, s2 * s2)) * _EPS * f
+        e0 += ulp * g0_mag
+        e1 += ulp * (at * g0_mag + (p1 + p2) / al)
+        e2 += ulp * (at * at * g0_mag + 2.0 * at * (p1 + p2) / al + (abs(s1) * p1 + abs(s2) * p2 + g0_mag) / (al * al))
+    tol = 0.25 * rtol * max(m0, length * floor)
+    if not (m0 > 0.0 and e0 <= tol and e1 <= tol and e2 <= tol):
+        return 0.0, 0.0, 0.0, CLOSED_FALLBACK
+    return m0, c1, c2, CLOSED_OK
+
+
+@numba.njit(**_JIT)
+def mixture_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma: no cover - compiled
+    """A cell's :class:`~._mixture_jit.FanCell`: :func:`closed_cell`, or the adaptive
+    :func:`~._mixture_jit.fan_cell` where it falls back."""
+    c = closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par)
+    if c.code == CLOSED_OK:
+        return c
+    return fan_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par)
+
+
+@numba.njit(**_JIT)
+def mixture_edge(x0, y0, x1, y1, ox, oy, log_floor, means, inv, log_norm, sigma, par):  # pragma: no cover - compiled
+    """An edge's moments: :func:`closed_edge`, or the adaptive :func:`~._mixture_jit.edge_cell` where it falls
+    back."""
+    m0, c1, c2, code = closed_edge(x0, y0, x1, y1, ox, oy, log_floor, means, inv, log_norm, sigma, par)
+    if code == CLOSED_OK:
+        return m0, c1, c2, code
+    return edge_cell(x0, y0, x1, y1, ox, oy, log_floor, means, inv, log_norm, sigma, par)
