@@ -52,7 +52,7 @@ STATIC_DIGESTS = {
 #: integrals (``_gauss_closed``) since; that run is within 1.5e-16 D and 5.5e-16 H of the reference loop's.
 CLIP_DIGESTS = {
     "paper-blf": "a6e17d83ec56e2b6",
-    "gmm-lloyd": "41af4a6e9363742d",
+    "gmm-lloyd": "f1a5aa7075411f10",
     "robotarium-bc": "ff87e9b6b7f2ddfd",
 }
 

@@ -136,8 +136,16 @@ def _angle(h, a, b):  # pragma: no cover - compiled
 
 @numba.njit(**_JIT)
 def _gauss(a, b):  # pragma: no cover - compiled
-    """``int_a^b exp(-t^2 / 2) dt`` (``a <= b``) by erfc on one side of 0 (no cancellation in the tails), and
-    the sum of the magnitudes of its two terms (for the rounding estimate)."""
+    """``int_a^b exp(-t^2 / 2) dt`` (``a <= b``) and the magnitude its rounding is relative to. A short interval
+    (``(b - a) max(|a|, |b|, 1) <= 2``) by the 10-point Gauss rule (positive terms: relative to eps); a longer one
+    by erfc on one side of 0 (the two terms then differ by a factor e or more) or erf across it."""
+    if (b - a) * max(abs(a), abs(b), 1.0) <= 2.0:
+        half, mid = 0.5 * (b - a), 0.5 * (a + b)
+        v = 0.0
+        for j in range(_GL_T.shape[0]):
+            t = mid + half * _GL_T[j]
+            v += _GL_W[j] * math.exp(-0.5 * t * t)
+        return half * v, half * v
     r = 1.0 / math.sqrt(2.0)
     if a >= 0.0:
         p, q = math.erfc(a * r), math.erfc(b * r)
@@ -274,7 +282,7 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
     err_m = err_s = err_s2 = 0.0
     ux, uy = np.empty(nv), np.empty(nv)
     K = means.shape[0]
-    near, log_peak = np.empty(K), np.empty(K)
+    near, far, log_peak = np.empty(K), np.empty(K), np.empty(K)
     lower = m  # a lower bound of the cell's mass: the base's, and each component's least value times the area
     for k in range(K):
         near[k] = np.inf
@@ -282,11 +290,11 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
             continue  # padding
         _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy)
         near[k] = _reach(ux, uy, nv)
-        far2 = 0.0
+        far[k] = 0.0
         for v in range(nv):
-            far2 = max(far2, ux[v] * ux[v] + uy[v] * uy[v])
+            far[k] = max(far[k], ux[v] * ux[v] + uy[v] * uy[v])
         log_peak[k] = log_norm[k] - 0.5 * near[k] * near[k] + math.log(area)
-        lower += math.exp(log_norm[k] - 0.5 * far2) * area
+        lower += math.exp(log_norm[k] - 0.5 * far[k]) * area
     for k in range(K):
         if near[k] == np.inf or log_peak[k] < math.log(1e-3 * rtol * lower / count):
             continue  # padding, or negligible against the cell's mass
@@ -310,10 +318,10 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
         mm += w * ((dx * dx + dy * dy) * c.m0 + 2.0 * (dx * wx + dy * wy) + trace)
         # the rounding estimate: the terms' magnitudes, through the change of origin
         norm, dd = math.sqrt(i11 * i11 + i12 * i12 + i22 * i22), math.hypot(dx, dy)
-        # (direct: exp(-(s - shift) / 2) carries the rounding of s - shift, about eps s / 2, s <= shift + cut)
-        em = (8.0 + (0.5 * (shift + _DIRECT_CUT) if direct else 0.0)) * _EPS * w * c.am
-        e1 = 8.0 * _EPS * w * c.a1
-        e2 = 8.0 * _EPS * w * c.a2
+        # a few eps of each term, and the rounding of the exponentials' arguments (about eps s, s = |u|^2 up to the
+        # cell's farthest vertex or the cut), which the terms do not share
+        ulp = (8.0 + min(far[k], shift + _DIRECT_CUT if direct else _R2_CUT)) * _EPS * w
+        em, e1, e2 = ulp * c.am, ulp * c.a1, ulp * c.a2
         big1 = w * (dd * abs(c.m0) + norm * math.hypot(c.m1x, c.m1y))
         big2 = w * (dd * dd * abs(c.m0) + 2.0 * dd * norm * math.hypot(c.m1x, c.m1y)
                     + norm * norm * (abs(c.xx) + 2.0 * abs(c.xy) + abs(c.yy)))
@@ -364,8 +372,8 @@ def closed_edge(x0, y0, x1, y1, ox, oy, log_floor, means, inv, log_norm, sigma, 
         m0 += f * g0
         c1 += f * (tau0 * g0 + g1 / al)
         c2 += f * (tau0 * tau0 * g0 + 2.0 * tau0 * g1 / al + g2 / (al * al))
-        # rounding: a few eps of each term, and the exponents' own (about eps s^2 / 2), which the terms do not share
-        at, ulp = abs(tau0), (8.0 + 0.5 * max(s1 * s1, s2 * s2)) * _EPS * f
+        # rounding: a few eps of each term, and the exponents' own (about eps s^2), which the terms do not share
+        at, ulp = abs(tau0), (8.0 + max(s1 * s1, s2 * s2)) * _EPS * f
         e0 += ulp * g0_mag
         e1 += ulp * (at * g0_mag + (p1 + p2) / al)
         e2 += ulp * (at * at * g0_mag + 2.0 * at * (p1 + p2) / al + (abs(s1) * p1 + abs(s2) * p2 + g0_mag) / (al * al))
