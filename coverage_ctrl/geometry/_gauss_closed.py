@@ -1,37 +1,43 @@
 """A Gaussian mixture's moments over a polygon and along a segment by exact reduction to edge integrals
-(compiled, numba), with an error estimate that hands a cell or edge to the adaptive rule of :mod:`._mixture_jit`
+(compiled, numba), with a rounding estimate that hands a cell or edge to the adaptive rule of :mod:`._mixture_jit`
 where it cannot promise the density's accuracy contract (``rtol``).
 
 Each component is whitened: with ``Sigma^-1 = R^T R`` (``R`` upper triangular), ``u = R (q - mean)`` makes it the
-standard normal ``phi2(u) = exp(-|u|^2 / 2) / (2 pi)`` times its weight. For a polygon ``P`` (counter-clockwise)
-and an edge ``A -> B`` of its image, ``h`` the signed distance of the edge's line from the mean, ``t`` the
-coordinate along it (``r^2 = h^2 + t^2``), ``n`` its outward normal and ``e`` its direction:
+standard normal ``phi2(u) = exp(-|u|^2 / 2) / (2 pi)`` times its weight. For a polygon (counter-clockwise) and an
+edge ``A -> B`` of its image, ``h`` the signed distance of the edge's line from the mean, ``t`` the coordinate
+along it (``u = h n + t e``, ``r^2 = |u|^2 = h^2 + t^2``), ``n`` its outward normal and ``e`` its direction:
 
-* **mass**, polar about the mean: the wedge ``(0, A, B)`` holds ``(1 / 2 pi) int (1 - exp(-r^2 / 2)) dtheta``
-  and ``dtheta = h dt / r^2``, so ``m0 = (1 / 2 pi) sum_edges h int g(h^2 + t^2) dt``, ``g(s) = (1 - e^(-s/2)) / s``
-  (smooth: no peak where an edge passes the mean). Beyond ``r^2 = 80`` the exponential is below 4e-18 and the
-  integral is an angle, in closed form. For a cell at least 2 standard deviations from the mean, whose winding
-  number about it is 0, the complement would cancel (``1 - e^(-r^2/2)`` is close to 1 on both sides), so its
-  mass is ``-(1 / 2 pi) sum_edges h int exp(-r^2 / 2) / r^2 dt`` instead, scaled by ``exp(r_min^2 / 2)`` against
-  underflow. Both are integrated by Gauss-Legendre rules of 10 points on pieces of at most 1.5 (and ``3 / |t|``,
-  and half the distance to the pole ``t = i h``), in whitened units.
-* **first and second moments**, by the divergence theorem (``grad phi2 = -u phi2``):
-  ``int u phi2 = -oint phi2 n ds`` and ``int u_i u_j phi2 = delta_ij m0 - oint u_j n_i phi2 ds``, whose edge
-  integrals are error functions and exponentials: closed form.
-* **an edge of the Jacobian**: ``int phi``, ``int phi tau``, ``int phi tau^2`` along ``mid + tau chord`` are
-  error functions and exponentials of the whitened arc length: closed form.
+* **mass and second moments**, as signed wedges ``(0, A, B)`` from the mean, in polar coordinates: a wedge holds
+  ``int F0(R) dtheta`` and ``int u_hat u_hat^T F2(R) dtheta`` over ``2 pi``, ``R(theta)`` the distance to the edge,
+  ``F0(R) = 1 - e^(-R^2/2)``, ``F2(R) = int_0^R x^3 e^(-x^2/2) dx = 2 - (R^2 + 2) e^(-R^2/2)``, and
+  ``dtheta = h dt / r^2``. The integrands ``h F0 / r^2`` and ``h u u^T F2 / r^4`` are entire in ``t`` (no peak
+  where an edge passes the mean; their Taylor series for ``r < 1``). Beyond ``r^2 = 90``, ``F0 = 1`` and ``F2 = 2``
+  to 3e-18 and the rest of the edge is an angle and ``int 2 u_hat u_hat^T dtheta``, in closed form. A cell at least
+  2 standard deviations from the mean (winding number 0) takes the tails instead, ``-int_R^inf``, whose terms do
+  not cancel as the complements would, scaled by ``exp(r_min^2 / 2)`` against underflow. The integrals along ``t``
+  are 10-point Gauss-Legendre rules on pieces of at most 1.5, ``3 / |t|`` and (tails) ``r / 2``, marched outward
+  from the foot of the edge; they meet 30-digit integrals to 2e-15 (tails: 2e-14, the rounding of ``exp``'s
+  argument). Lower-order rules on short pieces were tried and put cells 157 rtol off.
+* **first moment**, by the divergence theorem (``grad phi2 = -u phi2``): ``int u phi2 = -oint phi2 n ds``, along
+  an edge ``exp(-h^2 / 2) int exp(-t^2 / 2) dt``: error functions (erfc on one side of 0), or a 10-point rule on a
+  short interval (``|b - a| max(|a|, |b|, 1) <= 2``), where a difference of erfc would cancel.
+* **an edge of the Jacobian**: ``int phi``, ``int phi tau``, ``int phi tau^2`` along ``mid + tau chord``:
+  exponentials and error functions of the whitened arc length, in closed form.
 
 The moments about the agent follow by ``q - z = (mean - z) + R^-1 u``. Each result carries an estimate of its
-rounding (a few ``eps`` times the magnitudes of the terms it sums, propagated through the change of origin);
-where the estimate exceeds a tenth of what the contract allows (``rtol M``, ``rtol M D`` and ``rtol M D^2`` for
-a cell of mass ``M`` and agent-to-vertex reach ``D``; ``rtol`` times the edge's length times the larger of the
-density on it and the floor for an edge), or a component is far out in its tail (beyond 25 standard deviations,
-where ``exp`` underflows) without being negligible, the code is :data:`CLOSED_FALLBACK` and the caller uses the
-adaptive rule. A component whose upper bound on the cell or edge is below ``1e-3 rtol / K`` of the base's share
-(or the edge's floor) is left out.
+rounding: ``8 + s`` ulps (``s`` the largest ``|u|^2`` its exponentials see) of the magnitudes of the terms it sums,
+carried through the change of origin (which cancels by about ``(|mean - z| / D)^2`` in the second moment). Where
+the estimate exceeds a quarter of what the contract allows (``rtol M``, ``rtol M D`` and ``rtol M D^2`` for a cell
+of mass ``M`` and agent-to-vertex reach ``D``; for an edge, ``rtol`` times the larger of its integral and its
+length times the floor), or a component not negligible on the cell lies beyond 35 standard deviations (where
+erfc underflows), the code is :data:`CLOSED_FALLBACK` and :func:`mixture_cell` / :func:`mixture_edge` use the
+adaptive rule. A component whose upper bound on the cell is below ``1e-3 rtol / K`` of a lower bound of the cell's
+mass (the base's share plus each component's least value, times the area; on an edge, its floor) is left out.
 
-The rules and cut-offs were chosen against 40-digit integrals (``tests/test_gauss_closed.py`` keeps the check).
-"""
+What the estimate is not: a proof. The quadrature's own error is kept below the rounding by the rules above (and
+checked in ``tests/test_gauss_closed.py``); the estimate bounds rounding as a model, which the tests compare with
+exact rectangles and segments and with the adaptive rule at ``rtol = 1e-15``. The cost: about 10 to 40 rule points
+per edge and component, against thousands for the adaptive rule on a cell that a Gaussian crosses."""
 
 from __future__ import annotations
 
