@@ -268,11 +268,33 @@ def _component(ux, uy, nv, reach):  # pragma: no cover - compiled
 
 
 @numba.njit(**_JIT)
+def _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, far, keep):  # pragma: no cover
+    """Each component's distance from the cell (``near``, whitened) and largest ``|u|^2`` on it (``far``), and
+    whether it counts (``keep``): not padding, and its upper bound on the cell at least ``1e-3 rtol / K`` of a lower
+    bound of the cell's mass (the base's share plus each component's least value on the cell, times the area)."""
+    lower = par[0] * area
+    for k in range(means.shape[0]):
+        keep[k] = log_norm[k] != -np.inf
+        near[k], far[k] = np.inf, 0.0
+        if not keep[k]:
+            continue  # padding
+        _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy)
+        near[k] = _reach(ux, uy, nv)
+        for v in range(nv):
+            far[k] = max(far[k], ux[v] * ux[v] + uy[v] * uy[v])
+        lower += math.exp(log_norm[k] - 0.5 * far[k]) * area
+    cut = math.log(1e-3 * par[2] * lower / (par[3] * area))
+    for k in range(means.shape[0]):
+        keep[k] = keep[k] and log_norm[k] - 0.5 * near[k] * near[k] >= cut
+    return lower
+
+
+@numba.njit(**_JIT)
 def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma: no cover - compiled
     """:func:`~._mixture_jit.fan_cell`'s mass, first moment and second moment about the agent of the polygon
     ``px, py`` (``nv`` vertices, counter-clockwise, relative to the agent at ``(ox, oy)``), by edge integrals;
     code :data:`CLOSED_FALLBACK` where the rounding estimate misses the contract."""
-    base, rtol, count = par[0], par[2], par[3]
+    base, rtol = par[0], par[2]
     area = sx = sy = s2 = reach2 = 0.0
     for k in range(nv):
         k1 = k + 1 if k + 1 < nv else 0
@@ -287,23 +309,11 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
     m, mx, my, mm = base * area, base * sx / 6.0, base * sy / 6.0, base * s2 / 12.0
     err_m = err_s = err_s2 = 0.0
     ux, uy = np.empty(nv), np.empty(nv)
-    K = means.shape[0]
-    near, far, log_peak = np.empty(K), np.empty(K), np.empty(K)
-    lower = m  # a lower bound of the cell's mass: the base's, and each component's least value times the area
-    for k in range(K):
-        near[k] = np.inf
-        if log_norm[k] == -np.inf:
-            continue  # padding
-        _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy)
-        near[k] = _reach(ux, uy, nv)
-        far[k] = 0.0
-        for v in range(nv):
-            far[k] = max(far[k], ux[v] * ux[v] + uy[v] * uy[v])
-        log_peak[k] = log_norm[k] - 0.5 * near[k] * near[k] + math.log(area)
-        lower += math.exp(log_norm[k] - 0.5 * far[k]) * area
-    for k in range(K):
-        if near[k] == np.inf or log_peak[k] < math.log(1e-3 * rtol * lower / count):
-            continue  # padding, or negligible against the cell's mass
+    near, far, keep = np.empty(means.shape[0]), np.empty(means.shape[0]), np.empty(means.shape[0], np.bool_)
+    _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, far, keep)
+    for k in range(means.shape[0]):
+        if not keep[k]:
+            continue
         reach = near[k]
         if reach > _FAR:
             return FanCell(0.0, 0.0, 0.0, 0.0, CLOSED_FALLBACK)
