@@ -244,3 +244,45 @@ def test_a_small_cell_off_the_mean_goes_to_the_adaptive_rule(half, fallback):
     ref = fan_cell(px, py, 4, 1.5, 0.5, *mixture_arrays(GaussianMixture([[0.0, 0.0]], [np.eye(2)], [1.0], rtol=1e-15)))
     used = mixture_cell(px, py, 4, 1.5, 0.5, *arrays)
     assert abs(used.mass - ref.mass) <= 1e-10 * ref.mass and abs(used.s2 - ref.s2) <= 1e-10 * ref.mass * 2 * half ** 2
+
+
+# ---- found by an attack on the closed forms (each a silent wrong answer or a refusal of valid input before) ----
+
+@pytest.mark.parametrize("small", [1e-11, 1e-13, 1e-15, 1e-17])
+def test_a_rotated_covariance_of_huge_condition_keeps_its_mass(small):
+    # np.linalg.inv / det and sqrt(c - b^2 / a) lost cond eps: eigenvalues 1e-3 and 1e-17 rotated by 1 rad gave a
+    # mass of 0.995877 for a cell holding the whole Gaussian
+    rot = np.array([[math.cos(1.0), -math.sin(1.0)], [math.sin(1.0), math.cos(1.0)]])
+    cov = rot @ np.diag([1e-3, small]) @ rot.T
+    g = GaussianMixture([[0.5, 0.5]], [0.5 * (cov + cov.T)], [1.0])
+    t = tessellate([(0.3, 0.4)], Region.rectangle(0, 0, 1, 1), g)
+    assert t.engine == "clip" and abs(t.mass[0] - 1) <= 1e-12
+
+
+def test_covariances_at_the_ends_of_the_floats_are_exact_or_refused():
+    sq = Region.rectangle(0, 0, 1, 1)
+    # a determinant that overflowed made the component padding (it vanished): now its log is kept
+    big = GaussianMixture([[0.5, 0.5]], [np.diag([1e300, 1e10])], [1e170], base=1.0)
+    expected = 1e170 / (2 * math.pi * 1e155) + 1.0  # the flat peak times the unit area, and the base
+    assert tessellate([(0.3, 0.4)], sq, big).mass[0] == pytest.approx(expected, rel=1e-9)
+    # subnormal determinants put masses 8e-3 off
+    for cov in (np.diag([1.37e-161, 1.1e-161]), np.diag([1.1e-160, 1.3e-160])):
+        g = GaussianMixture([[0.5, 0.5]], [cov], [1.0], base=1.0)
+        assert abs(tessellate([(0.3, 0.4)], sq, g).mass[0] - 2.0) <= 1e-12
+    with pytest.raises(ValueError, match=r"covs\[0\]'s inverse or eigenvalues are not finite"):
+        GaussianMixture([[0.5, 0.5]], [np.diag([1e-2, 1.234e-309])], [1.0])
+    # an asymmetry far above the matrix's scale passed np.allclose's absolute 1e-8
+    with pytest.raises(ValueError, match="covs must be symmetric"):
+        GaussianMixture([[0.5, 0.5]], [[[1e-10, 9e-9], [0.0, 1e-10]]], [1.0], base=1e-3)
+
+
+def test_centroid_rate_takes_the_clip_kernels_tessellation_at_a_loose_rtol():
+    # the masses were checked against the adaptive rule's to 1e-8, whatever rtol: simulate raised at rtol 1e-2
+    import dataclasses
+
+    from coverage_ctrl import TVDCentralised, scenarios, simulate
+
+    s0 = scenarios.splitting_mixture()
+    s = dataclasses.replace(s0, density=dataclasses.replace(s0.density, rtol=1e-2))
+    res = simulate(s, TVDCentralised(kappa=2.0), duration=1.0)
+    assert res.status.code.value == "completed"

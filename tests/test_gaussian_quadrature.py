@@ -237,7 +237,11 @@ def test_a_looser_tolerance_is_met_too(engine):
 def test_a_covariance_whose_peak_overflows_is_refused():
     # adaptive mode skips the per-node DensityError check, so the peak must be finite from the start
     with pytest.raises(ValueError, match=r"covs\[0\] is too small"):
-        GaussianMixture([[0.0, 0.0]], [1e-170 * np.eye(2)], [1.0])
+        GaussianMixture([[0.0, 0.0]], [1e-20 * np.eye(2)], [1e300])
+    # a determinant below the floats (1e-340) with a finite peak is a Gaussian like any other since its
+    # log-determinant is computed from a scaled matrix (it was refused as overflowing)
+    g = GaussianMixture([[0.0, 0.0]], [1e-170 * np.eye(2)], [1.0])
+    assert np.isfinite(g._log_norm[0]) and g._sigma[0] == pytest.approx(1e-85)
 
 
 def test_a_region_far_from_the_origin_loses_nothing(engine):

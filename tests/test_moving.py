@@ -40,19 +40,21 @@ def _digest(res) -> str:
 
 #: Digests of static-density runs computed on 056b079, the commit before moving densities existed (39a6bd3 gave
 #: the same for the first three; 056b079 changed the certificate's normalisation, and robotarium-bc's digest).
+#: gmm-lloyd's moved (309fc1d22ad9caba before) when a mixture's inverse covariance became the adjugate over an
+#: error-free determinant (an attack found np.linalg.inv losing cond eps): the run is within 1.5e-11 of 1.3e4.
 STATIC_DIGESTS = {
     "paper-blf": "a6e17d83ec56e2b6",
     "paper-blf-reference": "84f32ea65dba1a61",
-    "gmm-lloyd": "309fc1d22ad9caba",
+    "gmm-lloyd": "d5e1de1b5eacfdcd",
     "robotarium-bc": "1657361fe4340d8a",
 }
 #: The same runs since issue 27 on the default path: the adaptive mixture's run is the batch engine's, and a run
 #: that falls back to the reference loop takes its cells from the public tessellation (the clip kernel; rounding-level
 #: differences). The batch run of a uniform density is bit for bit what it was. The mixture's moments come from edge
-#: integrals (``_gauss_closed``) since; that run is within 1.5e-16 D and 5.5e-16 H of the reference loop's.
+#: integrals (``_gauss_closed``) since; that run is within 1e-16 D and 8.3e-16 H of the reference loop's.
 CLIP_DIGESTS = {
     "paper-blf": "a6e17d83ec56e2b6",
-    "gmm-lloyd": "f1a5aa7075411f10",
+    "gmm-lloyd": "8098803ced043f60",
     "robotarium-bc": "ff87e9b6b7f2ddfd",
 }
 

@@ -165,10 +165,11 @@ def _gauss(a, b):  # pragma: no cover - compiled
 
 @numba.njit(**_JIT)
 def _whitener(inv, k):  # pragma: no cover - compiled
-    """``R = [[r11, r12], [0, r22]]`` with ``R^T R`` the inverse covariance ``inv[k] = a, b, c``."""
-    a, b, c = inv[k, 0], inv[k, 1], inv[k, 2]
-    r11 = math.sqrt(a)
-    return r11, b / r11, math.sqrt(max(c - b * b / a, 0.0))
+    """``R = [[r11, r12], [0, r22]]`` with ``R^T R`` the inverse covariance ``inv[k] = a, b, c``; ``r22`` is
+    ``1 / sqrt(cov_yy)`` (``inv[k, 3]``): ``sqrt(c - b^2 / a)`` cancels by the condition number (found by an attack:
+    a rotated covariance of eigenvalues 1e-3 and 1e-17 lost its mass's third digit)."""
+    r11 = math.sqrt(inv[k, 0])
+    return r11, inv[k, 1] / r11, inv[k, 3]
 
 
 @numba.njit(**_JIT)

@@ -15,9 +15,10 @@ cell (``MAX_PIECES`` per fan triangle of the cell plus ``EXTRA_PIECES``); where 
 largest rule misses its bound, the kernel returns a code and the caller hands the state to the reference,
 which raises :class:`~coverage_ctrl.DensityError` with its message.
 
-A mixture is passed as arrays (:func:`mixture_arrays`): ``means (K, 2)``, ``inv (K, 3)`` (the inverse
-covariances' ``a, b, c`` of ``a x^2 + 2 b x y + c y^2``), ``log_norm (K,)`` (``log w_k N_k``), ``sigma (K,)``
-(square roots of the covariances' smallest eigenvalues) and ``par = (base, log base, rtol, K)``.
+A mixture is passed as arrays (:func:`mixture_arrays`): ``means (K, 2)``, ``inv (K, 4)`` (the inverse
+covariances' ``a, b, c`` of ``a x^2 + 2 b x y + c y^2``, and ``1 / sqrt(cov_yy)``), ``log_norm (K,)``
+(``log w_k N_k``), ``sigma (K,)`` (square roots of the covariances' smallest eigenvalues) and
+``par = (base, log base, rtol, K)``.
 """
 
 from __future__ import annotations
@@ -89,9 +90,11 @@ def mixture_arrays(density: GaussianMixture) -> MixtureArrays:
     >>> g = GaussianMixture([[0.5, 0.5]], [0.01 * np.eye(2)], [1.0], base=0.1)
     >>> means, inv, log_norm, sigma, par = mixture_arrays(g)
     >>> inv.tolist(), sigma.round(6).tolist(), par.tolist()[::3]
-    ([[100.0, 0.0, 100.0]], [0.1], [0.1, 1.0])
+    ([[100.0, 0.0, 100.0, 10.0]], [0.1], [0.1, 1.0])
     """
-    inv = np.ascontiguousarray(np.stack([density._inv[:, 0, 0], density._inv[:, 0, 1], density._inv[:, 1, 1]], 1))
+    # the 4th column, 1 / sqrt(cov_yy), is the whitener's r22 (from the inverse it would cancel: cond eps)
+    inv = np.ascontiguousarray(np.stack([density._inv[:, 0, 0], density._inv[:, 0, 1], density._inv[:, 1, 1],
+                                         1.0 / np.sqrt(density.covs[:, 1, 1])], 1))
     with np.errstate(divide="ignore"):
         log_base = float(np.log(density.base))
     par = np.array([float(density.base), log_base, float(density.rtol), float(len(density.means))])

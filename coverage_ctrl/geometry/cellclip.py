@@ -1076,7 +1076,7 @@ class DensityStack:
     Attributes
     ----------
     kind : (R,)
-    means, inv, log_norm, sigma : (R, K, 2), (R, K, 3), (R, K), (R, K)
+    means, inv, log_norm, sigma : (R, K, 2), (R, K, 4), (R, K), (R, K)
         As :func:`~coverage_ctrl.geometry._mixture_jit.mixture_arrays`.
     par : (R, 4)
         ``base, log base, rtol`` and the number of components (a uniform run: its value, 0, 1, 0).
@@ -1102,7 +1102,7 @@ class DensityStack:
         R = len(densities)
         parts = [_density_arrays(d) for d in densities]
         K = max([len(p[1][0]) for p in parts] + [1])
-        means, inv = np.zeros((R, K, 2)), np.zeros((R, K, 3))
+        means, inv = np.zeros((R, K, 2)), np.zeros((R, K, 4))
         log_norm, sigma = np.full((R, K), -np.inf), np.ones((R, K))
         for r, (_, (m, iv, ln, sg), _) in enumerate(parts):
             k = len(m)
@@ -1286,7 +1286,7 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
 
 _STACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _MIXTURES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_NO_MIXTURE = (np.zeros((0, 2)), np.zeros((0, 3)), np.zeros(0), np.ones(0))
+_NO_MIXTURE = (np.zeros((0, 2)), np.zeros((0, 4)), np.zeros(0), np.ones(0))
 
 
 def _stack_of(region: Region) -> RegionStack:

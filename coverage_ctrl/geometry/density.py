@@ -138,6 +138,60 @@ def check_density(name: str, density: object, probe: NDArray[np.float64]) -> Non
         raise ValueError(f"{name}: {exc}") from exc
 
 
+def _two_product(x: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``x y`` and its rounding error, exactly (Dekker's product; finite, not overflowing inputs)."""
+    def split(v):
+        t = 134217729.0 * v  # 2^27 + 1
+        hi = t - (t - v)
+        return hi, v - hi
+
+    p = x * y
+    (xh, xl), (yh, yl) = split(x), split(y)
+    return p, ((xh * yh - p) + xh * yl + xl * yh) + xl * yl
+
+
+def _covariance_terms(covs: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """Each ``2 x 2`` covariance's inverse ``(K, 2, 2)``, log-determinant ``(K,)`` and eigenvalues ``(K, 2)``
+    (ascending), to a few ulps however ill-conditioned; ``ValueError`` naming the first component that is not
+    symmetric (to ``1e-9`` of its largest entry), not positive definite, or whose determinant or inverse is not
+    a normal float.
+
+    The determinant ``a c - b^2`` is computed with error-free products, the inverse as the adjugate over it and
+    the smaller eigenvalue as the determinant over the larger one: found by an attack, ``np.linalg.inv`` and
+    ``det`` lost ``cond eps`` (a rotated covariance of eigenvalues 1e-3 and 1e-17 integrated to 0.9959 over the
+    plane, silently).
+
+    Examples
+    --------
+    >>> inv, log_det, eig = _covariance_terms(np.array([[[4.0, 0.0], [0.0, 1.0]]]))
+    >>> inv[0].tolist(), float(np.exp(log_det[0])), eig[0].tolist()
+    ([[0.25, -0.0], [-0.0, 1.0]], 4.0, [1.0, 4.0])
+    """
+    skew = np.abs(covs[:, 0, 1] - covs[:, 1, 0])
+    bad = np.flatnonzero(skew > 1e-9 * np.abs(covs).max(axis=(1, 2)))
+    if bad.size:
+        raise ValueError(f"covs must be symmetric; covs[{int(bad[0])}] = {covs[bad[0]].tolist()}")
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        # scaled by a power of 2 (exact) so that the products neither overflow nor lose digits as subnormals
+        scale = np.exp2(np.floor(np.log2(np.maximum(np.abs(covs).max(axis=(1, 2)), np.finfo(float).tiny))))
+        a, c = covs[:, 0, 0] / scale, covs[:, 1, 1] / scale
+        b = 0.5 * (covs[:, 0, 1] + covs[:, 1, 0]) / scale
+        p1, e1 = _two_product(a, c)
+        p2, e2 = _two_product(b, b)
+        det = (p1 - p2) + (e1 - e2)  # of the scaled matrix
+        big = 0.5 * (a + c) + np.hypot(0.5 * (a - c), b)
+        eig = np.stack([det / big, big], axis=1) * scale[:, None]
+        inv = np.stack([np.stack([c, -b], -1), np.stack([-b, a], -1)], -2) / (det * scale)[:, None, None]
+        log_det = np.log(det) + 2 * np.log(scale)
+    for k in range(len(covs)):
+        if not (a[k] > 0 and det[k] > 0):
+            raise ValueError(f"covs[{k}] must be positive definite; eigenvalues {eig[k].tolist()}")
+        if not (np.all(np.isfinite(inv[k])) and np.all(np.isfinite(eig[k])) and np.isfinite(log_det[k])):
+            raise ValueError(f"covs[{k}]'s inverse or eigenvalues are not finite floats (eigenvalues "
+                             f"{eig[k].tolist()}): scale the problem's lengths")
+    return inv, log_det, eig
+
+
 def _check_quadrature(degree: int, refine: int) -> None:
     check_rule_args(degree, refine, min_degree=2, max_degree=MAX_DENSITY_DEGREE, max_refine=MAX_DENSITY_REFINE)
 
@@ -288,12 +342,7 @@ class GaussianMixture:
         check_finite("weights", weights[:, None])
         if np.any(weights < 0):
             raise ValueError(f"weights must be >= 0; got {weights.tolist()}")
-        if not np.allclose(covs, covs.transpose(0, 2, 1)):
-            raise ValueError("covs must be symmetric")
-        eig = np.linalg.eigvalsh(covs)
-        if np.any(eig <= 0):
-            bad = int(np.flatnonzero((eig <= 0).any(axis=1))[0])
-            raise ValueError(f"covs[{bad}] must be positive definite; eigenvalues {eig[bad].tolist()}")
+        inv, log_det, eig = _covariance_terms(covs)
         if not (np.isfinite(self.base) and self.base >= 0):
             raise ValueError(f"base must be finite and >= 0; got {self.base!r}")
         if not (isinstance(self.rtol, float | int | np.floating) and MIN_RTOL <= self.rtol <= MAX_RTOL):
@@ -302,16 +351,14 @@ class GaussianMixture:
             object.__setattr__(self, "degree", 10 if self.degree is None else self.degree)
             object.__setattr__(self, "refine", 1 if self.refine is None else self.refine)
             _check_quadrature(self.degree, self.refine)
-        inv = np.linalg.inv(covs)
         with np.errstate(divide="ignore", over="ignore"):
-            norm = weights / (2 * np.pi * np.sqrt(np.linalg.det(covs)))
+            log_norm = np.log(weights) - np.log(2 * np.pi) - 0.5 * log_det
+            norm = np.exp(log_norm)
         if not np.all(np.isfinite(norm)):  # the quadrature's DensityError check is skipped in adaptive mode
             bad = int(np.flatnonzero(~np.isfinite(norm))[0])
             raise ValueError(f"covs[{bad}] is too small: its Gaussian's peak overflows (determinant "
-                             f"{float(np.linalg.det(covs[bad]))!r}); scale the problem's lengths")
+                             f"{float(np.exp(log_det[bad]))!r}); scale the problem's lengths")
         sigma = np.sqrt(eig[:, 0])
-        with np.errstate(divide="ignore"):
-            log_norm = np.log(norm)
         for name, val in (("means", means), ("covs", covs), ("weights", weights),
                           ("_inv", inv), ("_norm", norm), ("_sigma", sigma), ("_log_norm", log_norm)):
             val.setflags(write=False)

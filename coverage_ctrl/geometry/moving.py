@@ -45,7 +45,9 @@ __all__ = ["MASS_CHECK_RTOL", "SNAPSHOT_CACHE", "UNIFORM_RATE_DEGREE", "Centroid
 SNAPSHOT_CACHE = 64
 
 #: How far the masses recomputed by :func:`centroid_rate` may differ from the tessellation's
-#: (relative) before it refuses a tessellation that was not made with ``density.at(t)``.
+#: (relative) before it refuses a tessellation that was not made with ``density.at(t)``; for an adaptive
+#: mixture at least 4 times its ``rtol``, within which its two engines may differ (found by an attack: at
+#: ``rtol = 1e-2`` the clip kernel's masses and the adaptive rule's differed by 3e-8, and simulate raised).
 MASS_CHECK_RTOL = 1e-8
 
 
@@ -471,7 +473,9 @@ def centroid_rate(tess: Tessellation, density: Any, t: float) -> CentroidRate:
     if bad.any():  # found by an attack: a phi_t of NaN came back as NaN rates and blamed the controller
         raise DensityError(f"the density's d phi / dt is not finite at t={t!r} s in the cells of agents "
                            f"{describe_indices(np.flatnonzero(bad))}", np.flatnonzero(bad))
-    off = np.abs(mass - tess.mass) > MASS_CHECK_RTOL * np.abs(tess.mass)
+    allowed = max(MASS_CHECK_RTOL, 4 * snap.rtol) if isinstance(snap, GaussianMixture) and snap.adaptive else \
+        MASS_CHECK_RTOL
+    off = np.abs(mass - tess.mass) > allowed * np.abs(tess.mass)
     if off.any():
         i = int(np.flatnonzero(off)[0])
         raise ValueError(f"tess was not made with density.at({t!r}): cell {i}'s mass is {tess.mass[i]!r}, the "
