@@ -495,7 +495,7 @@ def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_wor
         assert len(workers) >= 2, "the sweep should have started its cluster"
         time.sleep(4.0)  # the workers are inside their runs now
         os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends: the whole foreground group
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=180)  # 60 s passed alone (12-16 s) but not twice in the full suite
         assert proc.returncode == 130
         assert err.strip().splitlines() == [f"coverage-ctrl sweep: interrupted; the finished runs are stored in "
                                             f"{tmp_path / 'o'}/runs/ (the same command resumes)"], err
