@@ -48,6 +48,7 @@ import numba
 import numpy as np
 
 from ._mixture_jit import MIX_OK, FanCell, edge_cell, fan_cell
+from ._polygon_jit import shoelace
 
 __all__ = ["CLOSED_FALLBACK", "CLOSED_OK", "Whitened", "closed_cell", "closed_edge", "mixture_cell", "mixture_edge"]
 
@@ -296,17 +297,11 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
     ``px, py`` (``nv`` vertices, counter-clockwise, relative to the agent at ``(ox, oy)``), by edge integrals;
     code :data:`CLOSED_FALLBACK` where the rounding estimate misses the contract."""
     base, rtol = par[0], par[2]
-    area = sx = sy = s2 = reach2 = 0.0
-    for k in range(nv):
-        k1 = k + 1 if k + 1 < nv else 0
-        x0, y0, x1, y1 = px[k], py[k], px[k1], py[k1]
-        cr = x0 * y1 - x1 * y0
-        area += cr
-        sx += (x0 + x1) * cr
-        sy += (y0 + y1) * cr
-        s2 += (x0 * x0 + x0 * x1 + x1 * x1 + y0 * y0 + y0 * y1 + y1 * y1) * cr
-        reach2 = max(reach2, x0 * x0 + y0 * y0)
+    area, sx, sy, s2 = shoelace(px, py, nv)
     area *= 0.5
+    reach2 = 0.0
+    for k in range(nv):
+        reach2 = max(reach2, px[k] * px[k] + py[k] * py[k])
     m, mx, my, mm = base * area, base * sx / 6.0, base * sy / 6.0, base * s2 / 12.0
     err_m = err_s = err_s2 = 0.0
     ux, uy = np.empty(nv), np.empty(nv)

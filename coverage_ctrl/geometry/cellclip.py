@@ -55,6 +55,7 @@ from ._consistency import EDGE_RTOL
 from ._gauss_closed import mixture_cell, mixture_edge
 from ._mixture import FLOOR
 from ._mixture_jit import MIX_OK, mixture_arrays
+from ._polygon_jit import shoelace
 from .density import Density, GaussianMixture, Uniform
 from .region import Region
 
@@ -226,21 +227,6 @@ def _clip_sorted(z, r, i, px, py, pl, nv, rmax2, order, dist2, cnt, qx, qy, qlab
     return nv, rmax2
 
 
-@numba.njit(**_JIT)
-def _shoelace(px, py, nv):  # pragma: no cover - compiled
-    """Twice the area, and the sums giving the first and second moments about the agent (the origin)."""
-    a2 = sx = sy = s2 = 0.0
-    for k in range(nv):
-        k1 = k + 1 if k + 1 < nv else 0
-        x0, y0, x1, y1 = px[k], py[k], px[k1], py[k1]
-        cr = x0 * y1 - x1 * y0
-        a2 += cr
-        sx += (x0 + x1) * cr
-        sy += (y0 + y1) * cr
-        s2 += (x0 * x0 + x0 * x1 + x1 * x1 + y0 * y0 + y0 * y1 + y1 * y1) * cr
-    return a2, sx, sy, s2
-
-
 #: What :func:`_edge_block` returns (a named tuple, which numba compiles as a plain struct): whether the edge
 #: has length, the block ``dC_i/dz_o`` (row-major ``o00 .. o11``) and its part of ``dC_i/dz_i`` (``s00 .. s11``).
 _EdgeBlock = namedtuple("_EdgeBlock", ["used", "o00", "o01", "o10", "o11", "s00", "s01", "s10", "s11"])
@@ -345,8 +331,8 @@ def _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, o
 @numba.njit(**_JIT)
 def _moments_run(z, r, X, Y, L, count, phi, mass, cent, cost, jac, H):  # pragma: no cover - compiled
     """Masses, centroids, costs (about each agent) and the dense centroid Jacobian of run ``r``'s cells
-    (:func:`_edge_block` per shared edge; :func:`_shoelace` written out, as in :func:`_clip_run`). The total
-    mass, or -1 for a cell of no area."""
+    (:func:`_edge_block` per shared edge; :func:`~._polygon_jit.shoelace` written out, as in :func:`_clip_run`).
+    The total mass, or -1 for a cell of no area."""
     N = z.shape[1]
     total = H[r] = 0.0
     for i in range(N):
@@ -438,7 +424,7 @@ def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_ar
     total = H[r] = 0.0
     for i in range(N):
         nv = count[i]
-        a2 = _shoelace(X[i], Y[i], nv)[0]
+        a2 = shoelace(X[i], Y[i], nv)[0]
         if nv < 3 or not a2 > 0:
             return -1.0
         m, sx, sy, s2, code = mixture_cell(X[i], Y[i], nv, z[r, i, 0], z[r, i, 1], means, inv, log_norm, sigma,
@@ -690,7 +676,7 @@ def _grid_moments(z, r, i, px, py, pl, nv, phi, mass, cent, cost, rows, cols, bl
     from ``blocks[ptr]`` on (:func:`_edge_block`). The next free block, -1 for a cell of no area, -2 on
     overflow."""
     N = z.shape[1]
-    a2, sx, sy, s2 = _shoelace(px, py, nv)
+    a2, sx, sy, s2 = shoelace(px, py, nv)
     if nv < 3 or not a2 > 0:
         return -1
     cx, cy = sx / (3.0 * a2), sy / (3.0 * a2)
@@ -897,7 +883,7 @@ def _polygons_kernel(z, center, verts, nverts, wall, A, b, area, diam, limits, u
             relx[ptr + k], rely[ptr + k] = px[k], py[k]
         ptr += nv
         start[i + 1] = ptr
-        a2, sx, sy, s2 = _shoelace(px, py, nv)
+        a2, sx, sy, s2 = shoelace(px, py, nv)
         if nv < 3 or not a2 > 0:
             return _EMPTY
         total += 0.5 * a2
