@@ -13,16 +13,20 @@ from coverage_ctrl import (
     GaussianMixture,
     Imperfections,
     LloydIntegrator,
+    MovingGaussianMixture,
     NaiveClip,
     Region,
     Scenario,
+    TVDCentralised,
     UnsaturatedUnicycle,
     simulate,
     simulate_batch,
 )
+from coverage_ctrl.geometry._mixture_jit import mixture_arrays
 from coverage_ctrl.geometry.cellclip import clip_cells
+from coverage_ctrl.geometry.moving import MovingMixtureStack
 from coverage_ctrl.simulation import scenarios
-from coverage_ctrl.simulation.ensemble import PointwiseObservation, is_pointwise
+from coverage_ctrl.simulation.ensemble import PointwiseObservation, batch_obstacles, is_pointwise
 
 FIELDS = ("t", "pose", "z", "centroid", "u", "V_k", "V", "H", "min_slack", "V_dot", "V_tol")
 
@@ -318,3 +322,106 @@ def test_runs_with_equal_builtin_controllers_advance_together_and_others_apart(m
     groups.clear()
     simulate_batch(s[:2], [Mine(gamma=0.5), Mine(gamma=0.5)], dt=0.05, duration=0.5)
     assert sorted(groups) == [1, 1]
+
+
+# --- moving densities (issue 27) ------------------------------------------------------------------------------------
+
+MOVING = [scenarios.moving_gaussian, scenarios.circling_gaussian, scenarios.splitting_mixture]
+
+
+def _frozen(s: Scenario) -> Scenario:
+    """``s`` with its density stopped at its t = 0 snapshot (what an engine that ignored the motion would run)."""
+    return Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max, density=s.density.at(0.0))
+
+
+@pytest.mark.parametrize("controller", [LloydIntegrator(1.0), BLFController()], ids=["lloyd", "blf"])
+def test_moving_mixtures_run_in_the_engine_as_in_the_reference_loop(controller):
+    # a batch of the three moving scenarios (two seeds of one) and a static one: each run is its single run bit
+    # for bit, and within 1e-9 D of the reference loop (which builds density.at(t) and integrates it adaptively)
+    scs = [make(seed=k) for k, make in enumerate(MOVING)] + [scenarios.moving_gaussian(seed=5), scenarios.sim6(0)]
+    out = simulate_batch(scs, controller, dt=0.05, duration=4.0)
+    assert [r.engine for r in out] == ["batch"] * len(scs)
+    for s, res in zip(scs, out, strict=True):
+        same(res, simulate(s, controller, dt=0.05, duration=4.0))
+        ref = simulate(s, controller, dt=0.05, duration=4.0, engine="reference")
+        close(res, ref, 1e-9)
+    # the comparison can fail: the runs on the t = 0 density are far from these (the density moves 20+ lengths)
+    frozen = simulate(_frozen(scs[0]), LloydIntegrator(1.0), dt=0.05, duration=4.0)
+    lloyd = out[0] if isinstance(controller, LloydIntegrator) else simulate(scs[0], LloydIntegrator(1.0), dt=0.05,
+                                                                            duration=4.0)
+    assert np.nanmax(np.abs(frozen.H - lloyd.H)) > 1e-3 * np.nanmax(np.abs(lloyd.H))
+
+
+def test_a_moving_mixtures_snapshot_arrays_are_those_of_its_snapshot_bit_for_bit():
+    rng = np.random.default_rng(7)
+    dens = []
+    for k in (1, 3, 2):
+        a = rng.uniform(0.5, 2.0, (k, 2, 2))
+        covs = a @ np.transpose(a, (0, 2, 1)) + 0.1 * np.eye(2)
+        dens.append(MovingGaussianMixture(rng.uniform(0, 10, (k, 2)), covs, rng.uniform(0.1, 2, k),
+                                          velocities=rng.normal(size=(k, 2)), radii=rng.uniform(0, 2, k),
+                                          angular_rates=rng.normal(size=k), phases=rng.uniform(0, 6, k),
+                                          growth=np.r_[-0.1, rng.uniform(0, 0.5, k - 1)], base=0.01))
+    stack = MovingMixtureStack.of(dens)
+    for t in (0.0, 0.05, 1.3, 7.0):
+        arr = stack.at(t)
+        for i, d in enumerate(dens):
+            means, inv, log_norm, sigma, _ = mixture_arrays(d.at(t))
+            k = len(means)
+            for got, want in ((arr.means, means), (arr.inv, inv), (arr.log_norm, log_norm), (arr.sigma, sigma)):
+                assert np.array_equal(got[i, :k], want)
+            assert np.all(np.isneginf(arr.log_norm[i, k:]))  # padding: a component that is zero everywhere
+    assert min(d.life for d in dens) == pytest.approx(10.0)
+    with pytest.raises(ValueError, match="outside a density's life"):
+        stack.at(10.0)
+    with pytest.raises(TypeError, match="adaptive MovingGaussianMixture"):
+        MovingMixtureStack.of([dens[0], dens[1].at(0.0)])
+
+
+class _Turns:
+    """A user's moving density: a drifting mixture whose snapshots turn to a fixed rule after ``t_switch``."""
+
+    def __init__(self, g: MovingGaussianMixture, t_switch: float) -> None:
+        self.g, self.t_switch = g, t_switch
+
+    def at(self, t):
+        snap = self.g.at(t)
+        if t < self.t_switch:
+            return snap
+        return GaussianMixture(snap.means, snap.covs, snap.weights, base=snap.base, degree=8)
+
+    def rate_values(self, q, t):
+        return self.g.rate_values(q, t)
+
+
+def test_a_moving_density_whose_snapshot_the_kernel_stops_taking_goes_to_the_reference_loop():
+    s = scenarios.moving_gaussian()
+    mine = Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max, density=_Turns(s.density, 0.5),
+                    duration=s.duration)
+    early = Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max, density=_Turns(s.density, 99.0),
+                     duration=s.duration)
+    assert batch_obstacles(mine, LloydIntegrator(1.0), None) == ()  # its snapshot at t = 0 is the kernel's
+    out = simulate_batch([mine, early, s], LloydIntegrator(1.0), dt=0.05, duration=1.0)
+    assert [r.engine for r in out] == ["reference", "batch", "batch"]
+    close(out[0], simulate(mine, LloydIntegrator(1.0), dt=0.05, duration=1.0, engine="reference"), 1e-9)
+    same(out[1], simulate(early, LloydIntegrator(1.0), dt=0.05, duration=1.0))
+    close(out[1], out[2], 1e-12)  # a user's object with the same snapshots: the same run
+
+
+def test_batch_obstacles_name_every_reason_a_run_is_the_reference_loops():
+    s = scenarios.moving_gaussian()
+    assert batch_obstacles(s, TVDCentralised(), None) == (
+        "the controller (TVDCentralised) does not declare pointwise = True in its own class",)
+    why = batch_obstacles(s, CBFFilter(BLFController()), Imperfections(noise_z=0.5, failed_agents=(1,), seed=3),
+                          barrier="diameter", integrator="euler")
+    assert why == ("the controller (CBFFilter) does not declare pointwise = True in its own class",
+                   "it has imperfections (noise_z=0.5, failed_agents=(1,)), which only the reference loop applies",
+                   "its controller declares the barrier 'diameter' (the engine computes the unit barrier)",
+                   "it asks for the 'euler' integrator (the engine integrates exactly)")
+    g = GaussianMixture([[0.5, 0.5]], [0.1 * np.eye(2)], [1.0], base=1e-3)
+    crowd = scenarios.random_scenario(Region.rectangle(0, 0, 1, 1), 60, seed=0, v=0.01, omega0=0.1, density=g)
+    assert batch_obstacles(crowd, BLFController(), None) == (
+        "its density (GaussianMixture) is a Gaussian mixture and it has 60 agents; the mixture kernel takes at most "
+        "CLIP_MAX_AGENTS = 48",)
+    with pytest.raises(ValueError, match=r"run 0 is not supported by the batch engine: the controller \(CBFFilter\)"):
+        simulate_batch([s], CBFFilter(BLFController()), dt=0.05, duration=0.5, engine="batch")

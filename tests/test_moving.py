@@ -132,11 +132,18 @@ def test_a_scenario_checks_a_moving_densitys_rate_shape():
         Scenario(Region.rectangle(0, 0, 10, 10), [[5, 3, 0]], v=1.0, omega0=0.5, w_max=1.0, density=BadRate())
 
 
-def test_moving_densities_run_in_the_reference_loop_and_the_batch_engine_refuses_them():
+def test_moving_mixtures_run_in_the_batch_engine_and_other_moving_densities_in_the_reference_loop():
+    # issue 27: an adaptive moving mixture is the batch engine's (its snapshots are adaptive mixtures); a moving
+    # density on a fixed rule is the reference loop's, and engine="batch" names why
     s = scenarios.moving_gaussian()
-    assert simulate(s, LloydIntegrator(1.0), duration=0.2).engine == "reference"
-    with pytest.raises(ValueError, match="batch"):
-        simulate(s, BLFController(), duration=0.2, engine="batch")
+    assert simulate(s, LloydIntegrator(1.0), duration=0.2).engine == "batch"
+    g = s.density
+    fixed = MovingGaussianMixture(g.means, g.covs, g.weights, velocities=g.velocities, base=g.base, degree=8)
+    f = Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max, density=fixed, duration=s.duration)
+    assert simulate(f, LloydIntegrator(1.0), duration=0.2).engine == "reference"
+    with pytest.raises(ValueError, match=r"its density \(MovingGaussianMixture's snapshots \(GaussianMixture\)\) "
+                                         r"is neither uniform nor an adaptive GaussianMixture"):
+        simulate(f, BLFController(), duration=0.2, engine="batch")
 
 
 @pytest.mark.parametrize("make", MOVING, ids=lambda f: f.__name__)

@@ -42,7 +42,8 @@ from ._mixture import (
 from .density import GaussianMixture
 from .quadrature import _RHO_CONST, _RHO_EXPONENT, _RHO_LOG2, segment_rule, triangle_rule
 
-__all__ = ["MIX_OK", "MIX_SPLIT_LIMIT", "FanCell", "MixtureArrays", "edge_cell", "fan_cell", "mixture_arrays"]
+__all__ = ["MIX_OK", "MIX_SPLIT_LIMIT", "FanCell", "MixtureArrays", "edge_cell", "fan_cell", "kernel_inverse",
+           "mixture_arrays"]
 
 #: What :func:`fan_cell` and :func:`edge_cell` return as their code: done, or the split limit met where the
 #: largest rule misses its bound (the reference then raises DensityError).
@@ -77,6 +78,20 @@ class MixtureArrays(tuple):
     __slots__ = ()
 
 
+def kernel_inverse(inv: NDArray[np.float64], covs: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The inverse covariances ``(..., 2, 2)`` as the kernel reads them, shape ``(..., 4)``: ``a, b, c`` of
+    ``a x^2 + 2 b x y + c y^2`` and ``1 / sqrt(cov_yy)``, the whitener's ``r22`` (from the inverse it would cancel
+    by ``cond eps``).
+
+    Examples
+    --------
+    >>> kernel_inverse(np.array([[[0.25, 0.0], [0.0, 1.0]]]), np.array([[[4.0, 0.0], [0.0, 1.0]]])).tolist()
+    [[0.25, 0.0, 1.0, 1.0]]
+    """
+    return np.ascontiguousarray(np.stack([inv[..., 0, 0], inv[..., 0, 1], inv[..., 1, 1],
+                                          1.0 / np.sqrt(covs[..., 1, 1])], -1))
+
+
 def mixture_arrays(density: GaussianMixture) -> MixtureArrays:
     """A :class:`~coverage_ctrl.GaussianMixture`'s parameters as the compiled quadrature reads them.
 
@@ -92,9 +107,7 @@ def mixture_arrays(density: GaussianMixture) -> MixtureArrays:
     >>> inv.tolist(), sigma.round(6).tolist(), par.tolist()[::3]
     ([[100.0, 0.0, 100.0, 10.0]], [0.1], [0.1, 1.0])
     """
-    # the 4th column, 1 / sqrt(cov_yy), is the whitener's r22 (from the inverse it would cancel: cond eps)
-    inv = np.ascontiguousarray(np.stack([density._inv[:, 0, 0], density._inv[:, 0, 1], density._inv[:, 1, 1],
-                                         1.0 / np.sqrt(density.covs[:, 1, 1])], 1))
+    inv = kernel_inverse(density._inv, density.covs)
     with np.errstate(divide="ignore"):
         log_base = float(np.log(density.base))
     par = np.array([float(density.base), log_base, float(density.rtol), float(len(density.means))])

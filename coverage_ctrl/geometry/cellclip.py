@@ -1096,6 +1096,29 @@ class DensityStack:
         return cls(kind=np.array([p[0] for p in parts], dtype=np.int64), means=means, inv=inv, log_norm=log_norm,
                    sigma=sigma, par=np.array([p[2] for p in parts]))
 
+    def with_rows(self, rows: NDArray[np.intp], means: NDArray[np.float64], inv: NDArray[np.float64],
+                  log_norm: NDArray[np.float64], sigma: NDArray[np.float64]) -> DensityStack:
+        """A copy in which runs ``rows`` (mixtures already, with the same ``base``, ``rtol`` and number of
+        components) take the mixture arrays ``means (P, k, 2)``, ``inv (P, k, 4)``, ``log_norm (P, k)``,
+        ``sigma (P, k)``, ``k <= K`` (a moving mixture's snapshot: :class:`~.moving.MovingMixtureStack`).
+
+        Examples
+        --------
+        >>> from coverage_ctrl import GaussianMixture
+        >>> ds = DensityStack.of([GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0])])
+        >>> moved = ds.with_rows(np.array([0]), ds.means + 1.0, ds.inv, ds.log_norm, ds.sigma)
+        >>> moved.means[0, 0].tolist(), ds.means[0, 0].tolist()
+        ([1.5, 1.5], [0.5, 0.5])
+        """
+        k = means.shape[1]
+        if k > self.means.shape[1] or not np.all(self.kind[rows] == 1) or np.any(self.par[rows, 3] > k):
+            raise ValueError(f"with_rows replaces mixtures' arrays of at most K = {self.means.shape[1]} components "
+                             f"with as many components as they have; got k = {k} for runs {rows.tolist()}")
+        out = {name: getattr(self, name).copy() for name in ("means", "inv", "log_norm", "sigma")}
+        for name, new in (("means", means), ("inv", inv), ("log_norm", log_norm), ("sigma", sigma)):
+            out[name][rows, :k] = new
+        return DensityStack(kind=self.kind, par=self.par, **out)
+
 
 def _grid_limits(budget: bool) -> NDArray[np.int64]:
     """What the grid kernel reads as its limits: :data:`GRID_BUDGET` and :data:`GRID_RING_MAX`, or none."""

@@ -183,13 +183,23 @@ def _covariance_terms(covs: NDArray[np.float64]) -> tuple[NDArray[np.float64], .
         eig = np.stack([det / big, big], axis=1) * scale[:, None]
         inv = np.stack([np.stack([c, -b], -1), np.stack([-b, a], -1)], -2) / (det * scale)[:, None, None]
         log_det = np.log(det) + 2 * np.log(scale)
-    for k in range(len(covs)):
-        if not (a[k] > 0 and det[k] > 0):
+    definite = (a > 0) & (det > 0)
+    finite = np.isfinite(inv).all(axis=(1, 2)) & np.isfinite(eig).all(axis=1) & np.isfinite(log_det)
+    bad = np.flatnonzero(~(definite & finite))  # vectorised: a batch checks every run's components each step
+    if bad.size:
+        k = int(bad[0])
+        if not definite[k]:
             raise ValueError(f"covs[{k}] must be positive definite; eigenvalues {eig[k].tolist()}")
-        if not (np.all(np.isfinite(inv[k])) and np.all(np.isfinite(eig[k])) and np.isfinite(log_det[k])):
-            raise ValueError(f"covs[{k}]'s inverse or eigenvalues are not finite floats (eigenvalues "
-                             f"{eig[k].tolist()}): scale the problem's lengths")
+        raise ValueError(f"covs[{k}]'s inverse or eigenvalues are not finite floats (eigenvalues "
+                         f"{eig[k].tolist()}): scale the problem's lengths")
     return inv, log_det, eig
+
+
+def _log_norm(weights: NDArray[np.float64], log_det: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``log(w_k N_k)``, the log of each component's weight over its normalisation ``2 pi sqrt(det)`` (any
+    shape; ``-inf`` for a weight of 0)."""
+    with np.errstate(divide="ignore"):
+        return np.log(weights) - np.log(2 * np.pi) - 0.5 * log_det
 
 
 def _check_quadrature(degree: int, refine: int) -> None:
@@ -351,8 +361,8 @@ class GaussianMixture:
             object.__setattr__(self, "degree", 10 if self.degree is None else self.degree)
             object.__setattr__(self, "refine", 1 if self.refine is None else self.refine)
             _check_quadrature(self.degree, self.refine)
-        with np.errstate(divide="ignore", over="ignore"):
-            log_norm = np.log(weights) - np.log(2 * np.pi) - 0.5 * log_det
+        log_norm = _log_norm(weights, log_det)
+        with np.errstate(over="ignore"):
             norm = np.exp(log_norm)
         if not np.all(np.isfinite(norm)):  # the quadrature's DensityError check is skipped in adaptive mode
             bad = int(np.flatnonzero(~np.isfinite(norm))[0])

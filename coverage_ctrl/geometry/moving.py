@@ -33,12 +33,23 @@ from numpy.typing import ArrayLike, NDArray
 from .._common.errors import DensityError
 from .._common.validation import as_points, check_finite, describe_indices, is_real
 from ._mixture import fan_moments
-from .density import Density, FunctionDensity, GaussianMixture, Uniform, _check_quadrature, density_values
+from ._mixture_jit import kernel_inverse
+from .density import (
+    Density,
+    FunctionDensity,
+    GaussianMixture,
+    Uniform,
+    _check_quadrature,
+    _covariance_terms,
+    _log_norm,
+    density_values,
+)
 from .quadrature import triangle_rule
 from .tessellation import Tessellation
 
 __all__ = ["MASS_CHECK_RTOL", "SNAPSHOT_CACHE", "UNIFORM_RATE_DEGREE", "CentroidRate", "MovingFunctionDensity",
-           "MovingGaussianMixture", "TimeVaryingDensity", "centroid_rate", "density_at", "density_life", "is_moving"]
+           "MovingGaussianMixture", "MovingMixtureStack", "SnapshotArrays", "TimeVaryingDensity", "centroid_rate",
+           "density_at", "density_life", "is_moving"]
 
 #: How many snapshots a :class:`MovingGaussianMixture` keeps (the latest times; a run asks for each time several
 #: times: the tessellation, the rate, the recorded H).
@@ -327,6 +338,99 @@ class MovingGaussianMixture:
             drift = (a * dx + b * dy) * vx + (b * dx + c * dy) * vy  # d^T S^-1 m'
             out += np.exp(lk - 0.5 * quad) * (drift + g * (0.5 * quad - 1.0))
         return out
+
+
+class SnapshotArrays(NamedTuple):
+    """The kernel's arrays of many moving mixtures' snapshots at one time (:meth:`MovingMixtureStack.at`), as
+    :func:`~coverage_ctrl.geometry._mixture_jit.mixture_arrays` gives them for one snapshot, stacked over the
+    mixtures and padded to ``K`` components (padding: ``log_norm = -inf``).
+
+    Examples
+    --------
+    >>> g = MovingGaussianMixture([[0.0, 0.0]], [4.0 * np.eye(2)], [1.0], growth=[1.0])
+    >>> MovingMixtureStack.of([g]).at(1.0).sigma.tolist()   # the covariance doubled: sqrt(8)
+    [[2.8284271247461903]]
+    """
+
+    means: NDArray[np.float64]  #: (P, K, 2)
+    inv: NDArray[np.float64]  #: (P, K, 4)
+    log_norm: NDArray[np.float64]  #: (P, K)
+    sigma: NDArray[np.float64]  #: (P, K)
+
+
+@dataclass(frozen=True, eq=False)
+class MovingMixtureStack:
+    """Many adaptive :class:`MovingGaussianMixture` (one per run of a batch), their snapshots' kernel arrays at
+    any time in one vectorised evaluation: what ``mixture_arrays(density.at(t))`` gives each, bit for bit (the
+    same element-wise operations, and the covariances' terms from the same
+    :func:`~coverage_ctrl.geometry.density._covariance_terms`), without building ``P`` snapshots a step.
+
+    Attributes
+    ----------
+    means, velocities : (P, K, 2)
+    covs : (P, K, 2, 2)
+    weights, radii, angular_rates, phases, growth : (P, K)
+        The mixtures' parameters, padded to ``K`` components (padding: weight 0, unit covariance, no motion).
+
+    Examples
+    --------
+    >>> g = MovingGaussianMixture([[0.0, 0.0]], [np.eye(2)], [1.0], velocities=[[1.0, 0.0]], growth=[1.0])
+    >>> h = MovingGaussianMixture([[1.0, 1.0], [2.0, 2.0]], [np.eye(2)] * 2, [1.0, 2.0])
+    >>> arr = MovingMixtureStack.of([g, h]).at(1.0)
+    >>> arr.means[0].tolist(), arr.inv[0, 0].tolist(), bool(np.isneginf(arr.log_norm[0, 1]))
+    ([[1.0, 0.0], [0.0, 0.0]], [0.5, 0.0, 0.5, 0.7071067811865475], True)
+    >>> from coverage_ctrl.geometry._mixture_jit import mixture_arrays
+    >>> bool(np.array_equal(arr.inv[0, :1], mixture_arrays(g.at(1.0))[1]))  # (means, inv, log_norm, sigma, par)
+    True
+    """
+
+    means: NDArray[np.float64]
+    covs: NDArray[np.float64]
+    weights: NDArray[np.float64]
+    velocities: NDArray[np.float64]
+    radii: NDArray[np.float64]
+    angular_rates: NDArray[np.float64]
+    phases: NDArray[np.float64]
+    growth: NDArray[np.float64]
+
+    @classmethod
+    def of(cls, densities: list[MovingGaussianMixture]) -> MovingMixtureStack:
+        """Stack ``densities`` (each a :class:`MovingGaussianMixture` in adaptive mode)."""
+        bad = [i for i, d in enumerate(densities) if type(d) is not MovingGaussianMixture or d.degree is not None
+               or d.refine is not None]
+        if bad:
+            raise TypeError(f"MovingMixtureStack takes adaptive MovingGaussianMixture densities; densities[{bad[0]}] "
+                            f"is a {type(densities[bad[0]]).__name__} (use its at(t))")
+        P, K = len(densities), max([len(d.means) for d in densities] + [1])
+        out = {"means": np.zeros((P, K, 2)), "covs": np.tile(np.eye(2), (P, K, 1, 1)), "weights": np.zeros((P, K)),
+               "velocities": np.zeros((P, K, 2)), "radii": np.zeros((P, K)), "angular_rates": np.zeros((P, K)),
+               "phases": np.zeros((P, K)), "growth": np.zeros((P, K))}
+        for i, d in enumerate(densities):
+            for name, arr in out.items():
+                arr[i, :len(d.means)] = getattr(d, name)
+        return cls(**out)
+
+    def at(self, t: float) -> SnapshotArrays:
+        """The snapshots' kernel arrays at time ``t`` (s); :class:`ValueError` where a covariance scale
+        ``1 + growth t`` is not positive, or a snapshot's covariance is not one
+        :class:`~coverage_ctrl.GaussianMixture` takes (its message names a component of the stack: build that
+        mixture's snapshot with ``at(t)`` for its own)."""
+        t = _time(t)
+        s = 1.0 + self.growth * t
+        if not np.all(s > 0):
+            raise ValueError(f"t={t!r} s is outside a density's life: a covariance scale 1 + growth t is "
+                             f"{float(s[~(s > 0)][0])!r}")
+        # MovingGaussianMixture.mean_at and .at, element-wise over the stack
+        ang = self.angular_rates * t + self.phases
+        circle = np.stack([np.cos(ang) - np.cos(self.phases), np.sin(ang) - np.sin(self.phases)], axis=-1)
+        means = self.means + self.velocities * t + self.radii[..., None] * circle
+        covs = self.covs * s[..., None, None]
+        P, K = self.weights.shape
+        inv, log_det, eig = _covariance_terms(covs.reshape(P * K, 2, 2))
+        return SnapshotArrays(means=np.ascontiguousarray(means),
+                              inv=kernel_inverse(inv.reshape(P, K, 2, 2), covs),
+                              log_norm=_log_norm(self.weights, log_det.reshape(P, K)),
+                              sigma=np.sqrt(eig[:, 0]).reshape(P, K))
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,8 +14,14 @@ agents (:func:`run_group`); every other run goes through the reference loop of
 * its density is uniform (any number of agents: above
   :data:`~coverage_ctrl.geometry.cellclip.CLIP_MAX_AGENTS` the kernel takes candidates from a grid) or an
   adaptive :class:`~coverage_ctrl.GaussianMixture` (up to ``CLIP_MAX_AGENTS`` agents; the compiled quadrature of
-  :mod:`coverage_ctrl.geometry._mixture_jit`, with the density's ``rtol``);
+  :mod:`coverage_ctrl.geometry._mixture_jit`, with the density's ``rtol``), or a moving density whose snapshots
+  (``density.at(t)``) are adaptive mixtures, e.g. :class:`~coverage_ctrl.MovingGaussianMixture` (the snapshot at
+  each step's time, as the reference loop takes it; a snapshot the kernel does not take, or that raises, sends the
+  run to the reference loop, which reports it);
 * it has no imperfections.
+
+:func:`batch_obstacles` is the one list of what the engine does not take: for a run, each reason it goes to the
+reference loop (and what ``engine="batch"`` names in its error).
 
 :func:`~coverage_ctrl.simulate` itself sends a supported run here as a batch of one, so
 a run's result does not depend on the company it is run in: every operation of the
@@ -43,13 +49,23 @@ from .._common.errors import ControllerFailure
 from .._common.progress import Progress
 from ..control.dynamics import AgentModel
 from ..control.problem import Scenario
-from ..geometry.cellclip import OUTSIDE, ClipCells, DensityStack, RegionStack, clip_into, clip_supported
-from ..geometry.density import Uniform
+from ..geometry.cellclip import (
+    CLIP_MAX_AGENTS,
+    OUTSIDE,
+    ClipCells,
+    DensityStack,
+    RegionStack,
+    clip_into,
+    clip_supported,
+    polygon_supported,
+)
+from ..geometry.density import Density, Uniform
+from ..geometry.moving import MovingGaussianMixture, MovingMixtureStack, density_at, is_moving
 from .imperfections import Imperfections
 from .outcome import SimulationResult, Status, StatusCode, _left_region, check_inputs
 
-__all__ = ["ENGINES", "GroupKey", "PointwiseObservation", "Run", "controller_key", "is_pointwise", "run_group",
-           "supported"]
+__all__ = ["ENGINES", "GroupKey", "PointwiseObservation", "Run", "batch_obstacles", "controller_key", "is_pointwise",
+           "run_group", "supported"]
 
 #: The values of ``engine``: ``"auto"`` (the batch engine where supported), ``"reference"``, ``"batch"``
 #: (as ``"auto"``, but an unsupported run is an error).
@@ -125,8 +141,75 @@ def is_pointwise(controller: Any) -> bool:
     return "pointwise" in vars(type(controller)) and bool(getattr(controller, "pointwise", False))
 
 
+def batch_obstacles(scenario: Scenario, controller: Any, imperfections: Imperfections | None, barrier: str = "unit",
+                    integrator: str = "exact") -> tuple[str, ...]:
+    """Why the batch engine does not take this run, one reason per obstacle; empty where it takes it.
+
+    The one list of what the engine cannot take (see the module docstring): :func:`supported`,
+    :func:`~coverage_ctrl.simulate` and :func:`~coverage_ctrl.simulate_batch` all ask it, and ``engine="batch"``
+    names its reasons when it refuses a run.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    controller : Controller
+    imperfections : Imperfections or None
+    barrier : str, optional
+        The controller's declared wall normalisation (the engine computes the unit barrier only).
+    integrator : str, optional
+        ``"exact"`` (the engine's) or ``"euler"``.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> from coverage_ctrl import BLFController, CBFFilter, Imperfections, scenarios
+    >>> batch_obstacles(scenarios.moving_gaussian(), BLFController(), None)
+    ()
+    >>> for why in batch_obstacles(scenarios.paper(), CBFFilter(BLFController()), Imperfections(delay=2)):
+    ...     print(why)
+    the controller (CBFFilter) does not declare pointwise = True in its own class
+    it has imperfections (delay=2), which only the reference loop applies
+    """
+    out = []
+    if not is_pointwise(controller):
+        out.append(f"the controller ({type(controller).__name__}) does not declare pointwise = True in its own class")
+    if imperfections is not None and not imperfections.ideal:
+        out.append(f"it has imperfections ({_imperfect_fields(imperfections)}), which only the reference loop "
+                   f"applies")
+    density = scenario.density
+    try:
+        snap = density_at(density, 0.0) if is_moving(density) else density
+    except (ArithmeticError, TypeError, ValueError) as exc:  # the reference loop reports it, in its words
+        snap, out = None, [*out, f"its density's snapshot at t = 0 raised {type(exc).__name__}"]
+    if snap is not None:
+        what = f"{type(density).__name__}'s snapshots ({type(snap).__name__})" if snap is not density else \
+            type(density).__name__
+        if not isinstance(snap, Density) or not polygon_supported(snap):
+            out.append(f"its density ({what}) is neither uniform nor an adaptive GaussianMixture")
+        elif type(snap) is not Uniform and scenario.n > CLIP_MAX_AGENTS:
+            out.append(f"its density ({what}) is a Gaussian mixture and it has {scenario.n} agents; the mixture "
+                       f"kernel takes at most CLIP_MAX_AGENTS = {CLIP_MAX_AGENTS}")
+        elif not clip_supported(scenario.region, snap, scenario.n):
+            out.append("the clip kernel does not take its region or its number of agents")
+    if barrier != "unit":
+        out.append(f"its controller declares the barrier {barrier!r} (the engine computes the unit barrier)")
+    if integrator != "exact":
+        out.append(f"it asks for the {integrator!r} integrator (the engine integrates exactly)")
+    return tuple(out)
+
+
+def _imperfect_fields(imp: Imperfections) -> str:
+    """The fields of ``imp`` that differ from the ideal run's, as ``name=value``."""
+    ideal = Imperfections()
+    return ", ".join(f"{f.name}={getattr(imp, f.name)!r}" for f in dataclasses.fields(imp)
+                     if f.name != "seed" and getattr(imp, f.name) != getattr(ideal, f.name))
+
+
 def supported(scenario: Scenario, controller: Any, imperfections: Imperfections | None) -> bool:
-    """Whether the batch engine runs this (see the module docstring).
+    """Whether the batch engine runs this: :func:`batch_obstacles` finds none (see the module docstring).
 
     Parameters
     ----------
@@ -143,8 +226,7 @@ def supported(scenario: Scenario, controller: Any, imperfections: Imperfections 
     >>> supported(s, BLFController(), Imperfections(noise_z=0.01))
     False
     """
-    return ((imperfections is None or imperfections.ideal) and is_pointwise(controller)
-            and clip_supported(scenario.region, scenario.density, scenario.n))
+    return not batch_obstacles(scenario, controller, imperfections)
 
 
 def controller_key(controller: Any) -> tuple:
@@ -294,7 +376,12 @@ class _Group:
         self.stack = RegionStack.of([s.region for s in scen])
         uniform = [type(s.density) is Uniform for s in scen]
         self.phi = np.array([float(s.density.value) if u else 1.0 for s, u in zip(scen, uniform, strict=True)])
-        self.densities = None if all(uniform) else DensityStack.of([s.density for s in scen])
+        self.moving = np.array([is_moving(s.density) for s in scen])
+        # moving mixtures whose snapshots' arrays come from one vectorised evaluation a step (the others: at(t))
+        self.tracked = np.array([type(s.density) is MovingGaussianMixture and s.density.degree is None
+                                 and s.density.refine is None for s in scen])
+        self.track = MovingMixtureStack.of([s.density for s, k in zip(scen, self.tracked, strict=True) if k]) \
+            if self.tracked.any() else None
         self.v, self.omega0, self.w_max = (np.concatenate([getattr(s, f) for s in scen])
                                            for f in ("v", "omega0", "w_max"))
         self.pose, self.z = self.model.initial(np.concatenate([s.pose0 for s in scen]), self.v, self.omega0)
@@ -311,11 +398,54 @@ class _Group:
         self.exits: dict[int, tuple] = {}  # run -> the sample just after it left the region
         self.live = np.ones(R, dtype=bool)
         self.fallback = np.zeros(R, dtype=bool)
+        self.densities = None if all(uniform) else self.snapshots(0.0)
         self.status = [Status(StatusCode.COMPLETED, f"ran {self.n_steps} steps of dt={self.dt:g} s")] * R
         self.cells = ClipCells.empty(R, N)
         self.v_tol, self.v_dot, self.finite = np.zeros(R), np.zeros(R), np.ones(R, dtype=bool)
         self.g_prev = self.zdot_prev = np.zeros((self.M, 2))
         self.u_prev = np.zeros(0)
+
+    def snapshots(self, t: float) -> DensityStack:
+        """The runs' densities at time ``t`` for the kernel: a moving one's snapshot ``density.at(t)`` (the
+        tracked mixtures' arrays from :class:`~coverage_ctrl.geometry.moving.MovingMixtureStack`, the same bits).
+        A live run whose snapshot raises or is not one the kernel takes goes to the reference loop (which reports
+        it); a run that has stopped gets a uniform stand-in, whose cells nobody reads."""
+        arr = None
+        if self.track is not None and t:  # at t = 0 every run's snapshot is built and checked as the reference's
+            try:
+                arr = self.track.at(t)
+            except ValueError:  # a snapshot GaussianMixture refuses: each run finds its own below
+                arr = None
+        tracked = self.tracked if arr is not None else np.zeros_like(self.tracked)
+        if arr is not None and not (self.moving & ~tracked).any():
+            stack = self.first
+        else:
+            dens: list[Density] = []
+            for r, s in enumerate(self.runs):
+                d = s.scenario.density
+                if tracked[r]:
+                    d = self.first_snapshot[r]  # a stand-in of the right shape: its arrays are replaced below
+                elif self.moving[r]:
+                    d = self._snapshot(r, t) if self.live[r] else Uniform()
+                dens.append(d)
+            stack = DensityStack.of(dens)
+            if not t:
+                self.first, self.first_snapshot = stack, dens
+        if arr is not None:
+            rows = np.flatnonzero(self.tracked)
+            keep = stack.kind[rows] == 1  # not a run whose first snapshot already sent it to the reference loop
+            stack = stack.with_rows(rows[keep], *(a[keep] for a in arr))
+        return stack
+
+    def _snapshot(self, r: int, t: float) -> Density:
+        """Run ``r``'s moving density at ``t``, or a uniform stand-in where the reference loop must take the run."""
+        try:
+            d = density_at(self.runs[r].scenario.density, t)
+        except (ArithmeticError, TypeError, ValueError):
+            d = None
+        if not (isinstance(d, Density) and polygon_supported(d)):
+            self.fallback[r], self.live[r], d = True, False, Uniform()
+        return d
 
     def flagged(self, step: int, t: float) -> None:
         """Runs whose cells failed a check: a centre left the region (after a step), or the reference decides."""
@@ -352,6 +482,10 @@ class _Group:
     def sample(self, step: int) -> NDArray[np.float64] | None:
         """Observe, ask the controller and record at ``step``; the inputs, or ``None`` to stop every run."""
         t = step * self.dt
+        if step and self.moving.any():
+            self.densities = self.snapshots(t)
+            if not self.live.any():
+                return None
         if clip_into(self.cells, self.z, self.stack, self.phi, densities=self.densities):
             self.flagged(step, (step - 1) * self.dt + self.dt)  # the end of the step just taken, as simulate has it
             if not self.live.any():

@@ -44,10 +44,9 @@ from ..control.declared import (
 )
 from ..control.dynamics import INTEGRATORS, AgentModel, agent_model
 from ..control.problem import Observation, Scenario
-from ..geometry.cellclip import CLIP_MAX_AGENTS
 from ..geometry.moving import density_at
 from ..geometry.tessellation import tessellate
-from .ensemble import ENGINES, Run, run_group, supported
+from .ensemble import ENGINES, Run, batch_obstacles, run_group
 from .imperfections import Channel, Imperfections
 from .outcome import STATUS_CODES, SimulationResult, Status, StatusCode, _left_region, check_inputs
 from .plan import run_plan
@@ -305,14 +304,15 @@ def simulate(
         ideal run, unchanged bit for bit).
     engine : {"auto", "reference", "batch"}, optional
         ``"auto"`` (default) runs a pointwise controller on a uniform density or an adaptive Gaussian mixture
-        (up to 48 agents) with no imperfections in the compiled batch engine, as a batch of one
+        (up to 48 agents; a moving one too) with no imperfections in the compiled batch engine, as a batch of one
         (:mod:`coverage_ctrl.simulation.ensemble`: the same semantics, and the same result whatever batch a run
         is in), and everything else in the reference loop, whose cells come from the public
         :func:`~coverage_ctrl.tessellate` (its compiled clip kernel where it applies); ``"reference"`` always
         takes the reference loop, on the reference partition (``tessellate(..., engine="reference")``): an
         oracle that shares no compiled kernel with the batch engine; ``"batch"`` raises a ``ValueError`` for a
         run the engine does not support (checked before it starts); a run the engine flags while running is
-        still finished by the reference loop, from the start. ``result.engine`` says which produced the result.
+        still finished by the reference loop, from the start. ``result.engine`` says which produced the result;
+        :func:`~coverage_ctrl.simulation.ensemble.batch_obstacles` says why a run is not the engine's.
     integrator : {"exact", "euler"}, optional
         ``"exact"`` (default): each held input is integrated exactly (arcs for unicycles), so that any
         violation is the controller's. ``"euler"``: forward Euler as the authors' code does (the
@@ -366,20 +366,22 @@ def simulate(
     _check_engine(engine)
     declared = _declared(scenario, controller, integrator)
     if engine != "reference":
-        if _batchable(scenario, controller, imp, declared, integrator):
+        why = _obstacles(scenario, controller, imp, declared, integrator)
+        if not why:
             res = run_group([Run(scenario, controller, dt, n_steps, model, imp, record_every)], progress)[0]
             if res is not None:
                 return _stamp(res, declared, integrator)
         elif engine == "batch":
-            raise ValueError(_unsupported("the run"))
+            raise ValueError(_unsupported("the run", why))
     return _stamp(_reference(scenario, controller, dt, n_steps, model, imp, record_every, progress,
                              declared.barrier, integrator, _partition(engine)), declared, integrator)
 
 
-def _batchable(scenario: Scenario, controller: Any, imp: Imperfections, declared: Declared, integrator: str) -> bool:
-    """Whether the batch engine takes the run: :func:`~coverage_ctrl.simulation.ensemble.supported`, the unit
-    barrier and exact integration."""
-    return declared.barrier == "unit" and integrator == "exact" and supported(scenario, controller, imp)
+def _obstacles(scenario: Scenario, controller: Any, imp: Imperfections, declared: Declared,
+               integrator: str) -> tuple[str, ...]:
+    """Why the batch engine does not take the run (:func:`~coverage_ctrl.simulation.ensemble.batch_obstacles`,
+    with the controller's declared barrier); empty where it takes it."""
+    return batch_obstacles(scenario, controller, imp, declared.barrier, integrator)
 
 
 def _partition(engine: str) -> str:
@@ -393,12 +395,10 @@ def _check_engine(engine: Any) -> None:
         raise ValueError(f"engine must be one of {ENGINES}; got {engine!r}")
 
 
-def _unsupported(what: str) -> str:
-    return (f"{what} is not supported by the batch engine: it needs a controller whose class declares "
-            f"pointwise = True, a uniform density (or an adaptive GaussianMixture of at most {CLIP_MAX_AGENTS} "
-            f"agents), no imperfections, the unit barrier and exact integration; use "
-            f"engine='auto' to send it through the "
-            f"reference loop")
+def _unsupported(what: str, reasons: tuple[str, ...]) -> str:
+    return (f"{what} is not supported by the batch engine: {'; '.join(reasons)} "
+            f"(coverage_ctrl.simulation.ensemble.batch_obstacles lists what it takes); use engine='auto' to send it "
+            f"through the reference loop")
 
 
 def _reference(scenario: Scenario, controller: Any, dt: float, n_steps: int, model: AgentModel, imp: Imperfections,
@@ -579,10 +579,13 @@ def simulate_batch(
     groups: dict[tuple, list[int]] = {}
     keys: dict[int, tuple] = {}  # the controllers' keys, once per object (runs hold them alive meanwhile)
     for i, run in enumerate(runs):
-        if engine != "reference" and _batchable(run.scenario, run.controller, run.imperfections, decls[i], integrator):
+        if engine == "reference":
+            continue
+        why = _obstacles(run.scenario, run.controller, run.imperfections, decls[i], integrator)
+        if not why:
             groups.setdefault(run.group_key(keys), []).append(i)
         elif engine == "batch":
-            raise ValueError(_unsupported(f"run {i}"))
+            raise ValueError(_unsupported(f"run {i}", why))
     for idx in groups.values():
         for i, res in zip(idx, run_group([runs[i] for i in idx], progress), strict=True):
             results[i] = res
