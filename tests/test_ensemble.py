@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import replace
 
 import numpy as np
@@ -16,6 +17,7 @@ from coverage_ctrl import (
     MovingGaussianMixture,
     NaiveClip,
     Region,
+    RobotariumLloyd,
     Scenario,
     TVDCentralised,
     UnsaturatedUnicycle,
@@ -415,7 +417,8 @@ def test_batch_obstacles_name_every_reason_a_run_is_the_reference_loops():
     why = batch_obstacles(s, CBFFilter(BLFController()), Imperfections(noise_z=0.5, failed_agents=(1,), seed=3),
                           barrier="diameter", integrator="euler")
     assert why == ("the controller (CBFFilter) does not declare pointwise = True in its own class",
-                   "it has imperfections (noise_z=0.5, failed_agents=(1,)), which only the reference loop applies",
+                   "it has imperfections of what the controller sees (noise_z=0.5), which only the reference loop "
+                   "applies",
                    "its controller declares the barrier 'diameter' (the engine computes the unit barrier)",
                    "it asks for the 'euler' integrator (the engine integrates exactly)")
     g = GaussianMixture([[0.5, 0.5]], [0.1 * np.eye(2)], [1.0], base=1e-3)
@@ -425,3 +428,70 @@ def test_batch_obstacles_name_every_reason_a_run_is_the_reference_loops():
         "CLIP_MAX_AGENTS = 48",)
     with pytest.raises(ValueError, match=r"run 0 is not supported by the batch engine: the controller \(CBFFilter\)"):
         simulate_batch([s], CBFFilter(BLFController()), dt=0.05, duration=0.5, engine="batch")
+
+
+# --- imperfections of what the robots do (issue 27) -----------------------------------------------------------------
+
+ACTUATION = [Imperfections(delay=3), Imperfections(failed_agents=(1, 4), failure_time=0.7),
+             Imperfections(failed_agents=(0,), failure_time=0.3, failure_mode="freeze"),
+             Imperfections(turn_rate_scale=0.6),
+             Imperfections(delay=2, failed_agents=(2,), failure_time=0.5, failure_mode="freeze", turn_rate_scale=0.8),
+             Imperfections(delay=500), Imperfections()]
+
+
+def _pointwise_off(controller):
+    """The same law in a class that does not declare ``pointwise``: the reference loop runs it, its Channel applying
+    the imperfections."""
+    cls = type(f"Reference{type(controller).__name__}", (type(controller),), {})
+    return cls(**{f.name: getattr(controller, f.name) for f in dataclasses.fields(controller) if f.init})
+
+
+@pytest.mark.parametrize("controller", [BLFController(), LloydIntegrator(1.0), RobotariumLloyd()],
+                         ids=["unicycle", "integrator", "diff-drive"])
+def test_the_engine_applies_delays_failures_and_weaker_bounds_as_the_reference_channel(controller):
+    # the engine's actuation (delay line, failures, clipped turn rates) against the reference loop's Channel: the
+    # same states, inputs held and commanded, centroids and H bit for bit (V to rounding: the loops sum it apart)
+    scs = [scenarios.robotarium(6, seed=k) if isinstance(controller, RobotariumLloyd) else scenarios.sim6(seed=k)
+           for k in range(len(ACTUATION))]
+    out = simulate_batch(scs, controller, dt=0.05, duration=2.0, imperfections=ACTUATION)
+    assert [r.engine for r in out] == ["batch"] * len(scs)
+    ref_ctrl = _pointwise_off(controller)
+    for s, imp, res in zip(scs, ACTUATION, out, strict=True):
+        ref = simulate(s, ref_ctrl, dt=0.05, duration=2.0, imperfections=imp)
+        assert ref.engine == "reference" and res.status == ref.status
+        for f in ("t", "pose", "z", "u", "centroid", "H"):
+            assert np.array_equal(getattr(res, f), getattr(ref, f), equal_nan=True), (imp, f)
+        # the smallest slack: the kernel's and Region.slack's, to rounding
+        assert np.nanmax(np.abs(res.min_slack - ref.min_slack)) <= 1e-12 * s.region.diameter
+        assert (res.u_command is None) == (ref.u_command is None) == imp.ideal
+        if not imp.ideal:
+            assert np.array_equal(res.u_command, ref.u_command, equal_nan=True)
+            if res.agent != "integrator" or imp.delay or imp.failed_agents:  # an integrator does not turn
+                assert not np.array_equal(res.u, res.u_command)  # the imperfection acted (the test can fail)
+        close(res, ref, 1e-12)
+        same(res, simulate(s, controller, dt=0.05, duration=2.0, imperfections=imp))  # alone: the same run
+
+
+def test_a_delayed_run_that_leaves_records_the_exit_as_the_reference_loop():
+    s, imp = scenarios.paper(), Imperfections(delay=4, turn_rate_scale=0.9)
+    eng = simulate(s, UnsaturatedUnicycle(1e-3), dt=0.05, duration=40.0, imperfections=imp)
+    ref = simulate(s, _pointwise_off(UnsaturatedUnicycle(1e-3)), dt=0.05, duration=40.0, imperfections=imp)
+    assert eng.engine == "batch" and ref.engine == "reference" and str(eng.status.code) == "left_region"
+    assert eng.status == ref.status
+    for f in ("t", "pose", "z", "u", "u_command", "centroid"):
+        assert np.array_equal(getattr(eng, f), getattr(ref, f), equal_nan=True), f
+    assert np.nanmax(np.abs(eng.min_slack - ref.min_slack)) <= 1e-12 * s.region.diameter
+    assert np.isnan(eng.u_command[-1]).all() and not np.isnan(eng.u_command[-2]).any()
+
+
+def test_what_the_controller_sees_stays_the_reference_loops():
+    s = scenarios.sim6(seed=0)
+    for imp in (Imperfections(noise_z=0.5), Imperfections(noise_theta=0.1), Imperfections(message_loss=0.2, delay=1)):
+        assert simulate(s, BLFController(), dt=0.05, duration=0.3, imperfections=imp).engine == "reference"
+        assert batch_obstacles(s, BLFController(), imp)[0].startswith("it has imperfections of what the controller "
+                                                                     "sees")
+    with pytest.raises(ValueError, match=r"run 0 is not supported by the batch engine: it has imperfections of what "
+                                         r"the controller sees \(message_loss=0.2\)"):
+        simulate_batch([s], BLFController(), dt=0.05, duration=0.3, imperfections=Imperfections(message_loss=0.2,
+                                                                                                delay=1),
+                       engine="batch")

@@ -478,7 +478,10 @@ def test_a_sweep_refused_for_memory_writes_nothing(tmp_path):
 
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs Linux /proc to find the workers")
 def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_worker(tmp_path):
-    # issue 23: Ctrl-C on --scheduler local printed 72 lines (worker tracebacks, "Worker process still alive")
+    # issue 23: Ctrl-C on --scheduler local printed 72 lines (worker tracebacks, "Worker process still alive").
+    # The Ctrl-C is sent once a run is stored: a Ctrl-C while the cluster starts is lost (SIGINT is ignored then,
+    # so that the workers inherit it; see _sigint_ignored), and 4 s after the workers appeared was still inside
+    # that window in a loaded full suite (issue 27: the sweep ran to its end and exited 0)
     pytest.importorskip("dask.distributed")
     # runs of 600 s (30 000 steps each): the sweep cannot finish before the Ctrl-C however fast the machine
     # (at 60 s it took 16-19 s here and still finished first once in the full suite)
@@ -493,9 +496,12 @@ def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_wor
             workers = _children(proc.pid)
             time.sleep(0.2)
         assert len(workers) >= 2, "the sweep should have started its cluster"
-        time.sleep(4.0)  # the workers are inside their runs now
+        runs = tmp_path / "o" / "runs"
+        while time.time() < deadline + 120 and not list(runs.glob("*.json")):
+            time.sleep(0.2)
+        assert list(runs.glob("*.json")), "a run should have been stored"
         os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends: the whole foreground group
-        _, err = proc.communicate(timeout=180)  # 60 s passed alone (12-16 s) but not twice in the full suite
+        _, err = proc.communicate(timeout=180)
         assert proc.returncode == 130
         assert err.strip().splitlines() == [f"coverage-ctrl sweep: interrupted; the finished runs are stored in "
                                             f"{tmp_path / 'o'}/runs/ (the same command resumes)"], err
@@ -511,14 +517,18 @@ def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_wor
             os.killpg(proc.pid, signal.SIGKILL)
 
 
-def test_runs_with_an_imperfection_are_batches_of_one_and_ideal_runs_share_batches():
-    # the reference loop gains nothing from a batch: 40 such runs in one kept the progress bar at 0 for 15 min
+def test_runs_with_an_observed_imperfection_are_batches_of_one_and_the_others_share_batches():
+    # the reference loop gains nothing from a batch: 40 such runs in one kept the progress bar at 0 for 15 min;
+    # since issue 27 the engine applies delays, failures and weaker bounds, so those runs batch as ideal ones do
     from coverage_ctrl.apps.sweep import _batches
 
     base = {"controller": "blf-sign", "gain": 1.0, "dt": 0.05, "duration": 10.0, "n": None}
     ideal = [{**base, "seed": s, "imperfection": "none", "level": 0.0} for s in range(6)]
-    noisy = [{**base, "seed": s, "imperfection": "delay", "level": 2.0} for s in range(6)]
-    batches = _batches(ideal + noisy, workers=1)
-    assert sorted(len(b) for b in batches) == [1] * 6 + [2, 2, 2]  # 6 ideal runs in batches of ceil(6 / 4)
-    assert all(len(b) == 1 for b in batches if b[0]["imperfection"] == "delay")
-    assert sorted(id(p) for b in batches for p in b) == sorted(id(p) for p in ideal + noisy)
+    noisy = [{**base, "seed": s, "imperfection": "noise_z", "level": 0.01} for s in range(6)]
+    late = [{**base, "seed": s, "imperfection": "delay", "level": 2.0} for s in range(6)]
+    batches = _batches(ideal + noisy + late, workers=1)
+    # 12 batchable runs in batches of ceil(12 / 4) = 3, per kind
+    assert sorted(len(b) for b in batches) == [1] * 6 + [3] * 4
+    assert all(len(b) == 1 for b in batches if b[0]["imperfection"] == "noise_z")
+    assert all(len({p["imperfection"] for p in b}) == 1 for b in batches)
+    assert sorted(id(p) for b in batches for p in b) == sorted(id(p) for p in ideal + noisy + late)

@@ -60,6 +60,7 @@ from ..analysis.metrics import claim_metrics, summary
 from ..control.declared import Claim, declared_claims, declared_input_limit
 from ..control.problem import Controller, Scenario
 from ..simulation import registry
+from ..simulation.ensemble import OBSERVED
 from ..simulation.imperfections import claim_slacks, imperfection_for
 from ..simulation.plan import MEMORY_SHARE, available_memory, format_bytes, run_plan
 from ..simulation.registry import build_controller, build_scenario
@@ -201,14 +202,16 @@ BATCH_MAX = 64
 def _batches(todo: list[dict[str, Any]], workers: int) -> list[list[dict[str, Any]]]:
     """``todo`` in batches of runs the batch engine can advance together (same controller, dt, horizon, n).
 
-    A run with an imperfection takes the reference loop (the engine cannot take it: gained nothing from a
-    batch), so it is a batch of its own: stored as soon as it ends, and the progress bar moves with it (a batch
-    of 40 such runs of 300 s kept the bar at 0 for a quarter of an hour, and a kill lost them all).
+    A run with an imperfection of what the controller sees (:data:`~coverage_ctrl.simulation.ensemble.OBSERVED`:
+    noise, message loss) takes the reference loop (the engine cannot take it: gained nothing from a batch), so it
+    is a batch of its own: stored as soon as it ends, and the progress bar moves with it (a batch of 40 such runs
+    of 300 s kept the bar at 0 for a quarter of an hour, and a kill lost them all). Delays, failures and a weaker
+    turn-rate bound are the engine's, and batch as ideal runs do.
     """
     groups: dict[tuple, list[dict[str, Any]]] = {}
     alone: list[list[dict[str, Any]]] = []
     for p in todo:
-        if p.get("imperfection") not in (None, "none") and p.get("level"):
+        if p.get("imperfection") in OBSERVED and p.get("level"):  # a sweep's kinds name the fields they set
             alone.append([p])
             continue
         key = (p["controller"], p["gain"], p["dt"], p["duration"], p["n"], p.get("imperfection"))
@@ -413,28 +416,27 @@ def _dask(todo: list[list[dict[str, Any]]], scheduler: str, workers: int,
     # failure, and a worker's death (KilledWorker), reach it through its future. Only CRITICAL prints (found:
     # under load, a worker busy in a run when an interrupted sweep closed the scheduler logged "Failed to
     # communicate with scheduler during heartbeat" with tracebacks, at ERROR)
-    cluster = None
-    if scheduler == "local":
-        with _sigint_ignored():  # the workers inherit it: Ctrl-C reaches this process, which closes them quietly
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   silence_logs=logging.CRITICAL)
-    try:
-        client = Client(cluster if cluster is not None else scheduler, timeout=CONNECT_TIMEOUT)
-    except (OSError, TimeoutError) as exc:
-        if cluster is not None:
-            cluster.close()
-        raise ValueError(f"--scheduler {scheduler!r}: cannot connect to the Dask scheduler: {exc}") from exc
+    cluster = client = None
     finished, futures = False, []
     try:
+        if scheduler == "local":
+            with _sigint_ignored():  # the workers inherit it: Ctrl-C reaches this process, which closes them
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.CRITICAL)
+        try:
+            client = Client(cluster if cluster is not None else scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError) as exc:
+            raise ValueError(f"--scheduler {scheduler!r}: cannot connect to the Dask scheduler: {exc}") from exc
         futures = client.map(worker, todo, pure=False)
         for fut in dask_completed(futures):
             yield fut.result()
         finished = True
     finally:
         with _quiet_dask(not finished):  # interrupted (Ctrl-C, an error): tear down without a word
-            if not finished and futures:
-                client.cancel(futures)
-            client.close()
+            if client is not None:
+                if not finished and futures:
+                    client.cancel(futures)
+                client.close()
             if cluster is not None:
                 cluster.close()
 
@@ -443,7 +445,12 @@ def _dask(todo: list[list[dict[str, Any]]], scheduler: str, workers: int,
 def _sigint_ignored() -> Iterator[None]:
     """SIGINT ignored while processes are started (an ignored signal stays ignored across fork and exec, and
     Python then installs no KeyboardInterrupt handler): Ctrl-C, which a terminal sends to the whole foreground
-    process group, then reaches only this process. No-op off the main thread, where signals cannot be set."""
+    process group, then reaches only this process, which closes the workers quietly. No-op off the main thread,
+    where signals cannot be set.
+
+    Known limit: a Ctrl-C pressed while the cluster starts (a few seconds) is lost, and the sweep goes on until
+    the next one. Holding it instead (SIGINT blocked in this thread while ignored) does not work: threads that
+    exist before the cluster (numpy's BLAS pool) do not block it, take it and drop it (tried in issue 27)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return

@@ -18,7 +18,9 @@ agents (:func:`run_group`); every other run goes through the reference loop of
   (``density.at(t)``) are adaptive mixtures, e.g. :class:`~coverage_ctrl.MovingGaussianMixture` (the snapshot at
   each step's time, as the reference loop takes it; a snapshot the kernel does not take, or that raises, sends the
   run to the reference loop, which reports it);
-* it has no imperfections.
+* it has no imperfection of what the controller sees (:data:`OBSERVED`: sensor noise, message loss); delays,
+  failures and a weaker turn-rate bound are applied by the engine (:class:`_Actuation`), as the reference loop's
+  :class:`~coverage_ctrl.simulation.imperfections.Channel` applies them.
 
 :func:`batch_obstacles` is the one list of what the engine does not take: for a run, each reason it goes to the
 reference loop (and what ``engine="batch"`` names in its error).
@@ -64,8 +66,14 @@ from ..geometry.moving import MovingGaussianMixture, MovingMixtureStack, density
 from .imperfections import Imperfections
 from .outcome import SimulationResult, Status, StatusCode, _left_region, check_inputs
 
-__all__ = ["ENGINES", "GroupKey", "PointwiseObservation", "Run", "batch_obstacles", "controller_key", "is_pointwise",
-           "run_group", "supported"]
+__all__ = ["ENGINES", "OBSERVED", "GroupKey", "PointwiseObservation", "Run", "batch_obstacles", "controller_key",
+           "is_pointwise", "run_group", "supported"]
+
+#: The imperfections of what a controller sees (:class:`~coverage_ctrl.Imperfections`' fields): the batch engine does
+#: not apply them (a run with any goes to the reference loop). It applies the others, of what the robots do with
+#: a command (delay, failures, a weaker turn-rate bound), as :meth:`Channel.apply
+#: <coverage_ctrl.simulation.imperfections.Channel.apply>` does (:class:`_Actuation`).
+OBSERVED = ("noise_z", "noise_theta", "message_loss")
 
 #: The values of ``engine``: ``"auto"`` (the batch engine where supported), ``"reference"``, ``"batch"``
 #: (as ``"auto"``, but an unsupported run is an error).
@@ -168,16 +176,16 @@ def batch_obstacles(scenario: Scenario, controller: Any, imperfections: Imperfec
     >>> from coverage_ctrl import BLFController, CBFFilter, Imperfections, scenarios
     >>> batch_obstacles(scenarios.moving_gaussian(), BLFController(), None)
     ()
-    >>> for why in batch_obstacles(scenarios.paper(), CBFFilter(BLFController()), Imperfections(delay=2)):
+    >>> for why in batch_obstacles(scenarios.paper(), CBFFilter(BLFController()), Imperfections(noise_z=0.5, delay=2)):
     ...     print(why)
     the controller (CBFFilter) does not declare pointwise = True in its own class
-    it has imperfections (delay=2), which only the reference loop applies
+    it has imperfections of what the controller sees (noise_z=0.5), which only the reference loop applies
     """
     out = []
     if not is_pointwise(controller):
         out.append(f"the controller ({type(controller).__name__}) does not declare pointwise = True in its own class")
-    if imperfections is not None and not imperfections.ideal:
-        out.append(f"it has imperfections ({_imperfect_fields(imperfections)}), which only the reference loop "
+    if imperfections is not None and (seen := _imperfect_fields(imperfections, OBSERVED)):
+        out.append(f"it has imperfections of what the controller sees ({seen}), which only the reference loop "
                    f"applies")
     density = scenario.density
     try:
@@ -201,11 +209,10 @@ def batch_obstacles(scenario: Scenario, controller: Any, imperfections: Imperfec
     return tuple(out)
 
 
-def _imperfect_fields(imp: Imperfections) -> str:
-    """The fields of ``imp`` that differ from the ideal run's, as ``name=value``."""
+def _imperfect_fields(imp: Imperfections, names: tuple[str, ...]) -> str:
+    """Those of the fields ``names`` of ``imp`` that differ from the ideal run's, as ``name=value``."""
     ideal = Imperfections()
-    return ", ".join(f"{f.name}={getattr(imp, f.name)!r}" for f in dataclasses.fields(imp)
-                     if f.name != "seed" and getattr(imp, f.name) != getattr(ideal, f.name))
+    return ", ".join(f"{name}={getattr(imp, name)!r}" for name in names if getattr(imp, name) != getattr(ideal, name))
 
 
 def supported(scenario: Scenario, controller: Any, imperfections: Imperfections | None) -> bool:
@@ -362,6 +369,55 @@ def _step_sums(g, g_prev, zdot_prev, u_prev, zdot, u, dt, n, v_tol, v_dot, finit
     return bad
 
 
+class _Actuation:
+    """What the robots of a batch's runs hold, given the commands: each run's actuation delay, failures and weaker
+    turn-rate bound, in :meth:`Channel.apply <coverage_ctrl.simulation.imperfections.Channel.apply>`'s order
+    (delay, then failure, then the bound), vectorised over the runs' agents. An ideal run's command passes
+    unchanged, bit for bit.
+
+    The delay line is a ring of ``min(max delay, steps) + 1`` commands: the command of step ``i - delay_r`` for run
+    ``r``'s agents at step ``i``, the hold input before it exists.
+    """
+
+    def __init__(self, runs: list[Run], model: AgentModel, omega0: NDArray[np.float64],
+                 w_max: NDArray[np.float64]) -> None:
+        N, imps = runs[0].scenario.n, [r.imperfections for r in runs]
+        for imp in imps:
+            imp.check(N)
+        per_agent = lambda f: np.repeat([f(imp) for imp in imps], N)  # noqa: E731 - one run's value, per agent
+        self.hold = model.hold_input(omega0)
+        self.last = self.hold
+        self.delay = per_agent(lambda imp: imp.delay).astype(np.int64)
+        self.ring = int(min(self.delay.max(), runs[0].n_steps)) + 1
+        self.line = np.empty((self.ring, *self.hold.shape)) if self.delay.any() else None
+        self.failed = np.concatenate([np.isin(np.arange(N), imp.failed_agents) for imp in imps])
+        # a step's time is a product k * dt: 3 * 0.3 = 0.8999999999999999 must count as 0.9 (as Channel.apply)
+        self.fail_at = per_agent(lambda imp: imp.failure_time * (1 - 1e-9))
+        self.orbit = per_agent(lambda imp: imp.failure_mode == "orbit")
+        self.weaker = per_agent(lambda imp: imp.turn_rate_scale < 1)
+        self.limit = per_agent(lambda imp: imp.turn_rate_scale) * w_max
+        self.model = model
+
+    def apply(self, u: NDArray[np.float64], step: int, t: float) -> NDArray[np.float64]:
+        """The inputs the robots hold over the next step, given the commands ``u`` (shape ``hold``'s) of step
+        ``step`` at time ``t``."""
+        u = np.array(u, dtype=float, copy=True)
+        extra = (slice(None),) + (None,) * (u.ndim - 1)  # a per-agent mask against (M,) or (M, 2) inputs
+        if self.line is not None:
+            self.line[step % self.ring] = u
+            source = step - self.delay
+            delayed = self.line[source % self.ring, np.arange(len(u))]
+            u = np.where((source >= 0)[extra], delayed, self.hold)
+        down = self.failed & (t >= self.fail_at)
+        if down.any():
+            u[down & self.orbit] = self.hold[down & self.orbit]
+            u[down & ~self.orbit] = self.last[down & ~self.orbit]
+        if self.weaker.any():
+            u = np.where(self.weaker[extra], self.model.limit_turn_rate(u, self.limit), u)
+        self.last = u
+        return u
+
+
 class _Group:
     """The state of runs advancing in lockstep (see :func:`run_group`)."""
 
@@ -392,6 +448,10 @@ class _Group:
         # time-major (sample, run, ...): each sample is one contiguous write per field
         shapes = {"t": (), "pose": (N, 3), "z": (N, 2), "centroid": (N, 2), "u": (N, *extra), "V_k": (N,),
                   "H": (), "min_slack": (), "V_dot": (), "V_tol": ()}
+        self.imperfect = np.array([not r.imperfections.ideal for r in runs])
+        self.actuation = _Actuation(runs, self.model, self.omega0, self.w_max) if self.imperfect.any() else None
+        if self.actuation is not None:  # what the controllers commanded, beside what the robots held
+            shapes["u_command"] = shapes["u"]
         self.rec = {k: np.full((T + 1, R, *shape), np.nan) for k, shape in shapes.items()}
         self.row = 0
         self.rows = np.zeros(R, dtype=np.intp)  # samples recorded per run
@@ -404,6 +464,7 @@ class _Group:
         self.v_tol, self.v_dot, self.finite = np.zeros(R), np.zeros(R), np.ones(R, dtype=bool)
         self.g_prev = self.zdot_prev = np.zeros((self.M, 2))
         self.u_prev = np.zeros(0)
+        self.u_cmd = np.zeros(0)  # the last step's commands (sample)
 
     def snapshots(self, t: float) -> DensityStack:
         """The runs' densities at time ``t`` for the kernel: a moving one's snapshot ``density.at(t)`` (the
@@ -461,8 +522,9 @@ class _Group:
                 self.exits[r] = (t, self.pose[r * N:(r + 1) * N], zr, float(sl.min()))
                 self.status[r] = left
 
-    def record(self, step: int, centroid: NDArray[np.float64], u: NDArray[np.float64]) -> None:
-        """Fill the next sample of every live run."""
+    def record(self, step: int, centroid: NDArray[np.float64], u: NDArray[np.float64],
+               u_cmd: NDArray[np.float64]) -> None:
+        """Fill the next sample of every live run (``u`` held, ``u_cmd`` commanded)."""
         rec, row, R, N, c = self.rec, self.row, self.R, self.N, self.cells
         rec["t"][row] = step * self.dt
         rec["pose"][row] = self.pose.reshape(R, N, 3)
@@ -474,8 +536,12 @@ class _Group:
         rec["V_tol"][row] = self.v_tol
         rec["u"][row] = u.reshape(R, N, *self.u_shape[1:])
         rec["V_dot"][row] = self.v_dot
+        if "u_command" in rec:
+            rec["u_command"][row] = u_cmd.reshape(R, N, *self.u_shape[1:])
         if step == self.n_steps and not self.finite.all():  # an invalid last input is recorded as no input
-            rec["u"][row, ~self.finite] = rec["V_dot"][row, ~self.finite] = np.nan
+            for k in ("u", "V_dot", "u_command"):
+                if k in rec:
+                    rec[k][row, ~self.finite] = np.nan
         self.row += 1
         self.rows[self.live] = self.row
 
@@ -502,21 +568,25 @@ class _Group:
         if u.shape != self.u_shape:  # the reference loop gives this its own message
             self.fallback |= self.live
             return None
+        self.u_cmd = u  # the commands; the robots hold what the actuation makes of them
+        if self.actuation is not None:
+            u = self.actuation.apply(u, step, t)
         zdot = self.model.centre_velocity(self.pose, self.v, self.omega0, u, self.heading)
-        if _step_sums(g, self.g_prev, self.zdot_prev, self.u_prev, zdot, u.reshape(self.M, -1), self.dt, self.N,
-                      self.v_tol, self.v_dot, self.finite) and step < self.n_steps:
+        if _step_sums(g, self.g_prev, self.zdot_prev, self.u_prev, zdot, self.u_cmd.reshape(self.M, -1), self.dt,
+                      self.N, self.v_tol, self.v_dot, self.finite) and step < self.n_steps:
             self.fallback |= self.live & ~self.finite  # an input the reference loop reports
             self.live &= self.finite
         if step % self.every == 0 or step == self.n_steps:
-            self.record(step, centroid, u)
+            self.record(step, centroid, u, self.u_cmd)
         self.g_prev, self.zdot_prev, self.u_prev = g.copy(), zdot, self.model.turn_rate(u)
         return u
 
-    def last_inputs(self, u: NDArray[np.float64]) -> None:
-        """The statuses of runs whose last input (recorded, never applied) was invalid."""
+    def last_inputs(self) -> None:
+        """The statuses of runs whose last command (recorded, never applied) was invalid."""
         t = self.n_steps * self.dt
         for r in np.flatnonzero(self.live & ~self.finite):
-            problem = check_inputs(u.reshape(self.R, self.N, *self.u_shape[1:])[r], self.model.name, self.N)[1]
+            problem = check_inputs(self.u_cmd.reshape(self.R, self.N, *self.u_shape[1:])[r], self.model.name,
+                                   self.N)[1]
             self.status[r] = Status(StatusCode.COMPLETED, f"{self.status[r].message}; the input computed at "
                                     f"t={t:g} s (the last sample, never applied) was invalid: {problem}")
 
@@ -528,16 +598,19 @@ class _Group:
         n_rows = self.rows[r] + exited
         arrays = {k: a[:n_rows, r].copy() for k, a in self.rec.items()}
         if exited:
-            for k in ("u", "V_dot", "centroid", "V_k", "H", "V_tol"):
-                arrays[k][-1] = np.nan
+            for k in ("u", "V_dot", "centroid", "V_k", "H", "V_tol", "u_command"):
+                if k in arrays:
+                    arrays[k][-1] = np.nan
             arrays["t"][-1], arrays["pose"][-1], arrays["z"][-1], arrays["min_slack"][-1] = self.exits[r]
         for a in arrays.values():
             a.setflags(write=False)
         V = arrays["V_k"].sum(axis=1)
         V.setflags(write=False)
+        commanded = arrays.pop("u_command", None)
         return SimulationResult(scenario=run.scenario, controller=self.name, dt=float(self.dt),
                                 record_every=int(self.every), V=V, status=self.status[r], agent=self.model.name,
-                                imperfections=run.imperfections, engine="batch", **arrays)
+                                imperfections=run.imperfections, engine="batch",
+                                u_command=commanded if self.imperfect[r] else None, **arrays)
 
 
 def run_group(runs: list[Run], progress: bool = False) -> list[SimulationResult | None]:
@@ -583,7 +656,7 @@ def run_group(runs: list[Run], progress: bool = False) -> list[SimulationResult 
             if u is None:
                 break
             if step == grp.n_steps:
-                grp.last_inputs(u)
+                grp.last_inputs()
                 break
             grp.pose, grp.z, grp.heading = grp.model.advance(grp.pose, grp.v, grp.omega0, u, grp.dt)
             bar.update(step + 1)
