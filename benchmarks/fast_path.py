@@ -42,7 +42,16 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import Delaunay
 
-from coverage_ctrl import BLFController, GaussianMixture, Region, Scenario, random_points, simulate_batch, tessellate
+from coverage_ctrl import (
+    BLFController,
+    GaussianMixture,
+    Imperfections,
+    Region,
+    Scenario,
+    random_points,
+    simulate_batch,
+    tessellate,
+)
 from coverage_ctrl._common.atomic import write_csv, write_text
 
 from doc_blocks import write_block
@@ -161,7 +170,9 @@ def peer_rows(peer: Path, quick: bool) -> list[dict]:
 
 
 def ensemble_rows(quick: bool) -> list[dict]:
-    """1 000 runs of 6 agents under the issue's mixture scaled to the scenario (BLF), agent-steps per second."""
+    """Ensembles of 6 agents (BLF, the batch engine) in agent-steps per second: 1 000 runs under the issue's mixture
+    scaled to the scenario; and, each with the reference loop's speed on the first 20 of its runs, 1 000 runs of the
+    moving-Gaussian scenario and 1 000 with sensor noise, an actuation delay and a weaker turn-rate bound (uniform)."""
     from coverage_ctrl.simulation import scenarios
 
     runs, steps = (100, 20) if quick else (1000, 40)
@@ -170,18 +181,33 @@ def ensemble_rows(quick: bool) -> list[dict]:
     span = hi - lo
     g = GaussianMixture([lo + 0.3 * span, lo + 0.7 * span], [np.diag((0.2 * span) ** 2), np.diag((0.25 * span) ** 2)],
                         [1.0, 0.5], base=0.1 / base.region.area)
-    scen = [Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max, density=g)
-            for s in (scenarios.sim6(seed=k) for k in range(runs))]
-    dt = 0.05
-    simulate_batch(scen[:2], BLFController(), dt=dt, duration=dt * 2, progress=False)  # compiled
+    mixture = [Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max, density=g)
+               for s in (scenarios.sim6(seed=k) for k in range(runs))]
+    moving = [scenarios.moving_gaussian(6, seed=k) for k in range(runs)]
+    sim6 = [scenarios.sim6(seed=k) for k in range(runs)]
+    imperfect = Imperfections(noise_z=1e-3 * base.region.diameter, delay=2, turn_rate_scale=0.8)
+    cases = [("ensemble-mixture", mixture, None, ">= 5e5", False),
+             ("ensemble-moving-mixture", moving, None, "", True),
+             ("ensemble-imperfect (noise 1e-3 D, delay 2, turn rate 0.8)", sim6, imperfect, "", True)]
+    rows = []
+    for measure, scen, imp, target, against_reference in cases:
+        simulate_batch(scen[:2], BLFController(), dt=0.05, duration=0.1, imperfections=imp, progress=False)  # compiled
+        sec = _ensemble_seconds(scen, imp, steps, "batch")
+        ref = _ensemble_seconds(scen[:20], imp, steps, "reference") * len(scen) / 20 if against_reference else np.nan
+        rows.append(dict(measure=f"{measure} agent-steps/s", n=6, seconds=sec, reference_seconds=ref,
+                         ratio=len(scen) * 6 * steps / sec, target=target, runs=len(scen), steps=steps))
+        print(rows[-1], flush=True)
+    return rows
+
+
+def _ensemble_seconds(scen: list, imp, steps: int, engine: str) -> float:
+    """Seconds of one simulate_batch of ``scen`` under BLF over ``steps`` steps of 0.05 s, every run on ``engine``."""
     t0 = time.perf_counter()
-    out = simulate_batch(scen, BLFController(), dt=dt, duration=dt * steps, progress=False)
+    out = simulate_batch(scen, BLFController(), dt=0.05, duration=0.05 * steps, imperfections=imp, progress=False,
+                         engine=engine)
     sec = time.perf_counter() - t0
-    engines = {r.engine for r in out}
-    assert engines == {"batch"}, engines
-    rate = runs * 6 * steps / sec
-    return [dict(measure="ensemble-mixture agent-steps/s", n=6, seconds=sec, reference_seconds=np.nan, ratio=rate,
-                 target=">= 5e5", runs=runs, steps=steps)]
+    assert {r.engine for r in out} == {engine}, {r.engine for r in out}
+    return sec
 
 
 def basin_rows(quick: bool) -> list[dict]:

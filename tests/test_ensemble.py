@@ -108,9 +108,9 @@ def test_runs_the_engine_does_not_take_go_through_the_reference_loop():
     # a fixed quadrature rule is any density's; the adaptive mixture is the kernel's (the next test)
     mixture = Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max,
                        density=GaussianMixture([[400.0, 300.0]], [[[1e4, 0], [0, 1e4]]], [1.0], base=1e-3, degree=8))
-    noisy = Imperfections(noise_z=0.5)
+    lossy = Imperfections(message_loss=0.5)
     out = simulate_batch([mixture, s, s], [BLFController(), BLFController(), CBFFilter(BLFController())],
-                         dt=0.05, duration=0.5, imperfections=[None, noisy, None])
+                         dt=0.05, duration=0.5, imperfections=[None, lossy, None])
     assert [r.engine for r in out] == ["reference"] * 3
     with pytest.raises(ValueError, match="run 0 is not supported by the batch engine"):
         simulate_batch([mixture], BLFController(), dt=0.05, duration=0.5, engine="batch")
@@ -414,11 +414,10 @@ def test_batch_obstacles_name_every_reason_a_run_is_the_reference_loops():
     s = scenarios.moving_gaussian()
     assert batch_obstacles(s, TVDCentralised(), None) == (
         "the controller (TVDCentralised) does not declare pointwise = True in its own class",)
-    why = batch_obstacles(s, CBFFilter(BLFController()), Imperfections(noise_z=0.5, failed_agents=(1,), seed=3),
+    why = batch_obstacles(s, CBFFilter(BLFController()), Imperfections(message_loss=0.5, failed_agents=(1,), seed=3),
                           barrier="diameter", integrator="euler")
     assert why == ("the controller (CBFFilter) does not declare pointwise = True in its own class",
-                   "it has imperfections of what the controller sees (noise_z=0.5), which only the reference loop "
-                   "applies",
+                   "it has message loss (message_loss=0.5), which only the reference loop applies",
                    "its controller declares the barrier 'diameter' (the engine computes the unit barrier)",
                    "it asks for the 'euler' integrator (the engine integrates exactly)")
     g = GaussianMixture([[0.5, 0.5]], [0.1 * np.eye(2)], [1.0], base=1e-3)
@@ -432,11 +431,14 @@ def test_batch_obstacles_name_every_reason_a_run_is_the_reference_loops():
 
 # --- imperfections of what the robots do (issue 27) -----------------------------------------------------------------
 
-ACTUATION = [Imperfections(delay=3), Imperfections(failed_agents=(1, 4), failure_time=0.7),
+#: Every kind the engine applies, and mixes (noise in units of the sim6 region, 1 000 wide; scaled for robotarium)
+IMPERFECT = [Imperfections(delay=3), Imperfections(failed_agents=(1, 4), failure_time=0.7),
              Imperfections(failed_agents=(0,), failure_time=0.3, failure_mode="freeze"),
              Imperfections(turn_rate_scale=0.6),
              Imperfections(delay=2, failed_agents=(2,), failure_time=0.5, failure_mode="freeze", turn_rate_scale=0.8),
-             Imperfections(delay=500), Imperfections()]
+             Imperfections(delay=500), Imperfections(noise_z=2.0, seed=1), Imperfections(noise_theta=0.2, seed=2),
+             Imperfections(noise_z=1.0, noise_theta=0.1, delay=2, failed_agents=(3,), failure_time=1.0, seed=3),
+             Imperfections(noise_z=50.0, seed=4), Imperfections()]
 
 
 def _pointwise_off(controller):
@@ -448,15 +450,17 @@ def _pointwise_off(controller):
 
 @pytest.mark.parametrize("controller", [BLFController(), LloydIntegrator(1.0), RobotariumLloyd()],
                          ids=["unicycle", "integrator", "diff-drive"])
-def test_the_engine_applies_delays_failures_and_weaker_bounds_as_the_reference_channel(controller):
-    # the engine's actuation (delay line, failures, clipped turn rates) against the reference loop's Channel: the
-    # same states, inputs held and commanded, centroids and H bit for bit (V to rounding: the loops sum it apart)
-    scs = [scenarios.robotarium(6, seed=k) if isinstance(controller, RobotariumLloyd) else scenarios.sim6(seed=k)
-           for k in range(len(ACTUATION))]
-    out = simulate_batch(scs, controller, dt=0.05, duration=2.0, imperfections=ACTUATION)
+def test_the_engine_applies_noise_delays_failures_and_weaker_bounds_as_the_reference_channel(controller):
+    # the engine's sensing (each run's noise stream, measured centres moved inside, the measured cells) and actuation
+    # (delay line, failures, clipped turn rates) against the reference loop's Channel: the same states, inputs held
+    # and commanded, centroids and H bit for bit (V to rounding: the loops sum it apart)
+    robot = isinstance(controller, RobotariumLloyd)
+    imps = [replace(imp, noise_z=imp.noise_z * 2e-3) if robot else imp for imp in IMPERFECT]  # a 2-wide arena
+    scs = [scenarios.robotarium(6, seed=k) if robot else scenarios.sim6(seed=k) for k in range(len(imps))]
+    out = simulate_batch(scs, controller, dt=0.05, duration=2.0, imperfections=imps)
     assert [r.engine for r in out] == ["batch"] * len(scs)
     ref_ctrl = _pointwise_off(controller)
-    for s, imp, res in zip(scs, ACTUATION, out, strict=True):
+    for s, imp, res in zip(scs, imps, out, strict=True):
         ref = simulate(s, ref_ctrl, dt=0.05, duration=2.0, imperfections=imp)
         assert ref.engine == "reference" and res.status == ref.status
         for f in ("t", "pose", "z", "u", "centroid", "H"):
@@ -466,8 +470,13 @@ def test_the_engine_applies_delays_failures_and_weaker_bounds_as_the_reference_c
         assert (res.u_command is None) == (ref.u_command is None) == imp.ideal
         if not imp.ideal:
             assert np.array_equal(res.u_command, ref.u_command, equal_nan=True)
-            if res.agent != "integrator" or imp.delay or imp.failed_agents:  # an integrator does not turn
+            acts = imp.delay or imp.failed_agents or (imp.turn_rate_scale < 1 and res.agent != "integrator")
+            if acts:  # an integrator does not turn; noise changes the command itself
                 assert not np.array_equal(res.u, res.u_command)  # the imperfection acted (the test can fail)
+            noisy = imp.noise_z > 0 or (imp.noise_theta > 0 and res.agent != "integrator")
+            if noisy:  # against the same seed's ideal run: the measurements changed the commands
+                same_start = simulate(s, controller, dt=0.05, duration=2.0)
+                assert not np.array_equal(res.u_command, same_start.u)
         close(res, ref, 1e-12)
         same(res, simulate(s, controller, dt=0.05, duration=2.0, imperfections=imp))  # alone: the same run
 
@@ -484,14 +493,35 @@ def test_a_delayed_run_that_leaves_records_the_exit_as_the_reference_loop():
     assert np.isnan(eng.u_command[-1]).all() and not np.isnan(eng.u_command[-2]).any()
 
 
-def test_what_the_controller_sees_stays_the_reference_loops():
+def test_message_loss_stays_the_reference_loops():
     s = scenarios.sim6(seed=0)
-    for imp in (Imperfections(noise_z=0.5), Imperfections(noise_theta=0.1), Imperfections(message_loss=0.2, delay=1)):
+    for imp in (Imperfections(message_loss=0.2), Imperfections(message_loss=0.2, delay=1, noise_z=0.5)):
         assert simulate(s, BLFController(), dt=0.05, duration=0.3, imperfections=imp).engine == "reference"
-        assert batch_obstacles(s, BLFController(), imp)[0].startswith("it has imperfections of what the controller "
-                                                                     "sees")
-    with pytest.raises(ValueError, match=r"run 0 is not supported by the batch engine: it has imperfections of what "
-                                         r"the controller sees \(message_loss=0.2\)"):
-        simulate_batch([s], BLFController(), dt=0.05, duration=0.3, imperfections=Imperfections(message_loss=0.2,
-                                                                                                delay=1),
+        assert batch_obstacles(s, BLFController(), imp) == (
+            "it has message loss (message_loss=0.2), which only the reference loop applies",)
+    with pytest.raises(ValueError, match=r"run 0 is not supported by the batch engine: it has message loss "
+                                         r"\(message_loss=0.2\)"):
+        simulate_batch([s], BLFController(), dt=0.05, duration=0.3, imperfections=Imperfections(message_loss=0.2),
                        engine="batch")
+
+
+def test_measured_centres_the_kernel_flags_send_the_run_to_the_reference_loop(monkeypatch):
+    # two agents 1e-10 D apart in their measurements: the true cells are fine, the measured ones are not the kernel's
+    region = Region.rectangle(0, 0, 1, 1)
+    s = Scenario(region, [[0.2, 0.3, 0.0], [0.8, 0.3, 0.0], [0.5, 0.7, 0.0]], v=0.1, omega0=0.5, w_max=1.0)
+
+    class Collide(BLFController):  # the measurement's effect, as a noise that puts agent 1 on agent 0
+        pointwise = True
+
+    from coverage_ctrl.simulation import ensemble
+
+    real = ensemble._Sensing.measure
+
+    def measure(self, z, pose, v, omega0):
+        z_seen, pose_seen = real(self, z, pose, v, omega0)
+        z_seen[1] = z_seen[0] + [1e-10, 0.0]
+        return z_seen, pose_seen
+
+    monkeypatch.setattr(ensemble._Sensing, "measure", measure)
+    res = simulate(s, Collide(), dt=0.05, duration=0.2, imperfections=Imperfections(noise_z=1e-3))
+    assert res.engine == "reference"  # the reference loop ran it, on its own measurements

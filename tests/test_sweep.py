@@ -517,18 +517,18 @@ def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_wor
             os.killpg(proc.pid, signal.SIGKILL)
 
 
-def test_runs_with_an_observed_imperfection_are_batches_of_one_and_the_others_share_batches():
+def test_runs_with_message_loss_are_batches_of_one_and_the_others_share_batches():
     # the reference loop gains nothing from a batch: 40 such runs in one kept the progress bar at 0 for 15 min;
-    # since issue 27 the engine applies delays, failures and weaker bounds, so those runs batch as ideal ones do
+    # since issue 27 the engine applies noise, delays, failures and weaker bounds: those runs batch as ideal ones do
     from coverage_ctrl.apps.sweep import _batches
 
     base = {"controller": "blf-sign", "gain": 1.0, "dt": 0.05, "duration": 10.0, "n": None}
     ideal = [{**base, "seed": s, "imperfection": "none", "level": 0.0} for s in range(6)]
-    noisy = [{**base, "seed": s, "imperfection": "noise_z", "level": 0.01} for s in range(6)]
+    noisy = [{**base, "seed": s, "imperfection": "message_loss", "level": 0.1} for s in range(6)]
     late = [{**base, "seed": s, "imperfection": "delay", "level": 2.0} for s in range(6)]
     batches = _batches(ideal + noisy + late, workers=1)
     # 12 batchable runs in batches of ceil(12 / 4) = 3, per kind
     assert sorted(len(b) for b in batches) == [1] * 6 + [3] * 4
-    assert all(len(b) == 1 for b in batches if b[0]["imperfection"] == "noise_z")
+    assert all(len(b) == 1 for b in batches if b[0]["imperfection"] == "message_loss")
     assert all(len({p["imperfection"] for p in b}) == 1 for b in batches)
     assert sorted(id(p) for b in batches for p in b) == sorted(id(p) for p in ideal + noisy + late)

@@ -60,7 +60,7 @@ from ..analysis.metrics import claim_metrics, summary
 from ..control.declared import Claim, declared_claims, declared_input_limit
 from ..control.problem import Controller, Scenario
 from ..simulation import registry
-from ..simulation.ensemble import OBSERVED
+from ..simulation.ensemble import REFERENCE_ONLY
 from ..simulation.imperfections import claim_slacks, imperfection_for
 from ..simulation.plan import MEMORY_SHARE, available_memory, format_bytes, run_plan
 from ..simulation.registry import build_controller, build_scenario
@@ -202,16 +202,16 @@ BATCH_MAX = 64
 def _batches(todo: list[dict[str, Any]], workers: int) -> list[list[dict[str, Any]]]:
     """``todo`` in batches of runs the batch engine can advance together (same controller, dt, horizon, n).
 
-    A run with an imperfection of what the controller sees (:data:`~coverage_ctrl.simulation.ensemble.OBSERVED`:
-    noise, message loss) takes the reference loop (the engine cannot take it: gained nothing from a batch), so it
-    is a batch of its own: stored as soon as it ends, and the progress bar moves with it (a batch of 40 such runs
-    of 300 s kept the bar at 0 for a quarter of an hour, and a kill lost them all). Delays, failures and a weaker
-    turn-rate bound are the engine's, and batch as ideal runs do.
+    A run with an imperfection only the reference loop applies
+    (:data:`~coverage_ctrl.simulation.ensemble.REFERENCE_ONLY`: message loss) gains nothing from a batch, so it is
+    a batch of its own: stored as soon as it ends, and the progress bar moves with it (a batch of 40 such runs of
+    300 s kept the bar at 0 for a quarter of an hour, and a kill lost them all). Noise, delays, failures and a
+    weaker turn-rate bound are the engine's, and batch as ideal runs do.
     """
     groups: dict[tuple, list[dict[str, Any]]] = {}
     alone: list[list[dict[str, Any]]] = []
     for p in todo:
-        if p.get("imperfection") in OBSERVED and p.get("level"):  # a sweep's kinds name the fields they set
+        if p.get("imperfection") in REFERENCE_ONLY and p.get("level"):  # a sweep's kinds name the fields they set
             alone.append([p])
             continue
         key = (p["controller"], p["gain"], p["dt"], p["duration"], p["n"], p.get("imperfection"))

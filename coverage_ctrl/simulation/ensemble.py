@@ -18,8 +18,9 @@ agents (:func:`run_group`); every other run goes through the reference loop of
   (``density.at(t)``) are adaptive mixtures, e.g. :class:`~coverage_ctrl.MovingGaussianMixture` (the snapshot at
   each step's time, as the reference loop takes it; a snapshot the kernel does not take, or that raises, sends the
   run to the reference loop, which reports it);
-* it has no imperfection of what the controller sees (:data:`OBSERVED`: sensor noise, message loss); delays,
-  failures and a weaker turn-rate bound are applied by the engine (:class:`_Actuation`), as the reference loop's
+* it has no message loss (:data:`REFERENCE_ONLY`: each lost message needs the gradient's per-neighbour terms,
+  which the kernel sums in place); sensor noise (:class:`_Sensing`), delays, failures and a weaker turn-rate bound
+  (:class:`_Actuation`) are applied by the engine, as the reference loop's
   :class:`~coverage_ctrl.simulation.imperfections.Channel` applies them.
 
 :func:`batch_obstacles` is the one list of what the engine does not take: for a run, each reason it goes to the
@@ -63,17 +64,16 @@ from ..geometry.cellclip import (
 )
 from ..geometry.density import Density, Uniform
 from ..geometry.moving import MovingGaussianMixture, MovingMixtureStack, density_at, is_moving
-from .imperfections import Imperfections
+from .imperfections import Imperfections, _inside
 from .outcome import SimulationResult, Status, StatusCode, _left_region, check_inputs
 
-__all__ = ["ENGINES", "OBSERVED", "GroupKey", "PointwiseObservation", "Run", "batch_obstacles", "controller_key",
+__all__ = ["ENGINES", "REFERENCE_ONLY", "GroupKey", "PointwiseObservation", "Run", "batch_obstacles", "controller_key",
            "is_pointwise", "run_group", "supported"]
 
-#: The imperfections of what a controller sees (:class:`~coverage_ctrl.Imperfections`' fields): the batch engine does
-#: not apply them (a run with any goes to the reference loop). It applies the others, of what the robots do with
-#: a command (delay, failures, a weaker turn-rate bound), as :meth:`Channel.apply
-#: <coverage_ctrl.simulation.imperfections.Channel.apply>` does (:class:`_Actuation`).
-OBSERVED = ("noise_z", "noise_theta", "message_loss")
+#: The imperfections only the reference loop applies (:class:`~coverage_ctrl.Imperfections`' fields): a run with
+#: one goes there. The engine applies the others as :class:`Channel <coverage_ctrl.simulation.imperfections.Channel>`
+#: does: sensor noise (:class:`_Sensing`), delay, failures and a weaker turn-rate bound (:class:`_Actuation`).
+REFERENCE_ONLY = ("message_loss",)
 
 #: The values of ``engine``: ``"auto"`` (the batch engine where supported), ``"reference"``, ``"batch"``
 #: (as ``"auto"``, but an unsupported run is an error).
@@ -176,17 +176,16 @@ def batch_obstacles(scenario: Scenario, controller: Any, imperfections: Imperfec
     >>> from coverage_ctrl import BLFController, CBFFilter, Imperfections, scenarios
     >>> batch_obstacles(scenarios.moving_gaussian(), BLFController(), None)
     ()
-    >>> for why in batch_obstacles(scenarios.paper(), CBFFilter(BLFController()), Imperfections(noise_z=0.5, delay=2)):
+    >>> for why in batch_obstacles(scenarios.paper(), CBFFilter(BLFController()), Imperfections(message_loss=0.1)):
     ...     print(why)
     the controller (CBFFilter) does not declare pointwise = True in its own class
-    it has imperfections of what the controller sees (noise_z=0.5), which only the reference loop applies
+    it has message loss (message_loss=0.1), which only the reference loop applies
     """
     out = []
     if not is_pointwise(controller):
         out.append(f"the controller ({type(controller).__name__}) does not declare pointwise = True in its own class")
-    if imperfections is not None and (seen := _imperfect_fields(imperfections, OBSERVED)):
-        out.append(f"it has imperfections of what the controller sees ({seen}), which only the reference loop "
-                   f"applies")
+    if imperfections is not None and (lossy := _imperfect_fields(imperfections, REFERENCE_ONLY)):
+        out.append(f"it has message loss ({lossy}), which only the reference loop applies")
     density = scenario.density
     try:
         snap = density_at(density, 0.0) if is_moving(density) else density
@@ -230,7 +229,7 @@ def supported(scenario: Scenario, controller: Any, imperfections: Imperfections 
     >>> s = scenarios.paper()
     >>> supported(s, BLFController(), None), supported(s, CBFFilter(BLFController()), None)
     (True, False)
-    >>> supported(s, BLFController(), Imperfections(noise_z=0.01))
+    >>> supported(s, BLFController(), Imperfections(message_loss=0.01))
     False
     """
     return not batch_obstacles(scenario, controller, imperfections)
@@ -418,6 +417,40 @@ class _Actuation:
         return u
 
 
+class _Sensing:
+    """What the controllers of a batch's runs measure under sensor noise: each noisy run's centres and headings
+    drawn from its own stream (the first of ``SeedSequence(seed).spawn(2)``, as :meth:`Channel.observe
+    <coverage_ctrl.simulation.imperfections.Channel.observe>` draws them, in its order), a measured centre on or
+    outside the boundary moved inside, the pose of those measurements, and the cells of the measured centres. A
+    run without noise sees its true state, bit for bit."""
+
+    def __init__(self, runs: list[Run], model: AgentModel) -> None:
+        self.N, self.model = runs[0].scenario.n, model
+        turns = model.turns
+        self.noise = [(r.imperfections.noise_z, r.imperfections.noise_theta if turns else 0.0) for r in runs]
+        self.noisy = np.array([nz > 0 or nt > 0 for nz, nt in self.noise])
+        self.rngs = [np.random.default_rng(np.random.SeedSequence(r.imperfections.seed).spawn(2)[0]) if k else None
+                     for r, k in zip(runs, self.noisy, strict=True)]
+        self.regions = [r.scenario.region for r in runs]
+        self.cells = ClipCells.empty(len(runs), self.N)
+
+    def measure(self, z: NDArray[np.float64], pose: NDArray[np.float64], v: NDArray[np.float64],
+                omega0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The measured centres and poses of every run, shapes ``z``'s and ``pose``'s (copies)."""
+        N, z_seen, pose_seen = self.N, z.copy(), pose.copy()
+        rows = []
+        for r in np.flatnonzero(self.noisy):
+            (nz, nt), rng, at = self.noise[r], self.rngs[r], slice(r * N, (r + 1) * N)
+            zr = z[at] + rng.normal(0.0, nz, (N, 2)) if nz > 0 else z[at]
+            z_seen[at] = _inside(zr, self.regions[r])
+            pose_seen[at, 2] = pose[at, 2] + (rng.normal(0.0, nt, N) if nt > 0 else 0.0)
+            rows.append(np.arange(r * N, (r + 1) * N))
+        if rows:
+            k = np.concatenate(rows)
+            pose_seen[k] = self.model.pose_from_centres(z_seen[k], pose_seen[k, 2], v[k], omega0[k])
+        return z_seen, pose_seen
+
+
 class _Group:
     """The state of runs advancing in lockstep (see :func:`run_group`)."""
 
@@ -450,6 +483,8 @@ class _Group:
                   "H": (), "min_slack": (), "V_dot": (), "V_tol": ()}
         self.imperfect = np.array([not r.imperfections.ideal for r in runs])
         self.actuation = _Actuation(runs, self.model, self.omega0, self.w_max) if self.imperfect.any() else None
+        sensing = _Sensing(runs, self.model)
+        self.sensing = sensing if sensing.noisy.any() else None
         if self.actuation is not None:  # what the controllers commanded, beside what the robots held
             shapes["u_command"] = shapes["u"]
         self.rec = {k: np.full((T + 1, R, *shape), np.nan) for k, shape in shapes.items()}
@@ -558,9 +593,11 @@ class _Group:
                 return None
         g = self.cells.g.reshape(self.M, 2)
         centroid = self.cells.centroid.reshape(self.M, 2)
-        obs = PointwiseObservation(t=t, dt=self.dt, pose=self.pose, z=self.z, v=self.v, omega0=self.omega0,
-                                   w_max=self.w_max, centroid=centroid, g=g.copy(), heading=self.heading,
-                                   agents_per_run=self.N)
+        obs = self.seen(t) if self.sensing is not None else PointwiseObservation(
+            t=t, dt=self.dt, pose=self.pose, z=self.z, v=self.v, omega0=self.omega0, w_max=self.w_max,
+            centroid=centroid, g=g.copy(), heading=self.heading, agents_per_run=self.N)
+        if not self.live.any():
+            return None
         try:
             u = np.asarray(self.controller.inputs(obs), dtype=float)
         except (TypeError, ValueError, ControllerFailure):  # the reference loop reports it, with its status
@@ -580,6 +617,24 @@ class _Group:
             self.record(step, centroid, u, self.u_cmd)
         self.g_prev, self.zdot_prev, self.u_prev = g.copy(), zdot, self.model.turn_rate(u)
         return u
+
+    def seen(self, t: float) -> PointwiseObservation:
+        """What the controllers see under sensor noise (:class:`_Sensing`): the measured centres, poses and
+        headings, and the centroids and ``g`` of the measured centres' cells (the true ones where a run has no
+        noise). A run whose measured cells the kernel flags goes to the reference loop, which reports them."""
+        sense = self.sensing
+        z_seen, pose_seen = sense.measure(self.z, self.pose, self.v, self.omega0)
+        heading = self.heading.copy()
+        noisy = np.repeat(sense.noisy, self.N)
+        heading[noisy] = self.model.headings(pose_seen[noisy], self.v[noisy], self.omega0[noisy])
+        if clip_into(sense.cells, z_seen, self.stack, self.phi, densities=self.densities):
+            bad = self.live & ~sense.cells.ok
+            self.fallback |= bad
+            self.live &= ~bad
+        return PointwiseObservation(t=t, dt=self.dt, pose=pose_seen, z=z_seen, v=self.v, omega0=self.omega0,
+                                    w_max=self.w_max, centroid=sense.cells.centroid.reshape(self.M, 2).copy(),
+                                    g=sense.cells.g.reshape(self.M, 2).copy(), heading=heading,
+                                    agents_per_run=self.N)
 
     def last_inputs(self) -> None:
         """The statuses of runs whose last command (recorded, never applied) was invalid."""
