@@ -11,6 +11,7 @@ import pytest
 from coverage_ctrl import (
     BLFController,
     CBFFilter,
+    ControllerFailure,
     GaussianMixture,
     Imperfections,
     LloydIntegrator,
@@ -20,6 +21,7 @@ from coverage_ctrl import (
     RobotariumLloyd,
     Scenario,
     TVDCentralised,
+    Uniform,
     UnsaturatedUnicycle,
     simulate,
     simulate_batch,
@@ -525,3 +527,109 @@ def test_measured_centres_the_kernel_flags_send_the_run_to_the_reference_loop(mo
     monkeypatch.setattr(ensemble._Sensing, "measure", measure)
     res = simulate(s, Collide(), dt=0.05, duration=0.2, imperfections=Imperfections(noise_z=1e-3))
     assert res.engine == "reference"  # the reference loop ran it, on its own measurements
+
+
+# --- an attack's finds on the engine's moving densities and imperfections (issue 27) --------------------------------
+
+
+class _UniformSnapshots:
+    """A user's moving density whose snapshots are ``Uniform(value)``."""
+
+    def __init__(self, value: float) -> None:
+        self.value = value
+
+    def at(self, t):
+        return Uniform(self.value)
+
+    def rate_values(self, q, t):
+        return np.zeros(len(q))
+
+
+def test_a_moving_density_with_uniform_snapshots_gives_the_reference_loops_h():
+    # found: H was 1/3 of the reference loop's for snapshots Uniform(3) (the kernel read phi = 1)
+    s = replace(scenarios.paper(), density=_UniformSnapshots(3.0))
+    a = simulate(s, BLFController(), dt=0.1, duration=2.0)
+    b = simulate(s, BLFController(), dt=0.1, duration=2.0, engine="reference")
+    assert a.engine == "batch"
+    close(a, b, 1e-12)
+    static = simulate(replace(scenarios.paper(), density=Uniform(3.0)), BLFController(), dt=0.1, duration=2.0)
+    same(a, static)  # the run on the static density it always is
+
+
+class _Jump:
+    """A pointwise integrator law that puts agent 0 exactly on the paper region's lower-right edge at t = 0.1 s."""
+
+    pointwise = True
+    name = "jump"
+    claims = frozenset()
+    agent = "integrator"
+    U0 = np.array([float.fromhex("0x1.abfb8e195a4e8p+11"), float.fromhex("0x1.aca220f362f1dp+7")])
+
+    def inputs(self, obs):
+        u = np.zeros((len(obs.z), 2))
+        if obs.t == 0:
+            u[::3] = self.U0
+        return u
+
+
+def test_a_centre_on_the_wall_by_region_slack_has_left_in_both_loops():
+    # found: the kernel's slack was 2.8e-14 where Region.slack (the reference loop's) was 0: the engine's run
+    # completed, the reference loop's left the region at t = 0.1 s
+    p = scenarios.paper()
+    a = simulate(p, _Jump(), dt=0.1, duration=1.0)
+    b = simulate(p, _Jump(), dt=0.1, duration=1.0, engine="reference")
+    assert a.engine == "batch" and str(b.status.code) == "left_region"
+    assert a.status == b.status
+    for f in ("t", "pose", "z", "min_slack"):
+        assert np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True), f
+
+
+class _Guarded:
+    """A pointwise law that refuses (ControllerFailure) to act on a huge BLF gradient."""
+
+    pointwise = True
+    name = "guarded"
+    claims = frozenset()
+    law = UnsaturatedUnicycle(1e-3)
+
+    def inputs(self, obs):
+        if np.abs(obs.g).max() > 1e5:
+            raise ControllerFailure("gradient too large")
+        return self.law.inputs(obs)
+
+
+def test_one_runs_controller_failure_leaves_the_other_runs_to_the_engine():
+    # found: one run's ControllerFailure sent its whole batch to the reference loop (its company changed the others)
+    p = scenarios.paper()
+    q = scenarios.restart(p, seed=3)
+    alone = simulate(q, _Guarded(), dt=0.1, duration=25.0)
+    both = simulate_batch([p, q], _Guarded(), dt=0.1, duration=25.0)
+    assert [r.engine for r in both] == ["reference", "batch"] and alone.engine == "batch"
+    assert str(both[0].status.code) == "controller_failed"
+    same(both[1], alone)
+
+
+def test_a_bad_failed_agent_index_names_its_run():
+    p = scenarios.paper()
+    with pytest.raises(ValueError, match=r"run 1: failed_agents must be < 3 \(the number of agents\); got \[5\]"):
+        simulate_batch([p, p], BLFController(), dt=0.1, duration=0.3,
+                       imperfections=[None, Imperfections(failed_agents=(5,))])
+
+
+def test_a_moving_density_whose_snapshot_is_not_a_density_is_refused_in_both_loops():
+    # found: a snapshot of None tessellated as the default uniform density in the reference loop, silently
+    g = scenarios.moving_gaussian().density
+
+    class Gap:
+        def at(self, t):
+            return None if 0.2 <= t < 1.0 else g.at(t)
+
+        def rate_values(self, q, t):
+            return g.rate_values(q, t)
+
+    s = scenarios.moving_gaussian()
+    gap = Scenario(s.region, s.pose0, v=s.v, omega0=s.omega0, w_max=s.w_max, density=Gap(), duration=s.duration)
+    for engine in ("auto", "reference"):
+        with pytest.raises(TypeError, match=r"density.at\(0.2\) must return a Density \(e.g. a GaussianMixture\); "
+                                            r"got NoneType"):
+            simulate(gap, LloydIntegrator(1.0), dt=0.05, duration=0.5, engine=engine)

@@ -110,7 +110,13 @@ def density_at(density: Any, t: float) -> Density:
     ([[1.0, 0.0]], 3.0)
     """
     t = _time(t)  # found by an attack: a static density took any t
-    return density.at(t) if is_moving(density) else density
+    if not is_moving(density):
+        return density
+    snap = density.at(t)
+    if not isinstance(snap, Density):  # found by an attack: None tessellated as the default, uniform density
+        raise TypeError(f"density.at({t!r}) must return a Density (e.g. a GaussianMixture); got "
+                        f"{type(snap).__name__}")
+    return snap
 
 
 def density_life(density: Any) -> float:

@@ -67,13 +67,18 @@ from ..geometry.moving import MovingGaussianMixture, MovingMixtureStack, density
 from .imperfections import Imperfections, _inside
 from .outcome import SimulationResult, Status, StatusCode, _left_region, check_inputs
 
-__all__ = ["ENGINES", "REFERENCE_ONLY", "GroupKey", "PointwiseObservation", "Run", "batch_obstacles", "controller_key",
-           "is_pointwise", "run_group", "supported"]
+__all__ = ["ENGINES", "REFERENCE_ONLY", "WALL_GUARD", "GroupKey", "PointwiseObservation", "Run", "batch_obstacles",
+           "controller_key", "is_pointwise", "run_group", "supported"]
 
 #: The imperfections only the reference loop applies (:class:`~coverage_ctrl.Imperfections`' fields): a run with
 #: one goes there. The engine applies the others as :class:`Channel <coverage_ctrl.simulation.imperfections.Channel>`
 #: does: sensor noise (:class:`_Sensing`), delay, failures and a weaker turn-rate bound (:class:`_Actuation`).
 REFERENCE_ONLY = ("message_loss",)
+
+#: How close to a wall (a fraction of the region's diameter) the kernel's smallest slack must come before the
+#: engine asks :meth:`Region.slack <coverage_ctrl.Region.slack>`, the reference loop's, whether a centre left: the two
+#: round differently (by about 1e-14 of the coordinates).
+WALL_GUARD = 1e-9
 
 #: The values of ``engine``: ``"auto"`` (the batch engine where supported), ``"reference"``, ``"batch"``
 #: (as ``"auto"``, but an unsupported run is an error).
@@ -525,6 +530,9 @@ class _Group:
                     d = self._snapshot(r, t) if self.live[r] else Uniform()
                 dens.append(d)
             stack = DensityStack.of(dens)
+            # a uniform snapshot's value is the kernel's phi (found by an attack: H was 1/3 of the reference's
+            # under a moving density whose snapshots were Uniform(3))
+            self.phi = np.array([float(d.value) if type(d) is Uniform else 1.0 for d in dens])
             if not t:
                 self.first, self.first_snapshot = stack, dens
         if arr is not None:
@@ -542,6 +550,21 @@ class _Group:
         if not (isinstance(d, Density) and polygon_supported(d)):
             self.fallback[r], self.live[r], d = True, False, Uniform()
         return d
+
+    def near_walls(self, t: float) -> None:
+        """Live runs whose smallest slack by the kernel is within :data:`WALL_GUARD` of their region's diameter:
+        :meth:`Region.slack <coverage_ctrl.Region.slack>` on the run's centres, as the reference loop computes it,
+        decides whether a centre left at ``t`` (found by an attack: a centre on the wall by ``Region.slack`` was
+        2.8e-14 inside by the kernel, and the run completed where the reference loop's left the region)."""
+        N = self.N
+        for r in np.flatnonzero(self.live & (self.cells.min_slack <= WALL_GUARD * self.stack.diam)):
+            zr = self.z[r * N:(r + 1) * N]
+            sl = self.runs[r].scenario.region.slack(zr).min(axis=1)
+            left = _left_region(zr, sl, t)
+            if left is not None:
+                self.live[r] = False
+                self.exits[r] = (t, self.pose[r * N:(r + 1) * N], zr, float(sl.min()))
+                self.status[r] = left
 
     def flagged(self, step: int, t: float) -> None:
         """Runs whose cells failed a check: a centre left the region (after a step), or the reference decides."""
@@ -589,8 +612,10 @@ class _Group:
                 return None
         if clip_into(self.cells, self.z, self.stack, self.phi, densities=self.densities):
             self.flagged(step, (step - 1) * self.dt + self.dt)  # the end of the step just taken, as simulate has it
-            if not self.live.any():
-                return None
+        if step:
+            self.near_walls((step - 1) * self.dt + self.dt)
+        if not self.live.any():
+            return None
         g = self.cells.g.reshape(self.M, 2)
         centroid = self.cells.centroid.reshape(self.M, 2)
         obs = self.seen(t) if self.sensing is not None else PointwiseObservation(
@@ -600,8 +625,10 @@ class _Group:
             return None
         try:
             u = np.asarray(self.controller.inputs(obs), dtype=float)
-        except (TypeError, ValueError, ControllerFailure):  # the reference loop reports it, with its status
-            u = np.full(0, np.nan)
+        except (TypeError, ValueError, ControllerFailure):  # which run's? each alone; the reference loop reports it
+            u = self.inputs_by_run(obs)
+            if not self.live.any():
+                return None
         if u.shape != self.u_shape:  # the reference loop gives this its own message
             self.fallback |= self.live
             return None
@@ -616,6 +643,27 @@ class _Group:
         if step % self.every == 0 or step == self.n_steps:
             self.record(step, centroid, u, self.u_cmd)
         self.g_prev, self.zdot_prev, self.u_prev = g.copy(), zdot, self.model.turn_rate(u)
+        return u
+
+    def inputs_by_run(self, obs: PointwiseObservation) -> NDArray[np.float64]:
+        """The controller asked run by run (its call for the whole batch raised): a live run whose own call raises,
+        or gives the wrong shape, goes to the reference loop, and the others keep the inputs they get alone, which a
+        pointwise law gives in any company (found by an attack: one run's ControllerFailure sent its whole batch
+        to the reference loop, so a run's result depended on its company)."""
+        N, u = self.N, np.full(self.u_shape, np.nan)
+        for r in np.flatnonzero(self.live):
+            at = slice(r * N, (r + 1) * N)
+            one = PointwiseObservation(t=obs.t, dt=obs.dt, pose=obs.pose[at], z=obs.z[at], v=obs.v[at],
+                                       omega0=obs.omega0[at], w_max=obs.w_max[at], centroid=obs.centroid[at],
+                                       g=obs.g[at].copy(), heading=obs.heading[at], agents_per_run=N)
+            try:
+                ur = np.asarray(self.controller.inputs(one), dtype=float)
+            except (TypeError, ValueError, ControllerFailure):
+                ur = None
+            if ur is None or ur.shape != u[at].shape:
+                self.fallback[r], self.live[r] = True, False
+            else:
+                u[at] = ur
         return u
 
     def seen(self, t: float) -> PointwiseObservation:

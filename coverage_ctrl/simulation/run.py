@@ -203,6 +203,7 @@ def _settings(scenario: Scenario, controller: Any, dt: float | None, duration: f
     imp = _IDEAL if imperfections is None else imperfections
     if not isinstance(imp, Imperfections):
         raise TypeError(f"imperfections must be an Imperfections; got {type(imp).__name__}")
+    imp.check(scenario.n)  # here, so that simulate_batch names the run (found: it did not, for failed_agents)
     return plan.dt, plan.n_steps, model, imp
 
 
