@@ -519,8 +519,8 @@ def test_measured_centres_the_kernel_flags_send_the_run_to_the_reference_loop(mo
 
     real = ensemble._Sensing.measure
 
-    def measure(self, z, pose, v, omega0):
-        z_seen, pose_seen = real(self, z, pose, v, omega0)
+    def measure(self, z, pose, v, omega0, live):
+        z_seen, pose_seen = real(self, z, pose, v, omega0, live)
         z_seen[1] = z_seen[0] + [1e-10, 0.0]
         return z_seen, pose_seen
 
@@ -633,3 +633,27 @@ def test_a_moving_density_whose_snapshot_is_not_a_density_is_refused_in_both_loo
         with pytest.raises(TypeError, match=r"density.at\(0.2\) must return a Density \(e.g. a GaussianMixture\); "
                                             r"got NoneType"):
             simulate(gap, LloydIntegrator(1.0), dt=0.05, duration=0.5, engine=engine)
+
+
+@dataclasses.dataclass(frozen=True)
+class _FailsOnSlowRobots(BLFController):
+    """A pointwise BLF law that refuses to act on robots slower than 1.8 rad/s from t = 0.5 s."""
+
+    pointwise = True
+
+    def inputs(self, obs):
+        if obs.t >= 0.5 and np.any(np.asarray(obs.w_max) < 1.8):
+            raise ControllerFailure("motor too weak")
+        return super().inputs(obs)
+
+
+def test_a_noisy_run_that_stops_mid_run_leaves_its_batch_going():
+    # found: the stopped run's centres turned NaN and the next step's measurement refused them, for the whole batch
+    fast = scenarios.sim6(seed=0)
+    slow = replace(scenarios.sim6(seed=1), w_max=scenarios.sim6(seed=1).w_max * 0.85)
+    noisy = Imperfections(noise_theta=0.01, seed=1)
+    for imps in ([Imperfections(), noisy], [noisy, noisy]):
+        out = simulate_batch([fast, slow], _FailsOnSlowRobots(), dt=0.05, duration=2.0, imperfections=imps)
+        assert [(r.engine, str(r.status.code)) for r in out] == [("batch", "completed"),
+                                                                  ("reference", "controller_failed")]
+        same(out[0], simulate(fast, _FailsOnSlowRobots(), dt=0.05, duration=2.0, imperfections=imps[0]))

@@ -423,3 +423,14 @@ def test_an_imperfection_that_never_reached_the_controller_is_no_effect_not_unbr
     md = rb.breaking_markdown(df.assign(spec="s", duration=300.0, convergence_time=30.0))
     assert "no effect" in md and "failure_orbit (0.1" not in md  # no failure column was run: 'not run'
     assert "1, 3, 3, 6 of 6 agents" in rb._failed_agents(df, "failure_freeze", [0.1, 0.34, 0.5, 1.0])
+
+
+def test_noise_whose_draws_would_overflow_is_refused():
+    # found by an attack: noise_z = 1e308 was accepted and the run crashed mid-way with "points must be finite"
+    from coverage_ctrl.simulation.imperfections import MAX_NOISE
+
+    for name in ("noise_z", "noise_theta"):
+        with pytest.raises(ValueError, match=rf"{name} must be at most 1e\+300 \(a standard deviation whose draws "
+                                             rf"stay finite\); got 1e\+308"):
+            Imperfections(**{name: 1e308})
+        assert getattr(Imperfections(**{name: MAX_NOISE}), name) == MAX_NOISE

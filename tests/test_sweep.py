@@ -479,13 +479,16 @@ def test_a_sweep_refused_for_memory_writes_nothing(tmp_path):
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs Linux /proc to find the workers")
 def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_worker(tmp_path):
     # issue 23: Ctrl-C on --scheduler local printed 72 lines (worker tracebacks, "Worker process still alive").
-    # The Ctrl-C is sent once a run is stored: a Ctrl-C while the cluster starts is lost (SIGINT is ignored then,
-    # so that the workers inherit it; see _sigint_ignored), and 4 s after the workers appeared was still inside
-    # that window in a loaded full suite (issue 27: the sweep ran to its end and exited 0)
+    # The Ctrl-C is sent once a run is stored, and the runs left are the reference loop's: in the full suite (numba's
+    # cache warm) the batch engine's runs of 600 s took a fraction of a second each, and the sweep ended before a
+    # Ctrl-C sent 4 s after the workers appeared (exit 0, issue 27). A Ctrl-C while the cluster starts is lost
+    # (SIGINT is ignored then, so that the workers inherit it; see _sigint_ignored)
     pytest.importorskip("dask.distributed")
-    # runs of 600 s (30 000 steps each): the sweep cannot finish before the Ctrl-C however fast the machine
-    # (at 60 s it took 16-19 s here and still finished first once in the full suite)
-    spec = _spec(tmp_path, SLOW_SPEC.replace("30.0", "600.0"))
+    # blf-sign's three runs (the batch engine's) come first and are stored within seconds; cbf-predecessor's (not
+    # pointwise: the reference loop, 30 000 steps of about 3 ms each) cannot end before the Ctrl-C
+    spec = _spec(tmp_path, SLOW_SPEC.replace("30.0", "600.0").replace(
+        '["blf-sign", "naive-clip", "cbf-predecessor"]', '["blf-sign", "cbf-predecessor"]'))
+    assert '["blf-sign", "cbf-predecessor"]' in spec.read_text()
     cmd = [sys.executable, "-m", "coverage_ctrl", "sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "2",
            "--scheduler", "local", "--no-progress"]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -440,11 +440,13 @@ class _Sensing:
         self.cells = ClipCells.empty(len(runs), self.N)
 
     def measure(self, z: NDArray[np.float64], pose: NDArray[np.float64], v: NDArray[np.float64],
-                omega0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The measured centres and poses of every run, shapes ``z``'s and ``pose``'s (copies)."""
+                omega0: NDArray[np.float64], live: NDArray[np.bool_]
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The measured centres and poses of the ``live`` runs (the others' true ones: a run that stopped may hold
+        NaN, found by an attack), shapes ``z``'s and ``pose``'s (copies)."""
         N, z_seen, pose_seen = self.N, z.copy(), pose.copy()
         rows = []
-        for r in np.flatnonzero(self.noisy):
+        for r in np.flatnonzero(self.noisy & live):
             (nz, nt), rng, at = self.noise[r], self.rngs[r], slice(r * N, (r + 1) * N)
             zr = z[at] + rng.normal(0.0, nz, (N, 2)) if nz > 0 else z[at]
             z_seen[at] = _inside(zr, self.regions[r])
@@ -671,9 +673,9 @@ class _Group:
         headings, and the centroids and ``g`` of the measured centres' cells (the true ones where a run has no
         noise). A run whose measured cells the kernel flags goes to the reference loop, which reports them."""
         sense = self.sensing
-        z_seen, pose_seen = sense.measure(self.z, self.pose, self.v, self.omega0)
+        z_seen, pose_seen = sense.measure(self.z, self.pose, self.v, self.omega0, self.live)
         heading = self.heading.copy()
-        noisy = np.repeat(sense.noisy, self.N)
+        noisy = np.repeat(sense.noisy & self.live, self.N)
         heading[noisy] = self.model.headings(pose_seen[noisy], self.v[noisy], self.omega0[noisy])
         if clip_into(sense.cells, z_seen, self.stack, self.phi, densities=self.densities):
             bad = self.live & ~sense.cells.ok

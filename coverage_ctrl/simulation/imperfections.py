@@ -48,11 +48,13 @@ from ..control.problem import INPUT_RTOL, Observation
 from ..geometry.jacobian import BlockJacobian
 from ..geometry.region import Region
 
-__all__ = ["CLAIMS", "FAILURE_MODES", "KINDS", "Channel", "Imperfections", "claim_slacks", "imperfection_for",
-           "imperfection_levels", "violated"]
+__all__ = ["CLAIMS", "FAILURE_MODES", "KINDS", "MAX_NOISE", "Channel", "Imperfections", "claim_slacks",
+           "imperfection_for", "imperfection_levels", "violated"]
 
 #: What a failed agent does.
 FAILURE_MODES = ("orbit", "freeze")
+#: The largest noise standard deviation accepted (length or rad): its draws, added to a state, stay finite.
+MAX_NOISE = 1e300
 #: The longest actuation delay accepted (steps); the queue holds one input per step of delay.
 MAX_DELAY = 1_000_000
 
@@ -122,6 +124,10 @@ class Imperfections:
     def __post_init__(self) -> None:
         for name in ("noise_z", "noise_theta", "failure_time"):
             check_positive(name, getattr(self, name), zero=True)
+        for name in ("noise_z", "noise_theta"):  # found by an attack: 1e308 overflowed the measurements mid-run
+            if getattr(self, name) > MAX_NOISE:
+                raise ValueError(f"{name} must be at most {MAX_NOISE:g} (a standard deviation whose draws stay "
+                                 f"finite); got {getattr(self, name)!r}")
         if not (is_integer(self.delay) and 0 <= self.delay <= MAX_DELAY):
             raise ValueError(f"delay must be an integer in [0, {MAX_DELAY}] (steps); got {self.delay!r}")
         if not (is_real(self.message_loss) and 0 <= self.message_loss < 1):
