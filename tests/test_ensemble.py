@@ -433,14 +433,15 @@ def test_batch_obstacles_name_every_reason_a_run_is_the_reference_loops():
 
 # --- imperfections of what the robots do (issue 27) -----------------------------------------------------------------
 
-#: Every kind the engine applies, and mixes (noise in units of the sim6 region, 1 000 wide; scaled for robotarium)
+#: Every kind the engine applies, and mixes (noise in units of the sim6 region, 1 000 wide; scaled for robotarium;
+#: 5 000 puts measured centres outside, which are moved inside)
 IMPERFECT = [Imperfections(delay=3), Imperfections(failed_agents=(1, 4), failure_time=0.7),
              Imperfections(failed_agents=(0,), failure_time=0.3, failure_mode="freeze"),
              Imperfections(turn_rate_scale=0.6),
              Imperfections(delay=2, failed_agents=(2,), failure_time=0.5, failure_mode="freeze", turn_rate_scale=0.8),
              Imperfections(delay=500), Imperfections(noise_z=2.0, seed=1), Imperfections(noise_theta=0.2, seed=2),
              Imperfections(noise_z=1.0, noise_theta=0.1, delay=2, failed_agents=(3,), failure_time=1.0, seed=3),
-             Imperfections(noise_z=50.0, seed=4), Imperfections()]
+             Imperfections(noise_z=50.0, seed=4), Imperfections(noise_z=5000.0, seed=5), Imperfections()]
 
 
 def _pointwise_off(controller):
@@ -519,8 +520,8 @@ def test_measured_centres_the_kernel_flags_send_the_run_to_the_reference_loop(mo
 
     real = ensemble._Sensing.measure
 
-    def measure(self, z, pose, v, omega0, live):
-        z_seen, pose_seen = real(self, z, pose, v, omega0, live)
+    def measure(self, z, pose, v, omega0, live, stack):
+        z_seen, pose_seen = real(self, z, pose, v, omega0, live, stack)
         z_seen[1] = z_seen[0] + [1e-10, 0.0]
         return z_seen, pose_seen
 

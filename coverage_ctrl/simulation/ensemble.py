@@ -440,21 +440,31 @@ class _Sensing:
         self.cells = ClipCells.empty(len(runs), self.N)
 
     def measure(self, z: NDArray[np.float64], pose: NDArray[np.float64], v: NDArray[np.float64],
-                omega0: NDArray[np.float64], live: NDArray[np.bool_]
+                omega0: NDArray[np.float64], live: NDArray[np.bool_], stack: RegionStack
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The measured centres and poses of the ``live`` runs (the others' true ones: a run that stopped may hold
-        NaN, found by an attack), shapes ``z``'s and ``pose``'s (copies)."""
+        NaN, found by an attack), shapes ``z``'s and ``pose``'s (copies).
+
+        Only the runs with a measured centre near a wall (within ``1e-3 D / 2 + 1e-9 D`` by ``stack``'s half-planes,
+        at least the ``1e-3`` inradius ``_inside`` keeps, whatever the rounding) pay for ``_inside``, which leaves
+        every other run's centres as they are."""
         N, z_seen, pose_seen = self.N, z.copy(), pose.copy()
-        rows = []
-        for r in np.flatnonzero(self.noisy & live):
+        runs = np.flatnonzero(self.noisy & live)
+        if not runs.size:
+            return z_seen, pose_seen
+        for r in runs:  # Channel.observe's draws, in its order (the centres, then the headings); _inside draws none
             (nz, nt), rng, at = self.noise[r], self.rngs[r], slice(r * N, (r + 1) * N)
-            zr = z[at] + rng.normal(0.0, nz, (N, 2)) if nz > 0 else z[at]
-            z_seen[at] = _inside(zr, self.regions[r])
+            if nz > 0:
+                z_seen[at] = z[at] + rng.normal(0.0, nz, (N, 2))
             pose_seen[at, 2] = pose[at, 2] + (rng.normal(0.0, nt, N) if nt > 0 else 0.0)
-            rows.append(np.arange(r * N, (r + 1) * N))
-        if rows:
-            k = np.concatenate(rows)
-            pose_seen[k] = self.model.pose_from_centres(z_seen[k], pose_seen[k, 2], v[k], omega0[k])
+        rows = (runs[:, None] * N + np.arange(N)).ravel()
+        local = z_seen[rows] - stack.center[runs].repeat(N, axis=0)
+        A, b = stack.A[runs].repeat(N, axis=0), stack.b[runs].repeat(N, axis=0)
+        low = (b - np.einsum("kmj,kj->km", A, local)).min(axis=1) < (stack.diam[runs] * (0.5e-3 + 1e-9)).repeat(N)
+        for r in runs[low.reshape(-1, N).any(axis=1)]:
+            at = slice(r * N, (r + 1) * N)
+            z_seen[at] = _inside(z_seen[at], self.regions[r])
+        pose_seen[rows] = self.model.pose_from_centres(z_seen[rows], pose_seen[rows, 2], v[rows], omega0[rows])
         return z_seen, pose_seen
 
 
@@ -673,7 +683,7 @@ class _Group:
         headings, and the centroids and ``g`` of the measured centres' cells (the true ones where a run has no
         noise). A run whose measured cells the kernel flags goes to the reference loop, which reports them."""
         sense = self.sensing
-        z_seen, pose_seen = sense.measure(self.z, self.pose, self.v, self.omega0, self.live)
+        z_seen, pose_seen = sense.measure(self.z, self.pose, self.v, self.omega0, self.live, self.stack)
         heading = self.heading.copy()
         noisy = np.repeat(sense.noisy & self.live, self.N)
         heading[noisy] = self.model.headings(pose_seen[noisy], self.v[noisy], self.omega0[noisy])
