@@ -500,8 +500,8 @@ class _Group:
                   "H": (), "min_slack": (), "V_dot": (), "V_tol": ()}
         self.imperfect = np.array([not r.imperfections.ideal for r in runs])
         self.actuation = _Actuation(runs, self.model, self.omega0, self.w_max) if self.imperfect.any() else None
-        sensing = _Sensing(runs, self.model)
-        self.sensing = sensing if sensing.noisy.any() else None
+        noisy = any(r.imperfections.noise_z > 0 or r.imperfections.noise_theta > 0 for r in runs)
+        self.sensing = _Sensing(runs, self.model) if noisy else None  # (its cells: a second ClipCells of the batch)
         if self.actuation is not None:  # what the controllers commanded, beside what the robots held
             shapes["u_command"] = shapes["u"]
         self.rec = {k: np.full((T + 1, R, *shape), np.nan) for k, shape in shapes.items()}
