@@ -477,21 +477,28 @@ def test_a_sweep_refused_for_memory_writes_nothing(tmp_path):
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs Linux /proc to find the workers")
+def _default_sigint() -> None:
+    """In a child before it executes: SIGINT at its default, whatever this process inherited (a shell script's
+    background job has it ignored, and an ignored signal stays ignored across exec)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_on_a_dask_sweep_prints_one_line_keeps_the_runs_and_leaves_no_worker(tmp_path):
     # issue 23: Ctrl-C on --scheduler local printed 72 lines (worker tracebacks, "Worker process still alive").
-    # The Ctrl-C is sent once a run is stored, and the runs left are the reference loop's: in the full suite (numba's
-    # cache warm) the batch engine's runs of 600 s took a fraction of a second each, and the sweep ended before a
-    # Ctrl-C sent 4 s after the workers appeared (exit 0, issue 27). A Ctrl-C while the cluster starts is lost
-    # (SIGINT is ignored then, so that the workers inherit it; see _sigint_ignored)
+    # The sweep starts with SIGINT at its default (issue 27: a suite run as a background job of a shell script
+    # inherits SIGINT ignored, and so did the sweep, which ran to its end and exited 0), and the Ctrl-C is sent
+    # once a run is stored (a Ctrl-C while the cluster starts is lost: SIGINT is ignored then, so that the workers
+    # inherit it; see _sigint_ignored)
     pytest.importorskip("dask.distributed")
     # blf-sign's three runs (the batch engine's) come first and are stored within seconds; cbf-predecessor's (not
-    # pointwise: the reference loop, 30 000 steps of about 3 ms each) cannot end before the Ctrl-C
+    # pointwise: the reference loop, 30 000 steps of a few ms each) cannot end before the Ctrl-C
     spec = _spec(tmp_path, SLOW_SPEC.replace("30.0", "600.0").replace(
         '["blf-sign", "naive-clip", "cbf-predecessor"]', '["blf-sign", "cbf-predecessor"]'))
     assert '["blf-sign", "cbf-predecessor"]' in spec.read_text()
     cmd = [sys.executable, "-m", "coverage_ctrl", "sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "2",
            "--scheduler", "local", "--no-progress"]
-    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
     workers: set[int] = set()
     try:
         deadline = time.time() + 120
