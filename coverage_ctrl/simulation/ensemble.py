@@ -480,9 +480,11 @@ class _Group:
         self.name = getattr(first.controller, "name", type(first.controller).__name__)
         scen = [r.scenario for r in runs]
         self.stack = RegionStack.of([s.region for s in scen])
+        self.wall_guard = WALL_GUARD * self.stack.diam  # (R,): near_walls' threshold
         uniform = [type(s.density) is Uniform for s in scen]
         self.phi = np.array([float(s.density.value) if u else 1.0 for s, u in zip(scen, uniform, strict=True)])
         self.moving = np.array([is_moving(s.density) for s in scen])
+        self.any_moving = bool(self.moving.any())
         # moving mixtures whose snapshots' arrays come from one vectorised evaluation a step (the others: at(t))
         self.tracked = np.array([type(s.density) is MovingGaussianMixture and s.density.degree is None
                                  and s.density.refine is None for s in scen])
@@ -563,13 +565,17 @@ class _Group:
             self.fallback[r], self.live[r], d = True, False, Uniform()
         return d
 
-    def near_walls(self, t: float) -> None:
+    def near_walls(self, t: float) -> bool:
         """Live runs whose smallest slack by the kernel is within :data:`WALL_GUARD` of their region's diameter:
         :meth:`Region.slack <coverage_ctrl.Region.slack>` on the run's centres, as the reference loop computes it,
         decides whether a centre left at ``t`` (found by an attack: a centre on the wall by ``Region.slack`` was
-        2.8e-14 inside by the kernel, and the run completed where the reference loop's left the region)."""
+        2.8e-14 inside by the kernel, and the run completed where the reference loop's left the region). Returns
+        whether any run was near a wall."""
+        near = self.cells.min_slack <= self.wall_guard  # one comparison a step where no centre is near a wall
+        if not near.any():
+            return False
         N = self.N
-        for r in np.flatnonzero(self.live & (self.cells.min_slack <= WALL_GUARD * self.stack.diam)):
+        for r in np.flatnonzero(self.live & near):
             zr = self.z[r * N:(r + 1) * N]
             sl = self.runs[r].scenario.region.slack(zr).min(axis=1)
             left = _left_region(zr, sl, t)
@@ -577,6 +583,7 @@ class _Group:
                 self.live[r] = False
                 self.exits[r] = (t, self.pose[r * N:(r + 1) * N], zr, float(sl.min()))
                 self.status[r] = left
+        return True
 
     def flagged(self, step: int, t: float) -> None:
         """Runs whose cells failed a check: a centre left the region (after a step), or the reference decides."""
@@ -618,23 +625,28 @@ class _Group:
     def sample(self, step: int) -> NDArray[np.float64] | None:
         """Observe, ask the controller and record at ``step``; the inputs, or ``None`` to stop every run."""
         t = step * self.dt
-        if step and self.moving.any():
+        if step and self.any_moving:
             self.densities = self.snapshots(t)
             if not self.live.any():
                 return None
+        stopped = False  # whether a run stopped here (the per-step checks cost the small batches of basin studies)
         if clip_into(self.cells, self.z, self.stack, self.phi, densities=self.densities):
             self.flagged(step, (step - 1) * self.dt + self.dt)  # the end of the step just taken, as simulate has it
-        if step:
-            self.near_walls((step - 1) * self.dt + self.dt)
-        if not self.live.any():
+            stopped = True
+        if step and self.near_walls((step - 1) * self.dt + self.dt):
+            stopped = True
+        if stopped and not self.live.any():
             return None
         g = self.cells.g.reshape(self.M, 2)
         centroid = self.cells.centroid.reshape(self.M, 2)
-        obs = self.seen(t) if self.sensing is not None else PointwiseObservation(
-            t=t, dt=self.dt, pose=self.pose, z=self.z, v=self.v, omega0=self.omega0, w_max=self.w_max,
-            centroid=centroid, g=g.copy(), heading=self.heading, agents_per_run=self.N)
-        if not self.live.any():
-            return None
+        if self.sensing is None:
+            obs = PointwiseObservation(t=t, dt=self.dt, pose=self.pose, z=self.z, v=self.v, omega0=self.omega0,
+                                       w_max=self.w_max, centroid=centroid, g=g.copy(), heading=self.heading,
+                                       agents_per_run=self.N)
+        else:
+            obs = self.seen(t)
+            if not self.live.any():
+                return None
         try:
             u = np.asarray(self.controller.inputs(obs), dtype=float)
         except (TypeError, ValueError, ControllerFailure):  # which run's? each alone; the reference loop reports it
