@@ -26,7 +26,8 @@ from coverage_ctrl.geometry._mixture_jit import edge_cell, fan_cell, mixture_arr
 
 
 def _wedge_reference(direct: bool, h: float, lo: float, hi: float, shift: float) -> list:
-    """``int_lo^hi`` of the four wedge integrands (mass; ``u u^T`` second moments) at 30 digits."""
+    """``int_lo^hi`` of the four wedge integrands (mass; ``u u^T`` second moments) and, direct, of the first
+    moment's ``exp(-(s - shift) / 2)`` (else 0), at 30 digits."""
     mp.mp.dps = 30
     nx, ny, ex, ey = 0, -1, 1, 0  # the edge along x, its outward normal -y: u = h n + t e = (t, -h)
 
@@ -42,14 +43,16 @@ def _wedge_reference(direct: bool, h: float, lo: float, hi: float, shift: float)
         return h * (g0, g2 * ux * ux, g2 * ux * uy, g2 * uy * uy)[which]
 
     cuts = sorted({lo, hi, *(x for x in (0.0, -1.0, 1.0, -3.0, 3.0) if lo < x < hi)})
-    return [mp.quad(lambda t, w=w: f(t, w), cuts) for w in range(4)]
+    out = [mp.quad(lambda t, w=w: f(t, w), cuts) for w in range(4)]
+    # the direct form's fifth accumulator: the first moment's edge integrand exp(-(s - shift) / 2)
+    return [*out, mp.quad(lambda t: mp.exp(-(h * h + t * t - shift) / 2), cuts) if direct else mp.mpf(0)]
 
 
 @pytest.mark.parametrize("direct", [False, True])
 def test_wedge_rules_meet_30_digit_integrals(direct):
     rng = np.random.default_rng(7 + direct)
     worst = 0.0
-    for _ in range(40):
+    for _ in range(120):
         h = float(rng.choice([0.0, 1e-9, rng.uniform(0, 0.1), rng.uniform(0, 3), rng.uniform(0, 9)]))
         lo = float(rng.uniform(-10, 10))
         hi = lo + float(rng.choice([rng.uniform(0, 0.3), rng.uniform(0, 4), rng.uniform(0, 20)]))
@@ -64,12 +67,12 @@ def test_wedge_rules_meet_30_digit_integrals(direct):
         lo, hi = max(lo, -cut), min(hi, cut)
         if hi <= lo:
             continue
-        acc = np.zeros(4)
+        acc = np.zeros(5)
         _inner(direct, h, 0.0, -1.0, 1.0, 0.0, lo, hi, shift, acc)
         ref = _wedge_reference(direct, h, lo, hi, shift)
         scale = max(float(abs(ref[0])), float(abs(ref[1]) + abs(ref[3])), 1e-300)
         err = max(float(abs(acc[j] - ref[j])) for j in range(4)) / scale
-        worst = max(worst, err)
+        worst = max(worst, err, float(abs(acc[4] - ref[4])) / max(float(ref[4]), 1e-300))
     # the direct form carries the rounding of exp's argument (about eps s / 2, s up to ~100)
     assert worst < (2e-14 if direct else 2e-15), worst
 

@@ -15,12 +15,14 @@ along it (``u = h n + t e``, ``r^2 = |u|^2 = h^2 + t^2``), ``n`` its outward nor
   to 3e-18 and the rest of the edge is an angle and ``int 2 u_hat u_hat^T dtheta``, in closed form. A cell at least
   2 standard deviations from the mean (winding number 0) takes the tails instead, ``-int_R^inf``, whose terms do
   not cancel as the complements would, scaled by ``exp(r_min^2 / 2)`` against underflow. The integrals along ``t``
-  are 10-point Gauss-Legendre rules on pieces of at most 1.5, ``3 / |t|`` and (tails) ``r / 2``, marched outward
+  are 10-point Gauss-Legendre rules on pieces of at most 1.5, ``5 / |t|`` and (tails) ``r / 2``, marched outward
   from the foot of the edge; they meet 30-digit integrals to 2e-15 (tails: 2e-14, the rounding of ``exp``'s
-  argument). Lower-order rules on short pieces were tried and put cells 157 rtol off.
+  argument). On a piece of ``5 / |t|`` the exponential's rate times the half-width is 2.5, where the rule's error
+  is about ``2.5^20 / 20!``-small (1e-16); lower-order rules on short pieces were tried and put cells 157 rtol off.
 * **first moment**, by the divergence theorem (``grad phi2 = -u phi2``): ``int u phi2 = -oint phi2 n ds``, along
   an edge ``exp(-h^2 / 2) int exp(-t^2 / 2) dt``: error functions (erfc on one side of 0), or a 10-point rule on a
-  short interval (``|b - a| max(|a|, |b|, 1) <= 2``), where a difference of erfc would cancel.
+  short interval (``|b - a| max(|a|, |b|, 1) <= 2``), where a difference of erfc would cancel; in the tails form,
+  the same nodes as the wedge's (its integrand is the exponential they evaluate).
 * **an edge of the Jacobian**: ``int phi``, ``int phi tau``, ``int phi tau^2`` along ``mid + tau chord``:
   exponentials and error functions of the whitened arc length, in closed form.
 
@@ -57,6 +59,34 @@ CLOSED_OK, CLOSED_FALLBACK = MIX_OK, 2
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 _GL_T, _GL_W = (np.ascontiguousarray(a) for a in np.polynomial.legendre.leggauss(10))
+
+
+def _rules(orders: range, tol: float = 1e-17) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The Gauss-Legendre rules of ``orders`` (nodes and weights, rows padded with zeros) and, for each but the
+    last, the largest fraction of a full piece it takes: where its error bound for ``exp(c x)`` on ``[-1, 1]``,
+    ``2^(2n+1) (n!)^4 / ((2n+1) ((2n)!)^3) c^(2n) e^c``, stays below ``tol`` (1e-17) at ``c`` that fraction of
+    the full piece's (where the last order's bound is 1e-16). A piece's ``c`` scales with its width."""
+    def bound(n: int, c: float) -> float:
+        return 2.0 ** (2 * n + 1) * math.factorial(n) ** 4 / ((2 * n + 1) * math.factorial(2 * n) ** 3) \
+            * c ** (2 * n) * math.exp(c)
+
+    def reach(n: int, level: float) -> float:  # the largest c with bound(n, c) <= level, by bisection
+        lo, hi = 0.0, 10.0
+        for _ in range(80):
+            lo, hi = ((lo + hi) / 2, hi) if bound(n, (lo + hi) / 2) <= level else (lo, (lo + hi) / 2)
+        return lo
+
+    nodes, weights = np.zeros((len(orders), orders[-1])), np.zeros((len(orders), orders[-1]))
+    for row, n in enumerate(orders):
+        nodes[row, :n], weights[row, :n] = np.polynomial.legendre.leggauss(n)
+    full = reach(orders[-1], 1e-16)
+    return nodes, weights, np.array([reach(n, tol) / full for n in orders[:-1]])
+
+
+#: Gauss-Legendre rules of 5 to 10 points; a piece shorter than a full one takes the fewest points its width allows.
+_ORDERS = range(5, 11)
+_RULE_T, _RULE_W, _RULE_FRACTION = _rules(_ORDERS)
+_FIRST_ORDER = _ORDERS[0]
 #: Taylor coefficients of ``F0 / s`` and ``F2 / s^2`` in ``s`` (``(-1/2)^n / (n! (2n + 2))``, ``... (2n + 4))``):
 #: 17 terms reach 1e-19 for ``s < 1``.
 _SERIES = np.array([[(-0.5) ** n / (math.factorial(n) * (2 * n + d)) for n in range(17)] for d in (2, 4)])
@@ -64,21 +94,23 @@ _EPS = float(np.finfo(float).eps)
 _TWO_PI = 2.0 * math.pi
 _SQRT_HALF_PI = math.sqrt(0.5 * math.pi)
 _R2_CUT = 90.0  # beyond r^2 = 90, (r^2 + 2) exp(-r^2 / 2) < 3e-18: the complements' integrands are exact
-_DIRECT_CUT = 90.0  # the direct integrands past (r^2 + 2) exp(-(r^2 - r_min^2) / 2) / r^2: negligible
+_DIRECT_CUT = 74.0  # the direct integrands past (r^2 + 2) exp(-(r^2 - r_min^2) / 2) / r^2 (< 1e-16): negligible
 _DIRECT_FROM = 2.0  # a cell this many standard deviations from the mean takes the direct form
 _FAR = 35.0  # beyond this, erfc(r / sqrt 2) underflows: not negligible there means the adaptive rule
-_PIECE, _STEP, _POLE = 1.5, 3.0, 0.5
+_PIECE, _STEP, _POLE = 1.5, 4.4, 0.5
 
 
 @numba.njit(**_JIT)
 def _node(direct, h, ux, uy, s, shift, w, acc):  # pragma: no cover - compiled
     """Add ``w h / s`` times the wedge integrands at ``u = (ux, uy)`` (``s = |u|^2``) into ``acc``: ``F0`` and
     ``u u^T F2 / s`` (``F0 = 1 - e^(-s/2)``, ``F2 = int_0^r x^3 e^(-x^2/2) dx = 2 - (s + 2) e^(-s/2)``; direct:
-    minus their complements to infinity, times ``e^(shift / 2)``)."""
+    minus their complements to infinity, times ``e^(shift / 2)``, and ``w e^(-(s - shift) / 2)``, the first
+    moment's edge integrand, into ``acc[4]``)."""
     if direct:
         e = math.exp(-0.5 * (s - shift))
         g0 = -e / s
         g2 = -(s + 2.0) * e / (s * s)
+        acc[4] += w * e
     elif s < 1.0:  # the series of F0 / s and F2 / s^2 (the closed forms cancel near the mean)
         g0 = g2 = 0.0
         for n in range(_SERIES.shape[1] - 1, -1, -1):
@@ -109,12 +141,18 @@ def _march(direct, h, nx, ny, ex, ey, a, b, shift, scale, acc):  # pragma: no co
         if direct:
             dt = min(dt, _POLE * math.sqrt(h2 + t * t))
         e = t + sign * dt
-        if (b - e) * sign < 0.0:
+        row = _RULE_T.shape[0] - 1
+        if (b - e) * sign < 0.0:  # the last piece: the fewest points its share of a full piece allows
+            fraction = (b - t) * sign / dt
             e = b
+            row = 0
+            while row < _RULE_FRACTION.shape[0] and fraction > _RULE_FRACTION[row]:
+                row += 1
         half, mid = 0.5 * (e - t), 0.5 * (e + t)
-        for j in range(_GL_T.shape[0]):
-            tj = mid + half * _GL_T[j]
-            _node(direct, h, h * nx + tj * ex, h * ny + tj * ey, h2 + tj * tj, shift, scale * half * _GL_W[j], acc)
+        for j in range(row + _FIRST_ORDER):
+            tj = mid + half * _RULE_T[row, j]
+            _node(direct, h, h * nx + tj * ex, h * ny + tj * ey, h2 + tj * tj, shift, scale * half * _RULE_W[row, j],
+                  acc)
         t = e
 
 
@@ -232,7 +270,7 @@ def _component(ux, uy, nv, reach):  # pragma: no cover - compiled
     shift = reach * reach if direct else 0.0
     tot = np.zeros(6)
     mag = np.zeros(3)
-    acc = np.empty(4)
+    acc = np.empty(5)
     for k in range(nv):
         k1 = k + 1 if k + 1 < nv else 0
         ax, ay, bx, by = ux[k], uy[k], ux[k1], uy[k1]
@@ -248,13 +286,15 @@ def _component(ux, uy, nv, reach):  # pragma: no cover - compiled
             tc2 = _DIRECT_CUT + shift - h * h
             tc = math.sqrt(tc2) if tc2 > 0.0 else 0.0
             _inner(True, h, nx, ny, ex, ey, max(t1, -tc), min(t2, tc), shift, acc)
+            g0 = g0_mag = acc[4]  # exp(-(h^2 - shift) / 2) int exp(-t^2 / 2) dt, by the wedge's own nodes
+            scale = 1.0
         else:
             tc = math.sqrt(max(_R2_CUT - h * h, 0.0))
             _inner(False, h, nx, ny, ex, ey, max(t1, -tc), min(t2, tc), 0.0, acc)
             _outer(h, nx, ny, ex, ey, t1, min(t2, -tc), acc)
             _outer(h, nx, ny, ex, ey, max(t1, tc), t2, acc)
-        g0, g0_mag = _gauss(t1, t2)  # int u phi2 = -oint phi2 n ds, along the edge exp(-h^2 / 2) int exp(-t^2 / 2)
-        scale = math.exp(-0.5 * (h * h - shift))
+            g0, g0_mag = _gauss(t1, t2)  # int u phi2 = -oint phi2 n ds, along the edge exp(-h^2 / 2) int exp(-t^2 / 2)
+            scale = math.exp(-0.5 * h * h)
         tot[0] += acc[0]
         tot[1] -= nx * scale * g0
         tot[2] -= ny * scale * g0
