@@ -15,6 +15,8 @@ from scipy.special import erfc
 from coverage_ctrl import GaussianMixture, Region, random_points, tessellate
 from coverage_ctrl.geometry._gauss_closed import (
     _R2_CUT,
+    _SPREAD,
+    _SPREAD_ERR,
     CLOSED_FALLBACK,
     CLOSED_OK,
     _inner,
@@ -50,8 +52,10 @@ def _wedge_reference(direct: bool, h: float, lo: float, hi: float, shift: float)
 
 @pytest.mark.parametrize("direct", [False, True])
 def test_wedge_rules_meet_30_digit_integrals(direct):
+    """The full pieces to 2e-15 (tails: 2e-14); each longer spread within the error it declares (which the rounding
+    estimate adds for a component of small share)."""
     rng = np.random.default_rng(7 + direct)
-    worst = 0.0
+    worst = np.zeros(len(_SPREAD))
     for _ in range(120):
         h = float(rng.choice([0.0, 1e-9, rng.uniform(0, 0.1), rng.uniform(0, 3), rng.uniform(0, 9)]))
         lo = float(rng.uniform(-10, 10))
@@ -67,14 +71,17 @@ def test_wedge_rules_meet_30_digit_integrals(direct):
         lo, hi = max(lo, -cut), min(hi, cut)
         if hi <= lo:
             continue
-        acc = np.zeros(5)
-        _inner(direct, h, 0.0, -1.0, 1.0, 0.0, lo, hi, shift, acc)
         ref = _wedge_reference(direct, h, lo, hi, shift)
         scale = max(float(abs(ref[0])), float(abs(ref[1]) + abs(ref[3])), 1e-300)
-        err = max(float(abs(acc[j] - ref[j])) for j in range(4)) / scale
-        worst = max(worst, err, float(abs(acc[4] - ref[4])) / max(float(ref[4]), 1e-300))
+        for row, spread in enumerate(_SPREAD):
+            acc = np.zeros(5)
+            _inner(direct, h, 0.0, -1.0, 1.0, 0.0, lo, hi, shift, spread, acc)
+            err = max(float(abs(acc[j] - ref[j])) for j in range(4)) / scale
+            worst[row] = max(worst[row], err, float(abs(acc[4] - ref[4])) / max(float(ref[4]), 1e-300))
     # the direct form carries the rounding of exp's argument (about eps s / 2, s up to ~100)
-    assert worst < (2e-14 if direct else 2e-15), worst
+    assert worst[0] < (2e-14 if direct else 2e-15), worst
+    assert np.all(worst[1:] <= _SPREAD_ERR[1:]), (worst, _SPREAD_ERR)
+    assert worst[-1] > 1e3 * worst[0]  # the spreads are really coarser (the test can tell them apart)
 
 
 def _mixture_on_axes(rng, k: int, angle: float, base: float, rtol: float) -> GaussianMixture:

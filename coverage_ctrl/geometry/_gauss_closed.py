@@ -36,10 +36,17 @@ erfc underflows), the code is :data:`CLOSED_FALLBACK` and :func:`mixture_cell` /
 adaptive rule. A component whose upper bound on the cell is below ``1e-3 rtol / K`` of a lower bound of the cell's
 mass (the base's share plus each component's least value, times the area; on an edge, its floor) is left out.
 
-What the estimate is not: a proof. The quadrature's own error is kept below the rounding by the rules above (and
-checked in ``tests/test_gauss_closed.py``); the estimate bounds rounding as a model, which the tests compare with
-exact rectangles and segments and with the adaptive rule at ``rtol = 1e-15``. The cost: about 10 to 40 rule points
-per edge and component, against thousands for the adaptive rule on a cell that a Gaussian crosses."""
+A component with a small share of the cell (its upper bound over that lower bound, times the change of origin's
+amplification ``1 + (|mean - z| + |Sigma^1/2|)^2 / D^2``) needs fewer digits: its pieces are up to 3 times longer
+(:data:`_SPREAD`), their declared relative error (:data:`_SPREAD_ERR`, 10 times the rule's bound: 1e-11 to 3e-4)
+is added to the estimate, and where that error alone exceeds ``0.025 rtol / K`` of the lower bound (through the
+change of origin) the component is integrated again on the full pieces.
+
+What the estimate is not: a proof. The full pieces' own error is kept below the rounding by the rules above, and
+the longer pieces' within their declared error (both checked against 30-digit integrals in
+``tests/test_gauss_closed.py``); the estimate bounds rounding as a model, which the tests compare with exact
+rectangles and segments and with the adaptive rule at ``rtol = 1e-15``. The cost: about 5 to 40 rule points per
+edge and component, against thousands for the adaptive rule on a cell that a Gaussian crosses."""
 
 from __future__ import annotations
 
@@ -61,32 +68,42 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")
 _GL_T, _GL_W = (np.ascontiguousarray(a) for a in np.polynomial.legendre.leggauss(10))
 
 
+def _bound(n: int, c: float) -> float:
+    """The ``n``-point Gauss-Legendre rule's error bound for ``exp(c x)`` on ``[-1, 1]``:
+    ``2^(2n+1) (n!)^4 / ((2n+1) ((2n)!)^3) c^(2n) e^c``."""
+    return 2.0 ** (2 * n + 1) * math.factorial(n) ** 4 / ((2 * n + 1) * math.factorial(2 * n) ** 3) \
+        * c ** (2 * n) * math.exp(c)
+
+
+def _reach(n: int, level: float) -> float:
+    """The largest ``c`` with ``_bound(n, c) <= level`` (bisection)."""
+    lo, hi = 0.0, 10.0
+    for _ in range(80):
+        lo, hi = ((lo + hi) / 2, hi) if _bound(n, (lo + hi) / 2) <= level else (lo, (lo + hi) / 2)
+    return lo
+
+
 def _rules(orders: range, tol: float = 1e-17) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The Gauss-Legendre rules of ``orders`` (nodes and weights, rows padded with zeros) and, for each but the
-    last, the largest fraction of a full piece it takes: where its error bound for ``exp(c x)`` on ``[-1, 1]``,
-    ``2^(2n+1) (n!)^4 / ((2n+1) ((2n)!)^3) c^(2n) e^c``, stays below ``tol`` (1e-17) at ``c`` that fraction of
-    the full piece's (where the last order's bound is 1e-16). A piece's ``c`` scales with its width."""
-    def bound(n: int, c: float) -> float:
-        return 2.0 ** (2 * n + 1) * math.factorial(n) ** 4 / ((2 * n + 1) * math.factorial(2 * n) ** 3) \
-            * c ** (2 * n) * math.exp(c)
-
-    def reach(n: int, level: float) -> float:  # the largest c with bound(n, c) <= level, by bisection
-        lo, hi = 0.0, 10.0
-        for _ in range(80):
-            lo, hi = ((lo + hi) / 2, hi) if bound(n, (lo + hi) / 2) <= level else (lo, (lo + hi) / 2)
-        return lo
-
+    last, the largest fraction of a full piece it takes: where its :func:`_bound` stays below ``tol`` (1e-17) at
+    ``c`` that fraction of the full piece's (where the last order's bound is 1e-16). A piece's ``c`` scales with
+    its width."""
     nodes, weights = np.zeros((len(orders), orders[-1])), np.zeros((len(orders), orders[-1]))
     for row, n in enumerate(orders):
         nodes[row, :n], weights[row, :n] = np.polynomial.legendre.leggauss(n)
-    full = reach(orders[-1], 1e-16)
-    return nodes, weights, np.array([reach(n, tol) / full for n in orders[:-1]])
+    full = _reach(orders[-1], 1e-16)
+    return nodes, weights, np.array([_reach(n, tol) / full for n in orders[:-1]])
 
 
 #: Gauss-Legendre rules of 5 to 10 points; a piece shorter than a full one takes the fewest points its width allows.
 _ORDERS = range(5, 11)
 _RULE_T, _RULE_W, _RULE_FRACTION = _rules(_ORDERS)
 _FIRST_ORDER = _ORDERS[0]
+#: How much longer than the full pieces a component's pieces may be where it carries a small share of the cell's
+#: mass, and each spread's relative error: 10 times the 10-point rule's :func:`_bound` at the full piece's ``c``
+#: times the spread (1.5: 1e-11, 2: 1e-8, 2.5: 3e-6, 3: 3e-4; checked against 30-digit integrals).
+_SPREAD = np.array([1.0, 1.5, 2.0, 2.5, 3.0])
+_SPREAD_ERR = np.array([0.0] + [10.0 * _bound(10, f * _reach(10, 1e-16)) for f in _SPREAD[1:]])
 #: Taylor coefficients of ``F0 / s`` and ``F2 / s^2`` in ``s`` (``(-1/2)^n / (n! (2n + 2))``, ``... (2n + 4))``):
 #: 17 terms reach 1e-19 for ``s < 1``.
 _SERIES = np.array([[(-0.5) ** n / (math.factorial(n) * (2 * n + d)) for n in range(17)] for d in (2, 4)])
@@ -128,10 +145,10 @@ def _node(direct, h, ux, uy, s, shift, w, acc):  # pragma: no cover - compiled
 
 
 @numba.njit(**_JIT)
-def _march(direct, h, nx, ny, ex, ey, a, b, shift, scale, acc):  # pragma: no cover - compiled
+def _march(direct, h, nx, ny, ex, ey, a, b, shift, scale, spread, acc):  # pragma: no cover - compiled
     """``scale int_a^b`` of the wedge integrands along ``u = h n + t e`` into ``acc``, from ``a`` to ``b`` with
-    ``|t|`` growing (``a`` the end nearer 0), in pieces of at most ``_PIECE``, ``_STEP / |t|`` and (direct) ``_POLE``
-    times ``r``, 10 Gauss-Legendre points each."""
+    ``|t|`` growing (``a`` the end nearer 0), in pieces of at most ``spread`` times ``_PIECE``, ``_STEP / |t|`` and
+    (direct) ``_POLE r``, 10 Gauss-Legendre points each (the last piece, fewer where its width allows)."""
     h2 = h * h
     sign = 1.0 if b >= a else -1.0
     t = a
@@ -140,6 +157,7 @@ def _march(direct, h, nx, ny, ex, ey, a, b, shift, scale, acc):  # pragma: no co
         dt = _PIECE if at == 0.0 else min(_PIECE, _STEP / at)
         if direct:
             dt = min(dt, _POLE * math.sqrt(h2 + t * t))
+        dt *= spread
         e = t + sign * dt
         row = _RULE_T.shape[0] - 1
         if (b - e) * sign < 0.0:  # the last piece: the fewest points its share of a full piece allows
@@ -157,18 +175,18 @@ def _march(direct, h, nx, ny, ex, ey, a, b, shift, scale, acc):  # pragma: no co
 
 
 @numba.njit(**_JIT)
-def _inner(direct, h, nx, ny, ex, ey, lo, hi, shift, acc):  # pragma: no cover - compiled
+def _inner(direct, h, nx, ny, ex, ey, lo, hi, shift, spread, acc):  # pragma: no cover - compiled
     """``int_lo^hi`` (``lo <= hi``) of the wedge integrands into ``acc``, marched outward from the point
-    nearest 0."""
+    nearest 0 (pieces ``spread`` times the full ones)."""
     if hi <= lo:
         return
     if lo >= 0.0:
-        _march(direct, h, nx, ny, ex, ey, lo, hi, shift, 1.0, acc)
+        _march(direct, h, nx, ny, ex, ey, lo, hi, shift, 1.0, spread, acc)
     elif hi <= 0.0:  # marched from hi down to lo: the oriented integral is the negative
-        _march(direct, h, nx, ny, ex, ey, hi, lo, shift, -1.0, acc)
+        _march(direct, h, nx, ny, ex, ey, hi, lo, shift, -1.0, spread, acc)
     else:
-        _march(direct, h, nx, ny, ex, ey, 0.0, hi, shift, 1.0, acc)
-        _march(direct, h, nx, ny, ex, ey, 0.0, lo, shift, -1.0, acc)
+        _march(direct, h, nx, ny, ex, ey, 0.0, hi, shift, 1.0, spread, acc)
+        _march(direct, h, nx, ny, ex, ey, 0.0, lo, shift, -1.0, spread, acc)
 
 
 @numba.njit(**_JIT)
@@ -262,15 +280,14 @@ Whitened = namedtuple("Whitened", ["m0", "m1x", "m1y", "xx", "xy", "yy", "am", "
 
 
 @numba.njit(**_JIT)
-def _component(ux, uy, nv, reach):  # pragma: no cover - compiled
+def _component(ux, uy, nv, reach, spread, acc):  # pragma: no cover - compiled
     """:class:`Whitened` of the counter-clockwise polygon ``ux, uy`` under the standard normal, ``reach`` its
     distance from the origin (the direct form from :data:`_DIRECT_FROM` on, scaled by ``exp(reach^2 / 2)``),
-    as the sum of the signed wedges ``(0, u_k, u_k+1)``; the first moment by the divergence theorem."""
+    as the sum of the signed wedges ``(0, u_k, u_k+1)``; the first moment by the divergence theorem. The rules'
+    pieces are ``spread`` (one of :data:`_SPREAD`) times the full ones; ``acc`` (5,) is scratch."""
     direct = reach >= _DIRECT_FROM
     shift = reach * reach if direct else 0.0
-    tot = np.zeros(6)
-    mag = np.zeros(3)
-    acc = np.empty(5)
+    m0 = m1x = m1y = xx = xy = yy = am = a1 = a2 = 0.0
     for k in range(nv):
         k1 = k + 1 if k + 1 < nv else 0
         ax, ay, bx, by = ux[k], uy[k], ux[k1], uy[k1]
@@ -285,40 +302,40 @@ def _component(ux, uy, nv, reach):  # pragma: no cover - compiled
         if direct:
             tc2 = _DIRECT_CUT + shift - h * h
             tc = math.sqrt(tc2) if tc2 > 0.0 else 0.0
-            _inner(True, h, nx, ny, ex, ey, max(t1, -tc), min(t2, tc), shift, acc)
+            _inner(True, h, nx, ny, ex, ey, max(t1, -tc), min(t2, tc), shift, spread, acc)
             g0 = g0_mag = acc[4]  # exp(-(h^2 - shift) / 2) int exp(-t^2 / 2) dt, by the wedge's own nodes
             scale = 1.0
         else:
             tc = math.sqrt(max(_R2_CUT - h * h, 0.0))
-            _inner(False, h, nx, ny, ex, ey, max(t1, -tc), min(t2, tc), 0.0, acc)
+            _inner(False, h, nx, ny, ex, ey, max(t1, -tc), min(t2, tc), 0.0, spread, acc)
             _outer(h, nx, ny, ex, ey, t1, min(t2, -tc), acc)
             _outer(h, nx, ny, ex, ey, max(t1, tc), t2, acc)
             g0, g0_mag = _gauss(t1, t2)  # int u phi2 = -oint phi2 n ds, along the edge exp(-h^2 / 2) int exp(-t^2 / 2)
             scale = math.exp(-0.5 * h * h)
-        tot[0] += acc[0]
-        tot[1] -= nx * scale * g0
-        tot[2] -= ny * scale * g0
-        tot[3] += acc[1]
-        tot[4] += acc[2]
-        tot[5] += acc[3]
-        mag[0] += abs(acc[0])
-        mag[1] += scale * g0_mag
-        mag[2] += abs(acc[1]) + 2.0 * abs(acc[2]) + abs(acc[3])
+        m0 += acc[0]
+        m1x -= nx * scale * g0
+        m1y -= ny * scale * g0
+        xx += acc[1]
+        xy += acc[2]
+        yy += acc[3]
+        am += abs(acc[0])
+        a1 += scale * g0_mag
+        a2 += abs(acc[1]) + 2.0 * abs(acc[2]) + abs(acc[3])
     f = 1.0 / _TWO_PI
-    return Whitened(f * tot[0], f * tot[1], f * tot[2], f * tot[3], f * tot[4], f * tot[5], f * mag[0], f * mag[1],
-                    f * mag[2])
+    return Whitened(f * m0, f * m1x, f * m1y, f * xx, f * xy, f * yy, f * am, f * a1, f * a2)
 
 
 @numba.njit(**_JIT)
 def _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, far, keep):  # pragma: no cover
     """Each component's distance from the cell (``near``, whitened) and largest ``|u|^2`` on it (``far``), and
-    whether it counts (``keep``): not padding, and its upper bound on the cell at least ``1e-3 rtol / K`` of a lower
-    bound of the cell's mass (the base's share plus each component's least value on the cell, times the area)."""
+    whether it counts (``keep``, 1.0 or 0.0): not padding, and its upper bound on the cell at least
+    ``1e-3 rtol / K`` of a lower bound of the cell's mass (the base's share plus each component's least value on the
+    cell, times the area); returns that lower bound."""
     lower = par[0] * area
     for k in range(means.shape[0]):
-        keep[k] = log_norm[k] != -np.inf
+        keep[k] = 1.0 if log_norm[k] != -np.inf else 0.0
         near[k], far[k] = np.inf, 0.0
-        if not keep[k]:
+        if keep[k] == 0.0:
             continue  # padding
         _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy)
         near[k] = _reach(ux, uy, nv)
@@ -327,15 +344,28 @@ def _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, f
         lower += math.exp(log_norm[k] - 0.5 * far[k]) * area
     cut = math.log(1e-3 * par[2] * lower / (par[3] * area))
     for k in range(means.shape[0]):
-        keep[k] = keep[k] and log_norm[k] - 0.5 * near[k] * near[k] >= cut
+        keep[k] = 1.0 if keep[k] == 1.0 and log_norm[k] - 0.5 * near[k] * near[k] >= cut else 0.0
     return lower
+
+
+@numba.njit(**_JIT)
+def _spread_for(share, rtol, count):  # pragma: no cover - compiled
+    """The row of :data:`_SPREAD` for a component whose upper bound on the cell is ``share`` of a lower bound of
+    its mass: the longest pieces whose error, times ``share``, stays below ``1e-3 rtol / count``."""
+    row = _SPREAD.shape[0] - 1
+    while row > 0 and _SPREAD_ERR[row] * share > 1e-3 * rtol / count:
+        row -= 1
+    return row
 
 
 @numba.njit(**_JIT)
 def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma: no cover - compiled
     """:func:`~._mixture_jit.fan_cell`'s mass, first moment and second moment about the agent of the polygon
     ``px, py`` (``nv`` vertices, counter-clockwise, relative to the agent at ``(ox, oy)``), by edge integrals;
-    code :data:`CLOSED_FALLBACK` where the rounding estimate misses the contract."""
+    code :data:`CLOSED_FALLBACK` where the rounding estimate misses the contract. A component with a small share of
+    the cell takes longer pieces (:func:`_spread_for`), their error in the estimate; where that error, through the
+    change of origin, exceeds a tenth of its share of a quarter of the contract on the cell's lower bound of mass, it
+    is integrated again on the full pieces."""
     base, rtol = par[0], par[2]
     area, sx, sy, s2 = shoelace(px, py, nv)
     area *= 0.5
@@ -344,11 +374,14 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
         reach2 = max(reach2, px[k] * px[k] + py[k] * py[k])
     m, mx, my, mm = base * area, base * sx / 6.0, base * sy / 6.0, base * s2 / 12.0
     err_m = err_s = err_s2 = 0.0
-    ux, uy = np.empty(nv), np.empty(nv)
-    near, far, keep = np.empty(means.shape[0]), np.empty(means.shape[0]), np.empty(means.shape[0], np.bool_)
-    _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, far, keep)
+    K = means.shape[0]
+    scratch = np.empty(2 * nv + 3 * K + 5)  # one allocation a cell: the whitened polygon, the survey, the rule's sums
+    ux, uy, near, far = scratch[:nv], scratch[nv:2 * nv], scratch[2 * nv:2 * nv + K], scratch[2 * nv + K:2 * nv + 2 * K]
+    keep, acc = scratch[2 * nv + 2 * K:2 * nv + 3 * K], scratch[2 * nv + 3 * K:]
+    lower = _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, far, keep)
+    budget = 0.025 * rtol * lower / par[3]  # each component's share of a tenth of a quarter of the contract
     for k in range(means.shape[0]):
-        if not keep[k]:
+        if keep[k] == 0.0:
             continue
         reach = near[k]
         if reach > _FAR:
@@ -356,11 +389,20 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
         r11, r12, r22 = _whitener(inv, k)
         dx0, dy0 = ox - means[k, 0], oy - means[k, 1]
         _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy)
-        c = _component(ux, uy, nv, reach)
+        i11, i12, i22 = 1.0 / r11, -r12 / (r11 * r22), 1.0 / r22  # R^-1
+        norm, dd = math.sqrt(i11 * i11 + i12 * i12 + i22 * i22), math.hypot(dx0, dy0)
+        # the share, times the change of origin's amplification of the second moment's error
+        share = math.exp(log_norm[k] - 0.5 * reach * reach) * area / lower * (1.0 + (dd + norm) ** 2 / reach2)
+        row = _spread_for(share, rtol, par[3])
+        c = _component(ux, uy, nv, reach, _SPREAD[row], acc)
         direct = reach >= _DIRECT_FROM
         shift = reach * reach if direct else 0.0
         w = math.exp(log_norm[k] + math.log(_TWO_PI) - math.log(r11 * r22) - 0.5 * shift)
-        i11, i12, i22 = 1.0 / r11, -r12 / (r11 * r22), 1.0 / r22  # R^-1
+        q = _SPREAD_ERR[row] * w  # the longer pieces' error, relative to the terms' magnitudes
+        if row > 0 and not (q * c.am <= budget and dd * q * c.am + norm * q * c.a1 <= budget * math.sqrt(reach2)
+                            and dd * dd * q * c.am + 2.0 * dd * norm * q * c.a1 + norm * norm * q * c.a2
+                            <= budget * reach2):
+            c, q = _component(ux, uy, nv, reach, 1.0, acc), 0.0
         wx, wy = i11 * c.m1x + i12 * c.m1y, i22 * c.m1y
         dx, dy = -dx0, -dy0  # the mean about the agent
         trace = i11 * i11 * c.xx + 2.0 * i11 * i12 * c.xy + (i12 * i12 + i22 * i22) * c.yy
@@ -368,11 +410,10 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
         mx += w * (dx * c.m0 + wx)
         my += w * (dy * c.m0 + wy)
         mm += w * ((dx * dx + dy * dy) * c.m0 + 2.0 * (dx * wx + dy * wy) + trace)
-        # the rounding estimate: the terms' magnitudes, through the change of origin
-        norm, dd = math.sqrt(i11 * i11 + i12 * i12 + i22 * i22), math.hypot(dx, dy)
-        # a few eps of each term, and the rounding of the exponentials' arguments (about eps s, s = |u|^2 up to the
-        # cell's farthest vertex or the cut), which the terms do not share
-        ulp = (8.0 + min(far[k], shift + _DIRECT_CUT if direct else _R2_CUT)) * _EPS * w
+        # the rounding estimate: the terms' magnitudes, through the change of origin; a few eps of each term, and
+        # the rounding of the exponentials' arguments (about eps s, s = |u|^2 up to the cell's farthest vertex or
+        # the cut), which the terms do not share; and the longer pieces' error
+        ulp = (8.0 + min(far[k], shift + _DIRECT_CUT if direct else _R2_CUT)) * _EPS * w + q
         em, e1, e2 = ulp * c.am, ulp * c.a1, ulp * c.a2
         big1 = w * (dd * abs(c.m0) + norm * math.hypot(c.m1x, c.m1y))
         big2 = w * (dd * dd * abs(c.m0) + 2.0 * dd * norm * math.hypot(c.m1x, c.m1y)
