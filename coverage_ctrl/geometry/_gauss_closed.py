@@ -327,7 +327,8 @@ def _component(ux, uy, nv, reach, spread, acc):  # pragma: no cover - compiled
 
 @numba.njit(**_JIT)
 def _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, far, keep):  # pragma: no cover
-    """Each component's distance from the cell (``near``, whitened) and largest ``|u|^2`` on it (``far``), and
+    """Each component's whitened polygon (into rows ``ux[k], uy[k]``), distance from the cell (``near``) and
+    largest ``|u|^2`` on it (``far``), and
     whether it counts (``keep``, 1.0 or 0.0): not padding, and its upper bound on the cell at least
     ``1e-3 rtol / K`` of a lower bound of the cell's mass (the base's share plus each component's least value on the
     cell, times the area); returns that lower bound."""
@@ -337,10 +338,11 @@ def _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, f
         near[k], far[k] = np.inf, 0.0
         if keep[k] == 0.0:
             continue  # padding
-        _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy)
-        near[k] = _reach(ux, uy, nv)
+        wx, wy = ux[k], uy[k]
+        _whiten(px, py, nv, ox, oy, means, inv, k, wx, wy)
+        near[k] = _reach(wx, wy, nv)
         for v in range(nv):
-            far[k] = max(far[k], ux[v] * ux[v] + uy[v] * uy[v])
+            far[k] = max(far[k], wx[v] * wx[v] + wy[v] * wy[v])
         lower += math.exp(log_norm[k] - 0.5 * far[k]) * area
     cut = math.log(1e-3 * par[2] * lower / (par[3] * area))
     for k in range(means.shape[0]):
@@ -375,9 +377,11 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
     m, mx, my, mm = base * area, base * sx / 6.0, base * sy / 6.0, base * s2 / 12.0
     err_m = err_s = err_s2 = 0.0
     K = means.shape[0]
-    scratch = np.empty(2 * nv + 3 * K + 5)  # one allocation a cell: the whitened polygon, the survey, the rule's sums
-    ux, uy, near, far = scratch[:nv], scratch[nv:2 * nv], scratch[2 * nv:2 * nv + K], scratch[2 * nv + K:2 * nv + 2 * K]
-    keep, acc = scratch[2 * nv + 2 * K:2 * nv + 3 * K], scratch[2 * nv + 3 * K:]
+    W = K * nv
+    scratch = np.empty(2 * W + 3 * K + 5)  # one allocation a cell: the whitened polygons, the survey, the rule's sums
+    ux, uy = scratch[:W].reshape(K, nv), scratch[W:2 * W].reshape(K, nv)
+    near, far, keep = scratch[2 * W:2 * W + K], scratch[2 * W + K:2 * W + 2 * K], scratch[2 * W + 2 * K:2 * W + 3 * K]
+    acc = scratch[2 * W + 3 * K:]
     lower = _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, far, keep)
     budget = 0.025 * rtol * lower / par[3]  # each component's share of a tenth of a quarter of the contract
     for k in range(means.shape[0]):
@@ -388,13 +392,12 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
             return FanCell(0.0, 0.0, 0.0, 0.0, CLOSED_FALLBACK)
         r11, r12, r22 = _whitener(inv, k)
         dx0, dy0 = ox - means[k, 0], oy - means[k, 1]
-        _whiten(px, py, nv, ox, oy, means, inv, k, ux, uy)
         i11, i12, i22 = 1.0 / r11, -r12 / (r11 * r22), 1.0 / r22  # R^-1
         norm, dd = math.sqrt(i11 * i11 + i12 * i12 + i22 * i22), math.hypot(dx0, dy0)
         # the share, times the change of origin's amplification of the second moment's error
         share = math.exp(log_norm[k] - 0.5 * reach * reach) * area / lower * (1.0 + (dd + norm) ** 2 / reach2)
         row = _spread_for(share, rtol, par[3])
-        c = _component(ux, uy, nv, reach, _SPREAD[row], acc)
+        c = _component(ux[k], uy[k], nv, reach, _SPREAD[row], acc)
         direct = reach >= _DIRECT_FROM
         shift = reach * reach if direct else 0.0
         w = math.exp(log_norm[k] + math.log(_TWO_PI) - math.log(r11 * r22) - 0.5 * shift)
@@ -402,7 +405,7 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
         if row > 0 and not (q * c.am <= budget and dd * q * c.am + norm * q * c.a1 <= budget * math.sqrt(reach2)
                             and dd * dd * q * c.am + 2.0 * dd * norm * q * c.a1 + norm * norm * q * c.a2
                             <= budget * reach2):
-            c, q = _component(ux, uy, nv, reach, 1.0, acc), 0.0
+            c, q = _component(ux[k], uy[k], nv, reach, 1.0, acc), 0.0
         wx, wy = i11 * c.m1x + i12 * c.m1y, i22 * c.m1y
         dx, dy = -dx0, -dy0  # the mean about the agent
         trace = i11 * i11 * c.xx + 2.0 * i11 * i12 * c.xy + (i12 * i12 + i22 * i22) * c.yy
