@@ -70,10 +70,14 @@ def test_bad_arguments_are_named():
     with pytest.raises(ValueError, match=r"N >= 1 agents and a Uniform density .* got Uniform and N = 0"):
         clip_cells(np.zeros((0, 2)), sq)
     g = GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0])
-    with pytest.raises(ValueError, match=r"up to CLIP_MAX_AGENTS = 48 agents.* got GaussianMixture and N = 60"):
-        clip_cells(random_points(sq, 60, np.random.default_rng(1)), sq, g)
-    with pytest.raises(ValueError, match="got GaussianMixture and N = 3, sparse=True"):
-        clip_cells([(0.2, 0.2), (0.5, 0.5), (0.8, 0.3)], sq, g, sparse=True)
+    with pytest.raises(ValueError, match=r"an adaptive GaussianMixture; got GaussianMixture and N = 3"):
+        clip_cells([(0.2, 0.2), (0.5, 0.5), (0.8, 0.3)], sq, GaussianMixture(g.means, g.covs, g.weights, degree=8))
+    # an adaptive mixture at any N, from the grid above CLIP_MAX_AGENTS or when asked (they were refused before)
+    from coverage_ctrl import tessellate
+    for z, sparse in ((random_points(sq, 60, np.random.default_rng(1)), None), ([(0.2, 0.2), (0.5, 0.5), (0.8, 0.3)],
+                                                                               True)):
+        c = clip_cells(z, sq, g, sparse=sparse)
+        assert c.sparse and np.abs(c.mass[0] / tessellate(z, sq, g, engine="reference").mass - 1).max() < 1e-12
     out = ClipCells.empty(2, 60)
     rng = np.random.default_rng(3)
     clip_into(out, np.stack([random_points(sq, 60, rng) for _ in range(2)]), RegionStack.of([sq, sq]), np.ones(2))

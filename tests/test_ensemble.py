@@ -297,6 +297,51 @@ def test_a_large_swarm_takes_the_grid_kernel_and_follows_the_reference_loop():
         same(simulate(s, BLFController(), dt=0.05, duration=0.5), res)
 
 
+def test_a_large_swarm_under_a_mixture_takes_the_grid_kernel_and_follows_the_reference_loop():
+    # above CLIP_MAX_AGENTS a mixture's cells come from the grid too (they took the reference loop before): 80 agents
+    # under two Gaussians, one rotated, over 1 s, with the reference loop on the reference partition
+    from coverage_ctrl.geometry.cellclip import CLIP_MAX_AGENTS
+
+    sq = Region.rectangle(0, 0, 1, 1)
+    g = GaussianMixture([[0.3, 0.35], [0.7, 0.6]], [np.diag([0.02, 0.04]), [[0.03, 0.01], [0.01, 0.02]]], [2.0, 1.0],
+                        base=0.05)
+    s = scenarios.random_scenario(sq, 80, seed=4, v=0.01, omega0=0.1, density=g)
+    assert s.n > CLIP_MAX_AGENTS
+    for ctl in (LloydIntegrator(0.5), BLFController()):
+        eng = simulate(s, ctl, dt=0.05, duration=1.0)
+        assert eng.engine == "batch"
+        ref = simulate(s, ctl, dt=0.05, duration=1.0, engine="reference")
+        close(ref, eng, 1e-9)
+        assert not np.array_equal(eng.H, ref.H)  # two partitions and two quadratures: agreement, not identity
+    # the test can fail: the same swarm on the uniform density moves elsewhere
+    flat = simulate(replace(s, density=Uniform()), BLFController(), dt=0.05, duration=1.0)
+    assert np.abs(flat.z[-1] - eng.z[-1]).max() > 1e-4
+    # a run of a batch of mixture swarms is its single run, and a uniform one beside them keeps its own kernel
+    runs = [s, scenarios.random_scenario(sq, 80, seed=5, v=0.01, omega0=0.1, density=g), replace(s, density=Uniform())]
+    for one, res in zip(runs, simulate_batch(runs, BLFController(), dt=0.05, duration=0.5), strict=True):
+        assert res.engine == "batch"
+        same(simulate(one, BLFController(), dt=0.05, duration=0.5), res)
+
+
+def test_the_grid_kernel_under_a_mixture_gives_the_dense_kernels_cells_and_the_references_jacobian():
+    from coverage_ctrl import centroid_jacobian, random_points, tessellate
+
+    sq = Region.rectangle(0, 0, 10, 10)
+    g = GaussianMixture([[3, 3], [7, 6]], [np.diag([1.0, 2.0]), [[2.0, 0.5], [0.5, 1.0]]], [5.0, 3.0], base=0.05)
+    for n in (30, 200):
+        z = random_points(sq, n, seed=n, margin=0.01)
+        grid = clip_cells(z, sq, g, sparse=True)
+        ref = tessellate(z, sq, g, engine="reference")
+        assert np.abs(grid.mass[0] / ref.mass - 1).max() < 1e-12
+        assert np.abs(grid.centroid[0] - ref.centroid).max() < 1e-12 * 10
+        J, Jr = grid.block_jacobian().to_dense(), centroid_jacobian(ref).to_dense()
+        assert np.abs(J - Jr).max() < 1e-11 * np.abs(Jr).max()
+        if n <= 48:
+            dense = clip_cells(z, sq, g)
+            assert np.abs(dense.jacobian[0] - J).max() < 1e-13 * np.abs(J).max()
+            assert np.abs(dense.g - grid.g).max() < 1e-12 * np.abs(dense.g).max()
+
+
 def test_a_crowded_large_swarm_goes_to_the_reference_loop():
     # the grid refuses a tight cluster (it would be slower than the reference partition there)
     rng = np.random.default_rng(1)
@@ -424,9 +469,7 @@ def test_batch_obstacles_name_every_reason_a_run_is_the_reference_loops():
                    "it asks for the 'euler' integrator (the engine integrates exactly)")
     g = GaussianMixture([[0.5, 0.5]], [0.1 * np.eye(2)], [1.0], base=1e-3)
     crowd = scenarios.random_scenario(Region.rectangle(0, 0, 1, 1), 60, seed=0, v=0.01, omega0=0.1, density=g)
-    assert batch_obstacles(crowd, BLFController(), None) == (
-        "its density (GaussianMixture) is a Gaussian mixture and it has 60 agents; the mixture kernel takes at most "
-        "CLIP_MAX_AGENTS = 48",)
+    assert batch_obstacles(crowd, BLFController(), None) == ()  # a mixture above 48 agents: the grid kernel's
     with pytest.raises(ValueError, match=r"run 0 is not supported by the batch engine: the controller \(CBFFilter\)"):
         simulate_batch([s], CBFFilter(BLFController()), dt=0.05, duration=0.5, engine="batch")
 

@@ -396,10 +396,12 @@ def _mixed_block(x0, y0, x1, y1, dx, dy, cx, cy, mi, m0, c1, c2):  # pragma: no 
 @numba.njit(**_JIT)
 def _sound(px, py, nv, m, sx, sy, s2):  # pragma: no cover - compiled
     """Whether a cell's quadrature moments can be trusted: a normal, finite mass (a subnormal one has lost its
-    relative precision; found: a cell of mass 2e-323, its centroid outside it), a finite second moment, and
-    the centroid ``(sx, sy) / m`` on the inner side of every edge of the polygon ``px, py`` (to the sine
-    ``1e-9``, the reference's consistency check)."""
-    if not (_TINY <= m < np.inf and abs(s2) < np.inf):
+    relative precision; found: a cell of mass 2e-323, its centroid outside it), a normal, finite second moment
+    (found by an attack: a mass of 1e-290 on a cell 1e-6 wide, the cost subnormal and 1.7e-9 of M D^2 off; a normal
+    second moment about the agent also keeps the first moment, at most ``M D``, normal), and the centroid
+    ``(sx, sy) / m`` on the inner side of every edge of the polygon ``px, py`` (to the sine ``1e-9``, the
+    reference's consistency check)."""
+    if not (_TINY <= m < np.inf and _TINY <= s2 < np.inf):
         return False
     cx, cy = sx / m, sy / m
     for k in range(nv):
@@ -412,35 +414,55 @@ def _sound(px, py, nv, m, sx, sy, s2):  # pragma: no cover - compiled
 
 
 @numba.njit(**_JIT)
+def _mixture_cell(z, r, i, px, py, nv, means, inv, log_norm, sigma, par, mass, cent, cost):  # pragma: no cover
+    """Cell ``i``'s mass, centroid offset and cost under run ``r``'s mixture (:func:`~._gauss_closed.mixture_cell`,
+    :func:`_sound`): its area, -1 for a cell of no area or mass, -2 where the quadrature met its split limit."""
+    a2 = shoelace(px, py, nv)[0]
+    if nv < 3 or not a2 > 0:
+        return -1.0
+    m, sx, sy, s2, code = mixture_cell(px, py, nv, z[r, i, 0], z[r, i, 1], means, inv, log_norm, sigma, par)
+    if code != MIX_OK:
+        return -2.0
+    if not _sound(px, py, nv, m, sx, sy, s2):
+        return -1.0
+    mass[r, i], cost[r, i] = m, s2
+    cent[r, i, 0], cent[r, i, 1] = sx / m, sy / m
+    return 0.5 * a2
+
+
+@numba.njit(**_JIT)
+def _mixture_edge_block(z, r, i, o, x0, y0, x1, y1, cell_area, mass, cent, means, inv, log_norm, sigma,
+                        par):  # pragma: no cover - compiled
+    """The shared edge ``(x0, y0) -> (x1, y1)`` of cells ``i`` and ``o`` (relative to agent ``i``): its moments
+    (:func:`~._gauss_closed.mixture_edge`, the floor a tenth of the smaller mean density of the two cells) and
+    :func:`_mixed_block`'s ``(used, off-diagonal block, self-block terms)``; ``None`` where the quadrature met its
+    split limit."""
+    floor = np.log(FLOOR * min(mass[r, i] / cell_area[i], mass[r, o] / cell_area[o]))
+    m0, c1, c2, code = mixture_edge(x0, y0, x1, y1, z[r, i, 0], z[r, i, 1], floor, means, inv, log_norm, sigma, par)
+    if code != MIX_OK:
+        return None
+    return _mixed_block(x0, y0, x1, y1, z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cent[r, i, 0],
+                        cent[r, i, 1], mass[r, i], m0, c1, c2)
+
+
+@numba.njit(**_JIT)
 def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_area, mass, cent, cost, jac,
                  H):  # pragma: no cover - compiled
     """:func:`_moments_run` under a Gaussian mixture (run ``r``'s slice of the mixture arrays): every cell's
-    moments by edge integrals or the compiled adaptive quadrature (:func:`~._gauss_closed.mixture_cell`), then
-    every shared edge's (:func:`~._gauss_closed.mixture_edge`, the floor a tenth of the smaller mean density of
-    its two cells). The
-    cells' total area (the caller checks it against the region's); -1 for a cell of no area or mass, -2 where
-    the quadrature met its split limit."""
+    moments (:func:`_mixture_cell`), then every shared edge's (:func:`_mixture_edge_block`). The cells' total
+    area (the caller checks it against the region's); -1 for a cell of no area or mass, -2 where the quadrature
+    met its split limit."""
     N = z.shape[1]
     total = H[r] = 0.0
     for i in range(N):
-        nv = count[i]
-        a2 = shoelace(X[i], Y[i], nv)[0]
-        if nv < 3 or not a2 > 0:
-            return -1.0
-        m, sx, sy, s2, code = mixture_cell(X[i], Y[i], nv, z[r, i, 0], z[r, i, 1], means, inv, log_norm, sigma,
-                                           par)
-        if code != MIX_OK:
-            return -2.0
-        if not _sound(X[i], Y[i], nv, m, sx, sy, s2):
-            return -1.0
-        cell_area[i] = 0.5 * a2
+        cell_area[i] = _mixture_cell(z, r, i, X[i], Y[i], count[i], means, inv, log_norm, sigma, par, mass, cent,
+                                     cost)
+        if cell_area[i] < 0:
+            return cell_area[i]
         total += cell_area[i]
-        mass[r, i], cost[r, i] = m, s2
-        cent[r, i, 0], cent[r, i, 1] = sx / m, sy / m
-        H[r] += s2
+        H[r] += cost[r, i]
     for i in range(N):
         nv = count[i]
-        mi, cx, cy = mass[r, i], cent[r, i, 0], cent[r, i, 1]
         for o in range(N):
             jac[r, i, o, 0, 0] = jac[r, i, o, 0, 1] = jac[r, i, o, 1, 0] = jac[r, i, o, 1, 1] = 0.0
         for k in range(nv):
@@ -448,14 +470,11 @@ def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_ar
             if o >= N:
                 continue
             k1 = k + 1 if k + 1 < nv else 0
-            floor = np.log(FLOOR * min(mi / cell_area[i], mass[r, o] / cell_area[o]))
-            m0, c1, c2, code = mixture_edge(X[i, k], Y[i, k], X[i, k1], Y[i, k1], z[r, i, 0], z[r, i, 1], floor, means,
-                                            inv, log_norm, sigma, par)
-            if code != MIX_OK:
+            block = _mixture_edge_block(z, r, i, o, X[i, k], Y[i, k], X[i, k1], Y[i, k1], cell_area, mass, cent, means,
+                                        inv, log_norm, sigma, par)
+            if block is None:
                 return -2.0
-            used, o00, o01, o10, o11, s00, s01, s10, s11 = _mixed_block(
-                X[i, k], Y[i, k], X[i, k1], Y[i, k1], z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi,
-                m0, c1, c2)
+            used, o00, o01, o10, o11, s00, s01, s10, s11 = block
             if used:
                 jac[r, i, o, 0, 0], jac[r, i, o, 0, 1], jac[r, i, o, 1, 0], jac[r, i, o, 1, 1] = o00, o01, o10, o11
                 jac[r, i, i, 0, 0] += s00
@@ -746,6 +765,114 @@ def _grid_run(z, center, verts, nverts, wall, r, phi, tol, mass, cent, cost, row
         total += mass[r, i]
         H[r] += cost[r, i]
     return total, ptr, _OK
+
+
+@numba.njit(**_JIT)
+def _grown(a, need):  # pragma: no cover - compiled
+    """``a`` itself if it holds ``need`` entries, else a copy at least twice as long."""
+    if need <= a.shape[0]:
+        return a
+    out = np.empty(max(need, 2 * a.shape[0]), a.dtype)
+    out[:a.shape[0]] = a
+    return out
+
+
+@numba.njit(**_JIT)
+def _grid_mixture_run(z, center, verts, nverts, wall, r, tol, means, inv, log_norm, sigma, par, mass, cent, cost,
+                      rows, cols, blocks, H, scratch, limits):  # pragma: no cover - compiled
+    """:func:`_grid_run` under run ``r``'s Gaussian mixture: every cell through the grid and its moments
+    (:func:`_mixture_cell`), kept, then every shared edge's block (:func:`_mixture_edge_block`, which needs both
+    cells' masses). ``(total area, blocks used, status)``."""
+    N = z.shape[1]
+    px, py, qx, qy, cd2, pl, qlab, cand = scratch
+    grid = _bucket(z, r, tol)
+    budget = np.array([limits[0] * N, limits[1]])
+    FX, FY, FL = np.empty(8 * N), np.empty(8 * N), np.empty(8 * N, np.int64)
+    start, cell_area = np.empty(N + 1, np.int64), np.empty(N)
+    start[0] = 0
+    total = H[r] = 0.0
+    for i in range(N):
+        nv = _grid_cell(z, center, verts, nverts, wall, r, i, grid, px, py, pl, qx, qy, qlab, cand, cd2, tol * tol,
+                        budget)
+        if nv < 0:
+            return 0.0, 0, _CLOSE if nv == -2 else _CROWDED if nv == -3 else _OVERFLOW
+        a = start[i]
+        FX, FY, FL = _grown(FX, a + nv), _grown(FY, a + nv), _grown(FL, a + nv)
+        FX[a:a + nv], FY[a:a + nv], FL[a:a + nv] = px[:nv], py[:nv], pl[:nv]
+        start[i + 1] = a + nv
+        cell_area[i] = _mixture_cell(z, r, i, FX[a:a + nv], FY[a:a + nv], nv, means, inv, log_norm, sigma, par,
+                                     mass, cent, cost)
+        if cell_area[i] < 0:
+            return 0.0, 0, _DENSITY if cell_area[i] == -2.0 else _EMPTY
+        total += cell_area[i]
+        H[r] += cost[r, i]
+    ptr = N
+    for i in range(N):
+        a, nv = start[i], start[i + 1] - start[i]
+        rows[i] = cols[i] = i
+        blocks[i] = 0.0
+        for k in range(nv):
+            o = FL[a + k]
+            if o >= N:
+                continue
+            k1 = a + (k + 1 if k + 1 < nv else 0)
+            block = _mixture_edge_block(z, r, i, o, FX[a + k], FY[a + k], FX[k1], FY[k1], cell_area, mass, cent,
+                                        means, inv, log_norm, sigma, par)
+            if block is None:
+                return 0.0, 0, _DENSITY
+            used, o00, o01, o10, o11, s00, s01, s10, s11 = block
+            if not used:
+                continue
+            if ptr >= rows.shape[0]:
+                return 0.0, 0, _OVERFLOW
+            rows[ptr], cols[ptr] = i, o
+            blocks[ptr, 0, 0], blocks[ptr, 0, 1], blocks[ptr, 1, 0], blocks[ptr, 1, 1] = o00, o01, o10, o11
+            blocks[i, 0, 0] += s00
+            blocks[i, 0, 1] += s01
+            blocks[i, 1, 0] += s10
+            blocks[i, 1, 1] += s11
+            ptr += 1
+    return total, ptr, _OK
+
+
+@numba.njit(**_JIT)
+def _grid_mixed_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, kind, means, inv, log_norm, sigma,
+                       par, mass, cent, cost, vk, g, minslack, H, status, rows, cols, blocks,
+                       limits):  # pragma: no cover - compiled
+    """:func:`_grid_kernel` for a batch with Gaussian mixtures among its densities (``kind[r]`` 1:
+    :func:`_grid_mixture_run` on run ``r``'s slice of the mixture arrays), a kernel of its own as
+    :func:`_mixed_kernel` is. How many runs were flagged, and the last run's block count."""
+    R, N = z.shape[0], z.shape[1]
+    cap = verts.shape[1] + N + 4
+    scratch = (np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(N),
+               np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(N, np.int64))
+    beta, gbx, gby = np.empty(N), np.empty(N), np.empty(N)
+    flagged = nb = 0
+    for r in range(R):
+        minslack[r] = _walls(z, center, A, b, r, beta, gbx, gby)
+        tol = SEPARATION_RTOL * diam[r]
+        if not minslack[r] > 0:
+            status[r] = _OUTSIDE
+        elif kind[r] == 0:
+            total, nb, code = _grid_run(z, center, verts, nverts, wall, r, phi[r], tol, mass, cent, cost, rows, cols,
+                                        blocks, H, scratch, limits)
+            if code != _OK:
+                status[r] = code
+            elif _checked(r, total, phi, area, status):
+                _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g)
+        else:
+            total, nb, code = _grid_mixture_run(z, center, verts, nverts, wall, r, tol, means[r], inv[r],
+                                                log_norm[r], sigma[r], par[r], mass, cent, cost, rows, cols, blocks,
+                                                H, scratch, limits)
+            if code != _OK:
+                status[r] = code
+            elif not abs(total - area[r]) <= MASS_RTOL * area[r]:
+                status[r] = _MASS
+            else:
+                status[r] = _OK
+                _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g)
+        flagged += status[r] != _OK
+    return flagged, nb
 
 
 @numba.njit(**_JIT)
@@ -1143,8 +1270,8 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
         agent or :data:`GRID_RING_MAX` in a ring (default; the batch engine then hands it to the reference
         loop); ``False`` clips it however long it takes.
     densities : DensityStack, optional
-        Per run a uniform density (value ``phi[r]``) or an adaptive Gaussian mixture (its compiled quadrature,
-        at most :data:`CLIP_MAX_AGENTS` agents); default: every run uniform.
+        Per run a uniform density (value ``phi[r]``) or an adaptive Gaussian mixture (its compiled quadrature);
+        default: every run uniform.
 
     Returns
     -------
@@ -1168,9 +1295,13 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
     z = np.ascontiguousarray(z, dtype=float).reshape(R, N, 2)
     st = regions
     if out.sparse and densities is not None and densities.kind.any():
-        raise ValueError(f"clip_into takes a Gaussian mixture up to CLIP_MAX_AGENTS = {CLIP_MAX_AGENTS} agents (the "
-                         f"dense kernel); got N = {N}")
-    if out.sparse:
+        rows, cols, blocks, count = out.sparse
+        ds = densities
+        flagged, count[0] = _grid_mixed_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area,
+                                               st.diam, ds.kind, ds.means, ds.inv, ds.log_norm, ds.sigma, ds.par,
+                                               out.mass, out.centroid, out.cost, out.V_k, out.g, out.min_slack, out.H,
+                                               out.status, rows, cols, blocks, _grid_limits(budget))
+    elif out.sparse:
         rows, cols, blocks, count = out.sparse
         flagged, count[0] = _grid_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area,
                                          st.diam, out.mass, out.centroid, out.cost, out.V_k, out.g, out.min_slack,
@@ -1190,8 +1321,8 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
 
 
 def clip_supported(region: Region, density: Density | None, n: int) -> bool:
-    """Whether :func:`clip_cells` handles this problem: at least one agent, and a uniform density or (up to
-    :data:`CLIP_MAX_AGENTS` agents) an adaptive :class:`~coverage_ctrl.GaussianMixture`.
+    """Whether :func:`clip_cells` handles this problem: at least one agent, and a uniform density or an adaptive
+    :class:`~coverage_ctrl.GaussianMixture` (above :data:`CLIP_MAX_AGENTS` agents, from the grid).
 
     Parameters
     ----------
@@ -1209,11 +1340,11 @@ def clip_supported(region: Region, density: Density | None, n: int) -> bool:
     >>> g = GaussianMixture([[0.5, 0.5]], [np.eye(2)], [1.0])
     >>> clip_supported(sq, g, 10), clip_supported(sq, g, 1000), clip_supported(sq, GaussianMixture(g.means, g.covs,
     ...                                                                                      g.weights, degree=8), 10)
-    (True, False, False)
+    (True, True, False)
     """
     if density is None or type(density) is Uniform:
         return 1 <= n and isinstance(region, Region)
-    return polygon_supported(density) and 1 <= n <= CLIP_MAX_AGENTS and isinstance(region, Region)
+    return polygon_supported(density) and 1 <= n and isinstance(region, Region)
 
 
 def clip_cells(points: ArrayLike, region: Region, density: Density | None = None, *,
@@ -1226,8 +1357,7 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
         The agents, strictly inside ``region``.
     region : Region
     density : Uniform or GaussianMixture, optional
-        Default ``Uniform()``; an adaptive mixture (up to :data:`CLIP_MAX_AGENTS` agents) by the compiled
-        quadrature (:func:`clip_supported`).
+        Default ``Uniform()``; an adaptive mixture by the compiled quadrature (:func:`clip_supported`).
     sparse : bool, optional
         Candidates from a grid and a sparse Jacobian (:meth:`ClipCells.block_jacobian`); default: above
         :data:`CLIP_MAX_AGENTS` agents. Both give the same cells; the choice is speed. By default the grid
@@ -1271,10 +1401,9 @@ def clip_cells(points: ArrayLike, region: Region, density: Density | None = None
         raise TypeError(f"region must be a Region; got {type(region).__name__} (build one with Region.from_vertices "
                         "or Region.rectangle)")
     density = Uniform() if density is None else density
-    if not clip_supported(region, density, len(z)) or (sparse and type(density) is not Uniform):
-        raise ValueError(f"clip_cells needs N >= 1 agents and a Uniform density (or an adaptive GaussianMixture, "
-                         f"dense, up to CLIP_MAX_AGENTS = {CLIP_MAX_AGENTS} agents); got {type(density).__name__} and "
-                         f"N = {len(z)}" + (", sparse=True" if sparse else ""))
+    if not clip_supported(region, density, len(z)):
+        raise ValueError(f"clip_cells needs N >= 1 agents and a Uniform density or an adaptive GaussianMixture; got "
+                         f"{type(density).__name__} and N = {len(z)}")
     if sparse is not None and not isinstance(sparse, bool | np.bool_):
         raise ValueError(f"sparse must be None, True or False; got {sparse!r}")
     region.require_inside(z, "agents")

@@ -11,13 +11,12 @@ agents (:func:`run_group`); every other run goes through the reference loop of
   ``k`` of the observation's per-agent arrays (``pose, z, v, omega0, w_max, centroid,
   heading, g``) and on ``t`` and ``dt``. A subclass that changes the law (the verifier's
   mutants) inherits ``False`` unless it declares the flag again;
-* its density is uniform (any number of agents: above
-  :data:`~coverage_ctrl.geometry.cellclip.CLIP_MAX_AGENTS` the kernel takes candidates from a grid) or an
-  adaptive :class:`~coverage_ctrl.GaussianMixture` (up to ``CLIP_MAX_AGENTS`` agents; the compiled quadrature of
-  :mod:`coverage_ctrl.geometry._mixture_jit`, with the density's ``rtol``), or a moving density whose snapshots
-  (``density.at(t)``) are adaptive mixtures, e.g. :class:`~coverage_ctrl.MovingGaussianMixture` (the snapshot at
-  each step's time, as the reference loop takes it; a snapshot the kernel does not take, or that raises, sends the
-  run to the reference loop, which reports it);
+* its density is uniform or an adaptive :class:`~coverage_ctrl.GaussianMixture` (the compiled quadrature of
+  :mod:`coverage_ctrl.geometry._gauss_closed`, with the density's ``rtol``), at any number of agents (above
+  :data:`~coverage_ctrl.geometry.cellclip.CLIP_MAX_AGENTS` the kernel takes candidates from a grid), or a moving
+  density whose snapshots (``density.at(t)``) are adaptive mixtures, e.g.
+  :class:`~coverage_ctrl.MovingGaussianMixture` (the snapshot at each step's time, as the reference loop takes it; a
+  snapshot the kernel does not take, or that raises, sends the run to the reference loop, which reports it);
 * it has no message loss (:data:`REFERENCE_ONLY`: each lost message needs the gradient's per-neighbour terms,
   which the kernel sums in place); sensor noise (:class:`_Sensing`), delays, failures and a weaker turn-rate bound
   (:class:`_Actuation`) are applied by the engine, as the reference loop's
@@ -53,7 +52,6 @@ from .._common.progress import Progress
 from ..control.dynamics import AgentModel
 from ..control.problem import Scenario
 from ..geometry.cellclip import (
-    CLIP_MAX_AGENTS,
     OUTSIDE,
     ClipCells,
     DensityStack,
@@ -201,9 +199,6 @@ def batch_obstacles(scenario: Scenario, controller: Any, imperfections: Imperfec
             type(density).__name__
         if not isinstance(snap, Density) or not polygon_supported(snap):
             out.append(f"its density ({what}) is neither uniform nor an adaptive GaussianMixture")
-        elif type(snap) is not Uniform and scenario.n > CLIP_MAX_AGENTS:
-            out.append(f"its density ({what}) is a Gaussian mixture and it has {scenario.n} agents; the mixture "
-                       f"kernel takes at most CLIP_MAX_AGENTS = {CLIP_MAX_AGENTS}")
         elif not clip_supported(scenario.region, snap, scenario.n):
             out.append("the clip kernel does not take its region or its number of agents")
     if barrier != "unit":
