@@ -925,6 +925,19 @@ def test_a_subnormal_or_overflowing_mass_is_refused_on_both_engines(engine, case
         tessellate(z, region, density, engine=engine)
 
 
+@pytest.mark.parametrize("engine", ["auto", "reference"])
+def test_a_subnormal_second_moment_is_refused_on_both_engines(engine):
+    # attack find: a Gaussian of weight 1e-290 over a region 1e-6 wide: normal masses (1e-303), subnormal costs
+    # (1e-316), which both engines returned 1.7e-9 of M D^2 off (17 rtol); the same cells at weight 1 are fine
+    from coverage_ctrl import GaussianMixture, ZeroMassError
+
+    reg, z = Region.rectangle(0.0, 0.0, 1e-6, 1e-6), [(0.3e-6, 0.6e-6), (0.7e-6, 0.2e-6)]
+    with pytest.raises(ZeroMassError, match=r"agents 0, 1 have a subnormal second moment .* mass 9\.4"):
+        tessellate(z, reg, GaussianMixture([[0.5e-6, 0.5e-6]], [np.eye(2)], [1e-290]), engine=engine)
+    t = tessellate(z, reg, GaussianMixture([[0.5e-6, 0.5e-6]], [np.eye(2)], [1.0]), engine=engine)
+    assert np.all(t.cost > 1e-30)
+
+
 def test_a_density_class_instead_of_an_instance_is_named():
     from coverage_ctrl import Uniform
 

@@ -879,6 +879,16 @@ def _reference_partition(z: NDArray[np.float64], region: Region, density: Densit
             "positive on the whole region (e.g. GaussianMixture(..., base=1e-6))",
             bad,
         )
+    # likewise a subnormal second moment about the agent (found by an attack: a mass of 1e-290 on cells 1e-6 wide,
+    # the cost 1.7e-9 of M D^2 off); a normal one keeps the first moment (at most M D) normal too
+    bad = np.flatnonzero(~(second >= _TINY))
+    if bad.size:
+        raise ZeroMassError(
+            f"the cells of agents {describe_indices(bad)} have a subnormal second moment under the density (agent "
+            f"{int(bad[0])}: mass {float(mass[bad[0]])!r}, second moment {float(second[bad[0]])!r}), below what "
+            "floats hold to full precision; scale the density up (its weights or value) or the region",
+            bad,
+        )
     centroid = z + offset
     neighbour = result.length > EDGE_RTOL * region.diameter
     pairs, edges = result.pairs[neighbour], result.ends[neighbour] + origin
