@@ -172,7 +172,8 @@ def peer_rows(peer: Path, quick: bool) -> list[dict]:
 def ensemble_rows(quick: bool) -> list[dict]:
     """Ensembles of 6 agents (BLF, the batch engine) in agent-steps per second: 1 000 runs under the issue's mixture
     scaled to the scenario; and, each with the reference loop's speed on the first 20 of its runs, 1 000 runs of the
-    moving-Gaussian scenario and 1 000 with sensor noise, an actuation delay and a weaker turn-rate bound (uniform)."""
+    moving-Gaussian scenario and 1 000 with sensor noise, an actuation delay and a weaker turn-rate bound (uniform);
+    and 20 runs of 100 agents under a mixture (the grid kernel), with the reference loop's speed on 2 of them."""
     from coverage_ctrl.simulation import scenarios
 
     runs, steps = (100, 20) if quick else (1000, 40)
@@ -188,16 +189,28 @@ def ensemble_rows(quick: bool) -> list[dict]:
     imperfect = Imperfections(noise_z=1e-3 * base.region.diameter, delay=2, turn_rate_scale=0.8)
     cases = [("ensemble-mixture", mixture, None, ">= 5e5", False),
              ("ensemble-moving-mixture", moving, None, "", True),
-             ("ensemble-imperfect (noise 1e-3 D, delay 2, turn rate 0.8)", sim6, imperfect, "", True)]
+             ("ensemble-imperfect (noise 1e-3 D, delay 2, turn rate 0.8)", sim6, imperfect, "", True),
+             ("ensemble-mixture-100-agents (the grid kernel)", _large_mixture(10 if quick else 20), None, "", True)]
     rows = []
     for measure, scen, imp, target, against_reference in cases:
         simulate_batch(scen[:2], BLFController(), dt=0.05, duration=0.1, imperfections=imp, progress=False)  # compiled
         sec = min(_ensemble_seconds(scen, imp, steps, "batch") for _ in range(3))  # this machine's timings vary 1.5x
-        ref = _ensemble_seconds(scen[:20], imp, steps, "reference") * len(scen) / 20 if against_reference else np.nan
-        rows.append(dict(measure=f"{measure} agent-steps/s", n=6, seconds=sec, reference_seconds=ref,
-                         ratio=len(scen) * 6 * steps / sec, target=target, runs=len(scen), steps=steps))
+        few = 2 if scen[0].n > 6 else 20
+        ref = _ensemble_seconds(scen[:few], imp, steps, "reference") * len(scen) / few if against_reference else np.nan
+        rows.append(dict(measure=f"{measure} agent-steps/s", n=scen[0].n, seconds=sec, reference_seconds=ref,
+                         ratio=len(scen) * scen[0].n * steps / sec, target=target, runs=len(scen), steps=steps))
         print(rows[-1], flush=True)
     return rows
+
+
+def _large_mixture(runs: int) -> list[Scenario]:
+    """``runs`` random starts of 100 agents in the unit square under two Gaussians (one rotated) on a base."""
+    from coverage_ctrl.simulation import scenarios
+
+    g = GaussianMixture([[0.3, 0.35], [0.7, 0.6]], [np.diag([0.02, 0.04]), [[0.03, 0.01], [0.01, 0.02]]], [2.0, 1.0],
+                        base=0.05)
+    return [scenarios.random_scenario(Region.rectangle(0, 0, 1, 1), 100, seed=k, v=0.01, omega0=0.1, density=g)
+            for k in range(runs)]
 
 
 def _ensemble_seconds(scen: list, imp, steps: int, engine: str) -> float:
