@@ -342,6 +342,28 @@ def test_the_grid_kernel_under_a_mixture_gives_the_dense_kernels_cells_and_the_r
             assert np.abs(dense.g - grid.g).max() < 1e-12 * np.abs(dense.g).max()
 
 
+def test_a_square_lattice_under_a_mixture_stays_on_the_kernel():
+    # attack find: four agents meet at each Voronoi vertex of a square lattice, leaving edges of rounding length whose
+    # direction the centroid test read, so every mixture kernel refused 6 x 6, 10 x 10 and 20 x 20 lattices as a cell
+    # of zero area (tessellate and the engine fell back to the reference, 10x slower)
+    from coverage_ctrl import poses_from_centers, tessellate
+
+    sq = Region.rectangle(0, 0, 1, 1)
+    g = GaussianMixture([(0.5, 0.5)], [np.eye(2) * 1e-2], [1.0], base=1e-3)
+    for m in (6, 10):
+        x = (np.arange(m) + 0.5) / m
+        z = np.column_stack([a.ravel() for a in np.meshgrid(x, x)])
+        ref = tessellate(z, sq, g, engine="reference")
+        assert tessellate(z, sq, g).engine == "clip"
+        for sparse in (False, True) if len(z) <= 48 else (True,):
+            c = clip_cells(z, sq, g, sparse=sparse)
+            assert np.abs(c.mass[0] / ref.mass - 1).max() < 1e-13 and np.abs(c.centroid[0] - ref.centroid).max() < 1e-14
+    s = Scenario(sq, poses_from_centers(z, 0.0, 0.05, 0.5), v=0.05, omega0=0.5, w_max=1.0, density=g)
+    res = simulate(s, LloydIntegrator(1.0), dt=0.01, duration=0.2)
+    assert res.engine == "batch"
+    close(simulate(s, LloydIntegrator(1.0), dt=0.01, duration=0.2, engine="reference"), res, 1e-12)
+
+
 def test_a_crowded_large_swarm_goes_to_the_reference_loop():
     # the grid refuses a tight cluster (it would be slower than the reference partition there)
     rng = np.random.default_rng(1)

@@ -400,7 +400,9 @@ def _sound(px, py, nv, m, sx, sy, s2):  # pragma: no cover - compiled
     (found by an attack: a mass of 1e-290 on a cell 1e-6 wide, the cost subnormal and 1.7e-9 of M D^2 off; a normal
     second moment about the agent also keeps the first moment, at most ``M D``, normal), and the centroid
     ``(sx, sy) / m`` on the inner side of every edge of the polygon ``px, py`` (to the sine ``1e-9``, the
-    reference's consistency check)."""
+    reference's consistency check) but an edge shorter than ``1e-12`` of its distance to the centroid, whose
+    direction is rounding (found by an attack: a square lattice of agents, four meeting at each Voronoi vertex, was
+    refused as a cell of zero area)."""
     if not (_TINY <= m < np.inf and _TINY <= s2 < np.inf):
         return False
     cx, cy = sx / m, sy / m
@@ -408,7 +410,10 @@ def _sound(px, py, nv, m, sx, sy, s2):  # pragma: no cover - compiled
         k1 = k + 1 if k + 1 < nv else 0
         dx, dy = px[k1] - px[k], py[k1] - py[k]
         ex, ey = cx - px[k], cy - py[k]
-        if dx * ey - dy * ex < -1e-9 * np.sqrt((dx * dx + dy * dy) * (ex * ex + ey * ey)):
+        ll, ee = dx * dx + dy * dy, ex * ex + ey * ey
+        if ll <= 1e-24 * ee:
+            continue
+        if dx * ey - dy * ex < -1e-9 * np.sqrt(ll * ee):
             return False
     return True
 
@@ -1316,7 +1321,8 @@ def clip_into(out: ClipCells, z: NDArray[np.float64], regions: RegionStack, phi:
         flagged = _mixed_kernel(z, st.center, st.verts, st.nverts, st.wall, st.A, st.b, phi, st.area, st.diam,
                                 ds.kind, ds.means, ds.inv, ds.log_norm, ds.sigma, ds.par, out.mass, out.centroid,
                                 out.cost, out.jacobian, out.V_k, out.g, out.min_slack, out.H, out.status)
-    np.add(out.centroid, z, out=out.centroid)  # the kernel gives each centroid's offset from its agent
+    with np.errstate(invalid="ignore"):  # a flagged run's cells are left unwritten (found by an attack: a warning)
+        np.add(out.centroid, z, out=out.centroid)  # the kernel gives each centroid's offset from its agent
     return flagged
 
 

@@ -305,7 +305,7 @@ def simulate(
         ideal run, unchanged bit for bit).
     engine : {"auto", "reference", "batch"}, optional
         ``"auto"`` (default) runs a pointwise controller on a uniform density or an adaptive Gaussian mixture
-        (up to 48 agents; a moving one too) with no message loss in the compiled batch engine, as a batch
+        (at any number of agents; a moving one too) with no message loss in the compiled batch engine, as a batch
         of one (:mod:`coverage_ctrl.simulation.ensemble`: the same semantics, and the same result whatever batch a run
         is in), and everything else in the reference loop, whose cells come from the public
         :func:`~coverage_ctrl.tessellate` (its compiled clip kernel where it applies); ``"reference"`` always
