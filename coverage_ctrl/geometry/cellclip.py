@@ -840,6 +840,32 @@ def _grid_mixture_run(z, center, verts, nverts, wall, r, tol, means, inv, log_no
     return total, ptr, _OK
 
 
+#: The grid kernels' per-cell scratch (:func:`_grid_scratch`).
+GridScratch = namedtuple("GridScratch", ["px", "py", "qx", "qy", "cd2", "pl", "qlab", "cand"])
+
+
+@numba.njit(**_JIT)
+def _grid_scratch(cap, N):  # pragma: no cover - compiled
+    """The grid kernels' per-cell :class:`GridScratch`: ``px, py, qx, qy`` (cap,), ``cd2`` (N,), ``pl, qlab``
+    (cap,) and ``cand`` (N,)."""
+    return GridScratch(np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(N),
+                       np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(N, np.int64))
+
+
+@numba.njit(**_JIT)
+def _grid_uniform(z, center, verts, nverts, wall, r, phi, area, diam, mass, cent, cost, rows, cols, blocks, H,
+                  scratch, limits, beta, gbx, gby, vk, g, status):  # pragma: no cover - compiled
+    """Run ``r`` on a uniform density through the grid (:func:`_grid_run`), its status set and, where it passed,
+    its gradient; the run's block count."""
+    total, nb, code = _grid_run(z, center, verts, nverts, wall, r, phi[r], SEPARATION_RTOL * diam[r], mass, cent,
+                                cost, rows, cols, blocks, H, scratch, limits)
+    if code != _OK:
+        status[r] = code
+    elif _checked(r, total, phi, area, status):
+        _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g)
+    return nb
+
+
 @numba.njit(**_JIT)
 def _grid_mixed_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, kind, means, inv, log_norm, sigma,
                        par, mass, cent, cost, vk, g, minslack, H, status, rows, cols, blocks,
@@ -848,27 +874,20 @@ def _grid_mixed_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, ki
     :func:`_grid_mixture_run` on run ``r``'s slice of the mixture arrays), a kernel of its own as
     :func:`_mixed_kernel` is. How many runs were flagged, and the last run's block count."""
     R, N = z.shape[0], z.shape[1]
-    cap = verts.shape[1] + N + 4
-    scratch = (np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(N),
-               np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(N, np.int64))
+    scratch = _grid_scratch(verts.shape[1] + N + 4, N)
     beta, gbx, gby = np.empty(N), np.empty(N), np.empty(N)
     flagged = nb = 0
     for r in range(R):
         minslack[r] = _walls(z, center, A, b, r, beta, gbx, gby)
-        tol = SEPARATION_RTOL * diam[r]
         if not minslack[r] > 0:
             status[r] = _OUTSIDE
         elif kind[r] == 0:
-            total, nb, code = _grid_run(z, center, verts, nverts, wall, r, phi[r], tol, mass, cent, cost, rows, cols,
-                                        blocks, H, scratch, limits)
-            if code != _OK:
-                status[r] = code
-            elif _checked(r, total, phi, area, status):
-                _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g)
+            nb = _grid_uniform(z, center, verts, nverts, wall, r, phi, area, diam, mass, cent, cost, rows, cols,
+                               blocks, H, scratch, limits, beta, gbx, gby, vk, g, status)
         else:
-            total, nb, code = _grid_mixture_run(z, center, verts, nverts, wall, r, tol, means[r], inv[r],
-                                                log_norm[r], sigma[r], par[r], mass, cent, cost, rows, cols, blocks,
-                                                H, scratch, limits)
+            total, nb, code = _grid_mixture_run(z, center, verts, nverts, wall, r, SEPARATION_RTOL * diam[r], means[r],
+                                                inv[r], log_norm[r], sigma[r], par[r], mass, cent, cost, rows, cols,
+                                                blocks, H, scratch, limits)
             if code != _OK:
                 status[r] = code
             elif not abs(total - area[r]) <= MASS_RTOL * area[r]:
@@ -886,9 +905,7 @@ def _grid_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, mass, ce
     """:func:`_clip_kernel` for large swarms: candidates from a grid, the Jacobian as blocks (``rows``,
     ``cols``, ``blocks``: the last run's). How many runs were flagged, and the last run's block count."""
     R, N = z.shape[0], z.shape[1]
-    cap = verts.shape[1] + N + 4
-    scratch = (np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(N),
-               np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(N, np.int64))
+    scratch = _grid_scratch(verts.shape[1] + N + 4, N)
     beta, gbx, gby = np.empty(N), np.empty(N), np.empty(N)
     flagged = nb = 0
     for r in range(R):
@@ -896,12 +913,8 @@ def _grid_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, mass, ce
         if not minslack[r] > 0:
             status[r] = _OUTSIDE
         else:
-            total, nb, code = _grid_run(z, center, verts, nverts, wall, r, phi[r], SEPARATION_RTOL * diam[r], mass,
-                                        cent, cost, rows, cols, blocks, H, scratch, limits)
-            if code != _OK:
-                status[r] = code
-            elif _checked(r, total, phi, area, status):
-                _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g)
+            nb = _grid_uniform(z, center, verts, nverts, wall, r, phi, area, diam, mass, cent, cost, rows, cols,
+                               blocks, H, scratch, limits, beta, gbx, gby, vk, g, status)
         flagged += status[r] != _OK
     return flagged, nb
 
