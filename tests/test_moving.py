@@ -51,10 +51,12 @@ STATIC_DIGESTS = {
 #: The same runs since issue 27 on the default path: the adaptive mixture's run is the batch engine's, and a run
 #: that falls back to the reference loop takes its cells from the public tessellation (the clip kernel; rounding-level
 #: differences). The batch run of a uniform density is bit for bit what it was. The mixture's moments come from edge
-#: integrals (``_gauss_closed``) since; that run is within 1e-16 D and 8.3e-16 H of the reference loop's.
+#: integrals (``_gauss_closed``) since; that run is within 1e-16 D and 8.3e-16 H of the reference loop's. It moved
+#: again (8098803ced043f60 before) when the edge integrals took fewer rule points (d7eabd8, acf1076): now within
+#: 1.3e-16 D and 6.9e-16 H of the reference loop's.
 CLIP_DIGESTS = {
     "paper-blf": "a6e17d83ec56e2b6",
-    "gmm-lloyd": "8098803ced043f60",
+    "gmm-lloyd": "f57b201cf2f4599f",
     "robotarium-bc": "ff87e9b6b7f2ddfd",
 }
 
