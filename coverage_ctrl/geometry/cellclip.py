@@ -263,6 +263,53 @@ def _self_term(ex, ey, beta, gx, gy, j00, j01, j10, j11):  # pragma: no cover - 
 
 
 @numba.njit(**_JIT)
+def _dense_block(jac, r, i, o, block):  # pragma: no cover - compiled
+    """Write an edge's :func:`_edge_block` / :func:`_mixed_block` result ``block`` into run ``r``'s dense
+    Jacobian: ``dC_i/dz_o``, and its terms of the self block ``dC_i/dz_i`` (nothing where the edge is unused)."""
+    used, o00, o01, o10, o11, s00, s01, s10, s11 = block
+    if used:
+        jac[r, i, o, 0, 0], jac[r, i, o, 0, 1], jac[r, i, o, 1, 0], jac[r, i, o, 1, 1] = o00, o01, o10, o11
+        jac[r, i, i, 0, 0] += s00
+        jac[r, i, i, 0, 1] += s01
+        jac[r, i, i, 1, 0] += s10
+        jac[r, i, i, 1, 1] += s11
+
+
+@numba.njit(**_JIT)
+def _sparse_block(rows, cols, blocks, ptr, i, o, block):  # pragma: no cover - compiled
+    """Append an edge's :func:`_edge_block` / :func:`_mixed_block` result ``block`` as the block ``dC_i/dz_o`` at
+    ``ptr``, its self-block terms into ``blocks[i]``: the next free block (``ptr`` where the edge is unused), -1
+    where the blocks are full."""
+    used, o00, o01, o10, o11, s00, s01, s10, s11 = block
+    if not used:
+        return ptr
+    if ptr >= rows.shape[0]:
+        return -1
+    rows[ptr], cols[ptr] = i, o
+    blocks[ptr, 0, 0], blocks[ptr, 0, 1], blocks[ptr, 1, 0], blocks[ptr, 1, 1] = o00, o01, o10, o11
+    blocks[i, 0, 0] += s00
+    blocks[i, 0, 1] += s01
+    blocks[i, 1, 0] += s10
+    blocks[i, 1, 1] += s11
+    return ptr + 1
+
+
+@numba.njit(**_JIT)
+def _mixture_status(r, total, area, status):  # pragma: no cover - compiled
+    """Set a mixture run's status from its cells' total area (-2: the quadrature met its split limit, -1: a cell
+    of no area or mass; else it must be the region's); whether it passed."""
+    if total == -2.0:
+        status[r] = _DENSITY
+    elif total < 0:
+        status[r] = _EMPTY
+    elif not abs(total - area[r]) <= MASS_RTOL * area[r]:
+        status[r] = _MASS
+    else:
+        status[r] = _OK
+    return status[r] == _OK
+
+
+@numba.njit(**_JIT)
 def _clip_run(z, center, verts, nverts, wall, r, X, Y, L, count, qx, qy, qlab, order, dist2):  # pragma: no cover
     """Every cell of run ``r`` in its agent's frame, into rows ``X[i], Y[i]`` (edge labels ``L[i]``, ``count[i]``
     vertices): the region clipped by the nearer bisectors; an edge's label is the line it lies on (agent ``j``,
@@ -363,15 +410,8 @@ def _moments_run(z, r, X, Y, L, count, phi, mass, cent, cost, jac, H):  # pragma
             if o >= N:
                 continue
             k1 = k + 1 if k + 1 < nv else 0
-            used, o00, o01, o10, o11, s00, s01, s10, s11 = _edge_block(
-                X[i, k], Y[i, k], X[i, k1], Y[i, k1], z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi,
-                phi)
-            if used:
-                jac[r, i, o, 0, 0], jac[r, i, o, 0, 1], jac[r, i, o, 1, 0], jac[r, i, o, 1, 1] = o00, o01, o10, o11
-                jac[r, i, i, 0, 0] += s00
-                jac[r, i, i, 0, 1] += s01
-                jac[r, i, i, 1, 0] += s10
-                jac[r, i, i, 1, 1] += s11
+            _dense_block(jac, r, i, o, _edge_block(X[i, k], Y[i, k], X[i, k1], Y[i, k1], z[r, o, 0] - z[r, i, 0],
+                                                   z[r, o, 1] - z[r, i, 1], cx, cy, mi, phi))
     return total
 
 
@@ -479,13 +519,7 @@ def _mixture_run(z, r, X, Y, L, count, means, inv, log_norm, sigma, par, cell_ar
                                         inv, log_norm, sigma, par)
             if block is None:
                 return -2.0
-            used, o00, o01, o10, o11, s00, s01, s10, s11 = block
-            if used:
-                jac[r, i, o, 0, 0], jac[r, i, o, 0, 1], jac[r, i, o, 1, 0], jac[r, i, o, 1, 1] = o00, o01, o10, o11
-                jac[r, i, i, 0, 0] += s00
-                jac[r, i, i, 0, 1] += s01
-                jac[r, i, i, 1, 0] += s10
-                jac[r, i, i, 1, 1] += s11
+            _dense_block(jac, r, i, o, block)
     return total
 
 
@@ -573,14 +607,7 @@ def _mixed_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, kind, m
         else:
             total = _mixture_run(z, r, X, Y, L, count, means[r], inv[r], log_norm[r], sigma[r], par[r], cell_area,
                                  mass, cent, cost, jac, H)
-            if total == -2.0:
-                status[r] = _DENSITY
-            elif total < 0:
-                status[r] = _EMPTY
-            elif not abs(total - area[r]) <= MASS_RTOL * area[r]:
-                status[r] = _MASS
-            else:
-                status[r] = _OK
+            if _mixture_status(r, total, area, status):
                 _gradient(cent, jac, beta, gbx, gby, r, vk, g)
         flagged += status[r] != _OK
     return flagged
@@ -716,19 +743,10 @@ def _grid_moments(z, r, i, px, py, pl, nv, phi, mass, cent, cost, rows, cols, bl
         if o >= N:
             continue
         k1 = k + 1 if k + 1 < nv else 0
-        used, o00, o01, o10, o11, s00, s01, s10, s11 = _edge_block(
-            px[k], py[k], px[k1], py[k1], z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi, phi)
-        if not used:
-            continue
-        if ptr >= rows.shape[0]:
+        ptr = _sparse_block(rows, cols, blocks, ptr, i, o, _edge_block(
+            px[k], py[k], px[k1], py[k1], z[r, o, 0] - z[r, i, 0], z[r, o, 1] - z[r, i, 1], cx, cy, mi, phi))
+        if ptr < 0:
             return -2
-        rows[ptr], cols[ptr] = i, o
-        blocks[ptr, 0, 0], blocks[ptr, 0, 1], blocks[ptr, 1, 0], blocks[ptr, 1, 1] = o00, o01, o10, o11
-        blocks[i, 0, 0] += s00
-        blocks[i, 0, 1] += s01
-        blocks[i, 1, 0] += s10
-        blocks[i, 1, 1] += s11
-        ptr += 1
     return ptr
 
 
@@ -825,18 +843,9 @@ def _grid_mixture_run(z, center, verts, nverts, wall, r, tol, means, inv, log_no
                                         means, inv, log_norm, sigma, par)
             if block is None:
                 return 0.0, 0, _DENSITY
-            used, o00, o01, o10, o11, s00, s01, s10, s11 = block
-            if not used:
-                continue
-            if ptr >= rows.shape[0]:
+            ptr = _sparse_block(rows, cols, blocks, ptr, i, o, block)
+            if ptr < 0:
                 return 0.0, 0, _OVERFLOW
-            rows[ptr], cols[ptr] = i, o
-            blocks[ptr, 0, 0], blocks[ptr, 0, 1], blocks[ptr, 1, 0], blocks[ptr, 1, 1] = o00, o01, o10, o11
-            blocks[i, 0, 0] += s00
-            blocks[i, 0, 1] += s01
-            blocks[i, 1, 0] += s10
-            blocks[i, 1, 1] += s11
-            ptr += 1
     return total, ptr, _OK
 
 
@@ -890,10 +899,7 @@ def _grid_mixed_kernel(z, center, verts, nverts, wall, A, b, phi, area, diam, ki
                                                 blocks, H, scratch, limits)
             if code != _OK:
                 status[r] = code
-            elif not abs(total - area[r]) <= MASS_RTOL * area[r]:
-                status[r] = _MASS
-            else:
-                status[r] = _OK
+            elif _mixture_status(r, total, area, status):
                 _sparse_gradient(cent, rows, cols, blocks, nb, beta, gbx, gby, r, vk, g)
         flagged += status[r] != _OK
     return flagged, nb
