@@ -15,10 +15,12 @@ along it (``u = h n + t e``, ``r^2 = |u|^2 = h^2 + t^2``), ``n`` its outward nor
   to 3e-18 and the rest of the edge is an angle and ``int 2 u_hat u_hat^T dtheta``, in closed form. A cell at least
   2 standard deviations from the mean (winding number 0) takes the tails instead, ``-int_R^inf``, whose terms do
   not cancel as the complements would, scaled by ``exp(r_min^2 / 2)`` against underflow. The integrals along ``t``
-  are 10-point Gauss-Legendre rules on pieces of at most 1.5, ``5 / |t|`` and (tails) ``r / 2``, marched outward
-  from the foot of the edge; they meet 30-digit integrals to 2e-15 (tails: 2e-14, the rounding of ``exp``'s
-  argument). On a piece of ``5 / |t|`` the exponential's rate times the half-width is 2.5, where the rule's error
-  is about ``2.5^20 / 20!``-small (1e-16); lower-order rules on short pieces were tried and put cells 157 rtol off.
+  are 10-point Gauss-Legendre rules on pieces of at most 1.5, ``4.4 / |t|`` and (tails) ``r / 2``, marched outward
+  from the foot of the edge (a shorter last piece on as few points as its width allows, by the same bound); they
+  meet 30-digit integrals to 2e-15 (tails: 2e-14, the rounding of ``exp``'s argument). On a piece of ``4.4 / |t|``
+  the exponential's rate times the half-width is 2.2, where the rule's error bound for ``exp(c x)`` (:func:`_bound`)
+  is 1e-16. Fixed lower-order rules on shorter pieces, not chosen by this bound, were tried and put cells 157
+  rtol off.
 * **first moment**, by the divergence theorem (``grad phi2 = -u phi2``): ``int u phi2 = -oint phi2 n ds``, along
   an edge ``exp(-h^2 / 2) int exp(-t^2 / 2) dt``: error functions (erfc on one side of 0), or a 10-point rule on a
   short interval (``|b - a| max(|a|, |b|, 1) <= 2``), where a difference of erfc would cancel; in the tails form,
@@ -65,7 +67,6 @@ __all__ = ["CLOSED_FALLBACK", "CLOSED_OK", "Whitened", "closed_cell", "closed_ed
 CLOSED_OK, CLOSED_FALLBACK = MIX_OK, 2
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
-_GL_T, _GL_W = (np.ascontiguousarray(a) for a in np.polynomial.legendre.leggauss(10))
 
 
 def _bound(n: int, c: float) -> float:
@@ -99,6 +100,7 @@ def _rules(orders: range, tol: float = 1e-17) -> tuple[np.ndarray, np.ndarray, n
 _ORDERS = range(5, 11)
 _RULE_T, _RULE_W, _RULE_FRACTION = _rules(_ORDERS)
 _FIRST_ORDER = _ORDERS[0]
+_GL_T, _GL_W = _RULE_T[-1].copy(), _RULE_W[-1].copy()  # the 10-point rule (:func:`_gauss`'s short intervals)
 #: How much longer than the full pieces a component's pieces may be where it carries a small share of the cell's
 #: mass, and each spread's relative error: 10 times the 10-point rule's :func:`_bound` at the full piece's ``c``
 #: times the spread (1.5: 1e-11, 2: 1e-8, 2.5: 3e-6, 3: 3e-4; checked against 30-digit integrals).
@@ -351,6 +353,13 @@ def _survey(px, py, nv, ox, oy, means, inv, log_norm, par, area, ux, uy, near, f
 
 
 @numba.njit(**_JIT)
+def _through_origin(em, e1, e2, dd, norm):  # pragma: no cover - compiled
+    """Errors ``em, e1, e2`` of a component's whitened mass, first and second moments carried to the mass, first
+    and second moments about the agent (``dd`` the mean's distance from the agent, ``norm`` that of ``R^-1``)."""
+    return em, dd * em + norm * e1, dd * dd * em + 2.0 * dd * norm * e1 + norm * norm * e2
+
+
+@numba.njit(**_JIT)
 def _spread_for(share, rtol, count):  # pragma: no cover - compiled
     """The row of :data:`_SPREAD` for a component whose upper bound on the cell is ``share`` of a lower bound of
     its mass: the longest pieces whose error, times ``share``, stays below ``1e-3 rtol / count``."""
@@ -402,10 +411,10 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
         shift = reach * reach if direct else 0.0
         w = math.exp(log_norm[k] + math.log(_TWO_PI) - math.log(r11 * r22) - 0.5 * shift)
         q = _SPREAD_ERR[row] * w  # the longer pieces' error, relative to the terms' magnitudes
-        if row > 0 and not (q * c.am <= budget and dd * q * c.am + norm * q * c.a1 <= budget * math.sqrt(reach2)
-                            and dd * dd * q * c.am + 2.0 * dd * norm * q * c.a1 + norm * norm * q * c.a2
-                            <= budget * reach2):
-            c, q = _component(ux[k], uy[k], nv, reach, 1.0, acc), 0.0
+        if row > 0:
+            qm, qs, qs2 = _through_origin(q * c.am, q * c.a1, q * c.a2, dd, norm)
+            if not (qm <= budget and qs <= budget * math.sqrt(reach2) and qs2 <= budget * reach2):
+                c, q = _component(ux[k], uy[k], nv, reach, 1.0, acc), 0.0
         wx, wy = i11 * c.m1x + i12 * c.m1y, i22 * c.m1y
         dx, dy = -dx0, -dy0  # the mean about the agent
         trace = i11 * i11 * c.xx + 2.0 * i11 * i12 * c.xy + (i12 * i12 + i22 * i22) * c.yy
@@ -421,9 +430,10 @@ def closed_cell(px, py, nv, ox, oy, means, inv, log_norm, sigma, par):  # pragma
         big1 = w * (dd * abs(c.m0) + norm * math.hypot(c.m1x, c.m1y))
         big2 = w * (dd * dd * abs(c.m0) + 2.0 * dd * norm * math.hypot(c.m1x, c.m1y)
                     + norm * norm * (abs(c.xx) + 2.0 * abs(c.xy) + abs(c.yy)))
-        err_m += em
-        err_s += dd * em + norm * e1 + 4.0 * _EPS * big1
-        err_s2 += dd * dd * em + 2.0 * dd * norm * e1 + norm * norm * e2 + 4.0 * _EPS * big2
+        pm, ps, ps2 = _through_origin(em, e1, e2, dd, norm)
+        err_m += pm
+        err_s += ps + 4.0 * _EPS * big1
+        err_s2 += ps2 + 4.0 * _EPS * big2
     tol, reach = 0.25 * rtol * m, math.sqrt(reach2)
     if not (m > 0.0 and err_m <= tol and err_s <= tol * reach and err_s2 <= tol * reach2):
         return FanCell(0.0, 0.0, 0.0, 0.0, CLOSED_FALLBACK)
