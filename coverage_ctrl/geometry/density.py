@@ -283,9 +283,9 @@ class GaussianMixture:
     down to a width of 1e-7). Not bounded: rounding, about ``1e-15`` of a cell's mass times
     ``max(1, c / sigma)`` for coordinates ``c`` relative to the cell's agent (node positions are
     rounded by ``eps c``; 2e-9 for a width of 1e-9 at ``c = 0.25``), the floor for ``rtol``;
-    each term's exponent, rounded by ``eps`` times its size: ``|log(w_k N_k)|`` (found by an attack:
-    a weight of 1e-300 puts masses 1.2e-13 off, above ``rtol`` = 1e-13) and ``q / 2`` (a cell
-    25 standard deviations out, 7e-14);
+    each term's exponent, rounded by ``eps`` times its size: ``|log(w_k N_k)|`` (about 690 eps,
+    1.5e-13, for a weight of 1e-300: above ``rtol`` = 1e-13, found by an attack) and ``q / 2``
+    (about 310 eps, 7e-14, for a cell 25 standard deviations out);
     and what is derived by differences, e.g. the cost ``H`` of a cell is accurate to
     ``rtol M D_i^2``, not relative. The Gaussians are evaluated relative to the agents
     (``(z - mean) + x``), so a region far from the origin loses nothing, and each term as
